@@ -1,0 +1,106 @@
+"""The one exception family of gbds: every error a user can cause is a :class:`GbdsError`."""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+__all__ = [
+    "CorruptRun",
+    "FrameNotFound",
+    "GbdsError",
+    "InvalidInput",
+    "JointNotFound",
+    "NameNotFound",
+    "NonFiniteError",
+    "RobotFileError",
+    "RobotNotFound",
+    "RunError",
+    "ShapeError",
+    "TargetSetNotFound",
+    "UnsupportedRobot",
+    "XacroError",
+]
+
+
+class GbdsError(Exception):
+    """Base of every error gbds raises on bad input or bad files."""
+
+
+class RobotFileError(GbdsError):
+    """A robot description file is missing, unreadable or malformed."""
+
+
+class XacroError(RobotFileError):
+    """xacro failed to expand a ``.xacro`` file."""
+
+
+class UnsupportedRobot(GbdsError):
+    """The robot has a feature gbds refuses (multi-DOF joint on the chain, mimic joint, ...)."""
+
+
+class NameNotFound(GbdsError, LookupError):
+    """A name (frame, joint, robot, target set) is not known; the message lists the closest valid ones."""
+
+    kind = "name"
+
+    def __init__(self, name: str, valid: Iterable[str]) -> None:
+        valid = sorted(set(valid))
+        close = difflib.get_close_matches(name, valid, n=5, cutoff=0.5)
+        if len(valid) <= 12:
+            hint = f"valid: {', '.join(valid)}"
+        elif close:
+            hint = f"closest: {', '.join(close)} ({len(valid)} valid names)"
+        else:
+            hint = f"{len(valid)} valid names, e.g. {', '.join(valid[:8])}, ..."
+        super().__init__(f"unknown {self.kind} {name!r}; {hint}")
+        self.name = name
+        self.valid = valid
+        self.closest = close
+
+    def __str__(self) -> str:  # LookupError would otherwise quote the message
+        return str(self.args[0])
+
+
+class FrameNotFound(NameNotFound):
+    """No frame of that name in the robot model."""
+
+    kind = "frame"
+
+
+class JointNotFound(NameNotFound):
+    """No joint of that name in the robot model."""
+
+    kind = "joint"
+
+
+class RobotNotFound(NameNotFound):
+    """A robot spec that is neither a built-in robot, a file, nor an example-robot-data robot."""
+
+    kind = "robot"
+
+
+class TargetSetNotFound(NameNotFound):
+    """Neither a named target set nor an existing file."""
+
+    kind = "target set"
+
+
+class InvalidInput(GbdsError, ValueError):
+    """An argument has the wrong value."""
+
+
+class ShapeError(InvalidInput):
+    """An array has the wrong shape."""
+
+
+class NonFiniteError(InvalidInput):
+    """An array holds NaN or inf."""
+
+
+class RunError(GbdsError):
+    """A run folder cannot be created, resumed or read."""
+
+
+class CorruptRun(RunError):
+    """A run folder's files are missing, truncated or inconsistent."""

@@ -1,0 +1,63 @@
+"""The command line in a real subprocess: JSON output, and errors as one line without a traceback."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from tests.conftest import DATA
+
+
+def gbds(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "gbds.cli", *args], capture_output=True, text=True, timeout=120, check=False
+    )
+
+
+def test_info_json() -> None:
+    res = gbds("info", "coman", "--json")
+    assert res.returncode == 0, res.stderr
+    info = json.loads(res.stdout)
+    assert [j["name"] for j in info["joints"]][:2] == ["base_x", "base_y"]
+    assert {"name", "type", "lower", "upper"} <= set(info["joints"][0])
+    assert info["end_effector"] == "hand"
+    assert len(info["home"]) == 9
+    assert info["home_position"][2] == pytest.approx(0.5265, abs=1e-3)
+
+
+def test_info_text_and_options() -> None:
+    res = gbds("info", "coman", "--end-effector", "wrist", "--joints", "RShSag,RElbj")
+    assert res.returncode == 0, res.stderr
+    assert "end-effector: wrist" in res.stdout
+    assert "RElbj" in res.stdout and "WaistLat" not in res.stdout
+
+
+def test_robots_lists_builtin_and_example_robot_data() -> None:
+    res = gbds("robots", "--json")
+    assert res.returncode == 0, res.stderr
+    listed = json.loads(res.stdout)
+    assert listed["builtin"] == ["coman"]
+    assert {"panda", "ur5"} <= set(listed["example_robot_data"])
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("info", "coman", "--end-effector", "hnd"), "unknown frame 'hnd'"),
+        (("info", "coman", "--joints", "RElbow"), "unknown joint 'RElbow'"),
+        (("info", "no_such_robot"), "unknown robot"),
+        (("info", str(DATA / "malformed.urdf")), "malformed URDF"),
+        (("info", str(DATA / "broken.urdf.xacro")), "xacro failed"),
+        (("info", str(DATA / "nothing_here.urdf")), "not found"),
+        (("info", "coman", "--planar-base", "1,2"), "four numbers"),
+    ],
+)
+def test_errors_are_one_line_without_traceback(args: tuple[str, ...], message: str) -> None:
+    res = gbds(*args)
+    assert res.returncode == 2
+    assert "Traceback" not in res.stderr
+    assert message in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
