@@ -4,6 +4,7 @@ Online Goal Babbling, Direction Sampling and Noise Scaling on any URDF robot, wi
 kinematics oracle.
 """
 
+from gbds.evaluate import Evaluation, evaluate_model, reaching_errors
 from gbds.exceptions import (
     CorruptRun,
     FrameNotFound,
@@ -18,30 +19,59 @@ from gbds.exceptions import (
     ShapeError,
     TargetSetNotFound,
     UnsupportedRobot,
+    ViewerError,
     XacroError,
 )
+from gbds.explorers import ActiveDirectionSampling, DirectionSampling, Explorer, GoalBabbling, Proposal
+from gbds.learner import InverseModel, LocalLinearMap
+from gbds.noise import ExplorationNoise
+from gbds.report import evaluate_run
 from gbds.robot import JointInfo, Robot, add_planar_base, load_robot
+from gbds.run import RunConfig, RunResult, explore, resume
+from gbds.store import RunFolder
+from gbds.targets import grid, load_targets, target_set
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "ActiveDirectionSampling",
     "CorruptRun",
+    "DirectionSampling",
+    "Evaluation",
+    "ExplorationNoise",
+    "Explorer",
     "FrameNotFound",
     "GbdsError",
+    "GoalBabbling",
     "InvalidInput",
+    "InverseModel",
     "JointInfo",
     "JointNotFound",
+    "LocalLinearMap",
     "NameNotFound",
     "NonFiniteError",
+    "Proposal",
     "Robot",
     "RobotFileError",
     "RobotNotFound",
+    "RunConfig",
     "RunError",
+    "RunFolder",
+    "RunResult",
     "ShapeError",
     "TargetSetNotFound",
     "UnsupportedRobot",
+    "ViewerError",
     "XacroError",
     "__version__",
     "add_planar_base",
+    "evaluate_model",
+    "evaluate_run",
+    "explore",
+    "grid",
     "load_robot",
+    "load_targets",
+    "reaching_errors",
+    "resume",
+    "target_set",
 ]

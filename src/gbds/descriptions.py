@@ -173,8 +173,16 @@ def resolve(spec: str | Path, xacro_args: dict[str, str] | None = None) -> Descr
         urdf_path = erd[text]
         srdf = urdf_path.parent.parent / "srdf" / (urdf_path.stem + ".srdf")
         end_effector, home = _srdf_defaults(srdf) if srdf.is_file() else (None, {})
+        # package://NAME/... is DIR/NAME/...: some of its URDFs name a package (panda_description, in
+        # robots/), others example-robot-data itself (in share/, two levels up)
         root = urdf_path.parents[2]
         return Description(
-            text, _read_urdf_file(urdf_path, None), urdf_path, (root,), end_effector, None, home
+            text,
+            _read_urdf_file(urdf_path, None),
+            urdf_path,
+            (root, root.parents[1]),
+            end_effector,
+            None,
+            home,
         )
     raise RobotNotFound(text, [*builtin, *erd])

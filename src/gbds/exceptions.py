@@ -61,6 +61,10 @@ class NameNotFound(GbdsError, LookupError):
     def __str__(self) -> str:  # LookupError would otherwise quote the message
         return str(self.args[0])
 
+    def __reduce__(self) -> tuple[type[NameNotFound], tuple[str, list[str]]]:
+        # pickled across processes (sweeps): rebuild from the name and the valid names, not the message
+        return (type(self), (self.name, self.valid))
+
 
 class FrameNotFound(NameNotFound):
     """No frame of that name in the robot model."""
@@ -104,3 +108,7 @@ class RunError(GbdsError):
 
 class CorruptRun(RunError):
     """A run folder's files are missing, truncated or inconsistent."""
+
+
+class ViewerError(GbdsError):
+    """The viewer cannot start, draw, or write its HTML file."""

@@ -1,0 +1,258 @@
+"""The paper's experiments: Fig. 2a (Goal Babbling's learning curve), Table 1 (discovered workspace and
+grid45 error of Direction Sampling by budget), Table 2 (the five test grids by budget), Table 3 (noise
+weights against discovered workspace).
+
+Volumes are reported two ways side by side (docs/results.md says why): the paper's estimator, the alpha
+volume at R (the paper's R = 0.01 m and a radius that suits the sample density), each as a percentage of
+the ground truth's alpha volume at the same R; and a density-robust coverage, the fraction of the
+ground truth's occupied voxels (10 cm) that the run visited.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gbds.exceptions import InvalidInput
+from gbds.learner import LocalLinearMap
+from gbds.robot import load_robot
+from gbds.run import RunConfig, robot_from_config, start_run
+from gbds.store import atomic_write_bytes, atomic_write_json
+from gbds.sweep import Job, JobResult, mean_std, run_sweep
+from gbds.targets import TABLE2_SETS, load_targets
+from gbds.voxels import occupied, voxel_volume
+from gbds.workspace import alpha_volume, hull_volume, motor_babbling
+
+__all__ = ["EXPERIMENTS", "PAPER", "Protocol", "analyse_run", "ground_truth", "reproduce"]
+
+FloatArray = NDArray[np.float64]
+
+EXPERIMENTS = ("fig2a", "table1", "table2", "table3")
+#: Table 3's noise weight rows [base_x, base_y, 3 torso, 3 shoulder, elbow].
+TABLE3_WEIGHTS = (
+    (1, 1, 1, 1, 1, 1, 1, 1, 1),
+    (0.15, 0.15, 0.5, 0.5, 0.5, 1, 1, 1, 1),
+    (0.1, 0.1, 0.5, 0.5, 0.5, 1, 1, 1, 1),
+    (0.01, 0.01, 0.5, 0.5, 0.5, 1, 1, 1, 1),
+)
+#: The paper's numbers, for the side-by-side columns.
+PAPER: dict[str, Any] = {
+    "ground_truth_m3": 11.5117,
+    "table1": {  # samples: (volume m^3, percent, grid45 error m)
+        10_000: (0.715, 6.211, 0.377),
+        50_000: (2.17, 18.85, 0.0284),
+        60_000: (3.18, 27.62, 0.0484),
+        100_000: (3.59, 31.816, 0.047),
+        1_000_000: (9.338, 81.18, 0.036),
+    },
+    "goal_babbling_error_m": 0.02,
+    "table2": {  # samples: errors on front1, front05, coronal, behind05, behind1 [m]
+        10_000: (0.2091, 0.16, 0.17, 0.42, 0.2517),
+        50_000: (0.2315, 0.0234, 0.02, 0.074, 0.1256),
+        60_000: (0.14, 0.127, 0.03, 0.158, 2.37),
+        1_000_000: (0.1020, 0.0123, 0.0181, 1.0625, 7.17),
+    },
+    "table3": (27.62, 12.5, 10.2, 3.3),
+}
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """Budgets and sizes of one reproduction (the full one, or ``quick``)."""
+
+    runs: int = 5
+    gb_samples: int = 20_000
+    gb_eval_every: int = 400
+    ds_budgets: tuple[int, ...] = (10_000, 50_000, 60_000, 100_000, 1_000_000)
+    table3_samples: int = 60_000
+    truth_samples: int = 3_000_000
+    radii: tuple[float, ...] = (0.01, 0.05)
+    voxel: float = 0.1
+
+    @classmethod
+    def quick(cls, runs: int = 2) -> Protocol:
+        return cls(
+            runs=runs,
+            gb_samples=5_000,
+            gb_eval_every=250,
+            ds_budgets=(10_000, 30_000, 60_000),
+            table3_samples=20_000,
+            truth_samples=300_000,
+            radii=(0.01, 0.05),
+        )
+
+
+# -- ground truth ------------------------------------------------------------------------------------------
+def ground_truth(
+    out: Path, robot_spec: dict[str, Any], n: int, radii: Sequence[float], voxel: float, seed: int = 12345
+) -> dict[str, Any]:
+    """Motor babbling ground truth: alpha volumes at ``radii``, voxel and hull volumes; cached in ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    summary_path = out / "ground_truth.json"
+    key = {"robot": robot_spec, "n": n, "radii": list(radii), "voxel": voxel, "seed": seed}
+    if summary_path.exists():
+        stored = json.loads(summary_path.read_text())
+        if stored.get("key") == key and (out / "ground_truth_keys.npy").exists():
+            return dict(stored)
+    kwargs = dict(robot_spec)
+    robot = load_robot(**kwargs)
+    t0 = time.perf_counter()
+    points = motor_babbling(robot, n, rng=seed)
+    alpha = {}
+    for r in radii:
+        alpha[str(r)] = alpha_volume(points, r).volume
+    summary = {
+        "key": key,
+        "n_points": n,
+        "alpha_volume_m3": alpha,
+        "voxel_volume_m3": voxel_volume(points, voxel),
+        "hull_volume_m3": hull_volume(points),
+        "seconds": time.perf_counter() - t0,
+    }
+    buf = _npy_bytes(occupied(points, voxel))
+    atomic_write_bytes(out / "ground_truth_keys.npy", buf)
+    sub = points[:: max(1, n // 200_000)].astype(np.float32)  # a thinned copy for the figures
+    atomic_write_bytes(out / "ground_truth_points.npy", _npy_bytes(sub))
+    atomic_write_json(summary_path, summary)
+    return summary
+
+
+def _npy_bytes(arr: NDArray[Any]) -> bytes:
+    import io
+
+    buf = io.BytesIO()
+    np.save(buf, arr)
+    return buf.getvalue()
+
+
+# -- analysis of one run -----------------------------------------------------------------------------------
+def analyse_run(run_dir: str | Path, budgets: Sequence[int], measure: dict[str, Any]) -> dict[str, Any]:
+    """What a run reached at each budget: reaching errors on ``measure["eval_sets"]`` (from the learner
+    kept at that budget), and with ``measure["truth_keys"]``, alpha volumes at ``measure["radii"]``,
+    voxel volume and coverage of the ground truth's voxels (``measure["voxel"]``)."""
+    config, run = start_run(run_dir)
+    robot = robot_from_config(config)
+    x_all = run.samples()["x"].astype(np.float64)
+    truth_keys = np.load(measure["truth_keys"]) if measure.get("truth_keys") else None
+    out: dict[str, Any] = {"evaluations": run.metrics().get("evaluations", []), "budgets": {}}
+    for n in budgets:
+        entry: dict[str, Any] = {}
+        if n in run.checkpoints and measure.get("eval_sets"):
+            state = run.checkpoint(n)
+            learner = LocalLinearMap.from_state(
+                {k[len("learner.") :]: v for k, v in state.items() if k.startswith("learner.")}
+            )
+            from gbds.evaluate import reaching_errors
+
+            for name in measure["eval_sets"]:
+                X = load_targets(name, robot.home_position, robot.n_task)
+                entry[f"{name}.mean_error_m"] = float(reaching_errors(robot, learner, X).mean())
+        if truth_keys is not None:
+            x = x_all[:n]
+            voxel = float(measure["voxel"])
+            visited = occupied(x, voxel)
+            entry["coverage"] = float(np.isin(truth_keys, visited, assume_unique=True).mean())
+            entry["voxel_volume_m3"] = float(visited.size * voxel**3)
+            for r in measure.get("radii", ()):
+                entry[f"alpha_volume_m3@{r}"] = alpha_volume(x, float(r), workers=1).volume
+        out["budgets"][str(n)] = entry
+    return out
+
+
+# -- the reproduction --------------------------------------------------------------------------------------
+def _jobs(what: Sequence[str], p: Protocol, runs_dir: Path, truth_keys: Path, seed0: int) -> list[Job]:
+    jobs: list[Job] = []
+    measure_volume = {"truth_keys": str(truth_keys), "radii": list(p.radii), "voxel": p.voxel}
+    if "fig2a" in what or "table1" in what:
+        for s in range(p.runs):
+            cfg = RunConfig(
+                method="gb",
+                samples=p.gb_samples,
+                seed=seed0 + s,
+                eval_every=p.gb_eval_every,
+                checkpoint_every=p.gb_samples,
+            )
+            jobs.append(Job(f"gb-seed{s}", cfg.to_json(), str(runs_dir / f"gb-seed{s}")))
+    if {"table1", "table2"} & set(what):
+        top = max(p.ds_budgets)
+        for s in range(p.runs):
+            cfg = RunConfig(
+                method="ds",
+                samples=top,
+                seed=seed0 + s,
+                eval_every=min(p.ds_budgets),
+                keep=list(p.ds_budgets),
+                eval_targets=["grid45", *TABLE2_SETS],
+                checkpoint_every=min(p.ds_budgets),
+            )
+            measure = {**measure_volume, "eval_sets": ["grid45", *TABLE2_SETS]}
+            jobs.append(
+                Job(f"ds-seed{s}", cfg.to_json(), str(runs_dir / f"ds-seed{s}"), p.ds_budgets, measure)
+            )
+    if "table3" in what:
+        for w, weights in enumerate(TABLE3_WEIGHTS):
+            for s in range(p.runs):
+                cfg = RunConfig(
+                    method="ds",
+                    samples=p.table3_samples,
+                    seed=seed0 + s,
+                    noise_weights=list(weights),
+                    eval_every=p.table3_samples,
+                    checkpoint_every=p.table3_samples,
+                )
+                name = f"ds-w{w}-seed{s}"
+                jobs.append(
+                    Job(name, cfg.to_json(), str(runs_dir / name), (p.table3_samples,), measure_volume)
+                )
+    return jobs
+
+
+def reproduce(
+    what: Sequence[str],
+    out: str | Path = "docs/results",
+    protocol: Protocol | None = None,
+    executor: Any = None,
+    seed: int = 0,
+    log: Callable[[str], None] = print,
+) -> dict[str, Any]:
+    """Run the experiments ``what`` (names of :data:`EXPERIMENTS`); write tables and figures to ``out``."""
+    what = list(EXPERIMENTS) if "all" in what else list(what)
+    bad = [w for w in what if w not in EXPERIMENTS]
+    if bad:
+        raise InvalidInput(f"unknown experiments {bad}; valid: {', '.join(EXPERIMENTS)}, all")
+    p = protocol or Protocol()
+    out = Path(out)
+    runs_dir = out / "runs"
+    t0 = time.perf_counter()
+    truth = None
+    if {"table1", "table3"} & set(what) or "table2" in what:
+        log(f"ground truth: motor babbling, {p.truth_samples} samples ...")
+        truth = ground_truth(runs_dir, {"spec": "coman"}, p.truth_samples, p.radii, p.voxel)
+    jobs = _jobs(what, p, runs_dir, runs_dir / "ground_truth_keys.npy", seed)
+
+    def report(r: JobResult) -> None:
+        log(f"  {r.job.name}: {'done' if r.ok else 'FAILED ' + str(r.error)}")
+
+    log(f"{len(jobs)} runs ...")
+    results = run_sweep(jobs, executor, on_result=report)
+    by_name = {r.job.name: r for r in results}
+    failed = [r for r in results if not r.ok]
+    seconds = time.perf_counter() - t0
+    from gbds.results import write_results
+
+    summary = write_results(out, what, p, truth, by_name, seconds)
+    summary["failed"] = [f"{r.job.name}: {r.error}" for r in failed]
+    summary["seconds"] = seconds
+    return summary
+
+
+def mean_std_table(values: Sequence[float]) -> str:
+    m, s = mean_std(values)
+    return f"{m:.4g} ± {s:.2g}"

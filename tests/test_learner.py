@@ -1,0 +1,428 @@
+"""The local linear map g(x*): formula against a brute-force reference, learning, insertion, persistence."""
+
+from __future__ import annotations
+
+import struct
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+
+from gbds.exceptions import GbdsError, InvalidInput, NonFiniteError, ShapeError
+from gbds.learner import InverseModel, LocalLinearMap, _rehash
+
+D = 0.03
+
+
+def smooth_map(X: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A smooth nonlinear f: R^3 -> R^4 (the 'true inverse' to learn) over a 0.3 m box."""
+    x, y, z = X[:, 0], X[:, 1], X[:, 2]
+    return np.stack([np.sin(4 * x) + y, np.cos(3 * y) * z, 2 * x * z - y, np.tanh(5 * z) + 0.5 * x], axis=1)
+
+
+def reference_predict(model: LocalLinearMap, X: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The documented formula evaluated over all prototypes with numpy, no grid."""
+    st = model.state()
+    C, o, W = st["centres"], st["offsets"], st["slopes"]
+    d, cut = float(st["radius"]), float(st["cutoff"]) * float(st["radius"])
+    out = np.empty((len(X), model.n_outputs))
+    for r, x in enumerate(X):
+        if len(C) == 0:
+            out[r] = st["q_home"]
+            continue
+        diff = x - C
+        d2 = (diff**2).sum(axis=1)
+        y = o + np.einsum("pij,pj->pi", W, diff / d)
+        inside = d2 <= cut * cut
+        if inside.any():
+            b = np.exp(-d2[inside] / (2 * d * d))
+            out[r] = (b[:, None] * y[inside]).sum(axis=0) / b.sum()
+        else:
+            out[r] = y[np.argmin(d2)]
+    return out
+
+
+def trained(
+    k: int = 3, n: int = 4, samples: int = 3000, seed: int = 0, side: float = 0.3, **kwargs: float
+) -> tuple[LocalLinearMap, np.random.Generator]:
+    rng = np.random.default_rng(seed)
+    model = LocalLinearMap(np.linspace(-0.5, 0.5, n), k, radius=D, **kwargs)  # type: ignore[arg-type]
+    X = rng.uniform(0.0, side, (samples, k))
+    Q = rng.normal(size=(samples, n))
+    for x, q, w in zip(X, Q, rng.uniform(0.0, 1.0, samples), strict=True):
+        model.update(x, q, w)
+    return model, rng
+
+
+def assert_same_model(a: LocalLinearMap, b: LocalLinearMap) -> None:
+    sa, sb = a.state(), b.state()
+    assert sa.keys() == sb.keys()
+    for key in sa:
+        np.testing.assert_array_equal(sa[key], sb[key], err_msg=key)
+
+
+# --- starting point and basic contract ----------------------------------------------------------------
+
+
+def test_starts_at_q_home_exactly() -> None:
+    q_home = np.array([0.1, -0.2, 0.3, 1e-17])
+    model = LocalLinearMap(q_home, 3)
+    X = np.random.default_rng(1).normal(size=(20, 3))
+    for x in X:
+        assert np.array_equal(model.predict(x), q_home)
+    assert np.array_equal(model.predict_batch(X), np.tile(q_home, (20, 1)))
+    assert model.n_prototypes == 0
+    assert model.centres.shape == (0, 3)
+
+
+def test_predict_batch_equals_rowwise_predict() -> None:
+    model, rng = trained()
+    X = np.concatenate([rng.uniform(-0.1, 0.4, (300, 3)), rng.uniform(1.0, 2.0, (20, 3))])
+    rows = np.array([model.predict(x) for x in X])
+    assert np.array_equal(model.predict_batch(X), rows)
+    out = np.empty(4)
+    assert model.predict_into(X[0], out) is out
+    assert np.array_equal(out, rows[0])
+
+
+def test_is_an_inverse_model() -> None:
+    model = LocalLinearMap(np.zeros(2), 2)
+    assert isinstance(model, InverseModel)
+    assert (model.n_inputs, model.n_outputs) == (2, 2)
+    assert not isinstance(object(), InverseModel)
+
+
+def test_properties() -> None:
+    model = LocalLinearMap([1.0, 2.0], 3, radius=0.05, learning_rate=0.2, cutoff=2.5)
+    assert (model.radius, model.learning_rate, model.cutoff) == (0.05, 0.2, 2.5)
+    q_home = model.q_home
+    q_home[0] = 99.0
+    assert model.q_home[0] == 1.0
+    model.update([0.1, 0.2, 0.3], [0.0, 0.0], 1.0)
+    assert np.array_equal(model.centres, [[0.1, 0.2, 0.3]])
+    with pytest.raises(ValueError, match="read-only"):
+        model.centres[0, 0] = 5.0
+
+
+# --- the formula: grid against brute force --------------------------------------------------------------
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_grid_matches_brute_force(k: int) -> None:
+    """Neighbours within the cutoff, the nearest-prototype fallback (shells and cell pass), far queries."""
+    dense, wide = {1: (3.0, 60.0), 2: (1.0, 5.0), 3: (0.3, 1.2)}[k]
+    rng = np.random.default_rng(k)
+    model = LocalLinearMap(np.linspace(-0.5, 0.5, 4), k, radius=D)
+    # a dense cloud inside a sparse one: ~2000 occupied cells in the sparse part let the fallback search
+    # shells of cells (up to r = 2 in 3-D, 7 in 2-D, 40 in 1-D) before it passes over all cells
+    X = np.concatenate([rng.uniform(0.0, dense, (3000, k)), rng.uniform(0.0, wide, (3000, k))])
+    for x, q, w in zip(X, rng.normal(size=(6000, 4)), rng.uniform(0.0, 1.0, 6000), strict=True):
+        model.update(x, q, w)
+    Q = np.concatenate(
+        [
+            rng.uniform(0.0, dense, (300, k)),  # inside the dense cloud
+            rng.uniform(0.0, wide, (300, k)),  # in the sparse one: partial neighbourhoods, nearby fallback
+            rng.uniform(wide + 0.1, 2 * wide, (100, k)),  # far outside: pass over all cells
+            np.full((1, k), 1e12),  # beyond the grid's range
+        ]
+    )
+    expected = reference_predict(model, Q)
+    np.testing.assert_allclose(model.predict_batch(Q), expected, rtol=1e-12, atol=1e-12)
+    model._table = _rehash(model._table, model._cells, 1 << 14)
+    np.testing.assert_allclose(model.predict_batch(Q), expected, rtol=1e-12, atol=1e-12)
+
+
+def test_update_is_the_documented_gradient_step() -> None:
+    model, rng = trained(samples=1500)
+    st = model.state()
+    C, o, W = st["centres"], st["offsets"].copy(), st["slopes"].copy()
+    eta, cut2 = model.learning_rate, (model.cutoff * D) ** 2
+    x = C[17] + np.array([0.004, -0.002, 0.001])  # within d of a prototype: no insertion
+    q, w = rng.normal(size=4), 0.7
+    g = model.predict(x)
+    diff = x - C
+    d2 = (diff**2).sum(axis=1)
+    inside = d2 <= cut2
+    psi = np.exp(-d2[inside] / (2 * D * D))
+    psi /= psi.sum()
+    e = q - g
+    o[inside] += eta * w * psi[:, None] * e
+    W[inside] += eta * w * psi[:, None, None] * e[None, :, None] * (diff[inside] / D)[:, None, :]
+    model.update(x, q, w)
+    assert model.n_prototypes == len(C)
+    np.testing.assert_allclose(model.state()["offsets"], o, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(model.state()["slopes"], W, rtol=0, atol=1e-13)
+    # the step moves g(x) towards q
+    assert np.linalg.norm(q - model.predict(x)) < np.linalg.norm(e)
+
+
+def test_learns_a_smooth_map() -> None:
+    rng = np.random.default_rng(3)
+    model = LocalLinearMap(np.zeros(4), 3, radius=D)
+    X_test = rng.uniform(0.03, 0.27, (500, 3))
+    Q_test = smooth_map(X_test)
+    errors = [np.linalg.norm(model.predict_batch(X_test) - Q_test, axis=1).mean()]
+    X = rng.uniform(0.0, 0.3, (20000, 3))
+    for t, (x, q) in enumerate(zip(X, smooth_map(X), strict=True), start=1):
+        model.update(x, q, 1.0)
+        if t % 5000 == 0:
+            errors.append(np.linalg.norm(model.predict_batch(X_test) - Q_test, axis=1).mean())
+    # measured: 1.016 at q_home, then 0.131, 0.040, 0.020, 0.0176 after 5000 ... 20000 samples
+    assert errors[0] > 0.9
+    assert np.all(np.diff(errors) < 0)
+    assert errors[-1] < 0.03
+
+
+def test_learns_in_2d() -> None:
+    rng = np.random.default_rng(4)
+    model = LocalLinearMap(np.zeros(2), 2, radius=D)
+
+    def f(X: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.stack([np.sin(5 * X[:, 0]) * X[:, 1], X[:, 0] ** 2 - X[:, 1]], axis=1)
+
+    X_test = rng.uniform(0.03, 0.27, (300, 2))
+    error_home = np.linalg.norm(model.predict_batch(X_test) - f(X_test), axis=1).mean()
+    X = rng.uniform(0.0, 0.3, (10000, 2))
+    for x, q in zip(X, f(X), strict=True):
+        model.update(x, q, 1.0)
+    error = np.linalg.norm(model.predict_batch(X_test) - f(X_test), axis=1).mean()
+    # measured (3 seeds): 0.16-0.17 at q_home, 0.0017 after training
+    assert error_home > 0.1
+    assert error < 0.004
+
+
+# --- prototype insertion -----------------------------------------------------------------------------
+
+
+def test_insertion_does_not_move_g_at_the_new_centre() -> None:
+    model, rng = trained(samples=800)
+    C = model.centres.copy()
+    # a point more than d from every prototype but with neighbours within the cutoff
+    for x in rng.uniform(0.0, 0.3, (10000, 3)):
+        d_min = np.sqrt(((C - x) ** 2).sum(axis=1)).min()
+        if 1.2 * D < d_min < 2.0 * D:
+            break
+    else:
+        pytest.fail("no suitable point")
+    before = model.predict(x)
+    P = model.n_prototypes
+    model.update(x, rng.normal(size=4), 0.0)  # weight 0: insertion only
+    assert model.n_prototypes == P + 1
+    assert np.array_equal(model.centres[-1], x)
+    np.testing.assert_allclose(model.predict(x), before, rtol=0, atol=1e-12)
+    # far from everything: g there is the nearest prototype's extrapolation, and stays so at the new centre
+    far = np.array([2.0, 2.0, 2.0])
+    before = model.predict(far)
+    model.update(far, np.zeros(4), 0.0)
+    np.testing.assert_allclose(model.predict(far), before, rtol=0, atol=1e-12)
+
+
+def test_first_prototype_starts_at_q_home() -> None:
+    q_home = np.array([0.3, -0.1])
+    model = LocalLinearMap(q_home, 3)
+    model.update([0.5, 0.5, 0.5], [1.0, 1.0], 0.0)
+    assert model.n_prototypes == 1
+    for x in ([0.5, 0.5, 0.5], [3.0, 0.0, 0.0]):  # at the centre, and the extrapolation far away
+        assert np.array_equal(model.predict(x), q_home)  # o = q_home, W = 0
+    np.testing.assert_allclose(model.predict([0.52, 0.49, 0.5]), q_home, rtol=1e-15)
+    model.update([0.5, 0.5, 0.5], [1.0, 1.0], 1.0)
+    np.testing.assert_allclose(model.predict([0.5, 0.5, 0.5]), q_home + 0.1 * (1.0 - q_home))
+
+
+def test_prototypes_only_where_none_is_within_d() -> None:
+    model = LocalLinearMap(np.zeros(3), 3, radius=D)
+    model.update([0.0, 0.0, 0.0], [0, 0, 0], 1.0)
+    model.update([0.99 * D, 0.0, 0.0], [0, 0, 0], 1.0)
+    assert model.n_prototypes == 1
+    model.update([1.01 * D, 0.0, 0.0], [0, 0, 0], 1.0)
+    assert model.n_prototypes == 2
+    model, _ = trained(samples=5000)
+    C = model.centres
+    d2 = ((C[:, None, :] - C[None, :, :]) ** 2).sum(axis=2)
+    np.fill_diagonal(d2, np.inf)
+    assert d2.min() > D * D
+    # and the map covers the samples: every sample lies within d of some prototype
+    X = np.random.default_rng(0).uniform(0.0, 0.3, (5000, 3))  # the samples trained() drew
+    for chunk in np.split(X, 10):
+        assert ((chunk[:, None, :] - C[None, :, :]) ** 2).sum(axis=2).min(axis=1).max() <= D * D
+
+
+# --- determinism, growth, persistence -----------------------------------------------------------------
+
+
+def feed(model: LocalLinearMap, seed: int, samples: int) -> NDArray[np.float64]:
+    """Train on a seeded stream and return predictions made along the way."""
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(0.0, 0.3, (samples, model.n_inputs))
+    Q = rng.normal(size=(samples, model.n_outputs))
+    W = rng.uniform(0.0, 1.0, samples)
+    preds = []
+    for t in range(samples):
+        preds.append(model.predict(X[t] + 0.01))
+        model.update(X[t], Q[t], W[t])
+    return np.array(preds)
+
+
+def test_capacity_growth_and_rehash_keep_results_identical() -> None:
+    small = LocalLinearMap(np.zeros(3), 3, initial_capacity=1)
+    large = LocalLinearMap(np.zeros(3), 3, initial_capacity=100000)
+    assert np.array_equal(feed(small, 5, 3000), feed(large, 5, 3000))
+    assert small._F.shape[0] < large._F.shape[0]
+    assert_same_model(small, large)
+    X = np.random.default_rng(6).uniform(-0.5, 0.8, (500, 3))
+    before = small.predict_batch(X)
+    small._table = _rehash(small._table, small._cells, 2 * small._table.shape[0])
+    assert np.array_equal(small.predict_batch(X), before)
+    assert np.array_equal(feed(small, 7, 500), feed(large, 7, 500))
+    assert_same_model(small, large)
+
+
+def test_state_round_trip_continues_bit_for_bit() -> None:
+    model = LocalLinearMap(np.zeros(4), 3)
+    feed(model, 8, 2000)
+    state = model.state()
+    clone = LocalLinearMap.from_state(state)
+    assert_same_model(model, clone)
+    state["offsets"][:] = 123.0  # state() hands out copies
+    assert np.array_equal(feed(model, 9, 2000), feed(clone, 9, 2000))
+    assert_same_model(model, clone)
+
+
+def test_save_load_continues_bit_for_bit(tmp_path: Path) -> None:
+    model = LocalLinearMap(np.zeros(2), 2, radius=0.02, learning_rate=0.3, cutoff=2.0)
+    feed(model, 10, 1500)
+    path = tmp_path / "model.npz"
+    model.save(path)
+    assert not (tmp_path / "model.npz.tmp").exists()
+    loaded = LocalLinearMap.load(path)
+    assert (loaded.radius, loaded.learning_rate, loaded.cutoff) == (0.02, 0.3, 2.0)
+    assert_same_model(model, loaded)
+    assert np.array_equal(feed(model, 11, 1500), feed(loaded, 11, 1500))
+    model.save(path)  # overwrites atomically
+    assert_same_model(model, LocalLinearMap.load(path))
+
+
+def test_load_rejects_bad_files(tmp_path: Path) -> None:
+    model, _ = trained(samples=200)
+    good = tmp_path / "good.npz"
+    model.save(good)
+    state = model.state()
+
+    missing = tmp_path / "missing.npz"
+    garbage = tmp_path / "garbage.npz"
+    garbage.write_bytes(b"not a zip file at all")
+    truncated = tmp_path / "truncated.npz"
+    truncated.write_bytes(good.read_bytes()[:300])
+    lacking = tmp_path / "lacking.npz"
+    np.savez(lacking, **{key: value for key, value in state.items() if key != "slopes"})
+    npy = tmp_path / "array.npz"
+    with npy.open("wb") as f:
+        np.save(f, np.zeros(3))
+    mismatched = tmp_path / "mismatched.npz"
+    np.savez(mismatched, **{**state, "offsets": state["offsets"][:-1]})
+    crc = tmp_path / "crc.npz"
+    raw = bytearray(good.read_bytes())
+    with zipfile.ZipFile(good) as z:
+        info = z.getinfo("centres.npy")
+    name_len, extra_len = struct.unpack("<HH", raw[info.header_offset + 26 : info.header_offset + 30])
+    raw[info.header_offset + 30 + name_len + extra_len + info.file_size - 8] ^= 0xFF  # flip a data byte
+    crc.write_bytes(bytes(raw))
+
+    for path in (missing, garbage, truncated, lacking, npy, mismatched, crc):
+        with pytest.raises(InvalidInput) as info_:
+            LocalLinearMap.load(path)
+        assert isinstance(info_.value, GbdsError)
+        assert str(path) in str(info_.value), path
+
+
+def test_from_state_rejects_inconsistent_states() -> None:
+    model, _ = trained(samples=200)
+    state = model.state()
+    for key, value in [
+        ("model", np.array("Other")),
+        ("version", np.array(99)),
+        ("slopes", state["slopes"][:, :, :2]),
+        ("centres", np.full_like(state["centres"], np.nan)),
+        ("radius", np.array(-1.0)),
+        ("n_inputs", np.array("three")),
+    ]:
+        with pytest.raises(InvalidInput):
+            LocalLinearMap.from_state({**state, key: value})
+    with pytest.raises(InvalidInput, match="lacks slopes"):
+        LocalLinearMap.from_state({key: value for key, value in state.items() if key != "slopes"})
+
+
+# --- bad input ---------------------------------------------------------------------------------------
+
+
+def test_constructor_rejects_bad_arguments() -> None:
+    with pytest.raises(ShapeError):
+        LocalLinearMap(np.zeros((2, 2)), 3)
+    with pytest.raises(ShapeError):
+        LocalLinearMap([], 3)
+    with pytest.raises(NonFiniteError):
+        LocalLinearMap([0.0, np.nan], 3)
+    for kwargs in (
+        {"radius": 0.0},
+        {"radius": -0.1},
+        {"radius": np.inf},
+        {"learning_rate": 0.0},
+        {"learning_rate": "fast"},
+        {"cutoff": 0.5},
+        {"cutoff": 20.0},
+        {"initial_capacity": 0},
+        {"initial_capacity": 2.5},
+    ):
+        with pytest.raises(InvalidInput):
+            LocalLinearMap(np.zeros(2), 3, **kwargs)  # type: ignore[arg-type]
+    for k in (0, 4, 2.0, True):
+        with pytest.raises(InvalidInput):
+            LocalLinearMap(np.zeros(2), k)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("empty", [True, False])
+def test_methods_reject_bad_input(empty: bool) -> None:
+    model = LocalLinearMap(np.zeros(4), 3) if empty else trained(samples=300)[0]
+    before = model.state()
+    x, q = np.full(3, 0.1), np.zeros(4)
+    for bad_x in (np.zeros(2), np.zeros((1, 3)), [0.1, 0.2], "abc"):
+        with pytest.raises(ShapeError):
+            model.predict(bad_x)  # type: ignore[arg-type]
+        with pytest.raises(ShapeError):
+            model.update(bad_x, q, 1.0)  # type: ignore[arg-type]
+    with pytest.raises(NonFiniteError):
+        model.predict([0.1, np.nan, 0.2])
+    with pytest.raises(NonFiniteError):
+        model.predict_into(np.array([0.1, np.inf, 0.2]), np.empty(4))
+    with pytest.raises(NonFiniteError):
+        model.update([0.1, np.nan, 0.2], q, 1.0)
+    with pytest.raises(ShapeError):
+        model.update(x, np.zeros(5), 1.0)
+    with pytest.raises(NonFiniteError):
+        model.update(x, [0.0, np.inf, 0.0, 0.0], 1.0)
+    for weight in (-0.1, np.nan, np.inf, "heavy"):
+        with pytest.raises(InvalidInput):
+            model.update(x, q, weight)  # type: ignore[arg-type]
+    # the fast path skips the Python-side checks, but the kernel still refuses before changing anything
+    with pytest.raises(NonFiniteError):
+        model._update_unchecked(np.array([0.1, np.nan, 0.2]), q, 1.0)
+    with pytest.raises(ShapeError):
+        model._update_unchecked(x, np.zeros(3), 1.0)
+    with pytest.raises(InvalidInput):
+        model._update_unchecked(x, q, -1.0)
+    with pytest.raises(InvalidInput):
+        model.update(np.array([1e300, 0.0, 0.0]), q, 1.0)
+    with pytest.raises(ShapeError):
+        model.predict_batch(np.zeros((5, 2)))
+    with pytest.raises(ShapeError):
+        model.predict_batch(np.zeros(3))
+    with pytest.raises(NonFiniteError):
+        model.predict_batch(np.array([[0.0, 0.0, np.nan]]))
+    with pytest.raises(ShapeError):
+        model.predict_into(x, np.empty(3))
+    for out in (np.empty(4, dtype=np.float32), [0.0] * 4, np.empty((4, 2))[:, 0]):
+        with pytest.raises(InvalidInput):
+            model.predict_into(x, out)  # type: ignore[arg-type]
+    assert_same_model(model, LocalLinearMap.from_state(before))

@@ -1,0 +1,208 @@
+"""Runs on disk: the same seed gives the same bits, a killed run resumes to the same end, corrupt
+folders are refused by name, and the learning works on COMAN, a planar arm and panda."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gbds import CorruptRun, GbdsError, RunError
+from gbds.run import RunConfig, explore, resume
+from gbds.store import RunFolder
+from tests.conftest import DATA
+
+
+def all_bits(run_dir: Path) -> dict[str, np.ndarray]:
+    run = RunFolder.open(run_dir)
+    out = {f"sample.{k}": v for k, v in run.samples().items()}
+    out.update({f"final.{k}": v for k, v in run.checkpoint().items()})
+    return out
+
+
+def assert_identical(a: Path, b: Path) -> None:
+    bits_a, bits_b = all_bits(a), all_bits(b)
+    assert bits_a.keys() == bits_b.keys()
+    for key in bits_a:
+        assert np.array_equal(bits_a[key], bits_b[key]), key
+
+
+def small(method: str = "ds", **kw: object) -> RunConfig:
+    opts: dict[str, object] = {"samples": 3000, "checkpoint_every": 1000, "eval_every": 1000}
+    opts.update(kw)
+    return RunConfig(method=method, **opts)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("method", ["gb", "ds"])
+def test_same_seed_same_bits(tmp_path: Path, method: str) -> None:
+    explore(small(method, seed=4), out=tmp_path / "a")
+    explore(small(method, seed=4), out=tmp_path / "b")
+    assert_identical(tmp_path / "a", tmp_path / "b")
+    explore(small(method, seed=5), out=tmp_path / "c")
+    assert not np.array_equal(all_bits(tmp_path / "a")["sample.q"], all_bits(tmp_path / "c")["sample.q"])
+
+
+def test_run_folder_contents(tmp_path: Path) -> None:
+    result = explore(small("gb", keep=[2000]), out=tmp_path / "r")
+    run = RunFolder.open(tmp_path / "r")
+    config = json.loads((tmp_path / "r" / "config.json").read_text())
+    assert config["method"] == "gb" and config["robot"] == {"spec": "coman"}
+    assert config["resolved"]["joints"][0] == "base_x"
+    assert run.n_samples == 3000
+    assert run.checkpoints == [2000, 3000]  # resume points that are not kept are dropped
+    s = run.samples()
+    assert s["q"].shape == (3000, 9) and s["x"].shape == (3000, 3) and s["weight"].shape == (3000,)
+    assert (s["weight"] >= 0).all() and (s["weight"] <= 1).all() and s["weight"].max() > 0
+    evals = run.metrics()["evaluations"]
+    assert [e["samples"] for e in evals] == [1000, 2000, 3000]
+    assert result.summary()["mean_error_m"] == evals[-1]["mean_error_m"]
+    # the samples' x are the FK of their q (float32 storage)
+    from gbds import load_robot
+
+    robot = load_robot("coman")
+    assert np.abs(robot.fk_batch(s["q"].astype(np.float64)) - s["x"]).max() < 1e-5
+    assert not list((tmp_path / "r").rglob("*.tmp"))
+
+
+def test_resume_in_process_equals_uninterrupted(tmp_path: Path) -> None:
+    explore(small("ds", samples=4000), out=tmp_path / "full")
+    # a run that stopped after 2000 samples: its config says 4000
+    config = small("ds", samples=4000)
+    half = small("ds", samples=2000)
+    explore(half, out=tmp_path / "part")
+    data = json.loads((tmp_path / "part" / "config.json").read_text())
+    data["samples"] = config.samples
+    (tmp_path / "part" / "config.json").write_text(json.dumps(data))
+    resume(tmp_path / "part")
+    assert_identical(tmp_path / "full", tmp_path / "part")
+
+
+def _cli(*args: str) -> list[str]:
+    return [sys.executable, "-m", "gbds.cli", *args]
+
+
+def test_killed_run_resumes_to_the_same_end(tmp_path: Path) -> None:
+    args = [
+        "explore",
+        "coman",
+        "--method",
+        "ds",
+        "--samples",
+        "40000",
+        "--checkpoint-every",
+        "4000",
+        "--quiet",
+    ]
+    subprocess.run(_cli(*args, "--out", str(tmp_path / "full")), check=True, capture_output=True, timeout=300)
+    proc = subprocess.Popen(_cli(*args, "--out", str(tmp_path / "killed")), stderr=subprocess.PIPE)
+    progress = tmp_path / "killed" / "progress.json"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        try:
+            if json.loads(progress.read_text())["samples"] >= 8000:
+                break
+        except (FileNotFoundError, json.JSONDecodeError, KeyError):
+            pass
+        time.sleep(0.01)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL
+    interrupted = RunFolder.open(tmp_path / "killed")
+    assert 8000 <= interrupted.n_samples < 40000
+    res = subprocess.run(
+        _cli("explore", "coman", "--resume", "--out", str(tmp_path / "killed"), "--json", "--quiet"),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["samples"] == 40000
+    assert_identical(tmp_path / "full", tmp_path / "killed")
+    evals = RunFolder.open(tmp_path / "killed").metrics()["evaluations"]
+    assert [e["samples"] for e in evals] == list(range(10000, 40001, 10000))
+
+
+def test_resume_discards_what_came_after_the_checkpoint(tmp_path: Path) -> None:
+    config = small("ds", samples=4000, keep=[2000])
+    explore(config, out=tmp_path / "full")
+    explore(config, out=tmp_path / "r")
+    # as if killed after writing samples and a checkpoint beyond 2000 but before recording them
+    progress = json.loads((tmp_path / "r" / "progress.json").read_text())
+    progress.update(samples=2000, chunks=progress["chunks"][:2], checkpoints=[2000])
+    (tmp_path / "r" / "progress.json").write_text(json.dumps(progress))
+    (tmp_path / "r" / "samples" / "0000002000-0000003000.npz.tmp").write_bytes(b"partial")
+    stale = RunFolder.open(tmp_path / "r").checkpoint_path(4000)
+    assert stale.exists()
+    resume(tmp_path / "r")
+    assert_identical(tmp_path / "full", tmp_path / "r")
+    assert not list((tmp_path / "r").rglob("*.tmp"))
+
+
+def test_a_checkpoint_that_does_not_match_its_name_is_refused(tmp_path: Path) -> None:
+    config = small("ds", samples=4000, keep=[2000])
+    explore(config, out=tmp_path / "r")
+    run = RunFolder.open(tmp_path / "r")
+    progress = json.loads((tmp_path / "r" / "progress.json").read_text())
+    progress.update(samples=2000, chunks=progress["chunks"][:2], checkpoints=[2000])
+    (tmp_path / "r" / "progress.json").write_text(json.dumps(progress))
+    run.checkpoint_path(2000).write_bytes(run.checkpoint_path(4000).read_bytes())
+    with pytest.raises(CorruptRun, match="checkpoint 2000 holds the state after 4000"):
+        resume(tmp_path / "r")
+
+
+def test_corrupt_folders_are_refused_by_name(tmp_path: Path) -> None:
+    explore(small("ds", samples=2000), out=tmp_path / "r")
+    with pytest.raises(RunError, match="already holds a run"):
+        explore(small("ds", samples=2000), out=tmp_path / "r")
+    run = RunFolder.open(tmp_path / "r")
+    chunk = run.chunk_path(1000, 2000)
+    chunk.rename(chunk.with_suffix(".bak"))
+    with pytest.raises(CorruptRun, match=chunk.name):
+        RunFolder.open(tmp_path / "r")
+    chunk.with_suffix(".bak").rename(chunk)
+    cp = run.checkpoint_path(2000)
+    cp.write_bytes(cp.read_bytes()[:100])  # truncated
+    with pytest.raises(CorruptRun, match="corrupt"):
+        RunFolder.open(tmp_path / "r").checkpoint()
+    (tmp_path / "r" / "progress.json").write_text("{not json")
+    with pytest.raises(CorruptRun, match="progress.json"):
+        RunFolder.open(tmp_path / "r")
+    with pytest.raises(RunError, match="no run folder"):
+        RunFolder.open(tmp_path / "nothing")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(CorruptRun, match="config.json is missing"):
+        RunFolder.open(tmp_path / "empty")
+    assert issubclass(CorruptRun, GbdsError)
+
+
+def test_goal_babbling_learns_coman_grid45() -> None:
+    result = explore(RunConfig(method="gb", samples=8000, eval_every=2000, checkpoint_every=8000, seed=1))
+    errors = [e["mean_error_m"] for e in result.evaluations]
+    assert errors[-1] < 0.01  # 2e4 samples reach about 2 mm (docs/results.md); 8e3 well under 1 cm
+    assert errors[-1] < errors[0]
+
+
+def test_planar_arm_of_20_joints(tmp_path: Path) -> None:
+    targets = tmp_path / "targets.csv"
+    xs, ys = np.meshgrid(np.linspace(0.4, 0.7, 4), np.linspace(-0.2, 0.2, 4))
+    np.savetxt(targets, np.stack([xs.ravel(), ys.ravel()], 1), delimiter=",")
+    robot = {"spec": str(DATA / "planar20.urdf"), "task_axes": "xy", "home": [0.12] * 20}
+    config = RunConfig(
+        robot=robot, method="gb", targets=str(targets), eval_targets=[str(targets)], samples=10000, seed=0
+    )
+    result = explore(config)
+    assert result.evaluations[-1]["mean_error_m"] < 0.01  # 1% of the arm's 1 m
+
+
+def test_panda_cube(tmp_path: Path) -> None:
+    config = RunConfig(
+        robot={"spec": "panda"}, method="gb", targets="cube27", eval_targets=["cube27"], samples=8000
+    )
+    assert explore(config).evaluations[-1]["mean_error_m"] < 0.01
