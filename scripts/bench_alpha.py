@@ -10,7 +10,8 @@ bare ``scipy.spatial.Delaunay`` of all points, the reference cost), ``monolithic
 counts pages shared after fork once) of each child and all its worker processes every 0.2 s and
 reports the peak of the sum; the children also report their own ``ru_maxrss`` and that of their
 largest worker. Wall time depends on what else runs on the machine, so the children also report
-their CPU time (user + system, with their workers') and the parent prints the load average.
+the CPU time of the call (user + system, with their workers') and the parent prints the load
+average (1 min, mean of before and after the child).
 """
 
 from __future__ import annotations
@@ -110,9 +111,17 @@ def run_child(method: str, cloud: Path, args: argparse.Namespace) -> dict[str, f
     return report
 
 
+def _cpu_seconds() -> float:
+    """User + system CPU time [s] of this process and its finished children (the tile workers)."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
 def child_main(args: argparse.Namespace) -> None:
     """Time one method on the saved cloud and print a JSON report."""
     points = np.load(args.cloud_file)
+    cpu = _cpu_seconds()
     start = time.perf_counter()
     if args.child == "delaunay":
         tetrahedra = len(Delaunay(points).simplices)
@@ -121,17 +130,14 @@ def child_main(args: argparse.Namespace) -> None:
     else:
         shape = alpha_volume(points, args.radius, method=args.child, tile=args.tile, workers=args.workers)
         tetrahedra, volume, tiles = shape.n_tetrahedra, shape.volume, shape.n_tiles
-    seconds = time.perf_counter() - start
-    own = resource.getrusage(resource.RUSAGE_SELF)
-    workers = resource.getrusage(resource.RUSAGE_CHILDREN)
     report = {
-        "seconds": seconds,
-        "cpu_seconds": own.ru_utime + own.ru_stime + workers.ru_utime + workers.ru_stime,
+        "seconds": time.perf_counter() - start,
+        "cpu_seconds": _cpu_seconds() - cpu,
         "volume": volume,
         "n_tetrahedra": tetrahedra,
         "n_tiles": tiles,
-        "maxrss_mb": own.ru_maxrss / 1024,
-        "worker_maxrss_mb": workers.ru_maxrss / 1024,
+        "maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "worker_maxrss_mb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,
     }
     print(json.dumps(report))
 

@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
-import tempfile
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager, nullcontext, suppress
@@ -82,31 +81,11 @@ def cpu_seconds(pids: list[int]) -> float:
 @contextmanager
 def browser(url: str) -> Iterator[int]:
     """A headless Chromium showing ``url`` for the duration; yields chromedriver's pid (Chromium's parent)."""
-    from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
+    from gbds.browser import headless_chromium
 
-    options = webdriver.ChromeOptions()
-    for flag in (
-        "--headless=new",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--enable-unsafe-swiftshader",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        "--no-first-run",
-        "--window-size=1000,700",
-    ):
-        options.add_argument(flag)
-    with tempfile.TemporaryDirectory() as profile:
-        options.add_argument(f"--user-data-dir={profile}")
-        options.binary_location = "/usr/bin/chromium"
-        driver = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
-        try:
-            driver.get(url)
-            yield driver.service.process.pid
-        finally:
-            driver.quit()
+    with headless_chromium(1000, 700) as driver:
+        driver.get(url)
+        yield driver.service.process.pid
 
 
 def main() -> None:

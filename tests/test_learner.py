@@ -44,13 +44,12 @@ def reference_predict(model: LocalLinearMap, X: NDArray[np.float64]) -> NDArray[
     return out
 
 
-def trained(
-    k: int = 3, n: int = 4, samples: int = 3000, seed: int = 0, side: float = 0.3, **kwargs: float
-) -> tuple[LocalLinearMap, np.random.Generator]:
-    rng = np.random.default_rng(seed)
-    model = LocalLinearMap(np.linspace(-0.5, 0.5, n), k, radius=D, **kwargs)  # type: ignore[arg-type]
-    X = rng.uniform(0.0, side, (samples, k))
-    Q = rng.normal(size=(samples, n))
+def trained(samples: int = 3000) -> tuple[LocalLinearMap, np.random.Generator]:
+    """A 3-D map (4 joints) trained on random targets in a 0.3 m box, and the generator, to draw more."""
+    rng = np.random.default_rng(0)
+    model = LocalLinearMap(np.linspace(-0.5, 0.5, 4), 3, radius=D)
+    X = rng.uniform(0.0, 0.3, (samples, 3))
+    Q = rng.normal(size=(samples, 4))
     for x, q, w in zip(X, Q, rng.uniform(0.0, 1.0, samples), strict=True):
         model.update(x, q, w)
     return model, rng
@@ -115,8 +114,8 @@ def test_grid_matches_brute_force(k: int) -> None:
     dense, wide = {1: (3.0, 60.0), 2: (1.0, 5.0), 3: (0.3, 1.2)}[k]
     rng = np.random.default_rng(k)
     model = LocalLinearMap(np.linspace(-0.5, 0.5, 4), k, radius=D)
-    # a dense cloud inside a sparse one: ~2000 occupied cells in the sparse part let the fallback search
-    # shells of cells (up to r = 2 in 3-D, 7 in 2-D, 40 in 1-D) before it passes over all cells
+    # a dense cloud inside a sparse one: the 650-1950 occupied cells let the fallback search shells of
+    # cells (up to r = 2 in 3-D, 7 in 2-D, 40 in 1-D) before it passes over all cells
     X = np.concatenate([rng.uniform(0.0, dense, (3000, k)), rng.uniform(0.0, wide, (3000, k))])
     for x, q, w in zip(X, rng.normal(size=(6000, 4)), rng.uniform(0.0, 1.0, 6000), strict=True):
         model.update(x, q, w)
@@ -132,6 +131,39 @@ def test_grid_matches_brute_force(k: int) -> None:
     np.testing.assert_allclose(model.predict_batch(Q), expected, rtol=1e-12, atol=1e-12)
     model._table = _rehash(model._table, model._cells, 1 << 14)
     np.testing.assert_allclose(model.predict_batch(Q), expected, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("k", [2, 3])
+def test_nearest_fallback_with_many_equally_far_cells(k: int) -> None:
+    """Queries near the centre of a sphere of prototypes: every occupied cell may hold the nearest one."""
+    rng = np.random.default_rng(10 + k)
+    model = LocalLinearMap(np.zeros(2), k, radius=D)
+    directions = rng.normal(size=(3000, k))
+    for x in directions / np.linalg.norm(directions, axis=1, keepdims=True):
+        model.update(x, rng.normal(size=2), 1.0)
+    Q = rng.uniform(-0.05, 0.05, (50, k))
+    np.testing.assert_allclose(model.predict_batch(Q), reference_predict(model, Q), rtol=1e-12, atol=1e-12)
+
+
+def test_fallback_sees_the_diagonal_cells_the_scan_skipped() -> None:
+    """The neighbour scan skips adjacent cells whose box is farther than a cell; the fallback must not."""
+    model = LocalLinearMap(np.zeros(2), 2, radius=D)
+    rng = np.random.default_rng(12)
+    for x in rng.uniform(10.0, 12.0, (800, 2)):  # far away: ~400 occupied cells, so shells are searched
+        model.update(x, rng.normal(size=2), 1.0)
+    cell = 3.0 * D * (1 + 1e-6)
+    query = np.array([0.1, 0.1]) * cell
+    diagonal = np.array([1.05, 1.05]) * cell  # 1.34 cells away, in a skipped corner cell
+    axial = query - np.array([1.5, 0.0]) * cell  # 1.5 cells away, two cells over
+    model.update(diagonal, [1.0, 0.0], 1.0)
+    model.update(axial, [0.0, 1.0], 1.0)
+    assert model._cells > 8 * 5**2  # searching shell 2 is cheaper than the pass over all cells
+    st = model.state()
+    diagonal_model, axial_model = (
+        st["offsets"][p] + st["slopes"][p] @ (query - st["centres"][p]) / D for p in (-2, -1)
+    )
+    assert not np.allclose(diagonal_model, axial_model)
+    np.testing.assert_allclose(model.predict(query), diagonal_model, rtol=1e-12)
 
 
 def test_update_is_the_documented_gradient_step() -> None:
@@ -207,16 +239,25 @@ def test_insertion_does_not_move_g_at_the_new_centre() -> None:
     else:
         pytest.fail("no suitable point")
     before = model.predict(x)
+    slopes = model.state()["slopes"]
+    d2 = ((C - x) ** 2).sum(axis=1)
+    b = np.where(d2 <= (model.cutoff * D) ** 2, np.exp(-d2 / (2 * D * D)), 0.0)
     P = model.n_prototypes
     model.update(x, rng.normal(size=4), 0.0)  # weight 0: insertion only
     assert model.n_prototypes == P + 1
     assert np.array_equal(model.centres[-1], x)
     np.testing.assert_allclose(model.predict(x), before, rtol=0, atol=1e-12)
+    # the new slopes blend the neighbours' with the responsibilities
+    new_slopes = model.state()["slopes"][-1]
+    np.testing.assert_allclose(new_slopes, np.einsum("p,pij->ij", b / b.sum(), slopes), rtol=0, atol=1e-13)
     # far from everything: g there is the nearest prototype's extrapolation, and stays so at the new centre
     far = np.array([2.0, 2.0, 2.0])
     before = model.predict(far)
+    nearest = np.argmin(((model.centres - far) ** 2).sum(axis=1))
     model.update(far, np.zeros(4), 0.0)
     np.testing.assert_allclose(model.predict(far), before, rtol=0, atol=1e-12)
+    state = model.state()
+    assert np.array_equal(state["slopes"][-1], state["slopes"][nearest])
 
 
 def test_first_prototype_starts_at_q_home() -> None:
@@ -281,6 +322,7 @@ def test_capacity_growth_and_rehash_keep_results_identical() -> None:
 
 def test_state_round_trip_continues_bit_for_bit() -> None:
     model = LocalLinearMap(np.zeros(4), 3)
+    assert_same_model(model, LocalLinearMap.from_state(model.state()))  # also without prototypes
     feed(model, 8, 2000)
     state = model.state()
     clone = LocalLinearMap.from_state(state)

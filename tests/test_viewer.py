@@ -14,7 +14,6 @@ import signal
 import socket
 import subprocess
 import sys
-import tempfile
 import time
 import urllib.request
 from collections.abc import Iterator
@@ -28,6 +27,7 @@ import pytest
 import trimesh
 
 from gbds import InvalidInput, Robot, RunError, load_robot
+from gbds.browser import CHROMEDRIVER, CHROMIUM, headless_chromium
 from gbds.store import EVENT_HOME, EVENT_NEW_TARGET, RunFolder
 from gbds.viewer import (
     CLOUD,
@@ -44,7 +44,6 @@ from gbds.viewer import (
 )
 from tests.conftest import DATA
 
-CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -86,32 +85,9 @@ def browser() -> Iterator[Any]:
         if os.environ.get("CI") == "true":
             pytest.fail(f"CI=true: {message}")
         pytest.skip(message)
-    from selenium import webdriver
-    from selenium.webdriver.chrome.service import Service
-
-    options = webdriver.ChromeOptions()
-    for flag in (
-        "--headless=new",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--enable-unsafe-swiftshader",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        "--no-first-run",
-        "--window-size=800,600",
-        "--hide-scrollbars",
-    ):
-        options.add_argument(flag)
-    with tempfile.TemporaryDirectory() as profile:
-        options.add_argument(f"--user-data-dir={profile}")
-        options.binary_location = str(CHROMIUM)
-        driver = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=options)
+    with headless_chromium(800, 600) as driver:
         driver.set_script_timeout(30)
-        try:
-            yield driver
-        finally:
-            driver.quit()
+        yield driver
 
 
 #: Page helpers: a scene node by path without creating it (scene_tree.find would), points shown.

@@ -139,9 +139,12 @@ def monolithic(clustered: np.ndarray) -> AlphaShape:
     return alpha_volume(clustered, 0.08, method="monolithic")
 
 
-@pytest.fixture(scope="module", params=[1, 2], ids=["workers1", "workers2"])
+@pytest.fixture(
+    scope="module", params=[(1, "numba"), (2, "numba"), (2, "qhull")], ids=["numba-1", "numba-2", "qhull-2"]
+)
 def tiled(request: pytest.FixtureRequest, clustered: np.ndarray) -> AlphaShape:
-    return alpha_volume(clustered, 0.08, method="tiled", tile=12_000, workers=request.param)
+    workers, delaunay = request.param
+    return alpha_volume(clustered, 0.08, method="tiled", tile=12_000, workers=workers, delaunay=delaunay)
 
 
 def test_tiled_equals_monolithic(monolithic: AlphaShape, tiled: AlphaShape) -> None:
@@ -182,6 +185,8 @@ def test_lattice_slivers_are_dropped_by_both() -> None:
     p = points[simplices]
     flat = np.abs(np.linalg.det(p[:, 1:] - p[:, :1])) < 1e-12 * h**3
     assert flat.sum() > 100
+    # round-off makes the numba insertion give up here: the tiles go to Qhull
+    assert workspace._delaunay_bw(points) is None
     radius = 0.9 * h  # above sqrt(3)/2 h: every cube is kept
     mono = alpha_volume(points, radius, method="monolithic")
     tiles = alpha_volume(points, radius, method="tiled", tile=300, workers=1)
@@ -190,6 +195,16 @@ def test_lattice_slivers_are_dropped_by_both() -> None:
         assert shape.volume == pytest.approx((11 * h) ** 3, rel=1e-12)
         assert shape.n_tetrahedra == len(simplices) - flat.sum()
         assert shape.mesh().volume == pytest.approx((11 * h) ** 3, rel=1e-12)
+
+
+def test_duplicate_points() -> None:
+    points = np.random.default_rng(10).random((6000, 3))
+    doubled = np.concatenate([points, points[:2000]])
+    reference = alpha_volume(points, 0.2, method="monolithic")
+    for method in ("monolithic", "tiled"):
+        shape = alpha_volume(doubled, 0.2, method=method, tile=2000, workers=1)
+        assert shape.volume == pytest.approx(reference.volume, rel=1e-12)
+        assert shape.n_tetrahedra == reference.n_tetrahedra
 
 
 def test_tile_without_volume_is_skipped() -> None:
@@ -269,6 +284,7 @@ def test_bad_input() -> None:
         (InvalidInput, lambda: alpha_volume(good, 0.1, method="fast")),  # type: ignore[arg-type]
         (InvalidInput, lambda: alpha_volume(good, 0.1, tile=3)),
         (InvalidInput, lambda: alpha_volume(good, 0.1, workers=0)),
+        (InvalidInput, lambda: alpha_volume(good, 0.1, delaunay="cgal")),  # type: ignore[arg-type]
         (ShapeError, lambda: hull_volume(good[:, :2])),
         (InvalidInput, lambda: hull_volume(plane)),
     ]

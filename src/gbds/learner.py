@@ -1,8 +1,8 @@
 """The inverse estimate g(x*) of Goal Babbling, learned online as a local linear map (LLM).
 
-Rolf, Steil & Gienger's Online Goal Babbling needs a regressor from task positions x [m] (k = 2 or 3 dims)
-to joint commands q (n joints, [rad] or [m]) that starts as the home posture q_home and is trained one
-weighted sample at a time. :class:`InverseModel` is the interface the babbling loop uses;
+Rolf, Steil & Gienger's Online Goal Babbling needs a regressor from task positions x [m] (k = 2 or 3 dims,
+1 works too) to joint commands q (n joints, [rad] or [m]) that starts as the home posture q_home and is
+trained one weighted sample at a time. :class:`InverseModel` is the interface the babbling loop uses;
 :class:`LocalLinearMap` implements it with prototypes c_p on a spatial hash grid, compiled with numba so
 one ``predict`` + ``update`` costs a few microseconds even with 10^5 prototypes.
 """
@@ -56,9 +56,11 @@ _STATE_VERSION = 1
 #: Kernels called from Python; the helpers below are called only from kernels and skip the CPython
 #: wrapper, which saves compilation time. No fastmath anywhere: results must be reproducible bit for bit.
 _entry = numba.njit(cache=True)
-_helper = numba.njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+_helper = numba.njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)  # type: ignore[call-overload]
 #: For helpers inside loops that LLVM would not inline (numba passes each array as many scalars).
-_inlined = numba.njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always")
+_inlined = numba.njit(  # type: ignore[call-overload]
+    cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always"
+)
 
 # Kernel return codes: >= 0 success (how the update changed the structure), < 0 which argument is bad.
 _INSERTED = 1
@@ -132,7 +134,7 @@ class InverseModel(Protocol):
 
 
 @_helper
-def _slot(table: IntArray, key: IntArray, mask: int) -> int:
+def _slot(table: IntArray, key: IntArray, mask: int) -> np.int64:
     """Slot holding cell ``key``, or the empty slot where it belongs (linear probing)."""
     k = key.shape[0]
     h = np.uint64(0x9E3779B97F4A7C15)
@@ -449,7 +451,8 @@ def _nearest(
     picks = 0
     while m > 0:
         j = 0
-        if picks < _SELECTIONS:
+        closest_first = picks < _SELECTIONS
+        if closest_first:
             for t in range(1, m):
                 if gaps[todo[t]] < gaps[todo[j]]:
                     j = t
@@ -459,7 +462,7 @@ def _nearest(
         todo[j] = todo[m]
         if gaps[i] <= best_d2:
             best_p, best_d2 = _closer_in_cell(x, F, nxt, table[table[size + i, k], k], best_p, best_d2)
-        elif picks <= _SELECTIONS:  # the closest remaining box is already too far
+        elif closest_first:  # the closest remaining box is already too far
             break
     return best_p
 
@@ -769,17 +772,18 @@ class LocalLinearMap:
 
     Speed: prototypes live in preallocated arrays doubled when full, on a spatial hash grid of cells
     ``cutoff * d`` wide, so a query only looks at the 3^k cells around it; the nearest-prototype fallback
-    searches growing shells of cells and scans all centres only when that is cheaper. Everything runs in
-    numba without fastmath: the same calls give bit-identical results, also after :meth:`state` /
-    :meth:`from_state` or :meth:`save` / :meth:`load`. The fast paths for the babbling loop are
-    :meth:`predict_into` and :meth:`_update_unchecked`.
+    searches growing shells of cells, and past a few shells passes over the list of occupied cells instead.
+    Everything runs in numba without fastmath: the same calls give bit-identical results, also after
+    :meth:`state` / :meth:`from_state` or :meth:`save` / :meth:`load`. The fast paths for the babbling
+    loop are :meth:`predict_into` and :meth:`_update_unchecked`.
 
     Args:
         q_home: home posture (n,), the initial g everywhere.
         n_inputs: k, the task-space dimension (1 to 3).
         radius: d [m], prototype spacing and width of the responsibilities.
         learning_rate: eta > 0.
-        cutoff: neighbours count within ``cutoff * d`` (1 to 10: beyond, exp(-cutoff^2/2) underflows).
+        cutoff: neighbours count within ``cutoff * d``; 1 to 10 (at least d, so that the insertion test
+            sees every prototype within d; at most 10, so that b_p >= exp(-50) never underflows).
         initial_capacity: prototypes allocated up front (grown by doubling).
     """
 
@@ -885,7 +889,7 @@ class LocalLinearMap:
                 xv, out, self._F, self._nxt, self._table, self._cells, self._d, self._cutoff
             )
         if code != 0:
-            self._raise_for(code, xv, None, out)
+            self._raise_for(code, xv, out=out)
         return out
 
     def predict_batch(self, X: ArrayLike) -> FloatArray:
@@ -931,9 +935,10 @@ class LocalLinearMap:
         )
         if code > 0:
             self._n += 1
-            self._cells += code == _INSERTED_NEW_CELL
+            if code == _INSERTED_NEW_CELL:
+                self._cells += 1
         elif code < 0:
-            self._raise_for(code, x, q, None, weight)
+            self._raise_for(code, x, q=q, weight=weight)
 
     def _grow(self) -> None:
         """Double the prototype capacity (copying: the kernels need contiguous arrays)."""
@@ -947,16 +952,16 @@ class LocalLinearMap:
     def _raise_for(
         self,
         code: int,
-        x: ArrayLike,
-        q: ArrayLike | None,
-        out: FloatArray | None,
+        x: FloatArray,
+        q: FloatArray | None = None,
+        out: FloatArray | None = None,
         weight: float = 0.0,
     ) -> None:
-        """Raise the error a kernel reported, with the message the shared checks give."""
+        """Raise the error a kernel reported (for x and q with the messages of the shared checks)."""
         n = self._q_home.shape[0]
         if code in (_BAD_X_SHAPE, _BAD_X_VALUE):
             as_vector(x, self._k, "x")
-        if code in (_BAD_Q_SHAPE, _BAD_Q_VALUE):
+        if code in (_BAD_Q_SHAPE, _BAD_Q_VALUE) and q is not None:
             as_vector(q, n, "q")
         if code == _BAD_OUT_SHAPE and out is not None:
             raise ShapeError(f"out must have shape ({n},), got {out.shape}")
@@ -1012,18 +1017,19 @@ class LocalLinearMap:
             raise InvalidInput(f"model state lacks {', '.join(missing)}")
         if str(np.asarray(state["model"])) != "LocalLinearMap":
             raise InvalidInput(f"model state is for {np.asarray(state['model'])!s}, not LocalLinearMap")
-        version = np.asarray(state["version"])
-        if version.shape != () or int(version) != _STATE_VERSION:
-            raise InvalidInput(f"model state version {version} is not supported (expected {_STATE_VERSION})")
         scalars = {}
-        for key in ("n_inputs", "radius", "learning_rate", "cutoff"):
+        for key in ("version", "n_inputs", "radius", "learning_rate", "cutoff"):
             value = np.asarray(state[key])
             if value.shape != () or value.dtype.kind not in "iuf":
                 raise InvalidInput(f"model state {key} must be a number, got {value!r}")
             scalars[key] = value.item()
+        if scalars["version"] != _STATE_VERSION:
+            raise InvalidInput(
+                f"model state version {scalars['version']} is not supported (expected {_STATE_VERSION})"
+            )
         model = cls(
-            np.asarray(state["q_home"], dtype=np.float64),
-            int(scalars["n_inputs"]),
+            state["q_home"],
+            scalars["n_inputs"],
             radius=scalars["radius"],
             learning_rate=scalars["learning_rate"],
             cutoff=scalars["cutoff"],
@@ -1063,7 +1069,7 @@ class LocalLinearMap:
         tmp = path.with_name(path.name + ".tmp")
         try:
             with tmp.open("wb") as f:
-                np.savez(f, **self.state())
+                np.savez(f, **self.state())  # type: ignore[arg-type]  # numpy's stub types **kwds as bool
                 f.flush()
                 os.fsync(f.fileno())
             tmp.replace(path)

@@ -52,6 +52,7 @@ _CONTINUOUS = {
     "JointModelRUBZ": (0.0, 0.0, 1.0),
 }
 _AXES = {"x": 0, "y": 1, "z": 2}
+_F64 = np.dtype(np.float64)
 #: Joint kinds in the compiled chain of ``fk_batch``.
 _KIND_REVOLUTE, _KIND_PRISMATIC = 0, 1
 
@@ -278,10 +279,11 @@ class Robot:
     # -- kinematics ------------------------------------------------------------------------------------
     def fk(self, q: ArrayLike) -> FloatArray:
         """End-effector position x = FK(q) (k,) [m] for q (n,), through Pinocchio."""
-        arr = np.asarray(q, dtype=np.float64)
+        # Every step here is timed against bare Pinocchio (scripts/bench_fk.py): a float64 array skips
+        # asarray, and fk_unchecked is inlined.
+        arr = q if q.__class__ is np.ndarray and q.dtype is _F64 else np.asarray(q, dtype=np.float64)  # type: ignore[union-attr]
         if arr.shape != self._q_shape:
             raise ShapeError(f"q must have shape ({self.n_joints},), got {arr.shape}")
-        # fk_unchecked inlined: a method call is a tenth of the whole cost here.
         pin.forwardKinematics(self.model, self.data, arr if self._direct else self._to_pinocchio(arr))
         x = pin.updateFramePlacement(self.model, self.data, self.frame_id).translation
         if not self._all_axes:

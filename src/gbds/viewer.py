@@ -1101,8 +1101,9 @@ def replay(
             except OSError as exc:
                 raise ViewerError(f"cannot write {out}: {exc}") from None
             return out
-        print(f"gbds: replay of {run.path} at {server.url} (Ctrl-C stops)", file=sys.stderr, flush=True)
         try:
+            # announced inside the try: a Ctrl-C right after the announcement must still end cleanly
+            print(f"gbds: replay of {run.path} at {server.url} (Ctrl-C stops)", file=sys.stderr, flush=True)
             while True:
                 time.sleep(0.5)
         except KeyboardInterrupt:

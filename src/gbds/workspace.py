@@ -196,19 +196,308 @@ def _classify(
     return candidate, volume, owned_volume, owned_count
 
 
-def _triangulate(points: FloatArray, lo: FloatArray, hi: FloatArray, radius: float) -> _Candidates | None:
-    """Delaunay of ``points``; the tetrahedra with circumradius < ``radius`` whose circumcentre lies in
-    the half-open box [lo, hi) [m]. None when the points span no volume (they own only flat
-    tetrahedra then).
+# -- Delaunay tetrahedralisation of one tile by Bowyer-Watson insertion (numba) ------------------------
+# Qhull spends ~40 us per point; this costs ~7-9. Points are inserted in a biased randomised order
+# (BRIO: rounds of doubling size, each sorted along a Morton curve) inside a large enclosing
+# tetrahedron. The enclosing vertices change only tetrahedra near the hull, whose circumspheres are
+# huge: a tetrahedron of circumradius < R (R < 10 x the extent of the points) is Delaunay among the
+# points plus the 4 far vertices iff among the points alone. Predicates are plain floating point;
+# whenever round-off could make an insertion invalid (the cavity of a point not star-shaped from it,
+# a walk that does not end) the kernel gives up and the tile goes to Qhull, so the output is always
+# a valid triangulation.
+
+_jit = numba.njit(cache=True, nogil=True)
+_inline = numba.njit(cache=True, nogil=True, inline="always")
+
+_BW_OK = 0
+_BW_GAVE_UP = 1
+_BW_MAX_WALK = 1_000_000  # steps; a stochastic walk in BRIO order takes ~8
+
+
+@_inline
+def _orient(P: FloatArray, a: int, b: int, c: int, d: int) -> float:
+    """6 x the signed volume of (a, b, c, d): > 0 when positively oriented."""
+    ax, ay, az = P[a, 0], P[a, 1], P[a, 2]
+    ux, uy, uz = P[b, 0] - ax, P[b, 1] - ay, P[b, 2] - az
+    vx, vy, vz = P[c, 0] - ax, P[c, 1] - ay, P[c, 2] - az
+    wx, wy, wz = P[d, 0] - ax, P[d, 1] - ay, P[d, 2] - az
+    return ux * (vy * wz - vz * wy) + uy * (vz * wx - vx * wz) + uz * (vx * wy - vy * wx)
+
+
+@_inline
+def _insphere(P: FloatArray, a: int, b: int, c: int, d: int, e: int) -> float:
+    """> 0 when point e is strictly inside the circumsphere of the positively oriented (a, b, c, d)
+    (Shewchuk's insphere, sign flipped for this orientation convention)."""
+    ex, ey, ez = P[e, 0], P[e, 1], P[e, 2]
+    aex, aey, aez = P[a, 0] - ex, P[a, 1] - ey, P[a, 2] - ez
+    bex, bey, bez = P[b, 0] - ex, P[b, 1] - ey, P[b, 2] - ez
+    cex, cey, cez = P[c, 0] - ex, P[c, 1] - ey, P[c, 2] - ez
+    dex, dey, dez = P[d, 0] - ex, P[d, 1] - ey, P[d, 2] - ez
+    ab = aex * bey - bex * aey
+    bc = bex * cey - cex * bey
+    cd = cex * dey - dex * cey
+    da = dex * aey - aex * dey
+    ac = aex * cey - cex * aey
+    bd = bex * dey - dex * bey
+    abc = aez * bc - bez * ac + cez * ab
+    bcd = bez * cd - cez * bd + dez * bc
+    cda = cez * da + dez * ac + aez * cd
+    dab = dez * ab + aez * bd + bez * da
+    alift = aex * aex + aey * aey + aez * aez
+    blift = bex * bex + bey * bey + bez * bez
+    clift = cex * cex + cey * cey + cez * cez
+    dlift = dex * dex + dey * dey + dez * dez
+    return (alift * bcd - blift * cda) + (clift * dab - dlift * abc)
+
+
+@_inline
+def _orient_with(P: FloatArray, V: IntArray, t: int, k: int, p: int) -> float:
+    """_orient of tetrahedron t with its vertex k replaced by point p."""
+    a, b, c, d = V[t, 0], V[t, 1], V[t, 2], V[t, 3]
+    if k == 0:
+        a = p
+    elif k == 1:
+        b = p
+    elif k == 2:
+        c = p
+    else:
+        d = p
+    return _orient(P, a, b, c, d)
+
+
+@_jit
+def _bowyer_watson(P: FloatArray) -> tuple[IntArray, IntArray, int]:
+    """Delaunay tetrahedralisation of P[:n], inserted in row order into the enclosing positively
+    oriented tetrahedron P[n:]. Returns the (M, 4) positively oriented tetrahedra of P[:n] alone, their
+    (M, 4) neighbours (row j: across the face opposite vertex j, -1 on the hull) and a status."""
+    n = P.shape[0] - 4
+    cap = 7 * n + 1024  # a tetrahedralisation of n random points has ~6.7 n tetrahedra
+    V = np.empty((cap, 4), np.int32)  # vertices; V[t, 0] = -1 marks a free slot
+    N = np.empty((cap, 4), np.int32)  # neighbours
+    mark = np.zeros(cap, np.int32)  # p + 1: in the cavity of point p; -(p + 1): tested, outside
+    free = np.empty(cap, np.int32)
+    n_free = 0
+    used = 1
+    for j in range(4):
+        V[0, j] = n + j
+        N[0, j] = -1
+    cavity = np.empty(256, np.int32)
+    face_t = np.empty(256, np.int32)  # boundary faces of the cavity: tetrahedron and vertex opposite
+    face_k = np.empty(256, np.int32)
+    created = np.empty(256, np.int32)
+    # edge -> (new tetrahedron, face) hash table linking the new tetrahedra to each other
+    h_size = 1024
+    h_stamp = np.zeros(h_size, np.int32)
+    h_a = np.empty(h_size, np.int32)
+    h_b = np.empty(h_size, np.int32)
+    h_t = np.empty(h_size, np.int32)
+    h_j = np.empty(h_size, np.int32)
+    seed = np.uint32(2463534242)
+    last = 0
+    for p in range(n):
+        stamp = p + 1
+        # locate p: visibility walk, faces tried from a random one so that it cannot cycle
+        t = last
+        for _ in range(_BW_MAX_WALK):
+            seed ^= seed << np.uint32(13)
+            seed ^= seed >> np.uint32(17)
+            seed ^= seed << np.uint32(5)
+            first = int(seed & np.uint32(3))
+            moved = False
+            for s in range(4):
+                k = (first + s) & 3
+                if _orient_with(P, V, t, k, p) < 0.0:
+                    t = N[t, k]
+                    moved = True
+                    break
+            if not moved or t < 0:  # t < 0: p outside the enclosing tetrahedron (NaN-like input)
+                break
+        if moved:
+            return V[:0], N[:0], _BW_GAVE_UP
+        duplicate = False
+        for k in range(4):
+            q = V[t, k]
+            if P[q, 0] == P[p, 0] and P[q, 1] == P[p, 1] and P[q, 2] == P[p, 2]:
+                duplicate = True
+        if duplicate:  # like Qhull's coplanar points: not a vertex
+            continue
+        # the cavity: tetrahedra whose circumsphere holds p, grown from t
+        mark[t] = stamp
+        cavity[0] = t
+        n_cavity = 1
+        n_faces = 0
+        i = 0
+        while i < n_cavity:
+            c = cavity[i]
+            i += 1
+            for k in range(4):
+                nb = N[c, k]
+                if nb >= 0 and mark[nb] == stamp:
+                    continue
+                if (
+                    nb >= 0
+                    and mark[nb] != -stamp
+                    and _insphere(P, V[nb, 0], V[nb, 1], V[nb, 2], V[nb, 3], p) > 0.0
+                ):
+                    mark[nb] = stamp
+                    if n_cavity == cavity.shape[0]:
+                        cavity = np.concatenate((cavity, np.empty_like(cavity)))
+                    cavity[n_cavity] = nb
+                    n_cavity += 1
+                else:
+                    if nb >= 0:
+                        mark[nb] = -stamp
+                    if n_faces == face_t.shape[0]:
+                        face_t = np.concatenate((face_t, np.empty_like(face_t)))
+                        face_k = np.concatenate((face_k, np.empty_like(face_k)))
+                    face_t[n_faces] = c
+                    face_k[n_faces] = k
+                    n_faces += 1
+        # the cavity must be star-shaped from p: every boundary face seen from inside
+        for f in range(n_faces):
+            if _orient_with(P, V, face_t[f], face_k[f], p) <= 0.0:
+                return V[:0], N[:0], _BW_GAVE_UP
+        if used + n_faces > cap:
+            cap *= 2
+            V = np.concatenate((V, np.empty_like(V)))
+            N = np.concatenate((N, np.empty_like(N)))
+            mark = np.concatenate((mark, np.zeros_like(mark)))
+            free = np.concatenate((free, np.empty_like(free)))
+        if created.shape[0] < n_faces:
+            created = np.empty(2 * n_faces, np.int32)
+        if h_size < 8 * n_faces:
+            h_size = 2 * h_size
+            while h_size < 8 * n_faces:
+                h_size *= 2
+            h_stamp = np.zeros(h_size, np.int32)
+            h_a = np.empty(h_size, np.int32)
+            h_b = np.empty(h_size, np.int32)
+            h_t = np.empty(h_size, np.int32)
+            h_j = np.empty(h_size, np.int32)
+        # one new tetrahedron per boundary face: the cavity tetrahedron with p instead of vertex k
+        for f in range(n_faces):
+            if n_free > 0:
+                n_free -= 1
+                s = free[n_free]
+            else:
+                s = used
+                used += 1
+            created[f] = s
+            c, k = face_t[f], face_k[f]
+            for j in range(4):
+                V[s, j] = V[c, j]
+            V[s, k] = p
+            nb = N[c, k]
+            N[s, k] = nb
+            if nb >= 0:
+                for j in range(4):
+                    if N[nb, j] == c:
+                        N[nb, j] = s
+            # the face opposite vertex j != k holds p and an edge of the cavity boundary, shared by
+            # exactly one other new tetrahedron
+            for j in range(4):
+                if j == k:
+                    continue
+                x = -1
+                y = -1
+                for m in range(4):
+                    if m != j and m != k:
+                        if x < 0:
+                            x = V[s, m]
+                        else:
+                            y = V[s, m]
+                if x > y:
+                    x, y = y, x
+                h = ((x * 73856093) ^ (y * 19349663)) & (h_size - 1)
+                while True:
+                    if h_stamp[h] != stamp:
+                        h_stamp[h] = stamp
+                        h_a[h] = x
+                        h_b[h] = y
+                        h_t[h] = s
+                        h_j[h] = j
+                        break
+                    if h_a[h] == x and h_b[h] == y:
+                        N[s, j] = h_t[h]
+                        N[h_t[h], h_j[h]] = s
+                        break
+                    h = (h + 1) & (h_size - 1)
+        for i in range(n_cavity):
+            V[cavity[i], 0] = -1
+            free[n_free] = cavity[i]
+            n_free += 1
+        last = created[0]
+    index = np.full(used, -1, np.int32)
+    m = 0
+    for t in range(used):
+        if V[t, 0] >= 0 and V[t, 0] < n and V[t, 1] < n and V[t, 2] < n and V[t, 3] < n:
+            index[t] = m
+            m += 1
+    simplices = np.empty((m, 4), np.int32)
+    neighbours = np.empty((m, 4), np.int32)
+    for t in range(used):
+        if index[t] >= 0:
+            for j in range(4):
+                simplices[index[t], j] = V[t, j]
+                neighbours[index[t], j] = index[N[t, j]] if N[t, j] >= 0 else -1
+    return simplices, neighbours, _BW_OK
+
+
+def _brio_order(points: FloatArray) -> NDArray[np.intp]:
+    """Insertion order: random rounds of doubling size, each along a Morton curve (10 bits per axis)."""
+    span = float(np.ptp(points, axis=0).max())
+    cells = ((points - points.min(axis=0)) * (1023.0 / span)).astype(np.int64)
+    key = np.zeros(len(points), dtype=np.int64)
+    for bit in range(10):
+        for axis in range(3):
+            key |= ((cells[:, axis] >> bit) & 1) << (3 * bit + axis)
+    shuffled = np.random.default_rng(0).permutation(len(points))  # fixed: results are reproducible
+    rounds = []
+    end = len(points)
+    while end > 0:
+        start = end // 2 if end > 1000 else 0
+        part = shuffled[start:end]
+        rounds.append(part[np.argsort(key[part], kind="stable")])
+        end = start
+    return np.concatenate(rounds[::-1])
+
+
+def _delaunay_bw(points: FloatArray) -> tuple[IntArray, IntArray] | None:
+    """(simplices, neighbours) of the (n, 3) points as scipy's Delaunay gives them (up to the
+    hull-region tetrahedra), or None when the floating-point insertion gave up."""
+    order = _brio_order(points)
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    enclosing = (lo + hi) / 2.0 + 50.0 * float((hi - lo).max()) * np.array(
+        [[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]]
+    )
+    enclosing[[2, 3]] = enclosing[[3, 2]]  # positively oriented
+    simplices, neighbours, status = _bowyer_watson(np.concatenate([points[order], enclosing]))
+    if status != _BW_OK:
+        return None
+    return order.astype(np.int32)[simplices], neighbours
+
+
+def _triangulate(
+    points: FloatArray, lo: FloatArray, hi: FloatArray, radius: float, engine: str
+) -> _Candidates | None:
+    """Delaunay of ``points`` (by ``engine``, "numba" or "qhull"); the tetrahedra with circumradius
+    < ``radius`` whose circumcentre lies in the half-open box [lo, hi) [m]. None when the points span
+    no volume (they own only flat tetrahedra then).
 
     A tetrahedron of circumradius >= ``radius`` is owned (counted for the mean volume) by the box
     holding its centroid: its circumcentre may be far away or undefined.
     """
     if not _spans_volume(points):
         return None
-    tri = Delaunay(points)
-    simplices, neighbours = tri.simplices, tri.neighbors
-    del tri  # its equations array is larger than the simplices
+    # The enclosing vertices lie 87 x the extent L away from the points, beyond every circumsphere of
+    # radius < R through points when 2 R + L < 87 L: kept tetrahedra are then the same as Qhull's.
+    near = radius < 10.0 * float(np.ptp(points, axis=0).max())
+    found = _delaunay_bw(points) if engine == "numba" and near else None
+    if found is None:
+        tri = Delaunay(points)
+        found = tri.simplices, tri.neighbors
+        del tri  # its equations array is larger than the simplices
+    simplices, neighbours = found
     candidate, volume, owned_volume, owned_count = _classify(points, simplices, neighbours, lo, hi, radius)
     index = np.flatnonzero(candidate)
     nb = neighbours[index]
@@ -229,38 +518,48 @@ class _Tile(NamedTuple):
 
 
 def _split(
-    points: FloatArray,
+    columns: FloatArray,
     owned: NDArray[np.intp],
     grown: NDArray[np.intp],
     box: tuple[FloatArray, FloatArray],
+    span: FloatArray,
     n_tiles: int,
     margin: float,
     out: list[_Tile],
 ) -> None:
     """Cut ``box`` into ``n_tiles`` tiles holding about equal numbers of the ``owned`` points (a k-d
-    split of the longest extent at a quantile), appending them to ``out``."""
+    split of the longest extent at a quantile), appending them to ``out``.
+
+    ``columns`` is (3, N), the points [m] transposed; ``span`` (3,) [m] the extent of the owned points
+    (below the root, an upper bound: only the cut axis is narrowed).
+    """
     lo, hi = box
-    coords = points[owned]
-    extent = np.ptp(coords, axis=0) if len(owned) else np.zeros(3)
-    axis = int(np.argmax(extent))
+    axis = int(np.argmax(span))
     # Below 4 margins a cut would add more margin points than it removes from either half.
-    if n_tiles == 1 or extent[axis] < 4.0 * margin:
+    if n_tiles == 1 or span[axis] < 4.0 * margin:
         out.append(_Tile(lo, hi, grown))
         return
     n_low = n_tiles // 2
-    values = coords[:, axis]
-    cut = float(np.partition(values, len(owned) * n_low // n_tiles)[len(owned) * n_low // n_tiles])
-    grown_values = points[grown, axis]
-    low_hi = hi.copy()
-    low_hi[axis] = cut
-    high_lo = lo.copy()
-    high_lo[axis] = cut
-    _split(points, owned[values < cut], grown[grown_values <= cut + margin], (lo, low_hi), n_low, margin, out)
+    values = columns[axis][owned]
+    rank = len(owned) * n_low // n_tiles
+    cut = float(np.partition(values, rank)[rank])
+    grown_values = columns[axis][grown]
+    low_box = (lo, hi.copy())
+    low_box[1][axis] = cut
+    high_box = (lo.copy(), hi)
+    high_box[0][axis] = cut
+    low_span = span.copy()
+    low_span[axis] = cut - values.min()
+    high_span = span.copy()
+    high_span[axis] = values.max() - cut
+    below = values < cut
+    _split(columns, owned[below], grown[grown_values <= cut + margin], low_box, low_span, n_low, margin, out)
     _split(
-        points,
-        owned[values >= cut],
+        columns,
+        owned[~below],
         grown[grown_values >= cut - margin],
-        (high_lo, hi),
+        high_box,
+        high_span,
         n_tiles - n_low,
         margin,
         out,
@@ -268,18 +567,19 @@ def _split(
 
 
 def _run_tiles(
-    points: FloatArray, tiles: list[_Tile], radius: float, workers: int
+    points: FloatArray, tiles: list[_Tile], radius: float, engine: str, workers: int
 ) -> Iterator[tuple[_Tile, _Candidates | None]]:
     """Triangulate the tiles, in worker processes when ``workers`` > 1, yielding results in order."""
     if workers == 1 or len(tiles) == 1:
         for tile in tiles:
-            yield tile, _triangulate(points[tile.grown], tile.lo, tile.hi, radius)
+            yield tile, _triangulate(points[tile.grown], tile.lo, tile.hi, radius, engine)
         return
     # At most two tiles per worker in flight: the parent holds only those tiles' points.
     with ProcessPoolExecutor(max_workers=min(workers, len(tiles))) as pool:
         pending: deque[tuple[_Tile, Future[_Candidates | None]]] = deque()
         for tile in tiles:
-            pending.append((tile, pool.submit(_triangulate, points[tile.grown], tile.lo, tile.hi, radius)))
+            job = pool.submit(_triangulate, points[tile.grown], tile.lo, tile.hi, radius, engine)
+            pending.append((tile, job))
             if len(pending) >= 2 * workers:
                 done, future = pending.popleft()
                 yield done, future.result()
@@ -349,6 +649,7 @@ def alpha_volume(
     method: Literal["auto", "tiled", "monolithic"] = "auto",
     tile: int | None = None,
     workers: int | None = None,
+    delaunay: Literal["numba", "qhull"] = "numba",
 ) -> AlphaShape:
     """Alpha shape and alpha volume [m^3] of the (N, 3) points [m] at circumradius bound ``radius`` [m].
 
@@ -360,8 +661,10 @@ def alpha_volume(
     point sets). The mean volume behind the 1e-12 sliver rule is then taken over the tetrahedra the
     boxes own (by circumcentre if it is within R, else by centroid) instead of the global Delaunay's;
     the rule only removes numerically flat tetrahedra, orders of magnitude below either threshold.
-    Tiles run in ``workers`` processes (default ``os.cpu_count()``). ``"auto"`` is monolithic up
-    to :data:`MONOLITHIC_MAX_POINTS` points and tiled above.
+    Tiles run in ``workers`` processes (default ``os.cpu_count()``) and are triangulated by
+    ``delaunay``: "numba", a Bowyer-Watson insertion about 4x faster than Qhull that hands a tile to
+    Qhull whenever floating-point round-off could make it invalid, or "qhull". ``"auto"`` is
+    monolithic up to :data:`MONOLITHIC_MAX_POINTS` points and tiled above.
     """
     pts = _as_cloud(points)
     try:
@@ -372,6 +675,8 @@ def alpha_volume(
         raise InvalidInput(f"radius must be > 0 [m], got {radius!r}")
     if method not in ("auto", "tiled", "monolithic"):
         raise InvalidInput(f"method must be 'auto', 'tiled' or 'monolithic', got {method!r}")
+    if delaunay not in ("numba", "qhull"):
+        raise InvalidInput(f"delaunay must be 'numba' or 'qhull', got {delaunay!r}")
     per_tile = TILE_POINTS if tile is None else _positive_int(tile, "tile", 4)
     n_workers = (os.cpu_count() or 1) if workers is None else _positive_int(workers, "workers")
     tiled = method == "tiled" or (method == "auto" and len(pts) > MONOLITHIC_MAX_POINTS)
@@ -380,14 +685,17 @@ def alpha_volume(
     if tiled:
         tiles: list[_Tile] = []
         all_points = np.arange(len(pts))
-        _split(pts, all_points, all_points, everywhere, math.ceil(len(pts) / per_tile), MARGIN * bound, tiles)
+        n_tiles = math.ceil(len(pts) / per_tile)
+        span = np.ptp(pts, axis=0)
+        _split(pts.T.copy(), all_points, all_points, everywhere, span, n_tiles, MARGIN * bound, tiles)
         tiles.sort(key=lambda t: -len(t.grown))  # largest first balances the workers
     else:
         tiles = [_Tile(*everywhere, np.arange(len(pts)))]
+    engine = delaunay if tiled else "qhull"
 
     parts: list[_Candidates] = []
     try:
-        for done, found in _run_tiles(pts, tiles, bound, n_workers):
+        for done, found in _run_tiles(pts, tiles, bound, engine, n_workers):
             if found is not None:
                 parts.append(found._replace(tets=done.grown.astype(np.int32)[found.tets]))
     except QhullError as exc:
@@ -398,27 +706,28 @@ def alpha_volume(
     open_bits = np.concatenate([p.open for p in parts]) if parts else np.empty(0, np.uint8)
     owned_count = sum(p.owned_count for p in parts)
     threshold = SLIVER_FRACTION * sum(p.owned_volume for p in parts) / max(owned_count, 1)
-    keep = volumes > threshold
+    sliver = volumes <= threshold
     # The neighbours of a dropped sliver lose a shared face: it becomes boundary, wound their way.
-    dropped = tets[~keep]
     extra = np.concatenate(
         [np.empty((0, 3), np.int32)]
         + [
-            dropped[(open_bits[~keep] & bit) == 0][:, face[::-1]]
+            tets[sliver][(open_bits[sliver] & bit) == 0][:, face[::-1]]
             for face, bit in zip(_FACES, _BITS, strict=True)
         ]
     )
+    if sliver.any():  # rare: copy only then
+        tets, volumes, open_bits = tets[~sliver], volumes[~sliver], open_bits[~sliver]
     frozen_points = pts.copy()
     frozen_points.flags.writeable = False
     return AlphaShape(
-        volume=float(volumes[keep].sum()),
+        volume=float(volumes.sum()),
         radius=bound,
         n_points=len(pts),
         method="tiled" if tiled else "monolithic",
         n_tiles=len(tiles),
         sliver_threshold=threshold,
-        tetrahedra=tets[keep],
+        tetrahedra=tets,
         points=frozen_points,
-        _open=open_bits[keep],
+        _open=open_bits,
         _extra=extra,
     )
