@@ -1,9 +1,10 @@
-"""Benchmark of the exploration loop: samples per second of Direction Sampling with learning on COMAN.
+"""Benchmark of the exploration loop: samples per second with learning on COMAN, for each method.
 
-Run: ``python scripts/bench_explore.py [--samples 100000] [--method ds]``. Reports the throughput, the
-cost per sample, and its ratio to a bare Pinocchio FK call (forwardKinematics + updateFramePlacement)
-measured in the same process: the ratio says how far the loop is from the cost of the oracle alone.
-One core: numba and BLAS threads are pinned to one.
+Run: ``python scripts/bench_explore.py [--samples 100000] [--methods ds,active,gb]``. Reports each
+method's throughput, its cost per sample as a ratio to a bare Pinocchio FK call (forwardKinematics +
+updateFramePlacement) measured in the same process, and each method's throughput relative to the first
+one (random Direction Sampling by default). Methods are measured in interleaved rounds so that a busy
+machine slows all of them alike; the best round counts. One core: numba and BLAS threads pinned to one.
 """
 
 from __future__ import annotations
@@ -24,12 +25,15 @@ from gbds import RunConfig, explore, load_robot
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--samples", type=lambda v: int(float(v)), default=100_000)
-    parser.add_argument("--method", default="ds")
+    parser.add_argument("--methods", default="ds,active")
+    parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
 
     robot = load_robot("coman")
-    explore(RunConfig(method=args.method, samples=2000, seed=args.seed))  # compile (numba) outside the timing
+    for method in methods:  # compile (numba) outside the timing
+        explore(RunConfig(method=method, samples=2000, seed=args.seed), robot=robot)
     q = robot.sample(1, 0)[0]
     model, data, fid = robot.model, robot.model.createData(), robot.frame_id
 
@@ -38,14 +42,24 @@ def main() -> None:
         pin.updateFramePlacement(model, data, fid)
 
     t_fk = min(timeit.repeat(bare, number=20_000, repeat=7)) / 20_000
-    config = RunConfig(method=args.method, samples=args.samples, seed=args.seed, eval_every=args.samples)
-    result = explore(config)
-    per_sample = 1.0 / result.samples_per_second
-    print(f"method {args.method}, {args.samples} samples, {result.n_prototypes} prototypes at the end")
-    print(f"bare Pinocchio FK:        {t_fk * 1e6:8.2f} us/call")
-    rate = result.samples_per_second
-    print(f"exploration with learning: {per_sample * 1e6:8.2f} us/sample = {rate:,.0f} samples/s")
-    print(f"ratio to bare FK:          {per_sample / t_fk:8.1f}")
+    best: dict[str, float] = {}
+    prototypes: dict[str, int | None] = {}
+    for _ in range(args.rounds):
+        for method in methods:
+            config = RunConfig(method=method, samples=args.samples, seed=args.seed, eval_every=args.samples)
+            result = explore(config, robot=robot)
+            best[method] = max(best.get(method, 0.0), result.samples_per_second)
+            prototypes[method] = result.n_prototypes
+    print(f"COMAN, {args.samples} samples per run, best of {args.rounds} interleaved rounds")
+    print(f"bare Pinocchio FK: {t_fk * 1e6:.2f} us/call")
+    head = f"{'method':<8} {'samples/s':>10} {'us/sample':>10} {'x bare FK':>10} {'vs ' + methods[0]:>8}"
+    print(head + " prototypes")
+    for method in methods:
+        rate = best[method]
+        print(
+            f"{method:<8} {rate:>10,.0f} {1e6 / rate:>10.2f} {1 / rate / t_fk:>10.1f} "
+            f"{rate / best[methods[0]]:>8.2f} {prototypes[method]}"
+        )
 
 
 if __name__ == "__main__":

@@ -147,6 +147,40 @@ def tiled(request: pytest.FixtureRequest, clustered: np.ndarray) -> AlphaShape:
     return alpha_volume(clustered, 0.08, method="tiled", tile=12_000, workers=workers, delaunay=delaunay)
 
 
+def circumradii(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
+    """Circumradius [m] of each tetrahedron, from the 3x3 linear system of its circumcentre."""
+    p = points[tets]
+    edges = p[:, 1:] - p[:, :1]
+    centre = np.linalg.solve(2.0 * edges, (edges**2).sum(axis=2)[..., None])[..., 0]
+    return np.linalg.norm(centre, axis=1)
+
+
+def test_bowyer_watson_is_a_delaunay_triangulation(clustered: np.ndarray) -> None:
+    points = clustered[::5]
+    found = workspace._delaunay_bw(points)
+    assert found is not None  # no round-off trouble on generic points
+    tets, neighbours = found
+    p = points[tets]
+    assert (np.linalg.det(p[:, 1:] - p[:, :1]) > 0).all()
+    # neighbours are mutual and share the face opposite the vertex
+    rows, cols = np.nonzero(neighbours >= 0)
+    other = neighbours[rows, cols]
+    back = np.argmax(neighbours[other] == rows[:, None], axis=1)
+    assert (neighbours[other, back] == rows).all()
+    mask = np.ones((len(rows), 4), bool)
+    mask[np.arange(len(rows)), cols] = False
+    mine = np.sort(tets[rows][mask].reshape(-1, 3), axis=1)
+    mask[:] = True
+    mask[np.arange(len(rows)), back] = False
+    theirs = np.sort(tets[other][mask].reshape(-1, 3), axis=1)
+    assert np.array_equal(mine, theirs)
+    # the same small tetrahedra as Qhull (the enclosing tetrahedron changes only huge ones)
+    qhull = Delaunay(points).simplices
+    small = circumradii(points, tets) < 0.2
+    assert small.mean() > 0.5
+    assert np.array_equal(sorted_rows(tets[small]), sorted_rows(qhull[circumradii(points, qhull) < 0.2]))
+
+
 def test_tiled_equals_monolithic(monolithic: AlphaShape, tiled: AlphaShape) -> None:
     assert tiled.method == "tiled"
     assert tiled.n_tiles >= 6

@@ -452,7 +452,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "reproduce", help="the paper's experiments: Fig. 2a, Tables 1-3, with the paper beside"
     )
-    p.add_argument("what", nargs="+", choices=["fig2a", "table1", "table2", "table3", "all"])
+    p.add_argument("what", nargs="+", choices=["fig2a", "table1", "table2", "table3", "active", "all"])
     p.add_argument("--runs", type=int, help="runs (seeds) per row (5; quick: 2)")
     p.add_argument("--quick", action="store_true", help="small budgets: minutes instead of half an hour")
     p.add_argument(

@@ -10,6 +10,7 @@ ground truth's occupied voxels (10 cm) that the run visited.
 
 from __future__ import annotations
 
+import itertools
 import json
 import time
 from collections.abc import Callable, Sequence
@@ -34,7 +35,7 @@ __all__ = ["EXPERIMENTS", "PAPER", "Protocol", "analyse_run", "ground_truth", "r
 
 FloatArray = NDArray[np.float64]
 
-EXPERIMENTS = ("fig2a", "table1", "table2", "table3")
+EXPERIMENTS = ("fig2a", "table1", "table2", "table3", "active")
 #: Table 3's noise weight rows [base_x, base_y, 3 torso, 3 shoulder, elbow].
 TABLE3_WEIGHTS = (
     (1, 1, 1, 1, 1, 1, 1, 1, 1),
@@ -180,11 +181,12 @@ def _jobs(what: Sequence[str], p: Protocol, runs_dir: Path, truth_keys: Path, se
                 checkpoint_every=p.gb_samples,
             )
             jobs.append(Job(f"gb-seed{s}", cfg.to_json(), str(runs_dir / f"gb-seed{s}")))
-    if {"table1", "table2"} & set(what):
+    if {"table1", "table2", "active"} & set(what):
         top = max(p.ds_budgets)
-        for s in range(p.runs):
+        methods = ["ds", "active"] if "active" in what else ["ds"]
+        for method, s in itertools.product(methods, range(p.runs)):
             cfg = RunConfig(
-                method="ds",
+                method=method,
                 samples=top,
                 seed=seed0 + s,
                 eval_every=min(p.ds_budgets),
@@ -193,9 +195,8 @@ def _jobs(what: Sequence[str], p: Protocol, runs_dir: Path, truth_keys: Path, se
                 checkpoint_every=min(p.ds_budgets),
             )
             measure = {**measure_volume, "eval_sets": ["grid45", *TABLE2_SETS]}
-            jobs.append(
-                Job(f"ds-seed{s}", cfg.to_json(), str(runs_dir / f"ds-seed{s}"), p.ds_budgets, measure)
-            )
+            name = f"{method}-seed{s}"
+            jobs.append(Job(name, cfg.to_json(), str(runs_dir / name), p.ds_budgets, measure))
     if "table3" in what:
         for w, weights in enumerate(TABLE3_WEIGHTS):
             for s in range(p.runs):
@@ -232,7 +233,7 @@ def reproduce(
     runs_dir = out / "runs"
     t0 = time.perf_counter()
     truth = None
-    if {"table1", "table3"} & set(what) or "table2" in what:
+    if {"table1", "table2", "table3", "active"} & set(what):
         log(f"ground truth: motor babbling, {p.truth_samples} samples ...")
         truth = ground_truth(runs_dir, {"spec": "coman"}, p.truth_samples, p.radii, p.voxel)
     jobs = _jobs(what, p, runs_dir, runs_dir / "ground_truth_keys.npy", seed)

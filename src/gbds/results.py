@@ -188,12 +188,106 @@ def write_results(
         summary["table3"] = t3
         lines += [f"## Table 3: noise scaling, {p.table3_samples} samples", "", *rows, ""]
 
+    if "active" in what and truth is not None:
+        summary["active"] = _write_active(out, p, truth, by_name, ds)
+
     failed = [f"- {n}: {r.error}" for n, r in by_name.items() if not r.ok]
     if failed:
         lines += ["## Failed runs", "", *failed, ""]
-    atomic_write_bytes(out / "results.md", "\n".join(lines).encode())
-    atomic_write_json(out / "results.json", json.loads(json.dumps(summary, default=float)))
+    # `reproduce active` alone adds active.md and leaves the paper's tables of an earlier call as they are
+    name = "results" if set(what) - {"active"} else "active"
+    if name == "results":
+        atomic_write_bytes(out / "results.md", "\n".join(lines).encode())
+    atomic_write_json(out / f"{name}.json", json.loads(json.dumps(summary, default=float)))
     return summary
+
+
+def _write_active(
+    out: Path,
+    p: Protocol,
+    truth: Mapping[str, Any],
+    by_name: Mapping[str, JobResult],
+    ds: Sequence[JobResult],
+) -> dict[str, Any]:
+    """``out/active.md``: active against random Direction Sampling at equal budgets, and a figure."""
+    active = [r for n, r in by_name.items() if n.startswith("active-seed")]
+    budgets = [n for n in p.ds_budgets if n != 50_000]
+    keys = [("coverage", "coverage (voxels) [%]", 100.0)]
+    keys += [
+        (
+            f"alpha_volume_m3@{r}",
+            f"alpha volume @ {r} m [% of truth]",
+            100.0 / truth["alpha_volume_m3"][str(r)],
+        )
+        for r in p.radii
+    ]
+    keys += [(f"{g}.mean_error_m", f"{g} error [m]", 1.0) for g in ("grid45", *TABLE2_SETS)]
+    rows = ["| measure | samples | random DS | active DS | active / random |", "|---|---|---|---|---|"]
+    table: dict[str, Any] = {}
+    for key, label, scale in keys:
+        for n in budgets:
+            a = _budget_values(active, n, key)
+            r = _budget_values(ds, n, key)
+            ma, mr = mean_std(a)[0], mean_std(r)[0]
+            ratio = ma / mr if mr else float("nan")
+            table.setdefault(key, {})[str(n)] = {"random": mean_std(r), "active": mean_std(a), "ratio": ratio}
+            rows.append(f"| {label} | {n:.0e} | {_fmt(r, scale)} | {_fmt(a, scale)} | {ratio:.2f} |")
+    throughput = {
+        name: mean_std([e["samples_per_second"] for e in (_throughput(r) for r in runs) if e is not None])
+        for name, runs in (("random", ds), ("active", active))
+    }
+    lines = [
+        "# Active Direction Sampling against random Direction Sampling",
+        "",
+        f"{p.runs} seeds each, the same budgets, the same parameters (step width, home period, noise,"
+        " learner); mean ± std over seeds. Coverage: the fraction of the ground truth's occupied "
+        f"{p.voxel} m voxels that the run visited. Written by `gbds reproduce active`.",
+        "",
+        *rows,
+        "",
+        f"Throughput (samples/s, runs of {max(p.ds_budgets):.0e} samples, sharing the machine with the "
+        f"rest of the sweep): random {throughput['random'][0]:,.0f}, active {throughput['active'][0]:,.0f} "
+        f"(ratio {throughput['active'][0] / throughput['random'][0]:.2f}).",
+        "",
+        "![coverage by budget](active.png)",
+        "",
+    ]
+    atomic_write_bytes(out / "active.md", "\n".join(lines).encode())
+    _figure_active(out / "active.png", budgets, table)
+    return {"table": table, "throughput": throughput}
+
+
+def _throughput(r: JobResult) -> dict[str, Any] | None:
+    if not r.ok:
+        return None
+    data = RunFolder.open(r.job.out).metrics().get("throughput")
+    return data if isinstance(data, dict) else None
+
+
+def _figure_active(path: Path, budgets: Sequence[int], table: Mapping[str, Any]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), dpi=120)
+    for ax, key, label, scale in (
+        (axes[0], "coverage", "coverage of the ground truth's voxels [%]", 100.0),
+        (axes[1], "grid45.mean_error_m", "grid45 mean error [m]", 1.0),
+    ):
+        for method, color in (("random", "C0"), ("active", "C3")):
+            m = np.array([table[key][str(n)][method][0] for n in budgets]) * scale
+            s = np.array([table[key][str(n)][method][1] for n in budgets]) * scale
+            ax.errorbar(budgets, m, yerr=s, color=color, marker="o", capsize=3, label=f"{method} DS")
+        ax.set_xscale("log")
+        ax.set_xlabel("samples")
+        ax.set_ylabel(label)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend()
+    axes[1].set_yscale("log")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
 
 
 def _figure_curve(path: Path, samples: Sequence[int], errs: np.ndarray) -> None:

@@ -403,6 +403,7 @@ def _drive(
     total = config.samples
     keep = set(config.keep) | {total}
     block = _gcd_block(config)
+    _compile(loop.robot)
     started, t0 = time.perf_counter(), loop.t
 
     def on_block(t: int, buf: dict[str, NDArray[Any]]) -> None:
@@ -441,6 +442,20 @@ def _drive(
             throughput={"samples": done, "seconds": seconds, "samples_per_second": result.samples_per_second},
         )
     return result
+
+
+def _compile(robot: Robot) -> None:
+    """Run each numba kernel of the loop once on throwaway objects: the first call compiles (or loads
+    the cache), and a run's reported throughput should not include that."""
+    q, x = robot.home.copy(), robot.home_position.copy()
+    learner = LocalLinearMap(robot.home, robot.n_task)
+    learner.predict_into(x, q.copy())
+    learner._update_unchecked(x, q, 0.5)
+    learner.predict_batch(x[None])
+    noise = ExplorationNoise(robot.n_joints, robot.n_task, rng=0, lower=robot.lower, upper=robot.upper)
+    noise.perturb_into(x, q.copy())
+    sample_weight(x, x, x, x, q, q, np.ones(robot.n_joints), 1.0)
+    robot.fk_batch(q[None])
 
 
 def _gcd_block(config: RunConfig) -> int:

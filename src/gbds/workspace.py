@@ -41,7 +41,7 @@ SLIVER_FRACTION = 1e-12
 """Tetrahedra of volume <= SLIVER_FRACTION x the mean tetrahedron volume are dropped (as alphavol)."""
 MONOLITHIC_MAX_POINTS = 200_000
 """``method="auto"`` triangulates up to this many points at once, and tiles above."""
-TILE_POINTS = 150_000
+TILE_POINTS = 200_000
 """Default number of points a tile owns (before growing it by the margin)."""
 MARGIN = 1.1
 """Tiles are grown by MARGIN x R: any margin > R makes the tiled result exact."""

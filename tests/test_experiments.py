@@ -1,0 +1,53 @@
+"""The reproduction end to end on a tiny protocol: tables with the paper beside, figures, reuse."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib.image as mpimg
+import pytest
+
+from gbds import InvalidInput
+from gbds.experiments import Protocol, reproduce
+
+TINY = Protocol(
+    runs=1,
+    gb_samples=1000,
+    gb_eval_every=250,
+    ds_budgets=(1000, 2000),
+    table3_samples=1000,
+    truth_samples=20_000,
+    radii=(0.1,),
+    voxel=0.2,
+)
+
+
+def test_reproduce_all_tiny(tmp_path: Path) -> None:
+    lines: list[str] = []
+    summary = reproduce(["all"], out=tmp_path, protocol=TINY, log=lines.append)
+    assert summary["failed"] == []
+    text = (tmp_path / "results.md").read_text()
+    for heading in ("Ground truth", "Fig. 2a", "Table 1", "Table 2", "Table 3"):
+        assert heading in text
+    assert "| 27.62 |" in text and "| 3.3 |" in text  # the paper's Table 3 sits beside ours
+    data = json.loads((tmp_path / "results.json").read_text())
+    cov = data["table1"]["2000"]["coverage"][0]
+    assert 0 < cov <= 1
+    assert (
+        data["table1"]["2000"]["coverage"][0] >= data["table1"]["1000"]["coverage"][0]
+    )  # grows with samples
+    assert len(data["table3"]) == 4
+    for png in ("fig2a.png", "workspace.png", "active.png"):
+        assert mpimg.imread(tmp_path / png).std() > 0  # not a blank image
+    active = (tmp_path / "active.md").read_text()
+    assert "active / random" in active and "coverage" in active
+    # a second call reuses every finished run and analysis
+    stamp = (tmp_path / "runs" / "ds-seed0" / "analysis.json").stat().st_mtime_ns
+    reproduce(["table1"], out=tmp_path, protocol=TINY, log=lines.append)
+    assert (tmp_path / "runs" / "ds-seed0" / "analysis.json").stat().st_mtime_ns == stamp
+
+
+def test_unknown_experiment() -> None:
+    with pytest.raises(InvalidInput, match="table9"):
+        reproduce(["table9"], protocol=TINY)
