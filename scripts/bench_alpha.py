@@ -96,6 +96,7 @@ def run_child(method: str, cloud: Path, args: argparse.Namespace) -> dict[str, f
         cmd += ["--workers", str(args.workers)]
     if args.tile is not None:
         cmd += ["--tile", str(args.tile)]
+    cmd += ["--delaunay", args.delaunay]
     peak = 0
     load_before = os.getloadavg()[0]
     with subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True) as child:
@@ -128,7 +129,14 @@ def child_main(args: argparse.Namespace) -> None:
         volume = float("nan")
         tiles = 1
     else:
-        shape = alpha_volume(points, args.radius, method=args.child, tile=args.tile, workers=args.workers)
+        shape = alpha_volume(
+            points,
+            args.radius,
+            method=args.child,
+            tile=args.tile,
+            workers=args.workers,
+            delaunay=args.delaunay,
+        )
         tetrahedra, volume, tiles = shape.n_tetrahedra, shape.volume, shape.n_tiles
     report = {
         "seconds": time.perf_counter() - start,
@@ -148,6 +156,9 @@ def main() -> None:
     parser.add_argument("--radius", type=float, default=0.05, help="alpha radius R [m]")
     parser.add_argument("--workers", type=int, default=None, help="tile processes (default: all cores)")
     parser.add_argument("--tile", type=int, default=None, help="points per tile (default: TILE_POINTS)")
+    parser.add_argument(
+        "--delaunay", choices=["numba", "qhull"], default="numba", help="triangulation of the tiles"
+    )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--cloud", choices=["auto", "coman", "synthetic"], default="auto")
     parser.add_argument(
@@ -165,7 +176,8 @@ def main() -> None:
     extent = np.ptp(points, axis=0)
     print(
         f"cloud: {description}, {len(points)} points, extent {extent[0]:.2f} x {extent[1]:.2f} x "
-        f"{extent[2]:.2f} m, generated in {time.perf_counter() - start:.1f} s; R = {args.radius} m",
+        f"{extent[2]:.2f} m, generated in {time.perf_counter() - start:.1f} s; R = {args.radius} m; "
+        f"tiles by {args.delaunay}",
         flush=True,
     )
     reports: dict[str, dict[str, float]] = {}

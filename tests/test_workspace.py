@@ -234,11 +234,21 @@ def test_lattice_slivers_are_dropped_by_both() -> None:
 def test_duplicate_points() -> None:
     points = np.random.default_rng(10).random((6000, 3))
     doubled = np.concatenate([points, points[:2000]])
+    assert workspace._delaunay_bw(doubled) is not None  # copies are skipped, not given up on
     reference = alpha_volume(points, 0.2, method="monolithic")
     for method in ("monolithic", "tiled"):
         shape = alpha_volume(doubled, 0.2, method=method, tile=2000, workers=1)
         assert shape.volume == pytest.approx(reference.volume, rel=1e-12)
         assert shape.n_tetrahedra == reference.n_tetrahedra
+
+
+def test_far_from_the_origin() -> None:
+    # the alpha shape is translation invariant; Qhull alone loses it 1e4 m away (its lifted |x|^2)
+    points = np.random.default_rng(11).random((20_000, 3))
+    reference = alpha_volume(points, 0.1, method="monolithic")
+    for method in ("monolithic", "tiled"):
+        shape = alpha_volume(points + [1e4, -2e4, 5e5], 0.1, method=method, tile=7000, workers=1)
+        assert shape.volume == pytest.approx(reference.volume, rel=1e-9)
 
 
 def test_tile_without_volume_is_skipped() -> None:

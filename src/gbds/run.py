@@ -300,7 +300,6 @@ class _Loop:
                 size = min(block, until - self.t)
                 buf = _buffers(size, n, k) if size else buf
                 i = last_observed = 0
-        self.learner = learner
 
 
 def _predict_into(learner: InverseModel) -> Callable[[FloatArray, FloatArray], Any]:

@@ -3,7 +3,8 @@
 The alpha volume is MATLAB's ``alphavol`` (J. Lundgren), the estimator of the paper's Tables 1 and 3:
 Delaunay tetrahedralisation of the points, drop the tetrahedra of volume <= 1e-12 x the mean
 tetrahedron volume (flat ones, whose circumradius is meaningless), keep those of circumradius < R,
-and sum their volumes. For millions of points it is computed tile by tile in parallel (see
+and sum their volumes. For millions of points it is computed tile by tile in worker processes, each
+tile triangulated by a numba Bowyer-Watson insertion that falls back to Qhull (see
 :func:`alpha_volume`); occupancy-based measures live in :mod:`gbds.voxels`.
 """
 
@@ -27,6 +28,7 @@ from gbds._checks import as_matrix
 from gbds.exceptions import InvalidInput, ShapeError
 
 __all__ = [
+    "MARGIN",
     "MONOLITHIC_MAX_POINTS",
     "SLIVER_FRACTION",
     "TILE_POINTS",
@@ -298,7 +300,16 @@ def _bowyer_watson(P: FloatArray) -> tuple[IntArray, IntArray, int]:
         stamp = p + 1
         # locate p: visibility walk, faces tried from a random one so that it cannot cycle
         t = last
+        located = False
+        duplicate = False
         for _ in range(_BW_MAX_WALK):
+            # a copy of a vertex makes the orientations below pure round-off: look for one first
+            for k in range(4):
+                q = V[t, k]
+                if P[q, 0] == P[p, 0] and P[q, 1] == P[p, 1] and P[q, 2] == P[p, 2]:
+                    duplicate = True
+            if duplicate:
+                break
             seed ^= seed << np.uint32(13)
             seed ^= seed >> np.uint32(17)
             seed ^= seed << np.uint32(5)
@@ -310,17 +321,15 @@ def _bowyer_watson(P: FloatArray) -> tuple[IntArray, IntArray, int]:
                     t = N[t, k]
                     moved = True
                     break
-            if not moved or t < 0:  # t < 0: p outside the enclosing tetrahedron (NaN-like input)
+            if not moved:
+                located = True
                 break
-        if moved:
-            return V[:0], N[:0], _BW_GAVE_UP
-        duplicate = False
-        for k in range(4):
-            q = V[t, k]
-            if P[q, 0] == P[p, 0] and P[q, 1] == P[p, 1] and P[q, 2] == P[p, 2]:
-                duplicate = True
+            if t < 0:  # p outside the enclosing tetrahedron
+                break
         if duplicate:  # like Qhull's coplanar points: not a vertex
             continue
+        if not located:
+            return V[:0], N[:0], _BW_GAVE_UP
         # the cavity: tetrahedra whose circumsphere holds p, grown from t
         mark[t] = stamp
         cavity[0] = t
@@ -494,7 +503,9 @@ def _triangulate(
     near = radius < 10.0 * float(np.ptp(points, axis=0).max())
     found = _delaunay_bw(points) if engine == "numba" and near else None
     if found is None:
-        tri = Delaunay(points)
+        # Qhull's lifted coordinate |x|^2 loses the shape's detail far from the origin (a unit cube
+        # 1e4 m away already changes its result): triangulate the points centred at 0.
+        tri = Delaunay(points - (points.min(axis=0) + points.max(axis=0)) / 2.0)
         found = tri.simplices, tri.neighbors
         del tri  # its equations array is larger than the simplices
     simplices, neighbours = found
@@ -655,16 +666,16 @@ def alpha_volume(
 
     ``method="monolithic"`` triangulates all points at once (scipy's Qhull). ``"tiled"`` cuts space
     into boxes owning about ``tile`` points each (default :data:`TILE_POINTS`) and triangulates each
-    box grown by 1.1 R, keeping the tetrahedra whose circumcentre lies in the box: such a
+    box grown by :data:`MARGIN` x R, keeping the tetrahedra whose circumcentre lies in the box: such a
     tetrahedron's circumsphere lies inside the grown box, so it is empty in the whole cloud iff it is
     in the box's points, and the kept set equals the monolithic one (up to ties in co-spherical
     point sets). The mean volume behind the 1e-12 sliver rule is then taken over the tetrahedra the
     boxes own (by circumcentre if it is within R, else by centroid) instead of the global Delaunay's;
     the rule only removes numerically flat tetrahedra, orders of magnitude below either threshold.
     Tiles run in ``workers`` processes (default ``os.cpu_count()``) and are triangulated by
-    ``delaunay``: "numba", a Bowyer-Watson insertion about 4x faster than Qhull that hands a tile to
-    Qhull whenever floating-point round-off could make it invalid, or "qhull". ``"auto"`` is
-    monolithic up to :data:`MONOLITHIC_MAX_POINTS` points and tiled above.
+    ``delaunay``: "numba", a Bowyer-Watson insertion about 5x faster than Qhull that hands a tile to
+    Qhull whenever floating-point round-off could make it invalid (e.g. on lattices), or "qhull".
+    ``"auto"`` is monolithic up to :data:`MONOLITHIC_MAX_POINTS` points and tiled above.
     """
     pts = _as_cloud(points)
     try:

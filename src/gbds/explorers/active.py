@@ -28,6 +28,12 @@ __all__ = ["ActiveDirectionSampling"]
 
 FloatArray = NDArray[np.float64]
 _BITS = 21  # the key layout of gbds.voxels: 21 bits per axis
+_SHELLS = 3  # cells around the robot searched for a goal before the whole frontier is
+
+
+def _packed(delta: tuple[int, ...]) -> int:
+    """The key offset of a cell offset ``delta`` (cells per axis)."""
+    return sum(d << (_BITS * axis) for axis, d in enumerate(delta))
 
 
 class ActiveDirectionSampling(DirectionSampling):
@@ -64,54 +70,81 @@ class ActiveDirectionSampling(DirectionSampling):
         super().start(x_home, rng)
         k = x_home.shape[0]
         self.grid = OccupancyGrid(self.cell, k)
-        self._offsets = [
-            sum(d << (_BITS * axis) for axis, d in enumerate(delta))
-            for delta in itertools.product((-1, 0, 1), repeat=k)
-            if any(delta)
+        deltas = [delta for delta in itertools.product((-1, 0, 1), repeat=k) if any(delta)]
+        self._offsets = [_packed(delta) for delta in deltas]
+        self._steps = np.array(deltas, dtype=np.float64) * self.cell  # [m], centre to neighbour centre
+        # key offsets of the cells at Chebyshev distance 1.._SHELLS, nearest first, per shell
+        self._shells = [
+            [
+                _packed(delta)
+                for delta in sorted(
+                    (d for d in itertools.product(range(-r, r + 1), repeat=k) if max(map(abs, d)) == r),
+                    key=lambda d: sum(v * v for v in d),
+                )
+            ]
+            for r in range(1, _SHELLS + 1)
         ]
         # frontier cells: key -> row in the arrays below (rows of visited or dropped cells are dead)
         self._row: dict[int, int] = {}
-        self._keys = np.zeros(256, dtype=np.int64)
-        self._tries = np.zeros(256, dtype=np.int64)
-        self._alive = np.zeros(256, dtype=bool)
+        self._allocate(256)
         self._n = 0
         self._goal = -1  # row of the current goal, -1: none
         self._visit(self.x_home)
 
+    def _allocate(self, capacity: int) -> None:
+        k = self.x_home.shape[0]
+        self._keys = np.zeros(capacity, dtype=np.int64)
+        self._centres = np.zeros((capacity, k))  # cell centres [m], kept so goal choice does no key math
+        self._tries = np.zeros(capacity, dtype=np.int64)
+        self._alive = np.zeros(capacity, dtype=bool)
+
     # -- the frontier -----------------------------------------------------------------------------------
     def _visit(self, x: FloatArray) -> None:
-        if not self.grid.add(x):
-            return
         key = self.grid.key(x)
+        visited = self.grid._keys  # the grid's own set: one key computation per sample, not two
+        if key in visited:
+            return
+        visited.add(key)
         row = self._row.pop(key, -1)
         if row >= 0:
             self._alive[row] = False
             if row == self._goal:
                 self._goal = -1
-        visited = self.grid._keys
-        for off in self._offsets:
+        centre = voxel_centres(np.array([key]), self.cell, self._centres.shape[1])[0]
+        for off, step in zip(self._offsets, self._steps, strict=True):
             nk = key + off
             if nk not in visited and nk not in self._row:
-                self._push(nk)
+                self._push(nk, centre + step)
 
-    def _push(self, key: int) -> None:
-        if self._n == len(self._keys):
-            grow = len(self._keys)
-            self._keys = np.concatenate([self._keys, np.zeros(grow, dtype=np.int64)])
-            self._tries = np.concatenate([self._tries, np.zeros(grow, dtype=np.int64)])
-            self._alive = np.concatenate([self._alive, np.zeros(grow, dtype=bool)])
-        self._keys[self._n] = key
-        self._tries[self._n] = 0
-        self._alive[self._n] = True
-        self._row[key] = self._n
+    def _push(self, key: int, centre: FloatArray) -> None:
+        n = self._n
+        if n == len(self._keys):
+            old = (self._keys, self._centres, self._tries, self._alive)
+            self._allocate(2 * n)
+            for new, kept in zip((self._keys, self._centres, self._tries, self._alive), old, strict=True):
+                new[:n] = kept
+        self._keys[n] = key
+        self._centres[n] = centre
+        self._tries[n] = 0
+        self._alive[n] = True
+        self._row[key] = n
         self._n += 1
 
     def _choose_goal(self, x: FloatArray) -> int:
+        # Most goals lie a cell or two away: look there first, through the key arithmetic, before a scan
+        # of the whole frontier (thousands of cells).
+        here = self.grid.key(x)
+        for shell in self._shells:
+            rows = [r for r in (self._row.get(here + off, -1) for off in shell) if r >= 0 and self._alive[r]]
+            if rows:
+                d2 = ((self._centres[rows] - x) ** 2).sum(axis=1)
+                m = min(self.choices, len(rows))
+                nearest = np.argsort(d2, kind="stable")[:m]
+                return int(rows[int(nearest[int(self.rng.integers(m))])])
         alive = np.flatnonzero(self._alive[: self._n])
         if alive.size == 0:
             return -1
-        centres = voxel_centres(self._keys[alive], self.cell, x.shape[0])
-        d2 = ((centres - x) ** 2).sum(axis=1)
+        d2 = ((self._centres[alive] - x) ** 2).sum(axis=1)
         m = min(self.choices, alive.size)
         nearest = np.argpartition(d2, m - 1)[:m]
         return int(alive[nearest[int(self.rng.integers(m))]])
@@ -139,8 +172,7 @@ class ActiveDirectionSampling(DirectionSampling):
             self._goal = self._choose_goal(x)
             if self._goal < 0:
                 return super().new_direction(x)
-        centre = voxel_centres(self._keys[self._goal : self._goal + 1], self.cell, x.shape[0])[0]
-        d = centre - x
+        d = self._centres[self._goal] - x
         norm = float(np.linalg.norm(d))
         d = d / norm if norm > 0 else self.rng.standard_normal(x.shape[0])
         d = d + self.spread * self.rng.standard_normal(x.shape[0])
@@ -165,6 +197,7 @@ class ActiveDirectionSampling(DirectionSampling):
             **super().state(),
             "visited": self.grid.keys(),
             "frontier_keys": self._keys[: self._n].copy(),
+            "frontier_centres": self._centres[: self._n].copy(),
             "frontier_tries": self._tries[: self._n].copy(),
             "frontier_alive": self._alive[: self._n].copy(),
             "goal": np.array(self._goal),
@@ -175,11 +208,9 @@ class ActiveDirectionSampling(DirectionSampling):
         self.grid = OccupancyGrid(self.cell, self.x_home.shape[0])
         self.grid._keys.update(int(k) for k in state["visited"])
         n = len(state["frontier_keys"])
-        cap = max(256, 1 << max(n - 1, 1).bit_length())
-        self._keys = np.zeros(cap, dtype=np.int64)
-        self._tries = np.zeros(cap, dtype=np.int64)
-        self._alive = np.zeros(cap, dtype=bool)
+        self._allocate(max(256, 1 << max(n - 1, 1).bit_length()))
         self._keys[:n] = state["frontier_keys"]
+        self._centres[:n] = state["frontier_centres"]
         self._tries[:n] = state["frontier_tries"]
         self._alive[:n] = state["frontier_alive"]
         self._n = n
