@@ -30,11 +30,14 @@ from gbds.robot import JointInfo, Robot, add_planar_base, load_robot
 from gbds.run import RunConfig, RunResult, explore, resume
 from gbds.store import RunFolder
 from gbds.targets import grid, load_targets, target_set
+from gbds.voxels import OccupancyGrid, coverage, voxel_volume
+from gbds.workspace import AlphaShape, alpha_volume, hull_volume, motor_babbling
 
 __version__ = "0.1.0"
 
 __all__ = [
     "ActiveDirectionSampling",
+    "AlphaShape",
     "CorruptRun",
     "DirectionSampling",
     "Evaluation",
@@ -50,6 +53,7 @@ __all__ = [
     "LocalLinearMap",
     "NameNotFound",
     "NonFiniteError",
+    "OccupancyGrid",
     "Proposal",
     "Robot",
     "RobotFileError",
@@ -65,13 +69,18 @@ __all__ = [
     "XacroError",
     "__version__",
     "add_planar_base",
+    "alpha_volume",
+    "coverage",
     "evaluate_model",
     "evaluate_run",
     "explore",
     "grid",
+    "hull_volume",
     "load_robot",
     "load_targets",
+    "motor_babbling",
     "reaching_errors",
     "resume",
     "target_set",
+    "voxel_volume",
 ]

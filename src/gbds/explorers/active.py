@@ -100,11 +100,9 @@ class ActiveDirectionSampling(DirectionSampling):
 
     # -- the frontier -----------------------------------------------------------------------------------
     def _visit(self, x: FloatArray) -> None:
-        key = self.grid.key(x)
-        visited = self.grid._keys  # the grid's own set: one key computation per sample, not two
-        if key in visited:
+        key = self.grid.key(x)  # one key computation per sample: add() would compute it again
+        if not self.grid.add_key(key):
             return
-        visited.add(key)
         row = self._row.pop(key, -1)
         if row >= 0:
             self._alive[row] = False
@@ -113,7 +111,7 @@ class ActiveDirectionSampling(DirectionSampling):
         centre = voxel_centres(np.array([key]), self.cell, self._centres.shape[1])[0]
         for off, step in zip(self._offsets, self._steps, strict=True):
             nk = key + off
-            if nk not in visited and nk not in self._row:
+            if nk not in self._row and not self.grid.has_key(nk):
                 self._push(nk, centre + step)
 
     def _push(self, key: int, centre: FloatArray) -> None:
@@ -206,7 +204,7 @@ class ActiveDirectionSampling(DirectionSampling):
     def set_state(self, state: dict[str, NDArray[Any]]) -> None:
         super().set_state(state)
         self.grid = OccupancyGrid(self.cell, self.x_home.shape[0])
-        self.grid._keys.update(int(k) for k in state["visited"])
+        self.grid.add_keys(state["visited"])
         n = len(state["frontier_keys"])
         self._allocate(max(256, 1 << max(n - 1, 1).bit_length()))
         self._keys[:n] = state["frontier_keys"]
@@ -214,6 +212,5 @@ class ActiveDirectionSampling(DirectionSampling):
         self._tries[:n] = state["frontier_tries"]
         self._alive[:n] = state["frontier_alive"]
         self._n = n
-        visited = self.grid._keys
-        self._row = {int(self._keys[r]): r for r in range(n) if int(self._keys[r]) not in visited}
+        self._row = {int(self._keys[r]): r for r in range(n) if not self.grid.has_key(int(self._keys[r]))}
         self._goal = int(state["goal"])
