@@ -22,46 +22,20 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gbds.exceptions import InvalidInput
-from gbds.learner import LocalLinearMap
+from gbds.paper import TABLE3_WEIGHTS
 from gbds.robot import load_robot
-from gbds.run import RunConfig, robot_from_config, start_run
+from gbds.run import RunConfig
 from gbds.store import atomic_write_bytes, atomic_write_json
 from gbds.sweep import Job, JobResult, mean_std, run_sweep
-from gbds.targets import TABLE2_SETS, load_targets
+from gbds.targets import TABLE2_SETS
 from gbds.voxels import occupied, voxel_volume
 from gbds.workspace import alpha_volume, hull_volume, motor_babbling
 
-__all__ = ["EXPERIMENTS", "PAPER", "Protocol", "analyse_run", "ground_truth", "reproduce"]
+__all__ = ["EXPERIMENTS", "Protocol", "ground_truth", "reproduce"]
 
 FloatArray = NDArray[np.float64]
 
 EXPERIMENTS = ("fig2a", "table1", "table2", "table3", "active")
-#: Table 3's noise weight rows [base_x, base_y, 3 torso, 3 shoulder, elbow].
-TABLE3_WEIGHTS = (
-    (1, 1, 1, 1, 1, 1, 1, 1, 1),
-    (0.15, 0.15, 0.5, 0.5, 0.5, 1, 1, 1, 1),
-    (0.1, 0.1, 0.5, 0.5, 0.5, 1, 1, 1, 1),
-    (0.01, 0.01, 0.5, 0.5, 0.5, 1, 1, 1, 1),
-)
-#: The paper's numbers, for the side-by-side columns.
-PAPER: dict[str, Any] = {
-    "ground_truth_m3": 11.5117,
-    "table1": {  # samples: (volume m^3, percent, grid45 error m)
-        10_000: (0.715, 6.211, 0.377),
-        50_000: (2.17, 18.85, 0.0284),
-        60_000: (3.18, 27.62, 0.0484),
-        100_000: (3.59, 31.816, 0.047),
-        1_000_000: (9.338, 81.18, 0.036),
-    },
-    "goal_babbling_error_m": 0.02,
-    "table2": {  # samples: errors on front1, front05, coronal, behind05, behind1 [m]
-        10_000: (0.2091, 0.16, 0.17, 0.42, 0.2517),
-        50_000: (0.2315, 0.0234, 0.02, 0.074, 0.1256),
-        60_000: (0.14, 0.127, 0.03, 0.158, 2.37),
-        1_000_000: (0.1020, 0.0123, 0.0181, 1.0625, 7.17),
-    },
-    "table3": (27.62, 12.5, 10.2, 3.3),
-}
 
 
 @dataclass(frozen=True)
@@ -131,40 +105,6 @@ def _npy_bytes(arr: NDArray[Any]) -> bytes:
     buf = io.BytesIO()
     np.save(buf, arr)
     return buf.getvalue()
-
-
-# -- analysis of one run -----------------------------------------------------------------------------------
-def analyse_run(run_dir: str | Path, budgets: Sequence[int], measure: dict[str, Any]) -> dict[str, Any]:
-    """What a run reached at each budget: reaching errors on ``measure["eval_sets"]`` (from the learner
-    kept at that budget), and with ``measure["truth_keys"]``, alpha volumes at ``measure["radii"]``,
-    voxel volume and coverage of the ground truth's voxels (``measure["voxel"]``)."""
-    config, run = start_run(run_dir)
-    robot = robot_from_config(config)
-    x_all = run.samples()["x"].astype(np.float64)
-    truth_keys = np.load(measure["truth_keys"]) if measure.get("truth_keys") else None
-    out: dict[str, Any] = {"evaluations": run.metrics().get("evaluations", []), "budgets": {}}
-    for n in budgets:
-        entry: dict[str, Any] = {}
-        if n in run.checkpoints and measure.get("eval_sets"):
-            state = run.checkpoint(n)
-            learner = LocalLinearMap.from_state(
-                {k[len("learner.") :]: v for k, v in state.items() if k.startswith("learner.")}
-            )
-            from gbds.evaluate import reaching_errors
-
-            for name in measure["eval_sets"]:
-                X = load_targets(name, robot.home_position, robot.n_task)
-                entry[f"{name}.mean_error_m"] = float(reaching_errors(robot, learner, X).mean())
-        if truth_keys is not None:
-            x = x_all[:n]
-            voxel = float(measure["voxel"])
-            visited = occupied(x, voxel)
-            entry["coverage"] = float(np.isin(truth_keys, visited, assume_unique=True).mean())
-            entry["voxel_volume_m3"] = float(visited.size * voxel**3)
-            for r in measure.get("radii", ()):
-                entry[f"alpha_volume_m3@{r}"] = alpha_volume(x, float(r), workers=1).volume
-        out["budgets"][str(n)] = entry
-    return out
 
 
 # -- the reproduction --------------------------------------------------------------------------------------

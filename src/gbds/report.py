@@ -2,19 +2,28 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from gbds.evaluate import evaluate_model
+from gbds.evaluate import evaluate_model, reaching_errors
 from gbds.learner import LocalLinearMap
 from gbds.run import robot_from_config, start_run
+from gbds.store import RunFolder
 from gbds.targets import load_targets
-from gbds.voxels import coverage, voxel_volume
+from gbds.voxels import coverage, occupied, voxel_volume
 from gbds.workspace import alpha_volume, motor_babbling
 
-__all__ = ["evaluate_run"]
+__all__ = ["analyse_run", "evaluate_run", "learner_at"]
+
+
+def learner_at(run: RunFolder, n: int | None = None) -> LocalLinearMap:
+    """The run's local linear map as checkpointed after ``n`` samples (default: the last checkpoint)."""
+    state = run.checkpoint(n)
+    prefix = "learner."
+    return LocalLinearMap.from_state({k[len(prefix) :]: v for k, v in state.items() if k.startswith(prefix)})
 
 
 def evaluate_run(
@@ -31,8 +40,7 @@ def evaluate_run(
     of the ground truth's occupied voxels (``voxel`` [m], ``truth_samples`` of motor babbling) visited."""
     config, run = start_run(run_dir)
     robot = robot_from_config(config)
-    state = run.checkpoint(at)
-    learner = LocalLinearMap.from_state({k[8:]: v for k, v in state.items() if k.startswith("learner.")})
+    learner = learner_at(run, at)
     name = targets or config.eval_targets[0]
     X = load_targets(name, robot.home_position, robot.n_task)
     n = at if at is not None else run.checkpoints[-1]
@@ -51,3 +59,31 @@ def evaluate_run(
         report["truth_samples"] = truth_samples
     report["per_target"] = evaluation.per_target()
     return report
+
+
+def analyse_run(run_dir: str | Path, budgets: Sequence[int], measure: dict[str, Any]) -> dict[str, Any]:
+    """What a run reached at each budget: reaching errors on ``measure["eval_sets"]`` (from the learner
+    kept at that budget), and with ``measure["truth_keys"]``, alpha volumes at ``measure["radii"]``,
+    voxel volume and coverage of the ground truth's voxels (``measure["voxel"]``)."""
+    config, run = start_run(run_dir)
+    robot = robot_from_config(config)
+    x_all = run.samples()["x"].astype(np.float64)
+    truth_keys = np.load(measure["truth_keys"]) if measure.get("truth_keys") else None
+    out: dict[str, Any] = {"evaluations": run.metrics().get("evaluations", []), "budgets": {}}
+    for n in budgets:
+        entry: dict[str, Any] = {}
+        if n in run.checkpoints and measure.get("eval_sets"):
+            learner = learner_at(run, n)
+            for name in measure["eval_sets"]:
+                X = load_targets(name, robot.home_position, robot.n_task)
+                entry[f"{name}.mean_error_m"] = float(reaching_errors(robot, learner, X).mean())
+        if truth_keys is not None:
+            x = x_all[:n]
+            voxel = float(measure["voxel"])
+            visited = occupied(x, voxel)
+            entry["coverage"] = float(np.isin(truth_keys, visited, assume_unique=True).mean())
+            entry["voxel_volume_m3"] = float(visited.size * voxel**3)
+            for r in measure.get("radii", ()):
+                entry[f"alpha_volume_m3@{r}"] = alpha_volume(x, float(r), workers=1).volume
+        out["budgets"][str(n)] = entry
+    return out

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from gbds.paper import PAPER, TABLE3_WEIGHTS
 from gbds.store import RunFolder, atomic_write_bytes, atomic_write_json
 from gbds.sweep import JobResult, mean_std
 from gbds.targets import TABLE2_SETS
@@ -57,8 +58,6 @@ def write_results(
     seconds: float,
 ) -> dict[str, Any]:
     """Write ``out/results.md``, ``out/results.json`` and the PNG figures; return the JSON summary."""
-    from gbds.experiments import PAPER, TABLE3_WEIGHTS
-
     out.mkdir(parents=True, exist_ok=True)
     lines = [
         "# Reproduction of the paper's experiments",

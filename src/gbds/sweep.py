@@ -29,7 +29,7 @@ __all__ = ["Job", "JobResult", "executor_for", "run_job", "run_sweep"]
 @dataclass(frozen=True)
 class Job:
     """One run of a sweep. ``config``: a RunConfig as JSON; ``budgets``: sample counts to analyse;
-    ``measure``: what to measure at each budget (see :func:`gbds.experiments.analyse_run`)."""
+    ``measure``: what to measure at each budget (see :func:`gbds.report.analyse_run`)."""
 
     name: str
     config: dict[str, Any]
@@ -53,7 +53,7 @@ class JobResult:
 
 def run_job(job: Job) -> dict[str, Any]:
     """Run (or resume, or reuse) the job's run, then analyse it at its budgets (or reuse that too)."""
-    from gbds.experiments import analyse_run
+    from gbds.report import analyse_run
     from gbds.run import RunConfig, explore, resume
 
     config = RunConfig.from_json(job.config)
