@@ -299,12 +299,12 @@ def gone(pid: int, timeout: float = 10.0) -> bool:
 
 
 def listening(pid: int) -> list[tuple[str, int]]:
-    """(address, port) of the TCP sockets process pid listens on."""
-    return [
+    """(address, port) of the TCP sockets process pid listens on, sorted (psutil's order is not fixed)."""
+    return sorted(
         (c.laddr.ip, c.laddr.port)
         for c in psutil.Process(pid).net_connections(kind="inet")
         if c.status == psutil.CONN_LISTEN
-    ]
+    )
 
 
 def external_addresses() -> list[str]:
@@ -397,7 +397,12 @@ def test_in_process_server_loopback_and_close() -> None:
             assert refused(address, server.port)
         with pytest.raises(ViewerError, match="in use|cannot start"):
             MeshcatServer(port=server.port)
-        assert listening(os.getpid()) == mine  # the refused server left no socket behind
+        # The refused server leaves no socket behind. ZeroMQ closes its listener in its own I/O thread,
+        # a moment after close() returns: wait for that (other tests' sockets may come and go too).
+        deadline = time.monotonic() + 5.0
+        while set(listening(os.getpid())) - set(mine) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert set(listening(os.getpid())) - set(mine) == set()
     assert refused("127.0.0.1", server.port)
     assert server.port not in [p for _, p in listening(os.getpid())]
 
