@@ -43,22 +43,24 @@ def add_robot_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def robot_from_args(args: argparse.Namespace) -> Any:
-    from gbds.robot import load_robot
-
-    base = None
+def robot_spec(args: argparse.Namespace) -> dict[str, Any]:
+    """The robot options as ``load_robot`` keyword arguments (JSON-ready, as a run's config holds them)."""
+    spec: dict[str, Any] = {"spec": args.robot, "task_axes": args.task_axes}
+    if args.end_effector:
+        spec["end_effector"] = args.end_effector
+    if args.joints:
+        spec["joints"] = args.joints
     if args.planar_base is not None:
         if len(args.planar_base) != 4:
             raise InvalidInput("--planar-base takes four numbers: XMIN,XMAX,YMIN,YMAX")
-        x0, x1, y0, y1 = args.planar_base
-        base = ((x0, x1), (y0, y1))
-    return load_robot(
-        args.robot,
-        end_effector=args.end_effector,
-        joints=args.joints,
-        planar_base=base,
-        task_axes=args.task_axes,
-    )
+        spec["planar_base"] = [args.planar_base[:2], args.planar_base[2:]]
+    return spec
+
+
+def robot_from_args(args: argparse.Namespace) -> Any:
+    from gbds.run import load_robot_spec
+
+    return load_robot_spec(robot_spec(args))
 
 
 def print_json(obj: Any) -> None:
@@ -108,15 +110,7 @@ def cmd_info(args: argparse.Namespace) -> int:
 def _explore_config(args: argparse.Namespace) -> Any:
     from gbds.run import RunConfig, parse_counts
 
-    robot: dict[str, Any] = {"spec": args.robot, "task_axes": args.task_axes}
-    if args.end_effector:
-        robot["end_effector"] = args.end_effector
-    if args.joints:
-        robot["joints"] = args.joints
-    if args.planar_base is not None:
-        if len(args.planar_base) != 4:
-            raise InvalidInput("--planar-base takes four numbers: XMIN,XMAX,YMIN,YMAX")
-        robot["planar_base"] = [args.planar_base[:2], args.planar_base[2:]]
+    robot = robot_spec(args)
     if args.home is not None:
         robot["home"] = args.home
     options = {

@@ -25,8 +25,8 @@ from gbds.exceptions import InvalidInput
 from gbds.paper import TABLE3_WEIGHTS
 from gbds.robot import load_robot
 from gbds.run import RunConfig
-from gbds.store import atomic_write_bytes, atomic_write_json
-from gbds.sweep import Job, JobResult, mean_std, run_sweep
+from gbds.store import atomic_write_json, atomic_write_npy
+from gbds.sweep import Job, JobResult, run_sweep
 from gbds.targets import TABLE2_SETS
 from gbds.voxels import occupied, voxel_volume
 from gbds.workspace import alpha_volume, hull_volume, motor_babbling
@@ -91,20 +91,11 @@ def ground_truth(
         "hull_volume_m3": hull_volume(points),
         "seconds": time.perf_counter() - t0,
     }
-    buf = _npy_bytes(occupied(points, voxel))
-    atomic_write_bytes(out / "ground_truth_keys.npy", buf)
-    sub = points[:: max(1, n // 200_000)].astype(np.float32)  # a thinned copy for the figures
-    atomic_write_bytes(out / "ground_truth_points.npy", _npy_bytes(sub))
+    atomic_write_npy(out / "ground_truth_keys.npy", occupied(points, voxel))
+    # a thinned copy for the figures
+    atomic_write_npy(out / "ground_truth_points.npy", points[:: max(1, n // 200_000)].astype(np.float32))
     atomic_write_json(summary_path, summary)
     return summary
-
-
-def _npy_bytes(arr: NDArray[Any]) -> bytes:
-    import io
-
-    buf = io.BytesIO()
-    np.save(buf, arr)
-    return buf.getvalue()
 
 
 # -- the reproduction --------------------------------------------------------------------------------------
@@ -192,8 +183,3 @@ def reproduce(
     summary["failed"] = [f"{r.job.name}: {r.error}" for r in failed]
     summary["seconds"] = seconds
     return summary
-
-
-def mean_std_table(values: Sequence[float]) -> str:
-    m, s = mean_std(values)
-    return f"{m:.4g} ± {s:.2g}"

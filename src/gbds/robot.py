@@ -411,7 +411,7 @@ def _frame_id(model: pin.Model, name: str) -> int:
     return int(model.getFrameId(name))
 
 
-def _default_end_effector(model: pin.Model, mimic: Mapping[str, str]) -> str:
+def _default_end_effector(model: pin.Model) -> str:
     """The frame at the end of the longest chain; refuse when several chains tie."""
     parents = {f.parentFrame for f in model.frames}
     leaves = [i for i, f in enumerate(model.frames) if i not in parents and f.type == pin.FrameType.BODY]
@@ -469,7 +469,7 @@ def load_robot(
     mimic = _mimic_joints(root)
     full = _build_model(urdf)
     joint_names = [full.names[j] for j in range(1, full.njoints)]
-    ee = end_effector or desc.end_effector or _default_end_effector(full, mimic)
+    ee = end_effector or desc.end_effector or _default_end_effector(full)
     fid = _frame_id(full, ee)
     support = {j for j in full.supports[full.frames[fid].parentJoint] if j > 0}
 

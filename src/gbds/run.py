@@ -265,12 +265,14 @@ class _Loop:
         perturb = noise.perturb_into
         size = min(block, until - self.t)
         buf = _buffers(size, n, k)
+        # the block's columns as locals: five dict lookups per sample add up over 10^6 samples
+        Q, X, XS, W, E = (buf[c] for c in SAMPLE_COLUMNS)
         i = 0
         q_prev, q_from, x_prev, x_star_prev = self.q_prev, self.q_from, self.x_prev, self.x_star_prev
         last_observed = 0
         while self.t < until:
             x_star, home_frac, event = explorer.propose()
-            q = buf["q"][i]
+            q = Q[i]
             if home_frac < 0.0:
                 predict_into(x_star, q)
                 perturb(x_star, q)  # adds E_t(x*) w and clips to the joint limits
@@ -281,10 +283,10 @@ class _Loop:
             w = sample_weight(x_star, x_star_prev, x, x_prev, q, q_prev, scale, eff_max)
             update(x, q, w)
             explorer.observe(x)
-            buf["x"][i] = x
-            buf["x_star"][i] = x_star
-            buf["weight"][i] = w
-            buf["event"][i] = event
+            X[i] = x
+            XS[i] = x_star
+            W[i] = w
+            E[i] = event
             q_prev, x_prev, x_star_prev = q, x, x_star
             i += 1
             self.t += 1
@@ -298,7 +300,9 @@ class _Loop:
                 q_prev, q_from = self.q_prev, self.q_from
                 on_block(self.t, buf)
                 size = min(block, until - self.t)
-                buf = _buffers(size, n, k) if size else buf
+                if size:
+                    buf = _buffers(size, n, k)
+                    Q, X, XS, W, E = (buf[c] for c in SAMPLE_COLUMNS)
                 i = last_observed = 0
 
 
@@ -324,12 +328,17 @@ def _stored(buf: Mapping[str, NDArray[Any]]) -> dict[str, NDArray[Any]]:
     return {c: (buf[c] if c == "event" else buf[c].astype(np.float32)) for c in SAMPLE_COLUMNS}
 
 
-def robot_from_config(config: RunConfig) -> Robot:
-    """Load the run's robot from ``config.robot`` (the keyword arguments of ``load_robot``)."""
-    kwargs = dict(config.robot)
+def load_robot_spec(spec: Mapping[str, Any]) -> Robot:
+    """``load_robot`` from its keyword arguments as JSON holds them (planar_base as nested lists)."""
+    kwargs = dict(spec)
     if kwargs.get("planar_base") is not None:
         kwargs["planar_base"] = tuple(tuple(r) for r in kwargs["planar_base"])
     return load_robot(**kwargs)
+
+
+def robot_from_config(config: RunConfig) -> Robot:
+    """Load the run's robot from ``config.robot``."""
+    return load_robot_spec(config.robot)
 
 
 def explore(

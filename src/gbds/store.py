@@ -27,7 +27,15 @@ from numpy.typing import NDArray
 
 from gbds.exceptions import CorruptRun, RunError
 
-__all__ = ["EVENT_HOME", "EVENT_NEW_DIRECTION", "EVENT_NEW_TARGET", "RunFolder", "atomic_write_bytes"]
+__all__ = [
+    "EVENT_HOME",
+    "EVENT_NEW_DIRECTION",
+    "EVENT_NEW_TARGET",
+    "RunFolder",
+    "atomic_write_bytes",
+    "atomic_write_json",
+    "atomic_write_npy",
+]
 
 #: Values of the per-sample ``event`` column.
 EVENT_NEW_TARGET, EVENT_NEW_DIRECTION, EVENT_HOME = 1, 2, 4
@@ -46,6 +54,13 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
 
 def atomic_write_json(path: Path, obj: Any) -> None:
     atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=False) + "\n").encode())
+
+
+def atomic_write_npy(path: Path, array: NDArray[Any]) -> None:
+    """``np.save`` of one array, atomically."""
+    buf = io.BytesIO()
+    np.save(buf, array)
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def _npz_bytes(arrays: Mapping[str, NDArray[Any]]) -> bytes:

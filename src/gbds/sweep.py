@@ -126,7 +126,8 @@ def run_sweep(
             return run_sweep(jobs, pool, on_result)
     futures = {executor.submit(_run_job_reporting, job): i for i, job in enumerate(jobs)}
     results: list[JobResult | None] = [None] * len(jobs)
-    for future in _as_completed(futures):
+    # Dask's get_executor() futures are concurrent.futures.Future objects: one waiting loop serves both
+    for future in cf.as_completed(list(futures)):
         job = jobs[futures[future]]
         try:
             analysis, error = future.result()
@@ -137,11 +138,6 @@ def run_sweep(
         if on_result is not None:
             on_result(result)
     return [r for r in results if r is not None]
-
-
-def _as_completed(futures: Iterable[cf.Future[Any]]) -> Iterator[cf.Future[Any]]:
-    # Dask's futures from get_executor() are concurrent.futures.Future objects: one waiting loop serves both.
-    yield from cf.as_completed(list(futures))
 
 
 def mean_std(values: Iterable[float]) -> tuple[float, float]:

@@ -38,6 +38,7 @@ class DirectionSampling:
         self.x_home = np.array(x_home, dtype=np.float64)
         self._t = 0
         self._x_star = self.x_home.copy()
+        self._x_star_prev = self.x_home.copy()
         self._x_prev = self.x_home.copy()
         self._direction = np.zeros_like(self.x_home)
         self._fresh = True  # the next step starts a new direction
@@ -80,7 +81,7 @@ class DirectionSampling:
         return {
             "t": np.array(self._t),
             "x_star": self._x_star.copy(),
-            "x_star_prev": np.array(getattr(self, "_x_star_prev", self._x_star), dtype=np.float64),
+            "x_star_prev": self._x_star_prev.copy(),
             "x_prev": self._x_prev.copy(),
             "direction": self._direction.copy(),
             "fresh": np.array(self._fresh),
