@@ -105,26 +105,21 @@ def test_active_heads_for_the_frontier_and_drops_unreachable_goals() -> None:
     ex = ActiveDirectionSampling(step_width=0.05, p_random=0.0, spread=0.0, max_tries=2, choices=1)
     ex.start(np.zeros(3), np.random.default_rng(0))
     # the home cell and its 26 neighbours: the frontier
-    assert ex.grid.count == 1 and int(ex._alive.sum()) == 26
+    assert ex.frontier.n_visited == 1 and len(ex.frontier.live()) == 26
     for x in ([0.15, 0.05, 0.05], [0.25, 0.05, 0.05], [0.35, 0.05, 0.05]):  # a corridor along +x
-        ex._visit(np.array(x))
+        ex.frontier.visit(x)
     here = np.array([0.35, 0.05, 0.05])
     d = ex.new_direction(here)
-    goal = voxel_centre(ex, ex._goal)
+    goal = ex.frontier.centre(ex.frontier.goal)
     assert np.allclose(d, (goal - here) / np.linalg.norm(goal - here))
     assert np.linalg.norm(goal - here) < 0.2  # the nearest frontier cell, next to the corridor's end
-    first = ex._goal
+    first = ex.frontier.goal
     ex.new_direction(here)  # the first attempt failed
     ex.new_direction(here)  # the second too: dropped, a new goal
-    assert not ex._alive[first] and ex._goal != first
-    ex._visit(voxel_centre(ex, first))  # a dropped cell that turns out reachable is simply visited
-    assert ex.grid.count == 5
-
-
-def voxel_centre(ex: object, row: int) -> np.ndarray:
-    from gbds.voxels import voxel_centres
-
-    return voxel_centres(ex._keys[row : row + 1], ex.cell, 3)[0]  # type: ignore[attr-defined]
+    assert ex.frontier.goal not in (first, -1)
+    assert not any(np.array_equal(c, goal) for c in ex.frontier.live())
+    assert ex.frontier.visit(goal)  # a dropped cell that turns out reachable is simply visited
+    assert ex.frontier.n_visited == 5
 
 
 def test_active_state_round_trip() -> None:
@@ -144,4 +139,5 @@ def test_active_state_round_trip() -> None:
         noise = rng.normal(0, 0.02, 3)
         a.observe(pa.x_star + noise)
         b.observe(pb.x_star + noise)
-    assert a.grid.count == b.grid.count > 10
+    assert a.frontier.n_visited == b.frontier.n_visited > 10
+    assert a.frontier.goal == b.frontier.goal

@@ -40,7 +40,7 @@ def small(method: str = "ds", **kw: object) -> RunConfig:
     return RunConfig(method=method, **opts)  # type: ignore[arg-type]
 
 
-@pytest.mark.parametrize("method", ["gb", "ds"])
+@pytest.mark.parametrize("method", ["gb", "ds", "active"])
 def test_same_seed_same_bits(tmp_path: Path, method: str) -> None:
     explore(small(method, seed=4), out=tmp_path / "a")
     explore(small(method, seed=4), out=tmp_path / "b")
@@ -71,11 +71,12 @@ def test_run_folder_contents(tmp_path: Path) -> None:
     assert not list((tmp_path / "r").rglob("*.tmp"))
 
 
-def test_resume_in_process_equals_uninterrupted(tmp_path: Path) -> None:
-    explore(small("ds", samples=4000), out=tmp_path / "full")
+@pytest.mark.parametrize("method", ["ds", "active"])
+def test_resume_in_process_equals_uninterrupted(tmp_path: Path, method: str) -> None:
+    explore(small(method, samples=4000), out=tmp_path / "full")
     # a run that stopped after 2000 samples: its config says 4000
-    config = small("ds", samples=4000)
-    half = small("ds", samples=2000)
+    config = small(method, samples=4000)
+    half = small(method, samples=2000)
     explore(half, out=tmp_path / "part")
     data = json.loads((tmp_path / "part" / "config.json").read_text())
     data["samples"] = config.samples

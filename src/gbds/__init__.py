@@ -23,6 +23,7 @@ from gbds.exceptions import (
     XacroError,
 )
 from gbds.explorers import ActiveDirectionSampling, DirectionSampling, Explorer, GoalBabbling, Proposal
+from gbds.frontier import Frontier
 from gbds.learner import InverseModel, LocalLinearMap
 from gbds.noise import ExplorationNoise
 from gbds.report import evaluate_run
@@ -44,6 +45,7 @@ __all__ = [
     "ExplorationNoise",
     "Explorer",
     "FrameNotFound",
+    "Frontier",
     "GbdsError",
     "GoalBabbling",
     "InvalidInput",

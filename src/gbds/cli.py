@@ -135,6 +135,7 @@ def _explore_config(args: argparse.Namespace) -> Any:
             "home_period",
             "cell",
             "p_random",
+            "max_tries",
         )
         if getattr(args, name) is not None
     }
@@ -395,6 +396,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     group.add_argument("--cell", type=float, help="active: occupancy cell edge [m] (0.1)")
     group.add_argument("--p-random", type=float, help="active: probability of a uniform direction (0.05)")
+    group.add_argument(
+        "--max-tries", type=int, help="active: directions towards one goal before it is given up (2)"
+    )
     group.add_argument("--eval-every", type=lambda v: int(float(v)), help="evaluate every N samples (1e4)")
     group.add_argument("--checkpoint-every", type=lambda v: int(float(v)), help="resume point every N (1e4)")
     group.add_argument("--keep", type=_names, metavar="N1,N2", help="sample counts whose learner is kept")

@@ -16,11 +16,19 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Protocol, Self, runtime_checkable
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from gbds._checks import as_matrix, as_vector
+from gbds._hashgrid import EMPTY as _EMPTY
+from gbds._hashgrid import cell_of as _cell_of
+from gbds._hashgrid import claim as _claim
+from gbds._hashgrid import entry as _entry
+from gbds._hashgrid import helper as _helper
+from gbds._hashgrid import inlined as _inlined
+from gbds._hashgrid import new_table as _new_table
+from gbds._hashgrid import rehash as _rehash
+from gbds._hashgrid import slot as _slot
 from gbds.exceptions import InvalidInput, ShapeError
 
 __all__ = ["InverseModel", "LocalLinearMap"]
@@ -30,8 +38,6 @@ IntArray = NDArray[np.int64]
 PathLike = str | os.PathLike[str]
 
 _F64 = np.dtype(np.float64)
-#: Marks an empty hash slot and the end of a cell's prototype list.
-_EMPTY = -1
 #: Columns reserved per prototype for the centre, and per joint for the slopes (k <= 3, zero-padded).
 _AXES = 3
 #: Grid cells are this much larger than the cutoff, so that rounding in floor(x / cell) can never put a
@@ -52,15 +58,6 @@ _SELECTIONS = 32
 _BUFFER = 256
 _INITIAL_TABLE = 16
 _STATE_VERSION = 1
-
-#: Kernels called from Python; the helpers below are called only from kernels and skip the CPython
-#: wrapper, which saves compilation time. No fastmath anywhere: results must be reproducible bit for bit.
-_entry = numba.njit(cache=True)
-_helper = numba.njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)  # type: ignore[call-overload]
-#: For helpers inside loops that LLVM would not inline (numba passes each array as many scalars).
-_inlined = numba.njit(  # type: ignore[call-overload]
-    cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always"
-)
 
 # Kernel return codes: >= 0 success (how the update changed the structure), < 0 which argument is bad.
 _INSERTED = 1
@@ -124,73 +121,12 @@ class InverseModel(Protocol):
 # kernel takes one array less (numba's call overhead grows with every array argument); axes beyond k are
 # zero in c_p and W_p, so the inner loops run unrolled over three axes without branching on k (a zero axis
 # adds exact zeros, and branching on k made the neighbour search 1.6x slower). nxt[p] links the
-# prototypes of one grid cell, newest first. table (2 * size, k + 1) holds the grid: rows < size are an
-# open-addressing hash table of the occupied cells (columns :k the cell's integer coordinates, column k its
-# newest prototype or _EMPTY), rows size + i list the occupied cells densely in creation order (columns :k
-# the coordinates, column k the hash slot) for the nearest-prototype search. Lists only ever grow by
-# prepending prototype P = n_prototypes, so rebuilding the grid by inserting 0..P-1 reproduces every list
+# prototypes of one grid cell, newest first. The grid over the prototypes is a gbds._hashgrid table whose
+# value column holds each cell's newest prototype (or _EMPTY); its dense list of cells serves the
+# nearest-prototype search. Lists only ever grow by prepending prototype P = n_prototypes, so rebuilding
+# the grid by inserting 0..P-1 reproduces every list
 # exactly, whatever the table size: iteration order is part of the state.
 # ---------------------------------------------------------------------------------------------------------
-
-
-@_helper
-def _slot(table: IntArray, key: IntArray, mask: int) -> np.int64:
-    """Slot holding cell ``key``, or the empty slot where it belongs (linear probing)."""
-    k = key.shape[0]
-    h = np.uint64(0x9E3779B97F4A7C15)
-    for j in range(k):
-        h = (h ^ np.uint64(key[j])) * np.uint64(0xBF58476D1CE4E5B9)
-        h ^= h >> np.uint64(31)
-    s = np.int64(h & np.uint64(mask))
-    while table[s, k] != _EMPTY:
-        same = True
-        for j in range(k):
-            if table[s, j] != key[j]:
-                same = False
-                break
-        if same:
-            return s
-        s = (s + 1) & mask
-    return s
-
-
-@_helper
-def _cell_of(x: FloatArray, cell: float, limit: float, key: IntArray) -> bool:
-    """Write the integer cell coordinates of x into ``key``; False if x is beyond ``limit`` cells."""
-    for j in range(key.shape[0]):
-        v = x[j] / cell
-        if not abs(v) < limit:
-            return False
-        key[j] = math.floor(v)
-    return True
-
-
-@_entry
-def _new_table(size: int, k: int) -> IntArray:
-    """An empty grid of ``size`` (a power of two) hash slots, room for size cells in the dense list."""
-    table = np.zeros((2 * size, k + 1), dtype=np.int64)
-    for s in range(size):
-        table[s, k] = _EMPTY
-    return table
-
-
-@_entry
-def _rehash(table: IntArray, cells: int, size: int) -> IntArray:
-    """The same ``cells`` cells, in the same dense order, in a table of ``size`` slots; lists untouched."""
-    k = table.shape[1] - 1
-    old_size = table.shape[0] // 2
-    new = _new_table(size, k)
-    key = np.empty(k, dtype=np.int64)
-    for i in range(cells):
-        for j in range(k):
-            key[j] = table[old_size + i, j]
-        t = _slot(new, key, size - 1)
-        for j in range(k):
-            new[t, j] = key[j]
-            new[size + i, j] = key[j]
-        new[t, k] = table[table[old_size + i, k], k]
-        new[size + i, k] = t
-    return new
 
 
 @_helper
@@ -201,10 +137,7 @@ def _link(table: IntArray, cells: int, nxt: IntArray, key: IntArray, p: int) -> 
     s = _slot(table, key, size - 1)
     new_cell = table[s, k] == _EMPTY
     if new_cell:
-        for j in range(k):
-            table[s, j] = key[j]
-            table[size + cells, j] = key[j]
-        table[size + cells, k] = s
+        _claim(table, cells, s, key)
     nxt[p] = table[s, k]
     table[s, k] = p
     return new_cell

@@ -246,7 +246,11 @@ def _write_active(
         "",
         f"Throughput (samples/s, runs of {max(p.ds_budgets):.0e} samples, sharing the machine with the "
         f"rest of the sweep): random {throughput['random'][0]:,.0f}, active {throughput['active'][0]:,.0f} "
-        f"(ratio {throughput['active'][0] / throughput['random'][0]:.2f}).",
+        f"(ratio {throughput['active'][0] / throughput['random'][0]:.2f}). These depend on what ran beside"
+        " each run (analyses, other runs, runs reused from an earlier sweep); the like-for-like figure is"
+        " `python scripts/bench_explore.py --methods ds,active` (interleaved rounds, docs/performance.md).",
+        "What Direction Sampling's rules could cover with a perfect inverse model, the ceiling for any"
+        " choice of directions: `python scripts/coverage_bound.py` (docs/results.md).",
         "",
         "![coverage by budget](active.png)",
         "",

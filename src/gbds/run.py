@@ -81,6 +81,7 @@ class RunConfig:
     # active Direction Sampling
     cell: float = 0.1
     p_random: float = 0.05
+    max_tries: int = 2
 
     def __post_init__(self) -> None:
         if self.samples < 1 or self.checkpoint_every < 1 or self.eval_every < 1:
@@ -124,6 +125,7 @@ def _active_direction_sampling(config: RunConfig, robot: Robot) -> Explorer:
         home_period=config.home_period,
         cell=config.cell,
         p_random=config.p_random,
+        max_tries=config.max_tries,
     )
 
 

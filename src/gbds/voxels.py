@@ -188,21 +188,6 @@ class OccupancyGrid:
         self._keys.add(key)
         return True
 
-    def add_key(self, key: int) -> bool:
-        """Mark the voxel of ``key`` (from :meth:`key`) visited; True when it was not visited before."""
-        if key in self._keys:
-            return False
-        self._keys.add(key)
-        return True
-
-    def has_key(self, key: int) -> bool:
-        """Whether the voxel of ``key`` has been visited."""
-        return key in self._keys
-
-    def add_keys(self, keys: ArrayLike) -> None:
-        """Mark voxels visited by their keys (as from :meth:`keys`)."""
-        self._keys.update(int(k) for k in np.asarray(keys, dtype=np.int64).ravel())
-
     def add_batch(self, points: ArrayLike) -> int:
         """Mark the voxels of (N, k) points [m] visited; returns the number of newly visited voxels."""
         keys = voxel_keys(_as_points(points, "points", self.k), self.size, self.origin)

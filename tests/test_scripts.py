@@ -1,0 +1,67 @@
+"""The scripts that are not benchmarks: they run, and the parts they define do what they say."""
+
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+
+from gbds import load_robot, load_targets
+
+SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+
+
+def _module(name: str) -> ModuleType:
+    spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_ik_oracle_reaches_reachable_targets() -> None:
+    robot = load_robot("coman")
+    oracle = _module("coverage_bound").IKOracle(robot)
+    # as in the loop: each solve starts from the last command, a few centimetres from the target
+    rng = np.random.default_rng(3)
+    q_true = robot.sample(20, 3)
+    for q_t in q_true:
+        oracle.update(robot.fk(q_t), robot.clip(q_t + rng.normal(0.0, 0.05, robot.n_joints)), 1.0)
+        oracle.predict_into(robot.fk(q_t), q := np.empty(robot.n_joints))
+        assert np.linalg.norm(robot.fk(q) - robot.fk(q_t)) < 1e-5
+        assert (q >= robot.lower).all() and (q <= robot.upper).all()
+    # from q_home (the evaluation's start) the training grid around the hand is reached
+    grid = load_targets("grid45", robot.home_position, 3)
+    assert np.abs(robot.fk_batch(oracle.predict_batch(grid)) - grid).max() < 1e-4
+    far = robot.home_position + np.array([5.0, 0.0, 0.0])  # beyond the base's reach: as close as it gets
+    oracle.predict_into(far, out := np.empty(robot.n_joints))
+    assert np.isclose(out[0], robot.upper[0]) and robot.fk(out)[0] < far[0]
+
+
+def test_coverage_bound_runs() -> None:
+    out = subprocess.run(
+        [
+            sys.executable,
+            str(SCRIPTS / "coverage_bound.py"),
+            "--samples",
+            "2000",
+            "--seeds",
+            "0",
+            "--methods",
+            "ds",
+            "--truth",
+            "2e5",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=600,
+    ).stdout
+    rows = [line.split() for line in out.splitlines() if line.startswith("ds ")]
+    assert [r[1] for r in rows] == ["learned", "IK"]
+    coverage = [float(r[3]) for r in rows]  # "ds learned (LLM) MEAN ..." and "ds IK oracle MEAN ..."
+    assert all(0.0 < c <= 100.0 for c in coverage)
