@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pytest
@@ -77,19 +79,29 @@ def test_direction_sampling_goes_home_every_period() -> None:
     assert homes == [0, 10, 20, 30]
 
 
-def test_state_round_trip() -> None:
-    a = DirectionSampling()
+def assert_continues_identically(
+    make: Callable[[], Explorer], move: Callable[[np.ndarray], np.ndarray], before: int, after: int
+) -> tuple[Any, Any]:
+    """Run ``make()`` for ``before`` samples, restore its state into a fresh one, and check that both go on
+    alike for ``after`` more, reached positions given by ``move(x_star)``; returns (original, restored)."""
+    a = make()
     a.start(HOME, np.random.default_rng(0))
-    for _ in range(57):
-        a.observe(a.propose().x_star * 0.99)
-    b = DirectionSampling()
+    for _ in range(before):
+        a.observe(move(a.propose().x_star))
+    b = make()
     b.start(HOME, np.random.default_rng(1))
     b.set_state(a.state())
-    for _ in range(300):
+    for _ in range(after):
         pa, pb = a.propose(), b.propose()
         assert np.array_equal(pa.x_star, pb.x_star) and pa.event == pb.event
-        a.observe(pa.x_star * 0.99)
-        b.observe(pb.x_star * 0.99)
+        x = move(pa.x_star)
+        a.observe(x)
+        b.observe(x)
+    return a, b
+
+
+def test_state_round_trip() -> None:
+    assert_continues_identically(DirectionSampling, lambda x_star: x_star * 0.99, 57, 300)
 
 
 def test_bad_parameters() -> None:
@@ -125,19 +137,9 @@ def test_active_heads_for_the_frontier_and_drops_unreachable_goals() -> None:
 def test_active_state_round_trip() -> None:
     from gbds.explorers import ActiveDirectionSampling
 
-    a = ActiveDirectionSampling()
-    a.start(HOME, np.random.default_rng(0))
     rng = np.random.default_rng(5)
-    for _ in range(400):
-        a.observe(a.propose().x_star + rng.normal(0, 0.02, 3))
-    b = ActiveDirectionSampling()
-    b.start(HOME, np.random.default_rng(1))
-    b.set_state(a.state())
-    for _ in range(400):
-        pa, pb = a.propose(), b.propose()
-        assert np.array_equal(pa.x_star, pb.x_star) and pa.event == pb.event
-        noise = rng.normal(0, 0.02, 3)
-        a.observe(pa.x_star + noise)
-        b.observe(pb.x_star + noise)
+    a, b = assert_continues_identically(
+        ActiveDirectionSampling, lambda x_star: x_star + rng.normal(0, 0.02, 3), 400, 400
+    )
     assert a.frontier.n_visited == b.frontier.n_visited > 10
     assert a.frontier.goal == b.frontier.goal

@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 from collections.abc import Callable, Sequence
+from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
@@ -113,31 +114,11 @@ def _explore_config(args: argparse.Namespace) -> Any:
     robot = robot_spec(args)
     if args.home is not None:
         robot["home"] = args.home
+    # every RunConfig field has a flag of the same name; robot, method and the lists are set below
     options = {
-        name: getattr(args, name)
-        for name in (
-            "samples",
-            "seed",
-            "targets",
-            "eval_every",
-            "checkpoint_every",
-            "radius",
-            "learning_rate",
-            "sigma",
-            "sigma_delta",
-            "noise_scale",
-            "noise_weights",
-            "eff_max",
-            "prismatic_scale",
-            "steps",
-            "p_home",
-            "step_width",
-            "home_period",
-            "cell",
-            "p_random",
-            "max_tries",
-        )
-        if getattr(args, name) is not None
+        f.name: getattr(args, f.name)
+        for f in fields(RunConfig)
+        if f.name not in ("robot", "method", "keep", "eval_targets") and getattr(args, f.name) is not None
     }
     if args.keep:
         options["keep"] = parse_counts(args.keep)

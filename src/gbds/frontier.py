@@ -346,12 +346,12 @@ def _aim_kernel(
         d[j] = centres[goal, j] - x[j]
         norm += d[j] * d[j]
     norm = math.sqrt(norm)
-    for j in range(k):
-        d[j] = (d[j] / norm if norm > 0.0 else 0.0) + spread * g[j]
-    if norm == 0.0:
+    if norm == 0.0:  # x at the goal's centre: any direction leaves it
         _unit(g, out)
-    else:
-        _unit(d, out)
+        return goal
+    for j in range(k):
+        d[j] = d[j] / norm + spread * g[j]
+    _unit(d, out)
     return goal
 
 

@@ -11,7 +11,7 @@ import numpy as np
 from gbds.evaluate import evaluate_model, reaching_errors
 from gbds.learner import LocalLinearMap
 from gbds.run import robot_from_config, start_run
-from gbds.store import RunFolder
+from gbds.store import RunFolder, part
 from gbds.targets import load_targets
 from gbds.voxels import coverage, occupied, voxel_volume
 from gbds.workspace import alpha_volume, motor_babbling
@@ -22,8 +22,7 @@ __all__ = ["analyse_run", "evaluate_run", "learner_at"]
 def learner_at(run: RunFolder, n: int | None = None) -> LocalLinearMap:
     """The run's local linear map as checkpointed after ``n`` samples (default: the last checkpoint)."""
     state = run.checkpoint(n)
-    prefix = "learner."
-    return LocalLinearMap.from_state({k[len(prefix) :]: v for k, v in state.items() if k.startswith(prefix)})
+    return LocalLinearMap.from_state(part(state, "learner."))
 
 
 def evaluate_run(

@@ -28,7 +28,7 @@ from gbds.explorers.goal_babbling import GoalBabbling
 from gbds.learner import InverseModel, LocalLinearMap
 from gbds.noise import ExplorationNoise
 from gbds.robot import Robot, load_robot
-from gbds.store import SAMPLE_COLUMNS, RunFolder
+from gbds.store import SAMPLE_COLUMNS, RunFolder, nested, part
 from gbds.targets import load_targets
 from gbds.weights import sample_weight, unit_scale
 
@@ -203,9 +203,9 @@ class _Loop:
         self.evaluations: list[dict[str, Any]] = []
 
     def state(self) -> dict[str, NDArray[Any]]:
-        out: dict[str, NDArray[Any]] = {f"learner.{k}": v for k, v in self.learner.state().items()}
-        out.update({f"noise.{k}": v for k, v in self.noise.state().items()})
-        out.update({f"explorer.{k}": v for k, v in self.explorer.state().items()})
+        out = nested("learner.", self.learner.state())
+        out.update(nested("noise.", self.noise.state()))
+        out.update(nested("explorer.", self.explorer.state()))
         out.update(
             {
                 "loop.t": np.array(self.t),
@@ -218,13 +218,10 @@ class _Loop:
         return out
 
     def set_state(self, state: Mapping[str, NDArray[Any]]) -> None:
-        def part(prefix: str) -> dict[str, NDArray[Any]]:
-            return {k[len(prefix) :]: v for k, v in state.items() if k.startswith(prefix)}
-
         try:
-            self.learner = type(self.learner).from_state(part("learner."))
-            self.noise.set_state(part("noise."))
-            self.explorer.set_state(part("explorer."))
+            self.learner = type(self.learner).from_state(part(state, "learner."))
+            self.noise.set_state(part(state, "noise."))
+            self.explorer.set_state(part(state, "explorer."))
             self.t = int(state["loop.t"])
             self.q_prev = np.array(state["loop.q_prev"], dtype=np.float64)
             self.q_from = np.array(state["loop.q_from"], dtype=np.float64)

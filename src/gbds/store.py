@@ -35,6 +35,8 @@ __all__ = [
     "atomic_write_bytes",
     "atomic_write_json",
     "atomic_write_npy",
+    "nested",
+    "part",
 ]
 
 #: Values of the per-sample ``event`` column.
@@ -61,6 +63,16 @@ def atomic_write_npy(path: Path, array: NDArray[Any]) -> None:
     buf = io.BytesIO()
     np.save(buf, array)
     atomic_write_bytes(path, buf.getvalue())
+
+
+def nested(prefix: str, state: Mapping[str, NDArray[Any]]) -> dict[str, NDArray[Any]]:
+    """A component's state inside a checkpoint: its keys under ``prefix`` (e.g. ``"learner."``)."""
+    return {f"{prefix}{k}": v for k, v in state.items()}
+
+
+def part(state: Mapping[str, NDArray[Any]], prefix: str) -> dict[str, NDArray[Any]]:
+    """The inverse of :func:`nested`: the entries of ``state`` under ``prefix``, without it."""
+    return {k[len(prefix) :]: v for k, v in state.items() if k.startswith(prefix)}
 
 
 def _npz_bytes(arrays: Mapping[str, NDArray[Any]]) -> bytes:

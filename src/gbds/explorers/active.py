@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from gbds.exceptions import InvalidInput
 from gbds.explorers.direction import DirectionSampling
 from gbds.frontier import Frontier
+from gbds.store import nested, part
 
 __all__ = ["ActiveDirectionSampling"]
 
@@ -92,10 +93,8 @@ class ActiveDirectionSampling(DirectionSampling):
         }
 
     def state(self) -> dict[str, NDArray[Any]]:
-        return {**super().state(), **{f"frontier.{k}": v for k, v in self.frontier.state().items()}}
+        return {**super().state(), **nested("frontier.", self.frontier.state())}
 
     def set_state(self, state: dict[str, NDArray[Any]]) -> None:
         super().set_state(state)
-        self.frontier.set_state(
-            {k[len("frontier.") :]: v for k, v in state.items() if k.startswith("frontier.")}
-        )
+        self.frontier.set_state(part(state, "frontier."))
