@@ -134,6 +134,37 @@ def test_active_heads_for_the_frontier_and_drops_unreachable_goals() -> None:
     assert ex.frontier.n_visited == 5
 
 
+def test_active_crosses_visited_cells_with_the_transit_step() -> None:
+    from gbds.explorers import ActiveDirectionSampling
+
+    home = np.array([0.05, 0.05, 0.05])  # the centre of cell (0, 0, 0)
+    ex = ActiveDirectionSampling(step_width=0.05, p_random=0.0, spread=0.0, transit_step=0.2)
+    ex.start(home, np.random.default_rng(0))
+    for key in itertools.product(range(-4, 5), repeat=3):  # a visited 0.9 m cube: the frontier its shell
+        ex.frontier.visit(home + 0.1 * np.array(key))
+    steps = []
+    x = ex.propose().x_star  # home
+    ex.observe(x)
+    for _ in range(12):
+        target = ex.propose().x_star
+        steps.append(float(np.linalg.norm(target - x)))
+        x = target
+        ex.observe(x)  # the robot follows exactly
+    # through the cube with long steps while the target and the point ahead are visited, then eps
+    n_long = sum(np.isclose(steps, 0.2))
+    assert n_long >= 1 and np.allclose(steps[:n_long], 0.2) and np.allclose(steps[n_long:], 0.05)
+    plain = ActiveDirectionSampling(step_width=0.05, transit_step=0.05)
+    plain.start(home, np.random.default_rng(0))
+    for key in itertools.product(range(-4, 5), repeat=3):
+        plain.frontier.visit(home + 0.1 * np.array(key))
+    plain.propose()
+    plain.observe(home)
+    target = plain.propose().x_star
+    assert np.isclose(np.linalg.norm(target - home), 0.05)
+    with pytest.raises(InvalidInput):
+        ActiveDirectionSampling(step_width=0.05, transit_step=0.01)
+
+
 def test_active_state_round_trip() -> None:
     from gbds.explorers import ActiveDirectionSampling
 

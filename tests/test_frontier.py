@@ -99,6 +99,20 @@ def test_far_goal_when_the_shells_are_exhausted() -> None:
     assert row >= 0 and np.isclose(np.abs(frontier.centre(row) - 0.05).max(), 0.5)
 
 
+def test_known_needs_both_cells_visited() -> None:
+    frontier = Frontier(0.1, 3)
+    for x in ([0.05, 0.05, 0.05], [0.15, 0.05, 0.05]):
+        frontier.visit(x)
+    east, west = np.array([1.0, 0.0, 0.0]), np.array([-1.0, 0.0, 0.0])
+    a = np.array([0.02, 0.05, 0.05])
+    assert frontier.known(a, east, 0.1)  # from the first cell into the second
+    assert not frontier.known(a, east, 0.2)  # the cell beyond is only frontier
+    assert not frontier.known(a, west, 0.1)  # behind it too
+    assert not frontier.known(np.array([0.25, 0.05, 0.05]), west, 0.2)  # the start must be visited
+    assert not frontier.known(np.array([np.nan, 0.0, 0.0]), east, 0.1)
+    assert not frontier.known(np.array([1e9, 0.0, 0.0]), east, 0.1)
+
+
 def test_state_round_trip_and_corrupt_states() -> None:
     rng = np.random.default_rng(3)
     a = Frontier(0.1, 3)

@@ -358,12 +358,12 @@ def test_load_rejects_bad_files(tmp_path: Path) -> None:
     truncated = tmp_path / "truncated.npz"
     truncated.write_bytes(good.read_bytes()[:300])
     lacking = tmp_path / "lacking.npz"
-    np.savez(lacking, **{key: value for key, value in state.items() if key != "slopes"})
+    np.savez(lacking, **{key: value for key, value in state.items() if key != "slopes"})  # type: ignore[arg-type]
     npy = tmp_path / "array.npz"
     with npy.open("wb") as f:
         np.save(f, np.zeros(3))
     mismatched = tmp_path / "mismatched.npz"
-    np.savez(mismatched, **{**state, "offsets": state["offsets"][:-1]})
+    np.savez(mismatched, **{**state, "offsets": state["offsets"][:-1]})  # type: ignore[arg-type]
     crc = tmp_path / "crc.npz"
     raw = bytearray(good.read_bytes())
     with zipfile.ZipFile(good) as z:

@@ -183,6 +183,20 @@ def test_corrupt_folders_are_refused_by_name(tmp_path: Path) -> None:
     assert issubclass(CorruptRun, GbdsError)
 
 
+def test_a_run_with_other_explorer_parameters_is_not_continued(tmp_path: Path) -> None:
+    explore(small("active", samples=3000), out=tmp_path / "r")
+    config_path = tmp_path / "r" / "config.json"
+    data = json.loads(config_path.read_text())
+    # as written by a gbds whose active explorer had no transit step
+    del data["transit_step"], data["explorer"]["transit_step"]
+    config_path.write_text(json.dumps(data))
+    with pytest.raises(RunError, match=r"other explorer parameters .*\(transit_step\)"):
+        resume(tmp_path / "r")
+    data["explorer"]["transit_step"], data["samples"] = 0.4, 4000  # as it was, and a larger budget
+    config_path.write_text(json.dumps(data))
+    assert resume(tmp_path / "r").samples == 4000
+
+
 def test_goal_babbling_learns_coman_grid45() -> None:
     result = explore(RunConfig(method="gb", samples=8000, eval_every=2000, checkpoint_every=8000, seed=1))
     errors = [e["mean_error_m"] for e in result.evaluations]

@@ -157,7 +157,7 @@ def test_bad_input() -> None:
         (InvalidInput, lambda: OccupancyGrid(np.nan)),
         (ShapeError, lambda: OccupancyGrid(0.1).add([0.0, 0.0])),
         (ShapeError, lambda: OccupancyGrid(0.1).add(np.zeros((1, 3)))),
-        (ShapeError, lambda: OccupancyGrid(0.1).add([0.0, "x", 0.0])),
+        (ShapeError, lambda: OccupancyGrid(0.1).add([0.0, "x", 0.0])),  # type: ignore[list-item]
         (NonFiniteError, lambda: OccupancyGrid(0.1).add([0.0, np.inf, 0.0])),
         (NonFiniteError, lambda: OccupancyGrid(0.1).add([np.nan, 0.0, 0.0])),
         (InvalidInput, lambda: OccupancyGrid(0.1).add([1e9, 0.0, 0.0])),

@@ -293,6 +293,7 @@ def test_mesh_volume_and_export(cube: AlphaShape, tmp_path: Path) -> None:
         path = tmp_path / f"alpha{suffix}"
         mesh.export(path)
         loaded = trimesh.load(path, force="mesh")
+        assert isinstance(loaded, trimesh.Trimesh)
         assert len(loaded.faces) == len(mesh.faces)
         assert loaded.volume == pytest.approx(shape.volume, rel=rel)
 

@@ -380,6 +380,9 @@ def build_parser() -> argparse.ArgumentParser:
     group.add_argument(
         "--max-tries", type=int, help="active: directions towards one goal before it is given up (2)"
     )
+    group.add_argument(
+        "--transit-step", type=float, help="active: target step through visited cells [m] (0.4)"
+    )
     group.add_argument("--eval-every", type=lambda v: int(float(v)), help="evaluate every N samples (1e4)")
     group.add_argument("--checkpoint-every", type=lambda v: int(float(v)), help="resume point every N (1e4)")
     group.add_argument("--keep", type=_names, metavar="N1,N2", help="sample counts whose learner is kept")

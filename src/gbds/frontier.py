@@ -355,6 +355,25 @@ def _aim_kernel(
     return goal
 
 
+@hg.helper
+def _is_visited(table: IntArray, x: FloatArray, cell: float, key: IntArray) -> bool:
+    if not hg.cell_of(x, cell, _LIMIT, key):
+        return False
+    return bool(table[hg.slot(table, key, table.shape[0] // 2 - 1), key.shape[0]] == _VISITED)
+
+
+@hg.entry
+def _known_kernel(a: FloatArray, d: FloatArray, step: float, cell: float, table: IntArray) -> bool:
+    """Whether a and a + step d both lie in visited cells."""
+    key = np.empty(a.shape[0], dtype=np.int64)
+    if not _is_visited(table, a, cell, key):
+        return False
+    b = np.empty(a.shape[0])
+    for j in range(a.shape[0]):
+        b[j] = a[j] + step * d[j]
+    return _is_visited(table, b, cell, key)
+
+
 @hg.entry
 def _index_heads(
     blocks: IntArray, meta: IntArray, status: IntArray, centres: FloatArray, cell: float
@@ -449,6 +468,11 @@ class Frontier:
 
     def _values(self) -> IntArray:
         return hg.dense(self._table, int(self._meta[_CELLS]))[:, self.k]
+
+    def known(self, a: FloatArray, d: FloatArray, step: float) -> bool:
+        """Whether a [m] (k,) and a + step d (d (k,), step [m]) both lie in visited cells (float64
+        arrays, unchecked: a point outside the key range counts as not visited)."""
+        return bool(_known_kernel(a, d, step, self.cell, self._table))
 
     # -- updates ---------------------------------------------------------------------------------------
     def visit(self, x: ArrayLike) -> bool:

@@ -239,8 +239,9 @@ def _write_active(
         "# Active Direction Sampling against random Direction Sampling",
         "",
         f"{p.runs} seeds each, the same budgets, the same parameters (step width, home period, noise,"
-        " learner); mean ± std over seeds. Coverage: the fraction of the ground truth's occupied "
-        f"{p.voxel} m voxels that the run visited. Written by `gbds reproduce active`.",
+        " learner; active DS crosses visited cells towards its goals in longer target steps, its"
+        " transit_step, docs/protocol.md); mean ± std over seeds. Coverage: the fraction of the ground"
+        f" truth's occupied {p.voxel} m voxels that the run visited. Written by `gbds reproduce active`.",
         "",
         *rows,
         "",

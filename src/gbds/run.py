@@ -9,6 +9,7 @@ a checkpoint ends identical to one that was never interrupted.
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
@@ -82,6 +83,7 @@ class RunConfig:
     cell: float = 0.1
     p_random: float = 0.05
     max_tries: int = 2
+    transit_step: float = 0.4
 
     def __post_init__(self) -> None:
         if self.samples < 1 or self.checkpoint_every < 1 or self.eval_every < 1:
@@ -126,6 +128,7 @@ def _active_direction_sampling(config: RunConfig, robot: Robot) -> Explorer:
         cell=config.cell,
         p_random=config.p_random,
         max_tries=config.max_tries,
+        transit_step=config.transit_step,
     )
 
 
@@ -377,6 +380,20 @@ def start_run(run_dir: str | Path) -> tuple[RunConfig, RunFolder]:
     return RunConfig.from_json(run.config), run
 
 
+def check_explorer(run: RunFolder, explorer: Explorer) -> None:
+    """Refuse to continue or reuse a run whose recorded explorer parameters differ from ``explorer``'s:
+    a run made by a gbds whose explorer had other parameters or defaults (a missing key reads as its
+    current default in :class:`RunConfig`, which would silently change the algorithm mid-run)."""
+    stored = run.config.get("explorer")
+    current = json.loads(json.dumps(explorer.config()))
+    if stored is not None and stored != current:
+        differ = sorted(k for k in stored.keys() | current.keys() if stored.get(k) != current.get(k))
+        raise RunError(
+            f"{run.path} was explored with other explorer parameters than this gbds builds from its config "
+            f"({', '.join(differ)}); explore it anew, or set them in config.json"
+        )
+
+
 def resume(
     run_dir: str | Path,
     observer: Observer | None = None,
@@ -387,6 +404,7 @@ def resume(
     config, run = start_run(run_dir)
     robot = robot_from_config(config)
     loop = _Loop(config, robot)
+    check_explorer(run, loop.explorer)
     if run.checkpoints:
         n = run.checkpoints[-1]
         loop.set_state(run.checkpoint(n))

@@ -54,7 +54,7 @@ class JobResult:
 def run_job(job: Job) -> dict[str, Any]:
     """Run (or resume, or reuse) the job's run, then analyse it at its budgets (or reuse that too)."""
     from gbds.report import analyse_run
-    from gbds.run import RunConfig, explore, resume
+    from gbds.run import RunConfig, check_explorer, explore, make_explorer, resume, robot_from_config
 
     config = RunConfig.from_json(job.config)
     out = Path(job.out)
@@ -63,6 +63,7 @@ def run_job(job: Job) -> dict[str, Any]:
         run = RunFolder.open(out)
         if RunConfig.from_json(run.config) != config:
             raise RunError(f"{out} holds a run of another config; remove it or choose another --out")
+        check_explorer(run, make_explorer(config, robot_from_config(config)))
         if run.n_samples < config.samples:
             resume(out)
     else:

@@ -8,8 +8,16 @@ tried ``max_tries`` times without success (then it counts as unreachable and is 
 probability ``p_random`` a direction is uniform, as in plain Direction Sampling. Eq. 2's stop rule and
 the returns home are those of :class:`~gbds.explorers.direction.DirectionSampling`, unchanged.
 
-Cost: one numba call per sample (mark the cell, extend the frontier) and one per new direction (count
-the attempt; for a new goal, search the frontier's block index outwards from the robot).
+While a direction heads for a goal and the target and the point ``transit_step`` [m] ahead both lie in
+visited cells, the target advances by ``transit_step`` instead of eps: known space is crossed quickly
+(the map is already good there) and the small steps are spent at the frontier. Otherwise every return
+home costs the walk back out at eps, a third of an excursion on COMAN once the frontier is 1.5 m away.
+Uniform directions keep eps, so that once the frontier is used up the explorer is plain Direction
+Sampling again, sampling known space as densely. ``transit_step = step_width`` turns it off.
+
+Cost: two numba calls per sample (mark the cell and extend the frontier; look up the cells of the next
+step) and one per new direction (count the attempt; for a new goal, search the frontier's block index
+outwards from the robot).
 """
 
 from __future__ import annotations
@@ -35,7 +43,8 @@ class ActiveDirectionSampling(DirectionSampling):
     cell: occupancy cell edge [m]; p_random: probability of a uniform direction; spread: the standard
     deviation of the random part added to the unit direction towards the goal; max_tries: attempts
     (directions towards one goal that ended before reaching it) before the goal is dropped;
-    choices: a new goal is drawn uniformly among this many nearest frontier cells.
+    choices: a new goal is drawn uniformly among this many nearest frontier cells; transit_step: the
+    target step [m] through visited cells (>= step_width).
     """
 
     name = "active"
@@ -49,15 +58,25 @@ class ActiveDirectionSampling(DirectionSampling):
         spread: float = 0.2,
         max_tries: int = 2,
         choices: int = 1,
+        transit_step: float = 0.4,
     ) -> None:
         super().__init__(step_width, home_period)
-        if not (cell > 0 and 0 <= p_random <= 1 and spread >= 0 and max_tries >= 1 and choices >= 1):
+        if not (
+            cell > 0
+            and 0 <= p_random <= 1
+            and spread >= 0
+            and max_tries >= 1
+            and choices >= 1
+            and transit_step >= step_width
+        ):
             raise InvalidInput(
-                "need cell > 0, 0 <= p_random <= 1, spread >= 0, max_tries >= 1, choices >= 1; got "
-                f"{cell}, {p_random}, {spread}, {max_tries}, {choices}"
+                "need cell > 0, 0 <= p_random <= 1, spread >= 0, max_tries >= 1, choices >= 1, "
+                f"transit_step >= step_width; got {cell}, {p_random}, {spread}, {max_tries}, {choices}, "
+                f"{transit_step}"
             )
         self.cell, self.p_random, self.spread = float(cell), float(p_random), float(spread)
         self.max_tries, self.choices = int(max_tries), int(choices)
+        self.transit_step = float(transit_step)
         self._params = np.array([self.cell, self.p_random, self.spread, self.max_tries, self.choices])
 
     def start(self, x_home: FloatArray, rng: np.random.Generator) -> None:
@@ -66,6 +85,7 @@ class ActiveDirectionSampling(DirectionSampling):
         self.frontier = Frontier(self.cell, k)
         # per new direction k + 2 normals, drawn in one generator call into a buffer for the kernel
         self._draws = np.empty(k + 2)
+        self._towards_goal = False
         self.frontier.visit_unchecked(self.x_home)
 
     # -- Direction Sampling's hooks ---------------------------------------------------------------------
@@ -77,8 +97,14 @@ class ActiveDirectionSampling(DirectionSampling):
         """Towards the goal cell (chosen anew when visited or tried out); uniform with p_random."""
         self.rng.standard_normal(out=self._draws)
         out = np.empty(x.shape[0])
-        self.frontier.aim(x, self._draws, self._params, out)
+        self._towards_goal = self.frontier.aim(x, self._draws, self._params, out) >= 0
         return out
+
+    def step(self) -> float:
+        """The transit step through visited cells towards a goal, eps elsewhere."""
+        if self._towards_goal and self.frontier.known(self._x_star, self._direction, self.transit_step):
+            return self.transit_step
+        return self.step_width
 
     # -- configuration and state ------------------------------------------------------------------------
     def config(self) -> dict[str, Any]:
@@ -90,11 +116,17 @@ class ActiveDirectionSampling(DirectionSampling):
             "spread": self.spread,
             "max_tries": self.max_tries,
             "choices": self.choices,
+            "transit_step": self.transit_step,
         }
 
     def state(self) -> dict[str, NDArray[Any]]:
-        return {**super().state(), **nested("frontier.", self.frontier.state())}
+        return {
+            **super().state(),
+            "towards_goal": np.array(self._towards_goal),
+            **nested("frontier.", self.frontier.state()),
+        }
 
     def set_state(self, state: dict[str, NDArray[Any]]) -> None:
         super().set_state(state)
+        self._towards_goal = bool(state["towards_goal"])
         self.frontier.set_state(part(state, "frontier."))

@@ -23,7 +23,7 @@ class DirectionSampling:
     (x*_t - x*_{t-1})^T (x_t - x_{t-1}) < 0 (eq. 2), continuing from the position reached.
 
     step_width: eps [m]; home_period: every this many samples the home posture q_home is commanded.
-    Subclasses change only :meth:`new_direction` (how the next direction is chosen).
+    Subclasses change :meth:`new_direction` (how the next direction is chosen) and :meth:`step`.
     """
 
     name = "ds"
@@ -61,8 +61,12 @@ class DirectionSampling:
             self._fresh = False
             event = EVENT_NEW_DIRECTION
         self._x_star_prev = self._x_star
-        self._x_star = self._x_star + self.step_width * self._direction
+        self._x_star = self._x_star + self.step() * self._direction
         return Proposal(self._x_star, -1.0, event)
+
+    def step(self) -> float:
+        """Length [m] of the next target step along the direction: eps."""
+        return self.step_width
 
     def observe(self, x: FloatArray) -> None:
         moved = x - self._x_prev
