@@ -68,11 +68,12 @@ def test_explore_active_with_its_options(tmp_path: Path) -> None:
     out = str(tmp_path / "run")
     res = gbds(
         "explore", "coman", "--method", "active", "--samples", "1500", "--max-tries", "3", "--cell", "0.2",
-        "--out", out, "--json", "--quiet",
+        "--transit-step", "0.3", "--out", out, "--json", "--quiet",
     )  # fmt: skip
     assert res.returncode == 0, res.stderr
     config = json.loads((tmp_path / "run" / "config.json").read_text())
     assert config["explorer"]["max_tries"] == 3 and config["explorer"]["cell"] == 0.2
+    assert config["explorer"]["transit_step"] == 0.3
     assert json.loads(res.stdout)["samples"] == 1500
     bad = gbds("explore", "coman", "--method", "active", "--max-tries", "0", "--samples", "10", "--quiet")
     assert bad.returncode == 2 and "max_tries >= 1" in bad.stderr

@@ -16,7 +16,7 @@ import pytest
 
 from gbds import CorruptRun, GbdsError, RunError
 from gbds.run import RunConfig, explore, resume
-from gbds.store import RunFolder
+from gbds.store import EVENT_HOME, RunFolder
 from tests.conftest import DATA
 
 
@@ -192,6 +192,9 @@ def test_a_run_with_other_explorer_parameters_is_not_continued(tmp_path: Path) -
     config_path.write_text(json.dumps(data))
     with pytest.raises(RunError, match=r"other explorer parameters .*\(transit_step\)"):
         resume(tmp_path / "r")
+    config_path.write_text(json.dumps({**data, "explorer": [1, 2]}))
+    with pytest.raises(CorruptRun, match="explorer is not an object"):
+        resume(tmp_path / "r")
     data["explorer"]["transit_step"], data["samples"] = 0.4, 4000  # as it was, and a larger budget
     config_path.write_text(json.dumps(data))
     assert resume(tmp_path / "r").samples == 4000
@@ -214,6 +217,27 @@ def test_planar_arm_of_20_joints(tmp_path: Path) -> None:
     )
     result = explore(config)
     assert result.evaluations[-1]["mean_error_m"] < 0.01  # 1% of the arm's 1 m
+
+
+def test_active_on_a_planar_arm_with_noise_weights(tmp_path: Path) -> None:
+    robot = {"spec": str(DATA / "planar20.urdf"), "task_axes": "xy", "home": [0.12] * 20}
+    targets = tmp_path / "targets.csv"
+    np.savetxt(targets, [[0.5, 0.0], [0.6, 0.2]], delimiter=",")
+    weights = [1.0] * 10 + [0.2] * 10
+    config = RunConfig(
+        robot=robot, method="active", noise_weights=weights, eval_targets=[str(targets)], samples=6000
+    )
+    explore(config, out=tmp_path / "r")
+    samples = RunFolder.open(tmp_path / "r").samples()
+    x_star, x, event = samples["x_star"], samples["x"], samples["event"]
+    assert x.shape == (6000, 2) and np.isfinite(x).all()
+    # target steps: eps, or the transit step through visited cells, and both occur
+    within = (event[1:] == 0) & (event[:-1] & EVENT_HOME == 0)
+    steps = np.linalg.norm(np.diff(x_star.astype(np.float64), axis=0), axis=1)[within]
+    eps, transit = np.isclose(steps, 0.05, atol=1e-5), np.isclose(steps, 0.4, atol=1e-5)  # float32 rows
+    assert (eps | transit).all() and eps.any() and transit.any()
+    # the 2-D workspace of the 1 m arm: it spreads well beyond the few cells around home
+    assert len(np.unique(np.floor(x / 0.1), axis=0)) > 60
 
 
 def test_panda_cube(tmp_path: Path) -> None:

@@ -385,6 +385,8 @@ def check_explorer(run: RunFolder, explorer: Explorer) -> None:
     a run made by a gbds whose explorer had other parameters or defaults (a missing key reads as its
     current default in :class:`RunConfig`, which would silently change the algorithm mid-run)."""
     stored = run.config.get("explorer")
+    if stored is not None and not isinstance(stored, dict):
+        raise CorruptRun(f"{run.path}: config.json's explorer is not an object")
     current = json.loads(json.dumps(explorer.config()))
     if stored is not None and stored != current:
         differ = sorted(k for k in stored.keys() | current.keys() if stored.get(k) != current.get(k))
