@@ -69,6 +69,12 @@ def test_sweep_resumes_interrupted_runs_and_refuses_foreign_ones(tmp_path: Path)
     foreign = Job("foreign", {**job.config, "seed": 9}, job.out)
     [res] = run_sweep([foreign])
     assert not res.ok and "another config" in str(res.error)
+    # a finished run whose recorded explorer differs (made by a gbds with other defaults) is not reused
+    config_path = Path(job.out, "config.json")
+    data = json.loads(config_path.read_text())
+    config_path.write_text(json.dumps({**data, "explorer": {**data["explorer"], "step_width": 0.1}}))
+    [res] = run_sweep([job])
+    assert not res.ok and "other explorer parameters" in str(res.error) and "step_width" in str(res.error)
 
 
 def test_dask_local_cluster(tmp_path: Path) -> None:
