@@ -20,8 +20,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from gbds import RunConfig, coverage, explore, load_robot, motor_babbling
+from gbds import RunConfig, explore, load_robot, motor_babbling
 from gbds.robot import Robot
+from gbds.voxels import key_coverage, occupied
 
 FloatArray = NDArray[np.float64]
 
@@ -67,11 +68,12 @@ class Positions:
         pass
 
 
-def run_coverage(config: RunConfig, robot: Robot, truth: FloatArray, oracle: bool) -> float:
+def run_coverage(config: RunConfig, robot: Robot, truth_keys: NDArray[np.int64], oracle: bool) -> float:
+    """Coverage of the ground truth's 0.1 m voxels (``truth_keys``, from :func:`gbds.voxels.occupied`)."""
     seen = Positions()
     learner = IKOracle(robot) if oracle else None
     explore(config, robot=robot, learner=learner, observer=seen, observe_every=1000)  # type: ignore[arg-type]
-    return coverage(np.concatenate(seen.blocks), truth, 0.1)
+    return key_coverage(occupied(np.concatenate(seen.blocks), 0.1), truth_keys)
 
 
 def main() -> None:
@@ -84,7 +86,7 @@ def main() -> None:
     )
     args = parser.parse_args()
     robot = load_robot("coman")
-    truth = motor_babbling(robot, args.truth, rng=12345)
+    truth_keys = occupied(motor_babbling(robot, args.truth, rng=12345), 0.1)  # once for every run
     seeds = [int(s) for s in args.seeds.split(",")]
     print(f"COMAN, {args.samples} samples, coverage of the 0.1 m voxels, seeds {seeds}")
     print(f"{'method':8} {'inverse model':14} {'mean':>6} {'std':>6}  per seed")
@@ -94,7 +96,7 @@ def main() -> None:
                 run_coverage(
                     RunConfig(method=method, samples=args.samples, seed=s, eval_every=args.samples),
                     robot,
-                    truth,
+                    truth_keys,
                     oracle,
                 )
                 for s in seeds

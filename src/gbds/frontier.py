@@ -248,15 +248,15 @@ def _choose(
     k = x.shape[0]
     if meta[_N_LIVE] == 0:
         return -1
+    key = np.empty(k, dtype=np.int64)
+    if not hg.cell_of(x, cell, _LIMIT, key):
+        return -1
     here = np.zeros(3, dtype=np.int64)
     lo = np.zeros(3, dtype=np.int64)
     hi = np.zeros(3, dtype=np.int64)
     reach = 0
     for j in range(k):
-        v = x[j] / cell
-        if not abs(v) < _LIMIT:
-            return -1
-        here[j] = math.floor(v) // _BLOCK
+        here[j] = key[j] // _BLOCK
         lo[j], hi[j] = meta[_LO + j], meta[_HI + j]
         reach = max(reach, here[j] - lo[j], hi[j] - here[j])
     best_rows = np.empty(choices, dtype=np.int64)

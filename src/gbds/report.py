@@ -13,7 +13,7 @@ from gbds.learner import LocalLinearMap
 from gbds.run import robot_from_config, start_run
 from gbds.store import RunFolder, part
 from gbds.targets import load_targets
-from gbds.voxels import coverage, occupied, voxel_volume
+from gbds.voxels import coverage, key_coverage, occupied, voxel_volume
 from gbds.workspace import alpha_volume, motor_babbling
 
 __all__ = ["analyse_run", "evaluate_run", "learner_at"]
@@ -80,7 +80,7 @@ def analyse_run(run_dir: str | Path, budgets: Sequence[int], measure: dict[str, 
             x = x_all[:n]
             voxel = float(measure["voxel"])
             visited = occupied(x, voxel)
-            entry["coverage"] = float(np.isin(truth_keys, visited, assume_unique=True).mean())
+            entry["coverage"] = key_coverage(visited, truth_keys)
             entry["voxel_volume_m3"] = float(visited.size * voxel**3)
             for r in measure.get("radii", ()):
                 entry[f"alpha_volume_m3@{r}"] = alpha_volume(x, float(r), workers=1).volume

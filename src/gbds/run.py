@@ -385,10 +385,12 @@ def check_explorer(run: RunFolder, explorer: Explorer) -> None:
     a run made by a gbds whose explorer had other parameters or defaults (a missing key reads as its
     current default in :class:`RunConfig`, which would silently change the algorithm mid-run)."""
     stored = run.config.get("explorer")
-    if stored is not None and not isinstance(stored, dict):
+    if stored is None:
+        return
+    if not isinstance(stored, dict):
         raise CorruptRun(f"{run.path}: config.json's explorer is not an object")
     current = json.loads(json.dumps(explorer.config()))
-    if stored is not None and stored != current:
+    if stored != current:
         differ = sorted(k for k in stored.keys() | current.keys() if stored.get(k) != current.get(k))
         raise RunError(
             f"{run.path} was explored with other explorer parameters than this gbds builds from its config "

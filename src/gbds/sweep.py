@@ -63,9 +63,10 @@ def run_job(job: Job) -> dict[str, Any]:
         run = RunFolder.open(out)
         if RunConfig.from_json(run.config) != config:
             raise RunError(f"{out} holds a run of another config; remove it or choose another --out")
-        check_explorer(run, make_explorer(config, robot_from_config(config)))
         if run.n_samples < config.samples:
-            resume(out)
+            resume(out)  # checks the recorded explorer itself
+        else:
+            check_explorer(run, make_explorer(config, robot_from_config(config)))
     else:
         explore(config, out=out)
     key = {"budgets": list(job.budgets), "measure": job.measure}

@@ -25,6 +25,7 @@ __all__ = [
     "CELL_RANGE",
     "OccupancyGrid",
     "coverage",
+    "key_coverage",
     "occupied",
     "voxel_centres",
     "voxel_keys",
@@ -131,8 +132,13 @@ def coverage(
     truth_keys = occupied(truth, size, origin)
     if truth_keys.size == 0:
         raise InvalidInput("truth_points is empty: coverage of nothing is undefined")
-    hit = np.isin(truth_keys, occupied(visited, size, origin), assume_unique=True)
-    return float(np.count_nonzero(hit) / truth_keys.size)
+    return key_coverage(occupied(visited, size, origin), truth_keys)
+
+
+def key_coverage(visited_keys: NDArray[np.int64], truth_keys: NDArray[np.int64]) -> float:
+    """:func:`coverage` from voxel keys, each array unique as :func:`occupied` gives them (for a ground
+    truth voxelised once and measured against many runs)."""
+    return float(np.isin(truth_keys, visited_keys, assume_unique=True).mean())
 
 
 class OccupancyGrid:

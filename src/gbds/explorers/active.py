@@ -102,7 +102,12 @@ class ActiveDirectionSampling(DirectionSampling):
 
     def step(self) -> float:
         """The transit step through visited cells towards a goal, eps elsewhere."""
-        if self._towards_goal and self.frontier.known(self._x_star, self._direction, self.transit_step):
+        # transit_step == step_width turns it off: no lookup on the hot path then
+        if (
+            self._towards_goal
+            and self.transit_step > self.step_width
+            and self.frontier.known(self._x_star, self._direction, self.transit_step)
+        ):
             return self.transit_step
         return self.step_width
 
