@@ -28,7 +28,7 @@ import psutil
 from numpy.typing import NDArray
 
 from gbds import Robot, load_robot
-from gbds.viewer import LiveView
+from gbds.viewer.meshcat_view import LiveView
 
 
 def explore(
@@ -81,7 +81,7 @@ def cpu_seconds(pids: list[int]) -> float:
 @contextmanager
 def browser(url: str) -> Iterator[int]:
     """A headless Chromium showing ``url`` for the duration; yields chromedriver's pid (Chromium's parent)."""
-    from gbds.browser import headless_chromium
+    from tests.browser import headless_chromium
 
     with headless_chromium(1000, 700) as driver:
         driver.get(url)

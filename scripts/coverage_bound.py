@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gbds import RunConfig, explore, load_robot, motor_babbling
-from gbds.robot import Robot
+from gbds.robot.model import Robot
 from gbds.voxels import key_coverage, occupied
 
 FloatArray = NDArray[np.float64]
@@ -45,14 +45,35 @@ class IKOracle:
             q = robot.clip(q + J.T @ np.linalg.solve(J @ J.T + self.damping * np.eye(len(x)), e))
         return q
 
-    def predict_into(self, x: FloatArray, out: FloatArray) -> None:
+    @property
+    def n_inputs(self) -> int:
+        return self.robot.n_task
+
+    @property
+    def n_outputs(self) -> int:
+        return self.robot.n_joints
+
+    def predict(self, x: FloatArray) -> FloatArray:
+        return self.solve(x, self.q)
+
+    def predict_into(self, x: FloatArray, out: FloatArray) -> FloatArray:
         out[:] = self.solve(x, self.q)
+        return out
 
     def predict_batch(self, X: FloatArray) -> FloatArray:
         return np.array([self.solve(x, self.robot.home) for x in X])
 
     def update(self, x: FloatArray, q: FloatArray, weight: float) -> None:
         self.q = q.copy()  # the command actually executed (with noise) is where the next solve starts
+
+    update_unchecked = update
+
+    def state(self) -> dict[str, NDArray[Any]]:
+        return {"q": self.q.copy()}
+
+    @classmethod
+    def from_state(cls, state: Mapping[str, Any]) -> IKOracle:
+        raise NotImplementedError("the oracle is rebuilt from its robot, not from a checkpoint")
 
 
 class Positions:

@@ -11,7 +11,7 @@ import argparse
 import numpy as np
 
 import gbds
-from gbds.targets import grid
+from gbds.exploration.targets import grid
 
 
 def main() -> None:

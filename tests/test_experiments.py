@@ -9,7 +9,7 @@ import matplotlib.image as mpimg
 import pytest
 
 from gbds import InvalidInput
-from gbds.experiments import Protocol, reproduce
+from gbds.experiments.protocol import Protocol, reproduce
 
 TINY = Protocol(
     runs=1,

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from gbds import InvalidInput
-from gbds.explorers import DirectionSampling, Explorer, GoalBabbling
-from gbds.store import EVENT_HOME, EVENT_NEW_DIRECTION, EVENT_NEW_TARGET
+from gbds.exploration import DirectionSampling, Explorer, GoalBabbling
+from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_DIRECTION, EVENT_NEW_TARGET
 
 HOME = np.array([0.0, 0.0, 0.5])
 
@@ -112,7 +112,7 @@ def test_bad_parameters() -> None:
 
 
 def test_active_heads_for_the_frontier_and_drops_unreachable_goals() -> None:
-    from gbds.explorers import ActiveDirectionSampling
+    from gbds.exploration import ActiveDirectionSampling
 
     ex = ActiveDirectionSampling(step_width=0.05, p_random=0.0, spread=0.0, max_tries=2, choices=1)
     ex.start(np.zeros(3), np.random.default_rng(0))
@@ -135,7 +135,7 @@ def test_active_heads_for_the_frontier_and_drops_unreachable_goals() -> None:
 
 
 def test_active_crosses_visited_cells_with_the_transit_step() -> None:
-    from gbds.explorers import ActiveDirectionSampling
+    from gbds.exploration import ActiveDirectionSampling
 
     home = np.array([0.05, 0.05, 0.05])  # the centre of cell (0, 0, 0)
     ex = ActiveDirectionSampling(step_width=0.05, p_random=0.0, spread=0.0, transit_step=0.2)
@@ -166,7 +166,7 @@ def test_active_crosses_visited_cells_with_the_transit_step() -> None:
 
 
 def test_active_state_round_trip() -> None:
-    from gbds.explorers import ActiveDirectionSampling
+    from gbds.exploration import ActiveDirectionSampling
 
     rng = np.random.default_rng(5)
     a, b = assert_continues_identically(

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from gbds.exceptions import CorruptRun, InvalidInput
-from gbds.frontier import Frontier
+from gbds.exploration.frontier import Frontier
 from gbds.voxels import voxel_centres, voxel_keys
 
 

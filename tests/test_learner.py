@@ -10,8 +10,10 @@ import numpy as np
 import pytest
 from numpy.typing import NDArray
 
+from gbds._hashgrid import rehash as _rehash
 from gbds.exceptions import GbdsError, InvalidInput, NonFiniteError, ShapeError
-from gbds.learner import InverseModel, LocalLinearMap, _rehash
+from gbds.learning.local_linear_map import LocalLinearMap
+from gbds.learning.model import InverseModel
 
 D = 0.03
 
@@ -449,11 +451,11 @@ def test_methods_reject_bad_input(empty: bool) -> None:
             model.update(x, q, weight)  # type: ignore[arg-type]
     # the fast path skips the Python-side checks, but the kernel still refuses before changing anything
     with pytest.raises(NonFiniteError):
-        model._update_unchecked(np.array([0.1, np.nan, 0.2]), q, 1.0)
+        model.update_unchecked(np.array([0.1, np.nan, 0.2]), q, 1.0)
     with pytest.raises(ShapeError):
-        model._update_unchecked(x, np.zeros(3), 1.0)
+        model.update_unchecked(x, np.zeros(3), 1.0)
     with pytest.raises(InvalidInput):
-        model._update_unchecked(x, q, -1.0)
+        model.update_unchecked(x, q, -1.0)
     with pytest.raises(InvalidInput):
         model.update(np.array([1e300, 0.0, 0.0]), q, 1.0)
     with pytest.raises(ShapeError):

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from gbds import InvalidInput
-from gbds.noise import ExplorationNoise
-from gbds.weights import sample_weight, unit_scale
+from gbds.learning.noise import ExplorationNoise
+from gbds.learning.weights import sample_weight, unit_scale
 
 
 def test_drift_keeps_the_variance_and_is_reproducible() -> None:

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from gbds import RunError, ShapeError, load_robot
-from gbds.plots import plot_run, plot_workspace
-from gbds.store import RunFolder
+from gbds.analysis.plots import plot_run, plot_workspace
+from gbds.runs.folder import RunFolder
 from tests.conftest import DATA
 
 
@@ -76,7 +76,7 @@ def test_figures_written_and_differ_between_runs(tmp_path: Path) -> None:
 
 def test_no_evaluations_skips_the_learning_curve(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
     run = make_run(tmp_path / "run", {"spec": str(DATA / "planar20.urdf"), "task_axes": "xy"}, 500, 0, False)
-    with caplog.at_level(logging.WARNING, logger="gbds.plots"):
+    with caplog.at_level(logging.WARNING, logger="gbds.analysis.plots"):
         written = plot_run(run.path)
     assert [p.name for p in written] == ["workspace.png"]
     assert "learning curve skipped" in caplog.text

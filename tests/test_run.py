@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 
 from gbds import CorruptRun, GbdsError, RunError
-from gbds.run import RunConfig, explore, resume
-from gbds.store import EVENT_HOME, RunFolder
+from gbds.exploration.explorer import EVENT_HOME
+from gbds.runs.folder import RunFolder
+from gbds.runs.loop import RunConfig, explore, resume
 from tests.conftest import DATA
 
 

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gbds.run import RunConfig
-from gbds.sweep import Job, executor_for, run_sweep
+from gbds.experiments.sweep import Job, executor_for, run_sweep
+from gbds.runs.loop import RunConfig
 
 
 def _jobs(tmp: Path) -> list[Job]:
@@ -45,8 +45,8 @@ def test_local_sweep_reports_failures_and_skips_finished_runs(tmp_path: Path) ->
 def test_sweep_resumes_interrupted_runs_and_refuses_foreign_ones(tmp_path: Path) -> None:
     import json
 
-    from gbds.run import explore
-    from gbds.store import RunFolder
+    from gbds.runs.folder import RunFolder
+    from gbds.runs.loop import explore
 
     job = _jobs(tmp_path)[0]
     explore(RunConfig.from_json(job.config), out=job.out)

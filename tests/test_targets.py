@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from gbds import InvalidInput, NonFiniteError, ShapeError, TargetSetNotFound
-from gbds.targets import NAMED_SETS, grid, load_targets, path, target_set
+from gbds.exploration.targets import NAMED_SETS, grid, load_targets, path, target_set
 
 HOME = np.array([0.087, -0.182, 0.527])
 

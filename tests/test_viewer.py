@@ -27,9 +27,9 @@ import pytest
 import trimesh
 
 from gbds import InvalidInput, Robot, RunError, load_robot
-from gbds.browser import CHROMEDRIVER, CHROMIUM, headless_chromium
-from gbds.store import EVENT_HOME, EVENT_NEW_TARGET, RunFolder
-from gbds.viewer import (
+from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_TARGET
+from gbds.runs.folder import RunFolder
+from gbds.viewer.meshcat_view import (
     CLOUD,
     DIRECTION,
     GROUND_TRUTH,
@@ -42,6 +42,7 @@ from gbds.viewer import (
     ViewerError,
     replay,
 )
+from tests.browser import CHROMEDRIVER, CHROMIUM, headless_chromium
 from tests.conftest import DATA
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -336,7 +337,7 @@ OWNER = """
 import json, sys, time
 import numpy as np
 from gbds import load_robot
-from gbds.viewer import LiveView
+from gbds.viewer.meshcat_view import LiveView
 robot = load_robot(sys.argv[1], task_axes="xy")
 with LiveView(robot, announce=False) as view:
     print(json.dumps({"pid": view.pid, "port": view.port}), flush=True)
@@ -409,7 +410,7 @@ def test_in_process_server_loopback_and_close() -> None:
 
 REPLAY = """
 import sys
-from gbds.viewer import replay
+from gbds.viewer.meshcat_view import replay
 print("returned", replay(sys.argv[1]), flush=True)
 """
 

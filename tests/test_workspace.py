@@ -9,10 +9,10 @@ import pytest
 import trimesh
 from scipy.spatial import Delaunay
 
-from gbds import workspace
+from gbds.analysis import alpha_shape as workspace
+from gbds.analysis.alpha_shape import AlphaShape, alpha_volume, hull_volume, motor_babbling
 from gbds.exceptions import GbdsError, InvalidInput, NonFiniteError, ShapeError
-from gbds.robot import Robot
-from gbds.workspace import AlphaShape, alpha_volume, hull_volume, motor_babbling
+from gbds.robot.model import Robot
 
 
 class TwoLinkArm:

@@ -4,7 +4,10 @@ Online Goal Babbling, Direction Sampling and Noise Scaling on any URDF robot, wi
 kinematics oracle.
 """
 
-from gbds.evaluate import Evaluation, evaluate_model, reaching_errors
+from gbds._version import __version__
+from gbds.analysis.alpha_shape import AlphaShape, alpha_volume, hull_volume, motor_babbling
+from gbds.analysis.errors import Evaluation, evaluate_model, reaching_errors
+from gbds.analysis.report import evaluate_run
 from gbds.exceptions import (
     CorruptRun,
     FrameNotFound,
@@ -22,19 +25,19 @@ from gbds.exceptions import (
     ViewerError,
     XacroError,
 )
-from gbds.explorers import ActiveDirectionSampling, DirectionSampling, Explorer, GoalBabbling, Proposal
-from gbds.frontier import Frontier
-from gbds.learner import InverseModel, LocalLinearMap
-from gbds.noise import ExplorationNoise
-from gbds.report import evaluate_run
-from gbds.robot import JointInfo, Robot, add_planar_base, load_robot
-from gbds.run import RunConfig, RunResult, explore, resume
-from gbds.store import RunFolder
-from gbds.targets import grid, load_targets, target_set
+from gbds.exploration.active import ActiveDirectionSampling
+from gbds.exploration.direction_sampling import DirectionSampling
+from gbds.exploration.explorer import Explorer, Proposal
+from gbds.exploration.frontier import Frontier
+from gbds.exploration.goal_babbling import GoalBabbling
+from gbds.exploration.targets import grid, load_targets, target_set
+from gbds.learning.local_linear_map import LocalLinearMap
+from gbds.learning.model import FastInverseModel, InverseModel
+from gbds.learning.noise import ExplorationNoise
+from gbds.robot.model import JointInfo, Robot, add_planar_base, load_robot
+from gbds.runs.folder import RunFolder
+from gbds.runs.loop import RunConfig, RunResult, explore, resume
 from gbds.voxels import OccupancyGrid, coverage, voxel_volume
-from gbds.workspace import AlphaShape, alpha_volume, hull_volume, motor_babbling
-
-__version__ = "0.1.0"
 
 __all__ = [
     "ActiveDirectionSampling",
@@ -43,6 +46,7 @@ __all__ = [
     "DirectionSampling",
     "Evaluation",
     "ExplorationNoise",
+    "FastInverseModel",
     "Explorer",
     "FrameNotFound",
     "Frontier",

@@ -11,38 +11,25 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
-from numpy.typing import NDArray
+
+from gbds._numba import entry, helper
+from gbds._typing import FloatArray, IntArray
 
 __all__ = [
     "EMPTY",
     "cell_of",
     "claim",
     "dense",
-    "entry",
     "from_dense",
-    "helper",
-    "inlined",
     "new_table",
     "rehash",
     "slot",
 ]
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 #: Marks an empty hash slot (and, in the learner, the end of a cell's prototype list).
 EMPTY = -1
-
-#: Kernels called from Python; the helpers are called only from kernels and skip the CPython wrapper,
-#: which saves compilation time. No fastmath anywhere: results must be reproducible bit for bit.
-entry = numba.njit(cache=True)
-helper = numba.njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)  # type: ignore[call-overload]
-#: For helpers inside loops that LLVM would not inline (numba passes each array as many scalars).
-inlined = numba.njit(  # type: ignore[call-overload]
-    cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always"
-)
 
 
 @helper

@@ -59,7 +59,7 @@ def robot_spec(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def robot_from_args(args: argparse.Namespace) -> Any:
-    from gbds.run import load_robot_spec
+    from gbds.runs.loop import load_robot_spec
 
     return load_robot_spec(robot_spec(args))
 
@@ -77,7 +77,7 @@ def _json_default(obj: Any) -> Any:
 
 
 def cmd_robots(args: argparse.Namespace) -> int:
-    from gbds.descriptions import builtin_robots, example_robots
+    from gbds.robot.descriptions import builtin_robots, example_robots
 
     if args.json:
         print_json({"builtin": sorted(builtin_robots()), "example_robot_data": sorted(example_robots())})
@@ -109,7 +109,7 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def _explore_config(args: argparse.Namespace) -> Any:
-    from gbds.run import RunConfig, parse_counts
+    from gbds.runs.loop import RunConfig, parse_counts
 
     robot = robot_spec(args)
     if args.home is not None:
@@ -156,7 +156,7 @@ class _Progress:
 
 
 def cmd_explore(args: argparse.Namespace) -> int:
-    from gbds.run import explore, resume, robot_from_config, start_run
+    from gbds.runs.loop import explore, resume, robot_from_config, start_run
 
     progress = _Progress(not args.quiet)
     if args.resume:
@@ -168,11 +168,11 @@ def cmd_explore(args: argparse.Namespace) -> int:
     robot = robot_from_config(config)
     view = None
     if args.view:
-        from gbds.viewer import LiveView
+        from gbds.viewer.meshcat_view import LiveView
 
         targets = None
         if config.method == "gb":
-            from gbds.targets import load_targets
+            from gbds.exploration.targets import load_targets
 
             targets = load_targets(config.targets, robot.home_position, robot.n_task)
         view = LiveView(robot, targets=targets, total=config.samples, port=args.view_port)
@@ -205,7 +205,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    from gbds.report import evaluate_run
+    from gbds.analysis.report import evaluate_run
 
     report = evaluate_run(
         args.run_dir,
@@ -231,7 +231,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from gbds.viewer import replay
+    from gbds.viewer.meshcat_view import replay
 
     ground_truth = None
     if args.ground_truth is not None:
@@ -255,7 +255,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    from gbds.plots import plot_run
+    from gbds.analysis.plots import plot_run
 
     for path in plot_run(args.run_dir, args.out):
         print(path)
@@ -265,8 +265,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
 def cmd_workspace(args: argparse.Namespace) -> int:
     import time
 
+    from gbds.analysis.alpha_shape import alpha_volume, hull_volume, motor_babbling
     from gbds.voxels import voxel_volume
-    from gbds.workspace import alpha_volume, hull_volume, motor_babbling
 
     robot = robot_from_args(args)
     t0 = time.perf_counter()
@@ -296,8 +296,8 @@ def cmd_workspace(args: argparse.Namespace) -> int:
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from gbds.experiments import Protocol, reproduce
-    from gbds.sweep import executor_for
+    from gbds.experiments.protocol import Protocol, reproduce
+    from gbds.experiments.sweep import executor_for
 
     protocol = Protocol.quick() if args.quick else Protocol()
     if args.runs is not None:

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from gbds._checks import as_matrix, as_vector
+from gbds._validation import as_matrix, as_vector
 from gbds.exceptions import InvalidInput, NonFiniteError, ShapeError
 
 _Point = Sequence[float] | NDArray[np.floating]

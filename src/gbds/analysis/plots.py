@@ -1,0 +1,201 @@
+"""Figures of a run folder as PNG files (matplotlib's Agg renderer, no display needed).
+
+``learning_curve.png``: reaching error [m] against samples, from ``metrics.json``'s evaluations (mean,
+median and max on the first target set, the mean on any further set). ``workspace.png``: the discovered
+end-effector positions projected on the planes of the task axes (x-y, x-z, y-z), coloured by sample index,
+Goal Babbling's targets on top and an optional ground-truth workspace in grey behind.
+"""
+
+from __future__ import annotations
+
+import io
+import logging
+import math
+from collections.abc import Sequence
+from itertools import combinations
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+from numpy.typing import ArrayLike, NDArray
+
+from gbds._io import atomic_write_bytes
+from gbds.exceptions import RunError, ShapeError
+from gbds.runs.folder import RunFolder
+
+__all__ = ["plot_learning_curve", "plot_run", "plot_workspace"]
+
+_log = logging.getLogger(__name__)
+#: Points drawn per scatter at most: more only slows the drawing down (every ceil(N / this)-th sample).
+MAX_SCATTER = 200_000
+
+
+def _save(fig: Figure, path: Path, dpi: int) -> Path:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    try:
+        atomic_write_bytes(path, buf.getvalue())
+    except OSError as exc:
+        raise RunError(f"cannot write {path}: {exc}") from None
+    return path
+
+
+def plot_learning_curve(
+    evaluations: Sequence[dict[str, Any]], path: Path, title: str = "", dpi: int = 120
+) -> Path:
+    """The reaching error [m] (log scale) against samples, from evaluation entries ``{"samples": N,
+    "mean_error_m": e, "median_error_m": ..., "max_error_m": ..., "SET.mean_error_m": ...}``."""
+    entries = sorted((e for e in evaluations if "mean_error_m" in e), key=lambda e: e["samples"])
+    if not entries:
+        raise RunError("no evaluation holds mean_error_m: nothing to plot")
+    n = np.array([e["samples"] for e in entries], dtype=np.float64)
+    fig = Figure(figsize=(7, 4.5), layout="constrained")
+    ax = fig.add_subplot()
+    for key, label, style in (
+        ("mean_error_m", "mean", {"lw": 2.0, "marker": "o", "ms": 3}),
+        ("median_error_m", "median", {"lw": 1.2}),
+        ("max_error_m", "max", {"lw": 1.0, "ls": "--"}),
+    ):
+        if all(key in e for e in entries):
+            ax.plot(n, [e[key] for e in entries], label=label, **style)
+    others = sorted(
+        {k.removesuffix(".mean_error_m") for e in entries for k in e if k.endswith(".mean_error_m")}
+    )
+    for name in others:
+        xs = [(e["samples"], e[f"{name}.mean_error_m"]) for e in entries if f"{name}.mean_error_m" in e]
+        ax.plot(*zip(*xs, strict=True), lw=1.2, ls=":", marker=".", label=f"mean, {name}")
+    values = [e[k] for e in entries for k in e if k.endswith("error_m")]
+    if min(values) > 0:
+        ax.set_yscale("log")
+    ax.set_xlabel("samples")
+    ax.set_ylabel("reaching error [m]")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    ax.set_title(title or "learning curve")
+    return _save(fig, path, dpi)
+
+
+def plot_workspace(
+    x: ArrayLike,
+    path: Path,
+    task_axes: str = "xyz",
+    ground_truth: ArrayLike | None = None,
+    targets: ArrayLike | None = None,
+    title: str = "",
+    dpi: int = 120,
+) -> Path:
+    """Scatter plots of positions ``x`` (N, k) [m] on every plane of two task axes (one panel per pair; for
+    a single axis, x against the sample index), coloured by sample index; ``ground_truth`` (M, k) in grey
+    behind, ``targets`` (T, k) as red crosses."""
+    X = np.asarray(x, dtype=np.float64)
+    k = len(task_axes)
+    if X.ndim != 2 or X.shape[1] != k or len(X) == 0:
+        raise ShapeError(f"positions must have shape (N, {k}) with N >= 1, got {X.shape}")
+    extra = {
+        name: _points(v, k, name)
+        for name, v in (("ground truth", ground_truth), ("targets", targets))
+        if v is not None
+    }
+    step = max(1, math.ceil(len(X) / MAX_SCATTER))
+    index = np.arange(0, len(X), step)
+    pairs = list(combinations(range(k), 2)) or [(-1, 0)]
+    fig = Figure(figsize=(5.2 * len(pairs) + 1.0, 5.0), layout="constrained")
+    axes = fig.subplots(1, len(pairs), squeeze=False)[0]
+    scatters = []
+    for ax, (i, j) in zip(axes, pairs, strict=True):
+        if "ground truth" in extra:
+            g = extra["ground truth"]
+            g = g[:: max(1, math.ceil(len(g) / MAX_SCATTER))]
+            ax.scatter(*_coords(g, i, j), s=1, c="0.75", linewidths=0, rasterized=True, label="ground truth")
+        scatters.append(
+            ax.scatter(
+                *_coords(X[index], i, j, index),
+                s=2,
+                c=index,
+                cmap="viridis",
+                vmin=0,
+                vmax=max(len(X) - 1, 1),
+                linewidths=0,
+                rasterized=True,
+            )
+        )
+        if "targets" in extra and i >= 0:
+            ax.scatter(
+                *_coords(extra["targets"], i, j),
+                s=30,
+                marker="x",
+                c="tab:red",
+                linewidths=1.2,
+                label="targets",
+            )
+        ax.set_xlabel("sample" if i < 0 else f"{task_axes[i]} [m]")
+        ax.set_ylabel(f"{task_axes[j]} [m]")
+        if i >= 0:
+            ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(True, alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="upper right", fontsize="small", markerscale=3)
+    fig.colorbar(scatters[0], ax=list(axes), label="sample", shrink=0.9)
+    fig.suptitle(title or f"discovered workspace ({len(X)} samples)")
+    return _save(fig, path, dpi)
+
+
+def _coords(P: NDArray[np.float64], i: int, j: int, rows: NDArray[Any] | None = None) -> tuple[Any, Any]:
+    """Horizontal and vertical coordinates of points P on the plane of axes i, j (i < 0: the sample index)."""
+    if i >= 0:
+        return P[:, i], P[:, j]
+    return (np.arange(len(P)) if rows is None else rows), P[:, j]
+
+
+def _points(value: Any, k: int, name: str) -> NDArray[np.float64]:
+    vertices = getattr(value, "vertices", None)  # a trimesh.Trimesh: its vertices
+    P = np.asarray(value if vertices is None else vertices, dtype=np.float64)
+    if P.ndim != 2 or P.shape[1] != k:
+        raise ShapeError(f"{name} must have shape (M, {k}), got {P.shape}")
+    return P
+
+
+def plot_run(
+    run_dir: str | Path,
+    out_dir: str | Path | None = None,
+    ground_truth: ArrayLike | None = None,
+    dpi: int = 120,
+) -> list[Path]:
+    """Write the run's figures into ``out_dir`` (default ``RUN_DIR/plots``); returns the PNGs written.
+
+    The learning curve needs evaluations in ``metrics.json``; without any it is skipped, with a warning
+    logged. ground_truth: workspace points (M, k) [m] or a ``trimesh.Trimesh`` drawn in grey behind.
+    """
+    run = RunFolder.open(run_dir)
+    out = Path(out_dir) if out_dir is not None else run.path / "plots"
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RunError(f"cannot create {out}: {exc}") from None
+    name = f"{run.path.name} ({run.config.get('method', '?')})"
+    written = []
+    evaluations = [e for e in run.metrics().get("evaluations", []) if "mean_error_m" in e]
+    if evaluations:
+        written.append(
+            plot_learning_curve(evaluations, out / "learning_curve.png", f"learning curve: {name}", dpi)
+        )
+    else:
+        _log.warning("%s: no evaluations in metrics.json; learning curve skipped", run.path)
+    samples = run.samples()
+    robot = run.config.get("robot")
+    task_axes = robot.get("task_axes", "xyz") if isinstance(robot, dict) else "xyz"
+    explorer = run.config.get("explorer")
+    targets = explorer.get("targets") if isinstance(explorer, dict) else None
+    written.append(
+        plot_workspace(
+            samples["x"],
+            out / "workspace.png",
+            task_axes,
+            ground_truth=ground_truth,
+            targets=targets,
+            title=f"discovered workspace: {name}, {len(samples['x'])} samples",
+            dpi=dpi,
+        )
+    )
+    return written

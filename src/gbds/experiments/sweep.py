@@ -1,0 +1,151 @@
+"""Many runs at once: jobs (run config + folder + what to measure) through any ``concurrent.futures``
+Executor: local processes by default, a Dask cluster with ``scheduler=ADDRESS``.
+
+A job whose run folder is complete is not run again; one that was interrupted is resumed; its
+analysis is stored beside the run (``analysis.json``) and reused. A job that fails is reported and the
+others go on.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import multiprocessing
+import traceback
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gbds._io import atomic_write_json
+from gbds.exceptions import GbdsError, InvalidInput, RunError
+from gbds.runs.folder import RunFolder
+
+__all__ = ["Job", "JobResult", "executor_for", "run_job", "run_sweep"]
+
+
+@dataclass(frozen=True)
+class Job:
+    """One run of a sweep. ``config``: a RunConfig as JSON; ``budgets``: sample counts to analyse;
+    ``measure``: what to measure at each budget (see :func:`gbds.analysis.report.analyse_run`)."""
+
+    name: str
+    config: dict[str, Any]
+    out: str
+    budgets: tuple[int, ...] = ()
+    measure: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class JobResult:
+    """A job's outcome: its analysis, or the error that stopped it."""
+
+    job: Job
+    analysis: dict[str, Any] | None = None
+    error: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
+
+
+def run_job(job: Job) -> dict[str, Any]:
+    """Run (or resume, or reuse) the job's run, then analyse it at its budgets (or reuse that too)."""
+    from gbds.analysis.report import analyse_run
+    from gbds.runs.loop import RunConfig, check_explorer, explore, make_explorer, resume, robot_from_config
+
+    config = RunConfig.from_json(job.config)
+    out = Path(job.out)
+    analysis_path = out / "analysis.json"
+    if (out / "config.json").exists():
+        run = RunFolder.open(out)
+        if RunConfig.from_json(run.config) != config:
+            raise RunError(f"{out} holds a run of another config; remove it or choose another --out")
+        if run.n_samples < config.samples:
+            resume(out)  # checks the recorded explorer itself
+        else:
+            check_explorer(run, make_explorer(config, robot_from_config(config)))
+    else:
+        explore(config, out=out)
+    key = {"budgets": list(job.budgets), "measure": job.measure}
+    if analysis_path.exists():
+        stored = json.loads(analysis_path.read_text())
+        if stored.get("key") == key:
+            return dict(stored["analysis"])
+    analysis = analyse_run(out, job.budgets, job.measure)
+    atomic_write_json(analysis_path, {"key": key, "analysis": analysis})
+    return analysis
+
+
+def _run_job_reporting(job: Job) -> tuple[dict[str, Any] | None, str | None]:
+    """``run_job`` in a worker: the error comes back as text, so nothing unpicklable crosses processes."""
+    try:
+        return run_job(job), None
+    except GbdsError as exc:
+        return None, f"{type(exc).__name__}: {exc}"
+    except Exception as exc:  # a failed run must not stop the sweep: report it with where it happened
+        where = "".join(traceback.format_exception(exc)).strip().splitlines()[-3:]
+        return None, f"{type(exc).__name__}: {exc} ({' | '.join(s.strip() for s in where)})"
+
+
+@contextmanager
+def executor_for(scheduler: str | None = None, workers: int | None = None) -> Iterator[cf.Executor]:
+    """Local processes, or with ``scheduler`` (``tcp://host:port``) the Executor of a Dask cluster."""
+    if scheduler is None:
+        # spawn, not fork: a forked copy of a process holding numba's and Pinocchio's state (or threads)
+        # can die at start-up
+        context = multiprocessing.get_context("spawn")
+        with cf.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+            yield pool
+        return
+    try:
+        from dask.distributed import Client
+    except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
+        raise InvalidInput(f"--scheduler needs dask.distributed: {exc}") from None
+    try:
+        client = Client(scheduler, timeout="20s")
+    except OSError as exc:
+        raise InvalidInput(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
+    try:
+        yield client.get_executor()
+    finally:
+        client.close()
+
+
+def run_sweep(
+    jobs: Sequence[Job],
+    executor: cf.Executor | None = None,
+    on_result: Callable[[JobResult], None] | None = None,
+) -> list[JobResult]:
+    """All ``jobs`` through ``executor`` (default: local processes); results in the jobs' order."""
+    names = [j.name for j in jobs]
+    if len(set(names)) != len(names):
+        raise InvalidInput("job names must be unique")
+    if executor is None:
+        with executor_for() as pool:
+            return run_sweep(jobs, pool, on_result)
+    futures = {executor.submit(_run_job_reporting, job): i for i, job in enumerate(jobs)}
+    results: list[JobResult | None] = [None] * len(jobs)
+    # Dask's get_executor() futures are concurrent.futures.Future objects: one waiting loop serves both
+    for future in cf.as_completed(list(futures)):
+        job = jobs[futures[future]]
+        try:
+            analysis, error = future.result()
+            result = JobResult(job, analysis=analysis, error=error)
+        except Exception as exc:  # the worker itself died (killed, out of memory): report, go on
+            result = JobResult(job, error=f"{type(exc).__name__}: {exc}")
+        results[futures[future]] = result
+        if on_result is not None:
+            on_result(result)
+    return [r for r in results if r is not None]
+
+
+def mean_std(values: Iterable[float]) -> tuple[float, float]:
+    """Mean and (population) standard deviation of the finite values."""
+    arr = np.array([v for v in values if v is not None and np.isfinite(v)], dtype=np.float64)
+    if arr.size == 0:
+        return float("nan"), float("nan")
+    return float(arr.mean()), float(arr.std())

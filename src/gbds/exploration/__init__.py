@@ -1,0 +1,24 @@
+"""The exploration layer: what to reach for next. Goal Babbling on given targets, Direction Sampling,
+active Direction Sampling with its frontier, and the target sets. It never sees the learner or the robot."""
+
+from gbds.exploration.active import ActiveDirectionSampling
+from gbds.exploration.direction_sampling import DirectionSampling
+from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_DIRECTION, EVENT_NEW_TARGET, Explorer, Proposal
+from gbds.exploration.frontier import Frontier
+from gbds.exploration.goal_babbling import GoalBabbling
+from gbds.exploration.targets import grid, load_targets, target_set
+
+__all__ = [
+    "EVENT_HOME",
+    "EVENT_NEW_DIRECTION",
+    "EVENT_NEW_TARGET",
+    "ActiveDirectionSampling",
+    "DirectionSampling",
+    "Explorer",
+    "Frontier",
+    "GoalBabbling",
+    "Proposal",
+    "grid",
+    "load_targets",
+    "target_set",
+]
