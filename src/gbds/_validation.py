@@ -1,11 +1,28 @@
-"""Validation of array arguments, shared by every public entry point."""
+"""Validation of array and scalar arguments, shared by every public entry point.
+
+Each check returns the value in its canonical type or raises an :class:`~gbds.exceptions.InvalidInput`
+(a :class:`~gbds.exceptions.ShapeError` or :class:`~gbds.exceptions.NonFiniteError` for arrays) whose
+message names the argument.
+"""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from gbds.exceptions import NonFiniteError, ShapeError
+from gbds.exceptions import InvalidInput, NonFiniteError, ShapeError
+
+__all__ = [
+    "as_float",
+    "as_int",
+    "as_matrix",
+    "as_vector",
+    "positive_float",
+    "probability",
+    "task_dimension",
+]
 
 
 def as_vector(value: ArrayLike, size: int, name: str) -> NDArray[np.float64]:
@@ -33,3 +50,97 @@ def as_matrix(value: ArrayLike, cols: int, name: str) -> NDArray[np.float64]:
         bad = np.flatnonzero(~np.isfinite(arr).all(axis=1))
         raise NonFiniteError(f"{name} holds NaN or inf in {bad.size} rows (first: row {bad[0]})")
     return arr
+
+
+def as_float(value: object, name: str, unit: str = "") -> float:
+    """``value`` as a float (NaN and inf pass; see :func:`positive_float`).
+
+    Args:
+        value: what the caller gave.
+        name: the argument's name, for the message.
+        unit: its unit for the message, e.g. ``"m"``.
+
+    Returns:
+        ``float(value)``.
+    """
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InvalidInput(f"{name} must be a number{_unit(unit)}, got {value!r}") from None
+
+
+def positive_float(value: object, name: str, unit: str = "") -> float:
+    """``value`` as a finite float > 0.
+
+    Args:
+        value: what the caller gave.
+        name: the argument's name, for the message.
+        unit: its unit for the message, e.g. ``"m"``.
+
+    Returns:
+        ``float(value)``.
+    """
+    v = as_float(value, name, unit)
+    if not (math.isfinite(v) and v > 0.0):
+        raise InvalidInput(f"{name} must be a finite number > 0{_unit(unit)}, got {value!r}")
+    return v
+
+
+def probability(value: object, name: str) -> float:
+    """``value`` as a float in [0, 1].
+
+    Args:
+        value: what the caller gave.
+        name: the argument's name, for the message.
+
+    Returns:
+        ``float(value)``.
+    """
+    v = as_float(value, name)
+    if not 0.0 <= v <= 1.0:
+        raise InvalidInput(f"{name} must be between 0 and 1, got {value!r}")
+    return v
+
+
+def as_int(value: object, name: str, minimum: int | None = None, maximum: int | None = None) -> int:
+    """``value`` as an int within [minimum, maximum]; bools, floats and strings are refused.
+
+    Args:
+        value: what the caller gave (a Python or numpy integer).
+        name: the argument's name, for the message.
+        minimum: the smallest value allowed (None: no bound).
+        maximum: the largest value allowed (None: no bound).
+
+    Returns:
+        ``int(value)``.
+    """
+    ok = not isinstance(value, bool) and isinstance(value, int | np.integer)
+    if ok and (minimum is None or value >= minimum) and (maximum is None or value <= maximum):
+        return int(value)  # type: ignore[arg-type]
+    if minimum is not None and maximum is not None:
+        bound = f"from {minimum} to {maximum}"
+    elif minimum is not None:
+        bound = f">= {minimum}"
+    elif maximum is not None:
+        bound = f"<= {maximum}"
+    else:
+        bound = "value"
+    raise InvalidInput(f"{name} must be an integer {bound}, got {value!r}")
+
+
+def task_dimension(k: object) -> int:
+    """k, the task-space dimension, as an int (1, 2 or 3).
+
+    Args:
+        k: what the caller gave.
+
+    Returns:
+        ``int(k)``.
+    """
+    if isinstance(k, bool) or not isinstance(k, int | np.integer) or not 1 <= k <= 3:
+        raise InvalidInput(f"task dimension k must be 1, 2 or 3, got {k!r}")
+    return int(k)
+
+
+def _unit(unit: str) -> str:
+    return f" [{unit}]" if unit else ""
