@@ -59,7 +59,7 @@ def robot_spec(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def robot_from_args(args: argparse.Namespace) -> Any:
-    from gbds.runs.loop import load_robot_spec
+    from gbds.robot.spec import load_robot_spec
 
     return load_robot_spec(robot_spec(args))
 

@@ -26,7 +26,7 @@ from gbds.exceptions import InvalidInput
 from gbds.experiments.paper import TABLE3_WEIGHTS
 from gbds.experiments.sweep import Job, JobResult, run_sweep
 from gbds.exploration.targets import TABLE2_SETS
-from gbds.robot.model import load_robot
+from gbds.robot.spec import load_robot_spec
 from gbds.runs.loop import RunConfig
 from gbds.voxels import occupied, voxel_volume
 
@@ -74,8 +74,7 @@ def ground_truth(
         stored = json.loads(summary_path.read_text())
         if stored.get("key") == key and (out / "ground_truth_keys.npy").exists():
             return dict(stored)
-    kwargs = dict(robot_spec)
-    robot = load_robot(**kwargs)
+    robot = load_robot_spec(robot_spec)
     t0 = time.perf_counter()
     points = motor_babbling(robot, n, rng=seed)
     alpha = {}

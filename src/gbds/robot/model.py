@@ -194,12 +194,16 @@ class Robot:
         home: FloatArray,
         urdf: str,
         locked: Mapping[str, float],
+        reference: FloatArray,
     ) -> None:
         self.name = description.name
         self.description = description
         self.urdf = urdf
         #: Values [m, rad] of the joints not learned, by name (mimic joints excluded).
         self.locked: dict[str, float] = dict(locked)
+        #: The full model's configuration (nq of the URDF's model) at which it was reduced to ``model``:
+        #: the locked joints' values. Whoever rebuilds the full model (the viewer's visuals) reduces there.
+        self.reference_configuration: FloatArray = np.array(reference, dtype=np.float64)
         self.model = model
         self.data = model.createData()
         self.end_effector = end_effector
@@ -535,7 +539,7 @@ def load_robot(
         home_q = np.array([desc.home.get(name, 0.0) for name in order])
     else:
         home_q = as_vector(home, len(order), "home")
-    robot = Robot(desc, model, ee, task_axes, home_q, urdf, locked_values)
+    robot = Robot(desc, model, ee, task_axes, home_q, urdf, locked_values, q_ref)
     if home is not None and not np.array_equal(robot.home, home_q):
         outside = [n for n, v, h in zip(order, home_q, robot.home, strict=True) if v != h]
         raise InvalidInput(f"home posture outside the joint limits for {', '.join(outside)}")

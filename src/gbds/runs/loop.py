@@ -33,7 +33,8 @@ from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.learning.model import FastInverseModel, InverseModel
 from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import sample_weight, unit_scale
-from gbds.robot.model import Robot, load_robot
+from gbds.robot.model import Robot
+from gbds.robot.spec import load_robot_spec
 from gbds.runs.folder import SAMPLE_COLUMNS, RunFolder
 
 __all__ = ["METHODS", "Observer", "RunConfig", "RunResult", "explore", "make_explorer", "resume", "start_run"]
@@ -332,14 +333,6 @@ def _buffers(size: int, n: int, k: int) -> dict[str, NDArray[Any]]:
 def _stored(buf: Mapping[str, NDArray[Any]]) -> dict[str, NDArray[Any]]:
     """Samples as stored: float32 (positions to 0.1 um, plenty for replay and volumes), events as uint8."""
     return {c: (buf[c] if c == "event" else buf[c].astype(np.float32)) for c in SAMPLE_COLUMNS}
-
-
-def load_robot_spec(spec: Mapping[str, Any]) -> Robot:
-    """``load_robot`` from its keyword arguments as JSON holds them (planar_base as nested lists)."""
-    kwargs = dict(spec)
-    if kwargs.get("planar_base") is not None:
-        kwargs["planar_base"] = tuple(tuple(r) for r in kwargs["planar_base"])
-    return load_robot(**kwargs)
 
 
 def robot_from_config(config: RunConfig) -> Robot:

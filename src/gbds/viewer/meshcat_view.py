@@ -49,7 +49,8 @@ from numpy.typing import ArrayLike, NDArray
 from gbds._io import atomic_write_bytes
 from gbds._typing import FloatArray
 from gbds.exceptions import GbdsError, InvalidInput, RunError, ShapeError, ViewerError
-from gbds.robot.model import Robot, load_robot
+from gbds.robot.model import Robot
+from gbds.robot.spec import load_robot_spec
 from gbds.runs.folder import RunFolder
 
 with warnings.catch_warnings():
@@ -325,21 +326,6 @@ def _package_dirs(robot: Robot) -> list[str]:
     return [str(d) for d in robot.description.package_dirs]
 
 
-def _reference_configuration(robot: Robot, full: pin.Model) -> FloatArray:
-    """The configuration of the full model that ``load_robot`` reduced at: the locked joints' values."""
-    q_ref = pin.neutral(full)
-    for j in range(1, full.njoints):
-        name, jm = full.names[j], full.joints[j]
-        value = robot.locked.get(name, robot.description.home.get(name))
-        if value is None or name in robot.joint_names:
-            continue
-        if jm.nq == 1:
-            q_ref[jm.idx_q] = value
-        elif jm.nq == 2 and jm.nv == 1:  # continuous: (cos, sin)
-            q_ref[jm.idx_q : jm.idx_q + 2] = (math.cos(value), math.sin(value))
-    return np.asarray(q_ref)
-
-
 def _skeleton(model: pin.Model, frame_id: int) -> pin.GeometryModel:
     """A stick figure: a sphere per joint, a cylinder from each joint to the next and to the end-effector."""
     segments: list[tuple[int, FloatArray]] = [
@@ -401,7 +387,7 @@ class RobotGeometry:
             full, visuals = pin.buildModelFromXML(robot.urdf), pin.GeometryModel()
         lock = [j for j in range(1, full.njoints) if full.names[j] not in robot.joint_names]
         if lock:
-            model, visuals = pin.buildReducedModel(full, visuals, lock, _reference_configuration(robot, full))
+            model, visuals = pin.buildReducedModel(full, visuals, lock, robot.reference_configuration)
         else:
             model = full
         if list(model.names) != list(robot.model.names) or model.nq != robot.model.nq:
@@ -921,10 +907,7 @@ def _robot_of_run(run: RunFolder) -> Robot:
     kwargs = run.config.get("robot")
     if not isinstance(kwargs, dict):
         raise RunError(f"{run.path / 'config.json'} has no 'robot' object (the arguments of load_robot)")
-    kwargs = dict(kwargs)
-    if kwargs.get("planar_base") is not None:
-        kwargs["planar_base"] = tuple(tuple(r) for r in kwargs["planar_base"])
-    return load_robot(**kwargs)
+    return load_robot_spec(kwargs)
 
 
 def _training_targets(run: RunFolder, robot: Robot) -> FloatArray | None:
