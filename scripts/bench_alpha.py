@@ -2,7 +2,7 @@
 
     .venv/bin/python scripts/bench_alpha.py --points 3000000 --radius 0.05
 
-The cloud is the COMAN ground truth (``motor_babbling(load_robot("coman"), N)``) when gbds.robot.model is
+The cloud is the COMAN ground truth (``motor_babbling(load_robot("coman"), N)``) when gbds.robot.loading is
 importable, else a synthetic cloud of similar extent and non-uniform density (see ``synthetic_cloud``).
 Three children run one after the other, so that none inherits another's memory: ``delaunay`` (the
 bare ``scipy.spatial.Delaunay`` of all points, the reference cost), ``monolithic`` and ``tiled``
@@ -30,7 +30,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import Delaunay
 
-from gbds.analysis.alpha_shape import alpha_volume, motor_babbling
+from gbds.analysis.alpha_shape import alpha_volume
+from gbds.analysis.ground_truth import motor_babbling
 
 
 def synthetic_cloud(n: int, rng: np.random.Generator) -> NDArray[np.float64]:
@@ -52,7 +53,7 @@ def make_cloud(n: int, seed: int, kind: str) -> tuple[NDArray[np.float64], str]:
     """The benchmark cloud and a one-line description of it."""
     if kind in ("auto", "coman"):
         try:
-            from gbds.robot.model import load_robot
+            from gbds.robot.loading import load_robot
         except ImportError:
             if kind == "coman":
                 raise

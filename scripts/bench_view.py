@@ -18,9 +18,11 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
+import sys
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager, nullcontext, suppress
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -28,7 +30,11 @@ import psutil
 from numpy.typing import NDArray
 
 from gbds import Robot, load_robot
-from gbds.viewer.meshcat_view import LiveView
+from gbds.viewer import LiveView
+
+# --browser imports tests.browser (the headless Chromium, kept with the tests, outside the package): run as
+# ``python scripts/bench_view.py``, only the script's own folder is on the path, not the repo root
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
 def explore(

@@ -4,8 +4,9 @@ The same exploration loop (eq. 1's step width, eq. 2's stop rule, home every 100
 exploratory noise), with the learned g(x*) replaced by Pinocchio damped-least-squares IK started from the
 last command, so that the robot goes wherever a target is reachable. What such a run covers is a ceiling
 for any learner under the same rules; beside it, the real learner's coverage for the same explorer.
-Coverage: the fraction of the ground truth's occupied 0.1 m voxels (3e6 motor-babbling samples, seed
-12345, as ``gbds reproduce``) that the run visited.
+Coverage: the fraction of the ground truth's occupied 0.1 m voxels (3e6 motor-babbling samples drawn
+with the truth seed, as ``gbds reproduce``: ``gbds.analysis.ground_truth.ground_truth_points``, cached)
+that the run visited.
 
 Run: ``python scripts/coverage_bound.py [--samples 60000] [--seeds 0,1] [--methods ds,active] [--truth 3e6]``.
 The IK oracle costs about 0.4 ms a sample: 6e4 samples take about half a minute per run.
@@ -20,11 +21,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from gbds import RunConfig, explore, load_robot, motor_babbling
+from gbds._typing import FloatArray
+from gbds.analysis.ground_truth import ground_truth_points
+from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
+from gbds.runs.config import RunConfig
+from gbds.runs.run import explore
 from gbds.voxels import key_coverage, occupied
-
-FloatArray = NDArray[np.float64]
 
 
 class IKOracle:
@@ -46,11 +49,11 @@ class IKOracle:
         return q
 
     @property
-    def n_inputs(self) -> int:
+    def n_task(self) -> int:
         return self.robot.n_task
 
     @property
-    def n_outputs(self) -> int:
+    def n_joints(self) -> int:
         return self.robot.n_joints
 
     def predict(self, x: FloatArray) -> FloatArray:
@@ -107,7 +110,7 @@ def main() -> None:
     )
     args = parser.parse_args()
     robot = load_robot("coman")
-    truth_keys = occupied(motor_babbling(robot, args.truth, rng=12345), 0.1)  # once for every run
+    truth_keys = occupied(ground_truth_points(robot, args.truth), 0.1)  # once for every run
     seeds = [int(s) for s in args.seeds.split(",")]
     print(f"COMAN, {args.samples} samples, coverage of the 0.1 m voxels, seeds {seeds}")
     print(f"{'method':8} {'inverse model':14} {'mean':>6} {'std':>6}  per seed")

@@ -76,4 +76,4 @@ def test_explore_active_with_its_options(tmp_path: Path) -> None:
     assert config["explorer"]["transit_step"] == 0.3
     assert json.loads(res.stdout)["samples"] == 1500
     bad = gbds("explore", "coman", "--method", "active", "--max-tries", "0", "--samples", "10", "--quiet")
-    assert bad.returncode == 2 and "max_tries >= 1" in bad.stderr
+    assert bad.returncode == 2 and "max_tries must be an integer >= 1" in bad.stderr

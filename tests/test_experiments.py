@@ -9,9 +9,10 @@ import matplotlib.image as mpimg
 import pytest
 
 from gbds import InvalidInput
-from gbds.experiments.protocol import Protocol, reproduce
+from gbds.experiments.protocol import ExperimentProtocol
+from gbds.experiments.reproduction import reproduce
 
-TINY = Protocol(
+TINY = ExperimentProtocol(
     runs=1,
     gb_samples=1000,
     gb_eval_every=250,
@@ -19,11 +20,12 @@ TINY = Protocol(
     table3_samples=1000,
     truth_samples=20_000,
     radii=(0.1,),
-    voxel=0.2,
+    cell=0.2,
 )
 
 
-def test_reproduce_all_tiny(tmp_path: Path) -> None:
+def test_reproduce_all_tiny(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("GBDS_CACHE_DIR", str(tmp_path / "cache"))  # the ground truth's cache
     lines: list[str] = []
     summary = reproduce(["all"], out=tmp_path, protocol=TINY, log=lines.append)
     assert summary["failed"] == []

@@ -16,8 +16,9 @@ import pytest
 
 from gbds import CorruptRun, GbdsError, RunError
 from gbds.exploration.explorer import EVENT_HOME
+from gbds.runs.config import RunConfig
 from gbds.runs.folder import RunFolder
-from gbds.runs.loop import RunConfig, explore, resume
+from gbds.runs.run import explore, resume
 from tests.conftest import DATA
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from gbds.experiments.sweep import Job, executor_for, run_sweep
-from gbds.runs.loop import RunConfig
+from gbds.runs.config import RunConfig
 
 
 def _jobs(tmp: Path) -> list[Job]:
@@ -46,7 +46,7 @@ def test_sweep_resumes_interrupted_runs_and_refuses_foreign_ones(tmp_path: Path)
     import json
 
     from gbds.runs.folder import RunFolder
-    from gbds.runs.loop import explore
+    from gbds.runs.run import explore
 
     job = _jobs(tmp_path)[0]
     explore(RunConfig.from_json(job.config), out=job.out)

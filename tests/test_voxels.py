@@ -1,4 +1,4 @@
-"""The sparse occupancy grid: keys, occupied volume, coverage, and the incremental OccupancyGrid."""
+"""The sparse occupancy grid: keys, centres, occupied volume, coverage."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ import pytest
 from gbds.exceptions import GbdsError, InvalidInput, NonFiniteError, ShapeError
 from gbds.voxels import (
     CELL_RANGE,
-    OccupancyGrid,
     coverage,
     occupied,
     voxel_centres,
@@ -100,44 +99,15 @@ def test_coverage_of_half_the_points(cloud: np.ndarray) -> None:
     assert coverage(np.empty((0, 3)), cloud, 0.1) == 0.0
 
 
-def test_grid_add_contains_count(cloud: np.ndarray) -> None:
-    grid = OccupancyGrid(0.1)
-    new = [grid.add(p) for p in cloud[:5000]]
-    assert sum(new) == grid.count == len(grid) == len(cells_of(cloud[:5000], 0.1))
-    assert grid.add(cloud[0]) is False
-    far = cloud[0] + 50.0
-    assert far not in grid
-    assert grid.add(far) is True
-    assert far in grid
-    assert list(cloud[1]) in grid
-    assert all(p in grid for p in cloud[:100])
-    assert np.array_equal(grid.keys(), occupied(np.vstack([cloud[:5000], far]), 0.1))
-    assert grid.volume == pytest.approx(grid.count * 1e-3)
-    assert np.array_equal(voxel_keys(grid.centres(), 0.1), grid.keys())
-
-
-def test_grid_add_batch_agrees_with_add(cloud: np.ndarray) -> None:
-    origin = [0.01, 0.02, 0.03]
-    one_by_one = OccupancyGrid(0.05, origin=origin)
-    for p in cloud.tolist():
-        one_by_one.add(p)
-    batch = OccupancyGrid(0.05, origin=origin)
-    first = occupied(cloud[:7000], 0.05, origin).size
-    assert batch.add_batch(cloud[:7000]) == first
-    assert batch.add_batch(cloud) == occupied(cloud, 0.05, origin).size - first
-    assert np.array_equal(batch.keys(), one_by_one.keys())
-    assert np.array_equal(batch.keys(), occupied(cloud, 0.05, origin))
-
-
 @pytest.mark.parametrize("k", [1, 2])
-def test_grid_lower_dimensions(k: int, cloud: np.ndarray) -> None:
+def test_lower_dimensions(k: int, cloud: np.ndarray) -> None:
     points = cloud[:, :k]
-    grid = OccupancyGrid(0.1, k=k)
-    for p in points:
-        grid.add(p)
-    assert np.array_equal(grid.keys(), occupied(points, 0.1))
-    assert grid.centres().shape == (grid.count, k)
-    assert grid.volume == pytest.approx(voxel_volume(points, 0.1))
+    keys = occupied(points, 0.1)
+    assert keys.size == len(cells_of(points, 0.1))
+    centres = voxel_centres(keys, 0.1, k=k)
+    assert centres.shape == (keys.size, k)
+    assert np.array_equal(voxel_keys(centres, 0.1), keys)
+    assert voxel_volume(points, 0.1) == pytest.approx(keys.size * 0.1**k)
 
 
 def test_bad_input() -> None:
@@ -153,15 +123,9 @@ def test_bad_input() -> None:
         (InvalidInput, lambda: occupied(good, "big")),  # type: ignore[arg-type]
         (InvalidInput, lambda: coverage(good, np.empty((0, 3)), 0.1)),
         (ShapeError, lambda: coverage(np.zeros((5, 2)), good, 0.1)),
-        (InvalidInput, lambda: OccupancyGrid(0.1, k=4)),
-        (InvalidInput, lambda: OccupancyGrid(np.nan)),
-        (ShapeError, lambda: OccupancyGrid(0.1).add([0.0, 0.0])),
-        (ShapeError, lambda: OccupancyGrid(0.1).add(np.zeros((1, 3)))),
-        (ShapeError, lambda: OccupancyGrid(0.1).add([0.0, "x", 0.0])),  # type: ignore[list-item]
-        (NonFiniteError, lambda: OccupancyGrid(0.1).add([0.0, np.inf, 0.0])),
-        (NonFiniteError, lambda: OccupancyGrid(0.1).add([np.nan, 0.0, 0.0])),
-        (InvalidInput, lambda: OccupancyGrid(0.1).add([1e9, 0.0, 0.0])),
-        (ShapeError, lambda: OccupancyGrid(0.1, k=2).add_batch(good)),
+        (InvalidInput, lambda: voxel_centres([0], 0.1, k=4)),
+        (InvalidInput, lambda: voxel_centres([0], np.nan)),
+        (InvalidInput, lambda: voxel_keys([[1e9, 0.0, 0.0]], 0.1)),
     ]
     for error, call in cases:
         with pytest.raises(error) as info:

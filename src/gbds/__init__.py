@@ -5,8 +5,9 @@ kinematics oracle.
 """
 
 from gbds._version import __version__
-from gbds.analysis.alpha_shape import AlphaShape, alpha_volume, hull_volume, motor_babbling
-from gbds.analysis.errors import Evaluation, evaluate_model, reaching_errors
+from gbds.analysis.alpha_shape import AlphaShape, alpha_volume, hull_volume
+from gbds.analysis.errors import Evaluation, evaluate_model
+from gbds.analysis.ground_truth import TRUTH_SEED, ground_truth_points, motor_babbling
 from gbds.analysis.report import evaluate_run
 from gbds.exceptions import (
     CorruptRun,
@@ -34,12 +35,16 @@ from gbds.exploration.targets import grid, load_targets, target_set
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.learning.model import FastInverseModel, InverseModel
 from gbds.learning.noise import ExplorationNoise
-from gbds.robot.model import JointInfo, Robot, add_planar_base, load_robot
+from gbds.robot.loading import add_planar_base, load_robot
+from gbds.robot.model import JointInfo, Robot
+from gbds.runs.config import RunConfig
+from gbds.runs.evaluation import reaching_errors
 from gbds.runs.folder import RunFolder
-from gbds.runs.loop import RunConfig, RunResult, explore, resume
-from gbds.voxels import OccupancyGrid, coverage, voxel_volume
+from gbds.runs.run import RunResult, explore, resume
+from gbds.voxels import coverage, voxel_volume
 
 __all__ = [
+    "TRUTH_SEED",
     "ActiveDirectionSampling",
     "AlphaShape",
     "CorruptRun",
@@ -59,7 +64,6 @@ __all__ = [
     "LocalLinearMap",
     "NameNotFound",
     "NonFiniteError",
-    "OccupancyGrid",
     "Proposal",
     "Robot",
     "RobotFileError",
@@ -81,6 +85,7 @@ __all__ = [
     "evaluate_run",
     "explore",
     "grid",
+    "ground_truth_points",
     "hull_volume",
     "load_robot",
     "load_targets",

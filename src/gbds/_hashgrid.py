@@ -34,7 +34,16 @@ EMPTY = -1
 
 @helper
 def slot(table: IntArray, key: IntArray, mask: int) -> np.int64:
-    """Slot holding cell ``key``, or the empty slot where it belongs (linear probing)."""
+    """The slot holding cell ``key``, or the empty slot where it belongs (linear probing).
+
+    Args:
+        table: the hash table (2 size, k + 1).
+        key: the cell's integer coordinates (k,).
+        mask: size - 1.
+
+    Returns:
+        The slot's row.
+    """
     k = key.shape[0]
     h = np.uint64(0x9E3779B97F4A7C15)
     for j in range(k):
@@ -55,7 +64,17 @@ def slot(table: IntArray, key: IntArray, mask: int) -> np.int64:
 
 @helper
 def cell_of(x: FloatArray, cell: float, limit: float, key: IntArray) -> bool:
-    """Write the integer cell coordinates of x into ``key``; False if x is beyond ``limit`` cells."""
+    """Write the integer cell coordinates of x into ``key``.
+
+    Args:
+        x: a position (k,) [m].
+        cell: the cell edge [m].
+        limit: the largest |x_j| / cell allowed.
+        key: out: the cell coordinates (k,).
+
+    Returns:
+        False if x is NaN or beyond ``limit`` cells (``key`` is then partly written).
+    """
     for j in range(key.shape[0]):
         v = x[j] / cell
         if not abs(v) < limit:
@@ -66,7 +85,14 @@ def cell_of(x: FloatArray, cell: float, limit: float, key: IntArray) -> bool:
 
 @helper
 def claim(table: IntArray, cells: int, s: int, key: IntArray) -> None:
-    """Occupy the empty slot s with cell ``key`` as dense row ``cells`` (the caller sets the value)."""
+    """Occupy the empty slot s with cell ``key`` as dense row ``cells`` (the caller sets the value).
+
+    Args:
+        table: the hash table.
+        cells: the number of cells so far (the new dense row).
+        s: the empty slot that :func:`slot` found for ``key``.
+        key: the cell's integer coordinates (k,).
+    """
     k = key.shape[0]
     size = table.shape[0] // 2
     for j in range(k):
@@ -77,7 +103,15 @@ def claim(table: IntArray, cells: int, s: int, key: IntArray) -> None:
 
 @entry
 def new_table(size: int, k: int) -> IntArray:
-    """An empty grid of ``size`` (a power of two) hash slots, room for size cells in the dense list."""
+    """An empty grid of ``size`` hash slots, with room for ``size`` cells in the dense list.
+
+    Args:
+        size: the number of slots, a power of two.
+        k: the cells' dimension.
+
+    Returns:
+        The table (2 size, k + 1).
+    """
     table = np.zeros((2 * size, k + 1), dtype=np.int64)
     for s in range(size):
         table[s, k] = EMPTY
@@ -86,7 +120,16 @@ def new_table(size: int, k: int) -> IntArray:
 
 @entry
 def rehash(table: IntArray, cells: int, size: int) -> IntArray:
-    """The same ``cells`` cells, in the same dense order, in a table of ``size`` slots; lists untouched."""
+    """The same cells, in the same dense order, in a table of another size; values untouched.
+
+    Args:
+        table: the full table.
+        cells: its number of cells.
+        size: the new number of slots, a power of two >= 2 cells.
+
+    Returns:
+        The new table.
+    """
     k = table.shape[1] - 1
     old_size = table.shape[0] // 2
     new = new_table(size, k)
@@ -102,7 +145,15 @@ def rehash(table: IntArray, cells: int, size: int) -> IntArray:
 
 @entry
 def dense(table: IntArray, cells: int) -> IntArray:
-    """The ``cells`` cells in insertion order: (cells, k + 1), columns :k the coordinates, k the value."""
+    """The cells in insertion order, with their values.
+
+    Args:
+        table: the table.
+        cells: its number of cells.
+
+    Returns:
+        (cells, k + 1): columns :k the coordinates, column k the value.
+    """
     k = table.shape[1] - 1
     size = table.shape[0] // 2
     out = np.empty((cells, k + 1), dtype=np.int64)
@@ -115,9 +166,14 @@ def dense(table: IntArray, cells: int) -> IntArray:
 
 @entry
 def from_dense(rows: IntArray, size: int) -> IntArray:
-    """A table of ``size`` slots holding the cells of :func:`dense`'s ``rows`` in their order.
+    """A table holding the cells of :func:`dense`'s rows in their order.
 
-    Returns a (1, 1) array when the rows name a cell twice (a corrupt state).
+    Args:
+        rows: what :func:`dense` returned (cells, k + 1).
+        size: the number of slots, a power of two >= 2 cells.
+
+    Returns:
+        The table, or a (1, 1) array when the rows name a cell twice (a corrupt state).
     """
     k = rows.shape[1] - 1
     table = new_table(size, k)

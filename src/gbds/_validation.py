@@ -26,7 +26,16 @@ __all__ = [
 
 
 def as_vector(value: ArrayLike, size: int, name: str) -> NDArray[np.float64]:
-    """``value`` as a finite float64 array of shape ``(size,)``, or a ShapeError / NonFiniteError."""
+    """``value`` as a finite float64 vector.
+
+    Args:
+        value: what the caller gave.
+        size: the length required.
+        name: the argument's name, for the message.
+
+    Returns:
+        A float64 array of shape ``(size,)`` (``value`` itself if it already is one).
+    """
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -39,7 +48,16 @@ def as_vector(value: ArrayLike, size: int, name: str) -> NDArray[np.float64]:
 
 
 def as_matrix(value: ArrayLike, cols: int, name: str) -> NDArray[np.float64]:
-    """``value`` as a finite float64 array of shape ``(N, cols)``."""
+    """``value`` as a finite float64 matrix.
+
+    Args:
+        value: what the caller gave.
+        cols: the number of columns required.
+        name: the argument's name, for the message.
+
+    Returns:
+        A float64 array of shape ``(N, cols)``.
+    """
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -114,9 +132,10 @@ def as_int(value: object, name: str, minimum: int | None = None, maximum: int | 
     Returns:
         ``int(value)``.
     """
-    ok = not isinstance(value, bool) and isinstance(value, int | np.integer)
-    if ok and (minimum is None or value >= minimum) and (maximum is None or value <= maximum):
-        return int(value)  # type: ignore[arg-type]
+    if not isinstance(value, bool) and isinstance(value, int | np.integer):
+        v = int(value)
+        if (minimum is None or v >= minimum) and (maximum is None or v <= maximum):
+            return v
     if minimum is not None and maximum is not None:
         bound = f"from {minimum} to {maximum}"
     elif minimum is not None:

@@ -13,20 +13,21 @@ from gbds._typing import FloatArray
 from gbds._validation import as_matrix
 from gbds.learning.model import InverseModel
 from gbds.robot.model import Robot
+from gbds.runs.evaluation import reaching_errors
 
-__all__ = ["Evaluation", "evaluate_model", "reaching_errors"]
-
-
-def reaching_errors(robot: Robot, model: InverseModel, targets: ArrayLike) -> FloatArray:
-    """Per-target reaching error (N,) [m] of ``model`` on ``targets`` (N, k)."""
-    X = as_matrix(targets, robot.n_task, "targets")
-    Q = robot.clip(model.predict_batch(X))
-    return np.asarray(np.linalg.norm(robot.fk_batch(Q) - X, axis=1))
+__all__ = ["Evaluation", "evaluate_model"]
 
 
 @dataclass(frozen=True)
 class Evaluation:
-    """Reaching errors on one target set: per target [m] and summaries."""
+    """Reaching errors on one target set: per target [m] and summaries.
+
+    Attributes:
+        name: the target set's name.
+        targets: the targets x* (N, k) [m].
+        errors: the reaching error e_i (N,) [m] of each target.
+        samples: the samples the evaluated learner had seen (None: unknown).
+    """
 
     name: str
     targets: FloatArray
@@ -34,6 +35,12 @@ class Evaluation:
     samples: int | None = None
 
     def summary(self) -> dict[str, Any]:
+        """The summary of the errors.
+
+        Returns:
+            ``targets`` (the set's name), ``samples``, ``n_targets`` and the mean, median and max error
+            (``mean_error_m``, ``median_error_m``, ``max_error_m``) [m].
+        """
         e = self.errors
         return {
             "targets": self.name,
@@ -45,6 +52,11 @@ class Evaluation:
         }
 
     def per_target(self) -> list[dict[str, Any]]:
+        """The error of each target.
+
+        Returns:
+            One ``{"target": x* [m], "error_m": e [m]}`` per target, in the set's order.
+        """
         return [
             {"target": t.tolist(), "error_m": float(err)}
             for t, err in zip(self.targets, self.errors, strict=True)
@@ -58,6 +70,17 @@ def evaluate_model(
     name: str | Path = "targets",
     samples: int | None = None,
 ) -> Evaluation:
-    """An :class:`Evaluation` of ``model`` on ``targets`` (N, k)."""
+    """The reaching errors of an inverse estimate g on a target set, noise off.
+
+    Args:
+        robot: the robot (FK and joint limits).
+        model: the inverse estimate g(x*).
+        targets: the targets x* (N, k) [m].
+        name: the target set's name (a path is kept as text).
+        samples: the samples the model had seen, for the record.
+
+    Returns:
+        The :class:`Evaluation`.
+    """
     X = as_matrix(targets, robot.n_task, "targets")
     return Evaluation(str(name), X, reaching_errors(robot, model, X), samples)

@@ -14,24 +14,51 @@ import math
 from collections.abc import Sequence
 from itertools import combinations
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike, NDArray
 
 from gbds._io import atomic_write_bytes
+from gbds._typing import FloatArray
 from gbds.exceptions import RunError, ShapeError
 from gbds.runs.folder import RunFolder
 
-__all__ = ["plot_learning_curve", "plot_run", "plot_workspace"]
+__all__ = ["MAX_SCATTER", "new_figure", "plot_learning_curve", "plot_run", "plot_workspace", "save_figure"]
 
 _log = logging.getLogger(__name__)
-#: Points drawn per scatter at most: more only slows the drawing down (every ceil(N / this)-th sample).
 MAX_SCATTER = 200_000
+"""Points drawn per scatter at most: more only slows the drawing down (every ceil(N / this)-th sample)."""
 
 
-def _save(fig: Figure, path: Path, dpi: int) -> Path:
+def new_figure(
+    width: float, height: float, layout: Literal["constrained", "tight"] = "constrained"
+) -> Figure:
+    """A figure of its own, drawn by the Agg renderer: no pyplot, no global state, no display needed.
+
+    Args:
+        width: its width [inch].
+        height: its height [inch].
+        layout: matplotlib's layout engine: "constrained" or "tight".
+
+    Returns:
+        The empty figure.
+    """
+    return Figure(figsize=(width, height), layout=layout)
+
+
+def save_figure(fig: Figure, path: Path, dpi: int) -> Path:
+    """Render a figure to a PNG file, written atomically.
+
+    Args:
+        fig: the figure (from :func:`new_figure`).
+        path: the PNG file to (over)write.
+        dpi: its resolution [dots per inch].
+
+    Returns:
+        ``path``.
+    """
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
     try:
@@ -44,13 +71,23 @@ def _save(fig: Figure, path: Path, dpi: int) -> Path:
 def plot_learning_curve(
     evaluations: Sequence[dict[str, Any]], path: Path, title: str = "", dpi: int = 120
 ) -> Path:
-    """The reaching error [m] (log scale) against samples, from evaluation entries ``{"samples": N,
-    "mean_error_m": e, "median_error_m": ..., "max_error_m": ..., "SET.mean_error_m": ...}``."""
+    """The learning curve: the reaching error (log scale) against samples.
+
+    Args:
+        evaluations: evaluation entries ``{"samples": N, "mean_error_m": e, "median_error_m": ...,
+            "max_error_m": ..., "SET.mean_error_m": ...}`` (errors [m]), as in ``metrics.json``.
+        path: the PNG file to write.
+        title: the figure's title (default "learning curve").
+        dpi: the resolution [dots per inch].
+
+    Returns:
+        ``path``.
+    """
     entries = sorted((e for e in evaluations if "mean_error_m" in e), key=lambda e: e["samples"])
     if not entries:
         raise RunError("no evaluation holds mean_error_m: nothing to plot")
     n = np.array([e["samples"] for e in entries], dtype=np.float64)
-    fig = Figure(figsize=(7, 4.5), layout="constrained")
+    fig = new_figure(7, 4.5)
     ax = fig.add_subplot()
     for key, label, style in (
         ("mean_error_m", "mean", {"lw": 2.0, "marker": "o", "ms": 3}),
@@ -73,7 +110,7 @@ def plot_learning_curve(
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     ax.set_title(title or "learning curve")
-    return _save(fig, path, dpi)
+    return save_figure(fig, path, dpi)
 
 
 def plot_workspace(
@@ -85,9 +122,23 @@ def plot_workspace(
     title: str = "",
     dpi: int = 120,
 ) -> Path:
-    """Scatter plots of positions ``x`` (N, k) [m] on every plane of two task axes (one panel per pair; for
-    a single axis, x against the sample index), coloured by sample index; ``ground_truth`` (M, k) in grey
-    behind, ``targets`` (T, k) as red crosses."""
+    """Scatter plots of discovered positions on every plane of two task axes, coloured by sample index.
+
+    One panel per pair of axes; for a single axis, x against the sample index. At most
+    :data:`MAX_SCATTER` points are drawn per scatter (every ceil(N / MAX_SCATTER)-th).
+
+    Args:
+        x: the positions (N, k) [m], N >= 1.
+        path: the PNG file to write.
+        task_axes: the names of the k task axes, e.g. "xyz".
+        ground_truth: workspace points (M, k) [m] or a mesh (its vertices), drawn in grey behind.
+        targets: Goal Babbling's targets x* (T, k) [m], drawn as red crosses.
+        title: the figure's title (default: the number of samples).
+        dpi: the resolution [dots per inch].
+
+    Returns:
+        ``path``.
+    """
     X = np.asarray(x, dtype=np.float64)
     k = len(task_axes)
     if X.ndim != 2 or X.shape[1] != k or len(X) == 0:
@@ -100,7 +151,7 @@ def plot_workspace(
     step = max(1, math.ceil(len(X) / MAX_SCATTER))
     index = np.arange(0, len(X), step)
     pairs = list(combinations(range(k), 2)) or [(-1, 0)]
-    fig = Figure(figsize=(5.2 * len(pairs) + 1.0, 5.0), layout="constrained")
+    fig = new_figure(5.2 * len(pairs) + 1.0, 5.0)
     axes = fig.subplots(1, len(pairs), squeeze=False)[0]
     scatters = []
     for ax, (i, j) in zip(axes, pairs, strict=True):
@@ -138,17 +189,18 @@ def plot_workspace(
             ax.legend(loc="upper right", fontsize="small", markerscale=3)
     fig.colorbar(scatters[0], ax=list(axes), label="sample", shrink=0.9)
     fig.suptitle(title or f"discovered workspace ({len(X)} samples)")
-    return _save(fig, path, dpi)
+    return save_figure(fig, path, dpi)
 
 
-def _coords(P: NDArray[np.float64], i: int, j: int, rows: NDArray[Any] | None = None) -> tuple[Any, Any]:
+def _coords(P: FloatArray, i: int, j: int, rows: NDArray[Any] | None = None) -> tuple[Any, Any]:
     """Horizontal and vertical coordinates of points P on the plane of axes i, j (i < 0: the sample index)."""
     if i >= 0:
         return P[:, i], P[:, j]
     return (np.arange(len(P)) if rows is None else rows), P[:, j]
 
 
-def _points(value: Any, k: int, name: str) -> NDArray[np.float64]:
+def _points(value: Any, k: int, name: str) -> FloatArray:
+    """``value`` (points, or a mesh: its vertices) as an (M, k) float64 array."""
     vertices = getattr(value, "vertices", None)  # a trimesh.Trimesh: its vertices
     P = np.asarray(value if vertices is None else vertices, dtype=np.float64)
     if P.ndim != 2 or P.shape[1] != k:
@@ -162,10 +214,19 @@ def plot_run(
     ground_truth: ArrayLike | None = None,
     dpi: int = 120,
 ) -> list[Path]:
-    """Write the run's figures into ``out_dir`` (default ``RUN_DIR/plots``); returns the PNGs written.
+    """Write a run's figures: ``learning_curve.png`` and ``workspace.png``.
 
     The learning curve needs evaluations in ``metrics.json``; without any it is skipped, with a warning
-    logged. ground_truth: workspace points (M, k) [m] or a ``trimesh.Trimesh`` drawn in grey behind.
+    logged.
+
+    Args:
+        run_dir: the run folder.
+        out_dir: where to write (default ``RUN_DIR/plots``, created).
+        ground_truth: workspace points (M, k) [m] or a ``trimesh.Trimesh``, drawn in grey behind.
+        dpi: the resolution [dots per inch].
+
+    Returns:
+        The PNG files written.
     """
     run = RunFolder.open(run_dir)
     out = Path(out_dir) if out_dir is not None else run.path / "plots"

@@ -9,19 +9,30 @@ from typing import Any
 import numpy as np
 
 from gbds._state import part
-from gbds.analysis.alpha_shape import alpha_volume, motor_babbling
-from gbds.analysis.errors import evaluate_model, reaching_errors
+from gbds.analysis.alpha_shape import alpha_volume
+from gbds.analysis.errors import evaluate_model
+from gbds.analysis.ground_truth import ground_truth_points
 from gbds.exploration.targets import load_targets
 from gbds.learning.local_linear_map import LocalLinearMap
+from gbds.runs.config import build_robot
+from gbds.runs.evaluation import reaching_errors
 from gbds.runs.folder import RunFolder
-from gbds.runs.loop import robot_from_config, start_run
+from gbds.runs.run import open_run
 from gbds.voxels import coverage, key_coverage, occupied, voxel_volume
 
 __all__ = ["analyse_run", "evaluate_run", "learner_at"]
 
 
 def learner_at(run: RunFolder, n: int | None = None) -> LocalLinearMap:
-    """The run's local linear map as checkpointed after ``n`` samples (default: the last checkpoint)."""
+    """The run's learner as it was checkpointed.
+
+    Args:
+        run: the run folder.
+        n: the number of samples after which it was checkpointed (None: the last checkpoint).
+
+    Returns:
+        The local linear map restored from that checkpoint.
+    """
     state = run.checkpoint(n)
     return LocalLinearMap.from_state(part(state, "learner."))
 
@@ -30,16 +41,33 @@ def evaluate_run(
     run_dir: str | Path,
     targets: str | None = None,
     at: int | None = None,
-    radius: float = 0.05,
-    voxel: float = 0.1,
+    alpha_radius: float = 0.05,
+    cell: float = 0.1,
     truth_samples: int = 1_000_000,
     workspace: bool = True,
 ) -> dict[str, Any]:
-    """Reaching errors (noise off) of the run's learner after ``at`` samples (default: the last checkpoint);
-    with ``workspace``, the discovered alpha volume (radius R [m]), voxel volume and coverage: the fraction
-    of the ground truth's occupied voxels (``voxel`` [m], ``truth_samples`` of motor babbling) visited."""
-    config, run = start_run(run_dir)
-    robot = robot_from_config(config)
+    """What a run's learner reaches (noise off) and, for k = 3, what the run discovered of the workspace.
+
+    The workspace measures are the discovered alpha volume, the occupied voxel volume and the coverage:
+    the fraction of the ground truth's occupied voxels that the run visited (the ground truth:
+    :func:`~gbds.analysis.ground_truth.ground_truth_points`, cached).
+
+    Args:
+        run_dir: the run folder.
+        targets: the target set x* (default: the run's first evaluation set).
+        at: the checkpoint, in samples (None: the last one).
+        alpha_radius: the alpha radius R [m] of the discovered volume.
+        cell: the voxel edge [m] of the voxel volume and the coverage.
+        truth_samples: motor-babbling samples of the ground truth.
+        workspace: whether to measure the workspace (skipped for k < 3).
+
+    Returns:
+        The summary of the reaching errors [m] (:meth:`~gbds.analysis.errors.Evaluation.summary`) with
+        ``run_dir``, ``n_prototypes``, ``per_target`` and, when measured, ``alpha_volume_m3``,
+        ``alpha_radius_m``, ``voxel_volume_m3``, ``cell_m``, ``coverage`` and ``truth_samples``.
+    """
+    config, run = open_run(run_dir)
+    robot = build_robot(config)
     learner = learner_at(run, at)
     name = targets or config.eval_targets[0]
     X = load_targets(name, robot.home_position, robot.n_task)
@@ -50,23 +78,35 @@ def evaluate_run(
     report["n_prototypes"] = learner.n_prototypes
     if workspace and robot.n_task == 3:
         x = run.samples(stop=n)["x"].astype(np.float64)
-        truth = motor_babbling(robot, truth_samples, rng=12345)
-        report["alpha_volume_m3"] = alpha_volume(x, radius).volume
-        report["radius_m"] = radius
-        report["voxel_volume_m3"] = voxel_volume(x, voxel)
-        report["voxel_m"] = voxel
-        report["coverage"] = coverage(x, truth, voxel)
+        truth = ground_truth_points(robot, truth_samples)
+        report["alpha_volume_m3"] = alpha_volume(x, alpha_radius).volume
+        report["alpha_radius_m"] = alpha_radius
+        report["voxel_volume_m3"] = voxel_volume(x, cell)
+        report["cell_m"] = cell
+        report["coverage"] = coverage(x, truth, cell)
         report["truth_samples"] = truth_samples
     report["per_target"] = evaluation.per_target()
     return report
 
 
 def analyse_run(run_dir: str | Path, budgets: Sequence[int], measure: dict[str, Any]) -> dict[str, Any]:
-    """What a run reached at each budget: reaching errors on ``measure["eval_sets"]`` (from the learner
-    kept at that budget), and with ``measure["truth_keys"]``, alpha volumes at ``measure["radii"]``,
-    voxel volume and coverage of the ground truth's voxels (``measure["voxel"]``)."""
-    config, run = start_run(run_dir)
-    robot = robot_from_config(config)
+    """What a run reached at each budget, for a sweep's analysis.
+
+    Args:
+        run_dir: the run folder.
+        budgets: the sample counts to analyse.
+        measure: what to measure: ``eval_sets`` (target set names: reaching errors of the learner kept
+            at that budget), ``truth_keys`` (a ``.npy`` of the ground truth's voxel keys: coverage and
+            voxel volume at voxel edge ``cell`` [m]) and ``radii`` (alpha radii R [m] of the alpha
+            volumes, measured only with ``truth_keys``).
+
+    Returns:
+        ``evaluations`` (the run's own, from ``metrics.json``) and ``budgets``: by budget (as a string),
+        ``SET.mean_error_m`` [m], ``coverage``, ``voxel_volume_m3`` [m^3] and ``alpha_volume_m3@R``
+        [m^3].
+    """
+    config, run = open_run(run_dir)
+    robot = build_robot(config)
     x_all = run.samples()["x"].astype(np.float64)
     truth_keys = np.load(measure["truth_keys"]) if measure.get("truth_keys") else None
     out: dict[str, Any] = {"evaluations": run.metrics().get("evaluations", []), "budgets": {}}
@@ -79,10 +119,10 @@ def analyse_run(run_dir: str | Path, budgets: Sequence[int], measure: dict[str, 
                 entry[f"{name}.mean_error_m"] = float(reaching_errors(robot, learner, X).mean())
         if truth_keys is not None:
             x = x_all[:n]
-            voxel = float(measure["voxel"])
-            visited = occupied(x, voxel)
+            cell = float(measure["cell"])
+            visited = occupied(x, cell)
             entry["coverage"] = key_coverage(visited, truth_keys)
-            entry["voxel_volume_m3"] = float(visited.size * voxel**3)
+            entry["voxel_volume_m3"] = float(visited.size * cell**3)
             for r in measure.get("radii", ()):
                 entry[f"alpha_volume_m3@{r}"] = alpha_volume(x, float(r), workers=1).volume
         out["budgets"][str(n)] = entry

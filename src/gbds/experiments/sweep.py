@@ -29,8 +29,15 @@ __all__ = ["Job", "JobResult", "executor_for", "run_job", "run_sweep"]
 
 @dataclass(frozen=True)
 class Job:
-    """One run of a sweep. ``config``: a RunConfig as JSON; ``budgets``: sample counts to analyse;
-    ``measure``: what to measure at each budget (see :func:`gbds.analysis.report.analyse_run`)."""
+    """One run of a sweep.
+
+    Attributes:
+        name: unique within the sweep.
+        config: a :class:`~gbds.runs.config.RunConfig` as JSON.
+        out: the run folder.
+        budgets: sample counts to analyse.
+        measure: what to measure at each budget (see :func:`gbds.analysis.report.analyse_run`).
+    """
 
     name: str
     config: dict[str, Any]
@@ -49,13 +56,25 @@ class JobResult:
 
     @property
     def ok(self) -> bool:
+        """Whether the job succeeded."""
         return self.error is None
 
 
 def run_job(job: Job) -> dict[str, Any]:
-    """Run (or resume, or reuse) the job's run, then analyse it at its budgets (or reuse that too)."""
+    """Run (or resume, or reuse) the job's run, then analyse it at its budgets (or reuse that too).
+
+    The analysis is stored beside the run (``analysis.json``) with the budgets and measure it was made
+    for, and reused when they are the same.
+
+    Args:
+        job: the job.
+
+    Returns:
+        The run's analysis (:func:`~gbds.analysis.report.analyse_run`).
+    """
     from gbds.analysis.report import analyse_run
-    from gbds.runs.loop import RunConfig, check_explorer, explore, make_explorer, resume, robot_from_config
+    from gbds.runs.config import RunConfig, build_explorer, build_robot
+    from gbds.runs.run import check_explorer, explore, resume
 
     config = RunConfig.from_json(job.config)
     out = Path(job.out)
@@ -67,7 +86,7 @@ def run_job(job: Job) -> dict[str, Any]:
         if run.n_samples < config.samples:
             resume(out)  # checks the recorded explorer itself
         else:
-            check_explorer(run, make_explorer(config, robot_from_config(config)))
+            check_explorer(run, build_explorer(config, build_robot(config)))
     else:
         explore(config, out=out)
     key = {"budgets": list(job.budgets), "measure": job.measure}
@@ -93,7 +112,15 @@ def _run_job_reporting(job: Job) -> tuple[dict[str, Any] | None, str | None]:
 
 @contextmanager
 def executor_for(scheduler: str | None = None, workers: int | None = None) -> Iterator[cf.Executor]:
-    """Local processes, or with ``scheduler`` (``tcp://host:port``) the Executor of a Dask cluster."""
+    """Where a sweep's jobs run: local processes, or the workers of a Dask cluster.
+
+    Args:
+        scheduler: a Dask scheduler's address (``tcp://host:port``); None: local processes (spawned).
+        workers: local processes (None: one per core); unused with ``scheduler``.
+
+    Yields:
+        The Executor, shut down (or the Dask client closed) on exit.
+    """
     if scheduler is None:
         # spawn, not fork: a forked copy of a process holding numba's and Pinocchio's state (or threads)
         # can die at start-up
@@ -120,7 +147,16 @@ def run_sweep(
     executor: cf.Executor | None = None,
     on_result: Callable[[JobResult], None] | None = None,
 ) -> list[JobResult]:
-    """All ``jobs`` through ``executor`` (default: local processes); results in the jobs' order."""
+    """Run all jobs through an Executor; a job that fails is reported and the others go on.
+
+    Args:
+        jobs: the jobs, with unique names.
+        executor: where they run (default: local processes, :func:`executor_for`).
+        on_result: called with each result as it arrives.
+
+    Returns:
+        The results, in the jobs' order.
+    """
     names = [j.name for j in jobs]
     if len(set(names)) != len(names):
         raise InvalidInput("job names must be unique")
@@ -144,7 +180,14 @@ def run_sweep(
 
 
 def mean_std(values: Iterable[float]) -> tuple[float, float]:
-    """Mean and (population) standard deviation of the finite values."""
+    """Mean and (population) standard deviation of the finite values.
+
+    Args:
+        values: the values (None, NaN and inf are skipped).
+
+    Returns:
+        (mean, std), both NaN when no value is finite.
+    """
     arr = np.array([v for v in values if v is not None and np.isfinite(v)], dtype=np.float64)
     if arr.size == 0:
         return float("nan"), float("nan")

@@ -3,15 +3,25 @@ active Direction Sampling with its frontier, and the target sets. It never sees 
 
 from gbds.exploration.active import ActiveDirectionSampling
 from gbds.exploration.direction_sampling import DirectionSampling
-from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_DIRECTION, EVENT_NEW_TARGET, Explorer, Proposal
+from gbds.exploration.explorer import (
+    EVENT_HOME,
+    EVENT_NEW_DIRECTION,
+    EVENT_NEW_TARGET,
+    REACH,
+    Explorer,
+    Proposal,
+)
 from gbds.exploration.frontier import Frontier
 from gbds.exploration.goal_babbling import GoalBabbling
-from gbds.exploration.targets import grid, load_targets, target_set
+from gbds.exploration.targets import NAMED_SETS, TABLE2_SETS, grid, load_targets, path, target_set
 
 __all__ = [
     "EVENT_HOME",
     "EVENT_NEW_DIRECTION",
     "EVENT_NEW_TARGET",
+    "NAMED_SETS",
+    "REACH",
+    "TABLE2_SETS",
     "ActiveDirectionSampling",
     "DirectionSampling",
     "Explorer",
@@ -20,5 +30,6 @@ __all__ = [
     "Proposal",
     "grid",
     "load_targets",
+    "path",
     "target_set",
 ]

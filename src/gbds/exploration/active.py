@@ -1,10 +1,10 @@
 """Active Direction Sampling: Direction Sampling whose new directions head for undiscovered workspace.
 
 The paper's conclusion asks for "a more active choice of directions towards undiscovered areas". This
-explorer keeps the :class:`~gbds.exploration.frontier.Frontier` of the positions it reached (cells of edge ``cell``
-[m]): unvisited cells next to visited ones. It holds a *goal*, a frontier cell near where it is, and
-every new direction points at that goal (with a little spread), until the goal is visited or has been
-tried ``max_tries`` times without success (then it counts as unreachable and is dropped). With
+explorer keeps the :class:`~gbds.exploration.frontier.Frontier` of the positions it reached (cells of
+edge ``cell`` [m]): unvisited cells next to visited ones. It holds a *goal*, a frontier cell near where
+it is, and every new direction points at that goal (with a little spread), until the goal is visited or
+has been tried ``max_tries`` times without success (then it counts as unreachable and is dropped). With
 probability ``p_random`` a direction is uniform, as in plain Direction Sampling. Eq. 2's stop rule and
 the returns home are those of :class:`~gbds.exploration.direction_sampling.DirectionSampling`, unchanged.
 
@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 from gbds._state import nested, part
 from gbds._typing import FloatArray
+from gbds._validation import as_float, as_int, positive_float, probability
 from gbds.exceptions import InvalidInput
 from gbds.exploration.direction_sampling import DirectionSampling
 from gbds.exploration.frontier import Frontier
@@ -39,11 +40,16 @@ __all__ = ["ActiveDirectionSampling"]
 class ActiveDirectionSampling(DirectionSampling):
     """Direction Sampling towards frontier cells of the visited task space.
 
-    cell: occupancy cell edge [m]; p_random: probability of a uniform direction; spread: the standard
-    deviation of the random part added to the unit direction towards the goal; max_tries: attempts
-    (directions towards one goal that ended before reaching it) before the goal is dropped;
-    choices: a new goal is drawn uniformly among this many nearest frontier cells; transit_step: the
-    target step [m] through visited cells (>= step_width).
+    Args:
+        step_width: eps [m], the target step along a direction (outside the transit).
+        home_period: every this many samples the home posture q_home is commanded.
+        cell: the edge [m] of the cells of visited task space.
+        p_random: the probability of a uniform direction.
+        spread: the standard deviation of the random part added to the unit direction towards the goal.
+        max_tries: attempts (directions towards one goal that ended before reaching it) before the goal
+            is dropped as unreachable.
+        choices: a new goal is drawn uniformly among this many nearest frontier cells.
+        transit_step: the target step [m] through visited cells (>= step_width; equal turns it off).
     """
 
     name = "active"
@@ -60,25 +66,27 @@ class ActiveDirectionSampling(DirectionSampling):
         transit_step: float = 0.4,
     ) -> None:
         super().__init__(step_width, home_period)
-        if not (
-            cell > 0
-            and 0 <= p_random <= 1
-            and spread >= 0
-            and max_tries >= 1
-            and choices >= 1
-            and transit_step >= step_width
-        ):
+        self.cell = positive_float(cell, "cell", "m")
+        self.p_random = probability(p_random, "p_random")
+        self.spread = as_float(spread, "spread")
+        if not self.spread >= 0.0:
+            raise InvalidInput(f"spread must be a number >= 0, got {spread!r}")
+        self.max_tries = as_int(max_tries, "max_tries", minimum=1)
+        self.choices = as_int(choices, "choices", minimum=1)
+        self.transit_step = as_float(transit_step, "transit_step", "m")
+        if not self.transit_step >= self.step_width:
             raise InvalidInput(
-                "need cell > 0, 0 <= p_random <= 1, spread >= 0, max_tries >= 1, choices >= 1, "
-                f"transit_step >= step_width; got {cell}, {p_random}, {spread}, {max_tries}, {choices}, "
-                f"{transit_step}"
+                f"transit_step must be >= step_width ({self.step_width} m), got {transit_step!r}"
             )
-        self.cell, self.p_random, self.spread = float(cell), float(p_random), float(spread)
-        self.max_tries, self.choices = int(max_tries), int(choices)
-        self.transit_step = float(transit_step)
         self._params = np.array([self.cell, self.p_random, self.spread, self.max_tries, self.choices])
 
     def start(self, x_home: FloatArray, rng: np.random.Generator) -> None:
+        """Begin a run at the home position, its cell visited.
+
+        Args:
+            x_home: the home position x_home (k,) [m].
+            rng: the generator that draws the directions and the goals.
+        """
         super().start(x_home, rng)
         k = x_home.shape[0]
         self.frontier = Frontier(self.cell, k)
@@ -89,18 +97,36 @@ class ActiveDirectionSampling(DirectionSampling):
 
     # -- Direction Sampling's hooks ---------------------------------------------------------------------
     def observe(self, x: FloatArray) -> None:
+        """See where the robot went (eq. 2, as Direction Sampling) and mark its cell visited.
+
+        Args:
+            x: the position reached (k,) [m].
+        """
         super().observe(x)
         self.frontier.visit_unchecked(x)
 
     def new_direction(self, x: FloatArray) -> FloatArray:
-        """Towards the goal cell (chosen anew when visited or tried out); uniform with p_random."""
+        """A direction towards the goal cell (chosen anew when visited or tried out); uniform with
+        probability ``p_random`` or when no frontier cell is left.
+
+        Args:
+            x: the position the direction starts from (k,) [m].
+
+        Returns:
+            The unit direction (k,).
+        """
         self.rng.standard_normal(out=self._draws)
         out = np.empty(x.shape[0])
         self._towards_goal = self.frontier.aim(x, self._draws, self._params, out) >= 0
         return out
 
     def step(self) -> float:
-        """The transit step through visited cells towards a goal, eps elsewhere."""
+        """The length of the next target step along the direction.
+
+        Returns:
+            ``transit_step`` [m] towards a goal while the target and the point a transit step ahead lie
+            in visited cells, else eps [m].
+        """
         # transit_step == step_width turns it off: no lookup on the hot path then
         if (
             self._towards_goal
@@ -112,6 +138,11 @@ class ActiveDirectionSampling(DirectionSampling):
 
     # -- configuration and state ------------------------------------------------------------------------
     def config(self) -> dict[str, Any]:
+        """The parameters, for the run's ``config.json``.
+
+        Returns:
+            Direction Sampling's, with ``method`` ``"active"`` and the frontier's parameters.
+        """
         return {
             **super().config(),
             "method": self.name,
@@ -124,6 +155,11 @@ class ActiveDirectionSampling(DirectionSampling):
         }
 
     def state(self) -> dict[str, NDArray[Any]]:
+        """Everything needed to continue bit for bit.
+
+        Returns:
+            Direction Sampling's state, ``towards_goal``, and the frontier's under ``frontier.``.
+        """
         return {
             **super().state(),
             "towards_goal": np.array(self._towards_goal),
@@ -131,6 +167,11 @@ class ActiveDirectionSampling(DirectionSampling):
         }
 
     def set_state(self, state: dict[str, NDArray[Any]]) -> None:
+        """Continue from a recorded state (after :meth:`start`).
+
+        Args:
+            state: what :meth:`state` returned.
+        """
         super().set_state(state)
         self._towards_goal = bool(state["towards_goal"])
         self.frontier.set_state(part(state, "frontier."))

@@ -11,8 +11,8 @@ from numpy.typing import NDArray
 
 from gbds._state import rng_state, set_rng_state
 from gbds._typing import FloatArray
-from gbds.exceptions import InvalidInput
-from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_DIRECTION, Proposal
+from gbds._validation import as_int, positive_float
+from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_DIRECTION, REACH, Proposal
 
 __all__ = ["DirectionSampling"]
 
@@ -21,18 +21,26 @@ class DirectionSampling:
     """x*_t = x*_{t-1} + eps dx / ||dx|| (eq. 1); a new direction when
     (x*_t - x*_{t-1})^T (x_t - x_{t-1}) < 0 (eq. 2), continuing from the position reached.
 
-    step_width: eps [m]; home_period: every this many samples the home posture q_home is commanded.
     Subclasses change :meth:`new_direction` (how the next direction is chosen) and :meth:`step`.
+
+    Args:
+        step_width: eps [m], the target step along a direction.
+        home_period: every this many samples (from the first) the home posture q_home is commanded.
     """
 
     name = "ds"
 
     def __init__(self, step_width: float = 0.05, home_period: int = 100) -> None:
-        if not step_width > 0 or home_period < 1:
-            raise InvalidInput(f"need step_width > 0 and home_period >= 1, got {step_width}, {home_period}")
-        self.step_width, self.home_period = float(step_width), int(home_period)
+        self.step_width = positive_float(step_width, "step_width", "m")
+        self.home_period = as_int(home_period, "home_period", minimum=1)
 
     def start(self, x_home: FloatArray, rng: np.random.Generator) -> None:
+        """Begin a run at the home position.
+
+        Args:
+            x_home: the home position x_home (k,) [m].
+            rng: the generator that draws the directions.
+        """
         self.rng = rng
         self.x_home = np.array(x_home, dtype=np.float64)
         self._t = 0
@@ -43,11 +51,24 @@ class DirectionSampling:
         self._fresh = True  # the next step starts a new direction
 
     def new_direction(self, x: FloatArray) -> FloatArray:
-        """A unit direction (k,) to explore from the position x: uniform on the sphere."""
+        """A direction to explore from a position: uniform on the unit sphere.
+
+        Args:
+            x: the position the direction starts from (k,) [m].
+
+        Returns:
+            The unit direction (k,).
+        """
         d = self.rng.standard_normal(x.shape[0])
         return np.asarray(d / float(np.linalg.norm(d)))
 
     def propose(self) -> Proposal:
+        """The next target: home every ``home_period`` samples, else a step along the direction.
+
+        Returns:
+            x*_t (eq. 1) with :data:`~gbds.exploration.explorer.REACH`, or x_home with the fraction 1
+            (straight home); the event of a new direction or a return home.
+        """
         t = self._t
         self._t += 1
         if t % self.home_period == 0:
@@ -61,13 +82,22 @@ class DirectionSampling:
             event = EVENT_NEW_DIRECTION
         self._x_star_prev = self._x_star
         self._x_star = self._x_star + self.step() * self._direction
-        return Proposal(self._x_star, -1.0, event)
+        return Proposal(self._x_star, REACH, event)
 
     def step(self) -> float:
-        """Length [m] of the next target step along the direction: eps."""
+        """The length of the next target step along the direction.
+
+        Returns:
+            eps [m].
+        """
         return self.step_width
 
     def observe(self, x: FloatArray) -> None:
+        """See where the robot went: a new direction from x when it stopped following (eq. 2).
+
+        Args:
+            x: the position reached (k,) [m].
+        """
         moved = x - self._x_prev
         if not self._fresh and float(moved @ (self._x_star - self._x_star_prev)) < 0.0:
             # eq. 2: the robot no longer follows; go on from where it is, in a new direction
@@ -78,9 +108,21 @@ class DirectionSampling:
         self._x_prev = np.array(x, dtype=np.float64)
 
     def config(self) -> dict[str, Any]:
+        """The parameters, for the run's ``config.json``.
+
+        Returns:
+            ``method``, ``step_width`` (eps) [m] and ``home_period``.
+        """
         return {"method": self.name, "step_width": self.step_width, "home_period": self.home_period}
 
     def state(self) -> dict[str, NDArray[Any]]:
+        """Everything needed to continue bit for bit.
+
+        Returns:
+            The sample count ``t``, the targets ``x_star`` and ``x_star_prev`` (k,) [m], the last position
+            ``x_prev`` [m], the unit ``direction``, whether the next step starts a new one (``fresh``) and
+            the generator's state (``rng``).
+        """
         return {
             "t": np.array(self._t),
             "x_star": self._x_star.copy(),
@@ -92,6 +134,11 @@ class DirectionSampling:
         }
 
     def set_state(self, state: dict[str, NDArray[Any]]) -> None:
+        """Continue from a recorded state (after :meth:`start`).
+
+        Args:
+            state: what :meth:`state` returned.
+        """
         self._t = int(state["t"])
         self._x_star = np.array(state["x_star"], dtype=np.float64)
         self._x_star_prev = np.array(state["x_star_prev"], dtype=np.float64)

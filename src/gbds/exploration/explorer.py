@@ -15,17 +15,26 @@ from numpy.typing import NDArray
 
 from gbds._typing import FloatArray
 
-__all__ = ["EVENT_HOME", "EVENT_NEW_DIRECTION", "EVENT_NEW_TARGET", "Explorer", "Proposal"]
+__all__ = ["EVENT_HOME", "EVENT_NEW_DIRECTION", "EVENT_NEW_TARGET", "REACH", "Explorer", "Proposal"]
 
 #: Flags of a sample's ``event`` (the run folder's ``event`` column): a new target, a new direction,
 #: a return towards the home posture.
 EVENT_NEW_TARGET, EVENT_NEW_DIRECTION, EVENT_HOME = 1, 2, 4
+#: ``Proposal.home`` of a sample that reaches for x* with the inverse estimate g(x*) and noise (any
+#: negative value means so; explorers propose exactly this one).
+REACH = -1.0
 
 
 class Proposal(NamedTuple):
-    """x_star (k,) [m]; home: -1 to reach for x_star with g(x*) + noise, else a fraction in (0, 1]:
-    command q = q_from + home (q_home - q_from), q_from the last command before the return began;
-    event: the EVENT_* flags of this sample."""
+    """One sample's target, as an explorer proposes it.
+
+    Attributes:
+        x_star: the target x* (k,) [m].
+        home: :data:`REACH` (-1) to command g(x*) + noise; else a fraction in (0, 1] of a return home:
+            the command is q = q_from + home (q_home - q_from), q_from the last command before the
+            return began.
+        event: the ``EVENT_*`` flags of this sample (0: none).
+    """
 
     x_star: FloatArray
     home: float
@@ -39,19 +48,44 @@ class Explorer(Protocol):
     name: str
 
     def start(self, x_home: FloatArray, rng: np.random.Generator) -> None:
-        """Begin at the home position x_home (k,) with the explorer's own random generator."""
+        """Begin a run at the home position.
+
+        Args:
+            x_home: the home position x_home = FK(q_home) (k,) [m].
+            rng: the explorer's own random generator (its state is part of :meth:`state`).
+        """
 
     def propose(self) -> Proposal:
-        """The next sample's target."""
+        """The next sample's target.
+
+        Returns:
+            The target x*, whether to reach for it or return home, and the sample's events.
+        """
 
     def observe(self, x: FloatArray) -> None:
-        """The position x (k,) [m] that the last proposal reached."""
+        """See where the last proposal took the robot.
+
+        Args:
+            x: the position reached (k,) [m].
+        """
 
     def config(self) -> dict[str, Any]:
-        """The explorer's parameters, JSON-ready (for the run's config.json)."""
+        """The explorer's parameters, for the run's ``config.json``.
+
+        Returns:
+            A JSON-ready dict with the ``method`` name and the constructor's arguments.
+        """
 
     def state(self) -> dict[str, NDArray[Any]]:
-        """Everything needed to continue bit for bit, as arrays."""
+        """Everything needed to continue bit for bit.
+
+        Returns:
+            Arrays by name (the random generator's state included), as checkpoints store them.
+        """
 
     def set_state(self, state: dict[str, NDArray[Any]]) -> None:
-        """Restore ``state()``."""
+        """Continue from a recorded state (after :meth:`start`).
+
+        Args:
+            state: what :meth:`state` returned.
+        """

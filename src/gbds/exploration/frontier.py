@@ -10,380 +10,45 @@ The per-sample work of an active explorer (mark a cell visited, add its unvisite
 per-direction work (count an attempt, pick the nearest live frontier cell, point at it) are numba
 kernels, one call each, so that steering costs a few microseconds: the nearest live cells are found
 through an index of blocks of cells, searched outwards from the robot, not by a scan of the frontier.
+The kernels are in :mod:`gbds.exploration._frontier_kernels` (the cells and the block index) and
+:mod:`gbds.exploration._frontier_search` (the goal search and the direction).
 """
 
 from __future__ import annotations
 
 import itertools
-import math
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from gbds import _hashgrid as hg
-from gbds._numba import entry, helper
 from gbds._typing import FloatArray, IntArray
-from gbds._validation import as_vector
+from gbds._validation import as_vector, positive_float, task_dimension
 from gbds.exceptions import CorruptRun, InvalidInput
+from gbds.exploration._frontier_kernels import (
+    _ALIVE,
+    _BLOCK,
+    _BLOCKS,
+    _CELLS,
+    _GOAL,
+    _META,
+    _N_LIVE,
+    _NEED_ROOM,
+    _NEXT,
+    _OUT_OF_RANGE,
+    _PREV,
+    _ROWS,
+    _STATUS_COLUMNS,
+    _TRIES,
+    _VISITED,
+    _index_heads,
+    _known_kernel,
+    _visit_kernel,
+)
+from gbds.exploration._frontier_search import _aim_kernel
 
 __all__ = ["Frontier"]
-
-
-#: Value of a visited cell in the table (frontier cells hold their row >= 0, hg.EMPTY = -1 is free).
-_VISITED = -2
-#: Kernel return codes.
-_NEED_ROOM = -1  # a table or the frontier arrays must grow first; nothing was changed
-_OUT_OF_RANGE = -2  # x is NaN/inf or beyond the key range
-#: |x_j| / cell must stay below this (the cell coordinates of gbds.voxels keys).
-_LIMIT = float(2**20 - 2)
-#: Edge of a block of the goal search's index, in cells (0.8 m at 0.1 m cells: COMAN's whole workspace is
-#: about 70 blocks, so that even a search across all of it probes few).
-_BLOCK = 8
-#: Block value of a block whose list of live cells is empty (a row >= 0 heads a non-empty list).
-_NO_LIVE = -2
-# meta: cells in the table, frontier rows, the goal's row (-1: none), live rows, blocks in the block
-# index, and the block coordinates' bounding box (lo, hi; 3 axes, zero beyond k)
-_CELLS, _ROWS, _GOAL, _N_LIVE, _BLOCKS, _LO, _HI = 0, 1, 2, 3, 4, 5, 8
-_META = 11
-# status columns: a row's attempts, whether it is live (not visited, not dropped), and the next and
-# previous live rows of its block (-1: none)
-_TRIES, _ALIVE, _NEXT, _PREV = 0, 1, 2, 3
-_STATUS_COLUMNS = 4
-# The goal search must not scan every live cell (thousands) for each new goal: a second table lists the
-# live cells of each block of _BLOCK^k cells, and the search visits blocks in shells around the robot's
-# block, nearest first, skipping blocks farther than the goals found so far, until no block farther out
-# can hold anything nearer.
-
-
-@helper
-def _block_slot(blocks: IntArray, meta: IntArray, key: IntArray) -> int:
-    """The block index's slot of the block holding cell ``key``, the block created if new."""
-    k = key.shape[0]
-    block = np.empty(k, dtype=np.int64)
-    for j in range(k):
-        block[j] = key[j] // _BLOCK
-    s = hg.slot(blocks, block, blocks.shape[0] // 2 - 1)
-    if blocks[s, k] == hg.EMPTY:
-        for j in range(k):
-            if meta[_BLOCKS] == 0 or block[j] < meta[_LO + j]:
-                meta[_LO + j] = block[j]
-            if meta[_BLOCKS] == 0 or block[j] > meta[_HI + j]:
-                meta[_HI + j] = block[j]
-        hg.claim(blocks, meta[_BLOCKS], s, block)
-        blocks[s, k] = _NO_LIVE
-        meta[_BLOCKS] += 1
-    return s
-
-
-@helper
-def _cell_key(centres: FloatArray, row: int, cell: float) -> IntArray:
-    k = centres.shape[1]
-    key = np.empty(k, dtype=np.int64)
-    for j in range(k):
-        key[j] = math.floor(centres[row, j] / cell)  # the centre is mid-cell: no rounding doubt
-    return key
-
-
-@helper
-def _add_live(status: IntArray, meta: IntArray, blocks: IntArray, row: int, key: IntArray) -> None:
-    """Put a new frontier row at the head of its block's list."""
-    k = key.shape[0]
-    s = _block_slot(blocks, meta, key)
-    head = blocks[s, k]
-    status[row, _ALIVE] = 1
-    status[row, _PREV] = -1
-    status[row, _NEXT] = head if head >= 0 else -1
-    if head >= 0:
-        status[head, _PREV] = row
-    blocks[s, k] = row
-    meta[_N_LIVE] += 1
-
-
-@helper
-def _kill(
-    status: IntArray, meta: IntArray, blocks: IntArray, centres: FloatArray, cell: float, row: int
-) -> None:
-    """Take a row off its block's list of live cells (it was visited or dropped)."""
-    if not status[row, _ALIVE]:
-        return
-    status[row, _ALIVE] = 0
-    prev, nxt = status[row, _PREV], status[row, _NEXT]
-    if prev >= 0:
-        status[prev, _NEXT] = nxt
-    else:
-        k = centres.shape[1]
-        blocks[_block_slot(blocks, meta, _cell_key(centres, row, cell)), k] = nxt if nxt >= 0 else _NO_LIVE
-    if nxt >= 0:
-        status[nxt, _PREV] = prev
-    status[row, _PREV] = status[row, _NEXT] = -1
-    meta[_N_LIVE] -= 1
-
-
-@entry
-def _visit_kernel(
-    x: FloatArray,
-    cell: float,
-    table: IntArray,
-    blocks: IntArray,
-    meta: IntArray,
-    centres: FloatArray,
-    status: IntArray,
-    deltas: IntArray,
-) -> int:
-    """Mark the cell of x visited and add its unvisited neighbours: 1 if the cell is new, else 0."""
-    k = x.shape[0]
-    size = table.shape[0] // 2
-    cells, rows = meta[_CELLS], meta[_ROWS]
-    m = deltas.shape[0]
-    if (
-        2 * (cells + m + 1) > size
-        or 2 * (meta[_BLOCKS] + m + 1) > blocks.shape[0] // 2
-        or rows + m > centres.shape[0]
-    ):
-        return _NEED_ROOM
-    key = np.empty(k, dtype=np.int64)
-    if not hg.cell_of(x, cell, _LIMIT, key):
-        return _OUT_OF_RANGE
-    s = hg.slot(table, key, size - 1)
-    value = table[s, k]
-    if value == _VISITED:
-        return 0
-    if value == hg.EMPTY:
-        hg.claim(table, cells, s, key)
-        cells += 1
-    else:
-        _kill(status, meta, blocks, centres, cell, value)
-        if meta[_GOAL] == value:
-            meta[_GOAL] = -1
-    table[s, k] = _VISITED
-    neighbour = np.empty(k, dtype=np.int64)
-    for i in range(m):
-        for j in range(k):
-            neighbour[j] = key[j] + deltas[i, j]
-        t = hg.slot(table, neighbour, size - 1)
-        if table[t, k] == hg.EMPTY:
-            hg.claim(table, cells, t, neighbour)
-            cells += 1
-            table[t, k] = rows
-            for j in range(k):
-                centres[rows, j] = (neighbour[j] + 0.5) * cell
-            status[rows, _TRIES] = 0
-            _add_live(status, meta, blocks, rows, neighbour)
-            rows += 1
-    meta[_CELLS], meta[_ROWS] = cells, rows
-    return 1
-
-
-@helper
-def _offer(best_rows: IntArray, best_d2: FloatArray, count: int, row: int, d2: float) -> int:
-    """Put (row, d2) into the ascending top-m buffer (m its length; ties keep the earlier candidate);
-    returns the number of entries."""
-    m = best_rows.shape[0]
-    if count < m:
-        j = count
-        count += 1
-    elif d2 < best_d2[m - 1]:
-        j = m - 1
-    else:
-        return count
-    while j > 0 and best_d2[j - 1] > d2:
-        best_rows[j], best_d2[j] = best_rows[j - 1], best_d2[j - 1]
-        j -= 1
-    best_rows[j], best_d2[j] = row, d2
-    return count
-
-
-@helper
-def _try_block(
-    x: FloatArray,
-    a: int,
-    b: int,
-    c: int,
-    cell: float,
-    blocks: IntArray,
-    centres: FloatArray,
-    status: IntArray,
-    best_rows: IntArray,
-    best_d2: FloatArray,
-    count: int,
-) -> int:
-    """Offer the live cells of block (a, b, c) (padded coordinates) to the top-m buffer, unless the
-    block lies farther from x than the m-th best so far."""
-    k = x.shape[0]
-    m = best_rows.shape[0]
-    key = np.empty(k, dtype=np.int64)
-    gap2 = 0.0
-    for j in range(k):
-        key[j] = a if j == 0 else (b if j == 1 else c)
-        lo = key[j] * _BLOCK * cell
-        gap = max(lo - x[j], x[j] - (lo + _BLOCK * cell), 0.0)
-        gap2 += gap * gap
-    if count == m and gap2 >= best_d2[m - 1]:
-        return count
-    row = blocks[hg.slot(blocks, key, blocks.shape[0] // 2 - 1), k]
-    while row >= 0:
-        d2 = 0.0
-        for j in range(k):
-            d2 += (centres[row, j] - x[j]) ** 2
-        count = _offer(best_rows, best_d2, count, row, d2)
-        row = status[row, _NEXT]
-    return count
-
-
-@helper
-def _choose(
-    x: FloatArray,
-    u: float,
-    table: IntArray,
-    blocks: IntArray,
-    meta: IntArray,
-    centres: FloatArray,
-    status: IntArray,
-    cell: float,
-    choices: int,
-) -> int:
-    """One of the ``choices`` live frontier cells nearest to x (Euclidean, between centres), drawn by u in
-    [0, 1); -1 if there is none."""
-    k = x.shape[0]
-    if meta[_N_LIVE] == 0:
-        return -1
-    key = np.empty(k, dtype=np.int64)
-    if not hg.cell_of(x, cell, _LIMIT, key):
-        return -1
-    here = np.zeros(3, dtype=np.int64)
-    lo = np.zeros(3, dtype=np.int64)
-    hi = np.zeros(3, dtype=np.int64)
-    reach = 0
-    for j in range(k):
-        here[j] = key[j] // _BLOCK
-        lo[j], hi[j] = meta[_LO + j], meta[_HI + j]
-        reach = max(reach, here[j] - lo[j], hi[j] - here[j])
-    best_rows = np.empty(choices, dtype=np.int64)
-    best_d2 = np.empty(choices)
-    count = 0
-    span = _BLOCK * cell
-    for r in range(reach + 1):
-        # the blocks at Chebyshev distance r from the robot's, inside the bounding box, in a fixed order:
-        # where (a, b) is on the square's edge every c, inside it only the top and bottom faces
-        for a in range(max(here[0] - r, lo[0]), min(here[0] + r, hi[0]) + 1):
-            for b in range(max(here[1] - r, lo[1]), min(here[1] + r, hi[1]) + 1):
-                if abs(a - here[0]) == r or abs(b - here[1]) == r:
-                    for c in range(max(here[2] - r, lo[2]), min(here[2] + r, hi[2]) + 1):
-                        count = _try_block(
-                            x, a, b, c, cell, blocks, centres, status, best_rows, best_d2, count
-                        )
-                else:
-                    for c in (here[2] - r, here[2] + r):
-                        if lo[2] <= c <= hi[2]:
-                            count = _try_block(
-                                x, a, b, c, cell, blocks, centres, status, best_rows, best_d2, count
-                            )
-        # every cell of a block farther out lies at least r block edges away from x
-        if count == choices and best_d2[choices - 1] <= (r * span) ** 2:
-            break
-    return best_rows[min(int(u * count), count - 1)] if count else -1
-
-
-@helper
-def _uniform(z: float) -> float:
-    """A standard normal z mapped to [0, 1] by its CDF: uniformly distributed (one generator call per
-    direction draws every number the choice needs)."""
-    return 0.5 * math.erfc(-z / math.sqrt(2.0))
-
-
-@helper
-def _unit(v: FloatArray, out: FloatArray) -> None:
-    norm = 0.0
-    for j in range(v.shape[0]):
-        norm += v[j] * v[j]
-    norm = math.sqrt(norm)
-    for j in range(v.shape[0]):
-        out[j] = v[j] / norm
-
-
-@entry
-def _aim_kernel(
-    x: FloatArray,
-    draws: FloatArray,
-    table: IntArray,
-    blocks: IntArray,
-    meta: IntArray,
-    centres: FloatArray,
-    status: IntArray,
-    params: FloatArray,
-    out: FloatArray,
-) -> int:
-    """Write a unit direction from x into ``out``; returns the goal row, or -1 for a uniform direction.
-
-    draws: k + 2 standard normals: the first two, through the normal CDF, are the uniforms that decide a
-    uniform direction and which of the nearest goals; the other k the random direction (or spread);
-    params: [cell, p_random, spread, max_tries, choices].
-    """
-    k = x.shape[0]
-    g = draws[2 : 2 + k]
-    cell, p_random, spread = params[0], params[1], params[2]
-    max_tries, choices = int(params[3]), int(params[4])
-    if _uniform(draws[0]) < p_random:
-        _unit(g, out)
-        return -1
-    goal = meta[_GOAL]
-    if goal >= 0:
-        # the last direction towards this goal ended before the goal was visited
-        status[goal, _TRIES] += 1
-        if status[goal, _TRIES] >= max_tries:
-            _kill(status, meta, blocks, centres, cell, goal)
-            goal = -1
-    if goal < 0:
-        goal = _choose(x, _uniform(draws[1]), table, blocks, meta, centres, status, cell, choices)
-    meta[_GOAL] = goal
-    if goal < 0:
-        _unit(g, out)
-        return -1
-    d = np.empty(k)
-    norm = 0.0
-    for j in range(k):
-        d[j] = centres[goal, j] - x[j]
-        norm += d[j] * d[j]
-    norm = math.sqrt(norm)
-    if norm == 0.0:  # x at the goal's centre: any direction leaves it
-        _unit(g, out)
-        return goal
-    for j in range(k):
-        d[j] = d[j] / norm + spread * g[j]
-    _unit(d, out)
-    return goal
-
-
-@helper
-def _is_visited(table: IntArray, x: FloatArray, cell: float, key: IntArray) -> bool:
-    if not hg.cell_of(x, cell, _LIMIT, key):
-        return False
-    return bool(table[hg.slot(table, key, table.shape[0] // 2 - 1), key.shape[0]] == _VISITED)
-
-
-@entry
-def _known_kernel(a: FloatArray, d: FloatArray, step: float, cell: float, table: IntArray) -> bool:
-    """Whether a and a + step d both lie in visited cells."""
-    key = np.empty(a.shape[0], dtype=np.int64)
-    if not _is_visited(table, a, cell, key):
-        return False
-    b = np.empty(a.shape[0])
-    for j in range(a.shape[0]):
-        b[j] = a[j] + step * d[j]
-    return _is_visited(table, b, cell, key)
-
-
-@entry
-def _index_heads(
-    blocks: IntArray, meta: IntArray, status: IntArray, centres: FloatArray, cell: float
-) -> None:
-    """Point the empty block index at the heads of the blocks' lists (restoring a state): the lists
-    themselves are in ``status``."""
-    k = centres.shape[1]
-    for row in range(meta[_ROWS]):
-        if status[row, _ALIVE] and status[row, _PREV] == -1:
-            blocks[_block_slot(blocks, meta, _cell_key(centres, row, cell)), k] = row
 
 
 def _lists_fit(status: IntArray, centres: FloatArray, cell: float) -> bool:
@@ -428,14 +93,15 @@ class Frontier:
 
     ``visit(x)`` marks the cell of x (k,) [m] visited; ``aim(x, draws, ...)`` picks a direction towards
     the current goal, a live frontier cell, choosing a new one when the goal was visited or tried out.
+
+    Args:
+        cell: the cells' edge [m].
+        k: the task dimension (1, 2 or 3).
     """
 
     def __init__(self, cell: float, k: int) -> None:
-        if not (isinstance(cell, int | float) and math.isfinite(cell) and cell > 0):
-            raise InvalidInput(f"cell must be a finite number > 0 [m], got {cell!r}")
-        if k not in (1, 2, 3):
-            raise InvalidInput(f"task dimension k must be 1, 2 or 3, got {k!r}")
-        self.cell, self.k = float(cell), int(k)
+        self.cell = positive_float(cell, "cell", "m")
+        self.k = task_dimension(k)
         self._deltas = np.array(
             [d for d in itertools.product((-1, 0, 1), repeat=self.k) if any(d)], dtype=np.int64
         )
@@ -458,29 +124,63 @@ class Frontier:
         return int(self._meta[_GOAL])
 
     def live(self) -> FloatArray:
-        """Centres [m] (M, k) of the frontier cells not yet visited or dropped, in order of discovery."""
+        """The live frontier cells: those not yet visited or dropped.
+
+        Returns:
+            Their centres (M, k) [m], in order of discovery.
+        """
         rows = int(self._meta[_ROWS])
         return self._centres[:rows][self._status[:rows, _ALIVE] == 1].copy()
 
     def centre(self, row: int) -> FloatArray:
-        """Centre [m] (k,) of frontier row ``row``."""
+        """The centre of a frontier cell.
+
+        Args:
+            row: the cell's frontier row (as :attr:`goal` and :meth:`aim` name it).
+
+        Returns:
+            Its centre (k,) [m].
+        """
         return self._centres[row].copy()
 
     def _values(self) -> IntArray:
         return hg.dense(self._table, int(self._meta[_CELLS]))[:, self.k]
 
     def known(self, a: FloatArray, d: FloatArray, step: float) -> bool:
-        """Whether a [m] (k,) and a + step d (d (k,), step [m]) both lie in visited cells (float64
-        arrays, unchecked: a point outside the key range counts as not visited)."""
+        """Whether a point and the point a step ahead both lie in visited cells (the transit test).
+
+        Args:
+            a: the point (k,) [m], a float64 array (unchecked: a point that is not finite or lies
+                outside the key range counts as not visited).
+            d: the unit direction (k,), float64.
+            step: the step [m] along d.
+
+        Returns:
+            True if the cells of a and a + step d are both visited.
+        """
         return bool(_known_kernel(a, d, step, self.cell, self._table))
 
     # -- updates ---------------------------------------------------------------------------------------
     def visit(self, x: ArrayLike) -> bool:
-        """Mark the cell of x (k,) [m] visited; True if it was not visited before."""
+        """Mark the cell of a position visited, and add its unvisited neighbours to the frontier.
+
+        Args:
+            x: the position (k,) [m], finite and within the cell key range.
+
+        Returns:
+            True if the cell was not visited before.
+        """
         return self.visit_unchecked(as_vector(x, self.k, "x"))
 
     def visit_unchecked(self, x: FloatArray) -> bool:
-        """:meth:`visit` for a float64 (k,) array, without Python-side checks (the kernel checks range)."""
+        """:meth:`visit` without Python-side checks (the kernel still refuses a point out of range).
+
+        Args:
+            x: the position, a float64 array (k,) [m].
+
+        Returns:
+            True if the cell was not visited before.
+        """
         code = _visit_kernel(
             x, self.cell, self._table, self._blocks, self._meta, self._centres, self._status, self._deltas
         )
@@ -496,11 +196,22 @@ class Frontier:
         return code == 1
 
     def aim(self, x: FloatArray, draws: FloatArray, params: FloatArray, out: FloatArray) -> int:
-        """Unit direction (k,) from x [m] into ``out``; returns the goal's row, -1 for a uniform one.
+        """A unit direction from x towards the goal, after counting the last attempt at it.
 
-        draws (k + 2,): standard normals (the first two decide, through the normal CDF, whether the
-        direction is uniform and which of the nearest goals; the other k are the random direction or the
-        spread); params: [cell, p_random, spread, max_tries, choices] as floats.
+        The goal is dropped after ``max_tries`` attempts and a new one chosen among the ``choices`` live
+        cells nearest to x; with probability ``p_random``, or when no live cell is left, the direction is
+        uniform. Arrays are float64 and unchecked.
+
+        Args:
+            x: the position (k,) [m] the direction starts from.
+            draws: k + 2 standard normals: the first two decide, through the normal CDF, whether the
+                direction is uniform and which of the nearest cells is the goal; the other k are the
+                random direction or the spread.
+            params: [cell, p_random, spread, max_tries, choices] as floats.
+            out: written with the unit direction (k,).
+
+        Returns:
+            The goal's frontier row, -1 for a uniform direction.
         """
         return int(
             _aim_kernel(
@@ -526,7 +237,12 @@ class Frontier:
 
     # -- state -----------------------------------------------------------------------------------------
     def state(self) -> dict[str, NDArray[Any]]:
-        """Everything needed to continue bit for bit: cells in insertion order, frontier rows, goal."""
+        """Everything needed to continue bit for bit.
+
+        Returns:
+            ``cells`` (the table's keys and values in insertion order), the frontier rows' ``centres``
+            (M, k) [m] and ``status`` (M, 4), and the ``goal``'s row.
+        """
         rows = int(self._meta[_ROWS])
         return {
             "cells": hg.dense(self._table, int(self._meta[_CELLS])),
@@ -536,7 +252,11 @@ class Frontier:
         }
 
     def set_state(self, state: dict[str, NDArray[Any]]) -> None:
-        """Restore :meth:`state`; a state that does not fit together raises :class:`CorruptRun`."""
+        """Continue from a recorded state; one that does not fit together raises :class:`CorruptRun`.
+
+        Args:
+            state: what :meth:`state` returned.
+        """
         try:
             cells = np.ascontiguousarray(state["cells"], dtype=np.int64)
             centres = np.ascontiguousarray(state["centres"], dtype=np.float64)

@@ -1,4 +1,5 @@
-"""Target sets X*: the paper's grids, regular grids, files; and straight paths between targets.
+"""Target sets X*: the paper's grids, regular grids, files; and straight paths between targets (Goal
+Babbling's).
 
 Named sets are placed relative to the end-effector's home position x_home = FK(q_home), with +x the
 robot's forward direction (the paper's "front"; its Table 2 writes front as negative distances).
@@ -20,10 +21,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from gbds._typing import FloatArray
-from gbds._validation import as_matrix, as_vector
+from gbds._validation import as_int, as_matrix, as_vector
 from gbds.exceptions import InvalidInput, TargetSetNotFound
 
-__all__ = ["NAMED_SETS", "TABLE2_SETS", "grid", "load_targets", "path", "target_set"]
+__all__ = ["NAMED_SETS", "TABLE2_SETS", "grid", "load_targets", "path", "path_unchecked", "target_set"]
 
 
 TABLE2_SETS = ("front1", "front05", "coronal", "behind05", "behind1")
@@ -32,7 +33,16 @@ NAMED_SETS = ("grid45", *TABLE2_SETS, "cube27")
 
 
 def grid(centre: ArrayLike, spacing: ArrayLike, counts: tuple[int, ...]) -> FloatArray:
-    """A regular grid (prod(counts), k) centred on ``centre`` (k,) [m] with ``spacing`` (k,) or scalar [m]."""
+    """A regular grid of targets.
+
+    Args:
+        centre: the grid's centre (k,) [m].
+        spacing: the distance between neighbours [m], per axis (k,) or one for all.
+        counts: the number of targets along each axis (k positive integers).
+
+    Returns:
+        The targets (prod(counts), k) [m], the last axis varying fastest.
+    """
     centre = np.asarray(centre, dtype=np.float64)
     k = centre.shape[0]
     if len(counts) != k or min(counts) < 1:
@@ -44,7 +54,15 @@ def grid(centre: ArrayLike, spacing: ArrayLike, counts: tuple[int, ...]) -> Floa
 
 
 def target_set(name: str, home_position: ArrayLike) -> FloatArray:
-    """A named target set (N, 3) [m] around the home position x_home (3,)."""
+    """A named target set (see the module's list).
+
+    Args:
+        name: one of :data:`NAMED_SETS`.
+        home_position: the home position x_home (3,) [m] the set is placed around.
+
+    Returns:
+        The targets (N, 3) [m].
+    """
     if name not in NAMED_SETS:
         raise TargetSetNotFound(name, NAMED_SETS)
     home = np.asarray(home_position, dtype=np.float64)
@@ -59,7 +77,17 @@ def target_set(name: str, home_position: ArrayLike) -> FloatArray:
 
 
 def load_targets(spec: str | Path, home_position: ArrayLike, n_task: int) -> FloatArray:
-    """A named set, a CSV file (one column per task axis, header optional) or a ``.npy`` file (N, k)."""
+    """The targets of a named set or a file.
+
+    Args:
+        spec: a name of :data:`NAMED_SETS`, a CSV file (one column per task axis, header optional) or a
+            ``.npy`` file (N, k) [m].
+        home_position: the home position x_home (3,) [m] that named sets are placed around.
+        n_task: the task dimension k the targets must have.
+
+    Returns:
+        The targets (N, k) [m], finite.
+    """
     text = str(spec)
     if text in NAMED_SETS:
         targets = target_set(text, home_position)
@@ -93,10 +121,31 @@ def _read_file(p: Path) -> FloatArray:
 
 
 def path(start: ArrayLike, end: ArrayLike, steps: int) -> FloatArray:
-    """The L = ``steps`` targets x*_k = (k/L) end + (1 - k/L) start, k = 1..L (start excluded) (L, k)."""
+    """The straight path of Goal Babbling from one target to the next.
+
+    Args:
+        start: the path's start x_start (k,) [m] (excluded).
+        end: its end x_end (k,) [m] (included).
+        steps: L, the number of targets (>= 1).
+
+    Returns:
+        The targets x*_k = (1 - k/L) x_start + (k/L) x_end, k = 1..L, as (L, k) [m].
+    """
     start = as_vector(start, np.asarray(start).size, "start")
     end = as_vector(end, start.size, "end")
-    if steps < 1:
-        raise InvalidInput(f"a path needs at least one step, got {steps}")
+    return path_unchecked(start, end, as_int(steps, "a path's steps", minimum=1))
+
+
+def path_unchecked(start: FloatArray, end: FloatArray, steps: int) -> FloatArray:
+    """:func:`path` without input checks, for Goal Babbling's valid arrays (once per path).
+
+    Args:
+        start: x_start, a finite float64 array (k,) [m].
+        end: x_end, a finite float64 array (k,) [m].
+        steps: L >= 1.
+
+    Returns:
+        The targets (L, k) [m].
+    """
     frac = np.arange(1, steps + 1)[:, None] / steps
     return (1 - frac) * start + frac * end

@@ -8,13 +8,14 @@ nu = sqrt(sigma^2 / (sigma^2 + sigma_delta^2)), so their variance stays sigma^2.
 
 from __future__ import annotations
 
-import json
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from gbds._numba import entry
+from gbds._state import rng_state, set_rng_state
 from gbds._typing import FloatArray
 from gbds._validation import as_vector
 from gbds.exceptions import InvalidInput
@@ -59,10 +60,21 @@ def _perturb(
 
 
 class ExplorationNoise:
-    """The drifting random-linear noise for n joints and k task axes, with noise weights w (n,).
+    """The drifting random-linear noise E_t for n joints and k task axes, with noise weights w (n,).
 
-    sigma, sigma_delta: in joint units ([rad] or [m]) per unit of x~; scale [m]: the target offset that
-    counts as one unit; lower, upper (n,): the joint limits commands are clipped to.
+    The defaults are the run's (docs/protocol.md).
+
+    Args:
+        n_joints: n, the number of joints.
+        n_task: k, the task-space dimension.
+        sigma: standard deviation of the entries of A and b [rad or m per unit of x~], >= 0.
+        sigma_delta: drift per use [rad or m per unit of x~], >= 0.
+        weights: noise weights w (n,), >= 0 (default: all 1).
+        centre: the target that maps to x~ = 0 (k,) [m] (default: the origin; runs use the home position).
+        scale: the target offset that counts as one unit of x~ [m], > 0.
+        rng: the random generator, or a seed for a new one.
+        lower: joint lower limits (n,) [rad or m] the commands are clipped to (default: none).
+        upper: joint upper limits (n,) [rad or m] (default: none).
     """
 
     def __init__(
@@ -106,10 +118,14 @@ class ExplorationNoise:
         self._next = 0
 
     def perturb_into(self, x_star: FloatArray, q: FloatArray) -> None:
-        """q (n,) <- clip(q + E_t(x*) * w, lower, upper) for the target x* (k,), then drift E.
+        """q <- clip(q + E_t(x*) * w, lower, upper), then drift E one step.
 
-        Both arrays float64 and contiguous. The command is clipped to the joint limits here, where it is
-        formed, to save the inner loop a separate call.
+        The command is clipped to the joint limits here, where it is formed, to save the inner loop a
+        separate call.
+
+        Args:
+            x_star: the target x* (k,) [m], a contiguous float64 array.
+            q: the command g(x*) (n,) [rad or m], a contiguous float64 array, perturbed in place.
         """
         if self._next == len(self._normals):
             self._normals = self.rng.standard_normal((_BLOCK, self._width))
@@ -118,23 +134,40 @@ class ExplorationNoise:
         self._next += 1
 
     def value(self, x_star: ArrayLike) -> FloatArray:
-        """E_t(x*) * w (n,) without drifting (for inspection)."""
+        """The current noise at a target, without drifting (for inspection).
+
+        Args:
+            x_star: the target x* (k,) [m].
+
+        Returns:
+            E_t(x*) * w (n,) [rad or m], before clipping.
+        """
         x = as_vector(x_star, self.n_task, "x*")
         return (self.A @ ((x - self.centre) / self.scale) + self.b) * self.weights
 
-    def state(self) -> dict[str, Any]:
-        """Everything needed to continue bit for bit (arrays and a JSON string)."""
+    def state(self) -> dict[str, NDArray[Any]]:
+        """Everything needed to continue bit for bit.
+
+        Returns:
+            A (n, k), b (n,), the pre-drawn normal variates ``normals`` (rows, n k + n), the index ``next``
+            of the next row (0-d) and the generator's state ``rng`` (0-d JSON string).
+        """
         return {
             "A": self.A.copy(),
             "b": self.b.copy(),
             "normals": self._normals.copy(),
             "next": np.array(self._next),
-            "rng": np.array(json.dumps(self.rng.bit_generator.state)),
+            "rng": rng_state(self.rng),
         }
 
-    def set_state(self, state: dict[str, Any]) -> None:
+    def set_state(self, state: Mapping[str, Any]) -> None:
+        """Continue from what :meth:`state` returned (the other parameters stay as constructed).
+
+        Args:
+            state: the arrays of :meth:`state`.
+        """
         self.A = np.array(state["A"], dtype=np.float64)
         self.b = np.array(state["b"], dtype=np.float64)
         self._normals = np.array(state["normals"], dtype=np.float64).reshape(-1, self._width)
         self._next = int(state["next"])
-        self.rng.bit_generator.state = json.loads(str(state["rng"]))
+        set_rng_state(self.rng, state["rng"])

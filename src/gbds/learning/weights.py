@@ -30,7 +30,22 @@ def sample_weight(
     unit_scale: FloatArray,
     eff_max: float,
 ) -> float:
-    """w_dir * w_eff for one sample (k-vectors x, n-vectors q)."""
+    """The sample weight w = w_dir * w_eff of one sample.
+
+    Args:
+        x_star: the target x*_t (k,) [m].
+        x_star_prev: the previous target x*_{t-1} (k,) [m].
+        x: the position reached x_t (k,) [m].
+        x_prev: the previous position x_{t-1} (k,) [m].
+        q: the command q_t (n,) [rad or m].
+        q_prev: the previous command q_{t-1} (n,) [rad or m].
+        unit_scale: S (n,), per-joint factors on q_t - q_{t-1} (see :func:`unit_scale`).
+        eff_max: the cap on w_eff.
+
+    Returns:
+        w, with w_dir in [0, 1] and w_eff <= eff_max; 0 if the target, the position or the command did not
+        move.
+    """
     dot = 0.0
     n_star = 0.0
     n_x = 0.0
@@ -52,5 +67,13 @@ def sample_weight(
 
 
 def unit_scale(joint_types: list[str], prismatic: float = 1.0) -> FloatArray:
-    """S (n,): ``prismatic`` for prismatic joints, 1 for revolute and continuous ones."""
+    """The per-joint unit scale S of w_eff.
+
+    Args:
+        joint_types: the URDF type of each of the n joints ("revolute", "continuous", "prismatic").
+        prismatic: what one metre of prismatic travel counts as, in radians (the run's default 1).
+
+    Returns:
+        S (n,): ``prismatic`` for prismatic joints, 1 for the others.
+    """
     return np.array([prismatic if t == "prismatic" else 1.0 for t in joint_types])

@@ -43,7 +43,17 @@ COMAN_JOINTS = (
 
 @dataclass(frozen=True)
 class Description:
-    """A robot description resolved to URDF text [file paths and defaults]."""
+    """A robot description resolved to URDF text, with what the file itself cannot say.
+
+    Attributes:
+        name: the robot's name (the built-in name, the file's stem or the example-robot-data name).
+        urdf: the URDF text (xacro expanded).
+        source: the file it came from (None for text given directly).
+        package_dirs: the folders that ``package://`` paths resolve against.
+        end_effector: the robot's own end-effector frame (gbds' knowledge or the SRDF), if any.
+        joints: the robot's own set of learned joints (COMAN: the paper's nine), if any.
+        home: the home posture by joint name [m, rad] (gbds' knowledge or the SRDF's group state).
+    """
 
     name: str
     urdf: str
@@ -55,7 +65,11 @@ class Description:
 
 
 def robots_dir() -> Path:
-    """The folder of gbds' built-in robot descriptions (``robots/`` of the source tree or the wheel)."""
+    """The folder of gbds' built-in robot descriptions.
+
+    Returns:
+        ``robots/`` of the wheel, else of the source tree.
+    """
     package = Path(__file__).resolve().parents[1]  # src/gbds, or gbds in a wheel
     for candidate in (package / "robots", package.parents[1] / "robots"):
         if (candidate / "coman" / "coman.urdf.xacro").is_file():
@@ -64,7 +78,11 @@ def robots_dir() -> Path:
 
 
 def builtin_robots() -> dict[str, Path]:
-    """Built-in robot names -> their xacro files."""
+    """gbds' built-in robots.
+
+    Returns:
+        Robot names -> their xacro files.
+    """
     return {"coman": robots_dir() / "coman" / "coman.urdf.xacro"}
 
 
@@ -85,7 +103,12 @@ def _erd_robots_root() -> Path | None:
 
 @functools.cache
 def example_robots() -> dict[str, Path]:
-    """example-robot-data robots by name (the URDF's stem, ``_robot`` dropped) -> URDF path."""
+    """The robots of example-robot-data, if it is installed.
+
+    Returns:
+        Names (each URDF's stem, also with ``_robot`` dropped) -> URDF paths, sorted by name; empty
+        without example-robot-data.
+    """
     root = _erd_robots_root()
     if root is None:
         return {}
@@ -147,7 +170,15 @@ def _package_dirs_for(path: Path) -> tuple[Path, ...]:
 
 
 def resolve(spec: str | Path, xacro_args: dict[str, str] | None = None) -> Description:
-    """Resolve ``spec``: a built-in name, a ``.urdf``/``.xacro`` path, or an example-robot-data name."""
+    """Find a robot description and read it.
+
+    Args:
+        spec: a built-in name (``"coman"``), a ``.urdf``/``.xacro`` path, or an example-robot-data name.
+        xacro_args: xacro arguments (``name -> value``) for xacro files.
+
+    Returns:
+        The description, with its defaults from gbds' knowledge or the robot's SRDF.
+    """
     text = str(spec)
     builtin = builtin_robots()
     if text in builtin:

@@ -9,7 +9,8 @@ from collections.abc import Mapping
 from typing import Any
 
 from gbds.exceptions import InvalidInput
-from gbds.robot.model import Robot, load_robot
+from gbds.robot.loading import load_robot
+from gbds.robot.model import Robot
 
 __all__ = ["load_robot_spec"]
 

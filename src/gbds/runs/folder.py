@@ -62,7 +62,15 @@ class RunFolder:
     # -- opening --------------------------------------------------------------------------------------
     @classmethod
     def create(cls, path: str | Path, config: dict[str, Any]) -> RunFolder:
-        """A new run folder at ``path`` (created; it must not hold a run already)."""
+        """A new run folder.
+
+        Args:
+            path: the folder (created; it must not hold a run already).
+            config: what ``config.json`` holds.
+
+        Returns:
+            The run folder, with no samples yet.
+        """
         path = Path(path)
         if (path / "config.json").exists():
             raise RunError(f"{path} already holds a run: use --resume to continue it, or another --out")
@@ -78,7 +86,14 @@ class RunFolder:
 
     @classmethod
     def open(cls, path: str | Path) -> RunFolder:
-        """An existing run folder; raises CorruptRun naming what is missing or inconsistent."""
+        """An existing run folder, checked: :class:`CorruptRun` names what is missing or inconsistent.
+
+        Args:
+            path: the folder.
+
+        Returns:
+            The run folder.
+        """
         path = Path(path)
         if not path.is_dir():
             raise RunError(f"no run folder at {path}")
@@ -109,9 +124,26 @@ class RunFolder:
 
     # -- paths ----------------------------------------------------------------------------------------
     def chunk_path(self, start: int, stop: int) -> Path:
+        """The file of samples ``start`` .. ``stop`` - 1.
+
+        Args:
+            start: the first sample.
+            stop: one past the last sample.
+
+        Returns:
+            ``samples/START-STOP.npz`` in the folder.
+        """
         return self.path / "samples" / f"{start:010d}-{stop:010d}.npz"
 
     def checkpoint_path(self, n: int) -> Path:
+        """The file of the checkpoint after ``n`` samples.
+
+        Args:
+            n: the sample count.
+
+        Returns:
+            ``checkpoints/N.npz`` in the folder.
+        """
         return self.path / "checkpoints" / f"{n:010d}.npz"
 
     @property
@@ -133,7 +165,11 @@ class RunFolder:
     ) -> None:
         """Append a chunk of samples and, optionally, the checkpoint after it; then record both.
 
-        ``drop_checkpoints`` are deleted after the new record is on disk (resume points no longer needed).
+        Args:
+            samples: the new samples by column (:data:`SAMPLE_COLUMNS`), each (N, ...).
+            checkpoint: the loop's state after them, or None.
+            drop_checkpoints: sample counts whose checkpoints are deleted once the new record is on disk
+                (resume points no longer needed).
         """
         start = self.n_samples
         n = len(samples["weight"])
@@ -156,7 +192,11 @@ class RunFolder:
                 self.checkpoint_path(c).unlink(missing_ok=True)
 
     def truncate(self, n: int) -> None:
-        """Forget every sample and checkpoint after sample ``n`` (a checkpoint), to resume from there."""
+        """Forget every sample and checkpoint after sample ``n``, to resume from there.
+
+        Args:
+            n: a checkpoint's sample count (or 0).
+        """
         if n not in self.checkpoints and n != 0:
             raise CorruptRun(f"{self.path}: no checkpoint at {n} to resume from")
         chunks = [c for c in self.progress["chunks"] if c[1] <= n]
@@ -180,7 +220,11 @@ class RunFolder:
 
     # -- reading --------------------------------------------------------------------------------------
     def iter_chunks(self) -> Iterator[dict[str, NDArray[Any]]]:
-        """The committed sample chunks in order, each a dict of the sample columns."""
+        """The committed sample chunks in order.
+
+        Yields:
+            Each chunk as a dict of the sample columns.
+        """
         for start, stop in self.progress["chunks"]:
             chunk = _read_npz(self.chunk_path(start, stop))
             missing = [c for c in SAMPLE_COLUMNS if c not in chunk]
@@ -189,7 +233,14 @@ class RunFolder:
             yield chunk
 
     def samples(self, stop: int | None = None) -> dict[str, NDArray[Any]]:
-        """All committed samples (or the first ``stop``) as one dict of arrays."""
+        """The committed samples as one dict of arrays.
+
+        Args:
+            stop: only the first ``stop`` samples (default: all).
+
+        Returns:
+            The sample columns: q (N, n), x (N, k), x_star (N, k), weight (N,), event (N,).
+        """
         parts = list(self.iter_chunks())
         if not parts:
             raise CorruptRun(f"{self.path}: the run has no samples yet")
@@ -197,7 +248,14 @@ class RunFolder:
         return out if stop is None else {c: v[:stop] for c, v in out.items()}
 
     def checkpoint(self, n: int | None = None) -> dict[str, NDArray[Any]]:
-        """The checkpoint after ``n`` samples (default: the last one)."""
+        """A checkpoint.
+
+        Args:
+            n: its sample count (default: the last checkpoint).
+
+        Returns:
+            The loop's state after ``n`` samples.
+        """
         cps = self.checkpoints
         if not cps:
             raise CorruptRun(f"{self.path}: the run has no checkpoint")
@@ -209,6 +267,11 @@ class RunFolder:
 
     # -- metrics --------------------------------------------------------------------------------------
     def metrics(self) -> dict[str, Any]:
+        """The run's ``metrics.json``: the learning curve (``evaluations``) and the throughput.
+
+        Returns:
+            Its object, or an empty dict before the first write.
+        """
         path = self.path / "metrics.json"
         if not path.exists():
             return {}
@@ -218,6 +281,11 @@ class RunFolder:
         return data
 
     def update_metrics(self, **entries: Any) -> None:
+        """Set entries of ``metrics.json``, atomically.
+
+        Args:
+            entries: the keys to set and their JSON-ready values.
+        """
         data = self.metrics()
         data.update(entries)
         atomic_write_json(self.path / "metrics.json", data)

@@ -1,206 +1,66 @@
-"""The exploration loop: the explorer proposes x*, learner and noise give q, the robot gives x, the
-sample is weighted and learned; samples, checkpoints and metrics go to a run folder.
+"""The sample loop: the explorer proposes x*, learner and noise give q, the robot gives x, the sample
+is weighted and learned.
 
 One sample's way: x*_t (explorer) -> q_t = clip(g(x*_t) + E_t(x*_t) * w) -> x_t = FK(q_t) ->
-weight w_dir * w_eff -> learner update -> the explorer sees x_t. A run is fixed by its
-:class:`RunConfig` and seed: the same config gives the same samples bit for bit, and a run resumed from
-a checkpoint ends identical to one that was never interrupted.
+weight w_dir * w_eff -> learner update -> the explorer sees x_t. The loop's state (learner, noise,
+explorer, the previous sample) is one flat dict of arrays, so that a run resumed from a checkpoint goes on
+bit for bit; :mod:`gbds.runs.run` drives it into a run folder.
 """
 
 from __future__ import annotations
 
-import json
-import time
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
-from pathlib import Path
+from collections.abc import Callable, Mapping
 from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-import gbds
 from gbds._state import nested, part
 from gbds._typing import FloatArray
-from gbds.analysis.errors import reaching_errors
-from gbds.exceptions import CorruptRun, InvalidInput, RunError
-from gbds.exploration.active import ActiveDirectionSampling
-from gbds.exploration.direction_sampling import DirectionSampling
-from gbds.exploration.explorer import Explorer
-from gbds.exploration.goal_babbling import GoalBabbling
-from gbds.exploration.targets import load_targets
-from gbds.learning.local_linear_map import LocalLinearMap
+from gbds.exceptions import CorruptRun
 from gbds.learning.model import FastInverseModel, InverseModel
-from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import sample_weight, unit_scale
-from gbds.robot.model import Robot
-from gbds.robot.spec import load_robot_spec
-from gbds.runs.folder import SAMPLE_COLUMNS, RunFolder
+from gbds.runs.config import Components, build_noise
+from gbds.runs.evaluation import reaching_errors
+from gbds.runs.folder import SAMPLE_COLUMNS
 
-__all__ = ["METHODS", "Observer", "RunConfig", "RunResult", "explore", "make_explorer", "resume", "start_run"]
-
-#: Exploration methods by their CLI name: each builds its explorer from a config and a robot.
-METHODS: dict[str, Callable[..., Explorer]] = {}
+__all__ = ["Loop", "Observer"]
 
 
 class Observer(Protocol):
     """Something that watches a run (the live viewer): called with the samples since its last call."""
 
-    def update(self, t: int, block: Mapping[str, NDArray[Any]]) -> None: ...
+    def update(self, t: int, block: Mapping[str, NDArray[Any]]) -> None:
+        """See the samples since the last call.
 
-    def close(self) -> None: ...
+        Args:
+            t: samples done so far.
+            block: the new samples by column (q, x, x_star, weight, event); views valid during the call.
+        """
+        ...
 
-
-@dataclass
-class RunConfig:
-    """Everything that fixes a run (written to ``config.json``). Units: [m], [rad]; see docs/protocol.md."""
-
-    robot: dict[str, Any] = field(default_factory=lambda: {"spec": "coman"})
-    method: str = "ds"
-    samples: int = 100_000
-    seed: int = 0
-    #: Goal Babbling's target set (a name or a file); also the evaluation set of the learning curve.
-    targets: str = "grid45"
-    eval_targets: list[str] = field(default_factory=lambda: ["grid45"])
-    eval_every: int = 10_000
-    #: Sample counts whose learner state is kept for ``gbds evaluate --at``; the final state always is.
-    keep: list[int] = field(default_factory=list)
-    checkpoint_every: int = 10_000
-    # learner (the local linear map)
-    radius: float = 0.03
-    learning_rate: float = 1.0
-    # noise
-    sigma: float = 0.05
-    sigma_delta: float = 0.02
-    noise_scale: float = 0.3
-    noise_weights: list[float] | None = None
-    # weights
-    eff_max: float = 1.0
-    prismatic_scale: float = 1.0
-    # explorers
-    steps: int = 5
-    p_home: float = 0.1
-    step_width: float = 0.05
-    home_period: int = 100
-    # active Direction Sampling
-    cell: float = 0.1
-    p_random: float = 0.05
-    max_tries: int = 2
-    transit_step: float = 0.4
-
-    def __post_init__(self) -> None:
-        if self.samples < 1 or self.checkpoint_every < 1 or self.eval_every < 1:
-            raise InvalidInput("samples, checkpoint_every and eval_every must be >= 1")
-        if self.method not in _method_names():
-            raise InvalidInput(f"unknown method {self.method!r}; valid: {', '.join(_method_names())}")
-
-    def to_json(self) -> dict[str, Any]:
-        return asdict(self)
-
-    @classmethod
-    def from_json(cls, data: Mapping[str, Any]) -> RunConfig:
-        known = set(cls.__dataclass_fields__)
-        unknown = set(data) - known - {"gbds_version", "explorer", "resolved"}
-        if unknown:
-            raise CorruptRun(f"config.json has unknown keys {sorted(unknown)}")
-        return cls(**{k: v for k, v in data.items() if k in known})
+    def close(self) -> None:
+        """The run has ended (or failed): release what the observer holds."""
+        ...
 
 
-def _method_names() -> list[str]:
-    return sorted(METHODS)
+class Loop:
+    """The state of one exploration, checkpointable as a flat dict of arrays.
 
+    Args:
+        components: what the run is made of (fresh: the loop starts the explorer, and seeds it and the
+            noise from ``config.seed``).
+    """
 
-def make_explorer(config: RunConfig, robot: Robot) -> Explorer:
-    """The explorer of ``config.method`` for ``robot``."""
-    return METHODS[config.method](config, robot)
-
-
-def _goal_babbling(config: RunConfig, robot: Robot) -> Explorer:
-    targets = load_targets(config.targets, robot.home_position, robot.n_task)
-    return GoalBabbling(targets, steps=config.steps, p_home=config.p_home)
-
-
-def _direction_sampling(config: RunConfig, robot: Robot) -> Explorer:
-    return DirectionSampling(step_width=config.step_width, home_period=config.home_period)
-
-
-def _active_direction_sampling(config: RunConfig, robot: Robot) -> Explorer:
-    return ActiveDirectionSampling(
-        step_width=config.step_width,
-        home_period=config.home_period,
-        cell=config.cell,
-        p_random=config.p_random,
-        max_tries=config.max_tries,
-        transit_step=config.transit_step,
-    )
-
-
-METHODS.update(gb=_goal_babbling, ds=_direction_sampling, active=_active_direction_sampling)
-
-
-@dataclass
-class RunResult:
-    """What a finished (or resumed and finished) run reports."""
-
-    run_dir: Path | None
-    samples: int
-    seconds: float
-    samples_per_second: float
-    n_prototypes: int | None
-    evaluations: list[dict[str, Any]]
-    learner: InverseModel
-
-    def summary(self) -> dict[str, Any]:
-        last = self.evaluations[-1] if self.evaluations else {}
-        return {
-            "run_dir": str(self.run_dir) if self.run_dir else None,
-            "samples": self.samples,
-            "seconds": round(self.seconds, 3),
-            "samples_per_second": round(self.samples_per_second, 1),
-            "n_prototypes": self.n_prototypes,
-            **{k: v for k, v in last.items() if k != "samples"},
-        }
-
-
-class _Loop:
-    """The state of one exploration, checkpointable as a flat dict of arrays."""
-
-    def __init__(
-        self,
-        config: RunConfig,
-        robot: Robot,
-        explorer: Explorer | None = None,
-        learner: InverseModel | None = None,
-        eval_sets: Mapping[str, FloatArray] | None = None,
-    ) -> None:
+    def __init__(self, components: Components) -> None:
+        config, robot = components.config, components.robot
         self.config, self.robot = config, robot
         seeds = np.random.SeedSequence(config.seed).spawn(2)
-        self.explorer = explorer if explorer is not None else make_explorer(config, robot)
+        self.explorer = components.explorer
         self.explorer.start(robot.home_position.copy(), np.random.default_rng(seeds[0]))
-        self.noise = ExplorationNoise(
-            robot.n_joints,
-            robot.n_task,
-            sigma=config.sigma,
-            sigma_delta=config.sigma_delta,
-            weights=config.noise_weights,
-            centre=robot.home_position,
-            scale=config.noise_scale,
-            rng=np.random.default_rng(seeds[1]),
-            lower=robot.lower,
-            upper=robot.upper,
-        )
-        self.learner: InverseModel = (
-            learner
-            if learner is not None
-            else LocalLinearMap(
-                robot.home, robot.n_task, radius=config.radius, learning_rate=config.learning_rate
-            )
-        )
-        self.eval_sets = (
-            dict(eval_sets)
-            if eval_sets is not None
-            else {name: load_targets(name, robot.home_position, robot.n_task) for name in config.eval_targets}
-        )
+        self.noise = build_noise(config, robot, np.random.default_rng(seeds[1]))
+        self.learner = components.learner
+        self.eval_sets = components.eval_sets
         self.t = 0
         self.q_prev = robot.home.copy()
         self.q_from = robot.home.copy()
@@ -209,6 +69,11 @@ class _Loop:
         self.evaluations: list[dict[str, Any]] = []
 
     def state(self) -> dict[str, NDArray[Any]]:
+        """The checkpoint: learner, noise and explorer state under their prefixes, and the loop's own.
+
+        Returns:
+            A flat dict of arrays.
+        """
         out = nested("learner.", self.learner.state())
         out.update(nested("noise.", self.noise.state()))
         out.update(nested("explorer.", self.explorer.state()))
@@ -224,6 +89,11 @@ class _Loop:
         return out
 
     def set_state(self, state: Mapping[str, NDArray[Any]]) -> None:
+        """Continue from a checkpoint that :meth:`state` wrote.
+
+        Args:
+            state: the checkpoint.
+        """
         try:
             self.learner = type(self.learner).from_state(part(state, "learner."))
             self.noise.set_state(part(state, "noise."))
@@ -237,6 +107,12 @@ class _Loop:
             raise CorruptRun(f"checkpoint is incomplete or inconsistent: {exc}") from None
 
     def evaluate(self) -> dict[str, Any]:
+        """One point of the learning curve: reaching errors (noise off) on each evaluation set.
+
+        Returns:
+            ``samples``, ``n_prototypes`` and mean / median / max error [m]; the first set's keys bare,
+            the others' prefixed with the set's name.
+        """
         entry: dict[str, Any] = {
             "samples": self.t,
             "n_prototypes": getattr(self.learner, "n_prototypes", None),
@@ -257,7 +133,16 @@ class _Loop:
         observer: Observer | None,
         observe_every: int,
     ) -> None:
-        """Samples ``self.t`` .. ``until`` - 1; ``on_block`` gets each finished block of ``block`` samples."""
+        """Run samples ``self.t`` .. ``until`` - 1.
+
+        Args:
+            until: the sample count to stop at.
+            on_block: called with (t, the block's sample columns) after each block of ``block`` samples
+                (and the last, shorter one); the columns are not reused afterwards.
+            block: samples per block.
+            observer: watches the samples, every ``observe_every`` samples and at each block's end.
+            observe_every: samples between the observer's calls.
+        """
         robot, learner, noise, explorer = self.robot, self.learner, self.noise, self.explorer
         n, k = robot.n_joints, robot.n_task
         home = robot.home
@@ -265,6 +150,7 @@ class _Loop:
         eff_max = self.config.eff_max
         fk = robot.fk_unchecked
         # the loop's arrays are valid by construction: a learner's unchecked path is safe here
+        predict_into: Callable[[FloatArray, FloatArray], FloatArray]
         if isinstance(learner, FastInverseModel):
             predict_into, update = learner.predict_into, learner.update_unchecked
         else:
@@ -280,7 +166,7 @@ class _Loop:
         while self.t < until:
             x_star, home_frac, event = explorer.propose()
             q = Q[i]
-            if home_frac < 0.0:
+            if home_frac < 0.0:  # REACH: follow g(x*) and the noise
                 predict_into(x_star, q)
                 perturb(x_star, q)  # adds E_t(x*) w and clips to the joint limits
                 q_from = q
@@ -313,9 +199,10 @@ class _Loop:
                 i = last_observed = 0
 
 
-def _predict_into(learner: InverseModel) -> Callable[[FloatArray, FloatArray], Any]:
-    def predict_into(x: FloatArray, out: FloatArray) -> None:
+def _predict_into(learner: InverseModel) -> Callable[[FloatArray, FloatArray], FloatArray]:
+    def predict_into(x: FloatArray, out: FloatArray) -> FloatArray:
         out[:] = learner.predict(x)
+        return out
 
     return predict_into
 
@@ -328,173 +215,3 @@ def _buffers(size: int, n: int, k: int) -> dict[str, NDArray[Any]]:
         "weight": np.zeros(size),
         "event": np.zeros(size, dtype=np.uint8),
     }
-
-
-def _stored(buf: Mapping[str, NDArray[Any]]) -> dict[str, NDArray[Any]]:
-    """Samples as stored: float32 (positions to 0.1 um, plenty for replay and volumes), events as uint8."""
-    return {c: (buf[c] if c == "event" else buf[c].astype(np.float32)) for c in SAMPLE_COLUMNS}
-
-
-def robot_from_config(config: RunConfig) -> Robot:
-    """Load the run's robot from ``config.robot``."""
-    return load_robot_spec(config.robot)
-
-
-def explore(
-    config: RunConfig,
-    out: str | Path | None = None,
-    robot: Robot | None = None,
-    explorer: Explorer | None = None,
-    learner: InverseModel | None = None,
-    eval_targets: FloatArray | Mapping[str, FloatArray] | None = None,
-    observer: Observer | None = None,
-    observe_every: int = 250,
-    progress: Callable[[int, int], None] | None = None,
-) -> RunResult:
-    """Run an exploration; with ``out``, into a new run folder (see :mod:`gbds.runs.folder`).
-
-    ``robot``, ``explorer``, ``learner`` and ``eval_targets`` (N, k) replace what ``config`` would build:
-    any :class:`~gbds.exploration.explorer.Explorer` and :class:`~gbds.learning.model.InverseModel` work. A run folder of
-    such a run can be read and evaluated; ``resume`` rebuilds only the built-in explorer and learner.
-    """
-    robot = robot or robot_from_config(config)
-    if eval_targets is not None and not isinstance(eval_targets, Mapping):
-        eval_targets = {"targets": np.asarray(eval_targets, dtype=np.float64)}
-    loop = _Loop(config, robot, explorer, learner, eval_targets)
-    run = None
-    if out is not None:
-        data = config.to_json()
-        data["gbds_version"] = gbds.__version__
-        data["resolved"] = {"joints": list(robot.joint_names), "home": robot.home.tolist()}
-        data["explorer"] = loop.explorer.config()
-        run = RunFolder.create(out, data)
-    return _drive(loop, run, observer, observe_every, progress)
-
-
-def start_run(run_dir: str | Path) -> tuple[RunConfig, RunFolder]:
-    """Open a run folder and its config."""
-    run = RunFolder.open(run_dir)
-    return RunConfig.from_json(run.config), run
-
-
-def check_explorer(run: RunFolder, explorer: Explorer) -> None:
-    """Refuse to continue or reuse a run whose recorded explorer parameters differ from ``explorer``'s:
-    a run made by a gbds whose explorer had other parameters or defaults (a missing key reads as its
-    current default in :class:`RunConfig`, which would silently change the algorithm mid-run)."""
-    stored = run.config.get("explorer")
-    if stored is None:
-        return
-    if not isinstance(stored, dict):
-        raise CorruptRun(f"{run.path}: config.json's explorer is not an object")
-    current = json.loads(json.dumps(explorer.config()))
-    if stored != current:
-        differ = sorted(k for k in stored.keys() | current.keys() if stored.get(k) != current.get(k))
-        raise RunError(
-            f"{run.path} was explored with other explorer parameters than this gbds builds from its config "
-            f"({', '.join(differ)}); explore it anew, or set them in config.json"
-        )
-
-
-def resume(
-    run_dir: str | Path,
-    observer: Observer | None = None,
-    observe_every: int = 250,
-    progress: Callable[[int, int], None] | None = None,
-) -> RunResult:
-    """Continue a run from its last checkpoint; the result equals that of an uninterrupted run."""
-    config, run = start_run(run_dir)
-    robot = robot_from_config(config)
-    loop = _Loop(config, robot)
-    check_explorer(run, loop.explorer)
-    if run.checkpoints:
-        n = run.checkpoints[-1]
-        loop.set_state(run.checkpoint(n))
-        if loop.t != n:
-            raise CorruptRun(f"{run.path}: checkpoint {n} holds the state after {loop.t} samples")
-        loop.evaluations = [e for e in run.metrics().get("evaluations", []) if e["samples"] <= n]
-    else:
-        n = 0
-    run.truncate(n)
-    return _drive(loop, run, observer, observe_every, progress)
-
-
-def _drive(
-    loop: _Loop,
-    run: RunFolder | None,
-    observer: Observer | None,
-    observe_every: int,
-    progress: Callable[[int, int], None] | None,
-) -> RunResult:
-    config = loop.config
-    total = config.samples
-    keep = set(config.keep) | {total}
-    block = _gcd_block(config)
-    _compile(loop.robot)
-    started, t0 = time.perf_counter(), loop.t
-
-    def on_block(t: int, buf: dict[str, NDArray[Any]]) -> None:
-        if t % config.eval_every == 0 or t == total:
-            loop.evaluations.append(loop.evaluate())
-        if run is not None:
-            checkpoint = t % config.checkpoint_every == 0 or t == total or t in keep
-            previous = [c for c in run.checkpoints if c not in keep] if checkpoint else []
-            run.commit(_stored(buf), loop.state() if checkpoint else None, drop_checkpoints=tuple(previous))
-            if checkpoint:
-                run.update_metrics(evaluations=loop.evaluations)
-        if progress is not None:
-            progress(t, total)
-
-    if loop.t >= total:
-        raise RunError(f"the run already has its {total} samples")
-    try:
-        loop.run(total, on_block, block, observer, observe_every)
-    finally:
-        if observer is not None:
-            observer.close()
-    seconds = time.perf_counter() - started
-    done = loop.t - t0
-    result = RunResult(
-        run.path if run else None,
-        loop.t,
-        seconds,
-        done / seconds if seconds > 0 else float("inf"),
-        getattr(loop.learner, "n_prototypes", None),
-        loop.evaluations,
-        loop.learner,
-    )
-    if run is not None:
-        run.update_metrics(
-            evaluations=loop.evaluations,
-            throughput={"samples": done, "seconds": seconds, "samples_per_second": result.samples_per_second},
-        )
-    return result
-
-
-def _compile(robot: Robot) -> None:
-    """Run each numba kernel of the loop once on throwaway objects: the first call compiles (or loads
-    the cache), and a run's reported throughput should not include that."""
-    q, x = robot.home.copy(), robot.home_position.copy()
-    learner = LocalLinearMap(robot.home, robot.n_task)
-    learner.predict_into(x, q.copy())
-    learner.update_unchecked(x, q, 0.5)
-    learner.predict_batch(x[None])
-    noise = ExplorationNoise(robot.n_joints, robot.n_task, rng=0, lower=robot.lower, upper=robot.upper)
-    noise.perturb_into(x, q.copy())
-    sample_weight(x, x, x, x, q, q, np.ones(robot.n_joints), 1.0)
-    robot.fk_batch(q[None])
-
-
-def _gcd_block(config: RunConfig) -> int:
-    """Samples per block: every evaluation, checkpoint and kept count falls on a block boundary."""
-    b = int(np.gcd(config.checkpoint_every, config.eval_every))
-    for n in config.keep:
-        b = int(np.gcd(b, n))
-    return max(b, 1) if b <= config.samples else config.samples
-
-
-def parse_counts(values: Sequence[str | int | float]) -> list[int]:
-    """Sample counts such as ``1e4`` or ``60000`` as ints."""
-    try:
-        return [int(float(v)) for v in values]
-    except ValueError:
-        raise InvalidInput(f"sample counts must be numbers, got {list(values)}") from None

@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 from gbds._hashgrid import rehash as _rehash
 from gbds.exceptions import GbdsError, InvalidInput, NonFiniteError, ShapeError
 from gbds.learning.local_linear_map import LocalLinearMap
-from gbds.learning.model import InverseModel
+from gbds.learning.model import FastInverseModel, InverseModel
 
 D = 0.03
 
@@ -29,7 +29,7 @@ def reference_predict(model: LocalLinearMap, X: NDArray[np.float64]) -> NDArray[
     st = model.state()
     C, o, W = st["centres"], st["offsets"], st["slopes"]
     d, cut = float(st["radius"]), float(st["cutoff"]) * float(st["radius"])
-    out = np.empty((len(X), model.n_outputs))
+    out = np.empty((len(X), model.n_joints))
     for r, x in enumerate(X):
         if len(C) == 0:
             out[r] = st["q_home"]
@@ -91,7 +91,8 @@ def test_predict_batch_equals_rowwise_predict() -> None:
 def test_is_an_inverse_model() -> None:
     model = LocalLinearMap(np.zeros(2), 2)
     assert isinstance(model, InverseModel)
-    assert (model.n_inputs, model.n_outputs) == (2, 2)
+    assert isinstance(model, FastInverseModel)
+    assert (model.n_task, model.n_joints) == (2, 2)
     assert not isinstance(object(), InverseModel)
 
 
@@ -194,7 +195,7 @@ def test_update_is_the_documented_gradient_step() -> None:
 
 def test_learns_a_smooth_map() -> None:
     rng = np.random.default_rng(3)
-    model = LocalLinearMap(np.zeros(4), 3, radius=D)
+    model = LocalLinearMap(np.zeros(4), 3, radius=D, learning_rate=0.1)
     X_test = rng.uniform(0.03, 0.27, (500, 3))
     Q_test = smooth_map(X_test)
     errors = [np.linalg.norm(model.predict_batch(X_test) - Q_test, axis=1).mean()]
@@ -211,7 +212,7 @@ def test_learns_a_smooth_map() -> None:
 
 def test_learns_in_2d() -> None:
     rng = np.random.default_rng(4)
-    model = LocalLinearMap(np.zeros(2), 2, radius=D)
+    model = LocalLinearMap(np.zeros(2), 2, radius=D, learning_rate=0.1)
 
     def f(X: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.stack([np.sin(5 * X[:, 0]) * X[:, 1], X[:, 0] ** 2 - X[:, 1]], axis=1)
@@ -264,7 +265,7 @@ def test_insertion_does_not_move_g_at_the_new_centre() -> None:
 
 def test_first_prototype_starts_at_q_home() -> None:
     q_home = np.array([0.3, -0.1])
-    model = LocalLinearMap(q_home, 3)
+    model = LocalLinearMap(q_home, 3, learning_rate=0.1)
     model.update([0.5, 0.5, 0.5], [1.0, 1.0], 0.0)
     assert model.n_prototypes == 1
     for x in ([0.5, 0.5, 0.5], [3.0, 0.0, 0.0]):  # at the centre, and the extrapolation far away
@@ -298,8 +299,8 @@ def test_prototypes_only_where_none_is_within_d() -> None:
 def feed(model: LocalLinearMap, seed: int, samples: int) -> NDArray[np.float64]:
     """Train on a seeded stream and return predictions made along the way."""
     rng = np.random.default_rng(seed)
-    X = rng.uniform(0.0, 0.3, (samples, model.n_inputs))
-    Q = rng.normal(size=(samples, model.n_outputs))
+    X = rng.uniform(0.0, 0.3, (samples, model.n_task))
+    Q = rng.normal(size=(samples, model.n_joints))
     W = rng.uniform(0.0, 1.0, samples)
     preds = []
     for t in range(samples):

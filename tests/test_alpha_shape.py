@@ -1,4 +1,4 @@
-"""Motor babbling and the alpha volume: known shapes, tiled == monolithic, the boundary mesh, errors."""
+"""The alpha volume: known shapes, tiled == monolithic, the boundary mesh, errors."""
 
 from __future__ import annotations
 
@@ -10,22 +10,10 @@ import trimesh
 from scipy.spatial import Delaunay
 
 from gbds.analysis import alpha_shape as workspace
-from gbds.analysis.alpha_shape import AlphaShape, alpha_volume, hull_volume, motor_babbling
+from gbds.analysis import delaunay
+from gbds.analysis.alpha_shape import AlphaShape, alpha_volume, hull_volume
 from gbds.exceptions import GbdsError, InvalidInput, NonFiniteError, ShapeError
-from gbds.robot.model import Robot
-
-
-class TwoLinkArm:
-    """A vectorised planar 2-link arm (links 0.5 m and 0.3 m): reach is the annulus 0.2 m .. 0.8 m."""
-
-    n_task = 2
-
-    def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
-        return rng.uniform([-np.pi, -np.pi], [np.pi, np.pi], size=(n, 2))
-
-    def fk_batch(self, Q: np.ndarray) -> np.ndarray:
-        elbow = 0.5 * np.column_stack([np.cos(Q[:, 0]), np.sin(Q[:, 0])])
-        return elbow + 0.3 * np.column_stack([np.cos(Q.sum(axis=1)), np.sin(Q.sum(axis=1))])
+from tests.test_delaunay import clustered_cloud, sorted_rows
 
 
 def tet_volumes(shape: AlphaShape) -> np.ndarray:
@@ -34,48 +22,9 @@ def tet_volumes(shape: AlphaShape) -> np.ndarray:
     return np.linalg.det(p[:, 1:] - p[:, :1]) / 6.0
 
 
-def sorted_rows(a: np.ndarray) -> np.ndarray:
-    rows = np.sort(a, axis=1)
-    return rows[np.lexsort(rows.T[::-1])]
-
-
 def uniform_ball(n: int, rng: np.random.Generator) -> np.ndarray:
     d = rng.normal(size=(n, 3))
     return d / np.linalg.norm(d, axis=1, keepdims=True) * rng.random((n, 1)) ** (1 / 3)
-
-
-# -- motor babbling ------------------------------------------------------------------------------------
-
-
-def test_motor_babbling_two_link_arm() -> None:
-    x = motor_babbling(TwoLinkArm(), 5000, rng=1, chunk=333)
-    assert x.shape == (5000, 2)
-    reach = np.linalg.norm(x, axis=1)
-    assert reach.min() >= 0.2 - 1e-12
-    assert reach.max() <= 0.8 + 1e-12
-    # chunking does not change the samples, a seed reproduces them
-    assert np.array_equal(x, motor_babbling(TwoLinkArm(), 5000, rng=np.random.default_rng(1), chunk=5000))
-    assert not np.array_equal(x, motor_babbling(TwoLinkArm(), 5000, rng=2))
-
-
-def test_motor_babbling_coman(coman: Robot) -> None:
-    x = motor_babbling(coman, 2000, rng=0, chunk=300)
-    expected = coman.fk_batch(coman.sample(2000, np.random.default_rng(0)))
-    assert np.array_equal(x, expected)
-
-
-def test_motor_babbling_errors() -> None:
-    class Broken(TwoLinkArm):
-        def fk_batch(self, Q: np.ndarray) -> np.ndarray:
-            out = super().fk_batch(Q)
-            out[0, 0] = np.nan
-            return out
-
-    with pytest.raises(NonFiniteError):
-        motor_babbling(Broken(), 10)
-    for bad in ({"n": 0}, {"n": 2.5}, {"chunk": 0}):
-        with pytest.raises(InvalidInput):
-            motor_babbling(TwoLinkArm(), **{"n": 10, **bad})  # type: ignore[arg-type]
 
 
 # -- alpha volume of known shapes --------------------------------------------------------------------------
@@ -126,12 +75,7 @@ def test_radius_below_the_spacing_keeps_little() -> None:
 
 @pytest.fixture(scope="module")
 def clustered() -> np.ndarray:
-    """1e5 points in 8 Gaussian blobs of 4-40 cm over a 2 m box: density varies 1000-fold."""
-    rng = np.random.default_rng(7)
-    centres = rng.uniform(-1.0, 1.0, (8, 3))
-    sigmas = np.geomspace(0.04, 0.4, 8)
-    counts = rng.multinomial(100_000, np.full(8, 1 / 8))
-    return np.concatenate([rng.normal(c, s, (k, 3)) for c, s, k in zip(centres, sigmas, counts, strict=True)])
+    return clustered_cloud()
 
 
 @pytest.fixture(scope="module")
@@ -145,40 +89,6 @@ def monolithic(clustered: np.ndarray) -> AlphaShape:
 def tiled(request: pytest.FixtureRequest, clustered: np.ndarray) -> AlphaShape:
     workers, delaunay = request.param
     return alpha_volume(clustered, 0.08, method="tiled", tile=12_000, workers=workers, delaunay=delaunay)
-
-
-def circumradii(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
-    """Circumradius [m] of each tetrahedron, from the 3x3 linear system of its circumcentre."""
-    p = points[tets]
-    edges = p[:, 1:] - p[:, :1]
-    centre = np.linalg.solve(2.0 * edges, (edges**2).sum(axis=2)[..., None])[..., 0]
-    return np.linalg.norm(centre, axis=1)
-
-
-def test_bowyer_watson_is_a_delaunay_triangulation(clustered: np.ndarray) -> None:
-    points = clustered[::5]
-    found = workspace._delaunay_bw(points)
-    assert found is not None  # no round-off trouble on generic points
-    tets, neighbours = found
-    p = points[tets]
-    assert (np.linalg.det(p[:, 1:] - p[:, :1]) > 0).all()
-    # neighbours are mutual and share the face opposite the vertex
-    rows, cols = np.nonzero(neighbours >= 0)
-    other = neighbours[rows, cols]
-    back = np.argmax(neighbours[other] == rows[:, None], axis=1)
-    assert (neighbours[other, back] == rows).all()
-    mask = np.ones((len(rows), 4), bool)
-    mask[np.arange(len(rows)), cols] = False
-    mine = np.sort(tets[rows][mask].reshape(-1, 3), axis=1)
-    mask[:] = True
-    mask[np.arange(len(rows)), back] = False
-    theirs = np.sort(tets[other][mask].reshape(-1, 3), axis=1)
-    assert np.array_equal(mine, theirs)
-    # the same small tetrahedra as Qhull (the enclosing tetrahedron changes only huge ones)
-    qhull = Delaunay(points).simplices
-    small = circumradii(points, tets) < 0.2
-    assert small.mean() > 0.5
-    assert np.array_equal(sorted_rows(tets[small]), sorted_rows(qhull[circumradii(points, qhull) < 0.2]))
 
 
 def test_tiled_equals_monolithic(monolithic: AlphaShape, tiled: AlphaShape) -> None:
@@ -220,7 +130,7 @@ def test_lattice_slivers_are_dropped_by_both() -> None:
     flat = np.abs(np.linalg.det(p[:, 1:] - p[:, :1])) < 1e-12 * h**3
     assert flat.sum() > 100
     # round-off makes the numba insertion give up here: the tiles go to Qhull
-    assert workspace._delaunay_bw(points) is None
+    assert delaunay._delaunay_bw(points) is None
     radius = 0.9 * h  # above sqrt(3)/2 h: every cube is kept
     mono = alpha_volume(points, radius, method="monolithic")
     tiles = alpha_volume(points, radius, method="tiled", tile=300, workers=1)
@@ -234,7 +144,7 @@ def test_lattice_slivers_are_dropped_by_both() -> None:
 def test_duplicate_points() -> None:
     points = np.random.default_rng(10).random((6000, 3))
     doubled = np.concatenate([points, points[:2000]])
-    assert workspace._delaunay_bw(doubled) is not None  # copies are skipped, not given up on
+    assert delaunay._delaunay_bw(doubled) is not None  # copies are skipped, not given up on
     reference = alpha_volume(points, 0.2, method="monolithic")
     for method in ("monolithic", "tiled"):
         shape = alpha_volume(doubled, 0.2, method=method, tile=2000, workers=1)

@@ -1,0 +1,206 @@
+"""The reachable workspace's ground truth: motor babbling, and its points computed once and cached on disk.
+
+Motor babbling maps uniform random configurations through FK. Every analysis measures against the
+same cloud, drawn with :data:`TRUTH_SEED`; :func:`ground_truth_points` keeps it in a cache folder keyed
+by what fixes it (the robot's URDF, learned joints and their limits, end-effector, task axes, locked
+joint values and home posture; the count; the seed), so it is computed once per robot.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+import re
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from gbds._io import atomic_write_npy
+from gbds._typing import FloatArray
+from gbds._validation import as_int, as_matrix
+from gbds.exceptions import ShapeError
+from gbds.robot.model import Robot
+
+__all__ = [
+    "CACHE_ENV",
+    "TRUTH_SEED",
+    "SamplingRobot",
+    "ground_truth_cache",
+    "ground_truth_key",
+    "ground_truth_points",
+    "motor_babbling",
+]
+
+_log = logging.getLogger(__name__)
+
+TRUTH_SEED = 12345
+"""The seed of the ground truth's motor babbling, for every analysis and experiment."""
+CACHE_ENV = "GBDS_CACHE_DIR"
+"""Environment variable naming gbds's cache folder (the ground truth goes in its ``ground_truth``)."""
+# Part of every key: bump it when what a key names changes meaning (e.g. how motor babbling draws).
+_KEY_VERSION = 1
+
+
+class SamplingRobot(Protocol):
+    """What motor babbling needs of a robot (:class:`gbds.robot.model.Robot` provides it)."""
+
+    @property
+    def n_task(self) -> int:
+        """Task-space dimension k."""
+        ...
+
+    def sample(self, n: int, rng: np.random.Generator) -> FloatArray:
+        """Joint configurations drawn uniformly within the limits.
+
+        Args:
+            n: how many.
+            rng: the generator to draw from.
+
+        Returns:
+            The configurations (n, n_joints) [m, rad].
+        """
+        ...
+
+    def fk_batch(self, Q: FloatArray) -> FloatArray:
+        """Task positions of configurations.
+
+        Args:
+            Q: configurations (N, n_joints) [m, rad].
+
+        Returns:
+            Their positions (N, k) [m].
+        """
+        ...
+
+
+def motor_babbling(
+    robot: SamplingRobot,
+    n: int = 3_000_000,
+    rng: np.random.Generator | int | None = None,
+    chunk: int = 200_000,
+) -> FloatArray:
+    """Ground truth of the reachable workspace: FK of uniform random configurations.
+
+    Configurations are drawn and mapped ``chunk`` at a time, so memory beyond the result stays bounded;
+    the chunk size does not change the points.
+
+    Args:
+        robot: what to babble with (its ``sample`` and ``fk_batch``).
+        n: number of configurations, >= 1.
+        rng: a generator, or a seed for a new one (None: fresh entropy).
+        chunk: configurations per batch, >= 1.
+
+    Returns:
+        The positions (n, k) [m].
+    """
+    count = as_int(n, "n", minimum=1)
+    step = as_int(chunk, "chunk", minimum=1)
+    gen = np.random.default_rng(rng)
+    k = int(robot.n_task)
+    out = np.empty((count, k))
+    for start in range(0, count, step):
+        m = min(step, count - start)
+        x = as_matrix(robot.fk_batch(robot.sample(m, gen)), k, "robot.fk_batch output")
+        if len(x) != m:
+            raise ShapeError(f"robot.fk_batch returned {len(x)} rows for {m} configurations")
+        out[start : start + m] = x
+    return out
+
+
+def ground_truth_cache(cache_dir: str | Path | None = None) -> Path:
+    """The folder of cached ground truths.
+
+    Args:
+        cache_dir: the folder itself; None: ``$GBDS_CACHE_DIR/ground_truth``, else
+            ``$XDG_CACHE_HOME/gbds/ground_truth``, else ``~/.cache/gbds/ground_truth``.
+
+    Returns:
+        The folder (not created).
+    """
+    if cache_dir is not None:
+        return Path(cache_dir)
+    root = os.environ.get(CACHE_ENV)
+    if root:
+        return Path(root) / "ground_truth"
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    base = Path(xdg) if xdg else Path.home() / ".cache"
+    return base / "gbds" / "ground_truth"
+
+
+def ground_truth_key(robot: Robot, n: int, seed: int) -> str:
+    """What names a ground truth: the SHA-256 of everything that fixes its points.
+
+    Args:
+        robot: the robot: its URDF, learned joints and limits [m, rad], end-effector, task axes, locked
+            joint values and reference configuration [m, rad], home posture q_home [m, rad].
+        n: number of motor-babbling samples.
+        seed: the seed of the draw.
+
+    Returns:
+        The hex digest.
+    """
+    fixed = {
+        "version": _KEY_VERSION,
+        "urdf_sha256": hashlib.sha256(robot.urdf.encode()).hexdigest(),
+        "joints": list(robot.joint_names),
+        "lower": robot.lower.tolist(),
+        "upper": robot.upper.tolist(),
+        "end_effector": robot.end_effector,
+        "task_axes": robot.task_axes,
+        "locked": sorted(robot.locked.items()),
+        "reference": robot.reference_configuration.tolist(),
+        "home": robot.home.tolist(),
+        "n": int(n),
+        "seed": int(seed),
+    }
+    return hashlib.sha256(json.dumps(fixed, sort_keys=True).encode()).hexdigest()
+
+
+def _load(path: Path, n: int, k: int) -> FloatArray | None:
+    """The cached points, or None when the file is missing or is not an (n, k) float64 array."""
+    try:
+        points = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError):
+        return None
+    # a zip archive loads as an NpzFile, not an array
+    if not isinstance(points, np.ndarray) or points.dtype != np.float64 or points.shape != (n, k):
+        return None
+    return points
+
+
+def ground_truth_points(
+    robot: Robot, n: int, seed: int = TRUTH_SEED, cache_dir: str | Path | None = None
+) -> FloatArray:
+    """The motor-babbling ground truth, computed once per (robot, n, seed) and cached on disk.
+
+    The points are bit-identical to ``motor_babbling(robot, n, rng=seed)``. A cache file that cannot be
+    read (missing, truncated, corrupt) is recomputed; a cache that cannot be written is skipped with a
+    warning.
+
+    Args:
+        robot: the robot to babble with.
+        n: number of configurations, >= 1.
+        seed: the seed of the draw (default :data:`TRUTH_SEED`).
+        cache_dir: the cache folder (default: see :func:`ground_truth_cache`).
+
+    Returns:
+        The positions (n, k) [m].
+    """
+    count = as_int(n, "n", minimum=1)
+    draw = as_int(seed, "seed", minimum=0)
+    folder = ground_truth_cache(cache_dir)
+    name = re.sub(r"[^A-Za-z0-9_.-]", "_", robot.name)
+    path = folder / f"{name}-n{count}-seed{draw}-{ground_truth_key(robot, count, draw)}.npy"
+    cached = _load(path, count, robot.n_task)
+    if cached is not None:
+        return cached
+    points = motor_babbling(robot, count, rng=draw)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        atomic_write_npy(path, points)
+    except OSError as exc:
+        _log.warning("cannot cache the ground truth in %s: %s", folder, exc)
+    return points

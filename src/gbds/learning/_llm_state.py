@@ -1,0 +1,107 @@
+"""The local linear map's checkpoint state: its keys, their checks, and the prototype rows F they fill.
+
+The state holds the centres, offsets and slopes in insertion order with k columns (not the zero-padded
+rows of F) and no grid: the grid is rebuilt from the centres in index order, which reproduces its
+iteration order (see :mod:`gbds.learning._llm_grid`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from gbds._typing import FloatArray
+from gbds._validation import as_matrix
+from gbds.exceptions import InvalidInput
+from gbds.learning._llm_grid import _AXES, _INSERT_LIMIT
+
+_STATE_VERSION = 1
+_KEYS = (
+    "model",
+    "version",
+    "q_home",
+    "n_inputs",
+    "radius",
+    "learning_rate",
+    "cutoff",
+    "centres",
+    "offsets",
+    "slopes",
+)
+#: The scalars of the state, 0-d arrays.
+_SCALARS = ("version", "n_inputs", "radius", "learning_rate", "cutoff")
+#: Spare prototype rows allocated when a map is restored (the kernels need room for one more).
+_SPARE = 16
+
+
+def _state_arrays(
+    q_home: FloatArray, k: int, d: float, eta: float, cutoff: float, F: FloatArray, P: int
+) -> dict[str, NDArray[Any]]:
+    """Copies of the state of a map with home posture q_home, P prototypes in rows F, k, d, eta, cutoff."""
+    n = q_home.shape[0]
+    return {
+        "model": np.array("LocalLinearMap"),
+        "version": np.array(_STATE_VERSION, dtype=np.int64),
+        "q_home": q_home.copy(),
+        "n_inputs": np.array(k, dtype=np.int64),
+        "radius": np.array(d),
+        "learning_rate": np.array(eta),
+        "cutoff": np.array(cutoff),
+        "centres": F[:P, :k].copy(),
+        "offsets": F[:P, _AXES : _AXES + n].copy(),
+        "slopes": F[:P, _AXES + n :].reshape(P, n, _AXES)[:, :, :k].copy(),
+    }
+
+
+def _checked_scalars(state: Mapping[str, ArrayLike]) -> dict[str, Any]:
+    """The scalars of ``state`` (Python numbers by key), after checking its keys, model and version."""
+    missing = [key for key in _KEYS if key not in state]
+    if missing:
+        raise InvalidInput(f"model state lacks {', '.join(missing)}")
+    if str(np.asarray(state["model"])) != "LocalLinearMap":
+        raise InvalidInput(f"model state is for {np.asarray(state['model'])!s}, not LocalLinearMap")
+    scalars = {}
+    for key in _SCALARS:
+        value = np.asarray(state[key])
+        if value.shape != () or value.dtype.kind not in "iuf":
+            raise InvalidInput(f"model state {key} must be a number, got {value!r}")
+        scalars[key] = value.item()
+    if scalars["version"] != _STATE_VERSION:
+        raise InvalidInput(
+            f"model state version {scalars['version']} is not supported (expected {_STATE_VERSION})"
+        )
+    return scalars
+
+
+def _checked_rows(state: Mapping[str, ArrayLike], n: int, k: int, cell: float) -> tuple[FloatArray, int]:
+    """Prototype rows F filled from the centres, offsets and slopes of ``state``, and their number P.
+
+    n joints, k task axes, grid cells ``cell`` [m] wide; F has room for more prototypes (zero rows).
+    """
+    try:
+        C = as_matrix(state["centres"], k, "centres")
+        P = C.shape[0]
+        offsets = as_matrix(state["offsets"], n, "offsets")
+        slopes = np.asarray(state["slopes"], dtype=np.float64)
+    except (InvalidInput, TypeError, ValueError) as exc:
+        raise InvalidInput(f"model state: {exc}") from None
+    if offsets.shape[0] != P or slopes.shape != (P, n, k):
+        raise InvalidInput(
+            f"model state arrays disagree: centres {C.shape}, offsets {offsets.shape}, slopes "
+            f"{slopes.shape} (expected ({P}, {n}, {k}))"
+        )
+    if not np.isfinite(slopes).all():
+        raise InvalidInput("model state slopes hold NaN or inf")
+    if P and not (np.abs(C) / cell < _INSERT_LIMIT).all():
+        raise InvalidInput("model state centres lie too far from the origin for the radius")
+    cap = P + max(_SPARE, P // 2)
+    F = np.zeros((cap, _AXES + n + n * _AXES))
+    F[:P, :k] = C
+    F[:P, _AXES : _AXES + n] = offsets
+    padded = np.zeros((P, n, _AXES))
+    padded[:, :, :k] = slopes
+    F[:P, _AXES + n :] = padded.reshape(P, n * _AXES)
+    return F, P

@@ -1,0 +1,190 @@
+"""The compiled kinematic chain behind :meth:`Robot.fk_batch <gbds.robot.model.Robot.fk_batch>`.
+
+The joint placements and axes of the end-effector's chain are read once from the Pinocchio model into
+flat arrays, and a numba kernel walks them for every row of a batch of configurations, without a Python
+loop per row. Also the joint kinds of Pinocchio's 1-DOF joint models, shared with the robot and its
+loading.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from gbds._numba import entry
+from gbds._typing import FloatArray
+from gbds.exceptions import UnsupportedRobot
+
+__all__ = [
+    "CONTINUOUS",
+    "PRISMATIC",
+    "REVOLUTE",
+    "Chain",
+    "chain_positions",
+    "compile_chain",
+    "is_prismatic",
+    "unaligned_axis",
+]
+
+#: Pinocchio's axis-aligned 1-DOF joint models -> their axis, by kind.
+REVOLUTE = {
+    "JointModelRX": (1.0, 0.0, 0.0),
+    "JointModelRY": (0.0, 1.0, 0.0),
+    "JointModelRZ": (0.0, 0.0, 1.0),
+}
+PRISMATIC = {
+    "JointModelPX": (1.0, 0.0, 0.0),
+    "JointModelPY": (0.0, 1.0, 0.0),
+    "JointModelPZ": (0.0, 0.0, 1.0),
+}
+#: Continuous joints: (cos, sin) in Pinocchio's configuration, one angle [rad] in gbds'.
+CONTINUOUS = {
+    "JointModelRUBX": (1.0, 0.0, 0.0),
+    "JointModelRUBY": (0.0, 1.0, 0.0),
+    "JointModelRUBZ": (0.0, 0.0, 1.0),
+}
+#: Joint kinds in the compiled chain.
+_KIND_REVOLUTE, _KIND_PRISMATIC = 0, 1
+
+#: The chain as ``chain_positions`` takes it: (cols, kinds, G, P, tip).
+Chain = tuple[NDArray[np.int64], NDArray[np.int64], FloatArray, FloatArray, FloatArray]
+
+
+def is_prismatic(short: str) -> bool:
+    """Whether a Pinocchio joint model is prismatic.
+
+    Args:
+        short: the joint model's short name, e.g. ``"JointModelPX"``.
+
+    Returns:
+        True for the axis-aligned and the unaligned prismatic joint models.
+    """
+    return short in PRISMATIC or short == "JointModelPrismaticUnaligned"
+
+
+@entry
+def chain_positions(
+    Q: FloatArray,
+    cols: NDArray[np.int64],
+    kinds: NDArray[np.int64],
+    G: FloatArray,
+    P: FloatArray,
+    tip: FloatArray,
+    out: FloatArray,
+) -> None:
+    """Positions of the tip for each row of Q, walking the chain from the tip back to the root.
+
+    Joint j (from the root, 0-based) maps a point v of its child frame to its parent frame as
+    v <- A v + s B v + (1 - c) C v + p (revolute: A = M.R, B = M.R K, C = M.R K^2, K = skew(axis),
+    G[j] = [A; B; C]) or v <- A (v + axis q) + p (prismatic, G[j, 3:6] holding A axis as its first column).
+    Continuous joints are revolute here: Q holds their angles.
+
+    Args:
+        Q: configurations (N, n) [m, rad], C-contiguous.
+        cols: the column of Q of each chain joint (J,), root first.
+        kinds: each chain joint's kind (J,): 0 revolute or continuous, 1 prismatic.
+        G: each chain joint's rotation terms (J, 9, 3).
+        P: each chain joint's placement translation p (J, 3) [m].
+        tip: the end-effector frame's position in its joint's frame (3,) [m].
+        out: written with the tip positions (N, 3) [m] in the world.
+    """
+    n_rows = Q.shape[0]
+    n_chain = kinds.shape[0]
+    for r in range(n_rows):
+        v0, v1, v2 = tip[0], tip[1], tip[2]
+        for jj in range(n_chain):
+            j = n_chain - 1 - jj
+            g = G[j]
+            a = Q[r, cols[j]]
+            if kinds[j] == 0:
+                c = math.cos(a)
+                s = math.sin(a)
+                k = 1.0 - c
+                u0 = (g[0, 0] + s * g[3, 0] + k * g[6, 0]) * v0
+                u0 += (g[0, 1] + s * g[3, 1] + k * g[6, 1]) * v1
+                u0 += (g[0, 2] + s * g[3, 2] + k * g[6, 2]) * v2
+                u1 = (g[1, 0] + s * g[4, 0] + k * g[7, 0]) * v0
+                u1 += (g[1, 1] + s * g[4, 1] + k * g[7, 1]) * v1
+                u1 += (g[1, 2] + s * g[4, 2] + k * g[7, 2]) * v2
+                u2 = (g[2, 0] + s * g[5, 0] + k * g[8, 0]) * v0
+                u2 += (g[2, 1] + s * g[5, 1] + k * g[8, 1]) * v1
+                u2 += (g[2, 2] + s * g[5, 2] + k * g[8, 2]) * v2
+            else:
+                u0 = g[0, 0] * v0 + g[0, 1] * v1 + g[0, 2] * v2 + g[3, 0] * a
+                u1 = g[1, 0] * v0 + g[1, 1] * v1 + g[1, 2] * v2 + g[4, 0] * a
+                u2 = g[2, 0] * v0 + g[2, 1] * v1 + g[2, 2] * v2 + g[5, 0] * a
+            v0 = u0 + P[j, 0]
+            v1 = u1 + P[j, 1]
+            v2 = u2 + P[j, 2]
+        out[r, 0] = v0
+        out[r, 1] = v1
+        out[r, 2] = v2
+
+
+def compile_chain(model: pin.Model, frame_id: int) -> Chain:
+    """The chain from the root to a frame, as :func:`chain_positions` walks it.
+
+    Args:
+        model: the reduced model, whose joints are the columns of the configurations.
+        frame_id: the end-effector frame's index in ``model.frames``.
+
+    Returns:
+        (cols, kinds, G, P, tip): see :func:`chain_positions`.
+    """
+    frame = model.frames[frame_id]
+    support = [j for j in model.supports[frame.parentJoint] if j > 0]
+    q_col = {j: i for i, j in enumerate(range(1, model.njoints))}
+    cols, kinds, G, P = [], [], [], []
+    for j in support:
+        M = model.jointPlacements[j]
+        short = model.joints[j].shortname()
+        axis = np.array(
+            REVOLUTE.get(short) or PRISMATIC.get(short) or CONTINUOUS.get(short) or unaligned_axis(model, j)
+        )
+        axis = axis / np.linalg.norm(axis)
+        R = M.rotation
+        g = np.zeros((9, 3))
+        if is_prismatic(short):
+            kinds.append(_KIND_PRISMATIC)
+            g[0:3] = R
+            g[3:6, 0] = R @ axis
+        else:
+            K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+            kinds.append(_KIND_REVOLUTE)
+            g[0:3], g[3:6], g[6:9] = R, R @ K, R @ K @ K
+        cols.append(q_col[j])
+        G.append(g)
+        P.append(M.translation)
+    return (
+        np.array(cols, dtype=np.int64),
+        np.array(kinds, dtype=np.int64),
+        np.array(G, dtype=np.float64).reshape(len(cols), 9, 3),
+        np.array(P, dtype=np.float64).reshape(len(cols), 3),
+        np.array(frame.placement.translation, dtype=np.float64),
+    )
+
+
+def unaligned_axis(model: pin.Model, j: int) -> tuple[float, float, float]:
+    """The axis of an unaligned revolute or prismatic joint; any other joint is refused.
+
+    Args:
+        model: the model holding the joint.
+        j: the joint's index in ``model.joints``.
+
+    Returns:
+        The joint's axis (3,) in its own frame.
+
+    Raises:
+        UnsupportedRobot: for a joint gbds cannot learn (multi-DOF, or a 1-DOF model without an axis).
+    """
+    jm = model.joints[j]
+    short = jm.shortname()
+    if short in ("JointModelRevoluteUnaligned", "JointModelPrismaticUnaligned"):
+        return tuple(np.asarray(jm.extract().axis, dtype=float))  # type: ignore[return-value]
+    raise UnsupportedRobot(
+        f"joint {model.names[j]!r} is a {short.removeprefix('JointModel')} joint; gbds learns 1-DOF joints "
+        "(revolute, prismatic, continuous): lock it or choose other joints"
+    )

@@ -1,0 +1,295 @@
+"""Loading a robot: a URDF description reduced to the joints being learned, as a :class:`Robot`.
+
+:func:`load_robot` reads a description (built-in, file or example-robot-data), optionally adds the paper's
+planar base (two prismatic joints, world-aligned), chooses the learned joints, locks every other joint at
+the reference configuration, and sets the home posture q_home. Mimic joints are not modelled: a mimic
+joint that would follow a learned joint and move the end-effector is refused.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike
+
+from gbds._typing import FloatArray
+from gbds._validation import as_vector
+from gbds.exceptions import InvalidInput, JointNotFound, RobotFileError, UnsupportedRobot
+from gbds.robot.chain import CONTINUOUS, unaligned_axis
+from gbds.robot.descriptions import Description, resolve
+from gbds.robot.model import AXIS_INDEX, Robot, frame_index
+
+__all__ = ["add_planar_base", "load_robot"]
+
+
+def add_planar_base(
+    urdf: str,
+    x_range: tuple[float, float] = (-1.5, 1.5),
+    y_range: tuple[float, float] = (-1.5, 1.5),
+    height: float = 0.0,
+) -> str:
+    """Add two prismatic joints ``base_x``, ``base_y`` (world-aligned) carrying the root link.
+
+    The same construction as ``robots/coman/planar_base.xacro``, for robots given as plain URDF.
+
+    Args:
+        urdf: the robot's URDF text, with one root link.
+        x_range: limits (lower, upper) [m] of ``base_x``.
+        y_range: limits (lower, upper) [m] of ``base_y``.
+        height: the root link's height [m] above the base.
+
+    Returns:
+        The URDF text with the base.
+    """
+    root = _parse_urdf(urdf)
+    children = {j.find("child").get("link") for j in root.iter("joint") if j.find("child") is not None}  # type: ignore[union-attr]
+    roots = [link.get("name") for link in root.iter("link") if link.get("name") not in children]
+    if len(roots) != 1:
+        raise RobotFileError(f"a URDF needs exactly one root link to add a planar base, found {roots}")
+    names = {j.get("name") for j in root.iter("joint")}
+    if names & {"base_x", "base_y"}:
+        raise UnsupportedRobot("the robot already has a joint named base_x or base_y")
+    (lo_x, hi_x), (lo_y, hi_y) = x_range, y_range
+    if not (lo_x < hi_x and lo_y < hi_y):
+        raise InvalidInput(
+            f"planar base ranges must be (lower, upper) with lower < upper: {x_range}, {y_range}"
+        )
+    world, carriage = "gbds_world", "gbds_base_x_link"
+    ET.SubElement(root, "link", name=world)
+    ET.SubElement(root, "link", name=carriage)
+    for name, parent, child, axis, (lo, hi), z in (
+        ("base_x", world, carriage, "1 0 0", x_range, 0.0),
+        ("base_y", carriage, str(roots[0]), "0 1 0", y_range, height),
+    ):
+        joint = ET.SubElement(root, "joint", name=name, type="prismatic")
+        ET.SubElement(joint, "parent", link=parent)
+        ET.SubElement(joint, "child", link=child)
+        ET.SubElement(joint, "origin", xyz=f"0 0 {z!r}", rpy="0 0 0")
+        ET.SubElement(joint, "axis", xyz=axis)
+        ET.SubElement(
+            joint, "limit", lower=repr(float(lo)), upper=repr(float(hi)), effort="100", velocity="1"
+        )
+    return ET.tostring(root, encoding="unicode")
+
+
+def load_robot(
+    spec: str | Path = "coman",
+    end_effector: str | None = None,
+    joints: Sequence[str] | None = None,
+    locked: Mapping[str, float] | None = None,
+    planar_base: tuple[tuple[float, float], tuple[float, float]] | None = None,
+    task_axes: str = "xyz",
+    home: ArrayLike | None = None,
+    xacro_args: Mapping[str, str] | None = None,
+) -> Robot:
+    """Load a robot as a kinematics oracle.
+
+    Args:
+        spec: ``"coman"``, a ``.urdf``/``.urdf.xacro`` path, or an example-robot-data name
+            (``gbds robots``).
+        end_effector: the frame whose position is learned (default: the robot's own, else the tip of its
+            only longest chain).
+        joints: the learned joints (default: every 1-DOF joint moving the end-effector; for COMAN the
+            paper's nine).
+        locked: values [m, rad] of joints not learned (default: the robot's home, else 0).
+        planar_base: ((x_lower, x_upper), (y_lower, y_upper)) [m]: adds prismatic joints ``base_x``,
+            ``base_y``.
+        task_axes: the end-effector coordinates learned, e.g. ``"xyz"`` or ``"xy"`` for a planar arm.
+        home: the home posture q_home (n,) [m, rad] (default: the robot's home, else 0, clipped to the
+            limits).
+        xacro_args: xacro arguments, for ``.xacro`` descriptions.
+
+    Returns:
+        The robot, reduced to the learned joints.
+    """
+    if not task_axes or any(a not in AXIS_INDEX for a in task_axes) or len(set(task_axes)) != len(task_axes):
+        raise InvalidInput(f"task_axes must be distinct letters of 'xyz', got {task_axes!r}")
+    desc = resolve(spec, dict(xacro_args) if xacro_args else None)
+    urdf, mimic = _robot_urdf(desc, planar_base)
+    full = _build_model(urdf)
+    ee = end_effector or desc.end_effector or _default_end_effector(full)
+    fid = frame_index(full, ee)
+    support = {j for j in full.supports[full.frames[fid].parentJoint] if j > 0}
+    if joints is None:
+        chosen_ids = _default_joints(full, desc, support, mimic, planar_base is not None)
+    else:
+        chosen_ids = _named_joints(full, joints, support, mimic, ee)
+    if not chosen_ids:
+        raise UnsupportedRobot(f"no 1-DOF joint moves the end-effector frame {ee!r}")
+    chosen_names = {full.names[j] for j in chosen_ids}
+    _check_mimic_joints(full, mimic, support, chosen_names, ee)
+    q_ref = _reference_configuration(full, desc, dict(locked or {}), chosen_names)
+    lock_ids = [j for j in range(1, full.njoints) if j not in set(chosen_ids)]
+    locked_values = {
+        full.names[j]: _joint_value(full, j, q_ref) for j in lock_ids if full.names[j] not in mimic
+    }
+    model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full
+    for j in range(1, model.njoints):
+        if model.joints[j].nv != 1:
+            unaligned_axis(model, j)  # raises UnsupportedRobot for multi-DOF joints
+    return _with_home(desc, model, ee, task_axes, home, urdf, locked_values, q_ref)
+
+
+def _robot_urdf(
+    desc: Description, planar_base: tuple[tuple[float, float], tuple[float, float]] | None
+) -> tuple[str, dict[str, str]]:
+    """The URDF text to build (with the planar base, if asked) and its mimic joints."""
+    urdf = desc.urdf
+    root = _parse_urdf(urdf)
+    if planar_base is not None:
+        urdf = add_planar_base(urdf, *planar_base)
+        root = _parse_urdf(urdf)
+    return urdf, _mimic_joints(root)
+
+
+def _parse_urdf(urdf: str) -> ET.Element:
+    try:
+        root = ET.fromstring(urdf)
+    except ET.ParseError as exc:
+        raise RobotFileError(f"malformed URDF: {exc}") from None
+    if root.tag != "robot":
+        raise RobotFileError(f"malformed URDF: the root element is <{root.tag}>, not <robot>")
+    return root
+
+
+def _mimic_joints(root: ET.Element) -> dict[str, str]:
+    """Mimic joint name -> the joint it follows."""
+    found = {}
+    for joint in root.iter("joint"):
+        mimic = joint.find("mimic")
+        if mimic is not None:
+            found[str(joint.get("name"))] = str(mimic.get("joint"))
+    return found
+
+
+def _build_model(urdf: str) -> pin.Model:
+    try:
+        return pin.buildModelFromXML(urdf)
+    except (RuntimeError, ValueError) as exc:
+        raise RobotFileError(f"Pinocchio cannot build a model from the URDF: {exc}") from None
+
+
+def _default_end_effector(model: pin.Model) -> str:
+    """The frame at the end of the longest chain; refuse when several chains tie."""
+    parents = {f.parentFrame for f in model.frames}
+    leaves = [i for i, f in enumerate(model.frames) if i not in parents and f.type == pin.FrameType.BODY]
+    if not leaves:
+        raise UnsupportedRobot("the robot has no link to use as end-effector")
+
+    def depth(i: int) -> int:
+        return sum(1 for j in model.supports[model.frames[i].parentJoint] if j > 0)
+
+    best = max(depth(i) for i in leaves)
+    tied = [i for i in leaves if depth(i) == best]
+    if len({model.frames[i].parentJoint for i in tied}) > 1:
+        names = ", ".join(model.frames[i].name for i in tied)
+        raise UnsupportedRobot(
+            f"the robot has several chains of equal length; choose an end-effector: {names}"
+        )
+    return str(model.frames[tied[0]].name)
+
+
+def _default_joints(
+    full: pin.Model, desc: Description, support: set[int], mimic: Mapping[str, str], planar_base: bool
+) -> list[int]:
+    """The joints learned by default: the description's own set where all of it moves the end-effector
+    (COMAN: the paper's nine), else every 1-DOF joint that does and mimics none; with the planar base."""
+    chosen_ids = [j for j in sorted(support) if full.joints[j].nv == 1 and full.names[j] not in mimic]
+    if desc.joints is not None and all(full.getJointId(n) in support for n in desc.joints):
+        chosen_ids = [full.getJointId(n) for n in desc.joints]
+    if planar_base:
+        chosen_ids = sorted({*chosen_ids, full.getJointId("base_x"), full.getJointId("base_y")})
+    return chosen_ids
+
+
+def _named_joints(
+    full: pin.Model, joints: Sequence[str], support: set[int], mimic: Mapping[str, str], ee: str
+) -> list[int]:
+    """The ids of the joints the caller named, each moving the end-effector ``ee``, none twice."""
+    joint_names = [full.names[j] for j in range(1, full.njoints)]
+    chosen_ids = []
+    for name in joints:
+        if not full.existJointName(name):
+            raise JointNotFound(name, joint_names)
+        j = full.getJointId(name)
+        if j not in support:
+            raise InvalidInput(f"joint {name!r} does not move the end-effector frame {ee!r}")
+        if name in mimic:
+            raise UnsupportedRobot(f"joint {name!r} mimics {mimic[name]!r}; learn {mimic[name]!r} instead")
+        chosen_ids.append(j)
+    if len(set(chosen_ids)) != len(chosen_ids):
+        raise InvalidInput(f"joints are listed twice: {list(joints)}")
+    return chosen_ids
+
+
+def _check_mimic_joints(
+    full: pin.Model, mimic: Mapping[str, str], support: set[int], chosen_names: set[str], ee: str
+) -> None:
+    """Refuse a mimic joint that follows a learned joint and moves the end-effector ``ee``."""
+    for name, leader in mimic.items():
+        if full.existJointName(name) and full.getJointId(name) in support and leader in chosen_names:
+            raise UnsupportedRobot(
+                f"joint {name!r} mimics the learned joint {leader!r} and moves {ee!r}; gbds does not model "
+                "mimic joints: choose another end-effector or lock both"
+            )
+
+
+def _reference_configuration(
+    full: pin.Model, desc: Description, locked: Mapping[str, float], chosen_names: set[str]
+) -> FloatArray:
+    """The full model's configuration at which it is reduced: each joint not learned at its locked value,
+    else the description's home, else Pinocchio's neutral."""
+    joint_names = [full.names[j] for j in range(1, full.njoints)]
+    for name in locked:
+        if not full.existJointName(name):
+            raise JointNotFound(name, joint_names)
+        if name in chosen_names:
+            raise InvalidInput(f"joint {name!r} is both learned and locked")
+    q_ref = pin.neutral(full)
+    for j in range(1, full.njoints):
+        name, jm = full.names[j], full.joints[j]
+        value = locked.get(name, desc.home.get(name))
+        if value is None or name in chosen_names:
+            continue
+        if jm.nq == 1:
+            q_ref[jm.idx_q] = value
+        elif jm.shortname() in CONTINUOUS:
+            q_ref[jm.idx_q : jm.idx_q + 2] = (math.cos(value), math.sin(value))
+    return np.asarray(q_ref)
+
+
+def _joint_value(model: pin.Model, j: int, q: FloatArray) -> float:
+    """The angle or displacement of a 1-DOF joint in Pinocchio's configuration q (continuous: atan2)."""
+    jm = model.joints[j]
+    if jm.shortname() in CONTINUOUS:
+        return math.atan2(q[jm.idx_q + 1], q[jm.idx_q])
+    return float(q[jm.idx_q]) if jm.nq == 1 else 0.0
+
+
+def _with_home(
+    desc: Description,
+    model: pin.Model,
+    ee: str,
+    task_axes: str,
+    home: ArrayLike | None,
+    urdf: str,
+    locked_values: Mapping[str, float],
+    q_ref: FloatArray,
+) -> Robot:
+    """The robot at its home posture q_home: the caller's (which must lie within the joint limits), else
+    the description's home of each learned joint, else 0, clipped to the limits."""
+    order = [model.names[j] for j in range(1, model.njoints)]
+    if home is None:
+        home_q = np.array([desc.home.get(name, 0.0) for name in order])
+    else:
+        home_q = as_vector(home, len(order), "home")
+    robot = Robot(desc, model, ee, task_axes, home_q, urdf, locked_values, q_ref)
+    if home is not None and not np.array_equal(robot.home, home_q):
+        outside = [n for n, v, h in zip(order, home_q, robot.home, strict=True) if v != h]
+        raise InvalidInput(f"home posture outside the joint limits for {', '.join(outside)}")
+    return robot

@@ -1,0 +1,162 @@
+"""The robot's geometry for meshcat: its URDF visuals on the learned joints, or a stick figure.
+
+The visuals are built on the full model (``package://`` paths resolved against the description's package
+folders) and reduced the way ``load_robot`` reduced the model, at ``robot.reference_configuration``, so
+that the configurations of ``robot.to_pinocchio`` apply.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from typing import Any
+
+import coal
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike
+
+from gbds._typing import FloatArray
+from gbds.exceptions import ViewerError
+from gbds.robot.model import Robot
+from gbds.viewer._meshcat import MeshcatVisualizer, meshcat
+from gbds.viewer.scene import ROBOT
+
+__all__ = ["RobotGeometry"]
+
+
+def _package_dirs(robot: Robot) -> list[str]:
+    """The folders ``package://`` paths of the robot's URDF resolve against."""
+    return [str(d) for d in robot.description.package_dirs]
+
+
+def _skeleton(model: pin.Model, frame_id: int) -> pin.GeometryModel:
+    """A stick figure: a sphere per joint, a cylinder from each joint to the next and to the end-effector."""
+    segments: list[tuple[int, FloatArray]] = [
+        (int(model.parents[j]), np.array(model.jointPlacements[j].translation))
+        for j in range(1, model.njoints)
+    ]
+    frame = model.frames[frame_id]
+    segments.append((int(frame.parentJoint), np.array(frame.placement.translation)))
+    lengths = [float(np.linalg.norm(v)) for _, v in segments if np.linalg.norm(v) > 1e-9]
+    radius = float(np.clip(0.08 * np.median(lengths), 0.004, 0.03)) if lengths else 0.02
+    geom = pin.GeometryModel()
+
+    def add(name: str, joint: int, placement: pin.SE3, shape: Any, color: Sequence[float]) -> None:
+        obj = pin.GeometryObject(name, joint, placement, shape)
+        obj.meshColor = np.array(color, dtype=np.float64)
+        geom.addGeometryObject(obj)
+
+    for j in range(1, model.njoints):
+        add(f"joint_{model.names[j]}", j, pin.SE3.Identity(), coal.Sphere(1.6 * radius), (0.2, 0.3, 0.8, 1.0))
+    for i, (parent, v) in enumerate(segments):
+        length = float(np.linalg.norm(v))
+        if length <= 1e-9:
+            continue
+        rotation = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), v / length).toRotationMatrix()
+        add(
+            f"link_{i}",
+            parent,
+            pin.SE3(rotation, v / 2),
+            coal.Cylinder(radius, length),
+            (0.7, 0.7, 0.75, 1.0),
+        )
+    add(
+        "end_effector",
+        int(frame.parentJoint),
+        frame.placement,
+        coal.Sphere(1.3 * radius),
+        (0.9, 0.5, 0.1, 1.0),
+    )
+    return geom
+
+
+class RobotGeometry:
+    """The robot's visual geometry on the learned joints, for meshcat.
+
+    Builds the URDF's visuals (primitives and meshes, ``package://`` paths resolved against the
+    description's folders) on the full model and reduces it the way ``load_robot`` did, so that the
+    configurations of ``robot.to_pinocchio`` apply. A URDF without visuals, or with meshes that cannot be
+    found (a warning then), gets a stick figure.
+
+    Args:
+        robot: The robot.
+
+    Raises:
+        ViewerError: The reduced visual model's joints differ from the robot's.
+    """
+
+    def __init__(self, robot: Robot) -> None:
+        try:
+            full = pin.buildModelFromXML(robot.urdf)
+            visuals = pin.buildGeomFromUrdfString(
+                full, robot.urdf, pin.GeometryType.VISUAL, package_dirs=_package_dirs(robot)
+            )
+        except (RuntimeError, ValueError) as exc:
+            warnings.warn(f"{robot.name}: no visual geometry ({exc}); drawing a stick figure", stacklevel=2)
+            full, visuals = pin.buildModelFromXML(robot.urdf), pin.GeometryModel()
+        lock = [j for j in range(1, full.njoints) if full.names[j] not in robot.joint_names]
+        if lock:
+            model, visuals = pin.buildReducedModel(full, visuals, lock, robot.reference_configuration)
+        else:
+            model = full
+        if list(model.names) != list(robot.model.names) or model.nq != robot.model.nq:
+            raise ViewerError(f"{robot.name}: the visual model's joints differ from the robot's")
+        if visuals.ngeoms == 0:
+            visuals = _skeleton(model, robot.frame_id)
+        self.model = model
+        self.visual_model = visuals
+        self.data = model.createData()
+        self.visual_data = pin.GeometryData(visuals)
+        self._viz: MeshcatVisualizer | None = None
+
+    def load(self, vis: meshcat.Visualizer) -> None:
+        """Send the geometry to the scene, under ``vis["robot"]``.
+
+        Args:
+            vis: The scene's root.
+        """
+        viz = MeshcatVisualizer(
+            self.model, None, self.visual_model, data=self.data, visual_data=self.visual_data
+        )
+        viz.initViewer(viewer=vis)
+        with warnings.catch_warnings():
+            # meshcat 0.3.2 has get_image; pinocchio still warns for viewers it did not create
+            warnings.filterwarnings("ignore", message=".*get_image.*")
+            viz.loadViewerModel(rootNodeName=ROBOT)
+        self._viz = viz
+
+    @property
+    def node_names(self) -> list[str]:
+        """Scene paths of the geometry objects, relative to the visualizer's root."""
+        return [f"{ROBOT}/visuals/{g.name}" for g in self.visual_model.geometryObjects]
+
+    def display(self, q_pin: ArrayLike) -> None:
+        """Place the robot in the scene it was loaded into.
+
+        Args:
+            q_pin: Pinocchio's configuration (nq,) (``robot.to_pinocchio(q)``).
+
+        Raises:
+            ViewerError: Called before :meth:`load`.
+        """
+        if self._viz is None:
+            raise ViewerError("RobotGeometry.display before load")
+        self._viz.display(np.asarray(q_pin, dtype=np.float64))
+
+    def poses(self, q_pin: ArrayLike) -> list[tuple[list[float], list[float]]]:
+        """The geometry objects' poses in the world.
+
+        Args:
+            q_pin: Pinocchio's configuration (nq,) (``robot.to_pinocchio(q)``).
+
+        Returns:
+            Per geometry object (in the order of :attr:`node_names`): its position (3,) [m] and quaternion
+            (x, y, z, w).
+        """
+        pin.forwardKinematics(self.model, self.data, np.asarray(q_pin, dtype=np.float64))
+        pin.updateGeometryPlacements(self.model, self.data, self.visual_model, self.visual_data)
+        out = []
+        for M in self.visual_data.oMg:
+            out.append((M.translation.tolist(), pin.Quaternion(M.rotation).coeffs().tolist()))
+        return out

@@ -1,0 +1,305 @@
+"""The replay of a saved run: :func:`replay` animates a run folder with meshcat, in the browser or as one
+standalone HTML file.
+
+It draws what the live view draws (the robot, the discovered positions coloured by time, x* and the arrow
+to it, the home position, Goal Babbling's targets) as an animation with meshcat's play/seek controls, and
+optionally a workspace behind. The cloud grows in chunks, each revealed at its frame.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gbds._io import atomic_write_bytes
+from gbds._typing import FloatArray
+from gbds.exceptions import GbdsError, InvalidInput, RunError, ViewerError
+from gbds.robot.model import Robot
+from gbds.robot.spec import load_robot_spec
+from gbds.runs.folder import RunFolder
+from gbds.viewer._meshcat import Animation, meshcat, mg
+from gbds.viewer.geometry import RobotGeometry
+from gbds.viewer.scene import (
+    CLOUD,
+    DIRECTION,
+    GROUND_TRUTH,
+    GROUND_TRUTH_COLOR,
+    TARGET,
+    Embedding,
+    arrow_pose,
+    draw_points,
+    draw_static_markers,
+    frame_camera,
+    time_colors,
+)
+from gbds.viewer.server import MeshcatServer
+
+__all__ = ["replay"]
+
+
+def _robot_of_run(run: RunFolder) -> Robot:
+    """The robot of a run folder: ``config["robot"]`` holds the keyword arguments of ``load_robot``."""
+    kwargs = run.config.get("robot")
+    if not isinstance(kwargs, dict):
+        raise RunError(f"{run.path / 'config.json'} has no 'robot' object (the arguments of load_robot)")
+    return load_robot_spec(kwargs)
+
+
+def _training_targets(run: RunFolder, robot: Robot) -> FloatArray | None:
+    """Goal Babbling's targets (M, k) [m] of a run, else None: ``config["explorer"]["targets"]``, or the
+    named set or file of ``config["targets"]`` for method "gb"."""
+    explorer = run.config.get("explorer")
+    if isinstance(explorer, dict) and explorer.get("targets") is not None:
+        return np.asarray(explorer["targets"], dtype=np.float64).reshape(-1, robot.n_task)
+    if run.config.get("method") == "gb" and run.config.get("targets"):
+        from gbds.exploration.targets import load_targets
+
+        try:
+            return np.asarray(load_targets(run.config["targets"], robot.home_position, robot.n_task))
+        except GbdsError as exc:
+            warnings.warn(f"the run's targets are not drawn: {exc}", stacklevel=2)
+    return None
+
+
+def _ground_truth(vis: meshcat.Visualizer, ground_truth: Any, embed: Embedding, size: float) -> FloatArray:
+    """Draw a workspace mesh (translucent) or points (grey); returns its points (M, 3) for the camera."""
+    import trimesh
+
+    if isinstance(ground_truth, trimesh.Trimesh):
+        vertices = np.asarray(ground_truth.vertices, dtype=np.float32)
+        faces = np.asarray(ground_truth.faces, dtype=np.uint32)
+        vis[GROUND_TRUTH].set_object(
+            mg.TriangularMeshGeometry(vertices, faces),
+            mg.MeshLambertMaterial(color=GROUND_TRUTH_COLOR, opacity=0.18, transparent=True),
+        )
+        return vertices.astype(np.float64)
+    points = embed(ground_truth)
+    draw_points(vis[GROUND_TRUTH], points, np.full(points.shape, 0.6, np.float32), 0.6 * size)
+    return points.astype(np.float64)
+
+
+def _frames(n: int, every: int) -> NDArray[np.int64]:
+    """Sample indices of the animation's frames: 0, every, 2 every, ..., and the last sample."""
+    idx = np.arange(0, n, every, dtype=np.int64)
+    return idx if idx[-1] == n - 1 else np.append(idx, n - 1)
+
+
+def _draw_still(
+    vis: meshcat.Visualizer,
+    robot: Robot,
+    embed: Embedding,
+    x: NDArray[np.float32],
+    targets: FloatArray | None,
+    ground_truth: Any,
+    size: float,
+) -> None:
+    """Draw the markers, Goal Babbling's targets (M, k) [m] and the ground truth; point the camera at
+    them and at the positions x (N, 3) [m]."""
+    targets3 = None if targets is None else embed(targets)
+    home = embed(robot.home_position[None, :])[0]
+    draw_static_markers(vis, home, targets3, size)
+    extent = [x, home[None, :]]
+    if targets3 is not None:
+        extent.append(targets3)
+    if ground_truth is not None:
+        extent.append(_ground_truth(vis, ground_truth, embed, size).astype(np.float32))
+    box = np.vstack(extent)
+    frame_camera(vis, box.min(axis=0), box.max(axis=0))
+
+
+def _draw_cloud(
+    vis: meshcat.Visualizer,
+    x: NDArray[np.float32],
+    frames: NDArray[np.int64],
+    max_chunks: int,
+    max_points: int,
+    size: float,
+) -> tuple[NDArray[np.int64], list[str]]:
+    """The cloud of x (N, 3) [m] in chunks, chunk j holding the samples up to frame reveal[j], all but the
+    first hidden; returns reveal and the chunks' scene paths."""
+    n, n_frames = len(x), len(frames)
+    n_chunks = min(n_frames, max_chunks)
+    reveal = np.unique(np.round(np.linspace(0, n_frames - 1, n_chunks)).astype(np.int64))
+    stride = max(1, math.ceil(n / max_points))
+    colors = time_colors(np.arange(n), n - 1)
+    chunk_paths = []
+    lo = 0
+    for j, f in enumerate(reveal):
+        hi = int(frames[f]) + 1
+        keep = np.arange(lo + (-lo) % stride, hi, stride)
+        if len(keep) == 0:  # a chunk thinner than the stride: its frame's own sample stands for it
+            keep = np.array([hi - 1])
+        path = f"{CLOUD}/{j:04d}"
+        draw_points(vis[path], x[keep], colors[keep], size)
+        if f > 0:
+            vis[path].set_property("visible", False)
+        chunk_paths.append(path)
+        lo = hi
+    return reveal, chunk_paths
+
+
+def _animate_robot(
+    anim: Animation,
+    vis: meshcat.Visualizer,
+    robot: Robot,
+    geometry: RobotGeometry,
+    frames: NDArray[np.int64],
+    samples: tuple[FloatArray, NDArray[np.float32], NDArray[np.float32]],
+) -> None:
+    """Key every frame: the robot's posture, x* and the arrow to it from the previous position.
+
+    samples: q (N, n) and the embedded x, x_star (N, 3) [m].
+    """
+    q, x, x_star = samples
+    names = geometry.node_names
+    for f, s in enumerate(frames):
+        with anim.at_frame(vis, f) as frame:
+            for name, (position, quaternion) in zip(
+                names, geometry.poses(robot.to_pinocchio(q[s])), strict=True
+            ):
+                frame[name].set_property("position", "vector3", position)
+                frame[name].set_property("quaternion", "quaternion", quaternion)
+            frame[TARGET].set_property("position", "vector3", x_star[s].astype(np.float64).tolist())
+            position, quaternion, scale = arrow_pose(x[max(s - 1, 0)], x_star[s])
+            frame[DIRECTION].set_property("position", "vector3", position)
+            frame[DIRECTION].set_property("quaternion", "quaternion", quaternion)
+            frame[DIRECTION].set_property("scale", "vector3", scale)
+
+
+def _animate_cloud(
+    anim: Animation, vis: meshcat.Visualizer, chunk_paths: list[str], reveal: NDArray[np.int64], last: int
+) -> None:
+    """Key the chunks' visibility: hidden until their frame in ``reveal``, shown to the ``last`` frame."""
+    for path, f in zip(chunk_paths, reveal, strict=True):
+        if f == 0:
+            continue
+        # keys at the start and the end too: every clip lasts the whole animation
+        for key, visible in ((0, False), (int(f), True), (last, True)):
+            with anim.at_frame(vis, key) as frame:
+                frame[path].set_property("visible", "boolean", visible)
+
+
+def _build_replay(
+    vis: meshcat.Visualizer,
+    run: RunFolder,
+    every: int | None,
+    ground_truth: Any,
+    show_targets: bool,
+    fps: float,
+    max_points: int,
+    max_chunks: int,
+    point_size: float,
+) -> None:
+    if (every is not None and every < 1) or not fps > 0 or max_points < 1 or max_chunks < 2:
+        raise InvalidInput(
+            f"need every >= 1, fps > 0, max_points >= 1, max_chunks >= 2; got {every}, {fps}, {max_points}, "
+            f"{max_chunks}"
+        )
+    robot = _robot_of_run(run)
+    samples = run.samples()
+    n = len(samples["weight"])
+    every = every or max(1, math.ceil(n / 300))
+    embed = Embedding(robot)
+    x = embed(samples["x"])
+    x_star = embed(samples["x_star"])
+    q = np.asarray(samples["q"], dtype=np.float64)
+    frames = _frames(n, every)
+
+    geometry = RobotGeometry(robot)
+    geometry.load(vis)
+    geometry.display(robot.to_pinocchio(q[0]))
+    targets = _training_targets(run, robot) if show_targets else None
+    _draw_still(vis, robot, embed, x, targets, ground_truth, point_size)
+    reveal, chunk_paths = _draw_cloud(vis, x, frames, max_chunks, max_points, point_size)
+
+    anim = Animation(default_framerate=fps)
+    _animate_robot(anim, vis, robot, geometry, frames, (q, x, x_star))
+    _animate_cloud(anim, vis, chunk_paths, reveal, len(frames) - 1)
+    if len(frames) > 1:  # a single frame is a still: three.js chokes on clips of no duration
+        vis.set_animation(anim, play=True, repetitions=1)
+
+
+def _write_html(server: MeshcatServer, run: RunFolder, html: str | Path) -> Path:
+    """The server's scene as one standalone page at ``html``, titled after the run."""
+    page = server.static_html().replace(
+        "<title>MeshCat</title>", f"<title>gbds replay: {run.path.name}</title>", 1
+    )
+    out = Path(html)
+    try:
+        atomic_write_bytes(out, page.encode("utf-8"))
+    except OSError as exc:
+        raise ViewerError(f"cannot write {out}: {exc}") from None
+    return out
+
+
+def replay(
+    run_dir: str | Path,
+    html: str | Path | None = None,
+    every: int | None = None,
+    ground_truth: Any = None,
+    show_targets: bool = True,
+    *,
+    fps: float = 30.0,
+    max_points: int = 300_000,
+    max_chunks: int = 48,
+    point_size: float = 0.012,
+    port: int | None = None,
+) -> Path | None:
+    """Animate a saved run with meshcat.
+
+    The animation shows the robot's postures, the growing point cloud, x* and the arrow to it, the home
+    position and Goal Babbling's targets, with meshcat's play/seek controls (Animations folder of the menu).
+    With ``html``, it is written to one standalone HTML file (meshcat's JavaScript inlined; works offline
+    from file://). Without, it is served on 127.0.0.1, the URL printed to stderr, until Ctrl-C.
+
+    Args:
+        run_dir: The run folder.
+        html: The HTML file to write, or None to serve.
+        every: Samples per animation frame (default: about 300 frames).
+        ground_truth: A workspace drawn behind: a ``trimesh.Trimesh`` (translucent) or points (M, 3) or
+            (M, k) [m] (grey).
+        show_targets: Draw Goal Babbling's targets (``config["explorer"]["targets"]``, or for method
+            "gb" the set named by ``config["targets"]``).
+        fps: Animation frames per second [Hz].
+        max_points: Points of the cloud at most (every ceil(N / max_points)-th sample).
+        max_chunks: Steps in which the cloud grows (>= 2).
+        point_size: Point size [m].
+        port: The web port when serving (default: the first free of 7000-7009, else any free one).
+
+    Returns:
+        The HTML file's path, or None once serving ended with Ctrl-C.
+
+    Raises:
+        RunError: ``run_dir`` is not a run folder, or its config names no robot.
+        InvalidInput: ``every``, ``fps``, ``max_points`` or ``max_chunks`` out of range.
+        ViewerError: The server did not start, or the HTML file cannot be written.
+    """
+    run = RunFolder.open(run_dir)
+    with MeshcatServer(port=port if html is None else 0) as server:
+        _build_replay(
+            server.visualizer(),
+            run,
+            every,
+            ground_truth,
+            show_targets,
+            fps,
+            max_points,
+            max_chunks,
+            point_size,
+        )
+        if html is not None:
+            return _write_html(server, run, html)
+        try:
+            # announced inside the try: a Ctrl-C right after the announcement must still end cleanly
+            print(f"gbds: replay of {run.path} at {server.url} (Ctrl-C stops)", file=sys.stderr, flush=True)
+            while True:
+                time.sleep(0.5)
+        except KeyboardInterrupt:
+            return None

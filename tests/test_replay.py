@@ -1,0 +1,224 @@
+"""The replay: run folders animated as standalone HTML opened in a real headless Chromium (file://), served
+until Ctrl-C, and its errors.
+
+Chromium tests skip when chromium or chromedriver is missing, except with CI=true, where they fail.
+The runs are test data: smooth random walks in joint space through the real robots' FK.
+"""
+
+from __future__ import annotations
+
+import io
+import signal
+import subprocess
+import sys
+import urllib.request
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import matplotlib.image
+import numpy as np
+import pytest
+import trimesh
+
+from gbds import InvalidInput, Robot, RunError, ViewerError, load_robot
+from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_TARGET
+from gbds.runs.folder import RunFolder
+from gbds.viewer.geometry import RobotGeometry
+from gbds.viewer.replay import replay
+from gbds.viewer.scene import DIRECTION, GROUND_TRUTH, HOME, TARGET, TARGETS
+from tests.browser import chromium_for_tests, page, wait_for
+from tests.conftest import DATA
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def make_run(path: Path, robot_kwargs: dict[str, Any], n: int, seed: int = 0, method: str = "gb") -> Robot:
+    """Test data: a run folder of n samples from a smooth random walk in joint space (the real FK)."""
+    robot = load_robot(**robot_kwargs)
+    rng = np.random.default_rng(seed)
+    steps = rng.normal(0.0, 0.03, (n, robot.n_joints)) * (robot.upper - robot.lower)
+    Q = np.empty((n, robot.n_joints))
+    q = robot.home.copy()
+    for i in range(n):
+        q = robot.clip(q + steps[i])
+        Q[i] = q
+    X = robot.fk_batch(Q)
+    event = np.zeros(n, np.uint8)
+    event[::100], event[50::100] = EVENT_HOME, EVENT_NEW_TARGET
+    targets = robot.home_position + rng.normal(0.0, 0.15, (12, robot.n_task))
+    run = RunFolder.create(
+        path, {"robot": robot_kwargs, "method": method, "explorer": {"targets": targets.tolist()}}
+    )
+    for part in np.array_split(np.arange(n), 3):
+        samples: dict[str, np.ndarray] = {
+            "q": Q[part].astype(np.float32),
+            "x": X[part].astype(np.float32),
+            "x_star": (X[part] + rng.normal(0.0, 0.01, X[part].shape)).astype(np.float32),
+            "weight": np.ones(len(part), np.float32),
+            "event": event[part],
+        }
+        run.commit(samples, None)
+    return robot
+
+
+# -- the browser ----------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def browser() -> Iterator[Any]:
+    """A headless Chromium (real WebGL through SwiftShader), 800 x 600."""
+    with chromium_for_tests() as driver:
+        yield driver
+
+
+def screenshot(driver: Any) -> np.ndarray:
+    """The page's pixels (H, W, 3) in [0, 1], after the frame drawn now reached the screen."""
+    driver.execute_async_script(
+        "const done = arguments[0]; requestAnimationFrame(() => requestAnimationFrame(done));"
+    )
+    return np.asarray(matplotlib.image.imread(io.BytesIO(driver.get_screenshot_as_png())))[..., :3]
+
+
+def seek(driver: Any, time_s: float) -> None:
+    page(driver, "viewer.animator.pause(); viewer.animator.seek(arguments[0]); viewer.render();", time_s)
+
+
+def screen_box(driver: Any, paths: list[list[str]]) -> tuple[int, int, int, int]:
+    """Pixel box (x0, y0, x1, y1) around the world origins of these nodes as the camera sees them."""
+    xs, ys = zip(
+        *page(
+            driver,
+            """
+            const V = viewer.camera.position.constructor, c = viewer.renderer.domElement;
+            viewer.scene.updateMatrixWorld(true);
+            return arguments[0].map((p) => {
+                const v = node(p).object.getWorldPosition(new V()).project(viewer.camera);
+                return [(v.x + 1) / 2 * c.clientWidth, (1 - v.y) / 2 * c.clientHeight];
+            });
+            """,
+            paths,
+        ),
+        strict=True,
+    )
+    return int(min(xs)), int(min(ys)), int(max(xs)) + 1, int(max(ys)) + 1
+
+
+# -- replay in the browser ---------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("spec", "overlay"),
+    [("coman", "mesh"), ("ur5", "points")],
+    ids=["coman-primitives", "ur5-dae-meshes"],
+)
+def test_replay_html_in_chromium(browser: Any, tmp_path: Path, spec: str, overlay: str) -> None:
+    n, every, fps = 1500, 25, 30.0
+    robot = make_run(tmp_path / "run", {"spec": spec}, n)
+    home = robot.home_position
+    if overlay == "mesh":
+        ground_truth: Any = trimesh.creation.icosphere(subdivisions=2, radius=0.4).apply_translation(home)
+    else:
+        ground_truth = home + np.random.default_rng(1).normal(0.0, 0.3, (500, 3))
+    html = replay(tmp_path / "run", html=tmp_path / "replay.html", every=every, ground_truth=ground_truth)
+    assert html == tmp_path / "replay.html"
+    text = html.read_text(encoding="utf-8")
+    assert "<script src" not in text and "<link" not in text  # everything inline: works offline
+
+    geometry = RobotGeometry(robot)
+    names = geometry.node_names
+    paths = [["meshcat", *name.split("/")] for name in names]
+    browser.get(html.as_uri())
+    # the page builds its scene asynchronously after the load event: wait for every robot link and chunk
+    wait_for(
+        browser,
+        """
+        const n = cloudNodes();
+        return arguments[0].every(loaded) && n.length > 1 && n.every((c) => c.children["<object>"])
+            && viewer.animator.actions.length > 0;
+        """,
+        paths,
+    )
+    frames = [*range(0, n, every), *([] if (n - 1) % every == 0 else [n - 1])]
+    assert page(browser, "return viewer.animator.duration;") == pytest.approx((len(frames) - 1) / fps)
+    kind = page(browser, "return content(['meshcat', arguments[0]]).type;", GROUND_TRUTH)
+    assert kind == ("Mesh" if overlay == "mesh" else "Points")
+    n_targets = page(
+        browser, "return content(['meshcat', arguments[0]]).geometry.attributes.position.count;", TARGETS
+    )
+    assert n_targets == 12
+    for marker in (HOME, TARGET, DIRECTION):
+        assert page(browser, "return loaded(['meshcat', arguments[0]]);", marker)
+
+    samples = RunFolder.open(tmp_path / "run").samples()
+    state = (
+        "return [arguments[0].map((p) => node(p).object.position.toArray()), points(true), points(false)];"
+    )
+    seek(browser, 0.0)
+    start_pos, start_shown, total = page(browser, state, paths)
+    start_box = screen_box(browser, paths)
+    start_img = screenshot(browser)
+    seek(browser, 1e6)  # clamped to the end
+    end_pos, end_shown, _ = page(browser, state, paths)
+    end_box = screen_box(browser, paths)
+    end_img = screenshot(browser)
+
+    # the page shows the run's first and last postures
+    for q, shown in ((samples["q"][0], start_pos), (samples["q"][-1], end_pos)):
+        expected = [p for p, _ in geometry.poses(robot.to_pinocchio(np.asarray(q, dtype=np.float64)))]
+        np.testing.assert_allclose(shown, expected, atol=1e-5)
+    assert np.abs(np.array(end_pos) - np.array(start_pos)).max() > 0.05
+    # the cloud grew from the first sample to all of them
+    assert (start_shown, end_shown, total) == (1, n, n)
+    # and the rendered pixels changed where the robot is
+    x0, y0 = np.maximum(np.minimum(start_box[:2], end_box[:2]) - 20, 0)
+    x1, y1 = np.maximum(start_box[2:], end_box[2:]) + 20
+    region = np.abs(end_img[y0:y1, x0:x1] - start_img[y0:y1, x0:x1]).max(axis=-1)
+    assert region.size > 0 and (region > 0.1).mean() > 0.02
+
+
+# -- serving and errors ------------------------------------------------------------------------------------
+REPLAY = """
+import sys
+from gbds.viewer import replay
+print("returned", replay(sys.argv[1]), flush=True)
+"""
+
+
+def test_replay_serves_until_ctrl_c(tmp_path: Path) -> None:
+    make_run(tmp_path / "run", {"spec": str(DATA / "planar20.urdf"), "task_axes": "xy"}, 300)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", REPLAY, str(tmp_path / "run")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+    )
+    try:
+        line = ""
+        while "Ctrl-C" not in line:  # after any warnings
+            line = proc.stderr.readline()  # type: ignore[union-attr]
+            assert line, "replay exited before serving"
+        assert "http://127.0.0.1:" in line
+        url = line.split(" at ")[1].split()[0]
+        with urllib.request.urlopen(url, timeout=10) as response:
+            assert response.status == 200 and b"MeshCat" in response.read()
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=20)
+        assert proc.returncode == 0 and "returned None" in out
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_bad_arguments(tmp_path: Path) -> None:
+    with pytest.raises(RunError):
+        replay(tmp_path / "nowhere", html=tmp_path / "x.html")
+    make_run(tmp_path / "run", {"spec": str(DATA / "planar20.urdf"), "task_axes": "xy"}, 50)
+    with pytest.raises(InvalidInput):
+        replay(tmp_path / "run", html=tmp_path / "x.html", every=0)
+    with pytest.raises(ViewerError, match="cannot write"):
+        replay(tmp_path / "run", html=tmp_path / "no" / "such" / "dir" / "x.html")
+
+
+def test_replay_of_a_single_sample(tmp_path: Path) -> None:
+    make_run(tmp_path / "run", {"spec": str(DATA / "planar20.urdf"), "task_axes": "xy"}, 1)
+    html = replay(tmp_path / "run", html=tmp_path / "one.html")
+    assert html is not None and html.stat().st_size > 100_000  # a still scene, no animation

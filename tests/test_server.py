@@ -1,0 +1,57 @@
+"""The in-process meshcat server: 127.0.0.1 only, a refused port, its sockets freed on close."""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+
+import psutil
+import pytest
+
+from gbds import ViewerError
+from gbds.viewer.server import MeshcatServer
+
+
+def listening(pid: int) -> list[tuple[str, int]]:
+    """(address, port) of the TCP sockets process pid listens on, sorted (psutil's order is not fixed)."""
+    return sorted(
+        (c.laddr.ip, c.laddr.port)
+        for c in psutil.Process(pid).net_connections(kind="inet")
+        if c.status == psutil.CONN_LISTEN
+    )
+
+
+def external_addresses() -> list[str]:
+    """The machine's IPv4 addresses other than loopback."""
+    return [
+        a.address
+        for addrs in psutil.net_if_addrs().values()
+        for a in addrs
+        if a.family == socket.AF_INET and not a.address.startswith("127.")
+    ]
+
+
+def refused(address: str, port: int) -> bool:
+    with socket.socket() as s:
+        s.settimeout(2.0)
+        return s.connect_ex((address, port)) != 0
+
+
+def test_in_process_server_loopback_and_close() -> None:
+    with MeshcatServer() as server:
+        mine = listening(os.getpid())
+        assert ("127.0.0.1", server.port) in mine
+        assert all(address == "127.0.0.1" for address, port in mine if port == server.port)
+        for address in external_addresses():
+            assert refused(address, server.port)
+        with pytest.raises(ViewerError, match="in use|cannot start"):
+            MeshcatServer(port=server.port)
+        # The refused server leaves no socket behind. ZeroMQ closes its listener in its own I/O thread,
+        # a moment after close() returns: wait for that (other tests' sockets may come and go too).
+        deadline = time.monotonic() + 5.0
+        while set(listening(os.getpid())) - set(mine) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        assert set(listening(os.getpid())) - set(mine) == set()
+    assert refused("127.0.0.1", server.port)
+    assert server.port not in [p for _, p in listening(os.getpid())]
