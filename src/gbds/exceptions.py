@@ -7,6 +7,8 @@ from collections.abc import Iterable
 
 __all__ = [
     "CorruptRun",
+    "DiskFull",
+    "ForeignFile",
     "FrameNotFound",
     "GbdsError",
     "InvalidInput",
@@ -16,6 +18,7 @@ __all__ = [
     "RobotFileError",
     "RobotNotFound",
     "RunError",
+    "RunLocked",
     "ShapeError",
     "TargetSetNotFound",
     "UnsupportedRobot",
@@ -108,6 +111,18 @@ class RunError(GbdsError):
 
 class CorruptRun(RunError):
     """A run folder's files are missing, truncated or inconsistent."""
+
+
+class ForeignFile(CorruptRun):
+    """A file in a run folder belongs to another run (its run id differs) or is not the one recorded."""
+
+
+class RunLocked(RunError):
+    """Another process is writing the run folder (it holds the folder's lock)."""
+
+
+class DiskFull(GbdsError, OSError):
+    """A file could not be written for lack of space; nothing partial is left behind."""
 
 
 class ViewerError(GbdsError):
