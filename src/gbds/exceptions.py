@@ -11,6 +11,7 @@ __all__ = [
     "ForeignFile",
     "FrameNotFound",
     "GbdsError",
+    "GbdsWarning",
     "InvalidInput",
     "JointNotFound",
     "NameNotFound",
@@ -123,6 +124,11 @@ class RunLocked(RunError):
 
 class DiskFull(GbdsError, OSError):
     """A file could not be written for lack of space; nothing partial is left behind."""
+
+
+class GbdsWarning(UserWarning):
+    """Something gbds can go on with but that is likely not what the user wants (a singular home posture,
+    all noise weights zero, an input file changed since a run copied it); the CLI prints it as one line."""
 
 
 class ViewerError(GbdsError):
