@@ -76,4 +76,34 @@ def test_explore_active_with_its_options(tmp_path: Path) -> None:
     assert config["explorer"]["transit_step"] == 0.3
     assert json.loads(res.stdout)["samples"] == 1500
     bad = gbds("explore", "coman", "--method", "active", "--max-tries", "0", "--samples", "10", "--quiet")
-    assert bad.returncode == 2 and "max_tries must be an integer >= 1" in bad.stderr
+    assert bad.returncode == 2 and "--max-tries must be a whole number >= 1, got 0" in bad.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            ("explore", "coman", "--samples", "1.5"),
+            "gbds: error: --samples must be a whole number >= 1, got 1.5",
+        ),
+        (("explore", "coman", "--seed", "-1"), "gbds: error: --seed must be a whole number >= 0, got -1"),
+        (
+            ("explore", "coman", "--samples", "10", "--noise-weights", "-1,1,1,1,1,1,1,1,1"),
+            "gbds: error: --noise-weights: value 1 must be >= 0",
+        ),
+    ],
+)
+def test_bad_numbers_exit_2_without_traceback(args: tuple[str, ...], message: str) -> None:
+    res = gbds(*args)
+    assert res.returncode == 2
+    assert "Traceback" not in res.stderr
+    assert res.stderr.strip().splitlines() == [res.stderr.strip()] and res.stderr.startswith(message)
+
+
+def test_resume_of_a_finished_run_exits_0(tmp_path: Path) -> None:
+    out = str(tmp_path / "run")
+    made = gbds("explore", "coman", "--samples", "200", "--eval-every", "100", "--out", out, "--quiet")
+    assert made.returncode == 0, made.stderr
+    again = gbds("explore", "--out", out, "--resume", "--quiet")
+    assert again.returncode == 0 and "Traceback" not in again.stderr
+    assert "already has all its 200 samples; nothing to do (give --samples to extend it)" in again.stdout

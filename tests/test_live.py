@@ -1,5 +1,5 @@
 """The live view: streaming to a real headless Chromium, listening on 127.0.0.1 only, its process ending
-with its owner's, and its errors.
+with its owner's, its first view on the robot, and its errors.
 
 Chromium tests skip when chromium or chromedriver is missing, except with CI=true, where they fail.
 The streamed samples are test data: random walks in joint space through the real robots' FK.
@@ -7,6 +7,7 @@ The streamed samples are test data: random walks in joint space through the real
 
 from __future__ import annotations
 
+import itertools
 import json
 import signal
 import subprocess
@@ -23,8 +24,18 @@ import pytest
 from gbds import InvalidInput, Robot
 from gbds.viewer.geometry import RobotGeometry
 from gbds.viewer.live import LiveView
+from gbds.viewer.live_child import LiveScene
 from gbds.viewer.scene import TARGET
-from tests.browser import chromium_for_tests, page, wait_for
+from gbds.viewer.server import MeshcatServer
+from tests.browser import (
+    chromium_for_tests,
+    cloud_objects,
+    cloud_points,
+    page,
+    robot_in_view,
+    scene_commands,
+    wait_for,
+)
 from tests.conftest import DATA
 from tests.test_server import external_addresses, listening, refused
 
@@ -64,6 +75,9 @@ def test_live_view_streams_to_chromium(browser: Any, coman: Robot) -> None:
         geometry = RobotGeometry(coman)
         paths = [["meshcat", *name.split("/")] for name in geometry.node_names]
         wait_for(browser, "return arguments[0].every(loaded);", paths)
+        # the first view shows the robot: every link in front of the camera, inside the picture, shown
+        assert page(browser, "return arguments[0].every(shown);", paths)
+        assert np.abs(np.array(page(browser, "return ndc(arguments[0]);", paths))).max() < 1.0
         poses = []
         for t, block in walk_blocks(coman, 40, 250, seed=3):
             view.update(t, block)
@@ -92,6 +106,28 @@ def test_live_view_streams_to_chromium(browser: Any, coman: Robot) -> None:
         assert np.abs(np.diff(np.array(poses), axis=0)).max() > 0.01  # the robot moved
     assert gone(view.pid)
     assert refused("127.0.0.1", view.port)
+
+
+def test_live_scene_opens_with_the_robot_in_view(coman: Robot) -> None:
+    """The camera looks at the robot at home, all of it in the picture; the streamed points are drawn
+    under the robot, where they are."""
+    with MeshcatServer(port=0) as server:
+        scene = LiveScene(
+            server.visualizer(), {"robot": coman, "targets": None, "total": 1000, "point_size": 0.01}
+        )
+        _, block = next(walk_blocks(coman, 1, 40, seed=1))
+        runs = [(0, 40)]
+        scene.update(
+            {"x": block["x"], "runs": runs, "stride": 1, "q_pin": coman.to_pinocchio(block["q"][-1])}
+            | {"x_prev": block["x"][-2], "x_star": block["x_star"][-1]}
+        )
+        commands = scene_commands(server.static_html())
+    lo, hi = RobotGeometry(coman).bounds(coman.to_pinocchio(coman.home))
+    corners = np.array(list(itertools.product(*zip(lo, hi, strict=True))))
+    assert robot_in_view(commands, corners) > 12.0  # in the picture, and not a speck in it
+    (chunk,) = cloud_objects(commands)
+    assert chunk["object"]["object"]["renderOrder"] == -1
+    np.testing.assert_allclose(cloud_points(commands), block["x"], atol=1e-4)
 
 
 def gone(pid: int, timeout: float = 10.0) -> bool:

@@ -471,3 +471,29 @@ def test_methods_reject_bad_input(empty: bool) -> None:
         with pytest.raises(InvalidInput):
             model.predict_into(x, out)  # type: ignore[arg-type]
     assert_same_model(model, LocalLinearMap.from_state(before))
+
+
+def test_load_names_what_the_file_is_not(tmp_path: Path) -> None:
+    model, _ = trained(samples=50)
+    model.save(tmp_path / "good.npz")
+    (tmp_path / "text.npz").write_text("this is not a model\n")
+    (tmp_path / "empty.npz").write_bytes(b"")
+    with (tmp_path / "array.npz").open("wb") as f:
+        np.save(f, np.zeros(3))
+    np.savez(tmp_path / "other.npz", a=np.zeros(2), b=np.ones(1))
+    np.savez(tmp_path / "objects.npz", a=np.array([{"a": 1}], dtype=object))  # type: ignore[arg-type]
+    (tmp_path / "cut.npz").write_bytes((tmp_path / "good.npz").read_bytes()[:300])
+    for name, why in [
+        ("text.npz", "not an .npz archive"),
+        ("empty.npz", "it is empty"),
+        ("array.npz", "a single .npy array"),
+        ("other.npz", "an .npz archive of other arrays: a, b"),
+        ("objects.npz", "it holds Python objects"),
+        ("cut.npz", "a damaged or truncated .npz archive"),
+    ]:
+        path = tmp_path / name
+        with pytest.raises(InvalidInput) as info:
+            LocalLinearMap.load(path)
+        assert str(info.value) == f"{path} is not a gbds model file ({why})"
+    with pytest.raises(InvalidInput, match="cannot read model file .*none.npz: not found"):
+        LocalLinearMap.load(tmp_path / "none.npz")

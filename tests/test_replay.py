@@ -1,5 +1,6 @@
 """The replay: run folders animated as standalone HTML opened in a real headless Chromium (file://), served
-until Ctrl-C, and its errors.
+until Ctrl-C, and its errors; the HTML's cloud thinned to ``max_points``, its first view on the robot, and
+the robot read from the run folder's own copy (the commands the page replays, read without a browser).
 
 Chromium tests skip when chromium or chromedriver is missing, except with CI=true, where they fail.
 The runs are test data: smooth random walks in joint space through the real robots' FK.
@@ -8,6 +9,9 @@ The runs are test data: smooth random walks in joint space through the real robo
 from __future__ import annotations
 
 import io
+import itertools
+import math
+import shutil
 import signal
 import subprocess
 import sys
@@ -23,18 +27,37 @@ import trimesh
 
 from gbds import InvalidInput, Robot, RunError, ViewerError, load_robot
 from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_TARGET
+from gbds.runs.config import RunConfig
 from gbds.runs.folder import RunFolder
+from gbds.runs.run import explore
 from gbds.viewer.geometry import RobotGeometry
 from gbds.viewer.replay import replay
-from gbds.viewer.scene import DIRECTION, GROUND_TRUTH, HOME, TARGET, TARGETS
-from tests.browser import chromium_for_tests, page, wait_for
+from gbds.viewer.scene import CLOUD, DIRECTION, GROUND_TRUTH, HOME, ROBOT, TARGET, TARGETS, Embedding
+from tests.browser import (
+    chromium_for_tests,
+    cloud_objects,
+    cloud_points,
+    open_page,
+    page,
+    robot_in_view,
+    scene_commands,
+    wait_for,
+)
 from tests.conftest import DATA
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def make_run(path: Path, robot_kwargs: dict[str, Any], n: int, seed: int = 0, method: str = "gb") -> Robot:
-    """Test data: a run folder of n samples from a smooth random walk in joint space (the real FK)."""
+def make_run(
+    path: Path,
+    robot_kwargs: dict[str, Any],
+    n: int,
+    seed: int = 0,
+    method: str = "gb",
+    positions: np.ndarray | None = None,
+) -> Robot:
+    """Test data: a run folder of n samples from a smooth random walk in joint space (the real FK), or
+    with these end-effector positions (n, k) [m]."""
     robot = load_robot(**robot_kwargs)
     rng = np.random.default_rng(seed)
     steps = rng.normal(0.0, 0.03, (n, robot.n_joints)) * (robot.upper - robot.lower)
@@ -43,22 +66,21 @@ def make_run(path: Path, robot_kwargs: dict[str, Any], n: int, seed: int = 0, me
     for i in range(n):
         q = robot.clip(q + steps[i])
         Q[i] = q
-    X = robot.fk_batch(Q)
+    X = robot.fk_batch(Q) if positions is None else np.asarray(positions, dtype=np.float64)
     event = np.zeros(n, np.uint8)
     event[::100], event[50::100] = EVENT_HOME, EVENT_NEW_TARGET
     targets = robot.home_position + rng.normal(0.0, 0.15, (12, robot.n_task))
-    run = RunFolder.create(
-        path, {"robot": robot_kwargs, "method": method, "explorer": {"targets": targets.tolist()}}
-    )
-    for part in np.array_split(np.arange(n), 3):
-        samples: dict[str, np.ndarray] = {
-            "q": Q[part].astype(np.float32),
-            "x": X[part].astype(np.float32),
-            "x_star": (X[part] + rng.normal(0.0, 0.01, X[part].shape)).astype(np.float32),
-            "weight": np.ones(len(part), np.float32),
-            "event": event[part],
-        }
-        run.commit(samples, None)
+    config = {"robot": robot_kwargs, "method": method, "explorer": {"targets": targets.tolist()}}
+    with RunFolder.create(path, config) as run:
+        for part in np.array_split(np.arange(n), 3):
+            samples: dict[str, np.ndarray] = {
+                "q": Q[part].astype(np.float32),
+                "x": X[part].astype(np.float32),
+                "x_star": (X[part] + rng.normal(0.0, 0.01, X[part].shape)).astype(np.float32),
+                "weight": np.ones(len(part), np.float32),
+                "event": event[part],
+            }
+            run.commit(samples, None)
     return robot
 
 
@@ -124,16 +146,14 @@ def test_replay_html_in_chromium(browser: Any, tmp_path: Path, spec: str, overla
     geometry = RobotGeometry(robot)
     names = geometry.node_names
     paths = [["meshcat", *name.split("/")] for name in names]
-    browser.get(html.as_uri())
-    # the page builds its scene asynchronously after the load event: wait for every robot link and chunk
+    open_page(browser, html)
+    # the page builds its scene asynchronously after the load event: wait for every robot link and point
     wait_for(
         browser,
-        """
-        const n = cloudNodes();
-        return arguments[0].every(loaded) && n.length > 1 && n.every((c) => c.children["<object>"])
-            && viewer.animator.actions.length > 0;
-        """,
+        "return arguments[0].every(loaded) && points(false) === arguments[1]"
+        " && viewer.animator.actions.length > 0;",
         paths,
+        n,
     )
     frames = [*range(0, n, every), *([] if (n - 1) % every == 0 else [n - 1])]
     assert page(browser, "return viewer.animator.duration;") == pytest.approx((len(frames) - 1) / fps)
@@ -145,6 +165,11 @@ def test_replay_html_in_chromium(browser: Any, tmp_path: Path, spec: str, overla
     assert n_targets == 12
     for marker in (HOME, TARGET, DIRECTION):
         assert page(browser, "return loaded(['meshcat', arguments[0]]);", marker)
+
+    # the first view shows the robot: every link in front of the camera, inside the picture, shown
+    seek(browser, 0.0)
+    assert page(browser, "return arguments[0].every(shown);", paths)
+    assert np.abs(np.array(page(browser, "return ndc(arguments[0]);", paths))).max() < 1.0
 
     samples = RunFolder.open(tmp_path / "run").samples()
     state = (
@@ -171,6 +196,110 @@ def test_replay_html_in_chromium(browser: Any, tmp_path: Path, spec: str, overla
     x1, y1 = np.maximum(start_box[2:], end_box[2:]) + 20
     region = np.abs(end_img[y0:y1, x0:x1] - start_img[y0:y1, x0:x1]).max(axis=-1)
     assert region.size > 0 and (region > 0.1).mean() > 0.02
+
+
+def test_robot_stays_in_sight_inside_a_dense_cloud(browser: Any, tmp_path: Path) -> None:
+    """A ball of 20 000 points around the arm: the robot's pixels are the same with the cloud and
+    without it (depth-tested points in front of it would change about half of them)."""
+    robot = load_robot("ur5")
+    centre = np.mean(RobotGeometry(robot).bounds(robot.to_pinocchio(robot.home)), axis=0)
+    rng = np.random.default_rng(2)
+    ball = rng.normal(size=(20_000, 3))
+    ball *= 0.9 * rng.random((20_000, 1)) ** (1 / 3) / np.linalg.norm(ball, axis=1, keepdims=True)
+    make_run(tmp_path / "run", {"spec": "ur5"}, 20_000, positions=centre + ball)
+    html = replay(tmp_path / "run", html=tmp_path / "replay.html")
+    assert html is not None
+    open_page(browser, html)
+    wait_for(browser, "return points(false) === 20000 && viewer.animator.actions.length > 0;")
+    seek(browser, 1e6)
+    assert page(browser, "return points(true);") == 20_000
+    robot_px, changed = cloud_over_robot(browser)
+    assert robot_px > 300 and changed < 0.002
+
+
+def cloud_over_robot(driver: Any) -> tuple[int, float]:
+    """The robot's pixels (those that change when it is hidden, less a 2-pixel rim), and the share of
+    them that the cloud changes."""
+    show = "node(['meshcat', arguments[0]]).object.visible = arguments[1]; viewer.set_dirty();"
+    page(driver, show, CLOUD, False)
+    robot_only = screenshot(driver)
+    page(driver, show, ROBOT, False)
+    neither = screenshot(driver)
+    page(driver, show, ROBOT, True)
+    page(driver, show, CLOUD, True)
+    both = screenshot(driver)
+    mask = np.abs(robot_only - neither).max(axis=-1) > 0.05
+    for _ in range(2):  # antialiased edges blend with what is behind: leave them out
+        mask[1:-1, 1:-1] &= mask[:-2, 1:-1] & mask[2:, 1:-1] & mask[1:-1, :-2] & mask[1:-1, 2:]
+    changed = np.abs(both - robot_only).max(axis=-1) > 0.1
+    return int(mask.sum()), float(changed[mask].mean()) if mask.any() else 1.0
+
+
+# -- the HTML's cloud, its first view, the run's own robot ---------------------------------------------------
+@pytest.mark.parametrize(("n", "max_points"), [(200_001, None), (5001, 1000), (5000, 1000), (700, 1000)])
+def test_replay_html_holds_at_most_max_points(tmp_path: Path, n: int, max_points: int | None) -> None:
+    """Every m-th sample (m = ceil(n / cap)) of the whole run, as the page places them; the default cap
+    is 2e5."""
+    robot = make_run(tmp_path / "run", {"spec": str(DATA / "planar20.urdf"), "task_axes": "xy"}, n)
+    if max_points is None:  # the default cap
+        html = replay(tmp_path / "run", html=tmp_path / "r.html")
+    else:
+        html = replay(tmp_path / "run", html=tmp_path / "r.html", max_points=max_points)
+    assert html is not None
+    points = cloud_points(scene_commands(html.read_text(encoding="utf-8")))
+    cap = max_points or 200_000
+    m = math.ceil(n / cap)
+    assert len(points) == len(range(0, n, m)) <= cap
+    x = Embedding(robot)(RunFolder.open(tmp_path / "run").samples()["x"])
+    # 16-bit coordinates on each chunk's box: within half a step of the box's size / 65535
+    np.testing.assert_allclose(points, x[::m], atol=float(np.ptp(x, axis=0).max()) / 65535)
+
+
+@pytest.mark.parametrize("spec", ["coman", "ur5"])
+def test_replay_opens_with_the_robot_in_view(tmp_path: Path, spec: str) -> None:
+    """The camera looks at the robot at home (the whole of it in the picture, not a speck) and the cloud
+    is drawn first, writing no depth, so that the robot is drawn over it."""
+    robot = make_run(tmp_path / "run", {"spec": spec}, 1500)
+    html = replay(tmp_path / "run", html=tmp_path / "r.html")
+    assert html is not None
+    commands = scene_commands(html.read_text(encoding="utf-8"))
+    lo, hi = RobotGeometry(robot).bounds(robot.to_pinocchio(robot.home))
+    corners = np.array(list(itertools.product(*zip(lo, hi, strict=True))))
+    assert robot_in_view(commands, corners) > 12.0  # in the picture, and not a speck in it
+    chunks = cloud_objects(commands)
+    assert chunks and all(
+        c["object"]["object"]["renderOrder"] == -1 and c["object"]["materials"][0]["depthWrite"] is False
+        for c in chunks
+    )
+
+
+def test_replay_of_a_moved_run_reads_its_own_copies(tmp_path: Path) -> None:
+    """A run folder moved elsewhere, its robot and targets files deleted: the replay draws the run's
+    robot and Goal Babbling's targets from the folder's copies."""
+    shutil.copy(DATA / "planar20.urdf", tmp_path / "arm.urdf")
+    (tmp_path / "targets.csv").write_text("0.5,0.5\n0.3,-0.4\n-0.2,0.6\n", encoding="utf-8")
+    config = RunConfig(
+        robot={"spec": str(tmp_path / "arm.urdf"), "task_axes": "xy"},
+        method="gb",
+        samples=400,
+        targets=str(tmp_path / "targets.csv"),
+        eval_every=200,
+        checkpoint_every=200,
+    )
+    explore(config, out=tmp_path / "run")
+    robot = load_robot(tmp_path / "arm.urdf", task_axes="xy")
+    shutil.move(tmp_path / "run", tmp_path / "moved")
+    (tmp_path / "arm.urdf").unlink()
+    (tmp_path / "targets.csv").unlink()
+    html = replay(tmp_path / "moved", html=tmp_path / "r.html")
+    assert html is not None
+    commands = scene_commands(html.read_text(encoding="utf-8"))
+    drawn = {c["path"] for c in commands if c["type"] == "set_object"}
+    assert {f"/meshcat/{name}" for name in RobotGeometry(robot).node_names} <= drawn
+    (targets,) = [c for c in commands if c["type"] == "set_object" and c["path"] == f"/meshcat/{TARGETS}"]
+    position = targets["object"]["geometries"][0]["data"]["attributes"]["position"]
+    assert len(position["array"].data) == 3 * 3 * 4  # three targets, float32 (x, y, z)
+    assert len(cloud_points(commands)) == 400
 
 
 # -- serving and errors ------------------------------------------------------------------------------------

@@ -3,12 +3,16 @@ default end-effectors, and what bad names, files, robots and arguments raise."""
 
 from __future__ import annotations
 
+import contextlib
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from gbds import (
     FrameNotFound,
     GbdsError,
+    GbdsWarning,
     InvalidInput,
     JointNotFound,
     Robot,
@@ -19,6 +23,7 @@ from gbds import (
     add_planar_base,
     load_robot,
 )
+from gbds.robot.spec import load_robot_spec
 from tests.conftest import DATA
 
 # The paper's chain (notes/algorithms.md): joint, origin xyz [m], axis, lower, upper [rad or m].
@@ -77,7 +82,8 @@ def test_joint_selection_locks_the_rest(coman: Robot) -> None:
 def test_default_end_effectors() -> None:
     assert load_robot("panda").end_effector == "panda_hand_tcp"  # from its SRDF
     assert load_robot("panda").n_joints == 7  # the fingers do not move the hand frame
-    assert load_robot(DATA / "planar20.urdf").end_effector == "tip"
+    with pytest.warns(GbdsWarning, match="singular"):  # stretched out at zero
+        assert load_robot(DATA / "planar20.urdf").end_effector == "tip"
 
 
 def test_bad_names_list_valid_ones(coman: Robot) -> None:
@@ -122,3 +128,183 @@ def test_add_planar_base() -> None:
         add_planar_base(based)
     with pytest.raises(InvalidInput, match="lower < upper"):
         add_planar_base(urdf, (1.0, -1.0))
+
+
+URDF_ERRORS = [
+    ("malformed.urdf", r"malformed\.urdf: line 4, column 3: mismatched tag"),
+    ("no_limit.urdf", r"no_limit\.urdf \(line 6\): revolute joint 'elbow' has no <limit>"),
+    ("missing_link.urdf", r"missing_link\.urdf \(line 11\): joint 'elbow' names the child link 'forearm'"),
+    ("duplicate_link.urdf", r"duplicate_link\.urdf \(line 11\): two links are named 'arm'"),
+]
+
+
+@pytest.mark.parametrize(("name", "message"), URDF_ERRORS)
+def test_urdf_errors_name_the_joint_or_link(
+    name: str, message: str, capfd: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(RobotFileError, match=message) as info:
+        load_robot(DATA / name)
+    assert "\n" not in str(info.value)
+    assert capfd.readouterr().err == ""  # refused before urdfdom could print
+
+
+def test_more_urdf_errors(tmp_path: Path) -> None:
+    good = (
+        (DATA / "missing_link.urdf")
+        .read_text()
+        .replace("forearm", "arm2")
+        .replace('<link name="arm"/>', '<link name="arm"/><link name="arm2"/>')
+    )
+    load_robot(_write(tmp_path, "good.urdf", good))
+    cases = [
+        (good.replace('name="elbow"', 'name="shoulder"'), r"\(line 11\): two joints are named 'shoulder'"),
+        (
+            good.replace('<parent link="arm"/>', '<parent link="hand"/>'),
+            "joint 'elbow' names the parent link 'hand'",
+        ),
+        ("<?xml version='1.0'?><notarobot/>", "the root element is <notarobot>, not <robot>"),
+        ("", "is empty"),
+        (
+            good.replace('upper="1" effort', 'upper="one" effort', 1),
+            r"<limit upper=\"one\"> must be a number",
+        ),
+        (good.replace('type="revolute"', 'type="hinge"', 1), "joint 'shoulder' has the unknown type 'hinge'"),
+        (
+            good.replace('<child link="arm2"/>', '<child link="arm"/>').replace(
+                'parent link="arm"', 'parent link="arm2"'
+            ),
+            "link 'arm' is the child of two joints",
+        ),
+        (good.replace(' effort="1"', "", 1), "has no effort"),
+    ]
+    for i, (text, message) in enumerate(cases):
+        with pytest.raises(RobotFileError, match=message):
+            load_robot(_write(tmp_path, f"bad{i}.urdf", text))
+    (tmp_path / "binary.urdf").write_bytes(bytes(range(256)) * 4)
+    with pytest.raises(RobotFileError, match="binary.urdf is not a URDF: byte 129 is not UTF-8"):
+        load_robot(tmp_path / "binary.urdf")
+    with pytest.raises(RobotFileError, match="is a folder"):
+        load_robot(tmp_path)
+
+
+def _write(folder: Path, name: str, text: str) -> Path:
+    (folder / name).write_text(text)
+    return folder / name
+
+
+def test_floating_or_planar_joint_on_the_chain(tmp_path: Path) -> None:
+    with pytest.raises(UnsupportedRobot, match="joint 'free' on the chain to 'tip' is a floating joint"):
+        load_robot(DATA / "floating_chain.urdf")
+    planar = _write(
+        tmp_path, "planar.urdf", (DATA / "floating_chain.urdf").read_text().replace("floating", "planar")
+    )
+    with pytest.raises(UnsupportedRobot, match="joint 'free' on the chain to 'tip' is a planar joint"):
+        load_robot(planar)
+    with pytest.raises(UnsupportedRobot, match="joint 'free' is a floating joint"):
+        load_robot(DATA / "floating_chain.urdf", joints=["free", "shoulder"])
+    with pytest.raises(InvalidInput, match="cannot be locked"):
+        load_robot(DATA / "floating_chain.urdf", joints="shoulder", locked={"free": 0.0})
+    # named joints hold the floating joint at its origin
+    arm = load_robot(DATA / "floating_chain.urdf", joints="shoulder")
+    assert arm.joint_names == ("shoulder",)
+    assert np.allclose(arm.fk([0.0]), [0.5, 0, 0.3])
+
+
+def test_joints_as_one_name_and_argument_types() -> None:
+    one = load_robot("coman", joints="RElbj")
+    assert one.joint_names == ("RElbj",)
+    cases: list[tuple[dict[str, object], str]] = [
+        ({"joints": []}, "joints is empty"),
+        ({"joints": ["RElbj", 3]}, "joint names"),
+        ({"joints": 5}, "joint name or a list"),
+        ({"end_effector": 5}, "end_effector must be a non-empty string"),
+        ({"locked": {"RWrj1": "a"}}, "locked value of joint 'RWrj1' must be a finite number"),
+        ({"locked": {"RWrj1": float("nan")}}, "finite number"),
+        ({"locked": [1, 2]}, "locked must map"),
+        ({"planar_base": (1, 2, 3)}, "planar_base must be"),
+        ({"planar_base": ((1, -1), (0, 1))}, "lower < upper"),
+        ({"task_axes": ["x", "y"]}, "task_axes"),
+        ({"xacro_args": ["a"]}, "xacro_args must map"),
+        ({"package_dirs": 5}, "package_dirs must be a folder"),
+        ({"name": ""}, "name must be a non-empty string"),
+        ({"home": ["a"] * 9}, "home must be a numeric array"),
+    ]
+    for kwargs, message in cases:
+        with pytest.raises(InvalidInput, match=message):
+            load_robot("coman", **kwargs)  # type: ignore[arg-type]
+    with pytest.raises(InvalidInput, match="the robot must be a name or a"):
+        load_robot(5)  # type: ignore[arg-type]
+
+
+def test_planar_base_from_json_lists() -> None:
+    robot = load_robot(DATA / "planar20.urdf", planar_base=[[-1, 1], [-0.5, 0.5]], home=[0.1] * 22)  # type: ignore[arg-type]
+    assert robot.joint_names[:2] == ("base_x", "base_y")
+
+
+@pytest.mark.parametrize("spec", ["coman", "panda"])
+def test_rebuilt_from_a_urdf_copy_is_bit_identical(spec: str, tmp_path: Path) -> None:
+    # what a run folder does: the URDF text as loaded, and the resolved joints, end-effector, locked, home
+    robot = load_robot(spec)
+    copy = _write(tmp_path, "robot.urdf", robot.description.urdf)
+    again = load_robot(
+        copy,
+        end_effector=robot.end_effector,
+        joints=list(robot.joint_names),
+        locked=robot.locked,
+        home=robot.home,
+        package_dirs=robot.description.package_dirs,
+        name=robot.name,
+    )
+    Q = robot.sample(1000, np.random.default_rng(3))
+    assert np.array_equal(again.fk_batch(Q), robot.fk_batch(Q))
+    assert np.array_equal(again.fk(Q[0]), robot.fk(Q[0]))
+    assert np.array_equal(again.reference_configuration, robot.reference_configuration)
+    assert np.array_equal(again.home, robot.home)
+    assert (again.name, again.description.package_dirs) == (robot.name, robot.description.package_dirs)
+    assert again.urdf == robot.urdf
+
+
+def test_package_dirs_one_or_several(tmp_path: Path) -> None:
+    assert load_robot("panda", package_dirs=str(tmp_path)).description.package_dirs == (tmp_path,)
+    both = load_robot("panda", package_dirs=[tmp_path, str(tmp_path / "b")]).description.package_dirs
+    assert both == (tmp_path, tmp_path / "b")
+
+
+def test_random_bytes_and_mutated_urdfs_raise_only_gbds_errors(tmp_path: Path) -> None:
+    rng = np.random.default_rng(1)
+    text = (DATA / "branchy.urdf").read_bytes()
+    tokens = [b"<", b">", b'"', b"/", b"nan", b"1e400", b'type="floating"', b"<limit/>", b"\x00", b"link"]
+    for i in range(200):
+        if i % 2:
+            data = rng.integers(0, 256, int(rng.integers(0, 300)), dtype=np.uint8).tobytes()
+        else:  # a URDF with a few bytes cut out or put in
+            data = text
+            for _ in range(int(rng.integers(1, 5))):
+                at = int(rng.integers(0, len(data)))
+                cut = int(rng.integers(0, 20)) if rng.random() < 0.5 else 0
+                data = data[:at] + (b"" if cut else tokens[int(rng.integers(len(tokens)))]) + data[at + cut :]
+        for suffix in (".urdf", ".urdf.xacro"):
+            path = _write(tmp_path, f"r{i}{suffix}", "")
+            path.write_bytes(data)
+            with contextlib.suppress(GbdsError):  # anything else fails the test
+                load_robot(path, end_effector="tip_a" if i % 4 == 0 else None)
+
+
+def test_floating_joint_held_at_its_origin_rebuilds(tmp_path: Path) -> None:
+    arm = load_robot(DATA / "floating_chain.urdf", joints="shoulder")
+    assert arm.locked == {}  # a floating joint has no one value to lock
+    again = load_robot(DATA / "floating_chain.urdf", joints=arm.joint_names, locked=arm.locked, home=arm.home)
+    assert np.array_equal(again.reference_configuration, arm.reference_configuration)
+
+
+def test_robot_spec_keys() -> None:
+    with pytest.raises(
+        InvalidInput, match="unknown robot spec key 'endeffector'; did you mean 'end_effector'"
+    ):
+        load_robot_spec({"spec": "coman", "endeffector": "hand"})
+    with pytest.raises(InvalidInput, match="robot spec must be an object"):
+        load_robot_spec("coman")  # type: ignore[arg-type]
+    planar = load_robot_spec(
+        {"spec": str(DATA / "planar20.urdf"), "planar_base": [[-1, 1], [-1, 1]], "home": [0.1] * 22}
+    )
+    assert planar.joint_names[:2] == ("base_x", "base_y")

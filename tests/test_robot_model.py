@@ -108,3 +108,51 @@ def test_frames_and_sample_counts(coman: Robot) -> None:
     assert coman.sample(0, 0).shape == (0, 9)
     with pytest.raises(InvalidInput, match="number of samples"):
         coman.sample(-1)
+
+
+def test_bad_input_to_every_method(coman: Robot) -> None:
+    # a wrong type, a wrong length, NaN: one ShapeError / NonFiniteError / InvalidInput line each
+    for method in (coman.fk, coman.jacobian, coman.to_pinocchio, coman.placement):
+        with pytest.raises(ShapeError, match=r"q must be a numeric array of shape \(9,\)"):
+            method(["a"] * 9)
+        with pytest.raises(ShapeError, match=r"q must .*\(9,\)"):
+            method(["a"] * 5)
+        with pytest.raises(ShapeError, match=r"shape \(9,\), got \(2, 9\)"):
+            method(np.zeros((2, 9)))
+        with pytest.raises(NonFiniteError):
+            method([0.0] * 8 + [float("nan")])
+    with pytest.raises(ShapeError, match=r"got \(8,\)"):
+        coman.fk([0] * 8)  # a list of ints: not the fast path
+    with pytest.raises(ShapeError, match="numeric array"):
+        coman.fk_batch([["a"] * 9])
+    with pytest.raises(ShapeError, match=r"\(9,\) or \(N, 9\)"):
+        coman.clip(["a"] * 9)
+    with pytest.raises(ShapeError, match=r"\(9,\) or \(N, 9\)"):
+        coman.clip(np.zeros((2, 2, 9)))
+    with pytest.raises(NonFiniteError, match="NaN"):
+        coman.clip(np.full(9, np.nan))
+    assert np.array_equal(coman.clip(np.full(9, np.inf)), coman.upper)  # inf clips to the limit
+    for rng in ("seed", -1, 1.5, True):
+        with pytest.raises(InvalidInput, match="rng must be"):
+            coman.sample(3, rng)  # type: ignore[arg-type]
+    with pytest.raises(InvalidInput, match="number of samples"):
+        coman.sample(1.5)  # type: ignore[arg-type]
+    with pytest.raises(InvalidInput, match="frame name must be a string"):
+        coman.placement(coman.home, 5)  # type: ignore[arg-type]
+    assert coman.fk(coman.home.tolist()).tolist() == coman.home_position.tolist()  # lists still work
+
+
+def test_non_finite_messages_name_the_joints_on_one_line(coman: Robot) -> None:
+    q = coman.home.copy()
+    q[[3, 5]] = np.nan, np.inf
+    for call in (
+        coman.fk,
+        coman.jacobian,
+        lambda v: coman.fk(list(v)),
+        lambda v: coman.clip(np.array([coman.home, v])),
+    ):
+        with pytest.raises(NonFiniteError, match=r"\((row 1, )?joints WaistSag(, RShSag)?\)$") as info:
+            call(q)
+        assert "\n" not in str(info.value)
+    with pytest.raises(NonFiniteError, match="home holds NaN or inf for joints WaistLat$"):
+        load_robot("coman", home=[0, 0, np.nan, 0, 0, 0, 0, 0, -1])

@@ -193,10 +193,10 @@ def test_a_run_with_other_explorer_parameters_is_not_continued(tmp_path: Path) -
     del data["transit_step"], data["explorer"]["transit_step"]
     config_path.write_text(json.dumps(data))
     with pytest.raises(RunError, match=r"other explorer parameters .*\(transit_step\)"):
-        resume(tmp_path / "r")
+        resume(tmp_path / "r", samples=4000)
     config_path.write_text(json.dumps({**data, "explorer": [1, 2]}))
     with pytest.raises(CorruptRun, match="explorer is not an object"):
-        resume(tmp_path / "r")
+        resume(tmp_path / "r", samples=4000)
     data["explorer"]["transit_step"], data["samples"] = 0.4, 4000  # as it was, and a larger budget
     config_path.write_text(json.dumps(data))
     assert resume(tmp_path / "r").samples == 4000
@@ -247,3 +247,54 @@ def test_panda_cube(tmp_path: Path) -> None:
         robot={"spec": "panda"}, method="gb", targets="cube27", eval_targets=["cube27"], samples=8000
     )
     assert explore(config).evaluations[-1]["mean_error_m"] < 0.01
+
+
+@pytest.mark.parametrize("eval_every", [1000, 1500])
+def test_an_extended_run_equals_one_made_that_long(tmp_path: Path, eval_every: int) -> None:
+    explore(small("active", eval_every=eval_every, keep=[1000]), out=tmp_path / "full")
+    explore(small("active", samples=2000, eval_every=eval_every, keep=[1000]), out=tmp_path / "ext")
+    result = resume(tmp_path / "ext", samples=3000)
+    assert (
+        result.samples == 3000
+        and json.loads((tmp_path / "ext" / "config.json").read_text())["samples"] == 3000
+    )
+    assert_identical(tmp_path / "full", tmp_path / "ext")
+    full, ext = RunFolder.open(tmp_path / "full"), RunFolder.open(tmp_path / "ext")
+    assert ext.checkpoints == full.checkpoints == [1000, 3000]  # the old final checkpoint is not kept
+    # with eval_every 1500 the entry at 2000 was made only because the shorter run ended there
+    assert ext.metrics()["evaluations"] == full.metrics()["evaluations"] == result.evaluations
+
+
+def test_resume_refuses_what_it_cannot_do(tmp_path: Path) -> None:
+    explore(small("ds", samples=2000), out=tmp_path / "r")
+    with pytest.raises(RunError, match="already has all its 2000 samples"):
+        resume(tmp_path / "r")
+    with pytest.raises(RunError, match="cannot be shortened to 1000"):
+        resume(tmp_path / "r", samples=1000)
+    with pytest.raises(GbdsError, match="samples must be an integer"):
+        resume(tmp_path / "r", samples=2500.5)  # type: ignore[arg-type]
+    assert RunFolder.open(tmp_path / "r").n_samples == 2000
+
+
+def test_config_differences_name_what_disagrees(tmp_path: Path) -> None:
+    from gbds.runs.run import config_differences
+
+    config = RunConfig(
+        robot={"spec": str(DATA / "planar20.urdf"), "task_axes": "xy"}, method="gb", samples=3000
+    )
+    same = {"robot": {"spec": str(DATA / "planar20.urdf"), "task_axes": "xy", "joints": None}, "method": "gb"}
+    assert config_differences(config, {**same, "samples": 5000, "seed": 0}) == []
+    relative = Path(os.path.relpath(DATA / "planar20.urdf"))
+    assert config_differences(config, {"robot": {"spec": str(relative), "task_axes": "xy"}}) == []
+    differ = config_differences(
+        config, {"robot": {"spec": "panda"}, "method": "ds", "samples": 1000, "targets": "cube27"}
+    )
+    assert differ == [
+        f"robot.spec: run has {str(DATA / 'planar20.urdf')!r}, given 'panda'",
+        "robot.task_axes: run has 'xy', given 'xyz'",
+        "method: run has 'gb', given 'ds'",
+        "samples: run has 3000, given 1000 (a run cannot be shortened)",
+        "targets: run has 'grid45', given 'cube27'",
+    ]
+    with pytest.raises(GbdsError, match="unknown run option 'colour'"):
+        config_differences(config, {"colour": "red"})

@@ -1,4 +1,5 @@
-"""The in-process meshcat server: 127.0.0.1 only, a refused port, its sockets freed on close."""
+"""The in-process meshcat server: 127.0.0.1 only, a refused port, its sockets freed on close; its
+standalone page."""
 
 from __future__ import annotations
 
@@ -10,7 +11,9 @@ import psutil
 import pytest
 
 from gbds import ViewerError
+from gbds.viewer._meshcat import Animation, mg, mtf
 from gbds.viewer.server import MeshcatServer
+from tests.browser import scene_commands
 
 
 def listening(pid: int) -> list[tuple[str, int]]:
@@ -55,3 +58,28 @@ def test_in_process_server_loopback_and_close() -> None:
         assert set(listening(os.getpid())) - set(mine) == set()
     assert refused("127.0.0.1", server.port)
     assert server.port not in [p for _, p in listening(os.getpid())]
+
+
+def test_standalone_page_runs_every_command_in_order_the_animation_last() -> None:
+    """meshcat's page runs each command in a fetch of its own, in no fixed order: an animation that
+    arrives before the nodes it moves, or a property after it, leaves them wrong."""
+    with MeshcatServer(port=0) as server:
+        vis = server.visualizer()
+        animation = Animation()
+        for frame, visible in ((0, False), (5, True)):
+            with animation.at_frame(vis, frame) as f:
+                f["b"].set_property("visible", "boolean", visible)
+        vis.set_animation(animation, play=False)
+        vis["a"].set_object(mg.Sphere(0.1))
+        vis["b"].set_object(mg.Box([0.1, 0.2, 0.3]))
+        vis["b"].set_transform(mtf.translation_matrix([1.0, 2.0, 3.0]))
+        page = server.static_html()
+        assert server.static_html() == page  # the same scene, the same bytes
+    assert "<script src" not in page and "<link" not in page  # everything inline: works offline
+    commands = scene_commands(page)
+    assert [(c["type"], c.get("path", "")) for c in commands] == [
+        ("set_object", "/meshcat/a"),
+        ("set_object", "/meshcat/b"),
+        ("set_transform", "/meshcat/b"),
+        ("set_animation", ""),
+    ]

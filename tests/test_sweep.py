@@ -3,12 +3,13 @@ runs not redone."""
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from gbds.experiments.sweep import Job, executor_for, run_sweep
+from gbds.experiments.sweep import Job, JobResult, executor_for, run_sweep
 from gbds.runs.config import RunConfig
 
 
@@ -49,23 +50,22 @@ def test_sweep_resumes_interrupted_runs_and_refuses_foreign_ones(tmp_path: Path)
     from gbds.runs.run import explore
 
     job = _jobs(tmp_path)[0]
-    explore(RunConfig.from_json(job.config), out=job.out)
-    full = RunFolder.open(job.out).samples()
-    progress = Path(job.out) / "progress.json"
-    record = json.loads(progress.read_text())
-    record.update(samples=500, chunks=record["chunks"][:1], checkpoints=[500])
-    # the resume point at 500 was dropped by the finished run: put back the state a real one would hold
-    short = RunConfig.from_json({**job.config, "samples": 500})
-    explore(short, out=tmp_path / "short")
-    Path(job.out, "checkpoints", "0000000500.npz").write_bytes(
-        RunFolder.open(tmp_path / "short").checkpoint_path(500).read_bytes()
-    )
-    progress.write_text(json.dumps(record))
+    full = tmp_path / "full"
+    explore(RunConfig.from_json(job.config), out=full)
+
+    def interrupt(done: int, total: int) -> None:
+        if done >= 500:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):  # the job's run, interrupted after its resume point at 500
+        explore(RunConfig.from_json(job.config), out=job.out, progress=interrupt)
+    assert RunFolder.open(job.out).n_samples == 500
     [res] = run_sweep([job])
     assert res.ok, res.error
     resumed = RunFolder.open(job.out)
     assert resumed.n_samples == 1500
-    assert all(np.array_equal(full[c], resumed.samples()[c]) for c in full)
+    expected = RunFolder.open(full).samples()
+    assert all(np.array_equal(expected[c], resumed.samples()[c]) for c in expected)
     foreign = Job("foreign", {**job.config, "seed": 9}, job.out)
     [res] = run_sweep([foreign])
     assert not res.ok and "another config" in str(res.error)
@@ -89,3 +89,102 @@ def test_dask_local_cluster(tmp_path: Path) -> None:
     by = {r.job.name: r for r in results}
     assert by["ds0"].ok and by["ds1"].ok and not by["bad"].ok
     assert (tmp_path / "ds1" / "analysis.json").exists()
+
+
+def test_an_unreachable_scheduler_is_one_line_in_bounded_time() -> None:
+    from gbds.exceptions import InvalidInput
+
+    with (
+        pytest.raises(InvalidInput, match=r"cannot reach the Dask scheduler at tcp://127.0.0.1:1: OSError: "),
+        executor_for("tcp://127.0.0.1:1", timeout=1),
+    ):
+        pass
+
+
+class _LostClient:
+    """A Dask client whose scheduler has gone: every job comes back cancelled, without a message."""
+
+    status = "closed"
+
+    def get_executor(self) -> object:
+        return self
+
+    def submit(self, fn: object, *args: object) -> cf.Future[object]:
+        future: cf.Future[object] = cf.Future()
+        future.cancel()
+        future.set_running_or_notify_cancel()  # as Dask's executor does: waiters see it cancelled
+        return future
+
+
+def test_a_lost_scheduler_is_one_clear_line(tmp_path: Path) -> None:
+    from gbds.exceptions import RunError
+    from gbds.experiments.sweep import DaskExecutor
+
+    executor = DaskExecutor(_LostClient(), "tcp://10.1.2.3:8786")
+    with pytest.raises(RunError, match=r"^the Dask scheduler at tcp://10.1.2.3:8786 is gone: ") as caught:
+        run_sweep(_jobs(tmp_path), executor)
+    assert "\n" not in str(caught.value) and "CancelledError" not in str(caught.value)
+
+
+def test_failed_jobs_report_type_and_message_on_one_line(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    from gbds.experiments import sweep
+
+    def fails(job: Job) -> dict[str, object]:
+        raise ValueError("a message\n  over two lines")
+
+    monkeypatch.setattr(sweep, "run_job", fails)
+    analysis, error = sweep._run_job_reporting(_jobs(tmp_path)[0])
+    assert analysis is None and error is not None
+    assert error.startswith("ValueError: a message over two lines (") and "\n" not in error
+    # a future cancelled without a message still says what happened
+    assert "cancelled" in sweep._one_line(cf.CancelledError())
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def test_a_scheduler_killed_during_a_sweep(tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
+    """A real scheduler process killed after the first result: one line, no pages of tracebacks."""
+    import subprocess
+    import sys
+
+    from gbds.exceptions import RunError
+
+    pytest.importorskip("dask.distributed")
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    port = address.rsplit(":", 1)[1]
+    null = subprocess.DEVNULL
+    scheduler = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", port,
+         "--no-dashboard"], stdout=null, stderr=null,
+    )  # fmt: skip
+    worker = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1", "--no-dashboard"],
+        stdout=null, stderr=null,
+    )  # fmt: skip
+    slow = RunConfig(method="ds", samples=200_000, checkpoint_every=100_000).to_json()
+    jobs = [_jobs(tmp_path)[0], Job("slow", slow, str(tmp_path / "slow"))]
+    finished: list[str] = []
+
+    def kill_the_scheduler(result: JobResult) -> None:
+        finished.append(result.job.name)
+        scheduler.kill()
+
+    try:
+        with executor_for(address, timeout=30) as ex, pytest.raises(RunError, match="is gone") as caught:
+            run_sweep(jobs, ex, on_result=kill_the_scheduler)
+    finally:
+        for p in (scheduler, worker):
+            p.kill()
+            p.wait()
+    assert str(caught.value).startswith(f"the Dask scheduler at {address} is gone: ")
+    assert "Traceback" not in capfd.readouterr().err
+    [first] = finished
+    assert (tmp_path / first / "analysis.json").exists()  # the finished run is kept for the next sweep

@@ -1,14 +1,18 @@
 """Atomic file writes, shared by the run folder, the learner's files, tables, figures and the viewer.
 
 A file is written to ``NAME.tmp``, flushed to disk and renamed over ``NAME``, and the folder is synced so
-that the rename itself survives a crash: a reader sees the old file or the new one, never a part.
+that the rename itself survives a crash: a reader sees the old file or the new one, never a part. A disk
+that is full (or a quota that is exhausted) gives a :class:`~gbds.exceptions.DiskFull` naming the file,
+the bytes it needed and the space free, and leaves no ``.tmp`` file behind.
 """
 
 from __future__ import annotations
 
+import errno
 import io
 import json
 import os
+import shutil
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -16,7 +20,20 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["atomic_write_bytes", "atomic_write_json", "atomic_write_npy", "npz_bytes"]
+from gbds.exceptions import DiskFull
+
+__all__ = [
+    "atomic_write_bytes",
+    "atomic_write_json",
+    "atomic_write_npy",
+    "free_bytes",
+    "human_bytes",
+    "npz_bytes",
+    "sync_folder",
+]
+
+#: The errors of a full disk or an exhausted quota.
+_NO_SPACE = {errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC)}
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
@@ -25,6 +42,9 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
     Args:
         path: the file to (over)write.
         data: its new content.
+
+    Raises:
+        DiskFull: the disk (or the user's quota) has no room for it; ``path`` keeps its old content.
     """
     tmp = path.with_name(path.name + ".tmp")
     try:
@@ -33,14 +53,65 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
             fh.flush()
             os.fsync(fh.fileno())
         tmp.replace(path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        if exc.errno in _NO_SPACE:
+            raise DiskFull(
+                f"no space left to write {path}: it needs {human_bytes(len(data))}, "
+                f"{_free_text(path)} on its disk"
+            ) from None
+        raise
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
-    _sync_folder(path.parent)
+    sync_folder(path.parent)
 
 
-def _sync_folder(folder: Path) -> None:
-    """Make a rename in ``folder`` durable; not every platform can open a directory."""
+def free_bytes(path: Path) -> int | None:
+    """The space free on the disk that holds (or would hold) ``path``.
+
+    Args:
+        path: a file or folder; it need not exist (its nearest existing ancestor is asked).
+
+    Returns:
+        The free bytes [B] (None when the disk cannot be asked).
+    """
+    folder = Path(path).absolute()
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    try:
+        return int(shutil.disk_usage(folder).free)
+    except OSError:
+        return None
+
+
+def _free_text(path: Path) -> str:
+    free = free_bytes(path)
+    return "an unknown space is free" if free is None else f"{human_bytes(free)} are free"
+
+
+def human_bytes(n: float) -> str:
+    """A size as people read it: ``"512 B"``, ``"1.5 MB"``, ``"65.0 TB"`` (powers of 1000).
+
+    Args:
+        n: the size [B].
+
+    Returns:
+        The size with its unit.
+    """
+    for unit in ("B", "kB", "MB", "GB", "TB"):
+        if abs(n) < 1000 or unit == "TB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1000
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def sync_folder(folder: Path) -> None:
+    """Make a rename in ``folder`` durable; not every platform can open a directory.
+
+    Args:
+        folder: the folder whose entries changed.
+    """
     try:
         fd = os.open(folder, os.O_RDONLY)
     except OSError:

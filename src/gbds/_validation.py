@@ -40,10 +40,13 @@ def as_vector(value: ArrayLike, size: int, name: str) -> NDArray[np.float64]:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise ShapeError(f"{name} must be a numeric array of shape ({size},): {exc}") from None
+    if arr.ndim == 1 and arr.size != size:
+        raise ShapeError(f"{name} must have {size} values (shape ({size},)), got {arr.size}")
     if arr.shape != (size,):
-        raise ShapeError(f"{name} must have shape ({size},), got {arr.shape}")
+        raise ShapeError(f"{name} must be a vector of {size} values (shape ({size},)), got shape {arr.shape}")
     if not np.isfinite(arr).all():
-        raise NonFiniteError(f"{name} holds NaN or inf: {arr}")
+        bad = np.flatnonzero(~np.isfinite(arr))
+        raise NonFiniteError(f"{name} holds NaN or inf at index {', '.join(str(i) for i in bad[:5])}")
     return arr
 
 

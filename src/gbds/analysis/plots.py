@@ -1,6 +1,6 @@
 """Figures of a run folder as PNG files (matplotlib's Agg renderer, no display needed).
 
-``learning_curve.png``: reaching error [m] against samples, from ``metrics.json``'s evaluations (mean,
+``learning_curve.png``: reaching error [m] against samples, from the run's learning curve (mean,
 median and max on the first target set, the mean on any further set). ``workspace.png``: the discovered
 end-effector positions projected on the planes of the task axes (x-y, x-z, y-z), coloured by sample index,
 Goal Babbling's targets on top and an optional ground-truth workspace in grey behind.
@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 from gbds._io import atomic_write_bytes
 from gbds._typing import FloatArray
 from gbds.exceptions import RunError, ShapeError
+from gbds.runs.copies import training_targets
 from gbds.runs.folder import RunFolder
 
 __all__ = ["MAX_SCATTER", "new_figure", "plot_learning_curve", "plot_run", "plot_workspace", "save_figure"]
@@ -246,8 +247,7 @@ def plot_run(
     samples = run.samples()
     robot = run.config.get("robot")
     task_axes = robot.get("task_axes", "xyz") if isinstance(robot, dict) else "xyz"
-    explorer = run.config.get("explorer")
-    targets = explorer.get("targets") if isinstance(explorer, dict) else None
+    targets = training_targets(run)  # the explorer's record, else the run's copy of its targets file
     written.append(
         plot_workspace(
             samples["x"],

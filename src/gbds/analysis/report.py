@@ -12,9 +12,11 @@ from gbds._state import part
 from gbds.analysis.alpha_shape import alpha_volume
 from gbds.analysis.errors import evaluate_model
 from gbds.analysis.ground_truth import ground_truth_points
-from gbds.exploration.targets import load_targets
+from gbds.exceptions import RunError
 from gbds.learning.local_linear_map import LocalLinearMap
-from gbds.runs.config import build_robot
+from gbds.robot.model import Robot
+from gbds.runs.config import RunConfig, eval_target_names
+from gbds.runs.copies import load_run_robot, load_run_targets
 from gbds.runs.evaluation import reaching_errors
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import open_run
@@ -37,6 +39,14 @@ def learner_at(run: RunFolder, n: int | None = None) -> LocalLinearMap:
     return LocalLinearMap.from_state(part(state, "learner."))
 
 
+def _default_set(config: RunConfig, run: RunFolder, robot: Robot) -> str:
+    """The run's first evaluation set (what its learning curve measured); refused when it has none."""
+    names, note = eval_target_names(config, robot)
+    if not names:
+        raise RunError(f"{run.path}: the run has no evaluation set ({note}); give the targets to evaluate on")
+    return names[0]
+
+
 def evaluate_run(
     run_dir: str | Path,
     targets: str | None = None,
@@ -48,13 +58,18 @@ def evaluate_run(
 ) -> dict[str, Any]:
     """What a run's learner reaches (noise off) and, for k = 3, what the run discovered of the workspace.
 
+    The run folder is verified first (:meth:`~gbds.runs.folder.RunFolder.verify`: a foreign or corrupt
+    file is named); the robot and the run's target files are read from its copies
+    (:mod:`gbds.runs.copies`), so a moved folder, or one whose original URDF is gone, evaluates the same.
+
     The workspace measures are the discovered alpha volume, the occupied voxel volume and the coverage:
     the fraction of the ground truth's occupied voxels that the run visited (the ground truth:
     :func:`~gbds.analysis.ground_truth.ground_truth_points`, cached).
 
     Args:
         run_dir: the run folder.
-        targets: the target set x* (default: the run's first evaluation set).
+        targets: the target set x* (default: the run's first evaluation set; a file the run was made
+            with is read from its copy).
         at: the checkpoint, in samples (None: the last one).
         alpha_radius: the alpha radius R [m] of the discovered volume.
         cell: the voxel edge [m] of the voxel volume and the coverage.
@@ -67,10 +82,11 @@ def evaluate_run(
         ``alpha_radius_m``, ``voxel_volume_m3``, ``cell_m``, ``coverage`` and ``truth_samples``.
     """
     config, run = open_run(run_dir)
-    robot = build_robot(config)
+    run.verify()
+    robot = load_run_robot(run)
     learner = learner_at(run, at)
-    name = targets or config.eval_targets[0]
-    X = load_targets(name, robot.home_position, robot.n_task)
+    name = targets or _default_set(config, run, robot)
+    X = load_run_targets(run, name, robot)
     n = at if at is not None else run.checkpoints[-1]
     evaluation = evaluate_model(robot, learner, X, name=name, samples=n)
     report = evaluation.summary()
@@ -101,21 +117,21 @@ def analyse_run(run_dir: str | Path, budgets: Sequence[int], measure: dict[str, 
             volumes, measured only with ``truth_keys``).
 
     Returns:
-        ``evaluations`` (the run's own, from ``metrics.json``) and ``budgets``: by budget (as a string),
+        ``evaluations`` (the run's own learning curve) and ``budgets``: by budget (as a string),
         ``SET.mean_error_m`` [m], ``coverage``, ``voxel_volume_m3`` [m^3] and ``alpha_volume_m3@R``
         [m^3].
     """
-    config, run = open_run(run_dir)
-    robot = build_robot(config)
+    _, run = open_run(run_dir)
+    robot = load_run_robot(run)
     x_all = run.samples()["x"].astype(np.float64)
     truth_keys = np.load(measure["truth_keys"]) if measure.get("truth_keys") else None
-    out: dict[str, Any] = {"evaluations": run.metrics().get("evaluations", []), "budgets": {}}
+    out: dict[str, Any] = {"evaluations": run.evaluations, "budgets": {}}
     for n in budgets:
         entry: dict[str, Any] = {}
         if n in run.checkpoints and measure.get("eval_sets"):
             learner = learner_at(run, n)
             for name in measure["eval_sets"]:
-                X = load_targets(name, robot.home_position, robot.n_task)
+                X = load_run_targets(run, name, robot)
                 entry[f"{name}.mean_error_m"] = float(reaching_errors(robot, learner, X).mean())
         if truth_keys is not None:
             x = x_all[:n]

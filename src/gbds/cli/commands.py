@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
-from gbds.cli.options import parse_counts, print_json, robot_from_args, robot_spec
+from gbds.cli.options import option_terms, print_json, robot_from_args, robot_spec
+from gbds.cli.resuming import resume_run, typed_options
+from gbds.cli.summary import announce_size, drive, live_view, print_summary
 from gbds.exceptions import InvalidInput
 
 __all__ = [
@@ -21,6 +22,9 @@ __all__ = [
     "cmd_robots",
     "cmd_workspace",
 ]
+
+#: The mesh formats ``workspace --mesh`` writes (trimesh's exporters).
+MESH_FORMATS = (".ply", ".stl", ".glb", ".obj")
 
 
 def cmd_robots(args: argparse.Namespace) -> int:
@@ -48,7 +52,8 @@ def cmd_robots(args: argparse.Namespace) -> int:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
-    """``gbds info``: print a robot's joints, limits, end-effector and home posture.
+    """``gbds info``: print a robot's joints, limits, end-effector, home posture (``--home``: the one given,
+    and its issues) and, with ``--frames``, its frames.
 
     Args:
         args: the parsed options.
@@ -56,8 +61,13 @@ def cmd_info(args: argparse.Namespace) -> int:
     Returns:
         The exit code.
     """
+    from gbds.robot.home import home_issues
+
     robot = robot_from_args(args)
     info = robot.info()
+    info["home_issues"] = home_issues(robot)
+    if args.frames:
+        info["frames"] = robot.frame_names()
     if args.json:
         print_json(info)
         return 0
@@ -67,55 +77,34 @@ def cmd_info(args: argparse.Namespace) -> int:
     for j, h in zip(info["joints"], info["home"], strict=True):
         print(f"{j['name']:<24} {j['type']:<11} {j['lower']:>9.4f} {j['upper']:>9.4f} {h:>9.4f}")
     pos = ", ".join(f"{v:.4f}" for v in info["home_position"])
-    print(f"end-effector at home [m]: ({pos})")
+    print(f"end-effector at {'the given ' if args.home is not None else ''}home [m]: ({pos})")
+    if args.home is not None:  # without --home, loading has warned of the description's home already
+        for issue in info["home_issues"]:
+            print(f"home: {issue}")
+    if args.frames:
+        print(f"frames ({len(info['frames'])}):")
+        for name in info["frames"]:
+            print(f"  {name}")
     return 0
 
 
 def _explore_config(args: argparse.Namespace) -> Any:
+    """The config of a new run: the robot options, and every run parameter typed (RunConfig's defaults
+    for the others); a value RunConfig refuses is named by its option."""
     from gbds.runs.config import RunConfig
 
-    robot = robot_spec(args)
-    if args.home is not None:
-        robot["home"] = args.home
-    # every RunConfig field has a flag of the same name; robot, method and the lists are set below
-    options = {
-        f.name: getattr(args, f.name)
-        for f in fields(RunConfig)
-        if f.name not in ("robot", "method", "keep", "eval_targets") and getattr(args, f.name) is not None
-    }
-    if args.keep:
-        options["keep"] = parse_counts(args.keep)
-    if args.eval_targets:
-        options["eval_targets"] = args.eval_targets
-    return RunConfig(robot=robot, method=args.method, **options)
+    with option_terms():
+        return RunConfig(robot=robot_spec(args), **typed_options(args))
 
 
 def _default_out(args: argparse.Namespace) -> Path:
     import time
 
+    from gbds.runs.config import RunConfig
+
     stem = Path(str(args.robot)).name.split(".")[0]
-    return Path("runs") / f"{stem}-{args.method}-seed{args.seed or 0}-{time.strftime('%Y%m%d-%H%M%S')}"
-
-
-class _Progress:
-    """A tqdm bar on stderr, advanced per block of samples."""
-
-    def __init__(self, enabled: bool) -> None:
-        self.bar: Any = None
-        self.enabled = enabled
-
-    def __call__(self, done: int, total: int) -> None:
-        if not self.enabled:
-            return
-        if self.bar is None:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, initial=0, unit="sample", unit_scale=True, file=sys.stderr)
-        self.bar.update(done - self.bar.n)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
+    method = args.method or RunConfig.method
+    return Path("runs") / f"{stem}-{method}-seed{args.seed or 0}-{time.strftime('%Y%m%d-%H%M%S')}"
 
 
 def cmd_explore(args: argparse.Namespace) -> int:
@@ -127,57 +116,33 @@ def cmd_explore(args: argparse.Namespace) -> int:
     Returns:
         The exit code.
     """
-    from gbds.runs.config import build
-    from gbds.runs.run import explore, open_run, resume
-
-    progress = _Progress(not args.quiet)
     if args.resume:
-        if args.out is None:
-            raise InvalidInput("--resume needs --out RUN_DIR, the run to continue")
-        config, _ = open_run(args.out)
-    else:
-        config = _explore_config(args)
-    built = build(config)
-    view = None
-    if args.view:
-        from gbds.viewer.live import LiveView
+        return resume_run(args)
+    from gbds.runs.config import build, bytes_per_sample, estimate_bytes
+    from gbds.runs.run import explore
 
-        view = LiveView(
-            built.robot, targets=built.training_targets, total=config.samples, port=args.view_port
-        )
-    try:
-        if args.resume:
-            result = resume(args.out, components=built, observer=view, progress=progress)
-        else:
-            result = explore(
-                config,
-                out=args.out or _default_out(args),
-                robot=built.robot,
-                explorer=built.explorer,
-                learner=built.learner,
-                eval_targets=built.eval_sets,
-                observer=view,
-                progress=progress,
-            )
-    finally:
-        progress.close()
-        if view is not None:
-            view.close()
-    summary = result.summary()
-    if args.json:
-        print_json(summary)
-        return 0
-    print(
-        f"{summary['samples']} samples in {summary['seconds']:.1f} s ({summary['samples_per_second']:.0f}/s)"
+    config = _explore_config(args)
+    with option_terms():
+        built = build(config)
+    out = args.out or _default_out(args)
+    per_sample = bytes_per_sample(built.robot.n_joints, built.robot.n_task)
+    announce_size(config.samples, estimate_bytes(config, built.robot), per_sample, out)
+    result = drive(
+        args,
+        live_view(args, built.robot, built.training_targets, config.samples),
+        lambda observer, progress: explore(
+            config,
+            out=out,
+            robot=built.robot,
+            explorer=built.explorer,
+            learner=built.learner,
+            eval_targets=built.eval_sets,
+            observer=observer,
+            progress=progress,
+        ),
     )
-    print(f"prototypes: {summary['n_prototypes']}")
-    if "mean_error_m" in summary:
-        print(
-            f"reaching error: mean {summary['mean_error_m'] * 1000:.1f} mm, "
-            f"median {summary['median_error_m'] * 1000:.1f} mm, max {summary['max_error_m'] * 1000:.1f} mm"
-        )
-    print(f"run folder: {summary['run_dir']}")
-    return 0
+    sizes = {name: len(targets) for name, targets in built.eval_sets.items()}
+    return print_summary(args, result.summary(), per_sample, sizes)
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
@@ -214,6 +179,21 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _ground_truth_mesh(path: Path) -> Any:
+    """The mesh of ``replay --ground-truth``, or an error naming the file."""
+    import trimesh
+
+    if not path.is_file():
+        raise InvalidInput(f"--ground-truth: no file {path}")
+    try:
+        mesh = trimesh.load(path, force="mesh")
+    except Exception:  # trimesh's readers raise many kinds on a bad file; each means "not a mesh"
+        mesh = None
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise InvalidInput(f"--ground-truth: {path} is not a triangle mesh (.ply, .stl, .glb, .obj)")
+    return mesh
+
+
 def cmd_replay(args: argparse.Namespace) -> int:
     """``gbds replay``: serve a run's animation in meshcat, or write it as one HTML file.
 
@@ -225,14 +205,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
     """
     from gbds.viewer.replay import replay
 
-    ground_truth = None
-    if args.ground_truth is not None:
-        import trimesh
-
-        try:
-            ground_truth = trimesh.load(args.ground_truth, force="mesh")
-        except (OSError, ValueError) as exc:
-            raise InvalidInput(f"cannot read the ground-truth mesh {args.ground_truth}: {exc}") from None
+    ground_truth = None if args.ground_truth is None else _ground_truth_mesh(args.ground_truth)
+    cap = {} if args.max_points is None else {"max_points": args.max_points}  # else replay's own default
     path = replay(
         args.run_dir,
         html=args.html,
@@ -240,6 +214,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
         ground_truth=ground_truth,
         show_targets=not args.no_targets,
         port=args.port,
+        **cap,
     )
     if path is not None:
         print(f"wrote {path}")
@@ -262,6 +237,14 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_writable(path: Path, option: str, formats: tuple[str, ...]) -> None:
+    """Refuse an output file of an unknown format or in a folder that does not exist."""
+    if path.suffix.lower() not in formats:
+        raise InvalidInput(f"{option}: {path} must end in {', '.join(formats)}")
+    if not path.parent.is_dir():
+        raise InvalidInput(f"{option}: the folder {path.parent} does not exist")
+
+
 def cmd_workspace(args: argparse.Namespace) -> int:
     """``gbds workspace``: measure a robot's reachable workspace by motor babbling.
 
@@ -277,6 +260,8 @@ def cmd_workspace(args: argparse.Namespace) -> int:
     from gbds.analysis.ground_truth import motor_babbling
     from gbds.voxels import voxel_volume
 
+    if args.mesh is not None:  # before minutes of motor babbling
+        _check_writable(args.mesh, "--mesh", MESH_FORMATS)
     robot = robot_from_args(args)
     t0 = time.perf_counter()
     points = motor_babbling(robot, args.samples, rng=args.seed)
@@ -292,7 +277,10 @@ def cmd_workspace(args: argparse.Namespace) -> int:
         "seconds": round(time.perf_counter() - t0, 2),
     }
     if args.mesh is not None:
-        shape.mesh().export(args.mesh)
+        try:
+            shape.mesh().export(args.mesh)
+        except OSError as exc:
+            raise InvalidInput(f"--mesh: cannot write {args.mesh}: {exc.strerror or exc}") from None
         report["mesh"] = str(args.mesh)
     if args.json:
         print_json(report)
@@ -319,8 +307,6 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
     protocol = ExperimentProtocol.quick() if args.quick else ExperimentProtocol()
     if args.runs is not None:
-        if args.runs < 1:
-            raise InvalidInput("--runs must be >= 1")
         protocol = replace(protocol, runs=args.runs)
 
     def log(message: str) -> None:
@@ -328,7 +314,13 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
     with executor_for(args.scheduler, args.workers) as executor:
         summary = reproduce(args.what, out=args.out, protocol=protocol, executor=executor, log=log)
-    print(f"results: {args.out / 'results.md'} ({summary['seconds']:.0f} s)")
     for line in summary["failed"]:
         print(f"failed: {line}", file=sys.stderr)
+    if summary["partial"]:
+        print(
+            f"partial results: {summary['results']} ({len(summary['failed'])} runs failed; complete results "
+            f"already in {args.out} are left as they were) ({summary['seconds']:.0f} s)"
+        )
+    else:
+        print(f"results: {summary['results']} ({summary['seconds']:.0f} s)")
     return 1 if summary["failed"] else 0

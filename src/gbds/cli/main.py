@@ -1,101 +1,150 @@
 """The ``gbds`` parser: one sub-command per task, each a thin call into the library
-(:mod:`gbds.cli.commands`); errors of the :class:`~gbds.exceptions.GbdsError` family become one line."""
+(:mod:`gbds.cli.commands`); errors of the :class:`~gbds.exceptions.GbdsError` family, and the parser's
+own, become one line ``gbds: error: ...``; a :class:`~gbds.exceptions.GbdsWarning` one line
+``gbds: warning: ...``."""
 
 from __future__ import annotations
 
 import argparse
+import re
 import sys
-from collections.abc import Callable, Sequence
+import warnings
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any, NoReturn, TextIO, TypeAlias
 
 from gbds.cli import commands
-from gbds.cli.options import (
-    DeprecatedAlias,
-    add_parameter_options,
-    add_robot_options,
-    count,
-    floats,
-    names,
-)
-from gbds.exceptions import GbdsError
+from gbds.cli.options import DeprecatedAlias, Once, add_parameter_options, add_robot_options
+from gbds.cli.values import counts, floats, names, number, whole
+from gbds.exceptions import GbdsError, GbdsWarning
 from gbds.experiments.protocol import EXPERIMENTS
 from gbds.runs.config import RunConfig, method_names
 
-__all__ = ["build_parser", "main"]
+__all__ = ["Parser", "build_parser", "main"]
 
 Handler = Callable[[argparse.Namespace], int]
+Subcommands: TypeAlias = "argparse._SubParsersAction[Any]"  # generic for type checkers only
 #: The alpha radius R [m] and coverage cell edge [m] of ``evaluate`` and ``workspace`` (the paper's R is
 #: 0.01 m; docs/protocol.md says why 0.05 m suits our sample densities).
 ALPHA_RADIUS, CELL = 0.05, 0.1
+PORT = whole(1, 65535)
+#: A value that starts like a negative number ("-1,1,1", "-1.5", "-.5", "-1e-3").
+NEGATIVE = re.compile(r"-\.?\d")
 
 
-def _add_robots(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+class Parser(argparse.ArgumentParser):
+    """argparse's parser whose errors are one line ``gbds: error: --samples must be ...`` (exit 2).
+
+    An error about one option's value names the option first and comes without the usage; others (a
+    positional argument, a missing one, an unknown option) keep argparse's usage line above it.
+    """
+
+    def error(self, message: str) -> NoReturn:
+        """Print the error as one line and exit with code 2.
+
+        Args:
+            message: argparse's message, e.g. "argument --samples: must be a whole number >= 1, got 1.5".
+
+        Returns:
+            Never: it raises ``SystemExit(2)``.
+        """
+        about = re.fullmatch(r"argument (\S+): (.*)", message, re.DOTALL)
+        if about is None or not about.group(1).startswith("-"):
+            self.print_usage(sys.stderr)
+        if about is not None:
+            name, what = about.groups()
+            message = f"{name} {what}" if what.startswith("must ") else f"{name}: {what}"
+        self.exit(2, f"gbds: error: {' '.join(message.split())}\n")
+
+
+def _add_robots(sub: Subcommands) -> None:
     p = sub.add_parser("robots", help="list the built-in and example-robot-data robots")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=commands.cmd_robots)
 
 
-def _add_info(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("info", help="joints, limits, end-effector and home posture of a robot")
+def _add_info(sub: Subcommands) -> None:
+    p = sub.add_parser("info", help="joints, limits, end-effector, home posture and frames of a robot")
     add_robot_options(p)
+    p.add_argument("--frames", action="store_true", help="list the robot's frames (the valid end-effectors)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=commands.cmd_info)
 
 
-def _add_explore(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def _add_explore(sub: Subcommands) -> None:
     p = sub.add_parser(
         "explore", help="explore and learn: Goal Babbling or Direction Sampling into a run folder"
     )
-    add_robot_options(p)
+    add_robot_options(p, optional=True)
+    # every option defaults to None: with --resume, what the user typed is checked against the run
     p.add_argument(
         "--method",
         choices=method_names(),
-        default=RunConfig.method,
-        help="gb: Goal Babbling, ds: Direction Sampling, active: Direction Sampling towards new space",
+        help=f"gb: Goal Babbling, ds: Direction Sampling, active: Direction Sampling towards new space "
+        f"(default {RunConfig.method})",
     )
-    p.add_argument("--samples", type=count, help=f"sample budget (default {RunConfig.samples:g})")
-    p.add_argument("--seed", type=int)
+    p.add_argument(
+        "--samples", type=whole(1), help=f"sample budget, e.g. 1e5 (default {RunConfig.samples:g})"
+    )
+    p.add_argument("--seed", type=whole(0), help=f"the run's seed (default {RunConfig.seed})")
     p.add_argument("--targets", help="Goal Babbling's targets: a named set (grid45, ...) or a CSV/.npy file")
-    p.add_argument("--eval-targets", type=names, help="target sets of the learning curve (default grid45)")
-    p.add_argument("--noise-weights", type=floats, metavar="W1,...,Wn", help="per-joint noise weights w")
-    p.add_argument("--home", type=floats, metavar="Q1,...,Qn", help="home posture q_home [m, rad]")
+    p.add_argument(
+        "--eval-targets",
+        type=names,
+        action="extend",
+        help="target sets of the learning curve (default: Goal Babbling's targets; for the other methods "
+        "grid45 where the task space is 3-D, else none)",
+    )
+    p.add_argument(
+        "--noise-weights", type=floats, action=Once, metavar="W1,...,Wn", help="per-joint noise weights w"
+    )
     p.add_argument("--out", type=Path, help="run folder (default runs/ROBOT-METHOD-seedS-TIME)")
-    p.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the run in --out from its last checkpoint (with --samples N: extend it to N)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--view", action="store_true", help="watch the exploration live in a browser (meshcat)")
     p.add_argument(
-        "--view-port", type=int, help="the viewer's port on 127.0.0.1 (default: 7000 or the next free)"
+        "--view-port", type=PORT, help="the viewer's port on 127.0.0.1 (default: 7000 or the next free)"
     )
     group = p.add_argument_group("parameters (docs/protocol.md)")
     add_parameter_options(group)
-    group.add_argument("--keep", type=names, metavar="N1,N2", help="sample counts whose learner is kept")
+    group.add_argument(
+        "--keep", type=counts, action="extend", metavar="N1,N2", help="sample counts whose learner is kept"
+    )
     p.set_defaults(func=commands.cmd_explore)
 
 
 def _add_volume_options(p: argparse.ArgumentParser) -> None:
     """``--alpha-radius`` and ``--cell``, and their old spellings ``--radius`` and ``--voxel``."""
+    length = number(positive=True)
     p.add_argument(
-        "--alpha-radius", type=float, default=ALPHA_RADIUS, help=f"alpha radius R [m] ({ALPHA_RADIUS})"
+        "--alpha-radius", type=length, default=ALPHA_RADIUS, help=f"alpha radius R [m] ({ALPHA_RADIUS})"
     )
-    p.add_argument("--cell", type=float, default=CELL, help=f"voxel edge of volume and coverage [m] ({CELL})")
-    p.add_argument("--radius", type=float, dest="alpha_radius", action=DeprecatedAlias, new="--alpha-radius")
-    p.add_argument("--voxel", type=float, dest="cell", action=DeprecatedAlias, new="--cell")
+    p.add_argument(
+        "--cell", type=length, default=CELL, help=f"voxel edge of volume and coverage [m] ({CELL})"
+    )
+    p.add_argument("--radius", type=length, dest="alpha_radius", action=DeprecatedAlias, new="--alpha-radius")
+    p.add_argument("--voxel", type=length, dest="cell", action=DeprecatedAlias, new="--cell")
 
 
-def _add_evaluate(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def _add_evaluate(sub: Subcommands) -> None:
     p = sub.add_parser("evaluate", help="reaching errors (noise off) of a run's learner on a target set")
     p.add_argument("run_dir", type=Path)
     p.add_argument("--targets", help="a named set or a CSV/.npy file (default: the run's first eval set)")
-    p.add_argument("--at", type=count, help="the checkpoint to evaluate (default: last)")
+    p.add_argument("--at", type=whole(1), help="the checkpoint to evaluate, in samples (default: last)")
     _add_volume_options(p)
-    p.add_argument("--truth-samples", type=count, default=1_000_000, help="ground truth size")
+    p.add_argument("--truth-samples", type=whole(1), default=1_000_000, help="ground truth size (1e6)")
     p.add_argument("--no-workspace", action="store_true", help="reaching errors only")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=commands.cmd_evaluate)
 
 
-def _add_replay(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def _add_replay(sub: Subcommands) -> None:
     p = sub.add_parser(
         "replay", help="replay a saved run as a meshcat animation, or write it as one HTML file"
     )
@@ -103,45 +152,50 @@ def _add_replay(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     p.add_argument(
         "--html", type=Path, help="write a standalone HTML file (works offline) instead of serving"
     )
-    p.add_argument("--every", type=int, help="one animation frame every K samples (default: ~300 frames)")
-    p.add_argument("--port", type=int, help="port on 127.0.0.1 when serving")
+    p.add_argument(
+        "--every", type=whole(1), help="one animation frame every K samples (default: ~300 frames)"
+    )
+    p.add_argument("--port", type=PORT, help="port on 127.0.0.1 when serving")
+    p.add_argument(
+        "--max-points", type=whole(1), help="points of the cloud at most, every m-th sample (default 2e5)"
+    )
     p.add_argument("--no-targets", action="store_true", help="do not draw the training targets")
     p.add_argument("--ground-truth", type=Path, help="a workspace mesh (.ply/.stl/.glb) drawn translucent")
     p.set_defaults(func=commands.cmd_replay)
 
 
-def _add_plot(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def _add_plot(sub: Subcommands) -> None:
     p = sub.add_parser("plot", help="PNG figures of a run: learning curve, workspace projections")
     p.add_argument("run_dir", type=Path)
     p.add_argument("--out", type=Path, help="folder for the PNGs (default RUN_DIR/plots)")
     p.set_defaults(func=commands.cmd_plot)
 
 
-def _add_workspace(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def _add_workspace(sub: Subcommands) -> None:
     p = sub.add_parser(
         "workspace", help="the reachable workspace by motor babbling: alpha, voxel, hull volumes"
     )
     add_robot_options(p)
-    p.add_argument("--samples", type=count, default=3_000_000, help="configurations (3e6)")
+    p.add_argument("--samples", type=whole(1), default=3_000_000, help="configurations (3e6)")
     _add_volume_options(p)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=whole(0), default=0)
     p.add_argument("--mesh", type=Path, help="write the alpha shape's boundary (.ply, .stl, .glb)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=commands.cmd_workspace)
 
 
-def _add_reproduce(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def _add_reproduce(sub: Subcommands) -> None:
     p = sub.add_parser(
         "reproduce", help="the paper's experiments: Fig. 2a, Tables 1-3, with the paper beside"
     )
     p.add_argument("what", nargs="+", choices=[*EXPERIMENTS, "all"])
-    p.add_argument("--runs", type=int, help="runs (seeds) per row (5; quick: 2)")
+    p.add_argument("--runs", type=whole(1), help="runs (seeds) per row (5; quick: 2)")
     p.add_argument("--quick", action="store_true", help="small budgets: minutes instead of half an hour")
     p.add_argument(
         "--out", type=Path, default=Path("docs/results"), help="tables, figures, runs/ (docs/results)"
     )
     p.add_argument("--scheduler", help="a Dask scheduler address (tcp://host:port): run the sweep there")
-    p.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+    p.add_argument("--workers", type=whole(1), help="local worker processes (default: one per core)")
     p.set_defaults(func=commands.cmd_reproduce)
 
 
@@ -151,7 +205,7 @@ def build_parser() -> argparse.ArgumentParser:
     Returns:
         The parser; each sub-command sets ``func``, its handler.
     """
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="gbds", description="Goal Babbling with Direction Sampling on any URDF robot (Pinocchio)."
     )
     sub = parser.add_subparsers(dest="command", required=True)
@@ -169,6 +223,82 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _options_with_a_value(parser: argparse.ArgumentParser) -> set[str]:
+    """Every option string, in every sub-command, that takes one value."""
+    found: set[str] = set()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for child in action.choices.values():
+                found |= _options_with_a_value(child)
+        elif action.option_strings and action.nargs is None:
+            found.update(action.option_strings)
+    return found
+
+
+def join_negative_values(parser: argparse.ArgumentParser, argv: Sequence[str]) -> list[str]:
+    """``--opt VALUE`` as ``--opt=VALUE`` where VALUE starts like a negative number.
+
+    argparse takes a token that starts with "-" for an option unless the whole token is one negative
+    number ("-1", "-0.5"), so ``--noise-weights -1,1,1`` or ``--sigma -1e-3`` would fail with "expected
+    one argument"; joined to their option they parse as users type them.
+
+    Args:
+        parser: the parser (its options that take a value).
+        argv: the arguments as typed.
+
+    Returns:
+        The arguments to parse.
+    """
+    takes_value = _options_with_a_value(parser)
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        token = argv[i]
+        if token == "--":
+            return [*out, *argv[i:]]
+        if token in takes_value and i + 1 < len(argv) and NEGATIVE.match(argv[i + 1]):
+            out.append(f"{token}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(token)
+            i += 1
+    return out
+
+
+@contextmanager
+def one_line_warnings() -> Iterator[None]:
+    """Within the block, a :class:`~gbds.exceptions.GbdsWarning` prints as ``gbds: warning: ...`` on stderr
+    (one line, without the file and line of the ``warnings.warn`` call); other warnings as Python prints them.
+
+    Yields:
+        Nothing; the warning filters and ``warnings.showwarning`` are restored afterwards.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("default", GbdsWarning)
+        python_way = warnings.showwarning
+
+        def show(
+            message: Warning | str,
+            category: type[Warning],
+            filename: str,
+            lineno: int,
+            file: TextIO | None = None,
+            line: str | None = None,
+        ) -> None:
+            if issubclass(category, GbdsWarning):
+                print(f"gbds: warning: {' '.join(str(message).split())}", file=sys.stderr)
+            else:
+                python_way(message, category, filename, lineno, file, line)
+
+        warnings.showwarning = show
+        yield
+
+
+def _exit_code(exc: SystemExit) -> int:
+    """The exit code argparse asked for (0 after ``--help``, 2 after an error)."""
+    return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``gbds`` console script.
 
@@ -176,12 +306,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         argv: the arguments (default: the command line).
 
     Returns:
-        The exit code: 0, 1 for failed sweep jobs, 2 for a :class:`~gbds.exceptions.GbdsError`, 130 on
-        Ctrl-C, 141 when the reader of the output went away.
+        The exit code: 0, 1 for failed sweep jobs, 2 for a :class:`~gbds.exceptions.GbdsError` or an
+        option the parser refuses, 130 on Ctrl-C, 141 when the reader of the output went away.
     """
     parser = build_parser()
-    args = parser.parse_args(argv)
-    handler: Handler = args.func
+    with one_line_warnings():
+        try:
+            args = parser.parse_args(join_negative_values(parser, sys.argv[1:] if argv is None else argv))
+        except SystemExit as exc:
+            return _exit_code(exc)
+        handler: Handler = args.func
+        return _run(handler, args)
+
+
+def _run(handler: Handler, args: Any) -> int:
+    """The handler's exit code, with errors, Ctrl-C and a closed pipe as one line each."""
     try:
         return handler(args)
     except GbdsError as exc:

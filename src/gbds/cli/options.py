@@ -1,17 +1,22 @@
 """Options shared by the commands: the robot, the run parameters (their defaults read from
-:class:`~gbds.runs.config.RunConfig`), list and count types, JSON output, deprecated spellings."""
+:class:`~gbds.runs.config.RunConfig`), options given once, deprecated spellings, messages in option terms,
+JSON output. The value types (numbers and lists as users type them) are in :mod:`gbds.cli.values`.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import fields
 from typing import Any
 
 import numpy as np
 
+from gbds.cli.values import floats, names, number, whole
 from gbds.exceptions import InvalidInput
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
@@ -19,15 +24,15 @@ from gbds.runs.config import RunConfig
 
 __all__ = [
     "DeprecatedAlias",
+    "Once",
     "add_parameter_options",
     "add_robot_options",
-    "count",
-    "floats",
-    "names",
-    "parse_counts",
+    "in_option_terms",
+    "option_terms",
     "print_json",
     "robot_from_args",
     "robot_spec",
+    "typed_robot",
 ]
 
 #: The help of each RunConfig field that ``gbds explore`` sets by an option of the same name (dashes for
@@ -53,61 +58,27 @@ PARAMETER_HELP = {
 }
 
 
-def floats(text: str) -> list[float]:
-    """An option's comma-separated numbers.
+class Once(argparse.Action):
+    """A vector option (``--home``, ``--planar-base``): given twice, it is refused instead of replaced."""
 
-    Args:
-        text: what the user typed, e.g. ``"0.1,0.1,0.5"``.
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        """Store ``values``, or refuse a second value of the same option.
 
-    Returns:
-        The numbers.
-    """
-    try:
-        return [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
-
-
-def names(text: str) -> list[str]:
-    """An option's comma-separated names.
-
-    Args:
-        text: what the user typed, e.g. ``"grid45,front1"``.
-
-    Returns:
-        The names, stripped, empty ones dropped.
-    """
-    return [v.strip() for v in text.split(",") if v.strip()]
-
-
-def count(text: str) -> int:
-    """A sample count as typed: ``1e5`` or ``100000``.
-
-    Args:
-        text: what the user typed.
-
-    Returns:
-        The count.
-    """
-    try:
-        return int(float(text))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of samples, got {text!r}") from None
-
-
-def parse_counts(values: Sequence[str | int | float]) -> list[int]:
-    """Sample counts such as ``1e4`` or ``60000`` as ints.
-
-    Args:
-        values: the counts as typed.
-
-    Returns:
-        The counts.
-    """
-    try:
-        return [int(float(v)) for v in values]
-    except ValueError:
-        raise InvalidInput(f"sample counts must be numbers, got {list(values)}") from None
+        Args:
+            parser: the parser.
+            namespace: where the parsed options go.
+            values: the option's value.
+            option_string: the option as typed.
+        """
+        if getattr(namespace, self.dest, None) is not None:
+            raise argparse.ArgumentError(self, "must be given once, not twice")
+        setattr(namespace, self.dest, values)
 
 
 class DeprecatedAlias(argparse.Action):
@@ -142,21 +113,40 @@ class DeprecatedAlias(argparse.Action):
         setattr(namespace, self.dest, values)
 
 
-def add_robot_options(p: argparse.ArgumentParser) -> None:
+def add_robot_options(p: argparse.ArgumentParser, optional: bool = False) -> None:
     """Options that choose what of a robot is learned (shared by every command taking ROBOT).
+
+    Every option defaults to None, so that what the user typed can be told from a default
+    (:func:`typed_robot`).
 
     Args:
         p: the command's parser.
+        optional: ROBOT may be left out (``explore --resume`` reads it from the run).
     """
-    p.add_argument("robot", help="'coman', a .urdf/.urdf.xacro path, or an example-robot-data name")
+    p.add_argument(
+        "robot",
+        nargs="?" if optional else None,
+        help="'coman', a .urdf/.urdf.xacro path, or an example-robot-data name"
+        + (" (with --resume it may be left out: the run's)" if optional else ""),
+    )
     p.add_argument("--end-effector", help="frame whose position is learned")
-    p.add_argument("--joints", type=names, help="comma-separated learned joints (the others are locked)")
-    p.add_argument("--task-axes", default="xyz", help="learned end-effector coordinates (default xyz)")
+    p.add_argument(
+        "--joints", type=names, action="extend", help="comma-separated learned joints (the others are locked)"
+    )
+    p.add_argument("--task-axes", help="learned end-effector coordinates (default xyz)")
     p.add_argument(
         "--planar-base",
         type=floats,
+        action=Once,
         metavar="XMIN,XMAX,YMIN,YMAX",
         help="add prismatic base joints base_x, base_y with these ranges [m]",
+    )
+    p.add_argument(
+        "--home",
+        type=floats,
+        action=Once,
+        metavar="Q1,...,Qn",
+        help="home posture q_home [m, rad] (default: the description's)",
     )
 
 
@@ -169,9 +159,36 @@ def add_parameter_options(group: argparse._ArgumentGroup) -> None:
     by_name = {f.name: f for f in fields(RunConfig)}
     for name, text in PARAMETER_HELP.items():
         default = by_name[name].default
-        kind = by_name[name].type
-        convert = count if name.endswith("_every") else (int if kind == "int" else float)
+        convert = whole(1) if by_name[name].type == "int" else number()
         group.add_argument(f"--{name.replace('_', '-')}", type=convert, help=f"{text} ({default:g})")
+
+
+def typed_robot(args: argparse.Namespace) -> dict[str, Any]:
+    """The robot options the user typed, as robot spec keys (``spec`` for ROBOT).
+
+    Args:
+        args: the parsed options of :func:`add_robot_options`.
+
+    Returns:
+        Only the keys of options given on the command line.
+    """
+    typed: dict[str, Any] = {}
+    for key, value in (
+        ("spec", args.robot),
+        ("end_effector", args.end_effector),
+        ("joints", args.joints),
+        ("task_axes", args.task_axes),
+        ("home", args.home),
+    ):
+        if value is not None:
+            typed[key] = value
+    if args.planar_base is not None:
+        if len(args.planar_base) != 4:
+            raise InvalidInput(
+                f"--planar-base takes four numbers: XMIN,XMAX,YMIN,YMAX, got {len(args.planar_base)}"
+            )
+        typed["planar_base"] = [args.planar_base[:2], args.planar_base[2:]]
+    return typed
 
 
 def robot_spec(args: argparse.Namespace) -> dict[str, Any]:
@@ -183,16 +200,12 @@ def robot_spec(args: argparse.Namespace) -> dict[str, Any]:
     Returns:
         The robot spec.
     """
-    spec: dict[str, Any] = {"spec": args.robot, "task_axes": args.task_axes}
-    if args.end_effector:
-        spec["end_effector"] = args.end_effector
-    if args.joints:
-        spec["joints"] = args.joints
-    if args.planar_base is not None:
-        if len(args.planar_base) != 4:
-            raise InvalidInput("--planar-base takes four numbers: XMIN,XMAX,YMIN,YMAX")
-        spec["planar_base"] = [args.planar_base[:2], args.planar_base[2:]]
-    return spec
+    typed = typed_robot(args)
+    if "spec" not in typed:
+        raise InvalidInput("give the robot: 'coman', a .urdf/.urdf.xacro path, or an example-robot-data name")
+    # the keys in the order config.json has always held them
+    spec: dict[str, Any] = {"spec": typed.pop("spec"), "task_axes": typed.pop("task_axes", "xyz")}
+    return {**spec, **typed}
 
 
 def robot_from_args(args: argparse.Namespace) -> Robot:
@@ -204,7 +217,48 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
     Returns:
         The loaded robot.
     """
-    return load_robot_spec(robot_spec(args))
+    with option_terms():
+        return load_robot_spec(robot_spec(args))
+
+
+#: The names that messages of the library below use for what ``gbds`` options set: run parameters and
+#: robot options.
+_FIELDS = {f.name for f in fields(RunConfig)} - {"robot"} | {"end_effector", "joints", "task_axes", "home"}
+
+
+def in_option_terms(message: str) -> str:
+    """A message about a run parameter or robot option, in the terms of its option.
+
+    Args:
+        message: e.g. "noise_weights[0] must be >= 0, got -1.0".
+
+    Returns:
+        e.g. "--noise-weights: value 1 must be >= 0, got -1.0" (other messages as they are).
+    """
+    # "NAME must ...", "NAME[i] must ...", "NAME count 7 must ...": not "targets file not found" (of which?)
+    found = re.match(r"(\w+)(?:\[(\d+)\])? ((?:\w+ \S+ )?must .*)", message, re.DOTALL)
+    if not found or found.group(1) not in _FIELDS:
+        return message
+    name, index, rest = found.groups()
+    option = f"--{name.replace('_', '-')}"
+    return f"{option}: value {int(index) + 1} {rest}" if index is not None else f"{option} {rest}"
+
+
+@contextmanager
+def option_terms() -> Iterator[None]:
+    """Within the block, an :class:`~gbds.exceptions.InvalidInput` about a run parameter or a robot
+    option names the option (:func:`in_option_terms`).
+
+    Yields:
+        Nothing.
+    """
+    try:
+        yield
+    except InvalidInput as exc:
+        translated = in_option_terms(str(exc))
+        if translated == str(exc):
+            raise
+        raise InvalidInput(translated) from None
 
 
 def print_json(obj: Any) -> None:

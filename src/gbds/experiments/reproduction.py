@@ -167,7 +167,9 @@ def reproduce(
 ) -> dict[str, Any]:
     """Run the paper's experiments and write their tables and figures.
 
-    Finished runs and analyses in ``out/runs`` are reused (see :mod:`gbds.experiments.sweep`).
+    Finished runs and analyses in ``out/runs`` are reused (see :mod:`gbds.experiments.sweep`). When a run
+    fails, the tables of the others go to ``results.partial.md`` / ``*.partial.json`` (and
+    ``*.partial.png``) beside the complete ones, which are left as they are.
 
     Args:
         what: names of :data:`~gbds.experiments.protocol.EXPERIMENTS`, or "all".
@@ -178,8 +180,8 @@ def reproduce(
         log: progress messages go here.
 
     Returns:
-        The JSON summary (also in ``results.json``) with ``failed`` (one line per failed run) and
-        ``seconds``.
+        The JSON summary (also in ``results.json``) with ``failed`` (one line per failed run),
+        ``partial`` (whether any failed), ``results`` (the Markdown file written) and ``seconds``.
     """
     what = list(EXPERIMENTS) if "all" in what else list(what)
     bad = [w for w in what if w not in EXPERIMENTS]
@@ -203,7 +205,12 @@ def reproduce(
     by_name = {r.job.name: r for r in results}
     failed = [r for r in results if not r.ok]
     seconds = time.perf_counter() - t0
-    summary = write_results(out, what, p, truth, by_name, seconds)
+    summary = write_results(out, what, p, truth, by_name, seconds, partial=bool(failed))
     summary["failed"] = [f"{r.job.name}: {r.error}" for r in failed]
     summary["seconds"] = seconds
+    if failed:
+        log(
+            f"{len(failed)} of {len(jobs)} runs failed: the tables of the others are in "
+            f"{summary['results']}; complete results already in {out} are left as they were"
+        )
     return summary

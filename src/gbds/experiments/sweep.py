@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import json
+import logging
 import multiprocessing
 import traceback
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -24,7 +25,7 @@ from gbds._io import atomic_write_json
 from gbds.exceptions import GbdsError, InvalidInput, RunError
 from gbds.runs.folder import RunFolder
 
-__all__ = ["Job", "JobResult", "executor_for", "run_job", "run_sweep"]
+__all__ = ["DaskExecutor", "Job", "JobResult", "executor_for", "run_job", "run_sweep"]
 
 
 @dataclass(frozen=True)
@@ -73,7 +74,8 @@ def run_job(job: Job) -> dict[str, Any]:
         The run's analysis (:func:`~gbds.analysis.report.analyse_run`).
     """
     from gbds.analysis.report import analyse_run
-    from gbds.runs.config import RunConfig, build_explorer, build_robot
+    from gbds.runs.config import RunConfig
+    from gbds.runs.copies import run_components
     from gbds.runs.run import check_explorer, explore, resume
 
     config = RunConfig.from_json(job.config)
@@ -86,7 +88,7 @@ def run_job(job: Job) -> dict[str, Any]:
         if run.n_samples < config.samples:
             resume(out)  # checks the recorded explorer itself
         else:
-            check_explorer(run, build_explorer(config, build_robot(config)))
+            check_explorer(run, run_components(run, config).explorer)  # the robot and targets: the copies
     else:
         explore(config, out=out)
     key = {"budgets": list(job.budgets), "measure": job.measure}
@@ -99,27 +101,95 @@ def run_job(job: Job) -> dict[str, Any]:
     return analysis
 
 
+def _one_line(exc: BaseException) -> str:
+    """``type: message`` of an exception, on one line, with a text even when the exception has none."""
+    text = " ".join(str(exc).split()) or _SILENT.get(type(exc).__name__, "no message")
+    return f"{type(exc).__name__}: {text}"
+
+
+#: What an exception that comes without a message means here.
+_SILENT = {
+    "CancelledError": "the job was cancelled before it finished (its worker or the scheduler went away)"
+}
+
+
 def _run_job_reporting(job: Job) -> tuple[dict[str, Any] | None, str | None]:
-    """``run_job`` in a worker: the error comes back as text, so nothing unpicklable crosses processes."""
+    """``run_job`` in a worker: the error comes back as one line of text, so nothing unpicklable crosses
+    processes."""
     try:
         return run_job(job), None
     except GbdsError as exc:
-        return None, f"{type(exc).__name__}: {exc}"
+        return None, _one_line(exc)
     except Exception as exc:  # a failed run must not stop the sweep: report it with where it happened
-        where = "".join(traceback.format_exception(exc)).strip().splitlines()[-3:]
-        return None, f"{type(exc).__name__}: {exc} ({' | '.join(s.strip() for s in where)})"
+        where = "".join(traceback.format_exception(exc)).strip().splitlines()[-3:-1]
+        return None, f"{_one_line(exc)} ({' | '.join(s.strip() for s in where)})"
+
+
+class DaskExecutor(cf.Executor):
+    """A Dask client's executor that can tell a lost scheduler from a failed job."""
+
+    def __init__(self, client: Any, address: str) -> None:
+        self.client = client
+        self.address = address
+        self._executor = client.get_executor()
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> cf.Future[Any]:
+        """Run ``fn(*args, **kwargs)`` on a worker of the cluster.
+
+        Args:
+            fn: the function.
+            args: its positional arguments.
+            kwargs: its keyword arguments.
+
+        Returns:
+            The job's future.
+        """
+        return self._executor.submit(fn, *args, **kwargs)  # type: ignore[no-any-return]
+
+    def lost(self) -> str | None:
+        """Why the sweep cannot go on, when the client has lost its scheduler.
+
+        Returns:
+            One line naming the scheduler, or None while the client is connected.
+        """
+        status = str(self.client.status)
+        if status == "running":
+            return None
+        return (
+            f"the Dask scheduler at {self.address} is gone: the connection was lost (client {status}); "
+            "the runs that finished are kept in their folders and reused when the sweep is run again"
+        )
 
 
 @contextmanager
-def executor_for(scheduler: str | None = None, workers: int | None = None) -> Iterator[cf.Executor]:
+def _quiet_dask_client() -> Iterator[None]:
+    """Dask's client-side loggers silenced: a lost scheduler would print pages of reconnection tracebacks,
+    where the sweep says it in one line (:meth:`DaskExecutor.lost`)."""
+    loggers = [logging.getLogger(n) for n in ("distributed", "distributed.client", "distributed.comm")]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels, strict=True):
+            lg.setLevel(level)
+
+
+@contextmanager
+def executor_for(
+    scheduler: str | None = None, workers: int | None = None, timeout: float = 20.0
+) -> Iterator[cf.Executor]:
     """Where a sweep's jobs run: local processes, or the workers of a Dask cluster.
 
     Args:
         scheduler: a Dask scheduler's address (``tcp://host:port``); None: local processes (spawned).
         workers: local processes (None: one per core); unused with ``scheduler``.
+        timeout: how long to try to reach the scheduler [s].
 
     Yields:
-        The Executor, shut down (or the Dask client closed) on exit.
+        The Executor (a :class:`DaskExecutor` with ``scheduler``), shut down (or the Dask client closed)
+        on exit.
     """
     if scheduler is None:
         # spawn, not fork: a forked copy of a process holding numba's and Pinocchio's state (or threads)
@@ -132,14 +202,20 @@ def executor_for(scheduler: str | None = None, workers: int | None = None) -> It
         from dask.distributed import Client
     except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
         raise InvalidInput(f"--scheduler needs dask.distributed: {exc}") from None
-    try:
-        client = Client(scheduler, timeout="20s")
-    except OSError as exc:
-        raise InvalidInput(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
-    try:
-        yield client.get_executor()
-    finally:
-        client.close()
+    with _quiet_dask_client():
+        try:
+            client = Client(scheduler, timeout=f"{timeout}s")
+        except (OSError, ValueError, TypeError) as exc:  # refused, timed out, or not an address
+            raise InvalidInput(f"cannot reach the Dask scheduler at {scheduler}: {_one_line(exc)}") from None
+        try:
+            yield DaskExecutor(client, scheduler)
+        finally:
+            client.close()
+
+
+def _lost(executor: cf.Executor) -> str | None:
+    """Why the executor cannot run anything any more (a Dask scheduler gone), or None."""
+    return executor.lost() if isinstance(executor, DaskExecutor) else None
 
 
 def run_sweep(
@@ -156,6 +232,9 @@ def run_sweep(
 
     Returns:
         The results, in the jobs' order.
+
+    Raises:
+        RunError: the Dask scheduler is gone (one line naming it); finished runs stay in their folders.
     """
     names = [j.name for j in jobs]
     if len(set(names)) != len(names):
@@ -165,14 +244,19 @@ def run_sweep(
             return run_sweep(jobs, pool, on_result)
     futures = {executor.submit(_run_job_reporting, job): i for i, job in enumerate(jobs)}
     results: list[JobResult | None] = [None] * len(jobs)
-    # Dask's get_executor() futures are concurrent.futures.Future objects: one waiting loop serves both
+    # Dask's executor futures are concurrent.futures.Future objects: one waiting loop serves both
     for future in cf.as_completed(list(futures)):
         job = jobs[futures[future]]
         try:
             analysis, error = future.result()
             result = JobResult(job, analysis=analysis, error=error)
         except Exception as exc:  # the worker itself died (killed, out of memory): report, go on
-            result = JobResult(job, error=f"{type(exc).__name__}: {exc}")
+            lost = _lost(executor)
+            if lost is not None:
+                for other in futures:
+                    other.cancel()
+                raise RunError(lost) from None
+            result = JobResult(job, error=_one_line(exc))
         results[futures[future]] = result
         if on_result is not None:
             on_result(result)

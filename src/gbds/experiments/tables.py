@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +27,30 @@ __all__ = ["write_results"]
 
 #: One section of results.md: its Markdown lines and its part of results.json.
 _Section = tuple[list[str], Any]
+#: The files of each output, by its name ("results": the paper's tables, "active": active against random).
+OUTPUTS = {
+    "results": ("results.md", "results.json", "fig2a.png", "workspace.png"),
+    "active": ("active.md", "active.json", "active.png"),
+}
+
+
+@dataclass(frozen=True)
+class _Files:
+    """Where a reproduction writes: ``results.md``, ``fig2a.png``, ...; when runs failed,
+    ``results.partial.md``, ``fig2a.partial.png``, ... beside them, so that complete results are never
+    overwritten by partial ones."""
+
+    folder: Path
+    partial: bool
+
+    def __call__(self, name: str) -> Path:
+        stem, _, ext = name.partition(".")
+        return self.folder / (f"{stem}.partial.{ext}" if self.partial else name)
+
+    def drop_partial(self, output: str) -> None:
+        """Remove the partial files of ``output``, outdated once its complete files are written."""
+        for name in OUTPUTS[output]:
+            _Files(self.folder, True)(name).unlink(missing_ok=True)
 
 
 def _fmt(values: Sequence[float], scale: float = 1.0, digits: int = 3) -> str:
@@ -79,7 +104,7 @@ def _ground_truth(p: ExperimentProtocol, truth: Mapping[str, Any]) -> _Section:
     return lines, {k: v for k, v in truth.items() if k != "key"}
 
 
-def _fig2a(out: Path, p: ExperimentProtocol, gb: Sequence[JobResult]) -> _Section:
+def _fig2a(files: _Files, p: ExperimentProtocol, gb: Sequence[JobResult]) -> _Section:
     samples, curves = _curve(gb)
     errs = np.array(curves)
     data = {
@@ -87,13 +112,13 @@ def _fig2a(out: Path, p: ExperimentProtocol, gb: Sequence[JobResult]) -> _Sectio
         "mean_error_m": errs.mean(axis=0).tolist(),
         "std_error_m": errs.std(axis=0).tolist(),
     }
-    plot_fig2a(out / "fig2a.png", samples, errs)
+    plot_fig2a(files("fig2a.png"), samples, errs)
     at = {n: errs[:, i] for i, n in enumerate(samples)}
     probe = sorted({n for n in (800, 2000, 5000, 10000, p.gb_samples) if n in at})
     lines = [
         "## Fig. 2a: Goal Babbling on grid45",
         "",
-        "![learning curve](fig2a.png)",
+        f"![learning curve]({files('fig2a.png').name})",
         "",
         "| samples | mean reaching error [mm] | paper |",
         "|---|---|---|",
@@ -128,7 +153,7 @@ def _table1_row(
 
 
 def _table1(
-    out: Path,
+    files: _Files,
     p: ExperimentProtocol,
     truth: Mapping[str, Any],
     ds: Sequence[JobResult],
@@ -149,9 +174,9 @@ def _table1(
             + f" | {_fmt(gb_err)} | | | {PAPER['goal_babbling_error_m']} |"
         )
         t1["goal_babbling_error_m"] = mean_std(gb_err)
-    plot_truth_and_discovered(out / "workspace.png", out / "runs", ds)
+    plot_truth_and_discovered(files("workspace.png"), files.folder / "runs", ds)
     lines = ["## Table 1: discovered workspace (Direction Sampling)", "", *rows, ""]
-    return [*lines, "![discovered against ground truth](workspace.png)", ""], t1
+    return [*lines, f"![discovered against ground truth]({files('workspace.png').name})", ""], t1
 
 
 def _table2(p: ExperimentProtocol, ds: Sequence[JobResult]) -> _Section:
@@ -193,6 +218,25 @@ def _table3(
     return [f"## Table 3: noise scaling, {p.table3_samples} samples", "", *rows, ""], t3
 
 
+def _header(p: ExperimentProtocol, seconds: float, failed: Sequence[str]) -> list[str]:
+    """The title and protocol of results.md, and what is missing when runs failed."""
+    lines = [
+        "# Reproduction of the paper's experiments",
+        "",
+        f"Protocol: {p.runs} runs per row (seeds 0..{p.runs - 1}), mean ± std over runs; ground truth "
+        f"{p.truth_samples:.0e} motor-babbling samples; voxels {p.cell} m; alpha radii {list(p.radii)} m. "
+        f"Wall time {seconds:.0f} s. Written by `gbds reproduce`.",
+        "",
+    ]
+    if failed:
+        lines += [
+            f"**Partial results**: {len(failed)} runs failed (listed at the end); the tables below hold the "
+            "others. Complete results, when there are, stay in `results.md`.",
+            "",
+        ]
+    return lines
+
+
 def write_results(
     out: Path,
     what: Sequence[str],
@@ -200,11 +244,14 @@ def write_results(
     truth: Mapping[str, Any] | None,
     by_name: Mapping[str, JobResult],
     seconds: float,
+    partial: bool = False,
 ) -> dict[str, Any]:
     """Write the tables, their JSON summary and the figures of a reproduction.
 
     ``reproduce active`` alone writes ``active.md`` and ``active.json`` and leaves the paper's tables of
-    an earlier call as they are; otherwise ``results.md`` and ``results.json``.
+    an earlier call as they are; otherwise ``results.md`` and ``results.json``. With ``partial`` (some
+    runs failed) every file is written as ``NAME.partial.EXT`` beside the complete one, which is left as
+    it is; complete results remove the partial files they supersede.
 
     Args:
         out: the folder to write to (created).
@@ -215,30 +262,32 @@ def write_results(
         by_name: every run's result, by job name (``gb-seedS``, ``ds-seedS``, ``active-seedS``,
             ``ds-wW-seedS``).
         seconds: the wall time so far [s].
+        partial: some runs failed.
 
     Returns:
-        The JSON summary, by section.
+        The JSON summary, by section, with ``partial``, ``failed`` (a line per failed run) and
+        ``results`` (the Markdown file written).
     """
     out.mkdir(parents=True, exist_ok=True)
-    lines = [
-        "# Reproduction of the paper's experiments",
-        "",
-        f"Protocol: {p.runs} runs per row (seeds 0..{p.runs - 1}), mean ± std over runs; ground truth "
-        f"{p.truth_samples:.0e} motor-babbling samples; voxels {p.cell} m; alpha radii {list(p.radii)} m. "
-        f"Wall time {seconds:.0f} s. Written by `gbds reproduce`.",
-        "",
-    ]
-    summary: dict[str, Any] = {"protocol": p.__dict__, "seconds": seconds}
+    files = _Files(out, partial)
+    failed = [f"{n}: {r.error}" for n, r in by_name.items() if not r.ok]
+    lines = _header(p, seconds, failed)
+    summary: dict[str, Any] = {
+        "protocol": p.__dict__,
+        "seconds": seconds,
+        "partial": partial,
+        "failed": failed,
+    }
     gb = [r for n, r in by_name.items() if n.startswith("gb-")]
     ds = [r for n, r in by_name.items() if n.startswith("ds-seed")]
     if truth is not None:
         part, summary["ground_truth"] = _ground_truth(p, truth)
         lines += part
-    if "fig2a" in what and gb:
-        part, summary["fig2a"] = _fig2a(out, p, gb)
+    if "fig2a" in what and any(r.ok for r in gb):
+        part, summary["fig2a"] = _fig2a(files, p, [r for r in gb if r.ok])
         lines += part
     if "table1" in what and ds and truth is not None:
-        part, summary["table1"] = _table1(out, p, truth, ds, gb)
+        part, summary["table1"] = _table1(files, p, truth, ds, gb)
         lines += part
     if "table2" in what and ds:
         part, summary["table2"] = _table2(p, ds)
@@ -247,14 +296,17 @@ def write_results(
         part, summary["table3"] = _table3(p, truth, by_name)
         lines += part
     if "active" in what and truth is not None:
-        summary["active"] = _write_active(out, p, truth, by_name, ds)
-    failed = [f"- {n}: {r.error}" for n, r in by_name.items() if not r.ok]
+        summary["active"] = _write_active(files, p, truth, by_name, ds)
     if failed:
-        lines += ["## Failed runs", "", *failed, ""]
+        lines += ["## Failed runs", "", *[f"- {line}" for line in failed], ""]
     name = "results" if set(what) - {"active"} else "active"
     if name == "results":
-        atomic_write_bytes(out / "results.md", "\n".join(lines).encode())
-    atomic_write_json(out / f"{name}.json", json.loads(json.dumps(summary, default=float)))
+        atomic_write_bytes(files("results.md"), "\n".join(lines).encode())
+    atomic_write_json(files(f"{name}.json"), json.loads(json.dumps(summary, default=float)))
+    if not partial:
+        for output in {name, "active"} if "active" in what else {name}:
+            files.drop_partial(output)
+    summary["results"] = str(files(f"{name}.md"))
     return summary
 
 
@@ -290,13 +342,13 @@ def _active_table(
 
 
 def _write_active(
-    out: Path,
+    files: _Files,
     p: ExperimentProtocol,
     truth: Mapping[str, Any],
     by_name: Mapping[str, JobResult],
     ds: Sequence[JobResult],
 ) -> dict[str, Any]:
-    """``out/active.md``: active against random Direction Sampling at equal budgets, and a figure."""
+    """``active.md``: active against random Direction Sampling at equal budgets, and a figure."""
     active = [r for n, r in by_name.items() if n.startswith("active-seed")]
     budgets = [n for n in p.ds_budgets if n != 50_000]
     rows, table = _active_table(p, truth, budgets, ds, active)
@@ -322,11 +374,11 @@ def _write_active(
         "What Direction Sampling's rules could cover with a perfect inverse model, the ceiling for any"
         " choice of directions: `python scripts/coverage_bound.py` (docs/results.md).",
         "",
-        "![coverage by budget](active.png)",
+        f"![coverage by budget]({files('active.png').name})",
         "",
     ]
-    atomic_write_bytes(out / "active.md", "\n".join(lines).encode())
-    plot_active(out / "active.png", budgets, table)
+    atomic_write_bytes(files("active.md"), "\n".join(lines).encode())
+    plot_active(files("active.png"), budgets, table)
     return {"table": table, "throughput": throughput}
 
 

@@ -14,7 +14,9 @@ robot's forward direction (the paper's "front"; its Table 2 writes front as nega
 
 from __future__ import annotations
 
-import csv
+import math
+import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +24,7 @@ from numpy.typing import ArrayLike
 
 from gbds._typing import FloatArray
 from gbds._validation import as_int, as_matrix, as_vector
-from gbds.exceptions import InvalidInput, TargetSetNotFound
+from gbds.exceptions import InvalidInput, NonFiniteError, ShapeError, TargetSetNotFound
 
 __all__ = ["NAMED_SETS", "TABLE2_SETS", "grid", "load_targets", "path", "path_unchecked", "target_set"]
 
@@ -76,48 +78,165 @@ def target_set(name: str, home_position: ArrayLike) -> FloatArray:
     return grid(home + [_PLANES[name], 0, 0], [0, 0.1, 0.1], (1, 5, 5))
 
 
-def load_targets(spec: str | Path, home_position: ArrayLike, n_task: int) -> FloatArray:
+def load_targets(
+    spec: str | Path, home_position: ArrayLike, n_task: int, task_axes: str | None = None
+) -> FloatArray:
     """The targets of a named set or a file.
 
     Args:
-        spec: a name of :data:`NAMED_SETS`, a CSV file (one column per task axis, header optional) or a
+        spec: a name of :data:`NAMED_SETS`, a CSV file (one column per task axis, separated by commas,
+            semicolons, tabs or spaces; a header line optional; ``#`` starts a comment line) or a
             ``.npy`` file (N, k) [m].
         home_position: the home position x_home (3,) [m] that named sets are placed around.
         n_task: the task dimension k the targets must have.
+        task_axes: the robot's task axes (e.g. ``"xyz"``), to name them when a file's columns do not fit.
 
     Returns:
         The targets (N, k) [m], finite.
+
+    Raises:
+        TargetSetNotFound: for a name that is neither a set nor a path.
+        InvalidInput: naming the file (and its line and column) that cannot be read as targets.
     """
     text = str(spec)
     if text in NAMED_SETS:
-        targets = target_set(text, home_position)
-    else:
-        p = Path(text)
-        if not p.is_file():
-            raise TargetSetNotFound(text, NAMED_SETS)
-        targets = _read_file(p)
-    return as_matrix(targets, n_task, f"targets from {text}")
+        return as_matrix(target_set(text, home_position), n_task, f"targets from {text}")
+    p = Path(text).expanduser()
+    if not p.is_file():
+        if p.is_dir():
+            raise InvalidInput(f"{text} is a folder, not a targets file")
+        if isinstance(spec, Path) or p.suffix or "/" in text or os.sep in text:
+            raise InvalidInput(f"targets file not found: {text}")
+        raise TargetSetNotFound(text, NAMED_SETS)
+    targets = _read_npy(p) if p.suffix.lower() == ".npy" else _read_csv(p)
+    if targets.shape[1] != n_task:
+        need = f"the robot's task axes {task_axes} need" if task_axes else "the robot's task space needs"
+        raise ShapeError(f"{p} has {targets.shape[1]} columns; {need} {n_task}")
+    return targets
 
 
-def _read_file(p: Path) -> FloatArray:
-    if p.suffix == ".npy":
-        try:
-            return np.asarray(np.load(p, allow_pickle=False), dtype=np.float64)
-        except (OSError, ValueError) as exc:
-            raise InvalidInput(f"cannot read targets from {p}: {exc}") from None
+#: Column separators a targets file may use, in the order they are looked for (None: white space).
+_SEPARATORS = (";", "\t", ",")
+_NAMES = {";": "semicolons", "\t": "tabs", ",": "commas", None: "spaces"}
+
+
+def _read_csv(p: Path) -> FloatArray:
+    """Targets from a text file: one target per line, one number per column."""
     try:
-        rows = [r for r in csv.reader(p.read_text(encoding="utf-8").splitlines()) if r and any(r)]
-    except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        raise InvalidInput(f"cannot read targets from {p}: {exc}") from None
-    if rows:
-        try:
-            [float(v) for v in rows[0]]
-        except ValueError:
-            rows = rows[1:]  # a header
+        data = p.read_bytes()
+    except OSError as exc:
+        raise InvalidInput(f"cannot read targets file {p}: {exc.strerror or exc}") from None
+    if data.startswith(b"PK\x03\x04"):
+        raise InvalidInput(f"{p} is a zip (.npz) archive: targets files are CSV text or .npy arrays")
     try:
-        return np.array([[float(v) for v in r] for r in rows], dtype=np.float64).reshape(len(rows), -1)
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InvalidInput(
+            f"{p} is not a text file (byte {exc.start + 1} is not UTF-8): targets files are "
+            "CSV text (one target per line) or .npy arrays"
+        ) from None
+    if "\x00" in text:
+        raise InvalidInput(f"{p} is not a text file (it holds NUL bytes): targets files are CSV text or .npy")
+    lines = [
+        (i, line.strip())
+        for i, line in enumerate(text.replace("\r\n", "\n").replace("\r", "\n").split("\n"), 1)
+    ]
+    lines = [(i, line) for i, line in lines if line and not line.startswith("#")]
+    if not lines:
+        raise InvalidInput(
+            f"{p} is empty: a targets file holds one target per line, one column per task axis"
+        )
+    sep = next((c for c in _SEPARATORS if c in lines[0][1]), None)
+    rows = [(i, _cells(line, sep)) for i, line in lines]
+    if not any(_is_number(c) for c in rows[0][1]):
+        rows = rows[1:]  # a header: no cell of the first line is a number
+        if not rows:
+            raise InvalidInput(f"{p} holds a header line ({lines[0][1]}) but no targets")
+    first, width = rows[0][0], len(rows[0][1])
+    out = np.empty((len(rows), width))
+    for r, (i, cells) in enumerate(rows):
+        if len(cells) != width:
+            raise InvalidInput(
+                f"{p}: line {i} has {len(cells)} columns, line {first} has {width} "
+                f"(columns separated by {_NAMES[sep]})"
+            )
+        for c, cell in enumerate(cells):
+            out[r, c] = _number(p, i, c + 1, cell)
+    return out
+
+
+def _cells(line: str, sep: str | None) -> list[str]:
+    """The cells of a line, stripped of spaces and quotes; a trailing separator adds no cell."""
+    parts = line.split(sep)
+    if sep is not None and len(parts) > 1 and not parts[-1].strip():
+        parts = parts[:-1]
+    return [part.strip().strip('"').strip("'").strip() for part in parts]
+
+
+def _is_number(cell: str) -> bool:
+    try:
+        float(cell)
+    except ValueError:
+        return False
+    return True
+
+
+def _number(p: Path, line: int, column: int, cell: str) -> float:
+    """The number in a cell, or an error naming its line and column (both 1-based)."""
+    try:
+        value = float(cell)
+    except ValueError:
+        if not cell:
+            raise InvalidInput(f"{p}: line {line}, column {column} is empty") from None
+        hint = " (write decimals with a point)" if re.fullmatch(r"[+-]?\d*,\d+", cell) else ""
+        raise InvalidInput(f"{p}: line {line}, column {column}: {cell!r} is not a number{hint}") from None
+    if not math.isfinite(value):
+        raise NonFiniteError(f"{p}: line {line}, column {column} holds {'NaN' if value != value else cell}")
+    return value
+
+
+def _read_npy(p: Path) -> FloatArray:
+    """Targets from a ``.npy`` array file (N, k) [m]."""
+    try:
+        with p.open("rb") as f:
+            magic = f.read(6)
+    except OSError as exc:
+        raise InvalidInput(f"cannot read targets file {p}: {exc.strerror or exc}") from None
+    if magic != b"\x93NUMPY":
+        raise InvalidInput(f"{p} is not a .npy array file (save targets with numpy.save, or write a CSV)")
+    try:
+        arr = np.load(p, allow_pickle=False)
     except ValueError as exc:
-        raise InvalidInput(f"targets in {p} must be numbers, one column per task axis: {exc}") from None
+        what = "Python objects, not numbers" if "bject" in str(exc) else "a damaged array"
+        raise InvalidInput(f"{p} holds {what}: targets are an array of numbers (N, k)") from None
+    except (OSError, EOFError):
+        raise InvalidInput(f"{p} is a damaged .npy array file (it ends early)") from None
+    if arr.dtype.kind not in "iuf":
+        raise InvalidInput(
+            f"{p} holds {_KINDS.get(arr.dtype.kind, 'values that are not numbers')}: "
+            "targets are an array of numbers (N, k)"
+        )
+    if arr.ndim != 2 or not arr.shape[0]:
+        if arr.ndim == 2:
+            raise InvalidInput(f"{p} holds no targets (an array of shape {arr.shape})")
+        raise ShapeError(f"{p} holds an array of shape {arr.shape}: targets are (N, k), one row per target")
+    arr = np.asarray(arr, dtype=np.float64)
+    bad = np.flatnonzero(~np.isfinite(arr).all(axis=1))
+    if bad.size:
+        raise NonFiniteError(f"{p}: row {bad[0] + 1} (of {len(arr)}) holds NaN or inf")
+    return arr
+
+
+_KINDS = {
+    "b": "true/false values",
+    "c": "complex numbers",
+    "U": "text",
+    "S": "bytes",
+    "O": "Python objects",
+    "V": "records",
+    "M": "dates",
+    "m": "time spans",
+}
 
 
 def path(start: ArrayLike, end: ArrayLike, steps: int) -> FloatArray:

@@ -362,15 +362,32 @@ class LocalLinearMap:
             InvalidInput: naming the file if it cannot be read or holds no usable model state.
         """
         path = Path(path)
-        try:
-            data = np.load(path, allow_pickle=False)
-            if not isinstance(data, np.lib.npyio.NpzFile):
-                raise ValueError("not an npz archive")
-            with data:
-                state = {key: data[key] for key in data.files}
-        except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile) as exc:
-            raise InvalidInput(f"cannot read model file {path}: {exc}") from None
+        state = _read_model_file(path)
         try:
             return cls.from_state(state)
         except InvalidInput as exc:
             raise InvalidInput(f"model file {path} is unusable: {exc}") from None
+
+
+def _read_model_file(path: Path) -> dict[str, NDArray[Any]]:
+    """The arrays of a model file :meth:`LocalLinearMap.save` wrote, or one line saying what it is not."""
+    try:
+        with path.open("rb") as f:
+            magic = f.read(4)
+    except OSError as exc:
+        why = "not found" if isinstance(exc, FileNotFoundError) else (exc.strerror or str(exc))
+        raise InvalidInput(f"cannot read model file {path}: {why}") from None
+    why = {b"": "it is empty", b"\x93NUM": "a single .npy array"}.get(magic, "not an .npz archive")
+    state: dict[str, NDArray[Any]] = {}
+    if magic == b"PK\x03\x04":
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                state = {key: data[key] for key in data.files}
+            why = f"an .npz archive of other arrays: {', '.join(sorted(state)[:6]) or 'none'}"
+        except ValueError as exc:  # numpy refuses object arrays without pickles
+            why = "it holds Python objects" if "bject" in str(exc) else "a damaged .npz archive"
+        except (OSError, EOFError, KeyError, zipfile.BadZipFile, RuntimeError):
+            why = "a damaged or truncated .npz archive"
+    if str(state.get("model")) != "LocalLinearMap":  # the marker state() writes
+        raise InvalidInput(f"{path} is not a gbds model file ({why})")
+    return state

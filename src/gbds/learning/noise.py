@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 from gbds._numba import entry
 from gbds._state import rng_state, set_rng_state
 from gbds._typing import FloatArray
-from gbds._validation import as_vector
+from gbds._validation import as_float, as_vector
 from gbds.exceptions import InvalidInput
 
 __all__ = ["ExplorationNoise"]
@@ -90,10 +90,11 @@ class ExplorationNoise:
         lower: ArrayLike | None = None,
         upper: ArrayLike | None = None,
     ) -> None:
-        if not (sigma >= 0 and sigma_delta >= 0 and scale > 0):
-            raise InvalidInput(
-                f"need sigma >= 0, sigma_delta >= 0, scale > 0; got {sigma}, {sigma_delta}, {scale}"
-            )
+        for name, value in (("sigma", sigma), ("sigma_delta", sigma_delta)):
+            if not as_float(value, name) >= 0:  # also refuses NaN
+                raise InvalidInput(f"{name} must be >= 0, got {value!r}")
+        if not as_float(scale, "noise scale") > 0:
+            raise InvalidInput(f"the noise scale must be > 0 [m], got {scale!r}")
         self.n_joints, self.n_task = n_joints, n_task
         self.sigma, self.sigma_delta, self.scale = float(sigma), float(sigma_delta), float(scale)
         self.weights = np.ones(n_joints) if weights is None else as_vector(weights, n_joints, "noise weights")

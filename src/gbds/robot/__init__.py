@@ -1,9 +1,11 @@
 """The robot layer: where a description comes from, and the reduced Pinocchio model that is the oracle."""
 
 from gbds.robot.descriptions import Description, builtin_robots, example_robots, resolve
+from gbds.robot.home import home_issues, manipulability, suggest_home
 from gbds.robot.loading import add_planar_base, load_robot
 from gbds.robot.model import JointInfo, Robot
 from gbds.robot.spec import load_robot_spec
+from gbds.robot.urdf_check import check_urdf
 
 __all__ = [
     "Description",
@@ -11,8 +13,12 @@ __all__ = [
     "Robot",
     "add_planar_base",
     "builtin_robots",
+    "check_urdf",
     "example_robots",
+    "home_issues",
     "load_robot",
     "load_robot_spec",
+    "manipulability",
     "resolve",
+    "suggest_home",
 ]

@@ -9,11 +9,14 @@ from __future__ import annotations
 
 import functools
 import importlib.metadata
+import math
+import threading
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from gbds.exceptions import RobotFileError, RobotNotFound, XacroError
+from gbds.robot.urdf_check import urdf_robot_name
 
 __all__ = ["Description", "builtin_robots", "example_robots", "resolve", "robots_dir"]
 
@@ -46,13 +49,16 @@ class Description:
     """A robot description resolved to URDF text, with what the file itself cannot say.
 
     Attributes:
-        name: the robot's name (the built-in name, the file's stem or the example-robot-data name).
+        name: the robot's name (the built-in or example-robot-data name; for a file, the URDF's
+            ``<robot name="...">``, else the file's stem).
         urdf: the URDF text (xacro expanded).
         source: the file it came from (None for text given directly).
         package_dirs: the folders that ``package://`` paths resolve against.
         end_effector: the robot's own end-effector frame (gbds' knowledge or the SRDF), if any.
         joints: the robot's own set of learned joints (COMAN: the paper's nine), if any.
         home: the home posture by joint name [m, rad] (gbds' knowledge or the SRDF's group state).
+        postures: every named posture of the SRDF (its group states), by name, each by joint name
+            [m, rad]; ``home`` is one of them.
     """
 
     name: str
@@ -62,6 +68,7 @@ class Description:
     end_effector: str | None = None
     joints: tuple[str, ...] | None = None
     home: dict[str, float] = field(default_factory=dict)
+    postures: dict[str, dict[str, float]] = field(default_factory=dict)
 
 
 def robots_dir() -> Path:
@@ -121,47 +128,94 @@ def example_robots() -> dict[str, Path]:
     return dict(sorted(found.items()))
 
 
-def _expand_xacro(path: Path, args: dict[str, str] | None) -> str:
+#: xacro keeps its state in module globals (the file stack, the include list): one expansion at a time.
+_XACRO_LOCK = threading.Lock()
+#: Expanded xacro files: (resolved path, xacro args) -> (the stamps of the file and of every file it
+#: included, the URDF text). An entry is used while no stamp has changed.
+_XACRO_CACHE: dict[tuple[str, tuple[tuple[str, str], ...]], tuple[tuple[tuple[str, object], ...], str]] = {}
+
+
+def _stamp(path: str) -> object:
+    """What tells an edited file from the one read: (mtime [ns], size, inode), or None if it is gone."""
+    try:
+        st = Path(path).stat()
+    except OSError:
+        return None
+    return (st.st_mtime_ns, st.st_size, st.st_ino)
+
+
+def _run_xacro(path: str, args: dict[str, str]) -> tuple[str, list[str]]:
+    """Expand a xacro file (the caller holds :data:`_XACRO_LOCK`): the URDF text and the files included."""
     import xacro
 
+    xacro.all_includes.clear()
     try:
-        doc = xacro.process_file(str(path), mappings=dict(args or {}))
+        doc = xacro.process_file(path, mappings=dict(args))
     except Exception as exc:  # xacro raises bare Exceptions and XacroExceptions alike
         raise XacroError(f"xacro failed on {path}: {exc}") from None
-    return str(doc.toprettyxml(indent="  "))
+    included = [str(Path(f).resolve()) for f in xacro.all_includes]
+    return str(doc.toprettyxml(indent="  ")), included
+
+
+def _expand_xacro(path: Path, args: dict[str, str] | None) -> str:
+    """The URDF text of a xacro file, expanded once per process while the file and its includes are
+    unchanged; thread-safe."""
+    resolved = str(path.resolve())
+    key = (resolved, tuple(sorted((str(k), str(v)) for k, v in (args or {}).items())))
+    with _XACRO_LOCK:
+        cached = _XACRO_CACHE.get(key)
+        if cached is not None and all(_stamp(f) == stamp for f, stamp in cached[0]):
+            return cached[1]
+        before = _stamp(resolved)
+        text, included = _run_xacro(resolved, dict(key[1]))
+        stamps = ((resolved, before), *((f, _stamp(f)) for f in dict.fromkeys(included)))
+        _XACRO_CACHE[key] = (stamps, text)
+    return text
 
 
 def _read_urdf_file(path: Path, xacro_args: dict[str, str] | None) -> str:
+    if path.is_dir():
+        raise RobotFileError(f"{path} is a folder, not a robot description file (.urdf or .urdf.xacro)")
     if not path.is_file():
         raise RobotFileError(f"robot description file not found: {path}")
     if path.suffix == ".xacro":
         return _expand_xacro(path, xacro_args)
     try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RobotFileError(f"cannot read {path}: {exc}") from None
+        data = path.read_bytes()
+    except OSError as exc:
+        raise RobotFileError(f"cannot read {path}: {exc.strerror or exc}") from None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise RobotFileError(
+            f"{path} is not a URDF: byte {exc.start + 1} is not UTF-8 text (a URDF is XML text)"
+        ) from None
 
 
-def _srdf_defaults(srdf: Path) -> tuple[str | None, dict[str, float]]:
-    """End-effector link and a reference posture (``home``, else ``default``, else the first) of an SRDF."""
+def _srdf_defaults(srdf: Path) -> tuple[str | None, dict[str, float], dict[str, dict[str, float]]]:
+    """End-effector link, a reference posture (``home``, else ``default``, else the first) and every
+    named posture of an SRDF."""
     try:
         root = ET.parse(srdf).getroot()
-    except (ET.ParseError, OSError):
-        return None, {}
+    except (ET.ParseError, OSError, ValueError):
+        return None, {}, {}
     ee = root.find("end_effector")
     end_effector = ee.get("parent_link") if ee is not None else None
-    states = {s.get("name"): s for s in root.iter("group_state")}
-    chosen = states.get("home") or states.get("default") or next(iter(states.values()), None)
-    home: dict[str, float] = {}
-    if chosen is not None:
-        for j in chosen.iter("joint"):
+    postures: dict[str, dict[str, float]] = {}
+    for state in root.iter("group_state"):
+        posture: dict[str, float] = {}
+        for j in state.iter("joint"):
             name, value = j.get("name"), j.get("value")
             if name and value is not None:
                 try:
-                    home[name] = float(value.split()[0])
-                except ValueError:
+                    number = float(value.split()[0])
+                except (ValueError, IndexError):
                     continue
-    return end_effector, home
+                if math.isfinite(number):
+                    posture[name] = number
+        postures[str(state.get("name"))] = posture  # a later group state of one name wins
+    chosen = postures.get("home") or postures.get("default") or next(iter(postures.values()), {})
+    return end_effector, dict(chosen), postures
 
 
 def _package_dirs_for(path: Path) -> tuple[Path, ...]:
@@ -191,19 +245,21 @@ def resolve(spec: str | Path, xacro_args: dict[str, str] | None = None) -> Descr
             end_effector="hand",
             joints=COMAN_JOINTS,
             home=dict(COMAN_HOME),
+            postures={"home": dict(COMAN_HOME)},
         )
     path = Path(text).expanduser()
     if path.suffix in (".urdf", ".xacro") or path.exists() or "/" in text:
         urdf = _read_urdf_file(path, xacro_args)
-        name = path.name.split(".")[0]
-        srdf = path.with_name(name + ".srdf")
-        end_effector, home = _srdf_defaults(srdf) if srdf.is_file() else (None, {})
-        return Description(name, urdf, path, _package_dirs_for(path), end_effector, None, home)
+        stem = path.name.split(".")[0]
+        srdf = path.with_name(stem + ".srdf")
+        end_effector, home, postures = _srdf_defaults(srdf) if srdf.is_file() else (None, {}, {})
+        name = urdf_robot_name(urdf) or stem
+        return Description(name, urdf, path, _package_dirs_for(path), end_effector, None, home, postures)
     erd = example_robots()
     if text in erd:
         urdf_path = erd[text]
         srdf = urdf_path.parent.parent / "srdf" / (urdf_path.stem + ".srdf")
-        end_effector, home = _srdf_defaults(srdf) if srdf.is_file() else (None, {})
+        end_effector, home, postures = _srdf_defaults(srdf) if srdf.is_file() else (None, {}, {})
         # package://NAME/... is DIR/NAME/...: some of its URDFs name a package (panda_description, in
         # robots/), others example-robot-data itself (in share/, two levels up)
         root = urdf_path.parents[2]
@@ -215,5 +271,6 @@ def resolve(spec: str | Path, xacro_args: dict[str, str] | None = None) -> Descr
             end_effector,
             None,
             home,
+            postures,
         )
     raise RobotNotFound(text, [*builtin, *erd])

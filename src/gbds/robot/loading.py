@@ -3,12 +3,19 @@
 :func:`load_robot` reads a description (built-in, file or example-robot-data), optionally adds the paper's
 planar base (two prismatic joints, world-aligned), chooses the learned joints, locks every other joint at
 the reference configuration, and sets the home posture q_home. Mimic joints are not modelled: a mimic
-joint that would follow a learned joint and move the end-effector is refused.
+joint that would follow a learned joint and move the end-effector is refused, and so is a floating or
+planar joint on the default chain (name the learned joints to hold it at its origin). The URDF is
+checked first (:mod:`gbds.robot.urdf_check`), so that a bad file is named with its joint or link. A
+default home posture that is singular or at a joint limit gives a :class:`~gbds.exceptions.GbdsWarning`
+with a suggested one (:mod:`gbds.robot.home`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import os
+import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -19,10 +26,20 @@ from numpy.typing import ArrayLike
 
 from gbds._typing import FloatArray
 from gbds._validation import as_vector
-from gbds.exceptions import InvalidInput, JointNotFound, RobotFileError, UnsupportedRobot
+from gbds.exceptions import (
+    GbdsWarning,
+    InvalidInput,
+    JointNotFound,
+    NonFiniteError,
+    RobotFileError,
+    UnsupportedRobot,
+)
+from gbds.robot.arguments import LoadArguments, PlanarBase, checked_arguments, planar_base_ranges
 from gbds.robot.chain import CONTINUOUS, unaligned_axis
 from gbds.robot.descriptions import Description, resolve
-from gbds.robot.model import AXIS_INDEX, Robot, frame_index
+from gbds.robot.home import home_warning
+from gbds.robot.model import Robot, frame_index
+from gbds.robot.urdf_check import check_urdf
 
 __all__ = ["add_planar_base", "load_robot"]
 
@@ -46,25 +63,25 @@ def add_planar_base(
     Returns:
         The URDF text with the base.
     """
-    root = _parse_urdf(urdf)
-    children = {j.find("child").get("link") for j in root.iter("joint") if j.find("child") is not None}  # type: ignore[union-attr]
-    roots = [link.get("name") for link in root.iter("link") if link.get("name") not in children]
-    if len(roots) != 1:
-        raise RobotFileError(f"a URDF needs exactly one root link to add a planar base, found {roots}")
-    names = {j.get("name") for j in root.iter("joint")}
+    root = check_urdf(urdf, "the URDF text given to add_planar_base", line_numbers=False)
+    children = {_child_link(j) for j in root.findall("joint")}
+    roots = [link.get("name") for link in root.findall("link") if link.get("name") not in children]
+    names = {j.get("name") for j in root.findall("joint")}
     if names & {"base_x", "base_y"}:
         raise UnsupportedRobot("the robot already has a joint named base_x or base_y")
-    (lo_x, hi_x), (lo_y, hi_y) = x_range, y_range
-    if not (lo_x < hi_x and lo_y < hi_y):
-        raise InvalidInput(
-            f"planar base ranges must be (lower, upper) with lower < upper: {x_range}, {y_range}"
-        )
+    x_range, y_range = planar_base_ranges((x_range, y_range)) or (x_range, y_range)
+    try:
+        z_base = float(height)
+    except (TypeError, ValueError):
+        z_base = math.nan
+    if not math.isfinite(z_base):
+        raise InvalidInput(f"the planar base's height must be a finite number [m], got {height!r}")
     world, carriage = "gbds_world", "gbds_base_x_link"
     ET.SubElement(root, "link", name=world)
     ET.SubElement(root, "link", name=carriage)
     for name, parent, child, axis, (lo, hi), z in (
         ("base_x", world, carriage, "1 0 0", x_range, 0.0),
-        ("base_y", carriage, str(roots[0]), "0 1 0", y_range, height),
+        ("base_y", carriage, str(roots[0]), "0 1 0", y_range, z_base),
     ):
         joint = ET.SubElement(root, "joint", name=name, type="prismatic")
         ET.SubElement(joint, "parent", link=parent)
@@ -80,98 +97,146 @@ def add_planar_base(
 def load_robot(
     spec: str | Path = "coman",
     end_effector: str | None = None,
-    joints: Sequence[str] | None = None,
+    joints: str | Sequence[str] | None = None,
     locked: Mapping[str, float] | None = None,
     planar_base: tuple[tuple[float, float], tuple[float, float]] | None = None,
     task_axes: str = "xyz",
     home: ArrayLike | None = None,
     xacro_args: Mapping[str, str] | None = None,
+    package_dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]] | None = None,
+    name: str | None = None,
 ) -> Robot:
     """Load a robot as a kinematics oracle.
+
+    Thread-safe: xacro files are expanded one at a time and once per process while unchanged.
 
     Args:
         spec: ``"coman"``, a ``.urdf``/``.urdf.xacro`` path, or an example-robot-data name
             (``gbds robots``).
         end_effector: the frame whose position is learned (default: the robot's own, else the tip of its
             only longest chain).
-        joints: the learned joints (default: every 1-DOF joint moving the end-effector; for COMAN the
-            paper's nine).
+        joints: the learned joints, one name or several (default: every 1-DOF joint moving the
+            end-effector; for COMAN the paper's nine).
         locked: values [m, rad] of joints not learned (default: the robot's home, else 0).
         planar_base: ((x_lower, x_upper), (y_lower, y_upper)) [m]: adds prismatic joints ``base_x``,
             ``base_y``.
         task_axes: the end-effector coordinates learned, e.g. ``"xyz"`` or ``"xy"`` for a planar arm.
         home: the home posture q_home (n,) [m, rad] (default: the robot's home, else 0, clipped to the
-            limits).
+            limits; a default that is singular or at a joint limit warns, suggesting another).
         xacro_args: xacro arguments, for ``.xacro`` descriptions.
+        package_dirs: the folders ``package://`` mesh paths resolve against, one or several (default:
+            the description's).
+        name: the robot's name (default: the built-in or example-robot-data name, else the URDF's
+            ``<robot name="...">``).
 
     Returns:
         The robot, reduced to the learned joints.
     """
-    if not task_axes or any(a not in AXIS_INDEX for a in task_axes) or len(set(task_axes)) != len(task_axes):
-        raise InvalidInput(f"task_axes must be distinct letters of 'xyz', got {task_axes!r}")
-    desc = resolve(spec, dict(xacro_args) if xacro_args else None)
-    urdf, mimic = _robot_urdf(desc, planar_base)
-    full = _build_model(urdf)
-    ee = end_effector or desc.end_effector or _default_end_effector(full)
+    args = checked_arguments(
+        spec, end_effector, joints, locked, planar_base, task_axes, xacro_args, package_dirs, name
+    )
+    desc = resolve(args.spec, args.xacro_args)
+    if args.package_dirs is not None:
+        desc = dataclasses.replace(desc, package_dirs=args.package_dirs)
+    if args.name is not None:
+        desc = dataclasses.replace(desc, name=args.name)
+    robot = _load(desc, args, home)
+    if home is None:
+        message = home_warning(robot)
+        if message is not None:
+            warnings.warn(message, GbdsWarning, stacklevel=2)
+    return robot
+
+
+def _load(desc: Description, args: LoadArguments, home: ArrayLike | None) -> Robot:
+    """The robot a checked description and checked arguments describe."""
+    urdf, mimic = _robot_urdf(desc, args.planar_base)
+    full = _build_model(urdf, desc)
+    ee = args.end_effector or desc.end_effector or _default_end_effector(full)
     fid = frame_index(full, ee)
     support = {j for j in full.supports[full.frames[fid].parentJoint] if j > 0}
-    if joints is None:
-        chosen_ids = _default_joints(full, desc, support, mimic, planar_base is not None)
+    if args.joints is None:
+        _refuse_multi_dof_chain(full, support, ee)
+        chosen_ids = _default_joints(full, desc, support, mimic, args.planar_base is not None)
     else:
-        chosen_ids = _named_joints(full, joints, support, mimic, ee)
+        chosen_ids = _named_joints(full, args.joints, support, mimic, ee)
     if not chosen_ids:
         raise UnsupportedRobot(f"no 1-DOF joint moves the end-effector frame {ee!r}")
     chosen_names = {full.names[j] for j in chosen_ids}
     _check_mimic_joints(full, mimic, support, chosen_names, ee)
-    q_ref = _reference_configuration(full, desc, dict(locked or {}), chosen_names)
+    q_ref = _reference_configuration(full, desc, args.locked, chosen_names)
     lock_ids = [j for j in range(1, full.njoints) if j not in set(chosen_ids)]
-    locked_values = {
-        full.names[j]: _joint_value(full, j, q_ref) for j in lock_ids if full.names[j] not in mimic
+    locked_values = {  # mimic joints follow their leader; floating and planar joints stay at their origin
+        full.names[j]: _joint_value(full, j, q_ref)
+        for j in lock_ids
+        if full.names[j] not in mimic and _one_value(full, j)
     }
     model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full
     for j in range(1, model.njoints):
         if model.joints[j].nv != 1:
             unaligned_axis(model, j)  # raises UnsupportedRobot for multi-DOF joints
-    return _with_home(desc, model, ee, task_axes, home, urdf, locked_values, q_ref)
+    return _with_home(desc, model, ee, args.task_axes, home, urdf, locked_values, q_ref)
 
 
-def _robot_urdf(
-    desc: Description, planar_base: tuple[tuple[float, float], tuple[float, float]] | None
-) -> tuple[str, dict[str, str]]:
-    """The URDF text to build (with the planar base, if asked) and its mimic joints."""
+def _robot_urdf(desc: Description, planar_base: PlanarBase | None) -> tuple[str, dict[str, str]]:
+    """The URDF text to build (checked; with the planar base, if asked) and its mimic joints."""
+    source = str(desc.source) if desc.source is not None else f"the URDF of {desc.name}"
+    expanded = desc.source is not None and desc.source.suffix == ".xacro"
+    root = check_urdf(desc.urdf, f"{source} (after xacro)" if expanded else source, not expanded)
     urdf = desc.urdf
-    root = _parse_urdf(urdf)
     if planar_base is not None:
         urdf = add_planar_base(urdf, *planar_base)
-        root = _parse_urdf(urdf)
+        root = check_urdf(urdf, f"{source} with the planar base", line_numbers=False)
     return urdf, _mimic_joints(root)
 
 
-def _parse_urdf(urdf: str) -> ET.Element:
-    try:
-        root = ET.fromstring(urdf)
-    except ET.ParseError as exc:
-        raise RobotFileError(f"malformed URDF: {exc}") from None
-    if root.tag != "robot":
-        raise RobotFileError(f"malformed URDF: the root element is <{root.tag}>, not <robot>")
-    return root
+def _child_link(joint: ET.Element) -> str | None:
+    child = joint.find("child")
+    return child.get("link") if child is not None else None
 
 
 def _mimic_joints(root: ET.Element) -> dict[str, str]:
     """Mimic joint name -> the joint it follows."""
     found = {}
-    for joint in root.iter("joint"):
+    for joint in root.findall("joint"):
         mimic = joint.find("mimic")
         if mimic is not None:
             found[str(joint.get("name"))] = str(mimic.get("joint"))
     return found
 
 
-def _build_model(urdf: str) -> pin.Model:
+def _build_model(urdf: str, desc: Description) -> pin.Model:
     try:
         return pin.buildModelFromXML(urdf)
-    except (RuntimeError, ValueError) as exc:
-        raise RobotFileError(f"Pinocchio cannot build a model from the URDF: {exc}") from None
+    except (RuntimeError, ValueError) as exc:  # what the checks of urdf_check do not foresee
+        source = desc.source if desc.source is not None else desc.name
+        raise RobotFileError(f"{source}: Pinocchio cannot build a model from the URDF ({exc})") from None
+
+
+#: Pinocchio's multi-DOF joint models a URDF can hold -> the URDF's name for them.
+_MULTI_DOF = {"JointModelFreeFlyer": "floating", "JointModelPlanar": "planar"}
+
+
+def _multi_dof_refusal(model: pin.Model, j: int, where: str) -> UnsupportedRobot:
+    """The error for a floating or planar joint (index j) that cannot be learned."""
+    short = model.joints[j].shortname()
+    kind = _MULTI_DOF.get(short, short.removeprefix("JointModel"))
+    return UnsupportedRobot(
+        f"joint {model.names[j]!r}{where} is a {kind} joint ({model.joints[j].nv} degrees of freedom); gbds "
+        "learns 1-DOF joints (revolute, prismatic, continuous)"
+    )
+
+
+def _refuse_multi_dof_chain(full: pin.Model, support: set[int], ee: str) -> None:
+    """Refuse a floating or planar joint on the default chain: dropping it silently would learn another
+    robot; naming the joints to learn holds it at its origin."""
+    for j in sorted(support):
+        if full.joints[j].nv != 1:
+            error = _multi_dof_refusal(full, j, f" on the chain to {ee!r}")
+            raise UnsupportedRobot(
+                f"{error}: name the joints to learn (joints=[...], --joints) to hold it at its origin, or "
+                "choose another end-effector"
+            )
 
 
 def _default_end_effector(model: pin.Model) -> str:
@@ -221,6 +286,8 @@ def _named_joints(
             raise InvalidInput(f"joint {name!r} does not move the end-effector frame {ee!r}")
         if name in mimic:
             raise UnsupportedRobot(f"joint {name!r} mimics {mimic[name]!r}; learn {mimic[name]!r} instead")
+        if full.joints[j].nv != 1:
+            raise _multi_dof_refusal(full, j, "")
         chosen_ids.append(j)
     if len(set(chosen_ids)) != len(chosen_ids):
         raise InvalidInput(f"joints are listed twice: {list(joints)}")
@@ -250,6 +317,9 @@ def _reference_configuration(
             raise JointNotFound(name, joint_names)
         if name in chosen_names:
             raise InvalidInput(f"joint {name!r} is both learned and locked")
+        j = full.getJointId(name)
+        if not _one_value(full, j):
+            raise InvalidInput(f"{_multi_dof_refusal(full, j, '')}: it cannot be locked at one value")
     q_ref = pin.neutral(full)
     for j in range(1, full.njoints):
         name, jm = full.names[j], full.joints[j]
@@ -261,6 +331,11 @@ def _reference_configuration(
         elif jm.shortname() in CONTINUOUS:
             q_ref[jm.idx_q : jm.idx_q + 2] = (math.cos(value), math.sin(value))
     return np.asarray(q_ref)
+
+
+def _one_value(model: pin.Model, j: int) -> bool:
+    """Whether joint j has one value (revolute, prismatic, continuous), not a floating or planar pose."""
+    return bool(model.joints[j].nq == 1 or model.joints[j].shortname() in CONTINUOUS)
 
 
 def _joint_value(model: pin.Model, j: int, q: FloatArray) -> float:
@@ -287,7 +362,15 @@ def _with_home(
     if home is None:
         home_q = np.array([desc.home.get(name, 0.0) for name in order])
     else:
-        home_q = as_vector(home, len(order), "home")
+        try:
+            home_q = as_vector(home, len(order), "home")
+        except NonFiniteError:
+            bad = [
+                n
+                for n, v in zip(order, np.asarray(home, dtype=np.float64), strict=True)
+                if not math.isfinite(v)
+            ]
+            raise NonFiniteError(f"home holds NaN or inf for joints {', '.join(bad)}") from None
     robot = Robot(desc, model, ee, task_axes, home_q, urdf, locked_values, q_ref)
     if home is not None and not np.array_equal(robot.home, home_q):
         outside = [n for n, v, h in zip(order, home_q, robot.home, strict=True) if v != h]

@@ -10,15 +10,15 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from gbds._typing import FloatArray
-from gbds._validation import as_int, as_matrix, as_vector
-from gbds.exceptions import FrameNotFound, NonFiniteError, ShapeError, UnsupportedRobot
+from gbds._validation import as_int, as_matrix
+from gbds.exceptions import FrameNotFound, InvalidInput, NonFiniteError, ShapeError, UnsupportedRobot
 from gbds.robot.chain import CONTINUOUS, chain_positions, compile_chain, is_prismatic
 from gbds.robot.descriptions import Description
 
@@ -53,6 +53,8 @@ def frame_index(model: pin.Model, name: str) -> int:
     Raises:
         FrameNotFound: naming the closest valid frames.
     """
+    if not isinstance(name, str):
+        raise InvalidInput(f"a frame name must be a string, got {name!r}")
     if not model.existFrame(name):
         raise FrameNotFound(name, [f.name for f in model.frames])
     return int(model.getFrameId(name))
@@ -83,6 +85,10 @@ def _learned_joints(model: pin.Model) -> tuple[list[JointInfo], list[int], list[
             cos_index.append(-1)
             q_index.append(jm.idx_q)
     return joints, cos_index, q_index
+
+
+def _bad_rng(rng: object) -> NoReturn:
+    raise InvalidInput(f"rng must be a numpy Generator, a seed (an integer >= 0) or None, got {rng!r}")
 
 
 class Robot:
@@ -152,7 +158,7 @@ class Robot:
         Returns:
             The reduced model's configuration (nq,): continuous joints become (cos, sin).
         """
-        q = as_vector(q, self.n_joints, "q")
+        q = self._checked_q(q)
         return self._to_pinocchio(q)
 
     def _to_pinocchio(self, q: FloatArray) -> FloatArray:
@@ -170,14 +176,20 @@ class Robot:
         """Clip configurations to the joint limits.
 
         Args:
-            q: one configuration (n,) or several (N, n) [m, rad].
+            q: one configuration (n,) or several (N, n) [m, rad], without NaN (inf is clipped).
 
         Returns:
             A clipped copy, of q's shape.
         """
-        arr = np.asarray(q, dtype=np.float64)
+        shape = f"({self.n_joints},) or (N, {self.n_joints})"
+        try:
+            arr = np.asarray(q, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ShapeError(f"q must be a numeric array of shape {shape}: {exc}") from None
         if arr.shape[-1:] != (self.n_joints,) or arr.ndim > 2:
-            raise ShapeError(f"q must have shape ({self.n_joints},) or (N, {self.n_joints}), got {arr.shape}")
+            raise ShapeError(f"q must have shape {shape}, got {arr.shape}")
+        if np.isnan(arr).any():
+            raise NonFiniteError(f"q holds NaN ({self._where_not_finite(arr)})")
         return np.clip(arr, self.lower, self.upper)
 
     def sample(self, n: int, rng: np.random.Generator | int | None = None) -> FloatArray:
@@ -185,14 +197,40 @@ class Robot:
 
         Args:
             n: how many, >= 0.
-            rng: a generator, or a seed for a new one (None: fresh entropy).
+            rng: a generator, or a seed (an integer >= 0) for a new one (None: fresh entropy).
 
         Returns:
             The configurations (n, n_joints) [m, rad].
         """
         n = as_int(n, "the number of samples", minimum=0)
-        rng = np.random.default_rng(rng)
-        return rng.uniform(self.lower, self.upper, size=(n, self.n_joints))
+        if isinstance(rng, bool):
+            _bad_rng(rng)
+        try:
+            gen = np.random.default_rng(rng)
+        except (TypeError, ValueError):
+            _bad_rng(rng)
+        return gen.uniform(self.lower, self.upper, size=(n, self.n_joints))
+
+    def _checked_q(self, q: ArrayLike) -> FloatArray:
+        """q as a finite float64 array (n,), or one line saying what is wrong with it."""
+        try:
+            arr = np.asarray(q, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ShapeError(f"q must be a numeric array of shape ({self.n_joints},): {exc}") from None
+        if arr.shape != self._q_shape:
+            raise ShapeError(f"q must have shape ({self.n_joints},), got {arr.shape}")
+        if not np.isfinite(arr).all():
+            raise NonFiniteError(f"q holds NaN or inf ({self._where_not_finite(arr)})")
+        return arr
+
+    def _where_not_finite(self, arr: FloatArray) -> str:
+        """The joints (and for several configurations the first row) whose values are NaN or inf."""
+        bad = ~np.isfinite(arr)
+        row = ""
+        if arr.ndim == 2:
+            first = int(np.flatnonzero(bad.any(axis=1))[0])
+            row, bad = f"row {first}, ", bad[first]
+        return row + "joints " + ", ".join(n for n, b in zip(self.joint_names, bad, strict=True) if b)
 
     # -- kinematics ------------------------------------------------------------------------------------
     def fk(self, q: ArrayLike) -> FloatArray:
@@ -206,7 +244,7 @@ class Robot:
         """
         # Every step here is timed against bare Pinocchio (scripts/bench_fk.py): a float64 array skips
         # asarray, and fk_unchecked is inlined.
-        arr = q if q.__class__ is np.ndarray and q.dtype is _F64 else np.asarray(q, dtype=np.float64)  # type: ignore[union-attr]
+        arr = q if q.__class__ is np.ndarray and q.dtype is _F64 else self._checked_q(q)  # type: ignore[union-attr]
         if arr.shape != self._q_shape:
             raise ShapeError(f"q must have shape ({self.n_joints},), got {arr.shape}")
         pin.forwardKinematics(self.model, self.data, arr if self._direct else self._to_pinocchio(arr))
@@ -216,7 +254,7 @@ class Robot:
         # NaN and inf in q always reach the position (cos, sin and products propagate them): checking the
         # k outputs as Python floats is cheaper than any numpy reduction over the n inputs.
         if not math.isfinite(sum(x.tolist())):
-            raise NonFiniteError(f"q holds NaN or inf: {arr}")
+            raise NonFiniteError(f"q holds NaN or inf ({self._where_not_finite(arr)})")
         return x
 
     def fk_unchecked(self, q: FloatArray) -> FloatArray:
@@ -258,7 +296,7 @@ class Robot:
         Returns:
             dx/dq (k, n): [m/rad] for revolute, dimensionless for prismatic columns.
         """
-        q = as_vector(q, self.n_joints, "q")
+        q = self._checked_q(q)
         J = pin.computeFrameJacobian(
             self.model,
             self.data,
@@ -278,7 +316,7 @@ class Robot:
         Returns:
             The frame's placement [m], a copy.
         """
-        q = as_vector(q, self.n_joints, "q")
+        q = self._checked_q(q)
         fid = self.frame_id if frame is None else frame_index(self.model, frame)
         pin.forwardKinematics(self.model, self.data, self._to_pinocchio(q))
         return pin.updateFramePlacement(self.model, self.data, fid).copy()

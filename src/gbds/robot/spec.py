@@ -5,6 +5,8 @@ One place decodes a spec into a robot, for the loop, the report, the viewer and 
 
 from __future__ import annotations
 
+import difflib
+import inspect
 from collections.abc import Mapping
 from typing import Any
 
@@ -12,7 +14,10 @@ from gbds.exceptions import InvalidInput
 from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
 
-__all__ = ["load_robot_spec"]
+__all__ = ["SPEC_KEYS", "load_robot_spec"]
+
+#: The keys a robot spec may hold: ``load_robot``'s parameters.
+SPEC_KEYS = tuple(inspect.signature(load_robot).parameters)
 
 
 def load_robot_spec(spec: Mapping[str, Any]) -> Robot:
@@ -24,10 +29,15 @@ def load_robot_spec(spec: Mapping[str, Any]) -> Robot:
 
     Returns:
         The loaded robot.
+
+    Raises:
+        InvalidInput: for a spec that is not a mapping or holds a key ``load_robot`` does not take.
     """
     if not isinstance(spec, Mapping):
         raise InvalidInput(f"a robot spec must be an object of load_robot's arguments, got {spec!r}")
-    kwargs = dict(spec)
-    if kwargs.get("planar_base") is not None:
-        kwargs["planar_base"] = tuple(tuple(r) for r in kwargs["planar_base"])
-    return load_robot(**kwargs)
+    for key in spec:
+        if key not in SPEC_KEYS:
+            close = difflib.get_close_matches(str(key), SPEC_KEYS, n=1)
+            hint = f"did you mean {close[0]!r}?" if close else f"valid: {', '.join(SPEC_KEYS)}"
+            raise InvalidInput(f"unknown robot spec key {key!r}; {hint}")
+    return load_robot(**spec)

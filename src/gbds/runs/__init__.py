@@ -1,11 +1,21 @@
 """The runs layer: a run's configuration and the one place it becomes objects, the reaching error of the
-learning curve, the run folder on disk, the sample loop, and explore / resume."""
+learning curve, the run folder on disk (its lock, its commit record, its copies), the sample loop, and
+explore / resume."""
 
-from gbds.runs.config import Components, RunConfig, build, method_names
+from gbds.runs.config import (
+    Components,
+    RunConfig,
+    build,
+    bytes_per_sample,
+    estimate_bytes,
+    eval_target_names,
+    method_names,
+)
+from gbds.runs.copies import load_run_robot, load_run_targets, run_components, training_targets
 from gbds.runs.evaluation import reaching_errors
 from gbds.runs.folder import SAMPLE_COLUMNS, RunFolder
 from gbds.runs.loop import Loop, Observer
-from gbds.runs.run import RunResult, check_explorer, explore, open_run, resume
+from gbds.runs.run import RunResult, check_explorer, config_differences, explore, open_run, resume
 
 __all__ = [
     "SAMPLE_COLUMNS",
@@ -16,10 +26,18 @@ __all__ = [
     "RunFolder",
     "RunResult",
     "build",
+    "bytes_per_sample",
     "check_explorer",
+    "config_differences",
+    "estimate_bytes",
+    "eval_target_names",
     "explore",
+    "load_run_robot",
+    "load_run_targets",
     "method_names",
     "open_run",
     "reaching_errors",
     "resume",
+    "run_components",
+    "training_targets",
 ]

@@ -11,14 +11,16 @@ written once.
 from __future__ import annotations
 
 import inspect
+import warnings
 from collections.abc import Callable, Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from gbds._typing import FloatArray
-from gbds.exceptions import CorruptRun, InvalidInput
+from gbds.exceptions import CorruptRun, GbdsWarning, InvalidInput
 from gbds.exploration.active import ActiveDirectionSampling
 from gbds.exploration.direction_sampling import DirectionSampling
 from gbds.exploration.explorer import Explorer
@@ -30,6 +32,8 @@ from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import unit_scale
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
+from gbds.runs.fields import check_fields
+from gbds.runs.sizes import bytes_per_sample, estimate_bytes
 
 __all__ = [
     "METHODS",
@@ -40,6 +44,9 @@ __all__ = [
     "build_learner",
     "build_noise",
     "build_robot",
+    "bytes_per_sample",
+    "estimate_bytes",
+    "eval_target_names",
     "method_names",
 ]
 
@@ -53,16 +60,21 @@ def _default(component: Callable[..., Any], name: str) -> Any:
 class RunConfig:
     """Everything that fixes a run (written to ``config.json``). Units: [m], [rad]; see docs/protocol.md.
 
-    The learner, noise, weight and explorer fields default to their components' defaults.
+    The learner, noise, weight and explorer fields default to their components' defaults. Each field is
+    checked when the config is made (:mod:`gbds.runs.fields`): a wrong type or value raises
+    :class:`~gbds.exceptions.InvalidInput` naming the field; ``robot`` may be given as a plain robot name
+    or file (its ``spec``).
     """
 
     robot: dict[str, Any] = field(default_factory=lambda: {"spec": "coman"})
     method: str = "ds"
     samples: int = 100_000
     seed: int = 0
-    #: Goal Babbling's target set (a name or a file); also the evaluation set of the learning curve.
+    #: Goal Babbling's target set (a name or a file); also its default evaluation set.
     targets: str = "grid45"
-    eval_targets: list[str] = field(default_factory=lambda: ["grid45"])
+    #: The learning curve's target sets (names or files). None: Goal Babbling's training targets for
+    #: Goal Babbling; grid45 for the other methods when the task space is 3-D, else none.
+    eval_targets: list[str] | None = None
     eval_every: int = 10_000
     #: Sample counts whose learner state is kept for ``gbds evaluate --at``; the final state always is.
     keep: list[int] = field(default_factory=list)
@@ -90,8 +102,9 @@ class RunConfig:
     transit_step: float = _default(ActiveDirectionSampling, "transit_step")
 
     def __post_init__(self) -> None:
-        if self.samples < 1 or self.checkpoint_every < 1 or self.eval_every < 1:
-            raise InvalidInput("samples, checkpoint_every and eval_every must be >= 1")
+        types = {f.name: str(f.type) for f in fields(self)}
+        for name, value in check_fields({n: getattr(self, n) for n in types}, types).items():
+            setattr(self, name, value)
         if self.method not in METHODS:
             raise InvalidInput(f"unknown method {self.method!r}; valid: {', '.join(method_names())}")
 
@@ -104,21 +117,30 @@ class RunConfig:
         return asdict(self)
 
     @classmethod
-    def from_json(cls, data: Mapping[str, Any]) -> RunConfig:
+    def from_json(cls, data: Mapping[str, Any], source: str | Path = "config.json") -> RunConfig:
         """The config a ``config.json`` holds.
 
         Args:
             data: the JSON object; the keys a run folder adds (``gbds_version``, ``explorer``,
-                ``resolved``) are ignored.
+                ``resolved``, ``run_id``) are ignored.
+            source: the file it came from, for the messages.
 
         Returns:
-            The config.
+            The config; a key of the wrong type or value raises :class:`~gbds.exceptions.CorruptRun`
+            naming it and ``source``.
         """
+        if not isinstance(data, Mapping):
+            raise CorruptRun(f"{source} must hold a JSON object, got {type(data).__name__}")
         known = set(cls.__dataclass_fields__)
-        unknown = set(data) - known - {"gbds_version", "explorer", "resolved"}
+        unknown = set(data) - known - {"gbds_version", "explorer", "resolved", "run_id"}
         if unknown:
-            raise CorruptRun(f"config.json has unknown keys {sorted(unknown)}")
-        return cls(**{k: v for k, v in data.items() if k in known})
+            raise CorruptRun(f"{source} has unknown keys {sorted(unknown)}")
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", GbdsWarning)  # said when the run was made
+                return cls(**{k: v for k, v in data.items() if k in known})
+        except InvalidInput as exc:
+            raise CorruptRun(f"{source}: {exc}") from None
 
 
 def method_names() -> list[str]:
@@ -165,13 +187,15 @@ class _Targets:
     """Target sets of one robot by name or file, each loaded once (Goal Babbling's targets are usually
     the learning curve's too)."""
 
-    def __init__(self, robot: Robot) -> None:
+    def __init__(self, robot: Robot, files: Mapping[str, Path] | None = None) -> None:
         self.robot = robot
+        self.files = dict(files or {})  # a run's copies of its target files, by the spec they copy
         self._loaded: dict[str, FloatArray] = {}
 
     def __call__(self, spec: str) -> FloatArray:
         if spec not in self._loaded:
-            self._loaded[spec] = load_targets(spec, self.robot.home_position, self.robot.n_task)
+            source = self.files.get(spec, spec)
+            self._loaded[spec] = load_targets(source, self.robot.home_position, self.robot.n_task)
         return self._loaded[spec]
 
 
@@ -243,8 +267,9 @@ class Components:
         robot: the oracle.
         explorer: the explorer (fresh: the loop starts it).
         learner: the inverse estimate g(x*).
-        eval_sets: the learning curve's target sets by name, each (N, k) [m].
+        eval_sets: the learning curve's target sets by name, each (N, k) [m] (empty: no curve).
         training_targets: Goal Babbling's targets (N, k) [m] (None for the other methods).
+        eval_note: why there is no evaluation set, when there is none.
     """
 
     config: RunConfig
@@ -253,6 +278,33 @@ class Components:
     learner: InverseModel
     eval_sets: dict[str, FloatArray]
     training_targets: FloatArray | None = None
+    eval_note: str | None = None
+
+
+def eval_target_names(config: RunConfig, robot: Robot) -> tuple[list[str], str | None]:
+    """The learning curve's target sets of a run: ``config.eval_targets``, else the default.
+
+    The default is Goal Babbling's training targets for Goal Babbling; for the other methods ``grid45``
+    when the robot's task space is 3-D (it is a 3-D grid), else none.
+
+    Args:
+        config: the run's config.
+        robot: the run's robot (its task dimension k).
+
+    Returns:
+        The sets' names or files, and why the list is empty (None when it is not).
+    """
+    if config.eval_targets is not None:
+        names = list(config.eval_targets)
+        return names, None if names else "no evaluation set was given (eval_targets is empty)"
+    if config.method == "gb":
+        return [config.targets], None
+    if robot.n_task == 3:
+        return ["grid45"], None
+    return [], (
+        f"no learning curve: the default evaluation set grid45 is 3-D and the robot's task space is "
+        f"{robot.n_task}-D ({robot.task_axes}); give eval_targets (--eval-targets FILE)"
+    )
 
 
 def build(
@@ -261,6 +313,7 @@ def build(
     explorer: Explorer | None = None,
     learner: InverseModel | None = None,
     eval_sets: Mapping[str, FloatArray] | None = None,
+    target_files: Mapping[str, Path] | None = None,
 ) -> Components:
     """Everything ``config`` describes, built once; what is given is taken as it is.
 
@@ -271,17 +324,25 @@ def build(
         learner: a learner to use instead of the local linear map (any :class:`InverseModel`).
         eval_sets: the learning curve's target sets by name, each (N, k) [m], instead of
             ``config.eval_targets``.
+        target_files: files to read instead of the target files the config names, by the name the config
+            gives them (a run folder's copies, :func:`gbds.runs.copies.run_components`).
 
     Returns:
         The components of the run.
     """
     robot = robot if robot is not None else build_robot(config)
-    targets = _Targets(robot)
+    targets = _Targets(robot, target_files)
+    if eval_sets is not None:
+        sets, note = dict(eval_sets), None if eval_sets else "no evaluation set was given"
+    else:
+        names, note = eval_target_names(config, robot)
+        sets = {n: targets(n) for n in names}
     return Components(
         config=config,
         robot=robot,
         explorer=explorer if explorer is not None else METHODS[config.method](config, robot, targets),
         learner=learner if learner is not None else build_learner(config, robot),
-        eval_sets=dict(eval_sets) if eval_sets is not None else {n: targets(n) for n in config.eval_targets},
+        eval_sets=sets,
         training_targets=targets(config.targets) if config.method == "gb" else None,
+        eval_note=note,
     )

@@ -1,21 +1,25 @@
-"""The run folder on disk: config, samples, checkpoints and metrics, every write atomic.
+"""The run folder on disk: config, samples, checkpoints and the learning curve, every write atomic.
 
 Layout of a run folder::
 
-    config.json                 what was run, enough to run it again (human-readable)
-    progress.json               samples done, sample chunks and checkpoints written (the commit record)
+    config.json                 what was run, enough to run it again (human-readable), with its run_id
+    progress.json               the commit record: samples done, each chunk's and checkpoint's size and
+                                SHA-256, the learning curve (see :mod:`gbds.runs.records`)
     samples/S-E.npz             samples S..E-1: q (N,n), x (N,k), x_star (N,k), weight (N,), event (N,)
     checkpoints/N.npz           the whole state after N samples: learner, noise, explorer, random generator
-    metrics.json                evaluations and throughput, appended by run and evaluate
+    metrics.json                the throughput, and a copy of the learning curve
+    robot.urdf, targets/        the run's own copies of its robot and target files (gbds.runs.copies)
+    lock                        the writer's lock (gbds.runs.lock), with its pid
 
 A file is written to ``NAME.tmp``, flushed to disk and renamed over ``NAME``; ``progress.json`` is written
-last, so a run killed at any moment leaves a folder whose ``progress.json`` names only complete files.
+last, so a run killed at any moment leaves a folder whose ``progress.json`` names only complete files; a
+new folder appears complete or not at all (:mod:`gbds.runs.creation`). One process writes a folder at a
+time: ``create`` and ``open(write=True)`` hold its lock until :meth:`RunFolder.close`.
 """
 
 from __future__ import annotations
 
-import json
-import zipfile
+import uuid
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
@@ -23,8 +27,22 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from gbds._io import atomic_write_bytes, atomic_write_json, npz_bytes
+from gbds import _io
 from gbds.exceptions import CorruptRun, RunError
+from gbds.runs.creation import new_folder
+from gbds.runs.lock import FolderLock
+from gbds.runs.records import (
+    Checkpoint,
+    Chunk,
+    check_evaluations,
+    check_size,
+    parse_progress,
+    read_json,
+    read_metrics,
+    read_npz,
+    sha256,
+    with_run_id,
+)
 
 __all__ = ["SAMPLE_COLUMNS", "RunFolder"]
 
@@ -32,64 +50,53 @@ __all__ = ["SAMPLE_COLUMNS", "RunFolder"]
 SAMPLE_COLUMNS = ("q", "x", "x_star", "weight", "event")
 
 
-def _read_json(path: Path) -> Any:
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise CorruptRun(f"{path.parent} is not a run folder: {path.name} is missing") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise CorruptRun(f"{path} is unreadable or not JSON: {exc}") from None
-
-
-def _read_npz(path: Path) -> dict[str, NDArray[Any]]:
-    try:
-        with np.load(path, allow_pickle=False) as npz:
-            return {k: npz[k] for k in npz.files}
-    except FileNotFoundError:
-        raise CorruptRun(f"run file missing: {path}") from None
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-        raise CorruptRun(f"run file corrupt: {path}: {exc}") from None
-
-
 class RunFolder:
-    """One run's folder. ``create`` starts a new one, ``open`` reads (and resumes) an existing one."""
+    """One run's folder. ``create`` starts a new one, ``open`` reads (and, with ``write``, resumes) one.
 
-    def __init__(self, path: Path, config: dict[str, Any], progress: dict[str, Any]) -> None:
+    Args:
+        path: the folder.
+        config: what its ``config.json`` holds.
+        progress: what its ``progress.json`` holds.
+        lock: the folder's lock, when this object is its writer.
+    """
+
+    def __init__(
+        self, path: Path, config: dict[str, Any], progress: dict[str, Any], lock: FolderLock | None = None
+    ) -> None:
         self.path = path
         self.config = config
         self.progress = progress
+        self._lock = lock
+        self._chunks, self._checkpoints, self._evaluations = parse_progress(config, progress, path)
 
     # -- opening --------------------------------------------------------------------------------------
     @classmethod
-    def create(cls, path: str | Path, config: dict[str, Any]) -> RunFolder:
-        """A new run folder.
+    def create(
+        cls, path: str | Path, config: dict[str, Any], files: Mapping[str, bytes] | None = None
+    ) -> RunFolder:
+        """A new run folder, built in a hidden sibling and renamed into place; its lock is held.
 
         Args:
-            path: the folder (created; it must not hold a run already).
-            config: what ``config.json`` holds.
+            path: the folder (it must not exist, or be an empty folder).
+            config: what ``config.json`` holds; a ``run_id`` (uuid4 hex) is added unless it has one.
+            files: further files by path relative to the folder (the run's copies), written before it
+                appears.
 
         Returns:
-            The run folder, with no samples yet.
+            The run folder, with no samples yet, holding its lock until :meth:`close`.
         """
         path = Path(path)
-        if (path / "config.json").exists():
-            raise RunError(f"{path} already holds a run: use --resume to continue it, or another --out")
-        try:
-            (path / "samples").mkdir(parents=True, exist_ok=True)
-            (path / "checkpoints").mkdir(exist_ok=True)
-        except OSError as exc:
-            raise RunError(f"cannot create the run folder {path}: {exc}") from None
-        progress: dict[str, Any] = {"samples": 0, "chunks": [], "checkpoints": []}
-        atomic_write_json(path / "config.json", config)
-        atomic_write_json(path / "progress.json", progress)
-        return cls(path, config, progress)
+        config, progress, lock = new_folder(path, config, files or {})
+        return cls(path, config, progress, lock)
 
     @classmethod
-    def open(cls, path: str | Path) -> RunFolder:
+    def open(cls, path: str | Path, write: bool = False) -> RunFolder:
         """An existing run folder, checked: :class:`CorruptRun` names what is missing or inconsistent.
 
         Args:
             path: the folder.
+            write: take the folder's lock, to continue the run (:class:`~gbds.exceptions.RunLocked`
+                names the pid of a live writer); release it with :meth:`close`.
 
         Returns:
             The run folder.
@@ -97,32 +104,55 @@ class RunFolder:
         path = Path(path)
         if not path.is_dir():
             raise RunError(f"no run folder at {path}")
-        config = _read_json(path / "config.json")
-        progress = _read_json(path / "progress.json")
-        if not isinstance(config, dict) or not isinstance(progress, dict):
-            raise CorruptRun(f"{path}: config.json and progress.json must hold JSON objects")
-        for key in ("samples", "chunks", "checkpoints"):
-            if key not in progress:
-                raise CorruptRun(f"{path / 'progress.json'} lacks {key!r}")
-        run = cls(path, config, progress)
-        run._check()
+        if not (path / "config.json").is_file():
+            raise CorruptRun(f"{path} is not a run folder: config.json is missing")
+        lock = FolderLock.acquire(path) if write else None
+        try:
+            config = read_json(path / "config.json")
+            progress = read_json(path / "progress.json")
+            if not isinstance(config, dict) or not isinstance(progress, dict):
+                raise CorruptRun(f"{path}: config.json and progress.json must hold JSON objects")
+            run = cls(path, config, progress, lock)
+            run._check()
+            if write and run.run_id is None:  # a run folder of an older gbds: it gets an id now
+                run.config = {**config, "run_id": uuid.uuid4().hex}
+                _io.atomic_write_json(path / "config.json", run.config)
+        except BaseException:
+            if lock is not None:
+                lock.release()
+            raise
         return run
 
     def _check(self) -> None:
+        """The record is consistent and every file it names is there with its recorded size."""
         end = 0
-        for start, stop in self.progress["chunks"]:
-            if start != end or stop <= start:
-                raise CorruptRun(f"{self.path}: sample chunks are not contiguous at {start}")
-            if not self.chunk_path(start, stop).is_file():
-                raise CorruptRun(f"{self.path}: sample file {self.chunk_path(start, stop).name} is missing")
-            end = stop
-        if end != self.progress["samples"]:
-            raise CorruptRun(f"{self.path}: chunks end at {end} but progress says {self.progress['samples']}")
-        for n in self.progress["checkpoints"]:
-            if not self.checkpoint_path(n).is_file():
-                raise CorruptRun(f"{self.path}: checkpoint {self.checkpoint_path(n).name} is missing")
+        for c in self._chunks:
+            if c.start != end or c.stop <= c.start:
+                raise CorruptRun(f"{self.path}: sample chunks are not contiguous at {c.start}")
+            check_size(self.chunk_path(c.start, c.stop), c, self.run_id, "sample file")
+            end = c.stop
+        if end != self.n_samples:
+            raise CorruptRun(f"{self.path}: chunks end at {end} but progress says {self.n_samples}")
+        for n, record in self._checkpoints.items():
+            check_size(self.checkpoint_path(n), record, self.run_id, "checkpoint")
 
-    # -- paths ----------------------------------------------------------------------------------------
+    def close(self) -> None:
+        """Release the folder's lock, if this object holds it (again: nothing happens)."""
+        lock = getattr(self, "_lock", None)
+        if lock is not None:
+            lock.release()
+            self._lock = None
+
+    def __enter__(self) -> RunFolder:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        self.close()
+
+    # -- paths and records ----------------------------------------------------------------------------
     def chunk_path(self, start: int, stop: int) -> Path:
         """The file of samples ``start`` .. ``stop`` - 1.
 
@@ -147,6 +177,12 @@ class RunFolder:
         return self.path / "checkpoints" / f"{n:010d}.npz"
 
     @property
+    def run_id(self) -> str | None:
+        """The run's id (uuid4 hex); None for a run folder of an older gbds, opened for reading."""
+        value = self.config.get("run_id")
+        return value if isinstance(value, str) else None
+
+    @property
     def n_samples(self) -> int:
         """Samples committed to disk."""
         return int(self.progress["samples"])
@@ -154,14 +190,54 @@ class RunFolder:
     @property
     def checkpoints(self) -> list[int]:
         """Sample counts with a saved checkpoint, ascending."""
-        return sorted(int(n) for n in self.progress["checkpoints"])
+        return sorted(self._checkpoints)
+
+    @property
+    def chunks(self) -> list[tuple[int, int]]:
+        """The committed sample chunks as (start, stop), in order."""
+        return [(c.start, c.stop) for c in self._chunks]
+
+    @property
+    def evaluations(self) -> list[dict[str, Any]]:
+        """The learning curve as committed with the samples (older run folders: from ``metrics.json``)."""
+        if self._evaluations is not None:
+            return list(self._evaluations)
+        return list(self._metrics_file().get("evaluations", []))
 
     # -- writing --------------------------------------------------------------------------------------
+    def _writer(self) -> None:
+        if self._lock is None:
+            raise RunError(
+                f"{self.path} was opened for reading: RunFolder.open(path, write=True) to write it"
+            )
+
+    def _commit(
+        self, n: int, chunks: list[Chunk], checkpoints: dict[int, Checkpoint], evaluations: list[Any]
+    ) -> None:
+        """Write the commit record ``progress.json`` (the one write that makes the others count)."""
+        progress: dict[str, Any] = {
+            "format": 2,
+            "run_id": self.run_id,
+            "samples": n,
+            "chunks": [c.to_json() for c in chunks],
+            "checkpoints": [checkpoints[k].to_json() for k in sorted(checkpoints)],
+            "evaluations": list(evaluations),
+        }
+        _io.atomic_write_json(self.path / "progress.json", progress)
+        self.progress, self._chunks, self._checkpoints = progress, chunks, checkpoints
+        self._evaluations = progress["evaluations"]
+
+    def _write_npz(self, path: Path, arrays: Mapping[str, NDArray[Any]]) -> tuple[int, str]:
+        data = _io.npz_bytes(with_run_id(arrays, str(self.run_id)))
+        _io.atomic_write_bytes(path, data)
+        return len(data), sha256(data)
+
     def commit(
         self,
         samples: Mapping[str, NDArray[Any]],
         checkpoint: Mapping[str, NDArray[Any]] | None,
         drop_checkpoints: tuple[int, ...] = (),
+        evaluations: list[dict[str, Any]] | None = None,
     ) -> None:
         """Append a chunk of samples and, optionally, the checkpoint after it; then record both.
 
@@ -170,67 +246,78 @@ class RunFolder:
             checkpoint: the loop's state after them, or None.
             drop_checkpoints: sample counts whose checkpoints are deleted once the new record is on disk
                 (resume points no longer needed).
+            evaluations: the learning curve so far, committed in the same record (None: unchanged).
         """
+        self._writer()
         start = self.n_samples
         n = len(samples["weight"])
         stop = start + n
+        chunks = list(self._chunks)
         if n:
-            atomic_write_bytes(self.chunk_path(start, stop), npz_bytes(samples))
-        progress: dict[str, Any] = {
-            "samples": stop,
-            "chunks": [*self.progress["chunks"], *([[start, stop]] if n else [])],
-            "checkpoints": [c for c in self.progress["checkpoints"] if c not in drop_checkpoints],
-        }
+            size, digest = self._write_npz(self.chunk_path(start, stop), samples)
+            chunks.append(Chunk(start, stop, size, digest))
+        checkpoints = {k: v for k, v in self._checkpoints.items() if k not in drop_checkpoints}
         if checkpoint is not None:
-            atomic_write_bytes(self.checkpoint_path(stop), npz_bytes(checkpoint))
-            if stop not in progress["checkpoints"]:
-                progress["checkpoints"].append(stop)
-        atomic_write_json(self.path / "progress.json", progress)
-        self.progress = progress
+            size, digest = self._write_npz(self.checkpoint_path(stop), checkpoint)
+            checkpoints[stop] = Checkpoint(stop, size, digest)
+        self._commit(stop, chunks, checkpoints, self.evaluations if evaluations is None else evaluations)
         for c in drop_checkpoints:
             if c != stop:
                 self.checkpoint_path(c).unlink(missing_ok=True)
 
     def truncate(self, n: int) -> None:
-        """Forget every sample and checkpoint after sample ``n``, to resume from there.
+        """Forget every sample, checkpoint and evaluation after sample ``n``, to resume from there.
 
         Args:
             n: a checkpoint's sample count (or 0).
         """
-        if n not in self.checkpoints and n != 0:
+        self._writer()
+        if n not in self._checkpoints and n != 0:
             raise CorruptRun(f"{self.path}: no checkpoint at {n} to resume from")
-        chunks = [c for c in self.progress["chunks"] if c[1] <= n]
-        if (chunks[-1][1] if chunks else 0) != n:
+        chunks = [c for c in self._chunks if c.stop <= n]
+        if (chunks[-1].stop if chunks else 0) != n:
             raise CorruptRun(f"{self.path}: checkpoint {n} does not fall on a sample chunk boundary")
-        progress: dict[str, Any] = {
-            "samples": n,
-            "chunks": chunks,
-            "checkpoints": [c for c in self.progress["checkpoints"] if c <= n],
-        }
-        atomic_write_json(self.path / "progress.json", progress)
-        self.progress = progress
-        for f in (self.path / "samples").glob("*.npz"):
-            if [int(v) for v in f.stem.split("-")] not in chunks:
-                f.unlink()
-        for f in (self.path / "checkpoints").glob("*.npz"):
-            if int(f.stem) not in progress["checkpoints"]:
+        checkpoints = {k: v for k, v in self._checkpoints.items() if k <= n}
+        self._commit(n, chunks, checkpoints, [e for e in self.evaluations if e["samples"] <= n])
+        keep = {self.chunk_path(c.start, c.stop).name for c in chunks}
+        keep |= {self.checkpoint_path(k).name for k in checkpoints}
+        for f in [*(self.path / "samples").glob("*.npz"), *(self.path / "checkpoints").glob("*.npz")]:
+            if f.name not in keep:
                 f.unlink()
         for f in self.path.rglob("*.tmp"):
             f.unlink()
 
+    def update_config(self, **changes: Any) -> None:
+        """Set entries of ``config.json`` (a larger sample budget when a run is extended), atomically.
+
+        Args:
+            changes: the keys to set and their JSON-ready values.
+        """
+        self._writer()
+        config = {**self.config, **changes}
+        _io.atomic_write_json(self.path / "config.json", config)
+        self.config = config
+
     # -- reading --------------------------------------------------------------------------------------
+    def _read(self, path: Path, size: int | None, digest: str | None) -> dict[str, NDArray[Any]]:
+        return read_npz(path, size, digest, self.run_id)
+
+    def _chunk(self, c: Chunk) -> dict[str, NDArray[Any]]:
+        path = self.chunk_path(c.start, c.stop)
+        chunk = self._read(path, c.size, c.sha256)
+        missing = [k for k in SAMPLE_COLUMNS if k not in chunk]
+        if missing or any(len(chunk[k]) != c.stop - c.start for k in SAMPLE_COLUMNS):
+            raise CorruptRun(f"run file corrupt: {path} has wrong columns or lengths")
+        return {k: chunk[k] for k in SAMPLE_COLUMNS}
+
     def iter_chunks(self) -> Iterator[dict[str, NDArray[Any]]]:
-        """The committed sample chunks in order.
+        """The committed sample chunks in order, each checked (size, SHA-256, run id, columns).
 
         Yields:
             Each chunk as a dict of the sample columns.
         """
-        for start, stop in self.progress["chunks"]:
-            chunk = _read_npz(self.chunk_path(start, stop))
-            missing = [c for c in SAMPLE_COLUMNS if c not in chunk]
-            if missing or any(len(chunk[c]) != stop - start for c in SAMPLE_COLUMNS if c in chunk):
-                raise CorruptRun(f"{self.chunk_path(start, stop)}: wrong columns or lengths")
-            yield chunk
+        for c in self._chunks:
+            yield self._chunk(c)
 
     def samples(self, stop: int | None = None) -> dict[str, NDArray[Any]]:
         """The committed samples as one dict of arrays.
@@ -248,7 +335,7 @@ class RunFolder:
         return out if stop is None else {c: v[:stop] for c, v in out.items()}
 
     def checkpoint(self, n: int | None = None) -> dict[str, NDArray[Any]]:
-        """A checkpoint.
+        """A checkpoint, checked (size, SHA-256, run id).
 
         Args:
             n: its sample count (default: the last checkpoint).
@@ -263,29 +350,50 @@ class RunFolder:
             n = cps[-1]
         if n not in cps:
             raise RunError(f"{self.path}: no checkpoint at {n} samples; checkpoints: {cps}")
-        return _read_npz(self.checkpoint_path(n))
+        record = self._checkpoints[n]
+        return self._read(self.checkpoint_path(n), record.size, record.sha256)
+
+    def verify(self) -> None:
+        """Check every recorded chunk and checkpoint: its size, SHA-256 and run id (a run folder of an
+        older gbds records none: its files are checked for being complete archives only).
+
+        Raises:
+            ForeignFile: a file belongs to another run; the message names it.
+            CorruptRun: a file is missing, truncated, changed or unreadable; the message names it.
+        """
+        self._check()
+        for c in self._chunks:
+            self._chunk(c)
+        for n in self.checkpoints:
+            self.checkpoint(n)
 
     # -- metrics --------------------------------------------------------------------------------------
+    def _metrics_file(self) -> dict[str, Any]:
+        return read_metrics(self.path / "metrics.json")
+
     def metrics(self) -> dict[str, Any]:
-        """The run's ``metrics.json``: the learning curve (``evaluations``) and the throughput.
+        """The run's metrics: the learning curve (``evaluations``, from the commit record) and the
+        throughput (``metrics.json``).
 
         Returns:
-            Its object, or an empty dict before the first write.
+            Its object; ``{"evaluations": []}`` before the first evaluation.
         """
-        path = self.path / "metrics.json"
-        if not path.exists():
-            return {}
-        data = _read_json(path)
-        if not isinstance(data, dict):
-            raise CorruptRun(f"{path} must hold a JSON object")
+        data = self._metrics_file()
+        data["evaluations"] = self.evaluations
         return data
 
     def update_metrics(self, **entries: Any) -> None:
-        """Set entries of ``metrics.json``, atomically.
+        """Set entries of ``metrics.json``, atomically; a learning curve (``evaluations``) is committed to
+        ``progress.json`` first, the place it is read from.
 
         Args:
             entries: the keys to set and their JSON-ready values.
         """
-        data = self.metrics()
+        self._writer()
+        if "evaluations" in entries:
+            curve = check_evaluations(list(entries["evaluations"]), self.path / "metrics.json")
+            if curve != self._evaluations:
+                self._commit(self.n_samples, self._chunks, self._checkpoints, curve)
+        data = self._metrics_file()
         data.update(entries)
-        atomic_write_json(self.path / "metrics.json", data)
+        _io.atomic_write_json(self.path / "metrics.json", data)

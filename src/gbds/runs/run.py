@@ -1,12 +1,14 @@
-"""One run: explore into a new run folder, or resume one from its last checkpoint.
+"""One run: explore into a new run folder, or resume (and extend) one from its last checkpoint.
 
 A run is fixed by its :class:`~gbds.runs.config.RunConfig` and seed: the same config gives the same
 samples bit for bit, and a run resumed from a checkpoint ends identical to one that was never
-interrupted. Samples are committed block by block, checkpoints and the learning curve at their counts.
+interrupted. Samples are committed block by block, with the learning curve in the same commit record;
+checkpoints at their counts. A run holds its folder's lock from start to end (:mod:`gbds.runs.lock`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from collections.abc import Callable, Mapping
@@ -17,9 +19,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from gbds._io import free_bytes, human_bytes
 from gbds._typing import FloatArray
+from gbds._validation import as_int
 from gbds._version import __version__
-from gbds.exceptions import CorruptRun, RunError
+from gbds.exceptions import CorruptRun, DiskFull, RunError
 from gbds.exploration.explorer import Explorer
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.learning.model import InverseModel
@@ -27,10 +31,13 @@ from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import sample_weight
 from gbds.robot.model import Robot
 from gbds.runs.config import Components, RunConfig, build
+from gbds.runs.copies import run_components, run_files
+from gbds.runs.differences import config_differences
 from gbds.runs.folder import SAMPLE_COLUMNS, RunFolder
 from gbds.runs.loop import Loop, Observer
+from gbds.runs.sizes import block_size, bytes_per_sample, estimate_bytes
 
-__all__ = ["RunResult", "check_explorer", "explore", "open_run", "resume"]
+__all__ = ["RunResult", "check_explorer", "config_differences", "explore", "open_run", "resume"]
 
 
 @dataclass
@@ -44,12 +51,17 @@ class RunResult:
     n_prototypes: int | None
     evaluations: list[dict[str, Any]]
     learner: InverseModel
+    #: The target set the learning curve's bare errors are on (None: the run has no evaluation set).
+    eval_set: str | None = None
+    #: Why the run has no evaluation set, when it has none.
+    eval_note: str | None = None
 
     def summary(self) -> dict[str, Any]:
         """The run in one JSON-ready dict, with the last point of the learning curve.
 
         Returns:
-            run folder, samples, seconds, samples per second, prototypes and the last evaluation's errors.
+            run folder, samples, seconds, samples per second, prototypes, ``eval_set`` (the target set
+            the errors are on, or None; then ``eval_note`` says why) and the last evaluation's errors.
         """
         last = self.evaluations[-1] if self.evaluations else {}
         return {
@@ -58,6 +70,8 @@ class RunResult:
             "seconds": round(self.seconds, 3),
             "samples_per_second": round(self.samples_per_second, 1),
             "n_prototypes": self.n_prototypes,
+            "eval_set": self.eval_set,
+            "eval_note": self.eval_note,
             **{k: v for k, v in last.items() if k != "samples"},
         }
 
@@ -83,7 +97,8 @@ def explore(
     What is given replaces what ``config`` would build: any
     :class:`~gbds.exploration.explorer.Explorer` and :class:`~gbds.learning.model.InverseModel` work. A
     run folder of such a run can be read and evaluated; ``resume`` rebuilds only the built-in explorer and
-    learner.
+    learner. A run folder appears complete or not at all, holds copies of the robot's URDF and of the
+    target files (:mod:`gbds.runs.copies`), and is locked while the run writes it.
 
     Args:
         config: what fixes the run.
@@ -99,22 +114,38 @@ def explore(
 
     Returns:
         What the run reports.
+
+    Raises:
+        DiskFull: the free space of ``out``'s disk is below the run's estimated size (before it starts),
+            or a write found the disk full (the run resumes once there is space).
+        RunError: ``out`` already holds a run (also when another process created it first).
     """
     if eval_targets is not None and not isinstance(eval_targets, Mapping):
         eval_targets = {"targets": np.asarray(eval_targets, dtype=np.float64)}
     components = build(config, robot, explorer, learner, eval_targets)
     loop = Loop(components)
-    run = None
-    if out is not None:
-        data = config.to_json()
-        data["gbds_version"] = __version__
-        data["resolved"] = {
-            "joints": list(components.robot.joint_names),
-            "home": components.robot.home.tolist(),
-        }
-        data["explorer"] = loop.explorer.config()
-        run = RunFolder.create(out, data)
-    return _drive(loop, run, observer, observe_every, progress)
+    if out is None:
+        return _drive(loop, None, observer, observe_every, progress, components.eval_note)
+    _check_disk(Path(out), config, components.robot, 0)
+    files, resolved = run_files(config, components)
+    data = config.to_json()
+    data["gbds_version"] = __version__
+    data["resolved"] = resolved
+    data["explorer"] = loop.explorer.config()
+    with RunFolder.create(out, data, files) as run:
+        return _drive(loop, run, observer, observe_every, progress, components.eval_note)
+
+
+def _check_disk(path: Path, config: RunConfig, robot: Robot, done: int) -> None:
+    """Refuse to start a run whose folder cannot fit on its disk (a lower bound of its size)."""
+    per_sample = bytes_per_sample(robot.n_joints, robot.n_task)
+    need = estimate_bytes(config, robot) - done * per_sample
+    free = free_bytes(path)
+    if free is not None and free < need:
+        raise DiskFull(
+            f"the run needs at least {human_bytes(need)} on the disk of {path} "
+            f"({config.samples - done} samples x {per_sample} B), {human_bytes(free)} are free"
+        )
 
 
 def open_run(run_dir: str | Path) -> tuple[RunConfig, RunFolder]:
@@ -127,7 +158,7 @@ def open_run(run_dir: str | Path) -> tuple[RunConfig, RunFolder]:
         The run's config and its folder.
     """
     run = RunFolder.open(run_dir)
-    return RunConfig.from_json(run.config), run
+    return RunConfig.from_json(run.config, run.path / "config.json"), run
 
 
 def check_explorer(run: RunFolder, explorer: Explorer) -> None:
@@ -157,16 +188,26 @@ def check_explorer(run: RunFolder, explorer: Explorer) -> None:
 def resume(
     run_dir: str | Path,
     components: Components | None = None,
+    samples: int | None = None,
     observer: Observer | None = None,
     observe_every: int = 250,
     progress: Callable[[int, int], None] | None = None,
 ) -> RunResult:
-    """Continue a run from its last checkpoint; the result equals that of an uninterrupted run.
+    """Continue a run from its last checkpoint, or extend it; the result equals that of an uninterrupted
+    run (with ``samples`` from the start, when extended).
+
+    The folder's lock is taken first (:class:`~gbds.exceptions.RunLocked` while another process writes
+    it) and every chunk and checkpoint is verified (:meth:`RunFolder.verify`). Extending a run keeps
+    its samples and learner bit for bit; its learning curve loses the entry at the old sample count when
+    that count is not on the ``eval_every`` grid (a run made with ``samples`` from the start has none
+    there), and the old final checkpoint is dropped like any resume point not kept.
 
     Args:
         run_dir: the run folder.
         components: what :func:`~gbds.runs.config.build` made of the run's config, if already built
-            (fresh: the checkpoint's state is loaded into them).
+            (fresh: the checkpoint's state is loaded into them); else they are built from the run's
+            copies (:func:`~gbds.runs.copies.run_components`).
+        samples: the run's new sample count, larger than its own, to extend it (None: its own).
         observer: watches the samples (the live view), every ``observe_every`` samples.
         observe_every: samples between the observer's calls.
         progress: called with (samples done, samples in all) after each block.
@@ -174,19 +215,39 @@ def resume(
     Returns:
         What the run reports.
     """
-    config, run = open_run(run_dir)
-    loop = Loop(components if components is not None else build(config))
-    check_explorer(run, loop.explorer)
-    if run.checkpoints:
-        n = run.checkpoints[-1]
-        loop.set_state(run.checkpoint(n))
-        if loop.t != n:
-            raise CorruptRun(f"{run.path}: checkpoint {n} holds the state after {loop.t} samples")
-        loop.evaluations = [e for e in run.metrics().get("evaluations", []) if e["samples"] <= n]
-    else:
-        n = 0
-    run.truncate(n)
-    return _drive(loop, run, observer, observe_every, progress)
+    with RunFolder.open(run_dir, write=True) as run:
+        config = RunConfig.from_json(run.config, run.path / "config.json")
+        old = config.samples
+        if samples is not None:
+            samples = as_int(samples, "samples", minimum=1)
+            if samples < old:
+                raise RunError(f"{run.path} is a run of {old} samples: it cannot be shortened to {samples}")
+            config = dataclasses.replace(config, samples=samples)
+        run.verify()
+        if run.n_samples >= config.samples:
+            for f in run.path.rglob("*.tmp"):  # left by a kill after the last commit
+                f.unlink()
+            raise RunError(
+                f"{run.path}: the run already has all its {old} samples; give a larger sample count "
+                "(--samples N) to extend it"
+            )
+        built = components if components is not None else run_components(run, config)
+        loop = Loop(dataclasses.replace(built, config=config))
+        check_explorer(run, loop.explorer)
+        n = run.checkpoints[-1] if run.checkpoints else 0
+        _check_disk(run.path, config, loop.robot, n)
+        evaluations = [e for e in run.evaluations if e["samples"] <= n]
+        if config.samples > old:
+            run.update_config(samples=config.samples)
+            if old % config.eval_every:  # made only because the run ended there
+                evaluations = [e for e in evaluations if e["samples"] != old]
+        if n:
+            loop.set_state(run.checkpoint(n))
+            if loop.t != n:
+                raise CorruptRun(f"{run.path}: checkpoint {n} holds the state after {loop.t} samples")
+            loop.evaluations = evaluations
+        run.truncate(n)
+        return _drive(loop, run, observer, observe_every, progress, built.eval_note)
 
 
 def _drive(
@@ -195,11 +256,12 @@ def _drive(
     observer: Observer | None,
     observe_every: int,
     progress: Callable[[int, int], None] | None,
+    eval_note: str | None,
 ) -> RunResult:
     config = loop.config
     total = config.samples
     keep = set(config.keep) | {total}
-    block = _gcd_block(config)
+    block = block_size(config)
     _compile(loop.robot)
     started, t0 = time.perf_counter(), loop.t
 
@@ -209,14 +271,13 @@ def _drive(
         if run is not None:
             checkpoint = t % config.checkpoint_every == 0 or t == total or t in keep
             previous = [c for c in run.checkpoints if c not in keep] if checkpoint else []
-            run.commit(_stored(buf), loop.state() if checkpoint else None, drop_checkpoints=tuple(previous))
-            if checkpoint:
-                run.update_metrics(evaluations=loop.evaluations)
+            state = loop.state() if checkpoint else None
+            run.commit(_stored(buf), state, drop_checkpoints=tuple(previous), evaluations=loop.evaluations)
         if progress is not None:
             progress(t, total)
 
     if loop.t >= total:
-        raise RunError(f"the run already has its {total} samples")
+        raise RunError(f"the run already has all its {total} samples")
     try:
         loop.run(total, on_block, block, observer, observe_every)
     finally:
@@ -232,6 +293,8 @@ def _drive(
         getattr(loop.learner, "n_prototypes", None),
         loop.evaluations,
         loop.learner,
+        next(iter(loop.eval_sets), None),
+        eval_note,
     )
     if run is not None:
         run.update_metrics(
@@ -253,11 +316,3 @@ def _compile(robot: Robot) -> None:
     noise.perturb_into(x, q.copy())
     sample_weight(x, x, x, x, q, q, np.ones(robot.n_joints), 1.0)
     robot.fk_batch(q[None])
-
-
-def _gcd_block(config: RunConfig) -> int:
-    """Samples per block: every evaluation, checkpoint and kept count falls on a block boundary."""
-    b = int(np.gcd(config.checkpoint_every, config.eval_every))
-    for n in config.keep:
-        b = int(np.gcd(b, n))
-    return max(b, 1) if b <= config.samples else config.samples

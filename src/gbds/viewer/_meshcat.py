@@ -1,4 +1,5 @@
-"""meshcat, and the parts of it and of pinocchio's meshcat bridge the viewer uses, imported in one place.
+"""meshcat, its wire format (umsgpack) and the parts of it and of pinocchio's meshcat bridge the viewer uses,
+imported in one place.
 
 Every import of meshcat 0.3.2 goes through its package ``__init__``, which imports
 ``zmq.eventloop.ioloop``, deprecated since pyzmq 17: not ours to fix, and the warning would otherwise reach
@@ -8,6 +9,8 @@ the user from whichever viewer module happens to be imported first.
 from __future__ import annotations
 
 import warnings
+
+import umsgpack
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore", DeprecationWarning)
@@ -38,5 +41,6 @@ __all__ = [
     "meshcat",
     "mg",
     "mtf",
+    "umsgpack",
     "walk",
 ]

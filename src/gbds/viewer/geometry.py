@@ -7,6 +7,7 @@ that the configurations of ``robot.to_pinocchio`` apply.
 
 from __future__ import annotations
 
+import itertools
 import warnings
 from collections.abc import Sequence
 from typing import Any
@@ -160,3 +161,26 @@ class RobotGeometry:
         for M in self.visual_data.oMg:
             out.append((M.translation.tolist(), pin.Quaternion(M.rotation).coeffs().tolist()))
         return out
+
+    def bounds(self, q_pin: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """The box around the robot's visuals in the world, at one configuration.
+
+        Args:
+            q_pin: Pinocchio's configuration (nq,) (``robot.to_pinocchio(q)``).
+
+        Returns:
+            Lower and upper corners (3,), (3,) [m] of the geometry objects' boxes placed in the world
+            (the joints' positions for a model without geometry).
+        """
+        q = np.asarray(q_pin, dtype=np.float64)
+        pin.forwardKinematics(self.model, self.data, q)
+        pin.updateGeometryPlacements(self.model, self.data, self.visual_model, self.visual_data)
+        points = [np.array([M.translation for M in self.data.oMi])]
+        for obj, M in zip(self.visual_model.geometryObjects, self.visual_data.oMg, strict=True):
+            shape = obj.geometry
+            shape.computeLocalAABB()
+            lo, hi = np.asarray(shape.aabb_local.min_), np.asarray(shape.aabb_local.max_)
+            corners = np.array(list(itertools.product(*zip(lo, hi, strict=True))))
+            points.append(corners @ M.rotation.T + M.translation)
+        box = np.vstack(points)
+        return box.min(axis=0), box.max(axis=0)

@@ -32,8 +32,8 @@ from gbds.viewer.scene import (
     arrow_matrix,
     draw_static_markers,
     frame_camera,
+    robot_view,
     time_colors,
-    workspace_box,
 )
 from gbds.viewer.server import MeshcatServer
 
@@ -56,14 +56,16 @@ class LiveScene:
         self.span = float(init["total"] or 100_000)
         self.geometry = RobotGeometry(robot)
         self.geometry.load(vis)
-        self.geometry.display(robot.to_pinocchio(robot.home))
+        home_pin = robot.to_pinocchio(robot.home)
+        self.geometry.display(home_pin)
         size = float(init["point_size"])
         home = self.embed(robot.home_position[None, :])[0]
         targets = None if init["targets"] is None else self.embed(init["targets"])
         draw_static_markers(vis, home, targets, size)
         vis[TARGET].set_transform(mtf.translation_matrix(home))
         vis[DIRECTION].set_transform(arrow_matrix(home, home))
-        frame_camera(vis, *workspace_box(robot, self.embed))
+        # the first view: the robot and its reach, not the cloud to come
+        frame_camera(vis, *robot_view(robot, self.geometry.bounds(home_pin)))
         self.cloud = Cloud(vis, size)
 
     def update(self, message: Mapping[str, Any]) -> None:

@@ -3,7 +3,12 @@ standalone HTML file.
 
 It draws what the live view draws (the robot, the discovered positions coloured by time, x* and the arrow
 to it, the home position, Goal Babbling's targets) as an animation with meshcat's play/seek controls, and
-optionally a workspace behind. The cloud grows in chunks, each revealed at its frame.
+optionally a workspace behind. The robot and Goal Babbling's targets come from the run folder's own copies
+(:mod:`gbds.runs.copies`), so a moved run folder replays. The cloud, every m-th sample up to
+``max_points``, grows in chunks, each revealed at its frame; it is drawn under the robot, and the first
+view frames the robot at home and its reach rather than the cloud. Sized for sharing, a standalone file
+holds points as 16-bit grid coordinates and 8-bit colours, the animation's keys as float32 arrays, and
+every command gzipped (:func:`gbds.viewer.server.standalone_page`).
 """
 
 from __future__ import annotations
@@ -20,11 +25,11 @@ from numpy.typing import NDArray
 
 from gbds._io import atomic_write_bytes
 from gbds._typing import FloatArray
-from gbds.exceptions import GbdsError, InvalidInput, RunError, ViewerError
+from gbds.exceptions import GbdsError, InvalidInput, ViewerError
 from gbds.robot.model import Robot
-from gbds.robot.spec import load_robot_spec
+from gbds.runs.copies import load_run_robot, training_targets
 from gbds.runs.folder import RunFolder
-from gbds.viewer._meshcat import Animation, meshcat, mg
+from gbds.viewer._meshcat import Animation, meshcat, mg, umsgpack
 from gbds.viewer.geometry import RobotGeometry
 from gbds.viewer.scene import (
     CLOUD,
@@ -37,6 +42,7 @@ from gbds.viewer.scene import (
     draw_points,
     draw_static_markers,
     frame_camera,
+    robot_view,
     time_colors,
 )
 from gbds.viewer.server import MeshcatServer
@@ -45,31 +51,51 @@ __all__ = ["replay"]
 
 
 def _robot_of_run(run: RunFolder) -> Robot:
-    """The robot of a run folder: ``config["robot"]`` holds the keyword arguments of ``load_robot``."""
-    kwargs = run.config.get("robot")
-    if not isinstance(kwargs, dict):
-        raise RunError(f"{run.path / 'config.json'} has no 'robot' object (the arguments of load_robot)")
-    return load_robot_spec(kwargs)
+    """The robot of a run folder, from the run's own copy of its description."""
+    return load_run_robot(run)
 
 
 def _training_targets(run: RunFolder, robot: Robot) -> FloatArray | None:
-    """Goal Babbling's targets (M, k) [m] of a run, else None: ``config["explorer"]["targets"]``, or the
-    named set or file of ``config["targets"]`` for method "gb"."""
-    explorer = run.config.get("explorer")
-    if isinstance(explorer, dict) and explorer.get("targets") is not None:
-        return np.asarray(explorer["targets"], dtype=np.float64).reshape(-1, robot.n_task)
-    if run.config.get("method") == "gb" and run.config.get("targets"):
-        from gbds.exploration.targets import load_targets
-
-        try:
-            return np.asarray(load_targets(run.config["targets"], robot.home_position, robot.n_task))
-        except GbdsError as exc:
-            warnings.warn(f"the run's targets are not drawn: {exc}", stacklevel=2)
-    return None
+    """Goal Babbling's targets (M, k) [m] of a run (from the run's own copies), else None; a warning,
+    and None, when they cannot be read."""
+    try:
+        return training_targets(run, robot)
+    except GbdsError as exc:
+        warnings.warn(f"the run's targets are not drawn: {exc}", stacklevel=2)
+        return None
 
 
-def _ground_truth(vis: meshcat.Visualizer, ground_truth: Any, embed: Embedding, size: float) -> FloatArray:
-    """Draw a workspace mesh (translucent) or points (grey); returns its points (M, 3) for the camera."""
+class _CompactAnimation(Animation):  # type: ignore[misc]
+    """meshcat's animation, its keys sent as float32 arrays of times and values (three.js' own track
+    format) rather than one {time, value} object per key: about a third of the bytes."""
+
+    def lower(self) -> list[dict[str, Any]]:
+        """meshcat's JSON of the animation."""
+        return [{"path": path.lower(), "clip": _lower_clip(clip)} for path, clip in self.clips.items()]
+
+
+def _float32(values: Any) -> umsgpack.Ext:
+    return umsgpack.Ext(0x17, np.asarray(values, dtype=np.float32).tobytes())
+
+
+def _lower_clip(clip: Any) -> dict[str, Any]:
+    tracks = []
+    for track in clip.tracks.values():
+        # three.js keeps boolean values in a plain array, and hides a node only for a strict false
+        values = [bool(v) for v in track.values] if track.jstype == "boolean" else _float32(track.values)
+        tracks.append(
+            {
+                "name": "." + track.name,
+                "type": track.jstype,
+                "times": _float32(track.frames),
+                "values": values,
+            }
+        )
+    return {"fps": clip.fps, "name": clip.name, "tracks": tracks}
+
+
+def _ground_truth(vis: meshcat.Visualizer, ground_truth: Any, embed: Embedding, size: float) -> None:
+    """Draw a workspace mesh (translucent) or points (grey)."""
     import trimesh
 
     if isinstance(ground_truth, trimesh.Trimesh):
@@ -79,10 +105,9 @@ def _ground_truth(vis: meshcat.Visualizer, ground_truth: Any, embed: Embedding, 
             mg.TriangularMeshGeometry(vertices, faces),
             mg.MeshLambertMaterial(color=GROUND_TRUTH_COLOR, opacity=0.18, transparent=True),
         )
-        return vertices.astype(np.float64)
+        return
     points = embed(ground_truth)
     draw_points(vis[GROUND_TRUTH], points, np.full(points.shape, 0.6, np.float32), 0.6 * size)
-    return points.astype(np.float64)
 
 
 def _frames(n: int, every: int) -> NDArray[np.int64]:
@@ -94,24 +119,20 @@ def _frames(n: int, every: int) -> NDArray[np.int64]:
 def _draw_still(
     vis: meshcat.Visualizer,
     robot: Robot,
-    embed: Embedding,
-    x: NDArray[np.float32],
+    geometry: RobotGeometry,
     targets: FloatArray | None,
     ground_truth: Any,
     size: float,
 ) -> None:
-    """Draw the markers, Goal Babbling's targets (M, k) [m] and the ground truth; point the camera at
-    them and at the positions x (N, 3) [m]."""
+    """Draw the markers, Goal Babbling's targets (M, k) [m] and the ground truth; point the camera at the
+    robot at home, from where it and its reach are in view."""
+    embed = Embedding(robot)
     targets3 = None if targets is None else embed(targets)
     home = embed(robot.home_position[None, :])[0]
     draw_static_markers(vis, home, targets3, size)
-    extent = [x, home[None, :]]
-    if targets3 is not None:
-        extent.append(targets3)
     if ground_truth is not None:
-        extent.append(_ground_truth(vis, ground_truth, embed, size).astype(np.float32))
-    box = np.vstack(extent)
-    frame_camera(vis, box.min(axis=0), box.max(axis=0))
+        _ground_truth(vis, ground_truth, embed, size)
+    frame_camera(vis, *robot_view(robot, geometry.bounds(robot.to_pinocchio(robot.home))))
 
 
 def _draw_cloud(
@@ -122,27 +143,27 @@ def _draw_cloud(
     max_points: int,
     size: float,
 ) -> tuple[NDArray[np.int64], list[str]]:
-    """The cloud of x (N, 3) [m] in chunks, chunk j holding the samples up to frame reveal[j], all but the
-    first hidden; returns reveal and the chunks' scene paths."""
+    """The cloud of x (N, 3) [m]: every m-th sample (m = ceil(N / max_points)), in chunks, chunk j holding
+    those up to frame reveal[j]; returns reveal and the chunks' scene paths."""
     n, n_frames = len(x), len(frames)
     n_chunks = min(n_frames, max_chunks)
     reveal = np.unique(np.round(np.linspace(0, n_frames - 1, n_chunks)).astype(np.int64))
-    stride = max(1, math.ceil(n / max_points))
-    colors = time_colors(np.arange(n), n - 1)
-    chunk_paths = []
+    kept = np.arange(0, n, max(1, math.ceil(n / max_points)))  # at most max_points, over the whole run
+    colors = time_colors(kept, n - 1)
+    ends = np.searchsorted(kept, frames[reveal], side="right")  # kept[:ends[j]] are up to frame reveal[j]
+    shown, chunk_paths = [], []
     lo = 0
-    for j, f in enumerate(reveal):
-        hi = int(frames[f]) + 1
-        keep = np.arange(lo + (-lo) % stride, hi, stride)
-        if len(keep) == 0:  # a chunk thinner than the stride: its frame's own sample stands for it
-            keep = np.array([hi - 1])
+    for j, (f, hi) in enumerate(zip(reveal, ends, strict=True)):
+        if hi == lo:  # no kept sample in this chunk: its frame's points come with the next chunk
+            continue
         path = f"{CLOUD}/{j:04d}"
-        draw_points(vis[path], x[keep], colors[keep], size)
-        if f > 0:
-            vis[path].set_property("visible", False)
+        # hidden by the animation's first key only: three.js re-applies a key only when its value changes,
+        # so a "hidden" property that reached the page after the animation showed the chunk would stay
+        draw_points(vis[path], x[kept[lo:hi]], colors[lo:hi], size)
+        shown.append(f)
         chunk_paths.append(path)
         lo = hi
-    return reveal, chunk_paths
+    return np.array(shown, dtype=np.int64), chunk_paths
 
 
 def _animate_robot(
@@ -216,10 +237,10 @@ def _build_replay(
     geometry.load(vis)
     geometry.display(robot.to_pinocchio(q[0]))
     targets = _training_targets(run, robot) if show_targets else None
-    _draw_still(vis, robot, embed, x, targets, ground_truth, point_size)
+    _draw_still(vis, robot, geometry, targets, ground_truth, point_size)
     reveal, chunk_paths = _draw_cloud(vis, x, frames, max_chunks, max_points, point_size)
 
-    anim = Animation(default_framerate=fps)
+    anim = _CompactAnimation(default_framerate=fps)
     _animate_robot(anim, vis, robot, geometry, frames, (q, x, x_star))
     _animate_cloud(anim, vis, chunk_paths, reveal, len(frames) - 1)
     if len(frames) > 1:  # a single frame is a still: three.js chokes on clips of no duration
@@ -247,7 +268,7 @@ def replay(
     show_targets: bool = True,
     *,
     fps: float = 30.0,
-    max_points: int = 300_000,
+    max_points: int = 200_000,
     max_chunks: int = 48,
     point_size: float = 0.012,
     port: int | None = None,
@@ -265,10 +286,11 @@ def replay(
         every: Samples per animation frame (default: about 300 frames).
         ground_truth: A workspace drawn behind: a ``trimesh.Trimesh`` (translucent) or points (M, 3) or
             (M, k) [m] (grey).
-        show_targets: Draw Goal Babbling's targets (``config["explorer"]["targets"]``, or for method
-            "gb" the set named by ``config["targets"]``).
+        show_targets: Draw Goal Babbling's targets (``config["explorer"]["targets"]``, else the run's
+            copy of the set ``config["targets"]``).
         fps: Animation frames per second [Hz].
-        max_points: Points of the cloud at most (every ceil(N / max_points)-th sample).
+        max_points: Points of the cloud at most: every m-th sample of the N, m = ceil(N / max_points), so
+            that the cloud spans the whole run and the HTML file stays small (9 bytes a point).
         max_chunks: Steps in which the cloud grows (>= 2).
         point_size: Point size [m].
         port: The web port when serving (default: the first free of 7000-7009, else any free one).
@@ -277,7 +299,8 @@ def replay(
         The HTML file's path, or None once serving ended with Ctrl-C.
 
     Raises:
-        RunError: ``run_dir`` is not a run folder, or its config names no robot.
+        RunError: ``run_dir`` is not a run folder, or its config names no robot (``CorruptRun``: the
+            run's copy of its robot is missing or changed).
         InvalidInput: ``every``, ``fps``, ``max_points`` or ``max_chunks`` out of range.
         ViewerError: The server did not start, or the HTML file cannot be written.
     """

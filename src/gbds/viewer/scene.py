@@ -9,6 +9,8 @@ yellow).
 
 from __future__ import annotations
 
+import itertools
+import math
 from typing import Any
 
 import numpy as np
@@ -19,9 +21,11 @@ from numpy.typing import ArrayLike, NDArray
 from gbds._typing import FloatArray
 from gbds.exceptions import ShapeError
 from gbds.robot.model import Robot
-from gbds.viewer._meshcat import meshcat, mg, mtf
+from gbds.viewer._meshcat import meshcat, mg, mtf, umsgpack
 
 __all__ = [
+    "CAMERA_DIRECTION",
+    "CAMERA_FOV",
     "CLOUD",
     "DIRECTION",
     "GROUND_TRUTH",
@@ -38,9 +42,10 @@ __all__ = [
     "draw_sphere",
     "draw_static_markers",
     "frame_camera",
+    "reach_points",
     "rgb",
+    "robot_view",
     "time_colors",
-    "workspace_box",
 ]
 
 #: Scene paths under meshcat's root ``/meshcat``.
@@ -53,6 +58,9 @@ ROBOT, CLOUD, TARGET, DIRECTION, HOME, TARGETS, GROUND_TRUTH = (
     "targets",
     "ground_truth",
 )
+#: The vertical field of view of meshcat's camera [deg], and the direction it looks from (world).
+CAMERA_FOV = 75.0
+CAMERA_DIRECTION = np.array([0.7, 0.55, 0.4]) / np.linalg.norm([0.7, 0.55, 0.4])
 #: Colours 0xRRGGBB of x*, the arrow to it, the home position, Goal Babbling's targets, the ground truth.
 TARGET_COLOR, DIRECTION_COLOR, HOME_COLOR, TARGETS_COLOR = 0xD62728, 0xFF7F0E, 0x2CA02C, 0xE377C2
 GROUND_TRUTH_COLOR = 0x808080
@@ -105,22 +113,71 @@ def time_colors(index: NDArray[Any], span: float) -> NDArray[np.float32]:
     return np.asarray(colormaps["viridis"](u)[:, :3], dtype=np.float32)
 
 
+class _CompactPoints(mg.PointsGeometry):  # type: ignore[misc]
+    """Points as 16-bit coordinates on a grid over their box and 8-bit colours: 9 bytes a point where
+    meshcat's float32 points take 24 (the node's transform maps the grid back to metres)."""
+
+    def __init__(self, grid: NDArray[np.uint16], color: NDArray[np.uint8]) -> None:
+        super().__init__(grid, color)
+
+    def lower(self, object_data: Any) -> dict[str, Any]:
+        """meshcat's JSON of the geometry: typed arrays, the colours normalized to [0, 1] by the page."""
+        position = {"itemSize": 3, "type": "Uint16Array", "normalized": False}
+        color = {"itemSize": 3, "type": "Uint8Array", "normalized": True}
+        position["array"] = umsgpack.Ext(0x14, np.ascontiguousarray(self.position).tobytes())
+        color["array"] = umsgpack.Ext(0x12, np.ascontiguousarray(self.color).tobytes())
+        return {
+            "uuid": self.uuid,
+            "type": "BufferGeometry",
+            "data": {"attributes": {"position": position, "color": color}},
+        }
+
+
+class _UnderMaterial(mg.PointsMaterial):  # type: ignore[misc]
+    """Points of a size [m] that write no depth: what is drawn after them is drawn over them."""
+
+    def lower(self, object_data: Any) -> dict[str, Any]:
+        """meshcat's JSON of the material."""
+        out: dict[str, Any] = super().lower(object_data)
+        out["depthWrite"] = False
+        return out
+
+
+class _UnderPoints(mg.Points):  # type: ignore[misc]
+    """Points drawn before the robot and the markers (after the floor grid), which are drawn over them:
+    the robot stays in sight inside a dense cloud."""
+
+    def lower(self) -> dict[str, Any]:
+        """meshcat's JSON of the object."""
+        out: dict[str, Any] = super().lower()
+        out["object"]["renderOrder"] = -1
+        return out
+
+
 def draw_points(
     vis: meshcat.Visualizer, position: NDArray[np.float32], color: NDArray[np.float32], size: float
 ) -> None:
-    """Set a point cloud as the object at ``vis``.
+    """Set a point cloud as the object at ``vis``, and the node's transform that places it.
+
+    The points go as 16-bit coordinates on a grid over their box (steps of the box's size / 65535) and
+    8-bit colours. They are drawn under the robot and the markers: those stay visible inside the cloud.
 
     Args:
-        vis: The scene node to draw at.
+        vis: The scene node to draw at (its transform is set here).
         position: Points (N, 3) [m].
         color: Their RGB colours (N, 3) in [0, 1].
         size: Point size [m].
     """
-    # (3, N) Fortran-ordered is what meshcat packs point by point
-    vis.set_object(
-        mg.PointsGeometry(np.asarray(position, dtype=np.float32).T, np.asarray(color, dtype=np.float32).T),
-        mg.PointsMaterial(size=size),
-    )
+    x = np.asarray(position, dtype=np.float64).reshape(-1, 3)
+    lo = x.min(axis=0) if len(x) else np.zeros(3)
+    span = x.max(axis=0) - lo if len(x) else np.zeros(3)
+    step = np.where(span > 0, span / 65535.0, 1.0)
+    grid = np.clip(np.rint((x - lo) / step), 0, 65535).astype(np.uint16)
+    rgb8 = np.rint(np.clip(np.asarray(color, dtype=np.float64), 0.0, 1.0) * 255).astype(np.uint8)
+    vis.set_object(_UnderPoints(_CompactPoints(grid, rgb8.reshape(-1, 3)), _UnderMaterial(size=size)))
+    transform = np.diag([*step, 1.0])
+    transform[:3, 3] = lo
+    vis.set_transform(transform)
 
 
 def rgb(color: int) -> NDArray[np.float32]:
@@ -186,20 +243,62 @@ def arrow_matrix(start: FloatArray, end: FloatArray) -> FloatArray:
     return np.asarray(T)
 
 
-def frame_camera(vis: meshcat.Visualizer, lo: FloatArray, hi: FloatArray) -> None:
-    """Point the camera at a box from the front, the side and above.
+def frame_camera(vis: meshcat.Visualizer, centre: FloatArray, radius: float) -> None:
+    """Look at a sphere from the front, the side and above, from where all of it is in view.
+
+    meshcat's camera orbits the world origin: the scene (meshcat's root, its grid and axes) is moved so
+    that ``centre`` is there, and mouse orbits and zooms turn about it. The floor grid is drawn first, so
+    that the point clouds, drawn next, cover it.
 
     Args:
         vis: The scene's root.
-        lo: The box's lower corner (3,) [m].
-        hi: Its upper corner (3,) [m].
+        centre: The sphere's centre (3,) [m] (world).
+        radius: Its radius [m] (at least 0.15 m is shown).
     """
-    centre = (np.asarray(lo) + np.asarray(hi)) / 2
-    size = max(float(np.max(np.asarray(hi) - np.asarray(lo))), 0.3)
-    ox, oy, oz = size * np.array([0.7, 0.55, 0.4])
-    vis["/Cameras/default"].set_transform(mtf.translation_matrix(centre))
+    shift = mtf.translation_matrix(-np.asarray(centre, dtype=np.float64))
+    for path in ("/meshcat", "/Grid", "/Axes"):
+        vis[path].set_transform(shift)
+    vis["/Grid/<object>"].set_property("renderOrder", -2)
+    vis["/Cameras/default"].set_transform(np.eye(4))
+    distance = max(float(radius), 0.15) / math.sin(math.radians(CAMERA_FOV / 2)) * 1.1
+    ox, oy, oz = distance * CAMERA_DIRECTION
     # the camera sits in meshcat's y-up frame (a +90 deg turn about x): world (x, y, z) is (x, z, -y) there
     vis["/Cameras/default/rotated/<object>"].set_property("position", [float(ox), float(oz), float(-oy)])
+
+
+def reach_points(robot: Robot, n: int = 2000) -> FloatArray:
+    """Where the end-effector reaches from the robot's base: its positions at random configurations with
+    the prismatic joints (a planar base, a rail) at home.
+
+    Args:
+        robot: The robot.
+        n: Configurations drawn (seed 0).
+
+    Returns:
+        World positions (n + 1, 3) [m], the last at home.
+    """
+    q = robot.sample(n, np.random.default_rng(0))
+    fixed = [i for i, joint in enumerate(robot.joints) if joint.type == "prismatic"]
+    q[:, fixed] = robot.home[fixed]
+    # placement, not fk_batch: a fresh process would spend longer loading fk_batch's compiled code
+    return np.array([robot.placement(qi).translation for qi in [*q, robot.home]], dtype=np.float64)
+
+
+def robot_view(robot: Robot, body: tuple[FloatArray, FloatArray]) -> tuple[FloatArray, float]:
+    """The sphere the first view shows: the robot's body at home and its reach.
+
+    Args:
+        robot: The robot.
+        body: The box (lower, upper corners (3,) [m]) around the robot's visuals at home.
+
+    Returns:
+        The centre (3,) [m] of the box around the body and the end-effector positions of
+        :func:`reach_points` (an arm's base, a humanoid's chest), and the radius [m] that holds both.
+    """
+    lo, hi = np.asarray(body[0], dtype=np.float64), np.asarray(body[1], dtype=np.float64)
+    points = np.vstack([reach_points(robot), np.array(list(itertools.product(*zip(lo, hi, strict=True))))])
+    centre = (points.min(axis=0) + points.max(axis=0)) / 2
+    return centre, float(np.max(np.linalg.norm(points - centre, axis=1)))
 
 
 def draw_static_markers(
@@ -222,23 +321,6 @@ def draw_static_markers(
             mg.PointsGeometry(targets.T, np.tile(rgb(TARGETS_COLOR)[:, None], len(targets))),
             mg.PointsMaterial(size=3.0 * size),
         )
-
-
-def workspace_box(robot: Robot, embed: Embedding) -> tuple[FloatArray, FloatArray]:
-    """A box around the robot's workspace, for the camera.
-
-    Args:
-        robot: The robot.
-        embed: Its embedding of task positions in 3D.
-
-    Returns:
-        Lower and upper corners (3,), (3,) [m] of the end-effector positions at 2000 random configurations
-        (seed 0) and at home.
-    """
-    # fk, not fk_batch: a fresh process would spend longer loading fk_batch's compiled code
-    x = embed(np.array([robot.fk(q) for q in robot.sample(2000, np.random.default_rng(0))]))
-    x = np.vstack([x, embed(robot.home_position[None, :])])
-    return x.min(axis=0).astype(np.float64), x.max(axis=0).astype(np.float64)
 
 
 class Cloud:

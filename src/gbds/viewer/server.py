@@ -4,15 +4,24 @@ meshcat 0.3.2's server listens on every interface and prints to stdout and stder
 application, websocket handler, ZMQ bridge and client window are patched to bind 127.0.0.1 (both the web
 page and the ZMQ command socket), to stay quiet, to survive browsers that go away and to time out instead of
 hanging when the server does not answer. :class:`MeshcatServer` runs it in a thread of this process.
+
+Its standalone page (:meth:`MeshcatServer.static_html`) is gbds' own: meshcat's page runs each command in a
+``fetch`` of its own, in no fixed order, every byte in base64; here meshcat's JavaScript and the scene's
+commands are gzipped, and the page unpacks them (the browser's ``DecompressionStream``) and runs the
+commands in order, the animation last, once everything it moves exists.
 """
 
 from __future__ import annotations
 
 import asyncio
 import atexit
+import base64
+import gzip
 import logging
+import struct
 import threading
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import tornado.httpserver
@@ -33,7 +42,7 @@ from gbds.viewer._meshcat import (
     walk,
 )
 
-__all__ = ["DEFAULT_PORTS", "LOOPBACK", "MeshcatServer"]
+__all__ = ["DEFAULT_PORTS", "LOOPBACK", "MeshcatServer", "standalone_page"]
 
 _log = logging.getLogger(__name__)
 
@@ -140,11 +149,21 @@ class _LoopbackBridge(ZMQWebSocketBridge):  # type: ignore[misc]
         for ws in list(self.websocket_pool):
             _write(ws, frames[2])
 
+    def scene_commands(self) -> list[bytes]:
+        """The scene's commands, node by node (object, properties, transform), the animations last."""
+        nodes = list(walk(self.tree))
+        commands = [d for n in nodes for d in (n.object, *n.properties, n.transform) if d is not None]
+        return commands + [n.animation for n in nodes if n.animation is not None]
+
     def send_scene(self, websocket: WebSocketHandler) -> None:
-        for node in walk(self.tree):
-            for data in (node.object, *node.properties, node.transform, node.animation):
-                if data is not None:
-                    _write(websocket, data)
+        for data in self.scene_commands():
+            _write(websocket, data)
+
+    def handle_zmq(self, frames: Sequence[bytes]) -> None:
+        if frames[0] == b"get_scene":
+            self.zmq_socket.send(standalone_page(self.scene_commands()).encode("utf-8"))
+        else:
+            super().handle_zmq(frames)
 
     def shutdown(self) -> None:
         """Stop listening and drop the browsers (on the bridge's own event loop)."""
@@ -154,6 +173,65 @@ class _LoopbackBridge(ZMQWebSocketBridge):  # type: ignore[misc]
         for ws in list(self.websocket_pool):
             ws.close()
         self.zmq_stream.close()
+
+
+#: The standalone page: meshcat's JavaScript and the scene's commands (each behind its length, uint32 LE),
+#: each gzipped in base64.
+_PAGE = """<!DOCTYPE html>
+<html>
+<head><meta charset="utf-8"><title>MeshCat</title>
+<style>body {{margin: 0;}} #meshcat-pane {{width: 100vw; height: 100vh; overflow: hidden;}}</style></head>
+<body>
+<div id="meshcat-pane"></div>
+<script id="gbds-meshcat" type="application/octet-stream">{meshcat}</script>
+<script id="gbds-scene" type="application/octet-stream">{scene}</script>
+<script>
+(async () => {{
+    if (typeof DecompressionStream === "undefined") {{
+        document.body.prepend("This page needs a browser with DecompressionStream "
+            + "(Chrome 80, Firefox 113, Safari 16.4 or later).");
+        return;
+    }}
+    const unpack = async (id) => {{
+        const text = document.getElementById(id).textContent.trim();
+        const packed = await fetch("data:application/octet-stream;base64," + text);
+        const stream = packed.body.pipeThrough(new DecompressionStream("gzip"));
+        return new Uint8Array(await new Response(stream).arrayBuffer());
+    }};
+    (0, eval)(new TextDecoder().decode(await unpack("gbds-meshcat")));  // defines MeshCat
+    window.viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+    const bytes = await unpack("gbds-scene");
+    const sizes = new DataView(bytes.buffer);
+    for (let i = 0; i < bytes.length;) {{
+        const n = sizes.getUint32(i, true);
+        viewer.handle_command_bytearray(bytes.slice(i + 4, i + 4 + n));
+        i += 4 + n;
+    }}
+    window.gbdsSceneLoaded = true;
+}})();
+</script>
+</body>
+</html>
+"""
+
+
+def _gzip64(data: bytes) -> str:
+    return base64.b64encode(gzip.compress(data, compresslevel=6, mtime=0)).decode("ascii")
+
+
+def standalone_page(commands: Sequence[bytes]) -> str:
+    """One HTML page that shows a scene without a server.
+
+    Args:
+        commands: meshcat's commands (msgpack), in the order the page runs them.
+
+    Returns:
+        The page: meshcat's JavaScript and the commands inlined, gzipped in base64 (the same bytes for
+        the same commands); ``window.gbdsSceneLoaded`` is true once the page has run them.
+    """
+    packed = b"".join(struct.pack("<I", len(c)) + c for c in commands)
+    script = (Path(VIEWER_ROOT) / "main.min.js").read_bytes()
+    return _PAGE.format(meshcat=_gzip64(script), scene=_gzip64(packed))
 
 
 class _Window(ViewerWindow):  # type: ignore[misc]
@@ -261,7 +339,7 @@ class MeshcatServer:
         return meshcat.Visualizer(window=self._window)
 
     def static_html(self) -> str:
-        """The current scene as one HTML page.
+        """The current scene as one HTML page (see :func:`standalone_page`).
 
         Returns:
             The page, meshcat's JavaScript and the scene's commands inlined: it works offline (file://).

@@ -1,0 +1,157 @@
+"""What ``gbds explore`` shows around a run, new or resumed: the size of a long run before it starts, the
+progress bar, the live view, and the summary after, naming the set its errors are on and the disk use."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+from gbds.cli.options import print_json
+
+__all__ = ["LONG_RUN", "Progress", "announce_size", "drive", "live_view", "print_summary", "size"]
+
+#: Runs of more samples than this say first what they will write.
+LONG_RUN = 10**6
+
+
+class Progress:
+    """A tqdm bar on stderr, advanced per block of samples (nothing when disabled)."""
+
+    def __init__(self, enabled: bool) -> None:
+        self.bar: Any = None
+        self.enabled = enabled
+
+    def __call__(self, done: int, total: int) -> None:
+        """Advance the bar.
+
+        Args:
+            done: samples done.
+            total: samples in all.
+        """
+        if not self.enabled:
+            return
+        if self.bar is None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=0, unit="sample", unit_scale=True, file=sys.stderr)
+        self.bar.update(done - self.bar.n)
+
+    def close(self) -> None:
+        """Close the bar, if it was drawn."""
+        if self.bar is not None:
+            self.bar.close()
+
+
+def size(n_bytes: float) -> str:
+    """A size in decimal units.
+
+    Args:
+        n_bytes: the size [bytes].
+
+    Returns:
+        e.g. "310 MB", "4.2 GB", "52 TB".
+    """
+    for unit in ("B", "kB", "MB", "GB", "TB"):
+        if n_bytes < 999.5:
+            return f"{n_bytes:.3g} {unit}"
+        n_bytes /= 1000
+    return f"{n_bytes:.3g} PB"
+
+
+def announce_size(new_samples: int, n_bytes: int, per_sample: int, out: Path) -> None:
+    """Before a run of more than :data:`LONG_RUN` samples, say on stderr what it will write.
+
+    Args:
+        new_samples: the samples still to make.
+        n_bytes: what they will write [bytes] (an estimate, at least).
+        per_sample: bytes per sample.
+        out: the run folder.
+    """
+    if new_samples > LONG_RUN:
+        print(
+            f"gbds: {new_samples:,} samples write about {size(n_bytes)} into {out} "
+            f"({size(per_sample * 1e6)} per 10^6 samples)",
+            file=sys.stderr,
+        )
+
+
+def live_view(args: argparse.Namespace, robot: Any, targets: Any, total: int) -> Any:
+    """The live view of ``--view``.
+
+    Args:
+        args: the parsed options (``view``, ``view_port``).
+        robot: the run's robot.
+        targets: Goal Babbling's targets (N, k) [m], or None.
+        total: the samples the run will have.
+
+    Returns:
+        The :class:`~gbds.viewer.live.LiveView`, or None without ``--view``.
+    """
+    if not args.view:
+        return None
+    from gbds.viewer.live import LiveView
+
+    return LiveView(robot, targets=targets, total=total, port=args.view_port)
+
+
+def drive(args: argparse.Namespace, view: Any, run: Callable[[Any, Progress], Any]) -> Any:
+    """Call ``run(view, progress)`` with the bar of ``--quiet``'s absence; close both whatever happens.
+
+    Args:
+        args: the parsed options (``quiet``).
+        view: the live view, or None.
+        run: explores or resumes, given the observer and the progress callback.
+
+    Returns:
+        What ``run`` returns.
+    """
+    progress = Progress(not args.quiet)
+    try:
+        return run(view, progress)
+    finally:
+        progress.close()
+        if view is not None:
+            view.close()
+
+
+def _error_line(summary: Mapping[str, Any], sizes: Mapping[str, int]) -> str:
+    """The line of the reaching error, naming the set it was measured on (or why there is none)."""
+    if "mean_error_m" not in summary:
+        return f"no evaluation set: {summary.get('eval_note') or 'the run measured no reaching error'}"
+    name = summary.get("eval_set")
+    where = ""
+    if name:
+        where = f" on {name}" + (f" ({sizes[name]} targets)" if name in sizes else "")
+    return (
+        f"reaching error{where}: mean {summary['mean_error_m'] * 1000:.1f} mm, "
+        f"median {summary['median_error_m'] * 1000:.1f} mm, max {summary['max_error_m'] * 1000:.1f} mm"
+    )
+
+
+def print_summary(
+    args: argparse.Namespace, summary: Mapping[str, Any], per_sample: int, sizes: Mapping[str, int]
+) -> int:
+    """Print a run's summary (or, with ``--json``, its JSON with ``disk_bytes_per_sample``).
+
+    Args:
+        args: the parsed options (``json``).
+        summary: :meth:`~gbds.runs.run.RunResult.summary`.
+        per_sample: the run folder's bytes per sample.
+        sizes: the evaluation sets' target counts, by name (where known).
+
+    Returns:
+        The exit code (0).
+    """
+    data = {**summary, "disk_bytes_per_sample": per_sample}
+    if args.json:
+        print_json(data)
+        return 0
+    print(f"{data['samples']} samples in {data['seconds']:.1f} s ({data['samples_per_second']:.0f}/s)")
+    print(f"prototypes: {data['n_prototypes']}")
+    print(_error_line(data, sizes))
+    print(f"disk: {size(per_sample * 1e6)} per 10^6 samples")
+    print(f"run folder: {data['run_dir']}")
+    return 0

@@ -1,0 +1,67 @@
+"""The size of a run: samples per block (and per sample chunk), bytes per stored sample, and a lower
+bound of a run folder's size on disk, checked against the free space before a run starts."""
+
+from __future__ import annotations
+
+import math
+from typing import Protocol
+
+from gbds.robot.model import Robot
+
+__all__ = ["NPZ_OVERHEAD_PER_ARRAY", "Budget", "block_size", "bytes_per_sample", "estimate_bytes"]
+
+
+class Budget(Protocol):
+    """The fields of a :class:`~gbds.runs.config.RunConfig` that fix a run's size."""
+
+    samples: int
+    checkpoint_every: int
+    eval_every: int
+    keep: list[int]
+
+
+def block_size(config: Budget) -> int:
+    """Samples per block of the loop (and per sample chunk): every evaluation, checkpoint and kept count
+    falls on a block boundary.
+
+    Args:
+        config: the run's config.
+
+    Returns:
+        The block size (at most ``config.samples``).
+    """
+    b = math.gcd(config.checkpoint_every, config.eval_every, *config.keep)
+    return max(b, 1) if b <= config.samples else config.samples
+
+
+#: Bytes of an npz archive beyond its arrays' data, per array (a lower bound: zip headers and npy header).
+NPZ_OVERHEAD_PER_ARRAY = 200
+
+
+def bytes_per_sample(n_joints: int, n_task: int) -> int:
+    """The bytes one stored sample takes: q (n), x (k), x_star (k) and weight as float32, event as uint8.
+
+    Args:
+        n_joints: n, the learned joints.
+        n_task: k, the task dimension.
+
+    Returns:
+        The bytes per sample [B].
+    """
+    return 4 * (n_joints + 2 * n_task + 1) + 1
+
+
+def estimate_bytes(config: Budget, robot: Robot) -> int:
+    """A lower bound of the size of a run folder on disk after ``config.samples`` samples: the sample
+    chunks (their data and the archives' overhead), not counting checkpoints and metrics.
+
+    Args:
+        config: the run's config.
+        robot: the run's robot (n joints, k task axes).
+
+    Returns:
+        The bytes [B].
+    """
+    chunks = -(-config.samples // block_size(config))
+    per_chunk = 6 * NPZ_OVERHEAD_PER_ARRAY  # q, x, x_star, weight, event and the run id
+    return config.samples * bytes_per_sample(robot.n_joints, robot.n_task) + chunks * per_chunk

@@ -1,0 +1,344 @@
+"""The command line as users type it, run in this process (``gbds.cli.main.main``): numbers, lists, negative
+values, warnings as one line, resume checks, summaries that name their set, ``info --home --frames``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import gbds
+from gbds.cli import commands
+from gbds.cli.main import build_parser, join_negative_values, main
+from tests.conftest import DATA
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def parse(*argv: str) -> argparse.Namespace:
+    parser = build_parser()
+    return parser.parse_args(join_negative_values(parser, list(argv)))
+
+
+def one_error_line(err: str) -> str:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (("explore", "coman", "--samples", "1.5"), "--samples must be a whole number >= 1, got 1.5"),
+        (("explore", "coman", "--samples", "-1"), "--samples must be a whole number >= 1, got -1"),
+        (("explore", "coman", "--samples", "0"), "--samples must be a whole number >= 1, got 0"),
+        (("explore", "coman", "--samples", "lots"), "--samples must be a whole number >= 1, got lots"),
+        (("explore", "coman", "--samples", "1e400"), "--samples must be a whole number >= 1, got 1e400"),
+        (("explore", "coman", "--seed", "-1"), "--seed must be a whole number >= 0, got -1"),
+        (("explore", "coman", "--seed", "1.5"), "--seed must be a whole number >= 0, got 1.5"),
+        (("explore", "coman", "--eval-every", "0"), "--eval-every must be a whole number >= 1, got 0"),
+        (("explore", "coman", "--checkpoint-every", "-5"), "--checkpoint-every must be a whole number >= 1"),
+        (("explore", "coman", "--keep", "1e3,1.5"), "--keep must be comma-separated whole numbers >= 1"),
+        (("explore", "coman", "--steps", "0"), "--steps must be a whole number >= 1, got 0"),
+        (("explore", "coman", "--home-period", "2.5"), "--home-period must be a whole number >= 1"),
+        (("explore", "coman", "--max-tries", "0"), "--max-tries must be a whole number >= 1, got 0"),
+        (("explore", "coman", "--view-port", "-1"), "--view-port must be a whole number from 1 to 65535"),
+        (("explore", "coman", "--radius", "nan"), "--radius must be a finite number, got nan"),
+        (("explore", "coman", "--sigma", "inf"), "--sigma must be a finite number, got inf"),
+        (("explore", "coman", "--noise-weights", "1,nan"), "--noise-weights must be comma-separated finite"),
+        (("explore", "coman", "--home", "a,b"), "--home must be comma-separated finite numbers, got a,b"),
+        (("explore", "coman", "--home", "0,0", "--home", "1"), "--home must be given once, not twice"),
+        (("evaluate", "run", "--at", "0"), "--at must be a whole number >= 1, got 0"),
+        (("evaluate", "run", "--truth-samples", "1.5"), "--truth-samples must be a whole number >= 1"),
+        (("evaluate", "run", "--alpha-radius", "-1"), "--alpha-radius must be a number > 0, got -1"),
+        (("evaluate", "run", "--radius", "0"), "--radius must be a number > 0, got 0"),
+        (("replay", "run", "--every", "0"), "--every must be a whole number >= 1, got 0"),
+        (("replay", "run", "--port", "70000"), "--port must be a whole number from 1 to 65535, got 70000"),
+        (("workspace", "coman", "--samples", "0"), "--samples must be a whole number >= 1, got 0"),
+        (("workspace", "coman", "--cell", "-1"), "--cell must be a number > 0, got -1"),
+        (("workspace", "coman", "--seed", "-2"), "--seed must be a whole number >= 0, got -2"),
+        (("reproduce", "table1", "--runs", "0"), "--runs must be a whole number >= 1, got 0"),
+        (("reproduce", "table1", "--workers", "1.5"), "--workers must be a whole number >= 1, got 1.5"),
+    ],
+)
+def test_numbers_are_refused_with_the_option_named(
+    capsys: pytest.CaptureFixture[str], argv: tuple[str, ...], message: str
+) -> None:
+    code, _, err = run(capsys, *argv)
+    assert code == 2
+    assert one_error_line(err).startswith(f"gbds: error: {message}")
+
+
+def test_numbers_as_users_type_them() -> None:
+    args = parse(
+        "explore", "coman", "--samples", "1e5", "--seed", "0", "--eval-every", "1_000", "--keep", "1e3,2000",
+        "--checkpoint-every", "5E3", "--view-port", "7e3", "--sigma", "-1e-3",
+    )  # fmt: skip
+    assert (args.samples, args.seed, args.eval_every, args.keep) == (100_000, 0, 1000, [1000, 2000])
+    assert (args.checkpoint_every, args.view_port, args.sigma) == (5000, 7000, -0.001)
+    assert isinstance(args.samples, int)
+
+
+def test_list_options_are_appended_and_take_negative_values() -> None:
+    args = parse(
+        "explore", "coman", "--eval-targets", "grid45", "--eval-targets", "front1,front2", "--keep", "1e3",
+        "--keep", "2e3", "--joints", "RShSag", "--joints", "RElbj", "--noise-weights", "-1,1,1",
+        "--planar-base", "-1.5,1.5,-1.5,1.5", "--home", "-.5,0",
+    )  # fmt: skip
+    assert args.eval_targets == ["grid45", "front1", "front2"]
+    assert args.keep == [1000, 2000] and args.joints == ["RShSag", "RElbj"]
+    assert args.noise_weights == [-1.0, 1.0, 1.0]
+    assert args.planar_base == [-1.5, 1.5, -1.5, 1.5] and args.home == [-0.5, 0.0]
+    # after "--" nothing is rewritten
+    assert join_negative_values(build_parser(), ["--", "--sigma", "-1"]) == ["--", "--sigma", "-1"]
+
+
+def test_a_negative_noise_weight_is_refused_by_its_option(capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = run(capsys, "explore", "coman", "--noise-weights", "-1,1,1,1,1,1,1,1,1", "--samples", "10")
+    assert code == 2
+    assert "--noise-weights: value 1 must be >= 0" in one_error_line(err)
+
+
+def test_gbds_warnings_print_as_one_line(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def warns(args: object) -> int:
+        warnings.warn("the home posture is\n  singular", gbds.GbdsWarning, stacklevel=2)
+        warnings.warn("something else", UserWarning, stacklevel=2)
+        return 0
+
+    monkeypatch.setattr(commands, "cmd_robots", warns)
+    with pytest.warns(UserWarning, match="something else"):  # others go Python's way
+        code, _, err = run(capsys, "robots")
+    assert code == 0
+    lines = err.strip().splitlines()
+    assert lines[0] == "gbds: warning: the home posture is singular"
+    assert not any("something else" in line for line in lines)
+    # outside main, Python's own printing is back
+    assert warnings.showwarning.__module__ == "warnings"
+
+
+def test_all_zero_noise_weights_warn_in_one_line(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    code, _, err = run(
+        capsys, "explore", "coman", "--noise-weights", "0,0,0,0,0,0,0,0,0", "--samples", "20", "--eval-every",
+        "10", "--checkpoint-every", "10", "--quiet", "--out", str(tmp_path / "run"),
+    )  # fmt: skip
+    assert code == 0, err
+    warning = [line for line in err.splitlines() if line.startswith("gbds: warning:")]
+    assert len(warning) == 1 and "noise_weights are all zero" in warning[0], err
+
+
+def test_a_singular_home_warns_in_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = run(capsys, "info", str(DATA / "planar20.urdf"), "--task-axes", "xy")
+    assert code == 0
+    [line] = err.strip().splitlines()
+    assert line.startswith("gbds: warning:") and "singular" in line
+
+
+def test_info_home_and_frames(capsys: pytest.CaptureFixture[str]) -> None:
+    home = "-0.1,0,0,0,0,0,0,0,-0.5"  # starting with "-", without "="
+    code, out, err = run(capsys, "info", "coman", "--home", home, "--frames")
+    assert code == 0, err
+    assert "end-effector at the given home [m]:" in out
+    assert "frames (" in out and "\n  hand\n" in out
+    code, out, _ = run(capsys, "info", "coman", "--home", home, "--frames", "--json")
+    info = json.loads(out)
+    assert info["home"] == [-0.1] + [0.0] * 7 + [-0.5]
+    robot = gbds.load_robot("coman", home=info["home"])
+    assert np.allclose(info["home_position"], robot.fk(robot.home))
+    assert "hand" in info["frames"] and "wrist" in info["frames"]
+    assert info["home_issues"] == []
+    code, _, err = run(capsys, "info", "coman", "--home", "1,2")
+    assert code == 2 and "home" in one_error_line(err)
+
+
+# ---- explore: summaries, sizes, resume ---------------------------------------------------------------
+
+SHORT = ["--samples", "300", "--eval-every", "100", "--checkpoint-every", "100", "--quiet"]
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("cli") / "run"
+    gbds.explore(gbds.RunConfig(samples=300, eval_every=100, checkpoint_every=100, seed=3), out=out)
+    return out
+
+
+def test_summary_names_its_set_and_the_disk_use(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    code, out, err = run(capsys, "explore", "coman", *SHORT, "--out", str(tmp_path / "a"))
+    assert code == 0, err
+    assert "reaching error on grid45 (45 targets): mean " in out
+    assert "disk: 65 MB per 10^6 samples" in out  # 9 joints, 3 task axes: 4 * (9 + 6 + 1) + 1 bytes
+    code, out, err = run(capsys, "explore", "coman", *SHORT, "--out", str(tmp_path / "b"), "--json")
+    summary = json.loads(out)
+    assert summary["eval_set"] == "grid45" and summary["disk_bytes_per_sample"] == 65
+
+
+def test_summary_of_a_run_without_an_evaluation_set(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    planar = str(DATA / "planar20.urdf")
+    code, out, err = run(capsys, "explore", planar, "--task-axes", "xy", *SHORT, "--out", str(tmp_path / "p"))
+    assert code == 0, err
+    assert "no evaluation set: " in out and "reaching error" not in out
+
+
+def test_goal_babbling_summary_names_its_targets_file(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    targets = tmp_path / "mine.csv"
+    targets.write_text("0.3,-0.2,0.5\n0.3,-0.1,0.5\n0.35,-0.15,0.55\n")
+    argv = [
+        "explore",
+        "coman",
+        "--method",
+        "gb",
+        "--targets",
+        str(targets),
+        *SHORT,
+        "--out",
+        str(tmp_path / "g"),
+    ]
+    code, out, err = run(capsys, *argv)
+    assert code == 0, err
+    assert f"reaching error on {targets} (3 targets): mean " in out
+
+
+def test_a_long_run_says_what_it_will_write(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    from gbds.runs import run as run_module
+
+    def stop(*args: object, **kwargs: object) -> None:
+        raise gbds.RunError("stopped by the test")
+
+    monkeypatch.setattr(run_module, "explore", stop)
+    code, _, err = run(
+        capsys, "explore", "coman", "--samples", "2e6", "--quiet", "--out", str(tmp_path / "x")
+    )
+    assert code == 2
+    first, last = err.strip().splitlines()
+    assert first.startswith("gbds: 2,000,000 samples write about 13") and "(65 MB per 10^6 samples)" in first
+    assert last == "gbds: error: stopped by the test"
+
+
+def _has_resume_api() -> bool:
+    import inspect
+
+    from gbds.runs import run as run_module
+
+    return (
+        hasattr(run_module, "config_differences")
+        and "samples" in inspect.signature(run_module.resume).parameters
+    )
+
+
+needs_resume_api = pytest.mark.skipif(
+    not _has_resume_api(), reason="resume(samples=) / config_differences missing"
+)
+
+
+@needs_resume_api
+def test_resume_refuses_other_options_naming_each(capsys: pytest.CaptureFixture[str], finished: Path) -> None:
+    code, _, err = run(
+        capsys, "explore", "coman", "--out", str(finished), "--resume", "--method", "gb", "--seed", "9"
+    )
+    line = one_error_line(err)
+    assert code == 2
+    assert "--method: the run has ds, given gb" in line and "--seed: the run has 3, given 9" in line
+    code, _, err = run(capsys, "explore", "panda", "--out", str(finished), "--resume")
+    assert code == 2 and "ROBOT: the run has coman, given panda" in one_error_line(err)
+    code, _, err = run(capsys, "explore", "coman", "--joints", "RElbj", "--out", str(finished), "--resume")
+    assert code == 2 and "--joints: the run has " in one_error_line(err) and "given RElbj" in err
+    code, _, err = run(capsys, "explore", "--out", str(finished), "--resume", "--samples", "100")
+    assert code == 2 and "--samples: the run has 300, given 100" in one_error_line(err)
+
+
+@needs_resume_api
+def test_resume_of_a_finished_run_has_nothing_to_do(
+    capsys: pytest.CaptureFixture[str], finished: Path
+) -> None:
+    # options that agree with the run are fine: the seed and method it has, its robot by name
+    for argv in (
+        ["--out", str(finished)],
+        ["coman", "--method", "ds", "--seed", "3", "--out", str(finished)],
+    ):
+        code, out, err = run(capsys, "explore", *argv, "--resume")
+        assert code == 0, err
+        assert (
+            out.strip()
+            == f"{finished} already has all its 300 samples; nothing to do (give --samples to extend it)"
+        )
+
+
+@needs_resume_api
+def test_resume_with_more_samples_extends_the_run(
+    capsys: pytest.CaptureFixture[str], finished: Path, tmp_path: Path
+) -> None:
+    import shutil
+
+    run_dir = tmp_path / "extended"
+    shutil.copytree(finished, run_dir)
+    code, out, err = run(capsys, "explore", "--out", str(run_dir), "--resume", "--samples", "600", "--quiet")
+    assert code == 0, err
+    assert "600 samples in" in out and "reaching error on grid45 (45 targets)" in out
+    fresh = tmp_path / "fresh"
+    gbds.explore(gbds.RunConfig(samples=600, eval_every=100, checkpoint_every=100, seed=3), out=fresh)
+    a, b = gbds.RunFolder.open(run_dir).samples(), gbds.RunFolder.open(fresh).samples()
+    assert all(np.array_equal(a[c], b[c]) for c in b)
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (("explore", "coman", "--radius", "-1"), "--radius must be a finite number > 0"),
+        (("explore", "coman", "--keep", "1e6"), "--keep "),
+        (("info", "coman", "--task-axes", "xq"), "--task-axes must be distinct letters"),
+        (("info", "coman", "--home", "1,2"), "--home must have"),
+    ],
+)
+def test_what_the_library_refuses_is_named_by_its_option(
+    capsys: pytest.CaptureFixture[str], argv: tuple[str, ...], message: str
+) -> None:
+    code, _, err = run(capsys, *argv, *(["--samples", "10"] if argv[0] == "explore" else []))
+    assert code == 2
+    assert one_error_line(err).startswith(f"gbds: error: {message}")
+
+
+def test_a_scheduler_address_that_is_none(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    code, _, err = run(capsys, "reproduce", "fig2a", "--scheduler", "foo://x", "--out", str(tmp_path))
+    assert code == 2
+    assert one_error_line(err).startswith(
+        "gbds: error: cannot reach the Dask scheduler at foo://x: ValueError:"
+    )
+
+
+def test_workspace_output_checked_before_the_work(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    code, _, err = run(capsys, "workspace", "coman", "--mesh", str(tmp_path / "no" / "m.ply"))
+    assert (
+        code == 2
+        and one_error_line(err) == f"gbds: error: --mesh: the folder {tmp_path / 'no'} does not exist"
+    )
+    code, _, err = run(capsys, "workspace", "coman", "--mesh", str(tmp_path / "m.txt"))
+    assert code == 2 and "must end in .ply, .stl, .glb, .obj" in one_error_line(err)
+
+
+def test_replay_ground_truth_that_is_no_mesh(
+    capsys: pytest.CaptureFixture[str], finished: Path, tmp_path: Path
+) -> None:
+    garbage = tmp_path / "mesh.ply"
+    garbage.write_bytes(b"\x00\x01garbage")
+    for path, message in ((tmp_path / "none.ply", "no file"), (garbage, "is not a triangle mesh")):
+        code, _, err = run(
+            capsys, "replay", str(finished), "--ground-truth", str(path), "--html", str(tmp_path / "r.html")
+        )
+        assert code == 2 and message in one_error_line(err)

@@ -1,0 +1,214 @@
+"""The run folder: one writer at a time, atomic creation, the commit record (sizes, SHA-256, run id,
+learning curve), folders of an older gbds, and a full disk."""
+
+from __future__ import annotations
+
+import dataclasses
+import errno
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gbds import _io
+from gbds.exceptions import CorruptRun, DiskFull, RunError, RunLocked
+from gbds.runs.config import RunConfig, build_robot, bytes_per_sample, estimate_bytes
+from gbds.runs.folder import RunFolder
+from gbds.runs.records import sha256
+from gbds.runs.run import explore, resume
+
+
+def small(**kw: object) -> RunConfig:
+    opts: dict[str, object] = {"method": "ds", "samples": 2000, "checkpoint_every": 1000, "eval_every": 500}
+    opts.update(kw)
+    return RunConfig(**opts)  # type: ignore[arg-type]
+
+
+def samples(n: int = 10) -> dict[str, np.ndarray]:
+    return {
+        "q": np.zeros((n, 2), np.float32),
+        "x": np.zeros((n, 3), np.float32),
+        "x_star": np.zeros((n, 3), np.float32),
+        "weight": np.ones(n, np.float32),
+        "event": np.zeros(n, np.uint8),
+    }
+
+
+def test_one_writer_at_a_time(tmp_path: Path) -> None:
+    with RunFolder.create(tmp_path / "r", {"method": "ds"}) as run:
+        with pytest.raises(RunLocked, match=f"being written by another process \\(pid {os.getpid()}\\)"):
+            RunFolder.open(tmp_path / "r", write=True)
+        reader = RunFolder.open(tmp_path / "r")  # reading needs no lock
+        with pytest.raises(RunError, match="opened for reading"):
+            reader.commit(samples(), None)
+        run.commit(samples(), None)
+    assert (tmp_path / "r" / "lock").read_text() == ""  # released, the holder's pid gone
+    with RunFolder.open(tmp_path / "r", write=True) as again:
+        assert again.n_samples == 10
+        assert (tmp_path / "r" / "lock").read_text().strip() == str(os.getpid())
+
+
+def test_creation_is_atomic(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    (tmp_path / "empty").mkdir()
+    RunFolder.create(tmp_path / "empty", {}).close()  # an empty folder may be used
+    (tmp_path / "busy").mkdir()
+    (tmp_path / "busy" / "notes.txt").write_text("mine")
+    with pytest.raises(RunError, match="exists and is not empty"):
+        RunFolder.create(tmp_path / "busy", {})
+    with pytest.raises(RunError, match="already holds a run"):
+        RunFolder.create(tmp_path / "empty", {})
+    # a creation that fails half-way leaves nothing: no folder, no hidden sibling
+    original = _io.atomic_write_bytes
+
+    def fail_on_progress(path: Path, data: bytes) -> None:
+        if path.name == "progress.json":
+            raise OSError(errno.EIO, "I/O error")
+        original(path, data)
+
+    monkeypatch.setattr(_io, "atomic_write_bytes", fail_on_progress)
+    with pytest.raises(OSError, match="I/O error"):
+        RunFolder.create(tmp_path / "new", {}, {"robot.urdf": b"<robot/>"})
+    monkeypatch.undo()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["busy", "empty"]
+
+
+def test_leftovers_of_killed_creations_are_removed_when_old(tmp_path: Path) -> None:
+    old, young = tmp_path / ".r.creating-1-aa", tmp_path / ".r.creating-2-bb"
+    for p in (old, young):
+        (p / "samples").mkdir(parents=True)
+    os.utime(old, (time.time() - 3600, time.time() - 3600))
+    RunFolder.create(tmp_path / "r", {}).close()
+    assert not old.exists() and young.exists()  # a young one may be a creation under way
+
+
+def test_the_commit_record_names_sizes_hashes_and_the_run(tmp_path: Path) -> None:
+    explore(small(), out=tmp_path / "r")
+    run = RunFolder.open(tmp_path / "r")
+    progress = json.loads((tmp_path / "r" / "progress.json").read_text())
+    config = json.loads((tmp_path / "r" / "config.json").read_text())
+    assert len(config["run_id"]) == 32 and progress["run_id"] == config["run_id"] == run.run_id
+    for c in progress["chunks"]:
+        data = run.chunk_path(c["start"], c["stop"]).read_bytes()
+        assert c["bytes"] == len(data) and c["sha256"] == sha256(data)
+        with np.load(run.chunk_path(c["start"], c["stop"])) as npz:
+            assert str(npz["run_id"]) == run.run_id
+    for c in progress["checkpoints"]:
+        data = run.checkpoint_path(c["samples"]).read_bytes()
+        assert c["bytes"] == len(data) and c["sha256"] == sha256(data)
+        with np.load(run.checkpoint_path(c["samples"])) as npz:
+            assert str(npz["run_id"]) == run.run_id
+    assert "run_id" not in run.checkpoint() and "run_id" not in next(run.iter_chunks())
+    # the learning curve is committed with the samples; metrics.json keeps the throughput and a copy
+    assert [e["samples"] for e in progress["evaluations"]] == [500, 1000, 1500, 2000]
+    metrics = json.loads((tmp_path / "r" / "metrics.json").read_text())
+    assert metrics["evaluations"] == progress["evaluations"] and metrics["throughput"]["samples"] == 2000
+    (tmp_path / "r" / "metrics.json").unlink()
+    assert RunFolder.open(tmp_path / "r").metrics()["evaluations"] == progress["evaluations"]
+
+
+def test_metrics_json_of_wrong_types_is_named(tmp_path: Path) -> None:
+    explore(small(samples=500), out=tmp_path / "r")
+    (tmp_path / "r" / "metrics.json").write_text(json.dumps({"evaluations": {"samples": "x"}}))
+    with pytest.raises(CorruptRun, match="metrics.json"):
+        RunFolder.open(tmp_path / "r").metrics()
+    (tmp_path / "r" / "progress.json").write_text(
+        json.dumps({"samples": 0, "chunks": [[0, "a"]], "checkpoints": []})
+    )
+    with pytest.raises(CorruptRun, match=r"progress.json: chunks\[0\]"):
+        RunFolder.open(tmp_path / "r")
+
+
+def as_old_folder(path: Path) -> None:
+    """Rewrite a run folder as an older gbds wrote it: [start, stop] chunks, bare checkpoint counts, no
+    run id, the learning curve in metrics.json only."""
+    progress = json.loads((path / "progress.json").read_text())
+    old = {
+        "samples": progress["samples"],
+        "chunks": [[c["start"], c["stop"]] for c in progress["chunks"]],
+        "checkpoints": [c["samples"] for c in progress["checkpoints"]],
+    }
+    (path / "progress.json").write_text(json.dumps(old))
+    config = json.loads((path / "config.json").read_text())
+    del config["run_id"]
+    (path / "config.json").write_text(json.dumps(config))
+    for f in [*(path / "samples").glob("*.npz"), *(path / "checkpoints").glob("*.npz")]:
+        with np.load(f) as npz:
+            arrays = {k: npz[k] for k in npz.files if k != "run_id"}
+        f.write_bytes(_io.npz_bytes(arrays))
+
+
+def test_a_folder_of_an_older_gbds_is_read_and_resumed(tmp_path: Path) -> None:
+    explore(small(samples=3000), out=tmp_path / "full")
+    explore(small(samples=2000), out=tmp_path / "old")
+    as_old_folder(tmp_path / "old")
+    run = RunFolder.open(tmp_path / "old")
+    assert run.run_id is None and run.n_samples == 2000
+    run.verify()  # complete archives of the right columns: all an old record can tell
+    full = RunFolder.open(tmp_path / "full")
+    assert np.array_equal(run.samples()["q"], full.samples(stop=2000)["q"])
+    assert [e["samples"] for e in run.metrics()["evaluations"]] == [500, 1000, 1500, 2000]
+    resume(tmp_path / "old", samples=3000)
+    run = RunFolder.open(tmp_path / "old")
+    assert run.run_id is not None  # given an id when first written again; new records in the new format
+    assert isinstance(run.progress["chunks"][0], list) and isinstance(run.progress["chunks"][-1], dict)
+    for key in ("q", "x"):
+        assert np.array_equal(run.samples()[key], full.samples()[key])
+    assert run.metrics()["evaluations"] == full.metrics()["evaluations"]
+
+
+def test_a_full_disk_names_the_file_and_leaves_nothing(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    path = tmp_path / "file.bin"
+    path.write_bytes(b"old")
+
+    def no_space(fd: int) -> None:
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(_io.os, "fsync", no_space)
+    with pytest.raises(DiskFull, match=r"no space left to write .*file\.bin: it needs 5\.0 kB, .* are free"):
+        _io.atomic_write_bytes(path, b"x" * 5000)
+    assert path.read_bytes() == b"old" and not list(tmp_path.glob("*.tmp"))
+    assert isinstance(DiskFull("x"), OSError)
+
+
+def test_a_run_on_a_full_disk_resumes_once_space_is_freed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    explore(small(), out=tmp_path / "full")
+    real_open = Path.open
+
+    def filling(self: Path, mode: str = "r", *args: object, **kw: object) -> object:
+        fh = real_open(self, mode, *args, **kw)  # type: ignore[call-overload]
+        if "w" in mode and self.name.startswith("0000001000-"):  # the disk is full at the third chunk
+            fh.close()
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return fh
+
+    monkeypatch.setattr(Path, "open", filling)
+    with pytest.raises(DiskFull, match="0000001000-"):
+        explore(small(), out=tmp_path / "r")
+    assert not list((tmp_path / "r").rglob("*.tmp"))
+    monkeypatch.undo()
+    resume(tmp_path / "r")
+    a, b = RunFolder.open(tmp_path / "full"), RunFolder.open(tmp_path / "r")
+    for key in ("q", "x", "weight"):
+        assert np.array_equal(a.samples()[key], b.samples()[key])
+    assert a.metrics()["evaluations"] == b.metrics()["evaluations"]
+
+
+def test_a_run_too_large_for_the_disk_is_refused_before_it_starts(tmp_path: Path) -> None:
+    assert bytes_per_sample(9, 3) == 4 * (9 + 3 + 3 + 1) + 1
+    config = small(samples=10**12, checkpoint_every=10**6, eval_every=10**6)
+    with pytest.raises(DiskFull, match=r"the run needs at least 6[45]\.\d TB on the disk of .* are free"):
+        explore(config, out=tmp_path / "huge")
+    assert not (tmp_path / "huge").exists()
+    # the estimate is a lower bound of what a run writes
+    explore(small(), out=tmp_path / "r")
+    written = sum(f.stat().st_size for f in (tmp_path / "r" / "samples").iterdir())
+    estimate = estimate_bytes(small(), build_robot(small()))
+    assert 0.9 * written < estimate <= written
+    assert estimate_bytes(dataclasses.replace(small(), samples=4000), build_robot(small())) > estimate
