@@ -455,13 +455,14 @@ def cases(f: dict[str, str], r: dict[str, str], tmp: Path) -> list[Case]:
     return c
 
 
-def markdown(results: list[tuple[Case, Outcome]]) -> str:
+def markdown(results: list[tuple[Case, Outcome]], tmp: Path) -> str:
+    """The table of cases for docs/robustness.md, with the temporary folder shown as TMP."""
     lines = [
         "| # | group | input | expected | got | what the user sees |",
         "|---|---|---|---|---|---|",
     ]
     for i, (case, outcome) in enumerate(results, 1):
-        seen = outcome.line.replace("|", "\\|")
+        seen = outcome.line.replace(str(tmp), "TMP").replace(str(ROOT), ".").replace("|", "\\|")
         mark = "" if outcome.passed else " **FAIL**"
         lines.append(f"| {i} | {case.group} | {case.what} | {case.expect} | {outcome.got}{mark} | {seen} |")
     return "\n".join(lines) + "\n"
@@ -480,13 +481,14 @@ def main() -> int:
         folders = runs(tmp)
         all_cases = [c for c in cases(files, folders, tmp) if not args.only or args.only in c.what]
         results = [(case, judge(case)) for case in all_cases]
+        table = markdown(results, tmp)
     failed = [(c, o) for c, o in results if not o.passed]
     for case, outcome in results:
         mark = "ok  " if outcome.passed else "FAIL"
         print(f"{mark} [{case.expect:>7} -> {outcome.got:>9}] {case.what}: {outcome.line[:150]}")
     print(f"{len(results)} cases, {len(results) - len(failed)} passed, {len(failed)} failed")
     if args.markdown:
-        args.markdown.write_text(markdown(results))
+        args.markdown.write_text(table)
     return 1 if failed else 0
 
 

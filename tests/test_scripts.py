@@ -65,3 +65,23 @@ def test_coverage_bound_runs() -> None:
     assert [r[1] for r in rows] == ["learned", "IK"]
     coverage = [float(r[3]) for r in rows]  # "ds learned (LLM) MEAN ..." and "ds IK oracle MEAN ..."
     assert all(0.0 < c <= 100.0 for c in coverage)
+
+
+def test_bad_inputs_script_judges_its_cases(tmp_path: Path) -> None:
+    """A slice of scripts/bad_inputs.py (docs/robustness.md): each case gets what it expects, and the table
+    names what the user sees."""
+    table = tmp_path / "table.md"
+    res = subprocess.run(
+        [sys.executable, str(SCRIPTS / "bad_inputs.py"), "--only=--samples", "--markdown", str(table)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    rows = [line for line in table.read_text().splitlines() if line.startswith("| ") and "---" not in line][
+        1:
+    ]
+    assert len(rows) >= 5
+    assert all("**FAIL**" not in row for row in rows)
+    assert any("--samples must be a whole number >= 1, got 1.5" in row for row in rows)
