@@ -18,6 +18,7 @@ from gbds.exceptions import (
     GbdsWarning,
     InvalidInput,
     JointNotFound,
+    ModelFileError,
     NameNotFound,
     NonFiniteError,
     RobotFileError,
@@ -36,6 +37,8 @@ from gbds.exploration.explorer import Explorer, Proposal
 from gbds.exploration.frontier import Frontier
 from gbds.exploration.goal_babbling import GoalBabbling
 from gbds.exploration.targets import grid, load_targets, target_set
+from gbds.ik.region import ExploredRegion
+from gbds.ik.solver import IKSolution, LearnedIK
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.learning.model import FastInverseModel, InverseModel
 from gbds.learning.noise import ExplorationNoise
@@ -56,6 +59,7 @@ __all__ = [
     "DiskFull",
     "Evaluation",
     "ExplorationNoise",
+    "ExploredRegion",
     "Explorer",
     "FastInverseModel",
     "ForeignFile",
@@ -64,11 +68,14 @@ __all__ = [
     "GbdsError",
     "GbdsWarning",
     "GoalBabbling",
+    "IKSolution",
     "InvalidInput",
     "InverseModel",
     "JointInfo",
     "JointNotFound",
+    "LearnedIK",
     "LocalLinearMap",
+    "ModelFileError",
     "NameNotFound",
     "NonFiniteError",
     "Proposal",

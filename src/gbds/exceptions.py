@@ -14,6 +14,7 @@ __all__ = [
     "GbdsWarning",
     "InvalidInput",
     "JointNotFound",
+    "ModelFileError",
     "NameNotFound",
     "NonFiniteError",
     "RobotFileError",
@@ -124,6 +125,11 @@ class RunLocked(RunError):
 
 class DiskFull(GbdsError, OSError):
     """A file could not be written for lack of space; nothing partial is left behind."""
+
+
+class ModelFileError(GbdsError):
+    """An exported model file is unreadable, truncated, tampered with, of an incompatible version, or for
+    another robot."""
 
 
 class GbdsWarning(UserWarning):

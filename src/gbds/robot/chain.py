@@ -2,8 +2,9 @@
 
 The joint placements and axes of the end-effector's chain are read once from the Pinocchio model into
 flat arrays, and a numba kernel walks them for every row of a batch of configurations, without a Python
-loop per row. Also the joint kinds of Pinocchio's 1-DOF joint models, shared with the robot and its
-loading.
+loop per row; :func:`chain_position_jacobian` walks the same chain for the position and its Jacobian
+(a kernel's per-row helper, also behind :func:`chain_jacobians`). Also the joint kinds of Pinocchio's
+1-DOF joint models, shared with the robot and its loading.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from gbds._numba import entry
+from gbds._numba import entry, inlined
 from gbds._typing import FloatArray
 from gbds.exceptions import UnsupportedRobot
 
@@ -23,6 +24,8 @@ __all__ = [
     "PRISMATIC",
     "REVOLUTE",
     "Chain",
+    "chain_jacobians",
+    "chain_position_jacobian",
     "chain_positions",
     "compile_chain",
     "is_prismatic",
@@ -122,6 +125,129 @@ def chain_positions(
         out[r, 0] = v0
         out[r, 1] = v1
         out[r, 2] = v2
+
+
+@inlined
+def chain_position_jacobian(
+    q: FloatArray,
+    cols: NDArray[np.int64],
+    kinds: NDArray[np.int64],
+    G: FloatArray,
+    P: FloatArray,
+    tip: FloatArray,
+    R: FloatArray,
+    pos: FloatArray,
+    jac: FloatArray,
+) -> None:
+    """The tip's position and positional Jacobian at one configuration (for kernels, row by row).
+
+    A forward pass stores the world orientation of each chain joint's parent frame; the backward pass is
+    :func:`chain_positions`' walk (the same operations, so the same position bit for bit), and at joint j,
+    with v the tip in the joint's child frame, adds d/dq_j = R_parent (c B + s C) v (revolute) or
+    R_parent A axis (prismatic): the LOCAL_WORLD_ALIGNED Jacobian of Pinocchio.
+
+    Args:
+        q: the configuration (n,) [m, rad].
+        cols: the column of q of each chain joint (J,), root first.
+        kinds: each chain joint's kind (J,): 0 revolute or continuous, 1 prismatic.
+        G: each chain joint's rotation terms (J, 9, 3).
+        P: each chain joint's placement translation (J, 3) [m].
+        tip: the end-effector frame's position in its joint's frame (3,) [m].
+        R: scratch (J, 3, 3).
+        pos: written with the tip's world position (3,) [m].
+        jac: written with dx/dq (3, n): [m/rad] revolute, [1] prismatic, zero off the chain.
+    """
+    n_chain = kinds.shape[0]
+    jac[:, :] = 0.0
+    for j in range(n_chain):
+        if j == 0:
+            for a in range(3):
+                for b in range(3):
+                    R[0, a, b] = 1.0 if a == b else 0.0
+            continue
+        g = G[j - 1]
+        if kinds[j - 1] == 0:
+            ang = q[cols[j - 1]]
+            s = math.sin(ang)
+            k = 1.0 - math.cos(ang)
+        else:
+            s = 0.0
+            k = 0.0
+        for a in range(3):
+            for b in range(3):
+                acc = 0.0
+                for m in range(3):
+                    rot = g[m, b]
+                    if kinds[j - 1] == 0:
+                        rot += s * g[3 + m, b] + k * g[6 + m, b]
+                    acc += R[j - 1, a, m] * rot
+                R[j, a, b] = acc
+    v0, v1, v2 = tip[0], tip[1], tip[2]
+    for jj in range(n_chain):
+        j = n_chain - 1 - jj
+        g = G[j]
+        a = q[cols[j]]
+        if kinds[j] == 0:
+            c = math.cos(a)
+            s = math.sin(a)
+            k = 1.0 - c
+            d0 = (c * g[3, 0] + s * g[6, 0]) * v0 + (c * g[3, 1] + s * g[6, 1]) * v1
+            d0 += (c * g[3, 2] + s * g[6, 2]) * v2
+            d1 = (c * g[4, 0] + s * g[7, 0]) * v0 + (c * g[4, 1] + s * g[7, 1]) * v1
+            d1 += (c * g[4, 2] + s * g[7, 2]) * v2
+            d2 = (c * g[5, 0] + s * g[8, 0]) * v0 + (c * g[5, 1] + s * g[8, 1]) * v1
+            d2 += (c * g[5, 2] + s * g[8, 2]) * v2
+            u0 = (g[0, 0] + s * g[3, 0] + k * g[6, 0]) * v0
+            u0 += (g[0, 1] + s * g[3, 1] + k * g[6, 1]) * v1
+            u0 += (g[0, 2] + s * g[3, 2] + k * g[6, 2]) * v2
+            u1 = (g[1, 0] + s * g[4, 0] + k * g[7, 0]) * v0
+            u1 += (g[1, 1] + s * g[4, 1] + k * g[7, 1]) * v1
+            u1 += (g[1, 2] + s * g[4, 2] + k * g[7, 2]) * v2
+            u2 = (g[2, 0] + s * g[5, 0] + k * g[8, 0]) * v0
+            u2 += (g[2, 1] + s * g[5, 1] + k * g[8, 1]) * v1
+            u2 += (g[2, 2] + s * g[5, 2] + k * g[8, 2]) * v2
+        else:
+            d0, d1, d2 = g[3, 0], g[4, 0], g[5, 0]
+            u0 = g[0, 0] * v0 + g[0, 1] * v1 + g[0, 2] * v2 + g[3, 0] * a
+            u1 = g[1, 0] * v0 + g[1, 1] * v1 + g[1, 2] * v2 + g[4, 0] * a
+            u2 = g[2, 0] * v0 + g[2, 1] * v1 + g[2, 2] * v2 + g[5, 0] * a
+        col = cols[j]
+        for r in range(3):
+            jac[r, col] += R[j, r, 0] * d0 + R[j, r, 1] * d1 + R[j, r, 2] * d2
+        v0 = u0 + P[j, 0]
+        v1 = u1 + P[j, 1]
+        v2 = u2 + P[j, 2]
+    pos[0] = v0
+    pos[1] = v1
+    pos[2] = v2
+
+
+@entry
+def chain_jacobians(
+    Q: FloatArray,
+    cols: NDArray[np.int64],
+    kinds: NDArray[np.int64],
+    G: FloatArray,
+    P: FloatArray,
+    tip: FloatArray,
+    pos: FloatArray,
+    jac: FloatArray,
+) -> None:
+    """Positions and positional Jacobians (LOCAL_WORLD_ALIGNED) of the tip for each row of Q.
+
+    Args:
+        Q: configurations (N, n) [m, rad], C-contiguous.
+        cols: the column of Q of each chain joint (J,), root first.
+        kinds: each chain joint's kind (J,): 0 revolute or continuous, 1 prismatic.
+        G: each chain joint's rotation terms (J, 9, 3).
+        P: each chain joint's placement translation (J, 3) [m].
+        tip: the end-effector frame's position in its joint's frame (3,) [m].
+        pos: written with the tip positions (N, 3) [m].
+        jac: written with the Jacobians dx/dq (N, 3, n).
+    """
+    R = np.empty((kinds.shape[0], 3, 3))
+    for r in range(Q.shape[0]):
+        chain_position_jacobian(Q[r], cols, kinds, G, P, tip, R, pos[r], jac[r])
 
 
 def compile_chain(model: pin.Model, frame_id: int) -> Chain:

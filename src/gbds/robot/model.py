@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike
 from gbds._typing import FloatArray
 from gbds._validation import as_int, as_matrix
 from gbds.exceptions import FrameNotFound, InvalidInput, NonFiniteError, ShapeError, UnsupportedRobot
-from gbds.robot.chain import CONTINUOUS, chain_positions, compile_chain, is_prismatic
+from gbds.robot.chain import CONTINUOUS, Chain, chain_positions, compile_chain, is_prismatic
 from gbds.robot.descriptions import Description
 
 __all__ = ["AXIS_INDEX", "JointInfo", "Robot", "frame_index"]
@@ -147,6 +147,16 @@ class Robot:
         self.home: FloatArray = self.clip(home)
         self._chain = compile_chain(model, self.frame_id)
         self.home_position: FloatArray = self.fk(self.home)
+
+    @property
+    def chain(self) -> Chain:
+        """The compiled chain of the end-effector, as the kernels of :mod:`gbds.robot.chain` take it.
+
+        Returns:
+            (cols, kinds, G, P, tip): see :func:`~gbds.robot.chain.chain_positions`; read-only by
+            convention (``fk_batch`` uses the same arrays).
+        """
+        return self._chain
 
     # -- configuration ---------------------------------------------------------------------------------
     def to_pinocchio(self, q: ArrayLike) -> FloatArray:

@@ -1,0 +1,20 @@
+"""The learned inverse as a tool: ask a run's (or an exported file's) learned map for postures, refine
+them, and know whether a target lies in the region the robot explored."""
+
+from gbds.ik.dls import dls_batch
+from gbds.ik.model_file import MODEL_FORMAT, MODEL_FORMAT_VERSION, ModelParts, read_parts, write_model
+from gbds.ik.region import ExploredRegion
+from gbds.ik.solver import REFINE_MODES, IKSolution, LearnedIK
+
+__all__ = [
+    "MODEL_FORMAT",
+    "MODEL_FORMAT_VERSION",
+    "REFINE_MODES",
+    "ExploredRegion",
+    "IKSolution",
+    "LearnedIK",
+    "ModelParts",
+    "dls_batch",
+    "read_parts",
+    "write_model",
+]

@@ -1,0 +1,339 @@
+"""The learned inverse as one file: a learned map, its robot and its explored region, to use elsewhere.
+
+A model file is one uncompressed ``.npz`` archive, written atomically (:mod:`gbds._io`) and read with
+``allow_pickle=False`` only (it never runs code). Its entries:
+
+- ``format`` (``"gbds-learned-ik"``), ``format_version`` (1), ``gbds_version``;
+- the learner's state (:meth:`~gbds.learning.local_linear_map.LocalLinearMap.state`) under ``learner.``;
+- ``robot_urdf``: the robot's URDF text as loaded (xacro expanded, before a planar base is added);
+  ``robot_resolved``: JSON of what :func:`~gbds.robot.loading.load_robot` needs to rebuild the robot from
+  that text bit for bit (the values a run folder records for its URDF copy, :mod:`gbds.runs.copies`);
+- ``joint_names``, ``lower``, ``upper`` [m, rad], ``task_axes``: the robot as a reader checks it;
+- ``region.keys`` (the explored voxels), ``region.cell`` [m];
+- ``sha256``: the SHA-256 of every other entry (its name, dtype, shape and bytes, in sorted order).
+
+:func:`read_parts` refuses, with a :class:`~gbds.exceptions.ModelFileError` naming the file, anything
+else: not an ``.npz`` or truncated, another format, a newer format version, a changed entry (the SHA-256
+differs), or, given ``robot=``, a robot other than the file's.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import tempfile
+import warnings
+import xml.etree.ElementTree as ET
+import zipfile
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gbds._io import atomic_write_bytes, npz_bytes
+from gbds._state import nested, part
+from gbds._version import __version__
+from gbds.exceptions import GbdsError, GbdsWarning, InvalidInput, ModelFileError
+from gbds.ik.region import ExploredRegion
+from gbds.learning.local_linear_map import LocalLinearMap
+from gbds.robot.loading import load_robot
+from gbds.robot.model import Robot
+
+__all__ = ["MODEL_FORMAT", "MODEL_FORMAT_VERSION", "ModelParts", "SavedIK", "read_parts", "write_model"]
+
+#: The ``format`` entry of a model file.
+MODEL_FORMAT = "gbds-learned-ik"
+#: The ``format_version`` this gbds writes, and the newest it reads.
+MODEL_FORMAT_VERSION = 1
+_LEARNER = "learner."
+_REQUIRED = (
+    "gbds_version",
+    "robot_urdf",
+    "robot_resolved",
+    "joint_names",
+    "lower",
+    "upper",
+    "task_axes",
+    "region.keys",
+    "region.cell",
+)
+
+
+class SavedIK(Protocol):
+    """What :func:`write_model` saves: a :class:`~gbds.ik.solver.LearnedIK`'s parts."""
+
+    @property
+    def robot(self) -> Robot:
+        """The robot."""
+
+    @property
+    def learner(self) -> LocalLinearMap:
+        """The learned map."""
+
+    @property
+    def region(self) -> ExploredRegion:
+        """The explored region."""
+
+
+@dataclass(frozen=True)
+class ModelParts:
+    """What a model file holds, read and checked: build a ``LearnedIK(robot, learner, region, source)``.
+
+    Attributes:
+        robot: the robot, rebuilt from the file's URDF text (or the caller's, checked to be the file's).
+        learner: the learned map.
+        region: the explored region.
+        source: the file.
+    """
+
+    robot: Robot
+    learner: LocalLinearMap
+    region: ExploredRegion
+    source: Path
+
+
+def _digest(arrays: Mapping[str, NDArray[Any]]) -> str:
+    """The SHA-256 of the entries (name, dtype, shape, bytes; each length-prefixed), in sorted order."""
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        for field in (name.encode(), a.dtype.str.encode(), json.dumps(a.shape).encode(), a.tobytes()):
+            h.update(len(field).to_bytes(8, "little"))
+            h.update(field)
+    return h.hexdigest()
+
+
+def _planar_base(robot: Robot) -> list[list[float]] | None:
+    """The planar base's ranges [m] ((x_lower, x_upper), (y_lower, y_upper)) that ``load_robot`` added to
+    the robot's URDF, else None."""
+    if robot.urdf == robot.description.urdf:
+        return None
+    root = ET.fromstring(robot.urdf)
+    ranges = []
+    for name in ("base_x", "base_y"):
+        limit = next((j.find("limit") for j in root.iter("joint") if j.get("name") == name), None)
+        if limit is None:
+            return None
+        ranges.append([float(limit.get("lower", "nan")), float(limit.get("upper", "nan"))])
+    return ranges
+
+
+def _locked_values(robot: Robot) -> dict[str, float]:
+    """The values to lock the joints not learned at: the robot's, or the description's home value that
+    gave it (the same float, so that the rebuilt model is reduced at the same configuration bit for bit;
+    a continuous joint's locked value is atan2 of the home's cos and sin)."""
+    values = dict(robot.locked)
+    for name, home in robot.description.home.items():
+        if name in values:
+            h = float(home)
+            if h == values[name] or math.atan2(math.sin(h), math.cos(h)) == values[name]:
+                values[name] = h
+    return values
+
+
+def _resolved(robot: Robot) -> dict[str, Any]:
+    """What ``load_robot`` needs to rebuild the robot from its URDF text."""
+    desc = robot.description
+    return {
+        "spec": str(desc.source) if desc.source is not None else desc.name,
+        "name": robot.name,
+        "end_effector": robot.end_effector,
+        "joints": list(robot.joint_names),
+        "locked": _locked_values(robot),
+        "home": robot.home.tolist(),
+        "planar_base": _planar_base(robot),
+        "task_axes": robot.task_axes,
+        "package_dirs": [str(p) for p in desc.package_dirs],
+        "home_position": robot.home_position.tolist(),
+    }
+
+
+def _entries(ik: SavedIK) -> dict[str, NDArray[Any]]:
+    robot, region = ik.robot, ik.region
+    if not isinstance(ik.learner, LocalLinearMap):
+        raise InvalidInput(
+            f"only a LocalLinearMap can be saved to a model file, not {type(ik.learner).__name__}"
+        )
+    arrays: dict[str, NDArray[Any]] = {
+        "format": np.array(MODEL_FORMAT),
+        "format_version": np.array(MODEL_FORMAT_VERSION, dtype=np.int64),
+        "gbds_version": np.array(__version__),
+        "robot_urdf": np.array(robot.description.urdf),
+        "robot_resolved": np.array(json.dumps(_resolved(robot))),
+        "joint_names": np.array(list(robot.joint_names), dtype=np.str_),
+        "lower": np.asarray(robot.lower, dtype=np.float64),
+        "upper": np.asarray(robot.upper, dtype=np.float64),
+        "task_axes": np.array(robot.task_axes),
+        "region.keys": np.asarray(region.keys, dtype=np.int64),
+        "region.cell": np.array(float(region.cell)),
+    }
+    arrays.update(nested(_LEARNER, ik.learner.state()))
+    arrays["sha256"] = np.array(_digest(arrays))
+    return arrays
+
+
+def write_model(path: str | Path, ik: SavedIK) -> Path:
+    """Save a learned inverse to one model file, atomically.
+
+    Args:
+        path: the file to (over)write (``.npz`` is the usual ending).
+        ik: the learned inverse (a ``LearnedIK``: its ``robot``, ``learner`` and ``region``).
+
+    Returns:
+        The file written.
+    """
+    path = Path(path)
+    atomic_write_bytes(path, npz_bytes(_entries(ik)))
+    return path
+
+
+def _load_entries(path: Path) -> dict[str, NDArray[Any]]:
+    """Every entry of the archive, loaded without pickle; a file that is none refused in the user's terms."""
+    try:
+        loaded = np.load(path, allow_pickle=False)
+        if not isinstance(loaded, np.lib.npyio.NpzFile):
+            raise ModelFileError(f"{path} is not a gbds model file: it holds one array, not an archive")
+        with loaded as archive:
+            return {name: np.asarray(archive[name]) for name in archive.files}
+    except FileNotFoundError:
+        raise ModelFileError(f"model file not found: {path}") from None
+    except IsADirectoryError:
+        raise ModelFileError(f"{path} is a folder, not a model file") from None
+    except ValueError as exc:
+        if "Object arrays" in str(exc):
+            raise ModelFileError(
+                f"{path}: an entry holds Python objects, which gbds does not load (loading them could run "
+                "code); it is not a gbds model file"
+            ) from None
+        raise ModelFileError(f"{path} is not a gbds model file (not an .npz archive)") from None
+    except (OSError, EOFError, zipfile.BadZipFile, zipfile.LargeZipFile, KeyError, SyntaxError):
+        raise ModelFileError(
+            f"{path} is not a gbds model file, or is truncated (its archive is unreadable)"
+        ) from None
+
+
+def _text(entries: Mapping[str, NDArray[Any]], key: str, path: Path) -> str:
+    value = entries[key]
+    if value.shape != () or value.dtype.kind != "U":
+        raise ModelFileError(f"{path}: the entry {key!r} must be one text")
+    return str(value)
+
+
+def _checked_entries(path: Path) -> dict[str, NDArray[Any]]:
+    """The entries of a model file of this format, of a version this gbds reads, unchanged since written."""
+    entries = _load_entries(path)
+    fmt = entries.get("format")
+    if fmt is None or fmt.shape != () or fmt.dtype.kind != "U" or str(fmt) != MODEL_FORMAT:
+        found = f" (its format is {str(fmt)!r})" if fmt is not None and fmt.dtype.kind == "U" else ""
+        raise ModelFileError(f"{path} is not a gbds model file{found}")
+    version = entries.get("format_version")
+    if version is None or version.shape != () or version.dtype.kind not in "iu":
+        raise ModelFileError(f"{path}: the model file has no format version")
+    if int(version) > MODEL_FORMAT_VERSION or int(version) < 1:
+        raise ModelFileError(
+            f"{path} has model file format version {int(version)}; this gbds ({__version__}) reads versions "
+            f"up to {MODEL_FORMAT_VERSION}: update gbds to read it"
+        )
+    digest = entries.pop("sha256", None)
+    if digest is None or digest.shape != () or str(digest) != _digest(entries):
+        raise ModelFileError(f"{path} has been changed since it was written (its SHA-256 differs)")
+    missing = [key for key in _REQUIRED if key not in entries]
+    if missing:
+        raise ModelFileError(f"{path}: the model file lacks {', '.join(missing)}")
+    return entries
+
+
+def _check_robot(robot: Robot, entries: Mapping[str, NDArray[Any]], path: Path, what: str) -> None:
+    """Refuse ``robot`` unless its joint names, limits and task axes (and, given, its URDF) are the file's."""
+    checks = [
+        ("joint names", tuple(str(n) for n in entries["joint_names"]), robot.joint_names),
+        ("lower joint limits", entries["lower"].tolist(), robot.lower.tolist()),
+        ("upper joint limits", entries["upper"].tolist(), robot.upper.tolist()),
+        ("task axes", _text(entries, "task_axes", path), robot.task_axes),
+    ]
+    if what == "given":
+        checks.append(("URDF", _text(entries, "robot_urdf", path), robot.description.urdf))
+    for name, recorded, actual in checks:
+        if recorded != actual:
+            shown = "" if name == "URDF" else f" (the file's: {recorded}; the robot's: {actual})"
+            raise ModelFileError(f"{path} is a model for another robot: its {name} differ{shown}")
+
+
+def _rebuilt_robot(entries: Mapping[str, NDArray[Any]], path: Path) -> Robot:
+    """The file's robot, rebuilt from its URDF text with the recorded ``load_robot`` arguments."""
+    urdf = _text(entries, "robot_urdf", path)
+    try:
+        resolved = json.loads(_text(entries, "robot_resolved", path))
+        base = resolved["planar_base"]
+        kwargs: dict[str, Any] = {
+            "end_effector": str(resolved["end_effector"]),
+            "joints": [str(j) for j in resolved["joints"]],
+            "locked": {str(k): float(v) for k, v in dict(resolved["locked"]).items()},
+            "planar_base": tuple(tuple(float(v) for v in r) for r in base) if base is not None else None,
+            "task_axes": str(resolved["task_axes"]),
+            "home": np.asarray(resolved["home"], dtype=np.float64),
+            "package_dirs": [str(p) for p in resolved["package_dirs"]],
+            "name": str(resolved["name"]),
+        }
+        home_position = np.asarray(resolved["home_position"], dtype=np.float64)
+    except (KeyError, TypeError, ValueError, json.JSONDecodeError):
+        raise ModelFileError(f"{path}: the robot's recorded values are incomplete or mistyped") from None
+    with tempfile.TemporaryDirectory(prefix="gbds-model-") as folder:
+        copy = Path(folder) / "robot.urdf"
+        copy.write_text(urdf, encoding="utf-8")
+        try:
+            robot = load_robot(copy, **kwargs)
+        except GbdsError as exc:
+            raise ModelFileError(f"{path}: its robot cannot be rebuilt ({exc})") from None
+    robot.description = dataclasses.replace(robot.description, source=None)  # the copy is gone
+    _check_robot(robot, entries, path, "rebuilt")
+    if not np.array_equal(robot.home_position, home_position):
+        warnings.warn(
+            f"the robot rebuilt from {path} is not the file's: its home position is {robot.home_position}, "
+            f"the file recorded {home_position}",
+            GbdsWarning,
+            stacklevel=3,
+        )
+    return robot
+
+
+def read_parts(path: str | Path, robot: Robot | None = None) -> ModelParts:
+    """Read and check a model file.
+
+    Args:
+        path: the model file.
+        robot: the robot to use instead of rebuilding it from the file (refused unless it is the file's:
+            the same joint names, limits, task axes and URDF text).
+
+    Returns:
+        The robot, the learner, the explored region and the file.
+
+    Raises:
+        ModelFileError: the file is not a gbds model file, is truncated, of another format or a newer
+            format version, changed since written, or for another robot than ``robot``.
+    """
+    path = Path(path)
+    entries = _checked_entries(path)
+    if robot is not None:
+        _check_robot(robot, entries, path, "given")
+    else:
+        robot = _rebuilt_robot(entries, path)
+    try:
+        learner = LocalLinearMap.from_state(part(entries, _LEARNER))
+    except GbdsError as exc:
+        raise ModelFileError(f"{path}: its learned map cannot be restored ({exc})") from None
+    cell = entries["region.cell"]
+    if cell.shape != () or cell.dtype.kind != "f" or entries["region.keys"].dtype.kind not in "iu":
+        raise ModelFileError(f"{path}: its explored region's entries are mistyped")
+    if learner.n_task != robot.n_task or learner.n_joints != robot.n_joints:
+        raise ModelFileError(f"{path}: its learned map's sizes differ from its robot's")
+    try:
+        region = ExploredRegion(entries["region.keys"], float(cell), robot.n_task)
+    except GbdsError as exc:
+        raise ModelFileError(f"{path}: its explored region cannot be restored ({exc})") from None
+    return ModelParts(robot, learner, region, path)

@@ -1,0 +1,230 @@
+"""LearnedIK and IKSolution: the learned map of a real (small) run as an IK solver."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+import pytest
+
+import gbds.ik.model_file
+import gbds.ik.solver
+from gbds.exceptions import GbdsError, InvalidInput, NonFiniteError, RunError, ShapeError
+from gbds.ik.region import ExploredRegion
+from gbds.ik.solver import IKSolution, LearnedIK
+from gbds.learning.local_linear_map import LocalLinearMap
+from gbds.runs.config import RunConfig
+from gbds.runs.folder import RunFolder
+from gbds.runs.run import explore
+from tests.conftest import DATA
+
+ROBOTS = {"coman": {"spec": "coman"}, "planar20": {"spec": str(DATA / "planar20.urdf"), "task_axes": "xy"}}
+
+
+@pytest.fixture(scope="module", params=sorted(ROBOTS))
+def run_dir(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("ik") / request.param
+    config = RunConfig(
+        robot=ROBOTS[request.param], method="ds", samples=4000, checkpoint_every=2000, eval_every=2000, seed=2
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # planar20's straight home posture is singular
+        explore(config, out=out)
+    return out
+
+
+@pytest.fixture(scope="module")
+def ik(run_dir: Path) -> LearnedIK:
+    return LearnedIK.from_run(run_dir)
+
+
+@pytest.fixture(scope="module")
+def visited(run_dir: Path) -> np.ndarray:
+    """300 positions the run reached: reachable targets."""
+    with RunFolder.open(run_dir) as run:
+        x = run.samples()["x"]
+    return x[np.random.default_rng(0).choice(len(x), 300, replace=False)]
+
+
+def test_from_run_reads_the_last_checkpoint_robot_and_region(run_dir: Path, ik: LearnedIK) -> None:
+    with RunFolder.open(run_dir) as run:
+        n = run.checkpoints[-1]
+        x = run.samples(stop=n)["x"]
+        state = run.checkpoint(n)
+        path = run.path
+    assert ik.robot.n_task == x.shape[1] and ik.source == path
+    assert isinstance(ik.learner, LocalLinearMap)
+    for key, value in ik.learner.state().items():
+        assert np.array_equal(value, state["learner." + key])
+    assert ik.region.cell == 0.1
+    assert np.array_equal(ik.region.keys, ExploredRegion.from_points(x, 0.1).keys)
+
+
+def test_from_run_at_a_missing_checkpoint_names_the_checkpoints(run_dir: Path) -> None:
+    with pytest.raises(RunError, match="no checkpoint at 7 samples; checkpoints"):
+        LearnedIK.from_run(run_dir, at=7)
+    with pytest.raises(InvalidInput, match="at"):
+        LearnedIK.from_run(run_dir, at=-1)
+
+
+@pytest.mark.parametrize("refine", ["none", "feedback", "jacobian"])
+def test_single_and_batch_forms(ik: LearnedIK, visited: np.ndarray, refine: str) -> None:
+    n, k = ik.robot.n_joints, ik.robot.n_task
+    batch = ik.solve(visited[:7], refine=refine)
+    assert isinstance(batch, IKSolution)
+    assert batch.q.shape == (7, n) and batch.position.shape == (7, k)
+    for field in (batch.error, batch.reached, batch.explored, batch.steps):
+        assert field.shape == (7,)
+    assert batch.reached.dtype == bool and batch.explored.dtype == bool and batch.steps.dtype.kind == "i"
+    assert np.array_equal(batch.reached, batch.error <= 1e-4)
+    one = ik.solve(visited[0], refine=refine)
+    assert one.q.shape == (n,) and one.position.shape == (k,)
+    assert type(one.error) is float and type(one.reached) is bool
+    assert type(one.explored) is bool and type(one.steps) is int
+    assert np.array_equal(one.q, batch.q[0]) and one.error == batch.error[0]
+    assert np.array_equal(ik.robot.fk_batch(batch.q), batch.position)
+    assert ((batch.q >= ik.robot.lower) & (batch.q <= ik.robot.upper)).all()
+
+
+def test_none_is_the_clipped_map(ik: LearnedIK, visited: np.ndarray) -> None:
+    sol = ik.solve(visited)
+    assert np.array_equal(sol.q, ik.robot.clip(ik.learner.predict_batch(visited)))
+    assert (sol.steps == 0).all()
+    assert np.array_equal(sol.error, np.linalg.norm(ik.robot.fk_batch(sol.q) - visited, axis=1))
+
+
+def test_feedback_never_worse_and_improves(ik: LearnedIK, visited: np.ndarray) -> None:
+    none = ik.solve(visited, refine="none")
+    fb = ik.solve(visited, refine="feedback")
+    assert (fb.error <= none.error).all()
+    assert np.median(fb.error) < 0.5 * np.median(none.error)
+    assert fb.reached.sum() > none.reached.sum()
+    assert (fb.steps <= 20).all() and (fb.steps[~fb.reached] == 20).all()
+    assert (ik.solve(visited, refine="feedback", max_steps=3).steps <= 3).all()
+
+
+class CountingLearner:
+    """Only predict_batch: what the black-box refinement may use of the map."""
+
+    def __init__(self, learner: LocalLinearMap) -> None:
+        self._learner = learner
+        self.calls = 0
+
+    def predict_batch(self, X: np.ndarray) -> np.ndarray:
+        self.calls += 1
+        return self._learner.predict_batch(X)
+
+
+def test_feedback_uses_only_the_map_and_fk_batch(
+    ik: LearnedIK, visited: np.ndarray, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    learner = CountingLearner(ik.learner)
+    black_box = LearnedIK(ik.robot, learner, ik.region)
+    fk_calls = []
+    real_fk_batch = ik.robot.fk_batch
+
+    def forbidden(*args: Any, **kwargs: Any) -> None:
+        raise AssertionError("feedback used a model of the robot")
+
+    def counted_fk_batch(Q: np.ndarray) -> np.ndarray:
+        fk_calls.append(len(Q))
+        return real_fk_batch(Q)
+
+    monkeypatch.setattr(ik.robot, "jacobian", forbidden)
+    monkeypatch.setattr(ik.robot, "fk", forbidden)
+    monkeypatch.setattr(gbds.ik.solver, "dls_batch", forbidden)
+    monkeypatch.setattr(ik.robot, "fk_batch", counted_fk_batch)
+    sol = black_box.solve(visited, refine="feedback", max_steps=5)
+    assert learner.calls == 1 + sol.steps.max()  # one call per step for the whole batch
+    assert sum(fk_calls) <= len(visited) * (2 + 5)
+    monkeypatch.undo()
+    assert np.array_equal(sol.q, ik.solve(visited, refine="feedback", max_steps=5).q)
+
+
+def test_jacobian_reaches_reachable_targets(ik: LearnedIK, visited: np.ndarray) -> None:
+    none = ik.solve(visited)
+    jac = ik.solve(visited, refine="jacobian")
+    assert jac.reached.mean() >= 0.85
+    assert (jac.error[jac.reached] <= 1e-4).all()
+    assert (jac.error <= none.error).all()
+    assert (jac.steps <= 100).all()
+    loose = ik.solve(visited, refine="jacobian", tol=1e-2)
+    assert loose.reached.mean() >= jac.reached.mean()
+
+
+def test_explored(ik: LearnedIK, visited: np.ndarray) -> None:
+    assert ik.explored(visited).all()
+    assert ik.solve(visited).explored.all()
+    far = ik.robot.home_position + 10.0
+    assert ik.explored(far) is False
+    assert ik.explored(visited[0]) is True
+
+
+@pytest.mark.parametrize("refine", ["none", "feedback", "jacobian"])
+def test_unreachable_target_is_not_reached_without_error(ik: LearnedIK, refine: str) -> None:
+    far = ik.robot.home_position + 10.0
+    sol = ik.solve(far, refine=refine)
+    assert sol.reached is False and sol.explored is False
+    assert sol.error > 5.0 and np.isfinite(sol.q).all()
+    assert np.isclose(sol.error, np.linalg.norm(ik.robot.fk(sol.q) - far))
+    assert (ik.solve(far[None, :], refine=refine).error <= ik.solve(far[None, :]).error).all()
+
+
+def test_bad_input_names_the_argument(ik: LearnedIK) -> None:
+    k = ik.robot.n_task
+    x = ik.robot.home_position
+    with pytest.raises(NonFiniteError, match="X"):
+        ik.solve(np.full(k, np.nan))
+    with pytest.raises(NonFiniteError, match="X"):
+        ik.solve(np.array([x, np.full(k, np.inf)]))
+    with pytest.raises(ShapeError, match="X"):
+        ik.solve(np.zeros(k + 1))
+    with pytest.raises(ShapeError, match="X"):
+        ik.solve(np.zeros((2, k + 1)))
+    with pytest.raises(ShapeError, match="X"):
+        ik.solve(np.zeros((2, 2, k)))
+    with pytest.raises(ShapeError, match="X"):
+        ik.solve("here")
+    with pytest.raises(InvalidInput, match="refine"):
+        ik.solve(x, refine="newton")
+    for tol in (0.0, -1e-4, float("nan")):
+        with pytest.raises(InvalidInput, match="tol"):
+            ik.solve(x, tol=tol)
+    with pytest.raises(InvalidInput, match="max_steps"):
+        ik.solve(x, refine="jacobian", max_steps=-1)
+    with pytest.raises(GbdsError, match="X"):
+        ik.explored(np.zeros(k + 1))
+
+
+def test_learner_must_fit_the_robot(ik: LearnedIK) -> None:
+    other = LocalLinearMap(np.zeros(ik.robot.n_joints + 1), ik.robot.n_task)
+    with pytest.raises(InvalidInput, match="number of joints"):
+        LearnedIK(ik.robot, other, ik.region)
+    with pytest.raises(InvalidInput, match="predict_batch"):
+        LearnedIK(ik.robot, object(), ik.region)
+    with pytest.raises(InvalidInput, match="task dimension"):
+        LearnedIK(ik.robot, ik.learner, ExploredRegion(ik.region.keys, 0.1, 1 if ik.robot.n_task > 1 else 2))
+
+
+def test_save_and_from_file_go_through_model_file(
+    ik: LearnedIK, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    calls: list[tuple[str, Any, Any]] = []
+
+    def write_model(path: Any, model: Any) -> None:
+        calls.append(("write", path, model))
+
+    def read_parts(path: Any, robot: Any = None) -> Any:
+        calls.append(("read", path, robot))
+        return SimpleNamespace(robot=ik.robot, learner=ik.learner, region=ik.region, source=Path(path))
+
+    monkeypatch.setattr(gbds.ik.model_file, "write_model", write_model)
+    monkeypatch.setattr(gbds.ik.model_file, "read_parts", read_parts)
+    ik.save(tmp_path / "m.npz")
+    back = LearnedIK.from_file(tmp_path / "m.npz", robot=ik.robot)
+    assert calls == [("write", tmp_path / "m.npz", ik), ("read", tmp_path / "m.npz", ik.robot)]
+    assert back.robot is ik.robot and back.learner is ik.learner and back.region is ik.region
+    assert back.source == tmp_path / "m.npz"
