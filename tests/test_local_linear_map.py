@@ -497,3 +497,73 @@ def test_load_names_what_the_file_is_not(tmp_path: Path) -> None:
         assert str(info.value) == f"{path} is not a gbds model file ({why})"
     with pytest.raises(InvalidInput, match="cannot read model file .*none.npz: not found"):
         LocalLinearMap.load(tmp_path / "none.npz")
+
+
+def reference_slopes(model: LocalLinearMap, X: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+    """sum_p psi_p W_p / d (what slopes_batch returns) and the full dg/dx, with numpy over all prototypes."""
+    st = model.state()
+    C, o, W = st["centres"], st["offsets"], st["slopes"]
+    d, cut = float(st["radius"]), float(st["cutoff"]) * float(st["radius"])
+    blend = np.empty((len(X), model.n_joints, model.n_task))
+    full = np.empty_like(blend)
+    for r, x in enumerate(X):
+        diff = x - C
+        d2 = (diff**2).sum(axis=1)
+        inside = d2 <= cut * cut
+        psi = np.exp(-d2[inside] / (2 * d * d))
+        psi /= psi.sum()
+        blend[r] = np.einsum("p,pij->ij", psi, W[inside]) / d
+        L = o[inside] + np.einsum("pij,pj->pi", W[inside], diff[inside] / d)
+        dpsi = psi[:, None] * (-diff[inside] + psi @ diff[inside]) / (d * d)  # d psi_p / dx (p, k)
+        full[r] = blend[r] + np.einsum("pi,pj->ij", L, dpsi)
+    return blend, full
+
+
+def test_slopes_batch_is_the_blend_of_the_prototypes_slopes() -> None:
+    rng = np.random.default_rng(3)
+    model = LocalLinearMap(np.zeros(4), 3, radius=D, learning_rate=0.1)
+    X = rng.uniform(0.0, 0.3, (20000, 3))
+    for x, q in zip(X, smooth_map(X), strict=True):
+        model.update(x, q, 1.0)
+    X_test = rng.uniform(0.03, 0.27, (200, 3))
+    S = model.slopes_batch(X_test)
+    assert S.shape == (200, 4, 3)
+    blend, full = reference_slopes(model, X_test)
+    np.testing.assert_allclose(S, blend, rtol=0, atol=1e-12)
+    h = 1e-6  # central differences of g: error O(h^2) plus rounding ~1e-16 / h
+    fd = np.stack(
+        [
+            (model.predict_batch(X_test + h * e) - model.predict_batch(X_test - h * e)) / (2 * h)
+            for e in np.eye(3)
+        ],
+        axis=2,
+    )
+    # the reference is dg/dx, except where a prototype crosses the cutoff within h (g jumps there)
+    smooth = np.abs(fd - full).max(axis=(1, 2)) < 1e-6
+    assert smooth.sum() >= 190
+    # slopes_batch leaves out d psi / dx; on the smooth rows the difference to dg/dx is exactly that term.
+    # It is not small on this map (measured: median 48% of |dg/dx|): the offsets, not the W_p, carry
+    # much of g's slope, so the blend is only a step direction to be corrected (LearnedIK's feedback).
+    np.testing.assert_allclose((S + full - blend)[smooth], fd[smooth], rtol=0, atol=1e-6)
+    rel = np.linalg.norm(S - fd, axis=(1, 2))[smooth] / np.linalg.norm(fd, axis=(1, 2))[smooth]
+    assert np.median(rel) < 1.0
+
+
+def test_slopes_batch_far_away_and_without_prototypes() -> None:
+    model = LocalLinearMap(np.zeros(2), 2, radius=D)
+    assert model.slopes_batch(np.zeros((3, 2))).shape == (3, 2, 2)
+    assert not model.slopes_batch(np.zeros((3, 2))).any()
+    assert model.slopes_batch(np.empty((0, 2))).shape == (0, 2, 2)
+    model.update([0.0, 0.0], [1.0, 2.0], 1.0)
+    model.update([0.05, 0.0], [2.0, 2.0], 1.0)
+    model.update([10.0, 0.0], [3.0, 0.0], 1.0)
+    st = model.state()
+    far = model.slopes_batch([[9.0, 0.5], [100.0, 3.0]])  # nearest prototypes 2, 2 (none within the cutoff)
+    np.testing.assert_array_equal(far, np.stack([st["slopes"][2], st["slopes"][2]]) / D)
+    h = 1e-6
+    fd = (model.predict_batch([[9.0 + h, 0.5]]) - model.predict_batch([[9.0 - h, 0.5]])) / (2 * h)
+    np.testing.assert_allclose(far[0, :, 0], fd[0], atol=1e-6)  # the nearest's linear model is exact
+    with pytest.raises(ShapeError):
+        model.slopes_batch(np.zeros((3, 3)))
+    with pytest.raises(NonFiniteError):
+        model.slopes_batch([[np.nan, 0.0]])

@@ -137,11 +137,48 @@ def test_feedback_uses_only_the_map_and_fk_batch(
     monkeypatch.setattr(ik.robot, "fk", forbidden)
     monkeypatch.setattr(gbds.ik.solver, "dls_batch", forbidden)
     monkeypatch.setattr(ik.robot, "fk_batch", counted_fk_batch)
-    sol = black_box.solve(visited, refine="feedback", max_steps=5)
+    sol = black_box.solve(visited, refine="feedback", max_steps=5)  # no slopes_batch: target shifting
     assert learner.calls == 1 + sol.steps.max()  # one call per step for the whole batch
     assert sum(fk_calls) <= len(visited) * (2 + 5)
     monkeypatch.undo()
+    again = LearnedIK(ik.robot, CountingLearner(ik.learner), ik.region)
+    assert np.array_equal(sol.q, again.solve(visited, refine="feedback", max_steps=5).q)
+
+
+class SlopeCountingLearner(CountingLearner):
+    """predict_batch and slopes_batch, both counted."""
+
+    def slopes_batch(self, X: np.ndarray) -> np.ndarray:
+        self.calls += 1
+        return self._learner.slopes_batch(X)
+
+
+def test_feedback_along_the_slopes_uses_only_the_map_and_fk_batch(
+    ik: LearnedIK, visited: np.ndarray, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    learner = SlopeCountingLearner(ik.learner)
+    black_box = LearnedIK(ik.robot, learner, ik.region)
+
+    def forbidden(*args: Any, **kwargs: Any) -> None:
+        raise AssertionError("feedback used a model of the robot")
+
+    monkeypatch.setattr(ik.robot, "jacobian", forbidden)
+    monkeypatch.setattr(ik.robot, "fk", forbidden)
+    monkeypatch.setattr(gbds.ik.solver, "dls_batch", forbidden)
+    sol = black_box.solve(visited, refine="feedback", max_steps=5)
+    assert learner.calls == 2  # g(x*) once, the slopes at the reached positions once
+    monkeypatch.undo()
     assert np.array_equal(sol.q, ik.solve(visited, refine="feedback", max_steps=5).q)
+
+
+def test_feedback_along_the_slopes_reaches_more_than_target_shifting(
+    ik: LearnedIK, visited: np.ndarray
+) -> None:
+    slopes = ik.solve(visited, refine="feedback")
+    shifting = LearnedIK(ik.robot, CountingLearner(ik.learner), ik.region).solve(visited, refine="feedback")
+    # measured (300 visited targets, 20 steps): coman 57.7% against 18.3%, planar20 76.3% against 52.3%
+    assert slopes.reached.sum() > shifting.reached.sum()
+    assert (slopes.error <= ik.solve(visited).error).all()
 
 
 def test_jacobian_reaches_reachable_targets(ik: LearnedIK, visited: np.ndarray) -> None:

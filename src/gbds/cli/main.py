@@ -14,7 +14,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NoReturn, TextIO, TypeAlias
 
-from gbds.cli import commands
+from gbds.cli import commands, ik
 from gbds.cli.options import DeprecatedAlias, Once, add_parameter_options, add_robot_options
 from gbds.cli.values import counts, floats, names, number, whole
 from gbds.exceptions import GbdsError, GbdsWarning
@@ -199,6 +199,39 @@ def _add_reproduce(sub: Subcommands) -> None:
     p.set_defaults(func=commands.cmd_reproduce)
 
 
+def _add_export(sub: Subcommands) -> None:
+    p = sub.add_parser("export", help="write a run's learned inverse as one portable model file (.npz)")
+    p.add_argument("run_dir", type=Path)
+    p.add_argument("model_file", type=Path)
+    p.add_argument("--at", type=whole(0), help="the checkpoint to export, in samples (default: last)")
+    p.set_defaults(func=ik.cmd_export)
+
+
+def _add_ik(sub: Subcommands) -> None:
+    p = sub.add_parser("ik", help="joint angles for targets from a run folder or a model file (docs/ik.md)")
+    p.add_argument("source", type=Path, help="a run folder or a model file written by gbds export")
+    p.add_argument("--target", type=floats, action=Once, metavar="X,Y,Z", help="one target [m]")
+    p.add_argument("--targets", help="targets: a CSV/.npy file (N, k) [m] or a named set")
+    p.add_argument(
+        "--refine",
+        choices=ik.REFINE_MODES,
+        default=ik.DEFAULT_REFINE,
+        help=f"refinement of the learned answer (default {ik.DEFAULT_REFINE})",
+    )
+    p.add_argument(
+        "--tol",
+        type=number(positive=True),
+        default=ik.DEFAULT_TOL,
+        help=f"reached within [m] ({ik.DEFAULT_TOL:g})",
+    )
+    p.add_argument("--max-steps", type=whole(0), help=f"refinement steps at most (default {ik.STEPS_HELP})")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--out", type=Path, help="write the postures as CSV: joint names, reached, error_m, explored"
+    )
+    p.set_defaults(func=ik.cmd_ik)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``gbds`` parser with all its sub-commands.
 
@@ -218,6 +251,8 @@ def build_parser() -> argparse.ArgumentParser:
         _add_plot,
         _add_workspace,
         _add_reproduce,
+        _add_export,
+        _add_ik,
     ):
         add(sub)
     return parser

@@ -6,8 +6,10 @@ one target or a batch, with one of three refinements:
 
 - ``"none"``: the map's answer clip(g(x*)) (0 steps);
 - ``"feedback"``: model-free, with the map and the robot as a black box (command q, observe
-  x = FK(q)): the target is shifted by the error seen, x*_{i+1} = x*_i + (x* - x_i),
-  q_{i+1} = clip(g(x*_{i+1})), keeping the best posture seen (default 20 steps);
+  x = FK(q)): steps q_{i+1} = clip(q_i + a S (x* - x_i)) along the map's slope S = dg/dx at the reached
+  x_0, corrected by the steps observed, with a per-target step size a (default 20 steps); for a learner
+  without ``slopes_batch``, target shifting x*_{i+1} = x*_i + (x* - x_i), q_{i+1} = clip(g(x*_{i+1}));
+  the best posture seen is kept;
 - ``"jacobian"``: damped least squares (:func:`~gbds.ik.dls.dls_batch`) from the map's answer
   (default 100 steps).
 
@@ -183,6 +185,49 @@ class LearnedIK:
         return self._solution(Xv, Q, steps, tol, single)
 
     def _feedback(
+        self, X: FloatArray, Q: FloatArray, tol: float, max_steps: int
+    ) -> tuple[FloatArray, IntArray]:
+        """Model-free refinement: steps along the map's own slopes (target shifting without them).
+
+        q_{i+1} = clip(q_i + a S_i (x* - x_i)), S_0 the map's slope dg/dx (``slopes_batch``) at the reached
+        x_0 = FK(q_0), then corrected by each observed step (dq, dx) (Broyden's secant update of an
+        inverse, S += (dq - S dx) dx^T / |dx|^2); a step that does not bring a target closer is not taken
+        and halves that target's a (doubled back up to 1 after one that does): no row's error grows.
+        """
+        slopes = getattr(self.learner, "slopes_batch", None)
+        if not callable(slopes):
+            return self._shifting(X, Q, tol, max_steps)
+        best_q = Q.copy()
+        observed = self.robot.fk_batch(Q)
+        best = np.linalg.norm(observed - X, axis=1)
+        gain = np.ones(len(X))
+        steps = np.zeros(len(X), dtype=np.int64)
+        H = slopes(observed)
+        for _ in range(max_steps):
+            rows = np.flatnonzero(best > tol)
+            if rows.size == 0:
+                break
+            Hr = H[rows]
+            dq = np.einsum("rij,rj->ri", Hr, X[rows] - observed[rows])
+            q = self.robot.clip(best_q[rows] + gain[rows, None] * dq)
+            x = self.robot.fk_batch(q)
+            err = np.linalg.norm(x - X[rows], axis=1)
+            steps[rows] += 1
+            dqa = q - best_q[rows]
+            dx = x - observed[rows]
+            dd = np.einsum("rj,rj->r", dx, dx)
+            ok = dd > 0.0
+            res = dqa - np.einsum("rij,rj->ri", Hr, dx)
+            Hr[ok] += np.einsum("ri,rj->rij", res[ok], dx[ok]) / dd[ok, None, None]
+            H[rows] = Hr
+            better = err < best[rows]
+            took = rows[better]
+            best_q[took], observed[took], best[took] = q[better], x[better], err[better]
+            gain[took] = np.minimum(1.0, 2.0 * gain[took])
+            gain[rows[~better]] *= 0.5
+        return best_q, steps
+
+    def _shifting(
         self, X: FloatArray, Q: FloatArray, tol: float, max_steps: int
     ) -> tuple[FloatArray, IntArray]:
         """Target shifting on the map and the robot as a black box, the best posture of each row kept."""

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 import os
-import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Self
@@ -28,6 +27,7 @@ from gbds._io import atomic_write_bytes, npz_bytes
 from gbds._typing import FloatArray
 from gbds._validation import as_float, as_int, as_matrix, as_vector, positive_float, task_dimension
 from gbds.exceptions import InvalidInput, ShapeError
+from gbds.learning._llm_file import _read_model_file
 from gbds.learning._llm_grid import _AXES, _CELL_MARGIN, _build_grid
 from gbds.learning._llm_kernels import (
     _INSERTED_NEW_CELL,
@@ -37,6 +37,7 @@ from gbds.learning._llm_kernels import (
     _raise_for,
     _update_kernel,
 )
+from gbds.learning._llm_slopes import _slopes_batch_kernel
 from gbds.learning._llm_state import _checked_rows, _checked_scalars, _state_arrays
 
 __all__ = ["LocalLinearMap"]
@@ -237,6 +238,23 @@ class LocalLinearMap:
         _predict_batch_kernel(Xv, out, self._F, self._nxt, self._table, self._cells, self._d, self._cutoff)
         return out
 
+    def slopes_batch(self, X: ArrayLike) -> FloatArray:
+        """The map's local slopes dg/dx at many points, as the blend of the prototypes' W_p / d.
+
+        Args:
+            X: points x (N, k) [m], one per row.
+
+        Returns:
+            S (N, n, k) [rad or m per m]: S[r] = sum_p psi_p W_p / d, psi_p = b_p / sum b over the
+            prototypes within the cutoff of X[r] (the nearest one's W_p / d if none is; zeros with no
+            prototype). The derivative of psi is left out (see :mod:`gbds.learning._llm_slopes`).
+        """
+        Xv = np.ascontiguousarray(as_matrix(X, self._k, "X"))
+        out = np.zeros((Xv.shape[0], self._q_home.shape[0], self._k))
+        if self._n > 0:
+            _slopes_batch_kernel(Xv, out, self._F, self._nxt, self._table, self._cells, self._d, self._cutoff)
+        return out
+
     # --- learning ---------------------------------------------------------------------------------------
 
     def update(self, x: ArrayLike, q: ArrayLike, weight: float) -> None:
@@ -367,27 +385,3 @@ class LocalLinearMap:
             return cls.from_state(state)
         except InvalidInput as exc:
             raise InvalidInput(f"model file {path} is unusable: {exc}") from None
-
-
-def _read_model_file(path: Path) -> dict[str, NDArray[Any]]:
-    """The arrays of a model file :meth:`LocalLinearMap.save` wrote, or one line saying what it is not."""
-    try:
-        with path.open("rb") as f:
-            magic = f.read(4)
-    except OSError as exc:
-        why = "not found" if isinstance(exc, FileNotFoundError) else (exc.strerror or str(exc))
-        raise InvalidInput(f"cannot read model file {path}: {why}") from None
-    why = {b"": "it is empty", b"\x93NUM": "a single .npy array"}.get(magic, "not an .npz archive")
-    state: dict[str, NDArray[Any]] = {}
-    if magic == b"PK\x03\x04":
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                state = {key: data[key] for key in data.files}
-            why = f"an .npz archive of other arrays: {', '.join(sorted(state)[:6]) or 'none'}"
-        except ValueError as exc:  # numpy refuses object arrays without pickles
-            why = "it holds Python objects" if "bject" in str(exc) else "a damaged .npz archive"
-        except (OSError, EOFError, KeyError, zipfile.BadZipFile, RuntimeError):
-            why = "a damaged or truncated .npz archive"
-    if str(state.get("model")) != "LocalLinearMap":  # the marker state() writes
-        raise InvalidInput(f"{path} is not a gbds model file ({why})")
-    return state

@@ -1,0 +1,227 @@
+"""``gbds export`` and ``gbds ik``, in-process on a small real run."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gbds.cli.ik import DEFAULT_REFINE, DEFAULT_TOL
+from gbds.cli.main import main
+from gbds.ik.solver import LearnedIK
+from gbds.runs.config import RunConfig
+from gbds.runs.folder import RunFolder
+from gbds.runs.run import explore
+
+FAR = "5,5,5"
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("cli-ik") / "run"
+    explore(RunConfig(samples=3000, eval_every=1000, checkpoint_every=1000, keep=[2000]), out=out)
+    return out
+
+
+@pytest.fixture(scope="module")
+def model_file(run_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("cli-ik-model") / "model.npz"
+    assert main(["export", str(run_dir), str(path)]) == 0
+    return path
+
+
+@pytest.fixture(scope="module")
+def targets_file(run_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    with RunFolder.open(run_dir) as run:
+        x = run.samples()["x"][::500]  # positions the run visited: in its explored region
+    X = np.vstack([x, [[5.0, 5.0, 5.0]]])
+    path = tmp_path_factory.mktemp("cli-ik-targets") / "targets.csv"
+    np.savetxt(path, X, delimiter=",", header="x,y,z", comments="")
+    return path
+
+
+def test_export_prints_what_it_wrote(
+    run_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "m.npz"
+    assert main(["export", str(run_dir), str(path), "--at", "2000"]) == 0
+    ik = LearnedIK.from_file(path)
+    out = capsys.readouterr().out.strip()
+    assert (
+        out == f"wrote {path} ({ik.learner.n_prototypes} prototypes, {len(ik.region.keys)} explored voxels)"
+    )
+    at2000 = LearnedIK.from_run(run_dir, at=2000)
+    assert ik.learner.n_prototypes == at2000.learner.n_prototypes
+    assert np.array_equal(ik.region.keys, at2000.region.keys)
+
+
+@pytest.mark.parametrize("refine", ["none", "feedback", "jacobian"])
+def test_ik_from_the_file_gives_the_rows_of_the_run(
+    run_dir: Path, model_file: Path, targets_file: Path, refine: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    outputs = []
+    for source in (run_dir, model_file):
+        assert main(["ik", str(source), "--targets", str(targets_file), "--refine", refine]) == 0
+        outputs.append(capsys.readouterr().out)
+    assert outputs[0] == outputs[1]
+    lines = outputs[0].strip().splitlines()
+    assert len(lines) == 1 + 7 + 1  # header, one row per target, summary
+    assert lines[-1].startswith("7 targets: ")
+    assert lines[-1].endswith("1 outside the explored region")
+
+
+def test_ik_json_holds_rows_and_summary(
+    model_file: Path, targets_file: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["ik", str(model_file), "--targets", str(targets_file), "--refine", "jacobian", "--json"]
+    assert main(argv) == 0
+    got = json.loads(capsys.readouterr().out)
+    ik = LearnedIK.from_file(model_file)
+    X = np.loadtxt(targets_file, delimiter=",", skiprows=1)
+    s = ik.solve(X, refine="jacobian")
+    assert got["joint_names"] == list(ik.robot.joint_names)
+    assert [r["target"] for r in got["rows"]] == X.tolist()
+    assert [r["q"] for r in got["rows"]] == s.q.tolist()
+    assert [r["reached"] for r in got["rows"]] == s.reached.tolist()
+    assert [r["explored"] for r in got["rows"]] == [True] * 6 + [False]
+    assert got["summary"] == {
+        "targets": 7,
+        "reached": int(s.reached.sum()),
+        "tol_m": DEFAULT_TOL,
+        "median_error_m": float(np.median(s.error)),
+        "outside": 1,
+    }
+    assert got["summary"]["reached"] >= 5  # jacobian refinement reaches reachable targets
+
+
+def test_ik_out_writes_the_postures(
+    run_dir: Path, targets_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "q.csv"
+    argv = ["ik", str(run_dir), "--targets", str(targets_file), "--refine", "feedback", "--tol", "1e-3"]
+    assert main([*argv, "--max-steps", "5", "--out", str(out)]) == 0
+    capsys.readouterr()
+    ik = LearnedIK.from_run(run_dir)
+    s = ik.solve(np.loadtxt(targets_file, delimiter=",", skiprows=1), "feedback", tol=1e-3, max_steps=5)
+    header = out.read_text().splitlines()[0].split(",")
+    assert header == [*ik.robot.joint_names, "reached", "error_m", "explored"]
+    table = np.loadtxt(out, delimiter=",", skiprows=1)
+    n = ik.robot.n_joints
+    assert np.array_equal(table[:, :n], s.q)  # repr: the floats round-trip exactly
+    assert np.array_equal(table[:, n], s.reached)
+    assert np.array_equal(table[:, n + 1], s.error)
+    assert np.array_equal(table[:, n + 2], s.explored)
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_one_target_and_the_defaults(model_file: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    ik = LearnedIK.from_file(model_file)
+    x = ik.robot.home_position
+    assert main(["ik", str(model_file), "--target", ",".join(map(repr, x.tolist())), "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    s = ik.solve(x, refine=DEFAULT_REFINE, tol=DEFAULT_TOL)
+    assert got["refine"] == DEFAULT_REFINE
+    assert got["rows"][0]["q"] == s.q.tolist()
+    assert got["rows"][0]["steps"] == s.steps
+
+
+def test_a_far_target_gives_one_warning(model_file: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["ik", str(model_file), "--target", FAR]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == (
+        "gbds: warning: 1 target lies outside the region the run explored; its answer is extrapolated\n"
+    )
+    assert captured.out.strip().splitlines()[-1].endswith("; 1 outside the explored region")
+    assert " no " in captured.out.splitlines()[1]  # neither reached nor explored
+
+
+def test_several_far_targets_are_counted(
+    model_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "far.npy"
+    np.save(path, np.array([[5.0, 5, 5], [-5, 5, 5], [5, -5, 5]]))
+    assert main(["ik", str(model_file), "--targets", str(path)]) == 0
+    err = capsys.readouterr().err
+    assert err == (
+        "gbds: warning: 3 targets lie outside the region the run explored; their answers are extrapolated\n"
+    )
+
+
+def test_negative_target_values_parse(model_file: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["ik", str(model_file), "--target", "-5,-5,-5"]) == 0
+    assert "(-5.0000, -5.0000, -5.0000)" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--target", "1,2"], "--target must have 3 values (x,y,z) [m], got 2"),
+        (["--target", "1,a,2"], "--target must be comma-separated finite numbers, got 1,a,2"),
+        (["--target", "1,nan,2"], "--target must be comma-separated finite numbers"),
+        ([], "give either --target x,y,z or --targets FILE (one is needed)"),
+        (["--target", "1,2,3", "--targets", "t.csv"], "(not both)"),
+        (["--target", "1,2,3", "--target", "1,2,3"], "--target"),
+        (["--targets", "missing.csv"], "targets file not found: missing.csv"),
+        (["--target", "1,2,3", "--tol", "0"], "--tol must be a number > 0, got 0"),
+        (["--target", "1,2,3", "--refine", "newton"], "--refine"),
+        (["--target", "1,2,3", "--max-steps", "-1"], "--max-steps must be a whole number >= 0"),
+    ],
+)
+def test_bad_options_are_one_error_line(
+    model_file: Path, extra: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["ik", str(model_file), *extra]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("gbds: error: ")
+    assert message in err[-1]
+    assert not [line for line in err[:-1] if not line.startswith("usage:")]
+
+
+def test_bad_sources_are_one_error_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    missing = tmp_path / "nothing"
+    assert main(["ik", str(missing), "--target", "1,2,3"]) == 2
+    assert capsys.readouterr().err == f"gbds: error: no run folder or model file at {missing}\n"
+    not_a_model = tmp_path / "notes.npz"
+    not_a_model.write_text("hello")
+    assert main(["ik", str(not_a_model), "--target", "1,2,3"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"gbds: error: {not_a_model} is not a gbds model file")
+    assert err.count("\n") == 1
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert main(["ik", str(empty), "--target", "1,2,3"]) == 2
+    assert capsys.readouterr().err == f"gbds: error: {empty} is not a run folder: config.json is missing\n"
+
+
+def test_a_tampered_model_file_is_refused(
+    model_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    entries = dict(np.load(model_file, allow_pickle=False))
+    entries["region.cell"] = np.float64(0.2)
+    tampered = tmp_path / "tampered.npz"
+    np.savez(tampered, **entries)  # type: ignore[arg-type]
+    assert main(["ik", str(tampered), "--target", "1,2,3"]) == 2
+    assert capsys.readouterr().err == (
+        f"gbds: error: {tampered} has been changed since it was written (its SHA-256 differs)\n"
+    )
+
+
+def test_export_errors(run_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["export", str(tmp_path / "none"), str(tmp_path / "m.npz")]) == 2
+    assert capsys.readouterr().err == f"gbds: error: no run folder at {tmp_path / 'none'}\n"
+    assert main(["export", str(run_dir), str(tmp_path / "m.npz"), "--at", "1500"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("gbds: error: ") and "1500" in err and err.count("\n") == 1
+    assert not (tmp_path / "m.npz").exists()
+
+
+def test_out_into_a_missing_folder(
+    model_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "no" / "q.csv"
+    assert main(["ik", str(model_file), "--target", "1,2,3", "--out", str(out)]) == 2
+    assert capsys.readouterr().err.endswith(
+        f"gbds: error: cannot write --out {out}: its folder does not exist\n"
+    )
