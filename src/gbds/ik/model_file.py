@@ -24,7 +24,6 @@ import hashlib
 import json
 import math
 import tempfile
-import warnings
 import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Mapping
@@ -38,11 +37,12 @@ from numpy.typing import NDArray
 from gbds._io import atomic_write_bytes, npz_bytes
 from gbds._state import nested, part
 from gbds._version import __version__
-from gbds.exceptions import GbdsError, GbdsWarning, InvalidInput, ModelFileError
+from gbds.exceptions import GbdsError, InvalidInput, ModelFileError
 from gbds.ik.region import ExploredRegion
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
+from gbds.runs.copies import check_rebuilt_home
 
 __all__ = ["MODEL_FORMAT", "MODEL_FORMAT_VERSION", "ModelParts", "SavedIK", "read_parts", "write_model"]
 
@@ -292,13 +292,7 @@ def _rebuilt_robot(entries: Mapping[str, NDArray[Any]], path: Path) -> Robot:
             raise ModelFileError(f"{path}: its robot cannot be rebuilt ({exc})") from None
     robot.description = dataclasses.replace(robot.description, source=None)  # the copy is gone
     _check_robot(robot, entries, path, "rebuilt")
-    if not np.array_equal(robot.home_position, home_position):
-        warnings.warn(
-            f"the robot rebuilt from {path} is not the file's: its home position is {robot.home_position}, "
-            f"the file recorded {home_position}",
-            GbdsWarning,
-            stacklevel=3,
-        )
+    check_rebuilt_home(robot, home_position, f"{path}", "the file", stacklevel=3)
     return robot
 
 

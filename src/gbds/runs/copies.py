@@ -34,6 +34,7 @@ from gbds.runs.records import sha256
 __all__ = [
     "ROBOT_COPY",
     "TARGETS_DIR",
+    "check_rebuilt_home",
     "load_run_robot",
     "load_run_targets",
     "run_components",
@@ -191,14 +192,29 @@ def load_run_robot(run: RunFolder) -> Robot:
         package_dirs=package_dirs,
         name=name,
     )
-    if not np.array_equal(robot.home_position, home_position):
-        warnings.warn(
-            f"the robot rebuilt from {copy} is not the run's: its home position is {robot.home_position}, "
-            f"the run recorded {home_position}",
-            GbdsWarning,
-            stacklevel=2,
-        )
+    check_rebuilt_home(robot, home_position, f"{copy}", "the run", stacklevel=2)
     return robot
+
+
+def check_rebuilt_home(
+    robot: Robot, recorded: FloatArray, source: str, owner: str, stacklevel: int = 2
+) -> None:
+    """Warn when a robot rebuilt from a URDF copy does not put its hand where the original did.
+
+    Args:
+        robot: the rebuilt robot.
+        recorded: the original's home position x_home (k,) [m], as recorded with the copy.
+        source: the copy it was rebuilt from, for the message.
+        owner: what recorded it ("the run", "the file"), for the message.
+        stacklevel: the warning's stack level, counted from the caller.
+    """
+    if not np.array_equal(robot.home_position, recorded):
+        warnings.warn(
+            f"the robot rebuilt from {source} is not {owner}'s: its home position is {robot.home_position}, "
+            f"{owner} recorded {recorded}",
+            GbdsWarning,
+            stacklevel=stacklevel + 1,
+        )
 
 
 def _target_files(run: RunFolder) -> dict[str, Path]:
