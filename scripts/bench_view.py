@@ -101,7 +101,7 @@ def main() -> None:
     parser.add_argument("--robot", default="coman")
     parser.add_argument("--seconds", type=float, default=1.0, help="wall time per run [s]")
     parser.add_argument("--rounds", type=int, default=12, help="pairs of runs without and with the view")
-    parser.add_argument("--every", type=int, default=250, help="samples per observer call (run.py: 250)")
+    parser.add_argument("--every", type=int, default=250, help="samples per observer call, as explore's")
     parser.add_argument("--max-rate", type=float, default=20.0, help="scene updates per second at most")
     parser.add_argument("--browser", action="store_true", help="keep a headless Chromium on the page")
     args = parser.parse_args()
