@@ -152,7 +152,7 @@ def resume_run(args: argparse.Namespace) -> int:
         The exit code (0; also when the run has all its samples already and nothing is to do).
     """
     from gbds.runs.config import bytes_per_sample
-    from gbds.runs.copies import load_run_robot, load_run_targets, training_targets
+    from gbds.runs.copies import run_components
     from gbds.runs.run import open_run, resume
 
     if args.out is None:
@@ -179,13 +179,16 @@ def resume_run(args: argparse.Namespace) -> int:
     new = total - run.n_samples
     per_sample = bytes_per_sample(_n_joints(run.config), len(_spec(config).get("task_axes", "xyz")))
     announce_size(new, per_sample * new, per_sample, args.out)
-    robot, targets = (load_run_robot(run), training_targets(run)) if args.view else (None, None)
+    built = run_components(run, config)  # once, for the live view and the resume alike
+    robot, targets = (built.robot, built.training_targets) if args.view else (None, None)
     result = drive(
         args,
         live_view(args, robot, targets, total),
-        lambda observer, progress: resume(args.out, samples=extend, observer=observer, progress=progress),
+        lambda observer, progress: resume(
+            args.out, components=built, samples=extend, observer=observer, progress=progress
+        ),
     )
     summary = result.summary()
     name = summary.get("eval_set")
-    sizes = {name: len(load_run_targets(run, name))} if name else {}
+    sizes = {name: len(built.eval_sets[name])} if name in built.eval_sets else {}
     return print_summary(args, summary, per_sample, sizes)
