@@ -85,3 +85,20 @@ def test_bad_inputs_script_judges_its_cases(tmp_path: Path) -> None:
     assert len(rows) >= 5
     assert all("**FAIL**" not in row for row in rows)
     assert any("--samples must be a whole number >= 1, got 1.5" in row for row in rows)
+
+
+def test_collision_fraction_runs() -> None:
+    """scripts/collision_fraction.py (docs/collisions.md) on short COMAN runs: a fraction per seed, and the
+    pruned matrix's verdict beside the check of every pair."""
+    out = subprocess.run(
+        [sys.executable, str(SCRIPTS / "collision_fraction.py"), "--robots", "coman", "--samples", "500"]
+        + ["--seeds", "0,1"],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=600,
+    ).stdout
+    seeds = [line.split() for line in out.splitlines() if line.strip().startswith("seed ")]
+    assert [s[1] for s in seeds] == ["0:", "1:"]
+    assert all(0.0 <= float(s[2]) <= 1.0 for s in seeds)
+    assert "self-colliding fraction: mean" in out and "'never'" in out

@@ -3,7 +3,8 @@
      base, 9 moving joints in the paper's order (base_x, base_y, WaistLat, WaistSag, WaistYaw,
      RShSag, RShLat, RShYaw, RElbj). Kinematic numbers are those of IIT's BSD-licensed coman_urdf;
      geometry is simple primitives sized to the links. The forearm and wrist joints are real
-     revolute joints that gbds locks at 0 unless asked for them.
+     revolute joints that gbds locks at 0 unless asked for them. Every primitive is also the link's
+     collision geometry (docs/collisions.md).
      Arguments: base_range [m] (half-width of both base joints), waist_height [m] above the floor. -->
 <robot name="coman" xmlns:xacro="http://www.ros.org/wiki/xacro">
   <xacro:arg name="base_range" default="1.5"/>
@@ -18,12 +19,18 @@
   <material name="joint"><color rgba="0.25 0.25 0.3 1"/></material>
   <material name="hand"><color rgba="0.9 0.45 0.1 1"/></material>
 
+  <!-- One primitive of a link, drawn and collided alike: the collision geometry is the visual one
+       (boxes, spheres, cylinders: urdfdom has no capsule). -->
   <xacro:macro name="part" params="xyz rpy:='0 0 0' material *geometry">
     <visual>
       <origin xyz="${xyz}" rpy="${rpy}"/>
       <geometry><xacro:insert_block name="geometry"/></geometry>
       <material name="${material}"/>
     </visual>
+    <collision>
+      <origin xyz="${xyz}" rpy="${rpy}"/>
+      <geometry><xacro:insert_block name="geometry"/></geometry>
+    </collision>
   </xacro:macro>
 
   <!-- A revolute joint with a massless child link: kinematics is all gbds needs. -->

@@ -17,6 +17,7 @@ __all__ = [
     "ModelFileError",
     "NameNotFound",
     "NonFiniteError",
+    "ObstacleFileError",
     "RobotFileError",
     "RobotNotFound",
     "RunError",
@@ -38,6 +39,11 @@ class RobotFileError(GbdsError):
 
 class XacroError(RobotFileError):
     """xacro failed to expand a ``.xacro`` file."""
+
+
+class ObstacleFileError(GbdsError):
+    """An obstacles file is unreadable, not JSON, or has a wrong item (the message names the file and the
+    item)."""
 
 
 class UnsupportedRobot(GbdsError):

@@ -1,21 +1,29 @@
 """The robot layer: where a description comes from, and the reduced Pinocchio model that is the oracle."""
 
+from gbds.robot.collision import CollisionChecker
+from gbds.robot.collision_matrix import CollisionMatrix
 from gbds.robot.descriptions import Description, builtin_robots, example_robots, resolve
 from gbds.robot.home import home_issues, manipulability, suggest_home
 from gbds.robot.loading import add_planar_base, load_robot
 from gbds.robot.model import JointInfo, Robot
+from gbds.robot.obstacles import Obstacle, Obstacles, load_obstacles
 from gbds.robot.spec import load_robot_spec
 from gbds.robot.urdf_check import check_urdf
 
 __all__ = [
+    "CollisionChecker",
+    "CollisionMatrix",
     "Description",
     "JointInfo",
+    "Obstacle",
+    "Obstacles",
     "Robot",
     "add_planar_base",
     "builtin_robots",
     "check_urdf",
     "example_robots",
     "home_issues",
+    "load_obstacles",
     "load_robot",
     "load_robot_spec",
     "manipulability",

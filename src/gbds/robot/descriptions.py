@@ -59,6 +59,8 @@ class Description:
         home: the home posture by joint name [m, rad] (gbds' knowledge or the SRDF's group state).
         postures: every named posture of the SRDF (its group states), by name, each by joint name
             [m, rad]; ``home`` is one of them.
+        srdf: the robot's SRDF file, if it has one (its disabled collision pairs:
+            :mod:`gbds.robot.collision_matrix`).
     """
 
     name: str
@@ -69,6 +71,7 @@ class Description:
     joints: tuple[str, ...] | None = None
     home: dict[str, float] = field(default_factory=dict)
     postures: dict[str, dict[str, float]] = field(default_factory=dict)
+    srdf: Path | None = None
 
 
 def robots_dir() -> Path:
@@ -254,7 +257,17 @@ def resolve(spec: str | Path, xacro_args: dict[str, str] | None = None) -> Descr
         srdf = path.with_name(stem + ".srdf")
         end_effector, home, postures = _srdf_defaults(srdf) if srdf.is_file() else (None, {}, {})
         name = urdf_robot_name(urdf) or stem
-        return Description(name, urdf, path, _package_dirs_for(path), end_effector, None, home, postures)
+        return Description(
+            name,
+            urdf,
+            path,
+            _package_dirs_for(path),
+            end_effector,
+            None,
+            home,
+            postures,
+            srdf if srdf.is_file() else None,
+        )
     erd = example_robots()
     if text in erd:
         urdf_path = erd[text]
@@ -272,5 +285,6 @@ def resolve(spec: str | Path, xacro_args: dict[str, str] | None = None) -> Descr
             None,
             home,
             postures,
+            srdf if srdf.is_file() else None,
         )
     raise RobotNotFound(text, [*builtin, *erd])

@@ -18,17 +18,13 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from gbds._typing import FloatArray
-from gbds.exceptions import ViewerError
+from gbds.exceptions import InvalidInput, RobotFileError, ViewerError
+from gbds.robot.geometry import reduced_geometry
 from gbds.robot.model import Robot
 from gbds.viewer._meshcat import MeshcatVisualizer, meshcat
 from gbds.viewer.scene import ROBOT
 
 __all__ = ["RobotGeometry"]
-
-
-def _package_dirs(robot: Robot) -> list[str]:
-    """The folders ``package://`` paths of the robot's URDF resolve against."""
-    return [str(d) for d in robot.description.package_dirs]
 
 
 def _skeleton(model: pin.Model, frame_id: int) -> pin.GeometryModel:
@@ -89,20 +85,12 @@ class RobotGeometry:
 
     def __init__(self, robot: Robot) -> None:
         try:
-            full = pin.buildModelFromXML(robot.urdf)
-            visuals = pin.buildGeomFromUrdfString(
-                full, robot.urdf, pin.GeometryType.VISUAL, package_dirs=_package_dirs(robot)
-            )
-        except (RuntimeError, ValueError) as exc:
-            warnings.warn(f"{robot.name}: no visual geometry ({exc}); drawing a stick figure", stacklevel=2)
-            full, visuals = pin.buildModelFromXML(robot.urdf), pin.GeometryModel()
-        lock = [j for j in range(1, full.njoints) if full.names[j] not in robot.joint_names]
-        if lock:
-            model, visuals = pin.buildReducedModel(full, visuals, lock, robot.reference_configuration)
-        else:
-            model = full
-        if list(model.names) != list(robot.model.names) or model.nq != robot.model.nq:
-            raise ViewerError(f"{robot.name}: the visual model's joints differ from the robot's")
+            model, visuals = reduced_geometry(robot, pin.GeometryType.VISUAL)
+        except RobotFileError as exc:
+            warnings.warn(f"{exc}; drawing a stick figure", stacklevel=2)
+            model, visuals = robot.model, pin.GeometryModel()
+        except InvalidInput as exc:
+            raise ViewerError(str(exc)) from None
         if visuals.ngeoms == 0:
             visuals = _skeleton(model, robot.frame_id)
         self.model = model

@@ -1,0 +1,228 @@
+"""Collision checks of a robot's postures: self-collision, and obstacles and the floor, through coal.
+
+A :class:`CollisionChecker` is built once from a robot: the URDF's ``<collision>`` elements on the
+reduced model (:mod:`gbds.robot.geometry`), the pairs of links its collision matrix enables
+(:mod:`gbds.robot.collision_matrix`) and, in mode ``"all"``, every pair of a robot geometry with an
+obstacle or the floor (:mod:`gbds.robot.obstacles`). Pinocchio places the geometry and coal decides each
+pair; no distance is computed here. Geometry that no joint moves (panda's base link) is not paired with
+obstacles: such a pair is in collision in every posture or in none.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Literal
+
+import coal
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from gbds._typing import FloatArray
+from gbds._validation import as_matrix, as_vector, positive_float
+from gbds.exceptions import GbdsWarning, InvalidInput
+from gbds.robot.collision_matrix import DEFAULT_SAMPLES, CollisionMatrix, build_matrix, link_pairs, links_of
+from gbds.robot.geometry import collision_data, reduced_geometry
+from gbds.robot.model import Robot
+from gbds.robot.obstacles import Obstacles
+
+__all__ = ["DEFAULT_STEP", "DEFAULT_TOL", "MODES", "CollisionChecker"]
+
+#: What a checker checks: the robot against itself, or also against the obstacles and the floor.
+MODES = ("self", "all")
+#: The bisection's tolerance in :meth:`CollisionChecker.last_free` [rad, m]: 1 mrad moves a hand 0.5 m
+#: from the joint by 0.5 mm.
+DEFAULT_TOL = 1e-3
+#: The largest joint motion between two checks along a segment [rad, m]: 0.02 rad moves a hand 0.5 m
+#: from the joint by 1 cm, a fraction of COMAN's thinnest geometry (5 cm across).
+DEFAULT_STEP = 0.02
+
+
+class CollisionChecker:
+    """Collision checks of a robot's postures, built once.
+
+    Args:
+        robot: the robot; its URDF's ``<collision>`` elements are the geometry.
+        mode: ``"self"`` (the robot against itself) or ``"all"`` (also the obstacles and the floor).
+        obstacles: the obstacles and the floor, for mode ``"all"``.
+        matrix: the collision matrix (e.g. read back from a run); None builds it by sampling.
+        samples: random postures for a matrix built here (:data:`DEFAULT_SAMPLES`).
+        seed: the seed of those postures.
+
+    Raises:
+        InvalidInput: an unknown mode, obstacles in mode ``"self"``, an obstacle named like a link, or a
+            matrix whose links are not the robot's.
+        RobotFileError: a collision mesh cannot be read.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        mode: Literal["self", "all"] = "self",
+        obstacles: Obstacles | None = None,
+        matrix: CollisionMatrix | None = None,
+        samples: int = DEFAULT_SAMPLES,
+        seed: int = 0,
+    ) -> None:
+        if mode not in MODES:
+            raise InvalidInput(f"collision mode must be one of {', '.join(MODES)}, got {mode!r}")
+        if mode == "self" and obstacles is not None:
+            raise InvalidInput("obstacles are checked in collision mode 'all', not 'self'")
+        self.robot = robot
+        self.mode = mode
+        self.obstacles = obstacles or Obstacles()
+        model, geometry = reduced_geometry(robot, pin.GeometryType.COLLISION)
+        if geometry.ngeoms == 0:
+            warnings.warn(
+                f"{robot.name}: its URDF has no <collision> elements: no self-collision can be found",
+                GbdsWarning,
+                stacklevel=2,
+            )
+        self._matrix = matrix if matrix is not None else build_matrix(robot, model, geometry, samples, seed)
+        pairs = link_pairs(model, geometry)
+        self._check_matrix(pairs)
+        for link_a, link_b in self._matrix.enabled():
+            for i, j in pairs[(link_a, link_b)]:
+                geometry.addCollisionPair(pin.CollisionPair(i, j))
+        self._names = [model.frames[g.parentFrame].name for g in geometry.geometryObjects]
+        if mode == "all":
+            self._add_obstacles(model, geometry)
+        self._model, self._geometry = model, geometry
+        self._data, self._gdata = model.createData(), collision_data(geometry)
+
+    def _check_matrix(self, pairs: dict[tuple[str, str], list[tuple[int, int]]]) -> None:
+        given = {(str(a), str(b)) for a, b in self._matrix.pairs}
+        if given != set(pairs):
+            extra = sorted(given - set(pairs)) or sorted(set(pairs) - given)
+            raise InvalidInput(
+                f"the collision matrix is not {self.robot.name}'s: it differs in the pair {extra[0]} "
+                f"({len(given)} pairs given, the robot has {len(pairs)})"
+            )
+
+    def _add_obstacles(self, model: pin.Model, geometry: pin.GeometryModel) -> None:
+        """The obstacles and the floor in the world, each paired with every geometry a joint moves."""
+        links = links_of(model, geometry)
+        taken = sorted({o.name for o in self.obstacles.items} & set(links))
+        if taken:
+            raise InvalidInput(f"obstacle {taken[0]!r} has the name of a link of {self.robot.name}")
+        moving = [i for i, g in enumerate(geometry.geometryObjects) if g.parentJoint != 0]
+        shapes = [(o.name, o.geometry(), o.placement()) for o in self.obstacles.items]
+        if self.obstacles.floor is not None:
+            # coal's half-space holds the points with n . p <= d: below the floor
+            floor = coal.Halfspace(np.array([0.0, 0.0, 1.0]), self.obstacles.floor)
+            shapes.append(("floor", floor, pin.SE3.Identity()))
+        for name, shape, placement in shapes:
+            index = geometry.addGeometryObject(pin.GeometryObject(name, 0, 0, placement, shape))
+            self._names.append(name)
+            for i in moving:
+                geometry.addCollisionPair(pin.CollisionPair(i, index))
+
+    @property
+    def matrix(self) -> CollisionMatrix:
+        """The collision matrix: which pairs of links are checked, and why the others are not."""
+        return self._matrix
+
+    @property
+    def n_pairs(self) -> int:
+        """The geometry pairs checked per posture (link pairs expand to their geometries' pairs)."""
+        return len(self._geometry.collisionPairs)
+
+    def _collide(self, q: FloatArray, first: bool) -> bool:
+        q_pin = self.robot.to_pinocchio(q)
+        return bool(pin.computeCollisions(self._model, self._data, self._geometry, self._gdata, q_pin, first))
+
+    def in_collision(self, q: ArrayLike) -> bool:
+        """Whether a posture is in collision (stops at the first colliding pair).
+
+        Args:
+            q: the configuration (n,) [m, rad].
+
+        Returns:
+            True if any checked pair is in collision.
+        """
+        return self._collide(as_vector(q, self.robot.n_joints, "q"), True)
+
+    def in_collision_batch(self, Q: ArrayLike) -> NDArray[np.bool_]:
+        """:meth:`in_collision` for many postures.
+
+        Args:
+            Q: configurations (N, n) [m, rad].
+
+        Returns:
+            (N,) bool: True where a posture is in collision.
+        """
+        Q = as_matrix(Q, self.robot.n_joints, "Q")
+        return np.array([self._collide(q, True) for q in Q], dtype=bool)
+
+    def colliding_pairs(self, q: ArrayLike) -> list[tuple[str, str]]:
+        """The pairs in collision at a posture, by name.
+
+        Args:
+            q: the configuration (n,) [m, rad].
+
+        Returns:
+            (name, name) pairs, sorted, each sorted: link names, obstacle names and ``"floor"``.
+        """
+        self._collide(as_vector(q, self.robot.n_joints, "q"), False)
+        found = set()
+        for k, pair in enumerate(self._geometry.collisionPairs):
+            if self._gdata.collisionResults[k].isCollision():
+                a, b = self._names[pair.first], self._names[pair.second]
+                found.add((min(a, b), max(a, b)))
+        return sorted(found)
+
+    def last_free(
+        self, q_from: ArrayLike, q_to: ArrayLike, tol: float = DEFAULT_TOL, step: float = DEFAULT_STEP
+    ) -> tuple[FloatArray, float, bool]:
+        """Move along the joint-space segment from q_from towards q_to; stop before the first contact.
+
+        The segment q(s) = q_from + s (q_to - q_from), s in [0, 1], is checked at steps that move no joint
+        by more than ``step``; between the last free check and the first colliding one, bisection finds
+        the contact to ``tol``: the posture returned is free, and one within ``tol`` of it (in every
+        joint) further along the segment collides. A contact that begins and ends between two checks
+        (a motion of less than ``step`` through a thin part) is not seen.
+
+        Args:
+            q_from: the start (n,) [m, rad], collision-free.
+            q_to: the commanded end (n,) [m, rad].
+            tol: the bisection's tolerance [rad, m], > 0.
+            step: the largest motion of a joint between two checks [rad, m], > 0.
+
+        Returns:
+            (q_plus, fraction, cut): the last free posture (n,), the fraction s of the segment it reached,
+            and whether the motion was cut short (False: q_plus is q_to, fraction 1).
+
+        Raises:
+            InvalidInput: q_from is in collision (naming the pairs): the segment has no free start.
+        """
+        n = self.robot.n_joints
+        q_from, q_to = as_vector(q_from, n, "q_from"), as_vector(q_to, n, "q_to")
+        tol, step = positive_float(tol, "tol", "rad"), positive_float(step, "step", "rad")
+        if self._collide(q_from, True):
+            pairs = ", ".join(f"{a}-{b}" for a, b in self.colliding_pairs(q_from))
+            raise InvalidInput(f"q_from is in collision ({pairs}): last_free needs a free start")
+        delta = q_to - q_from
+        span = float(np.max(np.abs(delta))) if n else 0.0
+        if span == 0.0:
+            return q_from.copy(), 1.0, False
+        checks = max(1, math.ceil(span / step))
+        free = 0.0
+        for k in range(1, checks + 1):
+            s = k / checks
+            if self._collide(q_from + s * delta, True):
+                return self._bisect(q_from, delta, free, s, tol / span)
+            free = s
+        return q_to.copy(), 1.0, False
+
+    def _bisect(
+        self, q_from: FloatArray, delta: FloatArray, free: float, hit: float, ds: float
+    ) -> tuple[FloatArray, float, bool]:
+        """Narrow [free, hit] (free at ``free``, in collision at ``hit``) to a width <= ds."""
+        while hit - free > ds:
+            mid = 0.5 * (free + hit)
+            if self._collide(q_from + mid * delta, True):
+                hit = mid
+            else:
+                free = mid
+        return q_from + free * delta, free, True
