@@ -7,6 +7,8 @@ and draws the targets: FK of uniformly sampled configurations, kept where the po
 explored voxel (0.1 m). Position only, joint limits respected, tolerance 0.1 mm, the solvers:
 
 - learned ``none`` / ``feedback`` / ``jacobian`` (``LearnedIK.solve``);
+- damped least squares from the map's answers given, the map's query not timed (the ceiling of the time
+  floor: what the learned start saves the refinement);
 - damped least squares from the home posture (``gbds.ik.dls.dls_batch``, the same compiled kernel as
   ``jacobian`` uses, so both are compiled alike);
 - the same with up to 10 random restarts for the targets not yet reached.
@@ -37,7 +39,6 @@ import gbds
 from gbds._typing import FloatArray
 from gbds.ik.dls import dls_batch
 from gbds.ik.solver import LearnedIK
-from gbds.robot.model import Robot
 
 TOL = 1e-4
 BUDGETS = {"coman": 1_000_000, "panda": 100_000, "xarm7": 100_000}
@@ -82,15 +83,16 @@ def lines(ik: LearnedIK, count: int, points: int, rng: np.random.Generator) -> l
     return out
 
 
-def timed(solve: Solver, X: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, float]:
-    solve(X[:10])  # compile and warm caches outside the timing
+def timed(solve: Solver, X: FloatArray, warm: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, float]:
+    solve(warm)  # compile and warm caches outside the timing
     t0 = time.perf_counter()
     Q, err, steps = solve(X)
     return Q, err, steps, (time.perf_counter() - t0) / len(X)
 
 
-def solvers(ik: LearnedIK, rng: np.random.Generator) -> dict[str, Solver]:
+def solvers(ik: LearnedIK, rng: np.random.Generator, batches: list[FloatArray]) -> dict[str, Solver]:
     robot = ik.robot
+    starts = {id(X): ik.solve(X).q for X in batches}
 
     def learned(mode: str) -> Solver:
         def solve(X: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -98,6 +100,11 @@ def solvers(ik: LearnedIK, rng: np.random.Generator) -> dict[str, Solver]:
             return s.q, s.error, np.asarray(s.steps, dtype=np.float64)
 
         return solve
+
+    def from_answers(X: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        # the ceiling of the time floor: the learned start without the cost of the map's query
+        Q, err, steps = dls_batch(robot, X, starts[id(X)], tol=TOL)
+        return Q, err, steps.astype(np.float64)
 
     def from_home(X: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         Q, err, steps = dls_batch(robot, X, np.tile(robot.home, (len(X), 1)), tol=TOL)
@@ -120,14 +127,15 @@ def solvers(ik: LearnedIK, rng: np.random.Generator) -> dict[str, Solver]:
         "learned, none": learned("none"),
         "learned, feedback": learned("feedback"),
         "learned, jacobian": learned("jacobian"),
+        "DLS from the map's answers, query not timed": from_answers,
         "DLS from home": from_home,
         "DLS, up to 10 restarts": restarts,
     }
 
 
-def largest_steps(solve: Solver, paths: list[FloatArray], robot: Robot) -> tuple[float, float]:
-    """The largest joint step between consecutive solutions: over all lines, and the lines' median."""
-    X = np.concatenate(paths)
+def largest_steps(solve: Solver, paths: list[FloatArray], X: FloatArray) -> tuple[float, float]:
+    """The largest joint step between consecutive solutions: over all lines (X, their points in order),
+    and the lines' median."""
     Q, _, _ = solve(X)
     per_line = []
     for i, line in enumerate(paths):
@@ -142,9 +150,11 @@ def bench(name: str, args: argparse.Namespace) -> list[dict[str, Any]]:
     X = reachable_targets(ik, args.targets, rng)
     paths = lines(ik, args.lines, 200, rng)
     rows = []
-    for label, solve in solvers(ik, rng).items():
-        _, err, steps, per_target = timed(solve, X)
-        big, median_big = largest_steps(solve, paths, ik.robot) if paths else (float("nan"), float("nan"))
+    line_points = np.concatenate(paths) if paths else np.empty((0, ik.robot.n_task))
+    warm = X[:10]
+    for label, solve in solvers(ik, rng, [X, warm, line_points]).items():
+        _, err, steps, per_target = timed(solve, X, warm)
+        big, median_big = largest_steps(solve, paths, line_points) if paths else (float("nan"), float("nan"))
         rows.append(
             {
                 "robot": name,

@@ -24,12 +24,35 @@ def test_reaches_fk_targets_from_home_on_panda(panda: Robot) -> None:
     Q0 = np.tile(panda.home, (len(X), 1))
     Q, errors, steps = dls_batch(panda, X, Q0, tol=1e-4, max_steps=100)
     reached = errors <= 1e-4
-    assert reached.mean() >= 0.9
+    # measured on 10^4 such targets: 100% (clipping at the limits without clamping them: 99.0%)
+    assert reached.mean() >= 0.99
     assert within_limits(panda, Q)
     assert steps.dtype == np.int64 and (steps >= 1).all() and (steps <= 100).all()
     assert (steps[~reached] == 100).all()
     # the errors are those of the returned postures
     assert np.abs(np.linalg.norm(panda.fk_batch(Q) - X, axis=1) - errors).max() < 1e-12
+
+
+def test_one_step_moves_no_joint_further_than_the_bound(coman: Robot) -> None:
+    X = coman.fk_batch(coman.sample(200, 3))
+    Q0 = np.tile(coman.home, (len(X), 1))
+    Q, _, steps = dls_batch(coman, X, Q0, max_steps=1, max_joint_step=0.05)
+    moved = steps == 1
+    assert moved.any()
+    assert np.abs(Q[moved] - Q0[moved]).max() <= 0.05 + 1e-12
+    # the bound binds: an unbounded first step moves further
+    Q_free, _, _ = dls_batch(coman, X, Q0, max_steps=1, max_joint_step=100.0)
+    assert np.abs(Q_free - Q0).max() > 0.05
+
+
+def test_clamped_joints_leave_the_step_to_the_others(coman: Robot) -> None:
+    # start with every joint at a limit: a target needing motion beyond those limits is still reached
+    # by the joints that can move (clipping alone loses the clamped joints' share at every step)
+    q_target = coman.sample(50, 9)
+    X = coman.fk_batch(q_target)
+    Q0 = np.where(q_target > 0.5 * (coman.lower + coman.upper), coman.lower, coman.upper)
+    _, errors, _ = dls_batch(coman, X, Q0, max_steps=100)
+    assert (errors <= 1e-4).mean() >= 0.9
 
 
 def test_planar_task_axes(planar20: Robot) -> None:
@@ -82,3 +105,5 @@ def test_bad_input_names_the_argument(coman: Robot) -> None:
         dls_batch(coman, X, Q0, max_steps=-1)
     with pytest.raises(InvalidInput, match="damping"):
         dls_batch(coman, X, Q0, damping=-1e-4)
+    with pytest.raises(InvalidInput, match="max_joint_step"):
+        dls_batch(coman, X, Q0, max_joint_step=0.0)

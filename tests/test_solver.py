@@ -13,6 +13,7 @@ import pytest
 import gbds.ik.model_file
 import gbds.ik.solver
 from gbds.exceptions import GbdsError, InvalidInput, NonFiniteError, RunError, ShapeError
+from gbds.ik.dls import dls_batch
 from gbds.ik.region import ExploredRegion
 from gbds.ik.solver import IKSolution, LearnedIK
 from gbds.learning.local_linear_map import LocalLinearMap
@@ -102,7 +103,8 @@ def test_feedback_never_worse_and_improves(ik: LearnedIK, visited: np.ndarray) -
     assert (fb.error <= none.error).all()
     assert np.median(fb.error) < 0.5 * np.median(none.error)
     assert fb.reached.sum() > none.reached.sum()
-    assert (fb.steps <= 20).all() and (fb.steps[~fb.reached] == 20).all()
+    budget = max(20, ik.robot.n_joints + 11)
+    assert (fb.steps <= budget).all() and (fb.steps[~fb.reached] == budget).all()
     assert (ik.solve(visited, refine="feedback", max_steps=3).steps <= 3).all()
 
 
@@ -123,62 +125,41 @@ def test_feedback_uses_only_the_map_and_fk_batch(
 ) -> None:
     learner = CountingLearner(ik.learner)
     black_box = LearnedIK(ik.robot, learner, ik.region)
-    fk_calls = []
+    commanded = []
     real_fk_batch = ik.robot.fk_batch
 
     def forbidden(*args: Any, **kwargs: Any) -> None:
         raise AssertionError("feedback used a model of the robot")
 
     def counted_fk_batch(Q: np.ndarray) -> np.ndarray:
-        fk_calls.append(len(Q))
+        commanded.append(len(Q))
         return real_fk_batch(Q)
 
     monkeypatch.setattr(ik.robot, "jacobian", forbidden)
     monkeypatch.setattr(ik.robot, "fk", forbidden)
     monkeypatch.setattr(gbds.ik.solver, "dls_batch", forbidden)
     monkeypatch.setattr(ik.robot, "fk_batch", counted_fk_batch)
-    sol = black_box.solve(visited, refine="feedback", max_steps=5)  # no slopes_batch: target shifting
-    assert learner.calls == 1 + sol.steps.max()  # one call per step for the whole batch
-    assert sum(fk_calls) <= len(visited) * (2 + 5)
+    budget = ik.robot.n_joints + 5
+    sol = black_box.solve(visited, refine="feedback", max_steps=budget)
+    assert learner.calls == 1  # the map's answer once; then the robot alone
+    # every commanded posture is one observed position: the first commands, the steps counted, and
+    # the final answers' positions read back once by the solution
+    assert sum(commanded) == 2 * len(visited) + sol.steps.sum()
+    assert (sol.steps <= budget).all()
     monkeypatch.undo()
-    again = LearnedIK(ik.robot, CountingLearner(ik.learner), ik.region)
-    assert np.array_equal(sol.q, again.solve(visited, refine="feedback", max_steps=5).q)
+    assert np.array_equal(sol.q, ik.solve(visited, refine="feedback", max_steps=budget).q)
 
 
-class SlopeCountingLearner(CountingLearner):
-    """predict_batch and slopes_batch, both counted."""
-
-    def slopes_batch(self, X: np.ndarray) -> np.ndarray:
-        self.calls += 1
-        return self._learner.slopes_batch(X)
-
-
-def test_feedback_along_the_slopes_uses_only_the_map_and_fk_batch(
-    ik: LearnedIK, visited: np.ndarray, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    learner = SlopeCountingLearner(ik.learner)
-    black_box = LearnedIK(ik.robot, learner, ik.region)
-
-    def forbidden(*args: Any, **kwargs: Any) -> None:
-        raise AssertionError("feedback used a model of the robot")
-
-    monkeypatch.setattr(ik.robot, "jacobian", forbidden)
-    monkeypatch.setattr(ik.robot, "fk", forbidden)
-    monkeypatch.setattr(gbds.ik.solver, "dls_batch", forbidden)
-    sol = black_box.solve(visited, refine="feedback", max_steps=5)
-    assert learner.calls == 2  # g(x*) once, the slopes at the reached positions once
-    monkeypatch.undo()
-    assert np.array_equal(sol.q, ik.solve(visited, refine="feedback", max_steps=5).q)
-
-
-def test_feedback_along_the_slopes_reaches_more_than_target_shifting(
-    ik: LearnedIK, visited: np.ndarray
-) -> None:
-    slopes = ik.solve(visited, refine="feedback")
-    shifting = LearnedIK(ik.robot, CountingLearner(ik.learner), ik.region).solve(visited, refine="feedback")
-    # measured (300 visited targets, 20 steps): coman 57.7% against 18.3%, planar20 76.3% against 52.3%
-    assert slopes.reached.sum() > shifting.reached.sum()
-    assert (slopes.error <= ik.solve(visited).error).all()
+def test_feedback_reaches_most_targets_within_twenty_robot_steps(ik: LearnedIK, visited: np.ndarray) -> None:
+    sol = ik.solve(visited, refine="feedback")
+    # measured (300 visited targets): coman 99.3%, planar20 100%; DLS with the exact Jacobian alike
+    assert sol.reached.mean() >= 0.9
+    none = ik.solve(visited)
+    assert (sol.error <= none.error).all()
+    probes = ik.robot.n_joints
+    assert (sol.steps[sol.reached & ~none.reached] > probes).all()  # the probes, then at least one step
+    too_few = ik.solve(visited, refine="feedback", max_steps=probes)  # no room for a step after the probes
+    assert np.array_equal(too_few.q, ik.solve(visited).q) and not too_few.steps.any()
 
 
 def test_jacobian_reaches_reachable_targets(ik: LearnedIK, visited: np.ndarray) -> None:
@@ -187,7 +168,9 @@ def test_jacobian_reaches_reachable_targets(ik: LearnedIK, visited: np.ndarray) 
     assert jac.reached.mean() >= 0.85
     assert (jac.error[jac.reached] <= 1e-4).all()
     assert (jac.error <= none.error).all()
-    assert (jac.steps <= 100).all()
+    assert (jac.steps <= 200).all()  # 100 from the map's answer, 100 more from home where that fails
+    from_answers = dls_batch(ik.robot, visited, none.q)[1] <= 1e-4
+    assert (jac.reached >= from_answers).all()  # the retry from home loses no target
     loose = ik.solve(visited, refine="jacobian", tol=1e-2)
     assert loose.reached.mean() >= jac.reached.mean()
 

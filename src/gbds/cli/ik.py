@@ -25,7 +25,10 @@ _SOLVE = inspect.signature(LearnedIK.solve).parameters
 DEFAULT_REFINE: str = _SOLVE["refine"].default
 DEFAULT_TOL: float = _SOLVE["tol"].default
 #: The help text of ``--max-steps``.
-STEPS_HELP = ", ".join(f"{DEFAULT_STEPS[m]} for {m}" for m in REFINE_MODES if DEFAULT_STEPS[m])
+STEPS_HELP = (
+    ", ".join(f"{DEFAULT_STEPS[m]} for {m}" for m in REFINE_MODES if DEFAULT_STEPS[m])
+    + "; feedback counts its probes, one per joint, and gets n + 11 on arms of more than 9 joints"
+)
 
 
 def cmd_export(args: argparse.Namespace) -> int:
@@ -188,7 +191,7 @@ def cmd_ik(args: argparse.Namespace) -> int:
 
     Args:
         args: the parsed options (``source``, ``target``, ``targets``, ``refine``, ``tol``,
-            ``max_steps``, ``json``, ``out``).
+            ``max_steps``, ``json``, ``out``, ``view``, ``html``, ``port``).
 
     Returns:
         The exit code.
@@ -223,4 +226,10 @@ def cmd_ik(args: argparse.Namespace) -> int:
         print(summary_line(summary))
         if args.out is not None:
             print(f"wrote {args.out}")
+    if args.view or args.html is not None:
+        from gbds.viewer.solutions import show_solutions  # meshcat only when asked for
+
+        page = show_solutions(ik.robot, X, s, html=args.html, port=args.port)
+        if page is not None and not args.json:
+            print(f"wrote {page}")
     return 0

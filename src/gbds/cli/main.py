@@ -229,6 +229,11 @@ def _add_ik(sub: Subcommands) -> None:
     p.add_argument(
         "--out", type=Path, help="write the postures as CSV: joint names, reached, error_m, explored"
     )
+    p.add_argument(
+        "--view", action="store_true", help="move the robot through the answers in meshcat (Ctrl-C stops)"
+    )
+    p.add_argument("--html", type=Path, help="write that view as a standalone HTML file instead")
+    p.add_argument("--port", type=PORT, help="port on 127.0.0.1 for --view")
     p.set_defaults(func=ik.cmd_ik)
 
 

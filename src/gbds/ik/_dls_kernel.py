@@ -1,5 +1,13 @@
-"""The damped-least-squares kernel behind :func:`gbds.ik.dls.dls_batch`: every target of a batch, every
-step, in one numba call, on the robot's compiled chain (:mod:`gbds.robot.chain`)."""
+"""The damped-least-squares kernels behind :mod:`gbds.ik.dls`: every target of a batch, every step, in
+one numba call, on the robot's compiled chain (:mod:`gbds.robot.chain`) or on given Jacobians.
+
+A step respects the joint limits by clamping (Baerlocher and Boulic's clamping loop): a joint at a limit
+whose step would push it further out is frozen, its Jacobian column dropped, and the step solved again
+for the others; and no joint moves more than a set amount in one step. Clipping alone stalls at the
+limits (every failure of the first, clip-only kernel on panda and COMAN ended with a joint at one), and
+clamping without the step bound throws postures across the joint space where the reduced Jacobian is
+near singular (docs/ik.md has the figures of each variant).
+"""
 
 from __future__ import annotations
 
@@ -8,11 +16,11 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from gbds._numba import entry, inlined
+from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray
 from gbds.robot.chain import chain_position_jacobian
 
-__all__ = ["dls_kernel"]
+__all__ = ["dls_kernel", "dls_steps_kernel"]
 
 
 @inlined
@@ -38,6 +46,77 @@ def _solve_spd(A: FloatArray, b: FloatArray, y: FloatArray) -> None:
         y[i] = acc / A[i, i]
 
 
+@helper
+def _scratch(k: int, n: int) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_]]:
+    """The scratch arrays of :func:`clamped_step`."""
+    return np.empty((k, k)), np.empty(k), np.empty(n), np.empty(n, dtype=np.bool_)
+
+
+@helper
+def clamped_step(
+    jac: FloatArray,
+    rows: NDArray[np.int64],
+    e: FloatArray,
+    q: FloatArray,
+    limits: tuple[FloatArray, FloatArray],
+    damping: float,
+    max_joint_step: float,
+    scratch: tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_]],
+) -> None:
+    """One damped least-squares step with the joint limits clamped: q <- clip(q + s dq), in place.
+
+    dq = J_f^T (J_f J_f^T + damping I)^-1 e over the free joints f; a joint at a limit that dq pushes
+    outwards is frozen and the step solved again (at most n times); s scales the step down to at most
+    ``max_joint_step`` on every joint.
+
+    Args:
+        jac: the Jacobian, its task rows ``jac[rows]`` (k, n) [m/rad, m/m].
+        rows: the task rows of ``jac`` (k,).
+        e: the task error x* - x (k,) [m].
+        q: the posture (n,) [m, rad], updated.
+        limits: the joint limits' lower and upper ends, (n,) each.
+        damping: lambda^2 [m^2] added to the diagonal, > 0.
+        max_joint_step: the largest change of one joint in a step [rad; m for prismatic joints].
+        scratch: arrays (k, k), (k,), (n,) and bool (n,).
+
+    Returns:
+        Nothing: q holds the new posture.
+    """
+    lower, upper = limits
+    A, y, dq, free = scratch
+    n = q.shape[0]
+    k = rows.shape[0]
+    free[:] = True
+    for _ in range(n + 1):
+        for a in range(k):
+            for b in range(k):
+                acc = damping if a == b else 0.0
+                for c in range(n):
+                    if free[c]:
+                        acc += jac[rows[a], c] * jac[rows[b], c]
+                A[a, b] = acc
+        _solve_spd(A, e, y)
+        frozen = False
+        for c in range(n):
+            dq[c] = 0.0
+            if free[c]:
+                acc = 0.0
+                for a in range(k):
+                    acc += jac[rows[a], c] * y[a]
+                dq[c] = acc
+                if (acc > 0.0 and q[c] >= upper[c]) or (acc < 0.0 and q[c] <= lower[c]):
+                    free[c] = False
+                    frozen = True
+        if not frozen:
+            break
+    big = 0.0
+    for c in range(n):
+        big = max(big, abs(dq[c]))
+    scale = 1.0 if big <= max_joint_step else max_joint_step / big
+    for c in range(n):
+        q[c] = min(max(q[c] + scale * dq[c], lower[c]), upper[c])
+
+
 @entry
 def dls_kernel(
     X: FloatArray,
@@ -49,15 +128,15 @@ def dls_kernel(
     tol: float,
     max_steps: int,
     damping: float,
+    max_joint_step: float,
     Q: FloatArray,
     errors: FloatArray,
     steps: NDArray[np.int64],
 ) -> None:
     """Damped least squares on the task position, from Q0[i] towards X[i], for each row i.
 
-    Each step: e = x - FK(q), dq = J^T (J J^T + damping I)^-1 e (J: the task rows of the positional
-    Jacobian), q <- clip(q + dq) to the limits. A row stops when |e| <= tol or after ``max_steps`` steps,
-    and keeps the closest posture it saw.
+    Each step: e = x - FK(q), then :func:`clamped_step` with the task rows of the positional Jacobian. A
+    row stops when |e| <= tol or after ``max_steps`` steps, and keeps the closest posture it saw.
 
     Args:
         X: targets (N, k) [m].
@@ -69,6 +148,7 @@ def dls_kernel(
         tol: the error [m] at which a row stops.
         max_steps: the most steps per row.
         damping: the damping lambda^2 [m^2] added to J J^T's diagonal, > 0.
+        max_joint_step: the largest change of one joint in a step [rad; m].
         Q: written with the closest posture of each row (N, n).
         errors: written with its error |FK(q) - x| (N,) [m].
         steps: written with the steps each row took (N,).
@@ -80,9 +160,8 @@ def dls_kernel(
     pos = np.empty(3)
     jac = np.empty((3, n))
     q = np.empty(n)
-    A = np.empty((k, k))
     e = np.empty(k)
-    y = np.empty(k)
+    scratch = _scratch(k, n)
     for i in range(n_rows):
         for c in range(n):
             q[c] = min(max(Q0[i, c], lower[c]), upper[c])
@@ -101,17 +180,37 @@ def dls_kernel(
             taken = step
             if err <= tol or step == max_steps:
                 break
-            for a in range(k):
-                for b in range(k):
-                    acc = damping if a == b else 0.0
-                    for c in range(n):
-                        acc += jac[axes[a], c] * jac[axes[b], c]
-                    A[a, b] = acc
-            _solve_spd(A, e, y)
-            for c in range(n):
-                dq = 0.0
-                for a in range(k):
-                    dq += jac[axes[a], c] * y[a]
-                q[c] = min(max(q[c] + dq, lower[c]), upper[c])
+            clamped_step(jac, axes, e, q, (lower, upper), damping, max_joint_step, scratch)
         errors[i] = best
         steps[i] = taken
+
+
+@entry
+def dls_steps_kernel(
+    J: FloatArray,
+    E: FloatArray,
+    Q: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    damping: FloatArray,
+    max_joint_step: float,
+    out: FloatArray,
+) -> None:
+    """One :func:`clamped_step` per row with given Jacobians: out[i] = Q[i] + the step for E[i].
+
+    Args:
+        J: the Jacobians (N, k, n) [m/rad, m/m] (estimated ones, for the model-free refinement).
+        E: the task errors x* - x (N, k) [m].
+        Q: the postures (N, n) [m, rad].
+        lower: the joint limits' lower ends (n,).
+        upper: their upper ends (n,).
+        damping: lambda^2 per row (N,) [m^2], > 0.
+        max_joint_step: the largest change of one joint in a step [rad; m].
+        out: written with the new postures (N, n).
+    """
+    n_rows, k, n = J.shape
+    rows = np.arange(k)
+    scratch = _scratch(k, n)
+    for i in range(n_rows):
+        out[i, :] = Q[i]
+        clamped_step(J[i], rows, E[i], out[i], (lower, upper), damping[i], max_joint_step, scratch)

@@ -5,13 +5,14 @@ LocalLinearMap` or any learner with ``predict_batch``) and the region the run ex
 one target or a batch, with one of three refinements:
 
 - ``"none"``: the map's answer clip(g(x*)) (0 steps);
-- ``"feedback"``: model-free, with the map and the robot as a black box (command q, observe
-  x = FK(q)): steps q_{i+1} = clip(q_i + a S (x* - x_i)) along the map's slope S = dg/dx at the reached
-  x_0, corrected by the steps observed, with a per-target step size a (default 20 steps); for a learner
-  without ``slopes_batch``, target shifting x*_{i+1} = x*_i + (x* - x_i), q_{i+1} = clip(g(x*_{i+1}));
-  the best posture seen is kept;
-- ``"jacobian"``: damped least squares (:func:`~gbds.ik.dls.dls_batch`) from the map's answer
-  (default 100 steps).
+- ``"feedback"``: model-free, from the map's answer with the robot as a black box (command q, observe
+  x = FK(q)): one probe per joint, then damped least-squares steps on the Jacobian those probes
+  estimate, corrected by every step observed (:func:`~gbds.ik.feedback.feedback_refine`; at most 20
+  robot steps by default, probes included);
+- ``"jacobian"``: damped least squares (:func:`~gbds.ik.dls.dls_batch`) from the map's answer with the
+  robot's Jacobian (default 100 steps), and from the home posture for the targets that leaves unreached.
+
+Both refinements clamp the joints at their limits and bound each step (:mod:`gbds.ik._dls_kernel`).
 
 A target out of reach ends at the closest posture found, with ``reached`` False.
 """
@@ -29,7 +30,8 @@ from gbds._state import part
 from gbds._typing import FloatArray, IntArray
 from gbds._validation import as_int, as_matrix, as_vector, positive_float
 from gbds.exceptions import InvalidInput, ShapeError
-from gbds.ik.dls import dls_batch
+from gbds.ik.dls import DEFAULT_MAX_JOINT_STEP, DLS_DAMPING, dls_batch
+from gbds.ik.feedback import feedback_refine
 from gbds.ik.region import DEFAULT_CELL, ExploredRegion
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.robot.model import Robot
@@ -40,8 +42,10 @@ __all__ = ["DEFAULT_STEPS", "REFINE_MODES", "IKSolution", "LearnedIK"]
 
 #: The refinements of :meth:`LearnedIK.solve`.
 REFINE_MODES = ("none", "feedback", "jacobian")
-#: Their default step budgets.
+#: Their default step budgets; feedback's grows to n + 11 for an arm of more than 9 joints, so that room
+#: for 11 steps remains after its n probes.
 DEFAULT_STEPS = {"none": 0, "feedback": 20, "jacobian": 100}
+_FEEDBACK_ROOM = 11
 
 
 @dataclass(frozen=True)
@@ -166,7 +170,10 @@ class LearnedIK:
             X: one target (k,) or several (N, k) [m].
             refine: ``"none"``, ``"feedback"`` or ``"jacobian"`` (see the module).
             tol: the error [m] that counts as reached, > 0 (refinement stops there).
-            max_steps: the most refinement steps (None: 20 for feedback, 100 for jacobian).
+            max_steps: the most refinement steps (None: 20 for feedback, or n + 11 for more than 9
+                joints, and 100 for jacobian); for feedback, robot steps with the n probes included, so
+                that fewer than n + 1 leave the map's answer; for jacobian, per start posture (a target
+                retried from home may take twice as many).
 
         Returns:
             The solution, in the single form for one target and the batch form for several.
@@ -174,81 +181,48 @@ class LearnedIK:
         if not isinstance(refine, str) or refine not in REFINE_MODES:
             raise InvalidInput(f"refine must be one of {', '.join(REFINE_MODES)}, got {refine!r}")
         tol = positive_float(tol, "tol", "m")
-        steps_max = DEFAULT_STEPS[refine] if max_steps is None else as_int(max_steps, "max_steps", minimum=0)
+        if max_steps is None:
+            steps_max = DEFAULT_STEPS[refine]
+            if refine == "feedback":
+                steps_max = max(steps_max, self.robot.n_joints + _FEEDBACK_ROOM)
+        else:
+            steps_max = as_int(max_steps, "max_steps", minimum=0)
         Xv, single = self._targets(X)
-        Q = self.robot.clip(self.learner.predict_batch(Xv))
+        Q = self.robot.clip(self._predict(Xv))
         steps: IntArray = np.zeros(len(Xv), dtype=np.int64)
         if refine == "feedback":
-            Q, steps = self._feedback(Xv, Q, tol, steps_max)
+            Q, steps = feedback_refine(self.robot, Xv, Q, tol, steps_max, DLS_DAMPING, DEFAULT_MAX_JOINT_STEP)
         elif refine == "jacobian":
-            Q, _, steps = dls_batch(self.robot, Xv, Q, tol=tol, max_steps=steps_max)
+            Q, steps = self._jacobian(Xv, Q, tol, steps_max)
         return self._solution(Xv, Q, steps, tol, single)
 
-    def _feedback(
+    def _jacobian(
         self, X: FloatArray, Q: FloatArray, tol: float, max_steps: int
     ) -> tuple[FloatArray, IntArray]:
-        """Model-free refinement: steps along the map's own slopes (target shifting without them).
+        """Damped least squares from the map's answers; the targets it leaves unreached tried again from
+        the home posture (the steps of both counted), the closer posture kept.
 
-        q_{i+1} = clip(q_i + a S_i (x* - x_i)), S_0 the map's slope dg/dx (``slopes_batch``) at the reached
-        x_0 = FK(q_0), then corrected by each observed step (dq, dx) (Broyden's secant update of an
-        inverse, S += (dq - S dx) dx^T / |dx|^2); a step that does not bring a target closer is not taken
-        and halves that target's a (doubled back up to 1 after one that does): no row's error grows.
+        From a map answer far off (where the map is least accurate) the refinement can end in a local
+        minimum that the home posture avoids: on COMAN 6 of 10^4 targets (docs/ik.md).
         """
-        slopes = getattr(self.learner, "slopes_batch", None)
-        if not callable(slopes):
-            return self._shifting(X, Q, tol, max_steps)
-        best_q = Q.copy()
-        observed = self.robot.fk_batch(Q)
-        best = np.linalg.norm(observed - X, axis=1)
-        gain = np.ones(len(X))
-        steps = np.zeros(len(X), dtype=np.int64)
-        H = slopes(observed)
-        for _ in range(max_steps):
-            rows = np.flatnonzero(best > tol)
-            if rows.size == 0:
-                break
-            Hr = H[rows]
-            dq = np.einsum("rij,rj->ri", Hr, X[rows] - observed[rows])
-            q = self.robot.clip(best_q[rows] + gain[rows, None] * dq)
-            x = self.robot.fk_batch(q)
-            err = np.linalg.norm(x - X[rows], axis=1)
-            steps[rows] += 1
-            dqa = q - best_q[rows]
-            dx = x - observed[rows]
-            dd = np.einsum("rj,rj->r", dx, dx)
-            ok = dd > 0.0
-            res = dqa - np.einsum("rij,rj->ri", Hr, dx)
-            Hr[ok] += np.einsum("ri,rj->rij", res[ok], dx[ok]) / dd[ok, None, None]
-            H[rows] = Hr
-            better = err < best[rows]
-            took = rows[better]
-            best_q[took], observed[took], best[took] = q[better], x[better], err[better]
-            gain[took] = np.minimum(1.0, 2.0 * gain[took])
-            gain[rows[~better]] *= 0.5
-        return best_q, steps
+        Q, err, steps = dls_batch(self.robot, X, Q, tol=tol, max_steps=max_steps)
+        todo = np.flatnonzero(err > tol)
+        if todo.size:
+            home = np.tile(self.robot.home, (todo.size, 1))
+            Qh, eh, sh = dls_batch(self.robot, X[todo], home, tol=tol, max_steps=max_steps)
+            steps[todo] += sh
+            better = eh < err[todo]
+            Q[todo[better]] = Qh[better]
+        return Q, steps
 
-    def _shifting(
-        self, X: FloatArray, Q: FloatArray, tol: float, max_steps: int
-    ) -> tuple[FloatArray, IntArray]:
-        """Target shifting on the map and the robot as a black box, the best posture of each row kept."""
-        best_q = Q.copy()
-        observed = self.robot.fk_batch(Q)
-        best = np.linalg.norm(observed - X, axis=1)
-        shifted = X.copy()
-        steps = np.zeros(len(X), dtype=np.int64)
-        for _ in range(max_steps):
-            rows = np.flatnonzero(best > tol)
-            if rows.size == 0:
-                break
-            shifted[rows] += X[rows] - observed[rows]
-            q = self.robot.clip(self.learner.predict_batch(shifted[rows]))
-            observed[rows] = self.robot.fk_batch(q)
-            err = np.linalg.norm(observed[rows] - X[rows], axis=1)
-            steps[rows] += 1
-            better = err < best[rows]
-            best_q[rows[better]] = q[better]
-            best[rows[better]] = err[better]
-        return best_q, steps
+    def _predict(self, X: FloatArray) -> FloatArray:
+        """g(X), the queries taken in voxel order: each row's answer is the same, but neighbouring queries
+        then read neighbouring prototypes, which on COMAN's 1.7x10^5 prototypes (54 MB) makes a batch of
+        random targets 2.3x faster (docs/ik.md)."""
+        order = np.lexsort(np.floor(X / self.region.cell).T)
+        Q = np.empty((len(X), self.robot.n_joints))
+        Q[order] = self.learner.predict_batch(X[order])
+        return Q
 
     def _solution(
         self, X: FloatArray, Q: FloatArray, steps: IntArray, tol: float, single: bool

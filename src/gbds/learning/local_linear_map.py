@@ -37,7 +37,6 @@ from gbds.learning._llm_kernels import (
     _raise_for,
     _update_kernel,
 )
-from gbds.learning._llm_slopes import _slopes_batch_kernel
 from gbds.learning._llm_state import _checked_rows, _checked_scalars, _state_arrays
 
 __all__ = ["LocalLinearMap"]
@@ -236,23 +235,6 @@ class LocalLinearMap:
             return np.tile(self._q_home, (Xv.shape[0], 1))
         out = np.empty((Xv.shape[0], self._q_home.shape[0]))
         _predict_batch_kernel(Xv, out, self._F, self._nxt, self._table, self._cells, self._d, self._cutoff)
-        return out
-
-    def slopes_batch(self, X: ArrayLike) -> FloatArray:
-        """The map's local slopes dg/dx at many points, as the blend of the prototypes' W_p / d.
-
-        Args:
-            X: points x (N, k) [m], one per row.
-
-        Returns:
-            S (N, n, k) [rad or m per m]: S[r] = sum_p psi_p W_p / d, psi_p = b_p / sum b over the
-            prototypes within the cutoff of X[r] (the nearest one's W_p / d if none is; zeros with no
-            prototype). The derivative of psi is left out (see :mod:`gbds.learning._llm_slopes`).
-        """
-        Xv = np.ascontiguousarray(as_matrix(X, self._k, "X"))
-        out = np.zeros((Xv.shape[0], self._q_home.shape[0], self._k))
-        if self._n > 0:
-            _slopes_batch_kernel(Xv, out, self._F, self._nxt, self._table, self._cells, self._d, self._cutoff)
         return out
 
     # --- learning ---------------------------------------------------------------------------------------

@@ -14,8 +14,6 @@ every command gzipped (:func:`gbds.viewer.server.standalone_page`).
 from __future__ import annotations
 
 import math
-import sys
-import time
 import warnings
 from pathlib import Path
 from typing import Any
@@ -23,13 +21,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from gbds._io import atomic_write_bytes
 from gbds._typing import FloatArray
-from gbds.exceptions import GbdsError, InvalidInput, ViewerError
+from gbds.exceptions import GbdsError, InvalidInput
 from gbds.robot.model import Robot
 from gbds.runs.copies import load_run_robot, training_targets
 from gbds.runs.folder import RunFolder
-from gbds.viewer._meshcat import Animation, meshcat, mg, umsgpack
+from gbds.viewer._animation import CompactAnimation, key_posture, serve_until_interrupted, write_page
+from gbds.viewer._meshcat import meshcat, mg
 from gbds.viewer.geometry import RobotGeometry
 from gbds.viewer.scene import (
     CLOUD,
@@ -63,35 +61,6 @@ def _training_targets(run: RunFolder, robot: Robot) -> FloatArray | None:
     except GbdsError as exc:
         warnings.warn(f"the run's targets are not drawn: {exc}", stacklevel=2)
         return None
-
-
-class _CompactAnimation(Animation):  # type: ignore[misc]
-    """meshcat's animation, its keys sent as float32 arrays of times and values (three.js' own track
-    format) rather than one {time, value} object per key: about a third of the bytes."""
-
-    def lower(self) -> list[dict[str, Any]]:
-        """meshcat's JSON of the animation."""
-        return [{"path": path.lower(), "clip": _lower_clip(clip)} for path, clip in self.clips.items()]
-
-
-def _float32(values: Any) -> umsgpack.Ext:
-    return umsgpack.Ext(0x17, np.asarray(values, dtype=np.float32).tobytes())
-
-
-def _lower_clip(clip: Any) -> dict[str, Any]:
-    tracks = []
-    for track in clip.tracks.values():
-        # three.js keeps boolean values in a plain array, and hides a node only for a strict false
-        values = [bool(v) for v in track.values] if track.jstype == "boolean" else _float32(track.values)
-        tracks.append(
-            {
-                "name": "." + track.name,
-                "type": track.jstype,
-                "times": _float32(track.frames),
-                "values": values,
-            }
-        )
-    return {"fps": clip.fps, "name": clip.name, "tracks": tracks}
 
 
 def _ground_truth(vis: meshcat.Visualizer, ground_truth: Any, embed: Embedding, size: float) -> None:
@@ -167,7 +136,7 @@ def _draw_cloud(
 
 
 def _animate_robot(
-    anim: Animation,
+    anim: CompactAnimation,
     vis: meshcat.Visualizer,
     robot: Robot,
     geometry: RobotGeometry,
@@ -179,14 +148,9 @@ def _animate_robot(
     samples: q (N, n) and the embedded x, x_star (N, 3) [m].
     """
     q, x, x_star = samples
-    names = geometry.node_names
     for f, s in enumerate(frames):
         with anim.at_frame(vis, f) as frame:
-            for name, (position, quaternion) in zip(
-                names, geometry.poses(robot.to_pinocchio(q[s])), strict=True
-            ):
-                frame[name].set_property("position", "vector3", position)
-                frame[name].set_property("quaternion", "quaternion", quaternion)
+            key_posture(frame, robot, geometry, q[s])
             frame[TARGET].set_property("position", "vector3", x_star[s].astype(np.float64).tolist())
             position, quaternion, scale = arrow_pose(x[max(s - 1, 0)], x_star[s])
             frame[DIRECTION].set_property("position", "vector3", position)
@@ -195,7 +159,11 @@ def _animate_robot(
 
 
 def _animate_cloud(
-    anim: Animation, vis: meshcat.Visualizer, chunk_paths: list[str], reveal: NDArray[np.int64], last: int
+    anim: CompactAnimation,
+    vis: meshcat.Visualizer,
+    chunk_paths: list[str],
+    reveal: NDArray[np.int64],
+    last: int,
 ) -> None:
     """Key the chunks' visibility: hidden until their frame in ``reveal``, shown to the ``last`` frame."""
     for path, f in zip(chunk_paths, reveal, strict=True):
@@ -240,24 +208,11 @@ def _build_replay(
     _draw_still(vis, robot, geometry, targets, ground_truth, point_size)
     reveal, chunk_paths = _draw_cloud(vis, x, frames, max_chunks, max_points, point_size)
 
-    anim = _CompactAnimation(default_framerate=fps)
+    anim = CompactAnimation(default_framerate=fps)
     _animate_robot(anim, vis, robot, geometry, frames, (q, x, x_star))
     _animate_cloud(anim, vis, chunk_paths, reveal, len(frames) - 1)
     if len(frames) > 1:  # a single frame is a still: three.js chokes on clips of no duration
         vis.set_animation(anim, play=True, repetitions=1)
-
-
-def _write_html(server: MeshcatServer, run: RunFolder, html: str | Path) -> Path:
-    """The server's scene as one standalone page at ``html``, titled after the run."""
-    page = server.static_html().replace(
-        "<title>MeshCat</title>", f"<title>gbds replay: {run.path.name}</title>", 1
-    )
-    out = Path(html)
-    try:
-        atomic_write_bytes(out, page.encode("utf-8"))
-    except OSError as exc:
-        raise ViewerError(f"cannot write {out}: {exc}") from None
-    return out
 
 
 def replay(
@@ -318,11 +273,6 @@ def replay(
             point_size,
         )
         if html is not None:
-            return _write_html(server, run, html)
-        try:
-            # announced inside the try: a Ctrl-C right after the announcement must still end cleanly
-            print(f"gbds: replay of {run.path} at {server.url} (Ctrl-C stops)", file=sys.stderr, flush=True)
-            while True:
-                time.sleep(0.5)
-        except KeyboardInterrupt:
-            return None
+            return write_page(server, html, f"gbds replay: {run.path.name}")
+        serve_until_interrupted(server, f"replay of {run.path}")
+        return None
