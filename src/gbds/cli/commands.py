@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from gbds.cli.options import option_terms, print_json, robot_from_args, robot_spec
+from gbds.cli.options import option_terms, print_json, robot_from_args, robot_spec, scene_options
 from gbds.cli.resuming import resume_run, typed_options
 from gbds.cli.summary import announce_size, drive, live_view, print_summary
 from gbds.exceptions import InvalidInput
@@ -215,6 +215,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
         show_targets=not args.no_targets,
         port=args.port,
         **cap,
+        **scene_options(args),
     )
     if path is not None:
         print(f"wrote {path}")

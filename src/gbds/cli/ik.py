@@ -13,7 +13,7 @@ import numpy as np
 
 from gbds._io import atomic_write_bytes
 from gbds._typing import FloatArray
-from gbds.cli.options import print_json
+from gbds.cli.options import print_json, scene_options
 from gbds.exceptions import GbdsWarning, InvalidInput
 from gbds.exploration.targets import load_targets
 from gbds.ik.solver import DEFAULT_STEPS, REFINE_MODES, IKSolution, LearnedIK
@@ -191,7 +191,8 @@ def cmd_ik(args: argparse.Namespace) -> int:
 
     Args:
         args: the parsed options (``source``, ``target``, ``targets``, ``refine``, ``tol``,
-            ``max_steps``, ``json``, ``out``, ``view``, ``html``, ``port``).
+            ``max_steps``, ``json``, ``out``, ``view``, ``html``, ``port``, ``collision_geometry``,
+            ``obstacles``).
 
     Returns:
         The exit code.
@@ -229,7 +230,7 @@ def cmd_ik(args: argparse.Namespace) -> int:
     if args.view or args.html is not None:
         from gbds.viewer.solutions import show_solutions  # meshcat only when asked for
 
-        page = show_solutions(ik.robot, X, s, html=args.html, port=args.port)
+        page = show_solutions(ik.robot, X, s, html=args.html, port=args.port, **scene_options(args))
         if page is not None and not args.json:
             print(f"wrote {page}")
     return 0

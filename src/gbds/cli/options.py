@@ -32,6 +32,7 @@ __all__ = [
     "print_json",
     "robot_from_args",
     "robot_spec",
+    "scene_options",
     "typed_robot",
 ]
 
@@ -276,3 +277,18 @@ def _json_default(obj: Any) -> Any:
     if isinstance(obj, np.generic):
         return obj.item()
     return str(obj)
+
+
+def scene_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The viewer's ``geometry`` and ``obstacles`` from ``--collision-geometry`` and ``--obstacles``.
+
+    Args:
+        args: the parsed options.
+
+    Returns:
+        The keyword arguments of ``replay`` and ``show_solutions`` (an obstacles file read and checked).
+    """
+    from gbds.robot.obstacles import load_obstacles
+
+    obstacles = None if args.obstacles is None else load_obstacles(args.obstacles)
+    return {"geometry": "collision" if args.collision_geometry else "visual", "obstacles": obstacles}

@@ -24,7 +24,7 @@ from gbds.robot.model import Robot
 from gbds.viewer._meshcat import MeshcatVisualizer, meshcat
 from gbds.viewer.scene import ROBOT
 
-__all__ = ["RobotGeometry"]
+__all__ = ["GEOMETRY_KINDS", "RobotGeometry"]
 
 
 def _skeleton(model: pin.Model, frame_id: int) -> pin.GeometryModel:
@@ -68,24 +68,33 @@ def _skeleton(model: pin.Model, frame_id: int) -> pin.GeometryModel:
     return geom
 
 
+#: What :class:`RobotGeometry` draws: the URDF's ``<visual>`` or its ``<collision>`` elements.
+GEOMETRY_KINDS = {"visual": pin.GeometryType.VISUAL, "collision": pin.GeometryType.COLLISION}
+
+
 class RobotGeometry:
-    """The robot's visual geometry on the learned joints, for meshcat.
+    """The robot's visual (or collision) geometry on the learned joints, for meshcat.
 
     Builds the URDF's visuals (primitives and meshes, ``package://`` paths resolved against the
     description's folders) on the full model and reduces it the way ``load_robot`` did, so that the
     configurations of ``robot.to_pinocchio`` apply. A URDF without visuals, or with meshes that cannot be
-    found (a warning then), gets a stick figure.
+    found (a warning then), gets a stick figure. With ``kind="collision"`` it draws what the collision
+    checks see (:mod:`gbds.robot.collision`) in place of the visuals.
 
     Args:
         robot: The robot.
+        kind: ``"visual"`` or ``"collision"``.
 
     Raises:
         ViewerError: The reduced visual model's joints differ from the robot's.
+        InvalidInput: An unknown kind.
     """
 
-    def __init__(self, robot: Robot) -> None:
+    def __init__(self, robot: Robot, kind: str = "visual") -> None:
+        if kind not in GEOMETRY_KINDS:
+            raise InvalidInput(f"geometry kind must be one of {', '.join(GEOMETRY_KINDS)}, got {kind!r}")
         try:
-            model, visuals = reduced_geometry(robot, pin.GeometryType.VISUAL)
+            model, visuals = reduced_geometry(robot, GEOMETRY_KINDS[kind])
         except RobotFileError as exc:
             warnings.warn(f"{exc}; drawing a stick figure", stacklevel=2)
             model, visuals = robot.model, pin.GeometryModel()

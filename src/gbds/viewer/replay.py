@@ -24,11 +24,13 @@ from numpy.typing import NDArray
 from gbds._typing import FloatArray
 from gbds.exceptions import GbdsError, InvalidInput
 from gbds.robot.model import Robot
+from gbds.robot.obstacles import Obstacles
 from gbds.runs.copies import load_run_robot, training_targets
 from gbds.runs.folder import RunFolder
 from gbds.viewer._animation import CompactAnimation, key_posture, serve_until_interrupted, write_page
 from gbds.viewer._meshcat import meshcat, mg
 from gbds.viewer.geometry import RobotGeometry
+from gbds.viewer.obstacles import draw_obstacles
 from gbds.viewer.scene import (
     CLOUD,
     DIRECTION,
@@ -185,6 +187,8 @@ def _build_replay(
     max_points: int,
     max_chunks: int,
     point_size: float,
+    kind: str,
+    obstacles: Obstacles | None,
 ) -> None:
     if (every is not None and every < 1) or not fps > 0 or max_points < 1 or max_chunks < 2:
         raise InvalidInput(
@@ -201,9 +205,11 @@ def _build_replay(
     q = np.asarray(samples["q"], dtype=np.float64)
     frames = _frames(n, every)
 
-    geometry = RobotGeometry(robot)
+    geometry = RobotGeometry(robot, kind)
     geometry.load(vis)
     geometry.display(robot.to_pinocchio(q[0]))
+    if obstacles is not None:
+        draw_obstacles(vis, obstacles)
     targets = _training_targets(run, robot) if show_targets else None
     _draw_still(vis, robot, geometry, targets, ground_truth, point_size)
     reveal, chunk_paths = _draw_cloud(vis, x, frames, max_chunks, max_points, point_size)
@@ -227,6 +233,8 @@ def replay(
     max_chunks: int = 48,
     point_size: float = 0.012,
     port: int | None = None,
+    geometry: str = "visual",
+    obstacles: Obstacles | None = None,
 ) -> Path | None:
     """Animate a saved run with meshcat.
 
@@ -249,6 +257,8 @@ def replay(
         max_chunks: Steps in which the cloud grows (>= 2).
         point_size: Point size [m].
         port: The web port when serving (default: the first free of 7000-7009, else any free one).
+        geometry: The robot drawn by its ``"visual"`` or its ``"collision"`` geometry.
+        obstacles: Obstacles and a floor drawn in the scene (:func:`gbds.robot.obstacles.load_obstacles`).
 
     Returns:
         The HTML file's path, or None once serving ended with Ctrl-C.
@@ -256,7 +266,8 @@ def replay(
     Raises:
         RunError: ``run_dir`` is not a run folder, or its config names no robot (``CorruptRun``: the
             run's copy of its robot is missing or changed).
-        InvalidInput: ``every``, ``fps``, ``max_points`` or ``max_chunks`` out of range.
+        InvalidInput: ``every``, ``fps``, ``max_points`` or ``max_chunks`` out of range, or an unknown
+            geometry.
         ViewerError: The server did not start, or the HTML file cannot be written.
     """
     run = RunFolder.open(run_dir)
@@ -271,6 +282,8 @@ def replay(
             max_points,
             max_chunks,
             point_size,
+            geometry,
+            obstacles,
         )
         if html is not None:
             return write_page(server, html, f"gbds replay: {run.path.name}")

@@ -17,9 +17,11 @@ from gbds._validation import as_matrix
 from gbds.exceptions import InvalidInput, ShapeError
 from gbds.ik.solver import IKSolution
 from gbds.robot.model import Robot
+from gbds.robot.obstacles import Obstacles
 from gbds.viewer._animation import CompactAnimation, key_posture, serve_until_interrupted, write_page
 from gbds.viewer._meshcat import meshcat
 from gbds.viewer.geometry import RobotGeometry
+from gbds.viewer.obstacles import draw_obstacles
 from gbds.viewer.scene import (
     TARGET,
     TARGETS,
@@ -50,6 +52,8 @@ def _build_solutions(
     solution: IKSolution,
     fps: float,
     point_size: float,
+    kind: str,
+    obstacles: Obstacles | None,
 ) -> None:
     """Draw the targets and key one frame per target: the robot in its answer, x* on the target.
 
@@ -60,6 +64,8 @@ def _build_solutions(
         solution: the batch answer to them (``LearnedIK.solve``).
         fps: frames (targets) per second [Hz], > 0.
         point_size: the targets' point size [m], > 0.
+        kind: the robot drawn by its ``"visual"`` or its ``"collision"`` geometry.
+        obstacles: obstacles and a floor drawn in the scene.
 
     Returns:
         Nothing: the scene holds the drawing and its animation.
@@ -72,9 +78,11 @@ def _build_solutions(
         raise InvalidInput(f"need fps > 0 and point_size > 0, got {fps} and {point_size}")
     embed = Embedding(robot)
     X3 = embed(X)
-    geometry = RobotGeometry(robot)
+    geometry = RobotGeometry(robot, kind)
     geometry.load(vis)
     geometry.display(robot.to_pinocchio(Q[0]))
+    if obstacles is not None:
+        draw_obstacles(vis, obstacles)
     draw_points(vis[TARGETS], X3, _target_colors(np.asarray(solution.reached, dtype=bool)), point_size)
     draw_sphere(vis[TARGET], 2.0 * point_size, CURRENT_COLOR)
     frame_camera(vis, *robot_view(robot, geometry.bounds(robot.to_pinocchio(robot.home))))
@@ -96,6 +104,8 @@ def show_solutions(
     fps: float = 10.0,
     point_size: float = 0.012,
     port: int | None = None,
+    geometry: str = "visual",
+    obstacles: Obstacles | None = None,
 ) -> Path | None:
     """Move the robot through the answers to a target set in meshcat (played once, with play/seek controls).
 
@@ -107,17 +117,19 @@ def show_solutions(
         fps: targets shown per second [Hz].
         point_size: the targets' point size [m].
         port: the web port when serving (default: the first free of 7000-7009, else any free one).
+        geometry: the robot drawn by its ``"visual"`` or its ``"collision"`` geometry.
+        obstacles: obstacles and a floor drawn in the scene (:func:`gbds.robot.obstacles.load_obstacles`).
 
     Returns:
         The HTML file's path, or None once serving ended with Ctrl-C.
 
     Raises:
         ShapeError: the solution does not hold one posture per target.
-        InvalidInput: ``fps`` or ``point_size`` not positive.
+        InvalidInput: ``fps`` or ``point_size`` not positive, or an unknown geometry.
         ViewerError: the server did not start, or the HTML file cannot be written.
     """
     with MeshcatServer(port=port if html is None else 0) as server:
-        _build_solutions(server.visualizer(), robot, targets, solution, fps, point_size)
+        _build_solutions(server.visualizer(), robot, targets, solution, fps, point_size, geometry, obstacles)
         if html is not None:
             return write_page(server, html, f"gbds ik: {robot.name}, {len(solution.q)} targets")
         serve_until_interrupted(server, f"the answers for {robot.name}")
