@@ -106,6 +106,16 @@ def _kill(
     meta[_N_LIVE] -= 1
 
 
+@helper
+def _needs_room(table: IntArray, blocks: IntArray, meta: IntArray, centres: FloatArray, m: int) -> bool:
+    """Whether a visit that adds up to m frontier cells needs the tables or the arrays to grow first."""
+    return bool(
+        2 * (meta[_CELLS] + m + 1) > table.shape[0] // 2
+        or 2 * (meta[_BLOCKS] + m + 1) > blocks.shape[0] // 2
+        or meta[_ROWS] + m > centres.shape[0]
+    )
+
+
 @entry
 def _visit_kernel(
     x: FloatArray,
@@ -122,11 +132,7 @@ def _visit_kernel(
     size = table.shape[0] // 2
     cells, rows = meta[_CELLS], meta[_ROWS]
     m = deltas.shape[0]
-    if (
-        2 * (cells + m + 1) > size
-        or 2 * (meta[_BLOCKS] + m + 1) > blocks.shape[0] // 2
-        or rows + m > centres.shape[0]
-    ):
+    if _needs_room(table, blocks, meta, centres, m):
         return _NEED_ROOM
     key = np.empty(k, dtype=np.int64)
     if not hg.cell_of(x, cell, _LIMIT, key):

@@ -236,25 +236,54 @@ def _update_kernel(
     negative code for a bad argument (nothing is changed then).
     """
     k = table.shape[1] - 1
+    cell_x = np.empty(k, dtype=np.int64)
+    key = np.empty(k, dtype=np.int64)
+    idx = np.empty(_BUFFER, dtype=np.int64)
+    bw = np.empty(_BUFFER, dtype=np.float64)
+    g = np.empty(q_home.shape[0], dtype=np.float64)
+    code, _, _ = _update_row(
+        x, q, w, q_home, F, nxt, table, P, cells, d, cutoff, eta, cell_x, key, idx, bw, g
+    )
+    return code
+
+
+@helper
+def _update_row(
+    x: FloatArray,
+    q: FloatArray,
+    w: float,
+    q_home: FloatArray,
+    F: FloatArray,
+    nxt: IntArray,
+    table: IntArray,
+    P: int,
+    cells: int,
+    d: float,
+    cutoff: float,
+    eta: float,
+    cell_x: IntArray,
+    key: IntArray,
+    idx: IntArray,
+    bw: FloatArray,
+    g: FloatArray,
+) -> tuple[int, IntArray, FloatArray]:
+    """:func:`_update_kernel` with the caller's work buffers (cell_x, key (k,), idx, bw, g (n,)): returns
+    its code and the (possibly grown) neighbour buffers."""
+    k = table.shape[1] - 1
     n = q_home.shape[0]
     code = _check_vector(x, k, _BAD_X_SHAPE)
     if code == 0:
         code = _check_vector(q, n, _BAD_Q_SHAPE)
     if code != 0:
-        return code
+        return code, idx, bw
     if not (w >= 0.0 and math.isfinite(w)):
-        return _BAD_WEIGHT
+        return _BAD_WEIGHT, idx, bw
     cut = cutoff * d
     cell = cut * _CELL_MARGIN
-    cell_x = np.empty(k, dtype=np.int64)
     in_grid = _cell_of(x, cell, _INSERT_LIMIT, cell_x)
     if not in_grid:
-        return _X_TOO_FAR
+        return _X_TOO_FAR, idx, bw
     inv_d = 1.0 / d
-    key = np.empty(k, dtype=np.int64)
-    idx = np.empty(_BUFFER, dtype=np.int64)
-    bw = np.empty(_BUFFER, dtype=np.float64)
-    g = np.empty(n, dtype=np.float64)
     count = 0
     s = 0.0
     near_d2 = np.inf
@@ -307,4 +336,4 @@ def _update_kernel(
                 F[p, row] += fe * u0  # a zero axis stays zero: u is 0 there
                 F[p, row + 1] += fe * u1
                 F[p, row + 2] += fe * u2
-    return code
+    return code, idx, bw

@@ -21,6 +21,7 @@ from gbds._validation import as_int, as_matrix
 from gbds.exceptions import FrameNotFound, InvalidInput, NonFiniteError, ShapeError, UnsupportedRobot
 from gbds.robot.chain import CONTINUOUS, Chain, chain_positions, compile_chain, is_prismatic
 from gbds.robot.descriptions import Description
+from gbds.robot.exact_chain import ExactChain, exact_chain
 
 __all__ = ["AXIS_INDEX", "JointInfo", "Robot", "frame_index"]
 
@@ -146,6 +147,8 @@ class Robot:
         self._all_axes = task_axes == "xyz"
         self.home: FloatArray = self.clip(home)
         self._chain = compile_chain(model, self.frame_id)
+        #: FK with Pinocchio's own operations for the compiled loop (None: not bit for bit here).
+        self.exact_chain: ExactChain | None = exact_chain(model, self.frame_id, self.home)
         self.home_position: FloatArray = self.fk(self.home)
 
     @property

@@ -20,6 +20,7 @@ from gbds._typing import FloatArray
 from gbds.exceptions import CorruptRun
 from gbds.learning.model import FastInverseModel, InverseModel
 from gbds.learning.weights import sample_weight, unit_scale
+from gbds.runs._compiled import CompiledPath
 from gbds.runs.config import Components, build_noise
 from gbds.runs.evaluation import reaching_errors
 from gbds.runs.folder import SAMPLE_COLUMNS
@@ -50,9 +51,13 @@ class Loop:
     Args:
         components: what the run is made of (fresh: the loop starts the explorer, and seeds it and the
             noise from ``config.seed``).
+        compiled: run the samples in compiled blocks when every part is built in
+            (:mod:`gbds.runs._compiled`; the same samples bit for bit); False forces the generic loop,
+            the reference, which any :class:`~gbds.exploration.explorer.Explorer` and
+            :class:`~gbds.learning.model.InverseModel` take.
     """
 
-    def __init__(self, components: Components) -> None:
+    def __init__(self, components: Components, compiled: bool = True) -> None:
         config, robot = components.config, components.robot
         self.config, self.robot = config, robot
         seeds = np.random.SeedSequence(config.seed).spawn(2)
@@ -67,6 +72,8 @@ class Loop:
         self.x_prev = robot.home_position.copy()
         self.x_star_prev = robot.home_position.copy()
         self.evaluations: list[dict[str, Any]] = []
+        self.compiled = compiled
+        self._path: CompiledPath | None = None
 
     def state(self) -> dict[str, NDArray[Any]]:
         """The checkpoint: learner, noise and explorer state under their prefixes, and the loop's own.
@@ -125,6 +132,19 @@ class Loop:
             entry[f"{prefix}max_error_m"] = float(errors.max())
         return entry
 
+    def compiled_path(self) -> CompiledPath | None:
+        """The compiled path of this loop, compiled (or loaded from numba's cache) on first use.
+
+        Returns:
+            The path, or None when the loop runs generic (forced, or a part is not built in).
+        """
+        if not (self.compiled and CompiledPath.fits(self)):
+            return None
+        if self._path is None:
+            self._path = CompiledPath(self)
+            self._path.run(_buffers(0, self.robot.n_joints, self.robot.n_task), 0, 0)
+        return self._path
+
     def run(
         self,
         until: int,
@@ -143,6 +163,32 @@ class Loop:
             observer: watches the samples, every ``observe_every`` samples and at each block's end.
             observe_every: samples between the observer's calls.
         """
+        path = self.compiled_path()
+        if path is None:
+            self._run_generic(until, on_block, block, observer, observe_every)
+            return
+        n, k = self.robot.n_joints, self.robot.n_task
+        while self.t < until:
+            size = min(block, until - self.t)
+            buf = _buffers(size, n, k)
+            i = 0
+            while i < size:
+                stop = size if observer is None else min(size, i + observe_every)
+                path.run(buf, i, stop)
+                if observer is not None:
+                    observer.update(self.t, {c: v[i:stop] for c, v in buf.items()})
+                i = stop
+            on_block(self.t, buf)
+
+    def _run_generic(
+        self,
+        until: int,
+        on_block: Callable[[int, dict[str, NDArray[Any]]], None],
+        block: int,
+        observer: Observer | None,
+        observe_every: int,
+    ) -> None:
+        """:meth:`run`, one sample at a time through the parts' Python interfaces (the reference)."""
         robot, learner, noise, explorer = self.robot, self.learner, self.noise, self.explorer
         n, k = robot.n_joints, robot.n_task
         home = robot.home

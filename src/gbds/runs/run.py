@@ -91,6 +91,7 @@ def explore(
     observer: Observer | None = None,
     observe_every: int = 250,
     progress: Callable[[int, int], None] | None = None,
+    compiled: bool = True,
 ) -> RunResult:
     """Run an exploration; with ``out``, into a new run folder (see :mod:`gbds.runs.folder`).
 
@@ -111,6 +112,8 @@ def explore(
         observer: watches the samples (the live view), every ``observe_every`` samples.
         observe_every: samples between the observer's calls.
         progress: called with (samples done, samples in all) after each block.
+        compiled: run a run of built-in parts in compiled blocks (the same samples bit for bit); False
+            forces the generic per-sample loop (see :class:`~gbds.runs.loop.Loop`).
 
     Returns:
         What the run reports.
@@ -123,7 +126,7 @@ def explore(
     if eval_targets is not None and not isinstance(eval_targets, Mapping):
         eval_targets = {"targets": np.asarray(eval_targets, dtype=np.float64)}
     components = build(config, robot, explorer, learner, eval_targets)
-    loop = Loop(components)
+    loop = Loop(components, compiled)
     if out is None:
         return _drive(loop, None, observer, observe_every, progress, components.eval_note)
     _check_disk(Path(out), config, components.robot, 0)
@@ -192,6 +195,7 @@ def resume(
     observer: Observer | None = None,
     observe_every: int = 250,
     progress: Callable[[int, int], None] | None = None,
+    compiled: bool = True,
 ) -> RunResult:
     """Continue a run from its last checkpoint, or extend it; the result equals that of an uninterrupted
     run (with ``samples`` from the start, when extended).
@@ -211,6 +215,7 @@ def resume(
         observer: watches the samples (the live view), every ``observe_every`` samples.
         observe_every: samples between the observer's calls.
         progress: called with (samples done, samples in all) after each block.
+        compiled: as :func:`explore`'s.
 
     Returns:
         What the run reports.
@@ -232,7 +237,7 @@ def resume(
                 "(--samples N) to extend it"
             )
         built = components if components is not None else run_components(run, config)
-        loop = Loop(dataclasses.replace(built, config=config))
+        loop = Loop(dataclasses.replace(built, config=config), compiled)
         check_explorer(run, loop.explorer)
         n = run.checkpoints[-1] if run.checkpoints else 0
         _check_disk(run.path, config, loop.robot, n)
@@ -263,6 +268,7 @@ def _drive(
     keep = set(config.keep) | {total}
     block = block_size(config)
     _compile(loop.robot)
+    loop.compiled_path()  # compiles its kernels (or loads them from the cache) outside the timing
     started, t0 = time.perf_counter(), loop.t
 
     def on_block(t: int, buf: dict[str, NDArray[Any]]) -> None:

@@ -1,0 +1,219 @@
+"""Forward kinematics in numba with Pinocchio's own operations, so that positions agree bit for bit.
+
+The compiled exploration loop computes FK inside its kernel and must give the samples of the generic loop,
+which asks Pinocchio (``forwardKinematics`` + ``updateFramePlacement``). :func:`~gbds.robot.chain.
+chain_positions` is faster but walks the chain tip first, so it agrees only to ~1e-12 m. The kernel here
+repeats Pinocchio's composition root first: liMi = jointPlacement * M_joint(q) with the joint's own
+specialised product (for an axis-aligned revolute joint two columns scaled by cos and sin and the third a
+cross product; for a prismatic joint a column times q added to the translation; Rodrigues' matrix for an
+unaligned revolute joint), oMi = oMparent * liMi, and the frame's placement last. Eigen's 3x3 products
+sum rows 0 and 1 left to right (SSE2 packets) and row 2 as a0 b0 + (a1 b1 + a2 b2) (its unrolled scalar
+reduction): :func:`_dot` does the same. That depends on how Pinocchio was built, so a robot keeps its
+exact chain only if it reproduces Pinocchio's bits on probe configurations (:func:`exact_chain`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from gbds._numba import entry, inlined
+from gbds._typing import FloatArray
+
+__all__ = ["ExactChain", "exact_chain", "exact_position", "exact_positions"]
+
+#: Joint kinds of the exact chain.
+_REVOLUTE, _PRISMATIC, _UNALIGNED = 0, 1, 2
+_ALIGNED = {"X": 0, "Y": 1, "Z": 2}
+#: Probe configurations a chain must reproduce bit for bit.
+_PROBES = 32
+
+#: The chain as :func:`exact_position` takes it: (cols, kinds, axes (J, 3), R (J, 3, 3), T (J, 3), tip (3,)).
+ExactChain = tuple[NDArray[np.int64], NDArray[np.int64], FloatArray, FloatArray, FloatArray, FloatArray]
+
+
+@inlined
+def _dot(r: int, a: FloatArray, b0: float, b1: float, b2: float) -> float:
+    """Row r of a 3x3 matrix a times (b0, b1, b2), summed in Eigen's order for row r."""
+    if r < 2:
+        return a[r, 0] * b0 + a[r, 1] * b1 + a[r, 2] * b2
+    return a[r, 0] * b0 + (a[r, 1] * b1 + a[r, 2] * b2)
+
+
+@inlined
+def _joint(
+    a: float, kind: int, axis: FloatArray, M: FloatArray, T: FloatArray, L: FloatArray, lt: FloatArray
+) -> None:
+    """L, lt = the rotation and translation of jointPlacement (M, T) * M_joint(a), as Pinocchio forms them."""
+    if kind == _PRISMATIC:
+        c = int(axis[0])
+        for r in range(3):
+            for j in range(3):
+                L[r, j] = M[r, j]
+            lt[r] = T[r] + M[r, c] * a
+        return
+    s = math.sin(a)
+    co = math.cos(a)
+    if kind == _REVOLUTE:
+        # about axis c: column c kept, column c + 1 mixed with c + 2, and column c + 2 their cross product
+        c = int(axis[0])
+        m, o = (c + 1) % 3, (c + 2) % 3
+        for r in range(3):
+            L[r, c] = M[r, c]
+            L[r, m] = co * M[r, m] + s * M[r, o]
+        L[0, o] = L[1, c] * L[2, m] - L[2, c] * L[1, m]
+        L[1, o] = L[2, c] * L[0, m] - L[0, c] * L[2, m]
+        L[2, o] = L[0, c] * L[1, m] - L[1, c] * L[0, m]
+        for r in range(3):
+            lt[r] = T[r]
+        return
+    x, y, z = axis[0], axis[1], axis[2]
+    sx, sy, sz = s * x, s * y, s * z
+    c1 = 1.0 - co
+    cx, cy, cz = c1 * x, c1 * y, c1 * z
+    n01 = cx * y - sz
+    n10 = cx * y + sz
+    n02 = cx * z + sy
+    n20 = cx * z - sy
+    n12 = cy * z - sx
+    n21 = cy * z + sx
+    n00, n11, n22 = cx * x + co, cy * y + co, cz * z + co
+    for r in range(3):
+        L[r, 0] = _dot(r, M, n00, n10, n20)
+        L[r, 1] = _dot(r, M, n01, n11, n21)
+        L[r, 2] = _dot(r, M, n02, n12, n22)
+        lt[r] = T[r] + _dot(r, M, 0.0, 0.0, 0.0)
+
+
+@inlined
+def exact_position(
+    q: FloatArray,
+    cols: NDArray[np.int64],
+    kinds: NDArray[np.int64],
+    axes: FloatArray,
+    R: FloatArray,
+    T: FloatArray,
+    tip: FloatArray,
+    scratch: FloatArray,
+    out: FloatArray,
+) -> None:
+    """The end-effector's world position at one configuration, bit for bit Pinocchio's (for kernels).
+
+    Args:
+        q: the configuration (n,) [m, rad].
+        cols: the column of q of each chain joint (J,), root first.
+        kinds: each chain joint's kind (J,): 0 axis-aligned revolute, 1 axis-aligned prismatic, 2
+            unaligned revolute.
+        axes: (J, 3): the axis index (0, 1, 2) in column 0 for the aligned joints, the unit axis for the
+            unaligned ones.
+        R: each joint placement's rotation (J, 3, 3).
+        T: each joint placement's translation (J, 3) [m].
+        tip: the end-effector frame's position in its joint's frame (3,) [m].
+        scratch: work space (11, 3).
+        out: written with the position (3,) [m].
+    """
+    Rw, L, N, t, lt = scratch[0:3], scratch[3:6], scratch[6:9], scratch[9], scratch[10]
+    for jj in range(kinds.shape[0]):
+        _joint(q[cols[jj]], kinds[jj], axes[jj], R[jj], T[jj], L, lt)
+        if jj == 0:
+            for r in range(3):
+                for c in range(3):
+                    Rw[r, c] = L[r, c]
+                t[r] = lt[r]
+            continue
+        for r in range(3):
+            for c in range(3):
+                N[r, c] = _dot(r, Rw, L[0, c], L[1, c], L[2, c])
+            t[r] += _dot(r, Rw, lt[0], lt[1], lt[2])
+        for r in range(3):
+            for c in range(3):
+                Rw[r, c] = N[r, c]
+    for r in range(3):
+        out[r] = t[r] + _dot(r, Rw, tip[0], tip[1], tip[2])
+
+
+@entry
+def exact_positions(
+    Q: FloatArray,
+    cols: NDArray[np.int64],
+    kinds: NDArray[np.int64],
+    axes: FloatArray,
+    R: FloatArray,
+    T: FloatArray,
+    tip: FloatArray,
+    out: FloatArray,
+) -> None:
+    """:func:`exact_position` for each row of Q.
+
+    Args:
+        Q: configurations (N, n) [m, rad].
+        cols: see :func:`exact_position`.
+        kinds: see :func:`exact_position`.
+        axes: see :func:`exact_position`.
+        R: see :func:`exact_position`.
+        T: see :func:`exact_position`.
+        tip: see :func:`exact_position`.
+        out: written with the positions (N, 3) [m].
+    """
+    scratch = np.empty((11, 3))
+    for r in range(Q.shape[0]):
+        exact_position(Q[r], cols, kinds, axes, R, T, tip, scratch, out[r])
+
+
+def _compile(model: pin.Model, frame_id: int) -> ExactChain | None:
+    """The chain from the root to a frame, or None if a joint is of a kind the kernel lacks."""
+    frame = model.frames[frame_id]
+    cols, kinds, axes, R, T = [], [], [], [], []
+    for j in (j for j in model.supports[frame.parentJoint] if j > 0):
+        short = model.joints[j].shortname().removeprefix("JointModel")
+        if short in ("RX", "RY", "RZ", "PX", "PY", "PZ"):
+            kinds.append(_REVOLUTE if short[0] == "R" else _PRISMATIC)
+            axes.append((float(_ALIGNED[short[1]]), 0.0, 0.0))
+        elif short == "RevoluteUnaligned":
+            kinds.append(_UNALIGNED)
+            axes.append(tuple(np.asarray(model.joints[j].extract().axis, dtype=float)))
+        else:
+            return None
+        cols.append(j - 1)  # the reduced model's joints are its configuration's columns, in order
+        R.append(model.jointPlacements[j].rotation)
+        T.append(model.jointPlacements[j].translation)
+    J = len(cols)
+    return (
+        np.array(cols, dtype=np.int64),
+        np.array(kinds, dtype=np.int64),
+        np.array(axes, dtype=np.float64).reshape(J, 3),
+        np.array(R, dtype=np.float64).reshape(J, 3, 3),
+        np.array(T, dtype=np.float64).reshape(J, 3),
+        np.array(frame.placement.translation, dtype=np.float64),
+    )
+
+
+def exact_chain(model: pin.Model, frame_id: int, q_home: FloatArray) -> ExactChain | None:
+    """The exact chain of a frame, if it reproduces Pinocchio's positions bit for bit.
+
+    Args:
+        model: the reduced model (one configuration coordinate per joint: no continuous joints).
+        frame_id: the end-effector frame's index in ``model.frames``.
+        q_home: the home posture (n,) [m, rad]; the probes are drawn around it.
+
+    Returns:
+        The chain as :func:`exact_position` takes it, or None when a joint is of another kind or a probe
+        configuration's position differs from Pinocchio's in any bit.
+    """
+    if model.nq != model.nv or model.nq != q_home.shape[0]:
+        return None
+    chain = _compile(model, frame_id)
+    if chain is None:
+        return None
+    Q = q_home + np.random.default_rng(0).normal(0.0, 1.5, (_PROBES, model.nq))
+    out = np.empty((_PROBES, 3))
+    exact_positions(Q, *chain, out)
+    data = model.createData()
+    for q, x in zip(Q, out, strict=True):
+        pin.forwardKinematics(model, data, q)
+        if not np.array_equal(pin.updateFramePlacement(model, data, frame_id).translation, x):
+            return None
+    return chain

@@ -1,0 +1,203 @@
+"""The compiled exploration loop's kernels: whole blocks of samples of a built-in run in one call.
+
+One sample is the generic loop's (:meth:`gbds.runs.loop.Loop.run`), operation by operation: the
+explorer's proposal (:mod:`gbds.exploration.compiled`), g(x*) and the noise or the return home, FK with
+Pinocchio's operations (:mod:`gbds.robot.exact_chain`), the sample weight, the learner's update
+(:mod:`gbds.learning.compiled`), the explorer's observation; the sample's row is written into the block's
+buffers. A kernel stops early only when the active explorer's frontier must grow (Python grows it and
+calls again) or on an error the generic loop would raise.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gbds._numba import entry, inlined
+from gbds._typing import FloatArray, IntArray
+from gbds.exploration.compiled import DsArrays, GbArrays, ds_observe, ds_propose, ds_room, gb_propose
+from gbds.learning.compiled import (
+    INSERTED_NEW_CELL,
+    LlmArrays,
+    NoiseArrays,
+    llm_buffers,
+    llm_predict,
+    llm_update,
+    noise_perturb,
+)
+from gbds.learning.weights import sample_weight
+from gbds.robot.exact_chain import ExactChain, exact_position
+
+#: A kernel's status beside the learner's (negative) error codes: done, the frontier must grow first, a
+#: position outside the frontier's key range.
+DONE, NEED_ROOM, OUT_OF_RANGE = 0, 1, 2
+
+#: The loop's own state: rows q_home, q_prev, q_from (n,) and rows x_prev, x_star_prev (k,) [m].
+LoopArrays = tuple[FloatArray, FloatArray]
+#: The sample buffers q (N, n), x (N, k), x_star (N, k), weight (N,), event (N,).
+Buffers = tuple[FloatArray, FloatArray, FloatArray, FloatArray, NDArray[np.uint8]]
+#: (the exact chain, the task axes' coordinates (k,), the weight's unit scale S (n,), [eff_max]).
+Oracle = tuple[ExactChain, IntArray, FloatArray, FloatArray]
+
+
+@inlined
+def _sample(
+    i: int,
+    home_frac: float,
+    event: int,
+    b: Buffers,
+    s: LoopArrays,
+    o: Oracle,
+    m: LlmArrays,
+    P: int,
+    cells: int,
+    e: NoiseArrays,
+    normals: FloatArray,
+    rng: np.random.Generator,
+    work: tuple[IntArray, IntArray, IntArray, FloatArray, FloatArray, FloatArray],
+) -> tuple[int, FloatArray, IntArray, FloatArray]:
+    """Sample i after its proposal (x* already in row i): command, FK, weight, update, the row.
+
+    Returns the update's code, the noise's normals and the neighbour buffers (both possibly new).
+    """
+    cell_x, key, idx, bw, g, scratch = work
+    LQ, LX = s
+    q, x, x_star = b[0][i], b[1][i], b[2][i]
+    if home_frac < 0.0:  # REACH
+        idx, bw = llm_predict(x_star, q, m, P, cells, cell_x, key, idx, bw)
+        normals = noise_perturb(q, x_star, e, normals, rng)
+        LQ[2, :] = q
+    else:
+        for j in range(q.shape[0]):
+            q[j] = LQ[2, j] + home_frac * (LQ[0, j] - LQ[2, j])
+    chain, axes = o[0], o[1]
+    pos = scratch[11]
+    exact_position(q, chain[0], chain[1], chain[2], chain[3], chain[4], chain[5], scratch[:11], pos)
+    for j in range(x.shape[0]):
+        x[j] = pos[axes[j]]
+    w = sample_weight(x_star, LX[1], x, LX[0], q, LQ[1], o[2], o[3][0])
+    p = m[4]
+    code, idx, bw = llm_update(
+        x, q, w, m[0], m[1], m[2], m[3], P, cells, p[0], p[1], p[2], cell_x, key, idx, bw, g
+    )
+    b[3][i] = w
+    b[4][i] = event
+    LQ[1, :] = q
+    LX[0, :] = x
+    LX[1, :] = x_star
+    return code, normals, idx, bw
+
+
+@inlined
+def _work(k: int, n: int) -> tuple[IntArray, IntArray, IntArray, FloatArray, FloatArray, FloatArray]:
+    """The kernels' work buffers: the learner's (cell_x, key, idx, bw, g) and FK scratch (12, 3)."""
+    cell_x, key, idx, bw, g = llm_buffers(k, n)
+    return cell_x, key, idx, bw, g, np.empty((12, 3))
+
+
+@entry
+def ds_block(
+    i0: int,
+    i1: int,
+    b: Buffers,
+    s: LoopArrays,
+    o: Oracle,
+    m: LlmArrays,
+    P: int,
+    cells: int,
+    e: NoiseArrays,
+    noise_rng: np.random.Generator,
+    a: DsArrays,
+    rng: np.random.Generator,
+) -> tuple[int, int, int, FloatArray, int]:
+    """Samples i0 .. i1 - 1 of a block of (active) Direction Sampling.
+
+    Args:
+        i0: the first sample's row in the buffers.
+        i1: the row to stop at.
+        b: the block's sample buffers, rows i0 .. i1 - 1 written.
+        s: the loop's state, updated.
+        o: the robot and the weight's constants.
+        m: the learner's arrays (room for i1 - i0 more prototypes and cells, see ``llm_reserve``).
+        P: the learner's prototypes.
+        cells: its grid cells.
+        e: the noise's arrays, updated.
+        noise_rng: the noise's generator.
+        a: the explorer's arrays, updated.
+        rng: the explorer's generator.
+
+    Returns:
+        (the row reached, P, cells, the noise's normals, a status: DONE, NEED_ROOM (row not started),
+        OUT_OF_RANGE (row done, its position outside the frontier) or the learner's negative code (row
+        not done)).
+    """
+    normals = e[4]
+    work = _work(b[1].shape[1], b[0].shape[1])
+    for i in range(i0, i1):
+        if not ds_room(a):
+            return i, P, cells, normals, NEED_ROOM
+        home_frac, event = ds_propose(a, rng, b[2][i])
+        code, normals, idx, bw = _sample(
+            i, home_frac, event, b, s, o, m, P, cells, e, normals, noise_rng, work
+        )
+        work = (work[0], work[1], idx, bw, work[4], work[5])
+        if code < 0:
+            return i, P, cells, normals, code
+        if code > 0:
+            P += 1
+            if code == INSERTED_NEW_CELL:
+                cells += 1
+        if ds_observe(a, b[1][i]) < 0:
+            return i + 1, P, cells, normals, OUT_OF_RANGE
+    return i1, P, cells, normals, DONE
+
+
+@entry
+def gb_block(
+    i0: int,
+    i1: int,
+    b: Buffers,
+    s: LoopArrays,
+    o: Oracle,
+    m: LlmArrays,
+    P: int,
+    cells: int,
+    e: NoiseArrays,
+    noise_rng: np.random.Generator,
+    a: GbArrays,
+    rng: np.random.Generator,
+) -> tuple[int, int, int, FloatArray, int]:
+    """Samples i0 .. i1 - 1 of a block of Goal Babbling (Goal Babbling observes nothing).
+
+    Args:
+        i0: the first sample's row in the buffers.
+        i1: the row to stop at.
+        b: the block's sample buffers, rows i0 .. i1 - 1 written.
+        s: the loop's state, updated.
+        o: the robot and the weight's constants.
+        m: the learner's arrays (room for i1 - i0 more prototypes and cells, see ``llm_reserve``).
+        P: the learner's prototypes.
+        cells: its grid cells.
+        e: the noise's arrays, updated.
+        noise_rng: the noise's generator.
+        a: the explorer's arrays, updated.
+        rng: the explorer's generator.
+
+    Returns:
+        As :func:`ds_block`'s (never NEED_ROOM or OUT_OF_RANGE).
+    """
+    normals = e[4]
+    work = _work(b[1].shape[1], b[0].shape[1])
+    for i in range(i0, i1):
+        home_frac, event = gb_propose(a, rng, b[2][i])
+        code, normals, idx, bw = _sample(
+            i, home_frac, event, b, s, o, m, P, cells, e, normals, noise_rng, work
+        )
+        work = (work[0], work[1], idx, bw, work[4], work[5])
+        if code < 0:
+            return i, P, cells, normals, code
+        if code > 0:
+            P += 1
+            if code == INSERTED_NEW_CELL:
+                cells += 1
+    return i1, P, cells, normals, DONE
