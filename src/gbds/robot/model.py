@@ -7,6 +7,7 @@ prismatic, [rad] for revolute and continuous joints.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -147,8 +148,6 @@ class Robot:
         self._all_axes = task_axes == "xyz"
         self.home: FloatArray = self.clip(home)
         self._chain = compile_chain(model, self.frame_id)
-        #: FK with Pinocchio's own operations for the compiled loop (None: not bit for bit here).
-        self.exact_chain: ExactChain | None = exact_chain(model, self.frame_id, self.home)
         self.home_position: FloatArray = self.fk(self.home)
 
     @property
@@ -160,6 +159,17 @@ class Robot:
             convention (``fk_batch`` uses the same arrays).
         """
         return self._chain
+
+    @functools.cached_property
+    def exact_chain(self) -> ExactChain | None:
+        """FK with Pinocchio's own operations, for the compiled loop; probed on first use, so that a robot
+        loaded for anything else pays neither the probe nor its kernels' compilation.
+
+        Returns:
+            The chain (:func:`gbds.robot.exact_chain.exact_chain`), or None where it does not reproduce
+            Pinocchio's FK bit for bit.
+        """
+        return exact_chain(self.model, self.frame_id, self.home)
 
     # -- configuration ---------------------------------------------------------------------------------
     def to_pinocchio(self, q: ArrayLike) -> FloatArray:
@@ -173,6 +183,31 @@ class Robot:
         """
         q = self._checked_q(q)
         return self._to_pinocchio(q)
+
+    def to_pinocchio_unchecked(self, q: FloatArray) -> FloatArray:
+        """:meth:`to_pinocchio` without the checks of ``q``, for a caller whose arrays are valid by
+        construction (a collision check in a sweep: the checks cost a third of it).
+
+        Args:
+            q: the configuration (n,) float64 [m, rad], finite.
+
+        Returns:
+            The reduced model's configuration (nq,) (``q`` itself when no joint is continuous).
+        """
+        return self._to_pinocchio(q)
+
+    def to_pinocchio_batch(self, Q: FloatArray) -> FloatArray:
+        """:meth:`to_pinocchio` for many configurations, as Pinocchio's batch functions take them.
+
+        Args:
+            Q: configurations (N, n) float64 [m, rad], not checked (the caller's own arrays).
+
+        Returns:
+            The reduced model's configurations as columns (nq, N), Fortran order.
+        """
+        if self._direct:
+            return np.asfortranarray(Q.T)
+        return np.asfortranarray(np.stack([self._to_pinocchio(q) for q in Q], axis=1))
 
     def _to_pinocchio(self, q: FloatArray) -> FloatArray:
         if self._direct:
