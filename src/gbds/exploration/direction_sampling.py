@@ -4,6 +4,7 @@ random direction, a new direction is drawn when the robot stops following it, an
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -60,7 +61,10 @@ class DirectionSampling:
             The unit direction (k,).
         """
         d = self.rng.standard_normal(x.shape[0])
-        return np.asarray(d / float(np.linalg.norm(d)))
+        # the squares summed in order, as the compiled loop sums them: np.linalg.norm's BLAS dot product
+        # may fuse multiply and add on some processors and not on others, which made the bits a machine's
+        norm = math.sqrt(sum(v * v for v in d.tolist()))
+        return np.asarray(d / norm)
 
     def propose(self) -> Proposal:
         """The next target: home every ``home_period`` samples, else a step along the direction.
