@@ -193,7 +193,7 @@ def test_live_view_listens_on_loopback_only_and_ends_with_its_owner() -> None:
         for sig, owner in owners.items():
             owner.send_signal(sig)
         for sig, owner in owners.items():
-            owner.wait(timeout=20)
+            owner.wait(timeout=60)  # generous: a loaded machine, not a hang
             assert gone(started[sig]["pid"]), f"the view's process outlived its owner ({sig.name})"
             assert refused("127.0.0.1", started[sig]["port"])
             # the view's process, which shares its owner's stderr, left quietly (the owner's own

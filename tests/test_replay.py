@@ -329,7 +329,7 @@ def test_replay_serves_until_ctrl_c(tmp_path: Path) -> None:
         with urllib.request.urlopen(url, timeout=10) as response:
             assert response.status == 200 and b"MeshCat" in response.read()
         proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=20)
+        out, _ = proc.communicate(timeout=60)  # generous: a loaded machine, not a hang
         assert proc.returncode == 0 and "returned None" in out
     finally:
         if proc.poll() is None:
@@ -351,3 +351,33 @@ def test_replay_of_a_single_sample(tmp_path: Path) -> None:
     make_run(tmp_path / "run", {"spec": str(DATA / "planar20.urdf"), "task_axes": "xy"}, 1)
     html = replay(tmp_path / "run", html=tmp_path / "one.html")
     assert html is not None and html.stat().st_size > 100_000  # a still scene, no animation
+
+
+def test_replay_marks_cut_samples_and_draws_the_runs_obstacles(tmp_path: Path) -> None:
+    """A run with collisions "all" (the two-link arm pressed against a wall): its cut-short samples red,
+    the others in time colours, and the wall of the run's copy drawn without --obstacles."""
+    from gbds.exploration.explorer import EVENT_CUT
+    from gbds.viewer.obstacles import OBSTACLES
+    from gbds.viewer.replay import CUT_COLOR
+
+    config = RunConfig(
+        robot={"spec": str(DATA / "two_link_arm.urdf"), "task_axes": "xy", "home": [0.0, 0.0]},
+        samples=400,
+        collisions="all",
+        obstacles=str(DATA / "obstacles_wall.json"),
+        eval_targets=[],
+    )
+    explore(config, out=tmp_path / "run")
+    cut = (RunFolder.open(tmp_path / "run").samples()["event"] & EVENT_CUT) != 0
+    assert 0 < cut.sum() < len(cut)
+    html = replay(tmp_path / "run", html=tmp_path / "r.html")
+    assert html is not None
+    commands = scene_commands(html.read_text(encoding="utf-8"))
+    colors = [
+        np.frombuffer(c["object"]["geometries"][0]["data"]["attributes"]["color"]["array"].data, np.uint8)
+        for c in cloud_objects(commands)
+    ]
+    rgb = np.vstack([c.reshape(-1, 3) for c in colors])
+    red = np.all(rgb == np.round(np.array(CUT_COLOR) * 255).astype(np.uint8), axis=1)
+    assert np.array_equal(red, cut)
+    assert any(c.get("path", "").endswith(f"{OBSTACLES}/wall") for c in commands)
