@@ -1,7 +1,9 @@
-"""Benchmark of the exploration loop: samples per second with learning on COMAN, for each method.
+"""Benchmark of the exploration loop: samples per second with learning on a robot, for each method.
 
-Run: ``python scripts/bench_explore.py [--samples 100000] [--methods ds,active,gb] [--path both]``.
-Reports each method's throughput on the compiled path, the generic (per-sample Python) path or both, its
+Run: ``python scripts/bench_explore.py [--robot coman] [--samples 100000] [--methods ds,active,gb]
+[--path both] [--collisions self]``.
+Reports each method's throughput on the compiled path, the generic (per-sample Python) path or both (and,
+with ``--collisions``, with collision checks on, which take the generic loop), its
 cost per sample as a ratio to a bare Pinocchio FK call (forwardKinematics + updateFramePlacement) measured
 in each round beside it, and each row's throughput relative to the first. Methods, paths and the FK call
 are measured in interleaved rounds so that a busy machine slows all of them alike; the best round counts.
@@ -17,10 +19,12 @@ for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL
     os.environ.setdefault(var, "1")
 
 import timeit
+from typing import Any
 
 import pinocchio as pin
 
 from gbds import RunConfig, explore, load_robot
+from gbds.runs.collisions import build_checker
 
 
 def main() -> None:
@@ -30,16 +34,38 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--path", choices=("compiled", "generic", "both"), default="compiled")
+    parser.add_argument("--robot", default="coman", help="a robot name or file (default coman)")
+    parser.add_argument(
+        "--collisions", choices=("self", "all"), help="also measure each method with these collision checks"
+    )
+    parser.add_argument("--obstacles", help="the obstacles file of --collisions all")
     args = parser.parse_args()
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     paths = ["compiled", "generic"] if args.path == "both" else [args.path]
+    if args.collisions:
+        paths.append(args.collisions)  # with collision checks the loop is generic
     rows = [(m, p) for m in methods for p in paths]
 
-    robot = load_robot("coman")
-    for method, path in rows:  # compile (numba) outside the timing
-        explore(
-            RunConfig(method=method, samples=2000, seed=args.seed), robot=robot, compiled=path == "compiled"
+    robot = load_robot(args.robot)
+    checks: dict[str, Any] = {}
+    if args.collisions:  # built once, as gbds explore builds it; its matrix is sampled outside the timing
+        checks = {"checker": build_checker(args.collisions, robot, args.obstacles)}
+
+    def run(method: str, path: str, samples: int) -> Any:
+        config = RunConfig(
+            robot=args.robot,
+            method=method,
+            samples=samples,
+            seed=args.seed,
+            eval_every=samples,
+            collisions=path if path == args.collisions else "none",
+            obstacles=args.obstacles if path == args.collisions else None,
         )
+        extra = checks if path == args.collisions else {}
+        return explore(config, robot=robot, compiled=path == "compiled", **extra)
+
+    for method, path in rows:  # compile (numba) outside the timing
+        run(method, path, 2000)
     q = robot.sample(1, 0)[0]
     model, data, fid = robot.model, robot.model.createData(), robot.frame_id
 
@@ -59,14 +85,13 @@ def main() -> None:
             # the FK call measured just before and after each run: the ratio compares the same stretch
             # of machine time (on a shared machine the load changes between runs)
             before = fk_now()
-            config = RunConfig(method=row[0], samples=args.samples, seed=args.seed, eval_every=args.samples)
-            result = explore(config, robot=robot, compiled=row[1] == "compiled")
+            result = run(row[0], row[1], args.samples)
             beside = (before + fk_now()) / 2
             t_fk = min(t_fk, beside)
             best[row] = max(best.get(row, 0.0), result.samples_per_second)
             ratio[row] = min(ratio.get(row, float("inf")), 1 / result.samples_per_second / beside)
             prototypes[row[0]] = result.n_prototypes
-    print(f"COMAN, {args.samples} samples per run, best of {args.rounds} interleaved rounds")
+    print(f"{robot.name}, {args.samples} samples per run, best of {args.rounds} interleaved rounds")
     print(f"bare Pinocchio FK: {t_fk * 1e6:.2f} us/call (best); 'x bare FK': the best round's ratio")
     head = f"{'method':<8} {'path':<9} {'samples/s':>10} {'us/sample':>10} {'x bare FK':>10} {'vs first':>8}"
     print(head + " prototypes")
@@ -76,6 +101,10 @@ def main() -> None:
             f"{row[0]:<8} {row[1]:<9} {rate:>10,.0f} {1e6 / rate:>10.2f} {ratio[row]:>10.1f} "
             f"{rate / best[rows[0]]:>8.2f} {prototypes[row[0]]}"
         )
+    if args.collisions:
+        for method in methods:
+            ratios = [f"{best[(method, args.collisions)] / best[(method, p)]:.2f}x {p}" for p in paths[:-1]]
+            print(f"{method} with collisions {args.collisions}: {', '.join(ratios)}")
 
 
 if __name__ == "__main__":

@@ -6,9 +6,11 @@ links that the robot's structure and SRDF leave enabled (``CollisionChecker(robo
 and rigidly joined links and the SRDF's pairs excluded, no pair pruned by sampling). Beside it, the same
 postures through the checker the loop would use (the matrix pruned by 10^4 random postures): equal
 figures say the sampled pruning dropped no pair these runs reach. Also the matrix's pair counts, its build
-time and the cost of one check.
+time and the cost of one check. With ``--collisions self`` the runs explore with collision checks on, and
+the same independent check of every saved sample must find none (the runs' cut-short fraction beside).
 
-Run: ``python scripts/collision_fraction.py [--robots coman,panda] [--samples 20000] [--seeds 0,1,2,3,4]``.
+Run: ``python scripts/collision_fraction.py [--robots coman,panda] [--samples 20000] [--seeds 0,1,2,3,4]
+[--collisions self]``.
 """
 
 from __future__ import annotations
@@ -21,20 +23,33 @@ from pathlib import Path
 import numpy as np
 
 from gbds import RunConfig, RunFolder, explore, load_robot
+from gbds.exploration.explorer import EVENT_CUT
 from gbds.robot.collision import CollisionChecker
 from gbds.robot.model import Robot
 
 
-def executed_postures(robot: Robot, name: str, samples: int, seed: int, folder: Path) -> np.ndarray:
-    """The postures q (samples, n) [m, rad] of one collisions-off Direction Sampling run, as saved."""
-    config = RunConfig(robot={"spec": name}, method="ds", samples=samples, seed=seed, eval_every=samples)
-    result = explore(config, out=folder / f"{name}-{seed}", robot=robot)
+def executed_postures(
+    robot: Robot, name: str, samples: int, seed: int, folder: Path, collisions: str
+) -> tuple[np.ndarray, float]:
+    """The postures q (samples, n) [m, rad] of one Direction Sampling run, as saved, and the fraction of
+    its samples whose command was cut short."""
+    config = RunConfig(
+        robot={"spec": name},
+        method="ds",
+        samples=samples,
+        seed=seed,
+        eval_every=samples,
+        collisions=collisions,
+    )
+    result = explore(config, out=folder / f"{name}-{seed}-{collisions}", robot=robot)
     assert result.run_dir is not None
     with RunFolder.open(result.run_dir) as run:
-        return np.asarray(run.samples()["q"], dtype=np.float64)  # stored as float32
+        saved = run.samples()
+        cut = float(np.mean((saved["event"] & EVENT_CUT) != 0))
+        return np.asarray(saved["q"], dtype=np.float64), cut  # stored as float32
 
 
-def report(name: str, samples: int, seeds: list[int], folder: Path) -> None:
+def report(name: str, samples: int, seeds: list[int], folder: Path, collisions: str) -> None:
     """Print one robot's matrix, check cost and self-collision fractions."""
     robot = load_robot(name)
     full = CollisionChecker(robot, samples=0)
@@ -48,13 +63,16 @@ def report(name: str, samples: int, seeds: list[int], folder: Path) -> None:
     print(f"  geometry pairs checked: {full.n_pairs} (structural), {pruned.n_pairs} (sampled)")
     fractions, agree = [], []
     for seed in seeds:
-        Q = executed_postures(robot, name, samples, seed, folder)
+        Q, cut = executed_postures(robot, name, samples, seed, folder, collisions)
         start = time.perf_counter()
         hits = full.in_collision_batch(Q)
         cost = (time.perf_counter() - start) / len(Q)
         fractions.append(float(hits.mean()))
         agree.append(float(pruned.in_collision_batch(Q).mean()))
-        print(f"  seed {seed}: {hits.mean():.4f} self-collide ({cost * 1e6:.0f} us a check of all pairs)")
+        print(
+            f"  seed {seed}, collisions {collisions}: {hits.sum()} of {len(Q)} = {hits.mean():.4f} "
+            f"self-collide ({cost * 1e6:.0f} us a check of all pairs); commands cut short: {cut:.4f}"
+        )
     mean, spread = np.mean(fractions), np.std(fractions, ddof=1) if len(fractions) > 1 else 0.0
     print(f"  self-colliding fraction: mean {mean:.4f}, std {spread:.4f}, min {min(fractions):.4f}, ", end="")
     print(f"max {max(fractions):.4f}; by the sampled matrix: mean {np.mean(agree):.4f}")
@@ -66,11 +84,12 @@ def main() -> None:
     parser.add_argument("--robots", default="coman,panda")
     parser.add_argument("--samples", type=int, default=20_000)
     parser.add_argument("--seeds", default="0,1,2,3,4")
+    parser.add_argument("--collisions", choices=("none", "self"), default="none")
     args = parser.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
     with tempfile.TemporaryDirectory() as folder:
         for name in args.robots.split(","):
-            report(name, args.samples, seeds, Path(folder))
+            report(name, args.samples, seeds, Path(folder), args.collisions)
 
 
 if __name__ == "__main__":

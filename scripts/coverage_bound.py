@@ -10,24 +10,33 @@ that the run visited.
 
 Run: ``python scripts/coverage_bound.py [--samples 60000] [--seeds 0,1] [--methods ds,active] [--truth 3e6]``.
 The IK oracle costs about 0.4 ms a sample: 6e4 samples take about half a minute per run.
+
+With ``--curve FILE.json`` only the exact inverse runs, and its coverage curve (at the log-spaced
+budgets of ``gbds reproduce exploration``) and samples to each coverage level go to the file, per
+method and seed; ``gbds reproduce exploration`` draws them beside the learned map's when the file is
+``docs/results/coverage_bound-coman.json``.
 """
 
 from __future__ import annotations
 
 import argparse
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from gbds._io import atomic_write_json
 from gbds._typing import FloatArray
 from gbds.analysis.ground_truth import ground_truth_points
+from gbds.experiments.exploration import curve_budgets
+from gbds.experiments.protocol import ExperimentProtocol
 from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
 from gbds.runs.config import RunConfig
 from gbds.runs.run import explore
-from gbds.voxels import key_coverage, occupied
+from gbds.voxels import coverage_curve, key_coverage, occupied, samples_to_coverage
 
 
 class IKOracle:
@@ -92,12 +101,39 @@ class Positions:
         pass
 
 
-def run_coverage(config: RunConfig, robot: Robot, truth_keys: NDArray[np.int64], oracle: bool) -> float:
-    """Coverage of the ground truth's 0.1 m voxels (``truth_keys``, from :func:`gbds.voxels.occupied`)."""
+def run_positions(config: RunConfig, robot: Robot, oracle: bool) -> FloatArray:
+    """The positions x (N, k) [m] a run reached, with the learned map or the exact inverse."""
     seen = Positions()
     learner = IKOracle(robot) if oracle else None
     explore(config, robot=robot, learner=learner, observer=seen, observe_every=1000)  # type: ignore[arg-type]
-    return key_coverage(occupied(np.concatenate(seen.blocks), 0.1), truth_keys)
+    return np.concatenate(seen.blocks)
+
+
+def run_coverage(config: RunConfig, robot: Robot, truth_keys: NDArray[np.int64], oracle: bool) -> float:
+    """Coverage of the ground truth's 0.1 m voxels (``truth_keys``, from :func:`gbds.voxels.occupied`)."""
+    return key_coverage(occupied(run_positions(config, robot, oracle), 0.1), truth_keys)
+
+
+def write_curves(
+    path: str, robot: Robot, methods: list[str], seeds: list[int], samples: int, truth_keys: NDArray[np.int64]
+) -> None:
+    """The exact inverse's coverage curves and samples to each coverage level, per method and seed."""
+    p = ExperimentProtocol()
+    budgets = curve_budgets(samples, p.curve_points)
+    curves: dict[str, list[list[float]]] = {}
+    needed: dict[str, dict[str, list[int | None]]] = {}
+    for method in methods:
+        for s in seeds:
+            config = RunConfig(method=method, samples=samples, seed=s, eval_every=samples)
+            x = run_positions(config, robot, oracle=True)
+            curves.setdefault(method, []).append(coverage_curve(x, truth_keys, p.cell, budgets).tolist())
+            for level, n in zip(
+                p.coverage_levels, samples_to_coverage(x, truth_keys, p.cell, p.coverage_levels), strict=True
+            ):
+                needed.setdefault(method, {}).setdefault(str(level), []).append(n)
+            print(f"{method} seed {s}: coverage {100 * curves[method][-1][-1]:.1f}% at {samples}", flush=True)
+    data = {"robot": "coman", "samples": samples, "seeds": seeds, "budgets": budgets, "curves": curves}
+    atomic_write_json(Path(path), {**data, "samples_to_coverage": needed})
 
 
 def main() -> None:
@@ -108,10 +144,14 @@ def main() -> None:
     parser.add_argument(
         "--truth", type=lambda v: int(float(v)), default=3_000_000, help="motor babbling samples"
     )
+    parser.add_argument("--curve", help="write the exact inverse's coverage curves to this JSON file")
     args = parser.parse_args()
     robot = load_robot("coman")
     truth_keys = occupied(ground_truth_points(robot, args.truth), 0.1)  # once for every run
     seeds = [int(s) for s in args.seeds.split(",")]
+    if args.curve:
+        write_curves(args.curve, robot, args.methods.split(","), seeds, args.samples, truth_keys)
+        return
     print(f"COMAN, {args.samples} samples, coverage of the 0.1 m voxels, seeds {seeds}")
     print(f"{'method':8} {'inverse model':14} {'mean':>6} {'std':>6}  per seed")
     for method in args.methods.split(","):

@@ -29,7 +29,7 @@ from tests.conftest import DATA
         ({"radius": "0.1"}, "radius must be a number"),
         ({"sigma": float("nan")}, "sigma must be a finite number"),
         ({"p_home": True}, "p_home must be a number"),
-        ({"method": "dss"}, "unknown method 'dss'; valid: active, ds, gb"),
+        ({"method": "dss"}, "unknown method 'dss'; valid: active, ds, gb, progress"),
         ({"targets": 3}, "targets must be a non-empty string"),
         ({"keep": [5000]}, "keep count 5000 must be an integer from 1 to 3000"),
         ({"keep": "1000"}, "keep must be a list of sample counts"),

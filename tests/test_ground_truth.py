@@ -132,3 +132,21 @@ def test_ground_truth_points_errors(planar20: Robot, tmp_path: Path) -> None:
     for bad in ({"n": 0}, {"n": 2.5}, {"seed": -1}):
         with pytest.raises(InvalidInput):
             ground_truth_points(planar20, **{"n": 10, "cache_dir": tmp_path, **bad})  # type: ignore[arg-type]
+
+
+def test_with_collision_checks_only_the_free_configurations_are_kept(tmp_path: Path) -> None:
+    """The two-link arm's ball (radius 0.05 m, its centre the end-effector) against a wall at y = 0.6 m:
+    the free workspace is the reachable one below y = 0.55 m, and it is cached apart from the full one."""
+    from gbds.robot.collision import CollisionChecker
+    from gbds.robot.obstacles import load_obstacles
+
+    arm = load_robot(DATA / "two_link_arm.urdf", task_axes="xy", home=[0.0, 0.0])
+    checker = CollisionChecker(arm, "all", load_obstacles(DATA / "obstacles_wall.json"), samples=0)
+    every = motor_babbling(arm, 4000, rng=1)
+    free = motor_babbling(arm, 4000, rng=1, chunk=700, checker=checker)
+    assert np.array_equal(free, every[every[:, 1] < 0.55]) and 0 < len(free) < len(every)
+    cached = ground_truth_points(arm, 4000, seed=1, cache_dir=tmp_path, checker=checker)
+    assert np.array_equal(cached, free)
+    assert np.array_equal(ground_truth_points(arm, 4000, seed=1, cache_dir=tmp_path), every)
+    assert len(list(tmp_path.glob("*.npy"))) == 2
+    assert np.array_equal(ground_truth_points(arm, 4000, seed=1, cache_dir=tmp_path, checker=checker), free)

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import importlib.util
+import json
+import os
 import subprocess
 import sys
 from pathlib import Path
 from types import ModuleType
 
 import numpy as np
+import pytest
 
 from gbds import load_robot, load_targets
 
@@ -67,6 +70,33 @@ def test_coverage_bound_runs() -> None:
     assert all(0.0 < c <= 100.0 for c in coverage)
 
 
+def test_coverage_bound_writes_the_exact_inverses_curves(tmp_path: Path) -> None:
+    path = tmp_path / "bound.json"
+    args = [
+        "--samples",
+        "1500",
+        "--seeds",
+        "0",
+        "--methods",
+        "progress",
+        "--truth",
+        "2e5",
+        "--curve",
+        str(path),
+    ]
+    subprocess.run(
+        [sys.executable, str(SCRIPTS / "coverage_bound.py"), *args],
+        capture_output=True,
+        check=True,
+        timeout=600,
+    )
+    data = json.loads(path.read_text())
+    curve = data["curves"]["progress"][0]
+    assert data["budgets"][-1] == 1500 and len(curve) == len(data["budgets"])
+    assert 0.0 < curve[0] <= curve[-1] < 1.0
+    assert data["samples_to_coverage"]["progress"]["0.9"] == [None]  # 1500 samples know little of COMAN
+
+
 def test_bad_inputs_script_judges_its_cases(tmp_path: Path) -> None:
     """A slice of scripts/bad_inputs.py (docs/robustness.md): each case gets what it expects, and the table
     names what the user sees."""
@@ -87,18 +117,37 @@ def test_bad_inputs_script_judges_its_cases(tmp_path: Path) -> None:
     assert any("--samples must be a whole number >= 1, got 1.5" in row for row in rows)
 
 
-def test_collision_fraction_runs() -> None:
+@pytest.mark.parametrize("collisions", ["none", "self"])
+def test_collision_fraction_runs(collisions: str) -> None:
     """scripts/collision_fraction.py (docs/collisions.md) on short COMAN runs: a fraction per seed, and the
-    pruned matrix's verdict beside the check of every pair."""
+    pruned matrix's verdict beside the check of every pair; with collisions self, none collide."""
     out = subprocess.run(
         [sys.executable, str(SCRIPTS / "collision_fraction.py"), "--robots", "coman", "--samples", "500"]
-        + ["--seeds", "0,1"],
+        + ["--seeds", "0,1", "--collisions", collisions],
         capture_output=True,
         text=True,
         check=True,
         timeout=600,
     ).stdout
     seeds = [line.split() for line in out.splitlines() if line.strip().startswith("seed ")]
-    assert [s[1] for s in seeds] == ["0:", "1:"]
-    assert all(0.0 <= float(s[2]) <= 1.0 for s in seeds)
+    assert [s[1] for s in seeds] == ["0,", "1,"]
+    assert all(s[3] == f"{collisions}:" and s[5:7] == ["of", "500"] for s in seeds)
+    assert all(0.0 <= float(s[8]) <= 1.0 for s in seeds)
+    if collisions == "self":
+        assert all(s[4] == "0" for s in seeds)
     assert "self-colliding fraction: mean" in out and "'never'" in out
+
+
+def test_collision_workspace_table_runs(tmp_path: Path) -> None:
+    """scripts/collision_workspace.py table (docs/collisions.md) on one short run: no sample inside the
+    table, no saved posture in collision."""
+    out = subprocess.run(
+        [sys.executable, str(SCRIPTS / "collision_workspace.py"), "table", "--samples", "300", "--seeds", "0"]
+        + ["--truth", "20000"],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=600,
+        env={**os.environ, "GBDS_CACHE_DIR": str(tmp_path)},
+    ).stdout
+    assert "seed 0: 0 of 300 samples inside the table, 0 postures in collision" in out

@@ -11,7 +11,10 @@ from gbds.exceptions import GbdsError, InvalidInput, NonFiniteError, ShapeError
 from gbds.voxels import (
     CELL_RANGE,
     coverage,
+    coverage_curve,
+    key_coverage,
     occupied,
+    samples_to_coverage,
     voxel_centres,
     voxel_keys,
     voxel_volume,
@@ -131,3 +134,29 @@ def test_bad_input() -> None:
         with pytest.raises(error) as info:
             call()
         assert isinstance(info.value, GbdsError)
+
+
+def test_coverage_curve_equals_coverage_of_each_prefix(cloud: np.ndarray) -> None:
+    truth = occupied(np.random.default_rng(4).normal(0.0, 0.5, (5_000, 3)), 0.1)
+    budgets = [0, 1, 10, 333, 5_000, 20_000]
+    curve = coverage_curve(cloud, truth, 0.1, budgets)
+    expected = [key_coverage(occupied(cloud[:b], 0.1), truth) if b else 0.0 for b in budgets]
+    np.testing.assert_allclose(curve, expected, rtol=0, atol=1e-15)
+    assert np.all(np.diff(curve) >= 0)
+
+
+def test_coverage_curve_refuses_budgets_beyond_the_points(cloud: np.ndarray) -> None:
+    truth = occupied(cloud, 0.1)
+    with pytest.raises(InvalidInput):
+        coverage_curve(cloud[:10], truth, 0.1, [11])
+
+
+def test_samples_to_coverage_is_the_first_prefix_that_reaches_each_level(cloud: np.ndarray) -> None:
+    truth = occupied(cloud[::3], 0.1)
+    levels = [0.5, 0.9, 1.0]
+    needed = samples_to_coverage(cloud, truth, 0.1, levels)
+    for level, n in zip(levels, needed, strict=True):
+        assert n is not None
+        assert key_coverage(occupied(cloud[:n], 0.1), truth) >= level
+        assert key_coverage(occupied(cloud[: n - 1], 0.1), truth) < level
+    assert samples_to_coverage(cloud[:100], truth, 0.1, [0.99]) == [None]  # never reached

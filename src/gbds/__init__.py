@@ -36,6 +36,7 @@ from gbds.exploration.direction_sampling import DirectionSampling
 from gbds.exploration.explorer import Explorer, Proposal
 from gbds.exploration.frontier import Frontier
 from gbds.exploration.goal_babbling import GoalBabbling
+from gbds.exploration.progress import LearningProgress
 from gbds.exploration.targets import grid, load_targets, target_set
 from gbds.ik.region import ExploredRegion
 from gbds.ik.solver import IKSolution, LearnedIK
@@ -74,6 +75,7 @@ __all__ = [
     "JointInfo",
     "JointNotFound",
     "LearnedIK",
+    "LearningProgress",
     "LocalLinearMap",
     "ModelFileError",
     "NameNotFound",

@@ -19,8 +19,10 @@ from gbds.exceptions import InvalidInput, ShapeError
 __all__ = [
     "CELL_RANGE",
     "coverage",
+    "coverage_curve",
     "key_coverage",
     "occupied",
+    "samples_to_coverage",
     "voxel_centres",
     "voxel_keys",
     "voxel_volume",
@@ -171,3 +173,75 @@ def key_coverage(visited_keys: NDArray[np.int64], truth_keys: NDArray[np.int64])
         The coverage, in [0, 1].
     """
     return float(np.isin(truth_keys, visited_keys, assume_unique=True).mean())
+
+
+def _first_visits(
+    visited_points: ArrayLike, truth_keys: NDArray[np.int64], cell: float, origin: ArrayLike | None
+) -> tuple[NDArray[np.int64], int]:
+    """The sorted index of the first point in each ground-truth voxel the points visit, and N."""
+    if truth_keys.size == 0:
+        raise InvalidInput("truth_keys is empty: coverage of nothing is undefined")
+    keys = voxel_keys(visited_points, cell, origin)
+    unique, first = np.unique(keys, return_index=True)
+    return np.sort(first[np.isin(unique, truth_keys, assume_unique=True)]), keys.size
+
+
+def coverage_curve(
+    visited_points: ArrayLike,
+    truth_keys: NDArray[np.int64],
+    cell: float,
+    budgets: ArrayLike,
+    origin: ArrayLike | None = None,
+) -> NDArray[np.float64]:
+    """The coverage of the first b visited points for each budget b, from one pass over the points.
+
+    Each ground-truth voxel counts from the index of the first point that falls in it, so the coverage
+    of every prefix follows from the sorted first-visit indices: equal to :func:`key_coverage` of the
+    prefix, at the cost of a single :func:`occupied`.
+
+    Args:
+        visited_points: positions a run reached, in sample order (N, k) [m].
+        truth_keys: the ground truth's voxels, unique as :func:`occupied` gives them (non-empty).
+        cell: the voxel edge [m].
+        budgets: sample counts b (B,), each in 0..N.
+        origin: a corner of the grid (k,) [m] (default 0).
+
+    Returns:
+        The coverage of ``visited_points[:b]`` for each b (B,), in [0, 1].
+    """
+    first, n = _first_visits(visited_points, truth_keys, cell, origin)
+    b = np.asarray(budgets, dtype=np.int64).reshape(-1)
+    if b.size and not (b.min() >= 0 and b.max() <= n):
+        raise InvalidInput(f"budgets must lie in 0..{n} (the points given), got {b.tolist()}")
+    # a voxel first visited at index i is covered by every prefix longer than i
+    return np.searchsorted(first, b, side="left") / truth_keys.size
+
+
+def samples_to_coverage(
+    visited_points: ArrayLike,
+    truth_keys: NDArray[np.int64],
+    cell: float,
+    levels: ArrayLike,
+    origin: ArrayLike | None = None,
+) -> list[int | None]:
+    """How many of the visited points it took to reach each coverage level, exactly.
+
+    Args:
+        visited_points: positions a run reached, in sample order (N, k) [m].
+        truth_keys: the ground truth's voxels, unique as :func:`occupied` gives them (non-empty).
+        cell: the voxel edge [m].
+        levels: coverage levels (L,), each in (0, 1].
+        origin: a corner of the grid (k,) [m] (default 0).
+
+    Returns:
+        For each level, the smallest b with coverage of ``visited_points[:b]`` >= the level, or None when
+        all N points do not reach it.
+    """
+    first, _ = _first_visits(visited_points, truth_keys, cell, origin)
+    out: list[int | None] = []
+    for level in np.asarray(levels, dtype=np.float64).reshape(-1):
+        if not 0.0 < level <= 1.0:
+            raise InvalidInput(f"coverage levels must lie in (0, 1], got {level!r}")
+        need = int(np.ceil(level * truth_keys.size - 1e-9))  # voxels that make the level
+        out.append(int(first[need - 1]) + 1 if need <= first.size else None)
+    return out

@@ -15,12 +15,20 @@ from gbds.analysis.ground_truth import ground_truth_points
 from gbds.exceptions import RunError
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.robot.model import Robot
+from gbds.runs.collisions import run_checker
 from gbds.runs.config import RunConfig, eval_target_names
 from gbds.runs.copies import load_run_robot, load_run_targets
 from gbds.runs.evaluation import reaching_errors
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import open_run
-from gbds.voxels import coverage, key_coverage, occupied, voxel_volume
+from gbds.voxels import (
+    coverage,
+    coverage_curve,
+    key_coverage,
+    occupied,
+    samples_to_coverage,
+    voxel_volume,
+)
 
 __all__ = ["analyse_run", "evaluate_run", "learner_at"]
 
@@ -79,7 +87,9 @@ def evaluate_run(
     Returns:
         The summary of the reaching errors [m] (:meth:`~gbds.analysis.errors.Evaluation.summary`) with
         ``run_dir``, ``n_prototypes``, ``per_target`` and, when measured, ``alpha_volume_m3``,
-        ``alpha_radius_m``, ``voxel_volume_m3``, ``cell_m``, ``coverage`` and ``truth_samples``.
+        ``alpha_radius_m``, ``voxel_volume_m3``, ``cell_m``, ``coverage`` and ``truth_samples``; for a run
+        with collision checks, ``collisions`` (the mode) and ``colliding_answers`` (the fraction of the
+        answers g(x*) on the targets that collide), and the coverage is of the collision-free truth.
     """
     config, run = open_run(run_dir)
     run.verify()
@@ -92,9 +102,15 @@ def evaluate_run(
     report = evaluation.summary()
     report["run_dir"] = str(run.path)
     report["n_prototypes"] = learner.n_prototypes
+    checker = run_checker(run, robot)
+    if checker is not None:  # the answers q = g(x*), as reached (clipped), that collide
+        report["collisions"] = checker.mode
+        report["colliding_answers"] = float(
+            checker.in_collision_batch(robot.clip(learner.predict_batch(X))).mean()
+        )
     if workspace and robot.n_task == 3:
         x = run.samples(stop=n)["x"].astype(np.float64)
-        truth = ground_truth_points(robot, truth_samples)
+        truth = ground_truth_points(robot, truth_samples, checker=checker)
         report["alpha_volume_m3"] = alpha_volume(x, alpha_radius).volume
         report["alpha_radius_m"] = alpha_radius
         report["voxel_volume_m3"] = voxel_volume(x, cell)
@@ -114,18 +130,30 @@ def analyse_run(run_dir: str | Path, budgets: Sequence[int], measure: dict[str, 
         measure: what to measure: ``eval_sets`` (target set names: reaching errors of the learner kept
             at that budget), ``truth_keys`` (a ``.npy`` of the ground truth's voxel keys: coverage and
             voxel volume at voxel edge ``cell`` [m]) and ``radii`` (alpha radii R [m] of the alpha
-            volumes, measured only with ``truth_keys``).
+            volumes, measured only with ``truth_keys``), ``curve_budgets`` (sample counts of the
+            coverage curve, with ``truth_keys``: from the saved positions) and ``coverage_levels``
+            (coverage levels in (0, 1], with ``truth_keys``: the samples each took).
 
     Returns:
-        ``evaluations`` (the run's own learning curve) and ``budgets``: by budget (as a string),
+        ``evaluations`` (the run's own learning curve), ``budgets``: by budget (as a string),
         ``SET.mean_error_m`` [m], ``coverage``, ``voxel_volume_m3`` [m^3] and ``alpha_volume_m3@R``
-        [m^3].
+        [m^3]; with ``curve_budgets``, ``coverage_curve``: ``budgets`` and their ``coverage``; with
+        ``coverage_levels``, ``samples_to_coverage``: by level (as a string), the samples (None: not
+        reached by the run's end).
     """
     _, run = open_run(run_dir)
     robot = load_run_robot(run)
     x_all = run.samples()["x"].astype(np.float64)
     truth_keys = np.load(measure["truth_keys"]) if measure.get("truth_keys") else None
     out: dict[str, Any] = {"evaluations": run.evaluations, "budgets": {}}
+    if truth_keys is not None and measure.get("curve_budgets"):
+        b = [int(n) for n in measure["curve_budgets"] if n <= len(x_all)]
+        curve = coverage_curve(x_all, truth_keys, float(measure["cell"]), b)
+        out["coverage_curve"] = {"budgets": b, "coverage": curve.tolist()}
+    if truth_keys is not None and measure.get("coverage_levels"):
+        levels = [float(v) for v in measure["coverage_levels"]]
+        needed = samples_to_coverage(x_all, truth_keys, float(measure["cell"]), levels)
+        out["samples_to_coverage"] = {str(v): n for v, n in zip(levels, needed, strict=True)}
     for n in budgets:
         entry: dict[str, Any] = {}
         if n in run.checkpoints and measure.get("eval_sets"):

@@ -138,6 +138,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
             learner=built.learner,
             eval_targets=built.eval_sets,
             observer=observer,
+            checker=built.checker,
             progress=progress,
         ),
     )
@@ -173,7 +174,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         f"mean {report['mean_error_m'] * 1000:.1f} mm, median {report['median_error_m'] * 1000:.1f} mm, "
         f"max {report['max_error_m'] * 1000:.1f} mm"
     )
-    for key in ("alpha_volume_m3", "voxel_volume_m3", "coverage"):
+    for key in ("alpha_volume_m3", "voxel_volume_m3", "coverage", "colliding_answers"):
         if key in report:
             print(f"{key}: {report[key]:.4g}")
     return 0
@@ -263,12 +264,19 @@ def cmd_workspace(args: argparse.Namespace) -> int:
 
     if args.mesh is not None:  # before minutes of motor babbling
         _check_writable(args.mesh, "--mesh", MESH_FORMATS)
+    from gbds.runs.collisions import build_checker
+    from gbds.runs.config import RunConfig
+
     robot = robot_from_args(args)
+    with option_terms():  # the run's checks of the same names: obstacles with collisions all only
+        RunConfig(collisions=args.collisions, obstacles=args.obstacles)
+        checker = build_checker(args.collisions, robot, args.obstacles)
     t0 = time.perf_counter()
-    points = motor_babbling(robot, args.samples, rng=args.seed)
+    points = motor_babbling(robot, args.samples, rng=args.seed, checker=checker)
     shape = alpha_volume(points, args.alpha_radius)
     report = {
         "robot": robot.name,
+        "collisions": args.collisions,
         "n_points": len(points),
         "alpha_radius_m": args.alpha_radius,
         "cell_m": args.cell,
@@ -309,6 +317,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     protocol = ExperimentProtocol.quick() if args.quick else ExperimentProtocol()
     if args.runs is not None:
         protocol = replace(protocol, runs=args.runs)
+    if args.robot is not None:
+        protocol = replace(protocol, robot=args.robot)
+    if args.explorers is not None:
+        protocol = replace(protocol, explorers=tuple(args.explorers))
 
     def log(message: str) -> None:
         print(message, file=sys.stderr, flush=True)

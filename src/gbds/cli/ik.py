@@ -101,15 +101,19 @@ def summary_of(s: IKSolution, tol: float) -> dict[str, Any]:
         tol: the tolerance [m].
 
     Returns:
-        ``targets``, ``reached``, ``tol_m``, ``median_error_m``, ``outside``.
+        ``targets``, ``reached``, ``tol_m``, ``median_error_m``, ``outside`` and, with collision checks,
+        ``collision_free`` (how many answers are).
     """
-    return {
+    summary = {
         "targets": len(s.error),
         "reached": int(np.count_nonzero(s.reached)),
         "tol_m": tol,
         "median_error_m": float(np.median(s.error)),
         "outside": int(np.count_nonzero(~s.explored)),
     }
+    if s.collision_free is not None:
+        summary["collision_free"] = int(np.count_nonzero(s.collision_free))
+    return summary
 
 
 def summary_line(summary: dict[str, Any]) -> str:
@@ -121,10 +125,11 @@ def summary_line(summary: dict[str, Any]) -> str:
     Returns:
         "N targets: R reached within TOL mm, median error E mm; U outside the explored region".
     """
+    free = f"; {summary['collision_free']} collision-free" if "collision_free" in summary else ""
     return (
         f"{summary['targets']} targets: {summary['reached']} reached within {summary['tol_m'] * 1e3:g} mm, "
         f"median error {summary['median_error_m'] * 1e3:.4g} mm; {summary['outside']} outside the "
-        f"explored region"
+        f"explored region{free}"
     )
 
 

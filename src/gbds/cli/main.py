@@ -14,7 +14,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NoReturn, TextIO, TypeAlias
 
-from gbds.cli import commands, ik
+from gbds.cli import commands, ik, options
 from gbds.cli.options import DeprecatedAlias, Once, add_parameter_options, add_robot_options
 from gbds.cli.values import counts, floats, names, number, whole
 from gbds.exceptions import GbdsError, GbdsWarning
@@ -99,6 +99,7 @@ def _add_explore(sub: Subcommands) -> None:
     p.add_argument(
         "--noise-weights", type=floats, action=Once, metavar="W1,...,Wn", help="per-joint noise weights w"
     )
+    options.add_collision_options(p, "check each command and stop the robot before the first contact")
     p.add_argument("--out", type=Path, help="run folder (default runs/ROBOT-METHOD-seedS-TIME)")
     p.add_argument(
         "--resume",
@@ -181,6 +182,7 @@ def _add_workspace(sub: Subcommands) -> None:
     _add_volume_options(p)
     p.add_argument("--seed", type=whole(0), default=0)
     p.add_argument("--mesh", type=Path, help="write the alpha shape's boundary (.ply, .stl, .glb)")
+    options.add_collision_options(p, "keep only the configurations free of collisions", RunConfig.collisions)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=commands.cmd_workspace)
 
@@ -197,6 +199,12 @@ def _add_reproduce(sub: Subcommands) -> None:
     )
     p.add_argument("--scheduler", help="a Dask scheduler address (tcp://host:port): run the sweep there")
     p.add_argument("--workers", type=whole(1), help="local worker processes (default: one per core)")
+    p.add_argument("--robot", help="the exploration experiment's robot, a name or file (coman)")
+    p.add_argument(
+        "--explorers",
+        nargs="+",
+        help="the exploration experiment's explorers: METHOD or METHOD:FIELD=VALUE,... (docs/protocol.md)",
+    )
     p.set_defaults(func=commands.cmd_reproduce)
 
 

@@ -20,11 +20,13 @@ from gbds.cli.values import floats, names, number, whole
 from gbds.exceptions import InvalidInput
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
+from gbds.runs.collisions import COLLISIONS
 from gbds.runs.config import RunConfig
 
 __all__ = [
     "DeprecatedAlias",
     "Once",
+    "add_collision_options",
     "add_parameter_options",
     "add_robot_options",
     "in_option_terms",
@@ -51,9 +53,13 @@ PARAMETER_HELP = {
     "step_width": "Direction Sampling: step width eps [m]",
     "home_period": "Direction Sampling: home posture every N samples",
     "cell": "active: occupancy cell edge [m]",
-    "p_random": "active: probability of a uniform direction",
+    "p_random": "active, progress: probability of a uniform direction",
     "max_tries": "active: directions towards one goal before it is given up",
     "transit_step": "active: target step through visited cells [m]",
+    "max_goals": "progress: goals a region holds before it is split",
+    "progress_window": "progress: recent goals per region whose competence progress is its interest",
+    "p_any_region": "progress: probability of a uniform region instead of one chosen by interest",
+    "goal_margin": "progress: goals lie within this distance of the reached positions' box [m]",
     "eval_every": "evaluate every N samples",
     "checkpoint_every": "resume point every N samples",
 }
@@ -162,6 +168,24 @@ def add_parameter_options(group: argparse._ArgumentGroup) -> None:
         default = by_name[name].default
         convert = whole(1) if by_name[name].type == "int" else number()
         group.add_argument(f"--{name.replace('_', '-')}", type=convert, help=f"{text} ({default:g})")
+
+
+def add_collision_options(p: argparse.ArgumentParser, what: str, default: str | None = None) -> None:
+    """``--collisions`` and ``--obstacles``: RunConfig's fields of the same names (docs/collisions.md).
+
+    Args:
+        p: the command's parser.
+        what: what the command does with the checks, for the help.
+        default: ``--collisions``' default (None: unset, so that ``explore --resume`` sees what was typed).
+    """
+    p.add_argument(
+        "--collisions",
+        choices=COLLISIONS,
+        default=default,
+        help=f"{what}: none (the paper's), self, or all: also the --obstacles file's obstacles and floor "
+        f"(default {RunConfig.collisions})",
+    )
+    p.add_argument("--obstacles", help="collisions all: the obstacles file (obstacles and floor, JSON)")
 
 
 def typed_robot(args: argparse.Namespace) -> dict[str, Any]:

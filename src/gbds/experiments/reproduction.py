@@ -22,6 +22,7 @@ from gbds._io import atomic_write_json, atomic_write_npy
 from gbds.analysis.alpha_shape import alpha_volume, hull_volume
 from gbds.analysis.ground_truth import TRUTH_SEED, ground_truth_points
 from gbds.exceptions import InvalidInput
+from gbds.experiments.exploration import exploration_jobs, write_exploration
 from gbds.experiments.paper import TABLE3_WEIGHTS
 from gbds.experiments.protocol import EXPERIMENTS, ExperimentProtocol
 from gbds.experiments.sweep import Job, JobResult, run_sweep
@@ -157,6 +158,26 @@ def _jobs(
     return jobs
 
 
+def _exploration(
+    out: Path, p: ExperimentProtocol, executor: Executor | None, seed: int, log: Callable[[str], None]
+) -> dict[str, Any]:
+    """The ``exploration`` experiment on ``p.robot``: its ground truth and runs in
+    ``runs/exploration-ROBOT``."""
+    t0 = time.perf_counter()
+    runs_dir = out / "runs" / f"exploration-{Path(p.robot).stem}"
+    log(f"ground truth of {p.robot}: motor babbling, {p.truth_samples} samples ...")
+    ground_truth(runs_dir, {"spec": p.robot}, p.truth_samples, (), p.cell)
+    jobs = exploration_jobs(p, runs_dir, runs_dir / "ground_truth_keys.npy", seed)
+    log(f"{len(jobs)} runs ...")
+    results = run_sweep(
+        jobs,
+        executor,
+        on_result=lambda r: log(f"  {r.job.name}: {'done' if r.ok else 'FAILED ' + str(r.error)}"),
+    )
+    summary = write_exploration(out, p, {r.job.name: r for r in results}, time.perf_counter() - t0)
+    return {**summary, "partial": bool(summary["failed"]), "seconds": time.perf_counter() - t0}
+
+
 def reproduce(
     what: Sequence[str],
     out: str | Path = "docs/results",
@@ -183,12 +204,17 @@ def reproduce(
         The JSON summary (also in ``results.json``) with ``failed`` (one line per failed run),
         ``partial`` (whether any failed), ``results`` (the Markdown file written) and ``seconds``.
     """
-    what = list(EXPERIMENTS) if "all" in what else list(what)
+    what = [w for w in EXPERIMENTS if w != "exploration"] if "all" in what else list(what)
     bad = [w for w in what if w not in EXPERIMENTS]
     if bad:
         raise InvalidInput(f"unknown experiments {bad}; valid: {', '.join(EXPERIMENTS)}, all")
     p = protocol or ExperimentProtocol()
     out = Path(out)
+    if "exploration" in what:
+        explored = _exploration(out, p, executor, seed, log)
+        what = [w for w in what if w != "exploration"]
+        if not what:
+            return explored
     runs_dir = out / "runs"
     t0 = time.perf_counter()
     truth = None

@@ -1,9 +1,11 @@
 """The exploration layer: what to reach for next. Goal Babbling on given targets, Direction Sampling,
-active Direction Sampling with its frontier, and the target sets. It never sees the learner or the robot."""
+active Direction Sampling with its frontier, learning-progress goals in regions (SAGG-RIAC), and the
+target sets. It never sees the learner or the robot."""
 
 from gbds.exploration.active import ActiveDirectionSampling
 from gbds.exploration.direction_sampling import DirectionSampling
 from gbds.exploration.explorer import (
+    EVENT_CUT,
     EVENT_HOME,
     EVENT_NEW_DIRECTION,
     EVENT_NEW_TARGET,
@@ -13,9 +15,12 @@ from gbds.exploration.explorer import (
 )
 from gbds.exploration.frontier import Frontier
 from gbds.exploration.goal_babbling import GoalBabbling
+from gbds.exploration.progress import LearningProgress
+from gbds.exploration.regions import Regions
 from gbds.exploration.targets import NAMED_SETS, TABLE2_SETS, grid, load_targets, path, target_set
 
 __all__ = [
+    "EVENT_CUT",
     "EVENT_HOME",
     "EVENT_NEW_DIRECTION",
     "EVENT_NEW_TARGET",
@@ -27,7 +32,9 @@ __all__ = [
     "Explorer",
     "Frontier",
     "GoalBabbling",
+    "LearningProgress",
     "Proposal",
+    "Regions",
     "grid",
     "load_targets",
     "path",

@@ -60,11 +60,11 @@ class DirectionSampling:
         Returns:
             The unit direction (k,).
         """
-        d = self.rng.standard_normal(x.shape[0])
+        d = np.asarray(self.rng.standard_normal(x.shape[0]))
         # the squares summed in order, as the compiled loop sums them: np.linalg.norm's BLAS dot product
         # may fuse multiply and add on some processors and not on others, which made the bits a machine's
         norm = math.sqrt(sum(v * v for v in d.tolist()))
-        return np.asarray(d / norm)
+        return d / norm
 
     def propose(self) -> Proposal:
         """The next target: home every ``home_period`` samples, else a step along the direction.

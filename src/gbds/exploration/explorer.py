@@ -15,11 +15,20 @@ from numpy.typing import NDArray
 
 from gbds._typing import FloatArray
 
-__all__ = ["EVENT_HOME", "EVENT_NEW_DIRECTION", "EVENT_NEW_TARGET", "REACH", "Explorer", "Proposal"]
+__all__ = [
+    "EVENT_CUT",
+    "EVENT_HOME",
+    "EVENT_NEW_DIRECTION",
+    "EVENT_NEW_TARGET",
+    "REACH",
+    "Explorer",
+    "Proposal",
+]
 
 #: Flags of a sample's ``event`` (the run folder's ``event`` column): a new target, a new direction,
-#: a return towards the home posture.
-EVENT_NEW_TARGET, EVENT_NEW_DIRECTION, EVENT_HOME = 1, 2, 4
+#: a return towards the home posture, and (set by the loop, not the explorer, with collision checks on)
+#: a command cut short before a collision: the sample's q+ is not its command q*.
+EVENT_NEW_TARGET, EVENT_NEW_DIRECTION, EVENT_HOME, EVENT_CUT = 1, 2, 4, 8
 #: ``Proposal.home`` of a sample that reaches for x* with the inverse estimate g(x*) and noise (any
 #: negative value means so; explorers propose exactly this one).
 REACH = -1.0

@@ -13,6 +13,9 @@ one target or a batch, with one of three refinements:
   robot's Jacobian (default 100 steps), and from the home posture for the targets that leaves unreached.
 
 Both refinements clamp the joints at their limits and bound each step (:mod:`gbds.ik._dls_kernel`).
+With collision checks (a run explored with collisions on) the answers stay collision-free
+(:mod:`gbds.ik.collision_free`): the map's answer is reached from home and each jacobian step is cut
+before the first contact; feedback's probes are not checked, so it is refused there.
 
 A target out of reach ends at the closest posture found, with ``reached`` False.
 """
@@ -30,11 +33,14 @@ from gbds._state import part
 from gbds._typing import FloatArray, IntArray
 from gbds._validation import as_int, as_matrix, as_vector, positive_float
 from gbds.exceptions import InvalidInput, ShapeError
+from gbds.ik.collision_free import free_dls, free_start
 from gbds.ik.dls import DEFAULT_MAX_JOINT_STEP, DLS_DAMPING, dls_batch
 from gbds.ik.feedback import feedback_refine
 from gbds.ik.region import DEFAULT_CELL, ExploredRegion
 from gbds.learning.local_linear_map import LocalLinearMap
+from gbds.robot.collision import CollisionChecker
 from gbds.robot.model import Robot
+from gbds.runs.collisions import run_checker
 from gbds.runs.copies import load_run_robot
 from gbds.runs.folder import RunFolder
 
@@ -59,6 +65,8 @@ class IKSolution:
         reached: error <= tol, (N,) bool or a bool.
         explored: whether the target lies in the explored region, (N,) bool or a bool.
         steps: the refinement steps taken, (N,) int or an int.
+        collision_free: with collision checks, whether q is free of collisions, (N,) bool or a bool
+            (None without checks).
     """
 
     q: FloatArray
@@ -67,6 +75,7 @@ class IKSolution:
     reached: Any
     explored: Any
     steps: Any
+    collision_free: Any = None
 
 
 class LearnedIK:
@@ -78,10 +87,16 @@ class LearnedIK:
             ``predict_batch``.
         region: the explored region (its k the robot's task dimension).
         source: where it came from (a run folder or a model file), for messages.
+        checker: collision checks the answers must pass (None: none; a run's own with ``from_run``).
     """
 
     def __init__(
-        self, robot: Robot, learner: Any, region: ExploredRegion, source: str | Path | None = None
+        self,
+        robot: Robot,
+        learner: Any,
+        region: ExploredRegion,
+        source: str | Path | None = None,
+        checker: CollisionChecker | None = None,
     ) -> None:
         if not callable(getattr(learner, "predict_batch", None)):
             raise InvalidInput(f"learner must offer predict_batch(X), got {type(learner).__name__}")
@@ -98,6 +113,7 @@ class LearnedIK:
         self.learner = learner
         self.region = region
         self.source = source
+        self.checker = checker
 
     @classmethod
     def from_run(cls, run_dir: str | Path, at: int | None = None) -> LearnedIK:
@@ -108,8 +124,8 @@ class LearnedIK:
             at: the checkpoint's sample count (None: the last checkpoint).
 
         Returns:
-            The learner of that checkpoint, the run's robot (from its own copies) and the region its
-            samples' positions x visited up to then (cell 0.1 m).
+            The learner of that checkpoint, the run's robot (from its own copies), the region its
+            samples' positions x visited up to then (cell 0.1 m) and the run's collision checks.
         """
         n = None if at is None else as_int(at, "at", minimum=0)
         with RunFolder.open(run_dir) as run:
@@ -119,7 +135,7 @@ class LearnedIK:
             robot = load_run_robot(run)
             x = run.samples(stop=n)["x"] if n > 0 else np.empty((0, robot.n_task))
             region = ExploredRegion.from_points(x, DEFAULT_CELL)
-            return cls(robot, learner, region, source=run.path)
+            return cls(robot, learner, region, source=run.path, checker=run_checker(run, robot))
 
     @classmethod
     def from_file(cls, path: str | Path, robot: Robot | None = None) -> LearnedIK:
@@ -190,6 +206,13 @@ class LearnedIK:
         Xv, single = self._targets(X)
         Q = self.robot.clip(self._predict(Xv))
         steps: IntArray = np.zeros(len(Xv), dtype=np.int64)
+        if self.checker is not None:
+            if refine == "feedback":
+                raise InvalidInput(
+                    "refine 'feedback' does not check its probes for collisions: use 'jacobian' or 'none' "
+                    f"with the collision checks of {self.source or 'this learned inverse'}"
+                )
+            Q = free_start(self.checker, Q)
         if refine == "feedback":
             Q, steps = feedback_refine(self.robot, Xv, Q, tol, steps_max, DLS_DAMPING, DEFAULT_MAX_JOINT_STEP)
         elif refine == "jacobian":
@@ -205,15 +228,24 @@ class LearnedIK:
         From a map answer far off (where the map is least accurate) the refinement can end in a local
         minimum that the home posture avoids: on COMAN 6 of 10^4 targets (docs/ik.md).
         """
-        Q, err, steps = dls_batch(self.robot, X, Q, tol=tol, max_steps=max_steps)
+        Q, err, steps = self._dls(X, Q, tol, max_steps)
         todo = np.flatnonzero(err > tol)
         if todo.size:
             home = np.tile(self.robot.home, (todo.size, 1))
-            Qh, eh, sh = dls_batch(self.robot, X[todo], home, tol=tol, max_steps=max_steps)
+            Qh, eh, sh = self._dls(X[todo], home, tol, max_steps)
             steps[todo] += sh
             better = eh < err[todo]
             Q[todo[better]] = Qh[better]
         return Q, steps
+
+    def _dls(
+        self, X: FloatArray, Q: FloatArray, tol: float, max_steps: int
+    ) -> tuple[FloatArray, FloatArray, IntArray]:
+        """:func:`~gbds.ik.dls.dls_batch`; with collision checks, its steps cut before each contact."""
+        if self.checker is None:
+            return dls_batch(self.robot, X, Q, tol=tol, max_steps=max_steps)
+        Q, steps = free_dls(self.checker, X, Q, tol, max_steps)
+        return Q, np.linalg.norm(self.robot.fk_batch(Q) - X, axis=1), steps
 
     def _predict(self, X: FloatArray) -> FloatArray:
         """g(X), the queries taken in voxel order: each row's answer is the same, but neighbouring queries
@@ -231,11 +263,18 @@ class LearnedIK:
         error = np.linalg.norm(position - X, axis=1)
         reached: NDArray[np.bool_] = error <= tol
         explored = self.region.contains(X)
+        free = None if self.checker is None else ~self.checker.in_collision_batch(Q)
         if single:
             return IKSolution(
-                Q[0], position[0], float(error[0]), bool(reached[0]), bool(explored[0]), int(steps[0])
+                Q[0],
+                position[0],
+                float(error[0]),
+                bool(reached[0]),
+                bool(explored[0]),
+                int(steps[0]),
+                None if free is None else bool(free[0]),
             )
-        return IKSolution(Q, position, error, reached, explored, steps)
+        return IKSolution(Q, position, error, reached, explored, steps, free)
 
     def _targets(self, X: ArrayLike) -> tuple[FloatArray, bool]:
         """X as finite (N, k) rows, and whether it was one target (k,)."""

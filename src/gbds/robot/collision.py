@@ -5,11 +5,16 @@ reduced model (:mod:`gbds.robot.geometry`), the pairs of links its collision mat
 (:mod:`gbds.robot.collision_matrix`) and, in mode ``"all"``, every pair of a robot geometry with an
 obstacle or the floor (:mod:`gbds.robot.obstacles`). Pinocchio places the geometry and coal decides each
 pair; no distance is computed here. Geometry that no joint moves (panda's base link) is not paired with
-obstacles: such a pair is in collision in every posture or in none.
+obstacles: such a pair is in collision in every posture or in none. A posture is decided through coal's
+broad phase (a dynamic AABB tree over the placed geometry, Pinocchio's ``BroadPhaseManager``): only pairs
+whose boxes overlap reach the narrow phase, and it stops at the first contact; it skips only pairs whose
+boxes are apart, so the answers are those of checking every enabled pair (tests/test_collision.py), at
+a third to a quarter of the cost (docs/collisions.md).
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 import warnings
 from typing import Literal
@@ -23,7 +28,7 @@ from gbds._typing import FloatArray
 from gbds._validation import as_matrix, as_vector, positive_float
 from gbds.exceptions import GbdsWarning, InvalidInput
 from gbds.robot.collision_matrix import DEFAULT_SAMPLES, CollisionMatrix, build_matrix, link_pairs, links_of
-from gbds.robot.geometry import collision_data, reduced_geometry
+from gbds.robot.geometry import collision_data, no_cached_guess, reduced_geometry
 from gbds.robot.model import Robot
 from gbds.robot.obstacles import Obstacles
 
@@ -90,6 +95,12 @@ class CollisionChecker:
             self._add_obstacles(model, geometry)
         self._model, self._geometry = model, geometry
         self._data, self._gdata = model.createData(), collision_data(geometry)
+        self._broad = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(model, geometry, self._gdata)
+        # the sweep's checks in one call, stopping at the first colliding posture: one Python call instead
+        # of one per check (a third of the cost), the same answers (tests/test_collision.py)
+        self._pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(model, geometry, 1)
+        for k in range(self._pool.size()):  # coal's default guesses, as collision_data sets them
+            no_cached_guess(self._pool.getGeometryData(k))
 
     def _check_matrix(self, pairs: dict[tuple[str, str], list[tuple[int, int]]]) -> None:
         given = {(str(a), str(b)) for a, b in self._matrix.pairs}
@@ -128,9 +139,10 @@ class CollisionChecker:
         """The geometry pairs checked per posture (link pairs expand to their geometries' pairs)."""
         return len(self._geometry.collisionPairs)
 
-    def _collide(self, q: FloatArray, first: bool) -> bool:
-        q_pin = self.robot.to_pinocchio(q)
-        return bool(pin.computeCollisions(self._model, self._data, self._geometry, self._gdata, q_pin, first))
+    def _collide(self, q: FloatArray) -> bool:
+        """Whether ``q`` collides, through the broad phase, stopping at the first contact."""
+        q_pin = self.robot.to_pinocchio_unchecked(q)
+        return bool(pin.computeCollisions(self._model, self._data, self._broad, q_pin, True))
 
     def in_collision(self, q: ArrayLike) -> bool:
         """Whether a posture is in collision (stops at the first colliding pair).
@@ -141,7 +153,18 @@ class CollisionChecker:
         Returns:
             True if any checked pair is in collision.
         """
-        return self._collide(as_vector(q, self.robot.n_joints, "q"), True)
+        return self._collide(as_vector(q, self.robot.n_joints, "q"))
+
+    def in_collision_unchecked(self, q: FloatArray) -> bool:
+        """:meth:`in_collision` without the checks of ``q``, for a caller whose arrays are valid.
+
+        Args:
+            q: the configuration (n,) float64 [m, rad], finite.
+
+        Returns:
+            True if any checked pair is in collision.
+        """
+        return self._collide(q)
 
     def in_collision_batch(self, Q: ArrayLike) -> NDArray[np.bool_]:
         """:meth:`in_collision` for many postures.
@@ -153,7 +176,30 @@ class CollisionChecker:
             (N,) bool: True where a posture is in collision.
         """
         Q = as_matrix(Q, self.robot.n_joints, "Q")
-        return np.array([self._collide(q, True) for q in Q], dtype=bool)
+        if len(Q) == 0:
+            return np.zeros(0, dtype=bool)
+        # one call for the batch, each posture stopping at its first contact (the pool's own data)
+        found = pin.computeCollisionsInParallel(1, self._pool, self.robot.to_pinocchio_batch(Q), True, False)
+        return np.asarray(found, dtype=bool)
+
+    def key(self) -> str:
+        """What fixes this checker's answers, as a digest (a cache of its answers is named by it).
+
+        Returns:
+            The SHA-256 of the mode, the collision matrix's arrays, and each obstacle (its mesh's bytes
+            included) and the floor.
+        """
+        digest = hashlib.sha256(self.mode.encode())
+        for name, array in sorted(self._matrix.arrays().items()):
+            digest.update(name.encode() + np.ascontiguousarray(array).tobytes())
+        for item in self.obstacles.items:
+            digest.update(
+                repr((item.name, item.shape, item.dimensions, item.position, item.quaternion)).encode()
+            )
+            if item.mesh is not None:
+                digest.update(item.mesh.read_bytes())
+        digest.update(repr(self.obstacles.floor).encode())
+        return digest.hexdigest()
 
     def colliding_pairs(self, q: ArrayLike) -> list[tuple[str, str]]:
         """The pairs in collision at a posture, by name.
@@ -164,7 +210,9 @@ class CollisionChecker:
         Returns:
             (name, name) pairs, sorted, each sorted: link names, obstacle names and ``"floor"``.
         """
-        self._collide(as_vector(q, self.robot.n_joints, "q"), False)
+        q_pin = self.robot.to_pinocchio(as_vector(q, self.robot.n_joints, "q"))
+        # every pair, not the broad phase: each pair's result is read below
+        pin.computeCollisions(self._model, self._data, self._geometry, self._gdata, q_pin, False)
         found = set()
         for k, pair in enumerate(self._geometry.collisionPairs):
             if self._gdata.collisionResults[k].isCollision():
@@ -199,21 +247,40 @@ class CollisionChecker:
         n = self.robot.n_joints
         q_from, q_to = as_vector(q_from, n, "q_from"), as_vector(q_to, n, "q_to")
         tol, step = positive_float(tol, "tol", "rad"), positive_float(step, "step", "rad")
-        if self._collide(q_from, True):
+        if self._collide(q_from):
             pairs = ", ".join(f"{a}-{b}" for a, b in self.colliding_pairs(q_from))
             raise InvalidInput(f"q_from is in collision ({pairs}): last_free needs a free start")
+        return self.last_free_unchecked(q_from, q_to, tol, step)
+
+    def last_free_unchecked(
+        self, q_from: FloatArray, q_to: FloatArray, tol: float = DEFAULT_TOL, step: float = DEFAULT_STEP
+    ) -> tuple[FloatArray, float, bool]:
+        """:meth:`last_free` without the checks of its arguments, for a caller that knows them valid.
+
+        The exploration loop's start is the last executed posture, free by construction: checking it
+        again would cost one more check per sample.
+
+        Args:
+            q_from: the start (n,) float64 [m, rad], collision-free (not checked).
+            q_to: the commanded end (n,) float64 [m, rad].
+            tol: the bisection's tolerance [rad, m], > 0.
+            step: the largest motion of a joint between two checks [rad, m], > 0.
+
+        Returns:
+            As :meth:`last_free`'s.
+        """
         delta = q_to - q_from
-        span = float(np.max(np.abs(delta))) if n else 0.0
+        span = float(np.max(np.abs(delta))) if delta.size else 0.0
         if span == 0.0:
             return q_from.copy(), 1.0, False
         checks = max(1, math.ceil(span / step))
-        free = 0.0
-        for k in range(1, checks + 1):
-            s = k / checks
-            if self._collide(q_from + s * delta, True):
-                return self._bisect(q_from, delta, free, s, tol / span)
-            free = s
-        return q_to.copy(), 1.0, False
+        s = np.arange(1, checks + 1) / checks
+        postures = self.robot.to_pinocchio_batch(q_from + s[:, None] * delta)
+        hits = np.flatnonzero(pin.computeCollisionsInParallel(1, self._pool, postures, True, True))
+        if hits.size == 0:
+            return q_to.copy(), 1.0, False
+        k = int(hits[0])  # one thread: the checks run in order and stop at the first contact
+        return self._bisect(q_from, delta, float(s[k - 1]) if k else 0.0, float(s[k]), tol / span)
 
     def _bisect(
         self, q_from: FloatArray, delta: FloatArray, free: float, hit: float, ds: float
@@ -221,7 +288,7 @@ class CollisionChecker:
         """Narrow [free, hit] (free at ``free``, in collision at ``hit``) to a width <= ds."""
         while hit - free > ds:
             mid = 0.5 * (free + hit)
-            if self._collide(q_from + mid * delta, True):
+            if self._collide(q_from + mid * delta):
                 hit = mid
             else:
                 free = mid

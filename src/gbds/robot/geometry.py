@@ -17,7 +17,7 @@ import pinocchio as pin
 from gbds.exceptions import InvalidInput, RobotFileError
 from gbds.robot.model import Robot
 
-__all__ = ["collision_data", "reduced_geometry"]
+__all__ = ["collision_data", "no_cached_guess", "reduced_geometry"]
 
 
 def reduced_geometry(robot: Robot, kind: pin.GeometryType) -> tuple[pin.Model, pin.GeometryModel]:
@@ -67,8 +67,17 @@ def collision_data(geometry: pin.GeometryModel) -> pin.GeometryData:
         Its ``GeometryData``.
     """
     data = pin.GeometryData(geometry)
+    no_cached_guess(data)
+    return data
+
+
+def no_cached_guess(data: pin.GeometryData) -> None:
+    """Make each pair of ``data`` start GJK from coal's default guess (:func:`collision_data` says why).
+
+    Args:
+        data: a geometry data, changed in place (e.g. one of a pool's).
+    """
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)  # coal 3 deprecates the flag, still honoured
         for request in data.collisionRequests:
             request.enable_cached_gjk_guess = False
-    return data

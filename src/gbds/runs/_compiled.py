@@ -41,6 +41,7 @@ from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.learning.model import InverseModel
 from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import unit_scale
+from gbds.robot.collision import CollisionChecker
 from gbds.robot.model import AXIS_INDEX, Robot
 from gbds.runs._block import DONE, NEED_ROOM, OUT_OF_RANGE, Buffers, ds_block, gb_block
 from gbds.runs.config import RunConfig
@@ -65,6 +66,7 @@ class Loop(Protocol):
     q_from: FloatArray
     x_prev: FloatArray
     x_star_prev: FloatArray
+    checker: CollisionChecker | None
 
 
 class CompiledPath:
@@ -92,10 +94,11 @@ class CompiledPath:
 
         Returns:
             True for the local linear map, the exploratory noise, a built-in explorer (its class exactly)
-            and a robot with an exact chain.
+            and a robot with an exact chain, without collision checks (they call coal per sample).
         """
         return (
-            type(loop.learner) is LocalLinearMap
+            loop.checker is None
+            and type(loop.learner) is LocalLinearMap
             and type(loop.noise) is ExplorationNoise
             and built_in(loop.explorer)
             and loop.robot.exact_chain is not None

@@ -25,17 +25,22 @@ from gbds.exploration.active import ActiveDirectionSampling
 from gbds.exploration.direction_sampling import DirectionSampling
 from gbds.exploration.explorer import Explorer
 from gbds.exploration.goal_babbling import GoalBabbling
+from gbds.exploration.progress import LearningProgress
 from gbds.exploration.targets import load_targets
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.learning.model import InverseModel
 from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import unit_scale
+from gbds.robot.collision import CollisionChecker
+from gbds.robot.collision_matrix import CollisionMatrix
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
+from gbds.runs.collisions import COLLISIONS, build_checker
 from gbds.runs.fields import check_fields
 from gbds.runs.sizes import bytes_per_sample, estimate_bytes
 
 __all__ = [
+    "COLLISIONS",
     "METHODS",
     "Components",
     "RunConfig",
@@ -100,6 +105,16 @@ class RunConfig:
     p_random: float = _default(ActiveDirectionSampling, "p_random")
     max_tries: int = _default(ActiveDirectionSampling, "max_tries")
     transit_step: float = _default(ActiveDirectionSampling, "transit_step")
+    # learning-progress goal exploration
+    max_goals: int = _default(LearningProgress, "max_goals")
+    progress_window: int = _default(LearningProgress, "progress_window")
+    p_any_region: float = _default(LearningProgress, "p_any_region")
+    goal_margin: float = _default(LearningProgress, "goal_margin")
+    #: Collision checks of each command (docs/collisions.md): one of :data:`COLLISIONS`. "none" keeps the
+    #: paper's protocol, which ignores collisions.
+    collisions: str = COLLISIONS[0]
+    #: The obstacles file of collisions "all" (its obstacles and its floor; the run keeps a copy).
+    obstacles: str | None = None
 
     def __post_init__(self) -> None:
         types = {f.name: str(f.type) for f in fields(self)}
@@ -183,6 +198,18 @@ def _active_direction_sampling(config: RunConfig, robot: Robot, targets: _Target
     )
 
 
+def _learning_progress(config: RunConfig, robot: Robot, targets: _Targets) -> Explorer:
+    return LearningProgress(
+        step_width=config.step_width,
+        home_period=config.home_period,
+        max_goals=config.max_goals,
+        progress_window=config.progress_window,
+        p_any_region=config.p_any_region,
+        p_random=config.p_random,
+        goal_margin=config.goal_margin,
+    )
+
+
 class _Targets:
     """Target sets of one robot by name or file, each loaded once (Goal Babbling's targets are usually
     the learning curve's too)."""
@@ -204,6 +231,7 @@ METHODS: dict[str, Callable[[RunConfig, Robot, _Targets], Explorer]] = {
     "gb": _goal_babbling,
     "ds": _direction_sampling,
     "active": _active_direction_sampling,
+    "progress": _learning_progress,
 }
 
 
@@ -270,6 +298,7 @@ class Components:
         eval_sets: the learning curve's target sets by name, each (N, k) [m] (empty: no curve).
         training_targets: Goal Babbling's targets (N, k) [m] (None for the other methods).
         eval_note: why there is no evaluation set, when there is none.
+        checker: the collision checks of ``config.collisions`` (None: collisions "none").
     """
 
     config: RunConfig
@@ -279,6 +308,7 @@ class Components:
     eval_sets: dict[str, FloatArray]
     training_targets: FloatArray | None = None
     eval_note: str | None = None
+    checker: CollisionChecker | None = None
 
 
 def eval_target_names(config: RunConfig, robot: Robot) -> tuple[list[str], str | None]:
@@ -314,6 +344,9 @@ def build(
     learner: InverseModel | None = None,
     eval_sets: Mapping[str, FloatArray] | None = None,
     target_files: Mapping[str, Path] | None = None,
+    checker: CollisionChecker | None = None,
+    matrix: CollisionMatrix | None = None,
+    obstacles: Path | None = None,
 ) -> Components:
     """Everything ``config`` describes, built once; what is given is taken as it is.
 
@@ -326,6 +359,10 @@ def build(
             ``config.eval_targets``.
         target_files: files to read instead of the target files the config names, by the name the config
             gives them (a run folder's copies, :func:`gbds.runs.copies.run_components`).
+        checker: the collision checks, if already built for ``config`` (else
+            :func:`~gbds.runs.collisions.build_checker`).
+        matrix: the collision matrix to build the checker with (a run folder's copy; None: sampled).
+        obstacles: the obstacles file to read instead of ``config.obstacles`` (a run folder's copy).
 
     Returns:
         The components of the run.
@@ -345,4 +382,9 @@ def build(
         eval_sets=sets,
         training_targets=targets(config.targets) if config.method == "gb" else None,
         eval_note=note,
+        checker=checker
+        if checker is not None
+        else build_checker(
+            config.collisions, robot, obstacles if obstacles is not None else config.obstacles, matrix
+        ),
     )

@@ -27,6 +27,7 @@ from gbds.exploration.targets import NAMED_SETS, load_targets
 from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
+from gbds.runs.collisions import collision_copies, collision_files
 from gbds.runs.config import Components, RunConfig, build
 from gbds.runs.folder import RunFolder
 from gbds.runs.records import sha256
@@ -112,6 +113,10 @@ def run_files(config: RunConfig, components: Components) -> tuple[dict[str, byte
         rel = f"{TARGETS_DIR}/{len(resolved['targets']):02d}-{path.name}"
         files[rel] = data
         resolved["targets"][spec] = {"copy": rel, "sha256": sha256(data), "source": str(path.resolve())}
+    checks, record = collision_files(components.checker)
+    if record is not None:
+        files.update(checks)
+        resolved["collisions"] = record
     return files, resolved
 
 
@@ -281,7 +286,11 @@ def run_components(run: RunFolder, config: RunConfig | None = None) -> Component
         config: its config, if already read (an extended run's larger budget).
 
     Returns:
-        The components, fresh: the robot from the URDF copy, the targets from their copies.
+        The components, fresh: the robot from the URDF copy, the targets from their copies, the collision
+        checks from the stored matrix and obstacles (:mod:`gbds.runs.collisions`).
     """
     config = config if config is not None else RunConfig.from_json(run.config, run.path / "config.json")
-    return build(config, robot=load_run_robot(run), target_files=_target_files(run))
+    matrix, obstacles = collision_copies(run, config.collisions)
+    return build(
+        config, robot=load_run_robot(run), target_files=_target_files(run), matrix=matrix, obstacles=obstacles
+    )

@@ -5,7 +5,9 @@
 non-negative, real numbers real, ``robot`` a spec object with ``load_robot``'s keys (a plain string is the
 robot's ``spec``; a misspelt key is named with the closest valid one), ``keep`` counts within the run,
 ``noise_weights`` non-negative numbers (all zero: a :class:`~gbds.exceptions.GbdsWarning`, since the
-robot would never leave its home posture) and ``eval_targets`` a list of target set names or files.
+robot would never leave its home posture), ``eval_targets`` a list of target set names or files, and
+``collisions`` one of :data:`~gbds.runs.collisions.COLLISIONS`, with ``obstacles`` (a file) exactly when
+it is "all".
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import numpy as np
 from gbds._validation import as_int
 from gbds.exceptions import GbdsWarning, InvalidInput
 from gbds.robot.loading import load_robot
+from gbds.runs.collisions import COLLISIONS
 
 __all__ = ["ROBOT_KEYS", "check_fields", "check_robot"]
 
@@ -53,12 +56,24 @@ def check_fields(values: Mapping[str, Any], types: Mapping[str, str]) -> dict[st
         else:
             out[name] = value
     out["robot"] = check_robot(values["robot"])
-    for name in ("method", "targets"):
+    for name in ("method", "targets", "collisions"):
         out[name] = _text(values[name], name)
+    out["obstacles"] = None if values["obstacles"] is None else _text(values["obstacles"], "obstacles")
+    _check_collisions(out["collisions"], out["obstacles"])
     out["keep"] = _counts(values["keep"], out["samples"])
     out["noise_weights"] = _weights(values["noise_weights"])
     out["eval_targets"] = _names(values["eval_targets"])
     return out
+
+
+def _check_collisions(collisions: str, obstacles: str | None) -> None:
+    if collisions not in COLLISIONS:
+        raise InvalidInput(f"collisions must be one of {', '.join(COLLISIONS)}, got {collisions!r}")
+    if (obstacles is not None) != (collisions == "all"):
+        raise InvalidInput(
+            "obstacles must be given with collisions 'all' (an obstacles file), and only then; "
+            f"got collisions {collisions!r} and obstacles {obstacles!r}"
+        )
 
 
 def check_robot(spec: object) -> dict[str, Any]:

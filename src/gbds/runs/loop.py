@@ -2,9 +2,14 @@
 is weighted and learned.
 
 One sample's way: x*_t (explorer) -> q_t = clip(g(x*_t) + E_t(x*_t) * w) -> x_t = FK(q_t) ->
-weight w_dir * w_eff -> learner update -> the explorer sees x_t. The loop's state (learner, noise,
-explorer, the previous sample) is one flat dict of arrays, so that a run resumed from a checkpoint goes on
-bit for bit; :mod:`gbds.runs.run` drives it into a run folder.
+weight w_dir * w_eff -> learner update -> the explorer sees x_t. With collision checks
+(``components.checker``) the command q*_t is not executed as it is: the robot moves along the joint-space
+segment from its last posture q+_{t-1} towards q*_t and stops at the last collision-free posture
+(:meth:`~gbds.robot.collision.CollisionChecker.last_free`); that posture is q+_t, x+_t = FK(q+_t), and
+everything after (weight, learner, explorer, the sample's record) sees the outcome, the sample's event
+carrying :data:`~gbds.exploration.explorer.EVENT_CUT` when the command was cut short. The loop's state
+(learner, noise, explorer, the previous sample) is one flat dict of arrays, so that a run resumed from a
+checkpoint goes on bit for bit; :mod:`gbds.runs.run` drives it into a run folder.
 """
 
 from __future__ import annotations
@@ -18,8 +23,10 @@ from numpy.typing import NDArray
 from gbds._state import nested, part
 from gbds._typing import FloatArray
 from gbds.exceptions import CorruptRun
+from gbds.exploration.explorer import EVENT_CUT
 from gbds.learning.model import FastInverseModel, InverseModel
 from gbds.learning.weights import sample_weight, unit_scale
+from gbds.robot.collision import CollisionChecker
 from gbds.runs._compiled import CompiledPath
 from gbds.runs.config import Components, build_noise
 from gbds.runs.evaluation import reaching_errors
@@ -54,7 +61,7 @@ class Loop:
         compiled: run the samples in compiled blocks when every part is built in
             (:mod:`gbds.runs._compiled`; the same samples bit for bit); False forces the generic loop,
             the reference, which any :class:`~gbds.exploration.explorer.Explorer` and
-            :class:`~gbds.learning.model.InverseModel` take.
+            :class:`~gbds.learning.model.InverseModel` take. With collision checks the loop is generic.
     """
 
     def __init__(self, components: Components, compiled: bool = True) -> None:
@@ -66,6 +73,7 @@ class Loop:
         self.noise = build_noise(config, robot, np.random.default_rng(seeds[1]))
         self.learner = components.learner
         self.eval_sets = components.eval_sets
+        self.checker = components.checker
         self.t = 0
         self.q_prev = robot.home.copy()
         self.q_from = robot.home.copy()
@@ -202,6 +210,7 @@ class Loop:
         else:
             predict_into, update = _predict_into(learner), learner.update
         perturb = noise.perturb_into
+        checker = self.checker
         size = min(block, until - self.t)
         buf = _buffers(size, n, k)
         # the block's columns as locals: five dict lookups per sample add up over 10^6 samples
@@ -218,6 +227,8 @@ class Loop:
                 q_from = q
             else:
                 np.add(q_from, home_frac * (home - q_from), out=q)
+            if checker is not None and _cut(checker, q_prev, q):
+                event |= EVENT_CUT
             x = fk(q)
             w = sample_weight(x_star, x_star_prev, x, x_prev, q, q_prev, scale, eff_max)
             update(x, q, w)
@@ -243,6 +254,21 @@ class Loop:
                     buf = _buffers(size, n, k)
                     Q, X, XS, W, E = (buf[c] for c in SAMPLE_COLUMNS)
                 i = last_observed = 0
+
+
+def _cut(checker: CollisionChecker, q_prev: FloatArray, q: FloatArray) -> bool:
+    """Replace the command ``q`` by the outcome q+ of moving there from ``q_prev``; whether it was cut.
+
+    q_prev, the last outcome, is free: the segment's start needs no check. The run stores postures as
+    float32, and the bisection's q+ may lie within 1e-7 rad of the contact, which rounding can cross
+    (3 of 2x10^4 COMAN samples): q+ is kept as float32 rounds it, checked, and where that collides the
+    robot stays at q_prev.
+    """
+    q_plus, _, cut = checker.last_free_unchecked(q_prev, q)
+    if cut:
+        stored = q_plus.astype(np.float32).astype(np.float64)
+        q[:] = q_prev if checker.in_collision_unchecked(stored) else stored  # q_from, a view of q, too
+    return cut
 
 
 def _predict_into(learner: InverseModel) -> Callable[[FloatArray, FloatArray], FloatArray]:

@@ -29,6 +29,7 @@ from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.learning.model import InverseModel
 from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import sample_weight
+from gbds.robot.collision import CollisionChecker
 from gbds.robot.model import Robot
 from gbds.runs.config import Components, RunConfig, build
 from gbds.runs.copies import run_components, run_files
@@ -92,6 +93,7 @@ def explore(
     observe_every: int = 250,
     progress: Callable[[int, int], None] | None = None,
     compiled: bool = True,
+    checker: CollisionChecker | None = None,
 ) -> RunResult:
     """Run an exploration; with ``out``, into a new run folder (see :mod:`gbds.runs.folder`).
 
@@ -114,6 +116,8 @@ def explore(
         progress: called with (samples done, samples in all) after each block.
         compiled: run a run of built-in parts in compiled blocks (the same samples bit for bit); False
             forces the generic per-sample loop (see :class:`~gbds.runs.loop.Loop`).
+        checker: the collision checks of ``config.collisions``, if already built (the run folder keeps
+            their matrix; :mod:`gbds.runs.collisions`).
 
     Returns:
         What the run reports.
@@ -125,7 +129,7 @@ def explore(
     """
     if eval_targets is not None and not isinstance(eval_targets, Mapping):
         eval_targets = {"targets": np.asarray(eval_targets, dtype=np.float64)}
-    components = build(config, robot, explorer, learner, eval_targets)
+    components = build(config, robot, explorer, learner, eval_targets, checker=checker)
     loop = Loop(components, compiled)
     if out is None:
         return _drive(loop, None, observer, observe_every, progress, components.eval_note)

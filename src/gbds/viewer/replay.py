@@ -23,8 +23,10 @@ from numpy.typing import NDArray
 
 from gbds._typing import FloatArray
 from gbds.exceptions import GbdsError, InvalidInput
+from gbds.exploration.explorer import EVENT_CUT
 from gbds.robot.model import Robot
 from gbds.robot.obstacles import Obstacles
+from gbds.runs.collisions import run_obstacles
 from gbds.runs.copies import load_run_robot, training_targets
 from gbds.runs.folder import RunFolder
 from gbds.viewer._animation import CompactAnimation, key_posture, serve_until_interrupted, write_page
@@ -47,7 +49,10 @@ from gbds.viewer.scene import (
 )
 from gbds.viewer.server import MeshcatServer
 
-__all__ = ["replay"]
+__all__ = ["CUT_COLOR", "replay"]
+
+#: The colour of the samples whose command a collision cut short: red, which viridis (time) never is.
+CUT_COLOR = (1.0, 0.0, 0.0)
 
 
 def _robot_of_run(run: RunFolder) -> Robot:
@@ -113,14 +118,17 @@ def _draw_cloud(
     max_chunks: int,
     max_points: int,
     size: float,
+    cut: NDArray[np.bool_],
 ) -> tuple[NDArray[np.int64], list[str]]:
     """The cloud of x (N, 3) [m]: every m-th sample (m = ceil(N / max_points)), in chunks, chunk j holding
-    those up to frame reveal[j]; returns reveal and the chunks' scene paths."""
+    those up to frame reveal[j], the samples whose command was cut short (``cut`` (N,)) in
+    :data:`CUT_COLOR`; returns reveal and the chunks' scene paths."""
     n, n_frames = len(x), len(frames)
     n_chunks = min(n_frames, max_chunks)
     reveal = np.unique(np.round(np.linspace(0, n_frames - 1, n_chunks)).astype(np.int64))
     kept = np.arange(0, n, max(1, math.ceil(n / max_points)))  # at most max_points, over the whole run
     colors = time_colors(kept, n - 1)
+    colors[cut[kept]] = CUT_COLOR
     ends = np.searchsorted(kept, frames[reveal], side="right")  # kept[:ends[j]] are up to frame reveal[j]
     shown, chunk_paths = [], []
     lo = 0
@@ -208,11 +216,13 @@ def _build_replay(
     geometry = RobotGeometry(robot, kind)
     geometry.load(vis)
     geometry.display(robot.to_pinocchio(q[0]))
+    obstacles = obstacles if obstacles is not None else run_obstacles(run)
     if obstacles is not None:
         draw_obstacles(vis, obstacles)
     targets = _training_targets(run, robot) if show_targets else None
     _draw_still(vis, robot, geometry, targets, ground_truth, point_size)
-    reveal, chunk_paths = _draw_cloud(vis, x, frames, max_chunks, max_points, point_size)
+    cut = (samples["event"] & EVENT_CUT) != 0
+    reveal, chunk_paths = _draw_cloud(vis, x, frames, max_chunks, max_points, point_size, cut)
 
     anim = CompactAnimation(default_framerate=fps)
     _animate_robot(anim, vis, robot, geometry, frames, (q, x, x_star))
@@ -238,8 +248,9 @@ def replay(
 ) -> Path | None:
     """Animate a saved run with meshcat.
 
-    The animation shows the robot's postures, the growing point cloud, x* and the arrow to it, the home
-    position and Goal Babbling's targets, with meshcat's play/seek controls (Animations folder of the menu).
+    The animation shows the robot's postures, the growing point cloud (coloured by time; the samples whose
+    command a collision cut short in red), x* and the arrow to it, the home position and Goal Babbling's
+    targets, with meshcat's play/seek controls (Animations folder of the menu).
     With ``html``, it is written to one standalone HTML file (meshcat's JavaScript inlined; works offline
     from file://). Without, it is served on 127.0.0.1, the URL printed to stderr, until Ctrl-C.
 
@@ -258,7 +269,8 @@ def replay(
         point_size: Point size [m].
         port: The web port when serving (default: the first free of 7000-7009, else any free one).
         geometry: The robot drawn by its ``"visual"`` or its ``"collision"`` geometry.
-        obstacles: Obstacles and a floor drawn in the scene (:func:`gbds.robot.obstacles.load_obstacles`).
+        obstacles: Obstacles and a floor drawn in the scene (:func:`gbds.robot.obstacles.load_obstacles`);
+            None: those of the run's copy, for a run explored with collisions "all".
 
     Returns:
         The HTML file's path, or None once serving ended with Ctrl-C.

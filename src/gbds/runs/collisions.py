@@ -1,0 +1,187 @@
+"""A run's collision checks, and the run folder's copies they are rebuilt from.
+
+With ``collisions`` "self" or "all" (:class:`~gbds.runs.config.RunConfig`) the checker is built once when
+the run is made: its collision matrix sampled (seeded, the same for every run of the robot) and, in mode
+"all", the obstacles file read. The run folder keeps both: ``collision_matrix.npz`` (the matrix's arrays)
+and ``obstacles/obstacles.json`` (the file, its mesh paths pointing at copies of the meshes beside it),
+each recorded with its SHA-256 in ``config.json``'s ``resolved.collisions``. A resumed run rebuilds the
+checker from them without sampling again, so that it checks the same pairs bit for bit.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gbds.exceptions import CorruptRun, InvalidInput
+from gbds.robot.collision import MODES, CollisionChecker
+from gbds.robot.collision_matrix import CollisionMatrix
+from gbds.robot.model import Robot
+from gbds.robot.obstacles import Obstacles, load_obstacles
+from gbds.runs.folder import RunFolder
+from gbds.runs.records import sha256
+
+__all__ = [
+    "COLLISIONS",
+    "MATRIX_COPY",
+    "OBSTACLES_COPY",
+    "build_checker",
+    "collision_copies",
+    "collision_files",
+    "run_checker",
+    "run_obstacles",
+]
+
+#: What a run's ``collisions`` takes: no checks (the paper's), the robot against itself, or also against
+#: the obstacles file's obstacles and floor.
+COLLISIONS = ("none", *MODES)
+#: The collision matrix's file in a run folder.
+MATRIX_COPY = "collision_matrix.npz"
+#: The obstacles file's copy in a run folder (its meshes beside it).
+OBSTACLES_COPY = "obstacles/obstacles.json"
+
+
+def build_checker(
+    collisions: str, robot: Robot, obstacles: str | Path | None, matrix: CollisionMatrix | None = None
+) -> CollisionChecker | None:
+    """The collision checks of a run, or None for collisions "none".
+
+    Args:
+        collisions: ``"none"``, ``"self"`` or ``"all"``.
+        robot: the run's robot.
+        obstacles: the obstacles file of mode ``"all"`` (None otherwise).
+        matrix: the collision matrix, e.g. a run folder's copy; None samples it (seeded,
+            :data:`~gbds.robot.collision_matrix.DEFAULT_SAMPLES` postures: the same matrix every time).
+
+    Returns:
+        The checker.
+
+    Raises:
+        InvalidInput: the robot's home posture is in collision (naming the pairs): no run can start there.
+        ObstacleFileError: the obstacles file is refused.
+    """
+    if collisions == "none":
+        return None
+    scene = load_obstacles(obstacles) if collisions == "all" and obstacles is not None else None
+    checker = CollisionChecker(robot, "all" if collisions == "all" else "self", scene, matrix)
+    if checker.in_collision(robot.home):
+        pairs = ", ".join(f"{a}-{b}" for a, b in checker.colliding_pairs(robot.home))
+        raise InvalidInput(f"{robot.name}'s home posture is in collision ({pairs}): choose another home")
+    return checker
+
+
+def collision_files(checker: CollisionChecker | None) -> tuple[dict[str, bytes], dict[str, Any] | None]:
+    """The copies a new run folder keeps of its collision checks, and their record.
+
+    Args:
+        checker: the run's checker (None: collisions "none", nothing to keep).
+
+    Returns:
+        The files by path relative to the folder, and ``resolved.collisions`` (None without a checker).
+    """
+    if checker is None:
+        return {}, None
+    buffer = io.BytesIO()
+    arrays: dict[str, Any] = checker.matrix.arrays()
+    np.savez(buffer, **arrays)
+    files = {MATRIX_COPY: buffer.getvalue()}
+    record: dict[str, Any] = {"matrix": {"copy": MATRIX_COPY, "sha256": sha256(files[MATRIX_COPY])}}
+    source = checker.obstacles.source
+    if source is not None:
+        scene = json.loads(Path(source).read_text(encoding="utf-8"))
+        folder = Path(OBSTACLES_COPY).parent
+        for i, item in enumerate(scene.get("obstacles", [])):
+            if item.get("shape") == "mesh":  # checked by load_obstacles: a file beside the original
+                mesh = (Path(source).parent / item["path"]).resolve()
+                name = f"{i:02d}-{mesh.name}"
+                files[str(folder / name)] = mesh.read_bytes()
+                item["path"] = name
+        files[OBSTACLES_COPY] = json.dumps(scene, indent=2).encode("utf-8")
+        record["obstacles"] = {
+            "copy": OBSTACLES_COPY,
+            "sha256": sha256(files[OBSTACLES_COPY]),
+            "source": str(Path(source).resolve()),
+        }
+    return files, record
+
+
+def _copy(run: RunFolder, record: object, what: str) -> Path:
+    """A collision copy's path, checked against its record."""
+    if not isinstance(record, Mapping) or not isinstance(record.get("copy"), str):
+        raise CorruptRun(f"{run.path / 'config.json'}: the record of the {what} copy is incomplete")
+    path = run.path / record["copy"]
+    try:
+        data = path.read_bytes()
+    except OSError:
+        raise CorruptRun(f"{run.path}: the run's copy of its {what}, {record['copy']}, is missing") from None
+    if sha256(data) != record.get("sha256"):
+        raise CorruptRun(f"{path} has changed since the run wrote its {what} there (its SHA-256 differs)")
+    return path
+
+
+def collision_copies(run: RunFolder, collisions: str) -> tuple[CollisionMatrix | None, Path | None]:
+    """The collision matrix and the obstacles file a run folder keeps, checked.
+
+    Args:
+        run: the run folder.
+        collisions: its config's ``collisions``.
+
+    Returns:
+        The matrix and the obstacles copy (None, None for collisions "none").
+
+    Raises:
+        CorruptRun: a copy is missing, changed or unreadable, or its record is.
+    """
+    if collisions == "none":
+        return None, None
+    resolved = run.config.get("resolved")
+    record = resolved.get("collisions") if isinstance(resolved, Mapping) else None
+    if not isinstance(record, Mapping):
+        raise CorruptRun(
+            f"{run.path / 'config.json'}: collisions {collisions!r} but no 'resolved.collisions'"
+        )
+    path = _copy(run, record.get("matrix"), "collision matrix")
+    try:
+        with np.load(path, allow_pickle=False) as arrays:
+            matrix = CollisionMatrix.from_arrays(dict(arrays))
+    except (OSError, ValueError, InvalidInput) as exc:
+        raise CorruptRun(f"{path}: not a collision matrix: {exc}") from None
+    obstacles = _copy(run, record.get("obstacles"), "obstacles") if collisions == "all" else None
+    return matrix, obstacles
+
+
+def run_checker(run: RunFolder, robot: Robot) -> CollisionChecker | None:
+    """A run's collision checks, rebuilt from its copies (the report, the viewer, the learned IK).
+
+    Args:
+        run: the run folder.
+        robot: its robot (:func:`~gbds.runs.copies.load_run_robot`).
+
+    Returns:
+        The checker, or None for a run without collision checks (or of a gbds before them).
+    """
+    collisions = run.config.get("collisions", "none")
+    if not isinstance(collisions, str):
+        raise CorruptRun(f"{run.path / 'config.json'}: 'collisions' must be a string, got {collisions!r}")
+    matrix, obstacles = collision_copies(run, collisions)
+    return build_checker(collisions, robot, obstacles, matrix)
+
+
+def run_obstacles(run: RunFolder) -> Obstacles | None:
+    """The obstacles and floor of a run explored with collisions "all", from its copy.
+
+    Args:
+        run: the run folder.
+
+    Returns:
+        The obstacles, or None for a run of another collision mode.
+    """
+    if run.config.get("collisions") != "all":
+        return None
+    _, path = collision_copies(run, "all")
+    return None if path is None else load_obstacles(path)
