@@ -226,7 +226,8 @@ class LearnedIK:
         the home posture (the steps of both counted), the closer posture kept.
 
         From a map answer far off (where the map is least accurate) the refinement can end in a local
-        minimum that the home posture avoids: on COMAN 6 of 10^4 targets (docs/ik.md).
+        minimum that the home posture avoids: on COMAN 6 of 10^4 targets, 4 of which home then reaches
+        (docs/ik.md).
         """
         Q, err, steps = self._dls(X, Q, tol, max_steps)
         todo = np.flatnonzero(err > tol)
