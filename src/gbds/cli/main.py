@@ -162,7 +162,7 @@ def _add_replay(sub: Subcommands) -> None:
     )
     p.add_argument("--no-targets", action="store_true", help="do not draw the training targets")
     p.add_argument("--ground-truth", type=Path, help="a workspace mesh (.ply/.stl/.glb) drawn translucent")
-    _add_scene_options(p)
+    options.add_scene_options(p)
     p.set_defaults(func=commands.cmd_replay)
 
 
@@ -243,18 +243,8 @@ def _add_ik(sub: Subcommands) -> None:
     )
     p.add_argument("--html", type=Path, help="write that view as a standalone HTML file instead")
     p.add_argument("--port", type=PORT, help="port on 127.0.0.1 for --view")
-    _add_scene_options(p)
+    options.add_scene_options(p)
     p.set_defaults(func=ik.cmd_ik)
-
-
-def _add_scene_options(p: argparse.ArgumentParser) -> None:
-    """The viewer's options of what the scene shows besides the robot (replay, ik --view)."""
-    p.add_argument(
-        "--collision-geometry",
-        action="store_true",
-        help="draw the robot's collision geometry (what the collision checks see) instead of its visuals",
-    )
-    p.add_argument("--obstacles", type=Path, help="an obstacles file (docs/collisions.md) drawn in the scene")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -29,6 +29,7 @@ __all__ = [
     "add_collision_options",
     "add_parameter_options",
     "add_robot_options",
+    "add_scene_options",
     "in_option_terms",
     "option_terms",
     "print_json",
@@ -185,7 +186,26 @@ def add_collision_options(p: argparse.ArgumentParser, what: str, default: str | 
         help=f"{what}: none (the paper's), self, or all: also the --obstacles file's obstacles and floor "
         f"(default {RunConfig.collisions})",
     )
-    p.add_argument("--obstacles", help="collisions all: the obstacles file (obstacles and floor, JSON)")
+    _add_obstacles_option(p, "collisions all: the obstacles file (obstacles and floor, JSON)")
+
+
+def add_scene_options(p: argparse.ArgumentParser) -> None:
+    """What a viewer's scene shows besides the robot (replay, ik --view): read by :func:`scene_options`.
+
+    Args:
+        p: the command's parser.
+    """
+    p.add_argument(
+        "--collision-geometry",
+        action="store_true",
+        help="draw the robot's collision geometry (what the collision checks see) instead of its visuals",
+    )
+    _add_obstacles_option(p, "an obstacles file (docs/collisions.md) drawn in the scene")
+
+
+def _add_obstacles_option(p: argparse.ArgumentParser, help_text: str) -> None:
+    """``--obstacles``, the one obstacles file option of every command that takes one."""
+    p.add_argument("--obstacles", help=help_text)
 
 
 def typed_robot(args: argparse.Namespace) -> dict[str, Any]:
