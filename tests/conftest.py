@@ -10,6 +10,10 @@ import pytest
 from gbds import Robot, load_robot
 
 DATA = Path(__file__).parent / "data"
+#: The first line of a child program that a test ends with Ctrl-C: SIGINT as a terminal gives it. A pytest
+#: started in the background by a script (``pytest &``) hands its children SIGINT ignored, and Python then
+#: never raises KeyboardInterrupt (the tests timed out so on some machines, never in CI).
+CTRL_C = "import signal; signal.signal(signal.SIGINT, signal.default_int_handler)\n"
 
 
 @pytest.fixture(scope="session", autouse=True)

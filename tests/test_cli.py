@@ -1,4 +1,5 @@
-"""The command line in a real subprocess: JSON output, and errors as one line without a traceback."""
+"""The command line in a real subprocess (and, where the entry point is not what is tested, ``main`` in this
+process): JSON output, and errors as one line without a traceback."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from gbds.cli.main import main
 from tests.conftest import DATA
 
 
@@ -44,24 +46,38 @@ def test_robots_lists_builtin_and_example_robot_data() -> None:
     assert {"panda", "ur5"} <= set(listed["example_robot_data"])
 
 
-@pytest.mark.parametrize(
-    ("args", "message"),
-    [
-        (("info", "coman", "--end-effector", "hnd"), "unknown frame 'hnd'"),
-        (("info", "coman", "--joints", "RElbow"), "unknown joint 'RElbow'"),
-        (("info", "no_such_robot"), "unknown robot"),
-        (("info", str(DATA / "malformed.urdf")), "malformed URDF"),
-        (("info", str(DATA / "broken.urdf.xacro")), "xacro failed"),
-        (("info", str(DATA / "nothing_here.urdf")), "not found"),
-        (("info", "coman", "--planar-base", "1,2"), "four numbers"),
-    ],
-)
-def test_errors_are_one_line_without_traceback(args: tuple[str, ...], message: str) -> None:
+_ERRORS = [
+    (("info", "coman", "--end-effector", "hnd"), "unknown frame 'hnd'"),
+    (("info", "coman", "--joints", "RElbow"), "unknown joint 'RElbow'"),
+    (("info", "no_such_robot"), "unknown robot"),
+    (("info", str(DATA / "malformed.urdf")), "malformed URDF"),
+    (("info", str(DATA / "broken.urdf.xacro")), "xacro failed"),
+    (("info", str(DATA / "nothing_here.urdf")), "not found"),
+    (("info", "coman", "--planar-base", "1,2"), "four numbers"),
+]
+
+
+def test_an_error_is_one_line_without_traceback_from_the_console_entry() -> None:
+    """The real entry point, once: the other cases run ``main`` in this process (the same code after
+    ``sys.argv``), which saves a subprocess's start of gbds per case."""
+    args, message = _ERRORS[0]
     res = gbds(*args)
     assert res.returncode == 2
     assert "Traceback" not in res.stderr
     assert message in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(("args", "message"), _ERRORS)
+def test_errors_are_one_line_without_traceback(
+    capsys: pytest.CaptureFixture[str], args: tuple[str, ...], message: str
+) -> None:
+    code = main(list(args))
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "Traceback" not in err
+    assert message in err
+    assert len(err.strip().splitlines()) == 1
 
 
 def test_explore_active_with_its_options(tmp_path: Path) -> None:
@@ -93,11 +109,14 @@ def test_explore_active_with_its_options(tmp_path: Path) -> None:
         ),
     ],
 )
-def test_bad_numbers_exit_2_without_traceback(args: tuple[str, ...], message: str) -> None:
-    res = gbds(*args)
-    assert res.returncode == 2
-    assert "Traceback" not in res.stderr
-    assert res.stderr.strip().splitlines() == [res.stderr.strip()] and res.stderr.startswith(message)
+def test_bad_numbers_exit_2_without_traceback(
+    capsys: pytest.CaptureFixture[str], args: tuple[str, ...], message: str
+) -> None:
+    code = main(list(args))
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "Traceback" not in err
+    assert err.strip().splitlines() == [err.strip()] and err.startswith(message)
 
 
 def test_resume_of_a_finished_run_exits_0(tmp_path: Path) -> None:

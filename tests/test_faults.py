@@ -132,7 +132,9 @@ def test_a_kill_at_any_commit_resumes_to_the_same_run(
     reference = digest(tmp_path / "reference")
     assert commits >= 15  # copies, config, progress, 6 chunks, 3 checkpoints, 6 records, metrics
     for k in range(1, commits + 1):
-        for after_tmp in (False, True):
+        # Every commit and both moments of it for ds; for gb and active (the same commits in the same
+        # order, only the explorer differs) each commit at one moment, alternating, which halves their time.
+        for after_tmp in (False, True) if method == "ds" else (bool(k % 2),):
             out = tmp_path / f"k{k}-{int(after_tmp)}"
             assert in_child(killed_at, config, out, k, after_tmp) == -signal.SIGKILL
             assert not out.exists() or (out / "progress.json").is_file()  # no folder, or a whole one

@@ -36,7 +36,7 @@ from tests.browser import (
     scene_commands,
     wait_for,
 )
-from tests.conftest import DATA
+from tests.conftest import CTRL_C, DATA
 from tests.test_server import external_addresses, listening, refused
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -153,7 +153,9 @@ def assert_loopback_only(pid: int, port: int) -> None:
         assert refused(address, port), f"the view answers on {address}:{port}"
 
 
-OWNER = """
+OWNER = (
+    CTRL_C
+    + """
 import json, sys, time
 import numpy as np
 from gbds import load_robot
@@ -169,6 +171,7 @@ with LiveView(robot, announce=False) as view:
         view.update(t, {"q": q, "x": x, "x_star": x, "weight": np.ones(50), "event": np.zeros(50)})
         time.sleep(0.01)
 """
+)
 
 
 def test_live_view_listens_on_loopback_only_and_ends_with_its_owner() -> None:

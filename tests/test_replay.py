@@ -43,7 +43,7 @@ from tests.browser import (
     scene_commands,
     wait_for,
 )
-from tests.conftest import DATA
+from tests.conftest import CTRL_C, DATA
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -303,11 +303,14 @@ def test_replay_of_a_moved_run_reads_its_own_copies(tmp_path: Path) -> None:
 
 
 # -- serving and errors ------------------------------------------------------------------------------------
-REPLAY = """
+REPLAY = (
+    CTRL_C
+    + """
 import sys
 from gbds.viewer import replay
 print("returned", replay(sys.argv[1]), flush=True)
 """
+)
 
 
 def test_replay_serves_until_ctrl_c(tmp_path: Path) -> None:

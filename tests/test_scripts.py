@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -16,6 +15,16 @@ import pytest
 from gbds import load_robot, load_targets
 
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+
+
+def _script(
+    name: str, *argv: str, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> str:
+    """What a script prints, run in this process as ``python scripts/NAME.py ARGV...`` would run it (without
+    a second start of Python, gbds and its compiled kernels)."""
+    monkeypatch.setattr(sys, "argv", [str(SCRIPTS / f"{name}.py"), *argv])
+    assert not _module(name).main()
+    return capsys.readouterr().out
 
 
 def _module(name: str) -> ModuleType:
@@ -45,34 +54,20 @@ def test_ik_oracle_reaches_reachable_targets() -> None:
     assert np.isclose(out[0], robot.upper[0]) and robot.fk(out)[0] < far[0]
 
 
-def test_coverage_bound_runs() -> None:
-    out = subprocess.run(
-        [
-            sys.executable,
-            str(SCRIPTS / "coverage_bound.py"),
-            "--samples",
-            "2000",
-            "--seeds",
-            "0",
-            "--methods",
-            "ds",
-            "--truth",
-            "2e5",
-        ],
-        capture_output=True,
-        text=True,
-        check=True,
-        timeout=600,
-    ).stdout
+def test_coverage_bound_runs(capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    argv = ("--samples", "2000", "--seeds", "0", "--methods", "ds", "--truth", "2e5")
+    out = _script("coverage_bound", *argv, capsys=capsys, monkeypatch=monkeypatch)
     rows = [line.split() for line in out.splitlines() if line.startswith("ds ")]
     assert [r[1] for r in rows] == ["learned", "IK"]
     coverage = [float(r[3]) for r in rows]  # "ds learned (LLM) MEAN ..." and "ds IK oracle MEAN ..."
     assert all(0.0 < c <= 100.0 for c in coverage)
 
 
-def test_coverage_bound_writes_the_exact_inverses_curves(tmp_path: Path) -> None:
+def test_coverage_bound_writes_the_exact_inverses_curves(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     path = tmp_path / "bound.json"
-    args = [
+    argv = (
         "--samples",
         "1500",
         "--seeds",
@@ -83,13 +78,8 @@ def test_coverage_bound_writes_the_exact_inverses_curves(tmp_path: Path) -> None
         "2e5",
         "--curve",
         str(path),
-    ]
-    subprocess.run(
-        [sys.executable, str(SCRIPTS / "coverage_bound.py"), *args],
-        capture_output=True,
-        check=True,
-        timeout=600,
     )
+    _script("coverage_bound", *argv, capsys=capsys, monkeypatch=monkeypatch)
     data = json.loads(path.read_text())
     curve = data["curves"]["progress"][0]
     assert data["budgets"][-1] == 1500 and len(curve) == len(data["budgets"])
@@ -118,17 +108,13 @@ def test_bad_inputs_script_judges_its_cases(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("collisions", ["none", "self"])
-def test_collision_fraction_runs(collisions: str) -> None:
+def test_collision_fraction_runs(
+    collisions: str, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     """scripts/collision_fraction.py (docs/collisions.md) on short COMAN runs: a fraction per seed, and the
     pruned matrix's verdict beside the check of every pair; with collisions self, none collide."""
-    out = subprocess.run(
-        [sys.executable, str(SCRIPTS / "collision_fraction.py"), "--robots", "coman", "--samples", "500"]
-        + ["--seeds", "0,1", "--collisions", collisions],
-        capture_output=True,
-        text=True,
-        check=True,
-        timeout=600,
-    ).stdout
+    argv = ("--robots", "coman", "--samples", "500", "--seeds", "0,1", "--collisions", collisions)
+    out = _script("collision_fraction", *argv, capsys=capsys, monkeypatch=monkeypatch)
     seeds = [line.split() for line in out.splitlines() if line.strip().startswith("seed ")]
     assert [s[1] for s in seeds] == ["0,", "1,"]
     assert all(s[3] == f"{collisions}:" and s[5:7] == ["of", "500"] for s in seeds)
@@ -138,16 +124,12 @@ def test_collision_fraction_runs(collisions: str) -> None:
     assert "self-colliding fraction: mean" in out and "'never'" in out
 
 
-def test_collision_workspace_table_runs(tmp_path: Path) -> None:
+def test_collision_workspace_table_runs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     """scripts/collision_workspace.py table (docs/collisions.md) on one short run: no sample inside the
     table, no saved posture in collision."""
-    out = subprocess.run(
-        [sys.executable, str(SCRIPTS / "collision_workspace.py"), "table", "--samples", "300", "--seeds", "0"]
-        + ["--truth", "20000"],
-        capture_output=True,
-        text=True,
-        check=True,
-        timeout=600,
-        env={**os.environ, "GBDS_CACHE_DIR": str(tmp_path)},
-    ).stdout
+    monkeypatch.setenv("GBDS_CACHE_DIR", str(tmp_path))
+    argv = ("table", "--samples", "300", "--seeds", "0", "--truth", "20000")
+    out = _script("collision_workspace", *argv, capsys=capsys, monkeypatch=monkeypatch)
     assert "seed 0: 0 of 300 samples inside the table, 0 postures in collision" in out

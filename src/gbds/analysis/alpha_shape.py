@@ -13,18 +13,22 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-import trimesh
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import ConvexHull, QhullError
 
 from gbds._typing import FloatArray
 from gbds._validation import as_float, as_int, as_matrix
 from gbds.analysis._tiling import BITS, Candidates, Tile, make_tiles, run_tiles
 from gbds.analysis.delaunay import Engine, Int32Array, spans_volume
 from gbds.exceptions import InvalidInput
+
+if TYPE_CHECKING:
+    import trimesh
+
+# trimesh and scipy.spatial are imported where they are used: together they take 1.5 s to import, half of
+# every gbds command's start (and of every test that runs one), for the few commands that measure volumes.
 
 __all__ = [
     "MARGIN",
@@ -69,6 +73,8 @@ def hull_volume(points: ArrayLike) -> float:
     Returns:
         The hull's volume [m^3].
     """
+    from scipy.spatial import ConvexHull
+
     return float(ConvexHull(_as_cloud(points)).volume)
 
 
@@ -128,6 +134,8 @@ class AlphaShape:
             A winding-consistent mesh [m] whose signed volume is ``volume`` [m^3] (not watertight where
             the shape pinches at an edge or a vertex).
         """
+        import trimesh
+
         faces = self.boundary_faces()
         used, inverse = np.unique(faces, return_inverse=True)
         return trimesh.Trimesh(vertices=self.points[used], faces=inverse.reshape(faces.shape), process=False)
@@ -137,6 +145,8 @@ def _collect(
     pts: FloatArray, tiles: list[Tile], bound: float, engine: Engine, workers: int
 ) -> list[Candidates]:
     """Every tile's candidates, renumbered into ``pts``."""
+    from scipy.spatial import QhullError
+
     parts: list[Candidates] = []
     try:
         for done, found in run_tiles(pts, tiles, bound, engine, workers):

@@ -16,7 +16,6 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial import Delaunay
 
 from gbds._typing import FloatArray
 from gbds.analysis._bw_kernel import BW_OK, Int32Array, bowyer_watson
@@ -101,6 +100,8 @@ def tetrahedralise(points: FloatArray, radius: float, engine: Engine) -> tuple[I
     if found is None:
         # Qhull's lifted coordinate |x|^2 loses the shape's detail far from the origin (a unit cube
         # 1e4 m away already changes its result): triangulate the points centred at 0.
+        from scipy.spatial import Delaunay  # imported here: see gbds.analysis.alpha_shape
+
         tri = Delaunay(points - (points.min(axis=0) + points.max(axis=0)) / 2.0)
         found = tri.simplices, tri.neighbors
         del tri  # its equations array is larger than the simplices
