@@ -300,17 +300,17 @@ def test_an_unreadable_srdf_is_named(tmp_path: Path) -> None:
 
 
 def _reference_last_free(checker: CollisionChecker, q_from: np.ndarray, q_to: np.ndarray) -> np.ndarray:
-    """last_free's definition, one in_collision call (every enabled pair) per check."""
+    """last_free's definition, every enabled pair checked (no broad phase) one posture at a time."""
     delta = q_to - q_from
     span = float(np.max(np.abs(delta)))
     checks = max(1, math.ceil(span / 0.02))
     free = 0.0
     for k in range(1, checks + 1):
         hit = k / checks
-        if checker.in_collision(q_from + hit * delta):
+        if checker.colliding_pairs(q_from + hit * delta):
             while hit - free > 1e-3 / span:
                 mid = 0.5 * (free + hit)
-                free, hit = (free, mid) if checker.in_collision(q_from + mid * delta) else (mid, hit)
+                free, hit = (free, mid) if checker.colliding_pairs(q_from + mid * delta) else (mid, hit)
             return q_from + free * delta
         free = hit
     return q_to
@@ -320,13 +320,17 @@ def _reference_last_free(checker: CollisionChecker, q_from: np.ndarray, q_to: np
 def test_the_broad_phase_and_the_batched_sweep_give_the_answers_of_every_pair(
     name: str, request: pytest.FixtureRequest
 ) -> None:
-    """The broad phase skips only pairs whose boxes are apart, and the batched sweep stops at the first
-    colliding check: the same postures as checking every enabled pair one posture at a time."""
+    """The broad phases (the naive one of a single check, the pooled AABB trees of the batch and the sweep)
+    skip only pairs whose boxes are apart, and the batched sweep stops at the first colliding check: the
+    same postures as checking every enabled pair one posture at a time."""
     checker: CollisionChecker = request.getfixturevalue(name)
     robot = checker.robot
     Q = robot.sample(400, 7)
     every = np.array([bool(checker.colliding_pairs(q)) for q in Q])
     assert np.array_equal(checker.in_collision_batch(Q), every) and 0 < every.sum() < len(Q)
+    assert np.array_equal([checker.in_collision(q) for q in Q], every)
+    model, geometry = checker.geometry_model  # what a benchmark builds its own managers on
+    assert len(geometry.collisionPairs) == checker.n_pairs and model.nq == robot.model.nq
     rng = np.random.default_rng(3)
     cut = 0
     for q_to in Q[:60]:

@@ -6,10 +6,13 @@ reduced model (:mod:`gbds.robot.geometry`), the pairs of links its collision mat
 obstacle or the floor (:mod:`gbds.robot.obstacles`). Pinocchio places the geometry and coal decides each
 pair; no distance is computed here. Geometry that no joint moves (panda's base link) is not paired with
 obstacles: such a pair is in collision in every posture or in none. A posture is decided through coal's
-broad phase (a dynamic AABB tree over the placed geometry, Pinocchio's ``BroadPhaseManager``): only pairs
-whose boxes overlap reach the narrow phase, and it stops at the first contact; it skips only pairs whose
-boxes are apart, so the answers are those of checking every enabled pair (tests/test_collision.py), at
-a third to a quarter of the cost (docs/collisions.md).
+broad phase (Pinocchio's ``BroadPhaseManager``): only pairs whose boxes overlap reach the narrow phase,
+and it stops at the first contact; it skips only pairs whose boxes are apart, so the answers are those of
+checking every enabled pair (tests/test_collision.py), at a fourth to a fifth of the cost. One posture a
+call goes through coal's naive manager (every pair of boxes tested: with some twenty geometries the
+cheapest of coal's broad phases, half the cost of its dynamic AABB tree); many postures in one call
+through a pool of dynamic AABB trees (the only pool Pinocchio offers), at the same cost a posture
+(``scripts/collision_bound.py``, docs/collisions.md).
 """
 
 from __future__ import annotations
@@ -95,7 +98,9 @@ class CollisionChecker:
             self._add_obstacles(model, geometry)
         self._model, self._geometry = model, geometry
         self._data, self._gdata = model.createData(), collision_data(geometry)
-        self._broad = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(model, geometry, self._gdata)
+        # one posture a call: 8-10 us against 18-22 us through a dynamic AABB tree, the same answers
+        # (tests/test_collision.py; scripts/collision_bound.py measures both)
+        self._broad = pin.BroadPhaseManager_NaiveCollisionManager(model, geometry, self._gdata)
         # the sweep's checks in one call, stopping at the first colliding posture: one Python call instead
         # of one per check (a third of the cost), the same answers (tests/test_collision.py)
         self._pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(model, geometry, 1)
@@ -133,6 +138,12 @@ class CollisionChecker:
     def matrix(self) -> CollisionMatrix:
         """The collision matrix: which pairs of links are checked, and why the others are not."""
         return self._matrix
+
+    @property
+    def geometry_model(self) -> tuple[pin.Model, pin.GeometryModel]:
+        """The reduced model and the geometry model with the pairs this checker checks (read only: a
+        benchmark builds its own managers on them)."""
+        return self._model, self._geometry
 
     @property
     def n_pairs(self) -> int:
@@ -270,16 +281,16 @@ class CollisionChecker:
             As :meth:`last_free`'s.
         """
         delta = q_to - q_from
-        span = float(np.max(np.abs(delta))) if delta.size else 0.0
+        span = float(np.abs(delta).max()) if delta.size else 0.0
         if span == 0.0:
             return q_from.copy(), 1.0, False
         checks = max(1, math.ceil(span / step))
         s = np.arange(1, checks + 1) / checks
         postures = self.robot.to_pinocchio_batch(q_from + s[:, None] * delta)
-        hits = np.flatnonzero(pin.computeCollisionsInParallel(1, self._pool, postures, True, True))
-        if hits.size == 0:
+        hits = np.asarray(pin.computeCollisionsInParallel(1, self._pool, postures, True, True))
+        if not hits.any():
             return q_to.copy(), 1.0, False
-        k = int(hits[0])  # one thread: the checks run in order and stop at the first contact
+        k = int(hits.argmax())  # one thread: the checks run in order and stop at the first contact
         return self._bisect(q_from, delta, float(s[k - 1]) if k else 0.0, float(s[k]), tol / span)
 
     def _bisect(

@@ -1,0 +1,273 @@
+"""Ceiling experiment of the collision cost floor (issue 14): what collision-aware exploration costs at least.
+
+Run: ``python scripts/collision_bound.py [--robots coman,panda] [--method ds] [--samples 20000]``.
+In one process, for each robot and on the same run, it times
+
+- (a) the compiled loop, collisions off (the floor's baseline), and the generic (per-sample Python) loop
+  that collision checks take;
+- (b) the least any correct collision handling must do: ONE check of each executed posture q+_t of a
+  ``--collisions self`` run, one posture a call as a sequential loop must make it, through each of
+  coal's broad phases that Pinocchio offers (stopping at the first contact) and through every enabled
+  pair without a broad phase; and, as a bound no per-sample loop reaches, the same postures in one
+  batched call;
+- (c) the checker's ``last_free`` on the segments (q+_{t-1}, q*_t) that run's loop gave it (recorded),
+  split into commands that were not cut (the sweep alone) and commands cut short (sweep and bisection);
+- and the whole ``--collisions self`` loop.
+
+Beside them, two ways of checking fewer or cheaper postures, measured on the same segments and postures:
+how far a point of the robot can move between two of the sweep's checks (the bound of conservative
+advancement: over each checked pair of geometries, the sum over the joints between them of the joint's
+motion times the farthest the geometry can lie from its axis, for which the chain of joint offsets plus
+the geometry's bounding sphere is an upper bound), and how many checks a sweep with a step derived from
+that bound would need at the resolution the 0.02 rad sweep has in the median; and, for a robot with
+collision meshes, one check with each mesh replaced by its convex hull (coal's qhull), and whether the
+answers stay the same.
+
+The ceiling of the throughput ratio is a / (a + b): whatever the sweep does, a loop that checks each
+sample once cannot be faster. Beside it: a_generic / (a_generic + b) relative to the compiled loop, the
+ceiling of a generic loop (the collisions loop is generic: the compiled path calls no coal). The floors
+are 0.5x on COMAN and 0.1x on panda (aim 0.3x). One core: numba and BLAS threads pinned to one; the
+best of ``--rounds`` interleaved rounds counts; times are the process's CPU time (on a shared machine
+wall time measures the other processes too).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(var, "1")
+
+import time
+import warnings
+from collections.abc import Callable
+from typing import Any
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from gbds import RunConfig, explore, load_robot
+from gbds._typing import FloatArray
+from gbds.robot.collision import DEFAULT_STEP, CollisionChecker
+from gbds.robot.geometry import collision_data
+from gbds.robot.model import Robot
+
+FLOORS = {"coman": 0.5, "panda": 0.1}
+#: coal's broad phases as Pinocchio wraps them (DynamicAABBTreeArray is left out: it misses contacts).
+MANAGERS = ("DynamicAABBTree", "Naive", "SSaP", "SaP", "IntervalTree")
+
+
+class Recorder(CollisionChecker):
+    """A checker that keeps every segment the loop asks it to move along, and its outcome."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.segments: list[tuple[FloatArray, FloatArray, bool]] = []
+        self.outcomes: list[FloatArray] = []
+
+    def last_free_unchecked(self, q_from: FloatArray, q_to: FloatArray, *args: Any) -> Any:
+        q_plus, fraction, cut = super().last_free_unchecked(q_from, q_to, *args)
+        self.segments.append((q_from.copy(), q_to.copy(), cut))
+        self.outcomes.append(q_plus.copy())
+        return q_plus, fraction, cut
+
+
+def per_call(fn: Callable[[], object], calls: int) -> float:
+    """The time of one call of ``fn`` run ``calls`` times in a row [us per call]."""
+    t0 = time.process_time()
+    fn()
+    return (time.process_time() - t0) / calls * 1e6
+
+
+def one_check_rows(checker: CollisionChecker, robot: Robot, Q: FloatArray) -> dict[str, Callable[[], object]]:
+    """Ways of checking each posture of Q (N, n) once, each a function that checks them all."""
+    model, geometry = checker.geometry_model
+    data, gdata = model.createData(), collision_data(geometry)
+    P = [robot.to_pinocchio_unchecked(q).copy() for q in Q]
+    rows: dict[str, Callable[[], object]] = {}
+    for name in MANAGERS:
+        manager = getattr(pin, f"BroadPhaseManager_{name}CollisionManager")(model, geometry, gdata)
+        rows[f"broad phase {name}, one call a posture"] = lambda m=manager: [
+            pin.computeCollisions(model, data, m, p, True) for p in P
+        ]
+    rows["every enabled pair, no broad phase"] = lambda: [
+        pin.computeCollisions(model, data, geometry, gdata, p, True) for p in P
+    ]
+    rows["the checker's in_collision_unchecked"] = lambda: [checker.in_collision_unchecked(q) for q in Q]
+    pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(model, geometry, 1)
+    batch = robot.to_pinocchio_batch(Q)
+    rows["(bound) all postures in one batched call"] = lambda: pin.computeCollisionsInParallel(
+        1, pool, batch, True, False
+    )
+    return rows
+
+
+def motion_weights(checker: CollisionChecker) -> FloatArray:
+    """For each checked geometry pair, an upper bound on how far [m] a point of one geometry moves relative
+    to the other per unit [rad, m] of each joint's motion, (pairs, n).
+
+    Only the joints between the two geometries in the kinematic tree move them relative to each other (an
+    obstacle's: every joint above the geometry); a revolute joint moves a point by at most its distance
+    from the axis, bounded by the chain of joint offsets to the geometry plus its bounding sphere, a
+    prismatic joint by its own motion.
+    """
+    model, geometry = checker.geometry_model
+    prismatic = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
+
+    def chain(index: int, common: int) -> FloatArray:
+        obj = geometry.geometryObjects[index]
+        shape = obj.geometry
+        reach = float(np.linalg.norm(obj.placement.act(np.asarray(shape.aabb_center)))) + shape.aabb_radius
+        w = np.zeros(model.nv)
+        for j in reversed(list(model.supports[obj.parentJoint])):
+            if j == common:
+                break
+            joint = model.joints[j]
+            slides = joint.shortname() in prismatic
+            w[joint.idx_v] += 1.0 if slides else reach
+            reach += float(np.linalg.norm(model.jointPlacements[j].translation))
+            if slides:
+                lo, hi = model.lowerPositionLimit[joint.idx_q], model.upperPositionLimit[joint.idx_q]
+                reach += float(max(abs(lo), abs(hi)))
+        return w
+
+    rows = []
+    for pair in geometry.collisionPairs:
+        ja = geometry.geometryObjects[pair.first].parentJoint
+        jb = geometry.geometryObjects[pair.second].parentJoint
+        common = max(set(model.supports[ja]) & set(model.supports[jb]))
+        rows.append(chain(pair.first, common) + chain(pair.second, common))
+    return np.array(rows)
+
+
+def hull_check(checker: CollisionChecker, robot: Robot, Q: FloatArray) -> tuple[float, float, int] | None:
+    """One check a posture with each mesh replaced by its convex hull, and with the meshes: [us] each, and
+    the postures whose answers differ (None: the robot has no meshes)."""
+    model, geometry = checker.geometry_model
+    hulls = geometry.copy()
+    meshes = 0
+    for obj in hulls.geometryObjects:
+        if isinstance(obj.geometry, coal.BVHModelBase):
+            mesh = obj.geometry.clone()
+            mesh.buildConvexHull(True, "Qt")
+            obj.geometry = mesh.convex
+            meshes += 1
+    if meshes == 0:
+        return None
+    data = model.createData()
+    P = [robot.to_pinocchio_unchecked(q).copy() for q in Q]
+    answers = []
+    times = []
+    for geom in (hulls, geometry):
+        manager = pin.BroadPhaseManager_NaiveCollisionManager(model, geom, collision_data(geom))
+        t0 = time.process_time()
+        answers.append([pin.computeCollisions(model, data, manager, p, True) for p in P])
+        times.append((time.process_time() - t0) / len(P) * 1e6)
+    return times[0], times[1], int(np.sum(np.array(answers[0]) != np.array(answers[1])))
+
+
+def bound(name: str, method: str, samples: int, rounds: int, seed: int) -> None:
+    """Measure and print the rows of the module's docstring for one robot."""
+    robot = load_robot(name)
+    recorder = Recorder(robot)
+    checker = CollisionChecker(robot, matrix=recorder.matrix)
+
+    def run(collisions: str, compiled: bool, chk: CollisionChecker | None, n: int) -> float:
+        config = RunConfig(
+            robot=name, method=method, samples=n, seed=seed, eval_every=n, collisions=collisions
+        )
+        extra = {"checker": chk} if chk is not None else {}
+        t0 = time.process_time()
+        explore(config, robot=robot, compiled=compiled, **extra)
+        return (time.process_time() - t0) / n * 1e6
+
+    run("self", False, recorder, samples)  # the segments and outcomes, and numba compiled
+    run("none", True, None, 2000)
+    Q = np.array(recorder.outcomes)
+    segments = recorder.segments
+    cut = np.array([c for _, _, c in segments])
+    groups = {
+        "every segment": [(a, b) for a, b, _ in segments],
+        "commands not cut": [(a, b) for a, b, c in segments if not c],
+        "commands cut short": [(a, b) for a, b, c in segments if c],
+    }
+    rows = one_check_rows(checker, robot, Q)
+    sweep = checker.last_free_unchecked
+    best: dict[str, float] = {}
+    for _ in range(rounds):
+        timed = {
+            "(a) compiled loop, collisions off": run("none", True, None, samples),
+            "(a) generic loop, collisions off": run("none", False, None, samples),
+            "the collisions-self loop (generic)": run("self", False, checker, samples),
+        }
+        for label, fn in rows.items():
+            timed[f"(b) {label}"] = per_call(fn, len(Q))
+        for label, group in groups.items():
+            if group:
+                timed[f"(c) last_free, {label}"] = per_call(
+                    lambda g=group: [sweep(a, b) for a, b in g], len(group)
+                )
+        for label, us in timed.items():
+            best[label] = min(best.get(label, float("inf")), us)
+    a, generic = best["(a) compiled loop, collisions off"], best["(a) generic loop, collisions off"]
+    b = min(v for k, v in best.items() if k.startswith("(b)") and "(bound)" not in k)
+    c = best["(c) last_free, every segment"]
+    print(
+        f"{name}, {method}, {samples} samples (seed {seed}), {cut.mean():.3f} of the commands cut short; "
+        f"best of {rounds} interleaved rounds, CPU us per sample:"
+    )
+    for label, us in best.items():
+        print(f"  {label:<58} {us:8.2f}")
+    loop = best["the collisions-self loop (generic)"]
+    print(f"  ceiling a / (a + b), compiled loop + one check:          {a / (a + b):.2f}x")
+    print(f"  generic loop + one check, relative to the compiled loop: {a / (generic + b):.2f}x")
+    print(f"  generic loop + last_free, relative to the compiled loop: {a / (generic + c):.2f}x")
+    print(f"  measured, collisions-self loop / compiled loop:          {a / loop:.2f}x")
+    floor = FLOORS.get(name)
+    if floor is not None:
+        verdict = "within reach" if a / (a + b) >= floor else "out of reach with coal on this machine"
+        print(f"  floor {floor}x: {verdict} for a compiled loop with one check a sample")
+
+    D = np.array([np.abs(b_ - a_) for a_, b_ in groups["every segment"]])
+    span = D.max(axis=1)
+    moving = span > 0
+    motion = (D[moving] @ motion_weights(checker).T).max(axis=1)  # [m] over the whole segment
+    checks = np.maximum(1, np.ceil(span[moving] / DEFAULT_STEP))
+    between = motion / checks
+    eps = float(np.median(between))
+    print(
+        f"  the 0.02 rad sweep: {checks.mean():.1f} postures a segment; a point moves up to "
+        f"{100 * eps:.1f} cm between two checks (median; 90 %: {100 * np.percentile(between, 90):.1f} cm, "
+        f"max {100 * between.max():.1f} cm)"
+    )
+    for step in (eps, 0.02, 0.05):
+        print(
+            f"  a sweep whose points move <= {100 * step:.1f} cm between checks: "
+            f"{np.maximum(1, np.ceil(motion / step)).mean():.1f} postures a segment"
+        )
+    hull = hull_check(checker, robot, Q)
+    if hull is not None:
+        print(
+            f"  convex hulls for the meshes: {hull[0]:.2f} us a check against {hull[1]:.2f} us with the "
+            f"meshes; {hull[2]} of {len(Q)} postures answered differently"
+        )
+    print()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--robots", default="coman,panda")
+    parser.add_argument("--method", default="ds")
+    parser.add_argument("--samples", type=lambda v: int(float(v)), default=20_000)
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    warnings.simplefilter("ignore", DeprecationWarning)
+    for name in [r.strip() for r in args.robots.split(",") if r.strip()]:
+        bound(name, args.method, args.samples, args.rounds, args.seed)
+
+
+if __name__ == "__main__":
+    main()
