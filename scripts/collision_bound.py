@@ -34,6 +34,7 @@ wall time measures the other processes too).
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 
 for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -74,6 +75,16 @@ class Recorder(CollisionChecker):
         return q_plus, fraction, cut
 
 
+def _check_all(model: pin.Model, data: pin.Data, manager: Any, P: list[FloatArray]) -> list[bool]:
+    """One broad-phase collision check (early exit) of every configuration in P."""
+    return [pin.computeCollisions(model, data, manager, p, True) for p in P]
+
+
+def _sweep_all(sweep: Callable[[FloatArray, FloatArray], object], segments: list[Any]) -> list[object]:
+    """The sweep of every segment (start, end)."""
+    return [sweep(a, b) for a, b in segments]
+
+
 def per_call(fn: Callable[[], object], calls: int) -> float:
     """The time of one call of ``fn`` run ``calls`` times in a row [us per call]."""
     t0 = time.process_time()
@@ -89,9 +100,9 @@ def one_check_rows(checker: CollisionChecker, robot: Robot, Q: FloatArray) -> di
     rows: dict[str, Callable[[], object]] = {}
     for name in MANAGERS:
         manager = getattr(pin, f"BroadPhaseManager_{name}CollisionManager")(model, geometry, gdata)
-        rows[f"broad phase {name}, one call a posture"] = lambda m=manager: [
-            pin.computeCollisions(model, data, m, p, True) for p in P
-        ]
+        rows[f"broad phase {name}, one call a posture"] = functools.partial(
+            _check_all, model, data, manager, P
+        )
     rows["every enabled pair, no broad phase"] = lambda: [
         pin.computeCollisions(model, data, geometry, gdata, p, True) for p in P
     ]
@@ -176,11 +187,10 @@ def bound(name: str, method: str, samples: int, rounds: int, seed: int) -> None:
 
     def run(collisions: str, compiled: bool, chk: CollisionChecker | None, n: int) -> float:
         config = RunConfig(
-            robot=name, method=method, samples=n, seed=seed, eval_every=n, collisions=collisions
+            robot={"spec": name}, method=method, samples=n, seed=seed, eval_every=n, collisions=collisions
         )
-        extra = {"checker": chk} if chk is not None else {}
         t0 = time.process_time()
-        explore(config, robot=robot, compiled=compiled, **extra)
+        explore(config, robot=robot, compiled=compiled, checker=chk)
         return (time.process_time() - t0) / n * 1e6
 
     run("self", False, recorder, samples)  # the segments and outcomes, and numba compiled
@@ -207,7 +217,7 @@ def bound(name: str, method: str, samples: int, rounds: int, seed: int) -> None:
         for label, group in groups.items():
             if group:
                 timed[f"(c) last_free, {label}"] = per_call(
-                    lambda g=group: [sweep(a, b) for a, b in g], len(group)
+                    functools.partial(_sweep_all, sweep, group), len(group)
                 )
         for label, us in timed.items():
             best[label] = min(best.get(label, float("inf")), us)
