@@ -440,7 +440,7 @@ def cases(f: dict[str, str], r: dict[str, str], tmp: Path) -> list[Case]:
     )
     add(g, "LocalLinearMap.load of a text file", lambda: gbds.LocalLinearMap.load(f["text_model"]))
     add(g, "LocalLinearMap.load of no file", lambda: gbds.LocalLinearMap.load(tmp / "none.npz"))
-    add(g, "LocalLinearMap with k = 4", lambda: gbds.LocalLinearMap(np.zeros(3), 4))
+    add(g, "LocalLinearMap with k = 7", lambda: gbds.LocalLinearMap(np.zeros(3), 7))
     add(g, "alpha_volume of 2-D points", lambda: gbds.alpha_volume(np.zeros((10, 2)), 0.1))
     add(g, "alpha_volume radius -1", lambda: gbds.alpha_volume(np.random.default_rng(0).random((50, 3)), -1))
     add(g, "coverage of an empty truth", lambda: gbds.coverage(np.zeros((5, 3)), np.empty((0, 3)), 0.1))

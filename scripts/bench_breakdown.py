@@ -49,13 +49,10 @@ def _learn(
     """Update the map with samples i0 .. i1 - 1 (and predict at each REACH target first, if asked)."""
     cell_x, key, idx, bw, g = llm_buffers(X.shape[1], Q.shape[1])
     out = np.empty(Q.shape[1])
-    p = m[4]
     for i in range(i0, i1):
         if predict and reach[i]:
             idx, bw = llm_predict(XS[i], out, m, P, cells, cell_x, key, idx, bw)
-        code, idx, bw = llm_update(
-            X[i], Q[i], W[i], m[0], m[1], m[2], m[3], P, cells, p[0], p[1], p[2], cell_x, key, idx, bw, g
-        )
+        code, idx, bw = llm_update(X[i], Q[i], W[i], m, P, cells, cell_x, key, idx, bw, g)
         P += code > 0
         cells += code == 2
     return P, cells

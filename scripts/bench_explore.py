@@ -1,7 +1,7 @@
 """Benchmark of the exploration loop: samples per second with learning on a robot, for each method.
 
 Run: ``python scripts/bench_explore.py [--robot coman] [--samples 100000] [--methods ds,active,gb]
-[--path both] [--collisions self]``.
+[--path both] [--collisions self] [--task-axes xyz,pose]``.
 Reports each method's throughput on the compiled path, the generic (per-sample Python) path or both (and,
 with ``--collisions``, with collision checks on, which take the generic loop), its
 cost per sample as a ratio to a bare Pinocchio FK call (forwardKinematics + updateFramePlacement) measured
@@ -39,21 +39,28 @@ def main() -> None:
         "--collisions", choices=("self", "all"), help="also measure each method with these collision checks"
     )
     parser.add_argument("--obstacles", help="the obstacles file of --collisions all")
+    parser.add_argument(
+        "--task-axes",
+        default="xyz",
+        help="comma-separated task spaces to measure each method in (e.g. xyz,pose: pose against position)",
+    )
     args = parser.parse_args()
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     paths = ["compiled", "generic"] if args.path == "both" else [args.path]
     if args.collisions:
         paths.append(args.collisions)  # with collision checks the loop is generic
-    rows = [(m, p) for m in methods for p in paths]
+    spaces = [a.strip() for a in args.task_axes.split(",") if a.strip()]
+    rows = [(m, p, a) for a in spaces for m in methods for p in paths]
 
-    robot = load_robot(args.robot)
+    robots = {a: load_robot(args.robot, task_axes=a) for a in spaces}
+    robot = robots[spaces[0]]
     checks: dict[str, Any] = {}
     if args.collisions:  # built once, as gbds explore builds it; its matrix is sampled outside the timing
         checks = {"checker": build_checker(args.collisions, robot, args.obstacles)}
 
-    def run(method: str, path: str, samples: int) -> Any:
+    def run(method: str, path: str, axes: str, samples: int) -> Any:
         config = RunConfig(
-            robot=args.robot,
+            robot={"spec": args.robot, "task_axes": axes},
             method=method,
             samples=samples,
             seed=args.seed,
@@ -62,10 +69,10 @@ def main() -> None:
             obstacles=args.obstacles if path == args.collisions else None,
         )
         extra = checks if path == args.collisions else {}
-        return explore(config, robot=robot, compiled=path == "compiled", **extra)
+        return explore(config, robot=robots[axes], compiled=path == "compiled", **extra)
 
-    for method, path in rows:  # compile (numba) outside the timing
-        run(method, path, 2000)
+    for method, path, axes in rows:  # compile (numba) outside the timing
+        run(method, path, axes, 2000)
     q = robot.sample(1, 0)[0]
     model, data, fid = robot.model, robot.model.createData(), robot.frame_id
 
@@ -76,35 +83,42 @@ def main() -> None:
     def fk_now() -> float:
         return min(timeit.repeat(bare, number=20_000, repeat=3)) / 20_000
 
-    best: dict[tuple[str, str], float] = {}
-    ratio: dict[tuple[str, str], float] = {}
-    prototypes: dict[str, int | None] = {}
+    best: dict[tuple[str, str, str], float] = {}
+    ratio: dict[tuple[str, str, str], float] = {}
+    prototypes: dict[tuple[str, str, str], int | None] = {}
     t_fk = float("inf")
     for _ in range(args.rounds):
         for row in rows:
             # the FK call measured just before and after each run: the ratio compares the same stretch
             # of machine time (on a shared machine the load changes between runs)
             before = fk_now()
-            result = run(row[0], row[1], args.samples)
+            result = run(*row, args.samples)
             beside = (before + fk_now()) / 2
             t_fk = min(t_fk, beside)
             best[row] = max(best.get(row, 0.0), result.samples_per_second)
             ratio[row] = min(ratio.get(row, float("inf")), 1 / result.samples_per_second / beside)
-            prototypes[row[0]] = result.n_prototypes
+            prototypes[row] = result.n_prototypes
     print(f"{robot.name}, {args.samples} samples per run, best of {args.rounds} interleaved rounds")
     print(f"bare Pinocchio FK: {t_fk * 1e6:.2f} us/call (best); 'x bare FK': the best round's ratio")
-    head = f"{'method':<8} {'path':<9} {'samples/s':>10} {'us/sample':>10} {'x bare FK':>10} {'vs first':>8}"
-    print(head + " prototypes")
+    head = f"{'method':<8} {'path':<9} {'task':<6} {'samples/s':>10} {'us/sample':>10} {'x bare FK':>10}"
+    print(head + f" {'vs first':>8} prototypes")
     for row in rows:
         rate = best[row]
         print(
-            f"{row[0]:<8} {row[1]:<9} {rate:>10,.0f} {1e6 / rate:>10.2f} {ratio[row]:>10.1f} "
-            f"{rate / best[rows[0]]:>8.2f} {prototypes[row[0]]}"
+            f"{row[0]:<8} {row[1]:<9} {row[2]:<6} {rate:>10,.0f} {1e6 / rate:>10.2f} {ratio[row]:>10.1f} "
+            f"{rate / best[rows[0]]:>8.2f} {prototypes[row]}"
         )
-    if args.collisions:
+    for axes in spaces:
         for method in methods:
-            ratios = [f"{best[(method, args.collisions)] / best[(method, p)]:.2f}x {p}" for p in paths[:-1]]
-            print(f"{method} with collisions {args.collisions}: {', '.join(ratios)}")
+            if args.collisions:
+                ratios = [
+                    f"{best[(method, args.collisions, axes)] / best[(method, p, axes)]:.2f}x {p}"
+                    for p in paths[:-1]
+                ]
+                print(f"{method} {axes} with collisions {args.collisions}: {', '.join(ratios)}")
+            if axes != spaces[0]:
+                vs = [f"{best[(method, p, axes)] / best[(method, p, spaces[0])]:.2f}x {p}" for p in paths]
+                print(f"{method} {axes} against {spaces[0]}: {', '.join(vs)}")
 
 
 if __name__ == "__main__":

@@ -1,6 +1,7 @@
 """Benchmark of the learned inverse against numerical IK on the same targets, in the same process.
 
-Run: ``python scripts/bench_ik.py [--robots coman,panda,xarm7] [--targets 10000] [--markdown FILE]``.
+Run: ``python scripts/bench_ik.py [--robots coman,panda,xarm7] [--targets 10000] [--markdown FILE]``;
+``--task-axes pose`` (or ``xyz+z``) measures damped least squares on pose targets instead (below).
 For each robot it explores with Direction Sampling (COMAN 10^6 samples, panda and xarm7 10^5; the run
 folders are kept in ``--runs-dir`` and reused), builds :class:`gbds.ik.solver.LearnedIK` from the run,
 and draws the targets: FK of uniformly sampled configurations, kept where the position lies in an
@@ -18,6 +19,12 @@ p99 steps, the time per target (each batch timed once after a warm-up call), and
 along lines: 100 straight lines of 200 points 1 mm apart through the explored region, each point solved
 on its own, and the largest joint-space step between consecutive solutions [rad; m for prismatic
 joints] (the maximum over the lines, and the median of the lines' maxima).
+
+With ``--task-axes pose`` (a task space with orientation) no run is explored: damped least squares
+from the home posture (and with up to 10 random restarts) on pose targets reachable by construction,
+FK of postures within 0.3 rad of q_home on every joint (the issue's construction,
+``gbds.exploration.pose_targets.reachable``) and FK of postures uniform within the joint limits; a
+target is reached within 0.1 mm and 0.1 deg (and, looser, 1 mm and 1 deg).
 """
 
 from __future__ import annotations
@@ -37,8 +44,12 @@ import numpy as np
 
 import gbds
 from gbds._typing import FloatArray
-from gbds.ik.dls import dls_batch
+from gbds.exploration.pose_targets import reachable
+from gbds.ik.dls import DLSResult, dls_batch
+from gbds.ik.errors import DEFAULT_ANGLE_TOL
 from gbds.ik.solver import LearnedIK
+from gbds.robot.loading import load_robot
+from gbds.robot.model import Robot
 
 TOL = 1e-4
 BUDGETS = {"coman": 1_000_000, "panda": 100_000, "xarm7": 100_000}
@@ -180,6 +191,92 @@ def bench(name: str, args: argparse.Namespace) -> list[dict[str, Any]]:
     return rows
 
 
+def _restarts(robot: Robot, X: FloatArray, rng: np.random.Generator, count: int) -> DLSResult:
+    """DLS from home, then from up to ``count`` random postures for the targets not yet reached."""
+    found = dls_batch(robot, X, np.tile(robot.home, (len(X), 1)), tol=TOL)
+    Q, err, angle, ok, steps = found.q, found.error, found.angle_error, found.reached, found.steps
+    assert angle is not None
+    for _ in range(count):
+        todo = np.flatnonzero(~ok)
+        if todo.size == 0:
+            break
+        again = dls_batch(robot, X[todo], robot.sample(todo.size, rng), tol=TOL)
+        assert again.angle_error is not None
+        steps[todo] += again.steps
+        better = again.reached | (
+            np.hypot(again.error, robot.orientation_scale * again.angle_error)
+            < np.hypot(err[todo], robot.orientation_scale * angle[todo])
+        )
+        rows = todo[better]
+        Q[rows], err[rows], angle[rows], ok[rows] = (
+            again.q[better],
+            again.error[better],
+            again.angle_error[better],
+            again.reached[better],
+        )
+    return DLSResult(Q, err, steps, ok, angle)
+
+
+def bench_pose(name: str, args: argparse.Namespace) -> list[dict[str, Any]]:
+    """DLS from home (and with restarts) on pose targets reachable by construction (see the module)."""
+    rng = np.random.default_rng(args.seed)
+    robot = load_robot(name, task_axes=args.task_axes)
+    sets = {
+        "within 0.3 rad of home": reachable(robot, args.targets, seed=args.seed + 1),
+        "uniform in the limits": robot.fk_batch(robot.sample(args.targets, rng)),
+    }
+    solvers: dict[str, Callable[[FloatArray], DLSResult]] = {
+        "DLS from home": lambda X: dls_batch(robot, X, np.tile(robot.home, (len(X), 1)), tol=TOL),
+        "DLS, up to 10 restarts": lambda X: _restarts(robot, X, rng, 10),
+    }
+    rows = []
+    for targets, X in sets.items():
+        for label, solve in solvers.items():
+            solve(X[:10])  # compile outside the timing
+            t0 = time.perf_counter()
+            found = solve(X)
+            per_target = (time.perf_counter() - t0) / len(X)
+            assert found.angle_error is not None
+            loose = (found.error <= 1e-3) & (found.angle_error <= np.radians(1.0))
+            rows.append(
+                {
+                    "robot": f"{name} ({args.task_axes})",
+                    "targets": targets,
+                    "solver": label,
+                    "success": float(found.reached.mean()),
+                    "success_1mm_1deg": float(loose.mean()),
+                    "median_steps": float(np.median(found.steps)),
+                    "p99_steps": float(np.percentile(found.steps, 99)),
+                    "us_per_target": per_target * 1e6,
+                    "median_error_mm": float(np.median(found.error) * 1e3),
+                    "median_angle_deg": float(np.degrees(np.median(found.angle_error))),
+                    "count": len(X),
+                }
+            )
+            r = rows[-1]
+            print(
+                f"{r['robot']:<14} {targets:<24} {label:<24} {r['success']:>7.2%} "
+                f"{r['success_1mm_1deg']:>7.2%} {r['median_steps']:>5.0f}/{r['p99_steps']:<5.0f} "
+                f"{r['us_per_target']:>9.1f} us",
+                flush=True,
+            )
+    return rows
+
+
+def markdown_pose(rows: list[dict[str, Any]]) -> str:
+    head = (
+        f"| robot | targets | solver | within 0.1 mm and {np.degrees(DEFAULT_ANGLE_TOL):g} deg "
+        "| within 1 mm and 1 deg | median / p99 steps | time per target |\n|---|---|---|---|---|---|---|\n"
+    )
+    body = "".join(
+        f"| {r['robot']} | {r['targets']} ({r['count']}) | {r['solver']} | {r['success']:.2%} | "
+        f"{r['success_1mm_1deg']:.2%} | {r['median_steps']:.0f} / {r['p99_steps']:.0f} | "
+        f"{r['us_per_target']:.1f} us |\n"
+        for r in rows
+    )
+    return head + body
+
+
 def markdown(rows: list[dict[str, Any]]) -> str:
     head = (
         "| robot | solver | success within 0.1 mm | within 1 mm | median / p99 steps | time per target "
@@ -202,7 +299,16 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--runs-dir", type=Path, default=Path("/tmp/gbds-bench-ik"))
     parser.add_argument("--markdown", type=Path, help="write the table here")
+    parser.add_argument("--task-axes", default="xyz", help="pose or xyz+x|y|z: DLS on pose targets (above)")
     args = parser.parse_args()
+    if args.task_axes != "xyz":
+        print(f"{'robot':<14} {'targets':<24} {'solver':<24} <0.1mm+ <1mm+ steps med/p99  time")
+        rows = [
+            row for name in args.robots.split(",") if name.strip() for row in bench_pose(name.strip(), args)
+        ]
+        if args.markdown:
+            args.markdown.write_text(markdown_pose(rows))
+        return
     args.runs_dir.mkdir(parents=True, exist_ok=True)
     print("robot   solver                   <0.1mm    <1mm steps med/p99   time/target  max step  median")
     rows = [row for name in args.robots.split(",") if name.strip() for row in bench(name.strip(), args)]

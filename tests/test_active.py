@@ -76,3 +76,8 @@ def test_active_bad_parameters() -> None:
     for bad in ({"cell": 0.0}, {"p_random": 1.5}, {"spread": -0.1}, {"max_tries": 0}, {"choices": 0}):
         with pytest.raises(InvalidInput, match=next(iter(bad))):
             ActiveDirectionSampling(**bad)  # type: ignore[arg-type]
+
+
+def test_active_refuses_more_than_three_task_dimensions() -> None:
+    with pytest.raises(InvalidInput, match="at most 3 dimensions.*k = 6"):
+        ActiveDirectionSampling().start(np.zeros(6), np.random.default_rng(0))

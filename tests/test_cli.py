@@ -54,6 +54,12 @@ _ERRORS = [
     (("info", str(DATA / "broken.urdf.xacro")), "xacro failed"),
     (("info", str(DATA / "nothing_here.urdf")), "not found"),
     (("info", "coman", "--planar-base", "1,2"), "four numbers"),
+    (("explore", "coman", "--samples", "1.5"), "--samples must be a whole number >= 1, got 1.5"),
+    (("explore", "coman", "--seed", "-1"), "--seed must be a whole number >= 0, got -1"),
+    (
+        ("explore", "coman", "--samples", "10", "--noise-weights", "-1,1,1,1,1,1,1,1,1"),
+        "--noise-weights: value 1 must be >= 0",
+    ),
 ]
 
 
@@ -76,7 +82,7 @@ def test_errors_are_one_line_without_traceback(
     err = capsys.readouterr().err
     assert code == 2
     assert "Traceback" not in err
-    assert message in err
+    assert err.startswith("gbds: error: ") and message in err
     assert len(err.strip().splitlines()) == 1
 
 
@@ -93,30 +99,6 @@ def test_explore_active_with_its_options(tmp_path: Path) -> None:
     assert json.loads(res.stdout)["samples"] == 1500
     bad = gbds("explore", "coman", "--method", "active", "--max-tries", "0", "--samples", "10", "--quiet")
     assert bad.returncode == 2 and "--max-tries must be a whole number >= 1, got 0" in bad.stderr
-
-
-@pytest.mark.parametrize(
-    ("args", "message"),
-    [
-        (
-            ("explore", "coman", "--samples", "1.5"),
-            "gbds: error: --samples must be a whole number >= 1, got 1.5",
-        ),
-        (("explore", "coman", "--seed", "-1"), "gbds: error: --seed must be a whole number >= 0, got -1"),
-        (
-            ("explore", "coman", "--samples", "10", "--noise-weights", "-1,1,1,1,1,1,1,1,1"),
-            "gbds: error: --noise-weights: value 1 must be >= 0",
-        ),
-    ],
-)
-def test_bad_numbers_exit_2_without_traceback(
-    capsys: pytest.CaptureFixture[str], args: tuple[str, ...], message: str
-) -> None:
-    code = main(list(args))
-    err = capsys.readouterr().err
-    assert code == 2
-    assert "Traceback" not in err
-    assert err.strip().splitlines() == [err.strip()] and err.startswith(message)
 
 
 def test_resume_of_a_finished_run_exits_0(tmp_path: Path) -> None:

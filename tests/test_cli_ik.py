@@ -6,14 +6,17 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from gbds.cli.ik import DEFAULT_REFINE, DEFAULT_TOL
 from gbds.cli.main import main
 from gbds.ik.solver import LearnedIK
+from gbds.robot.model import Robot
 from gbds.runs.config import RunConfig
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import explore
+from tests.pose_ik import near_home, pose_ik
 
 FAR = "5,5,5"
 
@@ -225,3 +228,75 @@ def test_out_into_a_missing_folder(
     assert capsys.readouterr().err.endswith(
         f"gbds: error: cannot write --out {out}: its folder does not exist\n"
     )
+
+
+# -- a task space with orientation --------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def pose_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("cli-ik-pose") / "pose.npz"
+    pose_ik(samples=300).save(path)
+    return path
+
+
+def _pose_rows(robot: Robot, count: int) -> np.ndarray:
+    """Pose targets as files and --target give them: x, y, z [m], the world rotation vector [rad]."""
+    placements = [robot.placement(q) for q in near_home(robot, count, 6)]
+    return np.array([[*M.translation, *pin.log3(M.rotation)] for M in placements])
+
+
+def test_a_pose_target_prints_both_errors(pose_file: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    robot = LearnedIK.from_file(pose_file).robot
+    (row,) = _pose_rows(robot, 1)
+    target = ",".join(map(repr, row.tolist()))
+    assert main(["ik", str(pose_file), "--target", target, "--refine", "jacobian", "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    assert got["coordinates"] == ["x", "y", "z", "rx", "ry", "rz"]
+    (answer,) = got["rows"]
+    assert answer["reached"] and answer["error_m"] <= DEFAULT_TOL and answer["angle_error_deg"] <= 0.1
+    reached = robot.placement(np.array(answer["q"]))
+    assert np.linalg.norm(pin.log3(reached.rotation @ pin.exp3(row[3:]).T)) <= np.radians(0.1)
+    summary = got["summary"]
+    assert summary["angle_tol_deg"] == pytest.approx(0.1) and summary["reached"] == 1
+    assert summary["max_angle_error_deg"] == answer["angle_error_deg"]
+    assert main(["ik", str(pose_file), "--target", target, "--refine", "jacobian"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert "angle [deg]" in out[0]
+    assert out[-1].startswith("1 targets: 1 reached within 0.1 mm and 0.1 deg, median error ")
+
+
+def test_a_pose_file_and_the_csv_out(
+    pose_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    robot = LearnedIK.from_file(pose_file).robot
+    targets = tmp_path / "poses.csv"
+    np.savetxt(targets, _pose_rows(robot, 5), delimiter=",", header="x,y,z,rx,ry,rz", comments="")
+    out = tmp_path / "q.csv"
+    args = ["ik", str(pose_file), "--targets", str(targets), "--refine", "feedback", "--out", str(out)]
+    assert main([*args, "--angle-tol", "0.5"]) == 0
+    assert "reached within 0.1 mm and 0.5 deg" in capsys.readouterr().out
+    lines = out.read_text().splitlines()
+    assert lines[0] == ",".join([*robot.joint_names, "reached", "error_m", "angle_error_deg", "explored"])
+    table = np.loadtxt(out, delimiter=",", skiprows=1)
+    reached, error, angle = table[:, -4] == 1, table[:, -3], table[:, -2]
+    assert len(table) == 5 and reached.any()
+    assert (error[reached] <= DEFAULT_TOL).all() and (angle[reached] <= 0.5).all()
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--target", "0.3,0,0.5"], "--target must have 6 values (x,y,z,rx,ry,rz) [m], then [rad], got 3"),
+        ([], "give either --target x,y,z,rx,ry,rz or --targets FILE (one is needed)"),
+        (
+            ["--target", "0.3,0,0.5,0,0,4"],
+            "--target: row 1's rotation vector (rx, ry, rz) has the angle 4 rad",
+        ),
+        (["--target", "0.3,0,0.5,0,0,0", "--angle-tol", "0"], "--angle-tol must be a number > 0"),
+    ],
+)
+def test_bad_pose_options_are_one_error_line(
+    pose_file: Path, extra: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["ik", str(pose_file), *extra]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("gbds: error: ") and message in err[-1]

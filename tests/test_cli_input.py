@@ -342,3 +342,44 @@ def test_replay_ground_truth_that_is_no_mesh(
             capsys, "replay", str(finished), "--ground-truth", str(path), "--html", str(tmp_path / "r.html")
         )
         assert code == 2 and message in one_error_line(err)
+
+
+@needs_resume_api
+def test_explore_in_pose_space_records_and_resumes_the_task_space(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    out = tmp_path / "pose"
+    argv = ("explore", "panda", "--task-axes", "pose", "--orientation-scale", "0.25", "--method", "ds")
+    code, printed, err = run(capsys, *argv, *SHORT, "--out", str(out))
+    assert code == 0, err
+    assert "disk: 81 MB per 10^6 samples" in printed  # 7 joints, k = 6: 4 * (7 + 12 + 1) + 1 bytes
+    config = json.loads((out / "config.json").read_text())
+    assert config["robot"] == {"spec": "panda", "task_axes": "pose", "orientation_scale": 0.25}
+    assert config["resolved"]["task_axes"] == "pose" and config["resolved"]["orientation_scale"] == 0.25
+    run_folder = gbds.RunFolder.open(out)
+    assert run_folder.samples()["x"].shape == (300, 6)
+    code, _, err = run(capsys, "explore", "--out", str(out), "--resume", "--samples", "400", "--quiet")
+    assert code == 0, err
+    assert gbds.RunFolder.open(out).samples()["x"].shape == (400, 6)
+    for typed, line in (
+        (("--orientation-scale", "0.3"), "--orientation-scale: the run has 0.25, given 0.3"),
+        (("--task-axes", "xyz"), "--task-axes: the run has pose, given xyz"),
+    ):
+        code, _, err = run(capsys, "explore", "--out", str(out), "--resume", *typed)
+        assert code == 2 and line in one_error_line(err)
+
+
+def test_the_orientation_scale_needs_orientation(capsys: pytest.CaptureFixture[str], finished: Path) -> None:
+    code, _, err = run(capsys, "info", "coman", "--orientation-scale", "0.2")
+    line = one_error_line(err)
+    assert code == 2 and "--orientation-scale weighs orientation, which task axes 'xyz'" in line
+    code, _, err = run(capsys, "info", "coman", "--task-axes", "pose", "--orientation-scale", "0")
+    assert code == 2 and "--orientation-scale must be a number > 0, got 0" in one_error_line(err)
+    code, _, err = run(capsys, "info", "coman", "--task-axes", "xyz+w")
+    assert code == 2 and "--task-axes must be distinct letters of 'xyz', 'pose', or" in one_error_line(err)
+    code, out, err = run(capsys, "info", "coman", "--task-axes", "xyz+z")
+    assert code == 0 and "task axes: xyz+z (axis, s = 0.3 m/rad)" in out
+    assert "end-effector at home (x, y, z, ax, ay, az): (" in out
+    # a position run's files hold no orientation scale
+    config = json.loads((finished / "config.json").read_text())
+    assert "orientation_scale" not in config["robot"] and "orientation_scale" not in config["resolved"]

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 from gbds import Robot, load_robot
 from gbds.exploration.direction_sampling import DirectionSampling
 from gbds.exploration.targets import grid
+from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.robot.exact_chain import exact_positions
 from gbds.runs.config import RunConfig, build
 from gbds.runs.loop import Loop
@@ -140,3 +141,23 @@ def test_parts_that_are_not_built_in_take_the_generic_loop(coman: Robot) -> None
     continuous = load_robot(DATA / "branchy.urdf", end_effector="tip_a")
     assert continuous.exact_chain is None  # a continuous joint: (cos, sin) in Pinocchio's q
     assert Loop(build(RunConfig(eval_targets=[]), continuous)).compiled_path() is None
+
+
+@pytest.mark.parametrize("method", ["gb", "ds"])
+def test_compiled_and_generic_loops_give_the_same_bits_on_poses(method: str) -> None:
+    """k = 6 (task_axes "pose"): the learner's 6-D kernels, 6-D directions and paths between poses."""
+    robot = load_robot("panda", task_axes="pose")
+    assert robot.n_task == 6 and robot.exact_chain is not None
+    weights = [0.4 + 0.05 * j for j in range(robot.n_joints)]
+    config = RunConfig(method=method, seed=5, noise_weights=weights, eval_targets=[], targets="poses81")
+    generic, blocks_g = _run(build(config, robot), False, 2000, 300)
+    compiled, blocks_c = _run(build(config, robot), True, 2000, 300)
+    assert compiled.compiled_path() is not None
+    assert isinstance(compiled.learner, LocalLinearMap)
+    assert blocks_g[0]["x"].shape[1] == 6 and compiled.learner.n_prototypes > 100
+    for a, b in zip(blocks_g, blocks_c, strict=True):
+        for key in a:
+            assert np.array_equal(a[key], b[key]), key
+    state_g, state_c = generic.state(), compiled.state()
+    for key in state_g:
+        assert np.array_equal(state_g[key], state_c[key]), key

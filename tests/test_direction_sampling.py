@@ -53,3 +53,46 @@ def test_bad_parameters() -> None:
         DirectionSampling(step_width=0)
     with pytest.raises(InvalidInput, match="home_period"):
         DirectionSampling(home_period=0)
+
+
+#: A pose's home task vector: the position and a zero orientation part (k = 6).
+POSE_HOME = np.concatenate([HOME, np.zeros(3)])
+
+
+def test_direction_sampling_in_six_dimensions() -> None:
+    """Directions in the scaled 6-D pose space: eq. 1's step is eps in 6-D, eq. 2 compares 6-D moves."""
+    ds = DirectionSampling(step_width=0.05, home_period=1000)
+    ds.start(POSE_HOME, np.random.default_rng(3))
+    assert np.array_equal(ds.propose().x_star, POSE_HOME)
+    ds.observe(POSE_HOME)
+    p1 = ds.propose()
+    ds.observe(p1.x_star)
+    p2 = ds.propose()
+    direction = p2.x_star - p1.x_star
+    assert direction.shape == (6,)
+    assert np.linalg.norm(direction) == pytest.approx(0.05)
+    assert np.all(np.abs(direction[3:]) > 0)  # the orientation part moves too
+    # the position follows but the orientation turns back: the 6-D move opposes the step, eq. 2 fires
+    moved = p1.x_star + np.concatenate([0.01 * direction[:3], -10.0 * direction[3:]])
+    assert float((moved - p1.x_star) @ direction) < 0
+    ds.observe(moved)
+    p3 = ds.propose()
+    assert p3.event == EVENT_NEW_DIRECTION
+    assert np.linalg.norm(p3.x_star - moved) == pytest.approx(0.05)
+
+
+def test_direction_sampling_state_round_trip_in_six_dimensions() -> None:
+    rng = np.random.default_rng(8)
+    a = DirectionSampling(home_period=50)
+    a.start(POSE_HOME, np.random.default_rng(0))
+    for _ in range(120):
+        a.observe(a.propose().x_star + rng.normal(0.0, 0.02, 6))
+    b = DirectionSampling(home_period=50)
+    b.start(POSE_HOME, np.random.default_rng(1))
+    b.set_state(a.state())
+    for _ in range(200):
+        pa, pb = a.propose(), b.propose()
+        assert np.array_equal(pa.x_star, pb.x_star) and pa.event == pb.event
+        x = pa.x_star + rng.normal(0.0, 0.02, 6)
+        a.observe(x)
+        b.observe(x)

@@ -69,3 +69,23 @@ def test_goal_babbling_defaults_and_bad_parameters() -> None:
         GoalBabbling(np.zeros((0, 3)))
     with pytest.raises(InvalidInput, match="axes"):
         GoalBabbling(np.zeros((2, 2))).start(HOME, np.random.default_rng(0))
+
+
+def test_goal_babbling_on_six_dimensional_targets() -> None:
+    """Targets (M, 6) of task vectors (position and scaled orientation): paths of L targets between them."""
+    home = np.concatenate([HOME, np.zeros(3)])
+    targets = home + np.random.default_rng(3).uniform(-0.2, 0.2, (5, 6))
+    gb = GoalBabbling(targets, steps=4, p_home=0.2)
+    with pytest.raises(InvalidInput, match="axes"):
+        gb.start(HOME, np.random.default_rng(0))
+    gb.start(home, np.random.default_rng(0))
+    start = home
+    for _ in range(15):
+        props = [gb.propose() for _ in range(4)]
+        x_star = np.array([p.x_star for p in props])
+        assert x_star.shape == (4, 6)
+        assert np.array_equal(x_star, path(start, x_star[-1], 4))
+        assert props[0].event in (EVENT_HOME, EVENT_NEW_TARGET)
+        goal = home if props[0].event == EVENT_HOME else x_star[-1]
+        assert np.min(np.linalg.norm(np.vstack([targets, home]) - goal, axis=1)) < 1e-12
+        start = x_star[-1]

@@ -422,8 +422,8 @@ def test_constructor_rejects_bad_arguments() -> None:
     ):
         with pytest.raises(InvalidInput):
             LocalLinearMap(np.zeros(2), 3, **kwargs)  # type: ignore[arg-type]
-    for k in (0, 4, 2.0, True):
-        with pytest.raises(InvalidInput):
+    for k in (0, 7, 2.0, True):
+        with pytest.raises(InvalidInput, match="task dimension k must be from 1 to 6"):
             LocalLinearMap(np.zeros(2), k)  # type: ignore[arg-type]
 
 
@@ -497,3 +497,135 @@ def test_load_names_what_the_file_is_not(tmp_path: Path) -> None:
         assert str(info.value) == f"{path} is not a gbds model file ({why})"
     with pytest.raises(InvalidInput, match="cannot read model file .*none.npz: not found"):
         LocalLinearMap.load(tmp_path / "none.npz")
+
+
+# --- task spaces of 4 to 6 dimensions (a pose: position and scaled orientation) -------------------------
+
+
+def wide_model(k: int, seed: int) -> tuple[LocalLinearMap, np.random.Generator]:
+    """A k-D map (4 joints) trained on a dense cloud inside a sparse one, positions and orientation alike."""
+    rng = np.random.default_rng(seed)
+    model = LocalLinearMap(np.linspace(-0.5, 0.5, 4), k, radius=0.05)
+    X = np.concatenate([rng.uniform(0.0, 0.3, (1500, k)), rng.uniform(0.0, 1.5, (1500, k))])
+    for x, q, w in zip(X, rng.normal(size=(3000, 4)), rng.uniform(0.0, 1.0, 3000), strict=True):
+        model.update(x, q, w)
+    return model, rng
+
+
+@pytest.mark.parametrize("k", [4, 5, 6])
+def test_wide_grid_matches_brute_force(k: int) -> None:
+    """The grid over the position finds every neighbour within the k-D cutoff, and the nearest prototype
+    (shells and cell pass) when the position is near prototypes but the orientation is not."""
+    model, rng = wide_model(k, 20 + k)
+    assert model.centres.shape == (model.n_prototypes, k)
+    near = rng.uniform(0.0, 0.3, (200, k))
+    turned = near.copy()
+    turned[:, 3:] += 2.0  # positions among prototypes, orientations beyond all of them
+    Q = np.concatenate(
+        [
+            near,
+            rng.uniform(0.0, 1.5, (200, k)),
+            turned,
+            rng.uniform(2.0, 4.0, (50, k)),  # far outside: pass over all cells
+            np.full((1, k), 1e12),  # beyond the grid's range
+        ]
+    )
+    expected = reference_predict(model, Q)
+    np.testing.assert_allclose(model.predict_batch(Q), expected, rtol=1e-12, atol=1e-12)
+    model._table = _rehash(model._table, model._cells, 1 << 14)
+    np.testing.assert_allclose(model.predict_batch(Q), expected, rtol=1e-12, atol=1e-12)
+    assert np.array_equal(model.predict_batch(Q[:20]), np.array([model.predict(x) for x in Q[:20]]))
+
+
+@pytest.mark.parametrize("k", [4, 6])
+def test_wide_update_is_the_documented_gradient_step(k: int) -> None:
+    """The update's neighbours are exactly those of a brute-force search over all prototypes."""
+    model, rng = wide_model(k, 30 + k)
+    st = model.state()
+    C, o, W = st["centres"], st["offsets"].copy(), st["slopes"].copy()
+    d, eta, cut2 = model.radius, model.learning_rate, (model.cutoff * model.radius) ** 2
+    x = C[17] + rng.uniform(-0.005, 0.005, k)  # within d of a prototype: no insertion
+    q, w = rng.normal(size=4), 0.7
+    g = model.predict(x)
+    np.testing.assert_allclose(g, reference_predict(model, x[None])[0], rtol=1e-12, atol=1e-12)
+    diff = x - C
+    d2 = (diff**2).sum(axis=1)
+    inside = d2 <= cut2
+    assert 1 < inside.sum() < len(C)
+    psi = np.exp(-d2[inside] / (2 * d * d))
+    psi /= psi.sum()
+    e = q - g
+    o[inside] += eta * w * psi[:, None] * e
+    W[inside] += eta * w * psi[:, None, None] * e[None, :, None] * (diff[inside] / d)[:, None, :]
+    model.update(x, q, w)
+    assert model.n_prototypes == len(C)
+    np.testing.assert_allclose(model.state()["offsets"], o, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(model.state()["slopes"], W, rtol=0, atol=1e-13)
+
+
+@pytest.mark.parametrize("k", [4, 5, 6])
+def test_wide_map_holds_a_linear_map_exactly(k: int) -> None:
+    """Prototypes that hold q = A x + b reproduce it everywhere (blend, fallback, far away) and keep it
+    through updates with its own values, new prototypes included."""
+    rng = np.random.default_rng(40 + k)
+    A, b = rng.normal(size=(3, k)), rng.normal(size=3)
+    model = LocalLinearMap(b, k, radius=0.05)
+    for x in rng.uniform(0.0, 0.4, (400, k)):
+        model.update(x, b, 0.0)  # inserts only
+    st = model.state()
+    st["offsets"] = st["centres"] @ A.T + b
+    st["slopes"] = np.broadcast_to(A * model.radius, st["slopes"].shape).copy()
+    model = LocalLinearMap.from_state(st)
+    X = np.concatenate([rng.uniform(-0.1, 0.5, (300, k)), rng.uniform(3.0, 5.0, (20, k))])
+    np.testing.assert_allclose(model.predict_batch(X), X @ A.T + b, rtol=0, atol=1e-12)
+    P = model.n_prototypes
+    for x in rng.uniform(-0.2, 0.6, (300, k)):
+        model.update(x, A @ x + b, 1.0)
+    assert model.n_prototypes > P
+    np.testing.assert_allclose(model.predict_batch(X), X @ A.T + b, rtol=0, atol=1e-11)
+
+
+def test_learns_a_linear_map_in_6d() -> None:
+    rng = np.random.default_rng(5)
+    A, b = rng.normal(size=(3, 6)), rng.normal(size=3)
+    model = LocalLinearMap(b, 6, radius=0.05, learning_rate=0.3)
+    X_test = rng.uniform(0.02, 0.08, (200, 6))
+    error_home = np.abs(model.predict_batch(X_test) - (X_test @ A.T + b)).max()
+    for x in rng.uniform(0.0, 0.1, (5000, 6)):
+        model.update(x, A @ x + b, 1.0)
+    error = np.abs(model.predict_batch(X_test) - (X_test @ A.T + b)).max()
+    # measured: 0.25 at q_home, 0.0052 after 5000 samples
+    assert error_home > 0.2
+    assert error < 0.02
+
+
+@pytest.mark.parametrize("k", [4, 6])
+def test_wide_state_round_trip_continues_bit_for_bit(k: int, tmp_path: Path) -> None:
+    model = LocalLinearMap(np.zeros(4), k)
+    feed(model, 50 + k, 800)
+    state = model.state()
+    assert int(state["n_inputs"]) == k
+    assert state["centres"].shape[1] == k and state["slopes"].shape[2] == k
+    clone = LocalLinearMap.from_state(state)
+    assert_same_model(model, clone)
+    model.save(tmp_path / "model.npz")
+    loaded = LocalLinearMap.load(tmp_path / "model.npz")
+    assert loaded.n_task == k
+    a, b, c = feed(model, 60 + k, 800), feed(clone, 60 + k, 800), feed(loaded, 60 + k, 800)
+    assert np.array_equal(a, b) and np.array_equal(a, c)
+    assert_same_model(model, clone)
+    assert_same_model(model, loaded)
+
+
+def test_wide_map_rejects_bad_input() -> None:
+    model = LocalLinearMap(np.zeros(4), 6)
+    model.update(np.full(6, 0.1), np.zeros(4), 1.0)
+    with pytest.raises(ShapeError):
+        model.predict(np.zeros(3))
+    with pytest.raises(ShapeError):
+        model.update(np.zeros(7), np.zeros(4), 1.0)
+    with pytest.raises(NonFiniteError):
+        model.update(np.array([0.0, 0.0, 0.0, np.nan, 0.0, 0.0]), np.zeros(4), 1.0)
+    with pytest.raises(InvalidInput, match="the position"):
+        model.update(np.array([1e12, 0.0, 0.0, 0.0, 0.0, 0.0]), np.zeros(4), 1.0)
+    assert model.n_prototypes == 1

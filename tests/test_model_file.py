@@ -23,6 +23,7 @@ from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
 from tests.conftest import DATA
+from tests.pose_ik import near_home, pose_ik
 
 
 @pytest.fixture(scope="module")
@@ -265,3 +266,48 @@ def test_only_a_local_linear_map_is_saved(run_ik: LearnedIK, tmp_path: Path) -> 
     with pytest.raises(InvalidInput, match="only a LocalLinearMap can be saved"):
         write_model(tmp_path / "x.npz", ik)
     assert not (tmp_path / "x.npz").exists()
+
+
+# -- a task space with orientation --------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def pose() -> LearnedIK:
+    return pose_ik(samples=300)
+
+
+def test_a_pose_model_round_trips_with_its_task_space(pose: LearnedIK, tmp_path: Path) -> None:
+    saved = write_model(tmp_path / "pose.npz", pose)
+    entries = _entries(saved)
+    assert str(entries["task_axes"]) == "pose"
+    assert float(entries["orientation_scale"]) == pose.robot.task_space.scale
+    assert np.array_equal(entries["task_reference"], pose.robot.task_space.reference)
+    again = _as_ik(read_parts(saved))
+    space = again.robot.task_space
+    assert space.task_axes == "pose" and space.scale == pose.robot.task_space.scale
+    assert np.array_equal(space.reference, pose.robot.task_space.reference)
+    _robot_equal(pose.robot, again.robot)
+    X = pose.robot.fk_batch(near_home(pose.robot, 20, 5))
+    for refine in ("none", "jacobian"):
+        a, b = pose.solve(X, refine=refine), again.solve(X, refine=refine)
+        for field in ("q", "position", "error", "angle_error", "reached", "explored", "steps"):
+            assert np.array_equal(getattr(a, field), getattr(b, field)), field
+
+
+def test_a_pose_model_refuses_another_task_space(pose: LearnedIK, tmp_path: Path) -> None:
+    saved = write_model(tmp_path / "pose.npz", pose)
+    scaled = load_robot("panda", task_axes="pose", orientation_scale=0.5)
+    with pytest.raises(
+        ModelFileError, match=r"pose.npz is a model for another task space: its orientation scale"
+    ):
+        read_parts(saved, robot=scaled)
+    turned = load_robot("panda", task_axes="pose", home=pose.robot.home + 0.1)  # another R_ref
+    with pytest.raises(ModelFileError, match="its reference rotation R_ref"):
+        read_parts(saved, robot=turned)
+    with pytest.raises(ModelFileError, match="task axes differ"):
+        read_parts(saved, robot=load_robot("panda", task_axes="xyz+z"))
+    assert read_parts(saved, robot=load_robot("panda", task_axes="pose")).robot.task_axes == "pose"
+
+
+def test_a_position_model_holds_no_orientation_entries(saved: Path) -> None:
+    entries = _entries(saved)
+    assert "orientation_scale" not in entries and "task_reference" not in entries
+    assert "orientation_scale" not in json.loads(str(entries["robot_resolved"]))

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from gbds import RunError, ShapeError, load_robot
-from gbds.analysis.plots import plot_run, plot_workspace
+from gbds.analysis.plots import plot_learning_curve, plot_run, plot_workspace
 from gbds.runs.folder import RunFolder
 from tests.conftest import DATA
 
@@ -93,3 +93,27 @@ def test_workspace_ground_truth_and_axes(tmp_path: Path) -> None:
         plot_workspace(x, tmp_path / "bad.png", task_axes="xy")
     with pytest.raises(RunError):
         plot_run(tmp_path / "not-a-run")
+
+
+def test_learning_curve_with_angle_errors_has_a_second_panel(tmp_path: Path) -> None:
+    entries = [
+        {"samples": s, "mean_error_m": 0.1 / (1 + s), "median_error_m": 0.08 / (1 + s), "max_error_m": 0.3}
+        for s in (0, 1000, 2000, 4000)
+    ]
+    position = image(plot_learning_curve(entries, tmp_path / "position.png", dpi=50))
+    angles = [
+        {
+            **e,
+            "mean_angle_error_deg": 10.0 / (1 + i),
+            "median_angle_error_deg": 8.0 / (1 + i),
+            "max_angle_error_deg": 30.0 / (1 + i),
+            "other.mean_angle_error_deg": 12.0 / (1 + i),
+        }
+        for i, e in enumerate(entries)
+    ]
+    both = image(plot_learning_curve(angles, tmp_path / "pose.png", dpi=50))
+    assert position.shape[:2] == (round(4.5 * 50), 7 * 50)
+    assert both.shape[:2] == (round(7.5 * 50), 7 * 50)
+    # the upper panel draws the same position curve; the lower one is not empty
+    lower = both[both.shape[0] // 2 + 20 : -40, 60:-20]
+    assert lower.std() > 0.01

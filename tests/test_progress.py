@@ -72,6 +72,8 @@ def test_progress_bad_parameters() -> None:
     for bad in ({"max_goals": 1}, {"progress_window": 1}, {"p_any_region": 2.0}, {"goal_margin": -1.0}):
         with pytest.raises(InvalidInput, match=next(iter(bad))):
             LearningProgress(**bad)  # type: ignore[arg-type]
+    with pytest.raises(InvalidInput, match="at most 3 dimensions.*k = 6"):
+        LearningProgress().start(np.zeros(6), np.random.default_rng(0))
 
 
 def small(**kw: object) -> RunConfig:

@@ -308,3 +308,31 @@ def test_robot_spec_keys() -> None:
         {"spec": str(DATA / "planar20.urdf"), "planar_base": [[-1, 1], [-1, 1]], "home": [0.1] * 22}
     )
     assert planar.joint_names[:2] == ("base_x", "base_y")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"task_axes": "posture"}, "task_axes must be distinct letters of 'xyz', 'pose', or 'xyz\\+x'"),
+        ({"task_axes": "xyz+q"}, "task_axes must be distinct letters"),
+        ({"task_axes": "xx"}, "task_axes must be distinct letters"),
+        ({"task_axes": "pose", "orientation_scale": 0}, r"must be finite and > 0 \[m/rad\], got 0"),
+        ({"task_axes": "pose", "orientation_scale": -0.3}, "orientation_scale must be finite and > 0"),
+        ({"task_axes": "xyz+z", "orientation_scale": float("inf")}, "orientation_scale must be finite"),
+        ({"task_axes": "pose", "orientation_scale": "0.3"}, r"orientation_scale must be a number \[m/rad\]"),
+        ({"orientation_scale": True}, "orientation_scale must be a number"),
+    ],
+)
+def test_bad_task_spaces_are_refused(kwargs: dict[str, object], message: str) -> None:
+    with pytest.raises(InvalidInput, match=message):
+        load_robot("coman", **kwargs)  # type: ignore[arg-type]
+
+
+def test_task_spaces_with_orientation_from_a_spec() -> None:
+    robot = load_robot_spec({"spec": "coman", "task_axes": "xyz+x", "orientation_scale": 0.2})
+    assert (robot.task_axes, robot.orientation_scale, robot.n_task) == ("xyz+x", 0.2, 6)
+    assert robot.task_space.describe() == "xyz+x (axis, s = 0.2 m/rad)"
+    assert np.array_equal(robot.home_position[3:], 0.2 * robot.placement(robot.home).rotation[:, 0])
+    # a position task ignores the scale: its x is the position, as before
+    plain = load_robot("coman", orientation_scale=0.2)
+    assert plain.n_task == 3 and np.array_equal(plain.home_position, robot.home_position[:3])

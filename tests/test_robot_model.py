@@ -1,15 +1,18 @@
 """The FK oracle: Pinocchio and the compiled chain against an independent URDF computation (yourdfpy),
-Jacobians, sampling within the limits, and what bad arrays raise."""
+Jacobians, sampling within the limits, and what bad arrays raise; task spaces with orientation: fk, fk_batch,
+the Jacobian and the exact chain's rotations."""
 
 from __future__ import annotations
 
 import io
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import yourdfpy
 
 from gbds import InvalidInput, NonFiniteError, Robot, ShapeError, load_robot
+from gbds.robot.exact_chain import exact_poses
 from tests.conftest import DATA
 
 
@@ -156,3 +159,77 @@ def test_non_finite_messages_name_the_joints_on_one_line(coman: Robot) -> None:
         assert "\n" not in str(info.value)
     with pytest.raises(NonFiniteError, match="home holds NaN or inf for joints WaistLat$"):
         load_robot("coman", home=[0, 0, np.nan, 0, 0, 0, 0, 0, -1])
+
+
+@pytest.fixture(scope="module")
+def panda_pose() -> Robot:
+    return load_robot("panda", task_axes="pose", orientation_scale=0.25)
+
+
+def test_pose_fk_is_the_scaled_rotation_vector_from_home(panda_pose: Robot) -> None:
+    robot = panda_pose
+    assert (robot.n_task, robot.orientation_scale, robot.task_space.k) == (6, 0.25, 6)
+    R_ref = robot.placement(robot.home).rotation
+    assert np.array_equal(robot.task_space.reference, R_ref)
+    # x_home: the home position and exactly no rotation
+    assert np.array_equal(robot.home_position[:3], robot.placement(robot.home).translation)
+    assert np.array_equal(robot.home_position[3:], np.zeros(3))
+    for q in robot.sample(50, 4):
+        x, placement = robot.fk(q), robot.placement(q)
+        assert np.array_equal(x, robot.fk_unchecked(q))
+        assert np.array_equal(x, robot.task_space.vector(placement))
+        assert np.array_equal(x[:3], placement.translation)
+        assert np.abs(x[3:] - 0.25 * pin.log3(placement.rotation @ R_ref.T)).max() < 1e-9
+
+
+def test_axis_fk_is_the_scaled_tool_axis() -> None:
+    robot = load_robot("coman", task_axes="xyz+z")
+    assert robot.n_task == 6 and robot.task_space.coordinate_names[3:] == ("ax", "ay", "az")
+    for q in robot.sample(20, 5):
+        placement = robot.placement(q)
+        x = robot.fk(q)
+        assert np.array_equal(x[:3], placement.translation)
+        assert np.array_equal(x[3:], robot.orientation_scale * placement.rotation[:, 2])
+
+
+@pytest.mark.parametrize(("spec", "task_axes"), [("panda", "pose"), ("coman", "pose"), ("panda", "xyz+z")])
+def test_fk_batch_equals_fk_with_orientation(spec: str, task_axes: str) -> None:
+    robot = load_robot(spec, task_axes=task_axes)
+    Q = robot.sample(1000, 6)
+    X = robot.fk_batch(Q)
+    assert X.shape == (1000, 6)
+    assert np.abs(X - np.array([robot.fk(q) for q in Q])).max() < 1e-12
+    # the orientations really vary
+    assert X[:, 3:].std(axis=0).min() > 0.05
+
+
+@pytest.mark.parametrize(("spec", "task_axes"), [("panda", "pose"), ("coman", "pose"), ("panda", "xyz+y")])
+def test_jacobian_with_orientation_matches_finite_differences(spec: str, task_axes: str) -> None:
+    robot = load_robot(spec, task_axes=task_axes)
+    h = 1e-6
+    for q in robot.sample(10, 8):
+        J = robot.jacobian(q)
+        assert J.shape == (6, robot.n_joints)
+        steps = h * np.eye(robot.n_joints)
+        fd = np.array([(robot.fk(q + dq) - robot.fk(q - dq)) / (2 * h) for dq in steps]).T
+        assert np.abs(J - fd).max() < 1e-7
+
+
+def test_exact_chain_reproduces_rotations_bit_for_bit(panda_pose: Robot) -> None:
+    chain = panda_pose.exact_chain
+    assert chain is not None
+    Q = panda_pose.home + np.random.default_rng(3).normal(0.0, 2.0, (2000, panda_pose.n_joints))
+    P, Rs = np.empty((len(Q), 3)), np.empty((len(Q), 3, 3))
+    exact_poses(Q, *chain, panda_pose.tip_rotation, P, Rs)
+    for q, p, R in zip(Q, P, Rs, strict=True):
+        placement = panda_pose.placement(q)
+        assert np.array_equal(placement.translation, p) and np.array_equal(placement.rotation, R)
+
+
+def test_info_describes_the_task_space(panda_pose: Robot, coman: Robot) -> None:
+    info = panda_pose.info()
+    assert info["task_axes"] == "pose" and info["task_space"] == "pose (pose, s = 0.25 m/rad)"
+    assert info["task_coordinates"] == ["x", "y", "z", "rx", "ry", "rz"] and info["orientation_scale"] == 0.25
+    assert len(info["home_position"]) == 6
+    plain = coman.info()
+    assert plain["task_space"] == "xyz" and "orientation_scale" not in plain

@@ -133,3 +133,22 @@ def test_collision_workspace_table_runs(
     argv = ("table", "--samples", "300", "--seeds", "0", "--truth", "20000")
     out = _script("collision_workspace", *argv, capsys=capsys, monkeypatch=monkeypatch)
     assert "seed 0: 0 of 300 samples inside the table, 0 postures in collision" in out
+
+
+def test_orientation_script_runs_goal_babbling_on_poses(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """scripts/orientation.py (docs/orientation.md) on one short panda run: the learning curve's rows up to
+    the budget, position and angle errors that shrink as it learns."""
+    path = tmp_path / "orientation.json"
+    out = _script(
+        "orientation", "panda", "--seeds", "0", "--samples", "3000", "--json", str(path),
+        capsys=capsys, monkeypatch=monkeypatch,
+    )  # fmt: skip
+    assert "panda pose on poses81" in out
+    [result] = json.loads(path.read_text())
+    rows = result["rows"]["None"]
+    assert list(rows) == ["1000", "3000"]
+    first, last = rows["1000"], rows["3000"]
+    assert 0 < last["mean_error_mm"][0] < first["mean_error_mm"][0]
+    assert 0 < last["mean_angle_error_deg"][0] < first["mean_angle_error_deg"][0]

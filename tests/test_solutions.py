@@ -1,6 +1,7 @@
 """The view of IK answers: a target line's answers as a standalone page opened in a real headless
 Chromium (the robot in each answer's posture, frame by frame), the same through ``gbds ik --html``, and
-its errors. Chromium tests skip when chromium or chromedriver is missing, except with CI=true."""
+its errors; for a pose task the targets' and the reached frames as triads. Chromium tests skip when
+chromium or chromedriver is missing, except with CI=true."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from gbds.cli.main import main
@@ -17,10 +19,12 @@ from gbds.ik.solver import IKSolution, LearnedIK
 from gbds.runs.config import RunConfig
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import explore
+from gbds.viewer.frames import FRAMES, REACHED_FRAME, TARGET_FRAMES, TRIAD_LENGTH
 from gbds.viewer.geometry import RobotGeometry
 from gbds.viewer.scene import TARGET, TARGETS
 from gbds.viewer.solutions import show_solutions
 from tests.browser import chromium_for_tests, open_page, page, scene_commands, wait_for
+from tests.pose_ik import near_home, pose_ik
 
 FPS = 10.0
 
@@ -119,3 +123,65 @@ def test_bad_arguments(run_dir: Path, line: np.ndarray, tmp_path: Path) -> None:
     with pytest.raises(ShapeError):
         show_solutions(ik.robot, line[:, :2], sol, html=tmp_path / "x.html")
     assert not (tmp_path / "x.html").exists()
+
+
+# -- a task space with orientation: the frames as triads ----------------------------------------------------
+@pytest.fixture(scope="module")
+def pose() -> tuple[LearnedIK, np.ndarray, IKSolution]:
+    ik = pose_ik(samples=300)
+    X = ik.robot.fk_batch(near_home(ik.robot, 6, 7))
+    return ik, X, ik.solve(X, refine="jacobian")
+
+
+def test_pose_frames_are_triads_in_chromium(
+    browser: Any, pose: tuple[LearnedIK, np.ndarray, IKSolution], tmp_path: Path
+) -> None:
+    ik, X, sol = pose
+    # panda's collision meshes: the page loads several times faster than with its visuals
+    html = show_solutions(ik.robot, X, sol, html=tmp_path / "pose.html", fps=FPS, geometry="collision")
+    assert html is not None
+    (drawn,) = [
+        c
+        for c in scene_commands(html.read_text(encoding="utf-8"))
+        if c["type"] == "set_object" and c["path"] == f"/meshcat/{TARGET_FRAMES}"
+    ]
+    assert drawn["object"]["object"]["type"] == "LineSegments"
+    open_page(browser, html)
+    targets, reached = ["meshcat", *TARGET_FRAMES.split("/")], ["meshcat", *REACHED_FRAME.split("/")]
+    wait_for(browser, "return loaded(arguments[0]) && viewer.animator.actions.length > 0;", reached)
+    attributes = "const g = content(arguments[0]).geometry.attributes;"
+    read = "return [Array.from(g.position.array), Array.from(g.color.array)];"
+    vertices, colors = page(browser, attributes + read, targets)
+    vertices, colors = np.reshape(vertices, (-1, 3)), np.reshape(colors, (-1, 3))
+    # per target three 3 cm segments from its position along its rotation's x (red), y (green), z (blue)
+    assert len(vertices) == 6 * len(X)
+    rotations = ik.robot.task_space.rotations(X)
+    for i in range(len(X)):
+        for axis in range(3):
+            start, end = vertices[6 * i + 2 * axis], vertices[6 * i + 2 * axis + 1]
+            np.testing.assert_allclose(start, X[i, :3], atol=1e-6)
+            np.testing.assert_allclose(end - start, TRIAD_LENGTH * rotations[i][:, axis], atol=1e-6)
+            np.testing.assert_array_equal(colors[6 * i + 2 * axis], np.eye(3)[axis])
+    pose_of = "const o = node(arguments[0]).object; return [o.position.toArray(), o.quaternion.toArray()];"
+    for f in (1, len(X) - 1):  # the reached frame is the answer's end-effector placement, FK(q)
+        page(
+            browser, "viewer.animator.pause(); viewer.animator.seek(arguments[0]); viewer.render();", f / FPS
+        )
+        position, quaternion = page(browser, pose_of, reached)
+        placement = ik.robot.placement(sol.q[f])
+        np.testing.assert_allclose(position, placement.translation, atol=1e-6)
+        shown = pin.Quaternion(np.array(quaternion)).toRotationMatrix()  # (x, y, z, w), three.js' order too
+        np.testing.assert_allclose(shown, placement.rotation, atol=1e-5)
+        # reached: within 0.1 deg of the target's frame
+        assert np.linalg.norm(pin.log3(shown @ rotations[f].T)) < np.radians(0.1) + 1e-5
+
+
+def test_frames_can_be_left_out(pose: tuple[LearnedIK, np.ndarray, IKSolution], tmp_path: Path) -> None:
+    ik, X, sol = pose
+    html = show_solutions(
+        ik.robot, X, sol, html=tmp_path / "bare.html", show_frames=False, geometry="collision"
+    )
+    assert html is not None
+    paths = {c.get("path", "") for c in scene_commands(html.read_text(encoding="utf-8"))}
+    assert not [p for p in paths if p.startswith(f"/meshcat/{FRAMES}")]
+    assert f"/meshcat/{TARGETS}" in paths

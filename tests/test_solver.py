@@ -14,6 +14,7 @@ import gbds.ik.model_file
 import gbds.ik.solver
 from gbds.exceptions import GbdsError, InvalidInput, NonFiniteError, RunError, ShapeError
 from gbds.ik.dls import dls_batch
+from gbds.ik.errors import DEFAULT_ANGLE_TOL
 from gbds.ik.region import ExploredRegion
 from gbds.ik.solver import IKSolution, LearnedIK
 from gbds.learning.local_linear_map import LocalLinearMap
@@ -21,6 +22,7 @@ from gbds.runs.config import RunConfig
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import explore
 from tests.conftest import DATA
+from tests.pose_ik import near_home, pose_ik
 
 ROBOTS = {"coman": {"spec": "coman"}, "planar20": {"spec": str(DATA / "planar20.urdf"), "task_axes": "xy"}}
 
@@ -169,7 +171,7 @@ def test_jacobian_reaches_reachable_targets(ik: LearnedIK, visited: np.ndarray) 
     assert (jac.error[jac.reached] <= 1e-4).all()
     assert (jac.error <= none.error).all()
     assert (jac.steps <= 200).all()  # 100 from the map's answer, 100 more from home where that fails
-    from_answers = dls_batch(ik.robot, visited, none.q)[1] <= 1e-4
+    from_answers = dls_batch(ik.robot, visited, none.q).reached
     assert (jac.reached >= from_answers).all()  # the retry from home loses no target
     loose = ik.solve(visited, refine="jacobian", tol=1e-2)
     assert loose.reached.mean() >= jac.reached.mean()
@@ -248,3 +250,51 @@ def test_save_and_from_file_go_through_model_file(
     assert calls == [("write", tmp_path / "m.npz", ik), ("read", tmp_path / "m.npz", ik.robot)]
     assert back.robot is ik.robot and back.learner is ik.learner and back.region is ik.region
     assert back.source == tmp_path / "m.npz"
+
+
+# -- a task space with orientation --------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def pose() -> LearnedIK:
+    return pose_ik()
+
+
+@pytest.mark.parametrize("refine", ["none", "feedback", "jacobian"])
+def test_pose_answers_carry_both_errors(pose: LearnedIK, refine: str) -> None:
+    robot = pose.robot
+    X = robot.fk_batch(near_home(robot, 30, 1))
+    s = pose.solve(X, refine=refine)
+    assert s.position.shape == (30, 6) and s.angle_error.shape == (30,)
+    np.testing.assert_array_equal(s.error, robot.task_space.position_errors(s.position, X))
+    np.testing.assert_array_equal(s.angle_error, robot.task_space.angle_errors(s.position, X))
+    assert np.array_equal(s.reached, (s.error <= 1e-4) & (s.angle_error <= DEFAULT_ANGLE_TOL))
+    if refine != "none":  # measured: all 30 reached by both refinements, the map's answers none
+        assert s.reached.all()
+    one = pose.solve(X[0], refine=refine)
+    assert isinstance(one.angle_error, float) and one.angle_error == s.angle_error[0]
+    assert pose.explored(X).all()  # the region is the positions'
+
+
+def test_pose_angle_tolerance_decides_reached(pose: LearnedIK) -> None:
+    X = pose.robot.fk_batch(near_home(pose.robot, 20, 2))
+    loose = pose.solve(X, refine="jacobian", tol=1e-2, angle_tol=0.2)
+    tight = pose.solve(X, refine="jacobian", tol=1e-2, angle_tol=1e-7)
+    assert loose.reached.all() and tight.reached.all()
+    assert loose.steps.sum() < tight.steps.sum() and (tight.angle_error <= 1e-7).all()
+    with pytest.raises(InvalidInput, match="angle_tol"):
+        pose.solve(X, angle_tol=-1.0)
+
+
+def test_pose_targets_of_another_shape_are_refused(pose: LearnedIK) -> None:
+    X = pose.robot.fk_batch(near_home(pose.robot, 4, 3))
+    with pytest.raises(ShapeError, match=r"X must have shape \(N, 6\)"):
+        pose.solve(X[:, :3])
+    with pytest.raises(ShapeError, match=r"\(6,\)"):
+        pose.solve(X[0, :5])
+
+
+def test_feedback_takes_poses(pose: LearnedIK) -> None:
+    X = pose.robot.fk_batch(near_home(pose.robot, 30, 4))
+    none, fb = pose.solve(X), pose.solve(X, refine="feedback")
+    distance = np.linalg.norm(fb.position - X, axis=1)
+    assert (distance <= np.linalg.norm(none.position - X, axis=1)).all()
+    assert fb.reached.mean() >= 0.9 and (fb.steps <= 20).all()

@@ -43,8 +43,9 @@ from gbds.ik.solver import IKSolution, LearnedIK
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.learning.model import FastInverseModel, InverseModel
 from gbds.learning.noise import ExplorationNoise
+from gbds.robot.joints import JointInfo
 from gbds.robot.loading import add_planar_base, load_robot
-from gbds.robot.model import JointInfo, Robot
+from gbds.robot.model import Robot
 from gbds.runs.config import RunConfig
 from gbds.runs.evaluation import reaching_errors
 from gbds.runs.folder import RunFolder

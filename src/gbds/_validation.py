@@ -150,17 +150,19 @@ def as_int(value: object, name: str, minimum: int | None = None, maximum: int | 
     raise InvalidInput(f"{name} must be an integer {bound}, got {value!r}")
 
 
-def task_dimension(k: object) -> int:
-    """k, the task-space dimension, as an int (1, 2 or 3).
+def task_dimension(k: object, maximum: int = 3) -> int:
+    """k, the task-space dimension, as an int from 1 to ``maximum``.
 
     Args:
         k: what the caller gave.
+        maximum: the largest k the caller takes (3: positions; the local linear map takes poses, 6).
 
     Returns:
         ``int(k)``.
     """
-    if isinstance(k, bool) or not isinstance(k, int | np.integer) or not 1 <= k <= 3:
-        raise InvalidInput(f"task dimension k must be 1, 2 or 3, got {k!r}")
+    if isinstance(k, bool) or not isinstance(k, int | np.integer) or not 1 <= k <= maximum:
+        allowed = "1, 2 or 3" if maximum == 3 else f"from 1 to {maximum}"
+        raise InvalidInput(f"task dimension k must be {allowed}, got {k!r}")
     return int(k)
 
 

@@ -1,4 +1,5 @@
-"""Reaching errors of a learned inverse estimate, noise off: e_i = ||FK(clip(g(x*_i))) - x*_i|| [m]."""
+"""Reaching errors of a learned inverse estimate, noise off: e_i = ||FK(clip(g(x*_i))) - x*_i|| [m] of the
+position part, and for a task space with orientation the angle errors [deg]."""
 
 from __future__ import annotations
 
@@ -13,54 +14,59 @@ from gbds._typing import FloatArray
 from gbds._validation import as_matrix
 from gbds.learning.model import InverseModel
 from gbds.robot.model import Robot
-from gbds.runs.evaluation import reaching_errors
+from gbds.runs.evaluation import error_summary, reaching_errors_and_angles
 
 __all__ = ["Evaluation", "evaluate_model"]
 
 
 @dataclass(frozen=True)
 class Evaluation:
-    """Reaching errors on one target set: per target [m] and summaries.
+    """Reaching errors on one target set: per target [m] (and [rad]) and summaries.
 
     Attributes:
         name: the target set's name.
         targets: the targets x* (N, k) [m].
-        errors: the reaching error e_i (N,) [m] of each target.
+        errors: the reaching error e_i (N,) [m] of each target's position.
         samples: the samples the evaluated learner had seen (None: unknown).
+        angles: the angle error (N,) [rad] of each target's orientation (None: a task space without).
     """
 
     name: str
     targets: FloatArray
     errors: FloatArray
     samples: int | None = None
+    angles: FloatArray | None = None
 
     def summary(self) -> dict[str, Any]:
         """The summary of the errors.
 
         Returns:
             ``targets`` (the set's name), ``samples``, ``n_targets`` and the mean, median and max error
-            (``mean_error_m``, ``median_error_m``, ``max_error_m``) [m].
+            (``mean_error_m``, ``median_error_m``, ``max_error_m``) [m]; with orientation also
+            ``mean_angle_error_deg``, ``median_angle_error_deg``, ``max_angle_error_deg`` [deg].
         """
-        e = self.errors
         return {
             "targets": self.name,
             "samples": self.samples,
-            "n_targets": int(e.size),
-            "mean_error_m": float(e.mean()),
-            "median_error_m": float(np.median(e)),
-            "max_error_m": float(e.max()),
+            "n_targets": int(self.errors.size),
+            **error_summary(self.errors, self.angles),
         }
 
     def per_target(self) -> list[dict[str, Any]]:
         """The error of each target.
 
         Returns:
-            One ``{"target": x* [m], "error_m": e [m]}`` per target, in the set's order.
+            One ``{"target": x* [m], "error_m": e [m]}`` per target, in the set's order, with
+            ``angle_error_deg`` [deg] for a task space with orientation.
         """
-        return [
+        rows: list[dict[str, Any]] = [
             {"target": t.tolist(), "error_m": float(err)}
             for t, err in zip(self.targets, self.errors, strict=True)
         ]
+        if self.angles is not None:
+            for row, angle in zip(rows, np.degrees(self.angles), strict=True):
+                row["angle_error_deg"] = float(angle)
+        return rows
 
 
 def evaluate_model(
@@ -83,4 +89,5 @@ def evaluate_model(
         The :class:`Evaluation`.
     """
     X = as_matrix(targets, robot.n_task, "targets")
-    return Evaluation(str(name), X, reaching_errors(robot, model, X), samples)
+    errors, angles = reaching_errors_and_angles(robot, model, X)
+    return Evaluation(str(name), X, errors, samples, angles)

@@ -1,9 +1,11 @@
 """Figures of a run folder as PNG files (matplotlib's Agg renderer, no display needed).
 
 ``learning_curve.png``: reaching error [m] against samples, from the run's learning curve (mean,
-median and max on the first target set, the mean on any further set). ``workspace.png``: the discovered
-end-effector positions projected on the planes of the task axes (x-y, x-z, y-z), coloured by sample index,
-Goal Babbling's targets on top and an optional ground-truth workspace in grey behind.
+median and max on the first target set, the mean on any further set); for a task space with orientation
+the angle error [deg] in a second panel. ``workspace.png``: the discovered end-effector positions (of a
+task space with orientation, the position part) projected on the planes of the task axes (x-y, x-z, y-z),
+coloured by sample index, Goal Babbling's targets on top and an optional ground-truth workspace in grey
+behind.
 """
 
 from __future__ import annotations
@@ -14,17 +16,20 @@ import math
 from collections.abc import Sequence
 from itertools import combinations
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
-from matplotlib.figure import Figure
 from numpy.typing import ArrayLike, NDArray
 
 from gbds._io import atomic_write_bytes
 from gbds._typing import FloatArray
 from gbds.exceptions import RunError, ShapeError
+from gbds.robot.task_space import KIND_POSITION, parse_task_axes
 from gbds.runs.copies import training_targets
 from gbds.runs.folder import RunFolder
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["MAX_SCATTER", "new_figure", "plot_learning_curve", "plot_run", "plot_workspace", "save_figure"]
 
@@ -46,6 +51,9 @@ def new_figure(
     Returns:
         The empty figure.
     """
+    # imported here: matplotlib takes 0.7 s to import, a quarter of every gbds command's start
+    from matplotlib.figure import Figure
+
     return Figure(figsize=(width, height), layout=layout)
 
 
@@ -72,11 +80,13 @@ def save_figure(fig: Figure, path: Path, dpi: int) -> Path:
 def plot_learning_curve(
     evaluations: Sequence[dict[str, Any]], path: Path, title: str = "", dpi: int = 120
 ) -> Path:
-    """The learning curve: the reaching error (log scale) against samples.
+    """The learning curve: the reaching error (log scale) against samples; for a task space with
+    orientation a second panel below, the angle error [deg].
 
     Args:
         evaluations: evaluation entries ``{"samples": N, "mean_error_m": e, "median_error_m": ...,
-            "max_error_m": ..., "SET.mean_error_m": ...}`` (errors [m]), as in ``metrics.json``.
+            "max_error_m": ..., "SET.mean_error_m": ...}`` (errors [m]), as in ``metrics.json``; with
+            orientation also ``mean_angle_error_deg``, ... (and ``SET.mean_angle_error_deg``) [deg].
         path: the PNG file to write.
         title: the figure's title (default "learning curve").
         dpi: the resolution [dots per inch].
@@ -87,31 +97,42 @@ def plot_learning_curve(
     entries = sorted((e for e in evaluations if "mean_error_m" in e), key=lambda e: e["samples"])
     if not entries:
         raise RunError("no evaluation holds mean_error_m: nothing to plot")
-    n = np.array([e["samples"] for e in entries], dtype=np.float64)
-    fig = new_figure(7, 4.5)
-    ax = fig.add_subplot()
-    for key, label, style in (
-        ("mean_error_m", "mean", {"lw": 2.0, "marker": "o", "ms": 3}),
-        ("median_error_m", "median", {"lw": 1.2}),
-        ("max_error_m", "max", {"lw": 1.0, "ls": "--"}),
-    ):
-        if all(key in e for e in entries):
-            ax.plot(n, [e[key] for e in entries], label=label, **style)
-    others = sorted(
-        {k.removesuffix(".mean_error_m") for e in entries for k in e if k.endswith(".mean_error_m")}
-    )
-    for name in others:
-        xs = [(e["samples"], e[f"{name}.mean_error_m"]) for e in entries if f"{name}.mean_error_m" in e]
-        ax.plot(*zip(*xs, strict=True), lw=1.2, ls=":", marker=".", label=f"mean, {name}")
-    values = [e[k] for e in entries for k in e if k.endswith("error_m")]
-    if min(values) > 0:
-        ax.set_yscale("log")
-    ax.set_xlabel("samples")
-    ax.set_ylabel("reaching error [m]")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
-    ax.set_title(title or "learning curve")
+    panels = [("error_m", "reaching error [m]")]
+    if any("mean_angle_error_deg" in e for e in entries):
+        panels.append(("angle_error_deg", "angle error [deg]"))
+    fig = new_figure(7, 4.5 if len(panels) == 1 else 7.5)
+    axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, (unit, label) in zip(axes, panels, strict=True):
+        _curve_panel(ax, entries, unit)
+        ax.set_ylabel(label)
+    axes[-1].set_xlabel("samples")
+    fig.suptitle(title or "learning curve")
     return save_figure(fig, path, dpi)
+
+
+def _curve_panel(ax: Any, entries: Sequence[dict[str, Any]], unit: str) -> None:
+    """One panel of the learning curve: the entries' ``mean_``, ``median_``, ``max_`` + ``unit`` of the
+    first set, and ``SET.mean_`` + ``unit`` of the others (log scale when all are positive)."""
+    n = np.array([e["samples"] for e in entries], dtype=np.float64)
+    for stat, style in (
+        ("mean", {"lw": 2.0, "marker": "o", "ms": 3}),
+        ("median", {"lw": 1.2}),
+        ("max", {"lw": 1.0, "ls": "--"}),
+    ):
+        key = f"{stat}_{unit}"
+        if all(key in e for e in entries):
+            ax.plot(n, [e[key] for e in entries], label=stat, **style)
+    suffix = f".mean_{unit}"
+    others = sorted({k.removesuffix(suffix) for e in entries for k in e if k.endswith(suffix)})
+    for name in others:
+        xs = [(e["samples"], e[f"{name}{suffix}"]) for e in entries if f"{name}{suffix}" in e]
+        ax.plot(*zip(*xs, strict=True), lw=1.2, ls=":", marker=".", label=f"mean, {name}")
+    values = [e[k] for e in entries for k in e if k.endswith(unit)]
+    if values and min(values) > 0:
+        ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend()
 
 
 def plot_workspace(
@@ -247,15 +268,19 @@ def plot_run(
     samples = run.samples()
     robot = run.config.get("robot")
     task_axes = robot.get("task_axes", "xyz") if isinstance(robot, dict) else "xyz"
+    x = samples["x"]
     targets = training_targets(run)  # the explorer's record, else the run's copy of its targets file
+    if parse_task_axes(task_axes)[0] != KIND_POSITION:  # the positions of poses: the first 3 of (k,)
+        task_axes, x = "xyz", x[:, :3]
+        targets = targets[:, :3] if targets is not None else None
     written.append(
         plot_workspace(
-            samples["x"],
+            x,
             out / "workspace.png",
             task_axes,
             ground_truth=ground_truth,
             targets=targets,
-            title=f"discovered workspace: {name}, {len(samples['x'])} samples",
+            title=f"discovered workspace: {name}, {len(x)} samples",
             dpi=dpi,
         )
     )

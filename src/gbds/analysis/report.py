@@ -18,7 +18,7 @@ from gbds.robot.model import Robot
 from gbds.runs.collisions import run_checker
 from gbds.runs.config import RunConfig, eval_target_names
 from gbds.runs.copies import load_run_robot, load_run_targets
-from gbds.runs.evaluation import reaching_errors
+from gbds.runs.evaluation import reaching_errors_and_angles
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import open_run
 from gbds.voxels import (
@@ -64,7 +64,8 @@ def evaluate_run(
     truth_samples: int = 1_000_000,
     workspace: bool = True,
 ) -> dict[str, Any]:
-    """What a run's learner reaches (noise off) and, for k = 3, what the run discovered of the workspace.
+    """What a run's learner reaches (noise off) and, for k = 3 or a pose, what the run discovered of the
+    workspace (of positions).
 
     The run folder is verified first (:meth:`~gbds.runs.folder.RunFolder.verify`: a foreign or corrupt
     file is named); the robot and the run's target files are read from its copies
@@ -82,10 +83,11 @@ def evaluate_run(
         alpha_radius: the alpha radius R [m] of the discovered volume.
         cell: the voxel edge [m] of the voxel volume and the coverage.
         truth_samples: motor-babbling samples of the ground truth.
-        workspace: whether to measure the workspace (skipped for k < 3).
+        workspace: whether to measure the workspace (skipped for k < 3 without orientation).
 
     Returns:
-        The summary of the reaching errors [m] (:meth:`~gbds.analysis.errors.Evaluation.summary`) with
+        The summary of the reaching errors [m] (and, with orientation, the angle errors [deg]:
+        :meth:`~gbds.analysis.errors.Evaluation.summary`) with
         ``run_dir``, ``n_prototypes``, ``per_target`` and, when measured, ``alpha_volume_m3``,
         ``alpha_radius_m``, ``voxel_volume_m3``, ``cell_m``, ``coverage`` and ``truth_samples``; for a run
         with collision checks, ``collisions`` (the mode) and ``colliding_answers`` (the fraction of the
@@ -108,9 +110,10 @@ def evaluate_run(
         report["colliding_answers"] = float(
             checker.in_collision_batch(robot.clip(learner.predict_batch(X))).mean()
         )
-    if workspace and robot.n_task == 3:
-        x = run.samples(stop=n)["x"].astype(np.float64)
-        truth = ground_truth_points(robot, truth_samples, checker=checker)
+    if workspace and (robot.n_task == 3 or robot.task_space.has_orientation):
+        # a pose's workspace is that of its position part, x's first three coordinates
+        x = run.samples(stop=n)["x"].astype(np.float64)[:, :3]
+        truth = ground_truth_points(robot, truth_samples, checker=checker)[:, :3]
         report["alpha_volume_m3"] = alpha_volume(x, alpha_radius).volume
         report["alpha_radius_m"] = alpha_radius
         report["voxel_volume_m3"] = voxel_volume(x, cell)
@@ -136,8 +139,9 @@ def analyse_run(run_dir: str | Path, budgets: Sequence[int], measure: dict[str, 
 
     Returns:
         ``evaluations`` (the run's own learning curve), ``budgets``: by budget (as a string),
-        ``SET.mean_error_m`` [m], ``coverage``, ``voxel_volume_m3`` [m^3] and ``alpha_volume_m3@R``
-        [m^3]; with ``curve_budgets``, ``coverage_curve``: ``budgets`` and their ``coverage``; with
+        ``SET.mean_error_m`` [m] (and ``SET.mean_angle_error_deg`` [deg] with orientation), ``coverage``,
+        ``voxel_volume_m3`` [m^3] and ``alpha_volume_m3@R`` [m^3]; with ``curve_budgets``,
+        ``coverage_curve``: ``budgets`` and their ``coverage``; with
         ``coverage_levels``, ``samples_to_coverage``: by level (as a string), the samples (None: not
         reached by the run's end).
     """
@@ -160,7 +164,10 @@ def analyse_run(run_dir: str | Path, budgets: Sequence[int], measure: dict[str, 
             learner = learner_at(run, n)
             for name in measure["eval_sets"]:
                 X = load_run_targets(run, name, robot)
-                entry[f"{name}.mean_error_m"] = float(reaching_errors(robot, learner, X).mean())
+                errors, angles = reaching_errors_and_angles(robot, learner, X)
+                entry[f"{name}.mean_error_m"] = float(errors.mean())
+                if angles is not None:
+                    entry[f"{name}.mean_angle_error_deg"] = float(np.degrees(angles).mean())
         if truth_keys is not None:
             x = x_all[:n]
             cell = float(measure["cell"])

@@ -72,12 +72,14 @@ def cmd_info(args: argparse.Namespace) -> int:
         print_json(info)
         return 0
     print(f"robot: {info['robot']} ({info['source']})")
-    print(f"end-effector: {info['end_effector']}  task axes: {info['task_axes']}")
+    print(f"end-effector: {info['end_effector']}  task axes: {info['task_space']}")
     print(f"{'joint':<24} {'type':<11} {'lower':>9} {'upper':>9} {'home':>9}")
     for j, h in zip(info["joints"], info["home"], strict=True):
         print(f"{j['name']:<24} {j['type']:<11} {j['lower']:>9.4f} {j['upper']:>9.4f} {h:>9.4f}")
     pos = ", ".join(f"{v:.4f}" for v in info["home_position"])
-    print(f"end-effector at {'the given ' if args.home is not None else ''}home [m]: ({pos})")
+    # a task vector with orientation mixes metres and scaled radians: name its coordinates instead
+    what = f"({', '.join(info['task_coordinates'])})" if "orientation_scale" in info else "[m]"
+    print(f"end-effector at {'the given ' if args.home is not None else ''}home {what}: ({pos})")
     if args.home is not None:  # without --home, loading has warned of the description's home already
         for issue in info["home_issues"]:
             print(f"home: {issue}")
@@ -174,6 +176,11 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         f"mean {report['mean_error_m'] * 1000:.1f} mm, median {report['median_error_m'] * 1000:.1f} mm, "
         f"max {report['max_error_m'] * 1000:.1f} mm"
     )
+    if "mean_angle_error_deg" in report:
+        print(
+            f"orientation: mean {report['mean_angle_error_deg']:.2f} deg, "
+            f"median {report['median_angle_error_deg']:.2f} deg, max {report['max_angle_error_deg']:.2f} deg"
+        )
     for key in ("alpha_volume_m3", "voxel_volume_m3", "coverage", "colliding_answers"):
         if key in report:
             print(f"{key}: {report[key]:.4g}")

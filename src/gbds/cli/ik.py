@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import inspect
+import math
 import warnings
 from pathlib import Path
 from typing import Any
@@ -13,17 +14,22 @@ import numpy as np
 
 from gbds._io import atomic_write_bytes
 from gbds._typing import FloatArray
-from gbds.cli.options import print_json, scene_options
+from gbds.cli.options import PORT, Once, add_scene_options, print_json, scene_options
+from gbds.cli.values import floats, number, whole
 from gbds.exceptions import GbdsWarning, InvalidInput
+from gbds.exploration.pose_targets import pose_targets
 from gbds.exploration.targets import load_targets
 from gbds.ik.solver import DEFAULT_STEPS, REFINE_MODES, IKSolution, LearnedIK
+from gbds.robot.task_space import TaskSpace
 
-__all__ = ["DEFAULT_REFINE", "DEFAULT_TOL", "REFINE_MODES", "cmd_export", "cmd_ik"]
+__all__ = ["DEFAULT_ANGLE_TOL_DEG", "DEFAULT_REFINE", "DEFAULT_TOL", "REFINE_MODES", "cmd_export", "cmd_ik"]
 
 _SOLVE = inspect.signature(LearnedIK.solve).parameters
 #: The solver's own defaults (``LearnedIK.solve``), so the CLI never states them a second time.
 DEFAULT_REFINE: str = _SOLVE["refine"].default
 DEFAULT_TOL: float = _SOLVE["tol"].default
+#: ``--angle-tol`` [deg]: the solver's angle tolerance, shown in degrees.
+DEFAULT_ANGLE_TOL_DEG: float = round(math.degrees(_SOLVE["angle_tol"].default), 12)
 #: The help text of ``--max-steps``.
 STEPS_HELP = (
     ", ".join(f"{DEFAULT_STEPS[m]} for {m}" for m in REFINE_MODES if DEFAULT_STEPS[m])
@@ -65,52 +71,68 @@ def load_source(source: Path) -> LearnedIK:
     return LearnedIK.from_file(source)
 
 
+def _input_names(space: TaskSpace) -> str:
+    """The values of one target as ``--target`` takes them: ``x,y,z`` (the task axes), or for a task
+    space with orientation ``x,y,z,rx,ry,rz`` (the world rotation vector, as pose target files)."""
+    names = ",".join(space.coordinate_names[:3] if space.has_orientation else space.coordinate_names)
+    return names + (",rx,ry,rz" if space.has_orientation else "")
+
+
 def targets_of(args: argparse.Namespace, ik: LearnedIK) -> FloatArray:
     """The targets of ``--target`` or ``--targets`` (exactly one of them).
 
     Args:
         args: the parsed options (``target``: a list of floats or None; ``targets``: a path or None).
-        ik: the solver (its robot's task dimension and home position).
+        ik: the solver (its robot's task space and home pose).
 
     Returns:
-        The targets (N, k) [m].
+        The targets (N, k): task vectors (for a task space with orientation from x, y, z [m] and the world
+        rotation vector rx, ry, rz [rad], :func:`~gbds.exploration.pose_targets.pose_targets`).
     """
     robot = ik.robot
+    space = robot.task_space
+    names = _input_names(space)
     if (args.target is None) == (args.targets is None):
         how = "not both" if args.target is not None else "one is needed"
-        raise InvalidInput(f"give either --target {','.join(robot.task_axes)} or --targets FILE ({how})")
+        raise InvalidInput(f"give either --target {names} or --targets FILE ({how})")
     if args.target is not None:
-        if len(args.target) != robot.n_task:
-            raise InvalidInput(
-                f"--target must have {robot.n_task} values ({','.join(robot.task_axes)}) [m], "
-                f"got {len(args.target)}"
-            )
-        return np.asarray([args.target], dtype=np.float64)
-    return load_targets(args.targets, robot.home_position, robot.n_task, robot.task_axes)
+        need = 6 if space.has_orientation else robot.n_task
+        units = "[m], then [rad]" if space.has_orientation else "[m]"
+        if len(args.target) != need:
+            raise InvalidInput(f"--target must have {need} values ({names}) {units}, got {len(args.target)}")
+        values = np.asarray([args.target], dtype=np.float64)
+        return pose_targets(values, space, "--target") if space.has_orientation else values
+    return load_targets(args.targets, robot)
 
 
 def _numbers(values: Any, digits: int = 4) -> str:
     return ", ".join(f"{v:.{digits}f}" for v in np.asarray(values, dtype=np.float64))
 
 
-def summary_of(s: IKSolution, tol: float) -> dict[str, Any]:
+def summary_of(s: IKSolution, tol: float, angle_tol: float | None = None) -> dict[str, Any]:
     """How many targets were reached, the median error and how many lie outside the explored region.
 
     Args:
         s: the batch solution (N answers).
         tol: the tolerance [m].
+        angle_tol: the angle tolerance [rad] (task spaces with orientation).
 
     Returns:
-        ``targets``, ``reached``, ``tol_m``, ``median_error_m``, ``outside`` and, with collision checks,
-        ``collision_free`` (how many answers are).
+        ``targets``, ``reached``, ``tol_m``, ``median_error_m``, for a task space with orientation
+        ``angle_tol_deg``, ``median_angle_error_deg`` and ``max_angle_error_deg``, then ``outside`` and,
+        with collision checks, ``collision_free`` (how many answers are).
     """
-    summary = {
+    summary: dict[str, Any] = {
         "targets": len(s.error),
         "reached": int(np.count_nonzero(s.reached)),
         "tol_m": tol,
         "median_error_m": float(np.median(s.error)),
-        "outside": int(np.count_nonzero(~s.explored)),
     }
+    if s.angle_error is not None:
+        summary["angle_tol_deg"] = math.degrees(angle_tol if angle_tol is not None else math.nan)
+        summary["median_angle_error_deg"] = math.degrees(float(np.median(s.angle_error)))
+        summary["max_angle_error_deg"] = math.degrees(float(np.max(s.angle_error)))
+    summary["outside"] = int(np.count_nonzero(~s.explored))
     if s.collision_free is not None:
         summary["collision_free"] = int(np.count_nonzero(s.collision_free))
     return summary
@@ -123,13 +145,17 @@ def summary_line(summary: dict[str, Any]) -> str:
         summary: what :func:`summary_of` returns.
 
     Returns:
-        "N targets: R reached within TOL mm, median error E mm; U outside the explored region".
+        "N targets: R reached within TOL mm, median error E mm; U outside the explored region" (with
+        orientation: "within TOL mm and A deg, median error E mm and F deg").
     """
     free = f"; {summary['collision_free']} collision-free" if "collision_free" in summary else ""
+    within, median = f"{summary['tol_m'] * 1e3:g} mm", f"{summary['median_error_m'] * 1e3:.4g} mm"
+    if "angle_tol_deg" in summary:
+        within += f" and {summary['angle_tol_deg']:g} deg"
+        median += f" and {summary['median_angle_error_deg']:.4g} deg"
     return (
-        f"{summary['targets']} targets: {summary['reached']} reached within {summary['tol_m'] * 1e3:g} mm, "
-        f"median error {summary['median_error_m'] * 1e3:.4g} mm; {summary['outside']} outside the "
-        f"explored region{free}"
+        f"{summary['targets']} targets: {summary['reached']} reached within {within}, median error {median}; "
+        f"{summary['outside']} outside the explored region{free}"
     )
 
 
@@ -141,35 +167,46 @@ def rows_of(X: FloatArray, s: IKSolution) -> list[dict[str, Any]]:
         s: their batch solution.
 
     Returns:
-        Per target: ``target``, ``q``, ``position``, ``reached``, ``error_m``, ``explored``, ``steps``.
+        Per target: ``target`` and ``position`` (task vectors), ``q``, ``reached``, ``error_m`` (the
+        position error), for a task space with orientation ``angle_error_deg``, ``explored``, ``steps``.
     """
-    return [
-        {
+    rows = []
+    for i in range(len(X)):
+        row: dict[str, Any] = {
             "target": X[i].tolist(),
             "q": s.q[i].tolist(),
             "position": s.position[i].tolist(),
             "reached": bool(s.reached[i]),
             "error_m": float(s.error[i]),
-            "explored": bool(s.explored[i]),
-            "steps": int(s.steps[i]),
         }
-        for i in range(len(X))
-    ]
+        if s.angle_error is not None:
+            row["angle_error_deg"] = math.degrees(float(s.angle_error[i]))
+        row.update(explored=bool(s.explored[i]), steps=int(s.steps[i]))
+        rows.append(row)
+    return rows
 
 
 def _print_rows(rows: list[dict[str, Any]]) -> None:
-    print(f"{'#':>4}  {'target [m]':<30} {'reached':<8} {'error [mm]':>11}  {'explored':<9} q [rad, m]")
+    """The terminal's table; for a task space with orientation the targets' positions and an angle column."""
+    angles = bool(rows) and "angle_error_deg" in rows[0]
+    angle = f" {'angle [deg]':>11}" if angles else ""
+    print(
+        f"{'#':>4}  {'target [m]':<30} {'reached':<8} {'error [mm]':>11}{angle}  {'explored':<9} q [rad, m]"
+    )
     for i, row in enumerate(rows, 1):
-        target = f"({_numbers(row['target'])})"
+        target = f"({_numbers(row['target'][:3] if angles else row['target'])})"
+        angle = f" {row['angle_error_deg']:>11.4f}" if angles else ""
+        reached = "yes" if row["reached"] else "no"
         print(
-            f"{i:>4}  {target:<30} {'yes' if row['reached'] else 'no':<8} {row['error_m'] * 1e3:>11.4f}  "
+            f"{i:>4}  {target:<30} {reached:<8} {row['error_m'] * 1e3:>11.4f}{angle}  "
             f"{'yes' if row['explored'] else 'no':<9} {_numbers(row['q'])}"
         )
 
 
 def write_csv(path: Path, joint_names: tuple[str, ...], s: IKSolution) -> None:
     """The solutions as a CSV file, written atomically: the joint names then ``reached,error_m,explored``
-    as header, one row per target (q [rad, m], 1/0, [m], 1/0).
+    as header (with ``angle_error_deg`` after ``error_m`` for a task space with orientation), one row per
+    target (q [rad, m], 1/0, [m], ([deg],) 1/0).
 
     Args:
         path: the file.
@@ -178,10 +215,13 @@ def write_csv(path: Path, joint_names: tuple[str, ...], s: IKSolution) -> None:
     """
     if path.is_dir():
         raise InvalidInput(f"--out {path} is a folder, not a file")
-    lines = [",".join([*joint_names, "reached", "error_m", "explored"])]
-    for q, reached, error, explored in zip(s.q, s.reached, s.error, s.explored, strict=True):
+    angle = [] if s.angle_error is None else ["angle_error_deg"]
+    lines = [",".join([*joint_names, "reached", "error_m", *angle, "explored"])]
+    angles = [None] * len(s.q) if s.angle_error is None else s.angle_error
+    for q, reached, error, a, explored in zip(s.q, s.reached, s.error, angles, s.explored, strict=True):
         values = [repr(float(v)) for v in q]
-        lines.append(",".join([*values, str(int(reached)), repr(float(error)), str(int(explored))]))
+        degrees = [] if a is None else [repr(math.degrees(float(a)))]
+        lines.append(",".join([*values, str(int(reached)), repr(float(error)), *degrees, str(int(explored))]))
     try:
         atomic_write_bytes(path, ("\n".join(lines) + "\n").encode())
     except FileNotFoundError:
@@ -191,21 +231,22 @@ def write_csv(path: Path, joint_names: tuple[str, ...], s: IKSolution) -> None:
 
 
 def cmd_ik(args: argparse.Namespace) -> int:
-    """``gbds ik SOURCE (--target x,y,z | --targets FILE)``: joint angles for targets, one row each and a
-    summary; targets outside the explored region give one warning.
+    """``gbds ik SOURCE (--target x,y,z[,rx,ry,rz] | --targets FILE)``: joint angles for targets, one row
+    each and a summary; targets outside the explored region give one warning.
 
     Args:
         args: the parsed options (``source``, ``target``, ``targets``, ``refine``, ``tol``,
-            ``max_steps``, ``json``, ``out``, ``view``, ``html``, ``port``, ``collision_geometry``,
-            ``obstacles``).
+            ``angle_tol`` [deg], ``max_steps``, ``json``, ``out``, ``view``, ``html``, ``port``,
+            ``no_frames``, ``collision_geometry``, ``obstacles``).
 
     Returns:
         The exit code.
     """
     ik = load_source(args.source)
     X = targets_of(args, ik)
-    s = ik.solve(X, refine=args.refine, tol=args.tol, max_steps=args.max_steps)
-    summary = summary_of(s, args.tol)
+    angle_tol = math.radians(args.angle_tol)
+    s = ik.solve(X, refine=args.refine, tol=args.tol, max_steps=args.max_steps, angle_tol=angle_tol)
+    summary = summary_of(s, args.tol, angle_tol)
     if summary["outside"]:
         n = summary["outside"]
         warnings.warn(
@@ -223,6 +264,7 @@ def cmd_ik(args: argparse.Namespace) -> int:
                 "source": str(ik.source),
                 "refine": args.refine,
                 "joint_names": list(ik.robot.joint_names),
+                "coordinates": list(ik.robot.task_space.coordinate_names),
                 "rows": rows,
                 "summary": summary,
             }
@@ -235,7 +277,71 @@ def cmd_ik(args: argparse.Namespace) -> int:
     if args.view or args.html is not None:
         from gbds.viewer.solutions import show_solutions  # meshcat only when asked for
 
-        page = show_solutions(ik.robot, X, s, html=args.html, port=args.port, **scene_options(args))
+        page = show_solutions(
+            ik.robot,
+            X,
+            s,
+            html=args.html,
+            port=args.port,
+            show_frames=not args.no_frames,
+            **scene_options(args),
+        )
         if page is not None and not args.json:
             print(f"wrote {page}")
     return 0
+
+
+def add_ik_command(sub: argparse._SubParsersAction[Any]) -> None:
+    """The ``gbds ik`` sub-command and its options.
+
+    Args:
+        sub: the parser's sub-commands.
+    """
+    p = sub.add_parser("ik", help="joint angles for targets from a run folder or a model file (docs/ik.md)")
+    p.add_argument("source", type=Path, help="a run folder or a model file written by gbds export")
+    p.add_argument(
+        "--target",
+        type=floats,
+        action=Once,
+        metavar="X,Y,Z",
+        help="one target [m]; with orientation x,y,z,rx,ry,rz (the world rotation vector log3(R) [rad])",
+    )
+    p.add_argument(
+        "--targets",
+        help="targets: a CSV/.npy file (N, k) [m] (with orientation x,y,z,rx,ry,rz) or a named set",
+    )
+    p.add_argument(
+        "--refine",
+        choices=REFINE_MODES,
+        default=DEFAULT_REFINE,
+        help=f"refinement of the learned answer (default {DEFAULT_REFINE})",
+    )
+    p.add_argument(
+        "--tol",
+        type=number(positive=True),
+        default=DEFAULT_TOL,
+        help=f"reached within [m] ({DEFAULT_TOL:g})",
+    )
+    p.add_argument(
+        "--angle-tol",
+        type=number(positive=True),
+        default=DEFAULT_ANGLE_TOL_DEG,
+        help=f"and, with orientation, within [deg] ({DEFAULT_ANGLE_TOL_DEG:g})",
+    )
+    p.add_argument("--max-steps", type=whole(0), help=f"refinement steps at most (default {STEPS_HELP})")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--out", type=Path, help="write the postures as CSV: joint names, reached, error_m, explored"
+    )
+    p.add_argument(
+        "--view", action="store_true", help="move the robot through the answers in meshcat (Ctrl-C stops)"
+    )
+    p.add_argument("--html", type=Path, help="write that view as a standalone HTML file instead")
+    p.add_argument("--port", type=PORT, help="port on 127.0.0.1 for --view")
+    p.add_argument(
+        "--no-frames",
+        action="store_true",
+        help="with orientation: no triads of the target and reached frames",
+    )
+    add_scene_options(p)
+    p.set_defaults(func=cmd_ik)

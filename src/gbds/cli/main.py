@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any, NoReturn, TextIO, TypeAlias
 
 from gbds.cli import commands, ik, options
-from gbds.cli.options import DeprecatedAlias, Once, add_parameter_options, add_robot_options
+from gbds.cli.options import PORT, DeprecatedAlias, Once, add_parameter_options, add_robot_options
 from gbds.cli.values import counts, floats, names, number, whole
 from gbds.exceptions import GbdsError, GbdsWarning
 from gbds.experiments.protocol import EXPERIMENTS
@@ -28,7 +28,6 @@ Subcommands: TypeAlias = "argparse._SubParsersAction[Any]"  # generic for type c
 #: The alpha radius R [m] and coverage cell edge [m] of ``evaluate`` and ``workspace`` (the paper's R is
 #: 0.01 m; docs/protocol.md says why 0.05 m suits our sample densities).
 ALPHA_RADIUS, CELL = 0.05, 0.1
-PORT = whole(1, 65535)
 #: A value that starts like a negative number ("-1,1,1", "-1.5", "-.5", "-1e-3").
 NEGATIVE = re.compile(r"-\.?\d")
 
@@ -216,37 +215,6 @@ def _add_export(sub: Subcommands) -> None:
     p.set_defaults(func=ik.cmd_export)
 
 
-def _add_ik(sub: Subcommands) -> None:
-    p = sub.add_parser("ik", help="joint angles for targets from a run folder or a model file (docs/ik.md)")
-    p.add_argument("source", type=Path, help="a run folder or a model file written by gbds export")
-    p.add_argument("--target", type=floats, action=Once, metavar="X,Y,Z", help="one target [m]")
-    p.add_argument("--targets", help="targets: a CSV/.npy file (N, k) [m] or a named set")
-    p.add_argument(
-        "--refine",
-        choices=ik.REFINE_MODES,
-        default=ik.DEFAULT_REFINE,
-        help=f"refinement of the learned answer (default {ik.DEFAULT_REFINE})",
-    )
-    p.add_argument(
-        "--tol",
-        type=number(positive=True),
-        default=ik.DEFAULT_TOL,
-        help=f"reached within [m] ({ik.DEFAULT_TOL:g})",
-    )
-    p.add_argument("--max-steps", type=whole(0), help=f"refinement steps at most (default {ik.STEPS_HELP})")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument(
-        "--out", type=Path, help="write the postures as CSV: joint names, reached, error_m, explored"
-    )
-    p.add_argument(
-        "--view", action="store_true", help="move the robot through the answers in meshcat (Ctrl-C stops)"
-    )
-    p.add_argument("--html", type=Path, help="write that view as a standalone HTML file instead")
-    p.add_argument("--port", type=PORT, help="port on 127.0.0.1 for --view")
-    options.add_scene_options(p)
-    p.set_defaults(func=ik.cmd_ik)
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The ``gbds`` parser with all its sub-commands.
 
@@ -267,7 +235,7 @@ def build_parser() -> argparse.ArgumentParser:
         _add_workspace,
         _add_reproduce,
         _add_export,
-        _add_ik,
+        ik.add_ik_command,
     ):
         add(sub)
     return parser

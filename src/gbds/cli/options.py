@@ -18,8 +18,10 @@ import numpy as np
 
 from gbds.cli.values import floats, names, number, whole
 from gbds.exceptions import InvalidInput
+from gbds.learning.local_linear_map import DEFAULT_POSE_RADIUS, DEFAULT_RADIUS
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
+from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE, KIND_POSITION, parse_task_axes
 from gbds.runs.collisions import COLLISIONS
 from gbds.runs.config import RunConfig
 
@@ -39,6 +41,8 @@ __all__ = [
     "typed_robot",
 ]
 
+#: A port on 127.0.0.1: the viewers' ``--port`` and ``--view-port``.
+PORT = whole(1, 65535)
 #: The help of each RunConfig field that ``gbds explore`` sets by an option of the same name (dashes for
 #: underscores); the default shown is the field's own.
 PARAMETER_HELP = {
@@ -141,7 +145,20 @@ def add_robot_options(p: argparse.ArgumentParser, optional: bool = False) -> Non
     p.add_argument(
         "--joints", type=names, action="extend", help="comma-separated learned joints (the others are locked)"
     )
-    p.add_argument("--task-axes", help="learned end-effector coordinates (default xyz)")
+    p.add_argument(
+        "--task-axes",
+        help="what is learned of the end-effector's pose: letters of xyz (its world position's coordinates, "
+        "e.g. xz), pose (position and orientation: a rotation vector relative to the home rotation, "
+        "times --orientation-scale), or xyz+x, xyz+y, xyz+z (position and the direction of that "
+        "end-effector axis, 5 degrees of freedom) (default xyz)",
+    )
+    p.add_argument(
+        "--orientation-scale",
+        type=number(positive=True),
+        metavar="S",
+        help="with --task-axes pose or xyz+AXIS: the length [m/rad] one radian of orientation weighs in the "
+        f"task space (default {DEFAULT_ORIENTATION_SCALE:g})",
+    )
     p.add_argument(
         "--planar-base",
         type=floats,
@@ -158,6 +175,12 @@ def add_robot_options(p: argparse.ArgumentParser, optional: bool = False) -> Non
     )
 
 
+#: How RunConfig resolves the defaults that depend on the robot.
+_RESOLVED_DEFAULTS = {
+    "radius": f"{DEFAULT_RADIUS:g} for positions, {DEFAULT_POSE_RADIUS:g} with orientation",
+}
+
+
 def add_parameter_options(group: argparse._ArgumentGroup) -> None:
     """One option per run parameter of :data:`PARAMETER_HELP`, its default shown from RunConfig.
 
@@ -168,7 +191,8 @@ def add_parameter_options(group: argparse._ArgumentGroup) -> None:
     for name, text in PARAMETER_HELP.items():
         default = by_name[name].default
         convert = whole(1) if by_name[name].type == "int" else number()
-        group.add_argument(f"--{name.replace('_', '-')}", type=convert, help=f"{text} ({default:g})")
+        shown = f"{default:g}" if default is not None else _RESOLVED_DEFAULTS[name]
+        group.add_argument(f"--{name.replace('_', '-')}", type=convert, help=f"{text} ({shown})")
 
 
 def add_collision_options(p: argparse.ArgumentParser, what: str, default: str | None = None) -> None:
@@ -223,6 +247,7 @@ def typed_robot(args: argparse.Namespace) -> dict[str, Any]:
         ("end_effector", args.end_effector),
         ("joints", args.joints),
         ("task_axes", args.task_axes),
+        ("orientation_scale", args.orientation_scale),
         ("home", args.home),
     ):
         if value is not None:
@@ -250,7 +275,23 @@ def robot_spec(args: argparse.Namespace) -> dict[str, Any]:
         raise InvalidInput("give the robot: 'coman', a .urdf/.urdf.xacro path, or an example-robot-data name")
     # the keys in the order config.json has always held them
     spec: dict[str, Any] = {"spec": typed.pop("spec"), "task_axes": typed.pop("task_axes", "xyz")}
+    scale = typed.pop("orientation_scale", None)
+    if _has_orientation(spec["task_axes"]):
+        # recorded even when not typed, so that the run keeps its scale whatever the default becomes
+        spec["orientation_scale"] = DEFAULT_ORIENTATION_SCALE if scale is None else scale
+    elif scale is not None:
+        raise InvalidInput(
+            f"--orientation-scale weighs orientation, which task axes {spec['task_axes']!r} do not hold "
+            "(give --task-axes pose or xyz+x, xyz+y, xyz+z)"
+        )
     return {**spec, **typed}
+
+
+def _has_orientation(task_axes: str) -> bool:
+    """Whether task axes name a task space with orientation (refused as load_robot refuses them)."""
+    with option_terms():
+        kind, _, _ = parse_task_axes(task_axes)
+    return kind != KIND_POSITION
 
 
 def robot_from_args(args: argparse.Namespace) -> Robot:
@@ -268,7 +309,13 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
 
 #: The names that messages of the library below use for what ``gbds`` options set: run parameters and
 #: robot options.
-_FIELDS = {f.name for f in fields(RunConfig)} - {"robot"} | {"end_effector", "joints", "task_axes", "home"}
+_FIELDS = {f.name for f in fields(RunConfig)} - {"robot"} | {
+    "end_effector",
+    "joints",
+    "task_axes",
+    "orientation_scale",
+    "home",
+}
 
 
 def in_option_terms(message: str) -> str:

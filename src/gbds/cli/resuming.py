@@ -19,6 +19,7 @@ from typing import Any
 from gbds.cli.options import print_json, typed_robot
 from gbds.cli.summary import announce_size, drive, live_view, print_summary
 from gbds.exceptions import InvalidInput
+from gbds.robot.task_space import TaskSpace
 from gbds.runs.config import RunConfig
 
 __all__ = ["resume_differences", "resume_run", "typed_options"]
@@ -29,6 +30,7 @@ ROBOT_OPTIONS = {
     "end_effector": "--end-effector",
     "joints": "--joints",
     "task_axes": "--task-axes",
+    "orientation_scale": "--orientation-scale",
     "planar_base": "--planar-base",
     "home": "--home",
 }
@@ -100,7 +102,8 @@ def _robot_differences(
     typed: Mapping[str, Any], spec: Mapping[str, Any], resolved: Mapping[str, Any]
 ) -> list[str]:
     """The typed robot options that disagree with the run's robot spec (or, where the spec leaves a key
-    out, with what the run resolved it to: its joints, end-effector and home posture)."""
+    out, with what the run resolved it to: its joints, end-effector, home posture and orientation
+    scale)."""
     lines = []
     for key, value in typed.items():
         has = spec.get(key, "xyz" if key == "task_axes" else resolved.get(key))
@@ -177,7 +180,8 @@ def resume_run(args: argparse.Namespace) -> int:
             print(message)
         return 0
     new = total - run.n_samples
-    per_sample = bytes_per_sample(_n_joints(run.config), len(_spec(config).get("task_axes", "xyz")))
+    k = TaskSpace(str(_spec(config).get("task_axes", "xyz"))).k
+    per_sample = bytes_per_sample(_n_joints(run.config), k)
     announce_size(new, per_sample * new, per_sample, args.out)
     built = run_components(run, config)  # once, for the live view and the resume alike
     robot, targets = (built.robot, built.training_targets) if args.view else (None, None)

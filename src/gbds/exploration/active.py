@@ -32,7 +32,7 @@ from gbds._typing import FloatArray
 from gbds._validation import as_float, as_int, positive_float, probability
 from gbds.exceptions import InvalidInput
 from gbds.exploration.direction_sampling import DirectionSampling
-from gbds.exploration.frontier import Frontier
+from gbds.exploration.frontier import MAX_FRONTIER_DIM, Frontier
 
 __all__ = ["ActiveDirectionSampling"]
 
@@ -87,8 +87,14 @@ class ActiveDirectionSampling(DirectionSampling):
             x_home: the home position x_home (k,) [m].
             rng: the generator that draws the directions and the goals.
         """
-        super().start(x_home, rng)
         k = x_home.shape[0]
+        if k > MAX_FRONTIER_DIM:
+            raise InvalidInput(
+                f"active Direction Sampling steers by cells of task space of at most {MAX_FRONTIER_DIM} "
+                f"dimensions (a 6-D cell has 728 neighbours), but the task space has k = {k}: use "
+                "Direction Sampling ('ds') or Goal Babbling ('gb') for poses"
+            )
+        super().start(x_home, rng)
         self.frontier = Frontier(self.cell, k)
         # per new direction k + 2 normals, drawn in one generator call into a buffer for the kernel
         self._draws = np.empty(k + 2)

@@ -24,6 +24,8 @@ from gbds.exploration.active import ActiveDirectionSampling
 from gbds.exploration.direction_sampling import DirectionSampling
 from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_DIRECTION, EVENT_NEW_TARGET, REACH, Explorer
 from gbds.exploration.goal_babbling import GoalBabbling
+from gbds.exploration.pose_targets import pose_path_into
+from gbds.robot.task_space import KIND_POSITION
 
 __all__ = [
     "DsArrays",
@@ -45,7 +47,7 @@ _HOME, _STAR, _STAR_PREV, _PREV, _DIR = 0, 1, 2, 3, 4
 _T, _FRESH, _TOWARDS, _PERIOD, _ACTIVE = 0, 1, 2, 3, 4
 # Goal Babbling's rows of G (k,) [m] and entries of GI
 _FROM, _TO, _GB_HOME = 0, 1, 2
-_GOAL, _K, _HOMING, _STEPS = 0, 1, 2, 3
+_GOAL, _K, _HOMING, _STEPS, _KIND = 0, 1, 2, 3, 4
 
 #: (S (5, k) [m], C (5,), [eps, transit_step] [m], aim params (5,), the frontier's table, blocks, meta,
 #: centres, status and neighbour offsets, and its cell edge [m]); plain Direction Sampling has a dummy
@@ -63,8 +65,9 @@ DsArrays = tuple[
     IntArray,
     float,
 ]
-#: (G (3, k) [m], GI (4,), the path (L, k) [m], the targets (M, k) [m], p_home).
-GbArrays = tuple[FloatArray, IntArray, FloatArray, FloatArray, float]
+#: (G (3, k) [m], GI (5,), the path (L, k) [m], the targets (M, k) [m], p_home, the orientation scale s
+#: [m/rad]); GI's last entry is the task space's kind (its paths turn the orientation unless KIND_POSITION).
+GbArrays = tuple[FloatArray, IntArray, FloatArray, FloatArray, float, float]
 
 
 def built_in(explorer: Explorer) -> bool:
@@ -151,10 +154,12 @@ def gb_arrays(explorer: GoalBabbling) -> GbArrays:
         See :data:`GbArrays`.
     """
     e = explorer
+    space = e.task_space
+    kind, scale = (KIND_POSITION, 1.0) if space is None else (space.kind, space.scale)
     G = np.array([e._from, e._to, e.x_home], dtype=np.float64)
-    GI = np.array([e._goal, e._k, e._homing, e.steps], dtype=np.int64)
+    GI = np.array([e._goal, e._k, e._homing, e.steps, kind], dtype=np.int64)
     path = np.array(e._path if hasattr(e, "_path") else np.zeros((e.steps, G.shape[1])), dtype=np.float64)
-    return G, GI, path, np.ascontiguousarray(e.targets), e.p_home
+    return G, GI, path, np.ascontiguousarray(e.targets), e.p_home, scale
 
 
 def set_gb_arrays(explorer: GoalBabbling, arrays: GbArrays) -> None:
@@ -297,10 +302,13 @@ def gb_propose(a: GbArrays, rng: np.random.Generator, x_star: FloatArray) -> tup
             GI[_GOAL] = goal
             G[_TO, :] = targets[goal]
         GI[_K] = 0
-        for r in range(steps):  # targets.path_unchecked's arithmetic
-            f = (r + 1) / steps
-            for j in range(G.shape[1]):
-                path[r, j] = (1 - f) * G[_FROM, j] + f * G[_TO, j]
+        if GI[_KIND] != KIND_POSITION:
+            pose_path_into(G[_FROM], G[_TO], steps, GI[_KIND], a[5], path)
+        else:
+            for r in range(steps):  # targets.path_unchecked's arithmetic
+                f = (r + 1) / steps
+                for j in range(G.shape[1]):
+                    path[r, j] = (1 - f) * G[_FROM, j] + f * G[_TO, j]
         event = EVENT_HOME if GI[_HOMING] else EVENT_NEW_TARGET
     GI[_K] += 1
     x_star[:] = path[GI[_K] - 1]

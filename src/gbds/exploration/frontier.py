@@ -48,7 +48,10 @@ from gbds.exploration._frontier_kernels import (
 )
 from gbds.exploration._frontier_search import _aim_kernel
 
-__all__ = ["Frontier"]
+__all__ = ["MAX_FRONTIER_DIM", "Frontier"]
+
+#: The largest task dimension of a frontier: a cell has 3^k - 1 neighbours to add on each visit.
+MAX_FRONTIER_DIM = 3
 
 
 def _lists_fit(status: IntArray, centres: FloatArray, cell: float) -> bool:
@@ -101,7 +104,7 @@ class Frontier:
 
     def __init__(self, cell: float, k: int) -> None:
         self.cell = positive_float(cell, "cell", "m")
-        self.k = task_dimension(k)
+        self.k = task_dimension(k, MAX_FRONTIER_DIM)
         self._deltas = np.array(
             [d for d in itertools.product((-1, 0, 1), repeat=self.k) if any(d)], dtype=np.int64
         )

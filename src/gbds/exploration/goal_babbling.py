@@ -1,5 +1,6 @@
 """Online Goal Babbling over a given target set (Algorithm 1): straight paths of L steps between
-targets chosen at random, and now and then a return home."""
+targets chosen at random, and now and then a return home. In a task space with orientation a path turns
+the orientation on SO(3) (:func:`~gbds.exploration.targets.path_unchecked`)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from gbds._validation import as_int, as_matrix, probability
 from gbds.exceptions import InvalidInput
 from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_TARGET, REACH, Proposal
 from gbds.exploration.targets import path_unchecked
+from gbds.robot.task_space import TaskSpace
 
 __all__ = ["GoalBabbling"]
 
@@ -26,16 +28,25 @@ class GoalBabbling:
         targets: the target set X* (M, k) [m], M >= 1.
         steps: L, the targets per path (>= 1).
         p_home: the probability of a return home after a path to a goal.
+        task_space: the targets' task space, when it holds an orientation (None: straight lines).
     """
 
     name = "gb"
 
-    def __init__(self, targets: ArrayLike, steps: int = 5, p_home: float = 0.1) -> None:
+    def __init__(
+        self, targets: ArrayLike, steps: int = 5, p_home: float = 0.1, task_space: TaskSpace | None = None
+    ) -> None:
         self.targets = as_matrix(targets, np.asarray(targets).shape[-1], "targets")
         if len(self.targets) < 1:
             raise InvalidInput("Goal Babbling needs at least one target")
+        if task_space is not None and task_space.k != self.targets.shape[1]:
+            raise InvalidInput(
+                f"targets have {self.targets.shape[1]} axes but the task space {task_space.describe()} "
+                f"has {task_space.k}"
+            )
         self.steps = as_int(steps, "steps", minimum=1)
         self.p_home = probability(p_home, "p_home")
+        self.task_space = task_space
 
     def start(self, x_home: FloatArray, rng: np.random.Generator) -> None:
         """Begin a run at the home position.
@@ -72,14 +83,15 @@ class GoalBabbling:
             self._goal = goal
             self._to = self.targets[goal]
         self._k = 0
-        self._path = path_unchecked(self._from, self._to, self.steps)
+        self._path = path_unchecked(self._from, self._to, self.steps, self.task_space)
 
     def propose(self) -> Proposal:
         """The next target on the path, a new path after L of them.
 
         Returns:
-            x*_k = (k/L) x_end + (1 - k/L) x_start; on a return home, the fraction k/L of the joint-space
-            interpolation, else :data:`~gbds.exploration.explorer.REACH`; the event of a new path.
+            x*_k = (k/L) x_end + (1 - k/L) x_start (the orientation on SO(3)); on a return home, the
+            fraction k/L of the joint-space interpolation, else :data:`~gbds.exploration.explorer.REACH`;
+            the event of a new path.
         """
         event = 0
         if self._k == self.steps:
@@ -136,4 +148,4 @@ class GoalBabbling:
         self._k = int(state["k"])
         self._homing = bool(state["homing"])
         set_rng_state(self.rng, state["rng"])
-        self._path = path_unchecked(self._from, self._to, self.steps)
+        self._path = path_unchecked(self._from, self._to, self.steps, self.task_space)

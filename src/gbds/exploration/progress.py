@@ -33,7 +33,7 @@ from gbds.exceptions import InvalidInput
 from gbds.exploration._progress_kernels import _REGION, _STEPS_LEFT, _aim_kernel, _track_kernel
 from gbds.exploration.active import ActiveDirectionSampling
 from gbds.exploration.direction_sampling import DirectionSampling
-from gbds.exploration.regions import Regions
+from gbds.exploration.regions import MAX_REGION_DIM, Regions
 
 __all__ = ["LearningProgress"]
 
@@ -86,8 +86,14 @@ class LearningProgress(DirectionSampling):
             x_home: the home position x_home (k,) [m].
             rng: the generator that draws the directions, the regions and the goals.
         """
-        super().start(x_home, rng)
         k = x_home.shape[0]
+        if k > MAX_REGION_DIM:
+            raise InvalidInput(
+                f"learning-progress exploration splits regions of task space of at most {MAX_REGION_DIM} "
+                f"dimensions, but the task space has k = {k}: use Direction Sampling ('ds') or Goal Babbling "
+                "('gb') for poses"
+            )
+        super().start(x_home, rng)
         self.regions = Regions(k, self.max_goals, self.progress_window)
         self._bounds = np.array([self.x_home, self.x_home])  # the box of reached positions (2, k) [m]
         self._goal = np.zeros(k)

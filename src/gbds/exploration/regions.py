@@ -26,7 +26,10 @@ from gbds._validation import as_int, task_dimension
 from gbds.exceptions import CorruptRun
 from gbds.exploration._progress_kernels import _record_kernel, _window_progress
 
-__all__ = ["Regions"]
+__all__ = ["MAX_REGION_DIM", "Regions"]
+
+#: The largest task dimension of the regions (their splits and goals are tuned on positions).
+MAX_REGION_DIM = 3
 
 
 class Regions:
@@ -39,7 +42,7 @@ class Regions:
     """
 
     def __init__(self, k: int, max_goals: int, window: int) -> None:
-        self.k = task_dimension(k)
+        self.k = task_dimension(k, MAX_REGION_DIM)
         self.max_goals = as_int(max_goals, "max_goals", minimum=2)
         self.window = as_int(window, "window", minimum=2)
         self.window -= self.window % 2  # two equal halves

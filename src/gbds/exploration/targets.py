@@ -10,6 +10,11 @@ robot's forward direction (the paper's "front"; its Table 2 writes front as nega
   +1, +0.5, 0, -0.5, -1 m along x, each 5 x 5 targets 10 cm apart in y and z (the coronal grid reaches
   0.2 m across the body, so some targets need the base to move).
 - ``cube27``: 3 x 3 x 3 targets 10 cm apart around x_home (for arms without a base).
+
+A robot whose task space holds an orientation (``task_axes`` ``"pose"``, ``"xyz+z"``, ...) takes these
+positions at its home orientation, the named pose sets (``poses81``, ``reachableN``) and pose target
+files of six columns (:mod:`gbds.exploration.pose_targets`); a path between two of its targets turns the
+orientation on SO(3) (:func:`path_unchecked` with the task space).
 """
 
 from __future__ import annotations
@@ -25,8 +30,20 @@ from numpy.typing import ArrayLike
 from gbds._typing import FloatArray
 from gbds._validation import as_int, as_matrix, as_vector
 from gbds.exceptions import InvalidInput, NonFiniteError, ShapeError, TargetSetNotFound
+from gbds.exploration.pose_targets import POSE_SETS, is_pose_set, pose_path_unchecked, pose_set, pose_targets
+from gbds.robot.model import Robot
+from gbds.robot.task_space import TaskSpace
 
-__all__ = ["NAMED_SETS", "TABLE2_SETS", "grid", "load_targets", "path", "path_unchecked", "target_set"]
+__all__ = [
+    "NAMED_SETS",
+    "TABLE2_SETS",
+    "grid",
+    "is_named_set",
+    "load_targets",
+    "path",
+    "path_unchecked",
+    "target_set",
+]
 
 
 TABLE2_SETS = ("front1", "front05", "coronal", "behind05", "behind1")
@@ -78,18 +95,34 @@ def target_set(name: str, home_position: ArrayLike) -> FloatArray:
     return grid(home + [_PLANES[name], 0, 0], [0, 0.1, 0.1], (1, 5, 5))
 
 
+def is_named_set(name: str) -> bool:
+    """Whether ``name`` names a set that :func:`load_targets` builds rather than reads.
+
+    Args:
+        name: a target set's name or file.
+
+    Returns:
+        True for :data:`NAMED_SETS` and the named pose sets (``poses81``, ``reachableN``).
+    """
+    return name in NAMED_SETS or is_pose_set(name)
+
+
 def load_targets(
-    spec: str | Path, home_position: ArrayLike, n_task: int, task_axes: str | None = None
+    spec: str | Path, home: ArrayLike | Robot, n_task: int | None = None, task_axes: str | None = None
 ) -> FloatArray:
     """The targets of a named set or a file.
 
     Args:
-        spec: a name of :data:`NAMED_SETS`, a CSV file (one column per task axis, separated by commas,
-            semicolons, tabs or spaces; a header line optional; ``#`` starts a comment line) or a
-            ``.npy`` file (N, k) [m].
-        home_position: the home position x_home (3,) [m] that named sets are placed around.
-        n_task: the task dimension k the targets must have.
-        task_axes: the robot's task axes (e.g. ``"xyz"``), to name them when a file's columns do not fit.
+        spec: a name of :data:`NAMED_SETS` or a named pose set (:func:`is_named_set`), a CSV file (one
+            column per task axis, separated by commas, semicolons, tabs or spaces; a header line
+            optional; ``#`` starts a comment line) or a ``.npy`` file (N, k) [m]; for a robot whose task
+            space holds an orientation, six columns: x, y, z [m], rx, ry, rz [rad] (world rotation
+            vectors log3(R), at most pi long).
+        home: the robot (its home pose, task space and FK), or only its home position x_home (3,) [m]
+            that named sets are placed around (then no pose set and no pose file).
+        n_task: the task dimension k the targets must have (default: the robot's).
+        task_axes: the robot's task axes (e.g. ``"xyz"``), to name them when a file's columns do not fit
+            (default: the robot's).
 
     Returns:
         The targets (N, k) [m], finite.
@@ -98,21 +131,42 @@ def load_targets(
         TargetSetNotFound: for a name that is neither a set nor a path.
         InvalidInput: naming the file (and its line and column) that cannot be read as targets.
     """
+    robot = home if isinstance(home, Robot) else None
+    space = robot.task_space if robot is not None else None
+    if robot is not None:
+        x_home, n_task, task_axes = robot.home_position, robot.n_task, robot.task_axes
+    else:
+        x_home = np.asarray(home, dtype=np.float64)
+    if n_task is None:
+        raise InvalidInput("load_targets needs the task dimension n_task, or the robot")
     text = str(spec)
     if text in NAMED_SETS:
-        return as_matrix(target_set(text, home_position), n_task, f"targets from {text}")
+        if space is not None and space.has_orientation:
+            return _at_home_orientation(target_set(text, x_home[:3]), x_home)
+        return as_matrix(target_set(text, x_home), n_task, f"targets from {text}")
+    if is_pose_set(text):
+        if robot is None:
+            raise InvalidInput(f"the pose set {text} is built from the robot: give the robot, not its home")
+        return pose_set(text, robot)
     p = Path(text).expanduser()
     if not p.is_file():
         if p.is_dir():
             raise InvalidInput(f"{text} is a folder, not a targets file")
         if isinstance(spec, Path) or p.suffix or "/" in text or os.sep in text:
             raise InvalidInput(f"targets file not found: {text}")
-        raise TargetSetNotFound(text, NAMED_SETS)
+        raise TargetSetNotFound(text, (*NAMED_SETS, *POSE_SETS))
     targets = _read_npy(p) if p.suffix.lower() == ".npy" else _read_csv(p)
+    if space is not None and space.has_orientation:
+        return pose_targets(targets, space, str(p))
     if targets.shape[1] != n_task:
         need = f"the robot's task axes {task_axes} need" if task_axes else "the robot's task space needs"
         raise ShapeError(f"{p} has {targets.shape[1]} columns; {need} {n_task}")
     return targets
+
+
+def _at_home_orientation(positions: FloatArray, home: FloatArray) -> FloatArray:
+    """Target positions (N, 3) [m] as task vectors (N, k) with the home task vector's orientation part."""
+    return np.hstack([positions, np.broadcast_to(home[3:], (len(positions), home.size - 3))])
 
 
 #: Column separators a targets file may use, in the order they are looked for (None: white space).
@@ -239,32 +293,41 @@ _KINDS = {
 }
 
 
-def path(start: ArrayLike, end: ArrayLike, steps: int) -> FloatArray:
-    """The straight path of Goal Babbling from one target to the next.
+def path(start: ArrayLike, end: ArrayLike, steps: int, task_space: TaskSpace | None = None) -> FloatArray:
+    """The path of Goal Babbling from one target to the next.
 
     Args:
         start: the path's start x_start (k,) [m] (excluded).
         end: its end x_end (k,) [m] (included).
         steps: L, the number of targets (>= 1).
+        task_space: the task space of the targets (None, or one without orientation: a straight line).
 
     Returns:
-        The targets x*_k = (1 - k/L) x_start + (k/L) x_end, k = 1..L, as (L, k) [m].
+        The targets x*_k = (1 - k/L) x_start + (k/L) x_end, k = 1..L, as (L, k) [m]; with orientation, the
+        position part so and the orientation on SO(3) (:func:`~gbds.exploration.pose_targets.pose_path_into`).
     """
     start = as_vector(start, np.asarray(start).size, "start")
     end = as_vector(end, start.size, "end")
-    return path_unchecked(start, end, as_int(steps, "a path's steps", minimum=1))
+    if task_space is not None and start.size != task_space.k:
+        raise ShapeError(f"a path's ends must have {task_space.k} values, got {start.size}")
+    return path_unchecked(start, end, as_int(steps, "a path's steps", minimum=1), task_space)
 
 
-def path_unchecked(start: FloatArray, end: FloatArray, steps: int) -> FloatArray:
+def path_unchecked(
+    start: FloatArray, end: FloatArray, steps: int, task_space: TaskSpace | None = None
+) -> FloatArray:
     """:func:`path` without input checks, for Goal Babbling's valid arrays (once per path).
 
     Args:
         start: x_start, a finite float64 array (k,) [m].
         end: x_end, a finite float64 array (k,) [m].
         steps: L >= 1.
+        task_space: the targets' task space (None: position).
 
     Returns:
         The targets (L, k) [m].
     """
+    if task_space is not None and task_space.has_orientation:
+        return pose_path_unchecked(start, end, steps, task_space)
     frac = np.arange(1, steps + 1)[:, None] / steps
     return (1 - frac) * start + frac * end

@@ -20,7 +20,7 @@ from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray
 from gbds.robot.chain import chain_position_jacobian
 
-__all__ = ["dls_kernel", "dls_steps_kernel"]
+__all__ = ["clamped_step", "dls_kernel", "dls_steps_kernel", "step_scratch"]
 
 
 @inlined
@@ -47,8 +47,16 @@ def _solve_spd(A: FloatArray, b: FloatArray, y: FloatArray) -> None:
 
 
 @helper
-def _scratch(k: int, n: int) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_]]:
-    """The scratch arrays of :func:`clamped_step`."""
+def step_scratch(k: int, n: int) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_]]:
+    """The scratch arrays of :func:`clamped_step`.
+
+    Args:
+        k: the task dimension.
+        n: the number of joints.
+
+    Returns:
+        Arrays (k, k), (k,), (n,) and bool (n,).
+    """
     return np.empty((k, k)), np.empty(k), np.empty(n), np.empty(n, dtype=np.bool_)
 
 
@@ -161,7 +169,7 @@ def dls_kernel(
     jac = np.empty((3, n))
     q = np.empty(n)
     e = np.empty(k)
-    scratch = _scratch(k, n)
+    scratch = step_scratch(k, n)
     for i in range(n_rows):
         for c in range(n):
             q[c] = min(max(Q0[i, c], lower[c]), upper[c])
@@ -210,7 +218,7 @@ def dls_steps_kernel(
     """
     n_rows, k, n = J.shape
     rows = np.arange(k)
-    scratch = _scratch(k, n)
+    scratch = step_scratch(k, n)
     for i in range(n_rows):
         out[i, :] = Q[i]
         clamped_step(J[i], rows, E[i], out[i], (lower, upper), damping[i], max_joint_step, scratch)

@@ -37,17 +37,18 @@ def free_start(checker: CollisionChecker, Q: FloatArray) -> FloatArray:
 
 
 def free_dls(
-    checker: CollisionChecker, X: FloatArray, Q: FloatArray, tol: float, max_steps: int
+    checker: CollisionChecker, X: FloatArray, Q: FloatArray, tol: float, max_steps: int, angle_tol: float
 ) -> tuple[FloatArray, IntArray]:
     """Damped least squares (:func:`~gbds.ik.dls.dls_batch`) one step at a time, each step cut before
     the first contact.
 
     Args:
         checker: the collision checks.
-        X: the targets (N, k) [m].
+        X: the targets (N, k), task vectors.
         Q: the free start postures (N, n) [m, rad] (:func:`free_start`).
-        tol: the error [m] that counts as reached, > 0.
+        tol: the position error [m] that counts as reached, > 0.
         max_steps: the most steps per target, >= 0.
+        angle_tol: the angle error [rad] that counts as reached (orientation tasks), > 0.
 
     Returns:
         The free postures (N, n) [m, rad] and the steps taken per target (N,).
@@ -59,7 +60,9 @@ def free_dls(
         rows = np.flatnonzero(active)
         if rows.size == 0:
             break
-        stepped, _, taken = dls_batch(checker.robot, X[rows], Q[rows], tol=tol, max_steps=1)
+        stepped, _, taken = dls_batch(
+            checker.robot, X[rows], Q[rows], tol=tol, max_steps=1, angle_tol=angle_tol
+        )
         for r, q_new, t in zip(rows, stepped, taken, strict=True):
             # t == 0: already within tol; q_new == Q[r]: the step made no progress (dls keeps the closest)
             q_plus = checker.last_free_unchecked(Q[r], q_new)[0] if t else Q[r]

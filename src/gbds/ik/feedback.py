@@ -8,6 +8,12 @@ every step from the motion it observed (Broyden's update, J += (dx - J dq) dq^T 
 does not bring a target closer is not kept and raises that target's damping (Levenberg-Marquardt), so no
 error grows. Every command counts as a robot step, the probes included.
 
+A task space with orientation (k = 6) is refined the same way on the task vectors the robot reports:
+the black box observes x, so the error is x* - x and "closer" is |x* - x| in the scaled task space; a
+target stops once reached in both position and angle (:mod:`gbds.ik.errors`). Near the target the
+difference of task vectors is the geometric error to first order, so the fixed point is the target's
+pose; pose targets beyond pi from R_ref, where the rotation vector jumps, are out of its reach.
+
 The map's own slopes were tried first as the Jacobian estimate (no probes): the responsibility-weighted
 blend of the prototypes' W_p / d is a poor estimate of dg/dx where the map is least accurate, exactly
 where refinement is needed (docs/ik.md has the figures).
@@ -16,10 +22,13 @@ where refinement is needed (docs/ik.md has the figures).
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from gbds._typing import FloatArray, IntArray
 from gbds.ik._dls_kernel import dls_steps_kernel
+from gbds.ik.errors import reached, task_errors
 from gbds.robot.model import Robot
+from gbds.robot.task_space import TaskSpace
 
 __all__ = ["DEFAULT_PROBE", "feedback_refine"]
 
@@ -36,6 +45,7 @@ def feedback_refine(
     max_steps: int,
     damping: float,
     max_joint_step: float,
+    angle_tol: float,
     probe: float = DEFAULT_PROBE,
 ) -> tuple[FloatArray, IntArray]:
     """Refine start postures towards their targets with the robot as a black box.
@@ -43,24 +53,28 @@ def feedback_refine(
     Args:
         robot: the robot, used only through ``fk_batch`` (the commanded postures' observed positions)
             and its joint limits.
-        X: targets (N, k) [m], finite.
+        X: targets (N, k), task vectors, finite.
         Q0: start postures (N, n) [m, rad], within the limits.
-        tol: the error [m] at which a target stops, > 0.
+        tol: the position error [m] at which a target stops (with its angle error within
+            ``angle_tol``), > 0.
         max_steps: the most robot steps per target (probes included); fewer than n + 1 leaves the
             start postures as they are.
         damping: the starting lambda^2 [m^2] of the least-squares steps.
         max_joint_step: the largest change of one joint in a step [rad; m].
+        angle_tol: the angle error [rad] at which a target stops (orientation tasks).
         probe: the probing step h [rad; m].
 
     Returns:
         (Q, steps): the closest posture of each target (N, n) and the robot steps taken (N,).
     """
     n = robot.n_joints
+    space = robot.task_space
     best_q = Q0.copy()
     best_x = robot.fk_batch(best_q)
     best = np.linalg.norm(best_x - X, axis=1)
     steps = np.zeros(len(X), dtype=np.int64)
-    rows = np.flatnonzero(best > tol)
+    todo = _unreached(space, best_x, X, best, (tol, angle_tol))
+    rows = np.flatnonzero(todo)
     if rows.size == 0 or max_steps < n + 1:
         return best_q, steps
     J = _probe(robot, best_q[rows], best_x[rows], probe)
@@ -68,7 +82,7 @@ def feedback_refine(
     lam = np.full(rows.size, damping)
     out = np.empty((rows.size, n))
     for _ in range(max_steps - n):
-        live = best[rows] > tol
+        live = todo[rows]
         if not live.any():
             break
         r, Jr, lr = rows[live], J[live], lam[live]
@@ -87,7 +101,18 @@ def feedback_refine(
         J[live], lam[live] = Jr, lr
         kept = r[better]
         best_q[kept], best_x[kept], best[kept] = q[better], x[better], err[better]
+        todo[kept] = _unreached(space, best_x[kept], X[kept], best[kept], (tol, angle_tol))
     return best_q, steps
+
+
+def _unreached(
+    space: TaskSpace, x: FloatArray, X: FloatArray, distance: FloatArray, tolerances: tuple[float, float]
+) -> NDArray[np.bool_]:
+    """Which observed task vectors x (N, k) are not yet reached: |x - x*| > tol for a position task, else
+    the position or the angle error beyond its tolerance (``tolerances``: [m], [rad])."""
+    if not space.has_orientation:
+        return distance > tolerances[0]
+    return ~reached(*task_errors(space, x, X), *tolerances)
 
 
 def _probe(robot: Robot, Q: FloatArray, x0: FloatArray, h: float) -> FloatArray:

@@ -8,13 +8,16 @@ A model file is one uncompressed ``.npz`` archive, written atomically (:mod:`gbd
 - ``robot_urdf``: the robot's URDF text as loaded (xacro expanded, before a planar base is added);
   ``robot_resolved``: JSON of what :func:`~gbds.robot.loading.load_robot` needs to rebuild the robot from
   that text bit for bit (the values a run folder records for its URDF copy, :mod:`gbds.runs.copies`);
-- ``joint_names``, ``lower``, ``upper`` [m, rad], ``task_axes``: the robot as a reader checks it;
+- ``joint_names``, ``lower``, ``upper`` [m, rad], ``task_axes``: the robot as a reader checks it; for a
+  task space with orientation also ``orientation_scale`` (s [m/rad]) and ``task_reference`` (R_ref
+  (3, 3), the end-effector's rotation at q_home that the task vectors' orientations are relative to);
 - ``region.keys`` (the explored voxels), ``region.cell`` [m];
 - ``sha256``: the SHA-256 of every other entry (its name, dtype, shape and bytes, in sorted order).
 
 :func:`read_parts` refuses, with a :class:`~gbds.exceptions.ModelFileError` naming the file, anything
 else: not an ``.npz`` or truncated, another format, a newer format version, a changed entry (the SHA-256
-differs), or, given ``robot=``, a robot other than the file's.
+differs), or, given ``robot=``, a robot other than the file's (its task space included: another task
+axes, orientation scale or reference rotation would read the map's task vectors in other coordinates).
 """
 
 from __future__ import annotations
@@ -42,6 +45,7 @@ from gbds.ik.region import ExploredRegion
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
+from gbds.robot.task_space import TaskSpace
 from gbds.runs.copies import check_rebuilt_home
 
 __all__ = ["MODEL_FORMAT", "MODEL_FORMAT_VERSION", "ModelParts", "SavedIK", "read_parts", "write_model"]
@@ -62,6 +66,11 @@ _REQUIRED = (
     "region.keys",
     "region.cell",
 )
+#: The entries of a task space with orientation, beside ``task_axes``.
+_ORIENTATION = ("orientation_scale", "task_reference")
+#: How far a reference rotation may differ from the file's, entry by entry: the float64 rounding of FK
+#: at q_home, far below any change of the home posture or of the robot.
+_REFERENCE_ATOL = 1e-12
 
 
 class SavedIK(Protocol):
@@ -137,8 +146,10 @@ def _locked_values(robot: Robot) -> dict[str, float]:
 
 
 def _resolved(robot: Robot) -> dict[str, Any]:
-    """What ``load_robot`` needs to rebuild the robot from its URDF text."""
+    """What ``load_robot`` needs to rebuild the robot from its URDF text (the orientation scale only for a
+    task space with orientation, so that position models' files are as they were)."""
     desc = robot.description
+    scale = {"orientation_scale": robot.orientation_scale} if robot.task_space.has_orientation else {}
     return {
         "spec": str(desc.source) if desc.source is not None else desc.name,
         "name": robot.name,
@@ -150,6 +161,7 @@ def _resolved(robot: Robot) -> dict[str, Any]:
         "task_axes": robot.task_axes,
         "package_dirs": [str(p) for p in desc.package_dirs],
         "home_position": robot.home_position.tolist(),
+        **scale,
     }
 
 
@@ -172,6 +184,9 @@ def _entries(ik: SavedIK) -> dict[str, NDArray[Any]]:
         "region.keys": np.asarray(region.keys, dtype=np.int64),
         "region.cell": np.array(float(region.cell)),
     }
+    if robot.task_space.has_orientation:
+        arrays["orientation_scale"] = np.array(robot.task_space.scale)
+        arrays["task_reference"] = np.array(robot.task_space.reference, dtype=np.float64)
     arrays.update(nested(_LEARNER, ik.learner.state()))
     arrays["sha256"] = np.array(_digest(arrays))
     return arrays
@@ -248,8 +263,38 @@ def _checked_entries(path: Path) -> dict[str, NDArray[Any]]:
     return entries
 
 
+def _check_task_space(space: TaskSpace, entries: Mapping[str, NDArray[Any]], path: Path) -> None:
+    """Refuse a robot whose task space's orientation scale or reference rotation is not the file's."""
+    if not space.has_orientation:
+        return
+    missing = [key for key in _ORIENTATION if key not in entries]
+    if missing:
+        raise ModelFileError(
+            f"{path}: the model file of task axes {space.task_axes!r} lacks {', '.join(missing)}"
+        )
+    scale, reference = entries["orientation_scale"], entries["task_reference"]
+    if (
+        scale.shape != ()
+        or scale.dtype.kind != "f"
+        or reference.shape != (3, 3)
+        or reference.dtype.kind != "f"
+    ):
+        raise ModelFileError(f"{path}: its task space's entries are mistyped")
+    if float(scale) != space.scale:
+        raise ModelFileError(
+            f"{path} is a model for another task space: its orientation scale differs (the file's: "
+            f"{float(scale):g} m/rad; the robot's: {space.scale:g} m/rad)"
+        )
+    if not np.allclose(reference, space.reference, rtol=0.0, atol=_REFERENCE_ATOL):
+        worst = float(np.abs(reference - space.reference).max())
+        raise ModelFileError(
+            f"{path} is a model for another task space: its reference rotation R_ref (the end-effector's "
+            f"at q_home) differs from the robot's by up to {worst:.3g}"
+        )
+
+
 def _check_robot(robot: Robot, entries: Mapping[str, NDArray[Any]], path: Path, what: str) -> None:
-    """Refuse ``robot`` unless its joint names, limits and task axes (and, given, its URDF) are the file's."""
+    """Refuse ``robot`` unless its joints, limits and task space (and, given, its URDF) are the file's."""
     checks = [
         ("joint names", tuple(str(n) for n in entries["joint_names"]), robot.joint_names),
         ("lower joint limits", entries["lower"].tolist(), robot.lower.tolist()),
@@ -262,6 +307,7 @@ def _check_robot(robot: Robot, entries: Mapping[str, NDArray[Any]], path: Path, 
         if recorded != actual:
             shown = "" if name == "URDF" else f" (the file's: {recorded}; the robot's: {actual})"
             raise ModelFileError(f"{path} is a model for another robot: its {name} differ{shown}")
+    _check_task_space(robot.task_space, entries, path)
 
 
 def _rebuilt_robot(entries: Mapping[str, NDArray[Any]], path: Path) -> Robot:
@@ -276,6 +322,11 @@ def _rebuilt_robot(entries: Mapping[str, NDArray[Any]], path: Path) -> Robot:
             "locked": {str(k): float(v) for k, v in dict(resolved["locked"]).items()},
             "planar_base": tuple(tuple(float(v) for v in r) for r in base) if base is not None else None,
             "task_axes": str(resolved["task_axes"]),
+            **(
+                {"orientation_scale": float(resolved["orientation_scale"])}
+                if "orientation_scale" in resolved
+                else {}
+            ),
             "home": np.asarray(resolved["home"], dtype=np.float64),
             "package_dirs": [str(p) for p in resolved["package_dirs"]],
             "name": str(resolved["name"]),
@@ -302,7 +353,7 @@ def read_parts(path: str | Path, robot: Robot | None = None) -> ModelParts:
     Args:
         path: the model file.
         robot: the robot to use instead of rebuilding it from the file (refused unless it is the file's:
-            the same joint names, limits, task axes and URDF text).
+            the same joint names, limits, task space and URDF text).
 
     Returns:
         The robot, the learner, the explored region and the file.
@@ -327,7 +378,7 @@ def read_parts(path: str | Path, robot: Robot | None = None) -> ModelParts:
     if learner.n_task != robot.n_task or learner.n_joints != robot.n_joints:
         raise ModelFileError(f"{path}: its learned map's sizes differ from its robot's")
     try:
-        region = ExploredRegion(entries["region.keys"], float(cell), robot.n_task)
+        region = ExploredRegion(entries["region.keys"], float(cell), len(robot.task_space.position_index))
     except GbdsError as exc:
         raise ModelFileError(f"{path}: its explored region cannot be restored ({exc})") from None
     return ModelParts(robot, learner, region, path)

@@ -18,6 +18,11 @@ With collision checks (a run explored with collisions on) the answers stay colli
 before the first contact; feedback's probes are not checked, so it is refused there.
 
 A target out of reach ends at the closest posture found, with ``reached`` False.
+
+For a task space with orientation (``task_axes`` ``"pose"`` or ``"xyz+x|y|z"``) targets are task vectors
+(:class:`~gbds.robot.task_space.TaskSpace`), a target is reached when its position lies within ``tol`` and
+its orientation within ``angle_tol`` (:mod:`gbds.ik.errors`), and every answer carries both errors; the
+explored region is the set of position voxels the run visited.
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ from gbds._validation import as_int, as_matrix, as_vector, positive_float
 from gbds.exceptions import InvalidInput, ShapeError
 from gbds.ik.collision_free import free_dls, free_start
 from gbds.ik.dls import DEFAULT_MAX_JOINT_STEP, DLS_DAMPING, dls_batch
+from gbds.ik.errors import DEFAULT_ANGLE_TOL, reached, task_errors
 from gbds.ik.feedback import feedback_refine
 from gbds.ik.region import DEFAULT_CELL, ExploredRegion
 from gbds.learning.local_linear_map import LocalLinearMap
@@ -60,13 +66,15 @@ class IKSolution:
 
     Attributes:
         q: the postures (N, n) or (n,) [m, rad], within the joint limits.
-        position: where they put the end-effector, FK(q) (N, k) or (k,) [m].
-        error: |FK(q) - x*| (N,) or a float [m].
-        reached: error <= tol, (N,) bool or a bool.
+        position: where they put the end-effector, FK(q) (N, k) or (k,): task vectors.
+        error: the position error (N,) or a float [m]: |FK(q) - x*| for a position task.
+        reached: error <= tol (and angle_error <= angle_tol), (N,) bool or a bool.
         explored: whether the target lies in the explored region, (N,) bool or a bool.
         steps: the refinement steps taken, (N,) int or an int.
         collision_free: with collision checks, whether q is free of collisions, (N,) bool or a bool
             (None without checks).
+        angle_error: for a task space with orientation, the angle between the orientation reached and
+            the target's (N,) or a float [rad] (None for a position task).
     """
 
     q: FloatArray
@@ -76,6 +84,12 @@ class IKSolution:
     explored: Any
     steps: Any
     collision_free: Any = None
+    angle_error: Any = None
+
+
+def _position_count(robot: Robot) -> int:
+    """How many of the robot's task coordinates are a position's (the first ones of x)."""
+    return len(robot.task_space.position_index)
 
 
 class LearnedIK:
@@ -83,9 +97,9 @@ class LearnedIK:
 
     Args:
         robot: the robot the map was learned on.
-        learner: the learned map g: task positions (N, k) [m] -> postures (N, n) through
-            ``predict_batch``.
-        region: the explored region (its k the robot's task dimension).
+        learner: the learned map g: task vectors (N, k) -> postures (N, n) through ``predict_batch``.
+        region: the explored region (its k the number of the robot's position coordinates: its task
+            dimension for a position task, 3 for a task space with orientation).
         source: where it came from (a run folder or a model file), for messages.
         checker: collision checks the answers must pass (None: none; a run's own with ``from_run``).
     """
@@ -103,7 +117,7 @@ class LearnedIK:
         for what, mine, theirs in (
             ("task dimension", robot.n_task, getattr(learner, "n_task", robot.n_task)),
             ("number of joints", robot.n_joints, getattr(learner, "n_joints", robot.n_joints)),
-            ("region's task dimension", robot.n_task, region.k),
+            ("region's task dimension (of positions)", _position_count(robot), region.k),
         ):
             if mine != theirs:
                 raise InvalidInput(
@@ -125,7 +139,7 @@ class LearnedIK:
 
         Returns:
             The learner of that checkpoint, the run's robot (from its own copies), the region its
-            samples' positions x visited up to then (cell 0.1 m) and the run's collision checks.
+            samples' positions visited up to then (cell 0.1 m) and the run's collision checks.
         """
         n = None if at is None else as_int(at, "at", minimum=0)
         with RunFolder.open(run_dir) as run:
@@ -134,7 +148,7 @@ class LearnedIK:
             learner = LocalLinearMap.from_state(part(state, "learner."))
             robot = load_run_robot(run)
             x = run.samples(stop=n)["x"] if n > 0 else np.empty((0, robot.n_task))
-            region = ExploredRegion.from_points(x, DEFAULT_CELL)
+            region = ExploredRegion.from_points(x[:, : _position_count(robot)], DEFAULT_CELL)
             return cls(robot, learner, region, source=run.path, checker=run_checker(run, robot))
 
     @classmethod
@@ -168,28 +182,40 @@ class LearnedIK:
         """Whether targets lie in the explored region.
 
         Args:
-            X: one target (k,) or several (N, k) [m].
+            X: one target (k,) or several (N, k): task vectors.
 
         Returns:
             A bool, or a bool array (N,).
         """
         Xv, single = self._targets(X)
-        inside = self.region.contains(Xv)
+        inside = self._explored(Xv)
         return bool(inside[0]) if single else inside
 
+    def _explored(self, X: FloatArray) -> NDArray[np.bool_]:
+        """Whether each target's position (its first coordinates) lies in the explored region."""
+        return self.region.contains(X[:, : self.region.k])
+
     def solve(
-        self, X: ArrayLike, refine: str = "none", tol: float = 1e-4, max_steps: int | None = None
+        self,
+        X: ArrayLike,
+        refine: str = "none",
+        tol: float = 1e-4,
+        max_steps: int | None = None,
+        angle_tol: float = DEFAULT_ANGLE_TOL,
     ) -> IKSolution:
         """Postures that put the end-effector at the targets.
 
         Args:
-            X: one target (k,) or several (N, k) [m].
+            X: one target (k,) or several (N, k): task vectors (positions [m]; for a task space with
+                orientation, :class:`~gbds.robot.task_space.TaskSpace`'s).
             refine: ``"none"``, ``"feedback"`` or ``"jacobian"`` (see the module).
-            tol: the error [m] that counts as reached, > 0 (refinement stops there).
+            tol: the position error [m] that counts as reached, > 0 (refinement stops there).
             max_steps: the most refinement steps (None: 20 for feedback, or n + 11 for more than 9
                 joints, and 100 for jacobian); for feedback, robot steps with the n probes included, so
                 that fewer than n + 1 leave the map's answer; for jacobian, per start posture (a target
                 retried from home may take twice as many).
+            angle_tol: the angle error [rad] that counts as reached, > 0 (task spaces with orientation;
+                0.1 deg by default).
 
         Returns:
             The solution, in the single form for one target and the batch form for several.
@@ -197,6 +223,7 @@ class LearnedIK:
         if not isinstance(refine, str) or refine not in REFINE_MODES:
             raise InvalidInput(f"refine must be one of {', '.join(REFINE_MODES)}, got {refine!r}")
         tol = positive_float(tol, "tol", "m")
+        angle_tol = positive_float(angle_tol, "angle_tol", "rad")
         if max_steps is None:
             steps_max = DEFAULT_STEPS[refine]
             if refine == "feedback":
@@ -214,39 +241,54 @@ class LearnedIK:
                 )
             Q = free_start(self.checker, Q)
         if refine == "feedback":
-            Q, steps = feedback_refine(self.robot, Xv, Q, tol, steps_max, DLS_DAMPING, DEFAULT_MAX_JOINT_STEP)
+            Q, steps = feedback_refine(
+                self.robot, Xv, Q, tol, steps_max, DLS_DAMPING, DEFAULT_MAX_JOINT_STEP, angle_tol
+            )
         elif refine == "jacobian":
-            Q, steps = self._jacobian(Xv, Q, tol, steps_max)
-        return self._solution(Xv, Q, steps, tol, single)
+            Q, steps = self._jacobian(Xv, Q, (tol, angle_tol), steps_max)
+        return self._solution(Xv, Q, steps, (tol, angle_tol), single)
 
     def _jacobian(
-        self, X: FloatArray, Q: FloatArray, tol: float, max_steps: int
+        self, X: FloatArray, Q: FloatArray, tolerances: tuple[float, float], max_steps: int
     ) -> tuple[FloatArray, IntArray]:
         """Damped least squares from the map's answers; the targets it leaves unreached tried again from
         the home posture (the steps of both counted), the closer posture kept.
 
         From a map answer far off (where the map is least accurate) the refinement can end in a local
         minimum that the home posture avoids: on COMAN 6 of 10^4 targets, 4 of which home then reaches
-        (docs/ik.md).
+        (docs/ik.md). Of two postures, the one reached is kept, else the closer: in position, or for a task
+        space with orientation in the scaled distance sqrt(|dp|^2 + (s angle)^2).
         """
-        Q, err, steps = self._dls(X, Q, tol, max_steps)
-        todo = np.flatnonzero(err > tol)
+        Q, ok, err, steps = self._dls(X, Q, tolerances, max_steps)
+        todo = np.flatnonzero(~ok)
         if todo.size:
             home = np.tile(self.robot.home, (todo.size, 1))
-            Qh, eh, sh = self._dls(X[todo], home, tol, max_steps)
+            Qh, okh, eh, sh = self._dls(X[todo], home, tolerances, max_steps)
             steps[todo] += sh
-            better = eh < err[todo]
+            better = okh | (eh < err[todo])
             Q[todo[better]] = Qh[better]
         return Q, steps
 
     def _dls(
-        self, X: FloatArray, Q: FloatArray, tol: float, max_steps: int
-    ) -> tuple[FloatArray, FloatArray, IntArray]:
-        """:func:`~gbds.ik.dls.dls_batch`; with collision checks, its steps cut before each contact."""
+        self, X: FloatArray, Q: FloatArray, tolerances: tuple[float, float], max_steps: int
+    ) -> tuple[FloatArray, NDArray[np.bool_], FloatArray, IntArray]:
+        """:func:`~gbds.ik.dls.dls_batch`; with collision checks, its steps cut before each contact.
+
+        Returns:
+            The postures, whether each is reached, its distance to the target (the position error [m],
+            with orientation the scaled distance) and the steps taken.
+        """
+        tol, angle_tol = tolerances
         if self.checker is None:
-            return dls_batch(self.robot, X, Q, tol=tol, max_steps=max_steps)
-        Q, steps = free_dls(self.checker, X, Q, tol, max_steps)
-        return Q, np.linalg.norm(self.robot.fk_batch(Q) - X, axis=1), steps
+            found = dls_batch(self.robot, X, Q, tol=tol, max_steps=max_steps, angle_tol=angle_tol)
+            Q, steps, position, angle = found.q, found.steps, found.error, found.angle_error
+        else:
+            Q, steps = free_dls(self.checker, X, Q, tol, max_steps, angle_tol)
+            position, angle = task_errors(self.robot.task_space, self.robot.fk_batch(Q), X)
+        ok = reached(position, angle, tol, angle_tol)
+        if angle is None:
+            return Q, ok, position, steps
+        return Q, ok, np.hypot(position, self.robot.orientation_scale * angle), steps
 
     def _predict(self, X: FloatArray) -> FloatArray:
         """g(X), the queries taken in voxel order: each row's answer is the same, but neighbouring queries
@@ -258,39 +300,46 @@ class LearnedIK:
         return Q
 
     def _solution(
-        self, X: FloatArray, Q: FloatArray, steps: IntArray, tol: float, single: bool
+        self, X: FloatArray, Q: FloatArray, steps: IntArray, tolerances: tuple[float, float], single: bool
     ) -> IKSolution:
         position = self.robot.fk_batch(Q)
-        error = np.linalg.norm(position - X, axis=1)
-        reached: NDArray[np.bool_] = error <= tol
-        explored = self.region.contains(X)
+        error, angle = task_errors(self.robot.task_space, position, X)
+        ok = reached(error, angle, *tolerances)
+        explored = self._explored(X)
         free = None if self.checker is None else ~self.checker.in_collision_batch(Q)
         if single:
             return IKSolution(
                 Q[0],
                 position[0],
                 float(error[0]),
-                bool(reached[0]),
+                bool(ok[0]),
                 bool(explored[0]),
                 int(steps[0]),
                 None if free is None else bool(free[0]),
+                None if angle is None else float(angle[0]),
             )
-        return IKSolution(Q, position, error, reached, explored, steps, free)
+        return IKSolution(Q, position, error, ok, explored, steps, free, angle)
 
     def _targets(self, X: ArrayLike) -> tuple[FloatArray, bool]:
         """X as finite (N, k) rows, and whether it was one target (k,)."""
-        k = self.robot.n_task
+        k, names = self.robot.n_task, self._coordinates()
         try:
             ndim = np.ndim(X)
         except ValueError:
             raise ShapeError(
-                f"X must be a target ({k},) or targets (N, {k}) [m], rows of equal length"
+                f"X must be a target ({k},) or targets (N, {k}) ({names}), rows of equal length"
             ) from None
         if ndim == 1:
             return as_vector(X, k, "X")[None, :], True
         if ndim != 2:
-            raise ShapeError(f"X must be a target ({k},) or targets (N, {k}) [m], got shape {np.shape(X)}")
+            raise ShapeError(
+                f"X must be a target ({k},) or targets (N, {k}) ({names}), got shape {np.shape(X)}"
+            )
         return as_matrix(X, k, "X"), False
+
+    def _coordinates(self) -> str:
+        """The names of a target's coordinates, for messages: ``x, y, z [m]`` or with ``rx, ry, rz``."""
+        return ", ".join(self.robot.task_space.coordinate_names) + " [m]"
 
     def __repr__(self) -> str:
         where = f" from {self.source}" if self.source is not None else ""

@@ -1,12 +1,21 @@
 """The local linear map's storage: the row layout of its prototypes and the hash grid over their centres.
 
-Prototype p is row p of F = [c_p (3) | o_p (n) | W_p row-major (n, 3)], one row so that a kernel takes one
-array less (numba's call overhead grows with every array argument); axes beyond k are zero in c_p and W_p,
-so the inner loops run unrolled over three axes without branching on k (a zero axis adds exact zeros, and
-branching on k made the neighbour search 1.6x slower). nxt[p] links the prototypes of one grid cell,
-newest first. The grid over the prototypes is a :mod:`gbds._hashgrid` table whose value column holds each
-cell's newest prototype (or EMPTY); its dense list of cells serves the nearest-prototype search. Lists
-only ever grow by prepending prototype P = n_prototypes, so rebuilding the grid by inserting 0..P-1
+Prototype p is row p of F = [c_p (A) | o_p (n) | W_p row-major (n, A)], one row so that a kernel takes one
+array less (numba's call overhead grows with every array argument). A = 3 axes for a task space of k <= 3
+dimensions, A = 6 for k = 4 to 6; axes beyond k are zero in c_p and W_p, so the inner loops run unrolled
+over A axes without branching on k (a zero axis adds exact zeros, and branching on k made the neighbour
+search 1.6x slower). The kernels take the query x as the tuple of its A padded coordinates
+(:func:`_padded` or :func:`_padded_wide`): numba compiles them once per tuple length, so the k <= 3 code
+does exactly the arithmetic of a 3-axis kernel.
+
+nxt[p] links the prototypes of one grid cell, newest first. The grid over the prototypes is a
+:mod:`gbds._hashgrid` table whose value column holds each cell's newest prototype (or EMPTY); its dense
+list of cells serves the nearest-prototype search. Its cells span the first min(k, 3) coordinates only:
+the position for a pose task space. A query still finds every prototype within the cutoff (a k-D
+distance within the cutoff implies the 3-D one is), among as many candidates per cell as a 3-D map with
+as many prototypes, where the 3^6 = 729 cells around a query in 6-D cost more than they save (measured,
+docs/performance.md).
+Lists only ever grow by prepending prototype P = n_prototypes, so rebuilding the grid by inserting 0..P-1
 reproduces every list exactly, whatever the table size: iteration order is part of the state.
 """
 
@@ -25,6 +34,10 @@ from gbds._typing import FloatArray, IntArray
 
 #: Columns reserved per prototype for the centre, and per joint for the slopes (k <= 3, zero-padded).
 _AXES = 3
+#: The same for k = 4 to 6 (zero-padded): a pose is 6-D.
+_WIDE_AXES = 6
+#: The largest task dimension k the map takes.
+MAX_TASK_DIM = _WIDE_AXES
 #: Grid cells are this much larger than the cutoff, so that rounding in floor(x / cell) can never put a
 #: prototype within the cutoff two cells away from the query (float64 error < 1e-7 cells below the limit).
 _CELL_MARGIN = 1.0 + 1e-6
@@ -69,6 +82,36 @@ def _build_grid(F: FloatArray, P: int, cell: float, table: IntArray) -> tuple[In
     return nxt, table, cells
 
 
+@entry
+def axes_of(k: int) -> int:
+    """A, the centre columns of a prototype row for task dimension k (1 to 6).
+
+    Args:
+        k: the task dimension.
+
+    Returns:
+        3 for k <= 3, else 6.
+    """
+    return _AXES if k <= _AXES else _WIDE_AXES
+
+
+@entry
+def grid_dim(k: int) -> int:
+    """The dimension of the grid's cells for task dimension k: the first min(k, 3) coordinates.
+
+    Args:
+        k: the task dimension.
+
+    Returns:
+        min(k, 3).
+    """
+    return min(k, _AXES)
+
+
+#: A query x padded to A axes: three or six floats (:func:`_padded`, :func:`_padded_wide`).
+Padded = tuple[float, ...]
+
+
 @helper
 def _padded(x: FloatArray) -> tuple[float, float, float]:
     """x (k <= 3,) as three scalars, zero-padded: the distance loops then run unrolled on registers."""
@@ -77,9 +120,18 @@ def _padded(x: FloatArray) -> tuple[float, float, float]:
 
 
 @helper
-def _dist2(F: FloatArray, p: int, x0: float, x1: float, x2: float) -> float:
-    """|x - c_p|^2, summed over the axes in order."""
-    a = x0 - F[p, 0]
-    b = x1 - F[p, 1]
-    c = x2 - F[p, 2]
-    return a * a + b * b + c * c
+def _padded_wide(x: FloatArray) -> tuple[float, float, float, float, float, float]:
+    """x (4 <= k <= 6,) as six scalars, zero-padded."""
+    k = x.shape[0]
+    return x[0], x[1], x[2], x[3], x[4] if k > 4 else 0.0, x[5] if k > 5 else 0.0
+
+
+@helper
+def _dist2(F: FloatArray, p: int, xs: Padded) -> float:
+    """|x - c_p|^2 over the A axes of the padded x, summed in order (0 + a^2 is a^2 exactly, so three
+    axes give the bits of a * a + b * b + c * c)."""
+    s = 0.0
+    for j in range(len(xs)):
+        a = xs[j] - F[p, j]
+        s += a * a
+    return s

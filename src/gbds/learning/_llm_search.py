@@ -1,9 +1,12 @@
 """The local linear map's neighbour searches: the prototypes within the cutoff of a query, and the nearest.
 
-A query x looks at the 3^k grid cells around its own (cells are wider than the cutoff ``cutoff * d``), so
-one neighbour search costs the same however many prototypes there are. When none lies within the cutoff,
-the nearest prototype is found in shells of cells of growing radius around x, and past a few shells in a
-pass over the list of occupied cells, closest box first.
+A query x looks at the 3^g grid cells around its own (cells are wider than the cutoff ``cutoff * d``; g =
+min(k, 3), the grid's dimension, see :mod:`gbds.learning._llm_grid`), so one neighbour search costs the
+same however many prototypes there are. When none lies within the cutoff, the nearest prototype is found
+in shells of cells of growing radius around x, and past a few shells in a pass over the list of occupied
+cells, closest box first. Every bound on a cell is one on the distance in its g coordinates, a lower
+bound of the k-D distance, so the searches stay exact for k > 3. The distances themselves take the query
+as its padded tuple ``xs`` (:data:`~gbds.learning._llm_grid.Padded`).
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ from gbds._hashgrid import EMPTY as _EMPTY
 from gbds._hashgrid import slot as _slot
 from gbds._numba import helper, inlined
 from gbds._typing import FloatArray, IntArray
-from gbds.learning._llm_grid import _CELL_MARGIN, _dist2, _padded
+from gbds.learning._llm_grid import _CELL_MARGIN, Padded, _dist2
 
 #: Probing the hash table for one cell costs about as much as this many rows of a pass over the list of
 #: cells (measured), which decides when the nearest-prototype search stops growing shells of cells.
@@ -31,7 +34,8 @@ _BUFFER = 256
 
 @helper
 def _neighbour_gap2(x: FloatArray, cell_x: IntArray, key: IntArray, cell: float) -> float:
-    """Squared distance from x (in cell ``cell_x``) to the box of the adjacent cell ``key``."""
+    """Squared distance from x (in cell ``cell_x``) to the box of the adjacent cell ``key``, over the
+    grid's coordinates."""
     gap2 = 0.0
     for j in range(key.shape[0]):
         if key[j] < cell_x[j]:
@@ -46,6 +50,7 @@ def _neighbour_gap2(x: FloatArray, cell_x: IntArray, key: IntArray, cell: float)
 @helper
 def _scan(
     x: FloatArray,
+    xs: Padded,
     F: FloatArray,
     nxt: IntArray,
     table: IntArray,
@@ -57,7 +62,8 @@ def _scan(
     idx: IntArray,
     bw: FloatArray,
 ) -> tuple[int, float, int, float, float]:
-    """Prototypes within the cutoff of x, from the 3^k cells around x's cell ``cell_x``, in grid order.
+    """Prototypes within the cutoff of x (padded: xs), from the 3^g cells around x's cell ``cell_x``, in
+    grid order.
 
     Cells whose box lies farther than one cell width from x are skipped (a quarter of them in 3-D; the
     cell is wider than the cutoff, so rounding cannot skip a neighbour). Stores the first len(idx)
@@ -74,14 +80,13 @@ def _scan(
     far_p = _EMPTY
     far_d2 = np.inf
     near_d2 = np.inf
-    x0, x1, x2 = _padded(x)
     for j in range(k):
         key[j] = cell_x[j] - 1
     for _ in range(3**k):
         if _neighbour_gap2(x, cell_x, key, cell) <= reach2:
             p = table[_slot(table, key, mask), k]
             while p != _EMPTY:
-                d2 = _dist2(F, p, x0, x1, x2)
+                d2 = _dist2(F, p, xs)
                 if d2 <= cut2:
                     b = math.exp(-d2 * half_inv_d2)
                     if count < room:
@@ -105,6 +110,7 @@ def _scan(
 @helper
 def _gather(
     x: FloatArray,
+    xs: Padded,
     F: FloatArray,
     nxt: IntArray,
     table: IntArray,
@@ -117,24 +123,26 @@ def _gather(
     bw: FloatArray,
 ) -> tuple[int, float, IntArray, FloatArray, int, float, float]:
     """:func:`_scan` into buffers with room for every neighbour and one more: (count, sum b, idx, bw, ...)."""
-    count, s, far_p, far_d2, near_d2 = _scan(x, F, nxt, table, cell_x, key, cell, cut2, half_inv_d2, idx, bw)
+    count, s, far_p, far_d2, near_d2 = _scan(
+        x, xs, F, nxt, table, cell_x, key, cell, cut2, half_inv_d2, idx, bw
+    )
     if count >= idx.shape[0]:
         idx = np.empty(2 * count, dtype=np.int64)
         bw = np.empty(2 * count, dtype=np.float64)
         count, s, far_p, far_d2, near_d2 = _scan(
-            x, F, nxt, table, cell_x, key, cell, cut2, half_inv_d2, idx, bw
+            x, xs, F, nxt, table, cell_x, key, cell, cut2, half_inv_d2, idx, bw
         )
     return count, s, idx, bw, far_p, far_d2, near_d2
 
 
 @helper
 def _closer_in_cell(
-    x: FloatArray, F: FloatArray, nxt: IntArray, p: int, best_p: int, best_d2: float
+    xs: Padded, F: FloatArray, nxt: IntArray, p: int, best_p: int, best_d2: float
 ) -> tuple[int, float]:
-    """Nearest of (best_p, the list starting at p); ties go to the lower index so every search agrees."""
-    x0, x1, x2 = _padded(x)
+    """Nearest to x (padded: xs) of (best_p, the list starting at p); ties go to the lower index so every
+    search agrees."""
     while p != _EMPTY:
-        d2 = _dist2(F, p, x0, x1, x2)
+        d2 = _dist2(F, p, xs)
         if best_p == _EMPTY or d2 < best_d2 or (d2 == best_d2 and p < best_p):
             best_p = p
             best_d2 = d2
@@ -144,10 +152,11 @@ def _closer_in_cell(
 
 @inlined
 def _box_gap2(x: FloatArray, table: IntArray, row: int, cell: float) -> float:
-    """Squared distance from x to the box of the cell in ``row``, shrunk by a rounding allowance."""
+    """Squared distance from x to the box of the cell in ``row`` (over the grid's coordinates), shrunk by a
+    rounding allowance."""
     slack = (_CELL_MARGIN - 1.0) * cell
     gap2 = 0.0
-    for j in range(x.shape[0]):  # branch-free: this runs once per occupied cell
+    for j in range(table.shape[1] - 1):  # branch-free: this runs once per occupied cell
         lo = table[row, j] * cell
         gap = max(max(lo - x[j], x[j] - lo - cell) - slack, 0.0)
         gap2 += gap * gap
@@ -157,6 +166,7 @@ def _box_gap2(x: FloatArray, table: IntArray, row: int, cell: float) -> float:
 @helper
 def _nearest(
     x: FloatArray,
+    xs: Padded,
     F: FloatArray,
     nxt: IntArray,
     table: IntArray,
@@ -167,13 +177,14 @@ def _nearest(
     best_p: int,
     best_d2: float,
 ) -> int:
-    """Index of the prototype nearest to x (at least one exists), given the best one :func:`_scan` saw.
+    """Index of the prototype nearest to x (padded: xs; at least one exists), given the best one
+    :func:`_scan` saw.
 
     First searches shells of cells of growing Chebyshev radius r around cell_x (a prototype in shell r + 1
     or beyond is farther than r * cut from x), while that is cheaper than a pass over the list of cells;
     that pass walks the cell whose box is closest to x, then every cell whose box could hold a closer one.
     """
-    k = x.shape[0]
+    k = table.shape[1] - 1  # the grid's dimension
     size = table.shape[0] // 2
     mask = size - 1
     cell = cut * _CELL_MARGIN
@@ -206,7 +217,7 @@ def _nearest(
                     # _scan walked the cells of shell 1 that it did not skip
                     if r > 1 or _neighbour_gap2(x, cell_x, key, cell) > cell * cell:
                         head = table[_slot(table, key, mask), k]
-                        best_p, best_d2 = _closer_in_cell(x, F, nxt, head, best_p, best_d2)
+                        best_p, best_d2 = _closer_in_cell(xs, F, nxt, head, best_p, best_d2)
                     last += step
                 j = 0
                 while j < k - 1 and off[j] == r:
@@ -221,7 +232,7 @@ def _nearest(
         gaps[i] = _box_gap2(x, table, size + i, cell)
         if gaps[i] < gaps[closest]:
             closest = i
-    best_p, best_d2 = _closer_in_cell(x, F, nxt, table[table[size + closest, k], k], best_p, best_d2)
+    best_p, best_d2 = _closer_in_cell(xs, F, nxt, table[table[size + closest, k], k], best_p, best_d2)
     # the cells that could still hold a closer prototype, walked closest box first: best_d2 then soon
     # drops below the remaining gaps (after _SELECTIONS picks, the rest is walked in any order)
     todo = np.empty(cells, dtype=np.int64)
@@ -243,7 +254,7 @@ def _nearest(
         m -= 1
         todo[j] = todo[m]
         if gaps[i] <= best_d2:
-            best_p, best_d2 = _closer_in_cell(x, F, nxt, table[table[size + i, k], k], best_p, best_d2)
+            best_p, best_d2 = _closer_in_cell(xs, F, nxt, table[table[size + i, k], k], best_p, best_d2)
         elif closest_first:  # the closest remaining box is already too far
             break
     return best_p

@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from gbds._typing import FloatArray
 from gbds._validation import as_matrix
 from gbds.exceptions import InvalidInput
-from gbds.learning._llm_grid import _AXES, _INSERT_LIMIT
+from gbds.learning._llm_grid import _INSERT_LIMIT, axes_of, grid_dim
 
 _STATE_VERSION = 1
 _KEYS = (
@@ -42,6 +42,7 @@ def _state_arrays(
 ) -> dict[str, NDArray[Any]]:
     """Copies of the state of a map with home posture q_home, P prototypes in rows F, k, d, eta, cutoff."""
     n = q_home.shape[0]
+    a = axes_of(k)
     return {
         "model": np.array("LocalLinearMap"),
         "version": np.array(_STATE_VERSION, dtype=np.int64),
@@ -51,8 +52,8 @@ def _state_arrays(
         "learning_rate": np.array(eta),
         "cutoff": np.array(cutoff),
         "centres": F[:P, :k].copy(),
-        "offsets": F[:P, _AXES : _AXES + n].copy(),
-        "slopes": F[:P, _AXES + n :].reshape(P, n, _AXES)[:, :, :k].copy(),
+        "offsets": F[:P, a : a + n].copy(),
+        "slopes": F[:P, a + n :].reshape(P, n, a)[:, :, :k].copy(),
     }
 
 
@@ -95,13 +96,14 @@ def _checked_rows(state: Mapping[str, ArrayLike], n: int, k: int, cell: float) -
         )
     if not np.isfinite(slopes).all():
         raise InvalidInput("model state slopes hold NaN or inf")
-    if P and not (np.abs(C) / cell < _INSERT_LIMIT).all():
+    if P and not (np.abs(C[:, : grid_dim(k)]) / cell < _INSERT_LIMIT).all():
         raise InvalidInput("model state centres lie too far from the origin for the radius")
     cap = P + max(_SPARE, P // 2)
-    F = np.zeros((cap, _AXES + n + n * _AXES))
+    a = axes_of(k)
+    F = np.zeros((cap, a + n + n * a))
     F[:P, :k] = C
-    F[:P, _AXES : _AXES + n] = offsets
-    padded = np.zeros((P, n, _AXES))
+    F[:P, a : a + n] = offsets
+    padded = np.zeros((P, n, a))
     padded[:, :, :k] = slopes
-    F[:P, _AXES + n :] = padded.reshape(P, n * _AXES)
+    F[:P, a + n :] = padded.reshape(P, n * a)
     return F, P

@@ -15,7 +15,9 @@ import numpy as np
 from gbds._hashgrid import rehash
 from gbds._numba import inlined
 from gbds._typing import FloatArray, IntArray
-from gbds.learning._llm_kernels import _INSERTED_NEW_CELL, _predict_row, _raise_for, _update_row
+from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _raise_for
+from gbds.learning._llm_grid import grid_dim
+from gbds.learning._llm_kernels import _predict_row, _update_row
 from gbds.learning._llm_search import _BUFFER
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.learning.noise import _BLOCK, ExplorationNoise, _perturb
@@ -38,13 +40,10 @@ __all__ = [
 
 #: An update's code when it inserted a prototype in a new grid cell (> 0: a prototype, < 0: an error).
 INSERTED_NEW_CELL = _INSERTED_NEW_CELL
-#: (q_home (n,), F, nxt, table, [d, cutoff, eta]).
-LlmArrays = tuple[FloatArray, FloatArray, IntArray, IntArray, FloatArray]
+#: (q_home (n,), F, nxt, table, [d, cutoff, eta], [k]).
+LlmArrays = tuple[FloatArray, FloatArray, IntArray, IntArray, FloatArray, IntArray]
 #: (A (n, k), b (n,), vectors, params, normals (rows, n k + n), [next row]).
 NoiseArrays = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, IntArray]
-
-#: The map's update with the caller's work buffers: ``_update_kernel``'s body, one copy for both.
-llm_update = _update_row
 
 
 def llm_reserve(model: LocalLinearMap, extra: int) -> None:
@@ -70,7 +69,8 @@ def llm_arrays(model: LocalLinearMap) -> tuple[LlmArrays, int, int]:
         The arrays, the number of prototypes P and of grid cells.
     """
     params = np.array([model._d, model._cutoff, model._eta])
-    return (model._q_home, model._F, model._nxt, model._table, params), model._n, model._cells
+    dims = np.array([model._k], dtype=np.int64)
+    return (model._q_home, model._F, model._nxt, model._table, params, dims), model._n, model._cells
 
 
 def set_llm_counts(model: LocalLinearMap, P: int, cells: int) -> None:
@@ -130,11 +130,12 @@ def llm_buffers(k: int, n: int) -> tuple[IntArray, IntArray, IntArray, FloatArra
         n: the joints.
 
     Returns:
-        (cell_x (k,), key (k,), idx, bw (neighbour buffers, grown by the kernels), g (n,)).
+        (cell_x, key (min(k, 3),) for the grid's cells, idx, bw (neighbour buffers, grown by the kernels),
+        g (n,)).
     """
     return (
-        np.empty(k, np.int64),
-        np.empty(k, np.int64),
+        np.empty(grid_dim(k), np.int64),
+        np.empty(grid_dim(k), np.int64),
         np.empty(_BUFFER, np.int64),
         np.empty(_BUFFER),
         np.empty(n),
@@ -161,8 +162,8 @@ def llm_predict(
         m: the map's arrays.
         P: its prototypes.
         cells: its grid cells.
-        cell_x: work buffer (k,).
-        key: work buffer (k,).
+        cell_x: work buffer (:func:`llm_buffers`).
+        key: work buffer.
         idx: neighbour buffer.
         bw: neighbour buffer.
 
@@ -173,6 +174,45 @@ def llm_predict(
         out[:] = m[0]
         return idx, bw
     return _predict_row(x, out, m[1], m[2], m[3], cells, m[4][0], m[4][1], cell_x, key, idx, bw)
+
+
+@inlined
+def llm_update(
+    x: FloatArray,
+    q: FloatArray,
+    w: float,
+    m: LlmArrays,
+    P: int,
+    cells: int,
+    cell_x: IntArray,
+    key: IntArray,
+    idx: IntArray,
+    bw: FloatArray,
+    g: FloatArray,
+) -> tuple[int, IntArray, FloatArray]:
+    """:meth:`LocalLinearMap.update_unchecked`: ``_update_kernel``'s body, one copy for both.
+
+    Args:
+        x: the position reached (k,) [m].
+        q: the command (n,).
+        w: the sample weight.
+        m: the map's arrays (room for one more prototype and cell, see :func:`llm_reserve`).
+        P: its prototypes.
+        cells: its grid cells.
+        cell_x: work buffer (:func:`llm_buffers`).
+        key: work buffer.
+        idx: neighbour buffer.
+        bw: neighbour buffer.
+        g: work buffer (n,).
+
+    Returns:
+        The update's code (> 0: a prototype inserted, INSERTED_NEW_CELL in a new cell, < 0: a bad
+        argument) and the (possibly grown) neighbour buffers.
+    """
+    p = m[4]
+    return _update_row(
+        x, q, w, m[5][0], m[0], m[1], m[2], m[3], P, cells, p[0], p[1], p[2], cell_x, key, idx, bw, g
+    )
 
 
 @inlined

@@ -1,9 +1,10 @@
 """The inverse estimate g(x*) of Goal Babbling, learned online as a local linear map (LLM).
 
-Rolf, Steil & Gienger's Online Goal Babbling needs a regressor from task positions x [m] (k = 2 or 3 dims,
-1 works too) to joint commands q (n joints, [rad] or [m]) that starts as the home posture q_home and is
-trained one weighted sample at a time. :class:`LocalLinearMap` is that regressor: it implements the
-loop's :class:`~gbds.learning.model.InverseModel` interface and its allocation-free fast path
+Rolf, Steil & Gienger's Online Goal Babbling needs a regressor from task vectors x [m] (k = 2 or 3 dims of
+position, 1 works too, or up to 6: a pose with its orientation scaled to metres) to joint commands q (n
+joints, [rad] or [m]) that starts as the home posture q_home and is trained one weighted sample at a time.
+:class:`LocalLinearMap` is that regressor: it implements the loop's
+:class:`~gbds.learning.model.InverseModel` interface and its allocation-free fast path
 :class:`~gbds.learning.model.FastInverseModel` (``predict_into``, ``update_unchecked``). Its prototypes
 c_p sit on a spatial hash grid (``_llm_grid``), searched (``_llm_search``) and trained (``_llm_kernels``)
 by numba kernels, so one ``predict`` + ``update`` costs a few microseconds even with 10^5 prototypes.
@@ -27,24 +28,34 @@ from gbds._io import atomic_write_bytes, npz_bytes
 from gbds._typing import FloatArray
 from gbds._validation import as_float, as_int, as_matrix, as_vector, positive_float, task_dimension
 from gbds.exceptions import InvalidInput, ShapeError
+from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _check_x_out, _raise_for
 from gbds.learning._llm_file import _read_model_file
-from gbds.learning._llm_grid import _AXES, _CELL_MARGIN, _build_grid
-from gbds.learning._llm_kernels import (
-    _INSERTED_NEW_CELL,
-    _check_x_out,
-    _predict_batch_kernel,
-    _predict_kernel,
-    _raise_for,
-    _update_kernel,
-)
+from gbds.learning._llm_grid import _CELL_MARGIN, MAX_TASK_DIM, _build_grid, axes_of, grid_dim
+from gbds.learning._llm_kernels import _predict_batch_kernel, _predict_kernel, _update_kernel
 from gbds.learning._llm_state import _checked_rows, _checked_scalars, _state_arrays
 
-__all__ = ["LocalLinearMap"]
+__all__ = ["DEFAULT_POSE_RADIUS", "DEFAULT_RADIUS", "LocalLinearMap", "default_radius"]
 
 PathLike = str | os.PathLike[str]
 
 _F64 = np.dtype(np.float64)
 _INITIAL_TABLE = 16
+#: The radius d [m] by default, for positions (k <= 3) and for task spaces with orientation (k > 3): a 6-D
+#: task space holds many more prototypes per metre of position at one radius, and on panda's 81 poses d =
+#: 0.05 m learns both position and angle faster than 0.03 m (docs/orientation.md).
+DEFAULT_RADIUS, DEFAULT_POSE_RADIUS = 0.03, 0.05
+
+
+def default_radius(n_task: int) -> float:
+    """The default radius d [m] of a map of k task dimensions.
+
+    Args:
+        n_task: k.
+
+    Returns:
+        ``DEFAULT_RADIUS`` for k <= 3, ``DEFAULT_POSE_RADIUS`` above.
+    """
+    return DEFAULT_RADIUS if n_task <= 3 else DEFAULT_POSE_RADIUS
 
 
 def _writable_c(a: FloatArray) -> bool:
@@ -90,7 +101,9 @@ class LocalLinearMap:
     dynamics, so the step is left plain.
 
     Speed: prototypes live in preallocated arrays doubled when full, on a spatial hash grid of cells
-    ``cutoff * d`` wide, so a query only looks at the 3^k cells around it; the nearest-prototype fallback
+    ``cutoff * d`` wide over the first min(k, 3) coordinates (the position of a pose), so a query only
+    looks at the 3^min(k, 3) cells around it and filters their prototypes by the k-D distance (exact: a
+    k-D distance within the cutoff implies the 3-D one is); the nearest-prototype fallback
     searches growing shells of cells, and past a few shells passes over the list of occupied cells instead.
     Everything runs in numba without fastmath: the same calls give bit-identical results, also after
     :meth:`state` / :meth:`from_state` or :meth:`save` / :meth:`load`. It is a
@@ -99,8 +112,8 @@ class LocalLinearMap:
 
     Args:
         q_home: home posture q_home (n,) [rad or m], the initial g everywhere.
-        n_task: k, the task-space dimension (1 to 3).
-        radius: d [m], prototype spacing and width of the responsibilities.
+        n_task: k, the task-space dimension (1 to 6).
+        radius: d [m], prototype spacing and width of the responsibilities (None: :func:`default_radius`).
         learning_rate: eta > 0.
         cutoff: neighbours count within ``cutoff * d``; 1 to 10 (at least d, so that the insertion test
             sees every prototype within d; at most 10, so that b_p >= exp(-50) never underflows).
@@ -111,7 +124,7 @@ class LocalLinearMap:
         self,
         q_home: ArrayLike,
         n_task: int,
-        radius: float = 0.03,
+        radius: float | None = None,
         learning_rate: float = 1.0,
         cutoff: float = 3.0,
         initial_capacity: int = 1024,
@@ -123,17 +136,18 @@ class LocalLinearMap:
         if len(shape) != 1 or shape[0] < 1:
             raise ShapeError(f"q_home must be a non-empty vector (n,), got shape {shape}")
         self._q_home = np.array(as_vector(q_home, shape[0], "q_home"), order="C")
-        self._k = task_dimension(n_task)
+        self._k = task_dimension(n_task, MAX_TASK_DIM)
         cap = as_int(initial_capacity, "initial_capacity", minimum=1)
-        self._d = positive_float(radius, "radius", "m")
+        self._d = positive_float(default_radius(self._k) if radius is None else radius, "radius", "m")
         self._eta = positive_float(learning_rate, "learning_rate")
         self._cutoff = as_float(cutoff, "cutoff")
         if not 1.0 <= self._cutoff <= 10.0:
             raise InvalidInput(f"cutoff must be between 1 and 10 (in units of the radius), got {cutoff!r}")
         n = self._q_home.shape[0]
-        self._F = np.zeros((cap, _AXES + n + n * _AXES))
+        a = axes_of(self._k)
+        self._F = np.zeros((cap, a + n + n * a))
         self._nxt = np.full(cap, _EMPTY, dtype=np.int64)
-        self._table = _new_table(_INITIAL_TABLE, self._k)
+        self._table = _new_table(_INITIAL_TABLE, grid_dim(self._k))
         self._n = 0
         self._cells = 0
 
@@ -215,7 +229,7 @@ class LocalLinearMap:
                 out[:] = self._q_home
         else:
             code = _predict_kernel(
-                xv, out, self._F, self._nxt, self._table, self._cells, self._d, self._cutoff
+                xv, self._k, out, self._F, self._nxt, self._table, self._cells, self._d, self._cutoff
             )
         if code != 0:
             _raise_for(code, xv, self._k, self.n_joints, self._d, self._cutoff, out=out)
@@ -270,6 +284,7 @@ class LocalLinearMap:
             x,
             q,
             weight,
+            self._k,
             self._q_home,
             self._F,
             self._nxt,
@@ -335,7 +350,7 @@ class LocalLinearMap:
         cell = model._cutoff * model._d * _CELL_MARGIN
         model._F, P = _checked_rows(state, model.n_joints, model.n_task, cell)
         model._nxt, model._table, model._cells = _build_grid(
-            model._F, P, cell, _new_table(_INITIAL_TABLE, model.n_task)
+            model._F, P, cell, _new_table(_INITIAL_TABLE, grid_dim(model.n_task))
         )
         model._n = P
         return model

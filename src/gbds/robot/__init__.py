@@ -4,13 +4,16 @@ from gbds.robot.collision import CollisionChecker
 from gbds.robot.collision_matrix import CollisionMatrix
 from gbds.robot.descriptions import Description, builtin_robots, example_robots, resolve
 from gbds.robot.home import home_issues, manipulability, suggest_home
+from gbds.robot.joints import JointInfo
 from gbds.robot.loading import add_planar_base, load_robot
-from gbds.robot.model import JointInfo, Robot
+from gbds.robot.model import Robot
 from gbds.robot.obstacles import Obstacle, Obstacles, load_obstacles
 from gbds.robot.spec import load_robot_spec
+from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE, TaskSpace
 from gbds.robot.urdf_check import check_urdf
 
 __all__ = [
+    "DEFAULT_ORIENTATION_SCALE",
     "CollisionChecker",
     "CollisionMatrix",
     "Description",
@@ -18,6 +21,7 @@ __all__ = [
     "Obstacle",
     "Obstacles",
     "Robot",
+    "TaskSpace",
     "add_planar_base",
     "builtin_robots",
     "check_urdf",

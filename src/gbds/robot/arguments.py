@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gbds.exceptions import InvalidInput
-from gbds.robot.model import AXIS_INDEX
+from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE, checked_orientation_scale, parse_task_axes
 
 __all__ = ["LoadArguments", "PlanarBase", "checked_arguments", "planar_base_ranges"]
 
@@ -31,7 +31,8 @@ class LoadArguments:
         joints: the learned joints, or None for the default.
         locked: values [m, rad] of locked joints, by name.
         planar_base: ((x_lower, x_upper), (y_lower, y_upper)) [m], or None.
-        task_axes: the learned coordinates, e.g. ``"xyz"``.
+        task_axes: what is learned of the end-effector's pose, e.g. ``"xyz"`` or ``"pose"``.
+        orientation_scale: s [m/rad], finite and > 0.
         xacro_args: xacro arguments, or None.
         package_dirs: the folders ``package://`` paths resolve against, or None for the description's.
         name: the robot's name, or None for the description's.
@@ -43,6 +44,7 @@ class LoadArguments:
     locked: dict[str, float]
     planar_base: PlanarBase | None
     task_axes: str
+    orientation_scale: float
     xacro_args: dict[str, str] | None
     package_dirs: tuple[Path, ...] | None
     name: str | None
@@ -58,6 +60,7 @@ def checked_arguments(
     xacro_args: object = None,
     package_dirs: object = None,
     name: object = None,
+    orientation_scale: object = DEFAULT_ORIENTATION_SCALE,
 ) -> LoadArguments:
     """Check ``load_robot``'s arguments.
 
@@ -67,27 +70,27 @@ def checked_arguments(
         joints: a joint name, several, or None.
         locked: {joint name: value [m, rad]}, or None.
         planar_base: two (lower, upper) pairs [m], or None.
-        task_axes: distinct letters of ``"xyz"``.
+        task_axes: distinct letters of ``"xyz"``, ``"pose"``, or ``"xyz+x"``/``"xyz+y"``/``"xyz+z"``.
         xacro_args: {name: value}, or None.
         package_dirs: a folder, several, or None.
         name: the robot's name, or None.
+        orientation_scale: s [m/rad], a finite number > 0 (used by task spaces with orientation).
 
     Returns:
         The arguments in their canonical types.
     """
     if not isinstance(spec, str | os.PathLike) or not str(spec).strip():
         raise InvalidInput(f"the robot must be a name or a .urdf/.urdf.xacro path, got {spec!r}")
-    if not isinstance(task_axes, str) or not task_axes or any(a not in AXIS_INDEX for a in task_axes):
-        raise InvalidInput(f"task_axes must be distinct letters of 'xyz', got {task_axes!r}")
-    if len(set(task_axes)) != len(task_axes):
-        raise InvalidInput(f"task_axes must be distinct letters of 'xyz', got {task_axes!r}")
+    parse_task_axes(task_axes)
+    scale = checked_orientation_scale(orientation_scale)
     return LoadArguments(
         spec=spec if isinstance(spec, Path) else str(spec),
         end_effector=_optional_name(end_effector, "end_effector"),
         joints=_joint_names(joints),
         locked=_locked(locked),
         planar_base=planar_base_ranges(planar_base),
-        task_axes=task_axes,
+        task_axes=str(task_axes),
+        orientation_scale=scale,
         xacro_args=_xacro_args(xacro_args),
         package_dirs=_folders(package_dirs),
         name=_optional_name(name, "name"),

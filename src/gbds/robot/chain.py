@@ -2,8 +2,9 @@
 
 The joint placements and axes of the end-effector's chain are read once from the Pinocchio model into
 flat arrays, and a numba kernel walks them for every row of a batch of configurations, without a Python
-loop per row; :func:`chain_position_jacobian` walks the same chain for the position and its Jacobian
-(a kernel's per-row helper, also behind :func:`chain_jacobians`). Also the joint kinds of Pinocchio's
+loop per row (:func:`chain_poses`: with the tip's rotation, for task spaces with orientation);
+:func:`chain_position_jacobian` walks the same chain for the position and its Jacobian (a kernel's
+per-row helper, also behind :func:`chain_jacobians`). Also the joint kinds of Pinocchio's
 1-DOF joint models, shared with the robot and its loading.
 """
 
@@ -25,6 +26,7 @@ __all__ = [
     "REVOLUTE",
     "Chain",
     "chain_jacobians",
+    "chain_poses",
     "chain_position_jacobian",
     "chain_positions",
     "compile_chain",
@@ -125,6 +127,65 @@ def chain_positions(
         out[r, 0] = v0
         out[r, 1] = v1
         out[r, 2] = v2
+
+
+@entry
+def chain_poses(
+    Q: FloatArray,
+    cols: NDArray[np.int64],
+    kinds: NDArray[np.int64],
+    G: FloatArray,
+    P: FloatArray,
+    tip: FloatArray,
+    tip_rotation: FloatArray,
+    positions: FloatArray,
+    rotations: FloatArray,
+) -> None:
+    """Positions and rotations of the tip for each row of Q, walking the chain from the tip back to the
+    root as :func:`chain_positions` does, each joint's rotation A + s B + (1 - c) C (revolute) or A
+    (prismatic) formed first: Pinocchio's to ~1e-15, not bit for bit.
+
+    Args:
+        Q: configurations (N, n) [m, rad], C-contiguous.
+        cols: see :func:`chain_positions`.
+        kinds: see :func:`chain_positions`.
+        G: see :func:`chain_positions`.
+        P: see :func:`chain_positions`.
+        tip: see :func:`chain_positions`.
+        tip_rotation: the end-effector frame's rotation in its joint's frame (3, 3).
+        positions: written with the tip positions (N, 3) [m] in the world.
+        rotations: written with the tip rotations (N, 3, 3) in the world.
+    """
+    A = np.empty((3, 3))
+    u = np.empty(3)
+    W = np.empty((3, 3))
+    n_chain = kinds.shape[0]
+    for r in range(Q.shape[0]):
+        v, Rt = positions[r], rotations[r]
+        v[:] = tip
+        Rt[:, :] = tip_rotation
+        for jj in range(n_chain):
+            j = n_chain - 1 - jj
+            g = G[j]
+            angle = Q[r, cols[j]]
+            if kinds[j] == 0:
+                s = math.sin(angle)
+                k = 1.0 - math.cos(angle)
+                for a in range(3):
+                    for b in range(3):
+                        A[a, b] = g[a, b] + s * g[3 + a, b] + k * g[6 + a, b]
+                    u[a] = P[j, a]
+            else:
+                for a in range(3):
+                    for b in range(3):
+                        A[a, b] = g[a, b]
+                    u[a] = P[j, a] + g[3 + a, 0] * angle
+            for a in range(3):
+                u[a] += A[a, 0] * v[0] + A[a, 1] * v[1] + A[a, 2] * v[2]
+                for b in range(3):
+                    W[a, b] = A[a, 0] * Rt[0, b] + A[a, 1] * Rt[1, b] + A[a, 2] * Rt[2, b]
+            v[:] = u
+            Rt[:, :] = W
 
 
 @inlined

@@ -8,8 +8,10 @@ specialised product (for an axis-aligned revolute joint two columns scaled by co
 cross product; for a prismatic joint a column times q added to the translation; Rodrigues' matrix for an
 unaligned revolute joint), oMi = oMparent * liMi, and the frame's placement last. Eigen's 3x3 products
 sum rows 0 and 1 left to right (SSE2 packets) and row 2 as a0 b0 + (a1 b1 + a2 b2) (its unrolled scalar
-reduction): :func:`_dot` does the same. That depends on how Pinocchio was built, so a robot keeps its
-exact chain only if it reproduces Pinocchio's bits on probe configurations (:func:`exact_chain`).
+reduction): :func:`_dot` does the same. The frame's rotation, for a task space with orientation, is
+oMi's rotation times the frame's, the same product (:func:`exact_pose`). That depends on how Pinocchio
+was built, so a robot keeps its exact chain only if it reproduces Pinocchio's bits on probe
+configurations (:func:`exact_chain`).
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from numpy.typing import NDArray
 from gbds._numba import entry, inlined
 from gbds._typing import FloatArray
 
-__all__ = ["ExactChain", "exact_chain", "exact_position", "exact_positions"]
+__all__ = ["ExactChain", "exact_chain", "exact_pose", "exact_poses", "exact_position", "exact_positions"]
 
 #: Joint kinds of the exact chain.
 _REVOLUTE, _PRISMATIC, _UNALIGNED = 0, 1, 2
@@ -135,6 +137,75 @@ def exact_position(
         out[r] = t[r] + _dot(r, Rw, tip[0], tip[1], tip[2])
 
 
+@inlined
+def exact_pose(
+    q: FloatArray,
+    cols: NDArray[np.int64],
+    kinds: NDArray[np.int64],
+    axes: FloatArray,
+    R: FloatArray,
+    T: FloatArray,
+    tip: FloatArray,
+    tip_rotation: FloatArray,
+    scratch: FloatArray,
+    out: FloatArray,
+    rotation: FloatArray,
+) -> None:
+    """The end-effector's world position and rotation at one configuration, bit for bit Pinocchio's oMf
+    (for kernels).
+
+    Args:
+        q: see :func:`exact_position`.
+        cols: see :func:`exact_position`.
+        kinds: see :func:`exact_position`.
+        axes: see :func:`exact_position`.
+        R: see :func:`exact_position`.
+        T: see :func:`exact_position`.
+        tip: see :func:`exact_position`.
+        tip_rotation: the end-effector frame's rotation in its joint's frame (3, 3).
+        scratch: work space (11, 3).
+        out: written with the position (3,) [m].
+        rotation: written with the rotation (3, 3).
+    """
+    exact_position(q, cols, kinds, axes, R, T, tip, scratch, out)
+    Rw = scratch[0:3]  # oMi's rotation, as exact_position left it
+    for r in range(3):
+        for c in range(3):
+            rotation[r, c] = _dot(r, Rw, tip_rotation[0, c], tip_rotation[1, c], tip_rotation[2, c])
+
+
+@entry
+def exact_poses(
+    Q: FloatArray,
+    cols: NDArray[np.int64],
+    kinds: NDArray[np.int64],
+    axes: FloatArray,
+    R: FloatArray,
+    T: FloatArray,
+    tip: FloatArray,
+    tip_rotation: FloatArray,
+    out: FloatArray,
+    rotations: FloatArray,
+) -> None:
+    """:func:`exact_pose` for each row of Q.
+
+    Args:
+        Q: configurations (N, n) [m, rad].
+        cols: see :func:`exact_position`.
+        kinds: see :func:`exact_position`.
+        axes: see :func:`exact_position`.
+        R: see :func:`exact_position`.
+        T: see :func:`exact_position`.
+        tip: see :func:`exact_position`.
+        tip_rotation: see :func:`exact_pose`.
+        out: written with the positions (N, 3) [m].
+        rotations: written with the rotations (N, 3, 3).
+    """
+    scratch = np.empty((11, 3))
+    for r in range(Q.shape[0]):
+        exact_pose(Q[r], cols, kinds, axes, R, T, tip, tip_rotation, scratch, out[r], rotations[r])
+
+
 @entry
 def exact_positions(
     Q: FloatArray,
@@ -191,17 +262,21 @@ def _compile(model: pin.Model, frame_id: int) -> ExactChain | None:
     )
 
 
-def exact_chain(model: pin.Model, frame_id: int, q_home: FloatArray) -> ExactChain | None:
-    """The exact chain of a frame, if it reproduces Pinocchio's positions bit for bit.
+def exact_chain(
+    model: pin.Model, frame_id: int, q_home: FloatArray, rotations: bool = False
+) -> ExactChain | None:
+    """The exact chain of a frame, if it reproduces Pinocchio's positions (and rotations) bit for bit.
 
     Args:
         model: the reduced model (one configuration coordinate per joint: no continuous joints).
         frame_id: the end-effector frame's index in ``model.frames``.
         q_home: the home posture (n,) [m, rad]; the probes are drawn around it.
+        rotations: whether the frame's rotations must be reproduced too (:func:`exact_pose`, with the
+            frame's own rotation), for a task space with orientation.
 
     Returns:
         The chain as :func:`exact_position` takes it, or None when a joint is of another kind or a probe
-        configuration's position differs from Pinocchio's in any bit.
+        configuration's position (or rotation) differs from Pinocchio's in any bit.
     """
     if model.nq != model.nv or model.nq != q_home.shape[0]:
         return None
@@ -210,10 +285,17 @@ def exact_chain(model: pin.Model, frame_id: int, q_home: FloatArray) -> ExactCha
         return None
     Q = q_home + np.random.default_rng(0).normal(0.0, 1.5, (_PROBES, model.nq))
     out = np.empty((_PROBES, 3))
-    exact_positions(Q, *chain, out)
+    Rs = np.empty((_PROBES, 3, 3))
+    if rotations:
+        exact_poses(Q, *chain, np.ascontiguousarray(model.frames[frame_id].placement.rotation), out, Rs)
+    else:
+        exact_positions(Q, *chain, out)
     data = model.createData()
-    for q, x in zip(Q, out, strict=True):
+    for q, x, R in zip(Q, out, Rs, strict=True):
         pin.forwardKinematics(model, data, q)
-        if not np.array_equal(pin.updateFramePlacement(model, data, frame_id).translation, x):
+        placement = pin.updateFramePlacement(model, data, frame_id)
+        if not np.array_equal(placement.translation, x):
+            return None
+        if rotations and not np.array_equal(placement.rotation, R):
             return None
     return chain

@@ -38,7 +38,9 @@ from gbds.robot.arguments import LoadArguments, PlanarBase, checked_arguments, p
 from gbds.robot.chain import CONTINUOUS, unaligned_axis
 from gbds.robot.descriptions import Description, resolve
 from gbds.robot.home import home_warning
-from gbds.robot.model import Robot, frame_index
+from gbds.robot.joints import frame_index
+from gbds.robot.model import Robot
+from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE
 from gbds.robot.urdf_check import check_urdf
 
 __all__ = ["add_planar_base", "load_robot"]
@@ -105,6 +107,7 @@ def load_robot(
     xacro_args: Mapping[str, str] | None = None,
     package_dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]] | None = None,
     name: str | None = None,
+    orientation_scale: float = DEFAULT_ORIENTATION_SCALE,
 ) -> Robot:
     """Load a robot as a kinematics oracle.
 
@@ -120,7 +123,11 @@ def load_robot(
         locked: values [m, rad] of joints not learned (default: the robot's home, else 0).
         planar_base: ((x_lower, x_upper), (y_lower, y_upper)) [m]: adds prismatic joints ``base_x``,
             ``base_y``.
-        task_axes: the end-effector coordinates learned, e.g. ``"xyz"`` or ``"xy"`` for a planar arm.
+        task_axes: what is learned of the end-effector's pose: its world position's coordinates, e.g.
+            ``"xyz"`` or ``"xy"`` for a planar arm; ``"pose"``, the position and the orientation (a
+            rotation vector relative to the rotation at q_home, scaled by ``orientation_scale``); or
+            ``"xyz+x"``/``"xyz+y"``/``"xyz+z"``, the position and the direction of that axis of the
+            end-effector frame (5 degrees of freedom). See :mod:`gbds.robot.task_space`.
         home: the home posture q_home (n,) [m, rad] (default: the robot's home, else 0, clipped to the
             limits; a default that is singular or at a joint limit warns, suggesting another).
         xacro_args: xacro arguments, for ``.xacro`` descriptions.
@@ -128,12 +135,23 @@ def load_robot(
             the description's).
         name: the robot's name (default: the built-in or example-robot-data name, else the URDF's
             ``<robot name="...">``).
+        orientation_scale: s [m/rad], how many metres of task space one radian of orientation weighs
+            (finite, > 0; used by the task spaces with orientation).
 
     Returns:
         The robot, reduced to the learned joints.
     """
     args = checked_arguments(
-        spec, end_effector, joints, locked, planar_base, task_axes, xacro_args, package_dirs, name
+        spec,
+        end_effector,
+        joints,
+        locked,
+        planar_base,
+        task_axes,
+        xacro_args,
+        package_dirs,
+        name,
+        orientation_scale,
     )
     desc = resolve(args.spec, args.xacro_args)
     if args.package_dirs is not None:
@@ -175,7 +193,7 @@ def _load(desc: Description, args: LoadArguments, home: ArrayLike | None) -> Rob
     for j in range(1, model.njoints):
         if model.joints[j].nv != 1:
             unaligned_axis(model, j)  # raises UnsupportedRobot for multi-DOF joints
-    return _with_home(desc, model, ee, args.task_axes, home, urdf, locked_values, q_ref)
+    return _with_home(desc, model, ee, args, home, urdf, locked_values, q_ref)
 
 
 def _robot_urdf(desc: Description, planar_base: PlanarBase | None) -> tuple[str, dict[str, str]]:
@@ -350,7 +368,7 @@ def _with_home(
     desc: Description,
     model: pin.Model,
     ee: str,
-    task_axes: str,
+    args: LoadArguments,
     home: ArrayLike | None,
     urdf: str,
     locked_values: Mapping[str, float],
@@ -371,7 +389,7 @@ def _with_home(
                 if not math.isfinite(v)
             ]
             raise NonFiniteError(f"home holds NaN or inf for joints {', '.join(bad)}") from None
-    robot = Robot(desc, model, ee, task_axes, home_q, urdf, locked_values, q_ref)
+    robot = Robot(desc, model, ee, args.task_axes, home_q, urdf, locked_values, q_ref, args.orientation_scale)
     if home is not None and not np.array_equal(robot.home, home_q):
         outside = [n for n, v, h in zip(order, home_q, robot.home, strict=True) if v != h]
         raise InvalidInput(f"home posture outside the joint limits for {', '.join(outside)}")

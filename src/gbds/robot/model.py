@@ -10,83 +10,26 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Any, NoReturn
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from gbds._typing import FloatArray
+from gbds._typing import FloatArray, IntArray
 from gbds._validation import as_int, as_matrix
-from gbds.exceptions import FrameNotFound, InvalidInput, NonFiniteError, ShapeError, UnsupportedRobot
-from gbds.robot.chain import CONTINUOUS, Chain, chain_positions, compile_chain, is_prismatic
+from gbds.exceptions import InvalidInput, NonFiniteError, ShapeError
+from gbds.robot.chain import Chain, chain_poses, chain_positions, compile_chain
 from gbds.robot.descriptions import Description
 from gbds.robot.exact_chain import ExactChain, exact_chain
+from gbds.robot.joints import JointInfo, frame_index, learned_joints
+from gbds.robot.task_kernels import pose_task_vector, task_vectors
+from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE, TaskSpace
 
-__all__ = ["AXIS_INDEX", "JointInfo", "Robot", "frame_index"]
+__all__ = ["Robot"]
 
 
-#: The task axes' letters -> coordinates of a world position.
-AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
 _F64 = np.dtype(np.float64)
-
-
-@dataclass(frozen=True)
-class JointInfo:
-    """One learned joint: its name, ``revolute``/``prismatic``/``continuous``, limits [m] or [rad]."""
-
-    name: str
-    type: str
-    lower: float
-    upper: float
-
-
-def frame_index(model: pin.Model, name: str) -> int:
-    """The index of a frame of a model.
-
-    Args:
-        model: the Pinocchio model.
-        name: the frame's name.
-
-    Returns:
-        Its index in ``model.frames``.
-
-    Raises:
-        FrameNotFound: naming the closest valid frames.
-    """
-    if not isinstance(name, str):
-        raise InvalidInput(f"a frame name must be a string, got {name!r}")
-    if not model.existFrame(name):
-        raise FrameNotFound(name, [f.name for f in model.frames])
-    return int(model.getFrameId(name))
-
-
-def _learned_joints(model: pin.Model) -> tuple[list[JointInfo], list[int], list[int]]:
-    """The reduced model's joints, and per joint Pinocchio's q index of its value and of its cos
-    (continuous joints; -1 for the others)."""
-    joints: list[JointInfo] = []
-    cos_index: list[int] = []
-    q_index: list[int] = []
-    for j in range(1, model.njoints):
-        jm = model.joints[j]
-        short = jm.shortname()
-        if short in CONTINUOUS:
-            joints.append(JointInfo(model.names[j], "continuous", -math.pi, math.pi))
-            cos_index.append(jm.idx_q)
-            q_index.append(jm.idx_q + 1)
-        else:
-            kind = "prismatic" if is_prismatic(short) else "revolute"
-            lo, hi = float(model.lowerPositionLimit[jm.idx_q]), float(model.upperPositionLimit[jm.idx_q])
-            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-                raise UnsupportedRobot(
-                    f"joint {model.names[j]!r} has no usable limits ({lo}, {hi}): gbds samples "
-                    "within joint limits, so every learned revolute or prismatic joint needs finite ones"
-                )
-            joints.append(JointInfo(model.names[j], kind, lo, hi))
-            cos_index.append(-1)
-            q_index.append(jm.idx_q)
-    return joints, cos_index, q_index
 
 
 def _bad_rng(rng: object) -> NoReturn:
@@ -94,21 +37,26 @@ def _bad_rng(rng: object) -> NoReturn:
 
 
 class Robot:
-    """A robot reduced to the learned joints, with the end-effector position as task space.
+    """A robot reduced to the learned joints, with the end-effector's position (and orientation) as task
+    space.
 
-    ``q`` is (n,) with n = ``n_joints``; task positions x are (k,) with k = ``n_task`` (the chosen
-    ``task_axes`` of the end-effector frame's world position [m]). Built by
-    :func:`~gbds.robot.loading.load_robot`.
+    ``q`` is (n,) with n = ``n_joints``; task vectors x are (k,) with k = ``n_task``: the chosen
+    ``task_axes`` of the end-effector frame's world position [m], or for a task space with orientation
+    the position and the scaled orientation (:class:`~gbds.robot.task_space.TaskSpace`, relative to the
+    end-effector's rotation at q_home). Built by :func:`~gbds.robot.loading.load_robot`.
 
     Args:
         description: where the robot came from, with its defaults.
         model: the reduced Pinocchio model: one joint per learned joint.
         end_effector: the frame whose position is learned.
-        task_axes: the learned coordinates of its world position, e.g. ``"xyz"``.
+        task_axes: what is learned of its pose (:func:`~gbds.robot.task_space.parse_task_axes`): letters
+            of ``"xyz"`` for its world position, ``"pose"``, or ``"xyz+x"``/``"xyz+y"``/``"xyz+z"``.
         home: the home posture q_home (n,) [m, rad], clipped to the joint limits.
         urdf: the URDF text of the full model (with the planar base, if any).
         locked: values [m, rad] of the joints not learned, by name.
         reference: the full model's configuration (its nq,) at which it was reduced.
+        orientation_scale: s [m/rad], the length one radian of orientation weighs in x (orientation
+            tasks only).
     """
 
     def __init__(
@@ -121,6 +69,7 @@ class Robot:
         urdf: str,
         locked: Mapping[str, float],
         reference: FloatArray,
+        orientation_scale: float = DEFAULT_ORIENTATION_SCALE,
     ) -> None:
         self.name = description.name
         self.description = description
@@ -135,19 +84,30 @@ class Robot:
         self.end_effector = end_effector
         self.frame_id = model.getFrameId(end_effector)
         self.task_axes = task_axes
-        self._axes = np.array([AXIS_INDEX[a] for a in task_axes], dtype=np.int64)
-        joints, self._cos_index, self._q_index = _learned_joints(model)
+        joints, self._cos_index, self._q_index = learned_joints(model)
         self.joints: tuple[JointInfo, ...] = tuple(joints)
         self.joint_names: tuple[str, ...] = tuple(j.name for j in joints)
         self.lower: FloatArray = np.array([j.lower for j in joints])
         self.upper: FloatArray = np.array([j.upper for j in joints])
         self.n_joints = len(joints)
-        self.n_task = len(task_axes)
         self._direct = all(c < 0 for c in self._cos_index)
         self._q_shape = (self.n_joints,)
         self._all_axes = task_axes == "xyz"
         self.home: FloatArray = self.clip(home)
         self._chain = compile_chain(model, self.frame_id)
+        #: The end-effector frame's rotation in its joint's frame (3, 3), as :func:`~gbds.robot.chain.
+        #: chain_poses` and :func:`~gbds.robot.exact_chain.exact_pose` take it; read-only by convention.
+        self.tip_rotation: FloatArray = np.array(model.frames[self.frame_id].placement.rotation, order="C")
+        #: What is learned of the end-effector's pose; orientations are relative to its rotation at q_home.
+        self.task_space = TaskSpace(task_axes, orientation_scale, self.placement(self.home).rotation)
+        self.n_task = self.task_space.k
+        self._axes = self.task_space.position_index
+        # pose_task_vector's arguments after (p, R) but x, with its scratch; None for a position task.
+        # (Few attributes: past 30 an instance's attribute lookups are slower, and fk's with them.)
+        self._pose: tuple[int, IntArray, int, FloatArray, float, FloatArray] | None = None
+        if self.task_space.has_orientation:
+            self._pose = (*self.task_space.kernel_arguments, np.empty((3, 3)))
+        #: x_home (k,): the task vector at q_home (a pose task's rotation part is zero there).
         self.home_position: FloatArray = self.fk(self.home)
 
     @property
@@ -160,6 +120,11 @@ class Robot:
         """
         return self._chain
 
+    @property
+    def orientation_scale(self) -> float:
+        """s [m/rad], the length one radian of orientation weighs in x (task spaces with orientation)."""
+        return self.task_space.scale
+
     @functools.cached_property
     def exact_chain(self) -> ExactChain | None:
         """FK with Pinocchio's own operations, for the compiled loop; probed on first use, so that a robot
@@ -167,9 +132,10 @@ class Robot:
 
         Returns:
             The chain (:func:`gbds.robot.exact_chain.exact_chain`), or None where it does not reproduce
-            Pinocchio's FK bit for bit.
+            Pinocchio's FK bit for bit (the positions, and for a task space with orientation the
+            end-effector's rotations too).
         """
-        return exact_chain(self.model, self.frame_id, self.home)
+        return exact_chain(self.model, self.frame_id, self.home, rotations=self.task_space.has_orientation)
 
     # -- configuration ---------------------------------------------------------------------------------
     def to_pinocchio(self, q: ArrayLike) -> FloatArray:
@@ -282,13 +248,14 @@ class Robot:
 
     # -- kinematics ------------------------------------------------------------------------------------
     def fk(self, q: ArrayLike) -> FloatArray:
-        """The end-effector position x = FK(q), through Pinocchio.
+        """The task vector x = FK(q), through Pinocchio.
 
         Args:
             q: the configuration (n,) [m, rad], finite.
 
         Returns:
-            The position x (k,) [m] (only the task axes).
+            x (k,): the end-effector's position [m] (only the task axes), for a task space with orientation
+            followed by the scaled orientation (:func:`~gbds.robot.task_space.task_vector`).
         """
         # Every step here is timed against bare Pinocchio (scripts/bench_fk.py): a float64 array skips
         # asarray, and fk_unchecked is inlined.
@@ -297,8 +264,8 @@ class Robot:
             raise ShapeError(f"q must have shape ({self.n_joints},), got {arr.shape}")
         pin.forwardKinematics(self.model, self.data, arr if self._direct else self._to_pinocchio(arr))
         x = pin.updateFramePlacement(self.model, self.data, self.frame_id).translation
-        if not self._all_axes:
-            x = x[self._axes]
+        if not self._all_axes:  # (a task space with orientation is not "xyz": "xyz" pays no test for it)
+            x = self._task_vector() if self._pose else x[self._axes]
         # NaN and inf in q always reach the position (cos, sin and products propagate them): checking the
         # k outputs as Python floats is cheaper than any numpy reduction over the n inputs.
         if not math.isfinite(sum(x.tolist())):
@@ -312,37 +279,57 @@ class Robot:
             q: the configuration, a finite float64 array (n,) [m, rad].
 
         Returns:
-            The position x (k,) [m], a fresh array.
+            x (k,), a fresh array.
         """
         pin.forwardKinematics(self.model, self.data, q if self._direct else self._to_pinocchio(q))
         x = pin.updateFramePlacement(self.model, self.data, self.frame_id).translation  # a fresh copy
-        return x if self._all_axes else x[self._axes]
+        if self._all_axes:
+            return x
+        return self._task_vector() if self._pose else x[self._axes]
+
+    def _task_vector(self) -> FloatArray:
+        """x (k,) of a task space with orientation, from the end-effector's placement just updated: the
+        kernel the compiled loop calls too, on the same translation and rotation, so the same bits."""
+        assert self._pose is not None
+        placement = self.data.oMf[self.frame_id]
+        x = np.empty(6)
+        pose_task_vector(placement.translation, placement.rotation, *self._pose, x)
+        return x
 
     def fk_batch(self, Q: ArrayLike) -> FloatArray:
-        """End-effector positions for many configurations, without a Python loop per row.
+        """Task vectors for many configurations, without a Python loop per row.
 
         Evaluates the chain of Pinocchio's joint placements from the model (compiled with numba); tests
-        hold it equal to :meth:`fk` and to an independent URDF computation.
+        hold it equal to :meth:`fk` (to ~1e-12: the chain is walked in another order) and to an
+        independent URDF computation.
 
         Args:
             Q: configurations (N, n) [m, rad], finite.
 
         Returns:
-            The positions (N, k) [m].
+            x (N, k): the positions [m] (and the scaled orientations, as :meth:`fk`'s).
         """
         Q = as_matrix(Q, self.n_joints, "Q")
         out = np.empty((Q.shape[0], 3))
-        chain_positions(np.ascontiguousarray(Q), *self._chain, out)
-        return out[:, self._axes]
+        if not self._pose:
+            chain_positions(np.ascontiguousarray(Q), *self._chain, out)
+            return out[:, self._axes]
+        rotations = np.empty((Q.shape[0], 3, 3))
+        chain_poses(np.ascontiguousarray(Q), *self._chain, self.tip_rotation, out, rotations)
+        x = np.empty((Q.shape[0], 6))
+        task_vectors(out, rotations, *self.task_space.kernel_arguments, x)
+        return x
 
     def jacobian(self, q: ArrayLike) -> FloatArray:
-        """The positional Jacobian of the end-effector (LOCAL_WORLD_ALIGNED), through Pinocchio.
+        """The task Jacobian of the end-effector, from Pinocchio's (LOCAL_WORLD_ALIGNED) frame Jacobian.
 
         Args:
             q: the configuration (n,) [m, rad], finite.
 
         Returns:
-            dx/dq (k, n): [m/rad] for revolute, dimensionless for prismatic columns.
+            dx/dq (k, n): [m/rad] for revolute, dimensionless for prismatic columns (the orientation rows
+            of a pose or axis task: s times [1] and [1/m]; :meth:`TaskSpace.jacobian
+            <gbds.robot.task_space.TaskSpace.jacobian>`).
         """
         q = self._checked_q(q)
         J = pin.computeFrameJacobian(
@@ -352,6 +339,10 @@ class Robot:
             self.frame_id,
             pin.ReferenceFrame.LOCAL_WORLD_ALIGNED,
         )
+        if self._pose:
+            # computeFrameJacobian has placed the joints at q already
+            placement = pin.updateFramePlacement(self.model, self.data, self.frame_id)
+            return self.task_space.jacobian(placement, np.asarray(J))
         return np.asarray(J[:3][self._axes])
 
     def placement(self, q: ArrayLike, frame: str | None = None) -> pin.SE3:
@@ -381,9 +372,11 @@ class Robot:
         """A JSON-ready summary of the robot.
 
         Returns:
-            The name, source, joints (with limits [m, rad]), end-effector, task axes, home posture
-            q_home and its position x_home [m].
+            The name, source, joints (with limits [m, rad]), end-effector, task axes, the task space (its
+            description, the names of x's coordinates, and the orientation scale s [m/rad] when it holds
+            an orientation), home posture q_home and its task vector x_home.
         """
+        space = self.task_space
         return {
             "robot": self.name,
             "source": str(self.description.source) if self.description.source else None,
@@ -392,6 +385,9 @@ class Robot:
             ],
             "end_effector": self.end_effector,
             "task_axes": self.task_axes,
+            "task_space": space.describe(),
+            "task_coordinates": list(space.coordinate_names),
+            **({"orientation_scale": space.scale} if space.has_orientation else {}),
             "home": self.home.tolist(),
             "home_position": self.home_position.tolist(),
         }

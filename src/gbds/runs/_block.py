@@ -26,7 +26,8 @@ from gbds.learning.compiled import (
     noise_perturb,
 )
 from gbds.learning.weights import sample_weight
-from gbds.robot.exact_chain import ExactChain, exact_position
+from gbds.robot.exact_chain import ExactChain, exact_pose, exact_position
+from gbds.robot.task_space import KIND_POSITION, task_vector
 
 #: A kernel's status beside the learner's (negative) error codes: done, the frontier must grow first, a
 #: position outside the frontier's key range.
@@ -36,8 +37,12 @@ DONE, NEED_ROOM, OUT_OF_RANGE = 0, 1, 2
 LoopArrays = tuple[FloatArray, FloatArray]
 #: The sample buffers q (N, n), x (N, k), x_star (N, k), weight (N,), event (N,).
 Buffers = tuple[FloatArray, FloatArray, FloatArray, FloatArray, NDArray[np.uint8]]
-#: (the exact chain, the task axes' coordinates (k,), the weight's unit scale S (n,), [eff_max]).
-Oracle = tuple[ExactChain, IntArray, FloatArray, FloatArray]
+#: The task space as :func:`~gbds.robot.task_space.task_vector` takes it after (p, R): (kind, the position
+#: coordinates learned, the tool axis, R_ref^T (3, 3), s [m/rad]) (``TaskSpace.kernel_arguments``).
+TaskArrays = tuple[int, IntArray, int, FloatArray, float]
+#: (the exact chain, the end-effector frame's rotation in its joint's frame (3, 3), the task space, the
+#: weight's unit scale S (n,), [eff_max]).
+Oracle = tuple[ExactChain, FloatArray, TaskArrays, FloatArray, FloatArray]
 
 
 @inlined
@@ -70,16 +75,17 @@ def _sample(
     else:
         for j in range(q.shape[0]):
             q[j] = LQ[2, j] + home_frac * (LQ[0, j] - LQ[2, j])
-    chain, axes = o[0], o[1]
-    pos = scratch[11]
-    exact_position(q, chain[0], chain[1], chain[2], chain[3], chain[4], chain[5], scratch[:11], pos)
-    for j in range(x.shape[0]):
-        x[j] = pos[axes[j]]
-    w = sample_weight(x_star, LX[1], x, LX[0], q, LQ[1], o[2], o[3][0])
-    p = m[4]
-    code, idx, bw = llm_update(
-        x, q, w, m[0], m[1], m[2], m[3], P, cells, p[0], p[1], p[2], cell_x, key, idx, bw, g
-    )
+    chain, t = o[0], o[2]
+    pos, rot, M = scratch[11], scratch[12:15], scratch[15:18]
+    if t[0] == KIND_POSITION:
+        exact_position(q, chain[0], chain[1], chain[2], chain[3], chain[4], chain[5], scratch[:11], pos)
+    else:
+        exact_pose(
+            q, chain[0], chain[1], chain[2], chain[3], chain[4], chain[5], o[1], scratch[:11], pos, rot
+        )
+    task_vector(pos, rot, t[0], t[1], t[2], t[3], t[4], M, x)  # Robot.fk's kernel: the same bits
+    w = sample_weight(x_star, LX[1], x, LX[0], q, LQ[1], o[3], o[4][0])
+    code, idx, bw = llm_update(x, q, w, m, P, cells, cell_x, key, idx, bw, g)
     b[3][i] = w
     b[4][i] = event
     LQ[1, :] = q
@@ -90,9 +96,10 @@ def _sample(
 
 @inlined
 def _work(k: int, n: int) -> tuple[IntArray, IntArray, IntArray, FloatArray, FloatArray, FloatArray]:
-    """The kernels' work buffers: the learner's (cell_x, key, idx, bw, g) and FK scratch (12, 3)."""
+    """The kernels' work buffers: the learner's (cell_x, key, idx, bw, g) and FK scratch (18, 3): the exact
+    chain's (11, 3), then the end-effector's position, rotation and the task vector's scratch (3, 3)."""
     cell_x, key, idx, bw, g = llm_buffers(k, n)
-    return cell_x, key, idx, bw, g, np.empty((12, 3))
+    return cell_x, key, idx, bw, g, np.empty((18, 3))
 
 
 @entry

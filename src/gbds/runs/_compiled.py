@@ -42,7 +42,7 @@ from gbds.learning.model import InverseModel
 from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import unit_scale
 from gbds.robot.collision import CollisionChecker
-from gbds.robot.model import AXIS_INDEX, Robot
+from gbds.robot.model import Robot
 from gbds.runs._block import DONE, NEED_ROOM, OUT_OF_RANGE, Buffers, ds_block, gb_block
 from gbds.runs.config import RunConfig
 
@@ -81,9 +81,9 @@ class CompiledPath:
         self.loop = loop
         chain = robot.exact_chain
         assert chain is not None
-        axes = np.array([AXIS_INDEX[a] for a in robot.task_axes], dtype=np.int64)
         scale = unit_scale([j.type for j in robot.joints], loop.config.prismatic_scale)
-        self.oracle = (chain, axes, scale, np.array([loop.config.eff_max]))
+        task = robot.task_space.kernel_arguments
+        self.oracle = (chain, robot.tip_rotation, task, scale, np.array([loop.config.eff_max]))
 
     @staticmethod
     def fits(loop: Loop) -> bool:

@@ -27,7 +27,7 @@ from gbds.exploration.explorer import Explorer
 from gbds.exploration.goal_babbling import GoalBabbling
 from gbds.exploration.progress import LearningProgress
 from gbds.exploration.targets import load_targets
-from gbds.learning.local_linear_map import LocalLinearMap
+from gbds.learning.local_linear_map import LocalLinearMap, default_radius
 from gbds.learning.model import InverseModel
 from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import unit_scale
@@ -35,6 +35,7 @@ from gbds.robot.collision import CollisionChecker
 from gbds.robot.collision_matrix import CollisionMatrix
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
+from gbds.robot.task_space import TaskSpace
 from gbds.runs.collisions import COLLISIONS, build_checker
 from gbds.runs.fields import check_fields
 from gbds.runs.sizes import bytes_per_sample, estimate_bytes
@@ -85,7 +86,10 @@ class RunConfig:
     keep: list[int] = field(default_factory=list)
     checkpoint_every: int = 10_000
     # the learner, the local linear map: radius d [m] and learning rate eta
-    radius: float = _default(LocalLinearMap, "radius")
+    #: None: the map's default for the robot's task space
+    #: (:func:`~gbds.learning.local_linear_map.default_radius`), resolved when the config is made, so that
+    #: ``config.json`` always holds the number.
+    radius: float | None = None
     learning_rate: float = _default(LocalLinearMap, "learning_rate")
     # the exploratory noise E_t(x*) w
     sigma: float = _default(ExplorationNoise, "sigma")
@@ -122,6 +126,8 @@ class RunConfig:
             setattr(self, name, value)
         if self.method not in METHODS:
             raise InvalidInput(f"unknown method {self.method!r}; valid: {', '.join(method_names())}")
+        if self.radius is None:
+            self.radius = default_radius(TaskSpace(self.robot.get("task_axes", "xyz")).k)
 
     def to_json(self) -> dict[str, Any]:
         """The config as ``config.json`` holds it.
@@ -180,7 +186,9 @@ def build_robot(config: RunConfig) -> Robot:
 
 
 def _goal_babbling(config: RunConfig, robot: Robot, targets: _Targets) -> Explorer:
-    return GoalBabbling(targets(config.targets), steps=config.steps, p_home=config.p_home)
+    return GoalBabbling(
+        targets(config.targets), steps=config.steps, p_home=config.p_home, task_space=robot.task_space
+    )
 
 
 def _direction_sampling(config: RunConfig, robot: Robot, targets: _Targets) -> Explorer:
@@ -222,7 +230,7 @@ class _Targets:
     def __call__(self, spec: str) -> FloatArray:
         if spec not in self._loaded:
             source = self.files.get(spec, spec)
-            self._loaded[spec] = load_targets(source, self.robot.home_position, self.robot.n_task)
+            self._loaded[spec] = load_targets(source, self.robot)
         return self._loaded[spec]
 
 
@@ -329,6 +337,8 @@ def eval_target_names(config: RunConfig, robot: Robot) -> tuple[list[str], str |
         return names, None if names else "no evaluation set was given (eval_targets is empty)"
     if config.method == "gb":
         return [config.targets], None
+    if robot.task_space.has_orientation:
+        return ["poses81"], None
     if robot.n_task == 3:
         return ["grid45"], None
     return [], (

@@ -23,10 +23,12 @@ import numpy as np
 
 from gbds._typing import FloatArray
 from gbds.exceptions import CorruptRun, GbdsWarning
-from gbds.exploration.targets import NAMED_SETS, load_targets
+from gbds.exploration.pose_targets import is_pose_set
+from gbds.exploration.targets import is_named_set, load_targets
 from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
+from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE, KIND_POSITION, parse_task_axes
 from gbds.runs.collisions import collision_copies, collision_files
 from gbds.runs.config import Components, RunConfig, build
 from gbds.runs.folder import RunFolder
@@ -91,6 +93,8 @@ def run_files(config: RunConfig, components: Components) -> tuple[dict[str, byte
         "name": robot.name,
         "end_effector": robot.end_effector,
         "task_axes": robot.task_axes,
+        # only where orientation is learned, so that position runs' config.json stay as they were
+        **({"orientation_scale": robot.orientation_scale} if robot.task_space.has_orientation else {}),
         "planar_base": config.robot.get("planar_base"),
         "locked": _lock_values(robot, config.robot),
         "package_dirs": [str(p) for p in desc.package_dirs],
@@ -107,7 +111,7 @@ def run_files(config: RunConfig, components: Components) -> tuple[dict[str, byte
     specs = ([config.targets] if config.method == "gb" else []) + list(components.eval_sets)
     for spec in dict.fromkeys(specs):
         path = Path(spec)
-        if spec in NAMED_SETS or not path.is_file():
+        if is_named_set(spec) or not path.is_file():
             continue
         data = path.read_bytes()
         rel = f"{TARGETS_DIR}/{len(resolved['targets']):02d}-{path.name}"
@@ -182,6 +186,7 @@ def load_run_robot(run: RunFolder) -> Robot:
         home = np.asarray(resolved["home"], dtype=np.float64)
         home_position = np.asarray(resolved["home_position"], dtype=np.float64)
         package_dirs = [str(p) for p in resolved["package_dirs"]]
+        scale = float(resolved.get("orientation_scale", DEFAULT_ORIENTATION_SCALE))
     except (KeyError, TypeError, ValueError):
         raise CorruptRun(
             f"{run.path / 'config.json'}: 'resolved' lacks or mistypes the robot's values"
@@ -196,6 +201,7 @@ def load_run_robot(run: RunFolder) -> Robot:
         home=home,
         package_dirs=package_dirs,
         name=name,
+        orientation_scale=scale,
     )
     check_rebuilt_home(robot, home_position, f"{copy}", "the run", stacklevel=2)
     return robot
@@ -247,13 +253,16 @@ def load_run_targets(run: RunFolder, spec: str, robot: Robot | None = None) -> F
     """
     files = _target_files(run)
     resolved = _resolved(run)
-    if robot is None and resolved is None:
+    # A position run's named sets and files need only its home position; pose sets and orientations the
+    # robot (its FK, its task space).
+    if robot is None and (
+        resolved is None or is_pose_set(spec) or parse_task_axes(resolved["task_axes"])[0] != KIND_POSITION
+    ):
         robot = load_run_robot(run)
     if robot is not None:
-        home, k = robot.home_position, robot.n_task
-    else:
-        assert resolved is not None
-        home, k = np.asarray(resolved["home_position"], dtype=np.float64), len(str(resolved["task_axes"]))
+        return load_targets(files.get(spec, spec), robot)
+    assert resolved is not None
+    home, k = np.asarray(resolved["home_position"], dtype=np.float64), len(str(resolved["task_axes"]))
     return load_targets(files.get(spec, spec), home, k)
 
 

@@ -63,6 +63,7 @@ def check_fields(values: Mapping[str, Any], types: Mapping[str, str]) -> dict[st
     out["keep"] = _counts(values["keep"], out["samples"])
     out["noise_weights"] = _weights(values["noise_weights"])
     out["eval_targets"] = _names(values["eval_targets"])
+    out["radius"] = None if values["radius"] is None else _real(values["radius"], "radius")
     return out
 
 

@@ -29,7 +29,7 @@ from gbds.learning.weights import sample_weight, unit_scale
 from gbds.robot.collision import CollisionChecker
 from gbds.runs._compiled import CompiledPath
 from gbds.runs.config import Components, build_noise
-from gbds.runs.evaluation import reaching_errors
+from gbds.runs.evaluation import error_summary, reaching_errors_and_angles
 from gbds.runs.folder import SAMPLE_COLUMNS
 
 __all__ = ["Loop", "Observer"]
@@ -125,19 +125,18 @@ class Loop:
         """One point of the learning curve: reaching errors (noise off) on each evaluation set.
 
         Returns:
-            ``samples``, ``n_prototypes`` and mean / median / max error [m]; the first set's keys bare,
-            the others' prefixed with the set's name.
+            ``samples``, ``n_prototypes`` and mean / median / max error [m] (and angle error [deg] for a
+            task space with orientation: :func:`~gbds.runs.evaluation.error_summary`); the first set's
+            keys bare, the others' prefixed with the set's name.
         """
         entry: dict[str, Any] = {
             "samples": self.t,
             "n_prototypes": getattr(self.learner, "n_prototypes", None),
         }
         for name, targets in self.eval_sets.items():
-            errors = reaching_errors(self.robot, self.learner, targets)
+            errors, angles = reaching_errors_and_angles(self.robot, self.learner, targets)
             prefix = "" if name == next(iter(self.eval_sets)) else f"{name}."
-            entry[f"{prefix}mean_error_m"] = float(errors.mean())
-            entry[f"{prefix}median_error_m"] = float(np.median(errors))
-            entry[f"{prefix}max_error_m"] = float(errors.max())
+            entry.update(error_summary(errors, angles, prefix))
         return entry
 
     def compiled_path(self) -> CompiledPath | None:

@@ -3,7 +3,9 @@ standalone HTML file.
 
 It draws what the live view draws (the robot, the discovered positions coloured by time, x* and the arrow
 to it, the home position, Goal Babbling's targets) as an animation with meshcat's play/seek controls, and
-optionally a workspace behind. The robot and Goal Babbling's targets come from the run folder's own copies
+optionally a workspace behind; for a task space with orientation also the end-effector's frame at each
+sample, FK(q), and the frame of x*, as small triads (:mod:`gbds.viewer.frames`), and Goal Babbling's
+targets' frames. The robot and Goal Babbling's targets come from the run folder's own copies
 (:mod:`gbds.runs.copies`), so a moved run folder replays. The cloud, every m-th sample up to
 ``max_points``, grows in chunks, each revealed at its frame; it is drawn under the robot, and the first
 view frames the robot at home and its reach rather than the cloud. Sized for sharing, a standalone file
@@ -31,6 +33,16 @@ from gbds.runs.copies import load_run_robot, training_targets
 from gbds.runs.folder import RunFolder
 from gbds.viewer._animation import CompactAnimation, key_posture, serve_until_interrupted, write_page
 from gbds.viewer._meshcat import meshcat, mg
+from gbds.viewer.frames import (
+    FRAMES,
+    REACHED_FRAME,
+    TARGET_FRAMES,
+    draw_target_frames,
+    draw_target_triad,
+    draw_triad,
+    frame_pose,
+    target_quaternions,
+)
 from gbds.viewer.geometry import RobotGeometry
 from gbds.viewer.obstacles import draw_obstacles
 from gbds.viewer.scene import (
@@ -49,10 +61,12 @@ from gbds.viewer.scene import (
 )
 from gbds.viewer.server import MeshcatServer
 
-__all__ = ["CUT_COLOR", "replay"]
+__all__ = ["CUT_COLOR", "TARGET_FRAME", "replay"]
 
 #: The colour of the samples whose command a collision cut short: red, which viridis (time) never is.
 CUT_COLOR = (1.0, 0.0, 0.0)
+#: The scene path of x*'s frame (a task space with orientation).
+TARGET_FRAME = f"{FRAMES}/target"
 
 
 def _robot_of_run(run: RunFolder) -> Robot:
@@ -99,13 +113,16 @@ def _draw_still(
     targets: FloatArray | None,
     ground_truth: Any,
     size: float,
+    frames: bool,
 ) -> None:
-    """Draw the markers, Goal Babbling's targets (M, k) [m] and the ground truth; point the camera at the
-    robot at home, from where it and its reach are in view."""
+    """Draw the markers, Goal Babbling's targets (M, k) [m] (with ``frames``, their frames as triads) and
+    the ground truth; point the camera at the robot at home, from where it and its reach are in view."""
     embed = Embedding(robot)
     targets3 = None if targets is None else embed(targets)
     home = embed(robot.home_position[None, :])[0]
     draw_static_markers(vis, home, targets3, size)
+    if frames and targets is not None and len(targets):
+        draw_target_frames(vis[TARGET_FRAMES], robot.task_space, targets)
     if ground_truth is not None:
         _ground_truth(vis, ground_truth, embed, size)
     frame_camera(vis, *robot_view(robot, geometry.bounds(robot.to_pinocchio(robot.home))))
@@ -152,8 +169,11 @@ def _animate_robot(
     geometry: RobotGeometry,
     frames: NDArray[np.int64],
     samples: tuple[FloatArray, NDArray[np.float32], NDArray[np.float32]],
+    star_frames: FloatArray | None,
 ) -> None:
-    """Key every frame: the robot's posture, x* and the arrow to it from the previous position.
+    """Key every frame: the robot's posture, x* and the arrow to it from the previous position; with
+    ``star_frames`` (the orientations of x* at the frames as quaternions (F, 4), a task space with
+    orientation) the end-effector's frame FK(q) and x*'s frame.
 
     samples: q (N, n) and the embedded x, x_star (N, 3) [m].
     """
@@ -166,6 +186,12 @@ def _animate_robot(
             frame[DIRECTION].set_property("position", "vector3", position)
             frame[DIRECTION].set_property("quaternion", "quaternion", quaternion)
             frame[DIRECTION].set_property("scale", "vector3", scale)
+            if star_frames is not None:
+                position, quaternion = frame_pose(robot.placement(q[s]))
+                frame[REACHED_FRAME].set_property("position", "vector3", position)
+                frame[REACHED_FRAME].set_property("quaternion", "quaternion", quaternion)
+                frame[TARGET_FRAME].set_property("position", "vector3", x_star[s].astype(np.float64).tolist())
+                frame[TARGET_FRAME].set_property("quaternion", "quaternion", star_frames[f].tolist())
 
 
 def _animate_cloud(
@@ -197,6 +223,7 @@ def _build_replay(
     point_size: float,
     kind: str,
     obstacles: Obstacles | None,
+    show_frames: bool,
 ) -> None:
     if (every is not None and every < 1) or not fps > 0 or max_points < 1 or max_chunks < 2:
         raise InvalidInput(
@@ -220,12 +247,18 @@ def _build_replay(
     if obstacles is not None:
         draw_obstacles(vis, obstacles)
     targets = _training_targets(run, robot) if show_targets else None
-    _draw_still(vis, robot, geometry, targets, ground_truth, point_size)
+    triads = show_frames and robot.task_space.has_orientation
+    _draw_still(vis, robot, geometry, targets, ground_truth, point_size, triads)
     cut = (samples["event"] & EVENT_CUT) != 0
     reveal, chunk_paths = _draw_cloud(vis, x, frames, max_chunks, max_points, point_size, cut)
 
     anim = CompactAnimation(default_framerate=fps)
-    _animate_robot(anim, vis, robot, geometry, frames, (q, x, x_star))
+    star_frames = None
+    if triads:
+        draw_triad(vis[REACHED_FRAME])
+        draw_target_triad(vis[TARGET_FRAME], robot.task_space)
+        star_frames = target_quaternions(robot.task_space, samples["x_star"][frames])
+    _animate_robot(anim, vis, robot, geometry, frames, (q, x, x_star), star_frames)
     _animate_cloud(anim, vis, chunk_paths, reveal, len(frames) - 1)
     if len(frames) > 1:  # a single frame is a still: three.js chokes on clips of no duration
         vis.set_animation(anim, play=True, repetitions=1)
@@ -245,6 +278,7 @@ def replay(
     port: int | None = None,
     geometry: str = "visual",
     obstacles: Obstacles | None = None,
+    show_frames: bool = True,
 ) -> Path | None:
     """Animate a saved run with meshcat.
 
@@ -271,6 +305,9 @@ def replay(
         geometry: The robot drawn by its ``"visual"`` or its ``"collision"`` geometry.
         obstacles: Obstacles and a floor drawn in the scene (:func:`gbds.robot.obstacles.load_obstacles`);
             None: those of the run's copy, for a run explored with collisions "all".
+        show_frames: for a task space with orientation, draw the end-effector's frame at each sample (FK(q)),
+            x*'s frame and Goal Babbling's targets' frames as small triads (x red, y green, z blue, 3 cm);
+            False: none of them.
 
     Returns:
         The HTML file's path, or None once serving ended with Ctrl-C.
@@ -296,6 +333,7 @@ def replay(
             point_size,
             geometry,
             obstacles,
+            show_frames,
         )
         if html is not None:
             return write_page(server, html, f"gbds replay: {run.path.name}")

@@ -67,21 +67,23 @@ GROUND_TRUTH_COLOR = 0x808080
 
 
 class Embedding:
-    """Task positions (N, k) -> world positions (N, 3): missing axes take the end-effector's at home.
+    """Task vectors (N, k) -> world positions (N, 3): missing axes take the end-effector's at home (an
+    orientation's coordinates are left out).
 
     Args:
         robot: The robot whose task axes and home posture q_home define the embedding.
     """
 
     def __init__(self, robot: Robot) -> None:
-        self.axes = ["xyz".index(a) for a in robot.task_axes]
+        self.axes = robot.task_space.position_index.tolist()
+        self.k = robot.n_task
         self.fill = np.asarray(robot.placement(robot.home).translation, dtype=np.float64)
 
     def __call__(self, x: ArrayLike) -> NDArray[np.float32]:
         """Embed task positions.
 
         Args:
-            x: Task positions (N, k) [m], or world positions (N, 3) [m] (taken as they are).
+            x: Task vectors (N, k) (their positions [m]), or world positions (N, 3) [m] (taken as they are).
 
         Returns:
             World positions (N, 3) [m], float32.
@@ -90,8 +92,10 @@ class Embedding:
             ShapeError: ``x`` is not (N, k) nor (N, 3).
         """
         x = np.asarray(x, dtype=np.float64)
-        if x.ndim != 2 or x.shape[1] not in (len(self.axes), 3):
-            raise ShapeError(f"positions must have shape (N, {len(self.axes)}) or (N, 3), got {x.shape}")
+        if x.ndim != 2 or x.shape[1] not in (self.k, 3):
+            raise ShapeError(f"positions must have shape (N, {self.k}) or (N, 3), got {x.shape}")
+        if x.shape[1] == self.k:
+            x = x[:, : len(self.axes)]  # the position coordinates come first
         if x.shape[1] == 3:
             return x.astype(np.float32)
         out = np.tile(self.fill, (len(x), 1))
