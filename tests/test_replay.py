@@ -27,9 +27,11 @@ import trimesh
 
 from gbds import InvalidInput, Robot, RunError, ViewerError, load_robot
 from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_TARGET
+from gbds.exploration.targets import load_targets
 from gbds.runs.config import RunConfig
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import explore
+from gbds.viewer.frames import FRAMES, REACHED_FRAME, TARGET_FRAMES, TRIAD_LENGTH
 from gbds.viewer.geometry import RobotGeometry
 from gbds.viewer.replay import replay
 from gbds.viewer.scene import CLOUD, DIRECTION, GROUND_TRUTH, HOME, ROBOT, TARGET, TARGETS, Embedding
@@ -300,6 +302,39 @@ def test_replay_of_a_moved_run_reads_its_own_copies(tmp_path: Path) -> None:
     position = targets["object"]["geometries"][0]["data"]["attributes"]["position"]
     assert len(position["array"].data) == 3 * 3 * 4  # three targets, float32 (x, y, z)
     assert len(cloud_points(commands)) == 400
+
+
+def test_replay_of_a_pose_run_draws_target_and_reached_frames(tmp_path: Path) -> None:
+    """A Goal Babbling run on poses: the 81 targets' frames as triads (3 segments each, from the target's
+    position along its rotation's columns), the reached frame animated; none with show_frames=False."""
+    config = RunConfig(
+        robot={"spec": "panda", "task_axes": "pose"},
+        method="gb",
+        samples=600,
+        targets="poses81",
+        eval_every=300,
+    )
+    explore(config, out=tmp_path / "run")
+    robot = load_robot("panda", task_axes="pose")
+    html = replay(tmp_path / "run", html=tmp_path / "r.html")
+    assert html is not None
+    objects = {
+        c["path"]: c for c in scene_commands(html.read_text(encoding="utf-8")) if c["type"] == "set_object"
+    }
+    assert f"/meshcat/{REACHED_FRAME}" in objects
+    position = objects[f"/meshcat/{TARGET_FRAMES}"]["object"]["geometries"][0]["data"]["attributes"][
+        "position"
+    ]
+    vertices = np.frombuffer(position["array"].data, dtype=np.float32).reshape(81, 3, 2, 3)
+    targets = load_targets("poses81", robot)
+    rotations = robot.task_space.rotations(targets)
+    assert np.allclose(vertices[:, :, 0], targets[:, None, :3], atol=1e-6)  # every segment starts there
+    ends = targets[:, None, :3] + TRIAD_LENGTH * np.transpose(rotations, (0, 2, 1))
+    assert np.allclose(vertices[:, :, 1], ends, atol=1e-6)
+    bare = replay(tmp_path / "run", html=tmp_path / "bare.html", show_frames=False)
+    assert bare is not None
+    drawn = {c["path"] for c in scene_commands(bare.read_text(encoding="utf-8")) if c["type"] == "set_object"}
+    assert not any(path.startswith(f"/meshcat/{FRAMES}") for path in drawn)
 
 
 # -- serving and errors ------------------------------------------------------------------------------------
