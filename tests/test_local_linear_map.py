@@ -505,11 +505,21 @@ def test_load_names_what_the_file_is_not(tmp_path: Path) -> None:
 def wide_model(k: int, seed: int) -> tuple[LocalLinearMap, np.random.Generator]:
     """A k-D map (4 joints) trained on a dense cloud inside a sparse one, positions and orientation alike."""
     rng = np.random.default_rng(seed)
-    model = LocalLinearMap(np.linspace(-0.5, 0.5, 4), k, radius=0.05)
+    # the 3-D cutoff, wider than the 6-D default: a query of this sparse cloud then has several neighbours
+    model = LocalLinearMap(np.linspace(-0.5, 0.5, 4), k, radius=0.05, cutoff=3.0)
     X = np.concatenate([rng.uniform(0.0, 0.3, (1500, k)), rng.uniform(0.0, 1.5, (1500, k))])
     for x, q, w in zip(X, rng.normal(size=(3000, 4)), rng.uniform(0.0, 1.0, 3000), strict=True):
         model.update(x, q, w)
     return model, rng
+
+
+@pytest.mark.parametrize(
+    ("k", "radius", "cutoff"), [(1, 0.03, 3.0), (3, 0.03, 3.0), (4, 0.05, 2.0), (6, 0.05, 2.0)]
+)
+def test_defaults_depend_on_the_task_dimension(k: int, radius: float, cutoff: float) -> None:
+    model = LocalLinearMap(np.zeros(2), k)
+    assert (model.radius, model.cutoff) == (radius, cutoff)
+    assert LocalLinearMap.from_state(model.state()).cutoff == cutoff
 
 
 @pytest.mark.parametrize("k", [4, 5, 6])

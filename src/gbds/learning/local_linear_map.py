@@ -34,7 +34,14 @@ from gbds.learning._llm_grid import _CELL_MARGIN, MAX_TASK_DIM, _build_grid, axe
 from gbds.learning._llm_kernels import _predict_batch_kernel, _predict_kernel, _update_kernel
 from gbds.learning._llm_state import _checked_rows, _checked_scalars, _state_arrays
 
-__all__ = ["DEFAULT_POSE_RADIUS", "DEFAULT_RADIUS", "LocalLinearMap", "default_radius"]
+__all__ = [
+    "DEFAULT_CUTOFF",
+    "DEFAULT_POSE_CUTOFF",
+    "DEFAULT_POSE_RADIUS",
+    "DEFAULT_RADIUS",
+    "LocalLinearMap",
+    "map_defaults",
+]
 
 PathLike = str | os.PathLike[str]
 
@@ -44,18 +51,22 @@ _INITIAL_TABLE = 16
 #: task space holds many more prototypes per metre of position at one radius, and on panda's 81 poses d =
 #: 0.05 m learns both position and angle faster than 0.03 m (docs/orientation.md).
 DEFAULT_RADIUS, DEFAULT_POSE_RADIUS = 0.03, 0.05
+#: The neighbour cutoff [d] by default, likewise: in 6-D a cutoff of 2 d learns panda's 81 poses better
+#: than 3 d and, since the grid's cells are cutoff * d wide over the position, scans (2/3)^3 of the
+#: candidates (docs/orientation.md).
+DEFAULT_CUTOFF, DEFAULT_POSE_CUTOFF = 3.0, 2.0
 
 
-def default_radius(n_task: int) -> float:
-    """The default radius d [m] of a map of k task dimensions.
+def map_defaults(n_task: int) -> tuple[float, float]:
+    """The default radius d [m] and neighbour cutoff [d] of a map of k task dimensions.
 
     Args:
         n_task: k.
 
     Returns:
-        ``DEFAULT_RADIUS`` for k <= 3, ``DEFAULT_POSE_RADIUS`` above.
+        (``DEFAULT_RADIUS``, ``DEFAULT_CUTOFF``) for k <= 3, the ``DEFAULT_POSE_`` pair above.
     """
-    return DEFAULT_RADIUS if n_task <= 3 else DEFAULT_POSE_RADIUS
+    return (DEFAULT_RADIUS, DEFAULT_CUTOFF) if n_task <= 3 else (DEFAULT_POSE_RADIUS, DEFAULT_POSE_CUTOFF)
 
 
 def _writable_c(a: FloatArray) -> bool:
@@ -113,10 +124,11 @@ class LocalLinearMap:
     Args:
         q_home: home posture q_home (n,) [rad or m], the initial g everywhere.
         n_task: k, the task-space dimension (1 to 6).
-        radius: d [m], prototype spacing and width of the responsibilities (None: :func:`default_radius`).
+        radius: d [m], prototype spacing and width of the responsibilities (None: :func:`map_defaults`).
         learning_rate: eta > 0.
-        cutoff: neighbours count within ``cutoff * d``; 1 to 10 (at least d, so that the insertion test
-            sees every prototype within d; at most 10, so that b_p >= exp(-50) never underflows).
+        cutoff: neighbours count within ``cutoff * d`` (None: :func:`map_defaults`); 1 to 10 (at least
+            d, so that the insertion test sees every prototype within d; at most 10, so that b_p >=
+            exp(-50) never underflows).
         initial_capacity: prototypes allocated up front (grown by doubling).
     """
 
@@ -126,7 +138,7 @@ class LocalLinearMap:
         n_task: int,
         radius: float | None = None,
         learning_rate: float = 1.0,
-        cutoff: float = 3.0,
+        cutoff: float | None = None,
         initial_capacity: int = 1024,
     ) -> None:
         try:
@@ -138,9 +150,10 @@ class LocalLinearMap:
         self._q_home = np.array(as_vector(q_home, shape[0], "q_home"), order="C")
         self._k = task_dimension(n_task, MAX_TASK_DIM)
         cap = as_int(initial_capacity, "initial_capacity", minimum=1)
-        self._d = positive_float(default_radius(self._k) if radius is None else radius, "radius", "m")
+        default_d, default_cutoff = map_defaults(self._k)
+        self._d = positive_float(default_d if radius is None else radius, "radius", "m")
         self._eta = positive_float(learning_rate, "learning_rate")
-        self._cutoff = as_float(cutoff, "cutoff")
+        self._cutoff = as_float(default_cutoff if cutoff is None else cutoff, "cutoff")
         if not 1.0 <= self._cutoff <= 10.0:
             raise InvalidInput(f"cutoff must be between 1 and 10 (in units of the radius), got {cutoff!r}")
         n = self._q_home.shape[0]

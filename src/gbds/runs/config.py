@@ -27,7 +27,7 @@ from gbds.exploration.explorer import Explorer
 from gbds.exploration.goal_babbling import GoalBabbling
 from gbds.exploration.progress import LearningProgress
 from gbds.exploration.targets import load_targets
-from gbds.learning.local_linear_map import LocalLinearMap, default_radius
+from gbds.learning.local_linear_map import LocalLinearMap, map_defaults
 from gbds.learning.model import InverseModel
 from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import unit_scale
@@ -87,7 +87,7 @@ class RunConfig:
     checkpoint_every: int = 10_000
     # the learner, the local linear map: radius d [m] and learning rate eta
     #: None: the map's default for the robot's task space
-    #: (:func:`~gbds.learning.local_linear_map.default_radius`), resolved when the config is made, so that
+    #: (:func:`~gbds.learning.local_linear_map.map_defaults`), resolved when the config is made, so that
     #: ``config.json`` always holds the number.
     radius: float | None = None
     learning_rate: float = _default(LocalLinearMap, "learning_rate")
@@ -127,7 +127,7 @@ class RunConfig:
         if self.method not in METHODS:
             raise InvalidInput(f"unknown method {self.method!r}; valid: {', '.join(method_names())}")
         if self.radius is None:
-            self.radius = default_radius(TaskSpace(self.robot.get("task_axes", "xyz")).k)
+            self.radius = map_defaults(TaskSpace(self.robot.get("task_axes", "xyz")).k)[0]
 
     def to_json(self) -> dict[str, Any]:
         """The config as ``config.json`` holds it.
