@@ -8,7 +8,7 @@ import pytest
 
 from gbds import load_robot
 from gbds.ik.dls import DEFAULT_MAX_JOINT_STEP, DLS_DAMPING
-from gbds.ik.errors import DEFAULT_ANGLE_TOL, reached, task_errors
+from gbds.ik.errors import DEFAULT_ANGLE_TOL, reached
 from gbds.ik.feedback import feedback_refine
 
 
@@ -20,7 +20,7 @@ def test_feedback_reaches_poses_from_nearby_starts(task_axes: str) -> None:
     X = robot.fk_batch(q_target)
     Q0 = robot.clip(q_target + rng.uniform(-0.1, 0.1, q_target.shape))  # a map's answer some cm off
     Q, steps = feedback_refine(robot, X, Q0, 1e-4, 20, DLS_DAMPING, DEFAULT_MAX_JOINT_STEP, DEFAULT_ANGLE_TOL)
-    position, angle = task_errors(robot.task_space, robot.fk_batch(Q), X)
+    position, angle = robot.task_space.errors(robot.fk_batch(Q), X)
     assert angle is not None
     # measured on 500 such starts: all reached, median 10 robot steps (7 of them probes)
     assert reached(position, angle, 1e-4, DEFAULT_ANGLE_TOL).mean() >= 0.95

@@ -167,7 +167,6 @@ def _dls_orientation(
             raise InvalidInput(
                 f"X row {axisless[0]} has no tool axis: its coordinates ax, ay, az are all zero"
             )
-    R_tip = np.ascontiguousarray(robot.model.frames[robot.frame_id].placement.rotation)
     angles = np.empty(len(Xv))
     dls_orientation_kernel(
         Xv,
@@ -175,7 +174,7 @@ def _dls_orientation(
         robot.lower,
         robot.upper,
         robot.chain,
-        (_joint_axes(robot), R_tip, np.ascontiguousarray(space.reference)),
+        (_joint_axes(robot), robot.tip_rotation, np.ascontiguousarray(space.reference)),
         (space.kind, space.tool_axis, space.scale),
         (tol, angle_tol),
         max_steps,

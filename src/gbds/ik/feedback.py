@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from gbds._typing import FloatArray, IntArray
 from gbds.ik._dls_kernel import dls_steps_kernel
-from gbds.ik.errors import reached, task_errors
+from gbds.ik.errors import reached
 from gbds.robot.model import Robot
 from gbds.robot.task_space import TaskSpace
 
@@ -112,7 +112,7 @@ def _unreached(
     the position or the angle error beyond its tolerance (``tolerances``: [m], [rad])."""
     if not space.has_orientation:
         return distance > tolerances[0]
-    return ~reached(*task_errors(space, x, X), *tolerances)
+    return ~reached(*space.errors(x, X), *tolerances)
 
 
 def _probe(robot: Robot, Q: FloatArray, x0: FloatArray, h: float) -> FloatArray:

@@ -40,7 +40,7 @@ from gbds._validation import as_int, as_matrix, as_vector, positive_float
 from gbds.exceptions import InvalidInput, ShapeError
 from gbds.ik.collision_free import free_dls, free_start
 from gbds.ik.dls import DEFAULT_MAX_JOINT_STEP, DLS_DAMPING, dls_batch
-from gbds.ik.errors import DEFAULT_ANGLE_TOL, reached, task_errors
+from gbds.ik.errors import DEFAULT_ANGLE_TOL, reached
 from gbds.ik.feedback import feedback_refine
 from gbds.ik.region import DEFAULT_CELL, ExploredRegion
 from gbds.learning.local_linear_map import LocalLinearMap
@@ -284,7 +284,7 @@ class LearnedIK:
             Q, steps, position, angle = found.q, found.steps, found.error, found.angle_error
         else:
             Q, steps = free_dls(self.checker, X, Q, tol, max_steps, angle_tol)
-            position, angle = task_errors(self.robot.task_space, self.robot.fk_batch(Q), X)
+            position, angle = self.robot.task_space.errors(self.robot.fk_batch(Q), X)
         ok = reached(position, angle, tol, angle_tol)
         if angle is None:
             return Q, ok, position, steps
@@ -303,7 +303,7 @@ class LearnedIK:
         self, X: FloatArray, Q: FloatArray, steps: IntArray, tolerances: tuple[float, float], single: bool
     ) -> IKSolution:
         position = self.robot.fk_batch(Q)
-        error, angle = task_errors(self.robot.task_space, position, X)
+        error, angle = self.robot.task_space.errors(position, X)
         ok = reached(error, angle, *tolerances)
         explored = self._explored(X)
         free = None if self.checker is None else ~self.checker.in_collision_batch(Q)

@@ -277,6 +277,21 @@ class TaskSpace:
         reached, targets = as_matrix(reached, self.k, "reached"), as_matrix(targets, self.k, "targets")
         return np.linalg.norm(reached[:, :n] - targets[:, :n], axis=1)
 
+    def errors(self, reached: FloatArray, targets: FloatArray) -> tuple[FloatArray, FloatArray | None]:
+        """The position and the angle errors of reached task vectors against their targets.
+
+        Args:
+            reached: task vectors reached, FK(q) (N, k).
+            targets: the targets x* (N, k).
+
+        Returns:
+            The position errors (N,) [m] (a position task's |x - x*| over its task axes) and the angle
+            errors (N,) [rad] (None for a position task).
+        """
+        if not self.has_orientation:
+            return np.asarray(np.linalg.norm(reached - targets, axis=1)), None
+        return self.position_errors(reached, targets), self.angle_errors(reached, targets)
+
     def jacobian(self, placement: pin.SE3, J6: FloatArray) -> FloatArray:
         """The task Jacobian dx/dq (k, n) from the frame's LOCAL_WORLD_ALIGNED Jacobian (6, n).
 

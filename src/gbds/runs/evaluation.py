@@ -50,11 +50,7 @@ def reaching_errors_and_angles(
         reached and the targets' (None for a task space without orientation).
     """
     X = as_matrix(targets, robot.n_task, "targets")
-    reached = robot.fk_batch(robot.clip(model.predict_batch(X)))
-    space = robot.task_space
-    if not space.has_orientation:
-        return np.asarray(np.linalg.norm(reached - X, axis=1)), None
-    return space.position_errors(reached, X), space.angle_errors(reached, X)
+    return robot.task_space.errors(robot.fk_batch(robot.clip(model.predict_batch(X))), X)
 
 
 def error_summary(errors: FloatArray, angles: FloatArray | None, prefix: str = "") -> dict[str, Any]:
