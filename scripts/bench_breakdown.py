@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from gbds import RunConfig, load_robot
+from gbds.exploration.explorer import EVENT_HOME
 from gbds.learning.compiled import (
     llm_arrays,
     llm_buffers,
@@ -44,12 +45,25 @@ from gbds.runs.loop import Loop
 
 @numba.njit(cache=True)
 def _learn(
-    X: Any, Q: Any, W: Any, XS: Any, reach: Any, m: Any, P: int, cells: int, i0: int, i1: int, predict: bool
+    X: Any,
+    Q: Any,
+    W: Any,
+    XS: Any,
+    reach: Any,
+    m: Any,
+    P: int,
+    cells: int,
+    i0: int,
+    i1: int,
+    predict: bool,
+    counts: Any,
 ) -> tuple[int, int]:
-    """Update the map with samples i0 .. i1 - 1 (and predict at each REACH target first, if asked)."""
+    """Update the map with samples i0 .. i1 - 1 (and predict at each REACH target first, if asked), as the
+    loop does; counts[i] = the prototypes before sample i."""
     cell_x, key, idx, bw, g = llm_buffers(X.shape[1], Q.shape[1])
     out = np.empty(Q.shape[1])
     for i in range(i0, i1):
+        counts[i] = P
         if predict and reach[i]:
             idx, bw = llm_predict(XS[i], out, m, P, cells, cell_x, key, idx, bw)
         code, idx, bw = llm_update(X[i], Q[i], W[i], m, P, cells, cell_x, key, idx, bw, g)
@@ -105,7 +119,8 @@ def main() -> None:
         c: np.concatenate([b[c] for b in runs[-1]["blocks"]]) for c in ("x", "q", "weight", "x_star", "event")
     }
     X, Q, W, XS = s["x"], s["q"], s["weight"], s["x_star"]
-    reach = np.ascontiguousarray((s["event"] & 4) == 0)
+    reach = np.ascontiguousarray((s["event"] & EVENT_HOME) == 0)  # a return home predicts nothing
+    counts = np.empty(N, dtype=np.int64)
 
     def learn(predict: bool) -> Any:
         def go() -> None:
@@ -117,7 +132,9 @@ def main() -> None:
                 m, P, cells = llm_arrays(model)
                 set_llm_counts(
                     model,
-                    *_learn(X, Q, W, XS, reach, m, P, cells, i0, min(N, i0 + SAMPLES_PER_CALL), predict),
+                    *_learn(
+                        X, Q, W, XS, reach, m, P, cells, i0, min(N, i0 + SAMPLES_PER_CALL), predict, counts
+                    ),
                 )
 
         return go

@@ -524,8 +524,8 @@ def test_defaults_depend_on_the_task_dimension(k: int, radius: float, cutoff: fl
 
 @pytest.mark.parametrize("k", [4, 5, 6])
 def test_wide_grid_matches_brute_force(k: int) -> None:
-    """The grid over the position finds every neighbour within the k-D cutoff, and the nearest prototype
-    (shells and cell pass) when the position is near prototypes but the orientation is not."""
+    """The grid over the position finds every neighbour within the k-D cutoff, and the forest the nearest
+    prototype when the position is near prototypes but the orientation is not."""
     model, rng = wide_model(k, 20 + k)
     assert model.centres.shape == (model.n_prototypes, k)
     near = rng.uniform(0.0, 0.3, (200, k))
@@ -536,7 +536,7 @@ def test_wide_grid_matches_brute_force(k: int) -> None:
             near,
             rng.uniform(0.0, 1.5, (200, k)),
             turned,
-            rng.uniform(2.0, 4.0, (50, k)),  # far outside: pass over all cells
+            rng.uniform(2.0, 4.0, (50, k)),  # far outside
             np.full((1, k), 1e12),  # beyond the grid's range
         ]
     )

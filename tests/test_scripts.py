@@ -21,8 +21,10 @@ def _script(
     name: str, *argv: str, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> str:
     """What a script prints, run in this process as ``python scripts/NAME.py ARGV...`` would run it (without
-    a second start of Python, gbds and its compiled kernels)."""
+    a second start of Python, gbds and its compiled kernels); the scripts' folder first on the path, as
+    there, so that a script can import another."""
     monkeypatch.setattr(sys, "argv", [str(SCRIPTS / f"{name}.py"), *argv])
+    monkeypatch.syspath_prepend(str(SCRIPTS))
     assert not _module(name).main()
     return capsys.readouterr().out
 
@@ -152,3 +154,22 @@ def test_orientation_script_runs_goal_babbling_on_poses(
     first, last = rows["1000"], rows["3000"]
     assert 0 < last["mean_error_mm"][0] < first["mean_error_mm"][0]
     assert 0 < last["mean_angle_error_deg"][0] < first["mean_angle_error_deg"][0]
+
+
+def test_pose_bound_runs_and_every_grid_finds_the_same_neighbours(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """scripts/pose_bound.py (docs/orientation.md) on short COMAN runs: a row per task space, the ceilings,
+    and grids of every shape finding the same prototypes within the cutoff as the shipped one."""
+    argv = ("--samples", "3000", "--rounds", "1", "--methods", "ds")
+    out = _script("pose_bound", *argv, capsys=capsys, monkeypatch=monkeypatch)
+    table = [line.split() for line in out.splitlines()]
+    rows = {tuple(row[:2]): row for row in table if row[:1] == ["ds"] and row[1] in ("xyz", "pose")}
+    assert set(rows) == {("ds", "xyz"), ("ds", "pose")}
+    # loop, map, oracle, traffic [us] (the rest, loop - map, may fall below 0 in so short a run)
+    assert all(float(row[c]) > 0 for row in rows.values() for c in (2, 3, 5, 6))
+    assert "ds: pose / xyz measured" in out and "with a free neighbour search at most" in out
+    grids = [line.replace(":", "").split() for line in out.splitlines() if line.strip().startswith("g=")]
+    shapes = [["g=3", "div=1"], ["g=3", "div=2"], ["g=4", "div=1"], ["g=5", "div=1"], ["g=6", "div=1"]]
+    assert [g[:2] for g in grids] == shapes
+    assert len({g[-2] for g in grids}) == 1 and float(grids[0][-2]) > 0  # the same neighbours, some

@@ -1,5 +1,5 @@
-"""The return codes of the local linear map's kernels (:mod:`gbds.learning._llm_kernels`), their argument
-checks, and the exceptions the codes stand for.
+"""The return codes of the local linear map's kernels (:mod:`gbds.learning._llm_predict`,
+:mod:`gbds.learning._llm_update`), their argument checks, and the exceptions the codes stand for.
 
 A kernel checks its arguments before it changes anything and returns a negative code for a bad one;
 :func:`_raise_for` raises what the shared Python checks would have, so the loop's fast path pays for no

@@ -1,7 +1,9 @@
 """The local linear map's storage: the row layout of its prototypes and the hash grid over their centres.
 
-Prototype p is row p of F = [c_p (A) | o_p (n) | W_p row-major (n, A)], one row so that a kernel takes one
-array less (numba's call overhead grows with every array argument). A = 3 axes for a task space of k <= 3
+Prototype p is row p of two arrays: C = [c_p (A)], its centre, and F = [o_p (n) | W_p row-major (n, A)],
+its linear model. The neighbour searches read only C: a search tests hundreds of candidates and blends a
+few of them, and a pose map's model rows are 504 bytes on COMAN (88 500 prototypes after 10^5 samples:
+45 MB, beyond the last-level cache) against 48 for its centre (4 MB). A = 3 axes for a task space of k <= 3
 dimensions, A = 6 for k = 4 to 6; axes beyond k are zero in c_p and W_p, so the inner loops run unrolled
 over A axes without branching on k (a zero axis adds exact zeros, and branching on k made the neighbour
 search 1.6x slower). The kernels take the query x as the tuple of its A padded coordinates
@@ -62,14 +64,14 @@ def _link(table: IntArray, cells: int, nxt: IntArray, key: IntArray, p: int) -> 
 
 
 @entry
-def _build_grid(F: FloatArray, P: int, cell: float, table: IntArray) -> tuple[IntArray, IntArray, int]:
-    """Grid over the first P centres, inserted in index order into the empty ``table``.
+def _build_grid(C: FloatArray, P: int, cell: float, table: IntArray) -> tuple[IntArray, IntArray, int]:
+    """Grid over the first P centres (rows of C), inserted in index order into the empty ``table``.
 
     Returns (nxt, table, number of cells); the table is rehashed as needed.
     """
     k = table.shape[1] - 1
-    nxt = np.empty(F.shape[0], dtype=np.int64)
-    for p in range(F.shape[0]):
+    nxt = np.empty(C.shape[0], dtype=np.int64)
+    for p in range(C.shape[0]):
         nxt[p] = _EMPTY
     key = np.empty(k, dtype=np.int64)
     cells = 0
@@ -77,14 +79,14 @@ def _build_grid(F: FloatArray, P: int, cell: float, table: IntArray) -> tuple[In
         if 2 * (cells + 1) > table.shape[0] // 2:
             table = _rehash(table, cells, table.shape[0])
         for j in range(k):
-            key[j] = math.floor(F[p, j] / cell)
+            key[j] = math.floor(C[p, j] / cell)
         cells += _link(table, cells, nxt, key, p)
     return nxt, table, cells
 
 
 @entry
 def axes_of(k: int) -> int:
-    """A, the centre columns of a prototype row for task dimension k (1 to 6).
+    """A, the columns of a prototype's centre (and of each joint's slopes) for task dimension k (1 to 6).
 
     Args:
         k: the task dimension.
@@ -127,11 +129,11 @@ def _padded_wide(x: FloatArray) -> tuple[float, float, float, float, float, floa
 
 
 @helper
-def _dist2(F: FloatArray, p: int, xs: Padded) -> float:
+def _dist2(C: FloatArray, p: int, xs: Padded) -> float:
     """|x - c_p|^2 over the A axes of the padded x, summed in order (0 + a^2 is a^2 exactly, so three
     axes give the bits of a * a + b * b + c * c)."""
     s = 0.0
     for j in range(len(xs)):
-        a = xs[j] - F[p, j]
+        a = xs[j] - C[p, j]
         s += a * a
     return s

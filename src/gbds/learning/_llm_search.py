@@ -5,8 +5,10 @@ min(k, 3), the grid's dimension, see :mod:`gbds.learning._llm_grid`), so one nei
 same however many prototypes there are. When none lies within the cutoff, the nearest prototype is found
 in shells of cells of growing radius around x, and past a few shells in a pass over the list of occupied
 cells, closest box first. Every bound on a cell is one on the distance in its g coordinates, a lower
-bound of the k-D distance, so the searches stay exact for k > 3. The distances themselves take the query
-as its padded tuple ``xs`` (:data:`~gbds.learning._llm_grid.Padded`).
+bound of the k-D distance, so the searches stay exact for k > 3; but there the nearest prototype comes
+from :mod:`gbds.learning._llm_forest`, since shells over the position must reach as far as the nearest
+prototype lies in all k coordinates. The distances themselves take the query as its padded tuple ``xs``
+(:data:`~gbds.learning._llm_grid.Padded`).
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ def _neighbour_gap2(x: FloatArray, cell_x: IntArray, key: IntArray, cell: float)
 def _scan(
     x: FloatArray,
     xs: Padded,
-    F: FloatArray,
+    C: FloatArray,
     nxt: IntArray,
     table: IntArray,
     cell_x: IntArray,
@@ -86,7 +88,7 @@ def _scan(
         if _neighbour_gap2(x, cell_x, key, cell) <= reach2:
             p = table[_slot(table, key, mask), k]
             while p != _EMPTY:
-                d2 = _dist2(F, p, xs)
+                d2 = _dist2(C, p, xs)
                 if d2 <= cut2:
                     b = math.exp(-d2 * half_inv_d2)
                     if count < room:
@@ -111,7 +113,7 @@ def _scan(
 def _gather(
     x: FloatArray,
     xs: Padded,
-    F: FloatArray,
+    C: FloatArray,
     nxt: IntArray,
     table: IntArray,
     cell_x: IntArray,
@@ -124,25 +126,25 @@ def _gather(
 ) -> tuple[int, float, IntArray, FloatArray, int, float, float]:
     """:func:`_scan` into buffers with room for every neighbour and one more: (count, sum b, idx, bw, ...)."""
     count, s, far_p, far_d2, near_d2 = _scan(
-        x, xs, F, nxt, table, cell_x, key, cell, cut2, half_inv_d2, idx, bw
+        x, xs, C, nxt, table, cell_x, key, cell, cut2, half_inv_d2, idx, bw
     )
     if count >= idx.shape[0]:
         idx = np.empty(2 * count, dtype=np.int64)
         bw = np.empty(2 * count, dtype=np.float64)
         count, s, far_p, far_d2, near_d2 = _scan(
-            x, xs, F, nxt, table, cell_x, key, cell, cut2, half_inv_d2, idx, bw
+            x, xs, C, nxt, table, cell_x, key, cell, cut2, half_inv_d2, idx, bw
         )
     return count, s, idx, bw, far_p, far_d2, near_d2
 
 
 @helper
 def _closer_in_cell(
-    xs: Padded, F: FloatArray, nxt: IntArray, p: int, best_p: int, best_d2: float
+    xs: Padded, C: FloatArray, nxt: IntArray, p: int, best_p: int, best_d2: float
 ) -> tuple[int, float]:
     """Nearest to x (padded: xs) of (best_p, the list starting at p); ties go to the lower index so every
     search agrees."""
     while p != _EMPTY:
-        d2 = _dist2(F, p, xs)
+        d2 = _dist2(C, p, xs)
         if best_p == _EMPTY or d2 < best_d2 or (d2 == best_d2 and p < best_p):
             best_p = p
             best_d2 = d2
@@ -167,7 +169,7 @@ def _box_gap2(x: FloatArray, table: IntArray, row: int, cell: float) -> float:
 def _nearest(
     x: FloatArray,
     xs: Padded,
-    F: FloatArray,
+    C: FloatArray,
     nxt: IntArray,
     table: IntArray,
     cells: int,
@@ -217,7 +219,7 @@ def _nearest(
                     # _scan walked the cells of shell 1 that it did not skip
                     if r > 1 or _neighbour_gap2(x, cell_x, key, cell) > cell * cell:
                         head = table[_slot(table, key, mask), k]
-                        best_p, best_d2 = _closer_in_cell(xs, F, nxt, head, best_p, best_d2)
+                        best_p, best_d2 = _closer_in_cell(xs, C, nxt, head, best_p, best_d2)
                     last += step
                 j = 0
                 while j < k - 1 and off[j] == r:
@@ -232,7 +234,7 @@ def _nearest(
         gaps[i] = _box_gap2(x, table, size + i, cell)
         if gaps[i] < gaps[closest]:
             closest = i
-    best_p, best_d2 = _closer_in_cell(xs, F, nxt, table[table[size + closest, k], k], best_p, best_d2)
+    best_p, best_d2 = _closer_in_cell(xs, C, nxt, table[table[size + closest, k], k], best_p, best_d2)
     # the cells that could still hold a closer prototype, walked closest box first: best_d2 then soon
     # drops below the remaining gaps (after _SELECTIONS picks, the rest is walked in any order)
     todo = np.empty(cells, dtype=np.int64)
@@ -254,7 +256,7 @@ def _nearest(
         m -= 1
         todo[j] = todo[m]
         if gaps[i] <= best_d2:
-            best_p, best_d2 = _closer_in_cell(xs, F, nxt, table[table[size + i, k], k], best_p, best_d2)
+            best_p, best_d2 = _closer_in_cell(xs, C, nxt, table[table[size + i, k], k], best_p, best_d2)
         elif closest_first:  # the closest remaining box is already too far
             break
     return best_p

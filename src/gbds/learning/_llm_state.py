@@ -2,7 +2,7 @@
 
 The state holds the centres, offsets and slopes in insertion order with k columns (not the zero-padded
 rows of F) and no grid: the grid is rebuilt from the centres in index order, which reproduces its
-iteration order (see :mod:`gbds.learning._llm_grid`).
+iteration order (see :mod:`gbds.learning._llm_grid`, also for the prototype arrays C and F).
 """
 
 from __future__ import annotations
@@ -38,9 +38,9 @@ _SPARE = 16
 
 
 def _state_arrays(
-    q_home: FloatArray, k: int, d: float, eta: float, cutoff: float, F: FloatArray, P: int
+    q_home: FloatArray, k: int, d: float, eta: float, cutoff: float, C: FloatArray, F: FloatArray, P: int
 ) -> dict[str, NDArray[Any]]:
-    """Copies of the state of a map with home posture q_home, P prototypes in rows F, k, d, eta, cutoff."""
+    """Copies of the state of a map with home posture q_home, P prototypes in rows C, F, k, d, eta, cutoff."""
     n = q_home.shape[0]
     a = axes_of(k)
     return {
@@ -51,9 +51,9 @@ def _state_arrays(
         "radius": np.array(d),
         "learning_rate": np.array(eta),
         "cutoff": np.array(cutoff),
-        "centres": F[:P, :k].copy(),
-        "offsets": F[:P, a : a + n].copy(),
-        "slopes": F[:P, a + n :].reshape(P, n, a)[:, :, :k].copy(),
+        "centres": C[:P, :k].copy(),
+        "offsets": F[:P, :n].copy(),
+        "slopes": F[:P, n:].reshape(P, n, a)[:, :, :k].copy(),
     }
 
 
@@ -77,10 +77,12 @@ def _checked_scalars(state: Mapping[str, ArrayLike]) -> dict[str, Any]:
     return scalars
 
 
-def _checked_rows(state: Mapping[str, ArrayLike], n: int, k: int, cell: float) -> tuple[FloatArray, int]:
-    """Prototype rows F filled from the centres, offsets and slopes of ``state``, and their number P.
+def _checked_rows(
+    state: Mapping[str, ArrayLike], n: int, k: int, cell: float
+) -> tuple[FloatArray, FloatArray, int]:
+    """Prototype rows C, F filled from the centres, offsets and slopes of ``state``, and their number P.
 
-    n joints, k task axes, grid cells ``cell`` [m] wide; F has room for more prototypes (zero rows).
+    n joints, k task axes, grid cells ``cell`` [m] wide; C and F have room for more prototypes (zero rows).
     """
     try:
         C = as_matrix(state["centres"], k, "centres")
@@ -100,10 +102,11 @@ def _checked_rows(state: Mapping[str, ArrayLike], n: int, k: int, cell: float) -
         raise InvalidInput("model state centres lie too far from the origin for the radius")
     cap = P + max(_SPARE, P // 2)
     a = axes_of(k)
-    F = np.zeros((cap, a + n + n * a))
-    F[:P, :k] = C
-    F[:P, a : a + n] = offsets
+    rows_c = np.zeros((cap, a))
+    rows_c[:P, :k] = C
+    F = np.zeros((cap, n + n * a))
+    F[:P, :n] = offsets
     padded = np.zeros((P, n, a))
     padded[:, :, :k] = slopes
-    F[:P, a + n :] = padded.reshape(P, n * a)
-    return F, P
+    F[:P, n:] = padded.reshape(P, n * a)
+    return rows_c, F, P

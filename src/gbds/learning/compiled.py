@@ -17,8 +17,9 @@ from gbds._numba import inlined
 from gbds._typing import FloatArray, IntArray
 from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _raise_for
 from gbds.learning._llm_grid import grid_dim
-from gbds.learning._llm_kernels import _predict_row, _update_row
+from gbds.learning._llm_predict import _predict_row
 from gbds.learning._llm_search import _BUFFER
+from gbds.learning._llm_update import _update_row
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.learning.noise import _BLOCK, ExplorationNoise, _perturb
 
@@ -40,8 +41,10 @@ __all__ = [
 
 #: An update's code when it inserted a prototype in a new grid cell (> 0: a prototype, < 0: an error).
 INSERTED_NEW_CELL = _INSERTED_NEW_CELL
-#: (q_home (n,), F, nxt, table, [d, cutoff, eta], [k]).
-LlmArrays = tuple[FloatArray, FloatArray, IntArray, IntArray, FloatArray, IntArray]
+#: (q_home (n,), C, F, nxt, kd_order, kd_rows, table, [d, cutoff, eta], [k]).
+LlmArrays = tuple[
+    FloatArray, FloatArray, FloatArray, IntArray, IntArray, FloatArray, IntArray, FloatArray, IntArray
+]
 #: (A (n, k), b (n,), vectors, params, normals (rows, n k + n), [next row]).
 NoiseArrays = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, IntArray]
 
@@ -70,7 +73,18 @@ def llm_arrays(model: LocalLinearMap) -> tuple[LlmArrays, int, int]:
     """
     params = np.array([model._d, model._cutoff, model._eta])
     dims = np.array([model._k], dtype=np.int64)
-    return (model._q_home, model._F, model._nxt, model._table, params, dims), model._n, model._cells
+    arrays = (
+        model._q_home,
+        model._C,
+        model._F,
+        model._nxt,
+        model._kd_order,
+        model._kd_rows,
+        model._table,
+        params,
+        dims,
+    )
+    return arrays, model._n, model._cells
 
 
 def set_llm_counts(model: LocalLinearMap, P: int, cells: int) -> None:
@@ -173,7 +187,10 @@ def llm_predict(
     if P == 0:
         out[:] = m[0]
         return idx, bw
-    return _predict_row(x, out, m[1], m[2], m[3], cells, m[4][0], m[4][1], cell_x, key, idx, bw)
+    p = m[7]
+    return _predict_row(
+        x, out, m[1], m[2], m[3], m[4], m[5], m[6], P, cells, p[0], p[1], cell_x, key, idx, bw
+    )
 
 
 @inlined
@@ -209,9 +226,29 @@ def llm_update(
         The update's code (> 0: a prototype inserted, INSERTED_NEW_CELL in a new cell, < 0: a bad
         argument) and the (possibly grown) neighbour buffers.
     """
-    p = m[4]
+    p = m[7]
     return _update_row(
-        x, q, w, m[5][0], m[0], m[1], m[2], m[3], P, cells, p[0], p[1], p[2], cell_x, key, idx, bw, g
+        x,
+        q,
+        w,
+        m[8][0],
+        m[0],
+        m[1],
+        m[2],
+        m[3],
+        m[4],
+        m[5],
+        m[6],
+        P,
+        cells,
+        p[0],
+        p[1],
+        p[2],
+        cell_x,
+        key,
+        idx,
+        bw,
+        g,
     )
 
 

@@ -6,8 +6,9 @@ joints, [rad] or [m]) that starts as the home posture q_home and is trained one 
 :class:`LocalLinearMap` is that regressor: it implements the loop's
 :class:`~gbds.learning.model.InverseModel` interface and its allocation-free fast path
 :class:`~gbds.learning.model.FastInverseModel` (``predict_into``, ``update_unchecked``). Its prototypes
-c_p sit on a spatial hash grid (``_llm_grid``), searched (``_llm_search``) and trained (``_llm_kernels``)
-by numba kernels, so one ``predict`` + ``update`` costs a few microseconds even with 10^5 prototypes.
+c_p sit on a spatial hash grid (``_llm_grid``), searched (``_llm_search``, ``_llm_forest``), asked
+(``_llm_predict``) and trained (``_llm_update``) by numba kernels, so one ``predict`` + ``update`` costs a
+few microseconds even with 10^5 prototypes.
 """
 
 from __future__ import annotations
@@ -25,14 +26,16 @@ from gbds._hashgrid import EMPTY as _EMPTY
 from gbds._hashgrid import new_table as _new_table
 from gbds._hashgrid import rehash as _rehash
 from gbds._io import atomic_write_bytes, npz_bytes
-from gbds._typing import FloatArray
+from gbds._typing import FloatArray, IntArray
 from gbds._validation import as_float, as_int, as_matrix, as_vector, positive_float, task_dimension
 from gbds.exceptions import InvalidInput, ShapeError
 from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _check_x_out, _raise_for
 from gbds.learning._llm_file import _read_model_file
+from gbds.learning._llm_forest import build_forest, new_forest, uses_forest
 from gbds.learning._llm_grid import _CELL_MARGIN, MAX_TASK_DIM, _build_grid, axes_of, grid_dim
-from gbds.learning._llm_kernels import _predict_batch_kernel, _predict_kernel, _update_kernel
+from gbds.learning._llm_predict import _predict_batch_kernel, _predict_kernel
 from gbds.learning._llm_state import _checked_rows, _checked_scalars, _state_arrays
+from gbds.learning._llm_update import _update_kernel
 
 __all__ = [
     "DEFAULT_CUTOFF",
@@ -114,8 +117,9 @@ class LocalLinearMap:
     Speed: prototypes live in preallocated arrays doubled when full, on a spatial hash grid of cells
     ``cutoff * d`` wide over the first min(k, 3) coordinates (the position of a pose), so a query only
     looks at the 3^min(k, 3) cells around it and filters their prototypes by the k-D distance (exact: a
-    k-D distance within the cutoff implies the 3-D one is); the nearest-prototype fallback
-    searches growing shells of cells, and past a few shells passes over the list of occupied cells instead.
+    k-D distance within the cutoff implies the 3-D one is); the nearest-prototype fallback searches
+    growing shells of cells (past a few shells, the list of occupied cells) for k <= 3 and a forest of
+    k-d trees over the centres for k > 3.
     Everything runs in numba without fastmath: the same calls give bit-identical results, also after
     :meth:`state` / :meth:`from_state` or :meth:`save` / :meth:`load`. It is a
     :class:`~gbds.learning.model.FastInverseModel`: the babbling loop drives it through :meth:`predict_into`
@@ -158,8 +162,10 @@ class LocalLinearMap:
             raise InvalidInput(f"cutoff must be between 1 and 10 (in units of the radius), got {cutoff!r}")
         n = self._q_home.shape[0]
         a = axes_of(self._k)
-        self._F = np.zeros((cap, a + n + n * a))
+        self._C = np.zeros((cap, a))
+        self._F = np.zeros((cap, n + n * a))
         self._nxt = np.full(cap, _EMPTY, dtype=np.int64)
+        self._kd_order, self._kd_rows = new_forest(cap, self._k)
         self._table = _new_table(_INITIAL_TABLE, grid_dim(self._k))
         self._n = 0
         self._cells = 0
@@ -184,7 +190,7 @@ class LocalLinearMap:
     @property
     def centres(self) -> FloatArray:
         """Prototype centres c_p (P, k) [m], a read-only view in insertion order."""
-        view = self._F[: self._n, : self._k]
+        view = self._C[: self._n, : self._k]
         view.flags.writeable = False
         return view
 
@@ -241,9 +247,7 @@ class LocalLinearMap:
             if code == 0:
                 out[:] = self._q_home
         else:
-            code = _predict_kernel(
-                xv, self._k, out, self._F, self._nxt, self._table, self._cells, self._d, self._cutoff
-            )
+            code = _predict_kernel(xv, self._k, out, *self._arguments())
         if code != 0:
             _raise_for(code, xv, self._k, self.n_joints, self._d, self._cutoff, out=out)
         return out
@@ -261,7 +265,7 @@ class LocalLinearMap:
         if self._n == 0:
             return np.tile(self._q_home, (Xv.shape[0], 1))
         out = np.empty((Xv.shape[0], self._q_home.shape[0]))
-        _predict_batch_kernel(Xv, out, self._F, self._nxt, self._table, self._cells, self._d, self._cutoff)
+        _predict_batch_kernel(Xv, out, *self._arguments())
         return out
 
     # --- learning ---------------------------------------------------------------------------------------
@@ -293,21 +297,7 @@ class LocalLinearMap:
             self._grow()
         if 4 * (self._cells + 1) > self._table.shape[0]:  # hash load <= 1/2 (the table has 2 * size rows)
             self._table = _rehash(self._table, self._cells, self._table.shape[0])
-        code = _update_kernel(
-            x,
-            q,
-            weight,
-            self._k,
-            self._q_home,
-            self._F,
-            self._nxt,
-            self._table,
-            self._n,
-            self._cells,
-            self._d,
-            self._cutoff,
-            self._eta,
-        )
+        code = _update_kernel(x, q, weight, self._k, self._q_home, *self._arguments(), self._eta)
         if code > 0:
             self._n += 1
             if code == _INSERTED_NEW_CELL:
@@ -315,14 +305,22 @@ class LocalLinearMap:
         elif code < 0:
             _raise_for(code, x, self._k, self.n_joints, self._d, self._cutoff, q=q, weight=weight)
 
+    def _arguments(
+        self,
+    ) -> tuple[FloatArray, FloatArray, IntArray, IntArray, FloatArray, IntArray, int, int, float, float]:
+        """The map as its kernels take it: C, F, nxt, kd_order, kd_rows, table, P, cells, d, cutoff."""
+        arrays = (self._C, self._F, self._nxt, self._kd_order, self._kd_rows, self._table)
+        return (*arrays, self._n, self._cells, self._d, self._cutoff)
+
     def _grow(self) -> None:
-        """Double the prototype capacity (copying: the kernels need contiguous arrays)."""
-        cap = 2 * self._F.shape[0]
-        F = np.zeros((cap, self._F.shape[1]))
-        nxt = np.full(cap, _EMPTY, dtype=np.int64)
-        F[: self._n] = self._F[: self._n]
-        nxt[: self._n] = self._nxt[: self._n]
-        self._F, self._nxt = F, nxt
+        """Double the prototype capacity (copying: the kernels need contiguous arrays; new rows are zero,
+        and EMPTY in nxt)."""
+        n, cap, grown = self._n, 2 * self._F.shape[0], []
+        for old in (self._C, self._F, self._nxt, self._kd_order, self._kd_rows):
+            rows = cap if old.shape[0] else 0  # k <= 3 keeps an empty forest
+            grown.append(np.full((rows, *old.shape[1:]), _EMPTY if old is self._nxt else 0, old.dtype))
+            grown[-1][:n] = old[:n]
+        self._C, self._F, self._nxt, self._kd_order, self._kd_rows = grown
 
     # --- persistence -----------------------------------------------------------------------------------
 
@@ -337,7 +335,9 @@ class LocalLinearMap:
             radius (d [m]), learning_rate (eta), cutoff, centres c (P, k) [m], offsets o (P, n) and
             slopes W (P, n, k).
         """
-        return _state_arrays(self._q_home, self._k, self._d, self._eta, self._cutoff, self._F, self._n)
+        return _state_arrays(
+            self._q_home, self._k, self._d, self._eta, self._cutoff, self._C, self._F, self._n
+        )
 
     @classmethod
     def from_state(cls, state: Mapping[str, ArrayLike]) -> Self:
@@ -361,10 +361,13 @@ class LocalLinearMap:
             cutoff=scalars["cutoff"],
         )
         cell = model._cutoff * model._d * _CELL_MARGIN
-        model._F, P = _checked_rows(state, model.n_joints, model.n_task, cell)
+        model._C, model._F, P = _checked_rows(state, model.n_joints, model.n_task, cell)
         model._nxt, model._table, model._cells = _build_grid(
-            model._F, P, cell, _new_table(_INITIAL_TABLE, grid_dim(model.n_task))
+            model._C, P, cell, _new_table(_INITIAL_TABLE, grid_dim(model.n_task))
         )
+        model._kd_order, model._kd_rows = new_forest(model._C.shape[0], model.n_task)
+        if uses_forest(model.n_task):
+            build_forest(model._C, model._kd_order, model._kd_rows, P)
         model._n = P
         return model
 

@@ -1,0 +1,263 @@
+"""The local linear map's prediction g(x) in numba (one target or a batch), and the blend and the
+nearest-prototype model it shares with the update (:mod:`gbds.learning._llm_update`).
+
+The kernels check their arguments themselves, before changing anything, and report a bad one by a
+negative return code (:mod:`gbds.learning._llm_codes`), which ``_raise_for`` turns into the exception of
+the shared checks: the loop's fast path then costs no Python-side checks. They take the task dimension k
+(1 to 6) explicitly and work on the query padded to the A axes of the prototype rows
+(:mod:`gbds.learning._llm_grid`), one compiled version per A.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba.cpython.unsafe.tuple import tuple_setitem
+
+from gbds._hashgrid import EMPTY as _EMPTY
+from gbds._hashgrid import cell_of as _cell_of
+from gbds._numba import entry, helper
+from gbds._typing import FloatArray, IntArray
+from gbds.learning._llm_codes import _check_x_out
+from gbds.learning._llm_forest import forest_nearest
+from gbds.learning._llm_grid import (
+    _AXES,
+    _CELL_MARGIN,
+    _GRID_LIMIT,
+    _WIDE_AXES,
+    Padded,
+    _padded,
+    _padded_wide,
+)
+from gbds.learning._llm_search import _BUFFER, _gather, _nearest
+
+
+@helper
+def _unit_offset(C: FloatArray, p: int, xs: Padded, inv_d: float) -> Padded:
+    """(x - c_p) / d as A scalars (a tuple like xs: the loops over it unroll on registers)."""
+    us = xs
+    for j in range(len(xs)):
+        us = tuple_setitem(us, j, (xs[j] - C[p, j]) * inv_d)  # type: ignore[call-arg]
+    return us
+
+
+@helper
+def _local(F: FloatArray, p: int, n: int, i: int, us: Padded) -> float:
+    """Joint i of prototype p's linear model, o_pi + W_p[i] . u, summed in axis order."""
+    row = n + len(us) * i
+    v = F[p, i]
+    for j in range(len(us)):
+        v += F[p, row + j] * us[j]
+    return v
+
+
+@helper
+def _blend(
+    xs: Padded,
+    C: FloatArray,
+    F: FloatArray,
+    idx: IntArray,
+    bw: FloatArray,
+    count: int,
+    s: float,
+    inv_d: float,
+    out: FloatArray,
+) -> None:
+    """out = sum_p b_p (W_p (x - c_p) / d + o_p) / sum_p b_p over the gathered neighbours."""
+    n = out.shape[0]
+    for i in range(n):
+        out[i] = 0.0
+    for m in range(count):
+        p = idx[m]
+        b = bw[m]
+        us = _unit_offset(C, p, xs, inv_d)
+        for i in range(n):
+            out[i] += b * _local(F, p, n, i, us)
+    for i in range(n):
+        out[i] /= s
+
+
+@helper
+def _linear(xs: Padded, C: FloatArray, F: FloatArray, p: int, inv_d: float, out: FloatArray) -> None:
+    """out = W_p (x - c_p) / d + o_p, prototype p's linear model alone."""
+    n = out.shape[0]
+    us = _unit_offset(C, p, xs, inv_d)
+    for i in range(n):
+        out[i] = _local(F, p, n, i, us)
+
+
+@helper
+def _nearest_of(
+    x: FloatArray,
+    xs: Padded,
+    C: FloatArray,
+    nxt: IntArray,
+    kd_order: IntArray,
+    kd_rows: FloatArray,
+    table: IntArray,
+    P: int,
+    cells: int,
+    cut: float,
+    in_grid: bool,
+    cell_x: IntArray,
+    best_p: int,
+    best_d2: float,
+) -> int:
+    """The prototype nearest to x (padded: xs), given the best one the scan saw: from the grid's shells
+    for k <= 3, from the forest of k-d trees (:mod:`gbds.learning._llm_forest`) for k > 3."""
+    if len(xs) > _AXES:
+        return forest_nearest(xs, C, kd_order, kd_rows, P, best_p, best_d2)
+    return _nearest(x, xs, C, nxt, table, cells, cut, in_grid, cell_x, best_p, best_d2)
+
+
+@helper
+def _predict_row(
+    x: FloatArray,
+    out: FloatArray,
+    C: FloatArray,
+    F: FloatArray,
+    nxt: IntArray,
+    kd_order: IntArray,
+    kd_rows: FloatArray,
+    table: IntArray,
+    P: int,
+    cells: int,
+    d: float,
+    cutoff: float,
+    cell_x: IntArray,
+    key: IntArray,
+    idx: IntArray,
+    bw: FloatArray,
+) -> tuple[IntArray, FloatArray]:
+    """out = g(x) with at least one prototype; returns the (possibly grown) neighbour buffers.
+
+    x (k,) is a valid query of the map (its k fixes the rows' axes); cell_x and key are (min(k, 3),).
+    """
+    if x.shape[0] <= _AXES:
+        return _predict_padded(
+            x, _padded(x), out, C, F, nxt, kd_order, kd_rows, table, P, cells, d, cutoff, cell_x, key, idx, bw
+        )
+    return _predict_padded(
+        x,
+        _padded_wide(x),
+        out,
+        C,
+        F,
+        nxt,
+        kd_order,
+        kd_rows,
+        table,
+        P,
+        cells,
+        d,
+        cutoff,
+        cell_x,
+        key,
+        idx,
+        bw,
+    )
+
+
+@helper
+def _predict_padded(
+    x: FloatArray,
+    xs: Padded,
+    out: FloatArray,
+    C: FloatArray,
+    F: FloatArray,
+    nxt: IntArray,
+    kd_order: IntArray,
+    kd_rows: FloatArray,
+    table: IntArray,
+    P: int,
+    cells: int,
+    d: float,
+    cutoff: float,
+    cell_x: IntArray,
+    key: IntArray,
+    idx: IntArray,
+    bw: FloatArray,
+) -> tuple[IntArray, FloatArray]:
+    """:func:`_predict_row` with x padded to the rows' axes (xs)."""
+    cut = cutoff * d
+    cell = cut * _CELL_MARGIN
+    in_grid = _cell_of(x, cell, _GRID_LIMIT, cell_x)
+    count = 0
+    s = 0.0
+    far_p = _EMPTY
+    far_d2 = np.inf
+    if in_grid:
+        count, s, idx, bw, far_p, far_d2, _ = _gather(
+            x, xs, C, nxt, table, cell_x, key, cell, cut * cut, 0.5 / (d * d), idx, bw
+        )
+    if count > 0:
+        _blend(xs, C, F, idx, bw, count, s, 1.0 / d, out)
+    else:
+        p = _nearest_of(
+            x, xs, C, nxt, kd_order, kd_rows, table, P, cells, cut, in_grid, cell_x, far_p, far_d2
+        )
+        _linear(xs, C, F, p, 1.0 / d, out)
+    return idx, bw
+
+
+@helper
+def _joints(F: FloatArray, k: int) -> int:
+    """n, the joints of prototype rows F (n + n A columns) of a map with task dimension k."""
+    a = _AXES if k <= _AXES else _WIDE_AXES
+    return F.shape[1] // (a + 1)
+
+
+@entry
+def _predict_kernel(
+    x: FloatArray,
+    k: int,
+    out: FloatArray,
+    C: FloatArray,
+    F: FloatArray,
+    nxt: IntArray,
+    kd_order: IntArray,
+    kd_rows: FloatArray,
+    table: IntArray,
+    P: int,
+    cells: int,
+    d: float,
+    cutoff: float,
+) -> int:
+    """out = g(x) with at least one prototype (in ``cells`` cells) of a map with task dimension k; 0 or the
+    code for a bad x or out."""
+    code = _check_x_out(x, k, out, _joints(F, k))
+    if code != 0:
+        return code
+    g = table.shape[1] - 1
+    cell_x = np.empty(g, dtype=np.int64)
+    key = np.empty(g, dtype=np.int64)
+    idx = np.empty(_BUFFER, dtype=np.int64)
+    bw = np.empty(_BUFFER, dtype=np.float64)
+    _predict_row(x, out, C, F, nxt, kd_order, kd_rows, table, P, cells, d, cutoff, cell_x, key, idx, bw)
+    return 0
+
+
+@entry
+def _predict_batch_kernel(
+    X: FloatArray,
+    out: FloatArray,
+    C: FloatArray,
+    F: FloatArray,
+    nxt: IntArray,
+    kd_order: IntArray,
+    kd_rows: FloatArray,
+    table: IntArray,
+    P: int,
+    cells: int,
+    d: float,
+    cutoff: float,
+) -> None:
+    """out[r] = g(X[r]) for every row (X (N, k) checked), with at least one prototype (in ``cells`` cells)."""
+    g = table.shape[1] - 1
+    cell_x = np.empty(g, dtype=np.int64)
+    key = np.empty(g, dtype=np.int64)
+    idx = np.empty(_BUFFER, dtype=np.int64)
+    bw = np.empty(_BUFFER, dtype=np.float64)
+    for r in range(X.shape[0]):
+        idx, bw = _predict_row(
+            X[r], out[r], C, F, nxt, kd_order, kd_rows, table, P, cells, d, cutoff, cell_x, key, idx, bw
+        )

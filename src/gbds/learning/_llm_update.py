@@ -1,0 +1,259 @@
+"""The local linear map's online update in numba: insertion of a prototype, then the gradient step.
+
+The kernel checks its arguments itself, before changing anything, and reports a bad one by a negative
+return code (:mod:`gbds.learning._llm_codes`), as the prediction's do (:mod:`gbds.learning._llm_predict`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gbds._hashgrid import EMPTY as _EMPTY
+from gbds._hashgrid import cell_of as _cell_of
+from gbds._numba import entry, helper
+from gbds._typing import FloatArray, IntArray
+from gbds.learning._llm_codes import (
+    _BAD_Q_SHAPE,
+    _BAD_WEIGHT,
+    _BAD_X_SHAPE,
+    _INSERTED,
+    _INSERTED_NEW_CELL,
+    _X_TOO_FAR,
+    _check_vector,
+)
+from gbds.learning._llm_forest import forest_insert
+from gbds.learning._llm_grid import _AXES, _CELL_MARGIN, _INSERT_LIMIT, Padded, _link, _padded, _padded_wide
+from gbds.learning._llm_predict import _blend, _linear, _nearest_of, _unit_offset
+from gbds.learning._llm_search import _BUFFER, _gather
+
+
+@entry
+def _update_kernel(
+    x: FloatArray,
+    q: FloatArray,
+    w: float,
+    k: int,
+    q_home: FloatArray,
+    C: FloatArray,
+    F: FloatArray,
+    nxt: IntArray,
+    kd_order: IntArray,
+    kd_rows: FloatArray,
+    table: IntArray,
+    P: int,
+    cells: int,
+    d: float,
+    cutoff: float,
+    eta: float,
+) -> int:
+    """Insert a prototype at x if none is within d, then take the weighted gradient step.
+
+    k is the map's task dimension, P prototypes in ``cells`` cells so far; the caller guarantees room for
+    one more prototype in C, F and nxt and one more cell in the table (load <= 1/2). Returns 0, _INSERTED or
+    _INSERTED_NEW_CELL, or a negative code for a bad argument (nothing is changed then).
+    """
+    g = table.shape[1] - 1
+    cell_x = np.empty(g, dtype=np.int64)
+    key = np.empty(g, dtype=np.int64)
+    idx = np.empty(_BUFFER, dtype=np.int64)
+    bw = np.empty(_BUFFER, dtype=np.float64)
+    gx = np.empty(q_home.shape[0], dtype=np.float64)
+    code, _, _ = _update_row(
+        x,
+        q,
+        w,
+        k,
+        q_home,
+        C,
+        F,
+        nxt,
+        kd_order,
+        kd_rows,
+        table,
+        P,
+        cells,
+        d,
+        cutoff,
+        eta,
+        cell_x,
+        key,
+        idx,
+        bw,
+        gx,
+    )
+    return code
+
+
+@helper
+def _update_row(
+    x: FloatArray,
+    q: FloatArray,
+    w: float,
+    k: int,
+    q_home: FloatArray,
+    C: FloatArray,
+    F: FloatArray,
+    nxt: IntArray,
+    kd_order: IntArray,
+    kd_rows: FloatArray,
+    table: IntArray,
+    P: int,
+    cells: int,
+    d: float,
+    cutoff: float,
+    eta: float,
+    cell_x: IntArray,
+    key: IntArray,
+    idx: IntArray,
+    bw: FloatArray,
+    g: FloatArray,
+) -> tuple[int, IntArray, FloatArray]:
+    """:func:`_update_kernel` with the caller's work buffers (cell_x, key (min(k, 3),), idx, bw, g (n,)):
+    returns its code and the (possibly grown) neighbour buffers."""
+    n = q_home.shape[0]
+    code = _check_vector(x, k, _BAD_X_SHAPE)
+    if code == 0:
+        code = _check_vector(q, n, _BAD_Q_SHAPE)
+    if code != 0:
+        return code, idx, bw
+    if not (w >= 0.0 and math.isfinite(w)):
+        return _BAD_WEIGHT, idx, bw
+    if k <= _AXES:
+        return _update_padded(
+            x,
+            _padded(x),
+            q,
+            w,
+            q_home,
+            C,
+            F,
+            nxt,
+            kd_order,
+            kd_rows,
+            table,
+            P,
+            cells,
+            d,
+            cutoff,
+            eta,
+            cell_x,
+            key,
+            idx,
+            bw,
+            g,
+        )
+    return _update_padded(
+        x,
+        _padded_wide(x),
+        q,
+        w,
+        q_home,
+        C,
+        F,
+        nxt,
+        kd_order,
+        kd_rows,
+        table,
+        P,
+        cells,
+        d,
+        cutoff,
+        eta,
+        cell_x,
+        key,
+        idx,
+        bw,
+        g,
+    )
+
+
+@helper
+def _update_padded(
+    x: FloatArray,
+    xs: Padded,
+    q: FloatArray,
+    w: float,
+    q_home: FloatArray,
+    C: FloatArray,
+    F: FloatArray,
+    nxt: IntArray,
+    kd_order: IntArray,
+    kd_rows: FloatArray,
+    table: IntArray,
+    P: int,
+    cells: int,
+    d: float,
+    cutoff: float,
+    eta: float,
+    cell_x: IntArray,
+    key: IntArray,
+    idx: IntArray,
+    bw: FloatArray,
+    g: FloatArray,
+) -> tuple[int, IntArray, FloatArray]:
+    """:func:`_update_row` after its checks, with x padded to the rows' A axes (xs)."""
+    a = len(xs)
+    n = q_home.shape[0]
+    cut = cutoff * d
+    cell = cut * _CELL_MARGIN
+    in_grid = _cell_of(x, cell, _INSERT_LIMIT, cell_x)
+    if not in_grid:
+        return _X_TOO_FAR, idx, bw
+    inv_d = 1.0 / d
+    count = 0
+    s = 0.0
+    near_d2 = np.inf
+    far_p = _EMPTY
+    far_d2 = np.inf
+    p_near = _EMPTY
+    if P > 0:
+        count, s, idx, bw, far_p, far_d2, near_d2 = _gather(
+            x, xs, C, nxt, table, cell_x, key, cell, cut * cut, 0.5 / (d * d), idx, bw
+        )
+    if count > 0:
+        _blend(xs, C, F, idx, bw, count, s, inv_d, g)
+    elif P > 0:
+        p_near = _nearest_of(
+            x, xs, C, nxt, kd_order, kd_rows, table, P, cells, cut, in_grid, cell_x, far_p, far_d2
+        )
+        _linear(xs, C, F, p_near, inv_d, g)
+    else:
+        for i in range(n):
+            g[i] = q_home[i]
+
+    code = 0
+    if near_d2 > d * d:
+        # new prototype P at x with o = g(x), so g(x) itself does not move; W blends the neighbours' W
+        for j in range(a):
+            C[P, j] = xs[j]
+        for i in range(n):
+            F[P, i] = g[i]
+        for c in range(n, F.shape[1]):  # p_near is set only when no neighbour is within the cutoff
+            F[P, c] = F[p_near, c] if p_near != _EMPTY else 0.0
+        for m in range(count):
+            f = bw[m] / s
+            for c in range(n, F.shape[1]):
+                F[P, c] += f * F[idx[m], c]
+        code = _INSERTED_NEW_CELL if _link(table, cells, nxt, cell_x, P) else _INSERTED
+        if a > _AXES:
+            forest_insert(C, kd_order, kd_rows, P + 1)
+        idx[count] = P
+        bw[count] = 1.0
+        s += 1.0
+        count += 1
+
+    if w > 0.0:
+        step = eta * w / s
+        for m in range(count):
+            p = idx[m]
+            f = step * bw[m]
+            us = _unit_offset(C, p, xs, inv_d)
+            for i in range(n):
+                fe = f * (q[i] - g[i])
+                F[p, i] += fe
+                row = n + a * i
+                for j in range(a):
+                    F[p, row + j] += fe * us[j]  # a zero axis stays zero: u is 0 there
+    return code, idx, bw
