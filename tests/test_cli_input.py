@@ -183,6 +183,19 @@ def test_summary_names_its_set_and_the_disk_use(capsys: pytest.CaptureFixture[st
     assert summary["eval_set"] == "grid45" and summary["disk_bytes_per_sample"] == 65
 
 
+def test_summary_of_a_pose_run_gives_the_angle_error(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    argv = ["explore", "panda", "--task-axes", "pose", "--method", "gb", "--targets", "poses81", *SHORT]
+    code, out, err = run(capsys, *argv, "--out", str(tmp_path / "pose"))
+    assert code == 0, err
+    [line] = [row for row in out.splitlines() if row.startswith("reaching error on poses81 (81 targets)")]
+    summary = json.loads((tmp_path / "pose" / "metrics.json").read_text())["evaluations"][-1]
+    assert f"; angle: mean {summary['mean_angle_error_deg']:.2f} deg, median " in line
+    code, out, err = run(capsys, "explore", "coman", *SHORT, "--out", str(tmp_path / "position"))
+    assert "reaching error on grid45" in out and "angle" not in out
+
+
 def test_summary_of_a_run_without_an_evaluation_set(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:

@@ -118,17 +118,24 @@ def drive(args: argparse.Namespace, view: Any, run: Callable[[Any, Progress], An
 
 
 def _error_line(summary: Mapping[str, Any], sizes: Mapping[str, int]) -> str:
-    """The line of the reaching error, naming the set it was measured on (or why there is none)."""
+    """The line of the reaching error, naming the set it was measured on (or why there is none), with the
+    angle error where the task space has an orientation."""
     if "mean_error_m" not in summary:
         return f"no evaluation set: {summary.get('eval_note') or 'the run measured no reaching error'}"
     name = summary.get("eval_set")
     where = ""
     if name:
         where = f" on {name}" + (f" ({sizes[name]} targets)" if name in sizes else "")
-    return (
+    line = (
         f"reaching error{where}: mean {summary['mean_error_m'] * 1000:.1f} mm, "
         f"median {summary['median_error_m'] * 1000:.1f} mm, max {summary['max_error_m'] * 1000:.1f} mm"
     )
+    if "mean_angle_error_deg" in summary:  # a task space with orientation
+        line += (
+            f"; angle: mean {summary['mean_angle_error_deg']:.2f} deg, median "
+            f"{summary['median_angle_error_deg']:.2f} deg, max {summary['max_angle_error_deg']:.2f} deg"
+        )
+    return line
 
 
 def print_summary(
