@@ -25,7 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from gbds import RunConfig, load_robot
-from gbds.exploration.explorer import EVENT_HOME
+from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_TARGET
 from gbds.learning.compiled import (
     llm_arrays,
     llm_buffers,
@@ -88,6 +88,26 @@ def _weights(X: Any, XS: Any, Q: Any, scale: Any) -> float:
     return total
 
 
+def reach_mask(events: Any, method: str) -> Any:
+    """Which samples commanded g(x*) (REACH), from the run's event flags: not the returns home. A return
+    of Direction Sampling is its one EVENT_HOME sample; one of Goal Babbling is a whole path, from its
+    EVENT_HOME sample to the next path's EVENT_NEW_TARGET.
+
+    Args:
+        events: the samples' ``event`` column (N,).
+        method: the explorer ("gb" or another).
+
+    Returns:
+        (N,) bool, C-contiguous.
+    """
+    home = (events & EVENT_HOME) != 0
+    if method == "gb":
+        starts = np.flatnonzero(events & (EVENT_HOME | EVENT_NEW_TARGET))
+        path = np.searchsorted(starts, np.arange(len(events)), side="right") - 1  # the path of each sample
+        home = np.where(path >= 0, home[starts[np.maximum(path, 0)]], False)
+    return np.ascontiguousarray(~home)
+
+
 def _best(fn: Any, rounds: int) -> float:
     best = float("inf")
     for _ in range(rounds):
@@ -119,7 +139,7 @@ def main() -> None:
         c: np.concatenate([b[c] for b in runs[-1]["blocks"]]) for c in ("x", "q", "weight", "x_star", "event")
     }
     X, Q, W, XS = s["x"], s["q"], s["weight"], s["x_star"]
-    reach = np.ascontiguousarray((s["event"] & EVENT_HOME) == 0)  # a return home predicts nothing
+    reach = reach_mask(s["event"], args.method)
     counts = np.empty(N, dtype=np.int64)
 
     def learn(predict: bool) -> Any:

@@ -3,7 +3,8 @@
 Run: ``python scripts/pose_bound.py [--samples 100000] [--rounds 2] [--methods ds,gb]``. On COMAN, in one
 process, for each method in position (``xyz``) and pose space with the defaults, it
 
-- times the compiled loop (best of the rounds; the floor: pose at least 0.6x the samples/s of xyz);
+- times the compiled loop (best of the rounds, interleaved over all rows with the replay below, so that a
+  busy machine slows all alike; the floor: pose at least 0.6x the samples/s of xyz);
 - replays the run's samples through the map alone (predictions at the targets x*, updates at the
   positions reached), as the loop calls it: the map's share, the rest is FK, noise, explorer, weights;
 - on the final map, times the map's arithmetic with an oracle search: every query's prototypes within
@@ -38,12 +39,11 @@ import numba
 import numpy as np
 from scipy.spatial import cKDTree
 
-from bench_breakdown import _learn
+from bench_breakdown import _learn, reach_mask
 from gbds import RunConfig, load_robot
 from gbds._hashgrid import EMPTY, new_table, slot
 from gbds._typing import FloatArray, IntArray
-from gbds.exploration.explorer import EVENT_HOME
-from gbds.learning._llm_grid import _CELL_MARGIN, _build_grid, _dist2, _padded, _padded_wide
+from gbds.learning._llm_grid import _CELL_MARGIN, _build_grid, _dist2, _dist2_at, _padded, _padded_wide
 from gbds.learning._llm_predict import _blend, _unit_offset
 from gbds.learning.compiled import llm_arrays, llm_reserve, set_llm_counts
 from gbds.learning.local_linear_map import LocalLinearMap
@@ -117,7 +117,9 @@ def _traffic(lists: Any, F: Any) -> float:
 
 
 @numba.njit(cache=False)  # takes a kernel as an argument: not cacheable
-def _scan(XS: Any, C: Any, nxt: Any, table: Any, w: float, cut: float, div: int, pad: Any) -> tuple[int, int]:
+def _scan(
+    XS: Any, links: Any, slots: Any, table: Any, w: float, cut: float, div: int, pad: Any
+) -> tuple[int, int]:
     """The prototypes within ``cut`` of each query from cells ``w`` wide over the table's g coordinates,
     offsets -div .. div per axis, probing only the cells whose box lies within the cutoff (a depth-first
     walk over the axes that drops a branch as soon as its partial gap exceeds the cutoff): (found, probes).
@@ -163,11 +165,12 @@ def _scan(XS: Any, C: Any, nxt: Any, table: Any, w: float, cut: float, div: int,
             for t in range(g):
                 key[t] = cx[t] + level[t] - div
             probes += 1
-            p = table[slot(table, key, mask), g]
-            while p != EMPTY:
-                if _dist2(C, p, xs) <= cut2:
-                    found += 1
-                p = nxt[p]
+            bucket = table[slot(table, key, mask), g]
+            while bucket != EMPTY:
+                for t in range(links[bucket, 1]):
+                    if _dist2_at(slots, bucket, t, xs) <= cut2:
+                        found += 1
+                bucket = links[bucket, 0]
             level[j] += 1
     return found, probes
 
@@ -195,7 +198,8 @@ def _lists(tree: cKDTree, X: FloatArray, cut: float, before: IntArray) -> tuple[
 
 
 def measure(method: str, axes: str, samples: int, rounds: int) -> dict[str, Any]:
-    """The loop, the map's replay, the oracle arithmetic [s per sample] and the final map, for one row."""
+    """One row, timed but for the loop and the replay (``run``, ``replay``: :func:`main` interleaves their
+    rounds over all rows): the oracle arithmetic and the traffic [s per sample], the final map."""
     robot = load_robot("coman", task_axes=axes)
     config = RunConfig(
         robot={"spec": "coman", "task_axes": axes}, method=method, samples=samples, eval_targets=[]
@@ -214,7 +218,7 @@ def measure(method: str, axes: str, samples: int, rounds: int) -> dict[str, Any]
         for c in ("x", "q", "weight", "x_star", "event")
     }
     X, Q, W, XS = s["x"], s["q"], s["weight"], s["x_star"]
-    reach = np.ascontiguousarray((s["event"] & EVENT_HOME) == 0)  # a return home predicts nothing
+    reach = reach_mask(s["event"], method)
     final: dict[str, LocalLinearMap] = {}
     counts = np.empty(samples + 1, dtype=np.int64)
 
@@ -228,10 +232,6 @@ def measure(method: str, axes: str, samples: int, rounds: int) -> dict[str, Any]
         final["map"] = model
 
     replay()
-    t_loop = t_map = math.inf
-    for _ in range(rounds):  # interleaved, so that a busy machine slows both alike
-        t_loop = min(t_loop, _best(run, 1) / samples)
-        t_map = min(t_map, _best(replay, 1) / samples)
     model = final["map"]
     P, k = model.n_prototypes, model.n_task
     cut = model.cutoff * model.radius
@@ -251,9 +251,10 @@ def measure(method: str, axes: str, samples: int, rounds: int) -> dict[str, Any]
     _traffic(lists, F)
     t_traffic = _best(lambda: _traffic(lists, F), rounds) / samples
     return {
-        "loop": t_loop,
-        "map": t_map,
-        "rest": t_loop - t_map,
+        "run": run,
+        "replay": replay,
+        "loop": math.inf,
+        "map": math.inf,
         "oracle": t_oracle,
         "traffic": t_traffic,
         "row_bytes": F.shape[1] * 8,
@@ -273,10 +274,10 @@ def grid_variants(row: dict[str, Any], rounds: int) -> list[tuple[int, int, floa
     out = []
     for g, div in [(3, 1), (3, 2), (4, 1), (5, 1), (6, 1)]:
         w = cut / div * _CELL_MARGIN
-        nxt, table, _ = _build_grid(C, P, w, new_table(1024, g))
-        _scan(XS[:10], C, nxt, table, w, cut, div, pad)
-        found, probes = _scan(XS, C, nxt, table, w, cut, div, pad)
-        t = _best(partial(_scan, XS, C, nxt, table, w, cut, div, pad), rounds)
+        links, slots, table, _ = _build_grid(C, P, w, new_table(1024, g))
+        _scan(XS[:10], links, slots, table, w, cut, div, pad)
+        found, probes = _scan(XS, links, slots, table, w, cut, div, pad)
+        t = _best(partial(_scan, XS, links, slots, table, w, cut, div, pad), rounds)
         out.append((g, div, t / len(XS) * 1e6, probes / len(XS), found / len(XS)))
     return out
 
@@ -289,6 +290,12 @@ def main() -> None:
     args = parser.parse_args()
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     rows = {(m, a): measure(m, a, args.samples, args.rounds) for m in methods for a in ("xyz", "pose")}
+    for _ in range(args.rounds):  # interleaved over rows, so that a busy machine slows all of them alike
+        for r in rows.values():
+            r["loop"] = min(r["loop"], _best(r["run"], 1) / args.samples)
+            r["map"] = min(r["map"], _best(r["replay"], 1) / args.samples)
+    for r in rows.values():
+        r["rest"] = r["loop"] - r["map"]
     print(f"COMAN, {args.samples} samples, best of {args.rounds} rounds, one core; us per sample")
     print(
         f"{'method':<7}{'task':<6}{'loop':>8}{'map':>8}{'rest':>8}{'oracle':>8}{'traffic':>8}"

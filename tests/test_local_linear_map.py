@@ -639,3 +639,18 @@ def test_wide_map_rejects_bad_input() -> None:
     with pytest.raises(InvalidInput, match="the position"):
         model.update(np.array([1e12, 0.0, 0.0, 0.0, 0.0, 0.0]), np.zeros(4), 1.0)
     assert model.n_prototypes == 1
+
+
+def test_cell_lists_rebuilt_from_the_state_equal_the_grown_ones() -> None:
+    """Buckets fill as insertions come; from_state inserts in index order: the same buckets, the same
+    entries, and so the same iteration order (cells here hold several buckets)."""
+    model, _ = trained(3000)
+    rebuilt = LocalLinearMap.from_state(model.state())
+    used = int(model._links[0, 0])
+    assert used == int(rebuilt._links[0, 0]) > model._cells  # some cell spans more than one bucket
+    np.testing.assert_array_equal(rebuilt._links[:used], model._links[:used])
+    np.testing.assert_array_equal(rebuilt._slots[:used], model._slots[:used])
+    entries = model._links[1:used, 2:]
+    counts = model._links[1:used, 1]
+    listed = np.concatenate([row[:c] for row, c in zip(entries, counts, strict=True)])
+    assert sorted(listed) == list(range(model.n_prototypes))  # every prototype in exactly one bucket

@@ -173,3 +173,27 @@ def test_pose_bound_runs_and_every_grid_finds_the_same_neighbours(
     shapes = [["g=3", "div=1"], ["g=3", "div=2"], ["g=4", "div=1"], ["g=5", "div=1"], ["g=6", "div=1"]]
     assert [g[:2] for g in grids] == shapes
     assert len({g[-2] for g in grids}) == 1 and float(grids[0][-2]) > 0  # the same neighbours, some
+
+
+@pytest.mark.parametrize("method", ["gb", "ds"])
+def test_reach_mask_finds_the_samples_that_commanded_g(method: str) -> None:
+    """scripts/bench_breakdown.reach_mask (the replays of bench_breakdown and pose_bound) against the
+    explorers' own proposals: a sample commands g(x*) exactly when its proposal says REACH."""
+    from gbds.exploration import REACH, DirectionSampling, Explorer, GoalBabbling
+
+    rng = np.random.default_rng(0)
+    home = np.array([0.3, 0.0, 0.5])
+    explorer: Explorer
+    if method == "gb":
+        explorer = GoalBabbling(home + rng.uniform(-0.2, 0.2, (5, 3)), steps=6, p_home=0.3)
+    else:
+        explorer = DirectionSampling()
+    explorer.start(home, rng)
+    proposals = []
+    for _ in range(600):
+        proposals.append(explorer.propose())
+        explorer.observe(proposals[-1].x_star + rng.normal(0, 0.01, 3))
+    events = np.array([p.event for p in proposals], dtype=np.uint8)
+    reach = np.array([p.home == REACH for p in proposals])
+    assert (~reach).sum() >= 5  # some returns home
+    np.testing.assert_array_equal(_module("bench_breakdown").reach_mask(events, method), reach)

@@ -1,24 +1,30 @@
 """The local linear map's storage: the row layout of its prototypes and the hash grid over their centres.
 
 Prototype p is row p of two arrays: C = [c_p (A)], its centre, and F = [o_p (n) | W_p row-major (n, A)],
-its linear model. The neighbour searches read only C: a search tests hundreds of candidates and blends a
-few of them, and a pose map's model rows are 504 bytes on COMAN (88 500 prototypes after 10^5 samples:
-45 MB, beyond the last-level cache) against 48 for its centre (4 MB). A = 3 axes for a task space of k <= 3
-dimensions, A = 6 for k = 4 to 6; axes beyond k are zero in c_p and W_p, so the inner loops run unrolled
-over A axes without branching on k (a zero axis adds exact zeros, and branching on k made the neighbour
-search 1.6x slower). The kernels take the query x as the tuple of its A padded coordinates
-(:func:`_padded` or :func:`_padded_wide`): numba compiles them once per tuple length, so the k <= 3 code
-does exactly the arithmetic of a 3-axis kernel.
+its linear model. The centres stay compact for what reads them apart from the models (the forest of
+:mod:`gbds.learning._llm_forest`, the cell lists below): a pose map's model rows are 504 bytes on COMAN
+(88 500 prototypes after 10^5 samples: 45 MB, beyond the last-level cache), its centres 48. A = 3 axes
+for a task space of k <= 3 dimensions, A = 6 for k = 4 to 6; axes beyond k are zero in c_p and W_p, so
+the inner loops run unrolled over A axes without branching on k (a zero axis adds exact zeros, and
+branching on k made the neighbour search 1.6x slower). The kernels take the query x as the tuple of its A
+padded coordinates (:func:`_padded` or :func:`_padded_wide`): numba compiles them once per tuple length,
+so the k <= 3 code does exactly the arithmetic of a 3-axis kernel.
 
-nxt[p] links the prototypes of one grid cell, newest first. The grid over the prototypes is a
-:mod:`gbds._hashgrid` table whose value column holds each cell's newest prototype (or EMPTY); its dense
+Each grid cell lists its prototypes, newest first, in buckets of :data:`BUCKET`: row b of ``links`` is
+(next bucket or EMPTY, entries used, the entries' prototype indices), row b of ``slots`` their centres,
+copied, one after the other. A scan thus reads each cell's centres in a few contiguous runs instead of
+one row of C per prototype, scattered over the array (docs/performance.md). Row 0 of ``links`` is the
+header: its first entry counts the buckets used. New prototypes fill the cell's first bucket, which is
+read from its last entry back; a full one gets a new bucket in front of it. The grid over the prototypes
+is a :mod:`gbds._hashgrid` table whose value column holds each cell's first bucket (or EMPTY); its dense
 list of cells serves the nearest-prototype search. Its cells span the first min(k, 3) coordinates only:
-the position for a pose task space. A query still finds every prototype within the cutoff (a k-D
-distance within the cutoff implies the 3-D one is), among as many candidates per cell as a 3-D map with
-as many prototypes, where the 3^6 = 729 cells around a query in 6-D cost more than they save (measured,
+the position for a pose task space. A query still finds every prototype within the cutoff (a k-D distance
+within the cutoff implies the 3-D one is), among as many candidates per cell as a 3-D map with as many
+prototypes, where the 3^6 = 729 cells around a query in 6-D cost more than they save (measured,
 docs/performance.md).
-Lists only ever grow by prepending prototype P = n_prototypes, so rebuilding the grid by inserting 0..P-1
-reproduces every list exactly, whatever the table size: iteration order is part of the state.
+Lists only ever grow by adding prototype P = n_prototypes as their newest, so rebuilding the grid by
+inserting 0..P-1 reproduces every list and bucket exactly, whatever the table size: iteration order is part
+of the state.
 """
 
 from __future__ import annotations
@@ -47,41 +53,97 @@ _CELL_MARGIN = 1.0 + 1e-6
 _GRID_LIMIT = 2.0**30
 #: Prototypes stay two cells inside the grid limit, so a query outside it has no prototype within the cutoff.
 _INSERT_LIMIT = _GRID_LIMIT - 2.0
+#: Prototypes per bucket of a cell's list: after 10^5 samples on COMAN a cell of Direction Sampling holds
+#: 3.5 of them in 3-D and 6.8 in pose space, one of Goal Babbling 8 and 31.
+BUCKET = 8
+
+
+@entry
+def new_lists(buckets: int, a: int) -> tuple[IntArray, FloatArray]:
+    """Empty cell lists with room for ``buckets`` - 1 buckets of prototypes with A = ``a`` centre axes.
+
+    Args:
+        buckets: rows of the bucket arrays (row 0 is the header).
+        a: A, the centre columns.
+
+    Returns:
+        links (buckets, 2 + BUCKET) and slots (buckets, BUCKET * a).
+    """
+    links = np.zeros((buckets, 2 + BUCKET), dtype=np.int64)
+    links[0, 0] = 1
+    return links, np.zeros((buckets, BUCKET * a))
+
+
+@entry
+def grown_lists(links: IntArray, slots: FloatArray) -> tuple[IntArray, FloatArray]:
+    """The same cell lists in bucket arrays of twice the rows.
+
+    Args:
+        links: the buckets' links.
+        slots: the buckets' centres.
+
+    Returns:
+        The new (links, slots).
+    """
+    used = links[0, 0]
+    new_links = np.zeros((2 * links.shape[0], links.shape[1]), dtype=np.int64)
+    new_slots = np.zeros((2 * slots.shape[0], slots.shape[1]))
+    new_links[:used] = links[:used]
+    new_slots[:used] = slots[:used]
+    return new_links, new_slots
 
 
 @helper
-def _link(table: IntArray, cells: int, nxt: IntArray, key: IntArray, p: int) -> bool:
-    """Prepend prototype p to the list of cell ``key`` (``cells`` cells so far); True if that cell was new."""
+def _link(
+    table: IntArray, cells: int, links: IntArray, slots: FloatArray, key: IntArray, C: FloatArray, p: int
+) -> bool:
+    """Add prototype p (centre: row p of C) to the list of cell ``key`` (``cells`` cells so far), as its
+    newest; True if that cell was new. The caller guarantees a free bucket."""
     k = key.shape[0]
     size = table.shape[0] // 2
     s = _slot(table, key, size - 1)
     new_cell = table[s, k] == _EMPTY
     if new_cell:
         _claim(table, cells, s, key)
-    nxt[p] = table[s, k]
-    table[s, k] = p
+    b = table[s, k]
+    if b == _EMPTY or links[b, 1] == BUCKET:  # a new bucket heads the list
+        fresh = links[0, 0]
+        links[0, 0] = fresh + 1
+        links[fresh, 0] = b
+        links[fresh, 1] = 0
+        table[s, k] = fresh
+        b = fresh
+    t = links[b, 1]
+    links[b, 2 + t] = p
+    a = C.shape[1]
+    for j in range(a):
+        slots[b, t * a + j] = C[p, j]
+    links[b, 1] = t + 1
     return new_cell
 
 
 @entry
-def _build_grid(C: FloatArray, P: int, cell: float, table: IntArray) -> tuple[IntArray, IntArray, int]:
+def _build_grid(
+    C: FloatArray, P: int, cell: float, table: IntArray
+) -> tuple[IntArray, FloatArray, IntArray, int]:
     """Grid over the first P centres (rows of C), inserted in index order into the empty ``table``.
 
-    Returns (nxt, table, number of cells); the table is rehashed as needed.
+    Returns (links, slots, table, number of cells), with a free bucket to spare; the table is rehashed
+    and the buckets grown as needed.
     """
     k = table.shape[1] - 1
-    nxt = np.empty(C.shape[0], dtype=np.int64)
-    for p in range(C.shape[0]):
-        nxt[p] = _EMPTY
+    links, slots = new_lists(16, C.shape[1])
     key = np.empty(k, dtype=np.int64)
     cells = 0
     for p in range(P):
         if 2 * (cells + 1) > table.shape[0] // 2:
             table = _rehash(table, cells, table.shape[0])
+        if links[0, 0] + 2 > links.shape[0]:
+            links, slots = grown_lists(links, slots)
         for j in range(k):
             key[j] = math.floor(C[p, j] / cell)
-        cells += _link(table, cells, nxt, key, p)
-    return nxt, table, cells
+        cells += _link(table, cells, links, slots, key, C, p)
+    return links, slots, table, cells
 
 
 @entry
@@ -126,6 +188,17 @@ def _padded_wide(x: FloatArray) -> tuple[float, float, float, float, float, floa
     """x (4 <= k <= 6,) as six scalars, zero-padded."""
     k = x.shape[0]
     return x[0], x[1], x[2], x[3], x[4] if k > 4 else 0.0, x[5] if k > 5 else 0.0
+
+
+@helper
+def _dist2_at(slots: FloatArray, b: int, t: int, xs: Padded) -> float:
+    """:func:`_dist2` of entry t of bucket b, whose centre is ``slots[b, t A : (t + 1) A]``."""
+    a = len(xs)
+    s = 0.0
+    for j in range(a):
+        d = xs[j] - slots[b, t * a + j]
+        s += d * d
+    return s
 
 
 @helper

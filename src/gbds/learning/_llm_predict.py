@@ -90,7 +90,8 @@ def _nearest_of(
     x: FloatArray,
     xs: Padded,
     C: FloatArray,
-    nxt: IntArray,
+    links: IntArray,
+    slots: FloatArray,
     kd_order: IntArray,
     kd_rows: FloatArray,
     table: IntArray,
@@ -106,7 +107,7 @@ def _nearest_of(
     for k <= 3, from the forest of k-d trees (:mod:`gbds.learning._llm_forest`) for k > 3."""
     if len(xs) > _AXES:
         return forest_nearest(xs, C, kd_order, kd_rows, P, best_p, best_d2)
-    return _nearest(x, xs, C, nxt, table, cells, cut, in_grid, cell_x, best_p, best_d2)
+    return _nearest(x, xs, links, slots, table, cells, cut, in_grid, cell_x, best_p, best_d2)
 
 
 @helper
@@ -115,7 +116,8 @@ def _predict_row(
     out: FloatArray,
     C: FloatArray,
     F: FloatArray,
-    nxt: IntArray,
+    links: IntArray,
+    slots: FloatArray,
     kd_order: IntArray,
     kd_rows: FloatArray,
     table: IntArray,
@@ -134,7 +136,24 @@ def _predict_row(
     """
     if x.shape[0] <= _AXES:
         return _predict_padded(
-            x, _padded(x), out, C, F, nxt, kd_order, kd_rows, table, P, cells, d, cutoff, cell_x, key, idx, bw
+            x,
+            _padded(x),
+            out,
+            C,
+            F,
+            links,
+            slots,
+            kd_order,
+            kd_rows,
+            table,
+            P,
+            cells,
+            d,
+            cutoff,
+            cell_x,
+            key,
+            idx,
+            bw,
         )
     return _predict_padded(
         x,
@@ -142,7 +161,8 @@ def _predict_row(
         out,
         C,
         F,
-        nxt,
+        links,
+        slots,
         kd_order,
         kd_rows,
         table,
@@ -164,7 +184,8 @@ def _predict_padded(
     out: FloatArray,
     C: FloatArray,
     F: FloatArray,
-    nxt: IntArray,
+    links: IntArray,
+    slots: FloatArray,
     kd_order: IntArray,
     kd_rows: FloatArray,
     table: IntArray,
@@ -187,13 +208,13 @@ def _predict_padded(
     far_d2 = np.inf
     if in_grid:
         count, s, idx, bw, far_p, far_d2, _ = _gather(
-            x, xs, C, nxt, table, cell_x, key, cell, cut * cut, 0.5 / (d * d), idx, bw
+            x, xs, links, slots, table, cell_x, key, cell, cut * cut, 0.5 / (d * d), idx, bw
         )
     if count > 0:
         _blend(xs, C, F, idx, bw, count, s, 1.0 / d, out)
     else:
         p = _nearest_of(
-            x, xs, C, nxt, kd_order, kd_rows, table, P, cells, cut, in_grid, cell_x, far_p, far_d2
+            x, xs, C, links, slots, kd_order, kd_rows, table, P, cells, cut, in_grid, cell_x, far_p, far_d2
         )
         _linear(xs, C, F, p, 1.0 / d, out)
     return idx, bw
@@ -213,7 +234,8 @@ def _predict_kernel(
     out: FloatArray,
     C: FloatArray,
     F: FloatArray,
-    nxt: IntArray,
+    links: IntArray,
+    slots: FloatArray,
     kd_order: IntArray,
     kd_rows: FloatArray,
     table: IntArray,
@@ -232,7 +254,9 @@ def _predict_kernel(
     key = np.empty(g, dtype=np.int64)
     idx = np.empty(_BUFFER, dtype=np.int64)
     bw = np.empty(_BUFFER, dtype=np.float64)
-    _predict_row(x, out, C, F, nxt, kd_order, kd_rows, table, P, cells, d, cutoff, cell_x, key, idx, bw)
+    _predict_row(
+        x, out, C, F, links, slots, kd_order, kd_rows, table, P, cells, d, cutoff, cell_x, key, idx, bw
+    )
     return 0
 
 
@@ -242,7 +266,8 @@ def _predict_batch_kernel(
     out: FloatArray,
     C: FloatArray,
     F: FloatArray,
-    nxt: IntArray,
+    links: IntArray,
+    slots: FloatArray,
     kd_order: IntArray,
     kd_rows: FloatArray,
     table: IntArray,
@@ -259,5 +284,21 @@ def _predict_batch_kernel(
     bw = np.empty(_BUFFER, dtype=np.float64)
     for r in range(X.shape[0]):
         idx, bw = _predict_row(
-            X[r], out[r], C, F, nxt, kd_order, kd_rows, table, P, cells, d, cutoff, cell_x, key, idx, bw
+            X[r],
+            out[r],
+            C,
+            F,
+            links,
+            slots,
+            kd_order,
+            kd_rows,
+            table,
+            P,
+            cells,
+            d,
+            cutoff,
+            cell_x,
+            key,
+            idx,
+            bw,
         )

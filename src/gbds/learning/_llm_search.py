@@ -21,7 +21,7 @@ from gbds._hashgrid import EMPTY as _EMPTY
 from gbds._hashgrid import slot as _slot
 from gbds._numba import helper, inlined
 from gbds._typing import FloatArray, IntArray
-from gbds.learning._llm_grid import _CELL_MARGIN, Padded, _dist2
+from gbds.learning._llm_grid import _CELL_MARGIN, Padded, _dist2_at
 
 #: Probing the hash table for one cell costs about as much as this many rows of a pass over the list of
 #: cells (measured), which decides when the nearest-prototype search stops growing shells of cells.
@@ -53,8 +53,8 @@ def _neighbour_gap2(x: FloatArray, cell_x: IntArray, key: IntArray, cell: float)
 def _scan(
     x: FloatArray,
     xs: Padded,
-    C: FloatArray,
-    nxt: IntArray,
+    links: IntArray,
+    slots: FloatArray,
     table: IntArray,
     cell_x: IntArray,
     key: IntArray,
@@ -86,21 +86,23 @@ def _scan(
         key[j] = cell_x[j] - 1
     for _ in range(3**k):
         if _neighbour_gap2(x, cell_x, key, cell) <= reach2:
-            p = table[_slot(table, key, mask), k]
-            while p != _EMPTY:
-                d2 = _dist2(C, p, xs)
-                if d2 <= cut2:
-                    b = math.exp(-d2 * half_inv_d2)
-                    if count < room:
-                        idx[count] = p
-                        bw[count] = b
-                    s += b
-                    count += 1
-                    near_d2 = min(near_d2, d2)
-                elif d2 < far_d2 or (d2 == far_d2 and p < far_p):
-                    far_p = p
-                    far_d2 = d2
-                p = nxt[p]
+            bucket = table[_slot(table, key, mask), k]
+            while bucket != _EMPTY:
+                for t in range(links[bucket, 1] - 1, -1, -1):  # newest first
+                    p = links[bucket, 2 + t]
+                    d2 = _dist2_at(slots, bucket, t, xs)
+                    if d2 <= cut2:
+                        b = math.exp(-d2 * half_inv_d2)
+                        if count < room:
+                            idx[count] = p
+                            bw[count] = b
+                        s += b
+                        count += 1
+                        near_d2 = min(near_d2, d2)
+                    elif d2 < far_d2 or (d2 == far_d2 and p < far_p):
+                        far_p = p
+                        far_d2 = d2
+                bucket = links[bucket, 0]
         for j in range(k):  # odometer over the offsets -1, 0, 1 per axis
             if key[j] <= cell_x[j]:
                 key[j] += 1
@@ -113,8 +115,8 @@ def _scan(
 def _gather(
     x: FloatArray,
     xs: Padded,
-    C: FloatArray,
-    nxt: IntArray,
+    links: IntArray,
+    slots: FloatArray,
     table: IntArray,
     cell_x: IntArray,
     key: IntArray,
@@ -126,29 +128,31 @@ def _gather(
 ) -> tuple[int, float, IntArray, FloatArray, int, float, float]:
     """:func:`_scan` into buffers with room for every neighbour and one more: (count, sum b, idx, bw, ...)."""
     count, s, far_p, far_d2, near_d2 = _scan(
-        x, xs, C, nxt, table, cell_x, key, cell, cut2, half_inv_d2, idx, bw
+        x, xs, links, slots, table, cell_x, key, cell, cut2, half_inv_d2, idx, bw
     )
     if count >= idx.shape[0]:
         idx = np.empty(2 * count, dtype=np.int64)
         bw = np.empty(2 * count, dtype=np.float64)
         count, s, far_p, far_d2, near_d2 = _scan(
-            x, xs, C, nxt, table, cell_x, key, cell, cut2, half_inv_d2, idx, bw
+            x, xs, links, slots, table, cell_x, key, cell, cut2, half_inv_d2, idx, bw
         )
     return count, s, idx, bw, far_p, far_d2, near_d2
 
 
 @helper
 def _closer_in_cell(
-    xs: Padded, C: FloatArray, nxt: IntArray, p: int, best_p: int, best_d2: float
+    xs: Padded, links: IntArray, slots: FloatArray, bucket: int, best_p: int, best_d2: float
 ) -> tuple[int, float]:
-    """Nearest to x (padded: xs) of (best_p, the list starting at p); ties go to the lower index so every
-    search agrees."""
-    while p != _EMPTY:
-        d2 = _dist2(C, p, xs)
-        if best_p == _EMPTY or d2 < best_d2 or (d2 == best_d2 and p < best_p):
-            best_p = p
-            best_d2 = d2
-        p = nxt[p]
+    """Nearest to x (padded: xs) of (best_p, the list starting at ``bucket``); ties go to the lower index so
+    every search agrees."""
+    while bucket != _EMPTY:
+        for t in range(links[bucket, 1]):
+            p = links[bucket, 2 + t]
+            d2 = _dist2_at(slots, bucket, t, xs)
+            if best_p == _EMPTY or d2 < best_d2 or (d2 == best_d2 and p < best_p):
+                best_p = p
+                best_d2 = d2
+        bucket = links[bucket, 0]
     return best_p, best_d2
 
 
@@ -169,8 +173,8 @@ def _box_gap2(x: FloatArray, table: IntArray, row: int, cell: float) -> float:
 def _nearest(
     x: FloatArray,
     xs: Padded,
-    C: FloatArray,
-    nxt: IntArray,
+    links: IntArray,
+    slots: FloatArray,
     table: IntArray,
     cells: int,
     cut: float,
@@ -219,7 +223,7 @@ def _nearest(
                     # _scan walked the cells of shell 1 that it did not skip
                     if r > 1 or _neighbour_gap2(x, cell_x, key, cell) > cell * cell:
                         head = table[_slot(table, key, mask), k]
-                        best_p, best_d2 = _closer_in_cell(xs, C, nxt, head, best_p, best_d2)
+                        best_p, best_d2 = _closer_in_cell(xs, links, slots, head, best_p, best_d2)
                     last += step
                 j = 0
                 while j < k - 1 and off[j] == r:
@@ -234,7 +238,7 @@ def _nearest(
         gaps[i] = _box_gap2(x, table, size + i, cell)
         if gaps[i] < gaps[closest]:
             closest = i
-    best_p, best_d2 = _closer_in_cell(xs, C, nxt, table[table[size + closest, k], k], best_p, best_d2)
+    best_p, best_d2 = _closer_in_cell(xs, links, slots, table[table[size + closest, k], k], best_p, best_d2)
     # the cells that could still hold a closer prototype, walked closest box first: best_d2 then soon
     # drops below the remaining gaps (after _SELECTIONS picks, the rest is walked in any order)
     todo = np.empty(cells, dtype=np.int64)
@@ -256,7 +260,7 @@ def _nearest(
         m -= 1
         todo[j] = todo[m]
         if gaps[i] <= best_d2:
-            best_p, best_d2 = _closer_in_cell(xs, C, nxt, table[table[size + i, k], k], best_p, best_d2)
+            best_p, best_d2 = _closer_in_cell(xs, links, slots, table[table[size + i, k], k], best_p, best_d2)
         elif closest_first:  # the closest remaining box is already too far
             break
     return best_p

@@ -13,10 +13,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from gbds._typing import FloatArray
+from gbds._hashgrid import new_table
+from gbds._typing import FloatArray, IntArray
 from gbds._validation import as_matrix
 from gbds.exceptions import InvalidInput
-from gbds.learning._llm_grid import _INSERT_LIMIT, axes_of, grid_dim
+from gbds.learning._llm_forest import build_forest, new_forest, uses_forest
+from gbds.learning._llm_grid import _INSERT_LIMIT, _build_grid, axes_of, grid_dim
 
 _STATE_VERSION = 1
 _KEYS = (
@@ -33,6 +35,8 @@ _KEYS = (
 )
 #: The scalars of the state, 0-d arrays.
 _SCALARS = ("version", "n_inputs", "radius", "learning_rate", "cutoff")
+#: Hash slots of a new grid (it doubles as cells are added).
+_INITIAL_TABLE = 16
 #: Spare prototype rows allocated when a map is restored (the kernels need room for one more).
 _SPARE = 16
 
@@ -110,3 +114,15 @@ def _checked_rows(
     padded[:, :, :k] = slopes
     F[:P, n:] = padded.reshape(P, n * a)
     return rows_c, F, P
+
+
+def _indexed(
+    C: FloatArray, P: int, k: int, cell: float
+) -> tuple[IntArray, FloatArray, IntArray, int, IntArray, FloatArray]:
+    """The grid and the forest over the first P centres (rows of C) of a map with task dimension k, built
+    in index order: (links, slots, table, cells, kd_order, kd_rows), cells ``cell`` [m] wide."""
+    links, slots, table, cells = _build_grid(C, P, cell, new_table(_INITIAL_TABLE, grid_dim(k)))
+    kd_order, kd_rows = new_forest(C.shape[0], k)
+    if uses_forest(k):
+        build_forest(C, kd_order, kd_rows, P)
+    return links, slots, table, cells, kd_order, kd_rows

@@ -38,7 +38,8 @@ def _update_kernel(
     q_home: FloatArray,
     C: FloatArray,
     F: FloatArray,
-    nxt: IntArray,
+    links: IntArray,
+    slots: FloatArray,
     kd_order: IntArray,
     kd_rows: FloatArray,
     table: IntArray,
@@ -51,8 +52,9 @@ def _update_kernel(
     """Insert a prototype at x if none is within d, then take the weighted gradient step.
 
     k is the map's task dimension, P prototypes in ``cells`` cells so far; the caller guarantees room for
-    one more prototype in C, F and nxt and one more cell in the table (load <= 1/2). Returns 0, _INSERTED or
-    _INSERTED_NEW_CELL, or a negative code for a bad argument (nothing is changed then).
+    one more prototype in C and F, one more bucket in links and slots and one more cell in the table
+    (load <= 1/2). Returns 0, _INSERTED or _INSERTED_NEW_CELL, or a negative code for a bad argument
+    (nothing is changed then).
     """
     g = table.shape[1] - 1
     cell_x = np.empty(g, dtype=np.int64)
@@ -68,7 +70,8 @@ def _update_kernel(
         q_home,
         C,
         F,
-        nxt,
+        links,
+        slots,
         kd_order,
         kd_rows,
         table,
@@ -95,7 +98,8 @@ def _update_row(
     q_home: FloatArray,
     C: FloatArray,
     F: FloatArray,
-    nxt: IntArray,
+    links: IntArray,
+    slots: FloatArray,
     kd_order: IntArray,
     kd_rows: FloatArray,
     table: IntArray,
@@ -129,7 +133,8 @@ def _update_row(
             q_home,
             C,
             F,
-            nxt,
+            links,
+            slots,
             kd_order,
             kd_rows,
             table,
@@ -152,7 +157,8 @@ def _update_row(
         q_home,
         C,
         F,
-        nxt,
+        links,
+        slots,
         kd_order,
         kd_rows,
         table,
@@ -178,7 +184,8 @@ def _update_padded(
     q_home: FloatArray,
     C: FloatArray,
     F: FloatArray,
-    nxt: IntArray,
+    links: IntArray,
+    slots: FloatArray,
     kd_order: IntArray,
     kd_rows: FloatArray,
     table: IntArray,
@@ -210,13 +217,13 @@ def _update_padded(
     p_near = _EMPTY
     if P > 0:
         count, s, idx, bw, far_p, far_d2, near_d2 = _gather(
-            x, xs, C, nxt, table, cell_x, key, cell, cut * cut, 0.5 / (d * d), idx, bw
+            x, xs, links, slots, table, cell_x, key, cell, cut * cut, 0.5 / (d * d), idx, bw
         )
     if count > 0:
         _blend(xs, C, F, idx, bw, count, s, inv_d, g)
     elif P > 0:
         p_near = _nearest_of(
-            x, xs, C, nxt, kd_order, kd_rows, table, P, cells, cut, in_grid, cell_x, far_p, far_d2
+            x, xs, C, links, slots, kd_order, kd_rows, table, P, cells, cut, in_grid, cell_x, far_p, far_d2
         )
         _linear(xs, C, F, p_near, inv_d, g)
     else:
@@ -236,7 +243,7 @@ def _update_padded(
             f = bw[m] / s
             for c in range(n, F.shape[1]):
                 F[P, c] += f * F[idx[m], c]
-        code = _INSERTED_NEW_CELL if _link(table, cells, nxt, cell_x, P) else _INSERTED
+        code = _INSERTED_NEW_CELL if _link(table, cells, links, slots, cell_x, C, P) else _INSERTED
         if a > _AXES:
             forest_insert(C, kd_order, kd_rows, P + 1)
         idx[count] = P

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from gbds._hashgrid import rehash
 from gbds._numba import inlined
 from gbds._typing import FloatArray, IntArray
 from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _raise_for
@@ -41,10 +40,11 @@ __all__ = [
 
 #: An update's code when it inserted a prototype in a new grid cell (> 0: a prototype, < 0: an error).
 INSERTED_NEW_CELL = _INSERTED_NEW_CELL
-#: (q_home (n,), C, F, nxt, kd_order, kd_rows, table, [d, cutoff, eta], [k]).
+#: (q_home (n,), C, F, links, slots, kd_order, kd_rows, table, [d, cutoff, eta], [k]).
 LlmArrays = tuple[
-    FloatArray, FloatArray, FloatArray, IntArray, IntArray, FloatArray, IntArray, FloatArray, IntArray
-]
+    FloatArray, FloatArray, FloatArray, IntArray, FloatArray, IntArray, FloatArray, IntArray, FloatArray,
+    IntArray,
+]  # fmt: skip
 #: (A (n, k), b (n,), vectors, params, normals (rows, n k + n), [next row]).
 NoiseArrays = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, IntArray]
 
@@ -56,10 +56,7 @@ def llm_reserve(model: LocalLinearMap, extra: int) -> None:
         model: the map.
         extra: the updates to make room for.
     """
-    while model._n + extra > model._F.shape[0]:
-        model._grow()
-    while 4 * (model._cells + extra) > model._table.shape[0]:
-        model._table = rehash(model._table, model._cells, model._table.shape[0])
+    model._reserve(extra)
 
 
 def llm_arrays(model: LocalLinearMap) -> tuple[LlmArrays, int, int]:
@@ -77,7 +74,8 @@ def llm_arrays(model: LocalLinearMap) -> tuple[LlmArrays, int, int]:
         model._q_home,
         model._C,
         model._F,
-        model._nxt,
+        model._links,
+        model._slots,
         model._kd_order,
         model._kd_rows,
         model._table,
@@ -187,9 +185,9 @@ def llm_predict(
     if P == 0:
         out[:] = m[0]
         return idx, bw
-    p = m[7]
+    p = m[8]
     return _predict_row(
-        x, out, m[1], m[2], m[3], m[4], m[5], m[6], P, cells, p[0], p[1], cell_x, key, idx, bw
+        x, out, m[1], m[2], m[3], m[4], m[5], m[6], m[7], P, cells, p[0], p[1], cell_x, key, idx, bw
     )
 
 
@@ -226,12 +224,12 @@ def llm_update(
         The update's code (> 0: a prototype inserted, INSERTED_NEW_CELL in a new cell, < 0: a bad
         argument) and the (possibly grown) neighbour buffers.
     """
-    p = m[7]
+    p = m[8]
     return _update_row(
         x,
         q,
         w,
-        m[8][0],
+        m[9][0],
         m[0],
         m[1],
         m[2],
@@ -239,6 +237,7 @@ def llm_update(
         m[4],
         m[5],
         m[6],
+        m[7],
         P,
         cells,
         p[0],

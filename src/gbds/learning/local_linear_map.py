@@ -22,8 +22,6 @@ from typing import Any, Self
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from gbds._hashgrid import EMPTY as _EMPTY
-from gbds._hashgrid import new_table as _new_table
 from gbds._hashgrid import rehash as _rehash
 from gbds._io import atomic_write_bytes, npz_bytes
 from gbds._typing import FloatArray, IntArray
@@ -31,10 +29,9 @@ from gbds._validation import as_float, as_int, as_matrix, as_vector, positive_fl
 from gbds.exceptions import InvalidInput, ShapeError
 from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _check_x_out, _raise_for
 from gbds.learning._llm_file import _read_model_file
-from gbds.learning._llm_forest import build_forest, new_forest, uses_forest
-from gbds.learning._llm_grid import _CELL_MARGIN, MAX_TASK_DIM, _build_grid, axes_of, grid_dim
+from gbds.learning._llm_grid import _CELL_MARGIN, MAX_TASK_DIM, axes_of, grown_lists
 from gbds.learning._llm_predict import _predict_batch_kernel, _predict_kernel
-from gbds.learning._llm_state import _checked_rows, _checked_scalars, _state_arrays
+from gbds.learning._llm_state import _checked_rows, _checked_scalars, _indexed, _state_arrays
 from gbds.learning._llm_update import _update_kernel
 
 __all__ = [
@@ -49,7 +46,6 @@ __all__ = [
 PathLike = str | os.PathLike[str]
 
 _F64 = np.dtype(np.float64)
-_INITIAL_TABLE = 16
 #: The radius d [m] by default, for positions (k <= 3) and for task spaces with orientation (k > 3): a 6-D
 #: task space holds many more prototypes per metre of position at one radius, and on panda's 81 poses d =
 #: 0.05 m learns both position and angle faster than 0.03 m (docs/orientation.md).
@@ -162,13 +158,10 @@ class LocalLinearMap:
             raise InvalidInput(f"cutoff must be between 1 and 10 (in units of the radius), got {cutoff!r}")
         n = self._q_home.shape[0]
         a = axes_of(self._k)
-        self._C = np.zeros((cap, a))
-        self._F = np.zeros((cap, n + n * a))
-        self._nxt = np.full(cap, _EMPTY, dtype=np.int64)
-        self._kd_order, self._kd_rows = new_forest(cap, self._k)
-        self._table = _new_table(_INITIAL_TABLE, grid_dim(self._k))
-        self._n = 0
-        self._cells = 0
+        self._C, self._F, self._n = np.zeros((cap, a)), np.zeros((cap, n + n * a)), 0
+        self._links, self._slots, self._table, self._cells, self._kd_order, self._kd_rows = _indexed(
+            self._C, 0, self._k, self._cell()
+        )
 
     # --- properties -----------------------------------------------------------------------------------
 
@@ -293,10 +286,7 @@ class LocalLinearMap:
             q: the command (n,) [rad or m], a C-contiguous float64 array.
             weight: the sample weight w >= 0, a float.
         """
-        if self._n == self._F.shape[0]:
-            self._grow()
-        if 4 * (self._cells + 1) > self._table.shape[0]:  # hash load <= 1/2 (the table has 2 * size rows)
-            self._table = _rehash(self._table, self._cells, self._table.shape[0])
+        self._reserve(1)
         code = _update_kernel(x, q, weight, self._k, self._q_home, *self._arguments(), self._eta)
         if code > 0:
             self._n += 1
@@ -307,20 +297,31 @@ class LocalLinearMap:
 
     def _arguments(
         self,
-    ) -> tuple[FloatArray, FloatArray, IntArray, IntArray, FloatArray, IntArray, int, int, float, float]:
-        """The map as its kernels take it: C, F, nxt, kd_order, kd_rows, table, P, cells, d, cutoff."""
-        arrays = (self._C, self._F, self._nxt, self._kd_order, self._kd_rows, self._table)
+    ) -> tuple[
+        FloatArray, FloatArray, IntArray, FloatArray, IntArray, FloatArray, IntArray, int, int, float, float
+    ]:
+        """The map as its kernels take it: C, F, links, slots, kd_order, kd_rows, table, P, cells, d and
+        cutoff."""
+        arrays = (self._C, self._F, self._links, self._slots, self._kd_order, self._kd_rows, self._table)
         return (*arrays, self._n, self._cells, self._d, self._cutoff)
 
-    def _grow(self) -> None:
-        """Double the prototype capacity (copying: the kernels need contiguous arrays; new rows are zero,
-        and EMPTY in nxt)."""
-        n, cap, grown = self._n, 2 * self._F.shape[0], []
-        for old in (self._C, self._F, self._nxt, self._kd_order, self._kd_rows):
-            rows = cap if old.shape[0] else 0  # k <= 3 keeps an empty forest
-            grown.append(np.full((rows, *old.shape[1:]), _EMPTY if old is self._nxt else 0, old.dtype))
-            grown[-1][:n] = old[:n]
-        self._C, self._F, self._nxt, self._kd_order, self._kd_rows = grown
+    def _reserve(self, extra: int) -> None:
+        """Grow the arrays (copying: the kernels need contiguous ones) so that ``extra`` updates can each
+        insert a prototype in a new cell and bucket; hash load <= 1/2 (the table has 2 * size rows)."""
+        while self._n + extra > self._F.shape[0]:  # doubled, new rows zero (k <= 3 keeps an empty forest)
+            old = (self._C, self._F, self._kd_order, self._kd_rows)
+            new = [np.zeros((2 * a.shape[0] if a.shape[0] else 0, *a.shape[1:]), a.dtype) for a in old]
+            for a, b in zip(old, new, strict=True):
+                b[: self._n] = a[: self._n]
+            self._C, self._F, self._kd_order, self._kd_rows = new
+        while self._links[0, 0] + extra > self._links.shape[0]:
+            self._links, self._slots = grown_lists(self._links, self._slots)
+        while 4 * (self._cells + extra) > self._table.shape[0]:
+            self._table = _rehash(self._table, self._cells, self._table.shape[0])
+
+    def _cell(self) -> float:
+        """The grid's cell edge [m]: the cutoff, widened by the rounding margin."""
+        return self._cutoff * self._d * _CELL_MARGIN
 
     # --- persistence -----------------------------------------------------------------------------------
 
@@ -360,15 +361,10 @@ class LocalLinearMap:
             learning_rate=scalars["learning_rate"],
             cutoff=scalars["cutoff"],
         )
-        cell = model._cutoff * model._d * _CELL_MARGIN
-        model._C, model._F, P = _checked_rows(state, model.n_joints, model.n_task, cell)
-        model._nxt, model._table, model._cells = _build_grid(
-            model._C, P, cell, _new_table(_INITIAL_TABLE, grid_dim(model.n_task))
+        model._C, model._F, model._n = _checked_rows(state, model.n_joints, model.n_task, model._cell())
+        model._links, model._slots, model._table, model._cells, model._kd_order, model._kd_rows = _indexed(
+            model._C, model._n, model._k, model._cell()
         )
-        model._kd_order, model._kd_rows = new_forest(model._C.shape[0], model.n_task)
-        if uses_forest(model.n_task):
-            build_forest(model._C, model._kd_order, model._kd_rows, P)
-        model._n = P
         return model
 
     def save(self, path: PathLike) -> None:
