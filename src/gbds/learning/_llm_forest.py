@@ -200,7 +200,7 @@ def _search_tree(
             continue
         if e - s <= LEAF:
             for i in range(s, e):
-                d2 = _dist2(kd_rows, i, xs)
+                d2 = _dist2(kd_rows, i, 0, xs)
                 p = kd_order[i, 0]
                 if d2 < best_d2 or (d2 == best_d2 and p < best_p):
                     best_p = p
@@ -254,7 +254,7 @@ def forest_nearest(
             )
             lo += BUFFER << bit
     for p in range(lo, P):
-        d2 = _dist2(C, p, xs)
+        d2 = _dist2(C, p, 0, xs)
         if d2 < best_d2 or (d2 == best_d2 and p < best_p):
             best_p = p
             best_d2 = d2

@@ -191,22 +191,13 @@ def _padded_wide(x: FloatArray) -> tuple[float, float, float, float, float, floa
 
 
 @helper
-def _dist2_at(slots: FloatArray, b: int, t: int, xs: Padded) -> float:
-    """:func:`_dist2` of entry t of bucket b, whose centre is ``slots[b, t A : (t + 1) A]``."""
+def _dist2(rows: FloatArray, r: int, t: int, xs: Padded) -> float:
+    """|x - c|^2 for the centre c of entry t of row r, ``rows[r, t A : (t + 1) A]`` (t = 0 for a row of C
+    or of the forest), over the A axes of the padded x, summed in order (0 + a^2 is a^2 exactly, so three
+    axes give the bits of a * a + b * b + c * c)."""
     a = len(xs)
     s = 0.0
     for j in range(a):
-        d = xs[j] - slots[b, t * a + j]
+        d = xs[j] - rows[r, t * a + j]
         s += d * d
-    return s
-
-
-@helper
-def _dist2(C: FloatArray, p: int, xs: Padded) -> float:
-    """|x - c_p|^2 over the A axes of the padded x, summed in order (0 + a^2 is a^2 exactly, so three
-    axes give the bits of a * a + b * b + c * c)."""
-    s = 0.0
-    for j in range(len(xs)):
-        a = xs[j] - C[p, j]
-        s += a * a
     return s

@@ -21,7 +21,7 @@ from gbds._hashgrid import EMPTY as _EMPTY
 from gbds._hashgrid import slot as _slot
 from gbds._numba import helper, inlined
 from gbds._typing import FloatArray, IntArray
-from gbds.learning._llm_grid import _CELL_MARGIN, Padded, _dist2_at
+from gbds.learning._llm_grid import _CELL_MARGIN, Padded, _dist2
 
 #: Probing the hash table for one cell costs about as much as this many rows of a pass over the list of
 #: cells (measured), which decides when the nearest-prototype search stops growing shells of cells.
@@ -90,7 +90,7 @@ def _scan(
             while bucket != _EMPTY:
                 for t in range(links[bucket, 1] - 1, -1, -1):  # newest first
                     p = links[bucket, 2 + t]
-                    d2 = _dist2_at(slots, bucket, t, xs)
+                    d2 = _dist2(slots, bucket, t, xs)
                     if d2 <= cut2:
                         b = math.exp(-d2 * half_inv_d2)
                         if count < room:
@@ -148,7 +148,7 @@ def _closer_in_cell(
     while bucket != _EMPTY:
         for t in range(links[bucket, 1]):
             p = links[bucket, 2 + t]
-            d2 = _dist2_at(slots, bucket, t, xs)
+            d2 = _dist2(slots, bucket, t, xs)
             if best_p == _EMPTY or d2 < best_d2 or (d2 == best_d2 and p < best_p):
                 best_p = p
                 best_d2 = d2

@@ -314,7 +314,7 @@ class LocalLinearMap:
             for a, b in zip(old, new, strict=True):
                 b[: self._n] = a[: self._n]
             self._C, self._F, self._kd_order, self._kd_rows = new
-        while self._links[0, 0] + extra > self._links.shape[0]:
+        while self._links.item(0, 0) + extra > self._links.shape[0]:  # item: a Python int, fast
             self._links, self._slots = grown_lists(self._links, self._slots)
         while 4 * (self._cells + extra) > self._table.shape[0]:
             self._table = _rehash(self._table, self._cells, self._table.shape[0])
