@@ -43,7 +43,15 @@ from bench_breakdown import _learn, reach_mask
 from gbds import RunConfig, load_robot
 from gbds._hashgrid import EMPTY, new_table, slot
 from gbds._typing import FloatArray, IntArray
-from gbds.learning._llm_grid import _CELL_MARGIN, _build_grid, _dist2, _padded, _padded_wide
+from gbds.learning._llm_grid import (
+    _CELL_MARGIN,
+    BUCKET,
+    _bucket_dist2,
+    _build_grid,
+    _dist2,
+    _padded,
+    _padded_wide,
+)
 from gbds.learning._llm_predict import _blend, _unit_offset
 from gbds.learning.compiled import llm_arrays, llm_reserve, set_llm_counts
 from gbds.learning.local_linear_map import LocalLinearMap
@@ -73,7 +81,7 @@ def _oracle(
             s = 0.0
             for u in range(start[i], start[i + 1]):
                 p = ids[u]
-                b = math.exp(-_dist2(C, p, 0, xs) * half_inv_d2)
+                b = math.exp(-_dist2(C, p, xs) * half_inv_d2)
                 idx[count] = p
                 bw[count] = b
                 s += b
@@ -133,6 +141,7 @@ def _scan(
     gap2 = np.empty((g, width))
     level = np.empty(g, np.int64)
     partial = np.empty(g + 1)
+    acc = np.empty(BUCKET)
     found = 0
     probes = 0
     for i in range(XS.shape[0]):
@@ -167,9 +176,9 @@ def _scan(
             probes += 1
             bucket = table[slot(table, key, mask), g]
             while bucket != EMPTY:
-                for t in range(links[bucket, 1]):
-                    if _dist2(slots, bucket, t, xs) <= cut2:
-                        found += 1
+                if _bucket_dist2(slots, bucket, xs, acc) <= cut2:
+                    for t in range(links[bucket, 1]):
+                        found += acc[t] <= cut2
                 bucket = links[bucket, 0]
             level[j] += 1
     return found, probes

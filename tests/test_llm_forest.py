@@ -3,11 +3,14 @@ the same whether grown one insertion at a time or rebuilt from the state."""
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-from gbds.learning._llm_forest import BUFFER, LEAF, new_forest, uses_forest
+from gbds._hashgrid import EMPTY
+from gbds.learning._llm_forest import BUFFER, LEAF, forest_nearest, new_forest, uses_forest
+from gbds.learning._llm_grid import _padded_wide
 from gbds.learning.local_linear_map import LocalLinearMap
 
 
@@ -21,6 +24,21 @@ def nearest_model(model: LocalLinearMap, X: NDArray[np.float64]) -> NDArray[np.f
         p = int(np.argmin((diff**2).sum(axis=1)))  # the first of equals: the lowest index
         out[r] = o[p] + W[p] @ (x - C[p]) / d
     return out
+
+
+@numba.njit(cache=False)  # calls a helper, which has no Python wrapper
+def _nearest_within(
+    X: NDArray[np.float64],
+    C: NDArray[np.float64],
+    kd_order: NDArray[np.int64],
+    kd_rows: NDArray[np.float64],
+    P: int,
+    bound2: NDArray[np.float64],
+    out: NDArray[np.int64],
+) -> None:
+    """out[r] = the forest's nearest prototype to X[r], told it lies within squared distance bound2[r]."""
+    for r in range(X.shape[0]):
+        out[r] = forest_nearest(_padded_wide(X[r]), C, kd_order, kd_rows, P, EMPTY, bound2[r])
 
 
 def test_only_maps_with_orientation_use_a_forest() -> None:
@@ -110,3 +128,35 @@ def test_lattice_with_equal_coordinates_matches_brute_force() -> None:
     Q = Q[np.min(((Q[:, None, :] - lattice[None]) ** 2).sum(axis=2), axis=1) > (2 * 0.05) ** 2]
     assert len(Q) > 100
     np.testing.assert_allclose(model.predict_batch(Q), nearest_model(model, Q), rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("k", [5, 6])
+def test_queries_inside_the_cloud_match_brute_force(k: int) -> None:
+    """Queries among the prototypes, none within the cutoff: the search goes far on one axis after another,
+    where a box bound that counted an axis twice would prune the nearest prototype."""
+    rng = np.random.default_rng(11 + k)
+    model = LocalLinearMap(np.zeros(3), k, radius=0.01)  # 2000 prototypes about 0.3 apart in 6-D
+    for x in rng.uniform(0.0, 1.0, (2000, k)):
+        model.update(x, rng.normal(size=3), 1.0)
+    assert model.n_prototypes == 2000
+    Q = rng.uniform(0.0, 1.0, (1000, k))
+    gap2 = np.min(((Q[:, None, :] - model.centres[None]) ** 2).sum(axis=2), axis=1)
+    assert (gap2 > (model.cutoff * model.radius) ** 2).all()  # the forest answers every query
+    np.testing.assert_allclose(model.predict_batch(Q), nearest_model(model, Q), rtol=1e-12, atol=1e-12)
+
+
+def test_a_bound_just_above_the_nearest_still_finds_it() -> None:
+    """Told only that the nearest prototype lies within its distance (+1e-9), the search must not prune its
+    box: the trees are deep enough (6000 prototypes in 4-D) that their paths split each axis several times,
+    so a box bound that overestimated on any path would lose it."""
+    rng = np.random.default_rng(2)
+    model = LocalLinearMap(np.zeros(2), 4, radius=0.002)
+    for x in rng.uniform(0.0, 1.0, (6000, 4)):
+        model.update(x, rng.normal(size=2), 1.0)
+    P = model.n_prototypes
+    assert P == 6000
+    Q = rng.normal(0.5, 0.4, (2000, 4))
+    d2 = ((Q[:, None, :] - model.centres[None]) ** 2).sum(axis=2)
+    out = np.empty(len(Q), dtype=np.int64)
+    _nearest_within(Q, model._C, model._kd_order, model._kd_rows, P, d2.min(axis=1) * (1 + 1e-9), out)
+    np.testing.assert_array_equal(out, d2.argmin(axis=1))

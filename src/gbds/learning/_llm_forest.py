@@ -32,8 +32,11 @@ from gbds.learning._llm_grid import _AXES, Padded, _dist2, axes_of
 
 #: Prototypes searched one by one before they form a tree.
 BUFFER = 128
-#: Rows of a k-d tree node searched one by one.
-LEAF = 8
+#: Rows of a k-d tree node searched one by one: 32 searched Direction Sampling's fallback targets 1.4x
+#: faster than 8 (COMAN, pose, 10^5 samples; 16 and 64 were slower than 32, docs/performance.md).
+LEAF = 32
+#: Factor on a box's incremental squared distance: the bound's few roundings stay far below 1e-12 of it.
+_BOUND_SLACK = 1.0 - 1e-12
 #: Depth of the search and build stacks: a tree of 2^62 rows is 60 levels deep.
 _STACK = 128
 
@@ -186,12 +189,21 @@ def _search_tree(
     best_d2: float,
     stack: IntArray,
     bounds: FloatArray,
+    gaps: FloatArray,
 ) -> tuple[int, float]:
-    """(best_p, best_d2) after the tree of rows [lo, hi), nearer half first."""
+    """(best_p, best_d2) after the tree of rows [lo, hi), nearer half first.
+
+    Each node on the stack carries the squared distance from x to its box (``bounds``) and that distance
+    per axis (a row of ``gaps``): a far half's box differs from its parent's on the split axis only, so its
+    bound replaces that axis's term (Arya and Mount's incremental distance), shrunk by
+    :data:`_BOUND_SLACK` so that rounding can never prune a prototype at the best distance.
+    """
     a = len(xs)
     stack[0, 0] = lo
     stack[0, 1] = hi
     bounds[0] = 0.0
+    for j in range(a):
+        gaps[0, j] = 0.0
     top = 1
     while top > 0:
         top -= 1
@@ -200,15 +212,20 @@ def _search_tree(
             continue
         if e - s <= LEAF:
             for i in range(s, e):
-                d2 = _dist2(kd_rows, i, 0, xs)
+                d2 = _dist2(kd_rows, i, xs)
                 p = kd_order[i, 0]
                 if d2 < best_d2 or (d2 == best_d2 and p < best_p):
                     best_p = p
                     best_d2 = d2
             continue
         m = (s + e) // 2
-        gap = xs[kd_order[m, 1]] - kd_rows[m, a]
-        far = max(bound, gap * gap)
+        axis = kd_order[m, 1]
+        gap = xs[axis] - kd_rows[m, a]
+        old = gaps[top, axis]
+        far = max(bound, (bound - old * old + gap * gap) * _BOUND_SLACK)
+        for j in range(a):  # the near half (popped first) keeps the parent's gaps, the far one moves one
+            gaps[top + 1, j] = gaps[top, j]
+        gaps[top, axis] = gap
         if gap < 0.0:
             stack[top, 0], stack[top, 1], bounds[top] = m, e, far
             stack[top + 1, 0], stack[top + 1, 1], bounds[top + 1] = s, m, bound
@@ -245,16 +262,17 @@ def forest_nearest(
     """
     stack = np.empty((_STACK, 2), dtype=np.int64)
     bounds = np.empty(_STACK)
+    gaps = np.empty((_STACK, len(xs)))
     trees = P // BUFFER
     lo = 0
     for bit in range(62, -1, -1):
         if (trees >> bit) & 1:
             best_p, best_d2 = _search_tree(
-                xs, kd_order, kd_rows, lo, lo + (BUFFER << bit), best_p, best_d2, stack, bounds
+                xs, kd_order, kd_rows, lo, lo + (BUFFER << bit), best_p, best_d2, stack, bounds, gaps
             )
             lo += BUFFER << bit
     for p in range(lo, P):
-        d2 = _dist2(C, p, 0, xs)
+        d2 = _dist2(C, p, xs)
         if d2 < best_d2 or (d2 == best_d2 and p < best_p):
             best_p = p
             best_d2 = d2

@@ -12,10 +12,12 @@ so the k <= 3 code does exactly the arithmetic of a 3-axis kernel.
 
 Each grid cell lists its prototypes, newest first, in buckets of :data:`BUCKET`: row b of ``links`` is
 (next bucket or EMPTY, entries used, the entries' prototype indices), row b of ``slots`` their centres,
-copied, one after the other. A scan thus reads each cell's centres in a few contiguous runs instead of
-one row of C per prototype, scattered over the array (docs/performance.md). Row 0 of ``links`` is the
-header: its first entry counts the buckets used. New prototypes fill the cell's first bucket, which is
-read from its last entry back; a full one gets a new bucket in front of it. The grid over the prototypes
+copied axis by axis (axis j of entry t in column j BUCKET + t; unused entries are +inf). A scan thus
+reads each cell's centres in a few contiguous runs instead of one row of C per prototype, scattered over
+the array, and takes a bucket's BUCKET distances at once, in SIMD lanes (:func:`_bucket_dist2`;
+docs/performance.md). Row 0 of ``links`` is the header: its first entry counts the buckets used. New
+prototypes fill the cell's first bucket, which is read from its last entry back; a full one gets a new
+bucket in front of it. The grid over the prototypes
 is a :mod:`gbds._hashgrid` table whose value column holds each cell's first bucket (or EMPTY); its dense
 list of cells serves the nearest-prototype search. Its cells span the first min(k, 3) coordinates only:
 the position for a pose task space. A query still finds every prototype within the cutoff (a k-D distance
@@ -67,11 +69,11 @@ def new_lists(buckets: int, a: int) -> tuple[IntArray, FloatArray]:
         a: A, the centre columns.
 
     Returns:
-        links (buckets, 2 + BUCKET) and slots (buckets, BUCKET * a).
+        links (buckets, 2 + BUCKET) and slots (buckets, BUCKET * a), the unused entries' centres +inf.
     """
     links = np.zeros((buckets, 2 + BUCKET), dtype=np.int64)
     links[0, 0] = 1
-    return links, np.zeros((buckets, BUCKET * a))
+    return links, np.full((buckets, BUCKET * a), np.inf)
 
 
 @entry
@@ -87,7 +89,7 @@ def grown_lists(links: IntArray, slots: FloatArray) -> tuple[IntArray, FloatArra
     """
     used = links[0, 0]
     new_links = np.zeros((2 * links.shape[0], links.shape[1]), dtype=np.int64)
-    new_slots = np.zeros((2 * slots.shape[0], slots.shape[1]))
+    new_slots = np.full((2 * slots.shape[0], slots.shape[1]), np.inf)
     new_links[:used] = links[:used]
     new_slots[:used] = slots[:used]
     return new_links, new_slots
@@ -117,7 +119,7 @@ def _link(
     links[b, 2 + t] = p
     a = C.shape[1]
     for j in range(a):
-        slots[b, t * a + j] = C[p, j]
+        slots[b, j * BUCKET + t] = C[p, j]
     links[b, 1] = t + 1
     return new_cell
 
@@ -191,13 +193,29 @@ def _padded_wide(x: FloatArray) -> tuple[float, float, float, float, float, floa
 
 
 @helper
-def _dist2(rows: FloatArray, r: int, t: int, xs: Padded) -> float:
-    """|x - c|^2 for the centre c of entry t of row r, ``rows[r, t A : (t + 1) A]`` (t = 0 for a row of C
-    or of the forest), over the A axes of the padded x, summed in order (0 + a^2 is a^2 exactly, so three
-    axes give the bits of a * a + b * b + c * c)."""
-    a = len(xs)
+def _dist2(rows: FloatArray, r: int, xs: Padded) -> float:
+    """|x - c|^2 for the centre c in row r of ``rows`` (of C or of the forest), over the A axes of the padded
+    x, summed in order (0 + a^2 is a^2 exactly, so three axes give the bits of a * a + b * b + c * c)."""
     s = 0.0
-    for j in range(a):
-        d = xs[j] - rows[r, t * a + j]
+    for j in range(len(xs)):
+        d = xs[j] - rows[r, j]
         s += d * d
     return s
+
+
+@helper
+def _bucket_dist2(slots: FloatArray, b: int, xs: Padded, acc: FloatArray) -> float:
+    """acc[t] = |x - c_t|^2 for every entry t of bucket b, each summed in axis order as :func:`_dist2` sums
+    it (the same bits: the lanes run side by side, each in the same order); returns the smallest (+inf
+    for unused entries, so a bucket with none near is skipped whole)."""
+    for t in range(BUCKET):
+        acc[t] = 0.0
+    for j in range(len(xs)):
+        xj = xs[j]
+        for t in range(BUCKET):
+            d = xj - slots[b, j * BUCKET + t]
+            acc[t] += d * d
+    low = acc[0]
+    for t in range(1, BUCKET):
+        low = min(low, acc[t])
+    return low
