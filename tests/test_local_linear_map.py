@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 
 from gbds._hashgrid import rehash as _rehash
 from gbds.exceptions import GbdsError, InvalidInput, NonFiniteError, ShapeError
+from gbds.learning._llm_grid import compacted_lists
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.learning.model import FastInverseModel, InverseModel
 
@@ -641,16 +642,67 @@ def test_wide_map_rejects_bad_input() -> None:
     assert model.n_prototypes == 1
 
 
+def _cell_lists(model: LocalLinearMap) -> dict[tuple[int, ...], list[int]]:
+    """Each cell's prototypes in the order a scan walks them, by the cell's coordinates."""
+    size, g = model._table.shape[0] // 2, model._table.shape[1] - 1
+    lists = {}
+    for row in model._table[size : size + model._cells]:
+        walked, b = [], int(model._table[row[g], g])
+        while b != -1:
+            walked += [int(p) for p in model._links[b, 2 + model._links[b, 1] - 1 : 1 : -1]]
+            b = int(model._links[b, 0])
+        lists[tuple(int(c) for c in row[:g])] = walked
+    return lists
+
+
+def _chains_consecutive(model: LocalLinearMap) -> bool:
+    """Whether every cell's buckets lie in consecutive rows, in the order walked."""
+    size, g = model._table.shape[0] // 2, model._table.shape[1] - 1
+    for row in model._table[size : size + model._cells]:
+        b = int(model._table[row[g], g])
+        while model._links[b, 0] != -1:
+            if model._links[b, 0] != b + 1:
+                return False
+            b += 1
+    return True
+
+
+def _laid_out(model: LocalLinearMap) -> LocalLinearMap:
+    """The model with its cell lists laid out again (its table's values renumbered)."""
+    model._links, model._slots = compacted_lists(model._links, model._slots, model._table, model._cells)
+    return model
+
+
 def test_cell_lists_rebuilt_from_the_state_equal_the_grown_ones() -> None:
-    """Buckets fill as insertions come; from_state inserts in index order: the same buckets, the same
-    entries, and so the same iteration order (cells here hold several buckets)."""
+    """Buckets fill as insertions come; from_state inserts in index order: the same lists in the same
+    iteration order and, once both are laid out, the same buckets (cells here hold several buckets)."""
     model, _ = trained(3000)
     rebuilt = LocalLinearMap.from_state(model.state())
     used = int(model._links[0, 0])
     assert used == int(rebuilt._links[0, 0]) > model._cells  # some cell spans more than one bucket
+    assert _cell_lists(rebuilt) == _cell_lists(model)
+    assert _chains_consecutive(rebuilt)
+    _laid_out(model)
     np.testing.assert_array_equal(rebuilt._links[:used], model._links[:used])
     np.testing.assert_array_equal(rebuilt._slots[:used], model._slots[:used])
     entries = model._links[1:used, 2:]
     counts = model._links[1:used, 1]
     listed = np.concatenate([row[:c] for row, c in zip(entries, counts, strict=True)])
     assert sorted(listed) == list(range(model.n_prototypes))  # every prototype in exactly one bucket
+
+
+def test_laying_the_lists_out_changes_no_list_and_no_answer() -> None:
+    """A grown map's newest buckets lie apart from their lists; laid out, each list keeps its entries in
+    their order, its buckets become consecutive, and predictions and updates keep their bits."""
+    model, rng = trained(3000)
+    assert not _chains_consecutive(model)
+    twin = LocalLinearMap.from_state(model.state())
+    lists = _cell_lists(model)
+    _laid_out(model)
+    assert _chains_consecutive(model) and _cell_lists(model) == lists
+    X = rng.uniform(-0.05, 0.35, (500, 3))
+    np.testing.assert_array_equal(model.predict_batch(X), twin.predict_batch(X))
+    for x, q in zip(X, rng.normal(size=(500, 4)), strict=True):
+        model.update(x, q, 0.5)
+        twin.update(x, q, 0.5)
+    assert_same_model(model, twin)

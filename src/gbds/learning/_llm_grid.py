@@ -15,18 +15,19 @@ Each grid cell lists its prototypes, newest first, in buckets of :data:`BUCKET`:
 copied axis by axis (axis j of entry t in column j BUCKET + t; unused entries are +inf). A scan thus
 reads each cell's centres in a few contiguous runs instead of one row of C per prototype, scattered over
 the array, and takes a bucket's BUCKET distances at once, in SIMD lanes (:func:`_bucket_dist2`;
-docs/performance.md). Row 0 of ``links`` is the header: its first entry counts the buckets used. New
-prototypes fill the cell's first bucket, which is read from its last entry back; a full one gets a new
-bucket in front of it. The grid over the prototypes
-is a :mod:`gbds._hashgrid` table whose value column holds each cell's first bucket (or EMPTY); its dense
-list of cells serves the nearest-prototype search. Its cells span the first min(k, 3) coordinates only:
-the position for a pose task space. A query still finds every prototype within the cutoff (a k-D distance
-within the cutoff implies the 3-D one is), among as many candidates per cell as a 3-D map with as many
-prototypes, where the 3^6 = 729 cells around a query in 6-D cost more than they save (measured,
-docs/performance.md).
+docs/performance.md). Row 0 of ``links`` is the header: the buckets used, and the count at which
+:func:`compacted_lists` lays the lists out again, each in consecutive rows. New prototypes fill the
+cell's first bucket, which is read from its last entry back; a full one gets a new bucket in front of it.
+The grid over the prototypes is a :mod:`gbds._hashgrid` table whose value column holds each cell's first
+bucket (or EMPTY); its dense list of cells serves the nearest-prototype search. Its cells span the first
+min(k, 3) coordinates only: the position for a pose task space. A query still finds every prototype
+within the cutoff (a k-D distance within the cutoff implies the 3-D one is), among as many candidates per
+cell as a 3-D map with as many prototypes, where the 3^6 = 729 cells around a query in 6-D cost more than
+they save (measured, docs/performance.md).
 Lists only ever grow by adding prototype P = n_prototypes as their newest, so rebuilding the grid by
-inserting 0..P-1 reproduces every list and bucket exactly, whatever the table size: iteration order is part
-of the state.
+inserting 0..P-1 reproduces every list exactly, whatever the table size: iteration order is part of the
+state. Where the buckets lie is not: laid out by :func:`compacted_lists`, the rebuilt lists and the grown
+ones are the same arrays.
 """
 
 from __future__ import annotations
@@ -73,6 +74,7 @@ def new_lists(buckets: int, a: int) -> tuple[IntArray, FloatArray]:
     """
     links = np.zeros((buckets, 2 + BUCKET), dtype=np.int64)
     links[0, 0] = 1
+    links[0, 1] = _next_compaction(1)
     return links, np.full((buckets, BUCKET * a), np.inf)
 
 
@@ -92,6 +94,54 @@ def grown_lists(links: IntArray, slots: FloatArray) -> tuple[IntArray, FloatArra
     new_slots = np.full((2 * slots.shape[0], slots.shape[1]), np.inf)
     new_links[:used] = links[:used]
     new_slots[:used] = slots[:used]
+    return new_links, new_slots
+
+
+@helper
+def _next_compaction(used: int) -> int:
+    """The bucket count at which lists laid out with ``used`` buckets are laid out again: after 1/8 more
+    (each bucket is then copied about 8 times in all) and at least 64 more (small maps are not worth it)."""
+    return used + used // 8 + 64
+
+
+@entry
+def compacted_lists(
+    links: IntArray, slots: FloatArray, table: IntArray, cells: int
+) -> tuple[IntArray, FloatArray]:
+    """The same cell lists with each cell's buckets in consecutive rows, cell after cell in the dense
+    list's order; the table's values (first buckets) are renumbered in place.
+
+    A list grows a bucket at a time, in rows far apart, and a scan walks it bucket after bucket: laid out
+    in order, the walk reads memory forward and the next bucket is already on its way (a pose map's scans
+    1.1-1.4x faster, docs/performance.md). Every list keeps its entries and their order, so no result
+    changes; the layout depends on the lists only.
+
+    Args:
+        links: the buckets' links.
+        slots: the buckets' centres.
+        table: the grid's hash table (its value column is rewritten).
+        cells: the occupied cells.
+
+    Returns:
+        The new (links, slots), as large as the old.
+    """
+    k = table.shape[1] - 1
+    size = table.shape[0] // 2
+    new_links = np.zeros_like(links)
+    new_slots = np.full_like(slots, np.inf)
+    fresh = 1
+    for i in range(cells):
+        s = table[size + i, k]
+        b = table[s, k]
+        table[s, k] = fresh
+        while b != _EMPTY:
+            new_links[fresh] = links[b]
+            new_slots[fresh] = slots[b]
+            b = links[b, 0]
+            new_links[fresh, 0] = fresh + 1 if b != _EMPTY else _EMPTY
+            fresh += 1
+    new_links[0, 0] = fresh
+    new_links[0, 1] = _next_compaction(fresh)
     return new_links, new_slots
 
 

@@ -18,7 +18,7 @@ from gbds._typing import FloatArray, IntArray
 from gbds._validation import as_matrix
 from gbds.exceptions import InvalidInput
 from gbds.learning._llm_forest import build_forest, new_forest, uses_forest
-from gbds.learning._llm_grid import _INSERT_LIMIT, _build_grid, axes_of, grid_dim
+from gbds.learning._llm_grid import _INSERT_LIMIT, _build_grid, axes_of, compacted_lists, grid_dim
 
 _STATE_VERSION = 1
 _KEYS = (
@@ -120,8 +120,10 @@ def _indexed(
     C: FloatArray, P: int, k: int, cell: float
 ) -> tuple[IntArray, FloatArray, IntArray, int, IntArray, FloatArray]:
     """The grid and the forest over the first P centres (rows of C) of a map with task dimension k, built
-    in index order: (links, slots, table, cells, kd_order, kd_rows), cells ``cell`` [m] wide."""
+    in index order, the lists laid out cell by cell: (links, slots, table, cells, kd_order, kd_rows), cells
+    ``cell`` [m] wide."""
     links, slots, table, cells = _build_grid(C, P, cell, new_table(_INITIAL_TABLE, grid_dim(k)))
+    links, slots = compacted_lists(links, slots, table, cells)
     kd_order, kd_rows = new_forest(C.shape[0], k)
     if uses_forest(k):
         build_forest(C, kd_order, kd_rows, P)

@@ -29,7 +29,7 @@ from gbds._validation import as_float, as_int, as_matrix, as_vector, positive_fl
 from gbds.exceptions import InvalidInput, ShapeError
 from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _check_x_out, _raise_for
 from gbds.learning._llm_file import _read_model_file
-from gbds.learning._llm_grid import _CELL_MARGIN, MAX_TASK_DIM, axes_of, grown_lists
+from gbds.learning._llm_grid import _CELL_MARGIN, MAX_TASK_DIM, axes_of, compacted_lists, grown_lists
 from gbds.learning._llm_predict import _predict_batch_kernel, _predict_kernel
 from gbds.learning._llm_state import _checked_rows, _checked_scalars, _indexed, _state_arrays
 from gbds.learning._llm_update import _update_kernel
@@ -316,6 +316,8 @@ class LocalLinearMap:
             self._C, self._F, self._kd_order, self._kd_rows = new
         while self._links.item(0, 0) + extra > self._links.shape[0]:  # item: a Python int, fast
             self._links, self._slots = grown_lists(self._links, self._slots)
+        if self._links.item(0, 0) >= self._links.item(0, 1):  # the newest buckets lie apart from their lists
+            self._links, self._slots = compacted_lists(self._links, self._slots, self._table, self._cells)
         while 4 * (self._cells + extra) > self._table.shape[0]:
             self._table = _rehash(self._table, self._cells, self._table.shape[0])
 
