@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from gbds.cli.main import main
+from gbds.cli.summary import duration, size
 from tests.conftest import DATA
 
 
@@ -18,6 +19,13 @@ def gbds(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "gbds.cli", *args], capture_output=True, text=True, timeout=120, check=False
     )
+
+
+def test_durations_and_sizes_keep_two_significant_digits() -> None:
+    """A run of 34 ms reads "0.034 s", not "0.0 s"; longer ones keep a tenth of a second."""
+    durations = [duration(t) for t in (0.034, 0.5, 0.96, 12.34, 0.0)]
+    assert durations == ["0.034 s", "0.5 s", "1.0 s", "12.3 s", "0 s"]
+    assert [size(n) for n in (999.0, 310e6, 4.24e9)] == ["999 B", "310 MB", "4.24 GB"]
 
 
 def test_info_json() -> None:

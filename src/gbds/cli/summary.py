@@ -61,6 +61,18 @@ def size(n_bytes: float) -> str:
     return f"{n_bytes:.3g} PB"
 
 
+def duration(seconds: float) -> str:
+    """A run's wall-clock time, to a tenth of a second and to two significant digits below one second.
+
+    Args:
+        seconds: the time [s].
+
+    Returns:
+        e.g. "12.3 s", "0.034 s" (a short run's was printed "0.0 s").
+    """
+    return f"{seconds:.1f} s" if seconds >= 0.95 else f"{seconds:.2g} s"
+
+
 def announce_size(new_samples: int, n_bytes: int, per_sample: int, out: Path) -> None:
     """Before a run of more than :data:`LONG_RUN` samples, say on stderr what it will write.
 
@@ -156,7 +168,7 @@ def print_summary(
     if args.json:
         print_json(data)
         return 0
-    print(f"{data['samples']} samples in {data['seconds']:.1f} s ({data['samples_per_second']:.0f}/s)")
+    print(f"{data['samples']} samples in {duration(data['seconds'])} ({data['samples_per_second']:.0f}/s)")
     print(f"prototypes: {data['n_prototypes']}")
     print(_error_line(data, sizes))
     print(f"disk: {size(per_sample * 1e6)} per 10^6 samples")
