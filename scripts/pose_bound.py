@@ -45,13 +45,12 @@ from gbds._hashgrid import EMPTY, new_table, slot
 from gbds._typing import FloatArray, IntArray
 from gbds.learning._llm_grid import (
     _CELL_MARGIN,
-    BUCKET,
-    _bucket_dist2,
     _build_grid,
     _dist2,
     _padded,
     _padded_wide,
 )
+from gbds.learning._llm_lanes import _bucket_dist2
 from gbds.learning._llm_predict import _blend, _unit_offset
 from gbds.learning.compiled import llm_arrays, llm_reserve, set_llm_counts
 from gbds.learning.local_linear_map import LocalLinearMap
@@ -141,7 +140,6 @@ def _scan(
     gap2 = np.empty((g, width))
     level = np.empty(g, np.int64)
     partial = np.empty(g + 1)
-    acc = np.empty(BUCKET)
     found = 0
     probes = 0
     for i in range(XS.shape[0]):
@@ -176,7 +174,8 @@ def _scan(
             probes += 1
             bucket = table[slot(table, key, mask), g]
             while bucket != EMPTY:
-                if _bucket_dist2(slots, bucket, xs, acc) <= cut2:
+                acc, low = _bucket_dist2(slots, bucket, xs)
+                if low <= cut2:
                     for t in range(links[bucket, 1]):
                         found += acc[t] <= cut2
                 bucket = links[bucket, 0]

@@ -14,7 +14,7 @@ Each grid cell lists its prototypes, newest first, in buckets of :data:`BUCKET`:
 (next bucket or EMPTY, entries used, the entries' prototype indices), row b of ``slots`` their centres,
 copied axis by axis (axis j of entry t in column j BUCKET + t; unused entries are +inf). A scan thus
 reads each cell's centres in a few contiguous runs instead of one row of C per prototype, scattered over
-the array, and takes a bucket's BUCKET distances at once, in SIMD lanes (:func:`_bucket_dist2`;
+the array, and takes a bucket's BUCKET distances at once, in SIMD lanes (:mod:`gbds.learning._llm_lanes`;
 docs/performance.md). Row 0 of ``links`` is the header: the buckets used, and the count at which
 :func:`compacted_lists` lays the lists out again, each in consecutive rows. New prototypes fill the
 cell's first bucket, which is read from its last entry back; a full one gets a new bucket in front of it.
@@ -251,21 +251,3 @@ def _dist2(rows: FloatArray, r: int, xs: Padded) -> float:
         d = xs[j] - rows[r, j]
         s += d * d
     return s
-
-
-@helper
-def _bucket_dist2(slots: FloatArray, b: int, xs: Padded, acc: FloatArray) -> float:
-    """acc[t] = |x - c_t|^2 for every entry t of bucket b, each summed in axis order as :func:`_dist2` sums
-    it (the same bits: the lanes run side by side, each in the same order); returns the smallest (+inf
-    for unused entries, so a bucket with none near is skipped whole)."""
-    for t in range(BUCKET):
-        acc[t] = 0.0
-    for j in range(len(xs)):
-        xj = xs[j]
-        for t in range(BUCKET):
-            d = xj - slots[b, j * BUCKET + t]
-            acc[t] += d * d
-    low = acc[0]
-    for t in range(1, BUCKET):
-        low = min(low, acc[t])
-    return low

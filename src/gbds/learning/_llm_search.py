@@ -21,7 +21,8 @@ from gbds._hashgrid import EMPTY as _EMPTY
 from gbds._hashgrid import slot as _slot
 from gbds._numba import helper, inlined
 from gbds._typing import FloatArray, IntArray
-from gbds.learning._llm_grid import _CELL_MARGIN, BUCKET, Padded, _bucket_dist2
+from gbds.learning._llm_grid import _CELL_MARGIN, Padded
+from gbds.learning._llm_lanes import _bucket_dist2
 
 #: Probing the hash table for one cell costs about as much as this many rows of a pass over the list of
 #: cells (measured), which decides when the nearest-prototype search stops growing shells of cells.
@@ -82,14 +83,13 @@ def _scan(
     far_p = _EMPTY
     far_d2 = np.inf
     near_d2 = np.inf
-    acc = np.empty(BUCKET)
     for j in range(k):
         key[j] = cell_x[j] - 1
     for _ in range(3**k):
         if _neighbour_gap2(x, cell_x, key, cell) <= reach2:
             bucket = table[_slot(table, key, mask), k]
             while bucket != _EMPTY:
-                low = _bucket_dist2(slots, bucket, xs, acc)
+                acc, low = _bucket_dist2(slots, bucket, xs)
                 if low > cut2 and low > far_d2:  # nothing within, nothing nearer than far_p (nor tied)
                     bucket = links[bucket, 0]
                     continue
@@ -150,9 +150,9 @@ def _closer_in_cell(
 ) -> tuple[int, float]:
     """Nearest to x (padded: xs) of (best_p, the list starting at ``bucket``); ties go to the lower index so
     every search agrees."""
-    acc = np.empty(BUCKET)
     while bucket != _EMPTY:
-        if _bucket_dist2(slots, bucket, xs, acc) <= best_d2 or best_p == _EMPTY:
+        acc, low = _bucket_dist2(slots, bucket, xs)
+        if low <= best_d2 or best_p == _EMPTY:
             for t in range(links[bucket, 1]):
                 p = links[bucket, 2 + t]
                 d2 = acc[t]
