@@ -1,7 +1,8 @@
 """Benchmark of the exploration loop: samples per second with learning on a robot, for each method.
 
 Run: ``python scripts/bench_explore.py [--robot coman] [--samples 100000] [--methods ds,active,gb]
-[--path both] [--collisions self] [--task-axes xyz,pose]``.
+[--path both] [--collisions self] [--task-axes xyz,pose]``; a task space written ``SPACE@C`` (``pose@2``)
+runs the local linear map with the neighbour cutoff C [d] instead of its default for SPACE.
 Reports each method's throughput on the compiled path, the generic (per-sample Python) path or both (and,
 with ``--collisions``, with collision checks on, which take the generic loop), its
 cost per sample as a ratio to a bare Pinocchio FK call (forwardKinematics + updateFramePlacement) measured
@@ -23,7 +24,7 @@ from typing import Any
 
 import pinocchio as pin
 
-from gbds import RunConfig, explore, load_robot
+from gbds import LocalLinearMap, RunConfig, explore, load_robot
 from gbds.runs.collisions import build_checker
 
 
@@ -42,7 +43,8 @@ def main() -> None:
     parser.add_argument(
         "--task-axes",
         default="xyz",
-        help="comma-separated task spaces to measure each method in (e.g. xyz,pose: pose against position)",
+        help="comma-separated task spaces to measure each method in (e.g. xyz,pose: pose against position); "
+        "SPACE@C: with the map's neighbour cutoff C [d] (e.g. pose@2,pose@1.75)",
     )
     args = parser.parse_args()
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
@@ -52,13 +54,14 @@ def main() -> None:
     spaces = [a.strip() for a in args.task_axes.split(",") if a.strip()]
     rows = [(m, p, a) for a in spaces for m in methods for p in paths]
 
-    robots = {a: load_robot(args.robot, task_axes=a) for a in spaces}
+    robots = {a: load_robot(args.robot, task_axes=a.partition("@")[0]) for a in spaces}
     robot = robots[spaces[0]]
     checks: dict[str, Any] = {}
     if args.collisions:  # built once, as gbds explore builds it; its matrix is sampled outside the timing
         checks = {"checker": build_checker(args.collisions, robot, args.obstacles)}
 
-    def run(method: str, path: str, axes: str, samples: int) -> Any:
+    def run(method: str, path: str, space: str, samples: int) -> Any:
+        axes, _, cutoff = space.partition("@")
         config = RunConfig(
             robot={"spec": args.robot, "task_axes": axes},
             method=method,
@@ -69,7 +72,13 @@ def main() -> None:
             obstacles=args.obstacles if path == args.collisions else None,
         )
         extra = checks if path == args.collisions else {}
-        return explore(config, robot=robots[axes], compiled=path == "compiled", **extra)
+        robot = robots[space]
+        learner = None
+        if cutoff:
+            learner = LocalLinearMap(
+                robot.home, robot.n_task, config.radius, config.learning_rate, cutoff=float(cutoff)
+            )
+        return explore(config, robot=robot, learner=learner, compiled=path == "compiled", **extra)
 
     for method, path, axes in rows:  # compile (numba) outside the timing
         run(method, path, axes, 2000)
@@ -100,12 +109,12 @@ def main() -> None:
             prototypes[row] = result.n_prototypes
     print(f"{robot.name}, {args.samples} samples per run, best of {args.rounds} interleaved rounds")
     print(f"bare Pinocchio FK: {t_fk * 1e6:.2f} us/call (best); 'x bare FK': the best round's ratio")
-    head = f"{'method':<8} {'path':<9} {'task':<6} {'samples/s':>10} {'us/sample':>10} {'x bare FK':>10}"
+    head = f"{'method':<8} {'path':<9} {'task':<9} {'samples/s':>10} {'us/sample':>10} {'x bare FK':>10}"
     print(head + f" {'vs first':>8} prototypes")
     for row in rows:
         rate = best[row]
         print(
-            f"{row[0]:<8} {row[1]:<9} {row[2]:<6} {rate:>10,.0f} {1e6 / rate:>10.2f} {ratio[row]:>10.1f} "
+            f"{row[0]:<8} {row[1]:<9} {row[2]:<9} {rate:>10,.0f} {1e6 / rate:>10.2f} {ratio[row]:>10.1f} "
             f"{rate / best[rows[0]]:>8.2f} {prototypes[row]}"
         )
     for axes in spaces:

@@ -125,7 +125,8 @@ def test_lattice_with_equal_coordinates_matches_brute_force() -> None:
         model.update(x, rng.normal(size=2), 1.0)
     assert model.n_prototypes == len(lattice)
     Q = rng.uniform(-0.5, 0.8, (300, 4))
-    Q = Q[np.min(((Q[:, None, :] - lattice[None]) ** 2).sum(axis=2), axis=1) > (2 * 0.05) ** 2]
+    gap2 = np.min(((Q[:, None, :] - lattice[None]) ** 2).sum(axis=2), axis=1)
+    Q = Q[gap2 > (model.cutoff * model.radius) ** 2]
     assert len(Q) > 100
     np.testing.assert_allclose(model.predict_batch(Q), nearest_model(model, Q), rtol=1e-12, atol=1e-12)
 

@@ -515,7 +515,7 @@ def wide_model(k: int, seed: int) -> tuple[LocalLinearMap, np.random.Generator]:
 
 
 @pytest.mark.parametrize(
-    ("k", "radius", "cutoff"), [(1, 0.03, 3.0), (3, 0.03, 3.0), (4, 0.05, 2.0), (6, 0.05, 2.0)]
+    ("k", "radius", "cutoff"), [(1, 0.03, 3.0), (3, 0.03, 3.0), (4, 0.05, 1.7), (6, 0.05, 1.7)]
 )
 def test_defaults_depend_on_the_task_dimension(k: int, radius: float, cutoff: float) -> None:
     model = LocalLinearMap(np.zeros(2), k)
