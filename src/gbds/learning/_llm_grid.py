@@ -226,6 +226,9 @@ def grid_dim(k: int) -> int:
 
 #: A query x padded to A axes: three or six floats (:func:`_padded`, :func:`_padded_wide`).
 Padded = tuple[float, ...]
+#: A map's arrays as its kernels take them: (C, F, links, slots, kd_order, kd_rows, table), the prototype
+#: rows, the cell lists, the forest of :mod:`gbds.learning._llm_forest` and the hash table.
+MapArrays = tuple[FloatArray, FloatArray, IntArray, FloatArray, IntArray, FloatArray, IntArray]
 
 
 @helper

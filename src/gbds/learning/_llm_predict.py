@@ -24,6 +24,7 @@ from gbds.learning._llm_grid import (
     _CELL_MARGIN,
     _GRID_LIMIT,
     _WIDE_AXES,
+    MapArrays,
     Padded,
     _padded,
     _padded_wide,
@@ -89,12 +90,7 @@ def _linear(xs: Padded, C: FloatArray, F: FloatArray, p: int, inv_d: float, out:
 def _nearest_of(
     x: FloatArray,
     xs: Padded,
-    C: FloatArray,
-    links: IntArray,
-    slots: FloatArray,
-    kd_order: IntArray,
-    kd_rows: FloatArray,
-    table: IntArray,
+    arrays: MapArrays,
     P: int,
     cells: int,
     cut: float,
@@ -105,6 +101,7 @@ def _nearest_of(
 ) -> int:
     """The prototype nearest to x (padded: xs), given the best one the scan saw: from the grid's shells
     for k <= 3, from the forest of k-d trees (:mod:`gbds.learning._llm_forest`) for k > 3."""
+    C, _, links, slots, kd_order, kd_rows, table = arrays
     if len(xs) > _AXES:
         return forest_nearest(xs, C, kd_order, kd_rows, P, best_p, best_d2)
     return _nearest(x, xs, links, slots, table, cells, cut, in_grid, cell_x, best_p, best_d2)
@@ -114,13 +111,7 @@ def _nearest_of(
 def _predict_row(
     x: FloatArray,
     out: FloatArray,
-    C: FloatArray,
-    F: FloatArray,
-    links: IntArray,
-    slots: FloatArray,
-    kd_order: IntArray,
-    kd_rows: FloatArray,
-    table: IntArray,
+    arrays: MapArrays,
     P: int,
     cells: int,
     d: float,
@@ -134,47 +125,10 @@ def _predict_row(
 
     x (k,) is a valid query of the map (its k fixes the rows' axes); cell_x and key are (min(k, 3),).
     """
+    # two calls, not one: the padded tuples of 3 and 6 floats are different types to numba
     if x.shape[0] <= _AXES:
-        return _predict_padded(
-            x,
-            _padded(x),
-            out,
-            C,
-            F,
-            links,
-            slots,
-            kd_order,
-            kd_rows,
-            table,
-            P,
-            cells,
-            d,
-            cutoff,
-            cell_x,
-            key,
-            idx,
-            bw,
-        )
-    return _predict_padded(
-        x,
-        _padded_wide(x),
-        out,
-        C,
-        F,
-        links,
-        slots,
-        kd_order,
-        kd_rows,
-        table,
-        P,
-        cells,
-        d,
-        cutoff,
-        cell_x,
-        key,
-        idx,
-        bw,
-    )
+        return _predict_padded(x, _padded(x), out, arrays, P, cells, d, cutoff, cell_x, key, idx, bw)
+    return _predict_padded(x, _padded_wide(x), out, arrays, P, cells, d, cutoff, cell_x, key, idx, bw)
 
 
 @helper
@@ -182,13 +136,7 @@ def _predict_padded(
     x: FloatArray,
     xs: Padded,
     out: FloatArray,
-    C: FloatArray,
-    F: FloatArray,
-    links: IntArray,
-    slots: FloatArray,
-    kd_order: IntArray,
-    kd_rows: FloatArray,
-    table: IntArray,
+    arrays: MapArrays,
     P: int,
     cells: int,
     d: float,
@@ -199,6 +147,7 @@ def _predict_padded(
     bw: FloatArray,
 ) -> tuple[IntArray, FloatArray]:
     """:func:`_predict_row` with x padded to the rows' axes (xs)."""
+    C, F, links, slots, _, _, table = arrays
     cut = cutoff * d
     cell = cut * _CELL_MARGIN
     in_grid = _cell_of(x, cell, _GRID_LIMIT, cell_x)
@@ -213,9 +162,7 @@ def _predict_padded(
     if count > 0:
         _blend(xs, C, F, idx, bw, count, s, 1.0 / d, out)
     else:
-        p = _nearest_of(
-            x, xs, C, links, slots, kd_order, kd_rows, table, P, cells, cut, in_grid, cell_x, far_p, far_d2
-        )
+        p = _nearest_of(x, xs, arrays, P, cells, cut, in_grid, cell_x, far_p, far_d2)
         _linear(xs, C, F, p, 1.0 / d, out)
     return idx, bw
 
@@ -229,23 +176,11 @@ def _joints(F: FloatArray, k: int) -> int:
 
 @entry
 def _predict_kernel(
-    x: FloatArray,
-    k: int,
-    out: FloatArray,
-    C: FloatArray,
-    F: FloatArray,
-    links: IntArray,
-    slots: FloatArray,
-    kd_order: IntArray,
-    kd_rows: FloatArray,
-    table: IntArray,
-    P: int,
-    cells: int,
-    d: float,
-    cutoff: float,
+    x: FloatArray, k: int, out: FloatArray, arrays: MapArrays, P: int, cells: int, d: float, cutoff: float
 ) -> int:
     """out = g(x) with at least one prototype (in ``cells`` cells) of a map with task dimension k; 0 or the
     code for a bad x or out."""
+    _, F, _, _, _, _, table = arrays
     code = _check_x_out(x, k, out, _joints(F, k))
     if code != 0:
         return code
@@ -254,51 +189,19 @@ def _predict_kernel(
     key = np.empty(g, dtype=np.int64)
     idx = np.empty(_BUFFER, dtype=np.int64)
     bw = np.empty(_BUFFER, dtype=np.float64)
-    _predict_row(
-        x, out, C, F, links, slots, kd_order, kd_rows, table, P, cells, d, cutoff, cell_x, key, idx, bw
-    )
+    _predict_row(x, out, arrays, P, cells, d, cutoff, cell_x, key, idx, bw)
     return 0
 
 
 @entry
 def _predict_batch_kernel(
-    X: FloatArray,
-    out: FloatArray,
-    C: FloatArray,
-    F: FloatArray,
-    links: IntArray,
-    slots: FloatArray,
-    kd_order: IntArray,
-    kd_rows: FloatArray,
-    table: IntArray,
-    P: int,
-    cells: int,
-    d: float,
-    cutoff: float,
+    X: FloatArray, out: FloatArray, arrays: MapArrays, P: int, cells: int, d: float, cutoff: float
 ) -> None:
     """out[r] = g(X[r]) for every row (X (N, k) checked), with at least one prototype (in ``cells`` cells)."""
-    g = table.shape[1] - 1
+    g = arrays[6].shape[1] - 1  # the table's grid dimension
     cell_x = np.empty(g, dtype=np.int64)
     key = np.empty(g, dtype=np.int64)
     idx = np.empty(_BUFFER, dtype=np.int64)
     bw = np.empty(_BUFFER, dtype=np.float64)
     for r in range(X.shape[0]):
-        idx, bw = _predict_row(
-            X[r],
-            out[r],
-            C,
-            F,
-            links,
-            slots,
-            kd_order,
-            kd_rows,
-            table,
-            P,
-            cells,
-            d,
-            cutoff,
-            cell_x,
-            key,
-            idx,
-            bw,
-        )
+        idx, bw = _predict_row(X[r], out[r], arrays, P, cells, d, cutoff, cell_x, key, idx, bw)

@@ -24,7 +24,16 @@ from gbds.learning._llm_codes import (
     _check_vector,
 )
 from gbds.learning._llm_forest import forest_insert
-from gbds.learning._llm_grid import _AXES, _CELL_MARGIN, _INSERT_LIMIT, Padded, _link, _padded, _padded_wide
+from gbds.learning._llm_grid import (
+    _AXES,
+    _CELL_MARGIN,
+    _INSERT_LIMIT,
+    MapArrays,
+    Padded,
+    _link,
+    _padded,
+    _padded_wide,
+)
 from gbds.learning._llm_predict import _blend, _linear, _nearest_of, _unit_offset
 from gbds.learning._llm_search import _BUFFER, _gather
 
@@ -36,13 +45,7 @@ def _update_kernel(
     w: float,
     k: int,
     q_home: FloatArray,
-    C: FloatArray,
-    F: FloatArray,
-    links: IntArray,
-    slots: FloatArray,
-    kd_order: IntArray,
-    kd_rows: FloatArray,
-    table: IntArray,
+    arrays: MapArrays,
     P: int,
     cells: int,
     d: float,
@@ -56,36 +59,13 @@ def _update_kernel(
     (load <= 1/2). Returns 0, _INSERTED or _INSERTED_NEW_CELL, or a negative code for a bad argument
     (nothing is changed then).
     """
-    g = table.shape[1] - 1
+    g = arrays[6].shape[1] - 1  # the table's grid dimension
     cell_x = np.empty(g, dtype=np.int64)
     key = np.empty(g, dtype=np.int64)
     idx = np.empty(_BUFFER, dtype=np.int64)
     bw = np.empty(_BUFFER, dtype=np.float64)
     gx = np.empty(q_home.shape[0], dtype=np.float64)
-    code, _, _ = _update_row(
-        x,
-        q,
-        w,
-        k,
-        q_home,
-        C,
-        F,
-        links,
-        slots,
-        kd_order,
-        kd_rows,
-        table,
-        P,
-        cells,
-        d,
-        cutoff,
-        eta,
-        cell_x,
-        key,
-        idx,
-        bw,
-        gx,
-    )
+    code, _, _ = _update_row(x, q, w, k, q_home, arrays, P, cells, d, cutoff, eta, cell_x, key, idx, bw, gx)
     return code
 
 
@@ -96,13 +76,7 @@ def _update_row(
     w: float,
     k: int,
     q_home: FloatArray,
-    C: FloatArray,
-    F: FloatArray,
-    links: IntArray,
-    slots: FloatArray,
-    kd_order: IntArray,
-    kd_rows: FloatArray,
-    table: IntArray,
+    arrays: MapArrays,
     P: int,
     cells: int,
     d: float,
@@ -124,54 +98,13 @@ def _update_row(
         return code, idx, bw
     if not (w >= 0.0 and math.isfinite(w)):
         return _BAD_WEIGHT, idx, bw
+    # two calls, not one: the padded tuples of 3 and 6 floats are different types to numba
     if k <= _AXES:
         return _update_padded(
-            x,
-            _padded(x),
-            q,
-            w,
-            q_home,
-            C,
-            F,
-            links,
-            slots,
-            kd_order,
-            kd_rows,
-            table,
-            P,
-            cells,
-            d,
-            cutoff,
-            eta,
-            cell_x,
-            key,
-            idx,
-            bw,
-            g,
+            x, _padded(x), q, w, q_home, arrays, P, cells, d, cutoff, eta, cell_x, key, idx, bw, g
         )
     return _update_padded(
-        x,
-        _padded_wide(x),
-        q,
-        w,
-        q_home,
-        C,
-        F,
-        links,
-        slots,
-        kd_order,
-        kd_rows,
-        table,
-        P,
-        cells,
-        d,
-        cutoff,
-        eta,
-        cell_x,
-        key,
-        idx,
-        bw,
-        g,
+        x, _padded_wide(x), q, w, q_home, arrays, P, cells, d, cutoff, eta, cell_x, key, idx, bw, g
     )
 
 
@@ -182,13 +115,7 @@ def _update_padded(
     q: FloatArray,
     w: float,
     q_home: FloatArray,
-    C: FloatArray,
-    F: FloatArray,
-    links: IntArray,
-    slots: FloatArray,
-    kd_order: IntArray,
-    kd_rows: FloatArray,
-    table: IntArray,
+    arrays: MapArrays,
     P: int,
     cells: int,
     d: float,
@@ -201,6 +128,7 @@ def _update_padded(
     g: FloatArray,
 ) -> tuple[int, IntArray, FloatArray]:
     """:func:`_update_row` after its checks, with x padded to the rows' A axes (xs)."""
+    C, F, links, slots, kd_order, kd_rows, table = arrays
     a = len(xs)
     n = q_home.shape[0]
     cut = cutoff * d
@@ -222,9 +150,7 @@ def _update_padded(
     if count > 0:
         _blend(xs, C, F, idx, bw, count, s, inv_d, g)
     elif P > 0:
-        p_near = _nearest_of(
-            x, xs, C, links, slots, kd_order, kd_rows, table, P, cells, cut, in_grid, cell_x, far_p, far_d2
-        )
+        p_near = _nearest_of(x, xs, arrays, P, cells, cut, in_grid, cell_x, far_p, far_d2)
         _linear(xs, C, F, p_near, inv_d, g)
     else:
         for i in range(n):

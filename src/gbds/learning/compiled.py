@@ -15,7 +15,7 @@ import numpy as np
 from gbds._numba import inlined
 from gbds._typing import FloatArray, IntArray
 from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _raise_for
-from gbds.learning._llm_grid import grid_dim
+from gbds.learning._llm_grid import MapArrays, grid_dim
 from gbds.learning._llm_predict import _predict_row
 from gbds.learning._llm_search import _BUFFER
 from gbds.learning._llm_update import _update_row
@@ -40,11 +40,8 @@ __all__ = [
 
 #: An update's code when it inserted a prototype in a new grid cell (> 0: a prototype, < 0: an error).
 INSERTED_NEW_CELL = _INSERTED_NEW_CELL
-#: (q_home (n,), C, F, links, slots, kd_order, kd_rows, table, [d, cutoff, eta], [k]).
-LlmArrays = tuple[
-    FloatArray, FloatArray, FloatArray, IntArray, FloatArray, IntArray, FloatArray, IntArray, FloatArray,
-    IntArray,
-]  # fmt: skip
+#: (q_home (n,), the map's arrays (``MapArrays``), [d, cutoff, eta], [k]).
+LlmArrays = tuple[FloatArray, MapArrays, FloatArray, IntArray]
 #: (A (n, k), b (n,), vectors, params, normals (rows, n k + n), [next row]).
 NoiseArrays = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, IntArray]
 
@@ -70,18 +67,7 @@ def llm_arrays(model: LocalLinearMap) -> tuple[LlmArrays, int, int]:
     """
     params = np.array([model._d, model._cutoff, model._eta])
     dims = np.array([model._k], dtype=np.int64)
-    arrays = (
-        model._q_home,
-        model._C,
-        model._F,
-        model._links,
-        model._slots,
-        model._kd_order,
-        model._kd_rows,
-        model._table,
-        params,
-        dims,
-    )
+    arrays = (model._q_home, model._arguments()[0], params, dims)
     return arrays, model._n, model._cells
 
 
@@ -185,10 +171,8 @@ def llm_predict(
     if P == 0:
         out[:] = m[0]
         return idx, bw
-    p = m[8]
-    return _predict_row(
-        x, out, m[1], m[2], m[3], m[4], m[5], m[6], m[7], P, cells, p[0], p[1], cell_x, key, idx, bw
-    )
+    p = m[2]
+    return _predict_row(x, out, m[1], P, cells, p[0], p[1], cell_x, key, idx, bw)
 
 
 @inlined
@@ -224,31 +208,8 @@ def llm_update(
         The update's code (> 0: a prototype inserted, INSERTED_NEW_CELL in a new cell, < 0: a bad
         argument) and the (possibly grown) neighbour buffers.
     """
-    p = m[8]
-    return _update_row(
-        x,
-        q,
-        w,
-        m[9][0],
-        m[0],
-        m[1],
-        m[2],
-        m[3],
-        m[4],
-        m[5],
-        m[6],
-        m[7],
-        P,
-        cells,
-        p[0],
-        p[1],
-        p[2],
-        cell_x,
-        key,
-        idx,
-        bw,
-        g,
-    )
+    p = m[2]
+    return _update_row(x, q, w, m[3][0], m[0], m[1], P, cells, p[0], p[1], p[2], cell_x, key, idx, bw, g)
 
 
 @inlined

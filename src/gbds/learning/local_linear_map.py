@@ -24,12 +24,19 @@ from numpy.typing import ArrayLike, NDArray
 
 from gbds._hashgrid import rehash as _rehash
 from gbds._io import atomic_write_bytes, npz_bytes
-from gbds._typing import FloatArray, IntArray
+from gbds._typing import FloatArray
 from gbds._validation import as_float, as_int, as_matrix, as_vector, positive_float, task_dimension
 from gbds.exceptions import InvalidInput, ShapeError
 from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _check_x_out, _raise_for
 from gbds.learning._llm_file import _read_model_file
-from gbds.learning._llm_grid import _CELL_MARGIN, MAX_TASK_DIM, axes_of, compacted_lists, grown_lists
+from gbds.learning._llm_grid import (
+    _CELL_MARGIN,
+    MAX_TASK_DIM,
+    MapArrays,
+    axes_of,
+    compacted_lists,
+    grown_lists,
+)
 from gbds.learning._llm_predict import _predict_batch_kernel, _predict_kernel
 from gbds.learning._llm_state import _checked_rows, _checked_scalars, _indexed, _state_arrays
 from gbds.learning._llm_update import _update_kernel
@@ -296,19 +303,13 @@ class LocalLinearMap:
         elif code < 0:
             _raise_for(code, x, self._k, self.n_joints, self._d, self._cutoff, q=q, weight=weight)
 
-    def _arguments(
-        self,
-    ) -> tuple[
-        FloatArray, FloatArray, IntArray, FloatArray, IntArray, FloatArray, IntArray, int, int, float, float
-    ]:
-        """The map as its kernels take it: C, F, links, slots, kd_order, kd_rows, table, P, cells, d and
-        cutoff."""
+    def _arguments(self) -> tuple[MapArrays, int, int, float, float]:
+        """The map as its kernels take it: its arrays (``MapArrays``), P, cells, d and cutoff."""
         arrays = (self._C, self._F, self._links, self._slots, self._kd_order, self._kd_rows, self._table)
-        return (*arrays, self._n, self._cells, self._d, self._cutoff)
+        return arrays, self._n, self._cells, self._d, self._cutoff
 
     def _reserve(self, extra: int) -> None:
-        """Grow the arrays (copying: the kernels need contiguous ones) so that ``extra`` updates can each
-        insert a prototype in a new cell and bucket; hash load <= 1/2 (the table has 2 * size rows)."""
+        """Grow the arrays (copies: kernels need contiguous ones) for ``extra`` inserts in new cells."""
         while self._n + extra > self._F.shape[0]:  # doubled, new rows zero (k <= 3 keeps an empty forest)
             old = (self._C, self._F, self._kd_order, self._kd_rows)
             new = [np.zeros((2 * a.shape[0] if a.shape[0] else 0, *a.shape[1:]), a.dtype) for a in old]
@@ -319,7 +320,7 @@ class LocalLinearMap:
             self._links, self._slots = grown_lists(self._links, self._slots)
         if self._links.item(0, 0) >= self._links.item(0, 1):  # the newest buckets lie apart from their lists
             self._links, self._slots = compacted_lists(self._links, self._slots, self._table, self._cells)
-        while 4 * (self._cells + extra) > self._table.shape[0]:
+        while 4 * (self._cells + extra) > self._table.shape[0]:  # load <= 1/2 (2 size rows)
             self._table = _rehash(self._table, self._cells, self._table.shape[0])
 
     def _cell(self) -> float:
