@@ -10,7 +10,7 @@ import pytest
 
 from gbds import InvalidInput
 from gbds.exploration import ActiveDirectionSampling
-from tests.test_explorer import assert_continues_identically
+from tests.test_explorer import assert_continues_identically, new_direction
 
 
 def test_active_heads_for_the_frontier_and_drops_unreachable_goals() -> None:
@@ -21,13 +21,13 @@ def test_active_heads_for_the_frontier_and_drops_unreachable_goals() -> None:
     for x in ([0.15, 0.05, 0.05], [0.25, 0.05, 0.05], [0.35, 0.05, 0.05]):  # a corridor along +x
         ex.frontier.visit(x)
     here = np.array([0.35, 0.05, 0.05])
-    d = ex.new_direction(here)
+    d = new_direction(ex, here)
     goal = ex.frontier.centre(ex.frontier.goal)
     assert np.allclose(d, (goal - here) / np.linalg.norm(goal - here))
     assert np.linalg.norm(goal - here) < 0.2  # the nearest frontier cell, next to the corridor's end
     first = ex.frontier.goal
-    ex.new_direction(here)  # the first attempt failed
-    ex.new_direction(here)  # the second too: dropped, a new goal
+    new_direction(ex, here)  # the first attempt failed
+    new_direction(ex, here)  # the second too: dropped, a new goal
     assert ex.frontier.goal not in (first, -1)
     assert not any(np.array_equal(c, goal) for c in ex.frontier.live())
     assert ex.frontier.visit(goal)  # a dropped cell that turns out reachable is simply visited

@@ -15,7 +15,9 @@ import pytest
 from numpy.typing import NDArray
 
 from gbds import Robot, load_robot
+from gbds.exceptions import GbdsWarning
 from gbds.exploration.direction_sampling import DirectionSampling
+from gbds.exploration.explorer import Proposal
 from gbds.exploration.targets import grid
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.robot.exact_chain import exact_positions
@@ -23,6 +25,7 @@ from gbds.runs.config import RunConfig, build
 from gbds.runs.loop import Loop
 from gbds.runs.run import explore, resume
 from tests.conftest import DATA
+from tests.reference_explorers import GoalBabbling as GoalBabblingPython
 from tests.test_run import assert_identical
 
 
@@ -131,16 +134,44 @@ def test_a_compiled_run_resumes_to_the_generic_runs_end(tmp_path: Path, method: 
 
 
 class _Subclass(DirectionSampling):
-    """A user's explorer that happens to derive from a built-in one."""
+    """A user's explorer that derives from a built-in one and keeps its algorithm: its kernels."""
 
 
-def test_parts_that_are_not_built_in_take_the_generic_loop(coman: Robot) -> None:
+class _Overriding(DirectionSampling):
+    """A user's explorer that changes a built-in one in Python: its kernels are no longer its algorithm."""
+
+    def propose(self) -> Proposal:
+        p = super().propose()
+        return Proposal(p.x_star + 0.001, p.home, p.event)
+
+
+class _PythonGoalBabbling(GoalBabblingPython):
+    """A user's explorer written in Python only (no checkpoints needed here)."""
+
+    def config(self) -> dict[str, Any]:
+        return {"method": "python-gb"}
+
+    def state(self) -> dict[str, NDArray[Any]]:
+        return {}
+
+    def set_state(self, state: dict[str, NDArray[Any]]) -> None:
+        pass
+
+
+def test_parts_without_kernels_take_the_generic_loop_and_say_which(coman: Robot) -> None:
     config = RunConfig(seed=1)
     assert Loop(build(config, coman)).compiled_path() is not None
-    assert Loop(build(config, coman, explorer=_Subclass())).compiled_path() is None
+    assert Loop(build(config, coman, explorer=_Subclass())).compiled_path() is not None
+    with pytest.warns(GbdsWarning, match="the explorer _Overriding overrides propose or observe in Python"):
+        assert Loop(build(config, coman, explorer=_Overriding())).compiled_path() is None
+    with pytest.warns(GbdsWarning, match="the explorer _PythonGoalBabbling ships no kernels"):
+        loop = Loop(build(config, coman, explorer=_PythonGoalBabbling(coman.home_position + np.eye(3) * 0.1)))
+        assert loop.compiled_path() is None
     continuous = load_robot(DATA / "branchy.urdf", end_effector="tip_a")
     assert continuous.exact_chain is None  # a continuous joint: (cos, sin) in Pinocchio's q
-    assert Loop(build(RunConfig(eval_targets=[]), continuous)).compiled_path() is None
+    with pytest.warns(GbdsWarning, match="no exact compiled chain"):
+        assert Loop(build(RunConfig(eval_targets=[]), continuous)).compiled_path() is None
+    assert Loop(build(config, coman, explorer=_Overriding()), compiled=False).compiled_path() is None
 
 
 @pytest.mark.parametrize("method", ["gb", "ds"])

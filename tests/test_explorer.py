@@ -49,3 +49,16 @@ def assert_continues_identically(
         a.observe(x)
         b.observe(x)
     return a, b
+
+
+def new_direction(explorer: Any, here: np.ndarray) -> np.ndarray:
+    """Make a Direction Sampling explorer draw its next direction from ``here`` (as after eq. 2 fired
+    there) through its public arrays and ``propose``; returns the direction (k,)."""
+    walk = explorer.walk()
+    if walk.t[0] % explorer.home_period == 0:
+        explorer.propose()  # the sample that returns home
+    walk.x_prev[:] = here
+    walk.x_star[:] = here
+    walk.fresh[0] = 1
+    explorer.propose()
+    return np.array(walk.direction)

@@ -11,13 +11,12 @@ import pinocchio as pin
 import pytest
 
 from gbds import InvalidInput, NonFiniteError, ShapeError, TargetSetNotFound, load_robot
-from gbds._numba import entry
-from gbds.exploration.compiled import GbArrays, gb_arrays, gb_propose
 from gbds.exploration.goal_babbling import GoalBabbling
 from gbds.exploration.pose_targets import REACHABLE_RADIUS, is_pose_set, poses81
 from gbds.exploration.targets import is_named_set, load_targets, path
 from gbds.robot.model import Robot
 from gbds.robot.task_space import TaskSpace
+from tests.reference_explorers import GoalBabbling as GoalBabblingPython
 
 
 @pytest.fixture(scope="module")
@@ -194,22 +193,14 @@ def test_goal_babbling_on_poses_follows_the_slerp_paths(panda_pose: Robot) -> No
         GoalBabbling(targets[:, :3], task_space=panda_pose.task_space)
 
 
-@entry
-def _gb_proposals(a: GbArrays, rng: np.random.Generator, out: np.ndarray) -> None:
-    for i in range(out.shape[0]):
-        gb_propose(a, rng, out[i])
-
-
 @pytest.mark.parametrize("fixture", ["panda_pose", "panda_axis"])
-def test_the_compiled_goal_babbling_turns_the_same_bits(request: pytest.FixtureRequest, fixture: str) -> None:
+def test_goal_babbling_kernels_turn_the_references_bits(request: pytest.FixtureRequest, fixture: str) -> None:
     robot: Robot = request.getfixturevalue(fixture)
     targets = load_targets("poses81", robot)
-    generic = GoalBabbling(targets, steps=5, p_home=0.3, task_space=robot.task_space)
-    compiled = GoalBabbling(targets, steps=5, p_home=0.3, task_space=robot.task_space)
-    generic.start(robot.home_position.copy(), np.random.default_rng(5))
-    compiled.start(robot.home_position.copy(), np.random.default_rng(5))
-    want = np.array([generic.propose().x_star for _ in range(60)])
-    a = gb_arrays(compiled)
-    got = np.empty_like(want)
-    _gb_proposals(a, compiled.rng, got)
+    reference = GoalBabblingPython(targets, steps=5, p_home=0.3, task_space=robot.task_space)
+    kernels = GoalBabbling(targets, steps=5, p_home=0.3, task_space=robot.task_space)
+    reference.start(robot.home_position.copy(), np.random.default_rng(5))
+    kernels.start(robot.home_position.copy(), np.random.default_rng(5))
+    want = np.array([reference.propose().x_star for _ in range(60)])
+    got = np.array([kernels.propose().x_star for _ in range(60)])
     assert np.array_equal(got, want)

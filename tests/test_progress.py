@@ -13,7 +13,7 @@ from gbds import InvalidInput
 from gbds.exploration import EVENT_HOME, LearningProgress
 from gbds.runs.config import RunConfig
 from gbds.runs.run import explore, resume
-from tests.test_explorer import HOME, assert_continues_identically
+from tests.test_explorer import HOME, assert_continues_identically, new_direction
 from tests.test_run import all_bits, assert_identical
 
 
@@ -33,7 +33,7 @@ def test_goals_come_from_the_region_whose_competence_improves() -> None:
         ex.regions.add(0, np.array([x, 0.0, 0.5]), -0.2 if x < 1 else -0.4 + 0.05 * i)
     assert len(ex.regions) == 2 and ex.regions.interest[0] == 0.0 < ex.regions.interest[1]
     for _ in range(50):
-        ex.new_direction(HOME)
+        new_direction(ex, HOME)
         goal = ex.state()["goal"]
         assert goal[0] >= ex.regions.lo[1, 0]  # always in the improving region
         assert np.all(goal >= HOME - 1.0) and np.all(goal <= far + 1.0)  # within the widened box

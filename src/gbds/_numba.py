@@ -6,9 +6,11 @@ tiles run in threads and costs nothing elsewhere; ``cache`` keeps the compiled c
 
 from __future__ import annotations
 
+from typing import Any
+
 import numba
 
-__all__ = ["entry", "helper", "inlined"]
+__all__ = ["entry", "helper", "inlined", "passable"]
 
 #: Kernels called from Python.
 entry = numba.njit(cache=True, nogil=True)
@@ -18,3 +20,23 @@ helper = numba.njit(cache=True, nogil=True, no_cpython_wrapper=True, no_cfunc_wr
 inlined = numba.njit(  # type: ignore[call-overload]
     cache=True, nogil=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, inline="always"
 )
+
+
+def passable(kernel: Any) -> Any:
+    """Make a kernel that other kernels take as an argument keep numba's cache across processes.
+
+    numba files a compiled kernel under the types of its arguments, and a kernel passed as an argument
+    is typed by its dispatcher, which is pickled under a random id that a new process does not know: the
+    cache would then never be hit (and may fail to save). Naming the dispatcher by its module and
+    qualified name instead lets every process find it. A dispatcher already named keeps its name.
+
+    Args:
+        kernel: a numba dispatcher.
+
+    Returns:
+        The same dispatcher.
+    """
+    if getattr(kernel, "_MemoMixin__uuid", False) is None:
+        py_func = kernel.py_func
+        kernel._set_uuid(f"gbds-kernel:{py_func.__module__}.{py_func.__qualname__}")
+    return kernel

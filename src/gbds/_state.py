@@ -7,9 +7,11 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["nested", "part", "rng_state", "set_rng_state"]
+from gbds.exceptions import CorruptRun
+
+__all__ = ["nested", "part", "restore", "rng_state", "set_rng_state"]
 
 
 def rng_state(rng: np.random.Generator) -> NDArray[Any]:
@@ -58,3 +60,23 @@ def part(state: Mapping[str, NDArray[Any]], prefix: str) -> dict[str, NDArray[An
         The component's state.
     """
     return {k[len(prefix) :]: v for k, v in state.items() if k.startswith(prefix)}
+
+
+def restore(array: NDArray[Any], value: ArrayLike, name: str) -> None:
+    """Write a recorded value into a component's own array, in place (its kernels hold the array).
+
+    Args:
+        array: the component's array.
+        value: the recorded value, of the array's shape.
+        name: the state entry, for the message.
+
+    Raises:
+        CorruptRun: the value has another shape or cannot be read as the array's type.
+    """
+    try:
+        v = np.asarray(value, dtype=array.dtype)
+    except (TypeError, ValueError) as exc:
+        raise CorruptRun(f"state entry {name!r} cannot be read: {exc}") from None
+    if v.shape != array.shape:
+        raise CorruptRun(f"state entry {name!r} has shape {v.shape}, expected {array.shape}")
+    array[...] = v

@@ -9,6 +9,7 @@ cells). The goal search over the block index is in :mod:`gbds.exploration._front
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -18,6 +19,30 @@ from gbds._typing import FloatArray, IntArray
 
 #: Value of a visited cell in the table (frontier cells hold their row >= 0, hg.EMPTY = -1 is free).
 _VISITED = -2
+
+
+class FrontierArrays(NamedTuple):
+    """The frontier's state, as its kernels take it.
+
+    Attributes:
+        table: the cell table (:mod:`gbds._hashgrid`): visited cells and frontier cells' rows.
+        blocks: the block index of live frontier cells.
+        meta: counts, the goal's row and the block coordinates' bounds (``_META``,).
+        centres: the frontier rows' cell centres (rows, k) [m].
+        status: the frontier rows' attempts, liveness and list links (rows, ``_STATUS_COLUMNS``).
+        deltas: the offsets of a cell's 3^k - 1 neighbours (3^k - 1, k).
+        cell: the cells' edge [m].
+    """
+
+    table: IntArray
+    blocks: IntArray
+    meta: IntArray
+    centres: FloatArray
+    status: IntArray
+    deltas: IntArray
+    cell: float
+
+
 #: Kernel return codes.
 _NEED_ROOM = -1  # a table or the frontier arrays must grow first; nothing was changed
 _OUT_OF_RANGE = -2  # x is NaN/inf or beyond the key range
@@ -107,32 +132,41 @@ def _kill(
 
 
 @helper
-def _needs_room(table: IntArray, blocks: IntArray, meta: IntArray, centres: FloatArray, m: int) -> bool:
-    """Whether a visit that adds up to m frontier cells needs the tables or the arrays to grow first."""
+def needs_room(f: FrontierArrays) -> bool:
+    """Whether a visit, which adds up to 3^k - 1 frontier cells, needs the tables or the arrays to grow
+    first (:meth:`~gbds.exploration.frontier.Frontier.grow`).
+
+    Args:
+        f: the frontier's arrays.
+
+    Returns:
+        True when they must grow.
+    """
+    m = f.deltas.shape[0]
     return bool(
-        2 * (meta[_CELLS] + m + 1) > table.shape[0] // 2
-        or 2 * (meta[_BLOCKS] + m + 1) > blocks.shape[0] // 2
-        or meta[_ROWS] + m > centres.shape[0]
+        2 * (f.meta[_CELLS] + m + 1) > f.table.shape[0] // 2
+        or 2 * (f.meta[_BLOCKS] + m + 1) > f.blocks.shape[0] // 2
+        or f.meta[_ROWS] + m > f.centres.shape[0]
     )
 
 
 @entry
-def _visit_kernel(
-    x: FloatArray,
-    cell: float,
-    table: IntArray,
-    blocks: IntArray,
-    meta: IntArray,
-    centres: FloatArray,
-    status: IntArray,
-    deltas: IntArray,
-) -> int:
-    """Mark the cell of x visited and add its unvisited neighbours: 1 if the cell is new, else 0."""
+def visit(f: FrontierArrays, x: FloatArray) -> int:
+    """Mark the cell of x visited and add its unvisited neighbours.
+
+    Args:
+        f: the frontier's arrays, updated.
+        x: the position (k,) [m].
+
+    Returns:
+        1 if the cell is new, else 0; or ``_NEED_ROOM`` (nothing changed), ``_OUT_OF_RANGE``.
+    """
+    table, blocks, meta, centres, status, deltas, cell = f
     k = x.shape[0]
     size = table.shape[0] // 2
     cells, rows = meta[_CELLS], meta[_ROWS]
     m = deltas.shape[0]
-    if _needs_room(table, blocks, meta, centres, m):
+    if needs_room(f):
         return _NEED_ROOM
     key = np.empty(k, dtype=np.int64)
     if not hg.cell_of(x, cell, _LIMIT, key):
@@ -175,15 +209,25 @@ def _is_visited(table: IntArray, x: FloatArray, cell: float, key: IntArray) -> b
 
 
 @entry
-def _known_kernel(a: FloatArray, d: FloatArray, step: float, cell: float, table: IntArray) -> bool:
-    """Whether a and a + step d both lie in visited cells."""
+def known(f: FrontierArrays, a: FloatArray, d: FloatArray, step: float) -> bool:
+    """Whether a point and the point a step ahead both lie in visited cells.
+
+    Args:
+        f: the frontier's arrays.
+        a: the point (k,) [m].
+        d: the unit direction (k,).
+        step: the step [m] along d.
+
+    Returns:
+        True if both cells are visited.
+    """
     key = np.empty(a.shape[0], dtype=np.int64)
-    if not _is_visited(table, a, cell, key):
+    if not _is_visited(f.table, a, f.cell, key):
         return False
     b = np.empty(a.shape[0])
     for j in range(a.shape[0]):
         b[j] = a[j] + step * d[j]
-    return _is_visited(table, b, cell, key)
+    return _is_visited(f.table, b, f.cell, key)
 
 
 @entry

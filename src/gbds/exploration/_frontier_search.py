@@ -20,6 +20,7 @@ from gbds.exploration._frontier_kernels import (
     _N_LIVE,
     _NEXT,
     _TRIES,
+    FrontierArrays,
     _kill,
 )
 
@@ -152,23 +153,22 @@ def _unit(v: FloatArray, out: FloatArray) -> None:
 
 
 @entry
-def _aim_kernel(
-    x: FloatArray,
-    draws: FloatArray,
-    table: IntArray,
-    blocks: IntArray,
-    meta: IntArray,
-    centres: FloatArray,
-    status: IntArray,
-    params: FloatArray,
-    out: FloatArray,
-) -> int:
-    """Write a unit direction from x into ``out``; returns the goal row, or -1 for a uniform direction.
+def aim(f: FrontierArrays, x: FloatArray, draws: FloatArray, params: FloatArray, out: FloatArray) -> int:
+    """A unit direction from x towards the goal cell, after counting the last attempt at it.
 
-    draws: k + 2 standard normals: the first two, through the normal CDF, are the uniforms that decide a
-    uniform direction and which of the nearest goals; the other k the random direction (or spread);
-    params: [cell, p_random, spread, max_tries, choices].
+    Args:
+        f: the frontier's arrays, updated.
+        x: the position (k,) [m] the direction starts from.
+        draws: k + 2 standard normals: the first two, through the normal CDF, are the uniforms that
+            decide a uniform direction and which of the nearest goals; the other k the random direction
+            (or spread).
+        params: [cell, p_random, spread, max_tries, choices].
+        out: written with the unit direction (k,).
+
+    Returns:
+        The goal's row, or -1 for a uniform direction.
     """
+    table, blocks, meta, centres, status = f.table, f.blocks, f.meta, f.centres, f.status
     k = x.shape[0]
     g = draws[2 : 2 + k]
     cell, p_random, spread = params[0], params[1], params[2]

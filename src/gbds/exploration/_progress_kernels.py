@@ -1,26 +1,60 @@
-"""The per-direction and per-sample arithmetic of learning-progress exploration, as numba kernels.
+"""Learning-progress exploration's state and kernels: Direction Sampling's steps, with new directions
+aimed at goals drawn in regions by their interest, and each goal's attempt tracked until it ends.
 
-:class:`~gbds.exploration.progress.LearningProgress` calls :func:`_aim_kernel` once per new direction (a
-region, a goal in it, the direction towards it), :func:`_track_kernel` once per sample (the box of
-reached positions, the distance to the goal, whether the attempt ends), and
-:class:`~gbds.exploration.regions.Regions` :func:`_record_kernel` once per attempt (the goal's competence
-into its region): one call each instead of a dozen numpy calls on 3-vectors, each costing about 1 us.
+Per new direction :func:`_aim` picks a region, a goal in it and the direction towards it; per sample
+:func:`_track` widens the box of reached positions, measures the distance to the goal and says whether the
+attempt ends, when its competence goes into its region (:mod:`gbds.exploration._regions_kernels`).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
-from gbds._numba import entry
+import numpy as np
+
+from gbds._numba import entry, helper
 from gbds._typing import FloatArray, IntArray
+from gbds.exploration._ds_kernels import DsArrays, advance, follow, home_due, uniform_direction
+from gbds.exploration._regions_kernels import BOXES, RegionArrays, regions_add, regions_full
+from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_DIRECTION, REACH
+from gbds.exploration.kernel_explorer import NEED_ROOM
 
-# entries of the explorer's int array and of its parameters
-_REGION, _STEPS_LEFT = 0, 1
+__all__ = ["REGION", "STEPS_LEFT", "ProgressArrays", "progress_observe", "progress_propose"]
+
+#: Entries of ``ProgressArrays.ints``: the current goal's region (-1: no goal, a uniform direction) and
+#: the target steps left until the target has covered the distance to the goal.
+REGION, STEPS_LEFT = 0, 1
+# entries of the parameters
 _P_ANY, _SPREAD, _MARGIN, _EPS = 0, 1, 2, 3
 
 
-@entry
-def _aim_kernel(
+class ProgressArrays(NamedTuple):
+    """Learning-progress exploration's state.
+
+    Attributes:
+        walk: Direction Sampling's arrays.
+        regions: the regions' arrays (:class:`~gbds.exploration.regions.Regions`' own).
+        bounds: the box of the positions reached (2, k) [m].
+        goal: the current goal (k,) [m].
+        ints: [region, steps left] (see ``REGION``, ``STEPS_LEFT``).
+        nearest: [the distance [m] from the goal to the nearest position reached].
+        params: [p_any_region, spread, goal_margin [m], step_width [m]].
+        p_random: the probability of a uniform direction without a goal.
+    """
+
+    walk: DsArrays
+    regions: RegionArrays
+    bounds: FloatArray
+    goal: FloatArray
+    ints: IntArray
+    nearest: FloatArray
+    params: FloatArray
+    p_random: float
+
+
+@helper
+def _aim(
     x: FloatArray,
     u: FloatArray,
     normals: FloatArray,
@@ -71,12 +105,12 @@ def _aim_kernel(
     norm = math.sqrt(norm2)
     for i in range(k):
         out[i] /= norm
-    ints[_REGION] = region
-    ints[_STEPS_LEFT] = max(1, math.ceil(distance / params[_EPS]))
+    ints[REGION] = region
+    ints[STEPS_LEFT] = max(1, math.ceil(distance / params[_EPS]))
 
 
-@entry
-def _track_kernel(
+@helper
+def _track(
     x: FloatArray,
     homing: bool,
     fresh: bool,
@@ -91,54 +125,88 @@ def _track_kernel(
     for i in range(x.shape[0]):
         bounds[0, i] = min(bounds[0, i], x[i])
         bounds[1, i] = max(bounds[1, i], x[i])
-    if ints[_REGION] < 0:
+    if ints[REGION] < 0:
         return False
     if not homing:
         d2 = 0.0
         for i in range(x.shape[0]):
             d2 += (x[i] - goal[i]) ** 2
         nearest[0] = min(nearest[0], math.sqrt(d2))
-    return homing or fresh or ints[_STEPS_LEFT] <= 0
+    return homing or fresh or ints[STEPS_LEFT] <= 0
 
 
 @entry
-def _record_kernel(
-    box: int,
-    goal: FloatArray,
-    competence: float,
-    goals: FloatArray,
-    competences: FloatArray,
-    boxes: IntArray,
-    n_goals: int,
-    recent: FloatArray,
-    counts: IntArray,
-    interest: FloatArray,
-) -> None:
-    """Append a goal (row ``n_goals``, which must exist) and push its competence into its box's window;
-    the box's interest becomes |mean of the newer half - mean of the older half| of the window."""
-    goals[n_goals, :] = goal
-    competences[n_goals] = competence
-    boxes[n_goals] = box
-    w = recent.shape[1]
-    for j in range(w - 1):
-        recent[box, j] = recent[box, j + 1]
-    recent[box, w - 1] = competence
-    counts[box] += 1
-    interest[box] = _window_progress(recent[box], counts[box])
+def progress_propose(a: ProgressArrays, rng: np.random.Generator, x_star: FloatArray) -> tuple[float, int]:
+    """The next target: Direction Sampling's; a new direction heads for a new goal (2 + k uniforms and k
+    normals), or is uniform with probability ``p_random``; each step counts against the goal's distance.
+
+    Args:
+        a: the arrays, updated.
+        rng: the explorer's generator.
+        x_star: written with the target (k,) [m].
+
+    Returns:
+        The home fraction and the sample's event flags; ``NEED_ROOM`` (nothing changed) when the regions
+        must grow before the next goal is recorded.
+    """
+    w, r = a.walk, a.regions
+    if regions_full(r):
+        return 0.0, NEED_ROOM
+    if home_due(w, x_star):
+        return 1.0, EVENT_HOME
+    event = 0
+    if w.fresh[0]:
+        k = w.x_home.shape[0]
+        u = rng.random(3 + k)  # uniform direction, uniform region, the region, the goal
+        if u[0] < a.p_random:
+            a.ints[REGION] = -1
+            uniform_direction(rng, w.direction)
+        else:
+            normals = rng.standard_normal((k,))
+            n = r.sizes[BOXES]
+            _aim(
+                w.x_prev,
+                u[1:],
+                normals,
+                r.lo[:n],
+                r.hi[:n],
+                r.interest[:n],
+                a.bounds,
+                a.params,
+                a.goal,
+                a.ints,
+                w.direction,
+            )
+            a.nearest[0] = math.inf
+        w.fresh[0] = 0
+        event = EVENT_NEW_DIRECTION
+    a.ints[STEPS_LEFT] -= 1
+    advance(w, w.step_width, x_star)
+    return REACH, event
 
 
 @entry
-def _window_progress(window: FloatArray, count: int) -> float:
-    """|mean of the newer half - mean of the older half| of the last min(count, w) values of a window
-    (the newest last); 0 with fewer than 2."""
-    w = window.shape[0]
-    n = min(count, w)
-    if n < 2:
-        return 0.0
-    h = n // 2
-    older = 0.0
-    newer = 0.0
-    for j in range(h):
-        older += window[w - n + j]
-        newer += window[w - h + j]
-    return abs(newer - older) / h
+def progress_observe(a: ProgressArrays, x: FloatArray) -> int:
+    """Eq. 2, as Direction Sampling; the goal's attempt ends when the target reached the goal, eq. 2 fired
+    or the robot returns home, and its competence goes into its region.
+
+    Args:
+        a: the arrays, updated.
+        x: the position reached (k,) [m].
+
+    Returns:
+        0, or ``NEED_ROOM`` (nothing changed: the regions must grow).
+    """
+    w = a.walk
+    if regions_full(a.regions):
+        return NEED_ROOM
+    homing = w.fresh[0] != 0  # set by propose for a return home: x is no attempt at the goal
+    follow(w, x)
+    if _track(x, homing, w.fresh[0] != 0, a.bounds, a.goal, a.ints, a.nearest):
+        if a.nearest[0] < math.inf:
+            regions_add(a.regions, a.ints[REGION], a.goal, -a.nearest[0])
+        a.ints[REGION] = -1
+        if not w.fresh[0]:  # the goal is reached: a new direction from where the robot is
+            w.fresh[0] = 1
+            w.x_star[:] = x
+    return 0

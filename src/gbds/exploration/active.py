@@ -15,24 +15,26 @@ home costs the walk back out at eps, a third of an excursion on COMAN once the f
 Uniform directions keep eps, so that once the frontier is used up the explorer is plain Direction
 Sampling again, sampling known space as densely. ``transit_step = step_width`` turns it off.
 
-Cost: two numba calls per sample (mark the cell and extend the frontier; look up the cells of the next
-step) and one per new direction (count the attempt; for a new goal, search the frontier's block index
-outwards from the robot).
+The algorithm is :mod:`gbds.exploration._active_kernels` over Direction Sampling's steps and the
+frontier's kernels.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar, NoReturn
 
 import numpy as np
 from numpy.typing import NDArray
 
-from gbds._state import nested, part
+from gbds._state import nested, part, restore
 from gbds._typing import FloatArray
 from gbds._validation import as_float, as_int, positive_float, probability
 from gbds.exceptions import InvalidInput
+from gbds.exploration._active_kernels import ActiveArrays, active_observe, active_propose
+from gbds.exploration._ds_kernels import DsArrays, ds_arrays
 from gbds.exploration.direction_sampling import DirectionSampling
 from gbds.exploration.frontier import MAX_FRONTIER_DIM, Frontier
+from gbds.exploration.kernel_explorer import ExplorerKernels
 
 __all__ = ["ActiveDirectionSampling"]
 
@@ -53,6 +55,7 @@ class ActiveDirectionSampling(DirectionSampling):
     """
 
     name = "active"
+    kernels: ClassVar[ExplorerKernels] = ExplorerKernels(active_propose, active_observe)
 
     def __init__(
         self,
@@ -80,12 +83,14 @@ class ActiveDirectionSampling(DirectionSampling):
             )
         self._params = np.array([self.cell, self.p_random, self.spread, self.max_tries, self.choices])
 
-    def start(self, x_home: FloatArray, rng: np.random.Generator) -> None:
-        """Begin a run at the home position, its cell visited.
+    def initial_arrays(self, x_home: FloatArray) -> Any:
+        """Direction Sampling's arrays, and a frontier whose home cell is visited.
 
         Args:
-            x_home: the home position x_home (k,) [m].
-            rng: the generator that draws the directions and the goals.
+            x_home: the home position (k,) [m].
+
+        Returns:
+            The :class:`~gbds.exploration._active_kernels.ActiveArrays`.
         """
         k = x_home.shape[0]
         if k > MAX_FRONTIER_DIM:
@@ -94,53 +99,41 @@ class ActiveDirectionSampling(DirectionSampling):
                 f"dimensions (a 6-D cell has 728 neighbours), but the task space has k = {k}: use "
                 "Direction Sampling ('ds') or Goal Babbling ('gb') for poses"
             )
-        super().start(x_home, rng)
         self.frontier = Frontier(self.cell, k)
-        # per new direction k + 2 normals, drawn in one generator call into a buffer for the kernel
-        self._draws = np.empty(k + 2)
-        self._towards_goal = False
-        self.frontier.visit_unchecked(self.x_home)
+        self.frontier.visit_unchecked(x_home)
+        walk = ds_arrays(x_home, self.step_width, self.home_period)
+        towards_goal = np.zeros(1, np.int64)
+        return ActiveArrays(walk, self.frontier.arrays, self._params, towards_goal, self.transit_step)
 
-    # -- Direction Sampling's hooks ---------------------------------------------------------------------
-    def observe(self, x: FloatArray) -> None:
-        """See where the robot went (eq. 2, as Direction Sampling) and mark its cell visited.
+    @property
+    def arrays(self) -> Any:
+        """The kernels' arrays, with the frontier's current ones."""
+        return self._arrays._replace(frontier=self.frontier.arrays)
 
-        Args:
-            x: the position reached (k,) [m].
-        """
-        super().observe(x)
-        self.frontier.visit_unchecked(x)
-
-    def new_direction(self, x: FloatArray) -> FloatArray:
-        """A direction towards the goal cell (chosen anew when visited or tried out); uniform with
-        probability ``p_random`` or when no frontier cell is left.
-
-        Args:
-            x: the position the direction starts from (k,) [m].
+    def walk(self) -> DsArrays:
+        """Direction Sampling's arrays inside the explorer's.
 
         Returns:
-            The unit direction (k,).
+            The arrays, the explorer's own.
         """
-        self.rng.standard_normal(out=self._draws)
-        out = np.empty(x.shape[0])
-        self._towards_goal = self.frontier.aim(x, self._draws, self._params, out) >= 0
-        return out
+        walk: DsArrays = self._arrays.walk
+        return walk
 
-    def step(self) -> float:
-        """The length of the next target step along the direction.
+    def make_room(self) -> None:
+        """Grow the frontier for the next visit."""
+        self.frontier.grow()
+
+    def raise_for(self, code: int, x: FloatArray) -> NoReturn:
+        """Raise the error of a position the frontier cannot hold.
+
+        Args:
+            code: ``OUT_OF_KEY_RANGE``.
+            x: the position (k,) [m].
 
         Returns:
-            ``transit_step`` [m] towards a goal while the target and the point a transit step ahead lie
-            in visited cells, else eps [m].
+            Never: it raises :class:`~gbds.exceptions.InvalidInput`.
         """
-        # transit_step == step_width turns it off: no lookup on the hot path then
-        if (
-            self._towards_goal
-            and self.transit_step > self.step_width
-            and self.frontier.known(self._x_star, self._direction, self.transit_step)
-        ):
-            return self.transit_step
-        return self.step_width
+        raise InvalidInput(f"x {x} is not finite or lies outside the cell key range at cell {self.cell} m")
 
     # -- configuration and state ------------------------------------------------------------------------
     def config(self) -> dict[str, Any]:
@@ -168,7 +161,7 @@ class ActiveDirectionSampling(DirectionSampling):
         """
         return {
             **super().state(),
-            "towards_goal": np.array(self._towards_goal),
+            "towards_goal": np.array(bool(self.arrays.towards_goal[0])),
             **nested("frontier.", self.frontier.state()),
         }
 
@@ -179,5 +172,5 @@ class ActiveDirectionSampling(DirectionSampling):
             state: what :meth:`state` returned.
         """
         super().set_state(state)
-        self._towards_goal = bool(state["towards_goal"])
+        restore(self.arrays.towards_goal, np.reshape(state["towards_goal"], 1), "towards_goal")
         self.frontier.set_state(part(state, "frontier."))

@@ -42,11 +42,12 @@ from gbds.exploration._frontier_kernels import (
     _STATUS_COLUMNS,
     _TRIES,
     _VISITED,
+    FrontierArrays,
     _index_heads,
-    _known_kernel,
-    _visit_kernel,
+    known,
+    visit,
 )
-from gbds.exploration._frontier_search import _aim_kernel
+from gbds.exploration._frontier_search import aim
 
 __all__ = ["MAX_FRONTIER_DIM", "Frontier"]
 
@@ -94,6 +95,9 @@ def _table_size(entries: int, extra: int) -> int:
 class Frontier:
     """Visited cells of edge ``cell`` [m] in k-D task space and their frontier, with goal selection.
 
+    Its state is :attr:`arrays` (:class:`~gbds.exploration._frontier_kernels.FrontierArrays`), which the
+    active explorer's kernels read and change in place.
+
     ``visit(x)`` marks the cell of x (k,) [m] visited; ``aim(x, draws, ...)`` picks a direction towards
     the current goal, a live frontier cell, choosing a new one when the goal was visited or tried out.
 
@@ -105,15 +109,18 @@ class Frontier:
     def __init__(self, cell: float, k: int) -> None:
         self.cell = positive_float(cell, "cell", "m")
         self.k = task_dimension(k, MAX_FRONTIER_DIM)
-        self._deltas = np.array(
-            [d for d in itertools.product((-1, 0, 1), repeat=self.k) if any(d)], dtype=np.int64
+        deltas = np.array([d for d in itertools.product((-1, 0, 1), repeat=self.k) if any(d)], dtype=np.int64)
+        meta = np.zeros(_META, dtype=np.int64)
+        meta[_GOAL] = -1
+        self.arrays = FrontierArrays(
+            hg.new_table(64, self.k),
+            hg.new_table(64, self.k),
+            meta,
+            np.zeros((64, self.k)),
+            np.zeros((64, _STATUS_COLUMNS), dtype=np.int64),
+            deltas,
+            self.cell,
         )
-        self._table = hg.new_table(64, self.k)
-        self._blocks = hg.new_table(64, self.k)
-        self._meta = np.zeros(_META, dtype=np.int64)
-        self._meta[_GOAL] = -1
-        self._centres = np.zeros((64, self.k))
-        self._status = np.zeros((64, _STATUS_COLUMNS), dtype=np.int64)
 
     # -- queries ---------------------------------------------------------------------------------------
     @property
@@ -124,7 +131,7 @@ class Frontier:
     @property
     def goal(self) -> int:
         """Row of the current goal cell, -1 for none."""
-        return int(self._meta[_GOAL])
+        return int(self.arrays.meta[_GOAL])
 
     def live(self) -> FloatArray:
         """The live frontier cells: those not yet visited or dropped.
@@ -132,8 +139,8 @@ class Frontier:
         Returns:
             Their centres (M, k) [m], in order of discovery.
         """
-        rows = int(self._meta[_ROWS])
-        return self._centres[:rows][self._status[:rows, _ALIVE] == 1].copy()
+        rows = int(self.arrays.meta[_ROWS])
+        return self.arrays.centres[:rows][self.arrays.status[:rows, _ALIVE] == 1].copy()
 
     def centre(self, row: int) -> FloatArray:
         """The centre of a frontier cell.
@@ -144,10 +151,10 @@ class Frontier:
         Returns:
             Its centre (k,) [m].
         """
-        return self._centres[row].copy()
+        return self.arrays.centres[row].copy()
 
     def _values(self) -> IntArray:
-        return hg.dense(self._table, int(self._meta[_CELLS]))[:, self.k]
+        return hg.dense(self.arrays.table, int(self.arrays.meta[_CELLS]))[:, self.k]
 
     def known(self, a: FloatArray, d: FloatArray, step: float) -> bool:
         """Whether a point and the point a step ahead both lie in visited cells (the transit test).
@@ -161,7 +168,7 @@ class Frontier:
         Returns:
             True if the cells of a and a + step d are both visited.
         """
-        return bool(_known_kernel(a, d, step, self.cell, self._table))
+        return bool(known(self.arrays, a, d, step))
 
     # -- updates ---------------------------------------------------------------------------------------
     def visit(self, x: ArrayLike) -> bool:
@@ -184,14 +191,10 @@ class Frontier:
         Returns:
             True if the cell was not visited before.
         """
-        code = _visit_kernel(
-            x, self.cell, self._table, self._blocks, self._meta, self._centres, self._status, self._deltas
-        )
+        code = visit(self.arrays, x)
         if code == _NEED_ROOM:
-            self._grow()
-            code = _visit_kernel(
-                x, self.cell, self._table, self._blocks, self._meta, self._centres, self._status, self._deltas
-            )
+            self.grow()
+            code = visit(self.arrays, x)
         if code == _OUT_OF_RANGE:
             raise InvalidInput(
                 f"x {x} is not finite or lies outside the cell key range at cell {self.cell} m"
@@ -216,27 +219,27 @@ class Frontier:
         Returns:
             The goal's frontier row, -1 for a uniform direction.
         """
-        return int(
-            _aim_kernel(
-                x, draws, self._table, self._blocks, self._meta, self._centres, self._status, params, out
-            )
-        )
+        return int(aim(self.arrays, x, draws, params, out))
 
-    def _grow(self) -> None:
-        cells, rows, blocks = (int(self._meta[i]) for i in (_CELLS, _ROWS, _BLOCKS))
-        m = len(self._deltas)
+    def grow(self) -> None:
+        """Make room for the next visit: the tables and the frontier rows grown for one cell's neighbours
+        (a visit kernel that found them full changed nothing)."""
+        a = self.arrays
+        cells, rows, blocks = (int(a.meta[i]) for i in (_CELLS, _ROWS, _BLOCKS))
+        m = len(a.deltas)
+        table, block_index, centres, status = a.table, a.blocks, a.centres, a.status
         size = _table_size(cells, m)
-        if size > self._table.shape[0] // 2:
-            self._table = hg.rehash(self._table, cells, size)
+        if size > table.shape[0] // 2:
+            table = hg.rehash(table, cells, size)
         size = _table_size(blocks, m)
-        if size > self._blocks.shape[0] // 2:
-            self._blocks = hg.rehash(self._blocks, blocks, size)
-        if rows + m > len(self._centres):
+        if size > block_index.shape[0] // 2:
+            block_index = hg.rehash(block_index, blocks, size)
+        if rows + m > len(centres):
             capacity = 2 * (rows + m)
             centres = np.zeros((capacity, self.k))
             status = np.zeros((capacity, _STATUS_COLUMNS), dtype=np.int64)
-            centres[:rows], status[:rows] = self._centres[:rows], self._status[:rows]
-            self._centres, self._status = centres, status
+            centres[:rows], status[:rows] = a.centres[:rows], a.status[:rows]
+        self.arrays = a._replace(table=table, blocks=block_index, centres=centres, status=status)
 
     # -- state -----------------------------------------------------------------------------------------
     def state(self) -> dict[str, NDArray[Any]]:
@@ -246,12 +249,12 @@ class Frontier:
             ``cells`` (the table's keys and values in insertion order), the frontier rows' ``centres``
             (M, k) [m] and ``status`` (M, 4), and the ``goal``'s row.
         """
-        rows = int(self._meta[_ROWS])
+        rows = int(self.arrays.meta[_ROWS])
         return {
-            "cells": hg.dense(self._table, int(self._meta[_CELLS])),
-            "centres": self._centres[:rows].copy(),
-            "status": self._status[:rows].copy(),
-            "goal": np.array(self._meta[_GOAL]),
+            "cells": hg.dense(self.arrays.table, int(self.arrays.meta[_CELLS])),
+            "centres": self.arrays.centres[:rows].copy(),
+            "status": self.arrays.status[:rows].copy(),
+            "goal": np.array(self.arrays.meta[_GOAL]),
         }
 
     def set_state(self, state: dict[str, NDArray[Any]]) -> None:
@@ -280,16 +283,18 @@ class Frontier:
         if not _lists_fit(status, centres, self.cell) or (goal >= 0 and not status[goal, _ALIVE]):
             raise CorruptRun("frontier state's lists of live cells do not match its rows")
         n_live = int(status[:, _ALIVE].sum())
-        table = hg.from_dense(cells, _table_size(len(cells), len(self._deltas)))
+        table = hg.from_dense(cells, _table_size(len(cells), len(self.arrays.deltas)))
         if table.shape == (1, 1):
             raise CorruptRun("frontier state names a cell twice")
         capacity = max(64, 2 * rows)
-        self._table = table
-        self._centres = np.zeros((capacity, self.k))
-        self._status = np.zeros((capacity, _STATUS_COLUMNS), dtype=np.int64)
-        self._centres[:rows], self._status[:rows] = centres, status
-        self._meta = np.zeros(_META, dtype=np.int64)
-        self._meta[[_CELLS, _ROWS, _GOAL, _N_LIVE]] = len(cells), rows, goal, n_live
+        all_centres = np.zeros((capacity, self.k))
+        all_status = np.zeros((capacity, _STATUS_COLUMNS), dtype=np.int64)
+        all_centres[:rows], all_status[:rows] = centres, status
+        meta = np.zeros(_META, dtype=np.int64)
+        meta[[_CELLS, _ROWS, _GOAL, _N_LIVE]] = len(cells), rows, goal, n_live
         # the block index follows from the live rows (its layout never decides a search's result)
-        self._blocks = hg.new_table(_table_size(n_live, len(self._deltas)), self.k)
-        _index_heads(self._blocks, self._meta, self._status, self._centres, self.cell)
+        blocks = hg.new_table(_table_size(n_live, len(self.arrays.deltas)), self.k)
+        _index_heads(blocks, meta, all_status, all_centres, self.cell)
+        self.arrays = self.arrays._replace(
+            table=table, blocks=blocks, meta=meta, centres=all_centres, status=all_status
+        )

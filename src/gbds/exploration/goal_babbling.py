@@ -1,26 +1,27 @@
 """Online Goal Babbling over a given target set (Algorithm 1): straight paths of L steps between
 targets chosen at random, and now and then a return home. In a task space with orientation a path turns
-the orientation on SO(3) (:func:`~gbds.exploration.targets.path_unchecked`)."""
+the orientation on SO(3) (:func:`~gbds.exploration.targets.path`). The algorithm is
+:mod:`gbds.exploration._gb_kernels`."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from gbds._state import rng_state, set_rng_state
+from gbds._state import restore, rng_state, set_rng_state
 from gbds._typing import FloatArray
 from gbds._validation import as_int, as_matrix, probability
-from gbds.exceptions import InvalidInput
-from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_TARGET, REACH, Proposal
-from gbds.exploration.targets import path_unchecked
-from gbds.robot.task_space import TaskSpace
+from gbds.exceptions import CorruptRun, InvalidInput
+from gbds.exploration._gb_kernels import GOAL, HOMING, STEP, gb_arrays, gb_observe, gb_path, gb_propose
+from gbds.exploration.kernel_explorer import ExplorerKernels, KernelExplorer
+from gbds.robot.task_space import KIND_POSITION, TaskSpace
 
 __all__ = ["GoalBabbling"]
 
 
-class GoalBabbling:
+class GoalBabbling(KernelExplorer):
     """Paths of L targets from the current goal to a random other goal of the target set; after each
     path, with probability ``p_home``, a return home of L steps (joint-space interpolation).
 
@@ -32,6 +33,7 @@ class GoalBabbling:
     """
 
     name = "gb"
+    kernels: ClassVar[ExplorerKernels] = ExplorerKernels(gb_propose, gb_observe)
 
     def __init__(
         self, targets: ArrayLike, steps: int = 5, p_home: float = 0.1, task_space: TaskSpace | None = None
@@ -48,64 +50,22 @@ class GoalBabbling:
         self.p_home = probability(p_home, "p_home")
         self.task_space = task_space
 
-    def start(self, x_home: FloatArray, rng: np.random.Generator) -> None:
-        """Begin a run at the home position.
+    def initial_arrays(self, x_home: FloatArray) -> Any:
+        """As if a return home had just ended at x_home: the first proposal starts a path to a goal.
 
         Args:
-            x_home: the home position x_home (k,) [m], k as the targets'.
-            rng: the generator that chooses goals and returns home.
+            x_home: the home position (k,) [m], k as the targets'.
+
+        Returns:
+            The :class:`~gbds.exploration._gb_kernels.GbArrays`.
         """
         if x_home.shape != self.targets.shape[1:]:
             raise InvalidInput(
                 f"targets have {self.targets.shape[1]} axes but the task space has {x_home.size}"
             )
-        self.rng = rng
-        self.x_home = np.array(x_home, dtype=np.float64)
-        # As if a return home had just ended at x_home, where the learner's first prototype sits: the
-        # first proposal starts a path to a goal (a return home never follows one).
-        self._from = self.x_home.copy()
-        self._to = self.x_home.copy()
-        self._goal = -1
-        self._k = self.steps
-        self._homing = True
-
-    def _next_path(self) -> None:
-        self._from = self._to
-        if not self._homing and self.rng.random() < self.p_home:
-            self._homing = True
-            self._to = self.x_home
-        else:
-            self._homing = False
-            m = len(self.targets)
-            goal = int(self.rng.integers(m - 1)) if m > 1 else 0
-            if m > 1 and goal >= self._goal >= 0:
-                goal += 1  # never the goal just reached
-            self._goal = goal
-            self._to = self.targets[goal]
-        self._k = 0
-        self._path = path_unchecked(self._from, self._to, self.steps, self.task_space)
-
-    def propose(self) -> Proposal:
-        """The next target on the path, a new path after L of them.
-
-        Returns:
-            x*_k = (k/L) x_end + (1 - k/L) x_start (the orientation on SO(3)); on a return home, the
-            fraction k/L of the joint-space interpolation, else :data:`~gbds.exploration.explorer.REACH`;
-            the event of a new path.
-        """
-        event = 0
-        if self._k == self.steps:
-            self._next_path()
-            event = EVENT_HOME if self._homing else EVENT_NEW_TARGET
-        self._k += 1
-        return Proposal(self._path[self._k - 1], self._k / self.steps if self._homing else REACH, event)
-
-    def observe(self, x: FloatArray) -> None:
-        """Nothing: Goal Babbling follows its paths whatever the robot reached.
-
-        Args:
-            x: the position reached (k,) [m].
-        """
+        space = self.task_space
+        kind, scale = (KIND_POSITION, 1.0) if space is None else (space.kind, space.scale)
+        return gb_arrays(x_home, self.targets, self.steps, self.p_home, kind, scale)
 
     def config(self) -> dict[str, Any]:
         """The parameters, for the run's ``config.json``.
@@ -127,12 +87,13 @@ class GoalBabbling:
             The path's ends ``from`` and ``to`` (k,) [m], the ``goal``'s row, the step ``k`` on the path,
             whether it is a return home (``homing``) and the generator's state (``rng``).
         """
+        a = self.arrays
         return {
-            "from": self._from.copy(),
-            "to": np.array(self._to, dtype=np.float64),
-            "goal": np.array(self._goal),
-            "k": np.array(self._k),
-            "homing": np.array(self._homing),
+            "from": a.start.copy(),
+            "to": a.end.copy(),
+            "goal": np.array(int(a.ints[GOAL])),
+            "k": np.array(int(a.ints[STEP])),
+            "homing": np.array(bool(a.ints[HOMING])),
             "rng": rng_state(self.rng),
         }
 
@@ -142,10 +103,13 @@ class GoalBabbling:
         Args:
             state: what :meth:`state` returned.
         """
-        self._from = np.array(state["from"], dtype=np.float64)
-        self._to = np.array(state["to"], dtype=np.float64)
-        self._goal = int(state["goal"])
-        self._k = int(state["k"])
-        self._homing = bool(state["homing"])
+        a = self.arrays
+        restore(a.start, state["from"], "from")
+        restore(a.end, state["to"], "to")
+        ints = [np.reshape(state[n], 1)[0] for n in ("goal", "k", "homing")]
+        restore(a.ints, np.array(ints, dtype=np.int64), "goal, k, homing")
+        goal, k, homing = (int(v) for v in a.ints)
+        if not (-1 <= goal < len(self.targets) and 0 <= k <= self.steps and homing in (0, 1)):
+            raise CorruptRun(f"Goal Babbling state out of range: goal {goal}, k {k}, homing {homing}")
         set_rng_state(self.rng, state["rng"])
-        self._path = path_unchecked(self._from, self._to, self.steps, self.task_space)
+        gb_path(a)

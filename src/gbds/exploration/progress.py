@@ -13,26 +13,28 @@ The explorer never sees the robot, so its regions are unbounded; goals are drawn
 with the box of the positions reached so far, widened by ``goal_margin`` [m] on every side: space next to
 what is known is offered, space far beyond it is not (where no competence could be measured).
 
-Cost: one region choice and goal per new direction (a cumulative sum over the regions), a distance and
-the box's update per sample, a split when a region fills up (a pass over the goals).
+The algorithm is :mod:`gbds.exploration._progress_kernels` over Direction Sampling's steps and the
+regions' kernels.
 """
 
 from __future__ import annotations
 
 import inspect
 import math
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
-from gbds._state import nested, part
+from gbds._state import nested, part, restore
 from gbds._typing import FloatArray
 from gbds._validation import as_float, as_int, probability
-from gbds.exceptions import InvalidInput
-from gbds.exploration._progress_kernels import _REGION, _STEPS_LEFT, _aim_kernel, _track_kernel
+from gbds.exceptions import CorruptRun, InvalidInput
+from gbds.exploration._ds_kernels import DsArrays, ds_arrays
+from gbds.exploration._progress_kernels import REGION, ProgressArrays, progress_observe, progress_propose
 from gbds.exploration.active import ActiveDirectionSampling
 from gbds.exploration.direction_sampling import DirectionSampling
+from gbds.exploration.kernel_explorer import ExplorerKernels
 from gbds.exploration.regions import MAX_REGION_DIM, Regions
 
 __all__ = ["LearningProgress"]
@@ -57,6 +59,7 @@ class LearningProgress(DirectionSampling):
     """
 
     name = "progress"
+    kernels: ClassVar[ExplorerKernels] = ExplorerKernels(progress_propose, progress_observe)
 
     def __init__(
         self,
@@ -79,12 +82,14 @@ class LearningProgress(DirectionSampling):
         if not (self.spread >= 0.0 and self.goal_margin >= 0.0):
             raise InvalidInput(f"spread and goal_margin must be >= 0, got {spread!r} and {goal_margin!r}")
 
-    def start(self, x_home: FloatArray, rng: np.random.Generator) -> None:
-        """Begin a run at the home position: one unbounded region, no goal yet.
+    def initial_arrays(self, x_home: FloatArray) -> Any:
+        """Direction Sampling's arrays, one unbounded region, no goal yet.
 
         Args:
-            x_home: the home position x_home (k,) [m].
-            rng: the generator that draws the directions, the regions and the goals.
+            x_home: the home position (k,) [m].
+
+        Returns:
+            The :class:`~gbds.exploration._progress_kernels.ProgressArrays`.
         """
         k = x_home.shape[0]
         if k > MAX_REGION_DIM:
@@ -93,76 +98,35 @@ class LearningProgress(DirectionSampling):
                 f"dimensions, but the task space has k = {k}: use Direction Sampling ('ds') or Goal Babbling "
                 "('gb') for poses"
             )
-        super().start(x_home, rng)
         self.regions = Regions(k, self.max_goals, self.progress_window)
-        self._bounds = np.array([self.x_home, self.x_home])  # the box of reached positions (2, k) [m]
-        self._goal = np.zeros(k)
-        # the current goal's region (-1: no goal, a uniform direction) and the target steps left until
-        # the target has covered the distance to the goal
-        self._ints = np.array([-1, 0], dtype=np.int64)
-        self._nearest = np.array([math.inf])  # the distance [m] from the goal to the nearest position reached
-        self._normals = np.empty(k)
-        self._params = np.array([self.p_any_region, self.spread, self.goal_margin, self.step_width])
-
-    # -- Direction Sampling's hooks ---------------------------------------------------------------------
-    def new_direction(self, x: FloatArray) -> FloatArray:
-        """A direction towards a new goal in a region chosen by interest; uniform with probability
-        ``p_random``.
-
-        Args:
-            x: the position the direction starts from (k,) [m].
-
-        Returns:
-            The unit direction (k,).
-        """
-        u = self.rng.random(3 + x.shape[0])  # uniform direction, uniform region, the region, the goal
-        if u[0] < self.p_random:
-            self._ints[_REGION] = -1
-            return super().new_direction(x)
-        self.rng.standard_normal(out=self._normals)
-        r = self.regions
-        out = np.empty(x.shape[0])
-        _aim_kernel(
-            x,
-            u[1:],
-            self._normals,
-            r.lo,
-            r.hi,
-            r.interest,
-            self._bounds,
-            self._params,
-            self._goal,
-            self._ints,
-            out,
+        return ProgressArrays(
+            ds_arrays(x_home, self.step_width, self.home_period),
+            self.regions.arrays,
+            np.array([x_home, x_home]),
+            np.zeros(k),
+            np.array([-1, 0], dtype=np.int64),
+            np.array([math.inf]),
+            np.array([self.p_any_region, self.spread, self.goal_margin, self.step_width]),
+            self.p_random,
         )
-        self._nearest[0] = math.inf
-        return out
 
-    def step(self) -> float:
-        """The length of the next target step along the direction, counted against the goal's distance.
+    @property
+    def arrays(self) -> Any:
+        """The kernels' arrays, with the regions' current ones."""
+        return self._arrays._replace(regions=self.regions.arrays)
+
+    def walk(self) -> DsArrays:
+        """Direction Sampling's arrays inside the explorer's.
 
         Returns:
-            eps [m].
+            The arrays, the explorer's own.
         """
-        self._ints[_STEPS_LEFT] -= 1
-        return self.step_width
+        walk: DsArrays = self._arrays.walk
+        return walk
 
-    def observe(self, x: FloatArray) -> None:
-        """See where the robot went (eq. 2, as Direction Sampling); end the goal's attempt when the target
-        reached the goal, eq. 2 fired or the robot returns home, and record its competence.
-
-        Args:
-            x: the position reached (k,) [m].
-        """
-        homing = self._fresh  # set by propose for a return home: x is no attempt at the goal
-        super().observe(x)
-        if _track_kernel(x, homing, self._fresh, self._bounds, self._goal, self._ints, self._nearest):
-            if self._nearest[0] < math.inf:
-                self.regions.add(int(self._ints[_REGION]), self._goal, -float(self._nearest[0]))
-            self._ints[_REGION] = -1
-            if not self._fresh:  # the goal is reached: a new direction from where the robot is
-                self._fresh = True
-                self._x_star = np.array(x, dtype=np.float64)
+    def make_room(self) -> None:
+        """Grow the regions for the next goal."""
+        self.regions.grow()
 
     # -- configuration and state ------------------------------------------------------------------------
     def config(self) -> dict[str, Any]:
@@ -190,12 +154,13 @@ class LearningProgress(DirectionSampling):
             (k,) [m], its ``region`` and ``steps_left`` (``ints``), the ``nearest`` distance [m] to it,
             and the regions' state under ``regions.``.
         """
+        a = self._arrays
         return {
             **super().state(),
-            "bounds": self._bounds.copy(),
-            "goal": self._goal.copy(),
-            "ints": self._ints.copy(),
-            "nearest": self._nearest.copy(),
+            "bounds": a.bounds.copy(),
+            "goal": a.goal.copy(),
+            "ints": a.ints.copy(),
+            "nearest": a.nearest.copy(),
             **nested("regions.", self.regions.state()),
         }
 
@@ -206,9 +171,9 @@ class LearningProgress(DirectionSampling):
             state: what :meth:`state` returned.
         """
         super().set_state(state)
-        k = self.x_home.shape[0]
-        self._bounds = np.array(state["bounds"], dtype=np.float64).reshape(2, k)
-        self._goal = np.array(state["goal"], dtype=np.float64).reshape(k)
-        self._ints = np.array(state["ints"], dtype=np.int64).reshape(2)
-        self._nearest = np.array(state["nearest"], dtype=np.float64).reshape(1)
+        a = self._arrays
+        for name in ("bounds", "goal", "ints", "nearest"):
+            restore(getattr(a, name), state[name], name)
         self.regions.set_state(part(state, "regions."))
+        if not -1 <= a.ints[REGION] < len(self.regions):
+            raise CorruptRun(f"learning-progress state names region {a.ints[REGION]} of {len(self.regions)}")

@@ -11,7 +11,7 @@ are where the learner is learning (or forgetting); boxes out of reach or mastere
 The outermost boxes are unbounded (the explorer never sees the robot, so it cannot know the workspace's
 bounds); an explorer draws goals inside a box intersected with a bounded box of its own. Which box a
 goal is drawn in (uniformly, or in proportion to the interest) is the explorer's choice
-(:mod:`gbds.exploration._progress_kernels`).
+(:mod:`gbds.exploration._progress_kernels`). The arithmetic is :mod:`gbds.exploration._regions_kernels`.
 """
 
 from __future__ import annotations
@@ -24,16 +24,33 @@ from numpy.typing import NDArray
 from gbds._typing import FloatArray, IntArray
 from gbds._validation import as_int, task_dimension
 from gbds.exceptions import CorruptRun
-from gbds.exploration._progress_kernels import _record_kernel, _window_progress
+from gbds.exploration._regions_kernels import (
+    BOXES,
+    GOALS,
+    RegionArrays,
+    regions_add,
+    regions_full,
+)
 
 __all__ = ["MAX_REGION_DIM", "Regions"]
 
 #: The largest task dimension of the regions (their splits and goals are tuned on positions).
 MAX_REGION_DIM = 3
+#: Boxes and goals allocated at first (doubled when full).
+_CAPACITY = 64
+
+
+def _grown(a: NDArray[Any], size: int, fill: float, used: int) -> NDArray[Any]:
+    new = np.full((size, *a.shape[1:]), fill, dtype=a.dtype)
+    new[:used] = a[:used]
+    return new
 
 
 class Regions:
     """Boxes of k-D task space, split as goals accumulate, with each box's learning progress.
+
+    Its state is :attr:`arrays` (:class:`~gbds.exploration._regions_kernels.RegionArrays`), which the
+    learning-progress explorer's kernels change in place.
 
     Args:
         k: the task dimension.
@@ -46,46 +63,55 @@ class Regions:
         self.max_goals = as_int(max_goals, "max_goals", minimum=2)
         self.window = as_int(window, "window", minimum=2)
         self.window -= self.window % 2  # two equal halves
-        # the boxes' arrays hold room for more boxes than there are (the first n): a split appends one
-        # without copying them all
-        self._n = 1
-        self._lo = np.full((64, self.k), -np.inf)
-        self._hi = np.full((64, self.k), np.inf)
-        self._recent = np.zeros((64, self.window))
-        self._counts = np.zeros(64, dtype=np.int64)
-        self._interest = np.zeros(64)
-        self._goals = np.zeros((64, self.k))
-        self._competence = np.zeros(64)
-        self._box = np.zeros(64, dtype=np.int64)
-        self.n_goals = 0
+        self.arrays = self._empty(_CAPACITY, _CAPACITY)
+        self.arrays.sizes[BOXES] = 1
+
+    def _empty(self, boxes: int, goals: int) -> RegionArrays:
+        return RegionArrays(
+            np.full((boxes, self.k), -np.inf),
+            np.full((boxes, self.k), np.inf),
+            np.zeros((boxes, self.window)),
+            np.zeros(boxes, dtype=np.int64),
+            np.zeros(boxes),
+            np.zeros((goals, self.k)),
+            np.zeros(goals),
+            np.zeros(goals, dtype=np.int64),
+            np.zeros(2, dtype=np.int64),
+            self.max_goals,
+        )
 
     def __len__(self) -> int:
-        return self._n
+        return int(self.arrays.sizes[BOXES])
+
+    @property
+    def n_goals(self) -> int:
+        """The goals recorded so far."""
+        return int(self.arrays.sizes[GOALS])
 
     @property
     def lo(self) -> FloatArray:
         """The boxes' lower bounds (R, k) [m] (-inf: unbounded), a view."""
-        return self._lo[: self._n]
+        return self.arrays.lo[: len(self)]
 
     @property
     def hi(self) -> FloatArray:
         """The boxes' upper bounds (R, k) [m] (inf: unbounded), a view."""
-        return self._hi[: self._n]
+        return self.arrays.hi[: len(self)]
 
     @property
     def recent(self) -> FloatArray:
         """Each box's last competences (R, window) [m], the newest last (zeros before the first), a view."""
-        return self._recent[: self._n]
+        return self.arrays.recent[: len(self)]
 
     @property
     def counts(self) -> IntArray:
         """The goals in each box (R,), a view."""
-        return self._counts[: self._n]
+        return self.arrays.counts[: len(self)]
 
     @property
     def interest(self) -> FloatArray:
         """Each box's interest (R,) [m], its competence progress, a view."""
-        return self._interest[: self._n]
+        return self.arrays.interest[: len(self)]
 
     def add(self, box: int, goal: FloatArray, competence: float) -> None:
         """Record a goal's competence in its box; split the box when it holds too many goals.
@@ -95,67 +121,28 @@ class Regions:
             goal: the goal (k,) [m].
             competence: minus the distance [m] between the goal and the nearest position reached for it.
         """
-        if self.n_goals == len(self._goals):
-            grow = len(self._goals)
-            self._goals = np.concatenate([self._goals, np.zeros((grow, self.k))])
-            self._competence = np.concatenate([self._competence, np.zeros(grow)])
-            self._box = np.concatenate([self._box, np.zeros(grow, dtype=np.int64)])
-        _record_kernel(
-            box,
-            goal,
-            competence,
-            self._goals,
-            self._competence,
-            self._box,
-            self.n_goals,
-            self._recent,
-            self._counts,
-            self._interest,
+        if regions_full(self.arrays):
+            self.grow()
+        regions_add(self.arrays, box, np.asarray(goal, dtype=np.float64), float(competence))
+
+    def grow(self) -> None:
+        """Room for one more goal and one more box (the arrays doubled where full)."""
+        a = self.arrays
+        boxes, goals = len(self), self.n_goals
+        box_room = len(a.lo) if boxes < len(a.lo) else 2 * len(a.lo)
+        goal_room = len(a.goals) if goals < len(a.goals) else 2 * len(a.goals)
+        self.arrays = RegionArrays(
+            _grown(a.lo, box_room, -np.inf, boxes),
+            _grown(a.hi, box_room, np.inf, boxes),
+            _grown(a.recent, box_room, 0.0, boxes),
+            _grown(a.counts, box_room, 0, boxes),
+            _grown(a.interest, box_room, 0.0, boxes),
+            _grown(a.goals, goal_room, 0.0, goals),
+            _grown(a.competence, goal_room, 0.0, goals),
+            _grown(a.box, goal_room, 0, goals),
+            a.sizes,
+            a.max_goals,
         )
-        self.n_goals += 1
-        if self.counts[box] > self.max_goals:
-            self._split(box)
-
-    def _split(self, box: int) -> None:
-        """Cut a box along its goals' widest spread at their median: the lower half keeps the index."""
-        rows = np.flatnonzero(self._box[: self.n_goals] == box)
-        pts = self._goals[rows]
-        axis = int(np.argmax(pts.max(axis=0) - pts.min(axis=0)))
-        cut = float(np.median(pts[:, axis]))
-        upper = pts[:, axis] >= cut
-        if upper.all() or not upper.any():  # every goal on one side: no cut separates them
-            return
-        new = self._n
-        self._reserve(new + 1)
-        self._n += 1
-        self._lo[new], self._hi[new] = self._lo[box], self._hi[box]
-        self._hi[box, axis] = self._lo[new, axis] = cut
-        self._box[rows[upper]] = new
-        for b, mine in ((box, rows[~upper]), (new, rows[upper])):
-            last = self._competence[mine[-self.window :]]  # rows are in the order the goals came
-            self._recent[b] = 0.0
-            self._recent[b, self.window - len(last) :] = last
-            self._counts[b] = len(mine)
-            self._interest[b] = _window_progress(self._recent[b], self._counts[b])
-
-    def _reserve(self, boxes: int) -> None:
-        """Room for ``boxes`` boxes in the boxes' arrays (doubled when short)."""
-        capacity = len(self._lo)
-        if boxes <= capacity:
-            return
-        size = max(boxes, 2 * capacity)
-        n = self._n
-        for name, fill in (
-            ("_lo", -np.inf),
-            ("_hi", np.inf),
-            ("_recent", 0.0),
-            ("_counts", 0),
-            ("_interest", 0.0),
-        ):
-            old = getattr(self, name)
-            new = np.full((size, *old.shape[1:]), fill, dtype=old.dtype)
-            new[:n] = old[:n]
-            setattr(self, name, new)
 
     def goals(self) -> tuple[FloatArray, FloatArray, IntArray]:
         """Every goal recorded so far.
@@ -163,8 +150,8 @@ class Regions:
         Returns:
             The goals (G, k) [m], their competences (G,) [m] and the index of the box each lies in (G,).
         """
-        g = self.n_goals
-        return self._goals[:g].copy(), self._competence[:g].copy(), self._box[:g].copy()
+        g, a = self.n_goals, self.arrays
+        return a.goals[:g].copy(), a.competence[:g].copy(), a.box[:g].copy()
 
     def state(self) -> dict[str, NDArray[Any]]:
         """Everything needed to continue bit for bit.
@@ -211,19 +198,8 @@ class Regions:
             and int(counts.sum()) == g
         ):
             raise CorruptRun("regions state arrays do not fit together")
-        self._n = 1
-        self._reserve(r)
-        self._n = r
-        self._lo[:r], self._hi[:r], self._recent[:r], self._counts[:r], self._interest[:r] = (
-            lo,
-            hi,
-            recent,
-            counts,
-            interest,
-        )
-        capacity = max(64, 2 * g)
-        self._goals = np.zeros((capacity, self.k))
-        self._competence = np.zeros(capacity)
-        self._box = np.zeros(capacity, dtype=np.int64)
-        self._goals[:g], self._competence[:g], self._box[:g] = goals, competence, box
-        self.n_goals = g
+        a = self._empty(max(_CAPACITY, 2 * r), max(_CAPACITY, 2 * g))
+        a.lo[:r], a.hi[:r], a.recent[:r], a.counts[:r], a.interest[:r] = lo, hi, recent, counts, interest
+        a.goals[:g], a.competence[:g], a.box[:g] = goals, competence, box
+        a.sizes[:] = r, g
+        self.arrays = a

@@ -1,21 +1,24 @@
 """The compiled exploration loop's kernels: whole blocks of samples of a built-in run in one call.
 
 One sample is the generic loop's (:meth:`gbds.runs.loop.Loop.run`), operation by operation: the
-explorer's proposal (:mod:`gbds.exploration.compiled`), g(x*) and the noise or the return home, FK with
+explorer's proposal (its own propose kernel, passed in), g(x*) and the noise or the return home, FK with
 Pinocchio's operations (:mod:`gbds.robot.exact_chain`), the sample weight, the learner's update
 (:mod:`gbds.learning.compiled`), the explorer's observation; the sample's row is written into the block's
-buffers. A kernel stops early only when the active explorer's frontier must grow (Python grows it and
-calls again) or on an error the generic loop would raise.
+buffers. One kernel serves every explorer that ships kernels (numba compiles it once per explorer). It
+stops early only when the explorer's arrays must grow (Python grows them and calls again) or on an error
+the generic loop would raise.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from gbds._numba import entry, inlined
 from gbds._typing import FloatArray, IntArray
-from gbds.exploration.compiled import DsArrays, GbArrays, ds_observe, ds_propose, ds_room, gb_propose
+from gbds.exploration.kernel_explorer import NEED_ROOM
 from gbds.learning.compiled import (
     INSERTED_NEW_CELL,
     LlmArrays,
@@ -29,9 +32,9 @@ from gbds.learning.weights import sample_weight
 from gbds.robot.exact_chain import ExactChain, exact_pose, exact_position
 from gbds.robot.task_space import KIND_POSITION, task_vector
 
-#: A kernel's status beside the learner's (negative) error codes: done, the frontier must grow first, a
-#: position outside the frontier's key range.
-DONE, NEED_ROOM, OUT_OF_RANGE = 0, 1, 2
+#: A block's status: done; the explorer's arrays must grow first (its ``make_room``); the explorer refused
+#: an observation; the learner refused an update (with the component's code beside it).
+DONE, EXPLORER_ERROR, LEARNER_ERROR = 0, 1, 2
 
 #: The loop's own state: rows q_home, q_prev, q_from (n,) and rows x_prev, x_star_prev (k,) [m].
 LoopArrays = tuple[FloatArray, FloatArray]
@@ -103,7 +106,7 @@ def _work(k: int, n: int) -> tuple[IntArray, IntArray, IntArray, FloatArray, Flo
 
 
 @entry
-def ds_block(
+def block(
     i0: int,
     i1: int,
     b: Buffers,
@@ -114,10 +117,12 @@ def ds_block(
     cells: int,
     e: NoiseArrays,
     noise_rng: np.random.Generator,
-    a: DsArrays,
+    propose: Any,
+    observe: Any,
+    a: Any,
     rng: np.random.Generator,
-) -> tuple[int, int, int, FloatArray, int]:
-    """Samples i0 .. i1 - 1 of a block of (active) Direction Sampling.
+) -> tuple[int, int, int, FloatArray, int, int]:
+    """Samples i0 .. i1 - 1 of a block, the explorer's kernels (its ``kernels``) over its arrays.
 
     Args:
         i0: the first sample's row in the buffers.
@@ -130,81 +135,33 @@ def ds_block(
         cells: its grid cells.
         e: the noise's arrays, updated.
         noise_rng: the noise's generator.
+        propose: the explorer's propose kernel.
+        observe: the explorer's observe kernel.
         a: the explorer's arrays, updated.
         rng: the explorer's generator.
 
     Returns:
         (the row reached, P, cells, the noise's normals, a status: DONE, NEED_ROOM (row not started),
-        OUT_OF_RANGE (row done, its position outside the frontier) or the learner's negative code (row
-        not done)).
+        EXPLORER_ERROR (row done, its observation refused) or LEARNER_ERROR (row not done), and the
+        component's own code).
     """
     normals = e[4]
     work = _work(b[1].shape[1], b[0].shape[1])
     for i in range(i0, i1):
-        if not ds_room(a):
-            return i, P, cells, normals, NEED_ROOM
-        home_frac, event = ds_propose(a, rng, b[2][i])
+        home_frac, event = propose(a, rng, b[2][i])
+        if event == NEED_ROOM:
+            return i, P, cells, normals, NEED_ROOM, 0
         code, normals, idx, bw = _sample(
             i, home_frac, event, b, s, o, m, P, cells, e, normals, noise_rng, work
         )
         work = (work[0], work[1], idx, bw, work[4], work[5])
         if code < 0:
-            return i, P, cells, normals, code
+            return i, P, cells, normals, LEARNER_ERROR, code
         if code > 0:
             P += 1
             if code == INSERTED_NEW_CELL:
                 cells += 1
-        if ds_observe(a, b[1][i]) < 0:
-            return i + 1, P, cells, normals, OUT_OF_RANGE
-    return i1, P, cells, normals, DONE
-
-
-@entry
-def gb_block(
-    i0: int,
-    i1: int,
-    b: Buffers,
-    s: LoopArrays,
-    o: Oracle,
-    m: LlmArrays,
-    P: int,
-    cells: int,
-    e: NoiseArrays,
-    noise_rng: np.random.Generator,
-    a: GbArrays,
-    rng: np.random.Generator,
-) -> tuple[int, int, int, FloatArray, int]:
-    """Samples i0 .. i1 - 1 of a block of Goal Babbling (Goal Babbling observes nothing).
-
-    Args:
-        i0: the first sample's row in the buffers.
-        i1: the row to stop at.
-        b: the block's sample buffers, rows i0 .. i1 - 1 written.
-        s: the loop's state, updated.
-        o: the robot and the weight's constants.
-        m: the learner's arrays (room for i1 - i0 more prototypes and cells, see ``llm_reserve``).
-        P: the learner's prototypes.
-        cells: its grid cells.
-        e: the noise's arrays, updated.
-        noise_rng: the noise's generator.
-        a: the explorer's arrays, updated.
-        rng: the explorer's generator.
-
-    Returns:
-        As :func:`ds_block`'s (never NEED_ROOM or OUT_OF_RANGE).
-    """
-    normals = e[4]
-    work = _work(b[1].shape[1], b[0].shape[1])
-    for i in range(i0, i1):
-        home_frac, event = gb_propose(a, rng, b[2][i])
-        code, normals, idx, bw = _sample(
-            i, home_frac, event, b, s, o, m, P, cells, e, normals, noise_rng, work
-        )
-        work = (work[0], work[1], idx, bw, work[4], work[5])
-        if code < 0:
-            return i, P, cells, normals, code
-        if code > 0:
-            P += 1
-            if code == INSERTED_NEW_CELL:
-                cells += 1
-    return i1, P, cells, normals, DONE
+        seen = observe(a, b[1][i])
+        if seen != 0:
+            return i + 1, P, cells, normals, EXPLORER_ERROR, seen
+    return i1, P, cells, normals, DONE, 0

@@ -1,10 +1,10 @@
 """The compiled path of the exploration loop: the Python side of :mod:`gbds.runs._block`'s kernels.
 
-A loop made of built-in parts (the local linear map, the exploratory noise, Direction Sampling, active
-Direction Sampling or Goal Babbling, on a robot whose exact chain reproduces Pinocchio's FK,
-:mod:`gbds.robot.exact_chain`) runs its samples in kernel calls of many samples each, returning to Python
-only where the generic loop would call something outside (the observer, the end of a block). Before each
-call the parts' state is handed to the kernel as arrays, after it written back, so that checkpoints,
+A loop of the local linear map, the exploratory noise and an explorer that ships kernels
+(:class:`~gbds.exploration.kernel_explorer.KernelExplorer`), on a robot whose exact chain reproduces
+Pinocchio's FK (:mod:`gbds.robot.exact_chain`), runs its samples in kernel calls of many samples each,
+returning to Python only where the generic loop would call something outside (the observer, the end of a
+block, an explorer's arrays to grow). The explorer's kernels work on its own arrays, so checkpoints,
 evaluations and a resumed run see exactly what the generic loop would have left.
 """
 
@@ -16,19 +16,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gbds._typing import FloatArray
-from gbds.exceptions import InvalidInput
-from gbds.exploration.active import ActiveDirectionSampling
-from gbds.exploration.compiled import (
-    built_in,
-    ds_arrays,
-    gb_arrays,
-    grow_frontier,
-    set_ds_arrays,
-    set_gb_arrays,
-)
-from gbds.exploration.direction_sampling import DirectionSampling
 from gbds.exploration.explorer import Explorer
-from gbds.exploration.goal_babbling import GoalBabbling
+from gbds.exploration.kernel_explorer import NEED_ROOM, KernelExplorer
 from gbds.learning.compiled import (
     llm_arrays,
     llm_reserve,
@@ -43,7 +32,7 @@ from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import unit_scale
 from gbds.robot.collision import CollisionChecker
 from gbds.robot.model import Robot
-from gbds.runs._block import DONE, NEED_ROOM, OUT_OF_RANGE, Buffers, ds_block, gb_block
+from gbds.runs._block import DONE, EXPLORER_ERROR, Buffers, block
 from gbds.runs.config import RunConfig
 
 __all__ = ["SAMPLES_PER_CALL", "CompiledPath", "Loop"]
@@ -86,23 +75,32 @@ class CompiledPath:
         self.oracle = (chain, robot.tip_rotation, task, scale, np.array([loop.config.eff_max]))
 
     @staticmethod
-    def fits(loop: Loop) -> bool:
-        """Whether a loop's parts are all built in, so that the kernels reproduce the generic loop.
+    def unfit(loop: Loop) -> str | None:
+        """Why a loop's parts cannot run in the kernels, if they cannot.
 
         Args:
             loop: the loop.
 
         Returns:
-            True for the local linear map, the exploratory noise, a built-in explorer (its class exactly)
-            and a robot with an exact chain, without collision checks (they call coal per sample).
+            None for the local linear map, the exploratory noise, an explorer whose algorithm is its
+            kernels (a :class:`~gbds.exploration.kernel_explorer.KernelExplorer` that overrides neither
+            ``propose`` nor ``observe``) and a robot with an exact chain, without collision checks; else
+            which part keeps the loop generic, and why, in a few words.
         """
-        return (
-            loop.checker is None
-            and type(loop.learner) is LocalLinearMap
-            and type(loop.noise) is ExplorationNoise
-            and built_in(loop.explorer)
-            and loop.robot.exact_chain is not None
-        )
+        explorer = type(loop.explorer)
+        if loop.checker is not None:
+            return "collision checks run in Python (coal), sample by sample"
+        if not isinstance(loop.explorer, KernelExplorer):
+            return f"the explorer {explorer.__name__} ships no kernels"
+        if explorer.propose is not KernelExplorer.propose or explorer.observe is not KernelExplorer.observe:
+            return f"the explorer {explorer.__name__} overrides propose or observe in Python"
+        if type(loop.learner) is not LocalLinearMap:
+            return f"the learner {type(loop.learner).__name__} ships no kernels"
+        if type(loop.noise) is not ExplorationNoise:
+            return f"the noise {type(loop.noise).__name__} ships no kernels"
+        if loop.robot.exact_chain is None:
+            return "the robot's FK has no exact compiled chain (a joint Pinocchio parametrises otherwise)"
+        return None
 
     def run(self, buf: dict[str, NDArray[Any]], i0: int, i1: int) -> None:
         """Samples into rows i0 .. i1 - 1 of a block's buffers; the loop's state and ``t`` advance.
@@ -119,39 +117,29 @@ class CompiledPath:
             np.array([loop.x_prev, loop.x_star_prev], dtype=np.float64),
         )
         learner, noise, explorer = loop.learner, loop.noise, loop.explorer
-        assert isinstance(learner, LocalLinearMap)
+        assert isinstance(learner, LocalLinearMap) and isinstance(explorer, KernelExplorer)
+        kernels = explorer.kernels
         while True:
             stop = min(i1, i0 + SAMPLES_PER_CALL)
             llm_reserve(learner, stop - i0)
             m, P, cells = llm_arrays(learner)
             e = noise_arrays(noise)
-            if isinstance(explorer, GoalBabbling):
-                g = gb_arrays(explorer)
-                i, P, cells, normals, status = gb_block(
-                    i0, stop, b, s, self.oracle, m, P, cells, e, noise.rng, g, explorer.rng
-                )
-                set_gb_arrays(explorer, g)
-            else:
-                assert isinstance(explorer, DirectionSampling)
-                d = ds_arrays(explorer)
-                i, P, cells, normals, status = ds_block(
-                    i0, stop, b, s, self.oracle, m, P, cells, e, noise.rng, d, explorer.rng
-                )
-                set_ds_arrays(explorer, d)
+            a, rng = explorer.arrays, explorer.rng
+            i, P, cells, normals, status, code = block(
+                i0, stop, b, s, self.oracle, m, P, cells, e, noise.rng, *kernels, a, rng
+            )
             set_llm_counts(learner, P, cells)
             set_noise_arrays(noise, normals, int(e[5][0]))
             loop.t += i - i0
             loop.q_prev, loop.q_from = s[0][1].copy(), s[0][2].copy()
             loop.x_prev, loop.x_star_prev = s[1][0].copy(), s[1][1].copy()
             i0 = i
-            if status == NEED_ROOM and isinstance(explorer, ActiveDirectionSampling):
-                grow_frontier(explorer)
+            if status == NEED_ROOM:
+                explorer.make_room()
                 continue
-            if status == OUT_OF_RANGE and isinstance(explorer, ActiveDirectionSampling):
-                x = buf["x"][i - 1]
-                cell = explorer.frontier.cell
-                raise InvalidInput(f"x {x} is not finite or lies outside the cell key range at cell {cell} m")
+            if status == EXPLORER_ERROR:
+                explorer.raise_for(code, buf["x"][i - 1])
             if status != DONE:
-                raise_update_error(learner, status, buf["x"][i], buf["q"][i], float(buf["weight"][i]))
+                raise_update_error(learner, code, buf["x"][i], buf["q"][i], float(buf["weight"][i]))
             if i == i1:
                 return

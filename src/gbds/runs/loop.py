@@ -14,6 +14,7 @@ checkpoint goes on bit for bit; :mod:`gbds.runs.run` drives it into a run folder
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Mapping
 from typing import Any, Protocol
 
@@ -22,7 +23,7 @@ from numpy.typing import NDArray
 
 from gbds._state import nested, part
 from gbds._typing import FloatArray
-from gbds.exceptions import CorruptRun
+from gbds.exceptions import CorruptRun, GbdsWarning
 from gbds.exploration.explorer import EVENT_CUT
 from gbds.learning.model import FastInverseModel, InverseModel
 from gbds.learning.weights import sample_weight, unit_scale
@@ -58,9 +59,9 @@ class Loop:
     Args:
         components: what the run is made of (fresh: the loop starts the explorer, and seeds it and the
             noise from ``config.seed``).
-        compiled: run the samples in compiled blocks when every part is built in
+        compiled: run the samples in compiled blocks when every part ships kernels
             (:mod:`gbds.runs._compiled`; the same samples bit for bit); False forces the generic loop,
-            the reference, which any :class:`~gbds.exploration.explorer.Explorer` and
+            which any :class:`~gbds.exploration.explorer.Explorer` and
             :class:`~gbds.learning.model.InverseModel` take. With collision checks the loop is generic.
     """
 
@@ -82,6 +83,7 @@ class Loop:
         self.evaluations: list[dict[str, Any]] = []
         self.compiled = compiled
         self._path: CompiledPath | None = None
+        self._warned = False  # the loop said why it runs generic
 
     def state(self) -> dict[str, NDArray[Any]]:
         """The checkpoint: learner, noise and explorer state under their prefixes, and the loop's own.
@@ -143,9 +145,21 @@ class Loop:
         """The compiled path of this loop, compiled (or loaded from numba's cache) on first use.
 
         Returns:
-            The path, or None when the loop runs generic (forced, or a part is not built in).
+            The path, or None when the loop runs generic (forced, or a part ships no kernels: said once,
+            as a :class:`~gbds.exceptions.GbdsWarning` naming the part).
         """
-        if not (self.compiled and CompiledPath.fits(self)):
+        if not self.compiled:
+            return None
+        if self._path is None and not self._warned:
+            reason = CompiledPath.unfit(self)
+            if reason is not None:
+                self._warned = True
+                warnings.warn(
+                    f"exploring sample by sample in Python, a few times slower than compiled: {reason}",
+                    GbdsWarning,
+                    stacklevel=2,
+                )
+        if self._warned:
             return None
         if self._path is None:
             self._path = CompiledPath(self)

@@ -1,0 +1,91 @@
+"""Active Direction Sampling's state and kernels: Direction Sampling's steps, with new directions aimed
+at the frontier's goal cells and a longer step through visited cells."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from gbds._numba import entry
+from gbds._typing import FloatArray, IntArray
+from gbds.exploration._ds_kernels import DsArrays, advance, follow, home_due
+from gbds.exploration._frontier_kernels import _OUT_OF_RANGE, FrontierArrays, known, needs_room, visit
+from gbds.exploration._frontier_search import aim
+from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_DIRECTION, REACH
+from gbds.exploration.kernel_explorer import NEED_ROOM
+
+__all__ = ["OUT_OF_KEY_RANGE", "ActiveArrays", "active_observe", "active_propose"]
+
+#: The observe kernel's code for a position that is not finite or lies outside the cells' key range.
+OUT_OF_KEY_RANGE = 1
+
+
+class ActiveArrays(NamedTuple):
+    """Active Direction Sampling's state.
+
+    Attributes:
+        walk: Direction Sampling's arrays.
+        frontier: the frontier's arrays (:class:`~gbds.exploration.frontier.Frontier`'s own).
+        aim: [cell, p_random, spread, max_tries, choices], as the frontier's aim takes them.
+        towards_goal: [1 while the direction heads for a goal cell].
+        transit_step: the target step [m] through visited cells.
+    """
+
+    walk: DsArrays
+    frontier: FrontierArrays
+    aim: FloatArray
+    towards_goal: IntArray
+    transit_step: float
+
+
+@entry
+def active_propose(a: ActiveArrays, rng: np.random.Generator, x_star: FloatArray) -> tuple[float, int]:
+    """The next target: Direction Sampling's, a new direction aimed at the goal cell (k + 2 normals a
+    direction), the transit step while the target and the point a transit step ahead are visited.
+
+    Args:
+        a: the arrays, updated.
+        rng: the explorer's generator.
+        x_star: written with the target (k,) [m].
+
+    Returns:
+        The home fraction and the sample's event flags; ``NEED_ROOM`` (nothing changed) when the frontier
+        must grow before the next visit.
+    """
+    w, f = a.walk, a.frontier
+    if needs_room(f):
+        return 0.0, NEED_ROOM
+    if home_due(w, x_star):
+        return 1.0, EVENT_HOME
+    event = 0
+    if w.fresh[0]:
+        draws = rng.standard_normal((w.x_home.shape[0] + 2,))
+        a.towards_goal[0] = aim(f, w.x_prev, draws, a.aim, w.direction) >= 0
+        w.fresh[0] = 0
+        event = EVENT_NEW_DIRECTION
+    step = w.step_width
+    # transit_step == step_width turns the transit off: no lookup on the hot path then
+    if a.towards_goal[0] and a.transit_step > step and known(f, w.x_star, w.direction, a.transit_step):
+        step = a.transit_step
+    advance(w, step, x_star)
+    return REACH, event
+
+
+@entry
+def active_observe(a: ActiveArrays, x: FloatArray) -> int:
+    """Eq. 2, as Direction Sampling, and the cell of x visited.
+
+    Args:
+        a: the arrays, updated.
+        x: the position reached (k,) [m].
+
+    Returns:
+        0, ``NEED_ROOM`` (nothing changed: the frontier must grow) or ``OUT_OF_KEY_RANGE``.
+    """
+    if needs_room(a.frontier):
+        return NEED_ROOM
+    follow(a.walk, x)
+    if visit(a.frontier, x) == _OUT_OF_RANGE:
+        return OUT_OF_KEY_RANGE
+    return 0
