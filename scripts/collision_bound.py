@@ -51,7 +51,7 @@ import pinocchio as pin
 
 from gbds import RunConfig, explore, load_robot
 from gbds._typing import FloatArray
-from gbds.robot.collision import DEFAULT_STEP, CollisionChecker
+from gbds.robot.collision_coal import DEFAULT_STEP, CoalBackend
 from gbds.robot.geometry import collision_data
 from gbds.robot.model import Robot
 
@@ -60,7 +60,7 @@ FLOORS = {"coman": 0.5, "panda": 0.1}
 MANAGERS = ("DynamicAABBTree", "Naive", "SSaP", "SaP", "IntervalTree")
 
 
-class Recorder(CollisionChecker):
+class Recorder(CoalBackend):
     """A checker that keeps every segment the loop asks it to move along, and its outcome."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -92,7 +92,7 @@ def per_call(fn: Callable[[], object], calls: int) -> float:
     return (time.process_time() - t0) / calls * 1e6
 
 
-def one_check_rows(checker: CollisionChecker, robot: Robot, Q: FloatArray) -> dict[str, Callable[[], object]]:
+def one_check_rows(checker: CoalBackend, robot: Robot, Q: FloatArray) -> dict[str, Callable[[], object]]:
     """Ways of checking each posture of Q (N, n) once, each a function that checks them all."""
     model, geometry = checker.geometry_model
     data, gdata = model.createData(), collision_data(geometry)
@@ -115,7 +115,7 @@ def one_check_rows(checker: CollisionChecker, robot: Robot, Q: FloatArray) -> di
     return rows
 
 
-def motion_weights(checker: CollisionChecker) -> FloatArray:
+def motion_weights(checker: CoalBackend) -> FloatArray:
     """For each checked geometry pair, an upper bound on how far [m] a point of one geometry moves relative
     to the other per unit [rad, m] of each joint's motion, (pairs, n).
 
@@ -153,7 +153,7 @@ def motion_weights(checker: CollisionChecker) -> FloatArray:
     return np.array(rows)
 
 
-def hull_check(checker: CollisionChecker, robot: Robot, Q: FloatArray) -> tuple[float, float, int] | None:
+def hull_check(checker: CoalBackend, robot: Robot, Q: FloatArray) -> tuple[float, float, int] | None:
     """One check a posture with each mesh replaced by its convex hull, and with the meshes: [us] each, and
     the postures whose answers differ (None: the robot has no meshes)."""
     model, geometry = checker.geometry_model
@@ -183,9 +183,9 @@ def bound(name: str, method: str, samples: int, rounds: int, seed: int) -> None:
     """Measure and print the rows of the module's docstring for one robot."""
     robot = load_robot(name)
     recorder = Recorder(robot)
-    checker = CollisionChecker(robot, matrix=recorder.matrix)
+    checker = CoalBackend(robot, matrix=recorder.matrix)
 
-    def run(collisions: str, compiled: bool, chk: CollisionChecker | None, n: int) -> float:
+    def run(collisions: str, compiled: bool, chk: CoalBackend | None, n: int) -> float:
         config = RunConfig(
             robot={"spec": name}, method=method, samples=n, seed=seed, eval_every=n, collisions=collisions
         )

@@ -2,7 +2,7 @@
 
 Runs Direction Sampling with collisions off (the paper's setting) for a few seeds, reads the executed
 postures q of every saved sample back from the run folder, and checks each one against every pair of
-links that the robot's structure and SRDF leave enabled (``CollisionChecker(robot, samples=0)``: adjacent
+links that the robot's structure and SRDF leave enabled (``CoalBackend(robot, samples=0)``: adjacent
 and rigidly joined links and the SRDF's pairs excluded, no pair pruned by sampling). Beside it, the same
 postures through the checker the loop would use (the matrix pruned by 10^4 random postures): equal
 figures say the sampled pruning dropped no pair these runs reach. Also the matrix's pair counts, its build
@@ -24,7 +24,7 @@ import numpy as np
 
 from gbds import RunConfig, RunFolder, explore, load_robot
 from gbds.exploration.explorer import EVENT_CUT
-from gbds.robot.collision import CollisionChecker
+from gbds.robot.collision_coal import CoalBackend
 from gbds.robot.model import Robot
 
 
@@ -52,9 +52,9 @@ def executed_postures(
 def report(name: str, samples: int, seeds: list[int], folder: Path, collisions: str) -> None:
     """Print one robot's matrix, check cost and self-collision fractions."""
     robot = load_robot(name)
-    full = CollisionChecker(robot, samples=0)
+    full = CoalBackend(robot, samples=0)
     start = time.perf_counter()
-    pruned = CollisionChecker(robot)
+    pruned = CoalBackend(robot)
     build = time.perf_counter() - start
     counts = pruned.matrix.counts()
     structural = {k: v for k, v in full.matrix.counts().items() if v}

@@ -25,7 +25,7 @@ from scipy.spatial import cKDTree
 
 from gbds import RunConfig, RunFolder, explore, load_robot, load_targets
 from gbds.analysis.ground_truth import ground_truth_points
-from gbds.robot.collision import CollisionChecker
+from gbds.robot.collision_coal import CoalBackend
 from gbds.robot.model import Robot
 from gbds.robot.obstacles import Obstacle, load_obstacles
 
@@ -35,7 +35,7 @@ TABLE = Path(__file__).resolve().parents[1] / "docs" / "data" / "coman_table.jso
 def coronal(robot: Robot, within: float, truth_samples: int) -> None:
     """Print the share of the coronal grid within ``within`` [m] of the (collision-free) ground truth."""
     targets = load_targets("coronal", robot.home_position, 3)
-    for label, checker in (("every configuration", None), ("collision-free", CollisionChecker(robot))):
+    for label, checker in (("every configuration", None), ("collision-free", CoalBackend(robot))):
         truth = ground_truth_points(robot, truth_samples, checker=checker)
         distance, _ = cKDTree(truth).query(targets)
         near = int(np.count_nonzero(distance <= within))
@@ -58,8 +58,8 @@ def table(robot: Robot, samples: int, seeds: list[int], truth_samples: int) -> N
     """Print the table runs' counts beside the collision-free ground truth's."""
     scene = load_obstacles(TABLE)
     (item,) = scene.items
-    independent = CollisionChecker(robot, "all", scene, samples=0)
-    truth = ground_truth_points(robot, truth_samples, checker=CollisionChecker(robot, "all", scene))
+    independent = CoalBackend(robot, "all", scene, samples=0)
+    truth = ground_truth_points(robot, truth_samples, checker=CoalBackend(robot, "all", scene))
     inside, above, below = _where(truth, item)
     print(
         f"ground truth free of the table and self-collision ({len(truth)} points): {inside} inside, ", end=""

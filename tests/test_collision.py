@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from gbds.exceptions import GbdsWarning, InvalidInput, RobotFileError
-from gbds.robot.collision import CollisionChecker
+from gbds.robot.collision_coal import CoalBackend
 from gbds.robot.collision_matrix import REASONS, CollisionMatrix
 from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
@@ -39,13 +39,13 @@ def panda() -> Robot:
 
 
 @pytest.fixture(scope="module")
-def coman_checker(coman: Robot) -> CollisionChecker:
-    return CollisionChecker(coman, samples=SAMPLES)
+def coman_checker(coman: Robot) -> CoalBackend:
+    return CoalBackend(coman, samples=SAMPLES)
 
 
 @pytest.fixture(scope="module")
-def panda_checker(panda: Robot) -> CollisionChecker:
-    return CollisionChecker(panda, samples=SAMPLES)
+def panda_checker(panda: Robot) -> CoalBackend:
+    return CoalBackend(panda, samples=SAMPLES)
 
 
 def posture(robot: Robot, values: dict[str, float]) -> np.ndarray:
@@ -56,13 +56,13 @@ def posture(robot: Robot, values: dict[str, float]) -> np.ndarray:
 
 
 def test_coman_home_is_free_with_every_pair_that_needs_no_sampling(coman: Robot) -> None:
-    checker = CollisionChecker(coman, samples=0)
+    checker = CoalBackend(coman, samples=0)
     assert checker.matrix.counts() == dict.fromkeys(REASONS, 0) | {"enabled": 33, "rigid": 6, "adjacent": 6}
     assert not checker.in_collision(coman.home)
     assert checker.colliding_pairs(coman.home) == []
 
 
-def test_coman_adjacent_and_rigid_links_are_excluded(coman_checker: CollisionChecker) -> None:
+def test_coman_adjacent_and_rigid_links_are_excluded(coman_checker: CoalBackend) -> None:
     matrix = coman_checker.matrix
     # joined by one joint
     assert matrix.reason("Waist", "DWL") == "adjacent"
@@ -77,7 +77,7 @@ def test_coman_adjacent_and_rigid_links_are_excluded(coman_checker: CollisionChe
 
 
 def test_a_hand_driven_into_the_chest_collides_and_names_the_pair(
-    coman: Robot, coman_checker: CollisionChecker
+    coman: Robot, coman_checker: CoalBackend
 ) -> None:
     q = posture(coman, COMAN_HAND_IN_CHEST)
     assert coman_checker.in_collision(q)
@@ -91,7 +91,7 @@ def test_last_free_stops_within_tol_of_the_first_contact_on_the_way(
     """From home towards a posture in collision: free up to q_plus (checked 10x finer than the sweep),
     in collision within tol beyond it."""
     robot: Robot = request.getfixturevalue(name)
-    checker: CollisionChecker = request.getfixturevalue(f"{name}_checker")
+    checker: CoalBackend = request.getfixturevalue(f"{name}_checker")
     q_to = posture(robot, target)
     tol = 1e-4
     q_plus, fraction, cut = checker.last_free(robot.home, q_to, tol=tol)
@@ -103,7 +103,7 @@ def test_last_free_stops_within_tol_of_the_first_contact_on_the_way(
     assert not checker.in_collision_batch(robot.home + before[:, None] * (q_to - robot.home)).any()
 
 
-def test_panda_home_is_free_and_a_folded_arm_collides(panda: Robot, panda_checker: CollisionChecker) -> None:
+def test_panda_home_is_free_and_a_folded_arm_collides(panda: Robot, panda_checker: CoalBackend) -> None:
     assert not panda_checker.in_collision(panda.home)
     q = posture(panda, PANDA_FOLDED)
     assert panda_checker.in_collision(q)
@@ -121,7 +121,7 @@ def srdf_disabled(robot: Robot) -> set[tuple[str, str]]:
 
 
 def test_pairs_the_srdf_disables_are_never_checked_nor_reported(
-    panda: Robot, panda_checker: CollisionChecker
+    panda: Robot, panda_checker: CoalBackend
 ) -> None:
     disabled = srdf_disabled(panda)
     assert len(disabled) == 35
@@ -138,7 +138,7 @@ def test_pairs_the_srdf_disables_are_never_checked_nor_reported(
 @pytest.mark.parametrize("name", ["coman", "panda"])
 def test_the_batch_agrees_with_the_single_check(name: str, request: pytest.FixtureRequest) -> None:
     robot: Robot = request.getfixturevalue(name)
-    checker: CollisionChecker = request.getfixturevalue(f"{name}_checker")
+    checker: CoalBackend = request.getfixturevalue(f"{name}_checker")
     Q = robot.sample(200, 5)
     batch = checker.in_collision_batch(Q)
     assert batch.shape == (200,) and batch.dtype == bool
@@ -148,7 +148,7 @@ def test_the_batch_agrees_with_the_single_check(name: str, request: pytest.Fixtu
 
 
 def test_answers_do_not_depend_on_the_postures_checked_before(
-    coman: Robot, coman_checker: CollisionChecker
+    coman: Robot, coman_checker: CoalBackend
 ) -> None:
     """With coal's cached GJK guess, 3 of these postures were judged by the posture checked before them
     (one 5 cm deep called free): each pair now starts afresh."""
@@ -159,13 +159,13 @@ def test_answers_do_not_depend_on_the_postures_checked_before(
 
 
 def test_the_matrix_round_trip_gives_the_same_checker(
-    tmp_path: Path, coman: Robot, coman_checker: CollisionChecker
+    tmp_path: Path, coman: Robot, coman_checker: CoalBackend
 ) -> None:
     arrays: dict[str, Any] = coman_checker.matrix.arrays()
     np.savez(tmp_path / "matrix.npz", **arrays)
     with np.load(tmp_path / "matrix.npz") as stored:
         matrix = CollisionMatrix.from_arrays(stored)
-    rebuilt = CollisionChecker(coman, matrix=matrix)
+    rebuilt = CoalBackend(coman, matrix=matrix)
     assert matrix.samples == SAMPLES and matrix.seed == 0
     assert np.array_equal(matrix.pairs, coman_checker.matrix.pairs)
     assert np.array_equal(matrix.reasons, coman_checker.matrix.reasons)
@@ -175,10 +175,10 @@ def test_the_matrix_round_trip_gives_the_same_checker(
 
 
 def test_a_matrix_is_refused_for_another_robot_or_when_malformed(
-    coman: Robot, panda_checker: CollisionChecker
+    coman: Robot, panda_checker: CoalBackend
 ) -> None:
     with pytest.raises(InvalidInput, match="not coman's"):
-        CollisionChecker(coman, matrix=panda_checker.matrix)
+        CoalBackend(coman, matrix=panda_checker.matrix)
     arrays = dict(panda_checker.matrix.arrays())
     with pytest.raises(InvalidInput, match="reason codes"):
         CollisionMatrix.from_arrays({**arrays, "reasons": np.full(len(arrays["reasons"]), 9)})
@@ -187,8 +187,8 @@ def test_a_matrix_is_refused_for_another_robot_or_when_malformed(
 
 
 def test_the_matrix_is_deterministic_and_prunes_by_sampling(coman: Robot) -> None:
-    first = CollisionChecker(coman, samples=200, seed=4).matrix
-    again = CollisionChecker(coman, samples=200, seed=4).matrix
+    first = CoalBackend(coman, samples=200, seed=4).matrix
+    again = CoalBackend(coman, samples=200, seed=4).matrix
     assert np.array_equal(first.reasons, again.reasons)
     counts = first.counts()
     # the shoulder's links turn about axes through their centres: never near the torso
@@ -211,7 +211,7 @@ def wall(y0: float) -> Obstacles:
 def test_a_colliding_command_is_cut_at_the_first_contact() -> None:
     """The ball (radius 0.05 m, 1 m from the axis) turns about j1 towards a wall at y = 0.6 m: first contact
     at sin(j1) = 0.55."""
-    checker = CollisionChecker(arm(), mode="all", obstacles=wall(0.6), samples=0)
+    checker = CoalBackend(arm(), mode="all", obstacles=wall(0.6), samples=0)
     contact = math.asin(0.55)
     q_to = np.array([1.2, 0.0])
     for tol in (1e-3, 1e-6):
@@ -228,7 +228,7 @@ def test_a_colliding_command_is_cut_at_the_first_contact() -> None:
 def test_a_segment_that_passes_through_an_obstacle_is_cut_before_it() -> None:
     """A ball on the arm's ball's path, with the commanded end beyond it and free."""
     ball = Obstacle("ball", "sphere", (0.05,), (1.0, 0.0, 0.0))
-    checker = CollisionChecker(arm(), mode="all", obstacles=Obstacles((ball,)), samples=0)
+    checker = CoalBackend(arm(), mode="all", obstacles=Obstacles((ball,)), samples=0)
     start, end = np.array([-0.5, 0.0]), np.array([0.5, 0.0])
     assert not checker.in_collision(start) and not checker.in_collision(end)
     q_plus, _, cut = checker.last_free(start, end, tol=1e-6)
@@ -240,12 +240,12 @@ def test_a_segment_that_passes_through_an_obstacle_is_cut_before_it() -> None:
 
 def test_the_self_mode_ignores_obstacles_and_refuses_them(coman: Robot) -> None:
     with pytest.raises(InvalidInput, match="collision mode 'all'"):
-        CollisionChecker(coman, obstacles=Obstacles(), samples=0)
+        CoalBackend(coman, obstacles=Obstacles(), samples=0)
     with pytest.raises(InvalidInput, match="one of self, all"):
-        CollisionChecker(coman, mode="none", samples=0)  # type: ignore[arg-type]
+        CoalBackend(coman, mode="none", samples=0)  # type: ignore[arg-type]
     clash = Obstacle("Waist", "sphere", (0.1,), (3.0, 0.0, 0.0))
     with pytest.raises(InvalidInput, match="name of a link"):
-        CollisionChecker(coman, mode="all", obstacles=Obstacles((clash,)), samples=0)
+        CoalBackend(coman, mode="all", obstacles=Obstacles((clash,)), samples=0)
 
 
 @pytest.mark.parametrize(
@@ -260,7 +260,7 @@ def test_postures_with_the_hand_inside_a_table_collide_with_it(
     name: str, table: Obstacle, request: pytest.FixtureRequest
 ) -> None:
     robot: Robot = request.getfixturevalue(name)
-    checker = CollisionChecker(robot, mode="all", obstacles=Obstacles((table,)), samples=0)
+    checker = CoalBackend(robot, mode="all", obstacles=Obstacles((table,)), samples=0)
     Q = robot.sample(4000, 11)
     inside = np.all(np.abs(robot.fk_batch(Q) - table.position) < np.array(table.dimensions) / 2, axis=1)
     assert inside.sum() >= 5
@@ -272,10 +272,10 @@ def test_postures_with_the_hand_inside_a_table_collide_with_it(
 def test_the_floor_collides_with_what_goes_below_it(panda: Robot) -> None:
     """panda's base link stands on z = 0: paired with nothing (no joint moves it); its hand below z =
     0.3 m collides with a floor raised there."""
-    assert not CollisionChecker(panda, mode="all", obstacles=Obstacles(floor=0.0), samples=0).in_collision(
+    assert not CoalBackend(panda, mode="all", obstacles=Obstacles(floor=0.0), samples=0).in_collision(
         panda.home
     )
-    checker = CollisionChecker(panda, mode="all", obstacles=Obstacles(floor=0.3), samples=0)
+    checker = CoalBackend(panda, mode="all", obstacles=Obstacles(floor=0.3), samples=0)
     Q = panda.sample(500, 2)
     low = panda.fk_batch(Q)[:, 2] < 0.3
     assert low.any()
@@ -286,7 +286,7 @@ def test_the_floor_collides_with_what_goes_below_it(panda: Robot) -> None:
 def test_a_robot_without_collision_geometry_warns_that_nothing_is_checked() -> None:
     robot = load_robot(DATA / "planar20.urdf", task_axes="xy", home=np.full(20, 0.1))
     with pytest.warns(GbdsWarning, match="no <collision> elements"):
-        checker = CollisionChecker(robot)
+        checker = CoalBackend(robot)
     assert checker.n_pairs == 0 and not checker.in_collision(robot.home)
 
 
@@ -296,10 +296,10 @@ def test_an_unreadable_srdf_is_named(tmp_path: Path) -> None:
     bad.write_text('<robot name="panda"><disable_collisions link1="panda_link0" ')
     robot.description = dataclasses.replace(robot.description, srdf=bad)
     with pytest.raises(RobotFileError, match=r"panda.srdf: its disabled collisions cannot be read"):
-        CollisionChecker(robot, samples=0)
+        CoalBackend(robot, samples=0)
 
 
-def _reference_last_free(checker: CollisionChecker, q_from: np.ndarray, q_to: np.ndarray) -> np.ndarray:
+def _reference_last_free(checker: CoalBackend, q_from: np.ndarray, q_to: np.ndarray) -> np.ndarray:
     """last_free's definition, every enabled pair checked (no broad phase) one posture at a time."""
     delta = q_to - q_from
     span = float(np.max(np.abs(delta)))
@@ -323,7 +323,7 @@ def test_the_broad_phase_and_the_batched_sweep_give_the_answers_of_every_pair(
     """The broad phases (the naive one of a single check, the pooled AABB trees of the batch and the sweep)
     skip only pairs whose boxes are apart, and the batched sweep stops at the first colliding check: the
     same postures as checking every enabled pair one posture at a time."""
-    checker: CollisionChecker = request.getfixturevalue(name)
+    checker: CoalBackend = request.getfixturevalue(name)
     robot = checker.robot
     Q = robot.sample(400, 7)
     every = np.array([bool(checker.colliding_pairs(q)) for q in Q])

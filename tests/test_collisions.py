@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from gbds.exceptions import CorruptRun, InvalidInput
 from gbds.exploration.explorer import EVENT_CUT
-from gbds.robot.collision import DEFAULT_TOL, CollisionChecker
+from gbds.robot.collision_coal import DEFAULT_TOL, CoalBackend
 from gbds.robot.loading import load_robot
 from gbds.runs.collisions import MATRIX_COPY, OBSTACLES_COPY
 from gbds.runs.config import RunConfig
@@ -143,7 +143,7 @@ def test_coman_with_self_collisions_resumes_bit_for_bit_and_never_collides(
     q = all_bits(tmp_path / "full")["sample.q"]
     robot = load_robot("coman")
     # an independent check of every enabled pair (a checker of its own, not the run's)
-    assert not CollisionChecker(robot).in_collision_batch(q).any()
+    assert not CoalBackend(robot).in_collision_batch(q).any()
 
 
 def test_the_cli_takes_the_collision_options(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -137,11 +137,11 @@ def test_ground_truth_points_errors(planar20: Robot, tmp_path: Path) -> None:
 def test_with_collision_checks_only_the_free_configurations_are_kept(tmp_path: Path) -> None:
     """The two-link arm's ball (radius 0.05 m, its centre the end-effector) against a wall at y = 0.6 m:
     the free workspace is the reachable one below y = 0.55 m, and it is cached apart from the full one."""
-    from gbds.robot.collision import CollisionChecker
+    from gbds.robot.collision_coal import CoalBackend
     from gbds.robot.obstacles import load_obstacles
 
     arm = load_robot(DATA / "two_link_arm.urdf", task_axes="xy", home=[0.0, 0.0])
-    checker = CollisionChecker(arm, "all", load_obstacles(DATA / "obstacles_wall.json"), samples=0)
+    checker = CoalBackend(arm, "all", load_obstacles(DATA / "obstacles_wall.json"), samples=0)
     every = motor_babbling(arm, 4000, rng=1)
     free = motor_babbling(arm, 4000, rng=1, chunk=700, checker=checker)
     assert np.array_equal(free, every[every[:, 1] < 0.55]) and 0 < len(free) < len(every)

@@ -1,6 +1,8 @@
 """The robot layer: where a description comes from, and the reduced Pinocchio model that is the oracle."""
 
 from gbds.robot.collision import CollisionChecker
+from gbds.robot.collision_backends import COLLISION_BACKENDS
+from gbds.robot.collision_coal import CoalBackend
 from gbds.robot.collision_matrix import CollisionMatrix
 from gbds.robot.descriptions import Description, builtin_robots, example_robots, resolve
 from gbds.robot.home import home_issues, manipulability, suggest_home
@@ -13,7 +15,9 @@ from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE, TaskSpace
 from gbds.robot.urdf_check import check_urdf
 
 __all__ = [
+    "COLLISION_BACKENDS",
     "DEFAULT_ORIENTATION_SCALE",
+    "CoalBackend",
     "CollisionChecker",
     "CollisionMatrix",
     "Description",

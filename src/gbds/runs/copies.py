@@ -29,7 +29,7 @@ from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
 from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE, KIND_POSITION, parse_task_axes
-from gbds.runs.collisions import collision_copies, collision_files
+from gbds.runs.collisions import collision_files, run_checker
 from gbds.runs.config import Components, RunConfig, build
 from gbds.runs.folder import RunFolder
 from gbds.runs.records import sha256
@@ -296,10 +296,8 @@ def run_components(run: RunFolder, config: RunConfig | None = None) -> Component
 
     Returns:
         The components, fresh: the robot from the URDF copy, the targets from their copies, the collision
-        checks from the stored matrix and obstacles (:mod:`gbds.runs.collisions`).
+        checks by the run's backend from the stored matrix and obstacles (:mod:`gbds.runs.collisions`).
     """
     config = config if config is not None else RunConfig.from_json(run.config, run.path / "config.json")
-    matrix, obstacles = collision_copies(run, config.collisions)
-    return build(
-        config, robot=load_run_robot(run), target_files=_target_files(run), matrix=matrix, obstacles=obstacles
-    )
+    robot = load_run_robot(run)
+    return build(config, robot=robot, target_files=_target_files(run), checker=run_checker(run, robot))

@@ -1,0 +1,21 @@
+"""The collision backends by name: what a run's ``collisions`` section and its run folder name.
+
+A new backend is one module with its class (the :class:`~gbds.robot.collision.CollisionChecker`
+protocol) and one :meth:`~gbds._registry.Registry.register` line here; its own parameters and their
+defaults are read from its constructor's signature.
+"""
+
+from __future__ import annotations
+
+from gbds._registry import Registry
+from gbds.robot.collision import CollisionChecker
+from gbds.robot.collision_coal import CoalBackend
+
+__all__ = ["COLLISION_BACKENDS", "DEFAULT_BACKEND"]
+
+#: The collision backends by name.
+COLLISION_BACKENDS: Registry[CollisionChecker] = Registry("collision backend")
+COLLISION_BACKENDS.register("coal", CoalBackend)
+
+#: The backend of a run that names none, and of every run folder written before backends had names.
+DEFAULT_BACKEND = "coal"
