@@ -4,6 +4,7 @@ docstrings. Each test reads the source (or runs import-linter on it) and names w
 from __future__ import annotations
 
 import ast
+import re
 import shutil
 import subprocess
 import sys
@@ -51,6 +52,24 @@ def test_import_linter_contracts_are_kept() -> None:
     )
     assert res.returncode == 0, res.stdout + res.stderr
     assert "BROKEN" not in res.stdout and "KEPT" in res.stdout
+
+
+def test_the_public_api_exports_what_the_docs_name() -> None:
+    """Every ``gbds.NAME`` of README.md and docs/ that is not a subpackage, and every error of the
+    exception family, is in ``gbds.__all__`` (docs/api.md: everything it shows is importable from gbds)."""
+    import pkgutil
+
+    import gbds
+    from gbds import exceptions
+
+    subpackages = {m.name for m in pkgutil.iter_modules(gbds.__path__)}
+    named = set()
+    for doc in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+        named |= set(re.findall(r"\bgbds\.([A-Za-z_]\w*)", doc.read_text(encoding="utf-8"))) - subpackages
+    errors = {n for n, v in vars(exceptions).items() if getattr(v, "__module__", None) == exceptions.__name__}
+    missing = sorted((named | errors) - set(gbds.__all__))
+    assert not missing, f"not exported from gbds: {', '.join(missing)}"
+    assert all(hasattr(gbds, name) for name in gbds.__all__)
 
 
 def test_nothing_inside_imports_a_package_init() -> None:

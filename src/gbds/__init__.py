@@ -21,6 +21,7 @@ from gbds.exceptions import (
     ModelFileError,
     NameNotFound,
     NonFiniteError,
+    ObstacleFileError,
     RobotFileError,
     RobotNotFound,
     RunError,
@@ -43,9 +44,15 @@ from gbds.ik.solver import IKSolution, LearnedIK
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.learning.model import FastInverseModel, InverseModel
 from gbds.learning.noise import ExplorationNoise
+from gbds.robot.collision import CollisionChecker
+from gbds.robot.collision_backends import COLLISION_BACKENDS
+from gbds.robot.collision_coal import CoalBackend
+from gbds.robot.collision_matrix import CollisionMatrix
 from gbds.robot.joints import JointInfo
 from gbds.robot.loading import add_planar_base, load_robot
 from gbds.robot.model import Robot
+from gbds.robot.obstacles import Obstacles, load_obstacles
+from gbds.robot.task_space import TaskSpace
 from gbds.runs.config import RunConfig
 from gbds.runs.evaluation import reaching_errors
 from gbds.runs.folder import RunFolder
@@ -53,9 +60,13 @@ from gbds.runs.run import RunResult, explore, resume
 from gbds.voxels import coverage, voxel_volume
 
 __all__ = [
+    "COLLISION_BACKENDS",
     "TRUTH_SEED",
     "ActiveDirectionSampling",
     "AlphaShape",
+    "CoalBackend",
+    "CollisionChecker",
+    "CollisionMatrix",
     "CorruptRun",
     "DirectionSampling",
     "DiskFull",
@@ -81,6 +92,8 @@ __all__ = [
     "ModelFileError",
     "NameNotFound",
     "NonFiniteError",
+    "ObstacleFileError",
+    "Obstacles",
     "Proposal",
     "Robot",
     "RobotFileError",
@@ -92,6 +105,7 @@ __all__ = [
     "RunResult",
     "ShapeError",
     "TargetSetNotFound",
+    "TaskSpace",
     "UnsupportedRobot",
     "ViewerError",
     "XacroError",
@@ -105,6 +119,7 @@ __all__ = [
     "grid",
     "ground_truth_points",
     "hull_volume",
+    "load_obstacles",
     "load_robot",
     "load_targets",
     "motor_babbling",
