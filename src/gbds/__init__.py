@@ -37,6 +37,7 @@ from gbds.exploration.direction_sampling import DirectionSampling
 from gbds.exploration.explorer import Explorer, Proposal
 from gbds.exploration.frontier import Frontier
 from gbds.exploration.goal_babbling import GoalBabbling
+from gbds.exploration.kernel_explorer import ExplorerKernels, KernelExplorer
 from gbds.exploration.progress import LearningProgress
 from gbds.exploration.targets import grid, load_targets, target_set
 from gbds.ik.region import ExploredRegion
@@ -74,6 +75,7 @@ __all__ = [
     "ExplorationNoise",
     "ExploredRegion",
     "Explorer",
+    "ExplorerKernels",
     "FastInverseModel",
     "ForeignFile",
     "FrameNotFound",
@@ -86,6 +88,7 @@ __all__ = [
     "InverseModel",
     "JointInfo",
     "JointNotFound",
+    "KernelExplorer",
     "LearnedIK",
     "LearningProgress",
     "LocalLinearMap",

@@ -23,15 +23,19 @@ from numpy.typing import NDArray
 from gbds.exceptions import DiskFull
 
 __all__ = [
+    "CACHE_ENV",
     "atomic_write_bytes",
     "atomic_write_json",
     "atomic_write_npy",
+    "cache_folder",
     "free_bytes",
     "human_bytes",
     "npz_bytes",
     "sync_folder",
 ]
 
+#: The environment variable that moves gbds's caches (ground truths, compiled kernels) elsewhere.
+CACHE_ENV = "GBDS_CACHE_DIR"
 #: The errors of a full disk or an exhausted quota.
 _NO_SPACE = {errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC)}
 
@@ -158,3 +162,21 @@ def npz_bytes(arrays: Mapping[str, NDArray[Any]]) -> bytes:
     buf = io.BytesIO()
     np.savez(buf, **arrays)  # type: ignore[arg-type]  # numpy's stub types **kwds as bool
     return buf.getvalue()
+
+
+def cache_folder(name: str) -> Path:
+    """A folder of gbds's caches: ``$GBDS_CACHE_DIR/NAME``, else ``$XDG_CACHE_HOME/gbds/NAME``, else
+    ``~/.cache/gbds/NAME``.
+
+    Args:
+        name: the cache's name (``"ground_truth"``, ``"kernels"``).
+
+    Returns:
+        The folder (not created).
+    """
+    root = os.environ.get(CACHE_ENV)
+    if root:
+        return Path(root) / name
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    base = Path(xdg) if xdg else Path.home() / ".cache"
+    return base / "gbds" / name

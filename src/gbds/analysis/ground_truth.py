@@ -13,14 +13,13 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
-import os
 import re
 from pathlib import Path
 from typing import Protocol
 
 import numpy as np
 
-from gbds._io import atomic_write_npy
+from gbds._io import CACHE_ENV, atomic_write_npy, cache_folder
 from gbds._typing import FloatArray
 from gbds._validation import as_int, as_matrix
 from gbds.exceptions import ShapeError
@@ -41,8 +40,6 @@ _log = logging.getLogger(__name__)
 
 TRUTH_SEED = 12345
 """The seed of the ground truth's motor babbling, for every analysis and experiment."""
-CACHE_ENV = "GBDS_CACHE_DIR"
-"""Environment variable naming gbds's cache folder (the ground truth goes in its ``ground_truth``)."""
 # Part of every key: bump it when what a key names changes meaning (e.g. how motor babbling draws).
 _KEY_VERSION = 1
 
@@ -131,14 +128,7 @@ def ground_truth_cache(cache_dir: str | Path | None = None) -> Path:
     Returns:
         The folder (not created).
     """
-    if cache_dir is not None:
-        return Path(cache_dir)
-    root = os.environ.get(CACHE_ENV)
-    if root:
-        return Path(root) / "ground_truth"
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    base = Path(xdg) if xdg else Path.home() / ".cache"
-    return base / "gbds" / "ground_truth"
+    return Path(cache_dir) if cache_dir is not None else cache_folder("ground_truth")
 
 
 def ground_truth_key(robot: Robot, n: int, seed: int, checker: CollisionChecker | None = None) -> str:

@@ -15,6 +15,7 @@ from gbds.exploration.explorer import (
 )
 from gbds.exploration.frontier import Frontier
 from gbds.exploration.goal_babbling import GoalBabbling
+from gbds.exploration.kernel_explorer import NEED_ROOM, ExplorerKernels, KernelExplorer
 from gbds.exploration.progress import LearningProgress
 from gbds.exploration.regions import Regions
 from gbds.exploration.targets import NAMED_SETS, TABLE2_SETS, grid, load_targets, path, target_set
@@ -25,13 +26,16 @@ __all__ = [
     "EVENT_NEW_DIRECTION",
     "EVENT_NEW_TARGET",
     "NAMED_SETS",
+    "NEED_ROOM",
     "REACH",
     "TABLE2_SETS",
     "ActiveDirectionSampling",
     "DirectionSampling",
     "Explorer",
+    "ExplorerKernels",
     "Frontier",
     "GoalBabbling",
+    "KernelExplorer",
     "LearningProgress",
     "Proposal",
     "Regions",

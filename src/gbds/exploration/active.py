@@ -31,7 +31,7 @@ from gbds._typing import FloatArray
 from gbds._validation import as_float, as_int, positive_float, probability
 from gbds.exceptions import InvalidInput
 from gbds.exploration._active_kernels import ActiveArrays, active_observe, active_propose
-from gbds.exploration._ds_kernels import DsArrays, ds_arrays
+from gbds.exploration._ds_kernels import ds_arrays
 from gbds.exploration.direction_sampling import DirectionSampling
 from gbds.exploration.frontier import MAX_FRONTIER_DIM, Frontier
 from gbds.exploration.kernel_explorer import ExplorerKernels
@@ -109,15 +109,6 @@ class ActiveDirectionSampling(DirectionSampling):
     def arrays(self) -> Any:
         """The kernels' arrays, with the frontier's current ones."""
         return self._arrays._replace(frontier=self.frontier.arrays)
-
-    def walk(self) -> DsArrays:
-        """Direction Sampling's arrays inside the explorer's.
-
-        Returns:
-            The arrays, the explorer's own.
-        """
-        walk: DsArrays = self._arrays.walk
-        return walk
 
     def make_room(self) -> None:
         """Grow the frontier for the next visit."""

@@ -49,13 +49,14 @@ class DirectionSampling(KernelExplorer):
         return ds_arrays(x_home, self.step_width, self.home_period)
 
     def walk(self) -> DsArrays:
-        """Direction Sampling's own arrays (a variant's arrays hold them as a part).
+        """Direction Sampling's own arrays: the explorer's, or their ``walk`` part in a variant's.
 
         Returns:
             The arrays, the explorer's own (not copies).
         """
-        arrays: DsArrays = self.arrays
-        return arrays
+        a = self._arrays
+        walk: DsArrays = a if isinstance(a, DsArrays) else a.walk
+        return walk
 
     def config(self) -> dict[str, Any]:
         """The parameters, for the run's ``config.json``.

@@ -29,7 +29,6 @@ from typing import Any, ClassVar, NamedTuple, NoReturn
 import numpy as np
 from numpy.typing import NDArray
 
-from gbds._numba import passable
 from gbds._state import restore, rng_state, set_rng_state
 from gbds._typing import FloatArray
 from gbds.exceptions import CorruptRun, GbdsError, InvalidInput
@@ -66,11 +65,6 @@ class KernelExplorer(ABC):
     kernels: ClassVar[ExplorerKernels]
     rng: np.random.Generator
     x_home: FloatArray
-
-    def __init_subclass__(cls, **kwargs: Any) -> None:
-        super().__init_subclass__(**kwargs)
-        if "kernels" in cls.__dict__:  # named for numba's cache: the block kernel takes them as arguments
-            cls.kernels = ExplorerKernels(*(passable(k) for k in cls.kernels))
 
     def start(self, x_home: FloatArray, rng: np.random.Generator) -> None:
         """Begin a run at the home position.

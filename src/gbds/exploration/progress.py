@@ -30,7 +30,7 @@ from gbds._state import nested, part, restore
 from gbds._typing import FloatArray
 from gbds._validation import as_float, as_int, probability
 from gbds.exceptions import CorruptRun, InvalidInput
-from gbds.exploration._ds_kernels import DsArrays, ds_arrays
+from gbds.exploration._ds_kernels import ds_arrays
 from gbds.exploration._progress_kernels import REGION, ProgressArrays, progress_observe, progress_propose
 from gbds.exploration.active import ActiveDirectionSampling
 from gbds.exploration.direction_sampling import DirectionSampling
@@ -114,15 +114,6 @@ class LearningProgress(DirectionSampling):
     def arrays(self) -> Any:
         """The kernels' arrays, with the regions' current ones."""
         return self._arrays._replace(regions=self.regions.arrays)
-
-    def walk(self) -> DsArrays:
-        """Direction Sampling's arrays inside the explorer's.
-
-        Returns:
-            The arrays, the explorer's own.
-        """
-        walk: DsArrays = self._arrays.walk
-        return walk
 
     def make_room(self) -> None:
         """Grow the regions for the next goal."""

@@ -1,12 +1,13 @@
-"""The compiled exploration loop's kernels: whole blocks of samples of a built-in run in one call.
+"""The compiled exploration loop's kernel: whole blocks of samples in one call.
 
 One sample is the generic loop's (:meth:`gbds.runs.loop.Loop.run`), operation by operation: the
 explorer's proposal (its own propose kernel, passed in), g(x*) and the noise or the return home, FK with
 Pinocchio's operations (:mod:`gbds.robot.exact_chain`), the sample weight, the learner's update
 (:mod:`gbds.learning.compiled`), the explorer's observation; the sample's row is written into the block's
-buffers. One kernel serves every explorer that ships kernels (numba compiles it once per explorer). It
-stops early only when the explorer's arrays must grow (Python grows them and calls again) or on an error
-the generic loop would raise.
+buffers. One kernel serves every explorer that ships kernels: :mod:`gbds.runs._compiled` binds it to an
+explorer's kernels in a cached kernel of its own (numba compiles it once per explorer). It stops early
+only when the explorer's arrays must grow (Python grows them and calls again) or on an error the generic
+loop would raise.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from gbds._numba import entry, inlined
+from gbds._numba import higher_order, inlined
 from gbds._typing import FloatArray, IntArray
 from gbds.exploration.kernel_explorer import NEED_ROOM
 from gbds.learning.compiled import (
@@ -105,7 +106,7 @@ def _work(k: int, n: int) -> tuple[IntArray, IntArray, IntArray, FloatArray, Flo
     return cell_x, key, idx, bw, g, np.empty((18, 3))
 
 
-@entry
+@higher_order
 def block(
     i0: int,
     i1: int,

@@ -10,14 +10,21 @@ evaluations and a resumed run see exactly what the generic loop would have left.
 
 from __future__ import annotations
 
+import hashlib
+import importlib.util
+import os
+import sys
+from pathlib import Path
 from typing import Any, Protocol
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from gbds._io import cache_folder
 from gbds._typing import FloatArray
 from gbds.exploration.explorer import Explorer
-from gbds.exploration.kernel_explorer import NEED_ROOM, KernelExplorer
+from gbds.exploration.kernel_explorer import NEED_ROOM, ExplorerKernels, KernelExplorer
 from gbds.learning.compiled import (
     llm_arrays,
     llm_reserve,
@@ -35,11 +42,105 @@ from gbds.robot.model import Robot
 from gbds.runs._block import DONE, EXPLORER_ERROR, Buffers, block
 from gbds.runs.config import RunConfig
 
-__all__ = ["SAMPLES_PER_CALL", "CompiledPath", "Loop"]
+__all__ = ["SAMPLES_PER_CALL", "CompiledPath", "Loop", "block_for"]
 
 #: Samples per kernel call at most: the learner's arrays are grown for this many insertions before a call
 #: (a whole block's worth would inflate the grid's hash table, and its probes would miss the cache).
 SAMPLES_PER_CALL = 4096
+
+
+#: The module that binds the block kernel to one explorer's kernels: a file of its own, so that numba
+#: caches the bound kernel (its cache is filed by source file) under plain argument types.
+_BINDING = '''"""The compiled loop's block for the kernels {propose} and {observe} (written by gbds)."""
+# sources: {sources}
+
+from gbds._numba import entry
+from gbds.runs._block import block
+from {propose_module} import {propose_name} as propose
+from {observe_module} import {observe_name} as observe
+
+
+@entry
+def bound(i0, i1, b, s, o, m, P, cells, e, noise_rng, a, rng):
+    return block(i0, i1, b, s, o, m, P, cells, e, noise_rng, propose, observe, a, rng)
+'''
+_bound: dict[tuple[Any, Any], Any] = {}
+
+
+def _importable(kernel: Any) -> tuple[str, str] | None:
+    """The module and name that import a kernel, or None (a kernel of ``__main__`` or a closure)."""
+    module, name = kernel.py_func.__module__, kernel.py_func.__qualname__
+    if module == "__main__" or "." in name or getattr(sys.modules.get(module), name, None) is not kernel:
+        return None
+    return module, name
+
+
+def _sources(modules: tuple[str, ...]) -> str:
+    """A digest of the sources a bound kernel is compiled from: every file of gbds and the kernels'
+    modules, by size and modification time. numba checks only the stamp of the bound kernel's own file,
+    so a binding made from other sources must be a file of another name."""
+    files = sorted(Path(__file__).parents[1].rglob("*.py"))  # the gbds package
+    files += [Path(f) for m in modules if (f := getattr(sys.modules[m], "__file__", None))]
+    h = hashlib.sha256()
+    for f in files:
+        st = f.stat()
+        h.update(f"{f}|{st.st_size}|{st.st_mtime_ns}\n".encode())
+    return h.hexdigest()[:16]
+
+
+def _bound_uncached(propose: Any, observe: Any) -> Any:
+    def bound(i0, i1, b, s, o, m, P, cells, e, noise_rng, a, rng):  # type: ignore[no-untyped-def]
+        return block(i0, i1, b, s, o, m, P, cells, e, noise_rng, propose, observe, a, rng)
+
+    return numba.njit(nogil=True)(bound)
+
+
+def block_for(kernels: ExplorerKernels) -> Any:
+    """The block kernel bound to an explorer's kernels, compiled once and cached by numba across processes.
+
+    The binding is a small module written to gbds's kernel cache (``cache_folder("kernels")``), named by
+    its text, that imports the two kernels by name; kernels that cannot be imported by name (a script's
+    own, a closure) are bound in memory instead and compiled anew in each process.
+
+    Args:
+        kernels: the explorer's kernels.
+
+    Returns:
+        ``bound(i0, i1, b, s, o, m, P, cells, e, noise_rng, arrays, rng)``, as :func:`~gbds.runs._block.block`
+        without the kernels.
+    """
+    key = (kernels.propose, kernels.observe)
+    if key in _bound:
+        return _bound[key]
+    names = _importable(kernels.propose), _importable(kernels.observe)
+    if names[0] is None or names[1] is None:
+        _bound[key] = _bound_uncached(*key)
+        return _bound[key]
+    (pm, pn), (om, on) = names[0], names[1]
+    text = _BINDING.format(
+        propose=f"{pm}.{pn}",
+        observe=f"{om}.{on}",
+        sources=_sources((pm, om)),
+        propose_module=pm,
+        propose_name=pn,
+        observe_module=om,
+        observe_name=on,
+    )
+    name = "gbds_block_" + hashlib.sha256(text.encode()).hexdigest()[:16]
+    folder = cache_folder("kernels")
+    path = folder / f"{name}.py"
+    if not (path.is_file() and path.read_text() == text):
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = folder / f"{name}.{os.getpid()}.tmp"  # one writer's own: processes may bind at once
+        tmp.write_text(text)
+        tmp.replace(path)
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # numba's cache finds the function's module by name
+    spec.loader.exec_module(module)
+    _bound[key] = module.bound
+    return module.bound
 
 
 class Loop(Protocol):
@@ -118,15 +219,15 @@ class CompiledPath:
         )
         learner, noise, explorer = loop.learner, loop.noise, loop.explorer
         assert isinstance(learner, LocalLinearMap) and isinstance(explorer, KernelExplorer)
-        kernels = explorer.kernels
+        bound = block_for(explorer.kernels)
         while True:
             stop = min(i1, i0 + SAMPLES_PER_CALL)
             llm_reserve(learner, stop - i0)
             m, P, cells = llm_arrays(learner)
             e = noise_arrays(noise)
             a, rng = explorer.arrays, explorer.rng
-            i, P, cells, normals, status, code = block(
-                i0, stop, b, s, self.oracle, m, P, cells, e, noise.rng, *kernels, a, rng
+            i, P, cells, normals, status, code = bound(
+                i0, stop, b, s, self.oracle, m, P, cells, e, noise.rng, a, rng
             )
             set_llm_counts(learner, P, cells)
             set_noise_arrays(noise, normals, int(e[5][0]))
