@@ -76,7 +76,11 @@ def main() -> None:
         learner = None
         if cutoff:
             learner = LocalLinearMap(
-                robot.home, robot.n_task, config.radius, config.learning_rate, cutoff=float(cutoff)
+                robot.home,
+                robot.n_task,
+                config.learner["radius"],
+                config.learner["learning_rate"],
+                cutoff=float(cutoff),
             )
         return explore(config, robot=robot, learner=learner, compiled=path == "compiled", **extra)
 

@@ -231,7 +231,7 @@ def measure(method: str, axes: str, samples: int, rounds: int) -> dict[str, Any]
     counts = np.empty(samples + 1, dtype=np.int64)
 
     def replay() -> None:
-        model = LocalLinearMap(robot.home, robot.n_task, radius=config.radius)
+        model = LocalLinearMap(robot.home, robot.n_task, radius=config.learner["radius"])
         for i0 in range(0, samples, SAMPLES_PER_CALL):
             llm_reserve(model, SAMPLES_PER_CALL)
             m, P, cells = llm_arrays(model)

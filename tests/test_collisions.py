@@ -156,7 +156,7 @@ def test_the_cli_takes_the_collision_options(tmp_path: Path, capsys: pytest.Capt
     assert main(args) == 0
     config = json.loads((tmp_path / "b" / "config.json").read_text())
     assert (
-        config["collisions"] == "all"
+        config["collisions"]["mode"] == "all"
         and config["resolved"]["collisions"]["obstacles"]["copy"] == OBSTACLES_COPY
     )
 

@@ -11,7 +11,7 @@ import pytest
 
 from gbds.exceptions import CorruptRun, GbdsWarning, InvalidInput
 from gbds.robot.model import Robot
-from gbds.runs.config import RunConfig, eval_target_names
+from gbds.runs.config import RunConfig, build_explorer, build_learner, eval_target_names
 from gbds.runs.run import explore
 from tests.conftest import DATA
 
@@ -25,12 +25,25 @@ from tests.conftest import DATA
         ({"samples": 0}, "samples must be an integer >= 1"),
         ({"seed": -1}, "seed must be an integer >= 0, got -1"),
         ({"eval_every": 2.0}, "eval_every must be an integer"),
-        ({"steps": 0}, "steps must be an integer >= 1"),
+        ({"method": "gb", "steps": 1.5}, "steps must be an integer"),
         ({"radius": "0.1"}, "radius must be a number"),
         ({"sigma": float("nan")}, "sigma must be a finite number"),
-        ({"p_home": True}, "p_home must be a number"),
-        ({"method": "dss"}, "unknown method 'dss'; valid: active, ds, gb, progress"),
-        ({"targets": 3}, "targets must be a non-empty string"),
+        ({"method": "gb", "p_home": True}, "p_home must be a number"),
+        ({"method": "dss"}, "unknown explorer 'dss'; valid: active, ds, gb, progress"),
+        ({"learner": "lmm"}, "unknown learner 'lmm'; valid: llm"),
+        ({"method": "gb", "targets": 3}, "targets must be a non-empty string"),
+        (
+            {"explorer": {"method": "ds", "steps": 4}},
+            "explorer 'ds' has no parameter 'steps'; valid: step_width",
+        ),
+        ({"explorer": 5}, "explorer must be a method name or an object of its parameters"),
+        ({"explorer": {"step_width": 0.1}, "step_width": 0.2}, "step_width is given twice"),
+        ({"explorer": "gb", "method": "ds"}, "method is given twice"),
+        ({"stepwidth": 0.1}, "unknown run option 'stepwidth'; did you mean 'step_width'"),
+        ({"collisions": "some"}, "collisions must be one of none, self, all"),
+        ({"collisions": {"backend": "fcl"}}, "unknown collision backend 'fcl'; valid: coal"),
+        ({"collisions": {"mode": "self", "floor": 0}}, "collisions has no entry 'floor'"),
+        ({"collisions": "self", "obstacles": "wall.json"}, "obstacles must be given with collisions 'all'"),
         ({"keep": [5000]}, "keep count 5000 must be an integer from 1 to 3000"),
         ({"keep": "1000"}, "keep must be a list of sample counts"),
         ({"noise_weights": [1.0, -1.0]}, r"noise_weights\[1\] must be >= 0"),
@@ -56,16 +69,19 @@ def test_what_users_type_is_taken_in_its_canonical_type() -> None:
         robot="ur10",  # type: ignore[arg-type]
         samples=np.int64(3000),  # type: ignore[arg-type]
         seed=np.uint8(4),  # type: ignore[arg-type]
-        radius=np.float32(0.25),  # type: ignore[arg-type]
+        method="gb",
+        radius=np.float32(0.25),
+        steps=np.int16(4),
         keep=(1000, np.int32(2000)),  # type: ignore[arg-type]
         noise_weights=np.array([1, 0.5]),  # type: ignore[arg-type]
         eval_targets="grid45",  # type: ignore[arg-type]
-        targets=Path("t.csv"),  # type: ignore[arg-type]
+        targets=Path("t.csv"),
     )
     assert config.robot == {"spec": "ur10"}
     assert type(config.samples) is int and type(config.seed) is int and config.keep == [1000, 2000]
-    assert type(config.radius) is float and config.noise_weights == [1.0, 0.5]
-    assert config.eval_targets == ["grid45"] and config.targets == "t.csv"
+    assert type(config.learner["radius"]) is float and config.noise_weights == [1.0, 0.5]
+    assert type(config.explorer["steps"]) is int
+    assert config.eval_targets == ["grid45"] and config.explorer["targets"] == "t.csv"
     assert RunConfig.from_json(config.to_json()) == config
 
 
@@ -116,3 +132,63 @@ def test_the_summary_names_the_evaluation_set(tmp_path: Path) -> None:
     assert summary["eval_set"] == str(targets) and summary["eval_note"] is None and "mean_error_m" in summary
     ds = explore(RunConfig(robot=robot, method="ds", samples=500)).summary()  # a 2-D arm: no grid45
     assert ds["eval_set"] is None and "2-D" in ds["eval_note"] and "mean_error_m" not in ds
+
+
+def test_sections_hold_every_parameter_of_their_components() -> None:
+    config = RunConfig(method="active", samples=3000)
+    assert config.explorer == {
+        "method": "active",
+        "step_width": 0.05,
+        "home_period": 100,
+        "cell": 0.1,
+        "p_random": 0.05,
+        "spread": 0.2,
+        "max_tries": 2,
+        "choices": 1,
+        "transit_step": 0.4,
+    }
+    assert config.learner == {
+        "kind": "llm",
+        "radius": 0.03,
+        "learning_rate": 1.0,
+        "cutoff": 3.0,
+        "initial_capacity": 1024,
+    }
+    assert config.collisions == {"backend": "coal", "mode": "none", "obstacles": None}
+    pose = RunConfig(robot={"spec": "panda", "task_axes": "pose"}, method="gb")
+    assert pose.explorer == {"method": "gb", "targets": "grid45", "steps": 5, "p_home": 0.1}
+    assert (pose.learner["radius"], pose.learner["cutoff"]) == (0.05, 1.7)  # the map's pose defaults
+    assert None not in config.to_json()["learner"].values()
+
+
+def test_the_flat_spelling_maps_onto_the_sections() -> None:
+    flat = RunConfig(method="gb", steps=4, radius=0.04, collisions="self", samples=3000)
+    sections = RunConfig(
+        explorer={"method": "gb", "steps": 4},
+        learner={"kind": "llm", "radius": 0.04},
+        collisions={"mode": "self"},
+        samples=3000,
+    )
+    assert (
+        flat
+        == sections
+        == RunConfig(explorer="gb", learner="llm", steps=4, radius=0.04, collisions="self", samples=3000)
+    )
+    assert RunConfig(**flat.flat()) == flat  # the flat spelling of a config makes it again
+    assert flat.flat()["method"] == "gb" and flat.flat()["steps"] == 4 and flat.flat()["collisions"] == "self"
+    # a parameter of another method than the config's is left out, as it was always unused
+    assert RunConfig(method="ds", steps=4, targets="cube27") == RunConfig(method="ds")
+    wall = str(DATA / "obstacles_wall.json")
+    assert RunConfig(collisions="all", obstacles=wall).collisions == {
+        "backend": "coal",
+        "mode": "all",
+        "obstacles": wall,
+    }
+
+
+def test_a_parameters_range_is_checked_by_its_component(coman: Robot) -> None:
+    config = RunConfig(method="gb", steps=0)  # an integer: its range is Goal Babbling's to check
+    with pytest.raises(InvalidInput, match="steps must be an integer >= 1, got 0"):
+        build_explorer(config, coman)
+    with pytest.raises(InvalidInput, match="radius must be"):
+        build_learner(RunConfig(radius=-1.0), coman)

@@ -55,7 +55,9 @@ def test_run_folder_contents(tmp_path: Path) -> None:
     result = explore(small("gb", keep=[2000]), out=tmp_path / "r")
     run = RunFolder.open(tmp_path / "r")
     config = json.loads((tmp_path / "r" / "config.json").read_text())
-    assert config["method"] == "gb" and config["robot"] == {"spec": "coman"}
+    assert config["explorer"] == {"method": "gb", "targets": "grid45", "steps": 5, "p_home": 0.1}
+    assert config["learner"]["kind"] == "llm" and config["collisions"]["backend"] == "coal"
+    assert config["robot"] == {"spec": "coman"} and config["resolved"]["explorer"]["method"] == "gb"
     assert config["resolved"]["joints"][0] == "base_x"
     assert run.n_samples == 3000
     assert run.checkpoints == [2000, 3000]  # resume points that are not kept are dropped
@@ -190,14 +192,14 @@ def test_a_run_with_other_explorer_parameters_is_not_continued(tmp_path: Path) -
     config_path = tmp_path / "r" / "config.json"
     data = json.loads(config_path.read_text())
     # as written by a gbds whose active explorer had no transit step
-    del data["transit_step"], data["explorer"]["transit_step"]
+    del data["explorer"]["transit_step"], data["resolved"]["explorer"]["transit_step"]
     config_path.write_text(json.dumps(data))
     with pytest.raises(RunError, match=r"other explorer parameters .*\(transit_step\)"):
         resume(tmp_path / "r", samples=4000)
-    config_path.write_text(json.dumps({**data, "explorer": [1, 2]}))
-    with pytest.raises(CorruptRun, match="explorer is not an object"):
+    config_path.write_text(json.dumps({**data, "resolved": {**data["resolved"], "explorer": [1, 2]}}))
+    with pytest.raises(CorruptRun, match="explorer record is not an object"):
         resume(tmp_path / "r", samples=4000)
-    data["explorer"]["transit_step"], data["samples"] = 0.4, 4000  # as it was, and a larger budget
+    data["resolved"]["explorer"]["transit_step"], data["samples"] = 0.4, 4000  # as it was, and longer
     config_path.write_text(json.dumps(data))
     assert resume(tmp_path / "r").samples == 4000
 

@@ -72,7 +72,8 @@ def test_sweep_resumes_interrupted_runs_and_refuses_foreign_ones(tmp_path: Path)
     # a finished run whose recorded explorer differs (made by a gbds with other defaults) is not reused
     config_path = Path(job.out, "config.json")
     data = json.loads(config_path.read_text())
-    config_path.write_text(json.dumps({**data, "explorer": {**data["explorer"], "step_width": 0.1}}))
+    record = {**data["resolved"]["explorer"], "step_width": 0.1}
+    config_path.write_text(json.dumps({**data, "resolved": {**data["resolved"], "explorer": record}}))
     [res] = run_sweep([job])
     assert not res.ok and "other explorer parameters" in str(res.error) and "step_width" in str(res.error)
 

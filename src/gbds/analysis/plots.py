@@ -25,6 +25,7 @@ from gbds._io import atomic_write_bytes
 from gbds._typing import FloatArray
 from gbds.exceptions import RunError, ShapeError
 from gbds.robot.task_space import KIND_POSITION, parse_task_axes
+from gbds.runs.config import RunConfig
 from gbds.runs.copies import training_targets
 from gbds.runs.folder import RunFolder
 
@@ -256,7 +257,7 @@ def plot_run(
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise RunError(f"cannot create {out}: {exc}") from None
-    name = f"{run.path.name} ({run.config.get('method', '?')})"
+    name = f"{run.path.name} ({RunConfig.from_json(run.config, run.path / 'config.json').explorer['method']})"
     written = []
     evaluations = [e for e in run.metrics().get("evaluations", []) if "mean_error_m" in e]
     if evaluations:

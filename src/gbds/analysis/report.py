@@ -8,19 +8,16 @@ from typing import Any
 
 import numpy as np
 
-from gbds._state import part
 from gbds.analysis.alpha_shape import alpha_volume
 from gbds.analysis.errors import evaluate_model
 from gbds.analysis.ground_truth import ground_truth_points
 from gbds.exceptions import RunError
-from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.robot.model import Robot
-from gbds.runs.collisions import run_checker
 from gbds.runs.config import RunConfig, eval_target_names
-from gbds.runs.copies import load_run_robot, load_run_targets
+from gbds.runs.copies import load_run_robot, load_run_targets, run_checker
 from gbds.runs.evaluation import reaching_errors_and_angles
 from gbds.runs.folder import RunFolder
-from gbds.runs.run import open_run
+from gbds.runs.run import learner_at, open_run
 from gbds.voxels import (
     coverage,
     coverage_curve,
@@ -31,20 +28,6 @@ from gbds.voxels import (
 )
 
 __all__ = ["analyse_run", "evaluate_run", "learner_at"]
-
-
-def learner_at(run: RunFolder, n: int | None = None) -> LocalLinearMap:
-    """The run's learner as it was checkpointed.
-
-    Args:
-        run: the run folder.
-        n: the number of samples after which it was checkpointed (None: the last checkpoint).
-
-    Returns:
-        The local linear map restored from that checkpoint.
-    """
-    state = run.checkpoint(n)
-    return LocalLinearMap.from_state(part(state, "learner."))
 
 
 def _default_set(config: RunConfig, run: RunFolder, robot: Robot) -> str:
@@ -103,7 +86,7 @@ def evaluate_run(
     evaluation = evaluate_model(robot, learner, X, name=name, samples=n)
     report = evaluation.summary()
     report["run_dir"] = str(run.path)
-    report["n_prototypes"] = learner.n_prototypes
+    report["n_prototypes"] = getattr(learner, "n_prototypes", None)
     checker = run_checker(run, robot)
     if checker is not None:  # the answers q = g(x*), as reached (clipped), that collide
         report["collisions"] = checker.mode

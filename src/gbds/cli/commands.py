@@ -8,7 +8,8 @@ from pathlib import Path
 from typing import Any
 
 from gbds.cli.options import option_terms, print_json, robot_from_args, robot_spec, scene_options
-from gbds.cli.resuming import resume_run, typed_options
+from gbds.cli.parameters import typed_options
+from gbds.cli.resuming import resume_run
 from gbds.cli.summary import announce_size, drive, live_view, print_summary
 from gbds.exceptions import InvalidInput
 
@@ -102,10 +103,10 @@ def _explore_config(args: argparse.Namespace) -> Any:
 def _default_out(args: argparse.Namespace) -> Path:
     import time
 
-    from gbds.runs.config import RunConfig
+    from gbds.runs.sections import EXPLORER
 
     stem = Path(str(args.robot)).name.split(".")[0]
-    method = args.method or RunConfig.method
+    method = args.method or EXPLORER.default
     return Path("runs") / f"{stem}-{method}-seed{args.seed or 0}-{time.strftime('%Y%m%d-%H%M%S')}"
 
 

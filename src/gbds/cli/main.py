@@ -15,11 +15,12 @@ from pathlib import Path
 from typing import Any, NoReturn, TextIO, TypeAlias
 
 from gbds.cli import commands, ik, options
-from gbds.cli.options import PORT, DeprecatedAlias, Once, add_parameter_options, add_robot_options
+from gbds.cli.options import PORT, DeprecatedAlias, Once, add_robot_options
+from gbds.cli.parameters import add_choice_options, add_parameter_options, run_default
 from gbds.cli.values import counts, floats, names, number, whole
 from gbds.exceptions import GbdsError, GbdsWarning
 from gbds.experiments.protocol import EXPERIMENTS
-from gbds.runs.config import RunConfig, method_names
+from gbds.runs.sections import DEFAULT_COLLISIONS
 
 __all__ = ["Parser", "build_parser", "main"]
 
@@ -77,17 +78,11 @@ def _add_explore(sub: Subcommands) -> None:
     )
     add_robot_options(p, optional=True)
     # every option defaults to None: with --resume, what the user typed is checked against the run
+    components = add_choice_options(p)
     p.add_argument(
-        "--method",
-        choices=method_names(),
-        help=f"gb: Goal Babbling, ds: Direction Sampling, active: Direction Sampling towards new space "
-        f"(default {RunConfig.method})",
+        "--samples", type=whole(1), help=f"sample budget, e.g. 1e5 (default {run_default('samples'):g})"
     )
-    p.add_argument(
-        "--samples", type=whole(1), help=f"sample budget, e.g. 1e5 (default {RunConfig.samples:g})"
-    )
-    p.add_argument("--seed", type=whole(0), help=f"the run's seed (default {RunConfig.seed})")
-    p.add_argument("--targets", help="Goal Babbling's targets: a named set (grid45, ...) or a CSV/.npy file")
+    p.add_argument("--seed", type=whole(0), help=f"the run's seed (default {run_default('seed')})")
     p.add_argument(
         "--eval-targets",
         type=names,
@@ -112,7 +107,7 @@ def _add_explore(sub: Subcommands) -> None:
         "--view-port", type=PORT, help="the viewer's port on 127.0.0.1 (default: 7000 or the next free)"
     )
     group = p.add_argument_group("parameters (docs/protocol.md)")
-    add_parameter_options(group)
+    add_parameter_options(group, components)
     group.add_argument(
         "--keep", type=counts, action="extend", metavar="N1,N2", help="sample counts whose learner is kept"
     )
@@ -181,7 +176,9 @@ def _add_workspace(sub: Subcommands) -> None:
     _add_volume_options(p)
     p.add_argument("--seed", type=whole(0), default=0)
     p.add_argument("--mesh", type=Path, help="write the alpha shape's boundary (.ply, .stl, .glb)")
-    options.add_collision_options(p, "keep only the configurations free of collisions", RunConfig.collisions)
+    options.add_collision_options(
+        p, "keep only the configurations free of collisions", DEFAULT_COLLISIONS["mode"]
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=commands.cmd_workspace)
 

@@ -1,6 +1,6 @@
-"""Options shared by the commands: the robot, the run parameters (their defaults read from
-:class:`~gbds.runs.config.RunConfig`), options given once, deprecated spellings, messages in option terms,
-JSON output. The value types (numbers and lists as users type them) are in :mod:`gbds.cli.values`.
+"""Options shared by the commands: the robot, the collision checks, options given once, deprecated
+spellings, messages in option terms, JSON output. The run parameters are in :mod:`gbds.cli.parameters`,
+the value types (numbers and lists as users type them) in :mod:`gbds.cli.values`.
 """
 
 from __future__ import annotations
@@ -11,25 +11,23 @@ import re
 import sys
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import fields
 from typing import Any
 
 import numpy as np
 
 from gbds.cli.values import floats, names, number, whole
 from gbds.exceptions import InvalidInput
-from gbds.learning.local_linear_map import DEFAULT_POSE_RADIUS, DEFAULT_RADIUS
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
 from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE, KIND_POSITION, parse_task_axes
 from gbds.runs.collisions import COLLISIONS
-from gbds.runs.config import RunConfig
+from gbds.runs.config import flat_names
+from gbds.runs.sections import DEFAULT_COLLISIONS
 
 __all__ = [
     "DeprecatedAlias",
     "Once",
     "add_collision_options",
-    "add_parameter_options",
     "add_robot_options",
     "add_scene_options",
     "in_option_terms",
@@ -43,31 +41,6 @@ __all__ = [
 
 #: A port on 127.0.0.1: the viewers' ``--port`` and ``--view-port``.
 PORT = whole(1, 65535)
-#: The help of each RunConfig field that ``gbds explore`` sets by an option of the same name (dashes for
-#: underscores); the default shown is the field's own.
-PARAMETER_HELP = {
-    "radius": "learner radius d [m]",
-    "learning_rate": "learning rate eta",
-    "sigma": "noise amplitude sigma",
-    "sigma_delta": "noise drift sigma_delta",
-    "noise_scale": "target offset [m] that counts as one noise unit",
-    "eff_max": "clip of w_eff",
-    "prismatic_scale": "radians one metre of prismatic travel counts as",
-    "steps": "Goal Babbling: path steps L",
-    "p_home": "Goal Babbling: probability of a return home per path",
-    "step_width": "Direction Sampling: step width eps [m]",
-    "home_period": "Direction Sampling: home posture every N samples",
-    "cell": "active: occupancy cell edge [m]",
-    "p_random": "active, progress: probability of a uniform direction",
-    "max_tries": "active: directions towards one goal before it is given up",
-    "transit_step": "active: target step through visited cells [m]",
-    "max_goals": "progress: goals a region holds before it is split",
-    "progress_window": "progress: recent goals per region whose competence progress is its interest",
-    "p_any_region": "progress: probability of a uniform region instead of one chosen by interest",
-    "goal_margin": "progress: goals lie within this distance of the reached positions' box [m]",
-    "eval_every": "evaluate every N samples",
-    "checkpoint_every": "resume point every N samples",
-}
 
 
 class Once(argparse.Action):
@@ -175,28 +148,9 @@ def add_robot_options(p: argparse.ArgumentParser, optional: bool = False) -> Non
     )
 
 
-#: How RunConfig resolves the defaults that depend on the robot.
-_RESOLVED_DEFAULTS = {
-    "radius": f"{DEFAULT_RADIUS:g} for positions, {DEFAULT_POSE_RADIUS:g} with orientation",
-}
-
-
-def add_parameter_options(group: argparse._ArgumentGroup) -> None:
-    """One option per run parameter of :data:`PARAMETER_HELP`, its default shown from RunConfig.
-
-    Args:
-        group: the argument group to add them to (unset options keep RunConfig's defaults).
-    """
-    by_name = {f.name: f for f in fields(RunConfig)}
-    for name, text in PARAMETER_HELP.items():
-        default = by_name[name].default
-        convert = whole(1) if by_name[name].type == "int" else number()
-        shown = f"{default:g}" if default is not None else _RESOLVED_DEFAULTS[name]
-        group.add_argument(f"--{name.replace('_', '-')}", type=convert, help=f"{text} ({shown})")
-
-
 def add_collision_options(p: argparse.ArgumentParser, what: str, default: str | None = None) -> None:
-    """``--collisions`` and ``--obstacles``: RunConfig's fields of the same names (docs/collisions.md).
+    """``--collisions`` and ``--obstacles``: the mode and file of RunConfig's collision section
+    (docs/collisions.md).
 
     Args:
         p: the command's parser.
@@ -208,7 +162,7 @@ def add_collision_options(p: argparse.ArgumentParser, what: str, default: str | 
         choices=COLLISIONS,
         default=default,
         help=f"{what}: none (the paper's), self, or all: also the --obstacles file's obstacles and floor "
-        f"(default {RunConfig.collisions})",
+        f"(default {DEFAULT_COLLISIONS['mode']})",
     )
     _add_obstacles_option(p, "collisions all: the obstacles file (obstacles and floor, JSON)")
 
@@ -309,7 +263,7 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
 
 #: The names that messages of the library below use for what ``gbds`` options set: run parameters and
 #: robot options.
-_FIELDS = {f.name for f in fields(RunConfig)} - {"robot"} | {
+_FIELDS = set(flat_names()) - {"robot"} | {
     "end_effector",
     "joints",
     "task_axes",

@@ -12,17 +12,17 @@ import ast
 import json
 import re
 from collections.abc import Mapping
-from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
 from gbds.cli.options import print_json, typed_robot
+from gbds.cli.parameters import typed_options
 from gbds.cli.summary import announce_size, drive, live_view, print_summary
 from gbds.exceptions import InvalidInput
 from gbds.robot.task_space import TaskSpace
 from gbds.runs.config import RunConfig
 
-__all__ = ["resume_differences", "resume_run", "typed_options"]
+__all__ = ["resume_differences", "resume_run"]
 
 #: The option of each robot spec key.
 ROBOT_OPTIONS = {
@@ -34,22 +34,6 @@ ROBOT_OPTIONS = {
     "planar_base": "--planar-base",
     "home": "--home",
 }
-
-
-def typed_options(args: argparse.Namespace) -> dict[str, Any]:
-    """The run parameters the user typed, by :class:`RunConfig` field name (the robot apart).
-
-    Args:
-        args: the parsed options of ``gbds explore`` (each None unless typed).
-
-    Returns:
-        Field name -> value, for every field whose option was given.
-    """
-    return {
-        f.name: getattr(args, f.name)
-        for f in fields(RunConfig)
-        if f.name != "robot" and getattr(args, f.name, None) is not None
-    }
 
 
 def _option(difference: str) -> str:

@@ -1,8 +1,8 @@
 """The learned inverse as a tool: postures from a run's (or a model file's) learned map, refined or not.
 
-:class:`LearnedIK` holds a robot, its learned map g (a :class:`~gbds.learning.local_linear_map.
-LocalLinearMap` or any learner with ``predict_batch``) and the region the run explored. ``solve`` answers
-one target or a batch, with one of three refinements:
+:class:`LearnedIK` holds a robot, its learned map g (a learner of
+:data:`~gbds.learning.registry.LEARNERS`, or any with ``predict_batch``) and the region the run
+explored. ``solve`` answers one target or a batch, with one of three refinements:
 
 - ``"none"``: the map's answer clip(g(x*)) (0 steps);
 - ``"feedback"``: model-free, from the map's answer with the robot as a black box (command q, observe
@@ -34,7 +34,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from gbds._state import part
 from gbds._typing import FloatArray, IntArray
 from gbds._validation import as_int, as_matrix, as_vector, positive_float
 from gbds.exceptions import InvalidInput, ShapeError
@@ -43,12 +42,11 @@ from gbds.ik.dls import DEFAULT_MAX_JOINT_STEP, DLS_DAMPING, dls_batch
 from gbds.ik.errors import DEFAULT_ANGLE_TOL, reached
 from gbds.ik.feedback import feedback_refine
 from gbds.ik.region import DEFAULT_CELL, ExploredRegion
-from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.robot.collision import CollisionChecker
 from gbds.robot.model import Robot
-from gbds.runs.collisions import run_checker
-from gbds.runs.copies import load_run_robot
+from gbds.runs.copies import load_run_robot, run_checker
 from gbds.runs.folder import RunFolder
+from gbds.runs.run import learner_at
 
 __all__ = ["DEFAULT_STEPS", "REFINE_MODES", "IKSolution", "LearnedIK"]
 
@@ -143,9 +141,8 @@ class LearnedIK:
         """
         n = None if at is None else as_int(at, "at", minimum=0)
         with RunFolder.open(run_dir) as run:
-            state = run.checkpoint(n)
+            learner = learner_at(run, n)
             n = run.checkpoints[-1] if n is None else n
-            learner = LocalLinearMap.from_state(part(state, "learner."))
             robot = load_run_robot(run)
             x = run.samples(stop=n)["x"] if n > 0 else np.empty((0, robot.n_task))
             region = ExploredRegion.from_points(x[:, : _position_count(robot)], DEFAULT_CELL)

@@ -7,8 +7,7 @@ joints, [rad] or [m]) that starts as the home posture q_home and is trained one 
 :class:`~gbds.learning.model.InverseModel` interface and its allocation-free fast path
 :class:`~gbds.learning.model.FastInverseModel` (``predict_into``, ``update_unchecked``). Its prototypes
 c_p sit on a spatial hash grid (``_llm_grid``), searched (``_llm_search``, ``_llm_forest``), asked
-(``_llm_predict``) and trained (``_llm_update``) by numba kernels, so one ``predict`` + ``update`` costs a
-few microseconds even with 10^5 prototypes.
+(``_llm_predict``) and trained (``_llm_update``) by numba kernels.
 """
 
 from __future__ import annotations
@@ -47,7 +46,6 @@ __all__ = [
     "DEFAULT_POSE_RADIUS",
     "DEFAULT_RADIUS",
     "LocalLinearMap",
-    "map_defaults",
 ]
 
 PathLike = str | os.PathLike[str]
@@ -62,18 +60,6 @@ DEFAULT_RADIUS, DEFAULT_POSE_RADIUS = 0.03, 0.05
 #: neighbours and 0.85^3 of the candidates of 2 d: Goal Babbling's pose samples cost about half
 #: (docs/orientation.md).
 DEFAULT_CUTOFF, DEFAULT_POSE_CUTOFF = 3.0, 1.7
-
-
-def map_defaults(n_task: int) -> tuple[float, float]:
-    """The default radius d [m] and neighbour cutoff [d] of a map of k task dimensions.
-
-    Args:
-        n_task: k.
-
-    Returns:
-        (``DEFAULT_RADIUS``, ``DEFAULT_CUTOFF``) for k <= 3, the ``DEFAULT_POSE_`` pair above.
-    """
-    return (DEFAULT_RADIUS, DEFAULT_CUTOFF) if n_task <= 3 else (DEFAULT_POSE_RADIUS, DEFAULT_POSE_CUTOFF)
 
 
 def _writable_c(a: FloatArray) -> bool:
@@ -132,9 +118,9 @@ class LocalLinearMap:
     Args:
         q_home: home posture q_home (n,) [rad or m], the initial g everywhere.
         n_task: k, the task-space dimension (1 to 6).
-        radius: d [m], prototype spacing and width of the responsibilities (None: :func:`map_defaults`).
-        learning_rate: eta > 0.
-        cutoff: neighbours count within ``cutoff * d`` (None: :func:`map_defaults`); 1 to 10 (at least
+        radius: d [m], prototype spacing and width of the responsibilities (None: :meth:`resolve_defaults`).
+        learning_rate: eta > 0, the size of the gradient step on each sample.
+        cutoff: neighbours count within ``cutoff * d`` (None: :meth:`resolve_defaults`); 1 to 10 (at least
             d, so that the insertion test sees every prototype within d; at most 10, so that b_p >=
             exp(-50) never underflows).
         initial_capacity: prototypes allocated up front (grown by doubling).
@@ -158,10 +144,10 @@ class LocalLinearMap:
         self._q_home = np.array(as_vector(q_home, shape[0], "q_home"), order="C")
         self._k = task_dimension(n_task, MAX_TASK_DIM)
         cap = as_int(initial_capacity, "initial_capacity", minimum=1)
-        default_d, default_cutoff = map_defaults(self._k)
-        self._d = positive_float(default_d if radius is None else radius, "radius", "m")
+        defaults = self.resolve_defaults(self._k)
+        self._d = positive_float(defaults["radius"] if radius is None else radius, "radius", "m")
         self._eta = positive_float(learning_rate, "learning_rate")
-        self._cutoff = as_float(default_cutoff if cutoff is None else cutoff, "cutoff")
+        self._cutoff = as_float(defaults["cutoff"] if cutoff is None else cutoff, "cutoff")
         if not 1.0 <= self._cutoff <= 10.0:
             raise InvalidInput(f"cutoff must be between 1 and 10 (in units of the radius), got {cutoff!r}")
         n = self._q_home.shape[0]
@@ -170,6 +156,20 @@ class LocalLinearMap:
         self._links, self._slots, self._table, self._cells, self._kd_order, self._kd_rows = _indexed(
             self._C, 0, self._k, self._cell()
         )
+
+    @classmethod
+    def resolve_defaults(cls, n_task: int) -> dict[str, float]:
+        """The radius d [m] and neighbour cutoff [d] by default (None) of a map of k task dimensions.
+
+        Args:
+            n_task: k.
+
+        Returns:
+            ``radius`` and ``cutoff``: ``DEFAULT_RADIUS``, ``DEFAULT_CUTOFF`` for k <= 3, else the pose pair.
+        """
+        if n_task > 3:
+            return {"radius": DEFAULT_POSE_RADIUS, "cutoff": DEFAULT_POSE_CUTOFF}
+        return {"radius": DEFAULT_RADIUS, "cutoff": DEFAULT_CUTOFF}
 
     # --- properties -----------------------------------------------------------------------------------
 

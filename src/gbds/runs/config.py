@@ -1,19 +1,22 @@
 """A run's configuration, and the one place where it becomes objects.
 
-:class:`RunConfig` is everything that fixes a run (``config.json``). :func:`build` turns it into the
-robot, the explorer, the learner and the evaluation target sets once; the loop, the viewer, the report and
-the CLI take what was built. The exploratory noise is built by :func:`build_noise` when a run starts,
-from the run's seed. Every default is the default of the component it configures (docs/protocol.md
-says why each value): the dataclass reads them from the constructors' signatures, so a default is
-written once.
+:class:`RunConfig` is everything that fixes a run (``config.json``): one section per role (the explorer,
+the learner, the collision checks: :mod:`gbds.runs.sections`), each naming its component, which the
+role's registry finds (:data:`~gbds.exploration.registry.EXPLORERS`,
+:data:`~gbds.learning.registry.LEARNERS`), and the run's own fields. :func:`build` turns it into the
+robot, the explorer, the learner and the evaluation target sets once, each component from its section and
+what the run supplies (:mod:`gbds.runs.context`); the loop, the viewer, the report and the CLI take what
+was built. The exploratory noise is built by :func:`build_noise` when a run starts, from the run's seed.
+Every default is the default of the component it configures (docs/protocol.md says why each value), read
+from its constructor's signature, so a default is written once.
 """
 
 from __future__ import annotations
 
 import inspect
 import warnings
-from collections.abc import Callable, Mapping
-from dataclasses import asdict, dataclass, field, fields
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -21,13 +24,7 @@ import numpy as np
 
 from gbds._typing import FloatArray
 from gbds.exceptions import CorruptRun, GbdsWarning, InvalidInput
-from gbds.exploration.active import ActiveDirectionSampling
-from gbds.exploration.direction_sampling import DirectionSampling
 from gbds.exploration.explorer import Explorer
-from gbds.exploration.goal_babbling import GoalBabbling
-from gbds.exploration.progress import LearningProgress
-from gbds.exploration.targets import load_targets
-from gbds.learning.local_linear_map import LocalLinearMap, map_defaults
 from gbds.learning.model import InverseModel
 from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import unit_scale
@@ -35,14 +32,14 @@ from gbds.robot.collision import CollisionChecker
 from gbds.robot.collision_matrix import CollisionMatrix
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
-from gbds.robot.task_space import TaskSpace
 from gbds.runs.collisions import COLLISIONS, build_checker
+from gbds.runs.context import RunContext, TargetSets, construct
 from gbds.runs.fields import check_fields
+from gbds.runs.sections import EXPLORER, LEARNER, flat_values, is_flat, own_targets, parameter_names, sections
 from gbds.runs.sizes import bytes_per_sample, estimate_bytes
 
 __all__ = [
     "COLLISIONS",
-    "METHODS",
     "Components",
     "RunConfig",
     "build",
@@ -53,81 +50,111 @@ __all__ = [
     "bytes_per_sample",
     "estimate_bytes",
     "eval_target_names",
+    "flat_names",
     "method_names",
 ]
 
-
-def _default(component: Callable[..., Any], name: str) -> Any:
-    """The default of ``component``'s parameter ``name``: the one place that default is written."""
-    return inspect.signature(component).parameters[name].default
+#: The keys a run folder adds to its config in ``config.json``.
+RUN_KEYS = ("gbds_version", "resolved", "run_id")
 
 
-@dataclass
+def _noise(name: str) -> Any:
+    """The default of the exploratory noise's parameter ``name``: the one place it is written."""
+    return inspect.signature(ExplorationNoise).parameters[name].default
+
+
+@dataclass(init=False)
 class RunConfig:
     """Everything that fixes a run (written to ``config.json``). Units: [m], [rad]; see docs/protocol.md.
 
-    The learner, noise, weight and explorer fields default to their components' defaults. Each field is
-    checked when the config is made (:mod:`gbds.runs.fields`): a wrong type or value raises
-    :class:`~gbds.exceptions.InvalidInput` naming the field; ``robot`` may be given as a plain robot name
-    or file (its ``spec``).
+    Args:
+        robot: the robot spec (``load_robot``'s keyword arguments), or a plain robot name or file.
+        samples: the run's sample budget.
+        seed: the run's seed.
+        eval_targets: the learning curve's target sets (names or files). None: an explorer's own targets
+            (Goal Babbling's), else grid45 when the task space is 3-D, poses81 with an orientation, else
+            none.
+        eval_every: samples between the points of the learning curve.
+        keep: sample counts whose learner state is kept for ``gbds evaluate --at``; the final state
+            always is.
+        checkpoint_every: samples between resume points.
+        explorer: the explorer section: ``{"method": NAME, PARAMETER: value, ...}``, or the method alone.
+        learner: the learner section: ``{"kind": NAME, PARAMETER: value, ...}``, or the kind alone.
+        sigma: the exploratory noise's amplitude sigma.
+        sigma_delta: its drift sigma_delta.
+        noise_scale: the target offset [m] that counts as one noise unit.
+        noise_weights: the noise weights w, one per joint (None: all 1).
+        eff_max: the clip of the efficiency weight w_eff.
+        prismatic_scale: the radians one metre of prismatic travel counts as in the weights.
+        collisions: the collision section (docs/collisions.md): ``{"backend": "coal", "mode": MODE,
+            "obstacles": FILE}``, or the mode alone, one of :data:`COLLISIONS`; "none" keeps the paper's
+            protocol, which ignores collisions; "all" needs the obstacles file (the run keeps a copy).
+        flat: the flat spelling of the sections (``method="gb"``, ``steps=4``, ``radius=0.04``,
+            ``obstacles=FILE``), mapped onto them by :func:`~gbds.runs.sections.sections`.
+
+    The sections are completed with every default of their components when the config is made (a radius
+    None: the map's default for the robot's task space), so ``config.json`` holds every number. Each
+    field is checked (:mod:`gbds.runs.fields`): a wrong one raises :class:`InvalidInput` naming it.
     """
 
-    robot: dict[str, Any] = field(default_factory=lambda: {"spec": "coman"})
-    method: str = "ds"
-    samples: int = 100_000
-    seed: int = 0
-    #: Goal Babbling's target set (a name or a file); also its default evaluation set.
-    targets: str = "grid45"
-    #: The learning curve's target sets (names or files). None: Goal Babbling's training targets for
-    #: Goal Babbling; grid45 for the other methods when the task space is 3-D, else none.
-    eval_targets: list[str] | None = None
-    eval_every: int = 10_000
-    #: Sample counts whose learner state is kept for ``gbds evaluate --at``; the final state always is.
-    keep: list[int] = field(default_factory=list)
-    checkpoint_every: int = 10_000
-    # the learner, the local linear map: radius d [m] and learning rate eta
-    #: None: the map's default for the robot's task space
-    #: (:func:`~gbds.learning.local_linear_map.map_defaults`), resolved when the config is made, so that
-    #: ``config.json`` always holds the number.
-    radius: float | None = None
-    learning_rate: float = _default(LocalLinearMap, "learning_rate")
-    # the exploratory noise E_t(x*) w
-    sigma: float = _default(ExplorationNoise, "sigma")
-    sigma_delta: float = _default(ExplorationNoise, "sigma_delta")
-    noise_scale: float = _default(ExplorationNoise, "scale")
-    noise_weights: list[float] | None = None
-    # the sample weights w_dir * w_eff
-    eff_max: float = 1.0
-    prismatic_scale: float = _default(unit_scale, "prismatic")
-    # the explorers
-    steps: int = _default(GoalBabbling, "steps")
-    p_home: float = _default(GoalBabbling, "p_home")
-    step_width: float = _default(DirectionSampling, "step_width")
-    home_period: int = _default(DirectionSampling, "home_period")
-    # active Direction Sampling
-    cell: float = _default(ActiveDirectionSampling, "cell")
-    p_random: float = _default(ActiveDirectionSampling, "p_random")
-    max_tries: int = _default(ActiveDirectionSampling, "max_tries")
-    transit_step: float = _default(ActiveDirectionSampling, "transit_step")
-    # learning-progress goal exploration
-    max_goals: int = _default(LearningProgress, "max_goals")
-    progress_window: int = _default(LearningProgress, "progress_window")
-    p_any_region: float = _default(LearningProgress, "p_any_region")
-    goal_margin: float = _default(LearningProgress, "goal_margin")
-    #: Collision checks of each command (docs/collisions.md): one of :data:`COLLISIONS`. "none" keeps the
-    #: paper's protocol, which ignores collisions.
-    collisions: str = COLLISIONS[0]
-    #: The obstacles file of collisions "all" (its obstacles and its floor; the run keeps a copy).
-    obstacles: str | None = None
+    robot: dict[str, Any]
+    samples: int
+    seed: int
+    eval_targets: list[str] | None
+    eval_every: int
+    keep: list[int]
+    checkpoint_every: int
+    explorer: dict[str, Any]
+    learner: dict[str, Any]
+    sigma: float
+    sigma_delta: float
+    noise_scale: float
+    noise_weights: list[float] | None
+    eff_max: float
+    prismatic_scale: float
+    collisions: dict[str, Any]
 
-    def __post_init__(self) -> None:
-        types = {f.name: str(f.type) for f in fields(self)}
-        for name, value in check_fields({n: getattr(self, n) for n in types}, types).items():
+    def __init__(
+        self,
+        robot: str | Path | Mapping[str, Any] = "coman",
+        samples: int = 100_000,
+        seed: int = 0,
+        eval_targets: list[str] | None = None,
+        eval_every: int = 10_000,
+        keep: list[int] | tuple[int, ...] = (),
+        checkpoint_every: int = 10_000,
+        explorer: str | Mapping[str, Any] | None = None,
+        learner: str | Mapping[str, Any] | None = None,
+        sigma: float = _noise("sigma"),
+        sigma_delta: float = _noise("sigma_delta"),
+        noise_scale: float = _noise("scale"),
+        noise_weights: list[float] | None = None,
+        eff_max: float = 1.0,
+        prismatic_scale: float = inspect.signature(unit_scale).parameters["prismatic"].default,
+        collisions: str | Mapping[str, Any] | None = None,
+        **flat: Any,
+    ) -> None:
+        scalars = {
+            "robot": robot,
+            "samples": samples,
+            "seed": seed,
+            "eval_targets": eval_targets,
+            "eval_every": eval_every,
+            "keep": keep,
+            "checkpoint_every": checkpoint_every,
+            "sigma": sigma,
+            "sigma_delta": sigma_delta,
+            "noise_scale": noise_scale,
+            "noise_weights": noise_weights,
+            "eff_max": eff_max,
+            "prismatic_scale": prismatic_scale,
+        }
+        types = {f.name: str(f.type) for f in fields(self) if f.name in scalars}
+        for name, value in check_fields(scalars, types).items():
             setattr(self, name, value)
-        if self.method not in METHODS:
-            raise InvalidInput(f"unknown method {self.method!r}; valid: {', '.join(method_names())}")
-        if self.radius is None:
-            self.radius = map_defaults(TaskSpace(self.robot.get("task_axes", "xyz")).k)[0]
+        task_axes = str(self.robot.get("task_axes", "xyz"))
+        for name, section in sections(explorer, learner, collisions, flat, task_axes).items():
+            setattr(self, name, section)
 
     def to_json(self) -> dict[str, Any]:
         """The config as ``config.json`` holds it.
@@ -137,13 +164,23 @@ class RunConfig:
         """
         return asdict(self)
 
+    def flat(self) -> dict[str, Any]:
+        """The config in the flat spelling: every value under the keyword that sets it.
+
+        Returns:
+            The run's fields and :func:`~gbds.runs.sections.flat_values` of its sections.
+        """
+        own = {f.name: getattr(self, f.name) for f in fields(self)}
+        return {**{k: v for k, v in own.items() if k not in _SECTIONS}, **flat_values(own)}
+
     @classmethod
     def from_json(cls, data: Mapping[str, Any], source: str | Path = "config.json") -> RunConfig:
-        """The config a ``config.json`` holds.
+        """The config a ``config.json`` holds; one of a release before sections (flat keys) maps onto them.
 
         Args:
-            data: the JSON object; the keys a run folder adds (``gbds_version``, ``explorer``,
-                ``resolved``, ``run_id``) are ignored.
+            data: the JSON object; the keys a run folder adds (``gbds_version``, ``resolved``, ``run_id``,
+                and the explorer's record of a release before sections, :func:`recorded_explorer`) are
+                ignored.
             source: the file it came from, for the messages.
 
         Returns:
@@ -152,25 +189,40 @@ class RunConfig:
         """
         if not isinstance(data, Mapping):
             raise CorruptRun(f"{source} must hold a JSON object, got {type(data).__name__}")
-        known = set(cls.__dataclass_fields__)
-        unknown = set(data) - known - {"gbds_version", "explorer", "resolved", "run_id"}
+        added = {*RUN_KEYS, *(("explorer",) if is_flat(data) else ())}
+        given = {k: v for k, v in data.items() if k not in added}
+        unknown = set(given) - set(flat_names())
         if unknown:
             raise CorruptRun(f"{source} has unknown keys {sorted(unknown)}")
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", GbdsWarning)  # said when the run was made
-                return cls(**{k: v for k, v in data.items() if k in known})
+                return cls(**given)
         except InvalidInput as exc:
             raise CorruptRun(f"{source}: {exc}") from None
+
+
+#: The fields that are sections.
+_SECTIONS = (EXPLORER.section, LEARNER.section, "collisions")
+
+
+def flat_names() -> list[str]:
+    """Every keyword :class:`RunConfig` takes: its fields, and the flat spellings of its sections.
+
+    Returns:
+        The names, the fields first.
+    """
+    own = [n for n in inspect.signature(RunConfig).parameters if n != "flat"]
+    return own + sorted(parameter_names() | {"method", "obstacles"} - set(own))
 
 
 def method_names() -> list[str]:
     """The exploration methods' names, as ``--method`` takes them.
 
     Returns:
-        The sorted names.
+        The sorted names (the registered explorers and those of installed packages' entry points).
     """
-    return sorted(METHODS)
+    return EXPLORER.registry.names()
 
 
 def build_robot(config: RunConfig) -> Robot:
@@ -185,66 +237,8 @@ def build_robot(config: RunConfig) -> Robot:
     return load_robot_spec(config.robot)
 
 
-def _goal_babbling(config: RunConfig, robot: Robot, targets: _Targets) -> Explorer:
-    return GoalBabbling(
-        targets(config.targets), steps=config.steps, p_home=config.p_home, task_space=robot.task_space
-    )
-
-
-def _direction_sampling(config: RunConfig, robot: Robot, targets: _Targets) -> Explorer:
-    return DirectionSampling(step_width=config.step_width, home_period=config.home_period)
-
-
-def _active_direction_sampling(config: RunConfig, robot: Robot, targets: _Targets) -> Explorer:
-    return ActiveDirectionSampling(
-        step_width=config.step_width,
-        home_period=config.home_period,
-        cell=config.cell,
-        p_random=config.p_random,
-        max_tries=config.max_tries,
-        transit_step=config.transit_step,
-    )
-
-
-def _learning_progress(config: RunConfig, robot: Robot, targets: _Targets) -> Explorer:
-    return LearningProgress(
-        step_width=config.step_width,
-        home_period=config.home_period,
-        max_goals=config.max_goals,
-        progress_window=config.progress_window,
-        p_any_region=config.p_any_region,
-        p_random=config.p_random,
-        goal_margin=config.goal_margin,
-    )
-
-
-class _Targets:
-    """Target sets of one robot by name or file, each loaded once (Goal Babbling's targets are usually
-    the learning curve's too)."""
-
-    def __init__(self, robot: Robot, files: Mapping[str, Path] | None = None) -> None:
-        self.robot = robot
-        self.files = dict(files or {})  # a run's copies of its target files, by the spec they copy
-        self._loaded: dict[str, FloatArray] = {}
-
-    def __call__(self, spec: str) -> FloatArray:
-        if spec not in self._loaded:
-            source = self.files.get(spec, spec)
-            self._loaded[spec] = load_targets(source, self.robot)
-        return self._loaded[spec]
-
-
-#: Exploration methods by their CLI name: each builds its explorer from a config and a robot.
-METHODS: dict[str, Callable[[RunConfig, Robot, _Targets], Explorer]] = {
-    "gb": _goal_babbling,
-    "ds": _direction_sampling,
-    "active": _active_direction_sampling,
-    "progress": _learning_progress,
-}
-
-
 def build_explorer(config: RunConfig, robot: Robot) -> Explorer:
-    """The explorer of ``config.method`` for ``robot``, not yet started.
+    """The explorer of ``config.explorer`` for ``robot``, not yet started.
 
     Args:
         config: the run's config.
@@ -253,20 +247,20 @@ def build_explorer(config: RunConfig, robot: Robot) -> Explorer:
     Returns:
         A fresh explorer.
     """
-    return METHODS[config.method](config, robot, _Targets(robot))
+    return construct(EXPLORER.registry, EXPLORER.key, config.explorer, RunContext(robot, TargetSets(robot)))
 
 
-def build_learner(config: RunConfig, robot: Robot) -> LocalLinearMap:
-    """The run's learner: a local linear map that starts as g(x*) = q_home.
+def build_learner(config: RunConfig, robot: Robot) -> InverseModel:
+    """The learner of ``config.learner`` (the local linear map: it starts as g(x*) = q_home).
 
     Args:
-        config: the run's config (radius d [m], learning rate eta).
+        config: the run's config.
         robot: the run's robot (its home posture q_home and task dimension k).
 
     Returns:
-        A learner without prototypes.
+        A learner that has learnt nothing.
     """
-    return LocalLinearMap(robot.home, robot.n_task, radius=config.radius, learning_rate=config.learning_rate)
+    return construct(LEARNER.registry, LEARNER.key, config.learner, RunContext(robot, TargetSets(robot)))
 
 
 def build_noise(config: RunConfig, robot: Robot, rng: np.random.Generator) -> ExplorationNoise:
@@ -304,9 +298,10 @@ class Components:
         explorer: the explorer (fresh: the loop starts it).
         learner: the inverse estimate g(x*).
         eval_sets: the learning curve's target sets by name, each (N, k) [m] (empty: no curve).
-        training_targets: Goal Babbling's targets (N, k) [m] (None for the other methods).
+        training_targets: the explorer's own targets (N, k) [m], Goal Babbling's (None for explorers
+            without).
         eval_note: why there is no evaluation set, when there is none.
-        checker: the collision checks of ``config.collisions`` (None: collisions "none").
+        checker: the collision checks of ``config.collisions`` (None: mode "none").
     """
 
     config: RunConfig
@@ -322,8 +317,9 @@ class Components:
 def eval_target_names(config: RunConfig, robot: Robot) -> tuple[list[str], str | None]:
     """The learning curve's target sets of a run: ``config.eval_targets``, else the default.
 
-    The default is Goal Babbling's training targets for Goal Babbling; for the other methods ``grid45``
-    when the robot's task space is 3-D (it is a 3-D grid), else none.
+    The default is the explorer's own targets for an explorer that takes targets (Goal Babbling); for the
+    others ``poses81`` for a task space with orientation, ``grid45`` when it is 3-D (a 3-D grid), else
+    none.
 
     Args:
         config: the run's config.
@@ -335,8 +331,8 @@ def eval_target_names(config: RunConfig, robot: Robot) -> tuple[list[str], str |
     if config.eval_targets is not None:
         names = list(config.eval_targets)
         return names, None if names else "no evaluation set was given (eval_targets is empty)"
-    if config.method == "gb":
-        return [config.targets], None
+    if (own := own_targets(config.explorer)) is not None:
+        return [own], None
     if robot.task_space.has_orientation:
         return ["poses81"], None
     if robot.n_task == 3:
@@ -363,8 +359,8 @@ def build(
     Args:
         config: the run's config.
         robot: the robot, if already built (else it is loaded from ``config.robot``).
-        explorer: an explorer to use instead of the one of ``config.method`` (any :class:`Explorer`).
-        learner: a learner to use instead of the local linear map (any :class:`InverseModel`).
+        explorer: an explorer to use instead of the one of ``config.explorer`` (any :class:`Explorer`).
+        learner: a learner to use instead of the one of ``config.learner`` (any :class:`InverseModel`).
         eval_sets: the learning curve's target sets by name, each (N, k) [m], instead of
             ``config.eval_targets``.
         target_files: files to read instead of the target files the config names, by the name the config
@@ -372,29 +368,33 @@ def build(
         checker: the collision checks, if already built for ``config`` (else
             :func:`~gbds.runs.collisions.build_checker`).
         matrix: the collision matrix to build the checker with (a run folder's copy; None: sampled).
-        obstacles: the obstacles file to read instead of ``config.obstacles`` (a run folder's copy).
+        obstacles: the obstacles file to read instead of the config's (a run folder's copy).
 
     Returns:
         The components of the run.
     """
     robot = robot if robot is not None else build_robot(config)
-    targets = _Targets(robot, target_files)
+    targets = TargetSets(robot, target_files)
     if eval_sets is not None:
         sets, note = dict(eval_sets), None if eval_sets else "no evaluation set was given"
     else:
         names, note = eval_target_names(config, robot)
         sets = {n: targets(n) for n in names}
+    context, own = RunContext(robot, targets), own_targets(config.explorer)
+    if explorer is None:
+        explorer = construct(EXPLORER.registry, EXPLORER.key, config.explorer, context)
+    if learner is None:
+        learner = construct(LEARNER.registry, LEARNER.key, config.learner, context)
+    if checker is None:
+        obstacles = obstacles if obstacles is not None else config.collisions["obstacles"]
+        checker = build_checker(config.collisions["mode"], robot, obstacles, matrix)
     return Components(
         config=config,
         robot=robot,
-        explorer=explorer if explorer is not None else METHODS[config.method](config, robot, targets),
-        learner=learner if learner is not None else build_learner(config, robot),
+        explorer=explorer,
+        learner=learner,
         eval_sets=sets,
-        training_targets=targets(config.targets) if config.method == "gb" else None,
+        training_targets=targets(own) if own is not None else None,
         eval_note=note,
-        checker=checker
-        if checker is not None
-        else build_checker(
-            config.collisions, robot, obstacles if obstacles is not None else config.obstacles, matrix
-        ),
+        checker=checker,
     )

@@ -5,10 +5,12 @@ added) is written to ``RUN/robot.urdf`` and every target *file* the run uses (Go
 file among the evaluation sets) to ``RUN/targets/``. ``config.json``'s ``resolved`` records what the robot
 became (its name, end-effector, task axes, learned joints, locked values, home posture and position,
 package folders) and, for each copy, its SHA-256, the original file and the SHA-256 of the original's
-bytes. :func:`load_run_robot`, :func:`load_run_targets` and :func:`run_components` read the copies (the
-report, the plots, ``resume``), check them against their recorded SHA-256 and warn
-(:class:`~gbds.exceptions.GbdsWarning`) when the original file still exists and has changed since. Run
-folders of an older gbds have no copies: their robot and targets are loaded from the original spec.
+bytes; the run adds the explorer's parameters as built (``resolved.explorer``). :func:`load_run_robot`,
+:func:`load_run_targets` and :func:`run_components` read the copies (the report, the plots, ``resume``),
+check them against their recorded SHA-256 and warn (:class:`~gbds.exceptions.GbdsWarning`) when the
+original file still exists and has changed since; :func:`run_checker` and :func:`run_obstacles` rebuild
+the collision checks from theirs (:mod:`gbds.runs.collisions`). Run folders of an older gbds have no
+copies: their robot and targets are loaded from the original spec.
 """
 
 from __future__ import annotations
@@ -25,14 +27,18 @@ from gbds._typing import FloatArray
 from gbds.exceptions import CorruptRun, GbdsWarning
 from gbds.exploration.pose_targets import is_pose_set
 from gbds.exploration.targets import is_named_set, load_targets
+from gbds.robot.collision import CollisionChecker
+from gbds.robot.collision_matrix import CollisionMatrix
 from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
+from gbds.robot.obstacles import Obstacles, load_obstacles
 from gbds.robot.spec import load_robot_spec
 from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE, KIND_POSITION, parse_task_axes
-from gbds.runs.collisions import collision_copies, collision_files
+from gbds.runs.collisions import build_checker, collision_copies, collision_files
 from gbds.runs.config import Components, RunConfig, build
 from gbds.runs.folder import RunFolder
 from gbds.runs.records import sha256
+from gbds.runs.sections import own_targets, recorded_explorer
 
 __all__ = [
     "ROBOT_COPY",
@@ -40,8 +46,10 @@ __all__ = [
     "check_rebuilt_home",
     "load_run_robot",
     "load_run_targets",
+    "run_checker",
     "run_components",
     "run_files",
+    "run_obstacles",
     "training_targets",
 ]
 
@@ -108,7 +116,8 @@ def run_files(config: RunConfig, components: Components) -> tuple[dict[str, byte
         "eval_targets": list(components.eval_sets),
         "targets": {},
     }
-    specs = ([config.targets] if config.method == "gb" else []) + list(components.eval_sets)
+    own = own_targets(config.explorer)
+    specs = ([own] if own is not None else []) + list(components.eval_sets)
     for spec in dict.fromkeys(specs):
         path = Path(spec)
         if is_named_set(spec) or not path.is_file():
@@ -267,24 +276,34 @@ def load_run_targets(run: RunFolder, spec: str, robot: Robot | None = None) -> F
 
 
 def training_targets(run: RunFolder, robot: Robot | None = None) -> FloatArray | None:
-    """Goal Babbling's targets of the run.
+    """The explorer's own targets of the run (Goal Babbling's).
 
     Args:
         run: the run folder.
         robot: the run's robot, if already loaded.
 
     Returns:
-        The targets (M, k) [m] as the explorer recorded them (else from the run's copy), or None for the
-        other methods.
+        The targets (M, k) [m] as the explorer recorded them (else from the run's copy), or None for
+        explorers without targets.
     """
-    if run.config.get("method") != "gb":
+    spec = own_targets(_config(run).explorer)
+    if spec is None:
         return None
-    explorer = run.config.get("explorer")
+    explorer = recorded_explorer(run.config)
     if isinstance(explorer, dict) and isinstance(explorer.get("targets"), list):
         targets = np.asarray(explorer["targets"], dtype=np.float64)
         return targets if targets.ndim == 2 else targets.reshape(len(targets), -1)
-    spec = run.config.get("targets")
-    return load_run_targets(run, spec, robot) if isinstance(spec, str) else None
+    return load_run_targets(run, spec, robot)
+
+
+def _config(run: RunFolder) -> RunConfig:
+    return RunConfig.from_json(run.config, run.path / "config.json")
+
+
+def _collisions(run: RunFolder, config: RunConfig) -> tuple[str, CollisionMatrix | None, Path | None]:
+    """The run's collision mode, and its copies of the matrix and the obstacles file it needs."""
+    mode = config.collisions["mode"]
+    return (mode, *collision_copies(run, mode))
 
 
 def run_components(run: RunFolder, config: RunConfig | None = None) -> Components:
@@ -298,8 +317,35 @@ def run_components(run: RunFolder, config: RunConfig | None = None) -> Component
         The components, fresh: the robot from the URDF copy, the targets from their copies, the collision
         checks from the stored matrix and obstacles (:mod:`gbds.runs.collisions`).
     """
-    config = config if config is not None else RunConfig.from_json(run.config, run.path / "config.json")
-    matrix, obstacles = collision_copies(run, config.collisions)
+    config = config if config is not None else _config(run)
+    _, matrix, obstacles = _collisions(run, config)
     return build(
         config, robot=load_run_robot(run), target_files=_target_files(run), matrix=matrix, obstacles=obstacles
     )
+
+
+def run_checker(run: RunFolder, robot: Robot) -> CollisionChecker | None:
+    """The checks a run made of its commands, for what reads the run (the report, the learned IK).
+
+    Args:
+        run: the run folder.
+        robot: its robot (:func:`load_run_robot`).
+
+    Returns:
+        The checker of the run's mode, from its copies; None for mode "none" (and runs before the checks).
+    """
+    mode, matrix, obstacles = _collisions(run, _config(run))
+    return build_checker(mode, robot, obstacles, matrix)
+
+
+def run_obstacles(run: RunFolder) -> Obstacles | None:
+    """What a run explored among, for the viewer: the obstacles and floor of its mode "all".
+
+    Args:
+        run: the run folder.
+
+    Returns:
+        The obstacles from the run's copy of their file; None for the other modes.
+    """
+    _, _, path = _collisions(run, _config(run))
+    return None if path is None else load_obstacles(path)

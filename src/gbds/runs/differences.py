@@ -10,13 +10,12 @@ from __future__ import annotations
 import inspect
 import json
 from collections.abc import Mapping
-from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
 from gbds.exceptions import InvalidInput
 from gbds.robot.loading import load_robot
-from gbds.runs.config import RunConfig
+from gbds.runs.config import RunConfig, flat_names
 
 __all__ = ["config_differences"]
 
@@ -60,20 +59,24 @@ def config_differences(config: RunConfig, given: Mapping[str, Any]) -> list[str]
 
     Args:
         config: the run's config.
-        given: options by :class:`~gbds.runs.config.RunConfig` field name (values as the config would
-            hold them), and ``"robot"``: a robot spec (``load_robot``'s arguments).
+        given: options by the keyword of :class:`~gbds.runs.config.RunConfig` that sets them, in its flat
+            spelling (``method``, ``step_width``, ``collisions``; values as the config would hold them),
+            and ``"robot"``: a robot spec (``load_robot``'s arguments).
 
     Returns:
         One line per difference, ``"name: run has X, given Y"`` (``"robot.KEY: ..."`` for the robot's
         options), in the order given; empty when everything agrees. A ``samples`` larger than the run's
-        is not a difference (it extends the run).
+        is not a difference (it extends the run), nor a parameter of another component than the run's
+        (which the run's config leaves out).
     """
-    known = {f.name for f in fields(RunConfig)}
+    known, flat = flat_names(), config.flat()
     out = []
     for name, value in given.items():
-        if name not in known:
-            raise InvalidInput(f"unknown run option {name!r}; valid: {', '.join(sorted(known))}")
-        have = getattr(config, name)
+        if name not in known or name == "explorer" or (isinstance(value, Mapping) and name != "robot"):
+            raise InvalidInput(f"unknown run option {name!r}; valid: {', '.join(sorted(flat))}")
+        if name not in flat:
+            continue
+        have = flat[name]
         if name == "robot":
             run_robot, given_robot = _robot_options(have), _robot_options(value)
             for key in sorted(run_robot.keys() | given_robot.keys()):

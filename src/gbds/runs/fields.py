@@ -5,9 +5,11 @@
 non-negative, real numbers real, ``robot`` a spec object with ``load_robot``'s keys (a plain string is the
 robot's ``spec``; a misspelt key is named with the closest valid one), ``keep`` counts within the run,
 ``noise_weights`` non-negative numbers (all zero: a :class:`~gbds.exceptions.GbdsWarning`, since the
-robot would never leave its home posture), ``eval_targets`` a list of target set names or files, and
-``collisions`` one of :data:`~gbds.runs.collisions.COLLISIONS`, with ``obstacles`` (a file) exactly when
-it is "all".
+robot would never leave its home posture) and ``eval_targets`` a list of target set names or files.
+A component's parameter is checked against its annotation (:func:`check_value`: an ``int`` an integer, a
+``float`` a real number, a ``str`` a non-empty string); its range is the component's to check when it is
+built. The collision section's ``mode`` is one of :data:`~gbds.runs.collisions.COLLISIONS`, with
+``obstacles`` (a file) exactly when it is "all" (:func:`check_collisions`).
 """
 
 from __future__ import annotations
@@ -27,12 +29,22 @@ from gbds.exceptions import GbdsWarning, InvalidInput
 from gbds.robot.loading import load_robot
 from gbds.runs.collisions import COLLISIONS
 
-__all__ = ["ROBOT_KEYS", "check_fields", "check_robot"]
+__all__ = [
+    "ROBOT_KEYS",
+    "annotation_kinds",
+    "check_collisions",
+    "check_fields",
+    "check_robot",
+    "check_text",
+    "check_value",
+]
 
 #: The keys of a robot spec: ``load_robot``'s parameters.
 ROBOT_KEYS = tuple(inspect.signature(load_robot).parameters)
 #: Integer fields that may be 0 (every other integer field is a count >= 1).
 _MAY_BE_ZERO = {"seed"}
+#: The collision backends there are: the coal checker of :mod:`gbds.robot.collision`.
+_BACKENDS = ("coal",)
 
 
 def check_fields(values: Mapping[str, Any], types: Mapping[str, str]) -> dict[str, Any]:
@@ -56,25 +68,75 @@ def check_fields(values: Mapping[str, Any], types: Mapping[str, str]) -> dict[st
         else:
             out[name] = value
     out["robot"] = check_robot(values["robot"])
-    for name in ("method", "targets", "collisions"):
-        out[name] = _text(values[name], name)
-    out["obstacles"] = None if values["obstacles"] is None else _text(values["obstacles"], "obstacles")
-    _check_collisions(out["collisions"], out["obstacles"])
     out["keep"] = _counts(values["keep"], out["samples"])
     out["noise_weights"] = _weights(values["noise_weights"])
     out["eval_targets"] = _names(values["eval_targets"])
-    out["radius"] = None if values["radius"] is None else _real(values["radius"], "radius")
     return out
 
 
-def _check_collisions(collisions: str, obstacles: str | None) -> None:
-    if collisions not in COLLISIONS:
-        raise InvalidInput(f"collisions must be one of {', '.join(COLLISIONS)}, got {collisions!r}")
-    if (obstacles is not None) != (collisions == "all"):
+def check_collisions(section: Mapping[str, Any]) -> dict[str, Any]:
+    """The collision section: its backend's name, its mode and its obstacles file.
+
+    Args:
+        section: ``backend``, ``mode`` and ``obstacles`` (a file with mode "all", else None).
+
+    Returns:
+        The section checked, the file as a string.
+    """
+    backend = check_text(section["backend"], "collision backend")
+    mode, obstacles = check_text(section["mode"], "collisions"), section["obstacles"]
+    obstacles = None if obstacles is None else check_text(obstacles, "obstacles")
+    if backend not in _BACKENDS:
+        raise InvalidInput(f"unknown collision backend {backend!r}; valid: {', '.join(_BACKENDS)}")
+    if mode not in COLLISIONS:
+        raise InvalidInput(f"collisions must be one of {', '.join(COLLISIONS)}, got {mode!r}")
+    if (obstacles is not None) != (mode == "all"):
         raise InvalidInput(
             "obstacles must be given with collisions 'all' (an obstacles file), and only then; "
-            f"got collisions {collisions!r} and obstacles {obstacles!r}"
+            f"got collisions {mode!r} and obstacles {obstacles!r}"
         )
+    return {"backend": backend, "mode": mode, "obstacles": obstacles}
+
+
+def annotation_kinds(annotation: object) -> set[str]:
+    """The types an annotation names, as written: ``"float | None"`` -> {"float", "None"}.
+
+    Args:
+        annotation: a string (under ``from __future__ import annotations``) or a type (taken by its name).
+
+    Returns:
+        The names of the union's members.
+    """
+    text = annotation if isinstance(annotation, str) else getattr(annotation, "__name__", str(annotation))
+    return {kind.strip() for kind in text.replace("NoneType", "None").split("|")}
+
+
+def check_value(value: object, annotation: object, name: str) -> Any:
+    """A component's parameter as its annotation declares it, JSON-ready.
+
+    Args:
+        value: what the caller gave.
+        annotation: the constructor's annotation (``"float | None"``; a type is taken by its name); one
+            of other types than int, float, bool, str and None takes any value.
+        name: the parameter, for the message.
+
+    Returns:
+        ``value``: numpy numbers as Python ones, paths as strings.
+    """
+    kinds = annotation_kinds(annotation)
+    if not kinds <= {"int", "float", "bool", "str", "None"}:
+        return value.item() if isinstance(value, np.generic) else value
+    if value is None and "None" in kinds:
+        return None
+    if "bool" in kinds and isinstance(value, bool | np.bool_):
+        return bool(value)
+    if "float" in kinds:
+        return _real(value, name)
+    if "int" in kinds:
+        return as_int(value, name)
+    if "str" in kinds:
+        return check_text(value, name)
+    raise InvalidInput(f"{name} must be {' or '.join(sorted(kinds - {'None'}))}, got {value!r}")
 
 
 def check_robot(spec: object) -> dict[str, Any]:
@@ -113,7 +175,16 @@ def _real(value: object, name: str) -> float | int:
     return value.item() if isinstance(value, np.generic) else value
 
 
-def _text(value: object, name: str) -> str:
+def check_text(value: object, name: str) -> str:
+    """A non-empty string (a path as its string).
+
+    Args:
+        value: what the caller gave.
+        name: what it is, for the message.
+
+    Returns:
+        The string.
+    """
     if isinstance(value, Path):
         return str(value)
     if not isinstance(value, str) or not value:
@@ -152,4 +223,4 @@ def _names(value: object) -> list[str] | None:
         value = [value]
     if not isinstance(value, list | tuple):
         raise InvalidInput(f"eval_targets must be a list of target set names or files, got {value!r}")
-    return [_text(v, "each of eval_targets") for v in value]
+    return [check_text(v, "each of eval_targets") for v in value]

@@ -20,25 +20,34 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gbds._io import free_bytes, human_bytes
+from gbds._state import part
 from gbds._typing import FloatArray
 from gbds._validation import as_int
 from gbds._version import __version__
 from gbds.exceptions import CorruptRun, DiskFull, RunError
 from gbds.exploration.explorer import Explorer
-from gbds.learning.local_linear_map import LocalLinearMap
-from gbds.learning.model import InverseModel
+from gbds.learning.model import FastInverseModel, InverseModel
 from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import sample_weight
 from gbds.robot.collision import CollisionChecker
 from gbds.robot.model import Robot
-from gbds.runs.config import Components, RunConfig, build
+from gbds.runs.config import Components, RunConfig, build, build_learner
 from gbds.runs.copies import run_components, run_files
 from gbds.runs.differences import config_differences
 from gbds.runs.folder import SAMPLE_COLUMNS, RunFolder
 from gbds.runs.loop import Loop, Observer
+from gbds.runs.sections import LEARNER, recorded_explorer
 from gbds.runs.sizes import block_size, bytes_per_sample, estimate_bytes
 
-__all__ = ["RunResult", "check_explorer", "config_differences", "explore", "open_run", "resume"]
+__all__ = [
+    "RunResult",
+    "check_explorer",
+    "config_differences",
+    "explore",
+    "learner_at",
+    "open_run",
+    "resume",
+]
 
 
 @dataclass
@@ -107,8 +116,8 @@ def explore(
         config: what fixes the run.
         out: the new run folder (None: nothing is written).
         robot: the robot, if already built.
-        explorer: an explorer instead of the one of ``config.method`` (fresh; the loop starts it).
-        learner: a learner instead of the local linear map.
+        explorer: an explorer instead of the one of ``config.explorer`` (fresh; the loop starts it).
+        learner: a learner instead of the one of ``config.learner``.
         eval_targets: the learning curve's targets (N, k) [m], or target sets by name, instead of
             ``config.eval_targets``.
         observer: watches the samples (the live view), every ``observe_every`` samples.
@@ -137,8 +146,7 @@ def explore(
     files, resolved = run_files(config, components)
     data = config.to_json()
     data["gbds_version"] = __version__
-    data["resolved"] = resolved
-    data["explorer"] = loop.explorer.config()
+    data["resolved"] = {**resolved, "explorer": loop.explorer.config()}
     with RunFolder.create(out, data, files) as run:
         return _drive(loop, run, observer, observe_every, progress, components.eval_note)
 
@@ -168,6 +176,21 @@ def open_run(run_dir: str | Path) -> tuple[RunConfig, RunFolder]:
     return RunConfig.from_json(run.config, run.path / "config.json"), run
 
 
+def learner_at(run: RunFolder, n: int | None = None) -> InverseModel:
+    """A run's learner as it was checkpointed, rebuilt by the class of its config's learner kind.
+
+    Args:
+        run: the run folder.
+        n: the number of samples after which it was checkpointed (None: the last checkpoint).
+
+    Returns:
+        The learner restored from that checkpoint (``from_state``).
+    """
+    config = RunConfig.from_json(run.config, run.path / "config.json")
+    learner = LEARNER.registry[config.learner[LEARNER.key]]
+    return learner.from_state(part(run.checkpoint(n), "learner."))
+
+
 def check_explorer(run: RunFolder, explorer: Explorer) -> None:
     """Refuse to continue or reuse a run whose recorded explorer parameters differ from ``explorer``'s.
 
@@ -175,14 +198,16 @@ def check_explorer(run: RunFolder, explorer: Explorer) -> None:
     another algorithm (a missing key reads as its current default in :class:`RunConfig`).
 
     Args:
-        run: the run folder (its ``config.json`` records the explorer's parameters).
+        run: the run folder (its ``config.json`` records the explorer's parameters,
+            :func:`~gbds.runs.config.recorded_explorer`).
         explorer: the explorer this gbds builds from the run's config.
     """
-    stored = run.config.get("explorer")
+    try:
+        stored = recorded_explorer(run.config)
+    except CorruptRun as exc:
+        raise CorruptRun(f"{run.path}: {exc}") from None
     if stored is None:
         return
-    if not isinstance(stored, dict):
-        raise CorruptRun(f"{run.path}: config.json's explorer is not an object")
     current = json.loads(json.dumps(explorer.config()))
     if stored != current:
         differ = sorted(k for k in stored.keys() | current.keys() if stored.get(k) != current.get(k))
@@ -271,7 +296,7 @@ def _drive(
     total = config.samples
     keep = set(config.keep) | {total}
     block = block_size(config)
-    _compile(loop.robot)
+    _compile(loop)
     loop.compiled_path()  # compiles its kernels (or loads them from the cache) outside the timing
     started, t0 = time.perf_counter(), loop.t
 
@@ -314,13 +339,15 @@ def _drive(
     return result
 
 
-def _compile(robot: Robot) -> None:
+def _compile(loop: Loop) -> None:
     """Run each numba kernel of the loop once on throwaway objects: the first call compiles (or loads
     the cache), and a run's reported throughput should not include that."""
+    robot = loop.robot
     q, x = robot.home.copy(), robot.home_position.copy()
-    learner = LocalLinearMap(robot.home, robot.n_task)  # the built-in learner's kernels, whatever the run's
-    learner.predict_into(x, q.copy())
-    learner.update_unchecked(x, q, 0.5)
+    learner = build_learner(loop.config, robot)  # the config's learner's kernels, whatever the run's
+    if isinstance(learner, FastInverseModel):
+        learner.predict_into(x, q.copy())
+        learner.update_unchecked(x, q, 0.5)
     learner.predict_batch(x[None])
     noise = ExplorationNoise(robot.n_joints, robot.n_task, rng=0, lower=robot.lower, upper=robot.upper)
     noise.perturb_into(x, q.copy())

@@ -28,8 +28,7 @@ from gbds.exceptions import GbdsError, InvalidInput
 from gbds.exploration.explorer import EVENT_CUT
 from gbds.robot.model import Robot
 from gbds.robot.obstacles import Obstacles
-from gbds.runs.collisions import run_obstacles
-from gbds.runs.copies import load_run_robot, training_targets
+from gbds.runs.copies import load_run_robot, run_obstacles, training_targets
 from gbds.runs.folder import RunFolder
 from gbds.viewer._animation import CompactAnimation, key_posture, serve_until_interrupted, write_page
 from gbds.viewer._meshcat import meshcat, mg
