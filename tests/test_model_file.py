@@ -257,15 +257,27 @@ def test_mistyped_resolved_values_are_refused(saved: Path) -> None:
         read_parts(_rewrite(saved, entries, reseal=True))
 
 
-def test_only_a_local_linear_map_is_saved(run_ik: LearnedIK, tmp_path: Path) -> None:
+def test_only_a_registered_learner_is_saved(run_ik: LearnedIK, tmp_path: Path) -> None:
     class Other:
         def predict_batch(self, X: Any) -> Any:
             return np.zeros((len(X), run_ik.robot.n_joints))
 
     ik = LearnedIK(run_ik.robot, Other(), run_ik.region)
-    with pytest.raises(InvalidInput, match="only a LocalLinearMap can be saved"):
+    with pytest.raises(InvalidInput, match=r"only a registered learner \(llm\) can be saved .* not Other"):
         write_model(tmp_path / "x.npz", ik)
     assert not (tmp_path / "x.npz").exists()
+
+
+def test_the_file_records_its_learners_kind(saved: Path) -> None:
+    entries = _entries(saved)
+    assert str(entries["learner_kind"]) == "llm"
+    del entries["learner_kind"]  # a file written before learners had names: a local linear map
+    assert isinstance(read_parts(_rewrite(saved, entries, reseal=True)).learner, LocalLinearMap)
+    entries["learner_kind"] = np.array("other")
+    with pytest.raises(
+        ModelFileError, match=r"learned map cannot be restored \(unknown learner 'other'; valid: llm"
+    ):
+        read_parts(_rewrite(saved, entries, reseal=True))
 
 
 # -- a task space with orientation --------------------------------------------------------------------------

@@ -4,7 +4,9 @@ A model file is one uncompressed ``.npz`` archive, written atomically (:mod:`gbd
 ``allow_pickle=False`` only (it never runs code). Its entries:
 
 - ``format`` (``"gbds-learned-ik"``), ``format_version`` (1), ``gbds_version``;
-- the learner's state (:meth:`~gbds.learning.local_linear_map.LocalLinearMap.state`) under ``learner.``;
+- ``learner_kind``: the learner's name in :data:`~gbds.learning.registry.LEARNERS` (a file without it,
+  written before learners had names, holds a local linear map, ``"llm"``), and its state (``state()``,
+  rebuilt by the class's ``from_state``) under ``learner.``;
 - ``robot_urdf``: the robot's URDF text as loaded (xacro expanded, before a planar base is added);
   ``robot_resolved``: JSON of what :func:`~gbds.robot.loading.load_robot` needs to rebuild the robot from
   that text bit for bit (the values a run folder records for its URDF copy, :mod:`gbds.runs.copies`);
@@ -42,7 +44,8 @@ from gbds._state import nested, part
 from gbds._version import __version__
 from gbds.exceptions import GbdsError, InvalidInput, ModelFileError
 from gbds.ik.region import ExploredRegion
-from gbds.learning.local_linear_map import LocalLinearMap
+from gbds.learning.model import InverseModel
+from gbds.learning.registry import DEFAULT_LEARNER, LEARNERS
 from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
 from gbds.robot.task_space import TaskSpace
@@ -55,6 +58,7 @@ MODEL_FORMAT = "gbds-learned-ik"
 #: The ``format_version`` this gbds writes, and the newest it reads.
 MODEL_FORMAT_VERSION = 1
 _LEARNER = "learner."
+_LEARNER_KIND = "learner_kind"
 _REQUIRED = (
     "gbds_version",
     "robot_urdf",
@@ -81,7 +85,7 @@ class SavedIK(Protocol):
         """The robot."""
 
     @property
-    def learner(self) -> LocalLinearMap:
+    def learner(self) -> InverseModel:
         """The learned map."""
 
     @property
@@ -101,7 +105,7 @@ class ModelParts:
     """
 
     robot: Robot
-    learner: LocalLinearMap
+    learner: InverseModel
     region: ExploredRegion
     source: Path
 
@@ -167,9 +171,11 @@ def _resolved(robot: Robot) -> dict[str, Any]:
 
 def _entries(ik: SavedIK) -> dict[str, NDArray[Any]]:
     robot, region = ik.robot, ik.region
-    if not isinstance(ik.learner, LocalLinearMap):
+    kind = LEARNERS.name_of(type(ik.learner))
+    if kind is None:
         raise InvalidInput(
-            f"only a LocalLinearMap can be saved to a model file, not {type(ik.learner).__name__}"
+            f"only a registered learner ({', '.join(LEARNERS.names())}) can be saved to a model file, not "
+            f"{type(ik.learner).__name__}"
         )
     arrays: dict[str, NDArray[Any]] = {
         "format": np.array(MODEL_FORMAT),
@@ -187,6 +193,7 @@ def _entries(ik: SavedIK) -> dict[str, NDArray[Any]]:
     if robot.task_space.has_orientation:
         arrays["orientation_scale"] = np.array(robot.task_space.scale)
         arrays["task_reference"] = np.array(robot.task_space.reference, dtype=np.float64)
+    arrays[_LEARNER_KIND] = np.array(kind)
     arrays.update(nested(_LEARNER, ik.learner.state()))
     arrays["sha256"] = np.array(_digest(arrays))
     return arrays
@@ -368,8 +375,9 @@ def read_parts(path: str | Path, robot: Robot | None = None) -> ModelParts:
         _check_robot(robot, entries, path, "given")
     else:
         robot = _rebuilt_robot(entries, path)
+    kind = _text(entries, _LEARNER_KIND, path) if _LEARNER_KIND in entries else DEFAULT_LEARNER
     try:
-        learner = LocalLinearMap.from_state(part(entries, _LEARNER))
+        learner = LEARNERS[kind].from_state(part(entries, _LEARNER))
     except GbdsError as exc:
         raise ModelFileError(f"{path}: its learned map cannot be restored ({exc})") from None
     cell = entries["region.cell"]
