@@ -1,12 +1,17 @@
 """Registries: components by name with their parameters read from the signature and the docstring, clear
-refusals, and an installed package's entry points loaded at the first lookup of their name."""
+refusals, and an installed package's entry points loaded at the first lookup of their name, up to
+``gbds explore --method theirs`` in a process of its own."""
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
 import sys
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from gbds._registry import Parameter, Registry
@@ -107,3 +112,83 @@ def test_entry_points_are_loaded_at_the_first_lookup_of_their_name(
         registry["broken"]
     with pytest.raises(InvalidInput, match="unknown walker 'jump'; valid: broken, hop, walk"):
         registry["jump"]
+
+
+EXPLORER = """
+    import numpy as np
+
+    from gbds.exploration.direction_sampling import DirectionSampling
+
+
+    class Spiral(DirectionSampling):
+        '''Direction Sampling whose new directions turn away from the last one.
+
+        Args:
+            step_width: eps [m].
+            home_period: samples between returns home.
+            twist: how far each new direction turns from the last one.
+        '''
+
+        name = "spiral"
+
+        def __init__(self, step_width: float = 0.05, home_period: int = 100, twist: float = 0.5) -> None:
+            super().__init__(step_width, home_period)
+            self.twist = twist
+
+        def new_direction(self, x):
+            turned = super().new_direction(x) + self.twist * self._direction
+            return turned / np.linalg.norm(turned)
+
+        def config(self):
+            return {**super().config(), "twist": self.twist}
+"""
+LEARNER = """
+    from gbds.learning.local_linear_map import LocalLinearMap
+
+
+    class CoarseMap(LocalLinearMap):
+        '''A local linear map of twice the radius.'''
+
+        def __init__(self, q_home, n_task, radius: float = 0.06, learning_rate: float = 1.0, cutoff=None):
+            super().__init__(q_home, n_task, radius=radius, learning_rate=learning_rate, cutoff=cutoff)
+"""
+
+
+def test_a_labs_package_adds_an_explorer_and_a_learner_to_gbds(tmp_path: Path) -> None:
+    site = tmp_path / "site"
+    _package(site, "gbds.explorers", {"spiral": "theirlab.spiral:Spiral"}, {"spiral": EXPLORER})
+    _package(site, "gbds.learners", {"coarse": "theirlab.coarse:CoarseMap"}, {"coarse": LEARNER})
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")])}
+
+    def gbds(*args: str) -> subprocess.CompletedProcess[str]:
+        command = [sys.executable, "-m", "gbds.cli", *args]
+        return subprocess.run(command, capture_output=True, text=True, env=env, check=False)
+
+    helped = gbds("explore", "--help")
+    assert "spiral (Spiral)" in helped.stdout and "coarse (CoarseMap)" in helped.stdout
+    assert "spiral: how far each new direction turns from the last one (0.5)" in " ".join(
+        helped.stdout.split()
+    )
+    run = tmp_path / "run"
+    explored = gbds(
+        "explore", "coman", "--method", "spiral", "--twist", "0.25", "--learner", "coarse",
+        "--radius", "0.05", "--samples", "600", "--eval-every", "300", "--out", str(run), "--json", "--quiet",
+    )  # fmt: skip
+    assert explored.returncode == 0, explored.stderr
+    config = json.loads((run / "config.json").read_text())
+    assert config["explorer"] == {"method": "spiral", "step_width": 0.05, "home_period": 100, "twist": 0.25}
+    assert config["learner"]["kind"] == "coarse" and config["learner"]["radius"] == 0.05
+    assert config["resolved"]["explorer"]["twist"] == 0.25
+    resumed = gbds("explore", "--out", str(run), "--resume", "--samples", "900", "--json", "--quiet")
+    assert resumed.returncode == 0, resumed.stderr
+    # the learner is rebuilt through the registry: by the report, the model file and the learned IK
+    evaluated = gbds("evaluate", str(run), "--json", "--truth-samples", "2000")
+    assert evaluated.returncode == 0, evaluated.stderr
+    assert json.loads(evaluated.stdout)["samples"] == 900
+    assert gbds("export", str(run), str(tmp_path / "model.npz")).returncode == 0
+    with np.load(tmp_path / "model.npz") as model:
+        assert str(model["learner_kind"]) == "coarse"
+    solved = gbds("ik", str(tmp_path / "model.npz"), "--target", "0.3,-0.2,0.5", "--json")
+    assert solved.returncode == 0, solved.stderr
+    unknown = gbds("explore", "coman", "--method", "spiral2", "--samples", "10", "--quiet")
+    assert unknown.returncode == 2 and "invalid choice: 'spiral2'" in unknown.stderr
