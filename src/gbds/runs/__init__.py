@@ -15,7 +15,7 @@ from gbds.runs.copies import load_run_robot, load_run_targets, run_components, t
 from gbds.runs.evaluation import reaching_errors
 from gbds.runs.folder import SAMPLE_COLUMNS, RunFolder
 from gbds.runs.loop import Loop, Observer
-from gbds.runs.run import RunResult, check_explorer, config_differences, explore, open_run, resume
+from gbds.runs.run import RunResult, check_explorer, config_differences, explore, learner_at, open_run, resume
 
 __all__ = [
     "SAMPLE_COLUMNS",
@@ -32,6 +32,7 @@ __all__ = [
     "estimate_bytes",
     "eval_target_names",
     "explore",
+    "learner_at",
     "load_run_robot",
     "load_run_targets",
     "method_names",
