@@ -344,7 +344,7 @@ def _compile(loop: Loop) -> None:
     the cache), and a run's reported throughput should not include that."""
     robot = loop.robot
     q, x = robot.home.copy(), robot.home_position.copy()
-    learner = build_learner(loop.config, robot)  # the config's learner's kernels, whatever the run's
+    learner = build_learner(loop.config, robot)  # a fresh one of the config's kind, whatever the run's
     if isinstance(learner, FastInverseModel):
         learner.predict_into(x, q.copy())
         learner.update_unchecked(x, q, 0.5)
