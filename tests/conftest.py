@@ -2,14 +2,39 @@
 
 from __future__ import annotations
 
+import importlib.util
+import sys
 from collections.abc import Iterator
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 
 from gbds import Robot, load_robot
 
 DATA = Path(__file__).parent / "data"
+#: docs/extending.md's complete examples, one file each, run by the tests as written.
+EXAMPLES = Path(__file__).resolve().parents[1] / "docs" / "examples"
+
+
+def example(name: str) -> ModuleType:
+    """The example ``docs/examples/NAME.py``, imported once as the module ``NAME``.
+
+    Args:
+        name: the file's name without ``.py``.
+
+    Returns:
+        The module.
+    """
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, EXAMPLES / f"{name}.py")
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+    return sys.modules[name]
+
+
 #: The first line of a child program that a test ends with Ctrl-C: SIGINT as a terminal gives it. A pytest
 #: started in the background by a script (``pytest &``) hands its children SIGINT ignored, and Python then
 #: never raises KeyboardInterrupt (the tests timed out so on some machines, never in CI).

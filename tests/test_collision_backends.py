@@ -10,78 +10,26 @@ from typing import Any
 
 import numpy as np
 import pytest
-from numpy.typing import ArrayLike, NDArray
 
-from gbds._typing import FloatArray
 from gbds.exceptions import InvalidInput
 from gbds.exploration.explorer import EVENT_CUT
-from gbds.robot.collision import CollisionChecker, checked_scene, scene_digest
+from gbds.robot.collision import CollisionChecker
 from gbds.robot.collision_backends import COLLISION_BACKENDS, DEFAULT_BACKEND
 from gbds.robot.collision_coal import CoalBackend
-from gbds.robot.collision_matrix import CollisionMatrix
 from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
-from gbds.robot.obstacles import Obstacles
 from gbds.runs.collisions import MATRIX_COPY, build_checker
 from gbds.runs.config import RunConfig
 from gbds.runs.copies import run_components
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import explore, resume
-from tests.conftest import DATA
+from tests.conftest import DATA, example
 from tests.test_run import all_bits, assert_identical
 
 ARM = str(DATA / "two_link_arm.urdf")
 
 
-class JointWall:
-    """A backend of its own: a wall across the first joint, free where q[0] <= ``wall`` [rad]."""
-
-    def __init__(
-        self,
-        robot: Robot,
-        mode: str = "self",
-        obstacles: Obstacles | None = None,
-        matrix: CollisionMatrix | None = None,
-        wall: float = 0.5,
-    ) -> None:
-        self.obstacles = checked_scene(mode, obstacles)
-        self.robot, self.mode, self.wall = robot, mode, float(wall)
-        self.matrix: CollisionMatrix | None = None
-
-    def parameters(self) -> dict[str, Any]:
-        return {"wall": self.wall}
-
-    def key(self) -> str:
-        return scene_digest(self.mode, self.matrix, self.obstacles, "joint-wall", repr(self.wall))
-
-    def in_collision(self, q: ArrayLike) -> bool:
-        return self.in_collision_unchecked(np.asarray(q, dtype=np.float64))
-
-    def in_collision_unchecked(self, q: FloatArray) -> bool:
-        return bool(q[0] > self.wall)
-
-    def in_collision_batch(self, Q: ArrayLike) -> NDArray[np.bool_]:
-        return np.asarray(Q, dtype=np.float64)[:, 0] > self.wall
-
-    def colliding_pairs(self, q: ArrayLike) -> list[tuple[str, str]]:
-        return [("j1", "wall")] if self.in_collision(q) else []
-
-    def last_free(self, q_from: ArrayLike, q_to: ArrayLike) -> tuple[FloatArray, float, bool]:
-        if self.in_collision(q_from):
-            raise InvalidInput("q_from is in collision")
-        return self.last_free_unchecked(
-            np.asarray(q_from, dtype=np.float64), np.asarray(q_to, dtype=np.float64)
-        )
-
-    def last_free_unchecked(self, q_from: FloatArray, q_to: FloatArray) -> tuple[FloatArray, float, bool]:
-        if q_to[0] <= self.wall:
-            return q_to.copy(), 1.0, False
-        fraction = (self.wall - q_from[0]) / (q_to[0] - q_from[0])
-        q_plus = q_from + fraction * (q_to - q_from)
-        q_plus[0] = min(q_plus[0], self.wall)  # rounding may step over it
-        return q_plus, float(fraction), True
-
-
+JointWall = example("joint_wall").JointWall  # docs/extending.md's backend
 COLLISION_BACKENDS.register("joint-wall", JointWall)  # the one registry line of a new backend
 
 
@@ -174,9 +122,7 @@ def test_an_unknown_backend_or_parameter_is_one_error_naming_the_valid_ones(tmp_
 
 
 def test_a_checker_of_no_registered_backend_makes_no_run_folder(tmp_path: Path) -> None:
-    class Unregistered(JointWall):
-        pass
-
+    Unregistered = type("Unregistered", (JointWall,), {})  # a subclass is not its registered parent
     robot = arm()
     with pytest.raises(InvalidInput, match="Unregistered is not a registered collision backend"):
         explore(arm_config(samples=5), out=tmp_path / "run", robot=robot, checker=Unregistered(robot))

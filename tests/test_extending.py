@@ -4,8 +4,8 @@ kernels compiled once leave every other run working when their module is gone.""
 
 from __future__ import annotations
 
-import importlib.util
 import os
+import re
 import subprocess
 import sys
 import warnings
@@ -17,41 +17,44 @@ import pytest
 
 from gbds import RunConfig, explore
 from gbds._io import cache_folder
-from gbds.exceptions import CorruptRun
+from gbds.exceptions import CorruptRun, GbdsWarning
+from gbds.exploration.registry import EXPLORERS
+from gbds.learning.registry import LEARNERS
 from gbds.runs.config import build
 from gbds.runs.folder import RunFolder
 from gbds.runs.loop import Loop
 from gbds.runs.run import resume
+from tests.conftest import EXAMPLES, example
+from tests.test_registry import _package
 from tests.test_run import _cli, assert_identical
 
 ROOT = Path(__file__).resolve().parents[1]
-EXAMPLE = ROOT / "docs" / "examples" / "box_goals.py"
-
-
-def _module(path: Path, name: str) -> ModuleType:
-    spec = importlib.util.spec_from_file_location(name, path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
+EXAMPLE = EXAMPLES / "box_goals.py"
 
 
 @pytest.fixture(scope="module")
 def box() -> ModuleType:
-    return _module(EXAMPLE, "box_goals")
+    module = example("box_goals")
+    EXPLORERS.register("box", module.BoxGoals)  # the one registry line
+    return module
 
 
 def test_the_example_explorer_takes_the_compiled_path_and_learns(box: ModuleType, tmp_path: Path) -> None:
-    config = RunConfig(samples=6000, eval_every=3000, checkpoint_every=3000, seed=2)
+    config = RunConfig(explorer={"method": "box", "half_width": 0.3}, samples=6000, eval_every=3000, seed=2)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a run that falls back to the generic loop warns
-        loop = Loop(build(config, explorer=box.BoxGoals(half_width=0.3)))
-        assert loop.compiled_path() is not None
-        result = explore(config, explorer=box.BoxGoals(half_width=0.3), out=tmp_path / "a")
+        loop = Loop(build(config))
+        assert isinstance(loop.explorer, box.BoxGoals) and loop.compiled_path() is not None
+        result = explore(config, out=tmp_path / "a")
     errors = [e["mean_error_m"] for e in result.evaluations]
     assert errors[-1] < errors[0] and errors[-1] < 0.05  # grid45 after 6000 samples
-    assert RunFolder.open(tmp_path / "a").config["explorer"]["method"] == "box"
+    recorded = RunFolder.open(tmp_path / "a").config
+    assert recorded["explorer"] == {
+        "method": "box",
+        "half_width": 0.3,
+        "step_width": 0.05,
+        "home_period": 100,
+    }
 
 
 def test_the_base_checkpoints_the_example_by_its_fields(box: ModuleType) -> None:
@@ -78,11 +81,11 @@ def test_the_base_checkpoints_the_example_by_its_fields(box: ModuleType) -> None
 
 def test_a_resumed_example_run_is_the_whole_run(box: ModuleType, tmp_path: Path) -> None:
     def config(samples: int) -> RunConfig:
-        return RunConfig(samples=samples, eval_every=1000, checkpoint_every=1000, seed=4)
+        return RunConfig(method="box", samples=samples, eval_every=1000, checkpoint_every=1000, seed=4)
 
-    explore(config(3000), explorer=box.BoxGoals(), out=tmp_path / "whole")
-    explore(config(2000), explorer=box.BoxGoals(), out=tmp_path / "part")
-    resume(tmp_path / "part", build(config(3000), explorer=box.BoxGoals()), samples=3000)
+    explore(config(3000), out=tmp_path / "whole")
+    explore(config(2000), out=tmp_path / "part")
+    resume(tmp_path / "part", samples=3000)
     assert_identical(tmp_path / "whole", tmp_path / "part")
 
 
@@ -116,3 +119,43 @@ def test_kernels_of_a_module_that_is_gone_leave_other_runs_working(tmp_path: Pat
     finally:
         for p in bindings:
             p.unlink()
+
+
+def test_the_guide_shows_each_example_as_its_file() -> None:
+    guide = (ROOT / "docs" / "extending.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", guide, flags=re.S)
+    files = [EXAMPLES / f"{n}.py" for n in ("box_goals", "nearest_posture", "joint_wall")]
+    assert blocks == [f.read_text() for f in files]
+
+
+def test_a_labs_package_runs_the_example_explorer_compiled_from_the_cli(
+    box: ModuleType, tmp_path: Path
+) -> None:
+    site = tmp_path / "site"
+    _package(
+        site, "gbds.explorers", {"box": "theirlab.box_goals:BoxGoals"}, {"box_goals": EXAMPLE.read_text()}
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")])}
+    args = ["explore", "coman", "--method", "box", "--half-width", "0.3", "--samples", "2000", "--quiet"]
+    run = subprocess.run(
+        [*_cli(*args, "--out", str(tmp_path / "run"))], env=env, capture_output=True, text=True, timeout=600
+    )
+    assert run.returncode == 0, run.stderr
+    assert "sample by sample" not in run.stderr  # the compiled path: the generic loop would say so
+    config = RunFolder.open(tmp_path / "run").config
+    assert config["explorer"] == {"method": "box", "half_width": 0.3, "step_width": 0.05, "home_period": 100}
+
+
+def test_the_example_learner_runs_in_the_generic_loop_and_says_so(tmp_path: Path) -> None:
+    nearest = example("nearest_posture")
+    LEARNERS.register("nearest", nearest.NearestPosture)
+    config = RunConfig(learner={"kind": "nearest", "spacing": 0.05}, samples=3000, eval_every=1000, seed=1)
+    with pytest.warns(GbdsWarning, match="the learner NearestPosture ships no kernels"):
+        result = explore(config, out=tmp_path / "run")
+    assert isinstance(result.learner, nearest.NearestPosture) and len(result.learner.X) > 50
+    assert result.evaluations[-1]["mean_error_m"] < result.evaluations[0]["mean_error_m"]
+    assert RunFolder.open(tmp_path / "run").config["learner"] == {
+        "kind": "nearest",
+        "spacing": 0.05,
+        "rate": 0.5,
+    }

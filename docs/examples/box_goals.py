@@ -43,7 +43,7 @@ def box_propose(a: BoxArrays, rng: np.random.Generator, x_star: NDArray[np.float
     k = a.x_star.shape[0]
     event = 0
     if np.array_equal(a.goal, a.x_star):
-        u = rng.random(k)
+        u = rng.random((k,))
         for j in range(k):
             a.goal[j] = a.x_home[j] + a.half_width * (2.0 * u[j] - 1.0)
         event = EVENT_NEW_TARGET

@@ -227,6 +227,17 @@ def collision_backend(run: RunFolder, collisions: str) -> tuple[str, dict[str, A
     return backend["kind"], dict(backend["parameters"])
 
 
+def _mode(run: RunFolder) -> str:
+    """A run's collision mode: its config's ``collisions`` section's (a mode alone in older folders)."""
+    given = run.config.get("collisions", "none")
+    mode = given.get("mode") if isinstance(given, Mapping) else given
+    if mode not in COLLISIONS:
+        raise CorruptRun(
+            f"{run.path / 'config.json'}: collisions must name a mode of {COLLISIONS}, not {given!r}"
+        )
+    return str(mode)
+
+
 def run_checker(run: RunFolder, robot: Robot) -> CollisionChecker | None:
     """A run's collision checks, rebuilt by its backend from its copies (resume, the report, the viewer,
     the learned IK).
@@ -242,9 +253,7 @@ def run_checker(run: RunFolder, robot: Robot) -> CollisionChecker | None:
         CorruptRun: a copy or a record is missing, changed or unreadable.
         InvalidInput: the run's backend is not registered in this gbds (naming the registered ones).
     """
-    collisions = run.config.get("collisions", "none")
-    if not isinstance(collisions, str):
-        raise CorruptRun(f"{run.path / 'config.json'}: 'collisions' must be a string, got {collisions!r}")
+    collisions = _mode(run)
     if collisions == "none":
         return None
     matrix, obstacles = collision_copies(run, collisions)
@@ -261,7 +270,7 @@ def run_obstacles(run: RunFolder) -> Obstacles | None:
     Returns:
         The obstacles, or None for a run of another collision mode.
     """
-    if run.config.get("collisions") != "all":
+    if _mode(run) != "all":
         return None
     _, path = collision_copies(run, "all")
     return None if path is None else load_obstacles(path)

@@ -5,10 +5,12 @@ added) is written to ``RUN/robot.urdf`` and every target *file* the run uses (Go
 file among the evaluation sets) to ``RUN/targets/``. ``config.json``'s ``resolved`` records what the robot
 became (its name, end-effector, task axes, learned joints, locked values, home posture and position,
 package folders) and, for each copy, its SHA-256, the original file and the SHA-256 of the original's
-bytes. :func:`load_run_robot`, :func:`load_run_targets` and :func:`run_components` read the copies (the
-report, the plots, ``resume``), check them against their recorded SHA-256 and warn
-(:class:`~gbds.exceptions.GbdsWarning`) when the original file still exists and has changed since. Run
-folders of an older gbds have no copies: their robot and targets are loaded from the original spec.
+bytes; the run adds the explorer's parameters as built (``resolved.explorer``). :func:`load_run_robot`,
+:func:`load_run_targets` and :func:`run_components` read the copies (the report, the plots, ``resume``),
+check them against their recorded SHA-256 and warn (:class:`~gbds.exceptions.GbdsWarning`) when the
+original file still exists and has changed since; the collision checks are rebuilt from theirs by
+:mod:`gbds.runs.collisions`. Run folders of an older gbds have no
+copies: their robot and targets are loaded from the original spec.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from gbds.runs.collisions import collision_files, run_checker
 from gbds.runs.config import Components, RunConfig, build
 from gbds.runs.folder import RunFolder
 from gbds.runs.records import sha256
+from gbds.runs.sections import own_targets, recorded_explorer
 
 __all__ = [
     "ROBOT_COPY",
@@ -108,7 +111,8 @@ def run_files(config: RunConfig, components: Components) -> tuple[dict[str, byte
         "eval_targets": list(components.eval_sets),
         "targets": {},
     }
-    specs = ([config.targets] if config.method == "gb" else []) + list(components.eval_sets)
+    own = own_targets(config.explorer)
+    specs = ([own] if own is not None else []) + list(components.eval_sets)
     for spec in dict.fromkeys(specs):
         path = Path(spec)
         if is_named_set(spec) or not path.is_file():
@@ -267,24 +271,28 @@ def load_run_targets(run: RunFolder, spec: str, robot: Robot | None = None) -> F
 
 
 def training_targets(run: RunFolder, robot: Robot | None = None) -> FloatArray | None:
-    """Goal Babbling's targets of the run.
+    """The explorer's own targets of the run (Goal Babbling's).
 
     Args:
         run: the run folder.
         robot: the run's robot, if already loaded.
 
     Returns:
-        The targets (M, k) [m] as the explorer recorded them (else from the run's copy), or None for the
-        other methods.
+        The targets (M, k) [m] as the explorer recorded them (else from the run's copy), or None for
+        explorers without targets.
     """
-    if run.config.get("method") != "gb":
+    spec = own_targets(_config(run).explorer)
+    if spec is None:
         return None
-    explorer = run.config.get("explorer")
+    explorer = recorded_explorer(run.config)
     if isinstance(explorer, dict) and isinstance(explorer.get("targets"), list):
         targets = np.asarray(explorer["targets"], dtype=np.float64)
         return targets if targets.ndim == 2 else targets.reshape(len(targets), -1)
-    spec = run.config.get("targets")
-    return load_run_targets(run, spec, robot) if isinstance(spec, str) else None
+    return load_run_targets(run, spec, robot)
+
+
+def _config(run: RunFolder) -> RunConfig:
+    return RunConfig.from_json(run.config, run.path / "config.json")
 
 
 def run_components(run: RunFolder, config: RunConfig | None = None) -> Components:
@@ -298,6 +306,6 @@ def run_components(run: RunFolder, config: RunConfig | None = None) -> Component
         The components, fresh: the robot from the URDF copy, the targets from their copies, the collision
         checks by the run's backend from the stored matrix and obstacles (:mod:`gbds.runs.collisions`).
     """
-    config = config if config is not None else RunConfig.from_json(run.config, run.path / "config.json")
+    config = config if config is not None else _config(run)
     robot = load_run_robot(run)
     return build(config, robot=robot, target_files=_target_files(run), checker=run_checker(run, robot))
