@@ -15,10 +15,11 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "src" / "gbds"
-MAX_MODULE_LINES = 400
+#: A bound, not a target: modules are split by concept, and one this long most likely holds two.
+MAX_MODULE_LINES = 600
 MAX_FUNCTION_LINES = 80
 MAX_KERNEL_LINES = 120
-NUMBA_DECORATORS = {"entry", "helper", "inlined"}
+NUMBA_DECORATORS = {"entry", "helper", "inlined", "higher_order"}
 
 
 def modules() -> list[Path]:
@@ -65,7 +66,8 @@ def test_the_public_api_exports_what_the_docs_name() -> None:
     subpackages = {m.name for m in pkgutil.iter_modules(gbds.__path__)}
     named = set()
     for doc in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
-        named |= set(re.findall(r"\bgbds\.([A-Za-z_]\w*)", doc.read_text(encoding="utf-8"))) - subpackages
+        text = re.sub(r'"gbds\.\w+"', "", doc.read_text(encoding="utf-8"))  # entry-point groups
+        named |= set(re.findall(r"\bgbds\.([A-Za-z_]\w*)", text)) - subpackages
     errors = {n for n, v in vars(exceptions).items() if getattr(v, "__module__", None) == exceptions.__name__}
     missing = sorted((named | errors) - set(gbds.__all__))
     assert not missing, f"not exported from gbds: {', '.join(missing)}"

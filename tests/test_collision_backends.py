@@ -128,3 +128,16 @@ def test_a_checker_of_no_registered_backend_makes_no_run_folder(tmp_path: Path) 
         explore(arm_config(samples=5), out=tmp_path / "run", robot=robot, checker=Unregistered(robot))
     assert not (tmp_path / "run").exists()
     assert explore(arm_config(samples=5), robot=robot, checker=Unregistered(robot)).samples == 5  # in memory
+
+
+def test_the_configs_section_chooses_the_backend_and_its_parameters(tmp_path: Path) -> None:
+    section = {"backend": "joint-wall", "parameters": {"wall": 0.3}, "mode": "self"}
+    explore(arm_config(collisions=section), out=tmp_path / "run")
+    data = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert data["collisions"] == {**section, "obstacles": None}
+    assert data["resolved"]["collisions"]["backend"] == {"kind": "joint-wall", "parameters": {"wall": 0.3}}
+    assert all_bits(tmp_path / "run")["sample.q"][:, 0].max() <= 0.3
+    with pytest.raises(InvalidInput, match="unknown collision backend 'spheres'; valid: coal"):
+        RunConfig(collisions={"backend": "spheres", "mode": "self"})
+    with pytest.raises(InvalidInput, match="parameters must be an object"):
+        RunConfig(collisions={"backend": "coal", "parameters": [1], "mode": "self"})

@@ -32,7 +32,7 @@ from gbds._validation import as_float, as_int, positive_float, probability
 from gbds.exceptions import InvalidInput
 from gbds.exploration._active_kernels import ActiveArrays, active_observe, active_propose
 from gbds.exploration._ds_kernels import ds_arrays
-from gbds.exploration.direction_sampling import DirectionSampling
+from gbds.exploration.direction_sampling import DirectionSampling, refuse_poses
 from gbds.exploration.frontier import MAX_FRONTIER_DIM, Frontier
 from gbds.exploration.kernel_explorer import ExplorerKernels
 
@@ -93,12 +93,8 @@ class ActiveDirectionSampling(DirectionSampling):
             The :class:`~gbds.exploration._active_kernels.ActiveArrays`.
         """
         k = x_home.shape[0]
-        if k > MAX_FRONTIER_DIM:
-            raise InvalidInput(
-                f"active Direction Sampling steers by cells of task space of at most {MAX_FRONTIER_DIM} "
-                f"dimensions (a 6-D cell has 728 neighbours), but the task space has k = {k}: use "
-                "Direction Sampling ('ds') or Goal Babbling ('gb') for poses"
-            )
+        what = "active Direction Sampling steers by cells (a 6-D cell has 728 neighbours) of task space"
+        refuse_poses(k, MAX_FRONTIER_DIM, what)
         self.frontier = Frontier(self.cell, k)
         self.frontier.visit_unchecked(x_home)
         walk = ds_arrays(x_home, self.step_width, self.home_period)

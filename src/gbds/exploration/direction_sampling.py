@@ -12,10 +12,29 @@ from numpy.typing import NDArray
 from gbds._state import restore, rng_state, set_rng_state
 from gbds._typing import FloatArray
 from gbds._validation import as_int, positive_float
+from gbds.exceptions import InvalidInput
 from gbds.exploration._ds_kernels import DsArrays, ds_arrays, ds_observe, ds_propose
 from gbds.exploration.kernel_explorer import ExplorerKernels, KernelExplorer
 
-__all__ = ["DirectionSampling"]
+__all__ = ["DirectionSampling", "refuse_poses"]
+
+
+def refuse_poses(k: int, limit: int, what: str) -> None:
+    """Refuse a task space of more dimensions than a Direction Sampling variant steers in.
+
+    Args:
+        k: the task space's dimension.
+        limit: the variant's largest.
+        what: what the variant does by task space, for the message ("steers by cells of task space").
+
+    Raises:
+        InvalidInput: k > limit, naming the plain methods that take poses.
+    """
+    if k > limit:
+        raise InvalidInput(
+            f"{what} of at most {limit} dimensions, but the task space has k = {k}: use Direction Sampling "
+            "('ds') or Goal Babbling ('gb') for poses"
+        )
 
 
 class DirectionSampling(KernelExplorer):

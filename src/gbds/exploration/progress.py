@@ -33,7 +33,7 @@ from gbds.exceptions import CorruptRun, InvalidInput
 from gbds.exploration._ds_kernels import ds_arrays
 from gbds.exploration._progress_kernels import REGION, ProgressArrays, progress_observe, progress_propose
 from gbds.exploration.active import ActiveDirectionSampling
-from gbds.exploration.direction_sampling import DirectionSampling
+from gbds.exploration.direction_sampling import DirectionSampling, refuse_poses
 from gbds.exploration.kernel_explorer import ExplorerKernels
 from gbds.exploration.regions import MAX_REGION_DIM, Regions
 
@@ -92,12 +92,7 @@ class LearningProgress(DirectionSampling):
             The :class:`~gbds.exploration._progress_kernels.ProgressArrays`.
         """
         k = x_home.shape[0]
-        if k > MAX_REGION_DIM:
-            raise InvalidInput(
-                f"learning-progress exploration splits regions of task space of at most {MAX_REGION_DIM} "
-                f"dimensions, but the task space has k = {k}: use Direction Sampling ('ds') or Goal Babbling "
-                "('gb') for poses"
-            )
+        refuse_poses(k, MAX_REGION_DIM, "learning-progress exploration splits regions of task space")
         self.regions = Regions(k, self.max_goals, self.progress_window)
         return ProgressArrays(
             ds_arrays(x_home, self.step_width, self.home_period),
