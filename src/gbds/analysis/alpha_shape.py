@@ -217,9 +217,9 @@ def alpha_volume(
         method: "auto", "tiled" or "monolithic".
         tile: points a tile owns, >= 4 (default :data:`TILE_POINTS`).
         workers: processes triangulating the tiles, >= 1 (default ``os.cpu_count()``).
-        delaunay: how tiles are triangulated: "numba", a Bowyer-Watson insertion about 5x faster than
-            Qhull that hands a tile to Qhull whenever floating-point round-off could make it invalid
-            (e.g. on lattices), or "qhull".
+        delaunay: how tiles are triangulated: "numba", a Bowyer-Watson insertion (faster than Qhull,
+            docs/performance.md) that hands a tile to Qhull whenever floating-point round-off could make
+            it invalid (e.g. on lattices), or "qhull".
 
     Returns:
         The shape: its volume [m^3], kept tetrahedra and boundary.

@@ -1,8 +1,8 @@
 """Delaunay tetrahedralisation of one tile: a numba Bowyer-Watson insertion with Qhull as the fallback.
 
-Qhull spends ~40 us per point; the insertion costs ~7-9. Points are inserted in a biased randomised
-order (BRIO: rounds of doubling size, each sorted along a Morton curve) inside a large enclosing
-tetrahedron. The enclosing vertices change only tetrahedra near the hull, whose circumspheres are
+The insertion costs a fraction of Qhull's time per point (docs/performance.md). Points are inserted in a
+biased randomised order (BRIO: rounds of doubling size, each sorted along a Morton curve) inside a large
+enclosing tetrahedron. The enclosing vertices change only tetrahedra near the hull, whose circumspheres are
 huge: a tetrahedron of circumradius < R (R < 10 x the extent of the points) is Delaunay among the
 points plus the 4 far vertices iff among the points alone. Predicates are plain floating point;
 whenever round-off could make an insertion invalid (the cavity of a point not star-shaped from it,

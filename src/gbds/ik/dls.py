@@ -39,9 +39,8 @@ __all__ = ["DEFAULT_MAX_JOINT_STEP", "DLS_DAMPING", "DLSResult", "dls_batch"]
 #: positional Jacobian (tenths of a metre) away from its singularities.
 DLS_DAMPING = 1e-4
 
-#: The largest change of one joint in one step [rad; m]: 0.5 measured best of 0.2, 0.5 and none on
-#: COMAN, panda and xarm7 from home (docs/ik.md), where an unbounded step lands far across the joint
-#: space whenever the Jacobian of the free joints is near singular.
+#: The largest change of one joint in one step [rad; m]: an unbounded step lands far across the joint
+#: space whenever the Jacobian of the free joints is near singular (the value chosen in docs/ik.md).
 DEFAULT_MAX_JOINT_STEP = 0.5
 
 

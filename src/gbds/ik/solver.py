@@ -290,8 +290,7 @@ class LearnedIK:
 
     def _predict(self, X: FloatArray) -> FloatArray:
         """g(X), the queries taken in voxel order: each row's answer is the same, but neighbouring queries
-        then read neighbouring prototypes, which on COMAN's 1.7x10^5 prototypes (54 MB) makes a batch of
-        random targets 2.3x faster (docs/ik.md)."""
+        then read neighbouring prototypes, which keeps a large map's memory traffic down (docs/ik.md)."""
         order = np.lexsort(np.floor(X / self.region.cell).T)
         Q = np.empty((len(X), self.robot.n_joints))
         Q[order] = self.learner.predict_batch(X[order])

@@ -4,8 +4,8 @@ Why a second structure: when no prototype lies within the cutoff of a query, the
 linear model of the nearest one. The hash grid spans positions only (:mod:`gbds.learning._llm_grid`), so
 its shells of cells can only stop once they reach as far in position as the nearest prototype lies in
 6-D; for Direction Sampling in pose space that is 1.4 cutoffs at the median and 2.2 at the 90th
-percentile, and every prototype of every cell on the way has some orientation. The search then cost
-57 us, against 1.5 us in 3-D, and 40% of the targets need it (COMAN, 10^5 samples; docs/performance.md).
+percentile, and every prototype of every cell on the way has some orientation: the shells then cost many
+times the 3-D search, for a large share of the targets (docs/performance.md).
 
 The forest (Bentley and Saxe's logarithmic method): prototypes are numbered in insertion order, and the
 first ``(P // BUFFER) * BUFFER`` of them are split into consecutive ranges of ``BUFFER * 2^i``, one per set

@@ -5,10 +5,10 @@ its linear model. The centres stay compact for what reads them apart from the mo
 :mod:`gbds.learning._llm_forest`, the cell lists below): a pose map's model rows are 504 bytes on COMAN
 (88 500 prototypes after 10^5 samples: 45 MB, beyond the last-level cache), its centres 48. A = 3 axes
 for a task space of k <= 3 dimensions, A = 6 for k = 4 to 6; axes beyond k are zero in c_p and W_p, so
-the inner loops run unrolled over A axes without branching on k (a zero axis adds exact zeros, and
-branching on k made the neighbour search 1.6x slower). The kernels take the query x as the tuple of its A
-padded coordinates (:func:`_padded` or :func:`_padded_wide`): numba compiles them once per tuple length,
-so the k <= 3 code does exactly the arithmetic of a 3-axis kernel.
+the inner loops run unrolled over A axes without branching on k (a zero axis adds exact zeros, and a branch on
+k slows the neighbour search, docs/orientation.md). The kernels take the query x as the tuple of its A padded
+coordinates (:func:`_padded` or :func:`_padded_wide`): numba compiles them once per tuple length, so the k <=
+3 code does exactly the arithmetic of a 3-axis kernel.
 
 Each grid cell lists its prototypes, newest first, in buckets of :data:`BUCKET`: row b of ``links`` is
 (next bucket or EMPTY, entries used, the entries' prototype indices), row b of ``slots`` their centres,
@@ -111,10 +111,10 @@ def compacted_lists(
     """The same cell lists with each cell's buckets in consecutive rows, cell after cell in the dense
     list's order; the table's values (first buckets) are renumbered in place.
 
-    A list grows a bucket at a time, in rows far apart, and a scan walks it bucket after bucket: laid out
-    in order, the walk reads memory forward and the next bucket is already on its way (a pose map's scans
-    1.1-1.4x faster, docs/performance.md). Every list keeps its entries and their order, so no result
-    changes; the layout depends on the lists only.
+    A list grows a bucket at a time, in rows far apart, and a scan walks it bucket after bucket: laid out in
+    order, the walk reads memory forward and the next bucket is already on its way (docs/performance.md).
+    Every list keeps its entries and their order, so no result changes; the layout depends on the lists
+    only.
 
     Args:
         links: the buckets' links.

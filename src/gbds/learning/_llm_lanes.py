@@ -3,8 +3,8 @@
 A bucket of :mod:`gbds.learning._llm_grid` stores its :data:`~gbds.learning._llm_grid.BUCKET` centres axis
 by axis, so axis j of all its entries is one contiguous run. The distances are then BUCKET independent
 sums, one per entry, that could run side by side; but numba leaves LLVM's SLP vectorizer off (it
-miscompiled, numba PR 8852), and with it off the loop over the entries runs one lane at a time, at about
-3.4x the cost (22 against 6.5 ns per 6-D bucket, measured). :func:`_bucket_lanes` therefore writes the
+miscompiled, numba PR 8852), and with it off the loop over the entries runs one lane at a time, at a few
+times the cost (docs/performance.md). :func:`_bucket_lanes` therefore writes the
 vector instructions itself: per axis one broadcast of x_j and, per four entries, a load, a subtraction, a
 multiplication and an addition. Each lane adds its squares in axis order starting from 0, with no fused
 multiply-add (no fastmath, as everywhere in gbds): the bits of the scalar sum in

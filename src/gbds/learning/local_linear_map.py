@@ -55,10 +55,9 @@ _F64 = np.dtype(np.float64)
 #: task space holds many more prototypes per metre of position at one radius, and on panda's 81 poses d =
 #: 0.05 m learns both position and angle faster than 0.03 m (docs/orientation.md).
 DEFAULT_RADIUS, DEFAULT_POSE_RADIUS = 0.03, 0.05
-#: The neighbour cutoff [d] by default, likewise: in 6-D 1.7 d learns panda's 81 poses about as well as
-#: 2 d (1.90 against 1.67 mm, 0.30 against 0.28 deg) and better than 3 d, with 0.85^6 = 0.38 of the
-#: neighbours and 0.85^3 of the candidates of 2 d: Goal Babbling's pose samples cost about half
-#: (docs/orientation.md).
+#: The neighbour cutoff [d] by default, likewise: in 6-D 1.7 d learns poses about as well as 2 d with
+#: 0.85^6 = 0.38 of the neighbours, so a pose sample costs far less (chosen by measurement in
+#: docs/orientation.md).
 DEFAULT_CUTOFF, DEFAULT_POSE_CUTOFF = 3.0, 1.7
 
 

@@ -98,8 +98,8 @@ class CoalBackend:
             self._add_obstacles(model, geometry)
         self._model, self._geometry = model, geometry
         self._data, self._gdata = model.createData(), collision_data(geometry)
-        # one posture a call: 8-10 us against 18-22 us through a dynamic AABB tree, the same answers
-        # (tests/test_collision.py; scripts/collision_bound.py measures both)
+        # one posture a call: the naive manager is the cheapest of coal's broad phases with some twenty
+        # geometries, with the same answers (tests/test_collision.py; docs/collisions.md has the figures)
         self._broad = pin.BroadPhaseManager_NaiveCollisionManager(model, geometry, self._gdata)
         # the sweep's checks in one call, stopping at the first colliding posture: one Python call instead
         # of one per check (a third of the cost), the same answers (tests/test_collision.py)
