@@ -190,7 +190,7 @@ class CompiledPath:
         """
         explorer = type(loop.explorer)
         if loop.checker is not None:
-            return "collision checks run in Python (coal), sample by sample"
+            return "the collision checks call coal for each command"
         if not isinstance(loop.explorer, KernelExplorer):
             return f"the explorer {explorer.__name__} ships no kernels"
         if explorer.propose is not KernelExplorer.propose or explorer.observe is not KernelExplorer.observe:
