@@ -100,7 +100,8 @@ def block_for(kernels: ExplorerKernels) -> Any:
 
     The binding is a small module written to gbds's kernel cache (``cache_folder("kernels")``), named by
     its text, that imports the two kernels by name; kernels that cannot be imported by name (a script's
-    own, a closure) are bound in memory instead and compiled anew in each process.
+    own, a closure), or a cache folder that cannot be written, bind in memory instead, compiled anew in
+    each process.
 
     Args:
         kernels: the explorer's kernels.
@@ -129,11 +130,15 @@ def block_for(kernels: ExplorerKernels) -> Any:
     name = "gbds_block_" + hashlib.sha256(text.encode()).hexdigest()[:16]
     folder = cache_folder("kernels")
     path = folder / f"{name}.py"
-    if not (path.is_file() and path.read_text() == text):
-        folder.mkdir(parents=True, exist_ok=True)
-        tmp = folder / f"{name}.{os.getpid()}.tmp"  # one writer's own: processes may bind at once
-        tmp.write_text(text)
-        tmp.replace(path)
+    try:
+        if not (path.is_file() and path.read_text() == text):
+            folder.mkdir(parents=True, exist_ok=True)
+            tmp = folder / f"{name}.{os.getpid()}.tmp"  # one writer's own: processes may bind at once
+            tmp.write_text(text)
+            tmp.replace(path)
+    except OSError:  # no writable cache folder: bound in memory, compiled anew in each process
+        _bound[key] = _bound_uncached(*key)
+        return _bound[key]
     spec = importlib.util.spec_from_file_location(name, path)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
