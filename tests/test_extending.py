@@ -9,6 +9,7 @@ import re
 import subprocess
 import sys
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 from types import ModuleType
 
@@ -33,10 +34,11 @@ EXAMPLE = EXAMPLES / "box_goals.py"
 
 
 @pytest.fixture(scope="module")
-def box() -> ModuleType:
+def box() -> Iterator[ModuleType]:
     module = example("box_goals")
     EXPLORERS.register("box", module.BoxGoals)  # the one registry line
-    return module
+    yield module
+    EXPLORERS.unregister("box")  # the other tests see the built-in explorers alone
 
 
 def test_the_example_explorer_takes_the_compiled_path_and_learns(box: ModuleType, tmp_path: Path) -> None:
@@ -149,9 +151,14 @@ def test_a_labs_package_runs_the_example_explorer_compiled_from_the_cli(
 def test_the_example_learner_runs_in_the_generic_loop_and_says_so(tmp_path: Path) -> None:
     nearest = example("nearest_posture")
     LEARNERS.register("nearest", nearest.NearestPosture)
-    config = RunConfig(learner={"kind": "nearest", "spacing": 0.05}, samples=3000, eval_every=1000, seed=1)
-    with pytest.warns(GbdsWarning, match="the learner NearestPosture ships no kernels"):
-        result = explore(config, out=tmp_path / "run")
+    try:
+        config = RunConfig(
+            learner={"kind": "nearest", "spacing": 0.05}, samples=3000, eval_every=1000, seed=1
+        )
+        with pytest.warns(GbdsWarning, match="the learner NearestPosture ships no kernels"):
+            result = explore(config, out=tmp_path / "run")
+    finally:
+        LEARNERS.unregister("nearest")
     assert isinstance(result.learner, nearest.NearestPosture) and len(result.learner.X) > 50
     assert result.evaluations[-1]["mean_error_m"] < result.evaluations[0]["mean_error_m"]
     assert RunFolder.open(tmp_path / "run").config["learner"] == {

@@ -263,7 +263,9 @@ def test_only_a_registered_learner_is_saved(run_ik: LearnedIK, tmp_path: Path) -
             return np.zeros((len(X), run_ik.robot.n_joints))
 
     ik = LearnedIK(run_ik.robot, Other(), run_ik.region)
-    with pytest.raises(InvalidInput, match=r"only a registered learner \(llm\) can be saved .* not Other"):
+    with pytest.raises(
+        InvalidInput, match=r"only a registered learner \(llm[^)]*\) can be saved .* not Other"
+    ):
         write_model(tmp_path / "x.npz", ik)
     assert not (tmp_path / "x.npz").exists()
 

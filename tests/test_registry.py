@@ -58,6 +58,8 @@ def test_components_are_found_by_name_with_their_parameters() -> None:
     assert registry.default("walk", "turns") == 2
     assert registry.parameters("stand")["height"].doc == ""
     assert registry.register("walk", Walker) is Walker  # the same class again is no change
+    registry.unregister("stand")
+    assert registry.names() == ["walk"] and registry.register("stand", Stander) is Stander
 
 
 @pytest.mark.parametrize(
@@ -70,6 +72,7 @@ def test_components_are_found_by_name_with_their_parameters() -> None:
         (lambda r: r.register("a b", Walker), "a walker name must be letters, digits"),
         (lambda r: r.register("", Walker), "a walker name must be letters, digits"),
         (lambda r: r.register("fn", len), "a walker must be a class, got <built-in function len>"),
+        (lambda r: r.unregister("run"), "unknown walker 'run'; valid: stand, walk"),
     ],
 )
 def test_refusals_name_the_problem(call: object, named: str) -> None:

@@ -109,6 +109,15 @@ class Registry(Generic[T]):
         self._entries[name] = component
         return component
 
+    def unregister(self, name: str) -> None:
+        """Remove a component registered under ``name`` (a session's own part, a plugin being reloaded).
+
+        Args:
+            name: its name; an unknown one raises :class:`~gbds.exceptions.InvalidInput`.
+        """
+        self[name]  # an unknown name raises, naming the registered ones
+        self._entries.pop(name, None)
+
     def _entry_points(self) -> dict[str, EntryPoint]:
         """The group's entry points by name (found once; a name registered in code wins)."""
         if self._points is None:
