@@ -41,17 +41,17 @@ class ActiveArrays(NamedTuple):
 
 @entry
 def active_propose(a: ActiveArrays, rng: np.random.Generator, x_star: FloatArray) -> tuple[float, int]:
-    """The next target: Direction Sampling's, a new direction aimed at the goal cell (k + 2 normals a
-    direction), the transit step while the target and the point a transit step ahead are visited.
+    """The next target: Direction Sampling's, a new direction aimed at the goal cell, the transit step while
+    the target and the point a transit step ahead are visited.
 
     Args:
-        a: the arrays, updated.
-        rng: the explorer's generator.
-        x_star: written with the target (k,) [m].
+        a: the explorer's and its frontier's arrays, updated (the goal's attempts among them).
+        rng: k + 2 normals a new direction: whether it is uniform, which near cell, the spread.
+        x_star: the target (k,) [m], written.
 
     Returns:
-        The home fraction and the sample's event flags; ``NEED_ROOM`` (nothing changed) when the frontier
-        must grow before the next visit.
+        The home fraction and the event flags, or ``NEED_ROOM`` before anything changed when the frontier
+        must grow for the next visit.
     """
     w, f = a.walk, a.frontier
     if needs_room(f):
@@ -74,14 +74,14 @@ def active_propose(a: ActiveArrays, rng: np.random.Generator, x_star: FloatArray
 
 @entry
 def active_observe(a: ActiveArrays, x: FloatArray) -> int:
-    """Eq. 2, as Direction Sampling, and the cell of x visited.
+    """Eq. 2, as Direction Sampling, and the cell of x visited (its unvisited neighbours join the frontier).
 
     Args:
-        a: the arrays, updated.
-        x: the position reached (k,) [m].
+        a: the explorer's and its frontier's arrays, updated.
+        x: the position reached (k,) [m]; outside the cells' key range it is refused.
 
     Returns:
-        0, ``NEED_ROOM`` (nothing changed: the frontier must grow) or ``OUT_OF_KEY_RANGE``.
+        0, ``NEED_ROOM`` before anything changed (the frontier must grow) or ``OUT_OF_KEY_RANGE``.
     """
     if needs_room(a.frontier):
         return NEED_ROOM

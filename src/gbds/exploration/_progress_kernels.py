@@ -137,17 +137,18 @@ def _track(
 
 @entry
 def progress_propose(a: ProgressArrays, rng: np.random.Generator, x_star: FloatArray) -> tuple[float, int]:
-    """The next target: Direction Sampling's; a new direction heads for a new goal (2 + k uniforms and k
-    normals), or is uniform with probability ``p_random``; each step counts against the goal's distance.
+    """The next target: Direction Sampling's; a new direction heads for a new goal, or is uniform with
+    probability ``p_random``; each step counts against the goal's distance.
 
     Args:
-        a: the arrays, updated.
-        rng: the explorer's generator.
-        x_star: written with the target (k,) [m].
+        a: the explorer's and its regions' arrays, updated (the goal and its steps left among them).
+        rng: 3 + k uniforms a new direction (uniform or not, uniform region or by interest, the region,
+            the goal), then k normals for the spread (or the uniform direction).
+        x_star: the target (k,) [m], written.
 
     Returns:
-        The home fraction and the sample's event flags; ``NEED_ROOM`` (nothing changed) when the regions
-        must grow before the next goal is recorded.
+        The home fraction and the event flags, or ``NEED_ROOM`` before anything changed when the regions
+        must grow for the next goal's record.
     """
     w, r = a.walk, a.regions
     if regions_full(r):
