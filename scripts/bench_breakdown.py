@@ -37,7 +37,7 @@ from gbds.learning.compiled import (
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.learning.noise import _perturb
 from gbds.learning.weights import sample_weight, unit_scale
-from gbds.robot.exact_chain import exact_positions
+from gbds.robot.exact_chain import exact_poses
 from gbds.runs._compiled import SAMPLES_PER_CALL
 from gbds.runs.config import build
 from gbds.runs.loop import Loop
@@ -169,8 +169,9 @@ def main() -> None:
     t_noise = _best(lambda: _noise(*nz), args.rounds) / N
     out = np.empty((N, 3))
     assert robot.exact_chain is not None
-    exact_positions(Q[:10], *robot.exact_chain, out[:10])
-    t_fk = _best(lambda: exact_positions(Q, *robot.exact_chain, out), args.rounds) / N
+    chain, eye, no_rotations = robot.exact_chain, np.eye(3), np.empty((0, 3, 3))  # the positions alone
+    exact_poses(Q[:10], chain, eye, out[:10], no_rotations)
+    t_fk = _best(lambda: exact_poses(Q, chain, eye, out, no_rotations), args.rounds) / N
     scale = unit_scale([j.type for j in robot.joints])
     _weights(X, XS, Q, scale)
     t_weight = _best(lambda: _weights(X, XS, Q, scale), args.rounds) / N

@@ -20,7 +20,7 @@ from gbds.exploration.direction_sampling import DirectionSampling
 from gbds.exploration.explorer import Proposal
 from gbds.exploration.targets import grid
 from gbds.learning.local_linear_map import LocalLinearMap
-from gbds.robot.exact_chain import exact_positions
+from gbds.robot.exact_chain import exact_poses
 from gbds.runs.config import RunConfig, build
 from gbds.runs.loop import Loop
 from gbds.runs.run import explore, resume
@@ -65,7 +65,7 @@ def test_the_exact_chain_is_pinocchios_fk_bit_for_bit(request: pytest.FixtureReq
     assert robot.exact_chain is not None
     Q = robot.home + np.random.default_rng(2).normal(0.0, 2.0, (3000, robot.n_joints))
     out = np.empty((len(Q), 3))
-    exact_positions(Q, *robot.exact_chain, out)
+    exact_poses(Q, robot.exact_chain, np.eye(3), out, np.empty((0, 3, 3)))
     data = robot.model.createData()
     for q, x in zip(Q, out, strict=True):
         pin.forwardKinematics(robot.model, data, q)

@@ -220,7 +220,7 @@ def test_exact_chain_reproduces_rotations_bit_for_bit(panda_pose: Robot) -> None
     assert chain is not None
     Q = panda_pose.home + np.random.default_rng(3).normal(0.0, 2.0, (2000, panda_pose.n_joints))
     P, Rs = np.empty((len(Q), 3)), np.empty((len(Q), 3, 3))
-    exact_poses(Q, *chain, panda_pose.tip_rotation, P, Rs)
+    exact_poses(Q, chain, panda_pose.tip_rotation, P, Rs)
     for q, p, R in zip(Q, P, Rs, strict=True):
         placement = panda_pose.placement(q)
         assert np.array_equal(placement.translation, p) and np.array_equal(placement.rotation, R)

@@ -17,6 +17,7 @@ configurations (:func:`exact_chain`).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -25,7 +26,7 @@ from numpy.typing import NDArray
 from gbds._numba import entry, inlined
 from gbds._typing import FloatArray
 
-__all__ = ["ExactChain", "exact_chain", "exact_pose", "exact_poses", "exact_position", "exact_positions"]
+__all__ = ["ExactChain", "exact_chain", "exact_pose", "exact_poses", "exact_position"]
 
 #: Joint kinds of the exact chain.
 _REVOLUTE, _PRISMATIC, _UNALIGNED = 0, 1, 2
@@ -33,8 +34,25 @@ _ALIGNED = {"X": 0, "Y": 1, "Z": 2}
 #: Probe configurations a chain must reproduce bit for bit.
 _PROBES = 32
 
-#: The chain as :func:`exact_position` takes it: (cols, kinds, axes (J, 3), R (J, 3, 3), T (J, 3), tip (3,)).
-ExactChain = tuple[NDArray[np.int64], NDArray[np.int64], FloatArray, FloatArray, FloatArray, FloatArray]
+
+class ExactChain(NamedTuple):
+    """The chain as :func:`exact_position` takes it, field by field (numba takes it as it is).
+
+    Attributes:
+        cols: see :func:`exact_position`.
+        kinds: see :func:`exact_position`.
+        axes: see :func:`exact_position`.
+        R: see :func:`exact_position`.
+        T: see :func:`exact_position`.
+        tip: see :func:`exact_position`.
+    """
+
+    cols: NDArray[np.int64]
+    kinds: NDArray[np.int64]
+    axes: FloatArray
+    R: FloatArray
+    T: FloatArray
+    tip: FloatArray
 
 
 @inlined
@@ -176,62 +194,24 @@ def exact_pose(
 
 @entry
 def exact_poses(
-    Q: FloatArray,
-    cols: NDArray[np.int64],
-    kinds: NDArray[np.int64],
-    axes: FloatArray,
-    R: FloatArray,
-    T: FloatArray,
-    tip: FloatArray,
-    tip_rotation: FloatArray,
-    out: FloatArray,
-    rotations: FloatArray,
+    Q: FloatArray, chain: ExactChain, tip_rotation: FloatArray, out: FloatArray, rotations: FloatArray
 ) -> None:
-    """:func:`exact_pose` for each row of Q.
+    """:func:`exact_pose` for each row of Q, or :func:`exact_position` when ``rotations`` has no rows.
 
     Args:
         Q: configurations (N, n) [m, rad].
-        cols: see :func:`exact_position`.
-        kinds: see :func:`exact_position`.
-        axes: see :func:`exact_position`.
-        R: see :func:`exact_position`.
-        T: see :func:`exact_position`.
-        tip: see :func:`exact_position`.
-        tip_rotation: see :func:`exact_pose`.
+        chain: the chain.
+        tip_rotation: see :func:`exact_pose` (unread for positions alone).
         out: written with the positions (N, 3) [m].
-        rotations: written with the rotations (N, 3, 3).
+        rotations: written with the rotations (N, 3, 3), or (0, 3, 3) for the positions alone.
     """
+    cols, kinds, axes, R, T, tip = chain
     scratch = np.empty((11, 3))
     for r in range(Q.shape[0]):
-        exact_pose(Q[r], cols, kinds, axes, R, T, tip, tip_rotation, scratch, out[r], rotations[r])
-
-
-@entry
-def exact_positions(
-    Q: FloatArray,
-    cols: NDArray[np.int64],
-    kinds: NDArray[np.int64],
-    axes: FloatArray,
-    R: FloatArray,
-    T: FloatArray,
-    tip: FloatArray,
-    out: FloatArray,
-) -> None:
-    """:func:`exact_position` for each row of Q.
-
-    Args:
-        Q: configurations (N, n) [m, rad].
-        cols: see :func:`exact_position`.
-        kinds: see :func:`exact_position`.
-        axes: see :func:`exact_position`.
-        R: see :func:`exact_position`.
-        T: see :func:`exact_position`.
-        tip: see :func:`exact_position`.
-        out: written with the positions (N, 3) [m].
-    """
-    scratch = np.empty((11, 3))
-    for r in range(Q.shape[0]):
-        exact_position(Q[r], cols, kinds, axes, R, T, tip, scratch, out[r])
+        if rotations.shape[0] == 0:
+            exact_position(Q[r], cols, kinds, axes, R, T, tip, scratch, out[r])
+        else:
+            exact_pose(Q[r], cols, kinds, axes, R, T, tip, tip_rotation, scratch, out[r], rotations[r])
 
 
 def _compile(model: pin.Model, frame_id: int) -> ExactChain | None:
@@ -252,7 +232,7 @@ def _compile(model: pin.Model, frame_id: int) -> ExactChain | None:
         R.append(model.jointPlacements[j].rotation)
         T.append(model.jointPlacements[j].translation)
     J = len(cols)
-    return (
+    return ExactChain(
         np.array(cols, dtype=np.int64),
         np.array(kinds, dtype=np.int64),
         np.array(axes, dtype=np.float64).reshape(J, 3),
@@ -285,17 +265,14 @@ def exact_chain(
         return None
     Q = q_home + np.random.default_rng(0).normal(0.0, 1.5, (_PROBES, model.nq))
     out = np.empty((_PROBES, 3))
-    Rs = np.empty((_PROBES, 3, 3))
-    if rotations:
-        exact_poses(Q, *chain, np.ascontiguousarray(model.frames[frame_id].placement.rotation), out, Rs)
-    else:
-        exact_positions(Q, *chain, out)
+    Rs = np.empty((_PROBES if rotations else 0, 3, 3))
+    exact_poses(Q, chain, np.ascontiguousarray(model.frames[frame_id].placement.rotation), out, Rs)
     data = model.createData()
-    for q, x, R in zip(Q, out, Rs, strict=True):
+    for i, q in enumerate(Q):
         pin.forwardKinematics(model, data, q)
         placement = pin.updateFramePlacement(model, data, frame_id)
-        if not np.array_equal(placement.translation, x):
+        if not np.array_equal(placement.translation, out[i]):
             return None
-        if rotations and not np.array_equal(placement.rotation, R):
+        if rotations and not np.array_equal(placement.rotation, Rs[i]):
             return None
     return chain
