@@ -28,13 +28,13 @@ def test_chain_jacobian_equals_pinocchio(name: str) -> None:
     Q = np.ascontiguousarray(robot.sample(100, 7))
     pos = np.empty((len(Q), 3))
     jac = np.empty((len(Q), 3, robot.n_joints))
-    chain_jacobians(Q, *robot.chain, pos, jac)
+    chain_jacobians(Q, robot.chain, pos, jac)
     axes = ["xyz".index(a) for a in robot.task_axes]
     worst = max(np.abs(jac[i][axes] - robot.jacobian(q)).max() for i, q in enumerate(Q))
     assert worst < 1e-10
     # the position is the chain's own, bit for bit (fk_batch's)
     out = np.empty((len(Q), 3))
-    chain_positions(Q, *robot.chain, out)
+    chain_positions(Q, robot.chain, out)
     assert np.array_equal(pos, out)
     assert np.array_equal(pos[:, axes], robot.fk_batch(Q))
 
@@ -45,7 +45,7 @@ def test_continuous_joint_column_is_the_angle_derivative() -> None:
     q = robot.sample(1, 3)
     pos = np.empty((1, 3))
     jac = np.empty((1, 3, robot.n_joints))
-    chain_jacobians(q, *robot.chain, pos, jac)
+    chain_jacobians(q, robot.chain, pos, jac)
     h = 1e-6
     dq = np.zeros(robot.n_joints)
     dq[-1] = h
@@ -60,5 +60,5 @@ def test_chain_property_is_what_fk_batch_walks(coman: Robot) -> None:
     assert G.shape == (len(cols), 9, 3) and P.shape == (len(cols), 3) and tip.shape == (3,)
     Q = coman.sample(10, 1)
     out = np.empty((10, 3))
-    chain_positions(Q, *coman.chain, out)
+    chain_positions(Q, coman.chain, out)
     assert np.array_equal(out, coman.fk_batch(Q))

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray
-from gbds.robot.chain import chain_position_jacobian
+from gbds.robot.chain import Chain, chain_position_jacobian
 
 __all__ = ["clamped_step", "dls_kernel", "dls_steps_kernel", "step_scratch"]
 
@@ -132,7 +132,7 @@ def dls_kernel(
     lower: FloatArray,
     upper: FloatArray,
     axes: NDArray[np.int64],
-    chain: tuple[NDArray[np.int64], NDArray[np.int64], FloatArray, FloatArray, FloatArray],
+    chain: Chain,
     tol: float,
     max_steps: int,
     damping: float,
@@ -152,7 +152,7 @@ def dls_kernel(
         lower: the joint limits' lower ends (n,).
         upper: their upper ends (n,).
         axes: the task axes' coordinates of a world position (k,).
-        chain: the robot's compiled chain (cols, kinds, G, P, tip).
+        chain: the robot's compiled chain.
         tol: the error [m] at which a row stops.
         max_steps: the most steps per row.
         damping: the damping lambda^2 [m^2] added to J J^T's diagonal, > 0.
@@ -161,10 +161,9 @@ def dls_kernel(
         errors: written with its error |FK(q) - x| (N,) [m].
         steps: written with the steps each row took (N,).
     """
-    cols, kinds, G, P, tip = chain
     n_rows, n = Q0.shape
     k = axes.shape[0]
-    R = np.empty((kinds.shape[0], 3, 3))
+    R = np.empty((chain.kinds.shape[0], 3, 3))
     pos = np.empty(3)
     jac = np.empty((3, n))
     q = np.empty(n)
@@ -176,7 +175,7 @@ def dls_kernel(
         best = np.inf
         taken = 0
         for step in range(max_steps + 1):
-            chain_position_jacobian(q, cols, kinds, G, P, tip, R, pos, jac)
+            chain_position_jacobian(q, chain, R, pos, jac)
             err2 = 0.0
             for a in range(k):
                 e[a] = X[i, a] - pos[axes[a]]

@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from gbds._numba import entry, inlined
 from gbds._typing import FloatArray
 from gbds.ik._dls_kernel import clamped_step, step_scratch
-from gbds.robot.chain import chain_position_jacobian
+from gbds.robot.chain import Chain, chain_position_jacobian
 from gbds.robot.task_kernels import KIND_POSE, exp3, log3
 
 __all__ = ["dls_orientation_kernel"]
@@ -25,20 +25,14 @@ __all__ = ["dls_orientation_kernel"]
 
 @inlined
 def _tip_rotation(
-    q: FloatArray,
-    cols: NDArray[np.int64],
-    kinds: NDArray[np.int64],
-    G: FloatArray,
-    R: FloatArray,
-    R_tip: FloatArray,
-    M: FloatArray,
-    out: FloatArray,
+    q: FloatArray, chain: Chain, R: FloatArray, R_tip: FloatArray, M: FloatArray, out: FloatArray
 ) -> None:
     """The end-effector's world rotation (3, 3) into ``out``, from the parent frames' rotations R (J, 3, 3)
     that :func:`chain_position_jacobian` left: R[J-1] A(q) R_tip, A(q) = A + sin(q) A K + (1 - cos q) A K^2
     the last chain joint's rotation (its placement's alone for a prismatic joint); M is scratch (3, 3)."""
+    cols, kinds = chain.cols, chain.kinds
     last = kinds.shape[0] - 1
-    g = G[last]
+    g = chain.G[last]
     s, k = 0.0, 0.0
     if kinds[last] == 0:
         s = math.sin(q[cols[last]])
@@ -59,8 +53,7 @@ def _tip_rotation(
 
 @inlined
 def _orientation_rows(
-    kinds: NDArray[np.int64],
-    cols: NDArray[np.int64],
+    chain: Chain,
     R: FloatArray,
     U: FloatArray,
     a: FloatArray,
@@ -70,6 +63,7 @@ def _orientation_rows(
     """Rows 3-5 of ``jac`` (6, n): s P J_omega, J_omega the world angular Jacobian (LOCAL_WORLD_ALIGNED's
     lower rows: a revolute joint's column its world axis R[j] U[j], a prismatic joint's zero) and P the
     identity (a pose: ``a`` zero) or I - a a^T (an axis task: rotations about the tool axis a are free)."""
+    cols, kinds = chain.cols, chain.kinds
     for r in range(3, 6):
         for c in range(jac.shape[1]):
             jac[r, c] = 0.0
@@ -114,7 +108,7 @@ def dls_orientation_kernel(
     Q0: FloatArray,
     lower: FloatArray,
     upper: FloatArray,
-    chain: tuple[NDArray[np.int64], NDArray[np.int64], FloatArray, FloatArray, FloatArray],
+    chain: Chain,
     frames: tuple[FloatArray, FloatArray, FloatArray],
     task: tuple[int, int, float],
     tolerances: tuple[float, float],
@@ -138,7 +132,7 @@ def dls_orientation_kernel(
         Q0: start postures (N, n) [m, rad].
         lower: the joint limits' lower ends (n,).
         upper: their upper ends (n,).
-        chain: the robot's compiled chain (cols, kinds, G, P, tip).
+        chain: the robot's compiled chain.
         frames: U (J, 3), each chain joint's axis in its parent frame (zero for prismatic joints), the
             end-effector frame's rotation in its joint's frame (3, 3), and the task space's R_ref (3, 3).
         task: (kind, tool axis, s [m/rad]): KIND_POSE or KIND_AXIS, the end-effector axis of an axis task.
@@ -150,7 +144,6 @@ def dls_orientation_kernel(
         errors: written with its position error |p* - p| [m] and its angle error |omega| [rad], (N,) each.
         steps: written with the steps each row took (N,).
     """
-    cols, kinds, G, P, tip = chain
     U, R_tip, R_ref = frames
     R_goal = np.empty((3, 3))
     a_goal = np.empty(3)
@@ -158,7 +151,7 @@ def dls_orientation_kernel(
     tol, angle_tol = tolerances
     position_errors, angle_errors = errors
     n_rows, n = Q0.shape
-    R = np.empty((kinds.shape[0], 3, 3))
+    R = np.empty((chain.kinds.shape[0], 3, 3))
     Rt = np.empty((3, 3))
     M = np.empty((3, 3))
     pos = np.empty(3)
@@ -175,8 +168,8 @@ def dls_orientation_kernel(
         best = np.inf
         taken = 0
         for step in range(max_steps + 1):
-            chain_position_jacobian(q, cols, kinds, G, P, tip, R, pos, jac)
-            _tip_rotation(q, cols, kinds, G, R, R_tip, M, Rt)
+            chain_position_jacobian(q, chain, R, pos, jac)
+            _tip_rotation(q, chain, R, R_tip, M, Rt)
             perr2 = 0.0
             for r in range(3):
                 e[r] = X[i, r] - pos[r]
@@ -212,6 +205,6 @@ def dls_orientation_kernel(
             taken = step
             if reached or step == max_steps:
                 break
-            _orientation_rows(kinds, cols, R, U, a, scale, jac)
+            _orientation_rows(chain, R, U, a, scale, jac)
             clamped_step(jac, rows, e, q, (lower, upper), damping, max_joint_step, work)
         steps[i] = taken

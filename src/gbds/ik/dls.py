@@ -70,7 +70,7 @@ class DLSResult:
 def _joint_axes(robot: Robot) -> FloatArray:
     """Each chain joint's axis in its parent frame, M_j.R axis_j (J, 3), zero for prismatic joints:
     recovered from the chain's terms G[j] = [A; A K; A K^2] (A K = A skew(axis), so axis = vee(A^T A K))."""
-    _, kinds, G, _, _ = robot.chain
+    kinds, G = robot.chain.kinds, robot.chain.G
     A, AK = G[:, 0:3], G[:, 3:6]
     K = np.einsum("jmi,jmk->jik", A, AK)
     axes = np.stack([K[:, 2, 1], K[:, 0, 2], K[:, 1, 0]], axis=1)

@@ -11,6 +11,7 @@ per-row helper, also behind :func:`chain_jacobians`). Also the joint kinds of Pi
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -54,8 +55,28 @@ CONTINUOUS = {
 #: Joint kinds in the compiled chain.
 _KIND_REVOLUTE, _KIND_PRISMATIC = 0, 1
 
-#: The chain as ``chain_positions`` takes it: (cols, kinds, G, P, tip).
-Chain = tuple[NDArray[np.int64], NDArray[np.int64], FloatArray, FloatArray, FloatArray]
+
+class Chain(NamedTuple):
+    """The end-effector's chain as the kernels here walk it (numba takes it as it is).
+
+    Joint j (from the root, 0-based) maps a point v of its child frame to its parent frame as
+    v <- A v + s B v + (1 - c) C v + p (revolute: A = M.R, B = M.R K, C = M.R K^2, K = skew(axis),
+    G[j] = [A; B; C]) or v <- A (v + axis q) + p (prismatic, G[j, 3:6] holding A axis as its first column).
+    Continuous joints are revolute here: the configurations hold their angles.
+
+    Attributes:
+        cols: the column of the configuration of each chain joint (J,), root first.
+        kinds: each chain joint's kind (J,): 0 revolute or continuous, 1 prismatic.
+        G: each chain joint's rotation terms (J, 9, 3).
+        P: each chain joint's placement translation p (J, 3) [m].
+        tip: the end-effector frame's position in its joint's frame (3,) [m].
+    """
+
+    cols: NDArray[np.int64]
+    kinds: NDArray[np.int64]
+    G: FloatArray
+    P: FloatArray
+    tip: FloatArray
 
 
 def is_prismatic(short: str) -> bool:
@@ -70,60 +91,65 @@ def is_prismatic(short: str) -> bool:
     return short in PRISMATIC or short == "JointModelPrismaticUnaligned"
 
 
-@entry
-def chain_positions(
-    Q: FloatArray,
-    cols: NDArray[np.int64],
-    kinds: NDArray[np.int64],
-    G: FloatArray,
-    P: FloatArray,
-    tip: FloatArray,
-    out: FloatArray,
-) -> None:
-    """Positions of the tip for each row of Q, walking the chain from the tip back to the root.
+@inlined
+def _to_parent(
+    g: FloatArray, p: FloatArray, kind: int, a: float, s: float, k: float, v0: float, v1: float, v2: float
+) -> tuple[float, float, float]:
+    """A point v of a chain joint's child frame in its parent frame, as :class:`Chain` says.
 
-    Joint j (from the root, 0-based) maps a point v of its child frame to its parent frame as
-    v <- A v + s B v + (1 - c) C v + p (revolute: A = M.R, B = M.R K, C = M.R K^2, K = skew(axis),
-    G[j] = [A; B; C]) or v <- A (v + axis q) + p (prismatic, G[j, 3:6] holding A axis as its first column).
-    Continuous joints are revolute here: Q holds their angles.
+    Args:
+        g: the joint's rotation terms (9, 3).
+        p: the joint's placement translation (3,) [m].
+        kind: the joint's kind: 0 revolute or continuous, 1 prismatic.
+        a: the joint's coordinate [m, rad].
+        s: sin(a) for a revolute joint (unread for a prismatic one).
+        k: 1 - cos(a) for a revolute joint (unread for a prismatic one).
+        v0: v's first coordinate [m].
+        v1: its second [m].
+        v2: its third [m].
+
+    Returns:
+        The point in the parent frame [m].
+    """
+    if kind == 0:
+        u0 = (g[0, 0] + s * g[3, 0] + k * g[6, 0]) * v0
+        u0 += (g[0, 1] + s * g[3, 1] + k * g[6, 1]) * v1
+        u0 += (g[0, 2] + s * g[3, 2] + k * g[6, 2]) * v2
+        u1 = (g[1, 0] + s * g[4, 0] + k * g[7, 0]) * v0
+        u1 += (g[1, 1] + s * g[4, 1] + k * g[7, 1]) * v1
+        u1 += (g[1, 2] + s * g[4, 2] + k * g[7, 2]) * v2
+        u2 = (g[2, 0] + s * g[5, 0] + k * g[8, 0]) * v0
+        u2 += (g[2, 1] + s * g[5, 1] + k * g[8, 1]) * v1
+        u2 += (g[2, 2] + s * g[5, 2] + k * g[8, 2]) * v2
+    else:
+        u0 = g[0, 0] * v0 + g[0, 1] * v1 + g[0, 2] * v2 + g[3, 0] * a
+        u1 = g[1, 0] * v0 + g[1, 1] * v1 + g[1, 2] * v2 + g[4, 0] * a
+        u2 = g[2, 0] * v0 + g[2, 1] * v1 + g[2, 2] * v2 + g[5, 0] * a
+    return u0 + p[0], u1 + p[1], u2 + p[2]
+
+
+@entry
+def chain_positions(Q: FloatArray, chain: Chain, out: FloatArray) -> None:
+    """Positions of the tip for each row of Q, walking the chain from the tip back to the root.
 
     Args:
         Q: configurations (N, n) [m, rad], C-contiguous.
-        cols: the column of Q of each chain joint (J,), root first.
-        kinds: each chain joint's kind (J,): 0 revolute or continuous, 1 prismatic.
-        G: each chain joint's rotation terms (J, 9, 3).
-        P: each chain joint's placement translation p (J, 3) [m].
-        tip: the end-effector frame's position in its joint's frame (3,) [m].
+        chain: the chain.
         out: written with the tip positions (N, 3) [m] in the world.
     """
+    cols, kinds, G, P, tip = chain
     n_rows = Q.shape[0]
     n_chain = kinds.shape[0]
     for r in range(n_rows):
         v0, v1, v2 = tip[0], tip[1], tip[2]
         for jj in range(n_chain):
             j = n_chain - 1 - jj
-            g = G[j]
             a = Q[r, cols[j]]
+            s = k = 0.0
             if kinds[j] == 0:
-                c = math.cos(a)
                 s = math.sin(a)
-                k = 1.0 - c
-                u0 = (g[0, 0] + s * g[3, 0] + k * g[6, 0]) * v0
-                u0 += (g[0, 1] + s * g[3, 1] + k * g[6, 1]) * v1
-                u0 += (g[0, 2] + s * g[3, 2] + k * g[6, 2]) * v2
-                u1 = (g[1, 0] + s * g[4, 0] + k * g[7, 0]) * v0
-                u1 += (g[1, 1] + s * g[4, 1] + k * g[7, 1]) * v1
-                u1 += (g[1, 2] + s * g[4, 2] + k * g[7, 2]) * v2
-                u2 = (g[2, 0] + s * g[5, 0] + k * g[8, 0]) * v0
-                u2 += (g[2, 1] + s * g[5, 1] + k * g[8, 1]) * v1
-                u2 += (g[2, 2] + s * g[5, 2] + k * g[8, 2]) * v2
-            else:
-                u0 = g[0, 0] * v0 + g[0, 1] * v1 + g[0, 2] * v2 + g[3, 0] * a
-                u1 = g[1, 0] * v0 + g[1, 1] * v1 + g[1, 2] * v2 + g[4, 0] * a
-                u2 = g[2, 0] * v0 + g[2, 1] * v1 + g[2, 2] * v2 + g[5, 0] * a
-            v0 = u0 + P[j, 0]
-            v1 = u1 + P[j, 1]
-            v2 = u2 + P[j, 2]
+                k = 1.0 - math.cos(a)
+            v0, v1, v2 = _to_parent(G[j], P[j], kinds[j], a, s, k, v0, v1, v2)
         out[r, 0] = v0
         out[r, 1] = v1
         out[r, 2] = v2
@@ -131,15 +157,7 @@ def chain_positions(
 
 @entry
 def chain_poses(
-    Q: FloatArray,
-    cols: NDArray[np.int64],
-    kinds: NDArray[np.int64],
-    G: FloatArray,
-    P: FloatArray,
-    tip: FloatArray,
-    tip_rotation: FloatArray,
-    positions: FloatArray,
-    rotations: FloatArray,
+    Q: FloatArray, chain: Chain, tip_rotation: FloatArray, positions: FloatArray, rotations: FloatArray
 ) -> None:
     """Positions and rotations of the tip for each row of Q, walking the chain from the tip back to the
     root as :func:`chain_positions` does, each joint's rotation A + s B + (1 - c) C (revolute) or A
@@ -147,15 +165,12 @@ def chain_poses(
 
     Args:
         Q: configurations (N, n) [m, rad], C-contiguous.
-        cols: see :func:`chain_positions`.
-        kinds: see :func:`chain_positions`.
-        G: see :func:`chain_positions`.
-        P: see :func:`chain_positions`.
-        tip: see :func:`chain_positions`.
+        chain: the chain.
         tip_rotation: the end-effector frame's rotation in its joint's frame (3, 3).
         positions: written with the tip positions (N, 3) [m] in the world.
         rotations: written with the tip rotations (N, 3, 3) in the world.
     """
+    cols, kinds, G, P, tip = chain
     A = np.empty((3, 3))
     u = np.empty(3)
     W = np.empty((3, 3))
@@ -190,15 +205,7 @@ def chain_poses(
 
 @inlined
 def chain_position_jacobian(
-    q: FloatArray,
-    cols: NDArray[np.int64],
-    kinds: NDArray[np.int64],
-    G: FloatArray,
-    P: FloatArray,
-    tip: FloatArray,
-    R: FloatArray,
-    pos: FloatArray,
-    jac: FloatArray,
+    q: FloatArray, chain: Chain, R: FloatArray, pos: FloatArray, jac: FloatArray
 ) -> None:
     """The tip's position and positional Jacobian at one configuration (for kernels, row by row).
 
@@ -209,15 +216,12 @@ def chain_position_jacobian(
 
     Args:
         q: the configuration (n,) [m, rad].
-        cols: the column of q of each chain joint (J,), root first.
-        kinds: each chain joint's kind (J,): 0 revolute or continuous, 1 prismatic.
-        G: each chain joint's rotation terms (J, 9, 3).
-        P: each chain joint's placement translation (J, 3) [m].
-        tip: the end-effector frame's position in its joint's frame (3,) [m].
-        R: scratch (J, 3, 3).
+        chain: the chain.
+        R: written with each chain joint's parent frame's world rotation (J, 3, 3).
         pos: written with the tip's world position (3,) [m].
         jac: written with dx/dq (3, n): [m/rad] revolute, [1] prismatic, zero off the chain.
     """
+    cols, kinds, G, P, tip = chain
     n_chain = kinds.shape[0]
     jac[:, :] = 0.0
     for j in range(n_chain):
@@ -258,68 +262,42 @@ def chain_position_jacobian(
             d1 += (c * g[4, 2] + s * g[7, 2]) * v2
             d2 = (c * g[5, 0] + s * g[8, 0]) * v0 + (c * g[5, 1] + s * g[8, 1]) * v1
             d2 += (c * g[5, 2] + s * g[8, 2]) * v2
-            u0 = (g[0, 0] + s * g[3, 0] + k * g[6, 0]) * v0
-            u0 += (g[0, 1] + s * g[3, 1] + k * g[6, 1]) * v1
-            u0 += (g[0, 2] + s * g[3, 2] + k * g[6, 2]) * v2
-            u1 = (g[1, 0] + s * g[4, 0] + k * g[7, 0]) * v0
-            u1 += (g[1, 1] + s * g[4, 1] + k * g[7, 1]) * v1
-            u1 += (g[1, 2] + s * g[4, 2] + k * g[7, 2]) * v2
-            u2 = (g[2, 0] + s * g[5, 0] + k * g[8, 0]) * v0
-            u2 += (g[2, 1] + s * g[5, 1] + k * g[8, 1]) * v1
-            u2 += (g[2, 2] + s * g[5, 2] + k * g[8, 2]) * v2
         else:
+            s = k = 0.0
             d0, d1, d2 = g[3, 0], g[4, 0], g[5, 0]
-            u0 = g[0, 0] * v0 + g[0, 1] * v1 + g[0, 2] * v2 + g[3, 0] * a
-            u1 = g[1, 0] * v0 + g[1, 1] * v1 + g[1, 2] * v2 + g[4, 0] * a
-            u2 = g[2, 0] * v0 + g[2, 1] * v1 + g[2, 2] * v2 + g[5, 0] * a
         col = cols[j]
         for r in range(3):
             jac[r, col] += R[j, r, 0] * d0 + R[j, r, 1] * d1 + R[j, r, 2] * d2
-        v0 = u0 + P[j, 0]
-        v1 = u1 + P[j, 1]
-        v2 = u2 + P[j, 2]
+        v0, v1, v2 = _to_parent(g, P[j], kinds[j], a, s, k, v0, v1, v2)
     pos[0] = v0
     pos[1] = v1
     pos[2] = v2
 
 
 @entry
-def chain_jacobians(
-    Q: FloatArray,
-    cols: NDArray[np.int64],
-    kinds: NDArray[np.int64],
-    G: FloatArray,
-    P: FloatArray,
-    tip: FloatArray,
-    pos: FloatArray,
-    jac: FloatArray,
-) -> None:
+def chain_jacobians(Q: FloatArray, chain: Chain, pos: FloatArray, jac: FloatArray) -> None:
     """Positions and positional Jacobians (LOCAL_WORLD_ALIGNED) of the tip for each row of Q.
 
     Args:
         Q: configurations (N, n) [m, rad], C-contiguous.
-        cols: the column of Q of each chain joint (J,), root first.
-        kinds: each chain joint's kind (J,): 0 revolute or continuous, 1 prismatic.
-        G: each chain joint's rotation terms (J, 9, 3).
-        P: each chain joint's placement translation (J, 3) [m].
-        tip: the end-effector frame's position in its joint's frame (3,) [m].
+        chain: the chain.
         pos: written with the tip positions (N, 3) [m].
         jac: written with the Jacobians dx/dq (N, 3, n).
     """
-    R = np.empty((kinds.shape[0], 3, 3))
+    R = np.empty((chain.kinds.shape[0], 3, 3))
     for r in range(Q.shape[0]):
-        chain_position_jacobian(Q[r], cols, kinds, G, P, tip, R, pos[r], jac[r])
+        chain_position_jacobian(Q[r], chain, R, pos[r], jac[r])
 
 
 def compile_chain(model: pin.Model, frame_id: int) -> Chain:
-    """The chain from the root to a frame, as :func:`chain_positions` walks it.
+    """The chain from the root to a frame.
 
     Args:
         model: the reduced model, whose joints are the columns of the configurations.
         frame_id: the end-effector frame's index in ``model.frames``.
 
     Returns:
-        (cols, kinds, G, P, tip): see :func:`chain_positions`.
+        The chain.
     """
     frame = model.frames[frame_id]
     support = [j for j in model.supports[frame.parentJoint] if j > 0]
@@ -345,7 +323,7 @@ def compile_chain(model: pin.Model, frame_id: int) -> Chain:
         cols.append(q_col[j])
         G.append(g)
         P.append(M.translation)
-    return (
+    return Chain(
         np.array(cols, dtype=np.int64),
         np.array(kinds, dtype=np.int64),
         np.array(G, dtype=np.float64).reshape(len(cols), 9, 3),

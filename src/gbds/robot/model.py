@@ -115,8 +115,8 @@ class Robot:
         """The compiled chain of the end-effector, as the kernels of :mod:`gbds.robot.chain` take it.
 
         Returns:
-            (cols, kinds, G, P, tip): see :func:`~gbds.robot.chain.chain_positions`; read-only by
-            convention (``fk_batch`` uses the same arrays).
+            The chain (:class:`~gbds.robot.chain.Chain`); read-only by convention (``fk_batch`` uses the
+            same arrays).
         """
         return self._chain
 
@@ -312,10 +312,10 @@ class Robot:
         Q = as_matrix(Q, self.n_joints, "Q")
         out = np.empty((Q.shape[0], 3))
         if not self._pose:
-            chain_positions(np.ascontiguousarray(Q), *self._chain, out)
+            chain_positions(np.ascontiguousarray(Q), self._chain, out)
             return out[:, self._axes]
         rotations = np.empty((Q.shape[0], 3, 3))
-        chain_poses(np.ascontiguousarray(Q), *self._chain, self.tip_rotation, out, rotations)
+        chain_poses(np.ascontiguousarray(Q), self._chain, self.tip_rotation, out, rotations)
         x = np.empty((Q.shape[0], 6))
         task_vectors(out, rotations, *self.task_space.kernel_arguments, x)
         return x
