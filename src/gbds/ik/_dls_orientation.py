@@ -18,7 +18,7 @@ from gbds._numba import entry, inlined
 from gbds._typing import FloatArray
 from gbds.ik._dls_kernel import clamped_step, step_scratch
 from gbds.robot.chain import Chain, chain_position_jacobian
-from gbds.robot.task_kernels import KIND_POSE, exp3, log3
+from gbds.robot.task_kernels import KIND_POSE, exp3, log3, matmul3
 
 __all__ = ["dls_orientation_kernel"]
 
@@ -46,9 +46,7 @@ def _tip_rotation(
                     rot += s * g[3 + m, b] + k * g[6 + m, b]
                 acc += R[last, a, m] * rot
             M[a, b] = acc
-    for a in range(3):
-        for b in range(3):
-            out[a, b] = M[a, 0] * R_tip[0, b] + M[a, 1] * R_tip[1, b] + M[a, 2] * R_tip[2, b]
+    matmul3(M, R_tip, out)
 
 
 @inlined
@@ -97,9 +95,7 @@ def _goal(
             a_goal[r] = x[3 + r] / norm
         return
     exp3(x[3] / scale, x[4] / scale, x[5] / scale, W)
-    for a in range(3):
-        for b in range(3):
-            R_goal[a, b] = W[a, 0] * R_ref[0, b] + W[a, 1] * R_ref[1, b] + W[a, 2] * R_ref[2, b]
+    matmul3(W, R_ref, R_goal)
 
 
 @entry

@@ -23,7 +23,7 @@ from gbds.robot.chain import Chain, chain_poses, chain_positions, compile_chain
 from gbds.robot.descriptions import Description
 from gbds.robot.exact_chain import ExactChain, exact_chain
 from gbds.robot.joints import JointInfo, frame_index, learned_joints
-from gbds.robot.task_kernels import pose_task_vector, task_vectors
+from gbds.robot.task_kernels import task_vector, task_vectors
 from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE, TaskSpace
 
 __all__ = ["Robot"]
@@ -102,7 +102,7 @@ class Robot:
         self.task_space = TaskSpace(task_axes, orientation_scale, self.placement(self.home).rotation)
         self.n_task = self.task_space.k
         self._axes = self.task_space.position_index
-        # pose_task_vector's arguments after (p, R) but x, with its scratch; None for a position task.
+        # task_vector's arguments after (p, R) but x, with its scratch; None for a position task.
         # (Few attributes: past 30 an instance's attribute lookups are slower, and fk's with them.)
         self._pose: tuple[int, IntArray, int, FloatArray, float, FloatArray] | None = None
         if self.task_space.has_orientation:
@@ -293,7 +293,7 @@ class Robot:
         assert self._pose is not None
         placement = self.data.oMf[self.frame_id]
         x = np.empty(6)
-        pose_task_vector(placement.translation, placement.rotation, *self._pose, x)
+        task_vector(placement.translation, placement.rotation, *self._pose, x)
         return x
 
     def fk_batch(self, Q: ArrayLike) -> FloatArray:

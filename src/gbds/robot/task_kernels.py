@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from gbds._numba import entry, helper
+from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray, IntArray
 
 __all__ = [
@@ -20,7 +20,7 @@ __all__ = [
     "KIND_POSITION",
     "exp3",
     "log3",
-    "pose_task_vector",
+    "matmul3",
     "task_vector",
     "task_vectors",
 ]
@@ -33,6 +33,20 @@ _SMALL_ANGLE = 1e-4
 #: loses digits as theta nears pi (an error of eps / sin(theta)), the symmetric part does not (measured:
 #: exp3 of the vector gives R back to 1e-15 at every angle, where 1e-3 from pi left 1e-13).
 _NEAR_PI = 0.5
+
+
+@inlined
+def matmul3(A: FloatArray, B: FloatArray, out: FloatArray) -> None:
+    """out = A B for 3x3 matrices, each entry summed left to right (out must not be A or B).
+
+    Args:
+        A: the left factor (3, 3).
+        B: the right factor (3, 3).
+        out: written with the product (3, 3).
+    """
+    for a in range(3):
+        for b in range(3):
+            out[a, b] = A[a, 0] * B[0, b] + A[a, 1] * B[1, b] + A[a, 2] * B[2, b]
 
 
 @helper
@@ -87,7 +101,7 @@ def log3(R: FloatArray, out: FloatArray, o: int, scale: float) -> None:
     out[o + 2] = g * w2
 
 
-@helper
+@entry
 def task_vector(
     p: FloatArray,
     R: FloatArray,
@@ -99,7 +113,8 @@ def task_vector(
     M: FloatArray,
     out: FloatArray,
 ) -> None:
-    """The task vector x of one end-effector pose (p, R), into ``out`` (k,).
+    """The task vector x of one end-effector pose (p, R), into ``out`` (k,), in kernels and from Python
+    (:meth:`Robot.fk <gbds.robot.model.Robot.fk>`).
 
     Args:
         p: the position (3,) [m].
@@ -124,38 +139,8 @@ def task_vector(
         out[4] = scale * R[1, tool_axis]
         out[5] = scale * R[2, tool_axis]
         return
-    for i in range(3):
-        for j in range(3):
-            M[i, j] = R[i, 0] * R_ref_T[0, j] + R[i, 1] * R_ref_T[1, j] + R[i, 2] * R_ref_T[2, j]
+    matmul3(R, R_ref_T, M)
     log3(M, out, 3, scale)
-
-
-@entry
-def pose_task_vector(
-    p: FloatArray,
-    R: FloatArray,
-    kind: int,
-    axes: IntArray,
-    tool_axis: int,
-    R_ref_T: FloatArray,
-    scale: float,
-    M: FloatArray,
-    out: FloatArray,
-) -> None:
-    """:func:`task_vector` called from Python (:meth:`Robot.fk <gbds.robot.model.Robot.fk>`).
-
-    Args:
-        p: the position (3,) [m].
-        R: the rotation (3, 3).
-        kind: KIND_POSITION, KIND_POSE or KIND_AXIS.
-        axes: the position coordinates learned (int64 indices).
-        tool_axis: the end-effector axis of an axis task.
-        R_ref_T: the reference rotation, transposed (3, 3).
-        scale: s [m/rad].
-        M: scratch (3, 3).
-        out: the task vector (k,).
-    """
-    task_vector(p, R, kind, axes, tool_axis, R_ref_T, scale, M, out)
 
 
 @entry

@@ -38,7 +38,6 @@ from gbds.robot.task_kernels import (
     KIND_POSE,
     KIND_POSITION,
     log3,
-    pose_task_vector,
     task_vector,
     task_vectors,
 )
@@ -53,7 +52,6 @@ __all__ = [
     "checked_orientation_scale",
     "log3",
     "parse_task_axes",
-    "pose_task_vector",
     "task_vector",
     "task_vectors",
 ]
