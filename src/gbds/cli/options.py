@@ -43,8 +43,8 @@ __all__ = [
 PORT = whole(1, 65535)
 
 
-class Once(argparse.Action):
-    """A vector option (``--home``, ``--planar-base``): given twice, it is refused instead of replaced."""
+class _Checked(argparse.Action):
+    """An option that stores its value as argparse's ``store`` does, after a check of its own."""
 
     def __call__(
         self,
@@ -53,7 +53,7 @@ class Once(argparse.Action):
         values: Any,
         option_string: str | None = None,
     ) -> None:
-        """Store ``values``, or refuse a second value of the same option.
+        """Store ``values`` after the option's check.
 
         Args:
             parser: the parser.
@@ -61,12 +61,23 @@ class Once(argparse.Action):
             values: the option's value.
             option_string: the option as typed.
         """
-        if getattr(namespace, self.dest, None) is not None:
-            raise argparse.ArgumentError(self, "must be given once, not twice")
+        self._check(namespace, option_string)
         setattr(namespace, self.dest, values)
 
+    def _check(self, namespace: argparse.Namespace, option_string: str | None) -> None:
+        """Refuse the value (raise ``argparse.ArgumentError``) or say something of it, before it is stored."""
+        raise NotImplementedError
 
-class DeprecatedAlias(argparse.Action):
+
+class Once(_Checked):
+    """A vector option (``--home``, ``--planar-base``): given twice, it is refused instead of replaced."""
+
+    def _check(self, namespace: argparse.Namespace, option_string: str | None) -> None:
+        if getattr(namespace, self.dest, None) is not None:
+            raise argparse.ArgumentError(self, "must be given once, not twice")
+
+
+class DeprecatedAlias(_Checked):
     """An old spelling of an option: stores into the new option's destination and says so on stderr.
 
     Renamed options keep working under the old spelling for one release.
@@ -76,26 +87,11 @@ class DeprecatedAlias(argparse.Action):
         self.new = new
         super().__init__(option_strings, dest, help=argparse.SUPPRESS, **kwargs)
 
-    def __call__(
-        self,
-        parser: argparse.ArgumentParser,
-        namespace: argparse.Namespace,
-        values: Any,
-        option_string: str | None = None,
-    ) -> None:
-        """Store ``values`` and warn that ``option_string`` is deprecated.
-
-        Args:
-            parser: the parser.
-            namespace: where the parsed options go.
-            values: the option's value.
-            option_string: the old spelling the user typed.
-        """
+    def _check(self, namespace: argparse.Namespace, option_string: str | None) -> None:
         print(
             f"gbds: warning: {option_string} is deprecated here and goes in the next release; use {self.new}",
             file=sys.stderr,
         )
-        setattr(namespace, self.dest, values)
 
 
 def add_robot_options(p: argparse.ArgumentParser, optional: bool = False) -> None:
