@@ -147,7 +147,7 @@ def _predict_padded(
     bw: FloatArray,
 ) -> tuple[IntArray, FloatArray]:
     """:func:`_predict_row` with x padded to the rows' axes (xs)."""
-    C, F, links, slots, _, _, table = arrays
+    C, F = arrays[0], arrays[1]
     cut = cutoff * d
     cell = cut * _CELL_MARGIN
     in_grid = _cell_of(x, cell, _GRID_LIMIT, cell_x)
@@ -156,9 +156,7 @@ def _predict_padded(
     far_p = _EMPTY
     far_d2 = np.inf
     if in_grid:
-        count, s, idx, bw, far_p, far_d2, _ = _gather(
-            x, xs, links, slots, table, cell_x, key, cell, cut * cut, 0.5 / (d * d), idx, bw
-        )
+        count, s, idx, bw, far_p, far_d2, _ = _gather(x, xs, arrays, cell_x, key, cell, cut, d, idx, bw)
     if count > 0:
         _blend(xs, C, F, idx, bw, count, s, 1.0 / d, out)
     else:

@@ -21,7 +21,7 @@ from gbds._hashgrid import EMPTY as _EMPTY
 from gbds._hashgrid import slot as _slot
 from gbds._numba import helper, inlined
 from gbds._typing import FloatArray, IntArray
-from gbds.learning._llm_grid import _CELL_MARGIN, Padded
+from gbds.learning._llm_grid import _CELL_MARGIN, MapArrays, Padded
 from gbds.learning._llm_lanes import _bucket_dist2
 
 #: Probing the hash table for one cell costs about as much as this many rows of a pass over the list of
@@ -120,18 +120,20 @@ def _scan(
 def _gather(
     x: FloatArray,
     xs: Padded,
-    links: IntArray,
-    slots: FloatArray,
-    table: IntArray,
+    arrays: MapArrays,
     cell_x: IntArray,
     key: IntArray,
     cell: float,
-    cut2: float,
-    half_inv_d2: float,
+    cut: float,
+    d: float,
     idx: IntArray,
     bw: FloatArray,
 ) -> tuple[int, float, IntArray, FloatArray, int, float, float]:
-    """:func:`_scan` into buffers with room for every neighbour and one more: (count, sum b, idx, bw, ...)."""
+    """:func:`_scan` of the map's grid (cells ``cell`` wide, cutoff ``cut``, radius d [m]) into buffers
+    with room for every neighbour and one more: (count, sum b, idx, bw, ...)."""
+    _, _, links, slots, _, _, table = arrays
+    cut2 = cut * cut
+    half_inv_d2 = 0.5 / (d * d)
     count, s, far_p, far_d2, near_d2 = _scan(
         x, xs, links, slots, table, cell_x, key, cell, cut2, half_inv_d2, idx, bw
     )

@@ -144,9 +144,7 @@ def _update_padded(
     far_d2 = np.inf
     p_near = _EMPTY
     if P > 0:
-        count, s, idx, bw, far_p, far_d2, near_d2 = _gather(
-            x, xs, links, slots, table, cell_x, key, cell, cut * cut, 0.5 / (d * d), idx, bw
-        )
+        count, s, idx, bw, far_p, far_d2, near_d2 = _gather(x, xs, arrays, cell_x, key, cell, cut, d, idx, bw)
     if count > 0:
         _blend(xs, C, F, idx, bw, count, s, inv_d, g)
     elif P > 0:
