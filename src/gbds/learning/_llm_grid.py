@@ -33,6 +33,7 @@ ones are the same arrays.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -40,7 +41,7 @@ from gbds._hashgrid import EMPTY as _EMPTY
 from gbds._hashgrid import claim as _claim
 from gbds._hashgrid import rehash as _rehash
 from gbds._hashgrid import slot as _slot
-from gbds._numba import entry, helper
+from gbds._numba import entry, helper, higher_order
 from gbds._typing import FloatArray, IntArray
 
 #: Columns reserved per prototype for the centre, and per joint for the slopes (k <= 3, zero-padded).
@@ -243,6 +244,15 @@ def _padded_wide(x: FloatArray) -> tuple[float, float, float, float, float, floa
     """x (4 <= k <= 6,) as six scalars, zero-padded."""
     k = x.shape[0]
     return x[0], x[1], x[2], x[3], x[4] if k > 4 else 0.0, x[5] if k > 5 else 0.0
+
+
+@higher_order
+def with_padded(f: Any, k: int, x: FloatArray, args: tuple[Any, ...]) -> Any:
+    """f(x, xs, *args), xs the query x (k,) padded to the A axes of a map with task dimension k (the
+    padded tuples of 3 and 6 floats are different types to numba: each gets its own call of f)."""
+    if k <= _AXES:
+        return f(x, _padded(x), *args)
+    return f(x, _padded_wide(x), *args)
 
 
 @helper

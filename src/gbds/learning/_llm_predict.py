@@ -18,7 +18,6 @@ from gbds._hashgrid import cell_of as _cell_of
 from gbds._numba import entry, helper
 from gbds._typing import FloatArray, IntArray
 from gbds.learning._llm_codes import _check_x_out
-from gbds.learning._llm_forest import forest_nearest
 from gbds.learning._llm_grid import (
     _AXES,
     _CELL_MARGIN,
@@ -26,8 +25,7 @@ from gbds.learning._llm_grid import (
     _WIDE_AXES,
     MapArrays,
     Padded,
-    _padded,
-    _padded_wide,
+    with_padded,
 )
 from gbds.learning._llm_search import _BUFFER, _gather, _nearest
 
@@ -87,29 +85,9 @@ def _linear(xs: Padded, C: FloatArray, F: FloatArray, p: int, inv_d: float, out:
 
 
 @helper
-def _nearest_of(
-    x: FloatArray,
-    xs: Padded,
-    arrays: MapArrays,
-    P: int,
-    cells: int,
-    cut: float,
-    in_grid: bool,
-    cell_x: IntArray,
-    best_p: int,
-    best_d2: float,
-) -> int:
-    """The prototype nearest to x (padded: xs), given the best one the scan saw: from the grid's shells
-    for k <= 3, from the forest of k-d trees (:mod:`gbds.learning._llm_forest`) for k > 3."""
-    C, _, links, slots, kd_order, kd_rows, table = arrays
-    if len(xs) > _AXES:
-        return forest_nearest(xs, C, kd_order, kd_rows, P, best_p, best_d2)
-    return _nearest(x, xs, links, slots, table, cells, cut, in_grid, cell_x, best_p, best_d2)
-
-
-@helper
 def _predict_row(
     x: FloatArray,
+    xs: Padded,
     out: FloatArray,
     arrays: MapArrays,
     P: int,
@@ -121,32 +99,11 @@ def _predict_row(
     idx: IntArray,
     bw: FloatArray,
 ) -> tuple[IntArray, FloatArray]:
-    """out = g(x) with at least one prototype; returns the (possibly grown) neighbour buffers.
+    """out = g(x) with at least one prototype, x padded to the rows' axes (xs; :func:`with_padded` calls
+    it); returns the (possibly grown) neighbour buffers.
 
     x (k,) is a valid query of the map (its k fixes the rows' axes); cell_x and key are (min(k, 3),).
     """
-    # two calls, not one: the padded tuples of 3 and 6 floats are different types to numba
-    if x.shape[0] <= _AXES:
-        return _predict_padded(x, _padded(x), out, arrays, P, cells, d, cutoff, cell_x, key, idx, bw)
-    return _predict_padded(x, _padded_wide(x), out, arrays, P, cells, d, cutoff, cell_x, key, idx, bw)
-
-
-@helper
-def _predict_padded(
-    x: FloatArray,
-    xs: Padded,
-    out: FloatArray,
-    arrays: MapArrays,
-    P: int,
-    cells: int,
-    d: float,
-    cutoff: float,
-    cell_x: IntArray,
-    key: IntArray,
-    idx: IntArray,
-    bw: FloatArray,
-) -> tuple[IntArray, FloatArray]:
-    """:func:`_predict_row` with x padded to the rows' axes (xs)."""
     C, F = arrays[0], arrays[1]
     cut = cutoff * d
     cell = cut * _CELL_MARGIN
@@ -160,7 +117,7 @@ def _predict_padded(
     if count > 0:
         _blend(xs, C, F, idx, bw, count, s, 1.0 / d, out)
     else:
-        p = _nearest_of(x, xs, arrays, P, cells, cut, in_grid, cell_x, far_p, far_d2)
+        p = _nearest(x, xs, arrays, P, cells, cut, in_grid, cell_x, far_p, far_d2)
         _linear(xs, C, F, p, 1.0 / d, out)
     return idx, bw
 
@@ -187,7 +144,7 @@ def _predict_kernel(
     key = np.empty(g, dtype=np.int64)
     idx = np.empty(_BUFFER, dtype=np.int64)
     bw = np.empty(_BUFFER, dtype=np.float64)
-    _predict_row(x, out, arrays, P, cells, d, cutoff, cell_x, key, idx, bw)
+    with_padded(_predict_row, k, x, (out, arrays, P, cells, d, cutoff, cell_x, key, idx, bw))
     return 0
 
 
@@ -202,4 +159,5 @@ def _predict_batch_kernel(
     idx = np.empty(_BUFFER, dtype=np.int64)
     bw = np.empty(_BUFFER, dtype=np.float64)
     for r in range(X.shape[0]):
-        idx, bw = _predict_row(X[r], out[r], arrays, P, cells, d, cutoff, cell_x, key, idx, bw)
+        args = (out[r], arrays, P, cells, d, cutoff, cell_x, key, idx, bw)
+        idx, bw = with_padded(_predict_row, X.shape[1], X[r], args)

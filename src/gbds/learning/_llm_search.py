@@ -21,7 +21,8 @@ from gbds._hashgrid import EMPTY as _EMPTY
 from gbds._hashgrid import slot as _slot
 from gbds._numba import helper, inlined
 from gbds._typing import FloatArray, IntArray
-from gbds.learning._llm_grid import _CELL_MARGIN, MapArrays, Padded
+from gbds.learning._llm_forest import forest_nearest
+from gbds.learning._llm_grid import _AXES, _CELL_MARGIN, MapArrays, Padded
 from gbds.learning._llm_lanes import _bucket_dist2
 
 #: Probing the hash table for one cell costs about as much as this many rows of a pass over the list of
@@ -182,9 +183,8 @@ def _box_gap2(x: FloatArray, table: IntArray, row: int, cell: float) -> float:
 def _nearest(
     x: FloatArray,
     xs: Padded,
-    links: IntArray,
-    slots: FloatArray,
-    table: IntArray,
+    arrays: MapArrays,
+    P: int,
     cells: int,
     cut: float,
     in_grid: bool,
@@ -192,13 +192,17 @@ def _nearest(
     best_p: int,
     best_d2: float,
 ) -> int:
-    """Index of the prototype nearest to x (padded: xs; at least one exists), given the best one
-    :func:`_scan` saw.
+    """Index of the prototype nearest to x (padded: xs; at least one of the P exists), given the best one
+    :func:`_scan` saw: from the forest of k-d trees for k > 3, from the grid for k <= 3.
 
-    First searches shells of cells of growing Chebyshev radius r around cell_x (a prototype in shell r + 1
-    or beyond is farther than r * cut from x), while that is cheaper than a pass over the list of cells;
-    that pass walks the cell whose box is closest to x, then every cell whose box could hold a closer one.
+    The grid's search first searches shells of cells of growing Chebyshev radius r around cell_x (a
+    prototype in shell r + 1 or beyond is farther than r * cut from x), while that is cheaper than a pass
+    over the list of cells; that pass walks the cell whose box is closest to x, then every cell whose box
+    could hold a closer one.
     """
+    C, _, links, slots, kd_order, kd_rows, table = arrays
+    if len(xs) > _AXES:
+        return forest_nearest(xs, C, kd_order, kd_rows, P, best_p, best_d2)
     k = table.shape[1] - 1  # the grid's dimension
     size = table.shape[0] // 2
     mask = size - 1

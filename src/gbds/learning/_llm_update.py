@@ -34,8 +34,8 @@ from gbds.learning._llm_grid import (
     _padded,
     _padded_wide,
 )
-from gbds.learning._llm_predict import _blend, _linear, _nearest_of, _unit_offset
-from gbds.learning._llm_search import _BUFFER, _gather
+from gbds.learning._llm_predict import _blend, _linear, _unit_offset
+from gbds.learning._llm_search import _BUFFER, _gather, _nearest
 
 
 @entry
@@ -148,7 +148,7 @@ def _update_padded(
     if count > 0:
         _blend(xs, C, F, idx, bw, count, s, inv_d, g)
     elif P > 0:
-        p_near = _nearest_of(x, xs, arrays, P, cells, cut, in_grid, cell_x, far_p, far_d2)
+        p_near = _nearest(x, xs, arrays, P, cells, cut, in_grid, cell_x, far_p, far_d2)
         _linear(xs, C, F, p_near, inv_d, g)
     else:
         for i in range(n):

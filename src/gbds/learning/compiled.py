@@ -15,7 +15,7 @@ import numpy as np
 from gbds._numba import inlined
 from gbds._typing import FloatArray, IntArray
 from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _raise_for
-from gbds.learning._llm_grid import MapArrays, grid_dim
+from gbds.learning._llm_grid import MapArrays, grid_dim, with_padded
 from gbds.learning._llm_predict import _predict_row
 from gbds.learning._llm_search import _BUFFER
 from gbds.learning._llm_update import _update_row
@@ -172,7 +172,7 @@ def llm_predict(
         out[:] = m[0]
         return idx, bw
     p = m[2]
-    return _predict_row(x, out, m[1], P, cells, p[0], p[1], cell_x, key, idx, bw)
+    return with_padded(_predict_row, x.shape[0], x, (out, m[1], P, cells, p[0], p[1], cell_x, key, idx, bw))
 
 
 @inlined
