@@ -36,16 +36,8 @@ _PROBES = 32
 
 
 class ExactChain(NamedTuple):
-    """The chain as :func:`exact_position` takes it, field by field (numba takes it as it is).
-
-    Attributes:
-        cols: see :func:`exact_position`.
-        kinds: see :func:`exact_position`.
-        axes: see :func:`exact_position`.
-        R: see :func:`exact_position`.
-        T: see :func:`exact_position`.
-        tip: see :func:`exact_position`.
-    """
+    """The chain as :func:`exact_position` takes it, field by field (each field is the argument of that
+    name there); numba takes it as it is."""
 
     cols: NDArray[np.int64]
     kinds: NDArray[np.int64]
