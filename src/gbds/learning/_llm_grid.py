@@ -248,8 +248,19 @@ def _padded_wide(x: FloatArray) -> tuple[float, float, float, float, float, floa
 
 @higher_order
 def with_padded(f: Any, k: int, x: FloatArray, args: tuple[Any, ...]) -> Any:
-    """f(x, xs, *args), xs the query x (k,) padded to the A axes of a map with task dimension k (the
-    padded tuples of 3 and 6 floats are different types to numba: each gets its own call of f)."""
+    """f(x, xs, *args), xs the query x padded to the A axes of the map's rows.
+
+    The padded tuples of 3 and 6 floats are different types to numba: each gets its own call of f.
+
+    Args:
+        f: a kernel taking (x, xs, *args).
+        k: the map's task dimension (1 to 6); x is (k,).
+        x: the query (k,) [m].
+        args: f's further arguments.
+
+    Returns:
+        What f returns.
+    """
     if k <= _AXES:
         return f(x, _padded(x), *args)
     return f(x, _padded_wide(x), *args)
