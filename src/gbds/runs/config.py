@@ -29,7 +29,6 @@ from gbds.learning.model import InverseModel
 from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import unit_scale
 from gbds.robot.collision import CollisionChecker
-from gbds.robot.collision_matrix import CollisionMatrix
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
 from gbds.runs.collisions import COLLISIONS, build_checker
@@ -351,8 +350,6 @@ def build(
     eval_sets: Mapping[str, FloatArray] | None = None,
     target_files: Mapping[str, Path] | None = None,
     checker: CollisionChecker | None = None,
-    matrix: CollisionMatrix | None = None,
-    obstacles: Path | None = None,
 ) -> Components:
     """Everything ``config`` describes, built once; what is given is taken as it is.
 
@@ -365,10 +362,9 @@ def build(
             ``config.eval_targets``.
         target_files: files to read instead of the target files the config names, by the name the config
             gives them (a run folder's copies, :func:`gbds.runs.copies.run_components`).
-        checker: the collision checks, if already built for ``config`` (else
-            :func:`~gbds.runs.collisions.build_checker`).
-        matrix: the collision matrix to build the checker with (a run folder's copy; None: sampled).
-        obstacles: the obstacles file to read instead of the config's (a run folder's copy).
+        checker: the collision checks, if already built for ``config`` (a run folder's, rebuilt from its
+            copies by :func:`~gbds.runs.collisions.run_checker`; else
+            :func:`~gbds.runs.collisions.build_checker` of the config's section).
 
     Returns:
         The components of the run.
@@ -386,10 +382,9 @@ def build(
     if learner is None:
         learner = construct(LEARNER.registry, LEARNER.key, config.learner, context)
     if checker is None:
-        obstacles = obstacles if obstacles is not None else config.collisions["obstacles"]
         section = config.collisions
         checker = build_checker(
-            section["mode"], robot, obstacles, matrix, section["backend"], section["parameters"]
+            section["mode"], robot, section["obstacles"], None, section["backend"], section["parameters"]
         )
     return Components(
         config=config,
