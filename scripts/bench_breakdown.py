@@ -26,14 +26,7 @@ import pinocchio as pin
 
 from gbds import RunConfig, load_robot
 from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_TARGET
-from gbds.learning.compiled import (
-    llm_arrays,
-    llm_buffers,
-    llm_predict,
-    llm_reserve,
-    llm_update,
-    set_llm_counts,
-)
+from gbds.learning.compiled import llm_buffers, llm_predict, llm_update
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.learning.noise import _perturb
 from gbds.learning.weights import sample_weight, unit_scale
@@ -148,10 +141,9 @@ def main() -> None:
             for i0 in range(
                 0, N, SAMPLES_PER_CALL
             ):  # as the loop: room for one kernel call's insertions at a time
-                llm_reserve(model, SAMPLES_PER_CALL)
-                m, P, cells = llm_arrays(model)
-                set_llm_counts(
-                    model,
+                model.reserve(SAMPLES_PER_CALL)
+                m, P, cells = model.kernel_arrays()
+                model.set_counts(
                     *_learn(
                         X, Q, W, XS, reach, m, P, cells, i0, min(N, i0 + SAMPLES_PER_CALL), predict, counts
                     ),
@@ -163,8 +155,9 @@ def main() -> None:
     t_update = _best(learn(False), args.rounds) / N
     t_predict = _best(learn(True), args.rounds) / N - t_update
     noise = Loop(build(config, robot)).noise
-    normals = np.random.default_rng(0).standard_normal((1024, noise._width))
-    nz = (Q, XS, noise.A, noise.b, noise._vectors, noise._params, normals)
+    A, b, vectors, params, drawn, _ = noise.kernel_arrays()
+    normals = np.random.default_rng(0).standard_normal((1024, drawn.shape[1]))
+    nz = (Q, XS, A, b, vectors, params, normals)
     _noise(*nz)
     t_noise = _best(lambda: _noise(*nz), args.rounds) / N
     out = np.empty((N, 3))

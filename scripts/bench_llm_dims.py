@@ -29,7 +29,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from gbds.learning.compiled import llm_arrays, llm_buffers, llm_predict, llm_reserve, llm_update
+from gbds.learning.compiled import llm_buffers, llm_predict, llm_update
 from gbds.learning.local_linear_map import LocalLinearMap
 
 N_JOINTS = 7
@@ -85,8 +85,8 @@ def _time(state: dict[str, Any], X: Any, XS: Any, Q: Any, rounds: int) -> tuple[
     P_end = 0
     for _ in range(rounds):
         model = LocalLinearMap.from_state(state)
-        llm_reserve(model, len(X))
-        m, P, cells = llm_arrays(model)
+        model.reserve(len(X))
+        m, P, cells = model.kernel_arrays()
         t = time.perf_counter()
         P_end = _samples(X, XS, Q, m, P, cells)
         best = min(best, (time.perf_counter() - t) / len(X))
@@ -110,8 +110,8 @@ def main() -> None:
     _samples_warmup = _draw(rng, 2, 3), _draw(rng, 2, 6)
     for X in _samples_warmup:  # compile both variants outside the timing
         model = LocalLinearMap.from_state(maps[X.shape[1]].state())
-        llm_reserve(model, len(X))
-        m, P0, cells = llm_arrays(model)
+        model.reserve(len(X))
+        m, P0, cells = model.kernel_arrays()
         _samples(X, X, _commands(X, A), m, P0, cells)
     print(f"n = {N_JOINTS}, d = {RADIUS} m, cutoff 3, {P} prototypes in each map, {args.samples} samples")
     print(f"{'case':<10} {'k':>2} {'us/sample':>10} {'ratio':>6} {'prototypes after':>17}")

@@ -52,7 +52,6 @@ from gbds.learning._llm_grid import (
 )
 from gbds.learning._llm_lanes import _bucket_dist2
 from gbds.learning._llm_predict import _blend, _unit_offset
-from gbds.learning.compiled import llm_arrays, llm_reserve, set_llm_counts
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.runs._compiled import SAMPLES_PER_CALL
 from gbds.runs.config import build
@@ -233,10 +232,10 @@ def measure(method: str, axes: str, samples: int, rounds: int) -> dict[str, Any]
     def replay() -> None:
         model = LocalLinearMap(robot.home, robot.n_task, radius=config.learner["radius"])
         for i0 in range(0, samples, SAMPLES_PER_CALL):
-            llm_reserve(model, SAMPLES_PER_CALL)
-            m, P, cells = llm_arrays(model)
+            model.reserve(SAMPLES_PER_CALL)
+            m, P, cells = model.kernel_arrays()
             i1 = min(samples, i0 + SAMPLES_PER_CALL)
-            set_llm_counts(model, *_learn(X, Q, W, XS, reach, m, P, cells, i0, i1, True, counts))
+            model.set_counts(*_learn(X, Q, W, XS, reach, m, P, cells, i0, i1, True, counts))
         final["map"] = model
 
     replay()

@@ -3,9 +3,10 @@
 The kernel of :mod:`gbds.runs.loop`'s compiled path calls the same numba helpers as
 :class:`~gbds.learning.local_linear_map.LocalLinearMap` and :class:`~gbds.learning.noise.ExplorationNoise`
 (prediction, update, noise step, sample weight), so it learns bit for bit what the generic loop learns.
-Between kernel calls the arrays travel out of and back into the objects: :func:`llm_arrays` /
-:func:`set_llm_counts` and :func:`noise_arrays` / :func:`set_noise_arrays`. The map's arrays are grown in
-Python before a call (:func:`llm_reserve`), since their size never changes a result.
+The kernels work on the parts' own arrays (:meth:`LocalLinearMap.kernel_arrays`,
+:meth:`ExplorationNoise.kernel_arrays`); the counts and the refilled draws they return go back through
+:meth:`LocalLinearMap.set_counts` and :meth:`ExplorationNoise.set_draws`, and the map is grown before a call
+(:meth:`LocalLinearMap.reserve`).
 """
 
 from __future__ import annotations
@@ -15,71 +16,26 @@ import numpy as np
 from gbds._numba import inlined
 from gbds._typing import FloatArray, IntArray
 from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _raise_for
-from gbds.learning._llm_grid import MapArrays, grid_dim, with_padded
+from gbds.learning._llm_grid import grid_dim, with_padded
 from gbds.learning._llm_predict import _predict_row
 from gbds.learning._llm_search import _BUFFER
 from gbds.learning._llm_update import _update_row
-from gbds.learning.local_linear_map import LocalLinearMap
-from gbds.learning.noise import _BLOCK, ExplorationNoise, _perturb
+from gbds.learning.local_linear_map import LlmArrays, LocalLinearMap
+from gbds.learning.noise import _BLOCK, NoiseArrays, _perturb
 
 __all__ = [
     "INSERTED_NEW_CELL",
     "LlmArrays",
     "NoiseArrays",
-    "llm_arrays",
     "llm_buffers",
     "llm_predict",
-    "llm_reserve",
     "llm_update",
-    "noise_arrays",
     "noise_perturb",
     "raise_update_error",
-    "set_llm_counts",
-    "set_noise_arrays",
 ]
 
 #: An update's code when it inserted a prototype in a new grid cell (> 0: a prototype, < 0: an error).
 INSERTED_NEW_CELL = _INSERTED_NEW_CELL
-#: (q_home (n,), the map's arrays (``MapArrays``), [d, cutoff, eta], [k]).
-LlmArrays = tuple[FloatArray, MapArrays, FloatArray, IntArray]
-#: (A (n, k), b (n,), vectors, params, normals (rows, n k + n), [next row]).
-NoiseArrays = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, IntArray]
-
-
-def llm_reserve(model: LocalLinearMap, extra: int) -> None:
-    """Grow the map's arrays so that ``extra`` updates can each insert a prototype in a new cell.
-
-    Args:
-        model: the map.
-        extra: the updates to make room for.
-    """
-    model._reserve(extra)
-
-
-def llm_arrays(model: LocalLinearMap) -> tuple[LlmArrays, int, int]:
-    """The map's arrays as the kernels take them (its own: the kernels change them in place).
-
-    Args:
-        model: the map.
-
-    Returns:
-        The arrays, the number of prototypes P and of grid cells.
-    """
-    params = np.array([model._d, model._cutoff, model._eta])
-    dims = np.array([model._k], dtype=np.int64)
-    arrays = (model._q_home, model._arguments()[0], params, dims)
-    return arrays, model._n, model._cells
-
-
-def set_llm_counts(model: LocalLinearMap, P: int, cells: int) -> None:
-    """Record the prototypes and cells a kernel added.
-
-    Args:
-        model: the map whose arrays the kernel changed.
-        P: its prototypes now.
-        cells: its grid cells now.
-    """
-    model._n, model._cells = int(P), int(cells)
 
 
 def raise_update_error(model: LocalLinearMap, code: int, x: FloatArray, q: FloatArray, weight: float) -> None:
@@ -93,30 +49,6 @@ def raise_update_error(model: LocalLinearMap, code: int, x: FloatArray, q: Float
         weight: its weight.
     """
     _raise_for(code, x, model.n_task, model.n_joints, model.radius, model.cutoff, q=q, weight=weight)
-
-
-def noise_arrays(noise: ExplorationNoise) -> NoiseArrays:
-    """The noise's arrays as the kernels take them (A and b its own, changed in place).
-
-    Args:
-        noise: the noise.
-
-    Returns:
-        See :data:`NoiseArrays`.
-    """
-    nxt = np.array([noise._next], dtype=np.int64)
-    return noise.A, noise.b, noise._vectors, noise._params, noise._normals, nxt
-
-
-def set_noise_arrays(noise: ExplorationNoise, normals: FloatArray, nxt: int) -> None:
-    """Record the pre-drawn normals a kernel left (possibly a refill) and the next row.
-
-    Args:
-        noise: the noise.
-        normals: the rows of normal variates (rows, n k + n).
-        nxt: the next row to use.
-    """
-    noise._normals, noise._next = normals, int(nxt)
 
 
 @inlined
@@ -195,7 +127,7 @@ def llm_update(
         x: the position reached (k,) [m].
         q: the command (n,).
         w: the sample weight.
-        m: the map's arrays (room for one more prototype and cell, see :func:`llm_reserve`).
+        m: the map's arrays (room for one more prototype and cell, see :meth:`LocalLinearMap.reserve`).
         P: its prototypes.
         cells: its grid cells.
         cell_x: work buffer (:func:`llm_buffers`).

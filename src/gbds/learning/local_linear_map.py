@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from gbds._hashgrid import rehash as _rehash
 from gbds._io import atomic_write_bytes, npz_bytes
-from gbds._typing import FloatArray
+from gbds._typing import FloatArray, IntArray
 from gbds._validation import as_float, as_int, as_matrix, as_vector, positive_float, task_dimension
 from gbds.exceptions import InvalidInput, ShapeError
 from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _check_x_out, _raise_for
@@ -51,6 +51,9 @@ __all__ = [
 PathLike = str | os.PathLike[str]
 
 _F64 = np.dtype(np.float64)
+#: The map as kernels take it (:meth:`LocalLinearMap.kernel_arrays`): (q_home (n,), its arrays
+#: (``MapArrays``), [d, cutoff, eta], [k]).
+LlmArrays = tuple[FloatArray, MapArrays, FloatArray, IntArray]
 #: The radius d [m] by default, for positions (k <= 3) and for task spaces with orientation (k > 3): a 6-D
 #: task space holds many more prototypes per metre of position at one radius, and on panda's 81 poses d =
 #: 0.05 m learns both position and angle faster than 0.03 m (docs/orientation.md).
@@ -293,7 +296,7 @@ class LocalLinearMap:
             q: the command (n,) [rad or m], a C-contiguous float64 array.
             weight: the sample weight w >= 0, a float.
         """
-        self._reserve(1)
+        self.reserve(1)
         code = _update_kernel(x, q, weight, self._k, self._q_home, *self._arguments(), self._eta)
         if code > 0:
             self._n += 1
@@ -307,8 +310,13 @@ class LocalLinearMap:
         arrays = (self._C, self._F, self._links, self._slots, self._kd_order, self._kd_rows, self._table)
         return arrays, self._n, self._cells, self._d, self._cutoff
 
-    def _reserve(self, extra: int) -> None:
-        """Grow the arrays (copies: kernels need contiguous ones) for ``extra`` inserts in new cells."""
+    def reserve(self, extra: int) -> None:
+        """Room for ``extra`` updates that each insert a prototype in a new cell: kernels that update the map
+        in place (the compiled loop's) cannot grow its arrays, and their size never changes a result.
+
+        Args:
+            extra: the updates to make room for.
+        """
         while self._n + extra > self._F.shape[0]:  # doubled, new rows zero (k <= 3 keeps an empty forest)
             old = (self._C, self._F, self._kd_order, self._kd_rows)
             new = [np.zeros((2 * a.shape[0] if a.shape[0] else 0, *a.shape[1:]), a.dtype) for a in old]
@@ -321,6 +329,25 @@ class LocalLinearMap:
             self._links, self._slots = compacted_lists(self._links, self._slots, self._table, self._cells)
         while 4 * (self._cells + extra) > self._table.shape[0]:  # load <= 1/2 (2 size rows)
             self._table = _rehash(self._table, self._cells, self._table.shape[0])
+
+    def kernel_arrays(self) -> tuple[LlmArrays, int, int]:
+        """The map as the compiled loop's kernels take it: its own arrays, changed in place.
+
+        Returns:
+            (q_home, the map's arrays, [d, cutoff, eta], [k]); the number of prototypes P; of grid cells.
+        """
+        params = np.array([self._d, self._cutoff, self._eta])
+        arrays = (self._q_home, self._arguments()[0], params, np.array([self._k], dtype=np.int64))
+        return arrays, self._n, self._cells
+
+    def set_counts(self, n_prototypes: int, cells: int) -> None:
+        """Take the counts a kernel that updated :meth:`kernel_arrays` in place returned.
+
+        Args:
+            n_prototypes: the prototypes P now.
+            cells: the grid cells now.
+        """
+        self._n, self._cells = int(n_prototypes), int(cells)
 
     def _cell(self) -> float:
         """The grid's cell edge [m]: the cutoff, widened by the rounding margin."""

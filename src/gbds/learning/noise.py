@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from gbds._numba import entry
 from gbds._state import rng_state, set_rng_state
-from gbds._typing import FloatArray
+from gbds._typing import FloatArray, IntArray
 from gbds._validation import as_float, as_vector
 from gbds.exceptions import InvalidInput
 
@@ -24,6 +24,9 @@ __all__ = ["ExplorationNoise"]
 
 #: Normal variates drawn per refill: one draw of many is far cheaper than one call per sample.
 _BLOCK = 1024
+#: The noise as kernels take it (:meth:`ExplorationNoise.kernel_arrays`): (A (n, k), b (n,), vectors,
+#: params, normals (rows, n k + n), [next row]).
+NoiseArrays = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, IntArray]
 
 
 @entry
@@ -145,6 +148,25 @@ class ExplorationNoise:
         """
         x = as_vector(x_star, self.n_task, "x*")
         return (self.A @ ((x - self.centre) / self.scale) + self.b) * self.weights
+
+    def kernel_arrays(self) -> NoiseArrays:
+        """The noise as the compiled loop's kernels take it (A and b its own, changed in place).
+
+        Returns:
+            (A (n, k), b (n,), the centre, weights and limits, [1 / scale, nu, sigma_delta], the pre-drawn
+            normals (rows, n k + n), [the next row]).
+        """
+        nxt = np.array([self._next], dtype=np.int64)
+        return self.A, self.b, self._vectors, self._params, self._normals, nxt
+
+    def set_draws(self, normals: FloatArray, next_row: int) -> None:
+        """Take the pre-drawn normals a kernel left (a refill, perhaps) and the next row to use.
+
+        Args:
+            normals: the rows of normal variates (rows, n k + n).
+            next_row: the next row.
+        """
+        self._normals, self._next = normals, int(next_row)
 
     def state(self) -> dict[str, NDArray[Any]]:
         """Everything needed to continue bit for bit.

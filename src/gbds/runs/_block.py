@@ -131,7 +131,7 @@ def block(
         b: the block's sample buffers, rows i0 .. i1 - 1 written.
         s: the loop's state, updated.
         o: the robot and the weight's constants.
-        m: the learner's arrays (room for i1 - i0 more prototypes and cells, see ``llm_reserve``).
+        m: the learner's arrays (room for i1 - i0 more prototypes and cells, see ``LocalLinearMap.reserve``).
         P: the learner's prototypes.
         cells: its grid cells.
         e: the noise's arrays, updated.

@@ -25,14 +25,7 @@ from gbds._io import cache_folder
 from gbds._typing import FloatArray
 from gbds.exploration.explorer import Explorer
 from gbds.exploration.kernel_explorer import NEED_ROOM, ExplorerKernels, KernelExplorer
-from gbds.learning.compiled import (
-    llm_arrays,
-    llm_reserve,
-    noise_arrays,
-    raise_update_error,
-    set_llm_counts,
-    set_noise_arrays,
-)
+from gbds.learning.compiled import raise_update_error
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.learning.model import InverseModel
 from gbds.learning.noise import ExplorationNoise
@@ -227,15 +220,15 @@ class CompiledPath:
         bound = block_for(explorer.kernels)
         while True:
             stop = min(i1, i0 + SAMPLES_PER_CALL)
-            llm_reserve(learner, stop - i0)
-            m, P, cells = llm_arrays(learner)
-            e = noise_arrays(noise)
+            learner.reserve(stop - i0)
+            m, P, cells = learner.kernel_arrays()
+            e = noise.kernel_arrays()
             a, rng = explorer.arrays, explorer.rng
             i, P, cells, normals, status, code = bound(
                 i0, stop, b, s, self.oracle, m, P, cells, e, noise.rng, a, rng
             )
-            set_llm_counts(learner, P, cells)
-            set_noise_arrays(noise, normals, int(e[5][0]))
+            learner.set_counts(P, cells)
+            noise.set_draws(normals, int(e[5][0]))
             loop.t += i - i0
             loop.q_prev, loop.q_from = s[0][1].copy(), s[0][2].copy()
             loop.x_prev, loop.x_star_prev = s[1][0].copy(), s[1][1].copy()
