@@ -104,12 +104,16 @@ def block_for(kernels: ExplorerKernels) -> Any:
         without the kernels.
     """
     key = (kernels.propose, kernels.observe)
-    if key in _bound:
-        return _bound[key]
-    names = _importable(kernels.propose), _importable(kernels.observe)
+    if key not in _bound:
+        _bound[key] = _bound_in_file(*key) or _bound_uncached(*key)
+    return _bound[key]
+
+
+def _bound_in_file(propose: Any, observe: Any) -> Any:
+    """:func:`block_for`'s cached binding, or None where the kernels or the cache folder do not allow one."""
+    names = _importable(propose), _importable(observe)
     if names[0] is None or names[1] is None:
-        _bound[key] = _bound_uncached(*key)
-        return _bound[key]
+        return None
     (pm, pn), (om, on) = names[0], names[1]
     text = _BINDING.format(
         propose=f"{pm}.{pn}",
@@ -130,14 +134,12 @@ def block_for(kernels: ExplorerKernels) -> Any:
             tmp.write_text(text)
             tmp.replace(path)
     except OSError:  # no writable cache folder: bound in memory, compiled anew in each process
-        _bound[key] = _bound_uncached(*key)
-        return _bound[key]
+        return None
     spec = importlib.util.spec_from_file_location(name, path)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module  # numba's cache finds the function's module by name
     spec.loader.exec_module(module)
-    _bound[key] = module.bound
     return module.bound
 
 

@@ -150,18 +150,17 @@ class Loop:
         """
         if not self.compiled:
             return None
-        if self._path is None and not self._warned:
+        if self._path is None:
             reason = CompiledPath.unfit(self)
             if reason is not None:
-                self._warned = True
-                warnings.warn(
-                    f"exploring sample by sample in Python, a few times slower than compiled: {reason}",
-                    GbdsWarning,
-                    stacklevel=2,
-                )
-        if self._warned:
-            return None
-        if self._path is None:
+                if not self._warned:
+                    self._warned = True
+                    warnings.warn(
+                        f"exploring sample by sample in Python, a few times slower than compiled: {reason}",
+                        GbdsWarning,
+                        stacklevel=2,
+                    )
+                return None
             self._path = CompiledPath(self)
             self._path.run(_buffers(0, self.robot.n_joints, self.robot.n_task), 0, 0)
         return self._path
