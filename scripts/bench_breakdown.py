@@ -53,13 +53,13 @@ def _learn(
 ) -> tuple[int, int]:
     """Update the map with samples i0 .. i1 - 1 (and predict at each REACH target first, if asked), as the
     loop does; counts[i] = the prototypes before sample i."""
-    cell_x, key, idx, bw, g = llm_buffers(X.shape[1], Q.shape[1])
+    work = llm_buffers(X.shape[1], Q.shape[1])
     out = np.empty(Q.shape[1])
     for i in range(i0, i1):
         counts[i] = P
         if predict and reach[i]:
-            idx, bw = llm_predict(XS[i], out, m, P, cells, cell_x, key, idx, bw)
-        code, idx, bw = llm_update(X[i], Q[i], W[i], m, P, cells, cell_x, key, idx, bw, g)
+            work = llm_predict(XS[i], out, m, P, cells, work)
+        code, work = llm_update(X[i], Q[i], W[i], m, P, cells, work)
         P += code > 0
         cells += code == 2
     return P, cells

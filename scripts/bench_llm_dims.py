@@ -45,11 +45,11 @@ FLOOR = 1.5
 @numba.njit(cache=True)
 def _samples(X: Any, XS: Any, Q: Any, m: Any, P: int, cells: int) -> int:
     """Predict at XS[i] and update with (X[i], Q[i], WEIGHT) for every row; returns the prototypes then."""
-    cell_x, key, idx, bw, g = llm_buffers(X.shape[1], Q.shape[1])
+    work = llm_buffers(X.shape[1], Q.shape[1])
     out = np.empty(Q.shape[1])
     for i in range(X.shape[0]):
-        idx, bw = llm_predict(XS[i], out, m, P, cells, cell_x, key, idx, bw)
-        code, idx, bw = llm_update(X[i], Q[i], WEIGHT, m, P, cells, cell_x, key, idx, bw, g)
+        work = llm_predict(XS[i], out, m, P, cells, work)
+        code, work = llm_update(X[i], Q[i], WEIGHT, m, P, cells, work)
         P += code > 0
         cells += code == 2
     return P

@@ -27,7 +27,7 @@ from gbds.learning._llm_grid import (
     Padded,
     with_padded,
 )
-from gbds.learning._llm_search import _BUFFER, _gather, _nearest
+from gbds.learning._llm_search import Work, _gather, _nearest, new_work
 
 
 @helper
@@ -94,32 +94,29 @@ def _predict_row(
     cells: int,
     d: float,
     cutoff: float,
-    cell_x: IntArray,
-    key: IntArray,
-    idx: IntArray,
-    bw: FloatArray,
-) -> tuple[IntArray, FloatArray]:
+    work: Work,
+) -> Work:
     """out = g(x) with at least one prototype, x padded to the rows' axes (xs; :func:`with_padded` calls
-    it); returns the (possibly grown) neighbour buffers.
+    it); returns the work buffers (a new record if the neighbour buffers grew).
 
-    x (k,) is a valid query of the map (its k fixes the rows' axes); cell_x and key are (min(k, 3),).
+    x (k,) is a valid query of the map (its k fixes the rows' axes).
     """
     C, F = arrays[0], arrays[1]
     cut = cutoff * d
     cell = cut * _CELL_MARGIN
-    in_grid = _cell_of(x, cell, _GRID_LIMIT, cell_x)
+    in_grid = _cell_of(x, cell, _GRID_LIMIT, work.cell_x)
     count = 0
     s = 0.0
     far_p = _EMPTY
     far_d2 = np.inf
     if in_grid:
-        count, s, idx, bw, far_p, far_d2, _ = _gather(x, xs, arrays, cell_x, key, cell, cut, d, idx, bw)
+        count, s, work, far_p, far_d2, _ = _gather(x, xs, arrays, work, cell, cut, d)
     if count > 0:
-        _blend(xs, C, F, idx, bw, count, s, 1.0 / d, out)
+        _blend(xs, C, F, work.idx, work.bw, count, s, 1.0 / d, out)
     else:
-        p = _nearest(x, xs, arrays, P, cells, cut, in_grid, cell_x, far_p, far_d2)
+        p = _nearest(x, xs, arrays, P, cells, cut, in_grid, work.cell_x, far_p, far_d2)
         _linear(xs, C, F, p, 1.0 / d, out)
-    return idx, bw
+    return work
 
 
 @helper
@@ -139,12 +136,7 @@ def _predict_kernel(
     code = _check_x_out(x, k, out, _joints(F, k))
     if code != 0:
         return code
-    g = table.shape[1] - 1
-    cell_x = np.empty(g, dtype=np.int64)
-    key = np.empty(g, dtype=np.int64)
-    idx = np.empty(_BUFFER, dtype=np.int64)
-    bw = np.empty(_BUFFER, dtype=np.float64)
-    with_padded(_predict_row, k, x, (out, arrays, P, cells, d, cutoff, cell_x, key, idx, bw))
+    with_padded(_predict_row, k, x, (out, arrays, P, cells, d, cutoff, new_work(table.shape[1] - 1, 0)))
     return 0
 
 
@@ -153,11 +145,6 @@ def _predict_batch_kernel(
     X: FloatArray, out: FloatArray, arrays: MapArrays, P: int, cells: int, d: float, cutoff: float
 ) -> None:
     """out[r] = g(X[r]) for every row (X (N, k) checked), with at least one prototype (in ``cells`` cells)."""
-    g = arrays[6].shape[1] - 1  # the table's grid dimension
-    cell_x = np.empty(g, dtype=np.int64)
-    key = np.empty(g, dtype=np.int64)
-    idx = np.empty(_BUFFER, dtype=np.int64)
-    bw = np.empty(_BUFFER, dtype=np.float64)
+    work = new_work(arrays[6].shape[1] - 1, 0)  # the table's grid dimension
     for r in range(X.shape[0]):
-        args = (out[r], arrays, P, cells, d, cutoff, cell_x, key, idx, bw)
-        idx, bw = with_padded(_predict_row, X.shape[1], X[r], args)
+        work = with_padded(_predict_row, X.shape[1], X[r], (out[r], arrays, P, cells, d, cutoff, work))

@@ -14,6 +14,7 @@ prototype lies in all k coordinates. The distances themselves take the query as 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -34,6 +35,33 @@ _SELECTIONS = 32
 #: Initial length of the per-call neighbour buffers (grown by doubling; in 3-D the cutoff ball of the
 #: default cutoff holds at most ~250 prototypes that are pairwise more than d apart).
 _BUFFER = 256
+
+
+class Work(NamedTuple):
+    """A query's work buffers (numba takes the record as it is)."""
+
+    #: The grid cell of x (g,), g = min(k, 3).
+    cell_x: IntArray
+    #: A neighbouring cell's key while the searches walk them (g,).
+    key: IntArray
+    #: The neighbours' indices, grown by the searches (a new record then).
+    idx: IntArray
+    #: Their blend weights b_p, grown with idx.
+    bw: FloatArray
+    #: g(x) (n,), the update's prediction.
+    g: FloatArray
+
+
+@helper
+def new_work(dim: int, n: int) -> Work:
+    """Work buffers for queries of a grid of dimension ``dim`` and a map of n joints."""
+    return Work(
+        np.empty(dim, np.int64),
+        np.empty(dim, np.int64),
+        np.empty(_BUFFER, np.int64),
+        np.empty(_BUFFER),
+        np.empty(n),
+    )
 
 
 @helper
@@ -119,22 +147,14 @@ def _scan(
 
 @helper
 def _gather(
-    x: FloatArray,
-    xs: Padded,
-    arrays: MapArrays,
-    cell_x: IntArray,
-    key: IntArray,
-    cell: float,
-    cut: float,
-    d: float,
-    idx: IntArray,
-    bw: FloatArray,
-) -> tuple[int, float, IntArray, FloatArray, int, float, float]:
-    """:func:`_scan` of the map's grid (cells ``cell`` wide, cutoff ``cut``, radius d [m]) into buffers
-    with room for every neighbour and one more: (count, sum b, idx, bw, ...)."""
+    x: FloatArray, xs: Padded, arrays: MapArrays, work: Work, cell: float, cut: float, d: float
+) -> tuple[int, float, Work, int, float, float]:
+    """:func:`_scan` of the map's grid (cells ``cell`` wide, cutoff ``cut``, radius d [m]) into work buffers
+    with room for every neighbour and one more: (count, sum b, the buffers (a new record if grown), ...)."""
     _, _, links, slots, _, _, table = arrays
     cut2 = cut * cut
     half_inv_d2 = 0.5 / (d * d)
+    cell_x, key, idx, bw = work.cell_x, work.key, work.idx, work.bw
     count, s, far_p, far_d2, near_d2 = _scan(
         x, xs, links, slots, table, cell_x, key, cell, cut2, half_inv_d2, idx, bw
     )
@@ -144,7 +164,8 @@ def _gather(
         count, s, far_p, far_d2, near_d2 = _scan(
             x, xs, links, slots, table, cell_x, key, cell, cut2, half_inv_d2, idx, bw
         )
-    return count, s, idx, bw, far_p, far_d2, near_d2
+        work = Work(cell_x, key, idx, bw, work.g)
+    return count, s, work, far_p, far_d2, near_d2
 
 
 @helper

@@ -13,7 +13,7 @@ import numpy as np
 from gbds._hashgrid import EMPTY as _EMPTY
 from gbds._hashgrid import cell_of as _cell_of
 from gbds._numba import entry, helper
-from gbds._typing import FloatArray, IntArray
+from gbds._typing import FloatArray
 from gbds.learning._llm_codes import (
     _BAD_Q_SHAPE,
     _BAD_WEIGHT,
@@ -31,11 +31,10 @@ from gbds.learning._llm_grid import (
     MapArrays,
     Padded,
     _link,
-    _padded,
-    _padded_wide,
+    with_padded,
 )
 from gbds.learning._llm_predict import _blend, _linear, _unit_offset
-from gbds.learning._llm_search import _BUFFER, _gather, _nearest
+from gbds.learning._llm_search import Work, _gather, _nearest, new_work
 
 
 @entry
@@ -59,13 +58,8 @@ def _update_kernel(
     (load <= 1/2). Returns 0, _INSERTED or _INSERTED_NEW_CELL, or a negative code for a bad argument
     (nothing is changed then).
     """
-    g = arrays[6].shape[1] - 1  # the table's grid dimension
-    cell_x = np.empty(g, dtype=np.int64)
-    key = np.empty(g, dtype=np.int64)
-    idx = np.empty(_BUFFER, dtype=np.int64)
-    bw = np.empty(_BUFFER, dtype=np.float64)
-    gx = np.empty(q_home.shape[0], dtype=np.float64)
-    code, _, _ = _update_row(x, q, w, k, q_home, arrays, P, cells, d, cutoff, eta, cell_x, key, idx, bw, gx)
+    work = new_work(arrays[6].shape[1] - 1, q_home.shape[0])  # the table's grid dimension
+    code, _ = _update_row(x, q, w, k, q_home, arrays, P, cells, d, cutoff, eta, work)
     return code
 
 
@@ -82,30 +76,18 @@ def _update_row(
     d: float,
     cutoff: float,
     eta: float,
-    cell_x: IntArray,
-    key: IntArray,
-    idx: IntArray,
-    bw: FloatArray,
-    g: FloatArray,
-) -> tuple[int, IntArray, FloatArray]:
-    """:func:`_update_kernel` with the caller's work buffers (cell_x, key (min(k, 3),), idx, bw, g (n,)):
-    returns its code and the (possibly grown) neighbour buffers."""
-    n = q_home.shape[0]
+    work: Work,
+) -> tuple[int, Work]:
+    """:func:`_update_kernel` with the caller's work buffers: returns its code and the buffers (a new
+    record if the neighbour buffers grew)."""
     code = _check_vector(x, k, _BAD_X_SHAPE)
     if code == 0:
-        code = _check_vector(q, n, _BAD_Q_SHAPE)
+        code = _check_vector(q, q_home.shape[0], _BAD_Q_SHAPE)
     if code != 0:
-        return code, idx, bw
+        return code, work
     if not (w >= 0.0 and math.isfinite(w)):
-        return _BAD_WEIGHT, idx, bw
-    # two calls, not one: the padded tuples of 3 and 6 floats are different types to numba
-    if k <= _AXES:
-        return _update_padded(
-            x, _padded(x), q, w, q_home, arrays, P, cells, d, cutoff, eta, cell_x, key, idx, bw, g
-        )
-    return _update_padded(
-        x, _padded_wide(x), q, w, q_home, arrays, P, cells, d, cutoff, eta, cell_x, key, idx, bw, g
-    )
+        return _BAD_WEIGHT, work
+    return with_padded(_update_padded, k, x, (q, w, q_home, arrays, P, cells, d, cutoff, eta, work))
 
 
 @helper
@@ -121,21 +103,17 @@ def _update_padded(
     d: float,
     cutoff: float,
     eta: float,
-    cell_x: IntArray,
-    key: IntArray,
-    idx: IntArray,
-    bw: FloatArray,
-    g: FloatArray,
-) -> tuple[int, IntArray, FloatArray]:
+    work: Work,
+) -> tuple[int, Work]:
     """:func:`_update_row` after its checks, with x padded to the rows' A axes (xs)."""
     C, F, links, slots, kd_order, kd_rows, table = arrays
     a = len(xs)
     n = q_home.shape[0]
     cut = cutoff * d
     cell = cut * _CELL_MARGIN
-    in_grid = _cell_of(x, cell, _INSERT_LIMIT, cell_x)
+    in_grid = _cell_of(x, cell, _INSERT_LIMIT, work.cell_x)
     if not in_grid:
-        return _X_TOO_FAR, idx, bw
+        return _X_TOO_FAR, work
     inv_d = 1.0 / d
     count = 0
     s = 0.0
@@ -144,11 +122,12 @@ def _update_padded(
     far_d2 = np.inf
     p_near = _EMPTY
     if P > 0:
-        count, s, idx, bw, far_p, far_d2, near_d2 = _gather(x, xs, arrays, cell_x, key, cell, cut, d, idx, bw)
+        count, s, work, far_p, far_d2, near_d2 = _gather(x, xs, arrays, work, cell, cut, d)
+    idx, bw, g = work.idx, work.bw, work.g
     if count > 0:
         _blend(xs, C, F, idx, bw, count, s, inv_d, g)
     elif P > 0:
-        p_near = _nearest(x, xs, arrays, P, cells, cut, in_grid, cell_x, far_p, far_d2)
+        p_near = _nearest(x, xs, arrays, P, cells, cut, in_grid, work.cell_x, far_p, far_d2)
         _linear(xs, C, F, p_near, inv_d, g)
     else:
         for i in range(n):
@@ -167,7 +146,7 @@ def _update_padded(
             f = bw[m] / s
             for c in range(n, F.shape[1]):
                 F[P, c] += f * F[idx[m], c]
-        code = _INSERTED_NEW_CELL if _link(table, cells, links, slots, cell_x, C, P) else _INSERTED
+        code = _INSERTED_NEW_CELL if _link(table, cells, links, slots, work.cell_x, C, P) else _INSERTED
         if a > _AXES:
             forest_insert(C, kd_order, kd_rows, P + 1)
         idx[count] = P
@@ -187,4 +166,4 @@ def _update_padded(
                 row = n + a * i
                 for j in range(a):
                     F[p, row + j] += fe * us[j]  # a zero axis stays zero: u is 0 there
-    return code, idx, bw
+    return code, work

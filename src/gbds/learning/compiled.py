@@ -14,11 +14,11 @@ from __future__ import annotations
 import numpy as np
 
 from gbds._numba import inlined
-from gbds._typing import FloatArray, IntArray
+from gbds._typing import FloatArray
 from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _raise_for
 from gbds.learning._llm_grid import grid_dim, with_padded
 from gbds.learning._llm_predict import _predict_row
-from gbds.learning._llm_search import _BUFFER
+from gbds.learning._llm_search import Work, new_work
 from gbds.learning._llm_update import _update_row
 from gbds.learning.local_linear_map import LlmArrays, LocalLinearMap
 from gbds.learning.noise import _BLOCK, NoiseArrays, _perturb
@@ -27,6 +27,7 @@ __all__ = [
     "INSERTED_NEW_CELL",
     "LlmArrays",
     "NoiseArrays",
+    "Work",
     "llm_buffers",
     "llm_predict",
     "llm_update",
@@ -52,7 +53,7 @@ def raise_update_error(model: LocalLinearMap, code: int, x: FloatArray, q: Float
 
 
 @inlined
-def llm_buffers(k: int, n: int) -> tuple[IntArray, IntArray, IntArray, FloatArray, FloatArray]:
+def llm_buffers(k: int, n: int) -> Work:
     """Work buffers of :func:`llm_predict` and :func:`llm_update` (for kernels).
 
     Args:
@@ -60,30 +61,13 @@ def llm_buffers(k: int, n: int) -> tuple[IntArray, IntArray, IntArray, FloatArra
         n: the joints.
 
     Returns:
-        (cell_x, key (min(k, 3),) for the grid's cells, idx, bw (neighbour buffers, grown by the kernels),
-        g (n,)).
+        The buffers, grown by the kernels (each returns them, a new record if they grew).
     """
-    return (
-        np.empty(grid_dim(k), np.int64),
-        np.empty(grid_dim(k), np.int64),
-        np.empty(_BUFFER, np.int64),
-        np.empty(_BUFFER),
-        np.empty(n),
-    )
+    return new_work(grid_dim(k), n)
 
 
 @inlined
-def llm_predict(
-    x: FloatArray,
-    out: FloatArray,
-    m: LlmArrays,
-    P: int,
-    cells: int,
-    cell_x: IntArray,
-    key: IntArray,
-    idx: IntArray,
-    bw: FloatArray,
-) -> tuple[IntArray, FloatArray]:
+def llm_predict(x: FloatArray, out: FloatArray, m: LlmArrays, P: int, cells: int, work: Work) -> Work:
     """out = g(x), as :meth:`LocalLinearMap.predict_into` (q_home with no prototype yet).
 
     Args:
@@ -92,35 +76,22 @@ def llm_predict(
         m: the map's arrays.
         P: its prototypes.
         cells: its grid cells.
-        cell_x: work buffer (:func:`llm_buffers`).
-        key: work buffer.
-        idx: neighbour buffer.
-        bw: neighbour buffer.
+        work: the work buffers (:func:`llm_buffers`).
 
     Returns:
-        The (possibly grown) neighbour buffers.
+        The work buffers.
     """
     if P == 0:
         out[:] = m[0]
-        return idx, bw
+        return work
     p = m[2]
-    return with_padded(_predict_row, x.shape[0], x, (out, m[1], P, cells, p[0], p[1], cell_x, key, idx, bw))
+    return with_padded(_predict_row, x.shape[0], x, (out, m[1], P, cells, p[0], p[1], work))
 
 
 @inlined
 def llm_update(
-    x: FloatArray,
-    q: FloatArray,
-    w: float,
-    m: LlmArrays,
-    P: int,
-    cells: int,
-    cell_x: IntArray,
-    key: IntArray,
-    idx: IntArray,
-    bw: FloatArray,
-    g: FloatArray,
-) -> tuple[int, IntArray, FloatArray]:
+    x: FloatArray, q: FloatArray, w: float, m: LlmArrays, P: int, cells: int, work: Work
+) -> tuple[int, Work]:
     """:meth:`LocalLinearMap.update_unchecked`: ``_update_kernel``'s body, one copy for both.
 
     Args:
@@ -130,18 +101,14 @@ def llm_update(
         m: the map's arrays (room for one more prototype and cell, see :meth:`LocalLinearMap.reserve`).
         P: its prototypes.
         cells: its grid cells.
-        cell_x: work buffer (:func:`llm_buffers`).
-        key: work buffer.
-        idx: neighbour buffer.
-        bw: neighbour buffer.
-        g: work buffer (n,).
+        work: the work buffers (:func:`llm_buffers`).
 
     Returns:
         The update's code (> 0: a prototype inserted, INSERTED_NEW_CELL in a new cell, < 0: a bad
-        argument) and the (possibly grown) neighbour buffers.
+        argument) and the work buffers.
     """
     p = m[2]
-    return _update_row(x, q, w, m[3][0], m[0], m[1], P, cells, p[0], p[1], p[2], cell_x, key, idx, bw, g)
+    return _update_row(x, q, w, m[3][0], m[0], m[1], P, cells, p[0], p[1], p[2], work)
 
 
 @inlined

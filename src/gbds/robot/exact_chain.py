@@ -36,8 +36,7 @@ _PROBES = 32
 
 
 class ExactChain(NamedTuple):
-    """The chain as :func:`exact_position` takes it, field by field (each field is the argument of that
-    name there); numba takes it as it is."""
+    """The chain as :func:`exact_position` takes it (numba takes the record as it is)."""
 
     cols: NDArray[np.int64]
     kinds: NDArray[np.int64]
@@ -101,32 +100,20 @@ def _joint(
 
 
 @inlined
-def exact_position(
-    q: FloatArray,
-    cols: NDArray[np.int64],
-    kinds: NDArray[np.int64],
-    axes: FloatArray,
-    R: FloatArray,
-    T: FloatArray,
-    tip: FloatArray,
-    scratch: FloatArray,
-    out: FloatArray,
-) -> None:
+def exact_position(q: FloatArray, chain: ExactChain, scratch: FloatArray, out: FloatArray) -> None:
     """The end-effector's world position at one configuration, bit for bit Pinocchio's (for kernels).
 
     Args:
         q: the configuration (n,) [m, rad].
-        cols: the column of q of each chain joint (J,), root first.
-        kinds: each chain joint's kind (J,): 0 axis-aligned revolute, 1 axis-aligned prismatic, 2
-            unaligned revolute.
-        axes: (J, 3): the axis index (0, 1, 2) in column 0 for the aligned joints, the unit axis for the
-            unaligned ones.
-        R: each joint placement's rotation (J, 3, 3).
-        T: each joint placement's translation (J, 3) [m].
-        tip: the end-effector frame's position in its joint's frame (3,) [m].
+        chain: the chain (:class:`ExactChain`): the column of q of each chain joint (J,), root first;
+            each joint's kind (J,) (0 axis-aligned revolute, 1 axis-aligned prismatic, 2 unaligned
+            revolute); the axes (J, 3) (the axis index in column 0 for the aligned joints, the unit axis
+            for the unaligned ones); each joint placement's rotation (J, 3, 3) and translation (J, 3) [m];
+            the end-effector frame's position in its joint's frame (3,) [m].
         scratch: work space (11, 3).
         out: written with the position (3,) [m].
     """
+    cols, kinds, axes, R, T, tip = chain
     Rw, L, N, t, lt = scratch[0:3], scratch[3:6], scratch[6:9], scratch[9], scratch[10]
     for jj in range(kinds.shape[0]):
         _joint(q[cols[jj]], kinds[jj], axes[jj], R[jj], T[jj], L, lt)
@@ -150,12 +137,7 @@ def exact_position(
 @inlined
 def exact_pose(
     q: FloatArray,
-    cols: NDArray[np.int64],
-    kinds: NDArray[np.int64],
-    axes: FloatArray,
-    R: FloatArray,
-    T: FloatArray,
-    tip: FloatArray,
+    chain: ExactChain,
     tip_rotation: FloatArray,
     scratch: FloatArray,
     out: FloatArray,
@@ -165,19 +147,14 @@ def exact_pose(
     (for kernels).
 
     Args:
-        q: see :func:`exact_position`.
-        cols: see :func:`exact_position`.
-        kinds: see :func:`exact_position`.
-        axes: see :func:`exact_position`.
-        R: see :func:`exact_position`.
-        T: see :func:`exact_position`.
-        tip: see :func:`exact_position`.
+        q: the configuration (n,) [m, rad].
+        chain: the chain, see :func:`exact_position`.
         tip_rotation: the end-effector frame's rotation in its joint's frame (3, 3).
         scratch: work space (11, 3).
         out: written with the position (3,) [m].
         rotation: written with the rotation (3, 3).
     """
-    exact_position(q, cols, kinds, axes, R, T, tip, scratch, out)
+    exact_position(q, chain, scratch, out)
     Rw = scratch[0:3]  # oMi's rotation, as exact_position left it
     for r in range(3):
         for c in range(3):
@@ -197,13 +174,12 @@ def exact_poses(
         out: written with the positions (N, 3) [m].
         rotations: written with the rotations (N, 3, 3), or (0, 3, 3) for the positions alone.
     """
-    cols, kinds, axes, R, T, tip = chain
     scratch = np.empty((11, 3))
     for r in range(Q.shape[0]):
         if rotations.shape[0] == 0:
-            exact_position(Q[r], cols, kinds, axes, R, T, tip, scratch, out[r])
+            exact_position(Q[r], chain, scratch, out[r])
         else:
-            exact_pose(Q[r], cols, kinds, axes, R, T, tip, tip_rotation, scratch, out[r], rotations[r])
+            exact_pose(Q[r], chain, tip_rotation, scratch, out[r], rotations[r])
 
 
 def _compile(model: pin.Model, frame_id: int) -> ExactChain | None:

@@ -24,6 +24,7 @@ from gbds.learning.compiled import (
     INSERTED_NEW_CELL,
     LlmArrays,
     NoiseArrays,
+    Work,
     llm_buffers,
     llm_predict,
     llm_update,
@@ -63,17 +64,19 @@ def _sample(
     e: NoiseArrays,
     normals: FloatArray,
     rng: np.random.Generator,
-    work: tuple[IntArray, IntArray, IntArray, FloatArray, FloatArray, FloatArray],
-) -> tuple[int, FloatArray, IntArray, FloatArray]:
+    work: Work,
+    scratch: FloatArray,
+) -> tuple[int, FloatArray, Work]:
     """Sample i after its proposal (x* already in row i): command, FK, weight, update, the row.
 
-    Returns the update's code, the noise's normals and the neighbour buffers (both possibly new).
+    ``work`` holds the learner's buffers, ``scratch`` (18, 3) FK's: the exact chain's (11, 3), then the
+    end-effector's position, rotation and the task vector's scratch (3, 3). Returns the update's code,
+    the noise's normals and the learner's buffers (both possibly new).
     """
-    cell_x, key, idx, bw, g, scratch = work
     LQ, LX = s
     q, x, x_star = b[0][i], b[1][i], b[2][i]
     if home_frac < 0.0:  # REACH
-        idx, bw = llm_predict(x_star, q, m, P, cells, cell_x, key, idx, bw)
+        work = llm_predict(x_star, q, m, P, cells, work)
         normals = noise_perturb(q, x_star, e, normals, rng)
         LQ[2, :] = q
     else:
@@ -82,28 +85,18 @@ def _sample(
     chain, t = o[0], o[2]
     pos, rot, M = scratch[11], scratch[12:15], scratch[15:18]
     if t[0] == KIND_POSITION:
-        exact_position(q, chain[0], chain[1], chain[2], chain[3], chain[4], chain[5], scratch[:11], pos)
+        exact_position(q, chain, scratch[:11], pos)
     else:
-        exact_pose(
-            q, chain[0], chain[1], chain[2], chain[3], chain[4], chain[5], o[1], scratch[:11], pos, rot
-        )
+        exact_pose(q, chain, o[1], scratch[:11], pos, rot)
     task_vector(pos, rot, t[0], t[1], t[2], t[3], t[4], M, x)  # Robot.fk's kernel: the same bits
     w = sample_weight(x_star, LX[1], x, LX[0], q, LQ[1], o[3], o[4][0])
-    code, idx, bw = llm_update(x, q, w, m, P, cells, cell_x, key, idx, bw, g)
+    code, work = llm_update(x, q, w, m, P, cells, work)
     b[3][i] = w
     b[4][i] = event
     LQ[1, :] = q
     LX[0, :] = x
     LX[1, :] = x_star
-    return code, normals, idx, bw
-
-
-@inlined
-def _work(k: int, n: int) -> tuple[IntArray, IntArray, IntArray, FloatArray, FloatArray, FloatArray]:
-    """The kernels' work buffers: the learner's (cell_x, key, idx, bw, g) and FK scratch (18, 3): the exact
-    chain's (11, 3), then the end-effector's position, rotation and the task vector's scratch (3, 3)."""
-    cell_x, key, idx, bw, g = llm_buffers(k, n)
-    return cell_x, key, idx, bw, g, np.empty((18, 3))
+    return code, normals, work
 
 
 @higher_order
@@ -147,15 +140,15 @@ def block(
         component's own code).
     """
     normals = e[4]
-    work = _work(b[1].shape[1], b[0].shape[1])
+    work = llm_buffers(b[1].shape[1], b[0].shape[1])
+    scratch = np.empty((18, 3))
     for i in range(i0, i1):
         home_frac, event = propose(a, rng, b[2][i])
         if event == NEED_ROOM:
             return i, P, cells, normals, NEED_ROOM, 0
-        code, normals, idx, bw = _sample(
-            i, home_frac, event, b, s, o, m, P, cells, e, normals, noise_rng, work
+        code, normals, work = _sample(
+            i, home_frac, event, b, s, o, m, P, cells, e, normals, noise_rng, work, scratch
         )
-        work = (work[0], work[1], idx, bw, work[4], work[5])
         if code < 0:
             return i, P, cells, normals, LEARNER_ERROR, code
         if code > 0:
