@@ -91,16 +91,7 @@ def as_float(value: object, name: str, unit: str = "") -> float:
 
 
 def positive_float(value: object, name: str, unit: str = "") -> float:
-    """``value`` as a finite float > 0.
-
-    Args:
-        value: what the caller gave.
-        name: the argument's name, for the message.
-        unit: its unit for the message, e.g. ``"m"``.
-
-    Returns:
-        ``float(value)``.
-    """
+    """``value`` as a finite float > 0: :func:`as_float` (the same arguments), then the bound."""
     v = as_float(value, name, unit)
     if not (math.isfinite(v) and v > 0.0):
         raise InvalidInput(f"{name} must be a finite number > 0{_unit(unit)}, got {value!r}")

@@ -10,12 +10,15 @@ import argparse
 import math
 from collections.abc import Callable
 from decimal import Decimal, InvalidOperation
+from typing import TypeVar
 
 __all__ = ["MAX_WHOLE", "counts", "floats", "names", "number", "whole"]
 
 #: Whole numbers above this are refused (no count of gbds comes near it; int(Decimal("1e999999999"))
 #: would not finish).
 MAX_WHOLE = 10**18
+
+T = TypeVar("T")
 
 
 def _whole_number(text: str) -> int | None:
@@ -55,6 +58,23 @@ def whole(minimum: int = 1, maximum: int = MAX_WHOLE) -> Callable[[str], int]:
     return convert
 
 
+def _finite(text: str) -> float | None:
+    """``text`` as a finite number if it is one, else None (``nan`` and ``inf`` mean nothing here)."""
+    try:
+        value = float(text)
+    except ValueError:
+        return None
+    return value if math.isfinite(value) else None
+
+
+def _listed(text: str, parse: Callable[[str], T | None], what: str) -> list[T]:
+    """The comma-separated items of ``text``, each parsed (None: not one), empty items dropped."""
+    values = [parse(v) for v in text.split(",") if v.strip()]
+    if not values or any(v is None for v in values):
+        raise argparse.ArgumentTypeError(f"must be comma-separated {what}, got {text}")
+    return [v for v in values if v is not None]
+
+
 def counts(text: str) -> list[int]:
     """The type of a list of sample counts (``--keep 1e4,60000``): whole numbers >= 1.
 
@@ -64,10 +84,12 @@ def counts(text: str) -> list[int]:
     Returns:
         The counts.
     """
-    values = [_whole_number(v) for v in text.split(",") if v.strip()]
-    if not values or any(v is None or not 1 <= v <= MAX_WHOLE for v in values):
-        raise argparse.ArgumentTypeError(f"must be comma-separated whole numbers >= 1, got {text}")
-    return [int(v) for v in values if v is not None]
+
+    def count(item: str) -> int | None:
+        value = _whole_number(item)
+        return value if value is not None and 1 <= value <= MAX_WHOLE else None
+
+    return _listed(text, count, "whole numbers >= 1")
 
 
 def number(positive: bool = False) -> Callable[[str], float]:
@@ -81,11 +103,8 @@ def number(positive: bool = False) -> Callable[[str], float]:
     """
 
     def convert(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            value = math.nan
-        if not math.isfinite(value) or (positive and value <= 0):
+        value = _finite(text)
+        if value is None or (positive and value <= 0):
             raise argparse.ArgumentTypeError(
                 f"must be a number > 0, got {text}" if positive else f"must be a finite number, got {text}"
             )
@@ -104,13 +123,7 @@ def floats(text: str) -> list[float]:
     Returns:
         The numbers.
     """
-    try:
-        values = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        values = []
-    if not values or not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f"must be comma-separated finite numbers, got {text}")
-    return values
+    return _listed(text, _finite, "finite numbers")
 
 
 def names(text: str) -> list[str]:
@@ -122,7 +135,4 @@ def names(text: str) -> list[str]:
     Returns:
         The names, stripped, empty ones dropped.
     """
-    values = [v.strip() for v in text.split(",") if v.strip()]
-    if not values:
-        raise argparse.ArgumentTypeError(f"must be comma-separated names, got {text!r}")
-    return values
+    return _listed(text, str.strip, "names")
