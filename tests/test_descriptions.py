@@ -47,9 +47,9 @@ def test_xacro_runs_once_per_file(empty_cache: None, monkeypatch: pytest.MonkeyP
     calls = []
     run = descriptions._run_xacro
 
-    def counted(path: str, args: dict[str, str]) -> tuple[str, list[str]]:
+    def counted(path: str, args: dict[str, str], trusted: bool = False) -> tuple[str, list[str]]:
         calls.append(path)
-        return run(path, args)
+        return run(path, args, trusted)
 
     monkeypatch.setattr(descriptions, "_run_xacro", counted)
     for _ in range(3):

@@ -24,6 +24,7 @@ __all__ = [
     "RunLocked",
     "ShapeError",
     "TargetSetNotFound",
+    "UnsafeXacro",
     "UnsupportedRobot",
     "XacroError",
 ]
@@ -39,6 +40,11 @@ class RobotFileError(GbdsError):
 
 class XacroError(RobotFileError):
     """xacro failed to expand a ``.xacro`` file."""
+
+
+class UnsafeXacro(XacroError):
+    """A xacro file, read as data, uses a construct that would run code, read the environment or read a
+    file outside its folder (the message names the file and the construct)."""
 
 
 class ObstacleFileError(GbdsError):

@@ -121,12 +121,13 @@ def cmd_explore(args: argparse.Namespace) -> int:
     """
     if args.resume:
         return resume_run(args)
+    from gbds.robot.spec import load_robot_spec
     from gbds.runs.config import build, bytes_per_sample, estimate_bytes
     from gbds.runs.run import explore
 
     config = _explore_config(args)
     with option_terms():
-        built = build(config)
+        built = build(config, robot=load_robot_spec(config.robot, trust_xacro=args.trust_xacro))
     out = args.out or _default_out(args)
     per_sample = bytes_per_sample(built.robot.n_joints, built.robot.n_task)
     announce_size(config.samples, estimate_bytes(config, built.robot), per_sample, out)

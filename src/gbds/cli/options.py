@@ -110,6 +110,12 @@ def add_robot_options(p: argparse.ArgumentParser, optional: bool = False) -> Non
         help="'coman', a .urdf/.urdf.xacro path, or an example-robot-data name"
         + (" (with --resume it may be left out: the run's)" if optional else ""),
     )
+    p.add_argument(
+        "--trust-xacro",
+        action="store_true",
+        help="let the xacro file run Python, read the environment and any file, as xacro would (default: "
+        "a robot file is data: arithmetic, math and its own properties; docs/robustness.md)",
+    )
     p.add_argument("--end-effector", help="frame whose position is learned")
     p.add_argument(
         "--joints", type=names, action="extend", help="comma-separated learned joints (the others are locked)"
@@ -254,7 +260,7 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
         The loaded robot.
     """
     with option_terms():
-        return load_robot_spec(robot_spec(args))
+        return load_robot_spec(robot_spec(args), trust_xacro=bool(getattr(args, "trust_xacro", False)))
 
 
 #: The names that messages of the library below use for what ``gbds`` options set: run parameters and

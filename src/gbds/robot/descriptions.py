@@ -7,6 +7,7 @@ from gbds' own knowledge of the robot.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import importlib.metadata
 import math
@@ -15,8 +16,9 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from gbds.exceptions import RobotFileError, RobotNotFound, XacroError
+from gbds.exceptions import RobotFileError, RobotNotFound, UnsafeXacro, XacroError
 from gbds.robot.urdf_check import urdf_robot_name
+from gbds.robot.xacro_sandbox import data_only
 
 __all__ = ["Description", "builtin_robots", "example_robots", "resolve", "robots_dir"]
 
@@ -133,9 +135,11 @@ def example_robots() -> dict[str, Path]:
 
 #: xacro keeps its state in module globals (the file stack, the include list): one expansion at a time.
 _XACRO_LOCK = threading.Lock()
-#: Expanded xacro files: (resolved path, xacro args) -> (the stamps of the file and of every file it
+#: Expanded xacro files: (resolved path, xacro args, trusted) -> (the stamps of the file and of every file it
 #: included, the URDF text). An entry is used while no stamp has changed.
-_XACRO_CACHE: dict[tuple[str, tuple[tuple[str, str], ...]], tuple[tuple[tuple[str, object], ...], str]] = {}
+_XACRO_CACHE: dict[
+    tuple[str, tuple[tuple[str, str], ...], bool], tuple[tuple[tuple[str, object], ...], str]
+] = {}
 
 
 def _stamp(path: str) -> object:
@@ -147,42 +151,50 @@ def _stamp(path: str) -> object:
     return (st.st_mtime_ns, st.st_size, st.st_ino)
 
 
-def _run_xacro(path: str, args: dict[str, str]) -> tuple[str, list[str]]:
-    """Expand a xacro file (the caller holds :data:`_XACRO_LOCK`): the URDF text and the files included."""
+def _run_xacro(path: str, args: dict[str, str], trusted: bool = False) -> tuple[str, list[str]]:
+    """Expand a xacro file (the caller holds :data:`_XACRO_LOCK`): the URDF text and the files included.
+
+    Untrusted, the file is data (:mod:`gbds.robot.xacro_sandbox`); trusted, xacro runs it as it would.
+    """
     import xacro
 
     xacro.all_includes.clear()
+    guard = contextlib.nullcontext() if trusted else data_only(xacro, Path(path))
     try:
-        doc = xacro.process_file(path, mappings=dict(args))
+        with guard:
+            doc = xacro.process_file(path, mappings=dict(args))
+    except UnsafeXacro:
+        raise
     except Exception as exc:  # xacro raises bare Exceptions and XacroExceptions alike
-        raise XacroError(f"xacro failed on {path}: {exc}") from None
+        message = " ".join(str(exc).split())  # xacro's context comes on further lines
+        raise XacroError(f"xacro failed on {path}: {message}") from None
     included = [str(Path(f).resolve()) for f in xacro.all_includes]
     return str(doc.toprettyxml(indent="  ")), included
 
 
-def _expand_xacro(path: Path, args: dict[str, str] | None) -> str:
+def _expand_xacro(path: Path, args: dict[str, str] | None, trusted: bool = False) -> str:
     """The URDF text of a xacro file, expanded once per process while the file and its includes are
     unchanged; thread-safe."""
     resolved = str(path.resolve())
-    key = (resolved, tuple(sorted((str(k), str(v)) for k, v in (args or {}).items())))
+    key = (resolved, tuple(sorted((str(k), str(v)) for k, v in (args or {}).items())), trusted)
     with _XACRO_LOCK:
         cached = _XACRO_CACHE.get(key)
         if cached is not None and all(_stamp(f) == stamp for f, stamp in cached[0]):
             return cached[1]
         before = _stamp(resolved)
-        text, included = _run_xacro(resolved, dict(key[1]))
+        text, included = _run_xacro(resolved, dict(key[1]), trusted)
         stamps = ((resolved, before), *((f, _stamp(f)) for f in dict.fromkeys(included)))
         _XACRO_CACHE[key] = (stamps, text)
     return text
 
 
-def _read_urdf_file(path: Path, xacro_args: dict[str, str] | None) -> str:
+def _read_urdf_file(path: Path, xacro_args: dict[str, str] | None, trust_xacro: bool = False) -> str:
     if path.is_dir():
         raise RobotFileError(f"{path} is a folder, not a robot description file (.urdf or .urdf.xacro)")
     if not path.is_file():
         raise RobotFileError(f"robot description file not found: {path}")
     if path.suffix == ".xacro":
-        return _expand_xacro(path, xacro_args)
+        return _expand_xacro(path, xacro_args, trust_xacro)
     try:
         data = path.read_bytes()
     except OSError as exc:
@@ -226,12 +238,16 @@ def _package_dirs_for(path: Path) -> tuple[Path, ...]:
     return tuple(path.resolve().parents)[:4]
 
 
-def resolve(spec: str | Path, xacro_args: dict[str, str] | None = None) -> Description:
+def resolve(
+    spec: str | Path, xacro_args: dict[str, str] | None = None, trust_xacro: bool = False
+) -> Description:
     """Find a robot description and read it.
 
     Args:
         spec: a built-in name (``"coman"``), a ``.urdf``/``.xacro`` path, or an example-robot-data name.
         xacro_args: xacro arguments (``name -> value``) for xacro files.
+        trust_xacro: let a xacro file's expressions run as Python, read the environment and any file
+            (default: the file is data; :mod:`gbds.robot.xacro_sandbox`).
 
     Returns:
         The description, with its defaults from gbds' knowledge or the robot's SRDF.
@@ -252,7 +268,7 @@ def resolve(spec: str | Path, xacro_args: dict[str, str] | None = None) -> Descr
         )
     path = Path(text).expanduser()
     if path.suffix in (".urdf", ".xacro") or path.exists() or "/" in text:
-        urdf = _read_urdf_file(path, xacro_args)
+        urdf = _read_urdf_file(path, xacro_args, trust_xacro)
         stem = path.name.split(".")[0]
         srdf = path.with_name(stem + ".srdf")
         end_effector, home, postures = _srdf_defaults(srdf) if srdf.is_file() else (None, {}, {})

@@ -108,6 +108,7 @@ def load_robot(
     package_dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]] | None = None,
     name: str | None = None,
     orientation_scale: float = DEFAULT_ORIENTATION_SCALE,
+    trust_xacro: bool = False,
 ) -> Robot:
     """Load a robot as a kinematics oracle.
 
@@ -137,6 +138,9 @@ def load_robot(
             ``<robot name="...">``).
         orientation_scale: s [m/rad], how many metres of task space one radian of orientation weighs
             (finite, > 0; used by the task spaces with orientation).
+        trust_xacro: let a xacro file run as xacro would run it: Python in its expressions, the
+            environment, any file (default: the file is data, docs/robustness.md; not a robot spec key, so
+            that no file can grant it).
 
     Returns:
         The robot, reduced to the learned joints.
@@ -153,7 +157,9 @@ def load_robot(
         name,
         orientation_scale,
     )
-    desc = resolve(args.spec, args.xacro_args)
+    if not isinstance(trust_xacro, bool):
+        raise InvalidInput(f"trust_xacro must be True or False, got {trust_xacro!r}")
+    desc = resolve(args.spec, args.xacro_args, trust_xacro)
     if args.package_dirs is not None:
         desc = dataclasses.replace(desc, package_dirs=args.package_dirs)
     if args.name is not None:

@@ -16,16 +16,19 @@ from gbds.robot.model import Robot
 
 __all__ = ["SPEC_KEYS", "load_robot_spec"]
 
-#: The keys a robot spec may hold: ``load_robot``'s parameters.
-SPEC_KEYS = tuple(inspect.signature(load_robot).parameters)
+#: ``load_robot``'s parameters that only the caller may give, never a file holding a spec.
+CALLER_KEYS = ("trust_xacro",)
+#: The keys a robot spec may hold: ``load_robot``'s parameters (but :data:`CALLER_KEYS`).
+SPEC_KEYS = tuple(k for k in inspect.signature(load_robot).parameters if k not in CALLER_KEYS)
 
 
-def load_robot_spec(spec: Mapping[str, Any]) -> Robot:
+def load_robot_spec(spec: Mapping[str, Any], trust_xacro: bool = False) -> Robot:
     """The robot a spec describes.
 
     Args:
         spec: ``load_robot``'s keyword arguments, e.g. ``{"spec": "coman"}``; ``planar_base`` as nested
             lists ``[[x_lower, x_upper], [y_lower, y_upper]]`` [m].
+        trust_xacro: let a xacro file run code and read any file (``load_robot``'s; a spec cannot hold it).
 
     Returns:
         The loaded robot.
@@ -40,4 +43,4 @@ def load_robot_spec(spec: Mapping[str, Any]) -> Robot:
             close = difflib.get_close_matches(str(key), SPEC_KEYS, n=1)
             hint = f"did you mean {close[0]!r}?" if close else f"valid: {', '.join(SPEC_KEYS)}"
             raise InvalidInput(f"unknown robot spec key {key!r}; {hint}")
-    return load_robot(**spec)
+    return load_robot(**spec, trust_xacro=trust_xacro)

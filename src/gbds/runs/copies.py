@@ -10,7 +10,9 @@ bytes; the run adds the explorer's parameters as built (``resolved.explorer``). 
 check them against their recorded SHA-256 and warn (:class:`~gbds.exceptions.GbdsWarning`) when the
 original file still exists and has changed since; the collision checks are rebuilt from theirs by
 :mod:`gbds.runs.collisions`. Run folders of an older gbds have no
-copies: their robot and targets are loaded from the original spec.
+copies: their robot is loaded from the folder's ``robot.urdf`` if it has one, else only from a name
+(a built-in or example-robot-data robot), never from a file the folder names (a xacro file can run code);
+their targets from the original spec.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from gbds._typing import FloatArray
 from gbds.exceptions import CorruptRun, GbdsWarning
 from gbds.exploration.pose_targets import is_pose_set
 from gbds.exploration.targets import is_named_set, load_targets
+from gbds.robot.descriptions import builtin_robots, example_robots
 from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
@@ -179,7 +182,7 @@ def load_run_robot(run: RunFolder) -> Robot:
         raise CorruptRun(f"{run.path / 'config.json'} has no 'robot' object (the arguments of load_robot)")
     resolved = _resolved(run)
     if resolved is None:
-        return load_robot_spec(spec)
+        return _older_run_robot(run, spec)
     copy = _checked_copy(run, resolved["urdf"], "robot description")
     base = resolved.get("planar_base")
     try:
@@ -209,6 +212,21 @@ def load_run_robot(run: RunFolder) -> Robot:
     )
     check_rebuilt_home(robot, home_position, f"{copy}", "the run", stacklevel=2)
     return robot
+
+
+def _older_run_robot(run: RunFolder, spec: Mapping[str, Any]) -> Robot:
+    """The robot of a run folder without a copy record: its own ``robot.urdf``, else a robot by name."""
+    options = {k: v for k, v in spec.items() if k not in ("spec", "xacro_args", "package_dirs")}
+    own = run.path / ROBOT_COPY
+    if own.is_file():
+        return load_robot_spec({**options, "spec": str(own)})
+    name = spec.get("spec")
+    if isinstance(name, str) and (name in builtin_robots() or name in example_robots()):
+        return load_robot_spec({**options, "spec": name})
+    raise CorruptRun(
+        f"{run.path / 'config.json'}: an older run folder without a copy of its robot names {name!r}; gbds "
+        "reads no robot file a run folder names outside itself (load that robot yourself)"
+    )
 
 
 def check_rebuilt_home(

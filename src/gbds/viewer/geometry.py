@@ -2,14 +2,18 @@
 
 The visuals are built on the full model (``package://`` paths resolved against the description's package
 folders) and reduced the way ``load_robot`` reduced the model, at ``robot.reference_configuration``, so
-that the configurations of ``robot.to_pinocchio`` apply.
+that the configurations of ``robot.to_pinocchio`` apply. A COLLADA mesh's textures are embedded in the
+scene (pinocchio's bridge reads its ``<init_from>`` files): each must be an image inside the robot's
+package roots (:func:`~gbds.robot.geometry.package_roots`), else the robot is drawn as a stick figure.
 """
 
 from __future__ import annotations
 
 import itertools
 import warnings
+import xml.etree.ElementTree as ET
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import coal
@@ -19,12 +23,49 @@ from numpy.typing import ArrayLike
 
 from gbds._typing import FloatArray
 from gbds.exceptions import InvalidInput, RobotFileError, ViewerError
-from gbds.robot.geometry import reduced_geometry
+from gbds.robot.geometry import inside_roots, package_roots, reduced_geometry
 from gbds.robot.model import Robot
 from gbds.viewer._meshcat import MeshcatVisualizer, meshcat
 from gbds.viewer.scene import ROBOT
 
 __all__ = ["GEOMETRY_KINDS", "RobotGeometry"]
+
+_COLLADA_IMAGES = "{http://www.collada.org/2005/11/COLLADASchema}library_images"
+#: The first bytes of the image formats a texture may be (PNG, JPEG, GIF, BMP, WebP).
+_IMAGE_MAGIC = (b"\x89PNG", b"\xff\xd8\xff", b"GIF8", b"BM", b"RIFF")
+
+
+def _check_textures(robot: Robot, visuals: pin.GeometryModel) -> None:
+    """Refuse a COLLADA mesh whose texture is not an image inside the robot's package roots, as
+    pinocchio's meshcat bridge would find it (relative to the mesh's folder)."""
+    roots = package_roots(robot)
+    for obj in visuals.geometryObjects:
+        mesh = Path(obj.meshPath)
+        if mesh.suffix.lower() != ".dae":
+            continue
+        try:
+            images = ET.parse(mesh).find(_COLLADA_IMAGES)
+        except (ET.ParseError, OSError) as exc:
+            raise RobotFileError(f"{mesh}: not a readable COLLADA file ({exc})") from None
+        for element in images.iter() if images is not None else ():
+            if "init_from" not in element.tag or not element.text:
+                continue
+            texture = Path(element.text)
+            path = texture if texture.is_absolute() else mesh.parent / texture
+            if not inside_roots(path, roots):
+                raise RobotFileError(
+                    f"{mesh}: texture {element.text} is outside the robot's folder and package folders; gbds "
+                    "embeds no file a robot names elsewhere"
+                )
+            try:
+                with path.open("rb") as f:
+                    head = f.read(4)
+            except OSError:
+                raise RobotFileError(f"{mesh}: texture {element.text} cannot be read") from None
+            if not head.startswith(_IMAGE_MAGIC):
+                raise RobotFileError(
+                    f"{mesh}: texture {element.text} is not an image (PNG, JPEG, GIF, BMP, WebP)"
+                )
 
 
 def _skeleton(model: pin.Model, frame_id: int) -> pin.GeometryModel:
@@ -95,6 +136,7 @@ class RobotGeometry:
             raise InvalidInput(f"geometry kind must be one of {', '.join(GEOMETRY_KINDS)}, got {kind!r}")
         try:
             model, visuals = reduced_geometry(robot, GEOMETRY_KINDS[kind])
+            _check_textures(robot, visuals)
         except RobotFileError as exc:
             warnings.warn(f"{exc}; drawing a stick figure", stacklevel=2)
             model, visuals = robot.model, pin.GeometryModel()
