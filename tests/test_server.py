@@ -83,3 +83,35 @@ def test_standalone_page_runs_every_command_in_order_the_animation_last() -> Non
         ("set_transform", "/meshcat/b"),
         ("set_animation", ""),
     ]
+
+
+def _status(port: int, host: str, path: str = "/static/", origin: str | None = None) -> int:
+    """The status of a real request to the server on 127.0.0.1 with that Host (a websocket handshake with
+    an Origin)."""
+    import base64
+    import http.client
+
+    headers = {"Host": host}
+    if origin is not None:
+        key = base64.b64encode(os.urandom(16)).decode()
+        headers |= {"Upgrade": "websocket", "Connection": "Upgrade", "Origin": origin}
+        headers |= {"Sec-WebSocket-Key": key, "Sec-WebSocket-Version": "13"}
+    connection = http.client.HTTPConnection("127.0.0.1", port, timeout=5)
+    try:
+        connection.request("GET", path, headers=headers)
+        return connection.getresponse().status
+    finally:
+        connection.close()
+
+
+def test_a_dns_rebinding_request_gets_neither_page_nor_scene() -> None:
+    with MeshcatServer(port=0) as server:
+        server.visualizer()["a"].set_object(mg.Sphere(0.1))
+        port = server.port
+        for host in (f"127.0.0.1:{port}", f"localhost:{port}", f"[::1]:{port}"):
+            assert _status(port, host) == 200
+            assert _status(port, host, "/", origin=f"http://{host}") == 101  # the scene streams
+        for host in ("evil.example:7000", f"evil.example:{port}", f"127.0.0.1.evil.example:{port}"):
+            assert _status(port, host) == 404
+            assert _status(port, host, "/", origin=f"http://{host}") == 404
+        assert _status(port, f"127.0.0.1:{port}", "/", origin="http://evil.example:7000") == 403

@@ -3,7 +3,11 @@
 meshcat 0.3.2's server listens on every interface and prints to stdout and stderr: here its tornado
 application, websocket handler, ZMQ bridge and client window are patched to bind 127.0.0.1 (both the web
 page and the ZMQ command socket), to stay quiet, to survive browsers that go away and to time out instead of
-hanging when the server does not answer. :class:`MeshcatServer` runs it in a thread of this process.
+hanging when the server does not answer. :class:`MeshcatServer` runs it in a thread of this process. It
+answers only requests whose ``Host`` is a loopback name or address (``localhost``, ``127.x.x.x``, ``[::1]``):
+a page of another site that rebinds its name to 127.0.0.1 (DNS rebinding, ``Host: evil.example:7000``)
+gets 404, neither the viewer nor the scene's websocket; tornado refuses a foreign ``Origin`` against a
+loopback ``Host``.
 
 Its standalone page (:meth:`MeshcatServer.static_html`) is gbds' own: meshcat's page runs each command in a
 ``fetch`` of its own, in no fixed order, every byte in base64; here meshcat's JavaScript and the scene's
@@ -26,6 +30,7 @@ from typing import Any
 
 import tornado.httpserver
 import tornado.netutil
+import tornado.routing
 import tornado.web
 import tornado.websocket
 import zmq
@@ -42,11 +47,13 @@ from gbds.viewer._meshcat import (
     walk,
 )
 
-__all__ = ["DEFAULT_PORTS", "LOOPBACK", "MeshcatServer", "standalone_page"]
+__all__ = ["DEFAULT_PORTS", "LOOPBACK", "LOOPBACK_HOSTS", "MeshcatServer", "standalone_page"]
 
 _log = logging.getLogger(__name__)
 
 LOOPBACK = "127.0.0.1"
+#: The ``Host`` names the server answers (without the port): loopback names and addresses only.
+LOOPBACK_HOSTS = r"(localhost|127\.\d{1,3}\.\d{1,3}\.\d{1,3}|\[::1\])$"
 #: Web ports tried in turn when none is asked for (meshcat's usual ones), then any free port.
 DEFAULT_PORTS = tuple(range(7000, 7010))
 #: Time [ms] the meshcat server has to answer a command before the view counts as broken.
@@ -63,7 +70,9 @@ class _LoopbackApplication(tornado.web.Application):
     """meshcat's web application, listening on 127.0.0.1 whatever address it is asked to listen on."""
 
     def __init__(self, handlers: list[Any], ports: Sequence[int]) -> None:
-        super().__init__(handlers, log_function=_log_failures)
+        # only for loopback Host names: any other Host (DNS rebinding) matches no rule, 404
+        rules = [tornado.routing.Rule(tornado.routing.HostMatches(LOOPBACK_HOSTS), handlers)]
+        super().__init__(rules, log_function=_log_failures)
         self.ports = tuple(ports)
         self.port = 0
         self.server: tornado.httpserver.HTTPServer | None = None
