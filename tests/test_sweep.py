@@ -189,3 +189,28 @@ def test_a_scheduler_killed_during_a_sweep(tmp_path: Path, capfd: pytest.Capture
     assert "Traceback" not in capfd.readouterr().err
     [first] = finished
     assert (tmp_path / first / "analysis.json").exists()  # the finished run is kept for the next sweep
+
+
+def test_a_scheduler_off_loopback_is_warned_of_in_one_line() -> None:
+    import warnings
+
+    from gbds.exceptions import GbdsWarning, InvalidInput
+    from gbds.experiments.sweep import is_loopback_address
+
+    for address in ("tcp://127.0.0.1:8786", "tcp://localhost:8786", "tcp://[::1]:8786", "inproc://a"):
+        assert is_loopback_address(address)
+    for address in ("tcp://10.0.0.5:8786", "tcp://cluster.example:8786", "tcp://127.0.0.1.example:8786"):
+        assert not is_loopback_address(address)
+    with (
+        pytest.warns(GbdsWarning) as record,
+        pytest.raises(InvalidInput, match="cannot reach"),
+        executor_for("tcp://192.0.2.1:8786", timeout=0.5),  # TEST-NET-1: reaches no one
+    ):
+        pass
+    (warning,) = [w for w in record if issubclass(w.category, GbdsWarning)]
+    message = str(warning.message)
+    assert "\n" not in message and "run whatever" in message and "tcp://192.0.2.1:8786" in message
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", GbdsWarning)  # no warning for loopback
+        with pytest.raises(InvalidInput), executor_for("tcp://127.0.0.1:1", timeout=1):
+            pass

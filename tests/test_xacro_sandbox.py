@@ -4,7 +4,6 @@ caller trusts it (``trust_xacro=True``, ``--trust-xacro``)."""
 
 from __future__ import annotations
 
-import os
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
 from pathlib import Path
@@ -186,4 +185,4 @@ def test_cli_refuses_and_trusts_on_request(tmp_path: Path, capsys: pytest.Captur
     main(["info", str(path), "--trust-xacro"])  # runs the code; the robot itself is then not valid
     capsys.readouterr()
     assert marker.exists()
-    os.remove(marker)
+    marker.unlink()

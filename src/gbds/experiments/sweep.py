@@ -9,10 +9,12 @@ others go on.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import ipaddress
 import json
 import logging
 import multiprocessing
 import traceback
+import warnings
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -22,10 +24,10 @@ from typing import Any
 import numpy as np
 
 from gbds._io import atomic_write_json
-from gbds.exceptions import GbdsError, InvalidInput, RunError
+from gbds.exceptions import GbdsError, GbdsWarning, InvalidInput, RunError
 from gbds.runs.folder import RunFolder
 
-__all__ = ["DaskExecutor", "Job", "JobResult", "executor_for", "run_job", "run_sweep"]
+__all__ = ["DaskExecutor", "Job", "JobResult", "executor_for", "is_loopback_address", "run_job", "run_sweep"]
 
 
 @dataclass(frozen=True)
@@ -176,6 +178,28 @@ def _quiet_dask_client() -> Iterator[None]:
             lg.setLevel(level)
 
 
+def is_loopback_address(address: str) -> bool:
+    """Whether a Dask address names this machine's loopback (or the process itself).
+
+    Args:
+        address: ``tcp://host:port``, ``tls://...``, ``inproc://...`` or ``host:port``.
+
+    Returns:
+        True for ``localhost``, ``127.x.x.x``, ``::1`` and ``inproc://`` addresses.
+    """
+    scheme, _, rest = address.rpartition("://")
+    if scheme == "inproc":
+        return True
+    host = rest.rsplit(":", 1)[0] if rest.count(":") == 1 or rest.startswith("[") else rest
+    host = host.strip("[]").lower()
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
 @contextmanager
 def executor_for(
     scheduler: str | None = None, workers: int | None = None, timeout: float = 20.0
@@ -202,6 +226,14 @@ def executor_for(
         from dask.distributed import Client
     except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
         raise InvalidInput(f"--scheduler needs dask.distributed: {exc}") from None
+    if not is_loopback_address(scheduler):
+        warnings.warn(
+            f"the Dask scheduler at {scheduler} is not on loopback: a Dask scheduler and its workers run "
+            "whatever any client that reaches them submits; use one only on a network you trust "
+            "(docs/robustness.md)",
+            GbdsWarning,
+            stacklevel=3,
+        )
     with _quiet_dask_client():
         try:
             client = Client(scheduler, timeout=f"{timeout}s")
