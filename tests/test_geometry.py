@@ -64,3 +64,90 @@ def test_bounds_of_a_stick_figure_hold_its_end_effector() -> None:
     lo, hi = RobotGeometry(robot).bounds(robot.to_pinocchio(q))
     tip = robot.fk(q)
     assert (tip > lo).all() and (tip < hi).all()  # inside, with the end-effector's sphere around it
+
+
+_DAE = """<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="meter" meter="1"/><up_axis>Z_UP</up_axis></asset>
+  <library_images><image id="tex"><init_from>TEXTURE</init_from></image></library_images>
+  <library_geometries><geometry id="tri"><mesh>
+    <source id="pos"><float_array id="pos-a" count="9">0 0 0 0.1 0 0 0 0.1 0</float_array>
+      <technique_common><accessor source="#pos-a" count="3" stride="3">
+        <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+      </accessor></technique_common></source>
+    <vertices id="v"><input semantic="POSITION" source="#pos"/></vertices>
+    <triangles count="1"><input semantic="VERTEX" source="#v" offset="0"/><p>0 1 2</p></triangles>
+  </mesh></geometry></library_geometries>
+  <library_visual_scenes><visual_scene id="s"><node id="n"><instance_geometry url="#tri"/></node>
+  </visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#s"/></scene>
+</COLLADA>
+"""
+
+
+def _textured_arm(folder: Path, texture: str, mesh: str = "meshes/tri.dae") -> Path:
+    """A two-joint arm whose one visual is a COLLADA triangle naming ``texture``."""
+    (folder / "meshes").mkdir(parents=True, exist_ok=True)
+    (folder / "meshes" / "tri.dae").write_text(_DAE.replace("TEXTURE", texture))
+    limit = '<limit lower="-1" upper="1" effort="1" velocity="1"/>'
+    (folder / "arm.urdf").write_text(
+        f'<robot name="arm"><link name="base"/><link name="l1"><visual><geometry><mesh filename="{mesh}"/>'
+        f'</geometry></visual></link><link name="hand"/><joint name="j1" type="revolute"><parent link="base"/>'
+        f'<child link="l1"/><axis xyz="0 0 1"/>{limit}</joint><joint name="j2" type="revolute"><parent link="l1"/>'
+        f'<child link="hand"/><origin xyz="0.3 0 0"/><axis xyz="0 0 1"/>{limit}</joint></robot>'
+    )
+    return folder / "arm.urdf"
+
+
+def _page(geometry: RobotGeometry) -> str:
+    from gbds.viewer.server import MeshcatServer
+
+    with MeshcatServer(port=0) as server:
+        geometry.load(server.visualizer())
+        return server.static_html()
+
+
+def test_a_texture_outside_the_robots_folder_is_not_embedded(tmp_path: Path) -> None:
+    import base64
+    import gzip
+    import re
+
+    secret = tmp_path / "secret.txt"
+    secret.write_bytes(b"root:x:0:0:not-an-image\n" * 4)
+    png = b"\x89PNG\r\n\x1a\n" + bytes(64)  # an image by its first bytes, as browsers and the check tell
+    (tmp_path / "robot" / "meshes").mkdir(parents=True)
+    (tmp_path / "robot" / "meshes" / "skin.png").write_bytes(png)
+
+    def scene_bytes(page: str) -> bytes:
+        (scene,) = re.findall(r'id="gbds-scene" type="application/octet-stream">([^<]*)<', page)
+        return gzip.decompress(base64.b64decode(scene))
+
+    for texture in (str(secret), "../../secret.txt", "skin.txt"):
+        if texture == "skin.txt":  # inside the folder, but no image
+            (tmp_path / "robot" / "meshes" / "skin.txt").write_bytes(secret.read_bytes())
+        robot = load_robot(_textured_arm(tmp_path / "robot", texture))
+        with pytest.warns(UserWarning, match=rf"texture {re.escape(texture)} is (outside|not an image)"):
+            geometry = RobotGeometry(robot)
+        assert all(
+            o.name.startswith(("joint_", "link_", "end_")) for o in geometry.visual_model.geometryObjects
+        )
+        assert base64.b64encode(secret.read_bytes()) not in scene_bytes(_page(geometry))
+    robot = load_robot(_textured_arm(tmp_path / "robot", "skin.png"))  # its own texture: embedded
+    geometry = RobotGeometry(robot)
+    assert base64.b64encode(png) in scene_bytes(_page(geometry))
+
+
+def test_a_mesh_outside_the_robots_folder_is_not_read(tmp_path: Path) -> None:
+    from gbds.exceptions import RobotFileError
+    from gbds.robot.geometry import reduced_geometry
+
+    elsewhere = tmp_path / "elsewhere"
+    _textured_arm(elsewhere, "none.png")
+    urdf = _textured_arm(tmp_path / "robot", "none.png", mesh=str(elsewhere / "meshes" / "tri.dae"))
+    robot = load_robot(urdf)
+    with pytest.raises(
+        RobotFileError, match=r"mesh .*elsewhere/meshes/tri\.dae of .* is outside the robot's folder"
+    ):
+        reduced_geometry(robot, pin.GeometryType.VISUAL)
+    with pytest.warns(UserWarning, match="is outside the robot's folder"):
+        assert RobotGeometry(robot).visual_model.ngeoms == 4  # a stick figure

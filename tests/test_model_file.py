@@ -325,3 +325,56 @@ def test_a_position_model_holds_no_orientation_entries(saved: Path) -> None:
     entries = _entries(saved)
     assert "orientation_scale" not in entries and "task_reference" not in entries
     assert "orientation_scale" not in json.loads(str(entries["robot_resolved"]))
+
+
+def _with_entry(source: Path, out: Path, name: str, header_shape: tuple[int, ...], data_bytes: int) -> Path:
+    """A copy of a model file with one more entry, deflated: a ``.npy`` header declaring ``header_shape``
+    (float64) followed by ``data_bytes`` zero bytes (a deflate bomb when they are many)."""
+    import zipfile
+
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": "<f8", "fortran_order": False, "shape": header_shape}
+    )
+    with zipfile.ZipFile(source) as z, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as o:
+        for info in z.infolist():
+            o.writestr(info.filename, z.read(info.filename))
+        with o.open(name, "w", force_zip64=True) as f:
+            f.write(header.getvalue())
+            chunk = bytes(1 << 20)
+            for start in range(0, data_bytes, len(chunk)):
+                f.write(chunk[: min(len(chunk), data_bytes - start)])
+    return out
+
+
+def test_a_deflate_bomb_is_refused_before_it_inflates(tmp_path: Path) -> None:
+    import tracemalloc
+
+    model = DATA / "release-0" / "arm-ds-model.npz"
+    n = (
+        64 << 20
+    )  # 64 MiB of zeros deflate to 64 kB (the issue's file: 3 GiB in 3.5 MB; scripts/bad_inputs.py)
+    bomb = _with_entry(model, tmp_path / "bomb.npz", "padding.npy", (n // 8,), n)
+    assert bomb.stat().st_size < n // 500
+    tracemalloc.start()
+    try:
+        with pytest.raises(ModelFileError) as info:
+            read_parts(bomb)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    message = str(info.value)
+    assert message.startswith(f"{bomb}: its compressed entries would inflate") and "\n" not in message
+    assert peak < n // 8  # nothing inflated
+
+
+def test_an_entry_whose_header_and_size_disagree_is_refused(tmp_path: Path) -> None:
+    model = DATA / "release-0" / "arm-ds-model.npz"
+    lying = _with_entry(model, tmp_path / "lying.npz", "padding.npy", (4,), 1 << 20)  # 32 bytes claimed
+    with pytest.raises(
+        ModelFileError, match=r"lying\.npz: the entry 'padding\.npy' declares \d+ bytes, its header"
+    ):
+        read_parts(lying)
+    honest = _with_entry(model, tmp_path / "honest.npz", "padding.npy", (4,), 32)  # small: read, then refused
+    with pytest.raises(ModelFileError, match="has been changed since it was written"):
+        read_parts(honest)

@@ -214,9 +214,60 @@ def write_model(path: str | Path, ik: SavedIK) -> Path:
     return path
 
 
+#: How many times its compressed size a compressed entry may inflate to (gbds writes entries uncompressed;
+#: deflated floats and voxel keys shrink a few times, a deflate bomb a thousand times).
+_MAX_INFLATION = 50
+#: What any archive's compressed entries may inflate to regardless of their size [bytes].
+_INFLATION_ALLOWANCE = 1 << 20
+
+
+def _member_size(archive: zipfile.ZipFile, info: zipfile.ZipInfo) -> int | None:
+    """The size an entry's ``.npy`` header says its bytes are (header included), or None for an entry that
+    is no ``.npy``; reads the header only."""
+    with archive.open(info) as f:
+        if f.read(6) != b"\x93NUMPY":
+            return None
+        f.seek(0)
+        version = np.lib.format.read_magic(f)
+        if version == (1, 0):
+            shape, _, dtype = np.lib.format.read_array_header_1_0(f)
+        else:
+            shape, _, dtype = np.lib.format.read_array_header_2_0(f)
+        return int(f.tell()) + math.prod(shape) * dtype.itemsize
+
+
+def _check_sizes(path: Path) -> None:
+    """Refuse an archive whose entries would inflate to more than they say or than their compressed bytes
+    can honestly hold, before inflating any (memory bounded, whatever the file claims)."""
+    with zipfile.ZipFile(path) as archive:
+        inflated = compressed = 0
+        for info in archive.infolist():
+            declared = _member_size(archive, info)
+            if declared is not None and declared != info.file_size:
+                raise ModelFileError(
+                    f"{path}: the entry {info.filename!r} declares {info.file_size} bytes, its header "
+                    f"{declared}; it is not a gbds model file"
+                )
+            if info.compress_type != zipfile.ZIP_STORED:
+                inflated, compressed = inflated + info.file_size, compressed + info.compress_size
+            elif info.file_size != info.compress_size:
+                raise ModelFileError(f"{path}: the stored entry {info.filename!r} misstates its size")
+        if sum(info.compress_size for info in archive.infolist()) > path.stat().st_size:
+            raise ModelFileError(f"{path}: its entries claim more bytes than the file holds; it is truncated")
+        if inflated > _MAX_INFLATION * compressed + _INFLATION_ALLOWANCE:
+            raise ModelFileError(
+                f"{path}: its compressed entries would inflate {compressed} bytes to {inflated} "
+                f"({inflated // max(compressed, 1)} times; gbds writes model files uncompressed); it is not a "
+                "gbds model file"
+            )
+
+
 def _load_entries(path: Path) -> dict[str, NDArray[Any]]:
-    """Every entry of the archive, loaded without pickle; a file that is none refused in the user's terms."""
+    """Every entry of the archive, loaded without pickle and within bounded memory; a file that is none
+    refused in the user's terms."""
     try:
+        if zipfile.is_zipfile(path):
+            _check_sizes(path)
         loaded = np.load(path, allow_pickle=False)
         if not isinstance(loaded, np.lib.npyio.NpzFile):
             raise ModelFileError(f"{path} is not a gbds model file: it holds one array, not an archive")
