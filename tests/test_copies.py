@@ -140,3 +140,37 @@ def test_a_run_folder_of_an_older_gbds_loads_its_robot_from_the_spec(tmp_path: P
     assert load_run_robot(run).joint_names == load_robot("coman").joint_names
     assert training_targets(run) is None
     assert load_run_targets(run, "grid45").shape == (45, 3)
+
+
+def _older_format(tmp_path: Path, spec: str, keep_copy: bool) -> Path:
+    """The release-0 arm run as an older gbds wrote it: no copy record; its robot spec naming ``spec``."""
+    run = tmp_path / "old"
+    shutil.copytree(DATA / "release-0" / "arm-ds", run)
+    config = json.loads((run / "config.json").read_text())
+    del config["resolved"]["urdf"]
+    config["robot"]["spec"] = spec
+    (run / "config.json").write_text(json.dumps(config))
+    if not keep_copy:
+        (run / "robot.urdf").unlink()
+    return run
+
+
+def test_an_older_run_folder_never_runs_the_xacro_file_it_names(tmp_path: Path) -> None:
+    marker = tmp_path / "ran"
+    hostile = tmp_path / "arm.urdf.xacro"
+    code = f"exec(&quot;import pathlib; pathlib.Path('{marker}').touch()&quot;, {{}})"
+    hostile.write_text(
+        '<robot name="arm" xmlns:xacro="http://www.ros.org/wiki/xacro">'
+        f'<xacro:property name="p" value="{code}"/><link name="$(eval ${{p}})"/></robot>'
+    )
+    original = load_robot(DATA / "two_link_arm.urdf", home=[0.5, 1.2])
+    with RunFolder.open(_older_format(tmp_path / "a", str(hostile), keep_copy=True)) as run:
+        robot = load_run_robot(run)  # the folder's own robot.urdf
+    assert robot.urdf == original.urdf and np.array_equal(robot.home, original.home)
+    with RunFolder.open(_older_format(tmp_path / "b", str(hostile), keep_copy=False)) as run:
+        with pytest.raises(
+            CorruptRun, match=r"an older run folder without a copy of its robot names '.*arm\.urdf\.xacro'"
+        ):
+            load_run_robot(run)
+    assert not marker.exists()
+
