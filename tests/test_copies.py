@@ -167,10 +167,10 @@ def test_an_older_run_folder_never_runs_the_xacro_file_it_names(tmp_path: Path) 
     with RunFolder.open(_older_format(tmp_path / "a", str(hostile), keep_copy=True)) as run:
         robot = load_run_robot(run)  # the folder's own robot.urdf
     assert robot.urdf == original.urdf and np.array_equal(robot.home, original.home)
-    with RunFolder.open(_older_format(tmp_path / "b", str(hostile), keep_copy=False)) as run:
-        with pytest.raises(
-            CorruptRun, match=r"an older run folder without a copy of its robot names '.*arm\.urdf\.xacro'"
-        ):
-            load_run_robot(run)
+    refusal = r"an older run folder without a copy of its robot names '.*arm\.urdf\.xacro'"
+    with (
+        RunFolder.open(_older_format(tmp_path / "b", str(hostile), keep_copy=False)) as run,
+        pytest.raises(CorruptRun, match=refusal),
+    ):
+        load_run_robot(run)
     assert not marker.exists()
-

@@ -90,11 +90,12 @@ def _textured_arm(folder: Path, texture: str, mesh: str = "meshes/tri.dae") -> P
     (folder / "meshes").mkdir(parents=True, exist_ok=True)
     (folder / "meshes" / "tri.dae").write_text(_DAE.replace("TEXTURE", texture))
     limit = '<limit lower="-1" upper="1" effort="1" velocity="1"/>'
+    visual = f'<visual><geometry><mesh filename="{mesh}"/></geometry></visual>'
     (folder / "arm.urdf").write_text(
-        f'<robot name="arm"><link name="base"/><link name="l1"><visual><geometry><mesh filename="{mesh}"/>'
-        f'</geometry></visual></link><link name="hand"/><joint name="j1" type="revolute"><parent link="base"/>'
-        f'<child link="l1"/><axis xyz="0 0 1"/>{limit}</joint><joint name="j2" type="revolute"><parent link="l1"/>'
-        f'<child link="hand"/><origin xyz="0.3 0 0"/><axis xyz="0 0 1"/>{limit}</joint></robot>'
+        f'<robot name="arm"><link name="base"/><link name="l1">{visual}</link><link name="hand"/>'
+        f'<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>{limit}'
+        f'</joint><joint name="j2" type="revolute"><parent link="l1"/><child link="hand"/>'
+        f'<origin xyz="0.3 0 0"/><axis xyz="0 0 1"/>{limit}</joint></robot>'
     )
     return folder / "arm.urdf"
 

@@ -257,8 +257,8 @@ def _check_sizes(path: Path) -> None:
         if inflated > _MAX_INFLATION * compressed + _INFLATION_ALLOWANCE:
             raise ModelFileError(
                 f"{path}: its compressed entries would inflate {compressed} bytes to {inflated} "
-                f"({inflated // max(compressed, 1)} times; gbds writes model files uncompressed); it is not a "
-                "gbds model file"
+                f"({inflated // max(compressed, 1)} times; gbds writes model files uncompressed); it is not "
+                "a gbds model file"
             )
 
 
