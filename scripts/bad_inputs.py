@@ -19,8 +19,10 @@ import io
 import json
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
+import time
 import traceback
 import warnings
 from collections.abc import Callable
@@ -32,6 +34,7 @@ import numpy as np
 
 import gbds
 from gbds.cli.main import main as cli
+from gbds.viewer.geometry import RobotGeometry
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tests" / "data"
@@ -162,6 +165,117 @@ def bad_files(folder: Path) -> dict[str, str]:
     return files
 
 
+XACRO = (
+    '<?xml version="1.0"?>\n<robot name="evil" xmlns:xacro="http://www.ros.org/wiki/xacro">\n{}\n</robot>\n'
+)
+#: Hostile xacro files: each would run code, read the environment or read a local file into the robot.
+HOSTILE_XACRO = {
+    "exec in $(eval)": '<xacro:property name="p" value="exec(&quot;import os; os.system(1)&quot;, {})"/>'
+    '<link name="$(eval ${p})"/>',
+    "open() in ${}": "<link name=\"${open('/etc/passwd').read()}\"/>",
+    "an attribute walk ().__class__...": '<link name="${().__class__.__bases__[0].__subclasses__()}"/>',
+    "vars(type) (no __ name)": "<link name=\"${vars(type)['__subclasses__'](object)}\"/>",
+    "xacro.load_yaml('/etc/passwd')": "<link name=\"${xacro.load_yaml('/etc/passwd')}\"/>",
+    "$(env HOME)": '<link name="$(env HOME)"/>',
+    "an include outside its folder": '<xacro:include filename="/etc/hostname"/><link name="a"/>',
+}
+COLLADA = """<?xml version="1.0"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+<library_images><image id="t"><init_from>/etc/passwd</init_from></image></library_images>
+<library_geometries><geometry id="g"><mesh>
+<source id="p"><float_array id="a" count="9">0 0 0 0.1 0 0 0 0.1 0</float_array><technique_common>
+<accessor source="#a" count="3" stride="3"><param name="X" type="float"/><param name="Y" type="float"/>
+<param name="Z" type="float"/></accessor></technique_common></source>
+<vertices id="v"><input semantic="POSITION" source="#p"/></vertices>
+<triangles count="1"><input semantic="VERTEX" source="#v" offset="0"/><p>0 1 2</p></triangles>
+</mesh></geometry></library_geometries>
+<library_visual_scenes><visual_scene id="s"><node id="n"><instance_geometry url="#g"/></node></visual_scene>
+</library_visual_scenes><scene><instance_visual_scene url="#s"/></scene></COLLADA>
+"""
+
+
+def hostile_files(folder: Path) -> dict[str, str]:
+    """Files from others: hostile xacro files, a robot whose mesh names /etc/passwd as a texture, a model
+    file that deflates 3.5 MB into 3 GiB."""
+    files = {
+        what: write(folder, f"hostile{i}.urdf.xacro", XACRO.format(body))
+        for i, (what, body) in enumerate(HOSTILE_XACRO.items())
+    }
+    home_link = '<link name="base"/><link name="$(optenv HOME x)"/><joint name="j" type="revolute">'
+    home_link += f'<parent link="base"/><child link="$(optenv HOME x)"/>{LIMIT}</joint>'
+    files["optenv"] = write(folder, "optenv.urdf.xacro", XACRO.format(home_link))
+    (folder / "textured" / "meshes").mkdir(parents=True)
+    write(folder / "textured" / "meshes", "tri.dae", COLLADA)
+    joint = (
+        f'<joint name="j{{0}}" type="revolute"><parent link="l{{0}}"/><child link="l{{1}}"/>{LIMIT}</joint>'
+    )
+    visual = '<visual><geometry><mesh filename="meshes/tri.dae"/></geometry></visual>'
+    files["textured"] = write(
+        folder / "textured",
+        "arm.urdf",
+        f'<robot name="arm"><link name="l0"/><link name="l1">{visual}</link><link name="l2"/>'
+        + joint.format(0, 1)
+        + joint.format(1, 2).replace("<limit", '<origin xyz="0.3 0 0"/><limit')
+        + "</robot>",
+    )
+    files["bomb"] = str(deflate_bomb(DATA / "release-0" / "arm-ds-model.npz", folder / "bomb.npz", 3 << 30))
+    return files
+
+
+def deflate_bomb(source: Path, out: Path, size: int) -> Path:
+    """A model file with one more entry: a .npy of ``size`` zero bytes, deflated (3 GiB: 3.2 MB, ~1 min)."""
+    import zipfile
+
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": "<f8", "fortran_order": False, "shape": (size // 8,)}
+    )
+    with zipfile.ZipFile(source) as z, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED, compresslevel=9) as o:
+        for info in z.infolist():
+            o.writestr(info.filename, z.read(info.filename))
+        with o.open("padding.npy", "w", force_zip64=True) as f:
+            f.write(header.getvalue())
+            chunk = bytes(1 << 24)
+            for start in range(0, size, len(chunk)):
+                f.write(chunk[: min(len(chunk), size - start)])
+    return out
+
+
+def bomb_in_a_child(model: str) -> None:
+    """``gbds ik`` of the deflate bomb in a fresh process: its error, with the process's peak memory; a peak
+    of 1 GB or more is a failure.
+
+    The peak is Linux's VmHWM of the child (``resource.getrusage``'s ``ru_maxrss`` keeps the parent's peak
+    across fork and exec: it said 581 MB where the child itself peaked at 153 MB).
+    """
+    code = (
+        "import resource, sys\n"
+        "from gbds.cli.main import main\n"
+        f"code = main(['ik', {model!r}, '--target', '0.1,0.1,0.1'])\n"
+        "try:\n"
+        "    status = open('/proc/self/status').read().split('VmHWM:')[1].split()[0]\n"  # [KiB]
+        "except (OSError, IndexError):\n"
+        "    status = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"  # [KiB] on Linux
+        "print(status)\n"
+        "sys.exit(code)\n"
+    )
+    start = time.perf_counter()
+    child = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    seconds, peak_mb = time.perf_counter() - start, int(child.stdout.split()[-1]) / 1024
+    if peak_mb >= 1024 or "Traceback" in child.stderr:
+        raise RuntimeError(f"gbds ik of a deflate bomb: peak {peak_mb:.0f} MB; {child.stderr.strip()[-300:]}")
+    line = first_line(child.stderr, "gbds: error:").removeprefix("gbds: error: ")
+    raise gbds.ModelFileError(f"{line} [child process: peak {peak_mb:.0f} MB, {seconds:.1f} s]")
+
+
+def scheduler_off_loopback() -> None:
+    """A sweep's executor on a scheduler off loopback: the warning (the address reaches no one)."""
+    from gbds.experiments.sweep import executor_for
+
+    with contextlib.suppress(gbds.InvalidInput), executor_for("tcp://192.0.2.1:8786", timeout=0.5):
+        pass
+
+
 def runs(folder: Path) -> dict[str, str]:
     """A finished short run and corrupted or foreign copies of it."""
     good = folder / "run"
@@ -212,6 +326,13 @@ def runs(folder: Path) -> dict[str, str]:
     ):
         out[name] = str(folder / name)
     out["file"] = write(folder, "a_file", "x")
+    d = copy("older_xacro")  # an older gbds' folder: no copy record, no robot.urdf, a xacro file named
+    cfg = json.loads((d / "config.json").read_text())
+    del cfg["resolved"]["urdf"]
+    cfg["robot"]["spec"] = write(folder, "older.urdf.xacro", XACRO.format(HOSTILE_XACRO["exec in $(eval)"]))
+    (d / "config.json").write_text(json.dumps(cfg))
+    (d / "robot.urdf").unlink()
+    out["older_xacro"] = str(d)
     return out
 
 
@@ -416,6 +537,23 @@ def cases(f: dict[str, str], r: dict[str, str], tmp: Path) -> list[Case]:
     )
     add(g, "reproduce --runs 0", ["reproduce", "table1", "--runs", "0", "--out", str(tmp / "rep")])
     add(g, "reproduce nosuch", ["reproduce", "nosuch"])
+    g = "files from others"
+    for what in HOSTILE_XACRO:
+        add(g, f"xacro: {what}", ["info", f[what]])
+    add(g, "xacro: $(optenv HOME x) with --trust-xacro", ["info", f["optenv"], "--trust-xacro"], "ok")
+    add(
+        g,
+        "evaluate: an older run folder naming a xacro file",
+        ["evaluate", r["older_xacro"], "--no-workspace"],
+    )
+    add(
+        g,
+        "viewer: a COLLADA texture /etc/passwd",
+        lambda: RobotGeometry(gbds.load_robot(f["textured"])),
+        "warning",
+    )
+    add(g, "ik: a 3.2 MB model file inflating to 3 GiB", lambda: bomb_in_a_child(f["bomb"]))
+    add(g, "sweep: a Dask scheduler off loopback", scheduler_off_loopback, "warning")
     g = "library"
     add(g, "RunConfig(seed=-1)", lambda: gbds.RunConfig(seed=-1))
     add(g, "RunConfig(samples=1.5)", lambda: gbds.RunConfig(samples=1.5))  # type: ignore[arg-type]
@@ -477,7 +615,7 @@ def main() -> int:
         tmp = Path(tmp_name)
         os.environ.setdefault("GBDS_CACHE_DIR", str(tmp / "cache"))
         (tmp / "out").mkdir()
-        files = bad_files(tmp)
+        files = {**bad_files(tmp), **hostile_files(tmp)}
         folders = runs(tmp)
         all_cases = [c for c in cases(files, folders, tmp) if not args.only or args.only in c.what]
         results = [(case, judge(case)) for case in all_cases]

@@ -22,7 +22,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from gbds._typing import FloatArray
-from gbds.exceptions import InvalidInput, RobotFileError, ViewerError
+from gbds.exceptions import GbdsWarning, InvalidInput, RobotFileError, ViewerError
 from gbds.robot.geometry import inside_roots, package_roots, reduced_geometry
 from gbds.robot.model import Robot
 from gbds.viewer._meshcat import MeshcatVisualizer, meshcat
@@ -138,7 +138,7 @@ class RobotGeometry:
             model, visuals = reduced_geometry(robot, GEOMETRY_KINDS[kind])
             _check_textures(robot, visuals)
         except RobotFileError as exc:
-            warnings.warn(f"{exc}; drawing a stick figure", stacklevel=2)
+            warnings.warn(f"{exc}; drawing a stick figure", GbdsWarning, stacklevel=2)
             model, visuals = robot.model, pin.GeometryModel()
         except InvalidInput as exc:
             raise ViewerError(str(exc)) from None
