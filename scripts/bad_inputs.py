@@ -37,6 +37,10 @@ from gbds.cli.main import main as cli
 from gbds.viewer.geometry import RobotGeometry
 
 ROOT = Path(__file__).resolve().parents[1]
+# the deflate bomb is made as the tests make it (tests/deflate_bomb.py): the repo root on the path
+sys.path.insert(0, str(ROOT))
+from tests.deflate_bomb import deflate_bomb
+
 DATA = ROOT / "tests" / "data"
 
 
@@ -195,8 +199,8 @@ COLLADA = """<?xml version="1.0"?>
 
 
 def hostile_files(folder: Path) -> dict[str, str]:
-    """Files from others: hostile xacro files, a robot whose mesh names /etc/passwd as a texture, a model
-    file that deflates 3.5 MB into 3 GiB."""
+    """Files from others: hostile xacro files, a robot whose mesh names /etc/passwd as a texture (the model
+    file that deflates 3.2 MB into 3 GiB is made by its case, :func:`bomb_in_a_child`)."""
     files = {
         what: write(folder, f"hostile{i}.urdf.xacro", XACRO.format(body))
         for i, (what, body) in enumerate(HOSTILE_XACRO.items())
@@ -218,36 +222,17 @@ def hostile_files(folder: Path) -> dict[str, str]:
         + joint.format(1, 2).replace("<limit", '<origin xyz="0.3 0 0"/><limit')
         + "</robot>",
     )
-    files["bomb"] = str(deflate_bomb(DATA / "release-0" / "arm-ds-model.npz", folder / "bomb.npz", 3 << 30))
     return files
 
 
-def deflate_bomb(source: Path, out: Path, size: int) -> Path:
-    """A model file with one more entry: a .npy of ``size`` zero bytes, deflated (3 GiB: 3.2 MB, ~1 min)."""
-    import zipfile
-
-    header = io.BytesIO()
-    np.lib.format.write_array_header_1_0(
-        header, {"descr": "<f8", "fortran_order": False, "shape": (size // 8,)}
-    )
-    with zipfile.ZipFile(source) as z, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED, compresslevel=9) as o:
-        for info in z.infolist():
-            o.writestr(info.filename, z.read(info.filename))
-        with o.open("padding.npy", "w", force_zip64=True) as f:
-            f.write(header.getvalue())
-            chunk = bytes(1 << 24)
-            for start in range(0, size, len(chunk)):
-                f.write(chunk[: min(len(chunk), size - start)])
-    return out
-
-
-def bomb_in_a_child(model: str) -> None:
+def bomb_in_a_child(folder: Path) -> None:
     """``gbds ik`` of the deflate bomb in a fresh process: its error, with the process's peak memory; a peak
     of 1 GB or more is a failure.
 
     The peak is Linux's VmHWM of the child (``resource.getrusage``'s ``ru_maxrss`` keeps the parent's peak
     across fork and exec: it said 581 MB where the child itself peaked at 153 MB).
     """
+    model = str(deflate_bomb(DATA / "release-0" / "arm-ds-model.npz", folder / "bomb.npz", 3 << 30))  # ~1 min
     code = (
         "import resource, sys\n"
         "from gbds.cli.main import main\n"
@@ -552,7 +537,7 @@ def cases(f: dict[str, str], r: dict[str, str], tmp: Path) -> list[Case]:
         lambda: RobotGeometry(gbds.load_robot(f["textured"])),
         "warning",
     )
-    add(g, "ik: a 3.2 MB model file inflating to 3 GiB", lambda: bomb_in_a_child(f["bomb"]))
+    add(g, "ik: a 3.2 MB model file inflating to 3 GiB", lambda: bomb_in_a_child(tmp))
     add(g, "sweep: a Dask scheduler off loopback", scheduler_off_loopback, "warning")
     g = "library"
     add(g, "RunConfig(seed=-1)", lambda: gbds.RunConfig(seed=-1))

@@ -11,6 +11,7 @@ from types import ModuleType
 import pytest
 
 from gbds import Robot, load_robot
+from gbds.robot import descriptions
 
 DATA = Path(__file__).parent / "data"
 #: docs/extending.md's complete examples, one file each, run by the tests as written.
@@ -48,6 +49,16 @@ def cache_dir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("GBDS_CACHE_DIR", str(folder))
         yield folder
+
+
+@pytest.fixture
+def empty_cache() -> Iterator[None]:
+    """A fresh xacro cache, so that a test sees xacro run."""
+    saved = dict(descriptions._XACRO_CACHE)
+    descriptions._XACRO_CACHE.clear()
+    yield
+    descriptions._XACRO_CACHE.clear()
+    descriptions._XACRO_CACHE.update(saved)
 
 
 @pytest.fixture(scope="session")

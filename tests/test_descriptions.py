@@ -4,7 +4,6 @@ robot's name from the URDF, the SRDF's postures."""
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -14,16 +13,6 @@ from gbds import load_robot
 from gbds.robot import descriptions
 from gbds.robot.descriptions import builtin_robots, resolve
 from tests.conftest import DATA
-
-
-@pytest.fixture
-def empty_cache() -> Iterator[None]:
-    """A fresh xacro cache, so that a test sees xacro run."""
-    saved = dict(descriptions._XACRO_CACHE)
-    descriptions._XACRO_CACHE.clear()
-    yield
-    descriptions._XACRO_CACHE.clear()
-    descriptions._XACRO_CACHE.update(saved)
 
 
 def test_threads_load_coman(empty_cache: None) -> None:

@@ -23,6 +23,7 @@ from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
 from tests.conftest import DATA
+from tests.deflate_bomb import deflate_bomb
 from tests.pose_ik import near_home, pose_ik
 
 
@@ -327,34 +328,13 @@ def test_a_position_model_holds_no_orientation_entries(saved: Path) -> None:
     assert "orientation_scale" not in json.loads(str(entries["robot_resolved"]))
 
 
-def _with_entry(source: Path, out: Path, name: str, header_shape: tuple[int, ...], data_bytes: int) -> Path:
-    """A copy of a model file with one more entry, deflated: a ``.npy`` header declaring ``header_shape``
-    (float64) followed by ``data_bytes`` zero bytes (a deflate bomb when they are many)."""
-    import zipfile
-
-    header = io.BytesIO()
-    np.lib.format.write_array_header_1_0(
-        header, {"descr": "<f8", "fortran_order": False, "shape": header_shape}
-    )
-    with zipfile.ZipFile(source) as z, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as o:
-        for info in z.infolist():
-            o.writestr(info.filename, z.read(info.filename))
-        with o.open(name, "w", force_zip64=True) as f:
-            f.write(header.getvalue())
-            chunk = bytes(1 << 20)
-            for start in range(0, data_bytes, len(chunk)):
-                f.write(chunk[: min(len(chunk), data_bytes - start)])
-    return out
-
-
 def test_a_deflate_bomb_is_refused_before_it_inflates(tmp_path: Path) -> None:
     import tracemalloc
 
     model = DATA / "release-0" / "arm-ds-model.npz"
-    n = (
-        64 << 20
-    )  # 64 MiB of zeros deflate to 64 kB (the issue's file: 3 GiB in 3.5 MB; scripts/bad_inputs.py)
-    bomb = _with_entry(model, tmp_path / "bomb.npz", "padding.npy", (n // 8,), n)
+    # 64 MiB of zeros deflate to 64 kB (the issue's file: 3 GiB in 3.5 MB, scripts/bad_inputs.py)
+    n = 64 << 20
+    bomb = deflate_bomb(model, tmp_path / "bomb.npz", n)
     assert bomb.stat().st_size < n // 500
     tracemalloc.start()
     try:
@@ -370,11 +350,11 @@ def test_a_deflate_bomb_is_refused_before_it_inflates(tmp_path: Path) -> None:
 
 def test_an_entry_whose_header_and_size_disagree_is_refused(tmp_path: Path) -> None:
     model = DATA / "release-0" / "arm-ds-model.npz"
-    lying = _with_entry(model, tmp_path / "lying.npz", "padding.npy", (4,), 1 << 20)  # 32 bytes claimed
+    lying = deflate_bomb(model, tmp_path / "lying.npz", 1 << 20, shape=(4,))  # 32 bytes claimed
     with pytest.raises(
         ModelFileError, match=r"lying\.npz: the entry 'padding\.npy' declares \d+ bytes, its header"
     ):
         read_parts(lying)
-    honest = _with_entry(model, tmp_path / "honest.npz", "padding.npy", (4,), 32)  # small: read, then refused
+    honest = deflate_bomb(model, tmp_path / "honest.npz", 32)  # small: read, then refused
     with pytest.raises(ModelFileError, match="has been changed since it was written"):
         read_parts(honest)

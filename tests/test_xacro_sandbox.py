@@ -5,7 +5,6 @@ caller trusts it (``trust_xacro=True``, ``--trust-xacro``)."""
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -19,14 +18,7 @@ HEAD = '<?xml version="1.0"?>\n<robot name="evil" xmlns:xacro="http://www.ros.or
 TAIL = '\n<link name="base"/>\n</robot>\n'
 
 
-@pytest.fixture(autouse=True)
-def empty_cache() -> Iterator[None]:
-    """A fresh xacro cache, so that every test sees xacro run."""
-    saved = dict(descriptions._XACRO_CACHE)
-    descriptions._XACRO_CACHE.clear()
-    yield
-    descriptions._XACRO_CACHE.clear()
-    descriptions._XACRO_CACHE.update(saved)
+pytestmark = pytest.mark.usefixtures("empty_cache")  # every test sees xacro run
 
 
 def _robot_file(folder: Path, body: str, name: str = "evil.urdf.xacro") -> Path:

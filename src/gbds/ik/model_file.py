@@ -223,7 +223,7 @@ _INFLATION_ALLOWANCE = 1 << 20
 
 def _member_size(archive: zipfile.ZipFile, info: zipfile.ZipInfo) -> int | None:
     """The size an entry's ``.npy`` header says its bytes are (header included), or None for an entry that
-    is no ``.npy``; reads the header only."""
+    is no ``.npy`` or holds Python objects; reads the header only."""
     with archive.open(info) as f:
         if f.read(6) != b"\x93NUMPY":
             return None
@@ -233,6 +233,8 @@ def _member_size(archive: zipfile.ZipFile, info: zipfile.ZipInfo) -> int | None:
             shape, _, dtype = np.lib.format.read_array_header_1_0(f)
         else:
             shape, _, dtype = np.lib.format.read_array_header_2_0(f)
+        if dtype.hasobject:
+            return None  # pickled: no size to check, and np.load refuses it unread
         return int(f.tell()) + math.prod(shape) * dtype.itemsize
 
 
