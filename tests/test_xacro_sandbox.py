@@ -54,6 +54,10 @@ def _marker_code(marker: Path) -> str:
         # no '__' name: through vars and type, which xacro exposes
         ("<link name=\"${vars(type)['__subclasses__'](object)}\"/>", "vars"),
         ('<link name="${python.type(1).mro()}"/>', "python.type"),
+        # a function passed, not called: map and sorted(key=...) would call it
+        ('<link name="${list(map(python.vars, list(map(python.type, [1]))))}"/>', "python.vars"),
+        ('<link name="${python.sorted([1], key=python.type)}"/>', "python.type"),
+        ("<link name=\"${python['vars']}\"/>", "python['vars']"),
         ("<link name=\"${'x'.format(1)}\"/>", "format"),
         ("<link name=\"${xacro.load_yaml('/etc/passwd')}\"/>", "/etc/passwd"),
         ("<link name=\"${load_yaml('/etc/passwd')}\"/>", "/etc/passwd"),

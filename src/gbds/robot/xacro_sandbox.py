@@ -153,6 +153,12 @@ class Refused(Exception):
         self.construct, self.reason, self.file = construct, reason, file
 
 
+def _allowed_method(value: Any) -> bool:
+    """Whether a value is a method of :data:`_METHODS` bound to a string, dict, list or tuple."""
+    bound = getattr(value, "__self__", None)
+    return type(bound) in _METHODS and getattr(value, "__name__", "") in _METHODS[type(bound)]
+
+
 class _Scope:
     """Names of a comprehension's variables over the enclosing names."""
 
@@ -204,7 +210,7 @@ class _Interpreter:
         if node.id.startswith("_"):
             raise self.refuse(node, "names starting with '_' are Python internals")
         try:
-            return names[node.id]
+            return self.usable(node, names[node.id])
         except KeyError:
             if node.id in ("env", "optenv", "find"):
                 raise self.refuse(node, "reads the environment or the installed packages' folders") from None
@@ -218,7 +224,7 @@ class _Interpreter:
         value: Any = self.run(node.value, names)
         if isinstance(value, self.namespaces):
             try:
-                return value[node.attr]
+                return self.usable(node, value[node.attr])
             except KeyError:
                 raise NameError(f"name '{node.attr}' is not defined") from None
         for kind, methods in _METHODS.items():
@@ -232,18 +238,22 @@ class _Interpreter:
         if not isinstance(value, (list, tuple, str, dict, range, *self.namespaces)):
             raise self.refuse(node, f"items of a {type(value).__name__} are not the file's data")
         container: Any = value  # one of the types above
-        return container[key]
+        return self.usable(node, container[key])
 
     def on_slice(self, node: ast.Slice, names: Any) -> slice:
         parts = (node.lower, node.upper, node.step)
         return slice(*(self.run(p, names) if p is not None else None for p in parts))
 
+    def usable(self, node: ast.AST, value: Any) -> Any:
+        """A value the file's names or items hold: data, or a function it may call. Any other function is
+        refused where it is named, not only where it is called: ``map`` or ``sorted(key=...)`` would call
+        it."""
+        if callable(value) and id(value) not in self.allowed and not _allowed_method(value):
+            raise self.refuse(node, "is a function a robot file may not use (math functions, pure builtins)")
+        return value
+
     def on_call(self, node: ast.Call, names: Any) -> Any:
-        function = self.run(node.func, names)
-        bound = getattr(function, "__self__", None)
-        method = type(bound) in _METHODS and getattr(function, "__name__", "") in _METHODS[type(bound)]
-        if id(function) not in self.allowed and not method:
-            raise self.refuse(node.func, "calls only math functions and pure builtins (len, min, str, ...)")
+        function = self.usable(node.func, self.run(node.func, names))
         args = []
         for arg in node.args:
             if isinstance(arg, ast.Starred):
