@@ -18,6 +18,7 @@ import builtins
 import contextlib
 import math
 import operator
+import re
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from types import ModuleType
@@ -159,6 +160,13 @@ def _allowed_method(value: Any) -> bool:
     return type(bound) in _METHODS and getattr(value, "__name__", "") in _METHODS[type(bound)]
 
 
+def _wide(text: str) -> bool:
+    """Whether a %-format (or a format spec after '%') asks for a field width or precision above the size
+    limit, or for one given as an argument ('*')."""
+    fields = re.findall(r"%[^a-zA-Z%]*", text)
+    return any("*" in f or any(int(n) > _MAX_SIZE for n in re.findall(r"\d+", f)) for f in fields)
+
+
 class _Scope:
     """Names of a comprehension's variables over the enclosing names."""
 
@@ -177,6 +185,8 @@ def _allowed_callables(xacro: ModuleType, load_yaml: Callable[[str], Any]) -> di
     allowed += [
         dict.__getitem__(namespace, name) for name in _XACRO_FUNCTIONS if dict.__contains__(namespace, name)
     ]
+    # xacro's own spellings of those builtins: sorted and range at the top level are deprecation wrappers
+    allowed += [xacro._global_symbols[name] for name in _BUILTINS if name in xacro._global_symbols]
     allowed.append(load_yaml)
     return {id(f): f for f in allowed}
 
@@ -266,16 +276,17 @@ class _Interpreter:
                 kwargs.update(self.run(keyword.value, names))
             else:
                 kwargs[keyword.arg] = self.run(keyword.value, names)
+        numbers = [a for a in (*args, *kwargs.values()) if isinstance(a, int) and not isinstance(a, bool)]
+        heavy = _allowed_method(function) or function in (math.factorial, math.comb, math.perm)
+        if heavy and any(abs(a) > _MAX_SIZE for a in numbers):
+            # str.zfill(10**9), math.factorial(10**9): memory or minutes before any size could be checked
+            raise self.refuse(node, f"calls it with a number above {_MAX_SIZE}")
         return self.sized(node, function(*args, **kwargs))
 
     def sized(self, node: ast.AST, value: Any) -> Any:
-        size = (
-            value.bit_length()
-            if isinstance(value, int)
-            else len(value)
-            if isinstance(value, str | list)
-            else 0
-        )
+        countable = str | list | tuple | dict | set | range
+        size = len(value) if isinstance(value, countable) else 0
+        size = value.bit_length() if isinstance(value, int) else size
         if size > _MAX_SIZE:
             raise self.refuse(node, f"its value would be {size} items or bits long")
         return value
@@ -294,7 +305,9 @@ class _Interpreter:
                 raise self.refuse(node, f"its value would be {left * len(right)} items long")
         if op is ast.MatMult:
             raise self.refuse(node, "'@' is not arithmetic on numbers")
-        return _BINARY[op](left, right)
+        if op is ast.Mod and isinstance(left, str) and _wide(left):
+            raise self.refuse(node, f"its format makes fields wider than {_MAX_SIZE} characters")
+        return self.sized(node, _BINARY[op](left, right))
 
     def on_unaryop(self, node: ast.UnaryOp, names: Any) -> Any:
         return _UNARY[type(node.op)](self.run(node.operand, names))
@@ -343,6 +356,8 @@ class _Interpreter:
         spec = self.run(node.format_spec, names) if node.format_spec is not None else ""
         if not isinstance(value, int | float | str | bool | complex):
             raise self.refuse(node, f"formatting a {type(value).__name__} is not formatting the file's data")
+        if _wide(f"%{spec}"):
+            raise self.refuse(node, f"its format makes fields wider than {_MAX_SIZE} characters")
         return format(value, spec)
 
     def bind(self, target: ast.expr, value: Any, scope: dict[str, Any]) -> None:
