@@ -135,7 +135,8 @@ def test_the_files_own_values_still_compute(tmp_path: Path) -> None:
         '<xacro:property name="q" value="${[x * 2 for x in y.parts if x > 1]}"/>'
         '<link name="a_${int(y.length * 2)}_${len(q)}_${max(q)}_${q[-1]}_${python.sum(q)}"/>'
         "<link name=\"b_${'abc'.upper()}_${'%.2f' % sin(0.5)}_${math.pi > 3}_${radians(180) == pi}\"/>"
-        '<link name="c_$(eval 1 + w)_$(arg w)_${y.angle == pi / 2}_${fabs(-2) if 1 else 0}_${len(python.range(3))}"/>'
+        '<link name="c_$(eval 1 + w)_$(arg w)_${y.angle == pi / 2}_${fabs(-2) if 1 else 0}'
+        '_${len(python.range(3))}"/>'
     )
     path = _robot_file(tmp_path, body)
     expected = ["a_3_2_6_6_10", "b_ABC_0.48_True_True", "c_3_2_True_2.0_3", "base"]
