@@ -23,6 +23,7 @@ from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
 from tests.conftest import DATA
+from tests.deflate_bomb import deflate_bomb
 from tests.pose_ik import near_home, pose_ik
 
 
@@ -325,3 +326,35 @@ def test_a_position_model_holds_no_orientation_entries(saved: Path) -> None:
     entries = _entries(saved)
     assert "orientation_scale" not in entries and "task_reference" not in entries
     assert "orientation_scale" not in json.loads(str(entries["robot_resolved"]))
+
+
+def test_a_deflate_bomb_is_refused_before_it_inflates(tmp_path: Path) -> None:
+    import tracemalloc
+
+    model = DATA / "release-0" / "arm-ds-model.npz"
+    # 64 MiB of zeros deflate to 64 kB (the file: 3 GiB in 3.5 MB, scripts/bad_inputs.py)
+    n = 64 << 20
+    bomb = deflate_bomb(model, tmp_path / "bomb.npz", n)
+    assert bomb.stat().st_size < n // 500
+    tracemalloc.start()
+    try:
+        with pytest.raises(ModelFileError) as info:
+            read_parts(bomb)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    message = str(info.value)
+    assert message.startswith(f"{bomb}: its compressed entries would inflate") and "\n" not in message
+    assert peak < n // 8  # nothing inflated
+
+
+def test_an_entry_whose_header_and_size_disagree_is_refused(tmp_path: Path) -> None:
+    model = DATA / "release-0" / "arm-ds-model.npz"
+    lying = deflate_bomb(model, tmp_path / "lying.npz", 1 << 20, shape=(4,))  # 32 bytes claimed
+    with pytest.raises(
+        ModelFileError, match=r"lying\.npz: the entry 'padding\.npy' declares \d+ bytes, its header"
+    ):
+        read_parts(lying)
+    honest = deflate_bomb(model, tmp_path / "honest.npz", 32)  # small: read, then refused
+    with pytest.raises(ModelFileError, match="has been changed since it was written"):
+        read_parts(honest)
