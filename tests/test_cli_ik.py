@@ -250,7 +250,7 @@ def test_a_pose_target_prints_both_errors(pose_file: Path, capsys: pytest.Captur
     target = ",".join(map(repr, row.tolist()))
     assert main(["ik", str(pose_file), "--target", target, "--refine", "jacobian", "--json"]) == 0
     got = json.loads(capsys.readouterr().out)
-    assert got["coordinates"] == ["x", "y", "z", "rx", "ry", "rz"]
+    assert got["coordinates"] == ["x", "y", "z", "ox", "oy", "oz"]
     (answer,) = got["rows"]
     assert answer["reached"] and answer["error_m"] <= DEFAULT_TOL and answer["angle_error_deg"] <= 0.1
     reached = robot.placement(np.array(answer["q"]))

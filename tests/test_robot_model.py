@@ -229,7 +229,7 @@ def test_exact_chain_reproduces_rotations_bit_for_bit(panda_pose: Robot) -> None
 def test_info_describes_the_task_space(panda_pose: Robot, coman: Robot) -> None:
     info = panda_pose.info()
     assert info["task_axes"] == "pose" and info["task_space"] == "pose (pose, s = 0.25 m/rad)"
-    assert info["task_coordinates"] == ["x", "y", "z", "rx", "ry", "rz"] and info["orientation_scale"] == 0.25
+    assert info["task_coordinates"] == ["x", "y", "z", "ox", "oy", "oz"] and info["orientation_scale"] == 0.25
     assert len(info["home_position"]) == 6
     plain = coman.info()
     assert plain["task_space"] == "xyz" and "orientation_scale" not in plain

@@ -138,7 +138,7 @@ def test_descriptions_and_parsing() -> None:
     assert parse_task_axes("yx") == (KIND_POSITION, "yx", -1)
     pose = TaskSpace("pose")
     assert pose.scale == DEFAULT_ORIENTATION_SCALE and pose.k == 6
-    assert pose.coordinate_names == ("x", "y", "z", "rx", "ry", "rz")
+    assert pose.coordinate_names == ("x", "y", "z", "ox", "oy", "oz")
     assert pose.describe() == f"pose (pose, s = {DEFAULT_ORIENTATION_SCALE:g} m/rad)"
     assert TaskSpace("xyz+z", 0.25).describe() == "xyz+z (axis, s = 0.25 m/rad)"
 

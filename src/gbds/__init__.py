@@ -10,6 +10,7 @@ from gbds.analysis.errors import Evaluation, evaluate_model
 from gbds.analysis.ground_truth import TRUTH_SEED, ground_truth_points, motor_babbling
 from gbds.analysis.report import evaluate_run
 from gbds.exceptions import (
+    AmbiguousEndEffector,
     CorruptRun,
     DiskFull,
     ForeignFile,
@@ -61,6 +62,7 @@ from gbds.runs.run import RunResult, explore, resume
 from gbds.voxels import coverage, voxel_volume
 
 __all__ = [
+    "AmbiguousEndEffector",
     "COLLISION_BACKENDS",
     "TRUTH_SEED",
     "ActiveDirectionSampling",

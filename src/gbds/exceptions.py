@@ -6,6 +6,7 @@ import difflib
 from collections.abc import Iterable
 
 __all__ = [
+    "AmbiguousEndEffector",
     "CorruptRun",
     "DiskFull",
     "ForeignFile",
@@ -48,6 +49,18 @@ class ObstacleFileError(GbdsError):
 
 class UnsupportedRobot(GbdsError):
     """The robot has a feature gbds refuses (multi-DOF joint on the chain, mimic joint, ...)."""
+
+
+class AmbiguousEndEffector(UnsupportedRobot):
+    """The robot has several chains of equal length and no end-effector was chosen; ``frames`` holds the
+    names of the full model's frames, every one of which may be chosen."""
+
+    def __init__(self, message: str, frames: Iterable[str] = ()) -> None:
+        self.frames: tuple[str, ...] = tuple(frames)
+        super().__init__(message, self.frames)
+
+    def __str__(self) -> str:  # the message alone, not the (message, frames) pair
+        return str(self.args[0])
 
 
 class NameNotFound(GbdsError, LookupError):

@@ -11,7 +11,7 @@ from gbds.cli.options import option_terms, print_json, robot_from_args, robot_sp
 from gbds.cli.parameters import typed_options
 from gbds.cli.resuming import resume_run
 from gbds.cli.summary import announce_size, drive, live_view, print_summary
-from gbds.exceptions import InvalidInput
+from gbds.exceptions import AmbiguousEndEffector, InvalidInput
 
 __all__ = [
     "cmd_evaluate",
@@ -64,7 +64,12 @@ def cmd_info(args: argparse.Namespace) -> int:
     """
     from gbds.robot.home import home_issues
 
-    robot = robot_from_args(args)
+    try:
+        robot = robot_from_args(args)
+    except AmbiguousEndEffector as exc:
+        if not args.frames:
+            raise
+        return _print_frames_only(args, exc)
     info = robot.info()
     info["home_issues"] = home_issues(robot)
     if args.frames:
@@ -88,6 +93,19 @@ def cmd_info(args: argparse.Namespace) -> int:
         print(f"frames ({len(info['frames'])}):")
         for name in info["frames"]:
             print(f"  {name}")
+    return 0
+
+
+def _print_frames_only(args: argparse.Namespace, exc: AmbiguousEndEffector) -> int:
+    """``gbds info --frames`` of a robot whose end-effector is not chosen: its frames, to choose from."""
+    if args.json:
+        print_json({"robot": args.robot, "end_effector": None, "note": str(exc), "frames": list(exc.frames)})
+        return 0
+    print(f"robot: {args.robot}")
+    print(f"end-effector: not chosen ({exc}; give --end-effector FRAME)")
+    print(f"frames ({len(exc.frames)}):")
+    for name in exc.frames:
+        print(f"  {name}")
     return 0
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import importlib.metadata
 import math
+import re
 import threading
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -195,6 +196,24 @@ def _read_urdf_file(path: Path, xacro_args: dict[str, str] | None) -> str:
         ) from None
 
 
+#: Words in an SRDF end-effector's name, group or link that mark a foot: a humanoid's SRDF may name only
+#: its feet (example-robot-data's romeo), and a foot is no end-effector to learn reaching with.
+_FOOT = re.compile(r"sole|foot|feet|leg|ankle|toe|heel", re.IGNORECASE)
+
+
+def _srdf_end_effector(root: ET.Element) -> str | None:
+    """The link of the SRDF's first end-effector that is no foot, else of its first gripper."""
+    for ee in root.iter("end_effector"):
+        words = " ".join(ee.get(key) or "" for key in ("name", "group", "parent_link"))
+        if ee.get("parent_link") and not _FOOT.search(words):
+            return ee.get("parent_link")
+    for gripper in root.iter("gripper"):
+        link = gripper.find("link")
+        if link is not None and link.get("name"):
+            return link.get("name")
+    return None
+
+
 def _srdf_defaults(srdf: Path) -> tuple[str | None, dict[str, float], dict[str, dict[str, float]]]:
     """End-effector link, a reference posture (``home``, else ``default``, else the first) and every
     named posture of an SRDF."""
@@ -202,8 +221,7 @@ def _srdf_defaults(srdf: Path) -> tuple[str | None, dict[str, float], dict[str, 
         root = ET.parse(srdf).getroot()
     except (ET.ParseError, OSError, ValueError):
         return None, {}, {}
-    ee = root.find("end_effector")
-    end_effector = ee.get("parent_link") if ee is not None else None
+    end_effector = _srdf_end_effector(root)
     postures: dict[str, dict[str, float]] = {}
     for state in root.iter("group_state"):
         posture: dict[str, float] = {}

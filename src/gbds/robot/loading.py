@@ -4,7 +4,8 @@
 planar base (two prismatic joints, world-aligned), chooses the learned joints, locks every other joint at
 the reference configuration, and sets the home posture q_home. Mimic joints are not modelled: a mimic
 joint that would follow a learned joint and move the end-effector is refused, and so is a floating or
-planar joint on the default chain (name the learned joints to hold it at its origin). The URDF is
+planar joint on the default chain (name the learned joints to hold it at its origin), and an end-effector
+whose task vector no learned joint changes. The URDF is
 checked first (:mod:`gbds.robot.urdf_check`), so that a bad file is named with its joint or link. A
 default home posture that is singular or at a joint limit gives a :class:`~gbds.exceptions.GbdsWarning`
 with a suggested one (:mod:`gbds.robot.home`).
@@ -27,6 +28,7 @@ from numpy.typing import ArrayLike
 from gbds._typing import FloatArray
 from gbds._validation import as_vector
 from gbds.exceptions import (
+    AmbiguousEndEffector,
     GbdsWarning,
     InvalidInput,
     JointNotFound,
@@ -193,7 +195,22 @@ def _load(desc: Description, args: LoadArguments, home: ArrayLike | None) -> Rob
     for j in range(1, model.njoints):
         if model.joints[j].nv != 1:
             unaligned_axis(model, j)  # raises UnsupportedRobot for multi-DOF joints
-    return _with_home(desc, model, ee, args, home, urdf, locked_values, q_ref)
+    robot = _with_home(desc, model, ee, args, home, urdf, locked_values, q_ref)
+    _refuse_unmoved(robot)
+    return robot
+
+
+def _refuse_unmoved(robot: Robot) -> None:
+    """Refuse an end-effector whose task vector no learned joint changes (a frame on its only joint's
+    axis): exploring it would learn one prototype and nothing else. The task Jacobian is zero at every
+    posture then; nine postures around the home posture tell it from a singularity."""
+    rng = np.random.default_rng(0)
+    postures = robot.clip(robot.home + rng.uniform(-1.0, 1.0, (8, robot.n_joints)))
+    if all(np.abs(robot.jacobian(q)).max() < 1e-12 for q in (robot.home, *postures)):
+        raise UnsupportedRobot(
+            f"no learned joint ({', '.join(robot.joint_names)}) moves the end-effector {robot.end_effector!r}'s "
+            f"task vector ({robot.task_axes}): choose a frame farther along the chain (gbds info --frames)"
+        )
 
 
 def _robot_urdf(desc: Description, planar_base: PlanarBase | None) -> tuple[str, dict[str, str]]:
@@ -271,8 +288,9 @@ def _default_end_effector(model: pin.Model) -> str:
     tied = [i for i in leaves if depth(i) == best]
     if len({model.frames[i].parentJoint for i in tied}) > 1:
         names = ", ".join(model.frames[i].name for i in tied)
-        raise UnsupportedRobot(
-            f"the robot has several chains of equal length; choose an end-effector: {names}"
+        raise AmbiguousEndEffector(
+            f"the robot has several chains of equal length; choose an end-effector: {names}",
+            (f.name for f in model.frames),
         )
     return str(model.frames[tied[0]].name)
 

@@ -160,10 +160,11 @@ class TaskSpace:
 
     @property
     def coordinate_names(self) -> tuple[str, ...]:
-        """The names of x's coordinates: ``x y z``, then ``rx ry rz`` (pose) or ``ax ay az`` (axis)."""
+        """The names of x's coordinates: ``x y z``, then ``ox oy oz`` (pose: s log3(R R_ref^T) [m], not
+        the world rotation vector ``rx ry rz`` [rad] of pose target files) or ``ax ay az`` (axis)."""
         names = tuple("xyz"[i] for i in self.position_index)
         if self.kind == KIND_POSE:
-            return names + ("rx", "ry", "rz")
+            return names + ("ox", "oy", "oz")
         if self.kind == KIND_AXIS:
             return names + ("ax", "ay", "az")
         return names

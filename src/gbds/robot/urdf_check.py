@@ -3,7 +3,8 @@
 urdfdom reports a bad URDF on stderr and Pinocchio then says only "not a valid URDF model"; these checks
 find what urdfdom refuses (malformed XML, a moving joint without ``<limit>``, a joint whose parent or
 child link does not exist, names given twice, no ``<robot>`` root, numbers that are not numbers, a tree
-with several roots or a cycle) and raise one :class:`~gbds.exceptions.RobotFileError` line naming the
+with several roots or a cycle), and what it accepts but cannot mean (a moving joint's axis ``0 0 0``,
+which it would normalise to NaN; a ``<mimic>`` of a joint that does not exist), and raise one :class:`~gbds.exceptions.RobotFileError` line naming the
 file, the element and, for files, its line.
 """
 
@@ -121,7 +122,8 @@ def check_urdf(text: str, source: str, line_numbers: bool = True) -> ET.Element:
         fail("the URDF has no <link>: a robot needs at least one")
     parent_link: dict[str, str] = {}
     parent_joint: dict[str, str] = {}
-    for name, joint in _named(root.findall("joint"), "joint", fail).items():
+    joints = _named(root.findall("joint"), "joint", fail)
+    for name, joint in joints.items():
         kind = _joint_type(joint, name, fail)
         parent, child = (_end_link(joint, end, name, links, fail) for end in ("parent", "child"))
         if parent == child:
@@ -142,6 +144,7 @@ def check_urdf(text: str, source: str, line_numbers: bool = True) -> ET.Element:
                 name,
             )
         _check_numbers(joint, name, fail)
+        _check_meaning(joint, name, kind, joints, fail)
     _check_tree(list(links), parent_link, fail)
     return root
 
@@ -214,6 +217,27 @@ def _check_numbers(joint: ET.Element, name: str, fail: _Fail) -> None:
     mimic = joint.find("mimic")
     if mimic is not None and not _attr(mimic, "joint"):
         fail(f'the <mimic> of joint {name!r} names no joint: write <mimic joint="..."/>', "joint", name)
+
+
+def _check_meaning(
+    joint: ET.Element, name: str, kind: str, joints: dict[str, ET.Element], fail: _Fail
+) -> None:
+    """What urdfdom accepts but cannot mean: a moving joint's axis of length 0 (Pinocchio would divide by
+    it: a NaN axis) and a ``<mimic>`` of a joint the URDF does not have."""
+    axis = joint.find("axis")
+    if axis is not None and kind in ("revolute", "continuous", "prismatic"):
+        values = [float(v) for v in (axis.get("xyz") or "1 0 0").split()]
+        if math.hypot(*values) < 1e-12:
+            fail(
+                f'{kind} joint {name!r} has the axis xyz="{axis.get("xyz")}", of length 0: give the '
+                'direction it moves along, e.g. xyz="0 0 1"',
+                "joint",
+                name,
+            )
+    mimic = joint.find("mimic")
+    leader = _attr(mimic, "joint")
+    if leader and leader not in joints:
+        fail(f"joint {name!r} mimics the joint {leader!r}, which the URDF does not have", "joint", name)
 
 
 def _is_number(text: str) -> bool:
