@@ -86,6 +86,9 @@ def cmd_info(args: argparse.Namespace) -> int:
     # a task vector with orientation mixes metres and scaled radians: name its coordinates instead
     what = f"({', '.join(info['task_coordinates'])})" if "orientation_scale" in info else "[m]"
     print(f"end-effector at {'the given ' if args.home is not None else ''}home {what}: ({pos})")
+    if info["locked"]:
+        values = ", ".join(f"{name}={value:.4g}" for name, value in info["locked"].items())
+        print(f"locked ({len(info['locked'])}, --lock NAME=VALUE): {values}")
     if args.home is not None:  # without --home, loading has warned of the description's home already
         for issue in info["home_issues"]:
             print(f"home: {issue}")

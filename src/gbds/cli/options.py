@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from gbds.cli.values import floats, names, number, whole
+from gbds.cli.values import floats, locks, names, number, whole
 from gbds.exceptions import InvalidInput
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
@@ -75,6 +75,32 @@ class Once(_Checked):
     def _check(self, namespace: argparse.Namespace, option_string: str | None) -> None:
         if getattr(namespace, self.dest, None) is not None:
             raise argparse.ArgumentError(self, "must be given once, not twice")
+
+
+class Merged(argparse.Action):
+    """A mapping option (``--lock A=1 --lock B=2``): each use adds its entries; a key given twice is
+    refused."""
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        """Add ``values`` to what the option holds.
+
+        Args:
+            parser: the parser.
+            namespace: where the parsed options go.
+            values: the option's entries, a dict.
+            option_string: the option as typed.
+        """
+        held = dict(getattr(namespace, self.dest, None) or {})
+        twice = sorted(set(held) & set(values))
+        if twice:
+            raise argparse.ArgumentError(self, f"must give each joint once, got {', '.join(twice)} twice")
+        setattr(namespace, self.dest, {**held, **values})
 
 
 class DeprecatedAlias(_Checked):
@@ -142,6 +168,14 @@ def add_robot_options(p: argparse.ArgumentParser, optional: bool = False) -> Non
         metavar="Q1,...,Qn",
         help="home posture q_home [m, rad] (default: the description's)",
     )
+    p.add_argument(
+        "--lock",
+        type=locks,
+        action=Merged,
+        metavar="NAME=VALUE,...",
+        help="values [m, rad] of joints not learned (default: the description's home, else 0); "
+        "gbds info lists them",
+    )
 
 
 def add_collision_options(p: argparse.ArgumentParser, what: str, default: str | None = None) -> None:
@@ -199,6 +233,7 @@ def typed_robot(args: argparse.Namespace) -> dict[str, Any]:
         ("task_axes", args.task_axes),
         ("orientation_scale", args.orientation_scale),
         ("home", args.home),
+        ("locked", args.lock),
     ):
         if value is not None:
             typed[key] = value
@@ -265,6 +300,7 @@ _FIELDS = set(flat_names()) - {"robot"} | {
     "task_axes",
     "orientation_scale",
     "home",
+    "locked",
 }
 
 

@@ -33,6 +33,7 @@ ROBOT_OPTIONS = {
     "orientation_scale": "--orientation-scale",
     "planar_base": "--planar-base",
     "home": "--home",
+    "locked": "--lock",
 }
 
 

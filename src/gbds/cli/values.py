@@ -12,7 +12,7 @@ from collections.abc import Callable
 from decimal import Decimal, InvalidOperation
 from typing import TypeVar
 
-__all__ = ["MAX_WHOLE", "counts", "floats", "names", "number", "whole"]
+__all__ = ["MAX_WHOLE", "counts", "floats", "locks", "names", "number", "whole"]
 
 #: Whole numbers above this are refused (no count of gbds comes near it; int(Decimal("1e999999999"))
 #: would not finish).
@@ -136,3 +136,21 @@ def names(text: str) -> list[str]:
         The names, stripped, empty ones dropped.
     """
     return _listed(text, str.strip, "names")
+
+
+def locks(text: str) -> dict[str, float]:
+    """The type of ``--lock``: joints not learned and their values, ``NAME=VALUE,NAME=VALUE`` [m, rad].
+
+    Args:
+        text: what the user typed.
+
+    Returns:
+        The values by joint name.
+    """
+
+    def pair(item: str) -> tuple[str, float] | None:
+        name, sep, value = item.partition("=")
+        number_ = _finite(value)
+        return (name.strip(), number_) if sep and name.strip() and number_ is not None else None
+
+    return dict(_listed(text, pair, "NAME=VALUE pairs of finite numbers [m, rad]"))

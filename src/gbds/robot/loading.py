@@ -121,7 +121,7 @@ def load_robot(
         end_effector: the frame whose position is learned (default: the robot's own, else the tip of its
             only longest chain).
         joints: the learned joints, one name or several (default: every 1-DOF joint moving the
-            end-effector; for COMAN the paper's nine).
+            end-effector and not in ``locked``; for COMAN the paper's nine).
         locked: values [m, rad] of joints not learned (default: the robot's home, else 0).
         planar_base: ((x_lower, x_upper), (y_lower, y_upper)) [m]: adds prismatic joints ``base_x``,
             ``base_y``.
@@ -177,7 +177,11 @@ def _load(desc: Description, args: LoadArguments, home: ArrayLike | None) -> Rob
     support = {j for j in full.supports[full.frames[fid].parentJoint] if j > 0}
     if args.joints is None:
         _refuse_multi_dof_chain(full, support, ee)
-        chosen_ids = _default_joints(full, desc, support, mimic, args.planar_base is not None)
+        chosen_ids = [  # a joint locked by name is not learned
+            j
+            for j in _default_joints(full, desc, support, mimic, args.planar_base is not None)
+            if full.names[j] not in args.locked
+        ]
     else:
         chosen_ids = _named_joints(full, args.joints, support, mimic, ee)
     if not chosen_ids:

@@ -374,7 +374,8 @@ class Robot:
         Returns:
             The name, source, joints (with limits [m, rad]), end-effector, task axes, the task space (its
             description, the names of x's coordinates, and the orientation scale s [m/rad] when it holds
-            an orientation), home posture q_home and its task vector x_home.
+            an orientation), home posture q_home and its task vector x_home, and the values [m, rad] of the joints
+            not learned (``locked``).
         """
         space = self.task_space
         return {
@@ -390,4 +391,5 @@ class Robot:
             **({"orientation_scale": space.scale} if space.has_orientation else {}),
             "home": self.home.tolist(),
             "home_position": self.home_position.tolist(),
+            "locked": dict(self.locked),
         }
