@@ -19,7 +19,7 @@ from gbds.cli.options import PORT, DeprecatedAlias, Once, add_robot_options
 from gbds.cli.parameters import add_choice_options, add_parameter_options, run_default
 from gbds.cli.values import counts, floats, names, number, whole
 from gbds.exceptions import GbdsError, GbdsWarning
-from gbds.experiments.protocol import EXPERIMENTS
+from gbds.experiments.protocol import DEFAULT_OUT, EXPERIMENTS
 from gbds.runs.sections import DEFAULT_COLLISIONS
 
 __all__ = ["Parser", "build_parser", "main"]
@@ -191,7 +191,11 @@ def _add_reproduce(sub: Subcommands) -> None:
     p.add_argument("--runs", type=whole(1), help="runs (seeds) per row (5; quick: 2)")
     p.add_argument("--quick", action="store_true", help="small budgets: minutes instead of half an hour")
     p.add_argument(
-        "--out", type=Path, default=Path("docs/results"), help="tables, figures, runs/ (docs/results)"
+        "--out",
+        type=Path,
+        default=DEFAULT_OUT,
+        help=f"folder of the tables, figures and runs/ (default ./{DEFAULT_OUT}; docs/results rewrites the "
+        "committed tables)",
     )
     p.add_argument("--scheduler", help="a Dask scheduler address (tcp://host:port): run the sweep there")
     p.add_argument("--workers", type=whole(1), help="local worker processes (default: one per core)")

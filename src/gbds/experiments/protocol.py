@@ -9,8 +9,13 @@ the samples each explorer needs to know its workspace, and its reaching errors m
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
-__all__ = ["EXPERIMENTS", "ExperimentProtocol"]
+__all__ = ["DEFAULT_OUT", "EXPERIMENTS", "ExperimentProtocol"]
+
+#: Where a reproduction writes by default: a folder of the current directory, not the source tree's
+#: tracked files (``docs/results`` holds the committed tables: give it as the output to rewrite them).
+DEFAULT_OUT = Path("gbds-results")
 
 EXPERIMENTS = ("fig2a", "table1", "table2", "table3", "active", "exploration")
 """The experiments :func:`~gbds.experiments.reproduction.reproduce` knows, by name ("all": every one but

@@ -24,7 +24,7 @@ from gbds.analysis.ground_truth import TRUTH_SEED, ground_truth_points
 from gbds.exceptions import InvalidInput
 from gbds.experiments.exploration import exploration_jobs, write_exploration
 from gbds.experiments.paper import TABLE3_WEIGHTS
-from gbds.experiments.protocol import EXPERIMENTS, ExperimentProtocol
+from gbds.experiments.protocol import DEFAULT_OUT, EXPERIMENTS, ExperimentProtocol
 from gbds.experiments.sweep import Job, JobResult, run_sweep
 from gbds.experiments.tables import write_results
 from gbds.exploration.targets import TABLE2_SETS
@@ -180,7 +180,7 @@ def _exploration(
 
 def reproduce(
     what: Sequence[str],
-    out: str | Path = "docs/results",
+    out: str | Path = DEFAULT_OUT,
     protocol: ExperimentProtocol | None = None,
     executor: Executor | None = None,
     seed: int = 0,
@@ -194,7 +194,8 @@ def reproduce(
 
     Args:
         what: names of :data:`~gbds.experiments.protocol.EXPERIMENTS`, or "all".
-        out: the folder of ``results.md``, ``results.json``, the figures and ``runs/``.
+        out: the folder of ``results.md``, ``results.json``, the figures and ``runs/`` (default
+            :data:`~gbds.experiments.protocol.DEFAULT_OUT`, ``./gbds-results``).
         protocol: budgets and sizes (default: the paper's, :class:`ExperimentProtocol`).
         executor: where the runs go (default: local processes).
         seed: the seed of the first run of each row (run i: seed + i).
