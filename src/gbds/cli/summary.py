@@ -168,7 +168,16 @@ def print_summary(
     if args.json:
         print_json(data)
         return 0
-    print(f"{data['samples']} samples in {duration(data['seconds'])} ({data['samples_per_second']:.0f}/s)")
+    new, rate = data["new_samples"], f"{duration(data['seconds'])} ({data['samples_per_second']:.0f}/s)"
+    if new == data["samples"]:
+        print(f"{new} samples in {rate}")
+    else:  # a resume: this call's samples, time and rate, then the run's count
+        print(f"{new} new samples in {rate}; the run has {data['samples']}")
+    if data["collisions"] != "none":
+        print(
+            f"collisions ({data['collisions']}): every command checked, {data['cut_commands']} of {new} "
+            "cut short at the last collision-free posture"
+        )
     print(f"prototypes: {data['n_prototypes']}")
     print(_error_line(data, sizes))
     print(f"disk: {size(per_sample * 1e6)} per 10^6 samples")

@@ -25,7 +25,7 @@ from gbds._typing import FloatArray
 from gbds._validation import as_int
 from gbds._version import __version__
 from gbds.exceptions import CorruptRun, DiskFull, RunError
-from gbds.exploration.explorer import Explorer
+from gbds.exploration.explorer import EVENT_CUT, Explorer
 from gbds.learning.model import FastInverseModel, InverseModel
 from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import sample_weight
@@ -65,18 +65,29 @@ class RunResult:
     eval_set: str | None = None
     #: Why the run has no evaluation set, when it has none.
     eval_note: str | None = None
+    #: The samples this call made (``samples`` for a new run; a resume's after its checkpoint), which
+    #: ``seconds`` and ``samples_per_second`` are of.
+    new_samples: int = 0
+    #: The collision checks' mode ("none": commands were not checked; docs/collisions.md).
+    collisions: str = "none"
+    #: The commands of this call that the collision checks cut short (0 without checks).
+    cut_commands: int = 0
 
     def summary(self) -> dict[str, Any]:
         """The run in one JSON-ready dict, with the last point of the learning curve.
 
         Returns:
-            run folder, samples, seconds, samples per second, prototypes, ``eval_set`` (the target set
-            the errors are on, or None; then ``eval_note`` says why) and the last evaluation's errors.
+            run folder, samples (the run's), new samples (this call's), seconds and samples per second
+            (this call's), prototypes, the collision mode and the commands cut, ``eval_set`` (the target
+            set the errors are on, or None; then ``eval_note`` says why) and the last evaluation's errors.
         """
         last = self.evaluations[-1] if self.evaluations else {}
         return {
             "run_dir": str(self.run_dir) if self.run_dir else None,
             "samples": self.samples,
+            "new_samples": self.new_samples,
+            "collisions": self.collisions,
+            "cut_commands": self.cut_commands,
             "seconds": round(self.seconds, 3),
             "samples_per_second": round(self.samples_per_second, 1),
             "n_prototypes": self.n_prototypes,
@@ -299,8 +310,11 @@ def _drive(
     _compile(loop)
     loop.compiled_path()  # compiles its kernels (or loads them from the cache) outside the timing
     started, t0 = time.perf_counter(), loop.t
+    cut = [0]
 
     def on_block(t: int, buf: dict[str, NDArray[Any]]) -> None:
+        if loop.checker is not None:
+            cut[0] += int(np.count_nonzero(buf["event"] & EVENT_CUT))
         if t % config.eval_every == 0 or t == total:
             loop.evaluations.append(loop.evaluate())
         if run is not None:
@@ -330,6 +344,9 @@ def _drive(
         loop.learner,
         next(iter(loop.eval_sets), None),
         eval_note,
+        done,
+        str(config.collisions["mode"]),
+        cut[0],
     )
     if run is not None:
         run.update_metrics(
