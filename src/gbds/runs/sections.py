@@ -10,20 +10,22 @@ or learner's keys are its constructor's parameters that the run does not supply
 (:mod:`gbds.runs.context`), with the constructor's defaults; a default the signature leaves to the task
 (None) is the class's ``resolve_defaults`` for the robot's task dimension, so that ``config.json`` holds
 every number. A flat keyword goes to the section of the chosen component that takes it; one that only
-another component of the role takes (``steps`` with ``method="ds"``) is ignored, as it always was.
+another component of the role takes (``steps`` or ``targets`` with ``method="ds"``) is ignored, as it
+always was, with a :class:`~gbds.exceptions.GbdsWarning` saying so.
 """
 
 from __future__ import annotations
 
 import difflib
 import inspect
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from gbds._registry import Parameter, Registry
-from gbds.exceptions import CorruptRun, InvalidInput
+from gbds.exceptions import CorruptRun, GbdsWarning, InvalidInput
 from gbds.exploration.registry import DEFAULT_EXPLORER, EXPLORERS
 from gbds.learning.registry import DEFAULT_LEARNER, LEARNERS
 from gbds.robot.collision_backends import DEFAULT_BACKEND
@@ -189,6 +191,28 @@ def _unknown(name: str, known: set[str]) -> InvalidInput:
     return InvalidInput(f"unknown run option {name!r}{hint}")
 
 
+def _warn_ignored(name: str, value: Any, chosen: Mapping[str, str]) -> None:
+    """Say that a parameter no chosen component takes is ignored, naming those that take it."""
+    takers = []
+    for role in ROLES:
+        for component in role.registry.names():
+            try:
+                if name in configured(role, component):
+                    takers.append(f"the {role.registry.role} {component}")
+            except InvalidInput:  # a component that cannot be loaded takes nothing
+                continue
+    what = " and ".join(f"the {r.registry.role} {chosen[r.section]}" for r in ROLES)
+    extra = ""
+    if name == "targets":
+        extra = "; the learning curve is not measured on them either: give them as eval_targets (--eval-targets)"
+    warnings.warn(
+        f"{name}={value!r} is ignored: only {', '.join(takers)} take{'s' if len(takers) == 1 else ''} it, "
+        f"and the run has {what}" + extra,
+        GbdsWarning,
+        stacklevel=5,
+    )
+
+
 def _collisions(given: object, obstacles: Any) -> dict[str, Any]:
     """The collision section: given as a mode ("self"), an object of its entries, or nothing."""
     section: dict[str, Any]
@@ -232,6 +256,8 @@ def sections(
         takers = [r for r in ROLES if name in configured(r, chosen[r.section])]
         if not takers and name not in (known := parameter_names()):
             raise _unknown(name, known)
+        if not takers:
+            _warn_ignored(name, value, chosen)
         for role in takers:
             _put(given[role.section], name, value)
     out = {r.section: complete(r, given[r.section], task_axes) for r in ROLES}
