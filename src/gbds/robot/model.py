@@ -23,6 +23,7 @@ from gbds.robot.chain import Chain, chain_poses, chain_positions, compile_chain
 from gbds.robot.descriptions import Description
 from gbds.robot.exact_chain import ExactChain, exact_chain
 from gbds.robot.joints import JointInfo, frame_index, learned_joints
+from gbds.robot.reach import Reach, beyond_reach, chain_reach
 from gbds.robot.task_kernels import task_vector, task_vectors
 from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE, TaskSpace
 
@@ -124,6 +125,32 @@ class Robot:
     def orientation_scale(self) -> float:
         """s [m/rad], the length one radian of orientation weighs in x (task spaces with orientation)."""
         return self.task_space.scale
+
+    @functools.cached_property
+    def reach(self) -> Reach:
+        """The ball that holds every position of the end-effector (:func:`~gbds.robot.reach.chain_reach`).
+
+        Returns:
+            Its centre (the first learned joint's origin) [m], radius [m] and that joint's name.
+        """
+        travel = [
+            max(abs(j.lower), abs(j.upper)) if j.type == "prismatic" else 0.0 for j in self.joints
+        ]
+        return chain_reach(self.model, self.frame_id, travel)
+
+    def beyond_reach(self, targets: ArrayLike, what: str = "targets") -> str | None:
+        """A message on the targets whose position lies beyond :attr:`reach` (no posture reaches them).
+
+        Args:
+            targets: task vectors (N, k) (only their position part counts) [m].
+            what: what they are, for the message.
+
+        Returns:
+            How many lie beyond and how far, or None when none does.
+        """
+        X = np.asarray(targets, dtype=np.float64).reshape(-1, self.n_task)
+        axes = self.task_space.position_index
+        return beyond_reach(self.reach, axes, X[:, : len(axes)], what)
 
     @functools.cached_property
     def exact_chain(self) -> ExactChain | None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import time
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +25,7 @@ from gbds._state import part
 from gbds._typing import FloatArray
 from gbds._validation import as_int
 from gbds._version import __version__
-from gbds.exceptions import CorruptRun, DiskFull, RunError
+from gbds.exceptions import CorruptRun, DiskFull, GbdsWarning, RunError
 from gbds.exploration.explorer import EVENT_CUT, Explorer
 from gbds.learning.model import FastInverseModel, InverseModel
 from gbds.learning.noise import ExplorationNoise
@@ -36,6 +37,7 @@ from gbds.runs.copies import run_components, run_files
 from gbds.runs.differences import config_differences
 from gbds.runs.folder import SAMPLE_COLUMNS, RunFolder
 from gbds.runs.loop import Loop, Observer
+from gbds.runs.scale import scale_findings
 from gbds.runs.sections import LEARNER, recorded_explorer
 from gbds.runs.sizes import block_size, bytes_per_sample, estimate_bytes
 
@@ -121,7 +123,9 @@ def explore(
     :class:`~gbds.exploration.explorer.Explorer` and :class:`~gbds.learning.model.InverseModel` work. A
     run folder of such a run can be read and evaluated; ``resume`` rebuilds only the built-in explorer and
     learner. A run folder appears complete or not at all, holds copies of the robot's URDF and of the
-    target files (:mod:`gbds.runs.copies`), and is locked while the run writes it.
+    target files (:mod:`gbds.runs.copies`), and is locked while the run writes it. Numbers orders of
+    magnitude outside the robot's scale, and targets beyond its reach, are warned of first
+    (:mod:`gbds.runs.scale`).
 
     Args:
         config: what fixes the run.
@@ -150,6 +154,8 @@ def explore(
     if eval_targets is not None and not isinstance(eval_targets, Mapping):
         eval_targets = {"targets": np.asarray(eval_targets, dtype=np.float64)}
     components = build(config, robot, explorer, learner, eval_targets, checker=checker)
+    for finding in scale_findings(components):
+        warnings.warn(finding, GbdsWarning, stacklevel=2)
     loop = Loop(components, compiled)
     if out is None:
         return _drive(loop, None, observer, observe_every, progress, components.eval_note)
