@@ -11,11 +11,12 @@ from gbds.cli.options import option_terms, print_json, robot_from_args, robot_sp
 from gbds.cli.parameters import typed_options
 from gbds.cli.resuming import resume_run
 from gbds.cli.summary import announce_size, drive, live_view, print_summary
-from gbds.exceptions import AmbiguousEndEffector, InvalidInput
+from gbds.exceptions import AmbiguousEndEffector, GbdsWarning, InvalidInput
 
 __all__ = [
     "cmd_evaluate",
     "cmd_explore",
+    "cmd_fk",
     "cmd_info",
     "cmd_plot",
     "cmd_replay",
@@ -109,6 +110,47 @@ def _print_frames_only(args: argparse.Namespace, exc: AmbiguousEndEffector) -> i
     print(f"frames ({len(exc.frames)}):")
     for name in exc.frames:
         print(f"  {name}")
+    return 0
+
+
+def cmd_fk(args: argparse.Namespace) -> int:
+    """``gbds fk``: the task vector of every posture of a file, one Pinocchio FK each, in one process.
+
+    Args:
+        args: the parsed options (the robot's, ``postures``, ``out``, ``json``).
+
+    Returns:
+        The exit code.
+    """
+    import warnings
+
+    import numpy as np
+
+    from gbds._io import atomic_write_bytes
+    from gbds.exploration.targets import load_postures
+
+    robot = robot_from_args(args)
+    Q = load_postures(args.postures, robot.joint_names)
+    outside = np.flatnonzero(((Q < robot.lower) | (Q > robot.upper)).any(axis=1))
+    if outside.size:
+        warnings.warn(
+            f"{outside.size} of {len(Q)} postures of {args.postures} lie outside the joint limits (the first on "
+            f"row {outside[0] + 1}); their FK is of the postures as given",
+            GbdsWarning,
+            stacklevel=2,
+        )
+    X = np.array([robot.fk(q) for q in Q])
+    names = list(robot.task_space.coordinate_names)
+    if args.json:
+        print_json({"robot": robot.name, "end_effector": robot.end_effector, "coordinates": names, "rows": X})
+        return 0
+    text = "\n".join([",".join(names), *(",".join(repr(float(v)) for v in x) for x in X)]) + "\n"
+    if args.out is None:
+        sys.stdout.write(text)
+        return 0
+    _check_writable(args.out, "--out", (".csv",))
+    atomic_write_bytes(args.out, text.encode())
+    print(f"wrote {args.out} ({len(X)} postures)")
     return 0
 
 

@@ -72,6 +72,20 @@ def _add_info(sub: Subcommands) -> None:
     p.set_defaults(func=commands.cmd_info)
 
 
+def _add_fk(sub: Subcommands) -> None:
+    p = sub.add_parser("fk", help="the end-effector's task vector for every posture of a file (batch FK)")
+    add_robot_options(p)
+    p.add_argument(
+        "--postures",
+        type=Path,
+        required=True,
+        help="a CSV (one posture per line, one column per learned joint [m, rad]; a header optional) or .npy",
+    )
+    p.add_argument("--out", type=Path, help="write the task vectors as a CSV file (default: print them)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=commands.cmd_fk)
+
+
 def _add_explore(sub: Subcommands) -> None:
     p = sub.add_parser(
         "explore", help="explore and learn: Goal Babbling or Direction Sampling into a run folder"
@@ -229,6 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
     for add in (
         _add_robots,
         _add_info,
+        _add_fk,
         _add_explore,
         _add_evaluate,
         _add_replay,

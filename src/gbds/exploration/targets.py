@@ -23,6 +23,7 @@ import math
 import os
 import re
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -39,6 +40,7 @@ __all__ = [
     "TABLE2_SETS",
     "grid",
     "is_named_set",
+    "load_postures",
     "load_targets",
     "path",
     "path_unchecked",
@@ -169,28 +171,66 @@ def _at_home_orientation(positions: FloatArray, home: FloatArray) -> FloatArray:
     return np.hstack([positions, np.broadcast_to(home[3:], (len(positions), home.size - 3))])
 
 
+class _Rows(NamedTuple):
+    """What a file's rows are, for its messages: the plural, one row, and one column."""
+
+    plural: str
+    one: str
+    column: str
+
+
+_TARGETS = _Rows("targets", "target", "task axis")
+_POSTURES = _Rows("postures", "posture", "joint")
+
+
+def load_postures(path: str | Path, joint_names: tuple[str, ...]) -> FloatArray:
+    """Postures from a file: a CSV (a header of the joint names optional) or a ``.npy`` file (N, n).
+
+    Args:
+        path: the file.
+        joint_names: the robot's learned joints, one column each, in this order.
+
+    Returns:
+        The postures (N, n) [m, rad], finite.
+
+    Raises:
+        InvalidInput: naming the file (and its line and column) that cannot be read as postures.
+    """
+    p = Path(path).expanduser()
+    if not p.is_file():
+        raise InvalidInput(f"{p} is a folder, not a postures file" if p.is_dir() else f"no postures file {p}")
+    Q = _read_npy(p, _POSTURES) if p.suffix.lower() == ".npy" else _read_csv(p, _POSTURES)
+    if Q.shape[1] != len(joint_names):
+        raise ShapeError(
+            f"{p} has {Q.shape[1]} columns; the robot's {len(joint_names)} joints need one each "
+            f"({', '.join(joint_names)})"
+        )
+    return Q
+
+
 #: Column separators a targets file may use, in the order they are looked for (None: white space).
 _SEPARATORS = (";", "\t", ",")
 _NAMES = {";": "semicolons", "\t": "tabs", ",": "commas", None: "spaces"}
 
 
-def _read_csv(p: Path) -> FloatArray:
-    """Targets from a text file: one target per line, one number per column."""
+def _read_csv(p: Path, rows_are: _Rows = _TARGETS) -> FloatArray:
+    """Rows from a text file: one target (or posture) per line, one number per column."""
+    what, one, column = rows_are
     try:
         data = p.read_bytes()
     except OSError as exc:
-        raise InvalidInput(f"cannot read targets file {p}: {exc.strerror or exc}") from None
+        raise InvalidInput(f"cannot read {what} file {p}: {exc.strerror or exc}") from None
     if data.startswith(b"PK\x03\x04"):
-        raise InvalidInput(f"{p} is a zip (.npz) archive: targets files are CSV text or .npy arrays")
+        raise InvalidInput(f"{p} is a zip (.npz) archive: {what} files are CSV text or .npy arrays")
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise InvalidInput(
-            f"{p} is not a text file (byte {exc.start + 1} is not UTF-8): targets files are "
-            "CSV text (one target per line) or .npy arrays"
+            f"{p} is not a text file (byte {exc.start + 1} is not UTF-8): {what} files are "
+            f"CSV text (one {one} per line) or .npy arrays"
         ) from None
     if "\x00" in text:
-        raise InvalidInput(f"{p} is not a text file (it holds NUL bytes): targets files are CSV text or .npy")
+        raise InvalidInput(f"{p} is not a text file (it holds NUL bytes): {what} files are CSV text or .npy")
     lines = [
         (i, line.strip())
         for i, line in enumerate(text.replace("\r\n", "\n").replace("\r", "\n").split("\n"), 1)
@@ -198,14 +238,14 @@ def _read_csv(p: Path) -> FloatArray:
     lines = [(i, line) for i, line in lines if line and not line.startswith("#")]
     if not lines:
         raise InvalidInput(
-            f"{p} is empty: a targets file holds one target per line, one column per task axis"
+            f"{p} is empty: a {what} file holds one {one} per line, one column per {column}"
         )
     sep = next((c for c in _SEPARATORS if c in lines[0][1]), None)
     rows = [(i, _cells(line, sep)) for i, line in lines]
     if not any(_is_number(c) for c in rows[0][1]):
         rows = rows[1:]  # a header: no cell of the first line is a number
         if not rows:
-            raise InvalidInput(f"{p} holds a header line ({lines[0][1]}) but no targets")
+            raise InvalidInput(f"{p} holds a header line ({lines[0][1]}) but no {what}")
     first, width = rows[0][0], len(rows[0][1])
     out = np.empty((len(rows), width))
     for r, (i, cells) in enumerate(rows):
@@ -249,31 +289,32 @@ def _number(p: Path, line: int, column: int, cell: str) -> float:
     return value
 
 
-def _read_npy(p: Path) -> FloatArray:
-    """Targets from a ``.npy`` array file (N, k) [m]."""
+def _read_npy(p: Path, rows_are: _Rows = _TARGETS) -> FloatArray:
+    """Rows from a ``.npy`` array file (N, k) [m] (postures: (N, n) [m, rad])."""
+    what, one, _ = rows_are
     try:
         with p.open("rb") as f:
             magic = f.read(6)
     except OSError as exc:
-        raise InvalidInput(f"cannot read targets file {p}: {exc.strerror or exc}") from None
+        raise InvalidInput(f"cannot read {what} file {p}: {exc.strerror or exc}") from None
     if magic != b"\x93NUMPY":
-        raise InvalidInput(f"{p} is not a .npy array file (save targets with numpy.save, or write a CSV)")
+        raise InvalidInput(f"{p} is not a .npy array file (save {what} with numpy.save, or write a CSV)")
     try:
         arr = np.load(p, allow_pickle=False)
     except ValueError as exc:
-        what = "Python objects, not numbers" if "bject" in str(exc) else "a damaged array"
-        raise InvalidInput(f"{p} holds {what}: targets are an array of numbers (N, k)") from None
+        held = "Python objects, not numbers" if "bject" in str(exc) else "a damaged array"
+        raise InvalidInput(f"{p} holds {held}: {what} are an array of numbers (N, k)") from None
     except (OSError, EOFError):
         raise InvalidInput(f"{p} is a damaged .npy array file (it ends early)") from None
     if arr.dtype.kind not in "iuf":
         raise InvalidInput(
             f"{p} holds {_KINDS.get(arr.dtype.kind, 'values that are not numbers')}: "
-            "targets are an array of numbers (N, k)"
+            f"{what} are an array of numbers (N, k)"
         )
     if arr.ndim != 2 or not arr.shape[0]:
         if arr.ndim == 2:
-            raise InvalidInput(f"{p} holds no targets (an array of shape {arr.shape})")
-        raise ShapeError(f"{p} holds an array of shape {arr.shape}: targets are (N, k), one row per target")
+            raise InvalidInput(f"{p} holds no {what} (an array of shape {arr.shape})")
+        raise ShapeError(f"{p} holds an array of shape {arr.shape}: {what} are (N, k), one row per {one}")
     arr = np.asarray(arr, dtype=np.float64)
     bad = np.flatnonzero(~np.isfinite(arr).all(axis=1))
     if bad.size:
