@@ -303,7 +303,9 @@ def test_resume_with_more_samples_extends_the_run(
     shutil.copytree(finished, run_dir)
     code, out, err = run(capsys, "explore", "--out", str(run_dir), "--resume", "--samples", "600", "--quiet")
     assert code == 0, err
-    assert "600 samples in" in out and "reaching error on grid45 (45 targets)" in out
+    # this call's samples, time and rate, then the run's count
+    assert "300 new samples in" in out and "; the run has 600" in out
+    assert "reaching error on grid45 (45 targets)" in out
     fresh = tmp_path / "fresh"
     gbds.explore(gbds.RunConfig(samples=600, eval_every=100, checkpoint_every=100, seed=3), out=fresh)
     a, b = gbds.RunFolder.open(run_dir).samples(), gbds.RunFolder.open(fresh).samples()
@@ -396,3 +398,137 @@ def test_the_orientation_scale_needs_orientation(capsys: pytest.CaptureFixture[s
     # a position run's files hold no orientation scale
     config = json.loads((finished / "config.json").read_text())
     assert "orientation_scale" not in config["robot"] and "orientation_scale" not in config["resolved"]
+
+
+# ---- inputs that make no sense: warnings naming what is likely wrong ---------------------------------
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"radius": 1e9}, "radius = 1e+09 m is orders of magnitude above the robot's scale: its reach is 4.39 m"),
+        ({"radius": 1e-6}, "radius = 1e-06 m is orders of magnitude below the robot's scale"),
+        ({"method": "ds", "step_width": 1e6}, "step_width = 1e+06 m is orders of magnitude above"),
+        ({"sigma": 1e6}, "sigma = 1e+06 is orders of magnitude above the joints' ranges (the widest 5.06"),
+    ],
+)
+def test_numbers_far_outside_the_robots_scale_are_named(options: dict[str, object], message: str) -> None:
+    from gbds.runs.config import build
+    from gbds.runs.scale import scale_findings
+
+    (finding,) = scale_findings(build(gbds.RunConfig(**options)))  # type: ignore[arg-type]
+    assert finding.startswith(message)
+
+
+def test_the_defaults_are_within_the_scale_of_every_test_robot() -> None:
+    from gbds.runs.config import build
+    from gbds.runs.scale import scale_findings
+
+    for robot in ({"spec": "coman"}, {"spec": "panda"}, {"spec": "panda", "task_axes": "pose"}):
+        for method in ("gb", "ds", "active", "progress"):
+            assert scale_findings(build(gbds.RunConfig(robot=robot, method=method))) == [], (robot, method)
+
+
+def test_targets_in_millimetres_and_options_a_method_ignores_warn(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    mm = tmp_path / "mm.csv"
+    mm.write_text("x,y,z\n300,-200,500\n310,-200,500\n300,-150,520\n")
+    argv = ["explore", "coman", *SHORT, "--method", "ds", "--targets", "grid45", "--eval-targets", str(mm)]
+    code, _, err = run(capsys, *argv, "--out", str(tmp_path / "r"))
+    assert code == 0, err
+    lines = err.strip().splitlines()
+    assert (
+        "gbds: warning: targets='grid45' is ignored: only the explorer gb takes it, and the run has the explorer "
+        "ds and the learner llm; the learning curve is not measured on them either" in lines[0]
+    )
+    assert lines[1].startswith(f"gbds: warning: 3 of 3 targets of {mm} lie beyond the robot's reach (4.39 m")
+    assert lines[1].endswith("(are they in millimetres? targets are in metres)") and len(lines) == 2
+
+
+def test_a_collision_aware_summary_counts_the_commands_cut(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    argv = ["explore", "coman", "--samples", "200", "--eval-every", "100", "--quiet", "--collisions", "self"]
+    code, out, err = run(capsys, *argv, "--out", str(tmp_path / "c"))
+    assert code == 0, err
+    [line] = [row for row in out.splitlines() if row.startswith("collisions")]
+    cut = int(line.split("checked, ")[1].split(" of ")[0])
+    assert line == f"collisions (self): every command checked, {cut} of 200 cut short at the last collision-free posture"
+    events = gbds.RunFolder.open(tmp_path / "c").samples()["event"]
+    assert cut == int(np.count_nonzero(events & gbds.exploration.explorer.EVENT_CUT)) > 0
+    code, out, _ = run(capsys, "explore", "coman", *SHORT, "--out", str(tmp_path / "n"))
+    assert "collisions" not in out  # the paper's protocol checks none
+
+
+def test_reproduce_writes_outside_the_source_tree_by_default() -> None:
+    assert parse("reproduce", "table1").out == Path("gbds-results")
+
+
+# ---- info: locked joints, frames to choose from, task coordinates; fk ------------------------------
+
+
+def test_locked_values_from_the_command_line(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = run(capsys, "info", "panda", "--lock", "panda_joint3=0.5", "--lock", "panda_joint7=-0.25")
+    assert code == 0, err
+    [line] = [row for row in out.splitlines() if row.startswith("locked")]
+    assert line.startswith("locked (3, --lock NAME=VALUE): panda_joint3=0.5, panda_joint7=-0.25")
+    assert "panda_joint3 " not in out.split("locked")[0]  # not among the learned joints
+    code, out, _ = run(capsys, "info", "panda", "--lock", "panda_joint3=0.5", "--json")
+    info = json.loads(out)
+    robot = gbds.load_robot("panda", locked={"panda_joint3": 0.5})
+    assert info["locked"]["panda_joint3"] == 0.5 and np.allclose(info["home_position"], robot.home_position)
+    for argv, message in [
+        (["--lock", "panda_joint3=1", "--lock", "panda_joint3=2"], "--lock must give each joint once"),
+        (["--lock", "panda_joint3"], "--lock must be NAME=VALUE pairs"),
+        (["--lock", "nosuch=1"], "unknown joint 'nosuch'"),
+    ]:
+        code, _, err = run(capsys, "info", "panda", *argv)
+        assert code == 2 and message in one_error_line(err)
+
+
+def test_info_frames_of_a_robot_with_several_equal_chains(capsys: pytest.CaptureFixture[str]) -> None:
+    branchy = str(DATA / "branchy.urdf")
+    code, out, err = run(capsys, "info", branchy, "--frames")
+    assert code == 0, err
+    assert "end-effector: not chosen (the robot has several chains of equal length" in out
+    assert "\n  tip_a\n" in out and "\n  tip_b\n" in out
+    code, out, _ = run(capsys, "info", branchy, "--frames", "--json")
+    info = json.loads(out)
+    assert info["end_effector"] is None and {"tip_a", "tip_b"} <= set(info["frames"])
+    code, _, err = run(capsys, "info", branchy)
+    assert code == 2 and "several chains" in one_error_line(err)
+
+
+def test_pose_coordinates_are_not_named_as_the_target_files_rotation_vector(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    code, out, _ = run(capsys, "info", "panda", "--task-axes", "pose")
+    assert code == 0 and "end-effector at home (x, y, z, ox, oy, oz):" in out
+    code, out, _ = run(capsys, "info", "panda", "--task-axes", "pose", "--json")
+    assert json.loads(out)["task_coordinates"] == ["x", "y", "z", "ox", "oy", "oz"]
+
+
+def test_fk_of_a_file_of_postures(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    robot = gbds.load_robot("panda")
+    Q = robot.sample(50, rng=1)
+    csv = tmp_path / "q.csv"
+    np.savetxt(csv, Q, delimiter=",", header=",".join(robot.joint_names), comments="")
+    code, out, err = run(capsys, "fk", "panda", "--postures", str(csv))
+    assert code == 0, err
+    lines = out.strip().splitlines()
+    assert lines[0] == "x,y,z" and len(lines) == 51
+    got = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    assert np.array_equal(got, np.array([robot.fk(q) for q in Q]))
+    npy = tmp_path / "q.npy"
+    Q[7, 1] = 5.0  # beyond panda_joint2's limits
+    np.save(npy, Q)
+    code, out, err = run(capsys, "fk", "panda", "--postures", str(npy), "--out", str(tmp_path / "x.csv"), "--json")
+    assert code == 0 and json.loads(out)["coordinates"] == ["x", "y", "z"]
+    written = np.loadtxt(tmp_path / "x.csv", delimiter=",", skiprows=1)
+    assert np.array_equal(written, np.array(json.loads(out)["rows"]))
+    assert one_error_line(err).startswith("gbds: warning: 1 of 50 postures of") and "row 8" in err
+    code, _, err = run(capsys, "fk", "coman", "--postures", str(npy))
+    assert code == 2 and "has 7 columns; the robot's 9 joints need one each" in one_error_line(err)
+    code, _, err = run(capsys, "fk", "panda", "--postures", str(tmp_path / "none.csv"))
+    assert code == 2 and "no postures file" in one_error_line(err)

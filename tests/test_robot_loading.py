@@ -154,6 +154,7 @@ def test_more_urdf_errors(tmp_path: Path) -> None:
         .read_text()
         .replace("forearm", "arm2")
         .replace('<link name="arm"/>', '<link name="arm"/><link name="arm2"/>')
+        .replace('<child link="arm2"/>', '<child link="arm2"/><origin xyz="0 0 0.3"/>')  # a hand that moves
     )
     load_robot(_write(tmp_path, "good.urdf", good))
     cases = [
@@ -336,3 +337,87 @@ def test_task_spaces_with_orientation_from_a_spec() -> None:
     # a position task ignores the scale: its x is the position, as before
     plain = load_robot("coman", orientation_scale=0.2)
     assert plain.n_task == 3 and np.array_equal(plain.home_position, robot.home_position[:3])
+
+
+def _arm(tmp_path: Path, joint_extra: str, axis: str = "0 0 1") -> Path:
+    """A two-link arm whose joint j1 has ``axis`` and, inside it, ``joint_extra``."""
+    path = tmp_path / "arm.urdf"
+    path.write_text(
+        '<?xml version="1.0"?>\n<robot name="arm"><link name="base"/><link name="l1"/><link name="l2"/>'
+        f'<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="{axis}"/>'
+        f'<limit lower="-1" upper="1" effort="1" velocity="1"/>{joint_extra}</joint>'
+        '<joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0.3 0 0"/>'
+        '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>\n'
+    )
+    return path
+
+
+def test_a_joint_axis_of_length_zero_is_refused_naming_the_joint(tmp_path: Path) -> None:
+    with pytest.raises(RobotFileError, match=r"revolute joint 'j1' has the axis xyz=\"0 0 0\", of length 0"):
+        load_robot(_arm(tmp_path, "", axis="0 0 0"))
+    assert load_robot(_arm(tmp_path, "", axis="0 0 2")).n_joints == 2  # any length but 0 is a direction
+
+
+def test_a_mimic_of_a_joint_that_does_not_exist_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(RobotFileError, match="joint 'j1' mimics the joint 'nosuch', which the URDF does not"):
+        load_robot(_arm(tmp_path, '<mimic joint="nosuch"/>'))
+
+
+def test_an_end_effector_no_learned_joint_moves_is_refused() -> None:
+    # panda_link1's origin lies on panda_joint1's axis: the joint turns the frame but never moves it
+    with pytest.raises(UnsupportedRobot, match=r"no learned joint \(panda_joint1\) moves .*'panda_link1'"):
+        load_robot("panda", end_effector="panda_link1")
+    turned = load_robot("panda", end_effector="panda_link1", task_axes="pose")  # its orientation moves
+    assert np.abs(turned.jacobian(turned.home)).max() > 0.1
+
+
+def test_a_humanoid_whose_srdf_names_only_feet_gets_a_hand() -> None:
+    from gbds.robot.descriptions import example_robots
+
+    if "romeo" not in example_robots():
+        pytest.skip("example-robot-data without romeo")
+    robot = load_robot("romeo")  # its SRDF's end-effectors are r_sole and l_sole; its grippers are hands
+    assert robot.end_effector == "r_gripper" and "RElbowRoll" in robot.joint_names
+
+
+def test_several_equal_chains_list_the_frames_to_choose_from() -> None:
+    import pickle
+
+    from gbds import AmbiguousEndEffector
+
+    with pytest.raises(AmbiguousEndEffector) as caught:
+        load_robot(DATA / "branchy.urdf")
+    assert {"tip_a", "tip_b", "palm"} <= set(caught.value.frames)
+    copy = pickle.loads(pickle.dumps(caught.value))  # sweeps send errors across processes
+    assert str(copy) == str(caught.value) and copy.frames == caught.value.frames
+
+
+def test_locked_joints_are_left_out_of_the_default_joints() -> None:
+    robot = load_robot("panda", locked={"panda_joint3": 0.5, "panda_joint7": 0.0})
+    assert "panda_joint3" not in robot.joint_names and "panda_joint7" not in robot.joint_names
+    assert robot.locked["panda_joint3"] == 0.5 and robot.n_joints == 5
+    assert robot.info()["locked"]["panda_joint3"] == 0.5
+
+
+@pytest.mark.filterwarnings("ignore::gbds.GbdsWarning")  # planar20's stretched-out home
+@pytest.mark.parametrize("spec", ["coman", "panda", str(DATA / "planar20.urdf")])
+def test_every_posture_lies_within_the_reach(spec: str) -> None:
+    robot = load_robot(spec, task_axes="xy" if spec.endswith("planar20.urdf") else "xyz")
+    axes = robot.task_space.position_index
+    X = robot.fk_batch(robot.sample(20_000, rng=0))
+    distances = np.linalg.norm(X[:, : len(axes)] - robot.reach.origin[axes], axis=1)
+    assert distances.max() <= robot.reach.length
+    assert distances.max() >= 0.4 * robot.reach.length  # a bound, but not a loose one
+    assert robot.beyond_reach(X[:100]) is None
+
+
+def test_targets_beyond_the_reach_are_counted_and_millimetres_suspected() -> None:
+    robot = load_robot("panda")
+    near = robot.home_position[None]
+    message = robot.beyond_reach(np.vstack([near, near, near, near * 1000, near * 1000]), "targets of t.csv")
+    assert message is not None and message.startswith("2 of 5 targets of t.csv lie beyond the robot's reach")
+    assert "millimetres" not in message  # the median target is within reach
+    message = robot.beyond_reach(near * 1000, "targets of mm.csv")
+    assert message is not None and "(are they in millimetres? targets are in metres)" in message
+    far = robot.beyond_reach(near + [100.0, 0, 0], "targets")
+    assert far is not None and "the farthest 100 m" in far

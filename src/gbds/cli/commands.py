@@ -139,18 +139,19 @@ def cmd_fk(args: argparse.Namespace) -> int:
             GbdsWarning,
             stacklevel=2,
         )
+    if args.out is not None:
+        _check_writable(args.out, "--out", (".csv",))
     X = np.array([robot.fk(q) for q in Q])
     names = list(robot.task_space.coordinate_names)
+    text = "\n".join([",".join(names), *(",".join(repr(float(v)) for v in x) for x in X)]) + "\n"
+    if args.out is not None:
+        atomic_write_bytes(args.out, text.encode())
     if args.json:
         print_json({"robot": robot.name, "end_effector": robot.end_effector, "coordinates": names, "rows": X})
-        return 0
-    text = "\n".join([",".join(names), *(",".join(repr(float(v)) for v in x) for x in X)]) + "\n"
-    if args.out is None:
+    elif args.out is not None:
+        print(f"wrote {args.out} ({len(X)} postures)")
+    else:
         sys.stdout.write(text)
-        return 0
-    _check_writable(args.out, "--out", (".csv",))
-    atomic_write_bytes(args.out, text.encode())
-    print(f"wrote {args.out} ({len(X)} postures)")
     return 0
 
 
