@@ -14,6 +14,7 @@ import pytest
 import gbds
 from gbds.cli import commands
 from gbds.cli.main import build_parser, join_negative_values, main
+from gbds.exploration.explorer import EVENT_CUT
 from tests.conftest import DATA
 
 
@@ -406,7 +407,10 @@ def test_the_orientation_scale_needs_orientation(capsys: pytest.CaptureFixture[s
 @pytest.mark.parametrize(
     ("options", "message"),
     [
-        ({"radius": 1e9}, "radius = 1e+09 m is orders of magnitude above the robot's scale: its reach is 4.39 m"),
+        (
+            {"radius": 1e9},
+            "radius = 1e+09 m is orders of magnitude above the robot's scale: its reach is 4.39 m",
+        ),
         ({"radius": 1e-6}, "radius = 1e-06 m is orders of magnitude below the robot's scale"),
         ({"method": "ds", "step_width": 1e6}, "step_width = 1e+06 m is orders of magnitude above"),
         ({"sigma": 1e6}, "sigma = 1e+06 is orders of magnitude above the joints' ranges (the widest 5.06"),
@@ -439,8 +443,8 @@ def test_targets_in_millimetres_and_options_a_method_ignores_warn(
     assert code == 0, err
     lines = err.strip().splitlines()
     assert (
-        "gbds: warning: targets='grid45' is ignored: only the explorer gb takes it, and the run has the explorer "
-        "ds and the learner llm; the learning curve is not measured on them either" in lines[0]
+        "gbds: warning: targets='grid45' is ignored: only the explorer gb takes it, and the run has the "
+        "explorer ds and the learner llm; the learning curve is not measured on them either" in lines[0]
     )
     assert lines[1].startswith(f"gbds: warning: 3 of 3 targets of {mm} lie beyond the robot's reach (4.39 m")
     assert lines[1].endswith("(are they in millimetres? targets are in metres)") and len(lines) == 2
@@ -454,9 +458,10 @@ def test_a_collision_aware_summary_counts_the_commands_cut(
     assert code == 0, err
     [line] = [row for row in out.splitlines() if row.startswith("collisions")]
     cut = int(line.split("checked, ")[1].split(" of ")[0])
-    assert line == f"collisions (self): every command checked, {cut} of 200 cut short at the last collision-free posture"
+    cut_short = "cut short at the last collision-free posture"
+    assert line == f"collisions (self): every command checked, {cut} of 200 {cut_short}"
     events = gbds.RunFolder.open(tmp_path / "c").samples()["event"]
-    assert cut == int(np.count_nonzero(events & gbds.exploration.explorer.EVENT_CUT)) > 0
+    assert cut == int(np.count_nonzero(events & EVENT_CUT)) > 0
     code, out, _ = run(capsys, "explore", "coman", *SHORT, "--out", str(tmp_path / "n"))
     assert "collisions" not in out  # the paper's protocol checks none
 
@@ -469,7 +474,9 @@ def test_reproduce_writes_outside_the_source_tree_by_default() -> None:
 
 
 def test_locked_values_from_the_command_line(capsys: pytest.CaptureFixture[str]) -> None:
-    code, out, err = run(capsys, "info", "panda", "--lock", "panda_joint3=0.5", "--lock", "panda_joint7=-0.25")
+    code, out, err = run(
+        capsys, "info", "panda", "--lock", "panda_joint3=0.5", "--lock", "panda_joint7=-0.25"
+    )
     assert code == 0, err
     [line] = [row for row in out.splitlines() if row.startswith("locked")]
     assert line.startswith("locked (3, --lock NAME=VALUE): panda_joint3=0.5, panda_joint7=-0.25")
@@ -523,7 +530,9 @@ def test_fk_of_a_file_of_postures(capsys: pytest.CaptureFixture[str], tmp_path: 
     npy = tmp_path / "q.npy"
     Q[7, 1] = 5.0  # beyond panda_joint2's limits
     np.save(npy, Q)
-    code, out, err = run(capsys, "fk", "panda", "--postures", str(npy), "--out", str(tmp_path / "x.csv"), "--json")
+    code, out, err = run(
+        capsys, "fk", "panda", "--postures", str(npy), "--out", str(tmp_path / "x.csv"), "--json"
+    )
     assert code == 0 and json.loads(out)["coordinates"] == ["x", "y", "z"]
     written = np.loadtxt(tmp_path / "x.csv", delimiter=",", skiprows=1)
     assert np.array_equal(written, np.array(json.loads(out)["rows"]))

@@ -62,11 +62,11 @@ from gbds.runs.run import RunResult, explore, resume
 from gbds.voxels import coverage, voxel_volume
 
 __all__ = [
-    "AmbiguousEndEffector",
     "COLLISION_BACKENDS",
     "TRUTH_SEED",
     "ActiveDirectionSampling",
     "AlphaShape",
+    "AmbiguousEndEffector",
     "CoalBackend",
     "CollisionChecker",
     "CollisionMatrix",

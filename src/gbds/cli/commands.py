@@ -131,11 +131,11 @@ def cmd_fk(args: argparse.Namespace) -> int:
 
     robot = robot_from_args(args)
     Q = load_postures(args.postures, robot.joint_names)
-    outside = np.flatnonzero(((Q < robot.lower) | (Q > robot.upper)).any(axis=1))
+    outside = np.flatnonzero(((robot.lower > Q) | (robot.upper < Q)).any(axis=1))
     if outside.size:
         warnings.warn(
-            f"{outside.size} of {len(Q)} postures of {args.postures} lie outside the joint limits (the first on "
-            f"row {outside[0] + 1}); their FK is of the postures as given",
+            f"{outside.size} of {len(Q)} postures of {args.postures} lie outside the joint limits (the "
+            f"first on row {outside[0] + 1}); their FK is of the postures as given",
             GbdsWarning,
             stacklevel=2,
         )

@@ -18,7 +18,15 @@ from gbds.exploration.goal_babbling import GoalBabbling
 from gbds.exploration.kernel_explorer import NEED_ROOM, ExplorerKernels, KernelExplorer
 from gbds.exploration.progress import LearningProgress
 from gbds.exploration.regions import Regions
-from gbds.exploration.targets import NAMED_SETS, TABLE2_SETS, grid, load_postures, load_targets, path, target_set
+from gbds.exploration.targets import (
+    NAMED_SETS,
+    TABLE2_SETS,
+    grid,
+    load_postures,
+    load_targets,
+    path,
+    target_set,
+)
 
 __all__ = [
     "EVENT_CUT",

@@ -237,9 +237,7 @@ def _read_csv(p: Path, rows_are: _Rows = _TARGETS) -> FloatArray:
     ]
     lines = [(i, line) for i, line in lines if line and not line.startswith("#")]
     if not lines:
-        raise InvalidInput(
-            f"{p} is empty: a {what} file holds one {one} per line, one column per {column}"
-        )
+        raise InvalidInput(f"{p} is empty: a {what} file holds one {one} per line, one column per {column}")
     sep = next((c for c in _SEPARATORS if c in lines[0][1]), None)
     rows = [(i, _cells(line, sep)) for i, line in lines]
     if not any(_is_number(c) for c in rows[0][1]):

@@ -212,8 +212,9 @@ def _refuse_unmoved(robot: Robot) -> None:
     postures = robot.clip(robot.home + rng.uniform(-1.0, 1.0, (8, robot.n_joints)))
     if all(np.abs(robot.jacobian(q)).max() < 1e-12 for q in (robot.home, *postures)):
         raise UnsupportedRobot(
-            f"no learned joint ({', '.join(robot.joint_names)}) moves the end-effector {robot.end_effector!r}'s "
-            f"task vector ({robot.task_axes}): choose a frame farther along the chain (gbds info --frames)"
+            f"no learned joint ({', '.join(robot.joint_names)}) moves the end-effector "
+            f"{robot.end_effector!r}'s task vector ({robot.task_axes}): choose a frame farther along the "
+            "chain (gbds info --frames)"
         )
 
 

@@ -133,9 +133,7 @@ class Robot:
         Returns:
             Its centre (the first learned joint's origin) [m], radius [m] and that joint's name.
         """
-        travel = [
-            max(abs(j.lower), abs(j.upper)) if j.type == "prismatic" else 0.0 for j in self.joints
-        ]
+        travel = [max(abs(j.lower), abs(j.upper)) if j.type == "prismatic" else 0.0 for j in self.joints]
         return chain_reach(self.model, self.frame_id, travel)
 
     def beyond_reach(self, targets: ArrayLike, what: str = "targets") -> str | None:
@@ -401,8 +399,8 @@ class Robot:
         Returns:
             The name, source, joints (with limits [m, rad]), end-effector, task axes, the task space (its
             description, the names of x's coordinates, and the orientation scale s [m/rad] when it holds
-            an orientation), home posture q_home and its task vector x_home, and the values [m, rad] of the joints
-            not learned (``locked``).
+            an orientation), home posture q_home and its task vector x_home, and the values [m, rad] of
+            the joints not learned (``locked``).
         """
         space = self.task_space
         return {

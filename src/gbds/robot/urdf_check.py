@@ -4,8 +4,8 @@ urdfdom reports a bad URDF on stderr and Pinocchio then says only "not a valid U
 find what urdfdom refuses (malformed XML, a moving joint without ``<limit>``, a joint whose parent or
 child link does not exist, names given twice, no ``<robot>`` root, numbers that are not numbers, a tree
 with several roots or a cycle), and what it accepts but cannot mean (a moving joint's axis ``0 0 0``,
-which it would normalise to NaN; a ``<mimic>`` of a joint that does not exist), and raise one :class:`~gbds.exceptions.RobotFileError` line naming the
-file, the element and, for files, its line.
+which it would normalise to NaN; a ``<mimic>`` of a joint that does not exist), and raise one
+:class:`~gbds.exceptions.RobotFileError` line naming the file, the element and, for files, its line.
 """
 
 from __future__ import annotations

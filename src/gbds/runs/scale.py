@@ -33,8 +33,7 @@ def _lengths(components: Components) -> Iterator[tuple[str, float]]:
     for role, section in ((EXPLORER, config.explorer), (LEARNER, config.learner)):
         for name, parameter in configured(role, str(section[role.key])).items():
             value = section.get(name)
-            is_number = isinstance(value, int | float) and not isinstance(value, bool)
-            if is_number and "[m]" in parameter.doc:
+            if isinstance(value, int | float) and not isinstance(value, bool) and "[m]" in parameter.doc:
                 yield name, float(value)
     yield "noise_scale", float(config.noise_scale)
 

@@ -204,7 +204,9 @@ def _warn_ignored(name: str, value: Any, chosen: Mapping[str, str]) -> None:
     what = " and ".join(f"the {r.registry.role} {chosen[r.section]}" for r in ROLES)
     extra = ""
     if name == "targets":
-        extra = "; the learning curve is not measured on them either: give them as eval_targets (--eval-targets)"
+        extra = (
+            "; the learning curve is not measured on them either: give them as eval_targets (--eval-targets)"
+        )
     warnings.warn(
         f"{name}={value!r} is ignored: only {', '.join(takers)} take{'s' if len(takers) == 1 else ''} it, "
         f"and the run has {what}" + extra,
