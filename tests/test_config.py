@@ -176,8 +176,12 @@ def test_the_flat_spelling_maps_onto_the_sections() -> None:
     )
     assert RunConfig(**flat.flat()) == flat  # the flat spelling of a config makes it again
     assert flat.flat()["method"] == "gb" and flat.flat()["steps"] == 4 and flat.flat()["collisions"] == "self"
-    # a parameter of another method than the config's is left out, as it was always unused
-    assert RunConfig(method="ds", steps=4, targets="cube27") == RunConfig(method="ds")
+    # a parameter of another method than the config's is left out, as it was always unused, and said so
+    with pytest.warns(GbdsWarning) as said:
+        assert RunConfig(method="ds", steps=4, targets="cube27") == RunConfig(method="ds")
+    assert [str(w.message).split(" is ignored")[0] for w in said] == ["steps=4", "targets='cube27'"]
+    assert "only the explorer gb takes it, and the run has the explorer ds" in str(said[0].message)
+    assert "give them as eval_targets" in str(said[1].message)
     wall = str(DATA / "obstacles_wall.json")
     assert RunConfig(collisions="all", obstacles=wall).collisions == {
         "backend": "coal",

@@ -89,8 +89,8 @@ def test_cache_notices_edited_files(tmp_path: Path, empty_cache: None) -> None:
     _xacro_pair(tmp_path, "0.7", "0.3")  # only the included file's content changes
     _touch_later(tmp_path / "part.xacro")
     assert 'xyz="0.7 0 0.3"' in resolve(main).urdf
-    robot = load_robot(main)
-    assert robot.home_position.tolist() == pytest.approx([0.7, 0.0, 0.3])
+    robot = load_robot(main, task_axes="pose")  # its tip lies on its one joint's axis: only turned
+    assert robot.home_position[:3].tolist() == pytest.approx([0.7, 0.0, 0.3])
 
 
 def test_robot_name_from_the_urdf(tmp_path: Path) -> None:

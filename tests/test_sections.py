@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from gbds.exceptions import CorruptRun, InvalidInput
+from gbds.exceptions import CorruptRun, GbdsWarning, InvalidInput
 from gbds.runs.sections import (
     EXPLORER,
     LEARNER,
@@ -46,7 +46,10 @@ def test_a_section_is_completed_with_its_components_defaults() -> None:
 
 
 def test_flat_keywords_go_to_the_section_of_the_component_that_takes_them() -> None:
-    out = sections(None, None, None, {"method": "gb", "steps": 3, "radius": 0.04, "step_width": 1.0}, "xyz")
+    with pytest.warns(GbdsWarning, match=r"step_width=1.0 is ignored: only the explorers .*ds.* take it"):
+        out = sections(
+            None, None, None, {"method": "gb", "steps": 3, "radius": 0.04, "step_width": 1.0}, "xyz"
+        )
     assert out["explorer"]["steps"] == 3 and "step_width" not in out["explorer"]  # ds's: left out
     assert out["learner"]["radius"] == 0.04
     assert out["collisions"] == {"backend": "coal", "parameters": {}, "mode": "none", "obstacles": None}

@@ -193,25 +193,26 @@ def _unknown(name: str, known: set[str]) -> InvalidInput:
 
 def _warn_ignored(name: str, value: Any, chosen: Mapping[str, str]) -> None:
     """Say that a parameter no chosen component takes is ignored, naming those that take it."""
-    takers = []
+    takers, count = [], 0
     for role in ROLES:
+        names = []
         for component in role.registry.names():
             try:
                 if name in configured(role, component):
-                    takers.append(f"the {role.registry.role} {component}")
+                    names.append(component)
             except InvalidInput:  # a component that cannot be loaded takes nothing
                 continue
+        count += len(names)
+        if names:
+            takers.append(f"the {role.registry.role}{'s' if len(names) > 1 else ''} {', '.join(names)}")
     what = " and ".join(f"the {r.registry.role} {chosen[r.section]}" for r in ROLES)
     extra = ""
     if name == "targets":
-        extra = (
-            "; the learning curve is not measured on them either: give them as eval_targets (--eval-targets)"
-        )
+        extra = "; the learning curve is not measured on them either: give them as eval_targets (--eval-targets)"
     warnings.warn(
-        f"{name}={value!r} is ignored: only {', '.join(takers)} take{'s' if len(takers) == 1 else ''} it, "
-        f"and the run has {what}" + extra,
+        f"{name}={value!r} is ignored: only {' and '.join(takers)} take{'s' if count == 1 else ''} it, and the run has {what}" + extra,
         GbdsWarning,
-        stacklevel=5,
+        stacklevel=4,  # RunConfig's caller
     )
 
 
