@@ -62,11 +62,15 @@ class _Checked(argparse.Action):
             option_string: the option as typed.
         """
         self._check(namespace, option_string)
-        setattr(namespace, self.dest, values)
+        setattr(namespace, self.dest, self._stored(namespace, values))
 
     def _check(self, namespace: argparse.Namespace, option_string: str | None) -> None:
         """Refuse the value (raise ``argparse.ArgumentError``) or say something of it, before it is stored."""
         raise NotImplementedError
+
+    def _stored(self, namespace: argparse.Namespace, values: Any) -> Any:
+        """What the option holds after this use: the value as given (a mapping option merges it)."""
+        return values
 
 
 class Once(_Checked):
@@ -77,30 +81,19 @@ class Once(_Checked):
             raise argparse.ArgumentError(self, "must be given once, not twice")
 
 
-class Merged(argparse.Action):
+class Merged(_Checked):
     """A mapping option (``--lock A=1 --lock B=2``): each use adds its entries; a key given twice is
     refused."""
 
-    def __call__(
-        self,
-        parser: argparse.ArgumentParser,
-        namespace: argparse.Namespace,
-        values: Any,
-        option_string: str | None = None,
-    ) -> None:
-        """Add ``values`` to what the option holds.
+    def _check(self, namespace: argparse.Namespace, option_string: str | None) -> None:
+        """Nothing to check before the value: :meth:`_stored` checks its keys."""
 
-        Args:
-            parser: the parser.
-            namespace: where the parsed options go.
-            values: the option's entries, a dict.
-            option_string: the option as typed.
-        """
+    def _stored(self, namespace: argparse.Namespace, values: Any) -> Any:
         held = dict(getattr(namespace, self.dest, None) or {})
         twice = sorted(set(held) & set(values))
         if twice:
             raise argparse.ArgumentError(self, f"must give each joint once, got {', '.join(twice)} twice")
-        setattr(namespace, self.dest, {**held, **values})
+        return {**held, **values}
 
 
 class DeprecatedAlias(_Checked):
