@@ -157,6 +157,22 @@ def bad_files(folder: Path) -> dict[str, str]:
         "text_model": write(folder, "model.npz", "this is not a model\n"),
         "garbage_mesh": write(folder, "mesh.ply", b"\x00\x01garbage"),
         "obstacles": write(folder, "notes.txt", "hello"),
+        "zero_axis": write(
+            folder,
+            "zero_axis.urdf",
+            urdf(joint.format(child="l1", limit=LIMIT).replace("</joint>", '<axis xyz="0 0 0"/></joint>')),
+        ),
+        "dangling_mimic": write(
+            folder,
+            "dangling_mimic.urdf",
+            urdf(
+                joint.format(child="l1", limit=LIMIT).replace("</joint>", '<mimic joint="nosuch"/></joint>')
+            ),
+        ),
+        "mm_csv": write(folder, "mm.csv", "x,y,z\n300,-200,500\n310,-200,500\n300,-150,520\n"),
+        "far_csv": write(folder, "far.csv", "x,y,z\n100.3,-0.2,0.5\n100.3,-0.1,0.5\n"),
+        "postures_csv": write(folder, "postures.csv", "0,0,0,0,0,0,0,0,0\n0.1,0,0,0,0,0,0,0,-0.5\n"),
+        "outside_postures_csv": write(folder, "outside.csv", "0,0,0,0,0,0,0,0,0\n9,9,9,9,9,9,9,9,9\n"),
     }
     np.save(folder / "object.npy", np.array([{"a": 1}], dtype=object), allow_pickle=True)
     return files
@@ -286,6 +302,24 @@ def cases(f: dict[str, str], r: dict[str, str], tmp: Path) -> list[Case]:
         "ok",
     )
     add(g, "--method xyz", [*ex, "--method", "xyz"])
+    g = "explore scale"
+    add(g, "--radius 1e9 (against a reach of 4.4 m)", [*ex, "--radius", "1e9", *out("r9")], "warning")
+    add(g, "--step-width 1e6", [*ex, "--method", "ds", "--step-width", "1e6", *out("sw6")], "warning")
+    add(g, "--sigma 1e6", [*ex, "--sigma", "1e6", *out("s6")], "warning")
+    add(g, "--targets 100 m away", [*ex, "--method", "gb", "--targets", f["far_csv"], *out("far")], "warning")
+    add(
+        g,
+        "--targets in millimetres",
+        [*ex, "--method", "gb", "--targets", f["mm_csv"], *out("mm")],
+        "warning",
+    )
+    add(g, "--eval-targets in millimetres", [*ex, "--eval-targets", f["mm_csv"], *out("emm")], "warning")
+    add(
+        g,
+        "--targets with --method ds (ignored)",
+        [*ex, "--method", "ds", "--targets", "grid45", *out("dst")],
+        "warning",
+    )
     g = "targets files"
     for key, what in [
         ("missing", "--targets missing.csv"),
@@ -320,6 +354,35 @@ def cases(f: dict[str, str], r: dict[str, str], tmp: Path) -> list[Case]:
     add(g, "empty URDF file", ["info", f["empty_urdf"]])
     add(g, "binary URDF file", ["info", f["binary_urdf"]])
     add(g, "XML without <robot>", ["info", f["no_robot"]])
+    add(g, "a joint axis 0 0 0", ["info", f["zero_axis"]])
+    add(g, "a mimic of a joint that does not exist", ["info", f["dangling_mimic"]])
+    add(g, "an end-effector no joint moves", ["info", "panda", "--end-effector", "panda_link1"])
+    add(g, "several equal chains, no end-effector", ["info", str(DATA / "branchy.urdf")])
+    add(g, "info --frames of several equal chains", ["info", str(DATA / "branchy.urdf"), "--frames"], "ok")
+    add(g, "--lock panda_joint3=0.5", ["info", "panda", "--lock", "panda_joint3=0.5"], "ok")
+    add(
+        g,
+        "--lock of a joint given twice",
+        ["info", "panda", "--lock", "panda_joint3=1", "--lock", "panda_joint3=2"],
+    )
+    add(g, "--lock without a value", ["info", "panda", "--lock", "panda_joint3"])
+    add(g, "--lock of an unknown joint", ["info", "panda", "--lock", "nosuch=1"])
+    add(
+        g,
+        "--lock of a learned joint",
+        ["info", "panda", "--joints", "panda_joint3", "--lock", "panda_joint3=1"],
+    )
+    g = "fk"
+    add(g, "fk --postures of 9 joints", ["fk", "coman", "--postures", f["postures_csv"]], "ok")
+    add(g, "fk --postures missing.csv", ["fk", "coman", "--postures", str(tmp / "missing.csv")])
+    add(g, "fk --postures of 9 columns for panda", ["fk", "panda", "--postures", f["postures_csv"]])
+    add(
+        g,
+        "fk --postures outside the limits",
+        ["fk", "coman", "--postures", f["outside_postures_csv"]],
+        "warning",
+    )
+    add(g, "fk --postures of binary bytes", ["fk", "coman", "--postures", f["binary_csv"]])
     add(g, "--end-effector nosuchframe", ["info", "coman", "--end-effector", "nosuchframe"])
     add(g, "--joints nosuchjoint", ["info", "coman", "--joints", "nosuchjoint"])
     add(g, "--joints that do not move the hand", ["info", "coman", "--joints", "LShSag"])
