@@ -487,7 +487,7 @@ def test_locked_values_from_the_command_line(capsys: pytest.CaptureFixture[str])
     assert info["locked"]["panda_joint3"] == 0.5 and np.allclose(info["home_position"], robot.home_position)
     for argv, message in [
         (["--lock", "panda_joint3=1", "--lock", "panda_joint3=2"], "--lock must give each joint once"),
-        (["--lock", "panda_joint3"], "--lock must be NAME=VALUE pairs"),
+        (["--lock", "panda_joint3"], "--lock must be comma-separated NAME=VALUE pairs"),
         (["--lock", "nosuch=1"], "unknown joint 'nosuch'"),
     ]:
         code, _, err = run(capsys, "info", "panda", *argv)

@@ -206,11 +206,14 @@ def _warn_ignored(name: str, value: Any, chosen: Mapping[str, str]) -> None:
         if names:
             takers.append(f"the {role.registry.role}{'s' if len(names) > 1 else ''} {', '.join(names)}")
     what = " and ".join(f"the {r.registry.role} {chosen[r.section]}" for r in ROLES)
-    extra = ""
+    verb = "takes" if count == 1 else "take"
+    message = f"{name}={value!r} is ignored: only {' and '.join(takers)} {verb} it, and the run has {what}"
     if name == "targets":
-        extra = "; the learning curve is not measured on them either: give them as eval_targets (--eval-targets)"
+        message += (
+            "; the learning curve is not measured on them either: give them as eval_targets (--eval-targets)"
+        )
     warnings.warn(
-        f"{name}={value!r} is ignored: only {' and '.join(takers)} take{'s' if count == 1 else ''} it, and the run has {what}" + extra,
+        message,
         GbdsWarning,
         stacklevel=4,  # RunConfig's caller
     )
