@@ -43,7 +43,9 @@ def test_info_text_and_options() -> None:
     res = gbds("info", "coman", "--end-effector", "wrist", "--joints", "RShSag,RElbj")
     assert res.returncode == 0, res.stderr
     assert "end-effector: wrist" in res.stdout
-    assert "RElbj" in res.stdout and "WaistLat" not in res.stdout
+    learned, locked = res.stdout.split("\nlocked (")
+    assert "RElbj" in learned and "WaistLat" not in learned
+    assert "WaistLat=0" in locked  # the joints not learned, with the values they are held at
 
 
 def test_robots_lists_builtin_and_example_robot_data() -> None:
