@@ -10,6 +10,7 @@ from gbds.analysis.errors import Evaluation, evaluate_model
 from gbds.analysis.ground_truth import TRUTH_SEED, ground_truth_points, motor_babbling
 from gbds.analysis.report import evaluate_run
 from gbds.exceptions import (
+    AmbiguousEndEffector,
     CorruptRun,
     DiskFull,
     ForeignFile,
@@ -66,6 +67,7 @@ __all__ = [
     "TRUTH_SEED",
     "ActiveDirectionSampling",
     "AlphaShape",
+    "AmbiguousEndEffector",
     "CoalBackend",
     "CollisionChecker",
     "CollisionMatrix",

@@ -11,11 +11,12 @@ from gbds.cli.options import option_terms, print_json, robot_from_args, robot_sp
 from gbds.cli.parameters import typed_options
 from gbds.cli.resuming import resume_run
 from gbds.cli.summary import announce_size, drive, live_view, print_summary
-from gbds.exceptions import InvalidInput
+from gbds.exceptions import AmbiguousEndEffector, GbdsWarning, InvalidInput
 
 __all__ = [
     "cmd_evaluate",
     "cmd_explore",
+    "cmd_fk",
     "cmd_info",
     "cmd_plot",
     "cmd_replay",
@@ -64,7 +65,12 @@ def cmd_info(args: argparse.Namespace) -> int:
     """
     from gbds.robot.home import home_issues
 
-    robot = robot_from_args(args)
+    try:
+        robot = robot_from_args(args)
+    except AmbiguousEndEffector as exc:
+        if not args.frames:
+            raise
+        return _print_frames_only(args, exc)
     info = robot.info()
     info["home_issues"] = home_issues(robot)
     if args.frames:
@@ -81,6 +87,9 @@ def cmd_info(args: argparse.Namespace) -> int:
     # a task vector with orientation mixes metres and scaled radians: name its coordinates instead
     what = f"({', '.join(info['task_coordinates'])})" if "orientation_scale" in info else "[m]"
     print(f"end-effector at {'the given ' if args.home is not None else ''}home {what}: ({pos})")
+    if info["locked"]:
+        values = ", ".join(f"{name}={value:.4g}" for name, value in info["locked"].items())
+        print(f"locked ({len(info['locked'])}, --lock NAME=VALUE): {values}")
     if args.home is not None:  # without --home, loading has warned of the description's home already
         for issue in info["home_issues"]:
             print(f"home: {issue}")
@@ -88,6 +97,61 @@ def cmd_info(args: argparse.Namespace) -> int:
         print(f"frames ({len(info['frames'])}):")
         for name in info["frames"]:
             print(f"  {name}")
+    return 0
+
+
+def _print_frames_only(args: argparse.Namespace, exc: AmbiguousEndEffector) -> int:
+    """``gbds info --frames`` of a robot whose end-effector is not chosen: its frames, to choose from."""
+    if args.json:
+        print_json({"robot": args.robot, "end_effector": None, "note": str(exc), "frames": list(exc.frames)})
+        return 0
+    print(f"robot: {args.robot}")
+    print(f"end-effector: not chosen ({exc}; give --end-effector FRAME)")
+    print(f"frames ({len(exc.frames)}):")
+    for name in exc.frames:
+        print(f"  {name}")
+    return 0
+
+
+def cmd_fk(args: argparse.Namespace) -> int:
+    """``gbds fk``: the task vector of every posture of a file, one Pinocchio FK each, in one process.
+
+    Args:
+        args: the parsed options (the robot's, ``postures``, ``out``, ``json``).
+
+    Returns:
+        The exit code.
+    """
+    import warnings
+
+    import numpy as np
+
+    from gbds._io import atomic_write_bytes
+    from gbds.exploration.targets import load_postures
+
+    robot = robot_from_args(args)
+    Q = load_postures(args.postures, robot.joint_names)
+    outside = np.flatnonzero(((robot.lower > Q) | (robot.upper < Q)).any(axis=1))
+    if outside.size:
+        warnings.warn(
+            f"{outside.size} of {len(Q)} postures of {args.postures} lie outside the joint limits (the "
+            f"first on row {outside[0] + 1}); their FK is of the postures as given",
+            GbdsWarning,
+            stacklevel=2,
+        )
+    if args.out is not None:
+        _check_writable(args.out, "--out", (".csv",))
+    X = np.array([robot.fk(q) for q in Q])
+    names = list(robot.task_space.coordinate_names)
+    text = "\n".join([",".join(names), *(",".join(repr(float(v)) for v in x) for x in X)]) + "\n"
+    if args.out is not None:
+        atomic_write_bytes(args.out, text.encode())
+    if args.json:
+        print_json({"robot": robot.name, "end_effector": robot.end_effector, "coordinates": names, "rows": X})
+    elif args.out is not None:
+        print(f"wrote {args.out} ({len(X)} postures)")
+    else:
+        sys.stdout.write(text)
     return 0
 
 

@@ -19,7 +19,7 @@ from gbds.cli.options import PORT, DeprecatedAlias, Once, add_robot_options
 from gbds.cli.parameters import add_choice_options, add_parameter_options, run_default
 from gbds.cli.values import counts, floats, names, number, whole
 from gbds.exceptions import GbdsError, GbdsWarning
-from gbds.experiments.protocol import EXPERIMENTS
+from gbds.experiments.protocol import DEFAULT_OUT, EXPERIMENTS
 from gbds.runs.sections import DEFAULT_COLLISIONS
 
 __all__ = ["Parser", "build_parser", "main"]
@@ -70,6 +70,20 @@ def _add_info(sub: Subcommands) -> None:
     p.add_argument("--frames", action="store_true", help="list the robot's frames (the valid end-effectors)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=commands.cmd_info)
+
+
+def _add_fk(sub: Subcommands) -> None:
+    p = sub.add_parser("fk", help="the end-effector's task vector for every posture of a file (batch FK)")
+    add_robot_options(p)
+    p.add_argument(
+        "--postures",
+        type=Path,
+        required=True,
+        help="a CSV (one posture per line, one column per learned joint [m, rad]; a header optional) or .npy",
+    )
+    p.add_argument("--out", type=Path, help="write the task vectors as a CSV file (default: print them)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=commands.cmd_fk)
 
 
 def _add_explore(sub: Subcommands) -> None:
@@ -191,7 +205,11 @@ def _add_reproduce(sub: Subcommands) -> None:
     p.add_argument("--runs", type=whole(1), help="runs (seeds) per row (5; quick: 2)")
     p.add_argument("--quick", action="store_true", help="small budgets: minutes instead of half an hour")
     p.add_argument(
-        "--out", type=Path, default=Path("docs/results"), help="tables, figures, runs/ (docs/results)"
+        "--out",
+        type=Path,
+        default=DEFAULT_OUT,
+        help=f"folder of the tables, figures and runs/ (default ./{DEFAULT_OUT}; docs/results rewrites the "
+        "committed tables)",
     )
     p.add_argument("--scheduler", help="a Dask scheduler address (tcp://host:port): run the sweep there")
     p.add_argument("--workers", type=whole(1), help="local worker processes (default: one per core)")
@@ -225,6 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
     for add in (
         _add_robots,
         _add_info,
+        _add_fk,
         _add_explore,
         _add_evaluate,
         _add_replay,

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from gbds.cli.values import floats, names, number, whole
+from gbds.cli.values import floats, locks, names, number, whole
 from gbds.exceptions import InvalidInput
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
@@ -62,11 +62,15 @@ class _Checked(argparse.Action):
             option_string: the option as typed.
         """
         self._check(namespace, option_string)
-        setattr(namespace, self.dest, values)
+        setattr(namespace, self.dest, self._stored(namespace, values))
 
     def _check(self, namespace: argparse.Namespace, option_string: str | None) -> None:
         """Refuse the value (raise ``argparse.ArgumentError``) or say something of it, before it is stored."""
         raise NotImplementedError
+
+    def _stored(self, namespace: argparse.Namespace, values: Any) -> Any:
+        """What the option holds after this use: the value as given (a mapping option merges it)."""
+        return values
 
 
 class Once(_Checked):
@@ -75,6 +79,21 @@ class Once(_Checked):
     def _check(self, namespace: argparse.Namespace, option_string: str | None) -> None:
         if getattr(namespace, self.dest, None) is not None:
             raise argparse.ArgumentError(self, "must be given once, not twice")
+
+
+class Merged(_Checked):
+    """A mapping option (``--lock A=1 --lock B=2``): each use adds its entries; a key given twice is
+    refused."""
+
+    def _check(self, namespace: argparse.Namespace, option_string: str | None) -> None:
+        """Nothing to check before the value: :meth:`_stored` checks its keys."""
+
+    def _stored(self, namespace: argparse.Namespace, values: Any) -> Any:
+        held = dict(getattr(namespace, self.dest, None) or {})
+        twice = sorted(set(held) & set(values))
+        if twice:
+            raise argparse.ArgumentError(self, f"must give each joint once, got {', '.join(twice)} twice")
+        return {**held, **values}
 
 
 class DeprecatedAlias(_Checked):
@@ -148,6 +167,14 @@ def add_robot_options(p: argparse.ArgumentParser, optional: bool = False) -> Non
         metavar="Q1,...,Qn",
         help="home posture q_home [m, rad] (default: the description's)",
     )
+    p.add_argument(
+        "--lock",
+        type=locks,
+        action=Merged,
+        metavar="NAME=VALUE,...",
+        help="values [m, rad] of joints not learned (default: the description's home, else 0); "
+        "gbds info lists them",
+    )
 
 
 def add_collision_options(p: argparse.ArgumentParser, what: str, default: str | None = None) -> None:
@@ -205,6 +232,7 @@ def typed_robot(args: argparse.Namespace) -> dict[str, Any]:
         ("task_axes", args.task_axes),
         ("orientation_scale", args.orientation_scale),
         ("home", args.home),
+        ("locked", args.lock),
     ):
         if value is not None:
             typed[key] = value
@@ -271,6 +299,7 @@ _FIELDS = set(flat_names()) - {"robot"} | {
     "task_axes",
     "orientation_scale",
     "home",
+    "locked",
 }
 
 

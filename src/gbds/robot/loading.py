@@ -4,7 +4,8 @@
 planar base (two prismatic joints, world-aligned), chooses the learned joints, locks every other joint at
 the reference configuration, and sets the home posture q_home. Mimic joints are not modelled: a mimic
 joint that would follow a learned joint and move the end-effector is refused, and so is a floating or
-planar joint on the default chain (name the learned joints to hold it at its origin). The URDF is
+planar joint on the default chain (name the learned joints to hold it at its origin), and an end-effector
+whose task vector no learned joint changes. The URDF is
 checked first (:mod:`gbds.robot.urdf_check`), so that a bad file is named with its joint or link. A
 default home posture that is singular or at a joint limit gives a :class:`~gbds.exceptions.GbdsWarning`
 with a suggested one (:mod:`gbds.robot.home`).
@@ -27,6 +28,7 @@ from numpy.typing import ArrayLike
 from gbds._typing import FloatArray
 from gbds._validation import as_vector
 from gbds.exceptions import (
+    AmbiguousEndEffector,
     GbdsWarning,
     InvalidInput,
     JointNotFound,
@@ -120,7 +122,7 @@ def load_robot(
         end_effector: the frame whose position is learned (default: the robot's own, else the tip of its
             only longest chain).
         joints: the learned joints, one name or several (default: every 1-DOF joint moving the
-            end-effector; for COMAN the paper's nine).
+            end-effector and not in ``locked``; for COMAN the paper's nine).
         locked: values [m, rad] of joints not learned (default: the robot's home, else 0).
         planar_base: ((x_lower, x_upper), (y_lower, y_upper)) [m]: adds prismatic joints ``base_x``,
             ``base_y``.
@@ -181,7 +183,11 @@ def _load(desc: Description, args: LoadArguments, home: ArrayLike | None) -> Rob
     support = {j for j in full.supports[full.frames[fid].parentJoint] if j > 0}
     if args.joints is None:
         _refuse_multi_dof_chain(full, support, ee)
-        chosen_ids = _default_joints(full, desc, support, mimic, args.planar_base is not None)
+        chosen_ids = [  # a joint locked by name is not learned
+            j
+            for j in _default_joints(full, desc, support, mimic, args.planar_base is not None)
+            if full.names[j] not in args.locked
+        ]
     else:
         chosen_ids = _named_joints(full, args.joints, support, mimic, ee)
     if not chosen_ids:
@@ -199,7 +205,23 @@ def _load(desc: Description, args: LoadArguments, home: ArrayLike | None) -> Rob
     for j in range(1, model.njoints):
         if model.joints[j].nv != 1:
             unaligned_axis(model, j)  # raises UnsupportedRobot for multi-DOF joints
-    return _with_home(desc, model, ee, args, home, urdf, locked_values, q_ref)
+    robot = _with_home(desc, model, ee, args, home, urdf, locked_values, q_ref)
+    _refuse_unmoved(robot)
+    return robot
+
+
+def _refuse_unmoved(robot: Robot) -> None:
+    """Refuse an end-effector whose task vector no learned joint changes (a frame on its only joint's
+    axis): exploring it would learn one prototype and nothing else. The task Jacobian is zero at every
+    posture then; nine postures around the home posture tell it from a singularity."""
+    rng = np.random.default_rng(0)
+    postures = robot.clip(robot.home + rng.uniform(-1.0, 1.0, (8, robot.n_joints)))
+    if all(np.abs(robot.jacobian(q)).max() < 1e-12 for q in (robot.home, *postures)):
+        raise UnsupportedRobot(
+            f"no learned joint ({', '.join(robot.joint_names)}) moves the end-effector "
+            f"{robot.end_effector!r}'s task vector ({robot.task_axes}): choose a frame farther along the "
+            "chain (gbds info --frames)"
+        )
 
 
 def _robot_urdf(desc: Description, planar_base: PlanarBase | None) -> tuple[str, dict[str, str]]:
@@ -277,8 +299,9 @@ def _default_end_effector(model: pin.Model) -> str:
     tied = [i for i in leaves if depth(i) == best]
     if len({model.frames[i].parentJoint for i in tied}) > 1:
         names = ", ".join(model.frames[i].name for i in tied)
-        raise UnsupportedRobot(
-            f"the robot has several chains of equal length; choose an end-effector: {names}"
+        raise AmbiguousEndEffector(
+            f"the robot has several chains of equal length; choose an end-effector: {names}",
+            (f.name for f in model.frames),
         )
     return str(model.frames[tied[0]].name)
 
