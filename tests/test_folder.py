@@ -179,16 +179,14 @@ def test_a_run_on_a_full_disk_resumes_once_space_is_freed(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     explore(small(), out=tmp_path / "full")
-    real_open = Path.open
+    real_create = _io._create_exclusive
 
-    def filling(self: Path, mode: str = "r", *args: object, **kw: object) -> object:
-        fh = real_open(self, mode, *args, **kw)  # type: ignore[call-overload]
-        if "w" in mode and self.name.startswith("0000001000-"):  # the disk is full at the third chunk
-            fh.close()
+    def filling(tmp: Path) -> int:
+        if tmp.name.startswith("0000001000-"):  # the disk is full at the third chunk
             raise OSError(errno.ENOSPC, "No space left on device")
-        return fh
+        return real_create(tmp)
 
-    monkeypatch.setattr(Path, "open", filling)
+    monkeypatch.setattr(_io, "_create_exclusive", filling)
     with pytest.raises(DiskFull, match="0000001000-"):
         explore(small(), out=tmp_path / "r")
     assert not list((tmp_path / "r").rglob("*.tmp"))

@@ -8,25 +8,27 @@ the bytes it needed and the space free, and leaves no ``.tmp`` file behind.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import io
 import json
 import os
 import shutil
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 from numpy.typing import NDArray
 
-from gbds.exceptions import DiskFull
+from gbds.exceptions import DiskFull, WriteError
 
 __all__ = [
     "CACHE_ENV",
     "atomic_write_bytes",
     "atomic_write_json",
     "atomic_write_npy",
+    "atomic_writer",
     "cache_folder",
     "free_bytes",
     "human_bytes",
@@ -40,8 +42,86 @@ CACHE_ENV = "GBDS_CACHE_DIR"
 _NO_SPACE = {errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC)}
 
 
+@contextlib.contextmanager
+def atomic_writer(path: Path, size: int | None = None) -> Iterator[BinaryIO]:
+    """Write ``path`` atomically through a file object: what the block writes replaces ``path`` when it
+    ends, and nothing when it fails (no ``.tmp`` file is left behind).
+
+    The temporary file ``NAME.tmp`` is created exclusively and never through a symbolic link
+    (``O_CREAT | O_EXCL | O_NOFOLLOW``): one there already (left by a killed writer, or planted) is
+    removed, not written through, and the rename replaces a link at ``path`` itself, never its target.
+
+    Args:
+        path: the file to (over)write.
+        size: the bytes it will hold, for the message of a full disk (None: those written when it failed).
+
+    Yields:
+        The temporary file, open for binary writing.
+
+    Raises:
+        DiskFull: the disk (or the user's quota) has no room; ``path`` keeps its old content.
+        WriteError: ``path`` cannot be written (its folder is missing or read-only, or it is a folder).
+    """
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        fh = os.fdopen(_create_exclusive(tmp), "wb")
+    except OSError as exc:
+        raise _write_error(path, exc, 0) from None
+    try:
+        with fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        if path.is_dir() and not path.is_symlink():
+            raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR))
+        os.replace(tmp, path)
+    except OSError as exc:
+        error = _write_error(path, exc, size if size is not None else _written(tmp))
+        tmp.unlink(missing_ok=True)
+        raise error from None
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    sync_folder(path.parent)
+
+
+def _create_exclusive(tmp: Path) -> int:
+    """A new temporary file at ``tmp``, created by this call (a stale one, or a link, is removed first)."""
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC
+    try:
+        return os.open(tmp, flags, 0o644)
+    except FileExistsError:
+        os.unlink(tmp)  # a link is removed itself: its target is left as it is
+        return os.open(tmp, flags, 0o644)
+
+
+def _written(tmp: Path) -> int:
+    try:
+        return tmp.stat().st_size
+    except OSError:
+        return 0
+
+
+def _write_error(path: Path, exc: OSError, size: int) -> WriteError:
+    """The one-line error of a failed write of ``path`` (``size`` [B] written when it failed)."""
+    if exc.errno in _NO_SPACE:
+        return DiskFull(
+            f"no space left to write {path}: it needs {human_bytes(size)}, {_free_text(path)} on its disk"
+        )
+    if path.is_dir():
+        reason = "it is a folder"
+    elif not path.parent.is_dir():
+        reason = f"its folder {path.parent} does not exist"
+    elif exc.errno in (errno.EACCES, errno.EPERM, errno.EROFS):
+        reason = f"{path.parent} is not writable"
+    else:
+        reason = exc.strerror or str(exc)
+    return WriteError(f"cannot write {path}: {reason}")
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically; a failed write leaves no ``.tmp`` file behind.
+    """Write ``data`` to ``path`` atomically (:func:`atomic_writer`); a failed write leaves no ``.tmp``
+    file behind.
 
     Args:
         path: the file to (over)write.
@@ -49,26 +129,10 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
 
     Raises:
         DiskFull: the disk (or the user's quota) has no room for it; ``path`` keeps its old content.
+        WriteError: ``path`` cannot be written (its folder is missing or read-only, or it is a folder).
     """
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        with tmp.open("wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        tmp.replace(path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        if exc.errno in _NO_SPACE:
-            raise DiskFull(
-                f"no space left to write {path}: it needs {human_bytes(len(data))}, "
-                f"{_free_text(path)} on its disk"
-            ) from None
-        raise
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    sync_folder(path.parent)
+    with atomic_writer(path, len(data)) as fh:
+        fh.write(data)
 
 
 def free_bytes(path: Path) -> int | None:

@@ -25,6 +25,7 @@ __all__ = [
     "ShapeError",
     "TargetSetNotFound",
     "UnsupportedRobot",
+    "WriteError",
     "XacroError",
 ]
 
@@ -129,7 +130,12 @@ class RunLocked(RunError):
     """Another process is writing the run folder (it holds the folder's lock)."""
 
 
-class DiskFull(GbdsError, OSError):
+class WriteError(GbdsError, OSError):
+    """A file could not be written (its folder is missing or read-only, a folder is in its place); the
+    message names the file, and nothing partial is left behind."""
+
+
+class DiskFull(WriteError):
     """A file could not be written for lack of space; nothing partial is left behind."""
 
 

@@ -3,13 +3,17 @@
 The operating system releases a ``flock`` when the process that holds it ends, however it ends (a
 SIGKILL, a crash, a power cut), so a lock left by a dead writer never blocks; the pid in the file only
 names the holder in the message of a second writer. The file descriptor is not inherited by programs the
-writer starts (close-on-exec); a child made by ``fork`` shares the lock until it exits.
+writer starts (close-on-exec); a child made by ``fork`` shares the lock until it exits. The lock file is
+never opened through a symbolic link, nor written when it is a hard link to another file: a planted
+``lock`` is refused with one line naming it.
 """
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import os
+import stat
 from pathlib import Path
 
 from gbds.exceptions import RunError, RunLocked
@@ -46,11 +50,7 @@ class FolderLock:
         Raises:
             RunLocked: another process holds it; the message names its pid.
         """
-        path = folder / LOCK_NAME
-        try:
-            fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
-        except OSError as exc:
-            raise RunError(f"cannot open the lock file {path}: {exc.strerror}") from None
+        fd = _open_lock(folder / LOCK_NAME)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -83,6 +83,22 @@ class FolderLock:
             pass
         finally:
             os.close(fd)  # the flock ends when no process holds the descriptor any more
+
+
+def _open_lock(path: Path) -> int:
+    """The lock file, opened for writing only if it is a plain file of its own: a symbolic link (refused
+    by ``O_NOFOLLOW``) or a hard link to another file would make the pid's write truncate that file."""
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise RunError(f"{path} is a symbolic link: gbds never writes through one; remove it") from None
+        raise RunError(f"cannot open the lock file {path}: {exc.strerror}") from None
+    info = os.fstat(fd)
+    if not stat.S_ISREG(info.st_mode) or info.st_nlink != 1:
+        os.close(fd)
+        raise RunError(f"{path} is not a plain file of its own (a link or a device): remove it")
+    return fd
 
 
 def is_locked(folder: Path) -> bool:
