@@ -75,9 +75,7 @@ def test_a_backend_of_its_own_cuts_the_commands_is_recorded_and_resumes_bit_for_
         "matrix": None,
     }
     assert not (tmp_path / "part" / MATRIX_COPY).exists()
-    data["samples"] = 600
-    (tmp_path / "part" / "config.json").write_text(json.dumps(data))
-    resume(tmp_path / "part")  # the checks rebuilt from the record: JointWall(wall=0.3)
+    resume(tmp_path / "part", samples=600)  # the checks rebuilt from the record: JointWall(wall=0.3)
     assert_identical(tmp_path / "full", tmp_path / "part")
     bits = all_bits(tmp_path / "full")
     assert bits["sample.q"][:, 0].max() <= 0.3 and np.any(bits["sample.event"] & EVENT_CUT)

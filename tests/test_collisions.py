@@ -135,10 +135,7 @@ def test_coman_with_self_collisions_resumes_bit_for_bit_and_never_collides(
     opts.update(eval_every=500, eval_targets=[])
     explore(RunConfig(samples=1000, **opts), out=tmp_path / "full")
     explore(RunConfig(samples=500, **opts), out=tmp_path / "part")
-    data = json.loads((tmp_path / "part" / "config.json").read_text())
-    data["samples"] = 1000
-    (tmp_path / "part" / "config.json").write_text(json.dumps(data))
-    resume(tmp_path / "part")
+    resume(tmp_path / "part", samples=1000)
     assert_identical(tmp_path / "full", tmp_path / "part")
     q = all_bits(tmp_path / "full")["sample.q"]
     robot = load_robot("coman")

@@ -135,6 +135,9 @@ def test_a_run_folder_of_an_older_gbds_loads_its_robot_from_the_spec(tmp_path: P
     config = json.loads((tmp_path / "r" / "config.json").read_text())
     config["resolved"] = {"joints": config["resolved"]["joints"], "home": config["resolved"]["home"]}
     (tmp_path / "r" / "config.json").write_text(json.dumps(config))
+    progress = json.loads((tmp_path / "r" / "progress.json").read_text())
+    del progress["files"]  # an older gbds recorded no files
+    (tmp_path / "r" / "progress.json").write_text(json.dumps(progress))
     (tmp_path / "r" / "robot.urdf").unlink()
     run = RunFolder.open(tmp_path / "r")
     assert load_run_robot(run).joint_names == load_robot("coman").joint_names

@@ -3,7 +3,6 @@ at eq. 2 or at home with their competence recorded, and runs that resume bit for
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -88,9 +87,6 @@ def test_progress_runs_are_deterministic_and_resume_bit_for_bit(tmp_path: Path) 
     assert_identical(tmp_path / "a", tmp_path / "b")
     explore(small(seed=5), out=tmp_path / "c")
     assert not np.array_equal(all_bits(tmp_path / "a")["sample.x"], all_bits(tmp_path / "c")["sample.x"])
-    explore(small(seed=4, samples=1500), out=tmp_path / "part")  # stopped half-way: its config says 3000
-    data = json.loads((tmp_path / "part" / "config.json").read_text())
-    data["samples"] = 3000
-    (tmp_path / "part" / "config.json").write_text(json.dumps(data))
-    resume(tmp_path / "part")
+    explore(small(seed=4, samples=1500), out=tmp_path / "part")
+    resume(tmp_path / "part", samples=3000)  # extended: the run made with 3000 from the start
     assert_identical(tmp_path / "a", tmp_path / "part")

@@ -78,14 +78,8 @@ def test_run_folder_contents(tmp_path: Path) -> None:
 @pytest.mark.parametrize("method", ["ds", "active"])
 def test_resume_in_process_equals_uninterrupted(tmp_path: Path, method: str) -> None:
     explore(small(method, samples=4000), out=tmp_path / "full")
-    # a run that stopped after 2000 samples: its config says 4000
-    config = small(method, samples=4000)
-    half = small(method, samples=2000)
-    explore(half, out=tmp_path / "part")
-    data = json.loads((tmp_path / "part" / "config.json").read_text())
-    data["samples"] = config.samples
-    (tmp_path / "part" / "config.json").write_text(json.dumps(data))
-    resume(tmp_path / "part")
+    explore(small(method, samples=2000), out=tmp_path / "part")
+    resume(tmp_path / "part", samples=4000)  # extended: the run made with 4000 from the start
     assert_identical(tmp_path / "full", tmp_path / "part")
 
 
@@ -187,21 +181,35 @@ def test_corrupt_folders_are_refused_by_name(tmp_path: Path) -> None:
     assert issubclass(CorruptRun, GbdsError)
 
 
+def as_written_by_an_older_gbds(run_dir: Path, config: dict[str, object]) -> None:
+    """Write ``config`` as the config.json of a run folder of an older gbds (whose record has no files)."""
+    (run_dir / "config.json").write_text(json.dumps(config))
+    progress = json.loads((run_dir / "progress.json").read_text())
+    progress.pop("files", None)
+    (run_dir / "progress.json").write_text(json.dumps(progress))
+
+
 def test_a_run_with_other_explorer_parameters_is_not_continued(tmp_path: Path) -> None:
     explore(small("active", samples=3000), out=tmp_path / "r")
-    config_path = tmp_path / "r" / "config.json"
-    data = json.loads(config_path.read_text())
+    data = json.loads((tmp_path / "r" / "config.json").read_text())
     # as written by a gbds whose active explorer had no transit step
     del data["explorer"]["transit_step"], data["resolved"]["explorer"]["transit_step"]
-    config_path.write_text(json.dumps(data))
+    as_written_by_an_older_gbds(tmp_path / "r", data)
     with pytest.raises(RunError, match=r"other explorer parameters .*\(transit_step\)"):
         resume(tmp_path / "r", samples=4000)
-    config_path.write_text(json.dumps({**data, "resolved": {**data["resolved"], "explorer": [1, 2]}}))
+    as_written_by_an_older_gbds(
+        tmp_path / "r", {**data, "resolved": {**data["resolved"], "explorer": [1, 2]}}
+    )
     with pytest.raises(CorruptRun, match="explorer record is not an object"):
         resume(tmp_path / "r", samples=4000)
     data["resolved"]["explorer"]["transit_step"], data["samples"] = 0.4, 4000  # as it was, and longer
-    config_path.write_text(json.dumps(data))
+    as_written_by_an_older_gbds(tmp_path / "r", data)
     assert resume(tmp_path / "r").samples == 4000
+    # the resumed folder records its files now: an edit is refused, naming the file
+    data["sigma"] = 0.5
+    (tmp_path / "r" / "config.json").write_text(json.dumps(data))
+    with pytest.raises(CorruptRun, match=r"config\.json has changed since the run wrote it"):
+        RunFolder.open(tmp_path / "r")
 
 
 def test_goal_babbling_learns_coman_grid45() -> None:

@@ -32,6 +32,7 @@ __all__ = [
     "cache_folder",
     "free_bytes",
     "human_bytes",
+    "json_bytes",
     "npz_bytes",
     "sync_folder",
 ]
@@ -72,9 +73,7 @@ def atomic_writer(path: Path, size: int | None = None) -> Iterator[BinaryIO]:
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
-        if path.is_dir() and not path.is_symlink():
-            raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR))
-        os.replace(tmp, path)
+        tmp.replace(path)  # onto a folder: IsADirectoryError
     except OSError as exc:
         error = _write_error(path, exc, size if size is not None else _written(tmp))
         tmp.unlink(missing_ok=True)
@@ -91,7 +90,7 @@ def _create_exclusive(tmp: Path) -> int:
     try:
         return os.open(tmp, flags, 0o644)
     except FileExistsError:
-        os.unlink(tmp)  # a link is removed itself: its target is left as it is
+        tmp.unlink()  # a link is removed itself: its target is left as it is
         return os.open(tmp, flags, 0o644)
 
 
@@ -192,14 +191,26 @@ def sync_folder(folder: Path) -> None:
         os.close(fd)
 
 
+def json_bytes(obj: Any) -> bytes:
+    """``obj`` as the indented JSON text :func:`atomic_write_json` writes.
+
+    Args:
+        obj: anything ``json.dumps`` takes.
+
+    Returns:
+        The file's bytes (UTF-8).
+    """
+    return (json.dumps(obj, indent=2, sort_keys=False) + "\n").encode()
+
+
 def atomic_write_json(path: Path, obj: Any) -> None:
-    """``obj`` as indented JSON text, atomically.
+    """``obj`` as indented JSON text (:func:`json_bytes`), atomically.
 
     Args:
         path: the file to (over)write.
         obj: anything ``json.dumps`` takes.
     """
-    atomic_write_bytes(path, (json.dumps(obj, indent=2, sort_keys=False) + "\n").encode())
+    atomic_write_bytes(path, json_bytes(obj))
 
 
 def atomic_write_npy(path: Path, array: NDArray[Any]) -> None:

@@ -153,7 +153,7 @@ def resume_run(args: argparse.Namespace) -> int:
         )
     extend = args.samples if args.samples is not None and args.samples > config.samples else None
     total = extend or config.samples
-    if run.n_samples >= total:
+    if run.finished(total):
         message = (
             f"{args.out} already has all its {config.samples} samples; nothing to do "
             "(give --samples to extend it)"
@@ -163,10 +163,11 @@ def resume_run(args: argparse.Namespace) -> int:
         else:
             print(message)
         return 0
-    new = total - run.n_samples
+    new = total - run.n_samples  # 0: a run killed after its last commit, completed by resume
     k = TaskSpace(str(_spec(config).get("task_axes", "xyz"))).k
     per_sample = bytes_per_sample(_n_joints(run.config), k)
-    announce_size(new, per_sample * new, per_sample, args.out)
+    if new > 0:
+        announce_size(new, per_sample * new, per_sample, args.out)
     built = run_components(run, config)  # once, for the live view and the resume alike
     robot, targets = (built.robot, built.training_targets) if args.view else (None, None)
     result = drive(

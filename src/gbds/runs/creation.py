@@ -24,6 +24,7 @@ from typing import Any
 from gbds import _io
 from gbds.exceptions import RunError
 from gbds.runs.lock import FolderLock, is_locked
+from gbds.runs.records import sha256
 
 __all__ = ["new_folder"]
 
@@ -74,7 +75,9 @@ def _build(tmp: Path, config: dict[str, Any], files: Mapping[str, bytes]) -> dic
     for rel, data in files.items():
         (tmp / rel).parent.mkdir(parents=True, exist_ok=True)
         _io.atomic_write_bytes(tmp / rel, data)
-    _io.atomic_write_json(tmp / "config.json", config)
+    text = _io.json_bytes(config)
+    _io.atomic_write_bytes(tmp / "config.json", text)
+    record = {"config.json": sha256(text), **{rel: sha256(data) for rel, data in files.items()}}
     progress: dict[str, Any] = {
         "format": 2,
         "run_id": config["run_id"],
@@ -82,6 +85,7 @@ def _build(tmp: Path, config: dict[str, Any], files: Mapping[str, bytes]) -> dic
         "chunks": [],
         "checkpoints": [],
         "evaluations": [],
+        "files": record,
     }
     _io.atomic_write_json(tmp / "progress.json", progress)
     return progress

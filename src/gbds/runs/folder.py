@@ -4,7 +4,8 @@ Layout of a run folder::
 
     config.json                 what was run, enough to run it again (human-readable), with its run_id
     progress.json               the commit record: samples done, each chunk's and checkpoint's size and
-                                SHA-256, the learning curve (see :mod:`gbds.runs.records`)
+                                SHA-256, the learning curve, the SHA-256 of config.json and of every
+                                copy (see :mod:`gbds.runs.records`)
     samples/S-E.npz             samples S..E-1: q (N,n), x (N,k), x_star (N,k), weight (N,), event (N,)
     checkpoints/N.npz           the whole state after N samples: learner, noise, explorer, random generator
     metrics.json                the throughput, and a copy of the learning curve
@@ -14,11 +15,17 @@ Layout of a run folder::
 A file is written to ``NAME.tmp``, flushed to disk and renamed over ``NAME``; ``progress.json`` is written
 last, so a run killed at any moment leaves a folder whose ``progress.json`` names only complete files; a
 new folder appears complete or not at all (:mod:`gbds.runs.creation`). One process writes a folder at a
-time: ``create`` and ``open(write=True)`` hold its lock until :meth:`RunFolder.close`.
+time: ``create`` and ``open(write=True)`` hold its lock until :meth:`RunFolder.close`. The end of a run is
+one commit: ``metrics.json`` is written just before the last record. A reader of a run being written
+holds the checkpoints of the record it read open (a writer's pruning does not take them away) and reads
+the record again while a commit makes what it read inconsistent: it sees one commit, never a live run as
+broken.
 """
 
 from __future__ import annotations
 
+import os
+import time
 import uuid
 from collections.abc import Iterator, Mapping
 from pathlib import Path
@@ -30,12 +37,15 @@ from numpy.typing import NDArray
 from gbds import _io
 from gbds.exceptions import CorruptRun, RunError
 from gbds.runs.creation import new_folder
-from gbds.runs.lock import FolderLock
+from gbds.runs.lock import FolderLock, is_locked
 from gbds.runs.records import (
     Checkpoint,
     Chunk,
     check_evaluations,
+    check_files,
     check_size,
+    current_files,
+    parse_files,
     parse_progress,
     read_json,
     read_metrics,
@@ -46,6 +56,8 @@ from gbds.runs.records import (
 
 __all__ = ["SAMPLE_COLUMNS", "RunFolder"]
 
+#: Reads of a live run's commit record before a reader reports it inconsistent (about half a second).
+SNAPSHOT_TRIES = 10
 #: The per-sample columns of a chunk; ``event`` holds the explorer's EVENT_* flags.
 SAMPLE_COLUMNS = ("q", "x", "x_star", "weight", "event")
 
@@ -68,6 +80,8 @@ class RunFolder:
         self.progress = progress
         self._lock = lock
         self._chunks, self._checkpoints, self._evaluations = parse_progress(config, progress, path)
+        self._files, self._pending = parse_files(progress, path / "progress.json")
+        self._held: dict[int, int] = {}  # a reader's open checkpoints, by sample count
 
     # -- opening --------------------------------------------------------------------------------------
     @classmethod
@@ -108,23 +122,60 @@ class RunFolder:
             raise CorruptRun(f"{path} is not a run folder: config.json is missing")
         lock = FolderLock.acquire(path) if write else None
         try:
-            config = read_json(path / "config.json")
-            progress = read_json(path / "progress.json")
-            if not isinstance(config, dict) or not isinstance(progress, dict):
-                raise CorruptRun(f"{path}: config.json and progress.json must hold JSON objects")
-            run = cls(path, config, progress, lock)
-            run._check()
+            run = cls._snapshot(path, lock)
             if write and run.run_id is None:  # a run folder of an older gbds: it gets an id now
-                run.config = {**config, "run_id": uuid.uuid4().hex}
-                _io.atomic_write_json(path / "config.json", run.config)
+                run.update_config(run_id=uuid.uuid4().hex)
         except BaseException:
             if lock is not None:
                 lock.release()
             raise
         return run
 
+    @classmethod
+    def _snapshot(cls, path: Path, lock: FolderLock | None) -> RunFolder:
+        """The folder as one commit record names it, checked; a reader holds its checkpoints open, so
+        that a live writer's pruning does not take them away, and reads again while a live writer's
+        commit makes what it read inconsistent (a moment: a commit is a few renames)."""
+        for attempt in range(SNAPSHOT_TRIES):
+            config = read_json(path / "config.json")
+            progress = read_json(path / "progress.json")
+            if not isinstance(config, dict) or not isinstance(progress, dict):
+                raise CorruptRun(f"{path}: config.json and progress.json must hold JSON objects")
+            run = cls(path, config, progress, lock)
+            try:
+                if lock is None:
+                    run._hold()
+                run._check()
+                return run
+            except CorruptRun:
+                run._let_go()
+                if lock is not None or attempt == SNAPSHOT_TRIES - 1 or not is_locked(path):
+                    raise
+            time.sleep(0.01 * (attempt + 1))
+        raise AssertionError("unreachable")  # pragma: no cover
+
+    def _hold(self) -> None:
+        """Open the recorded checkpoints (a reader's snapshot of them)."""
+        for n in self._checkpoints:
+            path = self.checkpoint_path(n)
+            try:
+                self._held[n] = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_CLOEXEC)
+            except FileNotFoundError:
+                raise CorruptRun(f"{self.path}: checkpoint {path.name} is missing") from None
+            except OSError as exc:
+                raise CorruptRun(f"cannot read {path}: {exc.strerror}") from None
+
+    def _let_go(self) -> None:
+        held = getattr(self, "_held", {})
+        while held:
+            os.close(held.popitem()[1])
+
     def _check(self) -> None:
-        """The record is consistent and every file it names is there with its recorded size."""
+        """The record is consistent, every file it names is there with its recorded size, and
+        ``config.json`` and the copies have their recorded SHA-256."""
+        if self._files is not None:
+            self._files = check_files(self.path, self._files, self._pending)
+            self._pending = {}
         end = 0
         for c in self._chunks:
             if c.start != end or c.stop <= c.start:
@@ -134,10 +185,12 @@ class RunFolder:
         if end != self.n_samples:
             raise CorruptRun(f"{self.path}: chunks end at {end} but progress says {self.n_samples}")
         for n, record in self._checkpoints.items():
-            check_size(self.checkpoint_path(n), record, self.run_id, "checkpoint")
+            check_size(self.checkpoint_path(n), record, self.run_id, "checkpoint", self._held.get(n))
 
     def close(self) -> None:
-        """Release the folder's lock, if this object holds it (again: nothing happens)."""
+        """Release the folder's lock, if this object holds it, and the checkpoints a reader holds open
+        (again: nothing happens)."""
+        self._let_go()
         lock = getattr(self, "_lock", None)
         if lock is not None:
             lock.release()
@@ -212,7 +265,12 @@ class RunFolder:
             )
 
     def _commit(
-        self, n: int, chunks: list[Chunk], checkpoints: dict[int, Checkpoint], evaluations: list[Any]
+        self,
+        n: int,
+        chunks: list[Chunk],
+        checkpoints: dict[int, Checkpoint],
+        evaluations: list[Any],
+        pending: Mapping[str, str] | None = None,
     ) -> None:
         """Write the commit record ``progress.json`` (the one write that makes the others count)."""
         progress: dict[str, Any] = {
@@ -223,6 +281,11 @@ class RunFolder:
             "checkpoints": [checkpoints[k].to_json() for k in sorted(checkpoints)],
             "evaluations": list(evaluations),
         }
+        if self._files is None:  # a run folder of an older gbds: its files recorded as they are now
+            self._files = current_files(self.path)
+        progress["files"] = dict(self._files)
+        if pending:
+            progress["pending"] = dict(pending)
         _io.atomic_write_json(self.path / "progress.json", progress)
         self.progress, self._chunks, self._checkpoints = progress, chunks, checkpoints
         self._evaluations = progress["evaluations"]
@@ -238,6 +301,7 @@ class RunFolder:
         checkpoint: Mapping[str, NDArray[Any]] | None,
         drop_checkpoints: tuple[int, ...] = (),
         evaluations: list[dict[str, Any]] | None = None,
+        metrics: Mapping[str, Any] | None = None,
     ) -> None:
         """Append a chunk of samples and, optionally, the checkpoint after it; then record both.
 
@@ -247,6 +311,8 @@ class RunFolder:
             drop_checkpoints: sample counts whose checkpoints are deleted once the new record is on disk
                 (resume points no longer needed).
             evaluations: the learning curve so far, committed in the same record (None: unchanged).
+            metrics: entries of ``metrics.json`` to set before the record is written (the end of a run,
+                so that it is one commit: a kill before the record redoes the block, metrics included).
         """
         self._writer()
         start = self.n_samples
@@ -260,10 +326,37 @@ class RunFolder:
         if checkpoint is not None:
             size, digest = self._write_npz(self.checkpoint_path(stop), checkpoint)
             checkpoints[stop] = Checkpoint(stop, size, digest)
-        self._commit(stop, chunks, checkpoints, self.evaluations if evaluations is None else evaluations)
+        curve = self.evaluations if evaluations is None else evaluations
+        if metrics is not None:
+            self._write_metrics({**metrics, "evaluations": curve})
+        self._commit(stop, chunks, checkpoints, curve)
         for c in drop_checkpoints:
             if c != stop:
                 self.checkpoint_path(c).unlink(missing_ok=True)
+
+    def leftovers(self) -> list[Path]:
+        """What a writer killed after a commit left behind: sample and checkpoint files the record does not
+        name (a superseded checkpoint not yet pruned), and temporary files.
+
+        Returns:
+            The files, none of which a reader of the record reads.
+        """
+        keep = {self.chunk_path(c.start, c.stop).name for c in self._chunks}
+        keep |= {self.checkpoint_path(k).name for k in self._checkpoints}
+        files = [*(self.path / "samples").glob("*.npz"), *(self.path / "checkpoints").glob("*.npz")]
+        return [f for f in files if f.name not in keep] + sorted(self.path.rglob("*.tmp"))
+
+    def finished(self, samples: int) -> bool:
+        """Whether the run has ended with ``samples`` samples: all of them committed, its metrics written
+        and nothing left behind (else :func:`~gbds.runs.run.resume` completes it).
+
+        Args:
+            samples: the run's sample count.
+
+        Returns:
+            True when there is nothing to do.
+        """
+        return self.n_samples >= samples and "throughput" in self._metrics_file() and not self.leftovers()
 
     def truncate(self, n: int) -> None:
         """Forget every sample, checkpoint and evaluation after sample ``n``, to resume from there.
@@ -279,32 +372,36 @@ class RunFolder:
             raise CorruptRun(f"{self.path}: checkpoint {n} does not fall on a sample chunk boundary")
         checkpoints = {k: v for k, v in self._checkpoints.items() if k <= n}
         self._commit(n, chunks, checkpoints, [e for e in self.evaluations if e["samples"] <= n])
-        keep = {self.chunk_path(c.start, c.stop).name for c in chunks}
-        keep |= {self.checkpoint_path(k).name for k in checkpoints}
-        for f in [*(self.path / "samples").glob("*.npz"), *(self.path / "checkpoints").glob("*.npz")]:
-            if f.name not in keep:
-                f.unlink()
-        for f in self.path.rglob("*.tmp"):
+        for f in self.leftovers():
             f.unlink()
 
+    def _recommit(self, pending: Mapping[str, str] | None = None) -> None:
+        """Write the commit record again as it is (with a new ``files`` or ``pending`` record)."""
+        self._commit(self.n_samples, self._chunks, self._checkpoints, self.evaluations, pending)
+
     def update_config(self, **changes: Any) -> None:
-        """Set entries of ``config.json`` (a larger sample budget when a run is extended), atomically.
+        """Set entries of ``config.json`` (a larger sample budget when a run is extended), atomically,
+        and record its new SHA-256: named as pending before the write, as the file's after it.
 
         Args:
             changes: the keys to set and their JSON-ready values.
         """
         self._writer()
         config = {**self.config, **changes}
-        _io.atomic_write_json(self.path / "config.json", config)
+        text = _io.json_bytes(config)
+        digest = sha256(text)
+        if self._files is not None:
+            self._recommit(pending={"config.json": digest})
+        _io.atomic_write_bytes(self.path / "config.json", text)
         self.config = config
+        if self._files is not None:
+            self._files["config.json"] = digest
+            self._recommit()
 
     # -- reading --------------------------------------------------------------------------------------
-    def _read(self, path: Path, size: int | None, digest: str | None) -> dict[str, NDArray[Any]]:
-        return read_npz(path, size, digest, self.run_id)
-
     def _chunk(self, c: Chunk) -> dict[str, NDArray[Any]]:
         path = self.chunk_path(c.start, c.stop)
-        chunk = self._read(path, c.size, c.sha256)
+        chunk = read_npz(path, c.size, c.sha256, self.run_id)
         missing = [k for k in SAMPLE_COLUMNS if k not in chunk]
         if missing or any(len(chunk[k]) != c.stop - c.start for k in SAMPLE_COLUMNS):
             raise CorruptRun(f"run file corrupt: {path} has wrong columns or lengths")
@@ -351,7 +448,8 @@ class RunFolder:
         if n not in cps:
             raise RunError(f"{self.path}: no checkpoint at {n} samples; checkpoints: {cps}")
         record = self._checkpoints[n]
-        return self._read(self.checkpoint_path(n), record.size, record.sha256)
+        path = self.checkpoint_path(n)
+        return read_npz(path, record.size, record.sha256, self.run_id, self._held.get(n))
 
     def verify(self) -> None:
         """Check every recorded chunk and checkpoint: its size, SHA-256 and run id (a run folder of an
@@ -394,6 +492,9 @@ class RunFolder:
             curve = check_evaluations(list(entries["evaluations"]), self.path / "metrics.json")
             if curve != self._evaluations:
                 self._commit(self.n_samples, self._chunks, self._checkpoints, curve)
+        self._write_metrics(entries)
+
+    def _write_metrics(self, entries: Mapping[str, Any]) -> None:
         data = self._metrics_file()
         data.update(entries)
         _io.atomic_write_json(self.path / "metrics.json", data)

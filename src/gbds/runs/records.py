@@ -6,9 +6,18 @@
 reader checks the size, the SHA-256 and the run id of what it reads, and names the file that does not
 belong (:class:`~gbds.exceptions.ForeignFile`) or has changed (:class:`~gbds.exceptions.CorruptRun`).
 
-Run folders written before this record (chunks as ``[start, stop]`` pairs, checkpoints as bare counts,
-no run id, the learning curve in ``metrics.json`` only) stay readable; their files cannot be verified
-beyond being complete archives of the right columns and lengths.
+``progress.json`` records too, as ``files``, the SHA-256 of ``config.json`` and of every copy the folder
+holds (the robot's URDF, the target files, the collision matrix, the obstacles file and its meshes: every
+file but the records, the samples and the checkpoints); a reader refuses a folder where one of them has
+changed (:func:`check_files`), naming it. While ``config.json`` is rewritten (a run extended) the record
+names its next SHA-256 as ``pending`` too, so that a kill between the two writes leaves a folder that
+opens. The record guards against edits and mix-ups, not against a sender who rewrites it as well.
+
+Run folders written before these records (chunks as ``[start, stop]`` pairs, checkpoints as bare counts,
+no run id, the learning curve in ``metrics.json`` only, no ``files``) stay readable; their files cannot be
+verified beyond being complete archives of the right columns and lengths, and their ``config.json`` and
+copies beyond the SHA-256 ``config.json`` gives each copy. Resuming one records its ``files`` as they are
+then: from that commit on, an edit is refused.
 """
 
 from __future__ import annotations
@@ -16,6 +25,7 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import os
 import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -28,12 +38,16 @@ from numpy.typing import NDArray
 from gbds.exceptions import CorruptRun, ForeignFile
 
 __all__ = [
+    "RECORDS",
     "Checkpoint",
     "Chunk",
     "check_evaluations",
+    "check_files",
     "check_size",
+    "current_files",
     "parse_checkpoints",
     "parse_chunks",
+    "parse_files",
     "parse_progress",
     "read_json",
     "read_metrics",
@@ -41,6 +55,12 @@ __all__ = [
     "sha256",
     "with_run_id",
 ]
+
+
+#: The files of a run folder that record it, or lock it: not under the ``files`` record.
+RECORDS = ("progress.json", "metrics.json", "lock")
+#: The folders of a run's samples and checkpoints, checked by their own records.
+_DATA_FOLDERS = ("samples", "checkpoints")
 
 
 def sha256(data: bytes) -> str:
@@ -274,7 +294,9 @@ def _run_id_of(data: bytes) -> str | None:
         return None
 
 
-def read_npz(path: Path, size: int | None, digest: str | None, run_id: str | None) -> dict[str, NDArray[Any]]:
+def read_npz(
+    path: Path, size: int | None, digest: str | None, run_id: str | None, fd: int | None = None
+) -> dict[str, NDArray[Any]]:
     """A chunk or checkpoint, checked against its record and the run's id.
 
     Args:
@@ -282,6 +304,7 @@ def read_npz(path: Path, size: int | None, digest: str | None, run_id: str | Non
         size: its recorded size [B] (None: an old record, not verifiable).
         digest: its recorded SHA-256 (None: likewise).
         run_id: the run's id (None: an old run folder).
+        fd: a descriptor of the file opened earlier (a reader's snapshot), read instead of ``path``.
 
     Returns:
         Its arrays, ``run_id`` removed.
@@ -291,7 +314,7 @@ def read_npz(path: Path, size: int | None, digest: str | None, run_id: str | Non
         CorruptRun: it is missing, truncated, changed or unreadable.
     """
     try:
-        data = path.read_bytes()
+        data = path.read_bytes() if fd is None else _read_fd(fd)
     except FileNotFoundError:
         raise CorruptRun(f"run file missing: {path}") from None
     except OSError as exc:
@@ -310,6 +333,12 @@ def read_npz(path: Path, size: int | None, digest: str | None, run_id: str | Non
     return arrays
 
 
+def _read_fd(fd: int) -> bytes:
+    with os.fdopen(os.dup(fd), "rb") as fh:
+        fh.seek(0)
+        return fh.read()
+
+
 def with_run_id(arrays: Mapping[str, NDArray[Any]], run_id: str) -> dict[str, NDArray[Any]]:
     """``arrays`` with the run's id, as every chunk and checkpoint stores it.
 
@@ -323,7 +352,9 @@ def with_run_id(arrays: Mapping[str, NDArray[Any]], run_id: str) -> dict[str, ND
     return {**arrays, "run_id": np.array(run_id)}
 
 
-def check_size(path: Path, record: Chunk | Checkpoint, run_id: str | None, what: str) -> None:
+def check_size(
+    path: Path, record: Chunk | Checkpoint, run_id: str | None, what: str, fd: int | None = None
+) -> None:
     """A recorded file is there with its recorded size (a cheap check; the file is read only when its
     size differs, to tell a file of another run from a damaged one).
 
@@ -332,13 +363,100 @@ def check_size(path: Path, record: Chunk | Checkpoint, run_id: str | None, what:
         record: its record (an old record has no size: only the file's presence is checked).
         run_id: the run's id.
         what: what it is, for the message ("sample file", "checkpoint").
+        fd: a descriptor of the file opened earlier (a reader's snapshot), checked instead of ``path``.
     """
     try:
-        actual = path.stat().st_size
+        actual = path.stat().st_size if fd is None else os.fstat(fd).st_size
     except FileNotFoundError:
         raise CorruptRun(f"{path.parent.parent}: {what} {path.name} is missing") from None
     except OSError as exc:
         raise CorruptRun(f"cannot read {path}: {exc.strerror}") from None
     if record.size is not None and actual != record.size:
-        read_npz(path, record.size, record.sha256, run_id)  # raises ForeignFile or CorruptRun
+        read_npz(path, record.size, record.sha256, run_id, fd)  # raises ForeignFile or CorruptRun
         raise CorruptRun(f"run file corrupt: {path} has changed since the run wrote it")  # pragma: no cover
+
+
+def parse_files(progress: Mapping[str, Any], where: Path) -> tuple[dict[str, str] | None, dict[str, str]]:
+    """The ``files`` record of ``progress.json`` and its ``pending`` entries, checked for types.
+
+    Args:
+        progress: what ``progress.json`` holds.
+        where: the ``progress.json`` file, for the message.
+
+    Returns:
+        The SHA-256 of each covered file by its path in the folder (None: a folder of an older gbds, with
+        no record), and the next SHA-256 of the files being rewritten.
+    """
+    out: list[dict[str, str]] = []
+    for key in ("files", "pending"):
+        record = progress.get(key, {})
+        if not isinstance(record, dict) or not all(
+            isinstance(k, str) and _inside(k) and _is_digest(v) for k, v in record.items()
+        ):
+            raise CorruptRun(f"{where}: {key!r} must map paths inside the folder to SHA-256 digests")
+        out.append(record)
+    return (out[0] if "files" in progress else None), out[1]
+
+
+def _inside(rel: str) -> bool:
+    """Whether ``rel`` names a file inside the folder (relative, with no ``..``)."""
+    parts = Path(rel).parts
+    return bool(parts) and not Path(rel).is_absolute() and ".." not in parts
+
+
+def _read_own(path: Path) -> bytes:
+    """A run folder's file, never through a symbolic link (a received folder's link may name any file)."""
+    fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_CLOEXEC)
+    with os.fdopen(fd, "rb") as fh:
+        return fh.read()
+
+
+def check_files(folder: Path, files: Mapping[str, str], pending: Mapping[str, str]) -> dict[str, str]:
+    """Every file of the ``files`` record is there, a file of the folder's own, with its SHA-256.
+
+    Args:
+        folder: the run folder.
+        files: the recorded SHA-256 by path in the folder.
+        pending: the next SHA-256 of files being rewritten (either is accepted).
+
+    Returns:
+        The record as the files are now (a pending SHA-256 where the file holds it).
+
+    Raises:
+        CorruptRun: a file is missing, a link, or has changed; the message names it.
+    """
+    now = {}
+    for rel, digest in files.items():
+        path = folder / rel
+        try:
+            actual = sha256(_read_own(path))
+        except FileNotFoundError:
+            raise CorruptRun(f"{folder}: {rel} is missing (progress.json records it)") from None
+        except OSError as exc:
+            raise CorruptRun(f"cannot read {path}: {exc.strerror} (a link is not followed)") from None
+        if actual not in (digest, pending.get(rel)):
+            raise CorruptRun(
+                f"{path} has changed since the run wrote it (its SHA-256 is not the one progress.json "
+                "records): gbds refuses an edited run folder; explore the run anew"
+            )
+        now[rel] = actual
+    return now
+
+
+def current_files(folder: Path) -> dict[str, str]:
+    """The ``files`` record of a folder as its files are now: ``config.json`` and every copy.
+
+    Args:
+        folder: the run folder.
+
+    Returns:
+        The SHA-256 of each file but the records, the samples and the checkpoints, by path in the folder.
+    """
+    out = {}
+    for path in sorted(folder.rglob("*")):
+        rel = path.relative_to(folder)
+        if rel.parts[0] in _DATA_FOLDERS or str(rel) in RECORDS or path.name.endswith(".tmp"):
+            continue
+        if path.is_file() and not path.is_symlink():
+            out[rel.as_posix()] = sha256(path.read_bytes())
+    return out

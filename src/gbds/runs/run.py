@@ -213,7 +213,7 @@ def check_explorer(run: RunFolder, explorer: Explorer) -> None:
         differ = sorted(k for k in stored.keys() | current.keys() if stored.get(k) != current.get(k))
         raise RunError(
             f"{run.path} was explored with other explorer parameters than this gbds builds from its config "
-            f"({', '.join(differ)}); explore it anew, or set them in config.json"
+            f"({', '.join(differ)}); explore it anew"
         )
 
 
@@ -230,10 +230,11 @@ def resume(
     run (with ``samples`` from the start, when extended).
 
     The folder's lock is taken first (:class:`~gbds.exceptions.RunLocked` while another process writes
-    it) and every chunk and checkpoint is verified (:meth:`RunFolder.verify`). Extending a run keeps
-    its samples and learner bit for bit; its learning curve loses the entry at the old sample count when
-    that count is not on the ``eval_every`` grid (a run made with ``samples`` from the start has none
-    there), and the old final checkpoint is dropped like any resume point not kept.
+    it) and every chunk and checkpoint is verified (:meth:`RunFolder.verify`). A run goes on from its
+    last checkpoint on the block grid (:func:`resume_point`), so that an extended run, whatever its old
+    length, ends with the samples, chunks, checkpoints and learning curve of the run made with
+    ``samples`` from the start (:func:`curve_until`). A run killed after its last commit is completed
+    (what it left removed, its metrics written) instead of run again.
 
     Args:
         run_dir: the run folder.
@@ -259,29 +260,78 @@ def resume(
             config = dataclasses.replace(config, samples=samples)
         run.verify()
         if run.n_samples >= config.samples:
-            for f in run.path.rglob("*.tmp"):  # left by a kill after the last commit
-                f.unlink()
-            raise RunError(
-                f"{run.path}: the run already has all its {old} samples; give a larger sample count "
-                "(--samples N) to extend it"
-            )
+            if run.finished(config.samples):
+                raise RunError(
+                    f"{run.path}: the run already has all its {old} samples; give a larger sample count "
+                    "(--samples N) to extend it"
+                )
+            return _complete(run, config)
         built = components if components is not None else run_components(run, config)
         loop = Loop(dataclasses.replace(built, config=config), compiled)
         check_explorer(run, loop.explorer)
-        n = run.checkpoints[-1] if run.checkpoints else 0
+        n = resume_point(run, config)
         _check_disk(run.path, config, loop.robot, n)
-        evaluations = [e for e in run.evaluations if e["samples"] <= n]
         if config.samples > old:
             run.update_config(samples=config.samples)
-            if old % config.eval_every:  # made only because the run ended there
-                evaluations = [e for e in evaluations if e["samples"] != old]
         if n:
             loop.set_state(run.checkpoint(n))
             if loop.t != n:
                 raise CorruptRun(f"{run.path}: checkpoint {n} holds the state after {loop.t} samples")
-            loop.evaluations = evaluations
+            loop.evaluations = curve_until(run.evaluations, n, config)
         run.truncate(n)
         return _drive(loop, run, observer, observe_every, progress, built.eval_note)
+
+
+def resume_point(run: RunFolder, config: RunConfig) -> int:
+    """Where a run goes on from: its last checkpoint on the block grid of ``config`` (an extended run's
+    old end may lie between two blocks of the longer run: it goes on from the checkpoint before, so that
+    its chunks, checkpoints and learning curve are those of the run made that long).
+
+    Args:
+        run: the run folder.
+        config: the run's config (with its new sample count, when extended).
+
+    Returns:
+        The checkpoint's sample count (0: from the start).
+    """
+    block = block_size(config)
+    return max((c for c in run.checkpoints if c % block == 0 and c < config.samples), default=0)
+
+
+def curve_until(evaluations: list[dict[str, Any]], n: int, config: RunConfig) -> list[dict[str, Any]]:
+    """The learning curve of the run made with ``config`` up to sample ``n``: its points on the
+    ``eval_every`` grid (a point at a shorter run's end, off the grid, is not one of them).
+
+    Args:
+        evaluations: the run folder's learning curve.
+        n: the sample count it goes on from.
+        config: the run's config.
+
+    Returns:
+        The points at or before ``n``.
+    """
+    return [e for e in evaluations if e["samples"] <= n and e["samples"] % config.eval_every == 0]
+
+
+def _complete(run: RunFolder, config: RunConfig) -> RunResult:
+    """End a run killed after its last commit: remove what it left, write its metrics."""
+    for f in run.leftovers():
+        f.unlink(missing_ok=True)
+    throughput = run.metrics().get("throughput")
+    run.update_metrics(evaluations=run.evaluations, throughput=throughput)
+    learner = learner_at(run)
+    resolved = run.config.get("resolved")
+    names = resolved.get("eval_targets") if isinstance(resolved, dict) else None
+    return RunResult(
+        run.path,
+        run.n_samples,
+        0.0,
+        0.0,
+        getattr(learner, "n_prototypes", None),
+        run.evaluations,
+        learner,
+        str(names[0]) if isinstance(names, list) and names else None,
+    )
 
 
 def _drive(
@@ -300,6 +350,10 @@ def _drive(
     loop.compiled_path()  # compiles its kernels (or loads them from the cache) outside the timing
     started, t0 = time.perf_counter(), loop.t
 
+    def throughput(t: int) -> dict[str, Any]:
+        seconds = time.perf_counter() - started
+        return {"samples": t - t0, "seconds": seconds, "samples_per_second": _rate(t - t0, seconds)}
+
     def on_block(t: int, buf: dict[str, NDArray[Any]]) -> None:
         if t % config.eval_every == 0 or t == total:
             loop.evaluations.append(loop.evaluate())
@@ -307,7 +361,8 @@ def _drive(
             checkpoint = t % config.checkpoint_every == 0 or t == total or t in keep
             previous = [c for c in run.checkpoints if c not in keep] if checkpoint else []
             state = loop.state() if checkpoint else None
-            run.commit(_stored(buf), state, drop_checkpoints=tuple(previous), evaluations=loop.evaluations)
+            metrics = {"throughput": throughput(t)} if t == total else None  # the end: one commit
+            run.commit(_stored(buf), state, tuple(previous), loop.evaluations, metrics)
         if progress is not None:
             progress(t, total)
 
@@ -318,25 +373,22 @@ def _drive(
     finally:
         if observer is not None:
             observer.close()
-    seconds = time.perf_counter() - started
-    done = loop.t - t0
-    result = RunResult(
+    measured = throughput(loop.t) if run is None else run.metrics()["throughput"]
+    return RunResult(
         run.path if run else None,
         loop.t,
-        seconds,
-        done / seconds if seconds > 0 else float("inf"),
+        measured["seconds"],
+        measured["samples_per_second"],
         getattr(loop.learner, "n_prototypes", None),
         loop.evaluations,
         loop.learner,
         next(iter(loop.eval_sets), None),
         eval_note,
     )
-    if run is not None:
-        run.update_metrics(
-            evaluations=loop.evaluations,
-            throughput={"samples": done, "seconds": seconds, "samples_per_second": result.samples_per_second},
-        )
-    return result
+
+
+def _rate(samples: int, seconds: float) -> float:
+    return samples / seconds if seconds > 0 else float("inf")
 
 
 def _compile(loop: Loop) -> None:
