@@ -199,6 +199,21 @@ def runs(folder: Path) -> dict[str, str]:
     (d / "config.json").write_text("[1, 2, 3]")
     d = copy("metrics_types")
     (d / "metrics.json").write_text(json.dumps({"evaluations": "none"}))
+    d = copy("edited_config")
+    cfg = json.loads((d / "config.json").read_text())
+    (d / "config.json").write_text(json.dumps({**cfg, "sigma": 0.5}))
+    d = copy("edited_urdf")
+    (d / "robot.urdf").write_text((d / "robot.urdf").read_text().replace("<robot", "<robot ", 1))
+    d = copy("linked_urdf")
+    (d / "robot.urdf").rename(d / "robot.bak")
+    (d / "robot.urdf").symlink_to(d / "robot.bak")
+    victim = Path(write(folder, "victim.txt", "precious"))
+    d = copy("planted_lock")
+    (d / "lock").unlink(missing_ok=True)
+    (d / "lock").symlink_to(victim)
+    d = copy("planted_tmp")
+    for name in ("progress.json.tmp", "config.json.tmp", "metrics.json.tmp"):
+        (d / name).symlink_to(victim)
     for name in (
         "truncated_chunk",
         "foreign_chunk",
@@ -209,10 +224,32 @@ def runs(folder: Path) -> dict[str, str]:
         "config_types",
         "config_list",
         "metrics_types",
+        "edited_config",
+        "edited_urdf",
+        "linked_urdf",
+        "planted_lock",
+        "planted_tmp",
     ):
         out[name] = str(folder / name)
     out["file"] = write(folder, "a_file", "x")
+    out["victim"] = str(victim)
+    out["deep_obstacles"] = write(folder, "deep.json", "[" * 100_000 + "]" * 100_000)
+    read_only = folder / "read-only"
+    read_only.mkdir()
+    read_only.chmod(0o555)
+    # root writes into any folder: a folder of a read-only file system refuses it too
+    out["read_only"] = str(read_only if not os.access(read_only, os.W_OK) else Path("/sys"))
     return out
+
+
+def _untouched(victim: str, argv: list[str]) -> None:
+    """Run ``argv``; raise when it fails or changes the file ``victim``."""
+    before = Path(victim).read_bytes()
+    code, _, err = run_cli(argv)
+    if code != 0:
+        raise RuntimeError(f"exit {code}: {err.strip()}")
+    if Path(victim).read_bytes() != before:
+        raise RuntimeError(f"{victim} was written through a link")
 
 
 def cases(f: dict[str, str], r: dict[str, str], tmp: Path) -> list[Case]:
@@ -380,6 +417,54 @@ def cases(f: dict[str, str], r: dict[str, str], tmp: Path) -> list[Case]:
         "plot: a chunk of another run",
         ["plot", r["foreign_chunk"], "--out", str(tmp / "p")],
     )
+    g = "run folder integrity"
+    add(
+        g,
+        "resume: config.json with an edited sigma",
+        ["explore", "coman", "--resume", "--out", r["edited_config"]],
+    )
+    add(g, "evaluate: config.json with an edited sigma", ["evaluate", r["edited_config"], "--no-workspace"])
+    add(g, "evaluate: robot.urdf copy edited", ["evaluate", r["edited_urdf"], "--no-workspace"])
+    add(g, "evaluate: robot.urdf copy a symbolic link", ["evaluate", r["linked_urdf"], "--no-workspace"])
+    add(
+        g,
+        "resume: lock a planted symbolic link",
+        ["explore", "coman", "--resume", "--out", r["planted_lock"], "--samples", "900", "--quiet"],
+    )
+    add(
+        g,
+        "resume: progress/config/metrics .tmp planted links (the target is left alone)",
+        lambda: _untouched(
+            r["victim"],
+            ["explore", "coman", "--resume", "--out", r["planted_tmp"], "--samples", "900", "--quiet"],
+        ),
+        "ok",
+    )
+    g = "writes and huge inputs"
+    add(g, "export into a missing folder", ["export", r["good"], str(tmp / "no" / "m.npz")])
+    add(g, "export onto a folder", ["export", r["good"], str(tmp / "out")])
+    add(g, "export into a read-only folder", ["export", r["good"], str(Path(r["read_only"]) / "m.npz")])
+    add(
+        g,
+        "ik --out into a read-only folder",
+        ["ik", r["good"], "--target", "0.2,0.1,0.3", "--out", str(Path(r["read_only"]) / "q.csv")],
+    )
+    add(
+        g,
+        "explore --obstacles nested 10^5 deep",
+        [
+            "explore",
+            "coman",
+            "--samples",
+            "100",
+            "--quiet",
+            "--collisions",
+            "all",
+            "--obstacles",
+            r["deep_obstacles"],
+        ],
+    )
+    add(g, "load_obstacles of JSON nested 10^5 deep", lambda: gbds.load_obstacles(r["deep_obstacles"]))
     g = "evaluate, replay, plot, workspace"
     add(g, "evaluate of no folder", ["evaluate", str(tmp / "nothing")])
     add(g, "evaluate of a file", ["evaluate", r["file"]])

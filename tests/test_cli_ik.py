@@ -2,15 +2,24 @@
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
+import errno
+import io
 import json
+import os
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
+from gbds import _io
+from gbds.cli import ik as cli_ik
 from gbds.cli.ik import DEFAULT_REFINE, DEFAULT_TOL
 from gbds.cli.main import main
+from gbds.exceptions import GbdsWarning
 from gbds.ik.solver import LearnedIK
 from gbds.robot.model import Robot
 from gbds.runs.config import RunConfig
@@ -226,8 +235,77 @@ def test_out_into_a_missing_folder(
     out = tmp_path / "no" / "q.csv"
     assert main(["ik", str(model_file), "--target", "1,2,3", "--out", str(out)]) == 2
     assert capsys.readouterr().err.endswith(
-        f"gbds: error: cannot write --out {out}: its folder does not exist\n"
+        f"gbds: error: --out: cannot write {out}: its folder {out.parent} does not exist\n"
     )
+
+
+@pytest.fixture
+def read_only(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
+    """A folder this user cannot write (for root, who writes anyway, the refusal the kernel gives others)."""
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    folder.chmod(0o555)
+    if os.access(folder, os.W_OK):
+        create = _io._create_exclusive
+
+        def refused(tmp: Path) -> int:
+            if tmp.parent == folder:
+                raise PermissionError(errno.EACCES, "Permission denied")
+            return create(tmp)
+
+        monkeypatch.setattr(_io, "_create_exclusive", refused)
+    yield folder
+    folder.chmod(0o755)
+
+
+def test_export_and_ik_write_errors_are_one_line(
+    run_dir: Path, model_file: Path, tmp_path: Path, read_only: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    missing, folder = tmp_path / "no" / "m.npz", tmp_path / "a-folder"
+    folder.mkdir()
+    for out, why in (
+        (missing, f"its folder {missing.parent} does not exist"),
+        (folder, "it is a folder"),
+        (read_only / "m.npz", f"{read_only} is not writable"),
+    ):
+        assert main(["export", str(run_dir), str(out)]) == 2
+        assert capsys.readouterr().err == f"gbds: error: cannot write {out}: {why}\n"
+    out = read_only / "q.csv"
+    assert main(["ik", str(model_file), "--target", "1,2,3", "--out", str(out)]) == 2
+    assert capsys.readouterr().err.endswith(
+        f"gbds: error: --out: cannot write {out}: {read_only} is not writable\n"
+    )
+    assert folder.is_dir() and not list(read_only.iterdir()) and not list(tmp_path.rglob("*.tmp"))
+
+
+def test_ik_in_batches_gives_the_answers_of_one_solve(
+    model_file: Path, targets_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    ik = LearnedIK.from_file(model_file)
+    X = np.loadtxt(targets_file, delimiter=",", skiprows=1)
+    whole = ik.solve(X, refine="jacobian")
+    monkeypatch.setattr(cli_ik, "BATCH", 2)  # 7 targets: batches of 2, 2, 2, 1
+    parts = cli_ik.solve_in_batches(ik, X, refine="jacobian")
+    for field in dataclasses.fields(whole):
+        a, b = getattr(whole, field.name), getattr(parts, field.name)
+        assert (a is None and b is None) or np.array_equal(a, b), field.name
+    outputs = {}
+    for batch in (2, 10_000):
+        monkeypatch.setattr(cli_ik, "BATCH", batch)
+        for flag in ("--json", "--out"):
+            out = tmp_path / f"{batch}.csv"
+            argv = ["ik", str(model_file), "--targets", str(targets_file), "--refine", "jacobian"]
+            argv += ["--json"] if flag == "--json" else ["--out", str(out)]
+            buffer = io.StringIO()
+            with contextlib.redirect_stdout(buffer), pytest.warns(GbdsWarning, match="outside"):
+                assert main(argv) == 0
+            outputs[batch, flag] = buffer.getvalue().replace(str(out), "OUT")
+            if flag == "--out":
+                outputs[batch, "csv"] = out.read_text()
+    for key in ("--json", "--out", "csv"):
+        assert outputs[2, key] == outputs[10_000, key], key
+    rows = json.loads(outputs[2, "--json"])["rows"]
+    assert len(rows) == len(X) and [r["q"] for r in rows] == whole.q.tolist()
 
 
 # -- a task space with orientation --------------------------------------------------------------------------

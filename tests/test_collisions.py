@@ -177,3 +177,8 @@ def test_a_mesh_obstacle_is_copied_with_its_file_and_checks_the_same(tmp_path: P
     assert checker is not None
     q_plus, _, cut = checker.last_free(np.zeros(2), np.array([1.2, 0.0]))
     assert cut and math.asin(0.55) - DEFAULT_TOL <= q_plus[0] <= math.asin(0.55)
+    # the mesh copy moved 0.2 m, or scaled: the folder is refused, naming the copy
+    mesh = tmp_path / "run" / "obstacles" / "00-wall.stl"
+    trimesh.creation.box(extents=(4.0, 1.0, 0.5)).apply_translation((0.0, 0.2, 0.0)).export(mesh)
+    with pytest.raises(CorruptRun, match=r"obstacles/00-wall\.stl has changed since the run wrote it"):
+        RunFolder.open(tmp_path / "run")

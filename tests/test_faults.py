@@ -16,6 +16,7 @@ import multiprocessing
 import os
 import shutil
 import signal
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -271,3 +272,135 @@ def test_each_bad_file_is_named_by_every_reader(
         with pytest.raises(error, match=name):
             read()
     assert RunFolder.open(runs[0]).n_samples == 600  # the original is untouched
+
+
+def killed_extending(out: Path, samples: int, k: int, after_tmp: bool) -> None:
+    """Extend the run in ``out`` to ``samples``, SIGKILLed at the k-th file commit (as :func:`killed_at`)."""
+    original = _io.atomic_write_bytes
+    calls = [0]
+
+    def commit(path: Path, data: bytes) -> None:
+        calls[0] += 1
+        if calls[0] == k:
+            if after_tmp:
+                path.with_name(path.name + ".tmp").write_bytes(data)
+            os.kill(os.getpid(), signal.SIGKILL)
+        original(path, data)
+
+    _io.atomic_write_bytes = commit  # type: ignore[assignment]
+    resume(out, samples=samples)
+
+
+def finished_as(out: Path, samples: int) -> str:
+    """Run the user's command again until it has nothing to do; the run's digest."""
+    run = RunFolder.open(out)
+    if not run.finished(samples):
+        resume(out, samples=samples)
+    with pytest.raises(RunError, match="already has all its"):
+        resume(out, samples=samples)
+    assert RunFolder.open(out).finished(samples) and "throughput" in RunFolder.open(out).metrics()
+    return digest(out)
+
+
+@pytest.mark.parametrize("old", [50, 250])
+def test_an_extension_killed_at_any_commit_ends_as_the_run_made_that_long(
+    tmp_path: Path, targets: Path, old: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """From 50 samples (shorter than a block of the longer run: it starts again) and from 250 (between two
+    blocks: it goes on from 200), killed at every commit, the config's rewrite included."""
+    config = short("ds", targets)
+    explore(config, out=tmp_path / "reference")
+    reference = digest(tmp_path / "reference")
+    explore(dataclasses.replace(config, samples=old), out=tmp_path / "short")
+    shutil.copytree(tmp_path / "short", tmp_path / "counted")
+    calls = [0]
+    original = _io.atomic_write_bytes
+
+    def counting(path: Path, data: bytes) -> None:
+        calls[0] += 1
+        original(path, data)
+
+    with monkeypatch.context() as m:
+        m.setattr(_io, "atomic_write_bytes", counting)
+        resume(tmp_path / "counted", samples=600)
+    assert digest(tmp_path / "counted") == reference
+    full = RunFolder.open(tmp_path / "reference")
+    ext = RunFolder.open(tmp_path / "counted")
+    assert ext.chunks == full.chunks and ext.checkpoints == full.checkpoints
+    assert [e["samples"] for e in ext.evaluations] == [100, 200, 300, 400, 500, 600]
+    for k in range(1, calls[0] + 1):
+        out = tmp_path / f"k{k}"
+        shutil.copytree(tmp_path / "short", out)
+        assert in_child(killed_extending, out, 600, k, bool(k % 2)) == -signal.SIGKILL
+        assert finished_as(out, 600) == reference, k
+        assert RunFolder.open(out).leftovers() == []
+
+
+def killed_at_the_end(config: RunConfig, out: Path, superseded: int) -> None:
+    """Explore, SIGKILLed after the last commit, when the superseded checkpoint is about to be pruned."""
+    original = Path.unlink
+
+    def unlink(self: Path, missing_ok: bool = False) -> None:
+        if self.name == f"{superseded:010d}.npz":
+            os.kill(os.getpid(), signal.SIGKILL)
+        original(self, missing_ok)
+
+    Path.unlink = unlink  # type: ignore[method-assign]
+    explore(config, out=out)
+
+
+def test_a_kill_after_the_last_commit_is_completed_by_resume(
+    tmp_path: Path, targets: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    config = short("gb", targets)
+    explore(config, out=tmp_path / "reference")
+    assert in_child(killed_at_the_end, config, tmp_path / "r", 400) == -signal.SIGKILL
+    run = RunFolder.open(tmp_path / "r")
+    assert run.n_samples == 600 and "throughput" in run.metrics()  # the end is one commit, metrics in it
+    assert [p.name for p in run.leftovers()] == [f"{400:010d}.npz"] and not run.finished(600)
+    from gbds.cli.main import main
+
+    assert main(["explore", "--out", str(tmp_path / "r"), "--resume"]) == 0
+    assert "nothing to do" not in capsys.readouterr().out
+    assert finished_as(tmp_path / "r", 600) == digest(tmp_path / "reference")
+    assert not (tmp_path / "r" / "checkpoints" / f"{400:010d}.npz").exists()
+
+
+def a_long_run(config: RunConfig, out: Path) -> None:
+    explore(config, out=out)
+
+
+def test_a_reader_of_a_live_run_reads_one_commit(tmp_path: Path, targets: Path) -> None:
+    """evaluate_run while the run commits a block (and prunes a checkpoint) every few milliseconds."""
+    config = dataclasses.replace(
+        short("ds", targets), samples=300_000, checkpoint_every=100, eval_every=20_000
+    )
+    writer = FORK.Process(target=a_long_run, args=(config, tmp_path / "live"))
+    writer.start()
+    try:
+        reads = 0
+        while writer.is_alive() and reads < 25:
+            folder = tmp_path / "live"
+            if not (folder / "progress.json").exists() or not RunFolder.open(folder).checkpoints:
+                time.sleep(0.05)
+                continue
+            report = evaluate_run(folder, workspace=False)  # never "run file missing"
+            assert report["n_prototypes"] > 0
+            reads += 1
+        assert reads == 25, "the run ended before 25 reads"
+    finally:
+        writer.kill()
+        writer.join(30)
+
+
+def test_a_leftover_of_a_dead_creation_is_removed_at_once(tmp_path: Path, targets: Path) -> None:
+    dead = FORK.Process(target=os._exit, args=(0,))
+    dead.start()
+    dead.join(30)
+    sibling = tmp_path / f".r.creating-{dead.pid}-abcd1234"
+    (sibling / "samples").mkdir(parents=True)  # as a creation killed before its lock leaves it
+    explore(dataclasses.replace(short("ds", targets), samples=100), out=tmp_path / "r")
+    assert not sibling.exists()
+    (sibling / "samples").mkdir(parents=True)
+    resume(tmp_path / "r", samples=200)  # a resume of the name removes it too
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]

@@ -7,7 +7,9 @@ import dataclasses
 import errno
 import json
 import os
+import shutil
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -210,3 +212,97 @@ def test_a_run_too_large_for_the_disk_is_refused_before_it_starts(tmp_path: Path
     estimate = estimate_bytes(small(), build_robot(small()))
     assert 0.9 * written < estimate <= written
     assert estimate_bytes(dataclasses.replace(small(), samples=4000), build_robot(small())) > estimate
+
+
+def test_writes_never_follow_a_planted_link(tmp_path: Path) -> None:
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious")
+    explore(small(samples=1000), out=tmp_path / "r")
+    for name in ("progress.json.tmp", "config.json.tmp", "metrics.json.tmp"):
+        (tmp_path / "r" / name).symlink_to(victim)
+    resume(tmp_path / "r", samples=2000)  # rewrites config.json, progress.json and metrics.json
+    model = tmp_path / "MODEL.npz"
+    (tmp_path / "MODEL.npz.tmp").symlink_to(victim)
+    _io.atomic_write_bytes(model, b"model")
+    link = tmp_path / "link.bin"
+    link.symlink_to(victim)
+    _io.atomic_write_bytes(link, b"new")  # the link is replaced, not its target
+    assert victim.read_text() == "precious" and model.read_bytes() == b"model" and link.read_bytes() == b"new"
+    assert not link.is_symlink() and not list(tmp_path.rglob("*.tmp"))
+    lock = tmp_path / "r" / "lock"
+    lock.unlink()
+    lock.symlink_to(victim)
+    with pytest.raises(RunError, match=r"lock is a symbolic link: gbds never writes through one"):
+        resume(tmp_path / "r", samples=3000)
+    lock.unlink()
+    os.link(victim, lock)  # a hard link: truncating it would truncate the victim
+    with pytest.raises(RunError, match=r"lock is not a plain file of its own"):
+        resume(tmp_path / "r", samples=3000)
+    assert victim.read_text() == "precious"
+
+
+def test_an_edited_config_or_copy_is_refused_naming_the_file(tmp_path: Path) -> None:
+    from gbds.analysis.report import evaluate_run
+
+    explore(small(samples=1000), out=tmp_path / "ref")
+    progress = json.loads((tmp_path / "ref" / "progress.json").read_text())
+    assert sorted(progress["files"]) == ["config.json", "robot.urdf"]
+    edits = {
+        "config.json": lambda text: json.dumps({**json.loads(text), "sigma": 0.5}),
+        "robot.urdf": lambda text: text.replace("<robot", "<robot ", 1),
+    }
+    for name, edit in edits.items():
+        folder = tmp_path / name
+        shutil.copytree(tmp_path / "ref", folder)
+        text = (folder / name).read_text()
+        assert edit(text) != text
+        (folder / name).write_text(edit(text))
+        message = rf"{name.replace('.', '[.]')} has changed since the run wrote it"
+        with pytest.raises(CorruptRun, match=message):
+            RunFolder.open(folder)
+        with pytest.raises(CorruptRun, match=message):
+            resume(folder, samples=2000)
+        with pytest.raises(CorruptRun, match=message):
+            evaluate_run(folder, workspace=False)
+        (folder / name).write_text(text)
+        assert RunFolder.open(folder).n_samples == 1000  # as it was: it opens again
+    (tmp_path / "ref" / "robot.urdf").rename(tmp_path / "ref" / "robot.bak")
+    (tmp_path / "ref" / "robot.urdf").symlink_to(tmp_path / "ref" / "robot.bak")
+    with pytest.raises(CorruptRun, match=r"robot\.urdf: .*a link is not followed"):
+        RunFolder.open(tmp_path / "ref")
+
+
+def killed_at_config(original: Callable[[Path, bytes], None], written: bool) -> Callable[[Path, bytes], None]:
+    """``atomic_write_bytes`` that ends the process at the write of config.json (after it, if ``written``)."""
+
+    def write(path: Path, data: bytes) -> None:
+        if path.name == "config.json":
+            if written:
+                original(path, data)
+            raise KeyboardInterrupt  # the process ends here: no later write
+        original(path, data)
+
+    return write
+
+
+def test_a_kill_while_config_json_is_rewritten_leaves_a_folder_that_opens(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """An extension from 1200 (its curve has a point at 1200, off the longer run's grid) killed before or
+    after the config's rewrite: the folder opens, and the run ends as the one made with 2000."""
+    explore(small(), out=tmp_path / "full")
+    for written in (False, True):
+        out = tmp_path / str(written)
+        explore(small(samples=1200), out=out)
+        monkeypatch.setattr(_io, "atomic_write_bytes", killed_at_config(_io.atomic_write_bytes, written))
+        with pytest.raises(KeyboardInterrupt):
+            resume(out, samples=2000)
+        monkeypatch.undo()
+        run = RunFolder.open(out)  # the record names the config's next SHA-256 as pending
+        assert json.loads((out / "progress.json").read_text())["pending"]
+        assert json.loads((out / "config.json").read_text())["samples"] == (2000 if written else 1200)
+        assert [e["samples"] for e in run.evaluations] == [500, 1000, 1200]
+        resume(out, samples=2000)
+        a, b = RunFolder.open(tmp_path / "full"), RunFolder.open(out)
+        assert a.evaluations == b.evaluations and a.checkpoints == b.checkpoints and a.chunks == b.chunks
+        assert "pending" not in json.loads((out / "progress.json").read_text())

@@ -4,19 +4,23 @@ angles for targets, from a run folder or a model file); see docs/ik.md."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import inspect
+import json
 import math
+import textwrap
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from gbds._io import atomic_write_bytes
+from gbds._io import atomic_writer
 from gbds._typing import FloatArray
-from gbds.cli.options import PORT, Once, add_scene_options, print_json, scene_options
+from gbds.cli.options import PORT, Once, add_scene_options, scene_options
 from gbds.cli.values import floats, number, whole
-from gbds.exceptions import GbdsWarning, InvalidInput
+from gbds.exceptions import GbdsWarning, InvalidInput, WriteError
 from gbds.exploration.pose_targets import pose_targets
 from gbds.exploration.targets import load_targets
 from gbds.ik.solver import DEFAULT_STEPS, REFINE_MODES, IKSolution, LearnedIK
@@ -30,6 +34,8 @@ DEFAULT_REFINE: str = _SOLVE["refine"].default
 DEFAULT_TOL: float = _SOLVE["tol"].default
 #: ``--angle-tol`` [deg]: the solver's angle tolerance, shown in degrees.
 DEFAULT_ANGLE_TOL_DEG: float = round(math.degrees(_SOLVE["angle_tol"].default), 12)
+#: Targets ``gbds ik`` solves at once: its memory stays bounded whatever the number of targets.
+BATCH = 10_000
 #: The help text of ``--max-steps``.
 STEPS_HELP = (
     ", ".join(f"{DEFAULT_STEPS[m]} for {m}" for m in REFINE_MODES if DEFAULT_STEPS[m])
@@ -159,18 +165,17 @@ def summary_line(summary: dict[str, Any]) -> str:
     )
 
 
-def rows_of(X: FloatArray, s: IKSolution) -> list[dict[str, Any]]:
-    """One JSON-ready row per target.
+def rows_of(X: FloatArray, s: IKSolution) -> Iterator[dict[str, Any]]:
+    """One JSON-ready row per target, made as they are read (a million targets never all at once).
 
     Args:
         X: the targets (N, k) [m].
         s: their batch solution.
 
-    Returns:
+    Yields:
         Per target: ``target`` and ``position`` (task vectors), ``q``, ``reached``, ``error_m`` (the
         position error), for a task space with orientation ``angle_error_deg``, ``explored``, ``steps``.
     """
-    rows = []
     for i in range(len(X)):
         row: dict[str, Any] = {
             "target": X[i].tolist(),
@@ -182,13 +187,11 @@ def rows_of(X: FloatArray, s: IKSolution) -> list[dict[str, Any]]:
         if s.angle_error is not None:
             row["angle_error_deg"] = math.degrees(float(s.angle_error[i]))
         row.update(explored=bool(s.explored[i]), steps=int(s.steps[i]))
-        rows.append(row)
-    return rows
+        yield row
 
 
-def _print_rows(rows: list[dict[str, Any]]) -> None:
+def _print_rows(rows: Iterator[dict[str, Any]], angles: bool) -> None:
     """The terminal's table; for a task space with orientation the targets' positions and an angle column."""
-    angles = bool(rows) and "angle_error_deg" in rows[0]
     angle = f" {'angle [deg]':>11}" if angles else ""
     print(
         f"{'#':>4}  {'target [m]':<30} {'reached':<8} {'error [mm]':>11}{angle}  {'explored':<9} q [rad, m]"
@@ -203,31 +206,63 @@ def _print_rows(rows: list[dict[str, Any]]) -> None:
         )
 
 
+def _print_json(head: dict[str, Any], rows: Iterator[dict[str, Any]], summary: dict[str, Any]) -> None:
+    """``{**head, "rows": [...], "summary": ...}`` as :func:`print_json` prints it, a row at a time."""
+    mark = "\u0000rows\u0000"
+    before, after = json.dumps({**head, "rows": mark, "summary": summary}, indent=2).split(f'"{mark}"')
+    print(before + "[")
+    for i, row in enumerate(rows):
+        print(("," if i else "") + textwrap.indent(json.dumps(row, indent=2), "    "), end="\n")
+    print("  ]" + after)
+
+
+def solve_in_batches(ik: LearnedIK, X: FloatArray, **options: Any) -> IKSolution:
+    """``ik.solve(X, **options)``, :data:`BATCH` targets at a time: the solver's memory stays bounded
+    whatever the number of targets (its answers are the same: each target is solved on its own).
+
+    Args:
+        ik: the solver.
+        X: the targets (N, k).
+        options: :meth:`~gbds.ik.solver.LearnedIK.solve`'s options.
+
+    Returns:
+        The batch solution of all N targets.
+    """
+    parts = [ik.solve(X[i : i + BATCH], **options) for i in range(0, len(X), BATCH)]
+    if len(parts) == 1:
+        return parts[0]
+    joined: dict[str, Any] = {
+        f.name: None
+        if getattr(parts[0], f.name) is None
+        else np.concatenate([getattr(p, f.name) for p in parts])
+        for f in dataclasses.fields(IKSolution)
+    }
+    return IKSolution(**joined)
+
+
 def write_csv(path: Path, joint_names: tuple[str, ...], s: IKSolution) -> None:
-    """The solutions as a CSV file, written atomically: the joint names then ``reached,error_m,explored``
-    as header (with ``angle_error_deg`` after ``error_m`` for a task space with orientation), one row per
-    target (q [rad, m], 1/0, [m], ([deg],) 1/0).
+    """The solutions as a CSV file, written atomically a row at a time: the joint names then
+    ``reached,error_m,explored`` as header (with ``angle_error_deg`` after ``error_m`` for a task space with
+    orientation), one row per target (q [rad, m], 1/0, [m], ([deg],) 1/0).
 
     Args:
         path: the file.
         joint_names: the robot's joint names (n).
         s: the batch solution.
     """
-    if path.is_dir():
-        raise InvalidInput(f"--out {path} is a folder, not a file")
     angle = [] if s.angle_error is None else ["angle_error_deg"]
-    lines = [",".join([*joint_names, "reached", "error_m", *angle, "explored"])]
     angles = [None] * len(s.q) if s.angle_error is None else s.angle_error
-    for q, reached, error, a, explored in zip(s.q, s.reached, s.error, angles, s.explored, strict=True):
-        values = [repr(float(v)) for v in q]
-        degrees = [] if a is None else [repr(math.degrees(float(a)))]
-        lines.append(",".join([*values, str(int(reached)), repr(float(error)), *degrees, str(int(explored))]))
     try:
-        atomic_write_bytes(path, ("\n".join(lines) + "\n").encode())
-    except FileNotFoundError:
-        raise InvalidInput(f"cannot write --out {path}: its folder does not exist") from None
-    except PermissionError:
-        raise InvalidInput(f"cannot write --out {path}: permission denied") from None
+        with atomic_writer(path) as fh:
+            fh.write((",".join([*joint_names, "reached", "error_m", *angle, "explored"]) + "\n").encode())
+            rows = zip(s.q, s.reached, s.error, angles, s.explored, strict=True)
+            for q, reached, error, a, explored in rows:
+                values = [repr(float(v)) for v in q]
+                degrees = [] if a is None else [repr(math.degrees(float(a)))]
+                line = [*values, str(int(reached)), repr(float(error)), *degrees, str(int(explored))]
+                fh.write((",".join(line) + "\n").encode())
+    except WriteError as exc:
+        raise type(exc)(f"--out: {exc}") from None
 
 
 def cmd_ik(args: argparse.Namespace) -> int:
@@ -245,7 +280,9 @@ def cmd_ik(args: argparse.Namespace) -> int:
     ik = load_source(args.source)
     X = targets_of(args, ik)
     angle_tol = math.radians(args.angle_tol)
-    s = ik.solve(X, refine=args.refine, tol=args.tol, max_steps=args.max_steps, angle_tol=angle_tol)
+    s = solve_in_batches(
+        ik, X, refine=args.refine, tol=args.tol, max_steps=args.max_steps, angle_tol=angle_tol
+    )
     summary = summary_of(s, args.tol, angle_tol)
     if summary["outside"]:
         n = summary["outside"]
@@ -259,18 +296,15 @@ def cmd_ik(args: argparse.Namespace) -> int:
         write_csv(args.out, ik.robot.joint_names, s)
     rows = rows_of(X, s)
     if args.json:
-        print_json(
-            {
-                "source": str(ik.source),
-                "refine": args.refine,
-                "joint_names": list(ik.robot.joint_names),
-                "coordinates": list(ik.robot.task_space.coordinate_names),
-                "rows": rows,
-                "summary": summary,
-            }
-        )
+        head = {
+            "source": str(ik.source),
+            "refine": args.refine,
+            "joint_names": list(ik.robot.joint_names),
+            "coordinates": list(ik.robot.task_space.coordinate_names),
+        }
+        _print_json(head, rows, summary)
     else:
-        _print_rows(rows)
+        _print_rows(rows, s.angle_error is not None)
         print(summary_line(summary))
         if args.out is not None:
             print(f"wrote {args.out}")

@@ -250,4 +250,6 @@ def load_obstacles(path: str | Path) -> Obstacles:
         data = json.loads(text, parse_constant=lambda c: math.nan)  # NaN and Infinity: refused below
     except json.JSONDecodeError as exc:
         raise ObstacleFileError(f"{path}: not JSON: {exc}") from None
+    except RecursionError:  # Python's parser recurses once per level of nesting
+        raise ObstacleFileError(f"{path}: nested too deeply to be an obstacles file") from None
     return _Reader(path).scene(data)

@@ -5,8 +5,9 @@ The folder's files (its copies, ``config.json``, ``progress.json``, the empty ``
 the sibling is renamed to ``NAME`` in one step: a process killed at any moment of the creation leaves no
 folder at ``NAME`` (only the sibling), and of two processes creating the same folder exactly one
 succeeds; the other's rename finds a folder there and it gets "already holds a run". A sibling left by a
-killed creation is removed by the next creation of the same name once it is unlocked and a minute old
-(younger ones may belong to a creation under way).
+killed creation is removed by the next creation or resume of the same name once its creator (the pid in
+its name) is dead, or it has been unlocked for a minute (a sibling is unlocked only for the moment between
+its mkdir and its lock).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from gbds.exceptions import RunError
 from gbds.runs.lock import FolderLock, is_locked
 from gbds.runs.records import sha256
 
-__all__ = ["new_folder"]
+__all__ = ["new_folder", "remove_leftovers"]
 
 #: Seconds after which an unlocked, half-built sibling counts as left by a killed creation.
 LEFTOVER_AGE = 60.0
@@ -50,7 +51,7 @@ def new_folder(
     parent = path.absolute().parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
-        _remove_leftovers(parent, path.name)
+        remove_leftovers(path)
         tmp = parent / f".{path.name}.creating-{os.getpid()}-{secrets.token_hex(4)}"
         tmp.mkdir()
     except OSError as exc:
@@ -108,13 +109,32 @@ def _rename_into_place(tmp: Path, path: Path) -> None:
     _io.sync_folder(path.absolute().parent)
 
 
-def _remove_leftovers(parent: Path, name: str) -> None:
-    """Remove half-built siblings of ``name`` left by killed creations (unlocked, a minute old)."""
+def remove_leftovers(path: Path) -> None:
+    """Remove the half-built siblings of the run folder ``path`` that killed creations left: those whose
+    creator (the pid in their name) is dead, and those unlocked for a minute (a pid reused since).
+
+    Args:
+        path: the run folder (being created, or resumed).
+    """
     now = time.time()
-    for sibling in parent.glob(f".{name}.creating-*"):
+    for sibling in path.absolute().parent.glob(f".{path.name}.creating-*"):
         try:
             old = now - sibling.stat().st_mtime > LEFTOVER_AGE
         except OSError:
             continue
-        if old and sibling.is_dir() and not is_locked(sibling):
-            shutil.rmtree(sibling, ignore_errors=True)
+        if sibling.is_dir() and not sibling.is_symlink() and not is_locked(sibling):
+            if old or not _alive(sibling.name.rsplit("-", 2)[-2]):
+                shutil.rmtree(sibling, ignore_errors=True)
+
+
+def _alive(pid: str) -> bool:
+    """Whether the process ``pid`` (as a sibling's name gives it) may still be running."""
+    if not pid.isdigit():
+        return False
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True  # another user's process: alive
+    return True

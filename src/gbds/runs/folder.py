@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 
 from gbds import _io
 from gbds.exceptions import CorruptRun, RunError
-from gbds.runs.creation import new_folder
+from gbds.runs.creation import new_folder, remove_leftovers
 from gbds.runs.lock import FolderLock, is_locked
 from gbds.runs.records import (
     Checkpoint,
@@ -121,6 +121,8 @@ class RunFolder:
         if not (path / "config.json").is_file():
             raise CorruptRun(f"{path} is not a run folder: config.json is missing")
         lock = FolderLock.acquire(path) if write else None
+        if lock is not None:
+            remove_leftovers(path)
         try:
             run = cls._snapshot(path, lock)
             if write and run.run_id is None:  # a run folder of an older gbds: it gets an id now

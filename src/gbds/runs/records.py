@@ -273,6 +273,8 @@ def read_json(path: Path) -> Any:
         raise CorruptRun(f"{path.parent} is not a run folder: {path.name} is missing") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise CorruptRun(f"{path} is unreadable or not JSON: {exc}") from None
+    except RecursionError:  # Python's parser recurses once per level of nesting
+        raise CorruptRun(f"{path} is nested too deeply to be a run folder's file") from None
 
 
 def _load(data: bytes, path: Path) -> dict[str, NDArray[Any]]:
@@ -452,11 +454,11 @@ def current_files(folder: Path) -> dict[str, str]:
     Returns:
         The SHA-256 of each file but the records, the samples and the checkpoints, by path in the folder.
     """
-    out = {}
+    out, root = {}, folder.resolve()
     for path in sorted(folder.rglob("*")):
         rel = path.relative_to(folder)
         if rel.parts[0] in _DATA_FOLDERS or str(rel) in RECORDS or path.name.endswith(".tmp"):
             continue
-        if path.is_file() and not path.is_symlink():
-            out[rel.as_posix()] = sha256(path.read_bytes())
+        if path.is_file() and not path.is_symlink() and path.resolve().is_relative_to(root):
+            out[rel.as_posix()] = sha256(path.read_bytes())  # never a file outside the folder
     return out

@@ -265,7 +265,7 @@ def resume(
                     f"{run.path}: the run already has all its {old} samples; give a larger sample count "
                     "(--samples N) to extend it"
                 )
-            return _complete(run, config)
+            return _complete(run)
         built = components if components is not None else run_components(run, config)
         loop = Loop(dataclasses.replace(built, config=config), compiled)
         check_explorer(run, loop.explorer)
@@ -313,7 +313,7 @@ def curve_until(evaluations: list[dict[str, Any]], n: int, config: RunConfig) ->
     return [e for e in evaluations if e["samples"] <= n and e["samples"] % config.eval_every == 0]
 
 
-def _complete(run: RunFolder, config: RunConfig) -> RunResult:
+def _complete(run: RunFolder) -> RunResult:
     """End a run killed after its last commit: remove what it left, write its metrics."""
     for f in run.leftovers():
         f.unlink(missing_ok=True)
