@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import errno
-import io
 import json
 import os
 from collections.abc import Iterator
@@ -19,7 +17,6 @@ from gbds import _io
 from gbds.cli import ik as cli_ik
 from gbds.cli.ik import DEFAULT_REFINE, DEFAULT_TOL
 from gbds.cli.main import main
-from gbds.exceptions import GbdsWarning
 from gbds.ik.solver import LearnedIK
 from gbds.robot.model import Robot
 from gbds.runs.config import RunConfig
@@ -279,7 +276,11 @@ def test_export_and_ik_write_errors_are_one_line(
 
 
 def test_ik_in_batches_gives_the_answers_of_one_solve(
-    model_file: Path, targets_file: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    model_file: Path,
+    targets_file: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
 ) -> None:
     ik = LearnedIK.from_file(model_file)
     X = np.loadtxt(targets_file, delimiter=",", skiprows=1)
@@ -296,10 +297,10 @@ def test_ik_in_batches_gives_the_answers_of_one_solve(
             out = tmp_path / f"{batch}.csv"
             argv = ["ik", str(model_file), "--targets", str(targets_file), "--refine", "jacobian"]
             argv += ["--json"] if flag == "--json" else ["--out", str(out)]
-            buffer = io.StringIO()
-            with contextlib.redirect_stdout(buffer), pytest.warns(GbdsWarning, match="outside"):
-                assert main(argv) == 0
-            outputs[batch, flag] = buffer.getvalue().replace(str(out), "OUT")
+            assert main(argv) == 0
+            printed = capsys.readouterr()
+            assert "outside the region the run explored" in printed.err
+            outputs[batch, flag] = printed.out.replace(str(out), "OUT")
             if flag == "--out":
                 outputs[batch, "csv"] = out.read_text()
     for key in ("--json", "--out", "csv"):

@@ -208,8 +208,9 @@ def _print_rows(rows: Iterator[dict[str, Any]], angles: bool) -> None:
 
 def _print_json(head: dict[str, Any], rows: Iterator[dict[str, Any]], summary: dict[str, Any]) -> None:
     """``{**head, "rows": [...], "summary": ...}`` as :func:`print_json` prints it, a row at a time."""
-    mark = "\u0000rows\u0000"
-    before, after = json.dumps({**head, "rows": mark, "summary": summary}, indent=2).split(f'"{mark}"')
+    mark = "\u0000rows\u0000"  # no string of a head holds a NUL: the split is at the rows
+    text = json.dumps({**head, "rows": mark, "summary": summary}, indent=2)
+    before, after = text.split(json.dumps(mark))
     print(before + "[")
     for i, row in enumerate(rows):
         print(("," if i else "") + textwrap.indent(json.dumps(row, indent=2), "    "), end="\n")
