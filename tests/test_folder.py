@@ -268,7 +268,7 @@ def test_an_edited_config_or_copy_is_refused_naming_the_file(tmp_path: Path) -> 
         assert RunFolder.open(folder).n_samples == 1000  # as it was: it opens again
     (tmp_path / "ref" / "robot.urdf").rename(tmp_path / "ref" / "robot.bak")
     (tmp_path / "ref" / "robot.urdf").symlink_to(tmp_path / "ref" / "robot.bak")
-    with pytest.raises(CorruptRun, match=r"robot\.urdf: .*a link is not followed"):
+    with pytest.raises(CorruptRun, match=r"robot\.urdf is a symbolic link: .* gbds does not follow"):
         RunFolder.open(tmp_path / "ref")
 
 

@@ -22,6 +22,7 @@ then: from that commit on, an edit is refused.
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import io
 import json
@@ -435,7 +436,12 @@ def check_files(folder: Path, files: Mapping[str, str], pending: Mapping[str, st
         except FileNotFoundError:
             raise CorruptRun(f"{folder}: {rel} is missing (progress.json records it)") from None
         except OSError as exc:
-            raise CorruptRun(f"cannot read {path}: {exc.strerror} (a link is not followed)") from None
+            if exc.errno == errno.ELOOP:
+                raise CorruptRun(
+                    f"{path} is a symbolic link: a run folder's copies are its own files, and gbds does "
+                    "not follow a link a received folder holds"
+                ) from None
+            raise CorruptRun(f"cannot read {path}: {exc.strerror}") from None
         if actual not in (digest, pending.get(rel)):
             raise CorruptRun(
                 f"{path} has changed since the run wrote it (its SHA-256 is not the one progress.json "
