@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import importlib.util
+import json
 import sys
 from collections.abc import Iterator
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 import pytest
 
@@ -58,3 +60,12 @@ def coman() -> Robot:
 @pytest.fixture(scope="session")
 def planar20() -> Robot:
     return load_robot(DATA / "planar20.urdf", task_axes="xy")
+
+
+def as_written_by_an_older_gbds(run_dir: str | Path, config: dict[str, Any]) -> None:
+    """Write ``config`` as the config.json of a run folder of an older gbds, whose commit record has no
+    ``files`` (a folder of this gbds refuses an edited config.json)."""
+    (Path(run_dir) / "config.json").write_text(json.dumps(config))
+    progress = json.loads((Path(run_dir) / "progress.json").read_text())
+    progress.pop("files", None)
+    (Path(run_dir) / "progress.json").write_text(json.dumps(progress))

@@ -23,7 +23,7 @@ from gbds.runs.config import RunConfig
 from gbds.runs.copies import run_components
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import explore, resume
-from tests.conftest import DATA, example
+from tests.conftest import DATA, as_written_by_an_older_gbds, example
 from tests.test_run import all_bits, assert_identical
 
 ARM = str(DATA / "two_link_arm.urdf")
@@ -96,7 +96,7 @@ def test_coal_records_its_parameters_and_a_folder_without_a_backend_is_coal(tmp_
     rebuilt = run_components(RunFolder.open(tmp_path / "run")).checker
     assert isinstance(rebuilt, CoalBackend) and rebuilt.parameters() == {"tol": 1e-3, "step": 0.01}
     del record["backend"]  # what a run folder made before backends had names records
-    path.write_text(json.dumps(data))
+    as_written_by_an_older_gbds(tmp_path / "run", data)
     old = run_components(RunFolder.open(tmp_path / "run")).checker
     assert isinstance(old, CoalBackend) and old.parameters() == CoalBackend(robot, samples=0).parameters()
     assert old.key() == rebuilt.key()  # the same matrix, from the same copy
@@ -114,7 +114,7 @@ def test_an_unknown_backend_or_parameter_is_one_error_naming_the_valid_ones(tmp_
     path = tmp_path / "run" / "config.json"
     data = json.loads(path.read_text())
     data["resolved"]["collisions"]["backend"]["kind"] = "spheres"  # a run of a gbds with another backend
-    path.write_text(json.dumps(data))
+    as_written_by_an_older_gbds(tmp_path / "run", data)
     with pytest.raises(InvalidInput, match="unknown collision backend 'spheres'; valid: coal"):
         run_components(RunFolder.open(tmp_path / "run"))
 

@@ -19,7 +19,7 @@ from gbds.exploration.explorer import EVENT_HOME
 from gbds.runs.config import RunConfig
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import explore, resume
-from tests.conftest import DATA
+from tests.conftest import DATA, as_written_by_an_older_gbds
 
 
 def all_bits(run_dir: Path) -> dict[str, np.ndarray]:
@@ -179,14 +179,6 @@ def test_corrupt_folders_are_refused_by_name(tmp_path: Path) -> None:
     with pytest.raises(CorruptRun, match="config.json is missing"):
         RunFolder.open(tmp_path / "empty")
     assert issubclass(CorruptRun, GbdsError)
-
-
-def as_written_by_an_older_gbds(run_dir: Path, config: dict[str, object]) -> None:
-    """Write ``config`` as the config.json of a run folder of an older gbds (whose record has no files)."""
-    (run_dir / "config.json").write_text(json.dumps(config))
-    progress = json.loads((run_dir / "progress.json").read_text())
-    progress.pop("files", None)
-    (run_dir / "progress.json").write_text(json.dumps(progress))
 
 
 def test_a_run_with_other_explorer_parameters_is_not_continued(tmp_path: Path) -> None:

@@ -11,6 +11,7 @@ import pytest
 
 from gbds.experiments.sweep import Job, JobResult, executor_for, run_sweep
 from gbds.runs.config import RunConfig
+from tests.conftest import as_written_by_an_older_gbds
 
 
 def _jobs(tmp: Path) -> list[Job]:
@@ -73,7 +74,7 @@ def test_sweep_resumes_interrupted_runs_and_refuses_foreign_ones(tmp_path: Path)
     config_path = Path(job.out, "config.json")
     data = json.loads(config_path.read_text())
     record = {**data["resolved"]["explorer"], "step_width": 0.1}
-    config_path.write_text(json.dumps({**data, "resolved": {**data["resolved"], "explorer": record}}))
+    as_written_by_an_older_gbds(job.out, {**data, "resolved": {**data["resolved"], "explorer": record}})
     [res] = run_sweep([job])
     assert not res.ok and "other explorer parameters" in str(res.error) and "step_width" in str(res.error)
 

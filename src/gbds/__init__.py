@@ -29,6 +29,7 @@ from gbds.exceptions import (
     ShapeError,
     TargetSetNotFound,
     UnsupportedRobot,
+    WriteError,
     ViewerError,
     XacroError,
 )
@@ -110,6 +111,7 @@ __all__ = [
     "TargetSetNotFound",
     "TaskSpace",
     "UnsupportedRobot",
+    "WriteError",
     "ViewerError",
     "XacroError",
     "__version__",
