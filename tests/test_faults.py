@@ -18,6 +18,7 @@ import shutil
 import signal
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -78,8 +79,8 @@ def in_child(target: Callable[..., None], *args: Any) -> int:
     return proc.exitcode
 
 
-def killed_at(config: RunConfig, out: Path, k: int, after_tmp: bool) -> None:
-    """Explore into ``out``, SIGKILLed at the k-th file commit (before it, or with its .tmp written)."""
+def killed_at(k: int, after_tmp: bool, work: Callable[[], object]) -> None:
+    """Do ``work``, SIGKILLed at the k-th file commit (before it, or with its .tmp written)."""
     original = _io.atomic_write_bytes
     calls = [0]
 
@@ -95,10 +96,11 @@ def killed_at(config: RunConfig, out: Path, k: int, after_tmp: bool) -> None:
         original(path, data)
 
     _io.atomic_write_bytes = commit  # type: ignore[assignment]
-    explore(config, out=out)
+    work()
 
 
-def count_commits(config: RunConfig, out: Path, monkeypatch: pytest.MonkeyPatch) -> int:
+def count_commits(work: Callable[[], object], monkeypatch: pytest.MonkeyPatch) -> int:
+    """Do ``work``; the number of file commits it made."""
     calls = [0]
     original = _io.atomic_write_bytes
 
@@ -108,7 +110,7 @@ def count_commits(config: RunConfig, out: Path, monkeypatch: pytest.MonkeyPatch)
 
     with monkeypatch.context() as m:
         m.setattr(_io, "atomic_write_bytes", commit)
-        explore(config, out=out)
+        work()
     return calls[0]
 
 
@@ -129,7 +131,7 @@ def test_a_kill_at_any_commit_resumes_to_the_same_run(
     tmp_path: Path, targets: Path, method: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     config = short(method, targets)
-    commits = count_commits(config, tmp_path / "reference", monkeypatch)
+    commits = count_commits(partial(explore, config, out=tmp_path / "reference"), monkeypatch)
     reference = digest(tmp_path / "reference")
     assert commits >= 15  # copies, config, progress, 6 chunks, 3 checkpoints, 6 records, metrics
     for k in range(1, commits + 1):
@@ -137,7 +139,7 @@ def test_a_kill_at_any_commit_resumes_to_the_same_run(
         # order, only the explorer differs) each commit at one moment, alternating, which halves their time.
         for after_tmp in (False, True) if method == "ds" else (bool(k % 2),):
             out = tmp_path / f"k{k}-{int(after_tmp)}"
-            assert in_child(killed_at, config, out, k, after_tmp) == -signal.SIGKILL
+            assert in_child(killed_at, k, after_tmp, partial(explore, config, out=out)) == -signal.SIGKILL
             assert not out.exists() or (out / "progress.json").is_file()  # no folder, or a whole one
             finish(config, out)
             assert digest(out) == reference, (k, after_tmp)
@@ -274,23 +276,6 @@ def test_each_bad_file_is_named_by_every_reader(
     assert RunFolder.open(runs[0]).n_samples == 600  # the original is untouched
 
 
-def killed_extending(out: Path, samples: int, k: int, after_tmp: bool) -> None:
-    """Extend the run in ``out`` to ``samples``, SIGKILLed at the k-th file commit (as :func:`killed_at`)."""
-    original = _io.atomic_write_bytes
-    calls = [0]
-
-    def commit(path: Path, data: bytes) -> None:
-        calls[0] += 1
-        if calls[0] == k:
-            if after_tmp:
-                path.with_name(path.name + ".tmp").write_bytes(data)
-            os.kill(os.getpid(), signal.SIGKILL)
-        original(path, data)
-
-    _io.atomic_write_bytes = commit  # type: ignore[assignment]
-    resume(out, samples=samples)
-
-
 def finished_as(out: Path, samples: int) -> str:
     """Run the user's command again until it has nothing to do; the run's digest."""
     run = RunFolder.open(out)
@@ -313,25 +298,17 @@ def test_an_extension_killed_at_any_commit_ends_as_the_run_made_that_long(
     reference = digest(tmp_path / "reference")
     explore(dataclasses.replace(config, samples=old), out=tmp_path / "short")
     shutil.copytree(tmp_path / "short", tmp_path / "counted")
-    calls = [0]
-    original = _io.atomic_write_bytes
-
-    def counting(path: Path, data: bytes) -> None:
-        calls[0] += 1
-        original(path, data)
-
-    with monkeypatch.context() as m:
-        m.setattr(_io, "atomic_write_bytes", counting)
-        resume(tmp_path / "counted", samples=600)
+    commits = count_commits(partial(resume, tmp_path / "counted", samples=600), monkeypatch)
     assert digest(tmp_path / "counted") == reference
     full = RunFolder.open(tmp_path / "reference")
     ext = RunFolder.open(tmp_path / "counted")
     assert ext.chunks == full.chunks and ext.checkpoints == full.checkpoints
     assert [e["samples"] for e in ext.evaluations] == [100, 200, 300, 400, 500, 600]
-    for k in range(1, calls[0] + 1):
+    for k in range(1, commits + 1):
         out = tmp_path / f"k{k}"
         shutil.copytree(tmp_path / "short", out)
-        assert in_child(killed_extending, out, 600, k, bool(k % 2)) == -signal.SIGKILL
+        extend = partial(resume, out, samples=600)
+        assert in_child(killed_at, k, bool(k % 2), extend) == -signal.SIGKILL
         assert finished_as(out, 600) == reference, k
         assert RunFolder.open(out).leftovers() == []
 
