@@ -29,8 +29,8 @@ from gbds.exceptions import (
     ShapeError,
     TargetSetNotFound,
     UnsupportedRobot,
-    WriteError,
     ViewerError,
+    WriteError,
     XacroError,
 )
 from gbds.exploration.active import ActiveDirectionSampling
@@ -111,8 +111,8 @@ __all__ = [
     "TargetSetNotFound",
     "TaskSpace",
     "UnsupportedRobot",
-    "WriteError",
     "ViewerError",
+    "WriteError",
     "XacroError",
     "__version__",
     "add_planar_base",

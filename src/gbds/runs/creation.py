@@ -122,9 +122,9 @@ def remove_leftovers(path: Path) -> None:
             old = now - sibling.stat().st_mtime > LEFTOVER_AGE
         except OSError:
             continue
-        if sibling.is_dir() and not sibling.is_symlink() and not is_locked(sibling):
-            if old or not _alive(sibling.name.rsplit("-", 2)[-2]):
-                shutil.rmtree(sibling, ignore_errors=True)
+        dead = old or not _alive(sibling.name.rsplit("-", 2)[-2])
+        if dead and sibling.is_dir() and not sibling.is_symlink() and not is_locked(sibling):
+            shutil.rmtree(sibling, ignore_errors=True)
 
 
 def _alive(pid: str) -> bool:
