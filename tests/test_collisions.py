@@ -135,10 +135,7 @@ def test_coman_with_self_collisions_resumes_bit_for_bit_and_never_collides(
     opts.update(eval_every=500, eval_targets=[])
     explore(RunConfig(samples=1000, **opts), out=tmp_path / "full")
     explore(RunConfig(samples=500, **opts), out=tmp_path / "part")
-    data = json.loads((tmp_path / "part" / "config.json").read_text())
-    data["samples"] = 1000
-    (tmp_path / "part" / "config.json").write_text(json.dumps(data))
-    resume(tmp_path / "part")
+    resume(tmp_path / "part", samples=1000)
     assert_identical(tmp_path / "full", tmp_path / "part")
     q = all_bits(tmp_path / "full")["sample.q"]
     robot = load_robot("coman")
@@ -180,3 +177,8 @@ def test_a_mesh_obstacle_is_copied_with_its_file_and_checks_the_same(tmp_path: P
     assert checker is not None
     q_plus, _, cut = checker.last_free(np.zeros(2), np.array([1.2, 0.0]))
     assert cut and math.asin(0.55) - DEFAULT_TOL <= q_plus[0] <= math.asin(0.55)
+    # the mesh copy moved 0.2 m, or scaled: the folder is refused, naming the copy
+    mesh = tmp_path / "run" / "obstacles" / "00-wall.stl"
+    trimesh.creation.box(extents=(4.0, 1.0, 0.5)).apply_translation((0.0, 0.2, 0.0)).export(mesh)
+    with pytest.raises(CorruptRun, match=r"obstacles/00-wall\.stl has changed since the run wrote it"):
+        RunFolder.open(tmp_path / "run")

@@ -16,7 +16,9 @@ import multiprocessing
 import os
 import shutil
 import signal
+import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -77,8 +79,8 @@ def in_child(target: Callable[..., None], *args: Any) -> int:
     return proc.exitcode
 
 
-def killed_at(config: RunConfig, out: Path, k: int, after_tmp: bool) -> None:
-    """Explore into ``out``, SIGKILLed at the k-th file commit (before it, or with its .tmp written)."""
+def killed_at(k: int, after_tmp: bool, work: Callable[[], object]) -> None:
+    """Do ``work``, SIGKILLed at the k-th file commit (before it, or with its .tmp written)."""
     original = _io.atomic_write_bytes
     calls = [0]
 
@@ -94,10 +96,11 @@ def killed_at(config: RunConfig, out: Path, k: int, after_tmp: bool) -> None:
         original(path, data)
 
     _io.atomic_write_bytes = commit  # type: ignore[assignment]
-    explore(config, out=out)
+    work()
 
 
-def count_commits(config: RunConfig, out: Path, monkeypatch: pytest.MonkeyPatch) -> int:
+def count_commits(work: Callable[[], object], monkeypatch: pytest.MonkeyPatch) -> int:
+    """Do ``work``; the number of file commits it made."""
     calls = [0]
     original = _io.atomic_write_bytes
 
@@ -107,7 +110,7 @@ def count_commits(config: RunConfig, out: Path, monkeypatch: pytest.MonkeyPatch)
 
     with monkeypatch.context() as m:
         m.setattr(_io, "atomic_write_bytes", commit)
-        explore(config, out=out)
+        work()
     return calls[0]
 
 
@@ -128,7 +131,7 @@ def test_a_kill_at_any_commit_resumes_to_the_same_run(
     tmp_path: Path, targets: Path, method: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     config = short(method, targets)
-    commits = count_commits(config, tmp_path / "reference", monkeypatch)
+    commits = count_commits(partial(explore, config, out=tmp_path / "reference"), monkeypatch)
     reference = digest(tmp_path / "reference")
     assert commits >= 15  # copies, config, progress, 6 chunks, 3 checkpoints, 6 records, metrics
     for k in range(1, commits + 1):
@@ -136,7 +139,7 @@ def test_a_kill_at_any_commit_resumes_to_the_same_run(
         # order, only the explorer differs) each commit at one moment, alternating, which halves their time.
         for after_tmp in (False, True) if method == "ds" else (bool(k % 2),):
             out = tmp_path / f"k{k}-{int(after_tmp)}"
-            assert in_child(killed_at, config, out, k, after_tmp) == -signal.SIGKILL
+            assert in_child(killed_at, k, after_tmp, partial(explore, config, out=out)) == -signal.SIGKILL
             assert not out.exists() or (out / "progress.json").is_file()  # no folder, or a whole one
             finish(config, out)
             assert digest(out) == reference, (k, after_tmp)
@@ -271,3 +274,110 @@ def test_each_bad_file_is_named_by_every_reader(
         with pytest.raises(error, match=name):
             read()
     assert RunFolder.open(runs[0]).n_samples == 600  # the original is untouched
+
+
+def finished_as(out: Path, samples: int) -> str:
+    """Run the user's command again until it has nothing to do; the run's digest."""
+    run = RunFolder.open(out)
+    if not run.finished(samples):
+        resume(out, samples=samples)
+    with pytest.raises(RunError, match="already has all its"):
+        resume(out, samples=samples)
+    assert RunFolder.open(out).finished(samples) and "throughput" in RunFolder.open(out).metrics()
+    return digest(out)
+
+
+@pytest.mark.parametrize("old", [50, 250])
+def test_an_extension_killed_at_any_commit_ends_as_the_run_made_that_long(
+    tmp_path: Path, targets: Path, old: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """From 50 samples (shorter than a block of the longer run: it starts again) and from 250 (between two
+    blocks: it goes on from 200), killed at every commit, the config's rewrite included."""
+    config = short("ds", targets)
+    explore(config, out=tmp_path / "reference")
+    reference = digest(tmp_path / "reference")
+    explore(dataclasses.replace(config, samples=old), out=tmp_path / "short")
+    shutil.copytree(tmp_path / "short", tmp_path / "counted")
+    commits = count_commits(partial(resume, tmp_path / "counted", samples=600), monkeypatch)
+    assert digest(tmp_path / "counted") == reference
+    full = RunFolder.open(tmp_path / "reference")
+    ext = RunFolder.open(tmp_path / "counted")
+    assert ext.chunks == full.chunks and ext.checkpoints == full.checkpoints
+    assert [e["samples"] for e in ext.evaluations] == [100, 200, 300, 400, 500, 600]
+    for k in range(1, commits + 1):
+        out = tmp_path / f"k{k}"
+        shutil.copytree(tmp_path / "short", out)
+        extend = partial(resume, out, samples=600)
+        assert in_child(killed_at, k, bool(k % 2), extend) == -signal.SIGKILL
+        assert finished_as(out, 600) == reference, k
+        assert RunFolder.open(out).leftovers() == []
+
+
+def killed_at_the_end(config: RunConfig, out: Path, superseded: int) -> None:
+    """Explore, SIGKILLed after the last commit, when the superseded checkpoint is about to be pruned."""
+    original = Path.unlink
+
+    def unlink(self: Path, missing_ok: bool = False) -> None:
+        if self.name == f"{superseded:010d}.npz":
+            os.kill(os.getpid(), signal.SIGKILL)
+        original(self, missing_ok)
+
+    Path.unlink = unlink  # type: ignore[method-assign]
+    explore(config, out=out)
+
+
+def test_a_kill_after_the_last_commit_is_completed_by_resume(
+    tmp_path: Path, targets: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    config = short("gb", targets)
+    explore(config, out=tmp_path / "reference")
+    assert in_child(killed_at_the_end, config, tmp_path / "r", 400) == -signal.SIGKILL
+    run = RunFolder.open(tmp_path / "r")
+    assert run.n_samples == 600 and "throughput" in run.metrics()  # the end is one commit, metrics in it
+    assert [p.name for p in run.leftovers()] == [f"{400:010d}.npz"] and not run.finished(600)
+    from gbds.cli.main import main
+
+    assert main(["explore", "--out", str(tmp_path / "r"), "--resume"]) == 0
+    assert "nothing to do" not in capsys.readouterr().out
+    assert finished_as(tmp_path / "r", 600) == digest(tmp_path / "reference")
+    assert not (tmp_path / "r" / "checkpoints" / f"{400:010d}.npz").exists()
+
+
+def a_long_run(config: RunConfig, out: Path) -> None:
+    explore(config, out=out)
+
+
+def test_a_reader_of_a_live_run_reads_one_commit(tmp_path: Path, targets: Path) -> None:
+    """evaluate_run while the run commits a block (and prunes a checkpoint) every few milliseconds."""
+    config = dataclasses.replace(
+        short("ds", targets), samples=300_000, checkpoint_every=100, eval_every=20_000
+    )
+    writer = FORK.Process(target=a_long_run, args=(config, tmp_path / "live"))
+    writer.start()
+    try:
+        reads = 0
+        while writer.is_alive() and reads < 25:
+            folder = tmp_path / "live"
+            if not (folder / "progress.json").exists() or not RunFolder.open(folder).checkpoints:
+                time.sleep(0.05)
+                continue
+            report = evaluate_run(folder, workspace=False)  # never "run file missing"
+            assert report["n_prototypes"] > 0
+            reads += 1
+        assert reads == 25, "the run ended before 25 reads"
+    finally:
+        writer.kill()
+        writer.join(30)
+
+
+def test_a_leftover_of_a_dead_creation_is_removed_at_once(tmp_path: Path, targets: Path) -> None:
+    dead = FORK.Process(target=os._exit, args=(0,))
+    dead.start()
+    dead.join(30)
+    sibling = tmp_path / f".r.creating-{dead.pid}-abcd1234"
+    (sibling / "samples").mkdir(parents=True)  # as a creation killed before its lock leaves it
+    explore(dataclasses.replace(short("ds", targets), samples=100), out=tmp_path / "r")
+    assert not sibling.exists()
+    (sibling / "samples").mkdir(parents=True)
+    resume(tmp_path / "r", samples=200)  # a resume of the name removes it too
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]

@@ -32,6 +32,7 @@ from gbds.exceptions import (
     UnsafeXacro,
     UnsupportedRobot,
     ViewerError,
+    WriteError,
     XacroError,
 )
 from gbds.exploration.active import ActiveDirectionSampling
@@ -115,6 +116,7 @@ __all__ = [
     "UnsafeXacro",
     "UnsupportedRobot",
     "ViewerError",
+    "WriteError",
     "XacroError",
     "__version__",
     "add_planar_base",

@@ -27,6 +27,7 @@ __all__ = [
     "TargetSetNotFound",
     "UnsafeXacro",
     "UnsupportedRobot",
+    "WriteError",
     "XacroError",
 ]
 
@@ -148,7 +149,12 @@ class RunLocked(RunError):
     """Another process is writing the run folder (it holds the folder's lock)."""
 
 
-class DiskFull(GbdsError, OSError):
+class WriteError(GbdsError, OSError):
+    """A file could not be written (its folder is missing or read-only, a folder is in its place); the
+    message names the file, and nothing partial is left behind."""
+
+
+class DiskFull(WriteError):
     """A file could not be written for lack of space; nothing partial is left behind."""
 
 
