@@ -404,7 +404,7 @@ def _drive(
         loop.learner,
         next(iter(loop.eval_sets), None),
         eval_note,
-        done,
+        loop.t - t0,
         str(config.collisions["mode"]),
         cut[0],
     )
