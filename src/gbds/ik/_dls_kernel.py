@@ -20,7 +20,17 @@ from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray
 from gbds.robot.chain import Chain, chain_position_jacobian
 
-__all__ = ["clamped_step", "dls_kernel", "dls_steps_kernel", "step_scratch"]
+__all__ = ["DlsWork", "clamped_step", "dls_kernel", "dls_row", "dls_steps_kernel", "dls_work", "step_scratch"]
+
+#: The scratch arrays of :func:`dls_row` (:func:`dls_work`).
+DlsWork = tuple[
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_]],
+]
 
 
 @inlined
@@ -125,6 +135,83 @@ def clamped_step(
         q[c] = min(max(q[c] + scale * dq[c], lower[c]), upper[c])
 
 
+@helper
+def dls_work(k: int, n: int, joints: int) -> DlsWork:
+    """The scratch arrays of :func:`dls_row`.
+
+    Args:
+        k: the task dimension.
+        n: the number of joints.
+        joints: the chain's joints (J).
+
+    Returns:
+        R (J, 3, 3), pos (3,), jac (3, n), q (n,), e (k,) and :func:`step_scratch`'s arrays.
+    """
+    return (
+        np.empty((joints, 3, 3)),
+        np.empty(3),
+        np.empty((3, n)),
+        np.empty(n),
+        np.empty(k),
+        step_scratch(k, n),
+    )
+
+
+@helper
+def dls_row(
+    x: FloatArray,
+    q0: FloatArray,
+    limits: tuple[FloatArray, FloatArray],
+    axes: NDArray[np.int64],
+    chain: Chain,
+    settings: tuple[float, int, float, float],
+    q_out: FloatArray,
+    work: DlsWork,
+) -> tuple[float, int]:
+    """Damped least squares on the task position from q0 towards x: one row of :func:`dls_kernel`.
+
+    Each step: e = x - FK(q), then :func:`clamped_step` with the task rows of the positional Jacobian,
+    until |e| <= tol or after ``max_steps`` steps; the closest posture seen is kept.
+
+    Args:
+        x: the target (k,) [m].
+        q0: the start posture (n,) [m, rad] (clipped to the limits first).
+        limits: the joint limits' lower and upper ends, (n,) each.
+        axes: the task axes' coordinates of a world position (k,).
+        chain: the robot's compiled chain.
+        settings: tol [m], max_steps, damping lambda^2 [m^2] and max_joint_step [rad; m].
+        q_out: written with the closest posture (n,).
+        work: :func:`dls_work`'s arrays.
+
+    Returns:
+        Its error |FK(q) - x| [m] and the steps taken.
+    """
+    lower, upper = limits
+    tol, max_steps, damping, max_joint_step = settings
+    R, pos, jac, q, e, scratch = work
+    n = q.shape[0]
+    k = axes.shape[0]
+    for c in range(n):
+        q[c] = min(max(q0[c], lower[c]), upper[c])
+    best = np.inf
+    taken = 0
+    for step in range(max_steps + 1):
+        chain_position_jacobian(q, chain, R, pos, jac)
+        err2 = 0.0
+        for a in range(k):
+            e[a] = x[a] - pos[axes[a]]
+            err2 += e[a] * e[a]
+        err = math.sqrt(err2)
+        if err < best:
+            best = err
+            q_out[:] = q
+        taken = step
+        if err <= tol or step == max_steps:
+            break
+        clamped_step(jac, axes, e, q, (lower, upper), damping, max_joint_step, scratch)
+    return best, taken
+
+
 @entry
 def dls_kernel(
     X: FloatArray,
@@ -141,10 +228,7 @@ def dls_kernel(
     errors: FloatArray,
     steps: NDArray[np.int64],
 ) -> None:
-    """Damped least squares on the task position, from Q0[i] towards X[i], for each row i.
-
-    Each step: e = x - FK(q), then :func:`clamped_step` with the task rows of the positional Jacobian. A
-    row stops when |e| <= tol or after ``max_steps`` steps, and keeps the closest posture it saw.
+    """Damped least squares on the task position, from Q0[i] towards X[i], for each row i (:func:`dls_row`).
 
     Args:
         X: targets (N, k) [m].
@@ -161,35 +245,11 @@ def dls_kernel(
         errors: written with its error |FK(q) - x| (N,) [m].
         steps: written with the steps each row took (N,).
     """
-    n_rows, n = Q0.shape
-    k = axes.shape[0]
-    R = np.empty((chain.kinds.shape[0], 3, 3))
-    pos = np.empty(3)
-    jac = np.empty((3, n))
-    q = np.empty(n)
-    e = np.empty(k)
-    scratch = step_scratch(k, n)
-    for i in range(n_rows):
-        for c in range(n):
-            q[c] = min(max(Q0[i, c], lower[c]), upper[c])
-        best = np.inf
-        taken = 0
-        for step in range(max_steps + 1):
-            chain_position_jacobian(q, chain, R, pos, jac)
-            err2 = 0.0
-            for a in range(k):
-                e[a] = X[i, a] - pos[axes[a]]
-                err2 += e[a] * e[a]
-            err = math.sqrt(err2)
-            if err < best:
-                best = err
-                Q[i, :] = q
-            taken = step
-            if err <= tol or step == max_steps:
-                break
-            clamped_step(jac, axes, e, q, (lower, upper), damping, max_joint_step, scratch)
-        errors[i] = best
-        steps[i] = taken
+    work = dls_work(axes.shape[0], Q0.shape[1], chain.kinds.shape[0])
+    for i in range(Q0.shape[0]):
+        errors[i], steps[i] = dls_row(
+            X[i], Q0[i], (lower, upper), axes, chain, (tol, max_steps, damping, max_joint_step), Q[i], work
+        )
 
 
 @entry

@@ -14,13 +14,13 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from gbds._numba import entry, inlined
+from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray
 from gbds.ik._dls_kernel import clamped_step, step_scratch
 from gbds.robot.chain import Chain, chain_position_jacobian
 from gbds.robot.task_kernels import KIND_POSE, exp3, log3, matmul3
 
-__all__ = ["dls_orientation_kernel"]
+__all__ = ["OrientationWork", "dls_orientation_kernel", "orientation_row", "orientation_work"]
 
 
 @inlined
@@ -98,6 +98,125 @@ def _goal(
     matmul3(W, R_ref, R_goal)
 
 
+#: The scratch arrays of :func:`orientation_row` (:func:`orientation_work`).
+OrientationWork = tuple[
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    NDArray[np.int64],
+    tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_]],
+]
+
+
+@helper
+def orientation_work(n: int, joints: int) -> OrientationWork:
+    """The scratch arrays of :func:`orientation_row`.
+
+    Args:
+        n: the number of joints.
+        joints: the chain's joints (J).
+
+    Returns:
+        R_goal (3, 3), a_goal (3,), R (J, 3, 3), Rt, M (3, 3), pos (3,), jac (6, n), a (3,), q (n,), e (6,),
+        rows (6,) and :func:`step_scratch`'s arrays.
+    """
+    return (
+        np.empty((3, 3)),
+        np.empty(3),
+        np.empty((joints, 3, 3)),
+        np.empty((3, 3)),
+        np.empty((3, 3)),
+        np.empty(3),
+        np.empty((6, n)),
+        np.zeros(3),
+        np.empty(n),
+        np.empty(6),
+        np.arange(6),
+        step_scratch(6, n),
+    )
+
+
+@helper
+def orientation_row(
+    x: FloatArray,
+    q0: FloatArray,
+    limits: tuple[FloatArray, FloatArray],
+    chain: Chain,
+    frames: tuple[FloatArray, FloatArray, FloatArray],
+    task: tuple[int, int, float],
+    tolerances: tuple[float, float],
+    steps: tuple[int, float, float],
+    q_out: FloatArray,
+    work: OrientationWork,
+) -> tuple[float, float, int]:
+    """Damped least squares on position and orientation from q0 towards x: one row of
+    :func:`dls_orientation_kernel` (its arguments), ``steps`` (max_steps, damping, max_joint_step).
+
+    Returns:
+        The kept posture's position error |p* - p| [m], its angle error |omega| [rad], the steps taken.
+    """
+    U, R_tip, R_ref = frames
+    lower, upper = limits
+    R_goal, a_goal, R, Rt, M, pos, jac, a, q, e, rows, scratch = work
+    kind, tool_axis, scale = task
+    tol, angle_tol = tolerances
+    max_steps, damping, max_joint_step = steps
+    for c in range(q.shape[0]):
+        q[c] = min(max(q0[c], lower[c]), upper[c])
+    _goal(x, kind, scale, R_ref, M, R_goal, a_goal)
+    best = np.inf
+    taken = 0
+    kept_position, kept_angle = np.inf, np.inf
+    for step in range(max_steps + 1):
+        chain_position_jacobian(q, chain, R, pos, jac)
+        _tip_rotation(q, chain, R, R_tip, M, Rt)
+        perr2 = 0.0
+        for r in range(3):
+            e[r] = x[r] - pos[r]
+            perr2 += e[r] * e[r]
+        if kind == KIND_POSE:
+            for r in range(3):
+                for c in range(3):
+                    M[r, c] = R_goal[r, 0] * Rt[c, 0] + R_goal[r, 1] * Rt[c, 1] + R_goal[r, 2] * Rt[c, 2]
+            log3(M, e, 3, 1.0)
+            angle = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
+            for r in range(3, 6):
+                e[r] *= scale
+        else:
+            for r in range(3):
+                a[r] = Rt[r, tool_axis]
+            c0 = a[1] * a_goal[2] - a[2] * a_goal[1]
+            c1 = a[2] * a_goal[0] - a[0] * a_goal[2]
+            c2 = a[0] * a_goal[1] - a[1] * a_goal[0]
+            sn = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+            # atan2 of |a x a*| and a . a* is accurate at small angles, where acos(a . a*) is not.
+            angle = math.atan2(sn, a[0] * a_goal[0] + a[1] * a_goal[1] + a[2] * a_goal[2])
+            g = scale * angle / sn if sn > 0.0 else 0.0
+            e[3], e[4], e[5] = g * c0, g * c1, g * c2
+        perr = math.sqrt(perr2)
+        merit = math.sqrt(perr2 + e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
+        reached = perr <= tol and angle <= angle_tol
+        # a reached posture is kept even where an unreached one came closer in |e|
+        if reached or merit < best:
+            best = merit
+            q_out[:] = q
+            kept_position = perr
+            kept_angle = angle
+        taken = step
+        if reached or step == max_steps:
+            break
+        _orientation_rows(chain, R, U, a, scale, jac)
+        clamped_step(jac, rows, e, q, (lower, upper), damping, max_joint_step, scratch)
+    return kept_position, kept_angle, taken
+
+
 @entry
 def dls_orientation_kernel(
     X: FloatArray,
@@ -115,7 +234,8 @@ def dls_orientation_kernel(
     errors: tuple[FloatArray, FloatArray],
     steps: NDArray[np.int64],
 ) -> None:
-    """Damped least squares on position and orientation, from Q0[i] towards target i, for each row i.
+    """Damped least squares on position and orientation, from Q0[i] towards target i, for each row i
+    (:func:`orientation_row`).
 
     Each step: the error e = (p* - p, s omega) with omega the world rotation from the end-effector's
     orientation to the target's, the shortest one (a pose: log3(R* R^T); an axis task: the angle between
@@ -140,67 +260,18 @@ def dls_orientation_kernel(
         errors: written with its position error |p* - p| [m] and its angle error |omega| [rad], (N,) each.
         steps: written with the steps each row took (N,).
     """
-    U, R_tip, R_ref = frames
-    R_goal = np.empty((3, 3))
-    a_goal = np.empty(3)
-    kind, tool_axis, scale = task
-    tol, angle_tol = tolerances
     position_errors, angle_errors = errors
-    n_rows, n = Q0.shape
-    R = np.empty((chain.kinds.shape[0], 3, 3))
-    Rt = np.empty((3, 3))
-    M = np.empty((3, 3))
-    pos = np.empty(3)
-    jac = np.empty((6, n))
-    a = np.zeros(3)
-    q = np.empty(n)
-    e = np.empty(6)
-    rows = np.arange(6)
-    work = step_scratch(6, n)
-    for i in range(n_rows):
-        for c in range(n):
-            q[c] = min(max(Q0[i, c], lower[c]), upper[c])
-        _goal(X[i], kind, scale, R_ref, M, R_goal, a_goal)
-        best = np.inf
-        taken = 0
-        for step in range(max_steps + 1):
-            chain_position_jacobian(q, chain, R, pos, jac)
-            _tip_rotation(q, chain, R, R_tip, M, Rt)
-            perr2 = 0.0
-            for r in range(3):
-                e[r] = X[i, r] - pos[r]
-                perr2 += e[r] * e[r]
-            if kind == KIND_POSE:
-                for r in range(3):
-                    for c in range(3):
-                        M[r, c] = R_goal[r, 0] * Rt[c, 0] + R_goal[r, 1] * Rt[c, 1] + R_goal[r, 2] * Rt[c, 2]
-                log3(M, e, 3, 1.0)
-                angle = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
-                for r in range(3, 6):
-                    e[r] *= scale
-            else:
-                for r in range(3):
-                    a[r] = Rt[r, tool_axis]
-                c0 = a[1] * a_goal[2] - a[2] * a_goal[1]
-                c1 = a[2] * a_goal[0] - a[0] * a_goal[2]
-                c2 = a[0] * a_goal[1] - a[1] * a_goal[0]
-                sn = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
-                # atan2 of |a x a*| and a . a* is accurate at small angles, where acos(a . a*) is not.
-                angle = math.atan2(sn, a[0] * a_goal[0] + a[1] * a_goal[1] + a[2] * a_goal[2])
-                g = scale * angle / sn if sn > 0.0 else 0.0
-                e[3], e[4], e[5] = g * c0, g * c1, g * c2
-            perr = math.sqrt(perr2)
-            merit = math.sqrt(perr2 + e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
-            reached = perr <= tol and angle <= angle_tol
-            # a reached posture is kept even where an unreached one came closer in |e|
-            if reached or merit < best:
-                best = merit
-                Q[i, :] = q
-                position_errors[i] = perr
-                angle_errors[i] = angle
-            taken = step
-            if reached or step == max_steps:
-                break
-            _orientation_rows(chain, R, U, a, scale, jac)
-            clamped_step(jac, rows, e, q, (lower, upper), damping, max_joint_step, work)
-        steps[i] = taken
+    work = orientation_work(Q0.shape[1], chain.kinds.shape[0])
+    for i in range(Q0.shape[0]):
+        position_errors[i], angle_errors[i], steps[i] = orientation_row(
+            X[i],
+            Q0[i],
+            (lower, upper),
+            chain,
+            frames,
+            task,
+            tolerances,
+            (max_steps, damping, max_joint_step),
+            Q[i],
+            work,
+        )
