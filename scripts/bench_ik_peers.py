@@ -32,7 +32,8 @@ The peers, each configured as its documentation advises:
   PostureTask its examples use for redundant arms: a posture task towards the start holds the answer
   short of 1 mm), steps of dt = 1 s until within 0.1 mm (and 1 mrad) or 100 steps.
 - gbds ``LearnedIK.solve(x, refine="jacobian")`` at its default tolerances (0.1 mm, 0.1 deg: stricter
-  than the success threshold), cold from the map's answer.
+  than the success threshold), cold from the map's answer (then home); warm ``solve(x, q0=previous)``,
+  the map's answer the fallback (what ``solve_path`` does along a path).
 
 The peers are never imported by gbds: only this script needs them.
 """
@@ -136,7 +137,7 @@ def kinematic_urdf(robot: Robot, folder: Path) -> Path:
 
 def gbds_solver(ik: LearnedIK) -> Solve:
     def solve(x: FloatArray, T: pin.SE3, q0: FloatArray | None) -> FloatArray:
-        return np.asarray(ik.solve(x, refine="jacobian").q)
+        return np.asarray(ik.solve(x, refine="jacobian", q0=q0).q)
 
     return solve
 

@@ -18,6 +18,7 @@ from gbds.exceptions import InvalidInput, ShapeError
 
 __all__ = [
     "CELL_RANGE",
+    "KEY_BITS",
     "coverage",
     "coverage_curve",
     "key_coverage",
@@ -33,6 +34,8 @@ _OFFSET = 1 << (_BITS - 1)
 _MASK = (1 << _BITS) - 1
 CELL_RANGE = (-_OFFSET, _OFFSET)
 """Half-open range of the integer cell coordinate on each axis."""
+KEY_BITS = _BITS
+"""The bits of a key per axis: axis a's cell coordinate, shifted by -CELL_RANGE[0], at bit KEY_BITS a."""
 
 # Points per chunk: bounds the float temporaries of voxel_keys to a few tens of MB for any N.
 _CHUNK = 1 << 20

@@ -237,7 +237,7 @@ def cmd_ik(args: argparse.Namespace) -> int:
     Args:
         args: the parsed options (``source``, ``target``, ``targets``, ``refine``, ``tol``,
             ``angle_tol`` [deg], ``max_steps``, ``json``, ``out``, ``view``, ``html``, ``port``,
-            ``no_frames``, ``collision_geometry``, ``obstacles``).
+            ``no_frames``, ``collision_geometry``, ``obstacles``, ``path``).
 
     Returns:
         The exit code.
@@ -245,7 +245,12 @@ def cmd_ik(args: argparse.Namespace) -> int:
     ik = load_source(args.source)
     X = targets_of(args, ik)
     angle_tol = math.radians(args.angle_tol)
-    s = ik.solve(X, refine=args.refine, tol=args.tol, max_steps=args.max_steps, angle_tol=angle_tol)
+    if args.path:
+        if np.ndim(X) != 2 or args.refine != "jacobian":
+            raise InvalidInput("--path solves --targets in order with --refine jacobian")
+        s = ik.solve_path(X, tol=args.tol, max_steps=args.max_steps, angle_tol=angle_tol)
+    else:
+        s = ik.solve(X, refine=args.refine, tol=args.tol, max_steps=args.max_steps, angle_tol=angle_tol)
     summary = summary_of(s, args.tol, angle_tol)
     if summary["outside"]:
         n = summary["outside"]
@@ -329,6 +334,11 @@ def add_ik_command(sub: argparse._SubParsersAction[Any]) -> None:
         help=f"and, with orientation, within [deg] ({DEFAULT_ANGLE_TOL_DEG:g})",
     )
     p.add_argument("--max-steps", type=whole(0), help=f"refinement steps at most (default {STEPS_HELP})")
+    p.add_argument(
+        "--path",
+        action="store_true",
+        help="the targets are a path: each refined from the previous answer first (needs --refine jacobian)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument(
         "--out", type=Path, help="write the postures as CSV: joint names, reached, error_m, explored"

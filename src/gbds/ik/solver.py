@@ -37,8 +37,9 @@ from numpy.typing import ArrayLike, NDArray
 from gbds._typing import FloatArray, IntArray
 from gbds._validation import as_int, as_matrix, as_vector, positive_float
 from gbds.exceptions import InvalidInput, ShapeError
+from gbds.ik._solve_kernel import START_HOME, START_MAP, Model, solve_kernel
 from gbds.ik.collision_free import free_dls, free_start
-from gbds.ik.dls import DEFAULT_MAX_JOINT_STEP, DLS_DAMPING, dls_batch
+from gbds.ik.dls import DEFAULT_MAX_JOINT_STEP, DLS_DAMPING, _joint_axes, dls_batch
 from gbds.ik.errors import DEFAULT_ANGLE_TOL, reached
 from gbds.ik.feedback import feedback_refine
 from gbds.ik.region import DEFAULT_CELL, ExploredRegion
@@ -49,7 +50,7 @@ from gbds.runs.copies import load_run_robot
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import learner_at
 
-__all__ = ["DEFAULT_STEPS", "REFINE_MODES", "IKSolution", "LearnedIK"]
+__all__ = ["DEFAULT_STEPS", "REFINE_MODES", "STARTS", "IKSolution", "LearnedIK"]
 
 #: The refinements of :meth:`LearnedIK.solve`.
 REFINE_MODES = ("none", "feedback", "jacobian")
@@ -57,6 +58,9 @@ REFINE_MODES = ("none", "feedback", "jacobian")
 #: for 11 steps remains after its n probes.
 DEFAULT_STEPS = {"none": 0, "feedback": 20, "jacobian": 100}
 _FEEDBACK_ROOM = 11
+#: Where an answer started (:attr:`IKSolution.start`): the map's answer, the warm start (the posture given,
+#: or along a path the previous target's answer), the home posture.
+STARTS = ("map", "warm", "home")
 
 
 @dataclass(frozen=True)
@@ -74,6 +78,7 @@ class IKSolution:
             (None without checks).
         angle_error: for a task space with orientation, the angle between the orientation reached and
             the target's (N,) or a float [rad] (None for a position task).
+        start: the start the answer was refined from, one of :data:`STARTS`, (N,) str or a str.
     """
 
     q: FloatArray
@@ -84,6 +89,7 @@ class IKSolution:
     steps: Any
     collision_free: Any = None
     angle_error: Any = None
+    start: Any = None
 
 
 def _position_count(robot: Robot) -> int:
@@ -127,6 +133,7 @@ class LearnedIK:
         self.region = region
         self.source = source
         self.checker = checker
+        self._model: Model | None = None
 
     @classmethod
     def from_run(cls, run_dir: str | Path, at: int | None = None) -> LearnedIK:
@@ -200,6 +207,7 @@ class LearnedIK:
         tol: float = 1e-4,
         max_steps: int | None = None,
         angle_tol: float = DEFAULT_ANGLE_TOL,
+        q0: ArrayLike | None = None,
     ) -> IKSolution:
         """Postures that put the end-effector at the targets.
 
@@ -211,15 +219,68 @@ class LearnedIK:
             max_steps: the most refinement steps (None: 20 for feedback, or n + 11 for more than 9
                 joints, and 100 for jacobian); for feedback, robot steps with the n probes included, so
                 that fewer than n + 1 leave the map's answer; for jacobian, per start posture (a target
-                retried from home may take twice as many).
+                retried from the map's answer and from home may take three times as many).
             angle_tol: the angle error [rad] that counts as reached, > 0 (task spaces with orientation;
                 0.1 deg by default).
+            q0: warm starts (``refine="jacobian"`` only): a posture (n,) [m, rad] for one target, or one
+                per target (N, n); each target is refined from it first, from the map's answer if that
+                fails, then from home (``start`` says which answer was kept).
 
         Returns:
             The solution, in the single form for one target and the batch form for several.
         """
         if not isinstance(refine, str) or refine not in REFINE_MODES:
             raise InvalidInput(f"refine must be one of {', '.join(REFINE_MODES)}, got {refine!r}")
+        settings = self._settings(refine, tol, max_steps, angle_tol)
+        Xv, single = self._targets(X)
+        if q0 is not None:
+            if refine != "jacobian":
+                raise InvalidInput(f"q0 (a warm start) needs refine 'jacobian', got {refine!r}")
+            Q0 = as_matrix(np.reshape(q0, (1, -1)) if single else q0, self.robot.n_joints, "q0")
+            if len(Q0) != len(Xv):
+                raise ShapeError(f"q0 must have one posture per target: {len(Q0)} rows for {len(Xv)} targets")
+            return self._compiled(Xv, Q0, 1, settings, single)
+        if refine != "feedback" and single and self._compiled_model() is not None:
+            return self._compiled(Xv, np.empty((0, self.robot.n_joints)), 0, settings, single)
+        return self._batch(Xv, refine, settings, single)
+
+    def solve_path(
+        self,
+        X: ArrayLike,
+        tol: float = 1e-4,
+        max_steps: int | None = None,
+        angle_tol: float = DEFAULT_ANGLE_TOL,
+        q0: ArrayLike | None = None,
+    ) -> IKSolution:
+        """Postures along a path of targets, each refined (``jacobian``) from the previous one's answer
+        first: the motion a robot following the path makes, not each target's own best start.
+
+        A target the previous answer does not reach is refined from the map's answer, then from home
+        (``start`` says which answer was kept, per target).
+
+        Args:
+            X: the targets in order (N, k): task vectors.
+            tol: the position error [m] that counts as reached, > 0.
+            max_steps: the most steps per start (None: 100).
+            angle_tol: the angle error [rad] that counts as reached, > 0 (with orientation).
+            q0: the posture the path starts from (n,) [m, rad] (None: the first target from the map).
+
+        Returns:
+            The solution in the batch form.
+        """
+        settings = self._settings("jacobian", tol, max_steps, angle_tol)
+        Xv = as_matrix(X, self.robot.n_task, "X")
+        Q0 = (
+            np.empty((0, self.robot.n_joints))
+            if q0 is None
+            else as_matrix(np.reshape(q0, (1, -1)), self.robot.n_joints, "q0")
+        )
+        return self._compiled(Xv, Q0, 2, settings, False)
+
+    def _settings(
+        self, refine: str, tol: float, max_steps: int | None, angle_tol: float
+    ) -> tuple[float, float, int, bool]:
+        """The checked tolerances [m, rad], the step budget and whether to refine."""
         tol = positive_float(tol, "tol", "m")
         angle_tol = positive_float(angle_tol, "angle_tol", "rad")
         if max_steps is None:
@@ -228,9 +289,17 @@ class LearnedIK:
                 steps_max = max(steps_max, self.robot.n_joints + _FEEDBACK_ROOM)
         else:
             steps_max = as_int(max_steps, "max_steps", minimum=0)
-        Xv, single = self._targets(X)
+        return tol, angle_tol, steps_max, refine != "none"
+
+    def _batch(
+        self, Xv: FloatArray, refine: str, settings: tuple[float, float, int, bool], single: bool
+    ) -> IKSolution:
+        """Every target from the map's answer, the batch path (queries in voxel order, refinement by
+        :func:`~gbds.ik.dls.dls_batch` or :func:`~gbds.ik.feedback.feedback_refine`)."""
+        tol, angle_tol, steps_max, _ = settings
         Q = self.robot.clip(self._predict(Xv))
         steps: IntArray = np.zeros(len(Xv), dtype=np.int64)
+        starts: IntArray = np.full(len(Xv), START_MAP)
         if self.checker is not None:
             if refine == "feedback":
                 raise InvalidInput(
@@ -243,14 +312,104 @@ class LearnedIK:
                 self.robot, Xv, Q, tol, steps_max, DLS_DAMPING, DEFAULT_MAX_JOINT_STEP, angle_tol
             )
         elif refine == "jacobian":
-            Q, steps = self._jacobian(Xv, Q, (tol, angle_tol), steps_max)
-        return self._solution(Xv, Q, steps, (tol, angle_tol), single)
+            Q, steps, starts = self._jacobian(Xv, Q, (tol, angle_tol), steps_max)
+        return self._solution(Xv, Q, steps, (tol, angle_tol), single, starts)
+
+    def _compiled_model(self) -> Model | None:
+        """The robot as :func:`~gbds.ik._solve_kernel.solve_kernel` takes it, made once per solver; None
+        where the compiled path does not apply (a learner without the local linear map's kernel arrays,
+        or collision checks)."""
+        if (
+            self._model is None
+            and self.checker is None
+            and callable(getattr(self.learner, "kernel_arrays", None))
+        ):
+            robot, space = self.robot, self.robot.task_space
+            oriented = space.has_orientation
+            frames = (
+                (_joint_axes(robot), robot.tip_rotation, np.ascontiguousarray(space.reference))
+                if oriented
+                else (np.zeros((1, 3)), np.eye(3), np.eye(3))
+            )
+            task = (int(space.kind), int(space.tool_axis), float(space.scale))
+            self._model = (
+                robot.lower,
+                robot.upper,
+                robot.home,
+                space.position_index,
+                robot.chain,
+                frames,
+                task,
+                oriented,
+            )
+        return self._model
+
+    def _compiled(
+        self,
+        Xv: FloatArray,
+        Q0: FloatArray,
+        mode: int,
+        settings: tuple[float, float, int, bool],
+        single: bool,
+    ) -> IKSolution:
+        """:func:`~gbds.ik._solve_kernel.solve_kernel` on the targets: mode 0 cold, 1 from Q0's rows, 2 a
+        path (from Q0[0] if given)."""
+        model = self._compiled_model()
+        if model is None:
+            raise InvalidInput(
+                "warm starts and paths need a learned map with compiled queries (a local linear map) and no "
+                f"collision checks; {self.source or 'this learned inverse'} has "
+                + ("collision checks" if self.checker is not None else type(self.learner).__name__)
+            )
+        tol, angle_tol, steps_max, refine = settings
+        N, n = len(Xv), self.robot.n_joints
+        out = (
+            np.empty((N, n)),
+            np.empty(N),
+            np.empty(N),
+            np.empty(N, np.int64),
+            np.empty(N, np.bool_),
+            np.empty(N, np.int64),
+        )
+        arrays, P, cells = self.learner.kernel_arrays()
+        region = (self.region.keys, self.region.cell, self.region.k)
+        dls = (tol, angle_tol, steps_max, DLS_DAMPING, DEFAULT_MAX_JOINT_STEP)
+        solve_kernel(
+            np.ascontiguousarray(Xv),
+            np.ascontiguousarray(Q0),
+            mode,
+            (arrays, P, cells),
+            region,
+            model,
+            dls,
+            refine,
+            out,
+        )
+        Q, error, angle, steps, explored, starts = out
+        # the errors are the kernel's, on the compiled chain (Pinocchio's to 1e-12 m and 1e-9 rad)
+        angles = angle if model[7] else None
+        ok = reached(error, angles, tol, angle_tol)
+        if single:
+            return IKSolution(
+                Q[0],
+                self.robot.fk(Q[0]),
+                float(error[0]),
+                bool(ok[0]),
+                bool(explored[0]),
+                int(steps[0]),
+                None,
+                None if angles is None else float(angle[0]),
+                STARTS[starts[0]],
+            )
+        return IKSolution(
+            Q, self.robot.fk_batch(Q), error, ok, explored, steps, None, angles, np.asarray(STARTS)[starts]
+        )
 
     def _jacobian(
         self, X: FloatArray, Q: FloatArray, tolerances: tuple[float, float], max_steps: int
-    ) -> tuple[FloatArray, IntArray]:
+    ) -> tuple[FloatArray, IntArray, IntArray]:
         """Damped least squares from the map's answers; the targets it leaves unreached tried again from
-        the home posture (the steps of both counted), the closer posture kept.
+        the home posture (the steps of both counted), the closer posture kept, and its start.
 
         From a map answer far off (where the map is least accurate) the refinement can end in a local
         minimum that the home posture avoids: on COMAN 6 of 10^4 targets, 4 of which home then reaches
@@ -258,6 +417,7 @@ class LearnedIK:
         space with orientation in the scaled distance sqrt(|dp|^2 + (s angle)^2).
         """
         Q, ok, err, steps = self._dls(X, Q, tolerances, max_steps)
+        starts: IntArray = np.full(len(X), START_MAP)
         todo = np.flatnonzero(~ok)
         if todo.size:
             home = np.tile(self.robot.home, (todo.size, 1))
@@ -265,7 +425,8 @@ class LearnedIK:
             steps[todo] += sh
             better = okh | (eh < err[todo])
             Q[todo[better]] = Qh[better]
-        return Q, steps
+            starts[todo[better]] = START_HOME
+        return Q, steps, starts
 
     def _dls(
         self, X: FloatArray, Q: FloatArray, tolerances: tuple[float, float], max_steps: int
@@ -297,12 +458,21 @@ class LearnedIK:
         return Q
 
     def _solution(
-        self, X: FloatArray, Q: FloatArray, steps: IntArray, tolerances: tuple[float, float], single: bool
+        self,
+        X: FloatArray,
+        Q: FloatArray,
+        steps: IntArray,
+        tolerances: tuple[float, float],
+        single: bool,
+        starts: IntArray,
+        explored: NDArray[np.bool_] | None = None,
     ) -> IKSolution:
         position = self.robot.fk_batch(Q)
         error, angle = self.robot.task_space.errors(position, X)
         ok = reached(error, angle, *tolerances)
-        explored = self._explored(X)
+        if explored is None:
+            explored = self._explored(X)
+        start = np.asarray(STARTS)[starts]
         free = None if self.checker is None else ~self.checker.in_collision_batch(Q)
         if single:
             return IKSolution(
@@ -314,12 +484,16 @@ class LearnedIK:
                 int(steps[0]),
                 None if free is None else bool(free[0]),
                 None if angle is None else float(angle[0]),
+                str(start[0]),
             )
-        return IKSolution(Q, position, error, ok, explored, steps, free, angle)
+        return IKSolution(Q, position, error, ok, explored, steps, free, angle, start)
 
     def _targets(self, X: ArrayLike) -> tuple[FloatArray, bool]:
         """X as finite (N, k) rows, and whether it was one target (k,)."""
-        k, names = self.robot.n_task, self._coordinates()
+        k = self.robot.n_task
+        if X.__class__ is np.ndarray and X.shape == (k,) and X.dtype == np.float64 and np.isfinite(X).all():  # type: ignore[union-attr]
+            return X.reshape(1, k), True  # type: ignore[union-attr]
+        names = self._coordinates()
         try:
             ndim = np.ndim(X)
         except ValueError:
