@@ -57,6 +57,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 import gbds
+from bench_ik import reachable_targets
 from gbds._typing import FloatArray
 from gbds.ik.solver import LearnedIK
 from gbds.robot.model import Robot
@@ -79,18 +80,6 @@ def learned_ik(robot_name: str, task_axes: str, runs_dir: Path, samples: int) ->
         robot = {"spec": robot_name, "task_axes": task_axes}
         gbds.explore(gbds.RunConfig(robot=robot, method="ds", samples=samples, eval_every=samples), out=out)
     return LearnedIK.from_run(out)
-
-
-def reachable_targets(ik: LearnedIK, n: int, rng: np.random.Generator) -> FloatArray:
-    """FK of uniform postures, kept where the position lies in the explored region."""
-    kept: list[FloatArray] = []
-    total = 0
-    while total < n:
-        X = ik.robot.fk_batch(ik.robot.sample(4 * n, rng))
-        X = X[ik.explored(X)]
-        kept.append(X)
-        total += len(X)
-    return np.concatenate(kept)[:n]
 
 
 def lines(ik: LearnedIK, count: int, rng: np.random.Generator) -> list[FloatArray]:
@@ -203,7 +192,9 @@ def pink_solver(robot: Robot) -> Solve:
             error = task.compute_error(configuration)
             if np.linalg.norm(error[:3]) <= 1e-4 and (not pose or np.linalg.norm(error[3:]) <= 1e-3):
                 break
-            v = pink.solve_ik(configuration, [task], 1.0, solver="daqp", damping=1e-6, limits=limits)
+            v = pink.solve_ik(
+                configuration, [task], 1.0, solver="daqp", damping=1e-6, limits=limits, safety_break=False
+            )
             configuration.integrate_inplace(v, 1.0)
         return np.asarray(robot.clip(configuration.q))
 

@@ -157,6 +157,19 @@ def test_negative_target_values_parse(model_file: Path, capsys: pytest.CaptureFi
     assert "(-5.0000, -5.0000, -5.0000)" in capsys.readouterr().out
 
 
+def test_ik_path_writes_the_paths_postures(
+    run_dir: Path, targets_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "q.csv"
+    argv = ["ik", str(run_dir), "--targets", str(targets_file), "--refine", "jacobian", "--path"]
+    assert main([*argv, "--out", str(out)]) == 0
+    capsys.readouterr()
+    s = LearnedIK.from_run(run_dir).solve_path(np.loadtxt(targets_file, delimiter=",", skiprows=1))
+    table = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert np.array_equal(table[:, : s.q.shape[1]], s.q)
+    assert main([*argv[:-2], "--refine", "none", "--path"]) == 2
+
+
 @pytest.mark.parametrize(
     ("extra", "message"),
     [
@@ -170,6 +183,7 @@ def test_negative_target_values_parse(model_file: Path, capsys: pytest.CaptureFi
         (["--target", "1,2,3", "--tol", "0"], "--tol must be a number > 0, got 0"),
         (["--target", "1,2,3", "--refine", "newton"], "--refine"),
         (["--target", "1,2,3", "--max-steps", "-1"], "--max-steps must be a whole number >= 0"),
+        (["--target", "1,2,3", "--path"], "--path solves the targets in order with --refine jacobian"),
     ],
 )
 def test_bad_options_are_one_error_line(

@@ -270,7 +270,9 @@ def test_pose_answers_carry_both_errors(pose: LearnedIK, refine: str) -> None:
     if refine != "none":  # measured: all 30 reached by both refinements, the map's answers none
         assert s.reached.all()
     one = pose.solve(X[0], refine=refine)
-    assert isinstance(one.angle_error, float) and one.angle_error == s.angle_error[0]
+    # one target's errors are the compiled solve's, on the compiled chain: Pinocchio's to 1e-9 rad
+    assert isinstance(one.angle_error, float) and one.angle_error == pytest.approx(s.angle_error[0], abs=1e-9)
+    assert np.array_equal(one.q, s.q[0]) or refine == "feedback"
     assert pose.explored(X).all()  # the region is the positions'
 
 

@@ -246,8 +246,9 @@ def cmd_ik(args: argparse.Namespace) -> int:
     X = targets_of(args, ik)
     angle_tol = math.radians(args.angle_tol)
     if args.path:
-        if np.ndim(X) != 2 or args.refine != "jacobian":
-            raise InvalidInput("--path solves --targets in order with --refine jacobian")
+        if args.refine != "jacobian":
+            raise InvalidInput("--path solves the targets in order with --refine jacobian")
+        X = np.atleast_2d(X)
         s = ik.solve_path(X, tol=args.tol, max_steps=args.max_steps, angle_tol=angle_tol)
     else:
         s = ik.solve(X, refine=args.refine, tol=args.tol, max_steps=args.max_steps, angle_tol=angle_tol)
