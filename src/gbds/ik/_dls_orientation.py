@@ -157,7 +157,19 @@ def orientation_row(
     work: OrientationWork,
 ) -> tuple[float, float, int]:
     """Damped least squares on position and orientation from q0 towards x: one row of
-    :func:`dls_orientation_kernel` (its arguments), ``steps`` (max_steps, damping, max_joint_step).
+    :func:`dls_orientation_kernel`.
+
+    Args:
+        x: the target's task vector (6,).
+        q0: the start posture (n,) [m, rad] (clipped to the limits first).
+        limits: the joint limits' lower and upper ends, (n,) each.
+        chain: the robot's compiled chain.
+        frames: U (J, 3), the end-effector frame's rotation in its joint's frame, R_ref (as the kernel's).
+        task: (kind, tool axis, s [m/rad]).
+        tolerances: the position [m] and the angle [rad] at which it stops.
+        steps: max_steps, damping lambda^2 [m^2] and max_joint_step [rad; m].
+        q_out: written with the kept posture (n,).
+        work: :func:`orientation_work`'s arrays.
 
     Returns:
         The kept posture's position error |p* - p| [m], its angle error |omega| [rad], the steps taken.
