@@ -113,4 +113,18 @@ def test_a_path_moves_less_than_each_point_solved_cold(ik: LearnedIK) -> None:
 
 
 def test_starts_name_every_start() -> None:
-    assert STARTS == ("map", "warm", "home")
+    assert STARTS == ("map", "warm", "home", "random")
+
+
+def test_restarts_reach_what_the_map_and_home_do_not(ik: LearnedIK, targets: np.ndarray) -> None:
+    cold = ik.solve(targets, refine="jacobian", max_steps=4)
+    again = ik.solve(targets, refine="jacobian", max_steps=4, restarts=10)
+    assert again.reached.sum() > cold.reached.sum()
+    kept = cold.reached
+    assert np.array_equal(again.q[kept], cold.q[kept])  # restarts only where the others failed
+    assert "random" in set(again.start[~kept]) and set(again.start[kept]) <= {"map", "home"}
+    # the same postures for every target: one target alone gets its row of the batch
+    i = int(np.flatnonzero(again.start == "random")[0])
+    assert np.array_equal(ik.solve(targets[i], refine="jacobian", max_steps=4, restarts=10).q, again.q[i])
+    with pytest.raises(InvalidInput, match="restarts need refine 'jacobian'"):
+        ik.solve(targets, restarts=3)

@@ -5,7 +5,8 @@ explored-region test, the map's query, the clip to the limits and the damped lea
 call.
 
 Per target the starts are tried in order until one is reached: the warm start (a given posture, or along
-a path the previous target's answer), the map's answer clip(g(x*)), the home posture. Of those tried the
+a path the previous target's answer), the map's answer clip(g(x*)), the home posture, then the given
+random postures in order (the same for every target). Of those tried the
 first reached is kept, else the closest (in position, or with orientation in sqrt(|dp|^2 + (s angle)^2)).
 Without a warm start this is, bit for bit, the batch path's ``jacobian`` refinement (map, then home).
 """
@@ -25,10 +26,10 @@ from gbds.learning.compiled import LlmArrays, llm_buffers, llm_predict
 from gbds.robot.chain import Chain
 from gbds.voxels import CELL_RANGE, KEY_BITS
 
-__all__ = ["START_HOME", "START_MAP", "START_WARM", "Model", "solve_kernel"]
+__all__ = ["START_HOME", "START_MAP", "START_RANDOM", "START_WARM", "Model", "solve_kernel"]
 
 #: The start an answer came from (:attr:`IKSolution.start <gbds.ik.solver.IKSolution.start>`).
-START_MAP, START_WARM, START_HOME = 0, 1, 2
+START_MAP, START_WARM, START_HOME, START_RANDOM = 0, 1, 2, 3
 _OFFSET = -CELL_RANGE[0]
 
 #: The robot as the kernel takes it: lower, upper, home (n,) each; the position task's axes (k,); the
@@ -104,6 +105,7 @@ def solve_kernel(
     model: Model,
     settings: tuple[float, float, int, float, float],
     refine: bool,
+    restarts: FloatArray,
     out: tuple[FloatArray, FloatArray, FloatArray, NDArray[np.int64], NDArray[np.bool_], NDArray[np.int64]],
 ) -> None:
     """Solve every target X[i] in order (see the module).
@@ -119,6 +121,7 @@ def solve_kernel(
         settings: tol [m], angle_tol [rad], max_steps (per start), damping lambda^2 [m^2] and
             max_joint_step [rad; m].
         refine: False: the map's answer alone (no steps, no other start).
+        restarts: the random starts (R, n) [m, rad] tried in order after home.
         out: written per target: the posture (N, n), its position error (N,) [m] and angle error (N,)
             [rad], the steps of every start tried (N,), whether explored (N,), its start (N,) (``START_*``).
     """
@@ -156,4 +159,19 @@ def solve_kernel(
             taken += s
             if okh or d < merit:
                 Q[i], position_errors[i], angle_errors[i], starts[i] = candidate, position, angle, START_HOME
+                ok, merit = okh, d
+        if refine and not ok:
+            for r in range(restarts.shape[0]):
+                position, angle, d, okr, s = _refine(x, restarts[r], model, settings, candidate, work)
+                taken += s
+                if okr or d < merit:
+                    Q[i], position_errors[i], angle_errors[i], starts[i] = (
+                        candidate,
+                        position,
+                        angle,
+                        START_RANDOM,
+                    )
+                    ok, merit = okr, d
+                if ok:
+                    break
         steps[i] = taken

@@ -57,7 +57,7 @@ from gbds.runs.copies import load_run_robot
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import learner_at
 
-__all__ = ["DEFAULT_STEPS", "REFINE_MODES", "STARTS", "IKSolution", "LearnedIK"]
+__all__ = ["DEFAULT_STEPS", "REFINE_MODES", "RESTART_SEED", "STARTS", "IKSolution", "LearnedIK"]
 
 #: The refinements of :meth:`LearnedIK.solve`.
 REFINE_MODES = ("none", "feedback", "jacobian")
@@ -65,9 +65,11 @@ REFINE_MODES = ("none", "feedback", "jacobian")
 #: for 11 steps remains after its n probes.
 DEFAULT_STEPS = {"none": 0, "feedback": 20, "jacobian": 100}
 _FEEDBACK_ROOM = 11
+#: The seed of the random restarts' postures (:meth:`LearnedIK.solve`'s ``restarts``).
+RESTART_SEED = 25
 #: Where an answer started (:attr:`IKSolution.start`): the map's answer, the warm start (the posture given,
-#: or along a path the previous target's answer), the home posture.
-STARTS = ("map", "warm", "home")
+#: or along a path the previous target's answer), the home posture, a random restart.
+STARTS = ("map", "warm", "home", "random")
 
 
 @dataclass(frozen=True)
@@ -141,6 +143,7 @@ class LearnedIK:
         self.source = source
         self.checker = checker
         self._model: Model | None = None
+        self._restarts = np.empty((0, robot.n_joints))
 
     @classmethod
     def from_run(cls, run_dir: str | Path, at: int | None = None) -> LearnedIK:
@@ -215,6 +218,7 @@ class LearnedIK:
         max_steps: int | None = None,
         angle_tol: float = DEFAULT_ANGLE_TOL,
         q0: ArrayLike | None = None,
+        restarts: int = 0,
     ) -> IKSolution:
         """Postures that put the end-effector at the targets.
 
@@ -232,13 +236,17 @@ class LearnedIK:
             q0: warm starts (``refine="jacobian"`` only): a posture (n,) [m, rad] for one target, or one
                 per target (N, n); each target is refined from it first, from the map's answer if that
                 fails, then from home (``start`` says which answer was kept).
+            restarts: for ``refine="jacobian"``, how many postures drawn uniformly within the limits a
+                target that neither the map's answer nor home reaches is refined from at most (each with
+                ``max_steps``), until one reaches it (the same postures for every target, drawn once per
+                solver with :data:`RESTART_SEED`: an answer does not depend on the other targets).
 
         Returns:
             The solution, in the single form for one target and the batch form for several.
         """
         if not isinstance(refine, str) or refine not in REFINE_MODES:
             raise InvalidInput(f"refine must be one of {', '.join(REFINE_MODES)}, got {refine!r}")
-        settings = self._settings(refine, tol, max_steps, angle_tol)
+        settings = self._settings(refine, tol, max_steps, angle_tol, restarts)
         Xv, single = self._targets(X)
         if q0 is not None:
             if refine != "jacobian":
@@ -247,7 +255,9 @@ class LearnedIK:
             if len(Q0) != len(Xv):
                 raise ShapeError(f"q0 must have one posture per target: {len(Q0)} rows for {len(Xv)} targets")
             return self._compiled(Xv, Q0, 1, settings, single)
-        if refine != "feedback" and single and self._compiled_model() is not None:
+        if settings[4] and refine != "jacobian":
+            raise InvalidInput(f"restarts need refine 'jacobian', got {refine!r}")
+        if settings[4] or (refine != "feedback" and single and self._compiled_model() is not None):
             return self._compiled(Xv, np.empty((0, self.robot.n_joints)), 0, settings, single)
         return self._batch(Xv, refine, settings, single)
 
@@ -258,6 +268,7 @@ class LearnedIK:
         max_steps: int | None = None,
         angle_tol: float = DEFAULT_ANGLE_TOL,
         q0: ArrayLike | None = None,
+        restarts: int = 0,
     ) -> IKSolution:
         """Postures along a path of targets, each refined (``jacobian``) from the previous one's answer
         first: the motion a robot following the path makes, not each target's own best start.
@@ -271,11 +282,12 @@ class LearnedIK:
             max_steps: the most steps per start (None: 100).
             angle_tol: the angle error [rad] that counts as reached, > 0 (with orientation).
             q0: the posture the path starts from (n,) [m, rad] (None: the first target from the map).
+            restarts: random restarts at most where the map's answer and home fail too (:meth:`solve`).
 
         Returns:
             The solution in the batch form.
         """
-        settings = self._settings("jacobian", tol, max_steps, angle_tol)
+        settings = self._settings("jacobian", tol, max_steps, angle_tol, restarts)
         Xv = as_matrix(X, self.robot.n_task, "X")
         Q0 = (
             np.empty((0, self.robot.n_joints))
@@ -285,9 +297,9 @@ class LearnedIK:
         return self._compiled(Xv, Q0, 2, settings, False)
 
     def _settings(
-        self, refine: str, tol: float, max_steps: int | None, angle_tol: float
-    ) -> tuple[float, float, int, bool]:
-        """The checked tolerances [m, rad], the step budget and whether to refine."""
+        self, refine: str, tol: float, max_steps: int | None, angle_tol: float, restarts: int
+    ) -> tuple[float, float, int, bool, int]:
+        """The checked tolerances [m, rad], the step budget, whether to refine and the random restarts."""
         tol = positive_float(tol, "tol", "m")
         angle_tol = positive_float(angle_tol, "angle_tol", "rad")
         if max_steps is None:
@@ -296,14 +308,14 @@ class LearnedIK:
                 steps_max = max(steps_max, self.robot.n_joints + _FEEDBACK_ROOM)
         else:
             steps_max = as_int(max_steps, "max_steps", minimum=0)
-        return tol, angle_tol, steps_max, refine != "none"
+        return tol, angle_tol, steps_max, refine != "none", as_int(restarts, "restarts", minimum=0)
 
     def _batch(
-        self, Xv: FloatArray, refine: str, settings: tuple[float, float, int, bool], single: bool
+        self, Xv: FloatArray, refine: str, settings: tuple[float, float, int, bool, int], single: bool
     ) -> IKSolution:
         """Every target from the map's answer, the batch path (queries in voxel order, refinement by
         :func:`~gbds.ik.dls.dls_batch` or :func:`~gbds.ik.feedback.feedback_refine`)."""
-        tol, angle_tol, steps_max, _ = settings
+        tol, angle_tol, steps_max, _, _ = settings
         Q = self.robot.clip(self._predict(Xv))
         steps: IntArray = np.zeros(len(Xv), dtype=np.int64)
         starts: IntArray = np.full(len(Xv), START_MAP)
@@ -356,7 +368,7 @@ class LearnedIK:
         Xv: FloatArray,
         Q0: FloatArray,
         mode: int,
-        settings: tuple[float, float, int, bool],
+        settings: tuple[float, float, int, bool, int],
         single: bool,
     ) -> IKSolution:
         """:func:`~gbds.ik._solve_kernel.solve_kernel` on the targets: mode 0 cold, 1 from Q0's rows, 2 a
@@ -368,7 +380,9 @@ class LearnedIK:
                 f"collision checks; {self.source or 'this learned inverse'} has "
                 + ("collision checks" if self.checker is not None else type(self.learner).__name__)
             )
-        tol, angle_tol, steps_max, refine = settings
+        tol, angle_tol, steps_max, refine, restarts = settings
+        if len(self._restarts) < restarts:  # drawn once per solver: every target gets the same
+            self._restarts = self.robot.sample(restarts, RESTART_SEED)
         N, n = len(Xv), self.robot.n_joints
         out = (
             np.empty((N, n)),
@@ -390,6 +404,7 @@ class LearnedIK:
             model,
             dls,
             refine,
+            self._restarts[:restarts],
             out,
         )
         Q, error, angle, steps, explored, starts = out
