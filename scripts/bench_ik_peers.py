@@ -33,7 +33,8 @@ The peers, each configured as its documentation advises:
   short of 1 mm), steps of dt = 1 s until within 0.1 mm (and 1 mrad) or 100 steps.
 - gbds ``LearnedIK.solve(x, refine="jacobian")`` at its default tolerances (0.1 mm, 0.1 deg: stricter
   than the success threshold), cold from the map's answer (then home); warm ``solve(x, q0=previous)``,
-  the map's answer the fallback (what ``solve_path`` does along a path).
+  the map's answer the fallback (what ``solve_path`` does along a path); with ``--restarts R`` also
+  ``solve(x, refine="jacobian", restarts=R)``.
 
 The peers are never imported by gbds: only this script needs them.
 """
@@ -124,9 +125,9 @@ def kinematic_urdf(robot: Robot, folder: Path) -> Path:
     return path
 
 
-def gbds_solver(ik: LearnedIK) -> Solve:
+def gbds_solver(ik: LearnedIK, restarts: int = 0) -> Solve:
     def solve(x: FloatArray, T: pin.SE3, q0: FloatArray | None) -> FloatArray:
-        return np.asarray(ik.solve(x, refine="jacobian", q0=q0).q)
+        return np.asarray(ik.solve(x, refine="jacobian", q0=q0, restarts=restarts).q)
 
     return solve
 
@@ -226,7 +227,9 @@ def run_targets(
 def run_lines(robot: Robot, solve: Solve, paths: list[FloatArray], warm: bool) -> tuple[float, int, float]:
     """Each line's points in order, cold or warm: the median over the lines of the largest joint step
     [rad], the points left unreached, and the median joint motion per line [rad]."""
-    largest, motion, failures = [], [], 0
+    largest, motion, failures = [float("nan")], [float("nan")], 0
+    if paths:
+        largest, motion = [], []
     for line in paths:
         Ts = placements(robot, line)
         Q = np.empty((len(line), robot.n_joints))
@@ -250,7 +253,10 @@ def bench(name: str, task_axes: str, args: argparse.Namespace) -> list[dict[str,
     Ts = placements(robot, X)
     paths = lines(ik, args.lines, rng)
     urdf = kinematic_urdf(robot, args.runs_dir)
-    solvers: dict[str, Solve] = {"gbds jacobian": gbds_solver(ik), **rtb_solvers(robot, urdf)}
+    solvers: dict[str, Solve] = {"gbds jacobian": gbds_solver(ik)}
+    if args.restarts:
+        solvers[f"gbds, {args.restarts} restarts"] = gbds_solver(ik, args.restarts)
+    solvers.update(rtb_solvers(robot, urdf))
     if pose:
         solvers["TRAC-IK 5 ms"] = tracik_solver(robot, urdf)
     solvers["pink"] = pink_solver(robot)
@@ -314,6 +320,7 @@ def main() -> None:
     parser.add_argument("--poses", type=int, default=1000)
     parser.add_argument("--lines", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--restarts", type=int, default=0, help="also gbds with this many random restarts")
     parser.add_argument("--runs-dir", type=Path, default=Path("/tmp/gbds-bench-ik-peers"))
     parser.add_argument("--markdown", type=Path, help="write the table here")
     args = parser.parse_args()
