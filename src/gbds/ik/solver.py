@@ -24,7 +24,8 @@ the region test, the map's query, the clip and the damped least squares), for a 
 collision checks; its postures are the batch path's bit for bit, its errors those of the compiled chain
 (Pinocchio's to 1e-12 m and 1e-9 rad). ``solve(x, q0=...)`` refines from a given posture first and
 ``solve_path(X)`` from the previous target's answer, the map's answer (then home) the fallback where that
-fails; ``IKSolution.start`` names the start each answer was kept from.
+fails; ``restarts=R`` adds up to R random postures after those (the same for every target);
+``IKSolution.start`` names the start each answer was kept from.
 
 For a task space with orientation (``task_axes`` ``"pose"`` or ``"xyz+x|y|z"``) targets are task vectors
 (:class:`~gbds.robot.task_space.TaskSpace`), a target is reached when its position lies within ``tol`` and
