@@ -265,10 +265,10 @@ class LearnedIK:
     def solve_path(
         self,
         X: ArrayLike,
+        q0: ArrayLike | None = None,
         tol: float = 1e-4,
         max_steps: int | None = None,
         angle_tol: float = DEFAULT_ANGLE_TOL,
-        q0: ArrayLike | None = None,
         restarts: int = 0,
     ) -> IKSolution:
         """Postures along a path of targets, each refined (``jacobian``) from the previous one's answer
@@ -279,10 +279,10 @@ class LearnedIK:
 
         Args:
             X: the targets in order (N, k): task vectors.
+            q0: the posture the path starts from (n,) [m, rad] (None: the first target from the map).
             tol: the position error [m] that counts as reached, > 0.
             max_steps: the most steps per start (None: 100).
             angle_tol: the angle error [rad] that counts as reached, > 0 (with orientation).
-            q0: the posture the path starts from (n,) [m, rad] (None: the first target from the map).
             restarts: random restarts at most where the map's answer and home fail too (:meth:`solve`).
 
         Returns:
