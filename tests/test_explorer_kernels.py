@@ -12,7 +12,7 @@ import pytest
 
 from gbds.exploration import ActiveDirectionSampling, DirectionSampling, GoalBabbling, LearningProgress
 from gbds.exploration.kernel_explorer import KernelExplorer
-from gbds.robot.task_space import TaskSpace
+from gbds.robot.task_spaces import task_space
 from tests import reference_explorers as ref
 from tests.test_explorer import HOME
 
@@ -24,8 +24,8 @@ PAIRS: dict[str, tuple[Callable[[], KernelExplorer], Callable[[], Any], np.ndarr
     "ds6": (DirectionSampling, ref.DirectionSampling, POSE_HOME),
     "gb": (lambda: GoalBabbling(TARGETS, p_home=0.3), lambda: ref.GoalBabbling(TARGETS, p_home=0.3), HOME),
     "gb-pose": (
-        lambda: GoalBabbling(POSES, steps=4, task_space=TaskSpace("pose")),
-        lambda: ref.GoalBabbling(POSES, steps=4, task_space=TaskSpace("pose")),
+        lambda: GoalBabbling(POSES, steps=4, task_space=task_space("pose")),
+        lambda: ref.GoalBabbling(POSES, steps=4, task_space=task_space("pose")),
         POSE_HOME,
     ),
     "active": (

@@ -4,6 +4,7 @@ kernels compiled once leave every other run working when their module is gone.""
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import subprocess
@@ -20,7 +21,10 @@ from gbds import RunConfig, explore
 from gbds._io import cache_folder
 from gbds.exceptions import CorruptRun, GbdsWarning
 from gbds.exploration.registry import EXPLORERS
+from gbds.exploration.targets import load_targets
+from gbds.ik.solver import LearnedIK
 from gbds.learning.registry import LEARNERS
+from gbds.robot.task_spaces import TASK_SPACES
 from gbds.runs.config import build
 from gbds.runs.folder import RunFolder
 from gbds.runs.loop import Loop
@@ -126,7 +130,7 @@ def test_kernels_of_a_module_that_is_gone_leave_other_runs_working(tmp_path: Pat
 def test_the_guide_shows_each_example_as_its_file() -> None:
     guide = (ROOT / "docs" / "extending.md").read_text()
     blocks = re.findall(r"```python\n(.*?)```", guide, flags=re.S)
-    files = [EXAMPLES / f"{n}.py" for n in ("box_goals", "nearest_posture", "joint_wall")]
+    files = [EXAMPLES / f"{n}.py" for n in ("box_goals", "nearest_posture", "joint_wall", "approach")]
     assert blocks == [f.read_text() for f in files]
 
 
@@ -166,3 +170,55 @@ def test_the_example_learner_runs_in_the_generic_loop_and_says_so(tmp_path: Path
         "spacing": 0.05,
         "rate": 0.5,
     }
+
+
+def test_the_example_task_space_runs_compiled_resumes_and_saves(tmp_path: Path) -> None:
+    approach = example("approach")
+    TASK_SPACES.register("approach", approach.Approach)  # the one registry line
+
+    def config(axes: str, samples: int) -> RunConfig:
+        robot = {"spec": "panda", "task_axes": axes}
+        return RunConfig(robot=robot, samples=samples, eval_every=1000, checkpoint_every=1000, seed=3)
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # a run that falls back to the generic loop warns
+            assert Loop(build(config("approach", 2000))).compiled_path() is not None
+            explore(config("approach", 2000), out=tmp_path / "approach")
+        explore(config("xyz+z", 2000), out=tmp_path / "z")
+        explore(config("approach", 1000), out=tmp_path / "part")
+        resume(tmp_path / "part", samples=2000)
+        assert_identical(tmp_path / "approach", tmp_path / "part")
+        run = RunFolder.open(tmp_path / "approach")
+        assert run.config["robot"] == {"spec": "panda", "task_axes": "approach", "orientation_scale": 0.3}
+        # the axis kind's kernels: the samples of an xyz+z run, bit for bit
+        assert np.array_equal(run.samples()["x"], RunFolder.open(tmp_path / "z").samples()["x"])
+        ik = LearnedIK.from_run(tmp_path / "approach")
+        ik.save(tmp_path / "approach.npz")
+        saved = LearnedIK.from_file(tmp_path / "approach.npz")
+        space = saved.robot.task_space
+        assert (
+            isinstance(space, approach.Approach) and space.describe() == "approach (approach, s = 0.3 m/rad)"
+        )
+        X = load_targets("poses81", saved.robot)[:9]
+        assert np.array_equal(saved.solve(X).q, ik.solve(X).q)
+    finally:
+        TASK_SPACES.unregister("approach")
+
+
+def test_a_labs_package_adds_the_example_task_space_to_the_cli(tmp_path: Path) -> None:
+    site = tmp_path / "site"
+    text = (EXAMPLES / "approach.py").read_text()
+    _package(site, "gbds.task_spaces", {"approach": "theirlab.approach:Approach"}, {"approach": text})
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")])}
+    run = subprocess.run(
+        [*_cli("info", "panda", "--task-axes", "approach", "--json")],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert run.returncode == 0, run.stderr
+    info = json.loads(run.stdout)
+    assert info["task_space"] == "approach (approach, s = 0.3 m/rad)"
+    assert info["task_coordinates"] == ["x", "y", "z", "nx", "ny", "nz"]

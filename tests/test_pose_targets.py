@@ -15,7 +15,8 @@ from gbds.exploration.goal_babbling import GoalBabbling
 from gbds.exploration.pose_targets import REACHABLE_RADIUS, is_pose_set, poses81
 from gbds.exploration.targets import is_named_set, load_targets, path
 from gbds.robot.model import Robot
-from gbds.robot.task_space import TaskSpace
+from gbds.robot.task_space_axis import AxisSpace
+from gbds.robot.task_space_pose import PoseSpace
 from tests.reference_explorers import GoalBabbling as GoalBabblingPython
 
 
@@ -106,6 +107,7 @@ def test_poses81_grid_and_pitches(panda_pose: Robot) -> None:
     apart = np.degrees(panda_pose.task_space.angle_errors(X[0::3], X[2::3]))
     assert np.allclose(apart, 40.0)
     # the world rotations: R = R_y(a) R_home
+    assert isinstance(panda_pose.task_space, PoseSpace)
     R = panda_pose.task_space.rotations(X[:3])
     R_home = panda_pose.placement(panda_pose.home).rotation
     assert np.allclose(pin.log3(R[2] @ R_home.T), [0.0, math.radians(20), 0.0])
@@ -117,7 +119,7 @@ def test_poses81_for_an_axis_task(panda_axis: Robot) -> None:
     home = np.repeat(panda_axis.home_position[None], 81, axis=0)
     assert np.allclose(np.degrees(panda_axis.task_space.angle_errors(X, home)), np.tile([20, 0, 20], 27))
     # a tool axis along the world's y at home: the three pitches would be one
-    space = TaskSpace("xyz+y", 0.3)
+    space = AxisSpace("xyz+y", 0.3)
     with pytest.raises(InvalidInput, match="would be one"):
         poses81(np.zeros(3), np.eye(3), space)
 
@@ -138,7 +140,7 @@ def test_reachable_sets(coman: Robot, panda_pose: Robot) -> None:
 
 
 def test_path_midpoint_of_170_degrees_is_85_about_the_same_axis() -> None:
-    space = TaskSpace("pose", 0.3, pin.utils.rpyToMatrix(0.1, -0.4, 0.7))
+    space = PoseSpace("pose", 0.3, pin.utils.rpyToMatrix(0.1, -0.4, 0.7))
     axis = np.array([1.0, -2.0, 0.5]) / np.linalg.norm([1.0, -2.0, 0.5])
     start = np.zeros(6)
     end = np.r_[0.2, 0.0, -0.4, 0.3 * math.radians(170) * axis]
@@ -156,7 +158,7 @@ def test_path_midpoint_of_170_degrees_is_85_about_the_same_axis() -> None:
 
 
 def test_path_turns_on_the_geodesic_not_component_wise() -> None:
-    space = TaskSpace("pose", 0.5)
+    space = PoseSpace("pose", 0.5)
     xa = np.r_[0.0, 0.0, 0.0, 0.5 * np.array([1.2, 0.0, 0.0])]
     xb = np.r_[1.0, 1.0, 1.0, 0.5 * np.array([0.0, 1.5, 0.3])]
     P = path(xa, xb, 4, space)
@@ -172,7 +174,7 @@ def test_path_turns_on_the_geodesic_not_component_wise() -> None:
 
 
 def test_axis_path_on_the_great_circle() -> None:
-    space = TaskSpace("xyz+z", 0.3)
+    space = AxisSpace("xyz+z", 0.3)
     xa, xb = np.r_[0.0, 0.0, 0.0, 0.0, 0.0, 0.3], np.r_[0.0, 0.0, 0.0, 0.3, 0.0, 0.0]
     P = path(xa, xb, 3, space)
     assert np.allclose(np.linalg.norm(P[:, 3:], axis=1), 0.3)

@@ -28,6 +28,7 @@ import trimesh
 from gbds import InvalidInput, Robot, RunError, ViewerError, load_robot
 from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_TARGET
 from gbds.exploration.targets import load_targets
+from gbds.robot.task_space_pose import PoseSpace
 from gbds.runs.config import RunConfig
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import explore
@@ -327,6 +328,7 @@ def test_replay_of_a_pose_run_draws_target_and_reached_frames(tmp_path: Path) ->
     ]
     vertices = np.frombuffer(position["array"].data, dtype=np.float32).reshape(81, 3, 2, 3)
     targets = load_targets("poses81", robot)
+    assert isinstance(robot.task_space, PoseSpace)
     rotations = robot.task_space.rotations(targets)
     assert np.allclose(vertices[:, :, 0], targets[:, None, :3], atol=1e-6)  # every segment starts there
     ends = targets[:, None, :3] + TRIAD_LENGTH * np.transpose(rotations, (0, 2, 1))

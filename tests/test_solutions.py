@@ -16,6 +16,7 @@ import pytest
 from gbds.cli.main import main
 from gbds.exceptions import InvalidInput, ShapeError
 from gbds.ik.solver import IKSolution, LearnedIK
+from gbds.robot.task_space_pose import PoseSpace
 from gbds.runs.config import RunConfig
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import explore
@@ -155,6 +156,7 @@ def test_pose_frames_are_triads_in_chromium(
     vertices, colors = np.reshape(vertices, (-1, 3)), np.reshape(colors, (-1, 3))
     # per target three 3 cm segments from its position along its rotation's x (red), y (green), z (blue)
     assert len(vertices) == 6 * len(X)
+    assert isinstance(ik.robot.task_space, PoseSpace)
     rotations = ik.robot.task_space.rotations(X)
     for i in range(len(X)):
         for axis in range(3):

@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from gbds._io import atomic_write_bytes
 from gbds._typing import FloatArray
 from gbds.exceptions import RunError, ShapeError
-from gbds.robot.task_space import KIND_POSITION, parse_task_axes
+from gbds.robot.task_spaces import task_space
 from gbds.runs.config import RunConfig
 from gbds.runs.copies import training_targets
 from gbds.runs.folder import RunFolder
@@ -271,9 +271,10 @@ def plot_run(
     task_axes = robot.get("task_axes", "xyz") if isinstance(robot, dict) else "xyz"
     x = samples["x"]
     targets = training_targets(run)  # the explorer's record, else the run's copy of its targets file
-    if parse_task_axes(task_axes)[0] != KIND_POSITION:  # the positions of poses: the first 3 of (k,)
-        task_axes, x = "xyz", x[:, :3]
-        targets = targets[:, :3] if targets is not None else None
+    space = task_space(task_axes)
+    n = len(space.position_index)  # the positions (of poses too): the first coordinates of (k,)
+    task_axes, x = space.position_axes, x[:, :n]
+    targets = targets[:, :n] if targets is not None else None
     written.append(
         plot_workspace(
             x,

@@ -94,8 +94,8 @@ def evaluate_run(
         report["colliding_answers"] = float(
             checker.in_collision_batch(robot.clip(learner.predict_batch(X))).mean()
         )
-    if workspace and (robot.n_task == 3 or robot.task_space.has_orientation):
-        # a pose's workspace is that of its position part, x's first three coordinates
+    if workspace and len(robot.task_space.position_index) == 3:
+        # the workspace is that of the position part (a pose's too), x's first three coordinates
         x = run.samples(stop=n)["x"].astype(np.float64)[:, :3]
         truth = ground_truth_points(robot, truth_samples, checker=checker)[:, :3]
         report["alpha_volume_m3"] = alpha_volume(x, alpha_radius).volume

@@ -17,7 +17,6 @@ from gbds._typing import FloatArray
 from gbds.cli.options import PORT, Once, add_scene_options, print_json, scene_options
 from gbds.cli.values import floats, number, whole
 from gbds.exceptions import GbdsWarning, InvalidInput
-from gbds.exploration.pose_targets import pose_targets
 from gbds.exploration.targets import load_targets
 from gbds.ik.solver import DEFAULT_STEPS, REFINE_MODES, IKSolution, LearnedIK
 from gbds.robot.task_space import TaskSpace
@@ -72,10 +71,10 @@ def load_source(source: Path) -> LearnedIK:
 
 
 def _input_names(space: TaskSpace) -> str:
-    """The values of one target as ``--target`` takes them: ``x,y,z`` (the task axes), or for a task
-    space with orientation ``x,y,z,rx,ry,rz`` (the world rotation vector, as pose target files)."""
-    names = ",".join(space.coordinate_names[:3] if space.has_orientation else space.coordinate_names)
-    return names + (",rx,ry,rz" if space.has_orientation else "")
+    """The values of one target as ``--target`` takes them, those of the task space's target files:
+    ``x,y,z`` (the task axes), or for a task space with orientation ``x,y,z,rx,ry,rz`` (the world rotation
+    vector)."""
+    return ",".join(space.target_columns)
 
 
 def targets_of(args: argparse.Namespace, ik: LearnedIK) -> FloatArray:
@@ -87,7 +86,7 @@ def targets_of(args: argparse.Namespace, ik: LearnedIK) -> FloatArray:
 
     Returns:
         The targets (N, k): task vectors (for a task space with orientation from x, y, z [m] and the world
-        rotation vector rx, ry, rz [rad], :func:`~gbds.exploration.pose_targets.pose_targets`).
+        rotation vector rx, ry, rz [rad], :meth:`~gbds.robot.task_space.TaskSpace.targets`).
     """
     robot = ik.robot
     space = robot.task_space
@@ -96,12 +95,12 @@ def targets_of(args: argparse.Namespace, ik: LearnedIK) -> FloatArray:
         how = "not both" if args.target is not None else "one is needed"
         raise InvalidInput(f"give either --target {names} or --targets FILE ({how})")
     if args.target is not None:
-        need = 6 if space.has_orientation else robot.n_task
-        units = "[m], then [rad]" if space.has_orientation else "[m]"
+        need = len(space.target_columns)
         if len(args.target) != need:
-            raise InvalidInput(f"--target must have {need} values ({names}) {units}, got {len(args.target)}")
-        values = np.asarray([args.target], dtype=np.float64)
-        return pose_targets(values, space, "--target") if space.has_orientation else values
+            raise InvalidInput(
+                f"--target must have {need} values ({names}) {space.target_units}, got {len(args.target)}"
+            )
+        return space.targets(np.asarray([args.target], dtype=np.float64), "--target")
     return load_targets(args.targets, robot)
 
 

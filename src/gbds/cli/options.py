@@ -19,7 +19,8 @@ from gbds.cli.values import floats, names, number, whole
 from gbds.exceptions import InvalidInput
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
-from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE, KIND_POSITION, parse_task_axes
+from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE
+from gbds.robot.task_spaces import task_space
 from gbds.runs.collisions import COLLISIONS
 from gbds.runs.config import flat_names
 from gbds.runs.sections import DEFAULT_COLLISIONS
@@ -226,22 +227,17 @@ def robot_spec(args: argparse.Namespace) -> dict[str, Any]:
     # the keys in the order config.json has always held them
     spec: dict[str, Any] = {"spec": typed.pop("spec"), "task_axes": typed.pop("task_axes", "xyz")}
     scale = typed.pop("orientation_scale", None)
-    if _has_orientation(spec["task_axes"]):
+    with option_terms():  # refused as load_robot refuses them
+        record = task_space(spec["task_axes"]).record()
+    if "orientation_scale" in record:
         # recorded even when not typed, so that the run keeps its scale whatever the default becomes
-        spec["orientation_scale"] = DEFAULT_ORIENTATION_SCALE if scale is None else scale
+        spec["orientation_scale"] = record["orientation_scale"] if scale is None else scale
     elif scale is not None:
         raise InvalidInput(
             f"--orientation-scale weighs orientation, which task axes {spec['task_axes']!r} do not hold "
             "(give --task-axes pose or xyz+x, xyz+y, xyz+z)"
         )
     return {**spec, **typed}
-
-
-def _has_orientation(task_axes: str) -> bool:
-    """Whether task axes name a task space with orientation (refused as load_robot refuses them)."""
-    with option_terms():
-        kind, _, _ = parse_task_axes(task_axes)
-    return kind != KIND_POSITION
 
 
 def robot_from_args(args: argparse.Namespace) -> Robot:

@@ -19,7 +19,7 @@ from gbds.cli.options import print_json, typed_robot
 from gbds.cli.parameters import typed_options
 from gbds.cli.summary import announce_size, drive, live_view, print_summary
 from gbds.exceptions import InvalidInput
-from gbds.robot.task_space import TaskSpace
+from gbds.robot.task_spaces import task_space
 from gbds.runs.config import RunConfig
 
 __all__ = ["resume_differences", "resume_run"]
@@ -164,7 +164,7 @@ def resume_run(args: argparse.Namespace) -> int:
             print(message)
         return 0
     new = total - run.n_samples
-    k = TaskSpace(str(_spec(config).get("task_axes", "xyz"))).k
+    k = task_space(str(_spec(config).get("task_axes", "xyz"))).k
     per_sample = bytes_per_sample(_n_joints(run.config), k)
     announce_size(new, per_sample * new, per_sample, args.out)
     built = run_components(run, config)  # once, for the live view and the resume alike

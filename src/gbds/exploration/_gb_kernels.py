@@ -10,8 +10,7 @@ import numpy as np
 from gbds._numba import entry
 from gbds._typing import FloatArray, IntArray
 from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_TARGET, REACH
-from gbds.exploration.pose_targets import pose_path_into
-from gbds.robot.task_kernels import KIND_POSITION
+from gbds.robot.task_kernels import path_into
 
 __all__ = ["GOAL", "HOMING", "STEP", "GbArrays", "gb_arrays", "gb_observe", "gb_path", "gb_propose"]
 
@@ -30,7 +29,7 @@ class GbArrays(NamedTuple):
         targets: the target set X* (M, k) [m].
         ints: [goal, step, homing] (see ``GOAL``, ``STEP``, ``HOMING``).
         p_home: the probability of a return home after a path to a goal.
-        kind: the task space's kind (``KIND_POSITION``: straight lines; else the orientation turns).
+        kind: the task space's kind, as the path kernel takes it (``TaskSpace.path_arguments``).
         scale: the orientation's scale s [m/rad].
     """
 
@@ -75,14 +74,7 @@ def gb_path(a: GbArrays) -> None:
     Args:
         a: the arrays.
     """
-    steps = a.path.shape[0]
-    if a.kind != KIND_POSITION:
-        pose_path_into(a.start, a.end, steps, a.kind, a.scale, a.path)
-        return
-    for r in range(steps):  # (1 - f) start + f end, f = r / L, r = 1..L: targets.path_unchecked's arithmetic
-        f = (r + 1) / steps
-        for j in range(a.start.shape[0]):
-            a.path[r, j] = (1 - f) * a.start[j] + f * a.end[j]
+    path_into(a.start, a.end, a.path.shape[0], a.kind, a.scale, a.path)
 
 
 @entry

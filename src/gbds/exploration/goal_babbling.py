@@ -16,7 +16,8 @@ from gbds._validation import as_int, as_matrix, probability
 from gbds.exceptions import CorruptRun, InvalidInput
 from gbds.exploration._gb_kernels import GOAL, HOMING, STEP, gb_arrays, gb_observe, gb_path, gb_propose
 from gbds.exploration.kernel_explorer import ExplorerKernels, KernelExplorer
-from gbds.robot.task_space import KIND_POSITION, TaskSpace
+from gbds.robot.task_kernels import STRAIGHT_PATH
+from gbds.robot.task_space import TaskSpace
 
 __all__ = ["GoalBabbling"]
 
@@ -64,7 +65,7 @@ class GoalBabbling(KernelExplorer):
                 f"targets have {self.targets.shape[1]} axes but the task space has {x_home.size}"
             )
         space = self.task_space
-        kind, scale = (KIND_POSITION, 1.0) if space is None else (space.kind, space.scale)
+        kind, scale = STRAIGHT_PATH if space is None else space.path_arguments
         return gb_arrays(x_home, self.targets, self.steps, self.p_home, kind, scale)
 
     def config(self) -> dict[str, Any]:

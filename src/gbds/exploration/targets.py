@@ -12,9 +12,11 @@ robot's forward direction (the paper's "front"; its Table 2 writes front as nega
 - ``cube27``: 3 x 3 x 3 targets 10 cm apart around x_home (for arms without a base).
 
 A robot whose task space holds an orientation (``task_axes`` ``"pose"``, ``"xyz+z"``, ...) takes these
-positions at its home orientation, the named pose sets (``poses81``, ``reachableN``) and pose target
-files of six columns (:mod:`gbds.exploration.pose_targets`); a path between two of its targets turns the
-orientation on SO(3) (:func:`path_unchecked` with the task space).
+positions at its home orientation, the named pose sets (``poses81``, ``reachableN``,
+:mod:`gbds.exploration.pose_targets`) and the target files its task space reads (pose files of six
+columns, :meth:`OrientationSpace.targets <gbds.robot.task_space_orientation.OrientationSpace.targets>`); a
+path between two of its targets is the space's (:meth:`TaskSpace.path
+<gbds.robot.task_space.TaskSpace.path>`: the orientation turns on SO(3)).
 """
 
 from __future__ import annotations
@@ -30,8 +32,9 @@ from numpy.typing import ArrayLike
 from gbds._typing import FloatArray
 from gbds._validation import as_int, as_matrix, as_vector
 from gbds.exceptions import InvalidInput, NonFiniteError, ShapeError, TargetSetNotFound
-from gbds.exploration.pose_targets import POSE_SETS, is_pose_set, pose_path_unchecked, pose_set, pose_targets
+from gbds.exploration.pose_targets import POSE_SETS, is_pose_set, pose_set
 from gbds.robot.model import Robot
+from gbds.robot.task_kernels import STRAIGHT_PATH, task_path
 from gbds.robot.task_space import TaskSpace
 
 __all__ = [
@@ -141,8 +144,8 @@ def load_targets(
         raise InvalidInput("load_targets needs the task dimension n_task, or the robot")
     text = str(spec)
     if text in NAMED_SETS:
-        if space is not None and space.has_orientation:
-            return _at_home_orientation(target_set(text, x_home[:3]), x_home)
+        if space is not None:  # positions, at the home task vector's other coordinates
+            return _at_home(target_set(text, x_home[: len(space.position_index)]), x_home)
         return as_matrix(target_set(text, x_home), n_task, f"targets from {text}")
     if is_pose_set(text):
         if robot is None:
@@ -156,17 +159,19 @@ def load_targets(
             raise InvalidInput(f"targets file not found: {text}")
         raise TargetSetNotFound(text, (*NAMED_SETS, *POSE_SETS))
     targets = _read_npy(p) if p.suffix.lower() == ".npy" else _read_csv(p)
-    if space is not None and space.has_orientation:
-        return pose_targets(targets, space, str(p))
+    if space is not None:
+        return space.targets(targets, str(p))
     if targets.shape[1] != n_task:
         need = f"the robot's task axes {task_axes} need" if task_axes else "the robot's task space needs"
         raise ShapeError(f"{p} has {targets.shape[1]} columns; {need} {n_task}")
     return targets
 
 
-def _at_home_orientation(positions: FloatArray, home: FloatArray) -> FloatArray:
-    """Target positions (N, 3) [m] as task vectors (N, k) with the home task vector's orientation part."""
-    return np.hstack([positions, np.broadcast_to(home[3:], (len(positions), home.size - 3))])
+def _at_home(positions: FloatArray, home: FloatArray) -> FloatArray:
+    """Target positions (N, p) [m] as task vectors (N, k) with the home task vector's coordinates after
+    the position (its orientation part; none for a position task)."""
+    n = positions.shape[1]
+    return np.hstack([positions, np.broadcast_to(home[n:], (len(positions), home.size - n))])
 
 
 #: Column separators a targets file may use, in the order they are looked for (None: white space).
@@ -304,7 +309,8 @@ def path(start: ArrayLike, end: ArrayLike, steps: int, task_space: TaskSpace | N
 
     Returns:
         The targets x*_k = (1 - k/L) x_start + (k/L) x_end, k = 1..L, as (L, k) [m]; with orientation, the
-        position part so and the orientation on SO(3) (:func:`~gbds.exploration.pose_targets.pose_path_into`).
+        position part so and the orientation on SO(3) (:meth:`TaskSpace.path
+        <gbds.robot.task_space.TaskSpace.path>`).
     """
     start = as_vector(start, np.asarray(start).size, "start")
     end = as_vector(end, start.size, "end")
@@ -327,7 +333,8 @@ def path_unchecked(
     Returns:
         The targets (L, k) [m].
     """
-    if task_space is not None and task_space.has_orientation:
-        return pose_path_unchecked(start, end, steps, task_space)
-    frac = np.arange(1, steps + 1)[:, None] / steps
-    return (1 - frac) * start + frac * end
+    if task_space is not None:
+        return task_space.path(start, end, steps)
+    out = np.empty((steps, start.size))
+    task_path(np.ascontiguousarray(start), np.ascontiguousarray(end), steps, *STRAIGHT_PATH, out)
+    return out

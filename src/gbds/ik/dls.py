@@ -26,12 +26,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from gbds._typing import FloatArray, IntArray
 from gbds._validation import as_int, as_matrix, positive_float
-from gbds.exceptions import InvalidInput, ShapeError
+from gbds.exceptions import ShapeError
 from gbds.ik._dls_kernel import dls_kernel
 from gbds.ik._dls_orientation import dls_orientation_kernel
 from gbds.ik.errors import DEFAULT_ANGLE_TOL, reached
 from gbds.robot.model import Robot
-from gbds.robot.task_space import KIND_AXIS
 
 __all__ = ["DEFAULT_MAX_JOINT_STEP", "DLS_DAMPING", "DLSResult", "dls_batch"]
 
@@ -121,7 +120,7 @@ def dls_batch(
     max_joint_step = positive_float(max_joint_step, "max_joint_step", "rad")
     angle_tol = positive_float(angle_tol, "angle_tol", "rad")
     space = robot.task_space
-    if not space.has_orientation:
+    if not space.uses_rotation:
         Q = np.empty_like(Qv)
         errors = np.empty(len(Xv))
         steps = np.empty(len(Xv), dtype=np.int64)
@@ -160,12 +159,7 @@ def _dls_orientation(
     Q = np.empty_like(Qv)
     errors = np.empty(len(Xv))
     steps = np.empty(len(Xv), dtype=np.int64)
-    if space.kind == KIND_AXIS:
-        axisless = np.flatnonzero(~Xv[:, 3:].any(axis=1))
-        if axisless.size:
-            raise InvalidInput(
-                f"X row {axisless[0]} has no tool axis: its coordinates ax, ay, az are all zero"
-            )
+    space.check(Xv, "X")
     angles = np.empty(len(Xv))
     dls_orientation_kernel(
         Xv,

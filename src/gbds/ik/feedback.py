@@ -73,7 +73,7 @@ def feedback_refine(
     best_x = robot.fk_batch(best_q)
     best = np.linalg.norm(best_x - X, axis=1)
     steps = np.zeros(len(X), dtype=np.int64)
-    todo = _unreached(space, best_x, X, best, (tol, angle_tol))
+    todo = _unreached(space, best_x, X, (tol, angle_tol))
     rows = np.flatnonzero(todo)
     if rows.size == 0 or max_steps < n + 1:
         return best_q, steps
@@ -101,17 +101,15 @@ def feedback_refine(
         J[live], lam[live] = Jr, lr
         kept = r[better]
         best_q[kept], best_x[kept], best[kept] = q[better], x[better], err[better]
-        todo[kept] = _unreached(space, best_x[kept], X[kept], best[kept], (tol, angle_tol))
+        todo[kept] = _unreached(space, best_x[kept], X[kept], (tol, angle_tol))
     return best_q, steps
 
 
 def _unreached(
-    space: TaskSpace, x: FloatArray, X: FloatArray, distance: FloatArray, tolerances: tuple[float, float]
+    space: TaskSpace, x: FloatArray, X: FloatArray, tolerances: tuple[float, float]
 ) -> NDArray[np.bool_]:
-    """Which observed task vectors x (N, k) are not yet reached: |x - x*| > tol for a position task, else
-    the position or the angle error beyond its tolerance (``tolerances``: [m], [rad])."""
-    if not space.has_orientation:
-        return distance > tolerances[0]
+    """Which observed task vectors x (N, k) are not yet reached: the position or the angle error (the
+    space's) beyond its tolerance (``tolerances``: [m], [rad])."""
     return ~reached(*space.errors(x, X), *tolerances)
 
 

@@ -12,7 +12,8 @@ A model file is one uncompressed ``.npz`` archive, written atomically (:mod:`gbd
   that text bit for bit (the values a run folder records for its URDF copy, :mod:`gbds.runs.copies`);
 - ``joint_names``, ``lower``, ``upper`` [m, rad], ``task_axes``: the robot as a reader checks it; for a
   task space with orientation also ``orientation_scale`` (s [m/rad]) and ``task_reference`` (R_ref
-  (3, 3), the end-effector's rotation at q_home that the task vectors' orientations are relative to);
+  (3, 3), the end-effector's rotation at q_home that the task vectors' orientations are relative to), the
+  space's :meth:`~gbds.robot.task_space.TaskSpace.model_entries`;
 - ``region.keys`` (the explored voxels), ``region.cell`` [m];
 - ``sha256``: the SHA-256 of every other entry (its name, dtype, shape and bytes, in sorted order).
 
@@ -70,11 +71,6 @@ _REQUIRED = (
     "region.keys",
     "region.cell",
 )
-#: The entries of a task space with orientation, beside ``task_axes``.
-_ORIENTATION = ("orientation_scale", "task_reference")
-#: How far a reference rotation may differ from the file's, entry by entry: the float64 rounding of FK
-#: at q_home, far below any change of the home posture or of the robot.
-_REFERENCE_ATOL = 1e-12
 
 
 class SavedIK(Protocol):
@@ -153,7 +149,6 @@ def _resolved(robot: Robot) -> dict[str, Any]:
     """What ``load_robot`` needs to rebuild the robot from its URDF text (the orientation scale only for a
     task space with orientation, so that position models' files are as they were)."""
     desc = robot.description
-    scale = {"orientation_scale": robot.orientation_scale} if robot.task_space.has_orientation else {}
     return {
         "spec": str(desc.source) if desc.source is not None else desc.name,
         "name": robot.name,
@@ -165,7 +160,7 @@ def _resolved(robot: Robot) -> dict[str, Any]:
         "task_axes": robot.task_axes,
         "package_dirs": [str(p) for p in desc.package_dirs],
         "home_position": robot.home_position.tolist(),
-        **scale,
+        **robot.task_space.record(),
     }
 
 
@@ -190,9 +185,7 @@ def _entries(ik: SavedIK) -> dict[str, NDArray[Any]]:
         "region.keys": np.asarray(region.keys, dtype=np.int64),
         "region.cell": np.array(float(region.cell)),
     }
-    if robot.task_space.has_orientation:
-        arrays["orientation_scale"] = np.array(robot.task_space.scale)
-        arrays["task_reference"] = np.array(robot.task_space.reference, dtype=np.float64)
+    arrays.update(robot.task_space.model_entries())
     arrays[_LEARNER_KIND] = np.array(kind)
     arrays.update(nested(_LEARNER, ik.learner.state()))
     arrays["sha256"] = np.array(_digest(arrays))
@@ -271,33 +264,19 @@ def _checked_entries(path: Path) -> dict[str, NDArray[Any]]:
 
 
 def _check_task_space(space: TaskSpace, entries: Mapping[str, NDArray[Any]], path: Path) -> None:
-    """Refuse a robot whose task space's orientation scale or reference rotation is not the file's."""
-    if not space.has_orientation:
-        return
-    missing = [key for key in _ORIENTATION if key not in entries]
+    """Refuse a robot whose task space's entries (an orientation scale, a reference rotation) are not the
+    file's: missing, mistyped (another shape or kind of number than the space's own) or other values."""
+    own = space.model_entries()
+    missing = [key for key in own if key not in entries]
     if missing:
         raise ModelFileError(
             f"{path}: the model file of task axes {space.task_axes!r} lacks {', '.join(missing)}"
         )
-    scale, reference = entries["orientation_scale"], entries["task_reference"]
-    if (
-        scale.shape != ()
-        or scale.dtype.kind != "f"
-        or reference.shape != (3, 3)
-        or reference.dtype.kind != "f"
-    ):
+    if any(entries[k].shape != v.shape or entries[k].dtype.kind != v.dtype.kind for k, v in own.items()):
         raise ModelFileError(f"{path}: its task space's entries are mistyped")
-    if float(scale) != space.scale:
-        raise ModelFileError(
-            f"{path} is a model for another task space: its orientation scale differs (the file's: "
-            f"{float(scale):g} m/rad; the robot's: {space.scale:g} m/rad)"
-        )
-    if not np.allclose(reference, space.reference, rtol=0.0, atol=_REFERENCE_ATOL):
-        worst = float(np.abs(reference - space.reference).max())
-        raise ModelFileError(
-            f"{path} is a model for another task space: its reference rotation R_ref (the end-effector's "
-            f"at q_home) differs from the robot's by up to {worst:.3g}"
-        )
+    difference = space.difference(entries)
+    if difference is not None:
+        raise ModelFileError(f"{path} is a model for another task space: {difference}")
 
 
 def _check_robot(robot: Robot, entries: Mapping[str, NDArray[Any]], path: Path, what: str) -> None:

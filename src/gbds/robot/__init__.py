@@ -12,11 +12,13 @@ from gbds.robot.model import Robot
 from gbds.robot.obstacles import Obstacle, Obstacles, load_obstacles
 from gbds.robot.spec import load_robot_spec
 from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE, TaskSpace
+from gbds.robot.task_spaces import TASK_SPACES, task_space
 from gbds.robot.urdf_check import check_urdf
 
 __all__ = [
     "COLLISION_BACKENDS",
     "DEFAULT_ORIENTATION_SCALE",
+    "TASK_SPACES",
     "CoalBackend",
     "CollisionChecker",
     "CollisionMatrix",
@@ -37,4 +39,5 @@ __all__ = [
     "manipulability",
     "resolve",
     "suggest_home",
+    "task_space",
 ]

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from gbds.exceptions import InvalidInput
-from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE, checked_orientation_scale, parse_task_axes
+from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE, checked_orientation_scale
+from gbds.robot.task_spaces import task_space_class
 
 __all__ = ["LoadArguments", "PlanarBase", "checked_arguments", "planar_base_ranges"]
 
@@ -81,7 +82,7 @@ def checked_arguments(
     """
     if not isinstance(spec, str | os.PathLike) or not str(spec).strip():
         raise InvalidInput(f"the robot must be a name or a .urdf/.urdf.xacro path, got {spec!r}")
-    parse_task_axes(task_axes)
+    task_space_class(task_axes)
     scale = checked_orientation_scale(orientation_scale)
     return LoadArguments(
         spec=spec if isinstance(spec, Path) else str(spec),

@@ -24,7 +24,8 @@ from gbds.robot.descriptions import Description
 from gbds.robot.exact_chain import ExactChain, exact_chain
 from gbds.robot.joints import JointInfo, frame_index, learned_joints
 from gbds.robot.task_kernels import task_vector, task_vectors
-from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE, TaskSpace
+from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE
+from gbds.robot.task_spaces import task_space
 
 __all__ = ["Robot"]
 
@@ -49,7 +50,7 @@ class Robot:
         description: where the robot came from, with its defaults.
         model: the reduced Pinocchio model: one joint per learned joint.
         end_effector: the frame whose position is learned.
-        task_axes: what is learned of its pose (:func:`~gbds.robot.task_space.parse_task_axes`): letters
+        task_axes: what is learned of its pose (:func:`~gbds.robot.task_spaces.task_space_class`): letters
             of ``"xyz"`` for its world position, ``"pose"``, or ``"xyz+x"``/``"xyz+y"``/``"xyz+z"``.
         home: the home posture q_home (n,) [m, rad], clipped to the joint limits.
         urdf: the URDF text of the full model (with the planar base, if any).
@@ -99,13 +100,13 @@ class Robot:
         #: chain_poses` and :func:`~gbds.robot.exact_chain.exact_pose` take it; read-only by convention.
         self.tip_rotation: FloatArray = np.array(model.frames[self.frame_id].placement.rotation, order="C")
         #: What is learned of the end-effector's pose; orientations are relative to its rotation at q_home.
-        self.task_space = TaskSpace(task_axes, orientation_scale, self.placement(self.home).rotation)
+        self.task_space = task_space(task_axes, orientation_scale, self.placement(self.home).rotation)
         self.n_task = self.task_space.k
         self._axes = self.task_space.position_index
-        # task_vector's arguments after (p, R) but x, with its scratch; None for a position task.
+        # task_vector's arguments after (p, R) but x, with its scratch; None for a space of positions.
         # (Few attributes: past 30 an instance's attribute lookups are slower, and fk's with them.)
         self._pose: tuple[int, IntArray, int, FloatArray, float, FloatArray] | None = None
-        if self.task_space.has_orientation:
+        if self.task_space.uses_rotation:
             self._pose = (*self.task_space.kernel_arguments, np.empty((3, 3)))
         #: x_home (k,): the task vector at q_home (a pose task's rotation part is zero there).
         self.home_position: FloatArray = self.fk(self.home)
@@ -135,7 +136,7 @@ class Robot:
             Pinocchio's FK bit for bit (the positions, and for a task space with orientation the
             end-effector's rotations too).
         """
-        return exact_chain(self.model, self.frame_id, self.home, rotations=self.task_space.has_orientation)
+        return exact_chain(self.model, self.frame_id, self.home, rotations=self.task_space.uses_rotation)
 
     # -- configuration ---------------------------------------------------------------------------------
     def to_pinocchio(self, q: ArrayLike) -> FloatArray:
@@ -255,7 +256,7 @@ class Robot:
 
         Returns:
             x (k,): the end-effector's position [m] (only the task axes), for a task space with orientation
-            followed by the scaled orientation (:func:`~gbds.robot.task_space.task_vector`).
+            followed by the scaled orientation (:func:`~gbds.robot.task_kernels.task_vector`).
         """
         # Every step here is timed against bare Pinocchio (scripts/bench_fk.py): a float64 array skips
         # asarray, and fk_unchecked is inlined.
@@ -292,7 +293,7 @@ class Robot:
         kernel the compiled loop calls too, on the same translation and rotation, so the same bits."""
         assert self._pose is not None
         placement = self.data.oMf[self.frame_id]
-        x = np.empty(6)
+        x = np.empty(self.n_task)
         task_vector(placement.translation, placement.rotation, *self._pose, x)
         return x
 
@@ -316,7 +317,7 @@ class Robot:
             return out[:, self._axes]
         rotations = np.empty((Q.shape[0], 3, 3))
         chain_poses(np.ascontiguousarray(Q), self._chain, self.tip_rotation, out, rotations)
-        x = np.empty((Q.shape[0], 6))
+        x = np.empty((Q.shape[0], self.n_task))
         task_vectors(out, rotations, *self.task_space.kernel_arguments, x)
         return x
 
@@ -387,7 +388,7 @@ class Robot:
             "task_axes": self.task_axes,
             "task_space": space.describe(),
             "task_coordinates": list(space.coordinate_names),
-            **({"orientation_scale": space.scale} if space.has_orientation else {}),
+            **space.record(),
             "home": self.home.tolist(),
             "home_position": self.home_position.tolist(),
         }

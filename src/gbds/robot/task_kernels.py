@@ -1,8 +1,16 @@
-"""The task vector's kernels: x (k,) from an end-effector pose (p, R), and the rotation vector log3.
+"""The task spaces' kernels: x (k,) from an end-effector pose (p, R), the rotation vector log3, and the
+path of targets between two task vectors.
 
-The one implementation behind every task vector of :class:`~gbds.robot.task_space.TaskSpace`: numba, so
-that the compiled loop (:mod:`gbds.runs._block`, on :mod:`gbds.robot.exact_chain`'s rotations) computes
-the same bits as :meth:`Robot.fk <gbds.robot.model.Robot.fk>` (on Pinocchio's placement).
+The one implementation behind every task vector of a :class:`~gbds.robot.task_space.TaskSpace`: numba,
+so that the compiled loop (:mod:`gbds.runs._block`, on :mod:`gbds.robot.exact_chain`'s rotations)
+computes the same bits as :meth:`Robot.fk <gbds.robot.model.Robot.fk>` (on Pinocchio's placement). The
+kernels switch on the space's kind (its ``kind``, one of the ``KIND_*`` integers here); the Python side
+asks the space itself (:mod:`gbds.robot.task_spaces`).
+
+Paths: a position task's targets from x_a to x_b are the straight line, (1 - f) x_a + f x_b; a pose
+task's move the position so and the orientation along the geodesic, M(f) = exp3(f log3(M_b M_a^T)) M_a
+with M = exp3(r / s) (slerp); an axis task's tool axis moves along the great circle between the two axes
+(:func:`path_into`, shared by Goal Babbling and the compiled loop).
 """
 
 from __future__ import annotations
@@ -13,20 +21,27 @@ import numpy as np
 
 from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray, IntArray
+from gbds.robot.exact_chain import ExactChain, exact_pose, exact_position
 
 __all__ = [
     "KIND_AXIS",
     "KIND_POSE",
     "KIND_POSITION",
+    "STRAIGHT_PATH",
+    "exact_task_vector",
     "exp3",
     "log3",
     "matmul3",
+    "path_into",
+    "task_path",
     "task_vector",
     "task_vectors",
 ]
 
 #: The kinds of task space, as the kernels take them.
 KIND_POSITION, KIND_POSE, KIND_AXIS = 0, 1, 2
+#: :func:`path_into`'s (kind, s [m/rad]) for targets without a task space: straight lines.
+STRAIGHT_PATH = (KIND_POSITION, 1.0)
 #: Below this angle [rad] log3 uses theta / sin(theta) ~ 1 + theta^2 / 6 (exact to float64 there).
 _SMALL_ANGLE = 1e-4
 #: Within this of pi [rad] the axis is read from R's symmetric part: the antisymmetric part 2 sin(theta) a
@@ -199,3 +214,137 @@ def exp3(w0: float, w1: float, w2: float, R: FloatArray) -> None:
     R[2, 0] = b * w0 * w2 - a * w1
     R[1, 2] = b * w1 * w2 - a * w0
     R[2, 1] = b * w1 * w2 + a * w0
+
+
+@helper
+def _matmul_t(A: FloatArray, B: FloatArray, out: FloatArray) -> None:
+    """out = A B^T (3, 3)."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[j, 0] + A[i, 1] * B[j, 1] + A[i, 2] * B[j, 2]
+
+
+@helper
+def _turn(start: FloatArray, end: FloatArray, kind: int, scale: float, Ma: FloatArray, w: FloatArray) -> None:
+    """The orientation path's start Ma and its whole turn w [rad] (see the module): a pose's M_a (3, 3) and
+    log3(M_b M_a^T); an axis task's unit axis a (Ma's first column) and the great circle's turn."""
+    if kind == KIND_POSE:
+        Mb = np.empty((3, 3))
+        D = np.empty((3, 3))
+        exp3(start[3] / scale, start[4] / scale, start[5] / scale, Ma)
+        exp3(end[3] / scale, end[4] / scale, end[5] / scale, Mb)
+        _matmul_t(Mb, Ma, D)
+        log3(D, w, 0, 1.0)
+        return
+    na = math.sqrt(start[3] ** 2 + start[4] ** 2 + start[5] ** 2)
+    nb = math.sqrt(end[3] ** 2 + end[4] ** 2 + end[5] ** 2)
+    a0, a1, a2 = start[3] / na, start[4] / na, start[5] / na
+    b0, b1, b2 = end[3] / nb, end[4] / nb, end[5] / nb
+    # The great circle: a turns about n = a x b / |a x b| by the angle between a and b.
+    n0, n1, n2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+    sin_t = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+    theta = math.atan2(sin_t, a0 * b0 + a1 * b1 + a2 * b2)
+    if sin_t < 1e-12:
+        # Parallel (theta = 0: no turn) or opposite: any axis normal to a is a shortest way.
+        n0, n1, n2 = (-a1, a0, 0.0) if abs(a2) < 0.9 else (0.0, -a2, a1)
+        sin_t = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+    w[0], w[1], w[2] = theta * n0 / sin_t, theta * n1 / sin_t, theta * n2 / sin_t
+    Ma[0, 0], Ma[1, 0], Ma[2, 0] = a0, a1, a2
+
+
+@helper
+def path_into(
+    start: FloatArray, end: FloatArray, steps: int, kind: int, scale: float, out: FloatArray
+) -> None:
+    """The L targets from x_start (excluded) to x_end (included) into out (L, k), at f = i / L, i = 1..L:
+    the position linear, (1 - f) x_a + f x_b (all of x for a position task); an orientation on SO(3) (see
+    the module).
+
+    Args:
+        start: x_start (k,).
+        end: x_end (k,).
+        steps: L >= 1.
+        kind: the task space's kind.
+        scale: s [m/rad].
+        out: (L, k), written.
+    """
+    n = start.shape[0] if kind == KIND_POSITION else 3
+    for r in range(steps):
+        f = (r + 1) / steps
+        for j in range(n):
+            out[r, j] = (1 - f) * start[j] + f * end[j]
+    if kind == KIND_POSITION:
+        return
+    Ma = np.empty((3, 3))
+    D = np.empty((3, 3))
+    E = np.empty((3, 3))
+    w = np.empty(3)
+    _turn(start, end, kind, scale, Ma, w)
+    for r in range(steps - 1):
+        f = (r + 1) / steps
+        exp3(f * w[0], f * w[1], f * w[2], E)
+        if kind == KIND_POSE:
+            matmul3(E, Ma, D)
+            log3(D, out[r], 3, scale)
+        else:
+            for i in range(3):
+                out[r, 3 + i] = scale * (E[i, 0] * Ma[0, 0] + E[i, 1] * Ma[1, 0] + E[i, 2] * Ma[2, 0])
+    for j in range(3, 6):
+        out[steps - 1, j] = end[j]  # the goal itself, not its rounding through exp3 and log3
+
+
+@entry
+def task_path(
+    start: FloatArray, end: FloatArray, steps: int, kind: int, scale: float, out: FloatArray
+) -> None:
+    """:func:`path_into` from Python (:meth:`TaskSpace.path <gbds.robot.task_space.TaskSpace.path>`).
+
+    Args:
+        start: x_start (k,).
+        end: x_end (k,).
+        steps: L >= 1.
+        kind: the task space's kind.
+        scale: s [m/rad].
+        out: (L, k), written.
+    """
+    path_into(start, end, steps, kind, scale, out)
+
+
+@inlined
+def exact_task_vector(
+    q: FloatArray,
+    chain: ExactChain,
+    tip_rotation: FloatArray,
+    task: tuple[int, IntArray, int, FloatArray, float],
+    scratch: FloatArray,
+    x: FloatArray,
+) -> None:
+    """x = FK(q) (k,) on the exact chain, for kernels: bit for bit :meth:`Robot.fk
+    <gbds.robot.model.Robot.fk>`'s (the end-effector's rotation computed only for a kind that reads it).
+
+    Args:
+        q: the configuration (n,) [m, rad].
+        chain: the exact chain.
+        tip_rotation: the end-effector frame's rotation in its joint's frame (3, 3).
+        task: :func:`task_vector`'s arguments after (p, R) (``TaskSpace.kernel_arguments``).
+        scratch: (18, 3): the chain's (11, 3), then the position, the rotation and M (3, 3).
+        x: written with the task vector (k,).
+    """
+    pos, rot, M = scratch[11], scratch[12:15], scratch[15:18]
+    if task[0] == KIND_POSITION:
+        exact_position(q, chain[0], chain[1], chain[2], chain[3], chain[4], chain[5], scratch[:11], pos)
+    else:
+        exact_pose(
+            q,
+            chain[0],
+            chain[1],
+            chain[2],
+            chain[3],
+            chain[4],
+            chain[5],
+            tip_rotation,
+            scratch[:11],
+            pos,
+            rot,
+        )
+    task_vector(pos, rot, task[0], task[1], task[2], task[3], task[4], M, x)

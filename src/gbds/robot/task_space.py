@@ -1,91 +1,51 @@
 """Task spaces: which coordinates of the end-effector's pose a robot learns, as one vector x (k,).
 
-Three kinds, named by ``task_axes``:
+A task space is a :class:`TaskSpace`: one class per kind, found by the robot's ``task_axes`` name in the
+registry :data:`~gbds.robot.task_spaces.TASK_SPACES`. The built-in kinds:
 
-- **position**: distinct letters of ``"xyz"``, the world position's coordinates [m] (k = 1..3);
-- **pose** (``"pose"``, k = 6): the position [m], then the orientation as the rotation vector
-  r = log3(R R_ref^T) of the end-effector's rotation R relative to a reference rotation R_ref (the home
-  posture's), in the world frame, scaled by the orientation scale s [m/rad]: x = (p, s r);
-- **axis** (``"xyz+x"``, ``"xyz+y"``, ``"xyz+z"``, k = 6, 5 degrees of freedom): the position [m], then
-  the direction of one axis of the end-effector frame in the world (a unit vector, the grasp approach),
-  scaled by s: x = (p, s R e_axis). A unit vector has no singularity anywhere on the sphere; the chord
-  between two of them, s 2 sin(theta / 2), is the task-space distance of an angle theta.
+- **position** (:mod:`gbds.robot.task_space_position`): distinct letters of ``"xyz"``, the world
+  position's coordinates [m] (k = 1..3);
+- **pose** (:mod:`gbds.robot.task_space_pose`, ``"pose"``, k = 6): the position [m], then the orientation
+  as the rotation vector r = log3(R R_ref^T) of the end-effector's rotation R relative to a reference
+  rotation R_ref (the home posture's), in the world frame, scaled by the orientation scale s [m/rad]:
+  x = (p, s r);
+- **axis** (:mod:`gbds.robot.task_space_axis`, ``"xyz+x"``, ``"xyz+y"``, ``"xyz+z"``, k = 6, 5 degrees
+  of freedom): the position [m], then the direction of one axis of the end-effector frame in the world (a
+  unit vector, the grasp approach), scaled by s: x = (p, s R e_axis). A unit vector has no singularity
+  anywhere on the sphere; the chord between two of them, s 2 sin(theta / 2), is the task-space distance
+  of an angle theta.
 
 Scaling by s makes an angle a length, so that the learner's radius d [m] and the explorers' step widths
 apply to orientation as to position: one radian weighs as much as s metres.
 
 The rotation vector of a pose is singular at theta = pi from R_ref (the vector jumps from pi to -pi):
-targets and exploration beyond that are not continuous in x. :func:`log3` is the one implementation of
-the logarithm behind every task vector, and :func:`task_vector` of x from (p, R) (numba, so that the
-compiled loop computes the same bits as :meth:`Robot.fk <gbds.robot.model.Robot.fk>`): both are in
-:mod:`gbds.robot.task_kernels`, with the kinds of task space, and re-exported here.
+targets and exploration beyond that are not continuous in x. The rest of gbds asks the space (its paths,
+columns, errors, Jacobian, record, frames and target files); only the numba kernels of
+:mod:`gbds.robot.task_kernels` (the task vector, the paths) and the damped least squares switch on its
+``kind``.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from typing import Any, ClassVar
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from gbds._typing import FloatArray, IntArray
 from gbds._validation import as_matrix
 from gbds.exceptions import InvalidInput, ShapeError
-from gbds.robot.task_kernels import (
-    KIND_AXIS,
-    KIND_POSE,
-    KIND_POSITION,
-    log3,
-    task_vector,
-    task_vectors,
-)
+from gbds.robot.task_kernels import task_path, task_vectors
 
-__all__ = [
-    "AXIS_INDEX",
-    "DEFAULT_ORIENTATION_SCALE",
-    "KIND_AXIS",
-    "KIND_POSE",
-    "KIND_POSITION",
-    "TaskSpace",
-    "checked_orientation_scale",
-    "log3",
-    "parse_task_axes",
-    "task_vector",
-    "task_vectors",
-]
+__all__ = ["AXIS_INDEX", "DEFAULT_ORIENTATION_SCALE", "TaskSpace", "checked_orientation_scale"]
 
 #: The task axes' letters -> coordinates of a world position (and axes of a frame).
 AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
 #: s [m/rad]: how many metres of task space one radian of orientation weighs (docs/orientation.md).
 DEFAULT_ORIENTATION_SCALE = 0.3
-_KIND_NAMES = {KIND_POSITION: "position", KIND_POSE: "pose", KIND_AXIS: "axis"}
-
-
-def parse_task_axes(task_axes: object) -> tuple[int, str, int]:
-    """Check a ``task_axes`` name and say what it learns.
-
-    Args:
-        task_axes: distinct letters of ``"xyz"``, ``"pose"``, or ``"xyz+x"``/``"xyz+y"``/``"xyz+z"``.
-
-    Returns:
-        (kind, position axes, tool axis): KIND_POSITION/KIND_POSE/KIND_AXIS, the letters of the position
-        coordinates learned, and the index of the end-effector axis of an axis task (-1 otherwise).
-
-    Raises:
-        InvalidInput: naming the valid choices.
-    """
-    valid = "task_axes must be distinct letters of 'xyz', 'pose', or 'xyz+x', 'xyz+y', 'xyz+z'"
-    if not isinstance(task_axes, str) or not task_axes:
-        raise InvalidInput(f"{valid}, got {task_axes!r}")
-    if task_axes == "pose":
-        return KIND_POSE, "xyz", -1
-    if task_axes.startswith("xyz+") and task_axes[4:] in AXIS_INDEX:
-        return KIND_AXIS, "xyz", AXIS_INDEX[task_axes[4:]]
-    if any(a not in AXIS_INDEX for a in task_axes) or len(set(task_axes)) != len(task_axes):
-        raise InvalidInput(f"{valid}, got {task_axes!r}")
-    return KIND_POSITION, task_axes, -1
 
 
 def checked_orientation_scale(scale: object) -> float:
@@ -107,66 +67,143 @@ def checked_orientation_scale(scale: object) -> float:
     return float(scale)
 
 
-def _skew(v: FloatArray) -> FloatArray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
-@dataclass(frozen=True, eq=False)
 class TaskSpace:
-    """What a robot learns of its end-effector's pose, and the conversions between poses and x (k,).
+    """What a robot learns of its end-effector's pose, and everything the rest of gbds asks of it.
 
-    Attributes:
-        task_axes: the name, as :func:`parse_task_axes` takes it.
+    A kind of task space derives from this class, sets the class attributes, and implements
+    :meth:`accepts`, :meth:`layout`, :attr:`k`, :attr:`coordinate_names`, :meth:`errors` and
+    :meth:`jacobian` (and, for one that holds an orientation, the frames and the target files:
+    :class:`~gbds.robot.task_space_orientation.OrientationSpace` has them).
+
+    Args:
+        task_axes: the name (:meth:`accepts` it).
         scale: s [m/rad], the length one radian of orientation weighs (unused by position tasks).
-        reference: R_ref (3, 3), the rotation that a pose task's rotation vectors are relative to.
+        reference: R_ref (3, 3), the rotation that orientations are relative to (default: the identity).
     """
 
-    task_axes: str
-    scale: float = DEFAULT_ORIENTATION_SCALE
-    reference: FloatArray = field(default_factory=lambda: np.eye(3))
+    #: The kind's name, as :data:`~gbds.robot.task_spaces.TASK_SPACES` registers it.
+    name: ClassVar[str]
+    #: The kind's integer, as the kernels of :mod:`gbds.robot.task_kernels` switch on it.
+    kind: ClassVar[int]
+    #: Whether x depends on the end-effector's rotation (FK then computes it).
+    uses_rotation: ClassVar[bool]
+    #: How :meth:`accepts` reads a name, for the message that refuses one (``"'pose'"``).
+    syntax: ClassVar[str]
+    #: The units of a target's values as files and ``--target`` give them.
+    target_units: ClassVar[str] = "[m]"
 
-    def __post_init__(self) -> None:
-        kind, position_axes, tool_axis = parse_task_axes(self.task_axes)
-        scale = checked_orientation_scale(self.scale)
-        ref = np.array(self.reference, dtype=np.float64)
+    def __init__(
+        self, task_axes: str, scale: float = DEFAULT_ORIENTATION_SCALE, reference: ArrayLike | None = None
+    ) -> None:
+        if not (isinstance(task_axes, str) and self.accepts(task_axes)):
+            raise InvalidInput(
+                f"task_axes must be {self.syntax} for a {type(self).__name__}, got {task_axes!r}"
+            )
+        ref = np.eye(3) if reference is None else np.array(reference, dtype=np.float64)
         if ref.shape != (3, 3) or not np.allclose(ref @ ref.T, np.eye(3), atol=1e-9):
             raise InvalidInput(f"the reference rotation must be a rotation matrix (3, 3), got {ref!r}")
-        index = np.array([AXIS_INDEX[a] for a in position_axes], dtype=np.int64)
-        object.__setattr__(self, "scale", scale)
-        object.__setattr__(self, "reference", ref)
-        object.__setattr__(self, "kind", kind)
-        object.__setattr__(self, "tool_axis", tool_axis)
-        object.__setattr__(self, "position_index", index)
-        object.__setattr__(
-            self, "kernel_arguments", (kind, index, tool_axis, np.ascontiguousarray(ref.T), scale)
+        self.task_axes = task_axes
+        self.scale = checked_orientation_scale(scale)
+        self.reference: FloatArray = ref
+        position_axes, tool_axis = self.layout(task_axes)
+        #: The world position coordinates learned (int64 indices), the first entries of x.
+        self.position_index: IntArray = np.array([AXIS_INDEX[a] for a in position_axes], dtype=np.int64)
+        #: The end-effector axis a target fixes the direction of (-1: none).
+        self.tool_axis = tool_axis
+        #: (kind, position_index, tool_axis, R_ref^T, s): the task vector kernel's arguments after (p, R).
+        self.kernel_arguments: tuple[int, IntArray, int, FloatArray, float] = (
+            self.kind,
+            self.position_index,
+            tool_axis,
+            np.ascontiguousarray(ref.T),
+            self.scale,
         )
 
-    kind: int = field(init=False)
-    tool_axis: int = field(init=False)
-    #: The world position coordinates learned (int64 indices), the first entries of x.
-    position_index: IntArray = field(init=False)
-    #: (kind, position_index, tool_axis, R_ref^T, s): :func:`task_vector`'s arguments after (p, R).
-    kernel_arguments: tuple[int, IntArray, int, FloatArray, float] = field(init=False)
+    # -- what a kind defines -------------------------------------------------------------------------
+    @classmethod
+    def accepts(cls, task_axes: str) -> bool:
+        """Whether a ``task_axes`` name is one of this kind's.
+
+        Args:
+            task_axes: the name.
+
+        Returns:
+            True for this kind's names.
+        """
+        raise NotImplementedError
+
+    @classmethod
+    def layout(cls, task_axes: str) -> tuple[str, int]:
+        """What a name of this kind learns of the pose, as the kernels take it.
+
+        Args:
+            task_axes: a name this kind accepts.
+
+        Returns:
+            The letters of the position coordinates, x's first entries, and the end-effector axis whose
+            direction x holds (-1: none).
+        """
+        raise NotImplementedError
 
     @property
     def k(self) -> int:
         """The task dimension: the length of x."""
-        return len(self.position_index) + (3 if self.kind != KIND_POSITION else 0)
-
-    @property
-    def has_orientation(self) -> bool:
-        """Whether x holds more than a position."""
-        return self.kind != KIND_POSITION
+        raise NotImplementedError
 
     @property
     def coordinate_names(self) -> tuple[str, ...]:
-        """The names of x's coordinates: ``x y z``, then ``rx ry rz`` (pose) or ``ax ay az`` (axis)."""
-        names = tuple("xyz"[i] for i in self.position_index)
-        if self.kind == KIND_POSE:
-            return names + ("rx", "ry", "rz")
-        if self.kind == KIND_AXIS:
-            return names + ("ax", "ay", "az")
-        return names
+        """The names of x's coordinates, as files and summaries label them."""
+        raise NotImplementedError
+
+    def errors(self, reached: FloatArray, targets: FloatArray) -> tuple[FloatArray, FloatArray | None]:
+        """The position and the angle errors of reached task vectors against their targets.
+
+        Args:
+            reached: task vectors reached, FK(q) (N, k).
+            targets: the targets x* (N, k).
+
+        Returns:
+            The position errors (N,) [m] and the angle errors (N,) [rad] (None without orientation).
+        """
+        raise NotImplementedError
+
+    def jacobian(self, placement: pin.SE3, J6: FloatArray) -> FloatArray:
+        """The task Jacobian dx/dq (k, n) from the frame's LOCAL_WORLD_ALIGNED Jacobian (6, n).
+
+        Args:
+            placement: the end-effector's placement at q.
+            J6: (v; omega) rows of the frame Jacobian in LOCAL_WORLD_ALIGNED (6, n).
+
+        Returns:
+            dx/dq (k, n).
+        """
+        raise NotImplementedError
+
+    # -- what every kind shares ----------------------------------------------------------------------
+    @property
+    def position_axes(self) -> str:
+        """The letters of the position coordinates learned (``"xyz"`` for a pose): x's first entries."""
+        return "".join("xyz"[i] for i in self.position_index)
+
+    @property
+    def path_arguments(self) -> tuple[int, float]:
+        """(kind, s [m/rad]): what :func:`~gbds.robot.task_kernels.path_into` takes of the space."""
+        return self.kind, self.scale
+
+    @property
+    def frame_axes(self) -> tuple[int, ...]:
+        """The end-effector axes (0 x, 1 y, 2 z) a target fixes, drawn as its frame (none: no frame)."""
+        return ()
+
+    @property
+    def target_columns(self) -> tuple[str, ...]:
+        """The values of one target as target files and ``--target`` give them."""
+        return self.coordinate_names
+
+    @property
+    def evaluation_set(self) -> str | None:
+        """The named target set a run evaluates on when it names none (None: there is none)."""
+        return "grid45" if self.k == 3 else None
 
     def vector(self, placement: pin.SE3) -> FloatArray:
         """The task vector of one end-effector placement.
@@ -197,70 +234,6 @@ class TaskSpace:
         task_vectors(P, Rs, *self.kernel_arguments, out)
         return out
 
-    def from_rotation_vectors(self, positions: ArrayLike, rotation_vectors: ArrayLike) -> FloatArray:
-        """Task vectors of poses given as world positions and world rotation vectors log3(R), the pose
-        target files' columns (x, y, z [m], rx, ry, rz [rad]).
-
-        Args:
-            positions: (N, 3) [m].
-            rotation_vectors: (N, 3) [rad].
-
-        Returns:
-            x (N, k).
-        """
-        rv = as_matrix(rotation_vectors, 3, "rotation vectors")
-        return self.vectors(positions, np.array([pin.exp3(r) for r in rv]).reshape(-1, 3, 3))
-
-    def rotations(self, X: ArrayLike) -> FloatArray:
-        """The end-effector rotations that task vectors of a pose task stand for.
-
-        Args:
-            X: task vectors (N, k) of a pose task.
-
-        Returns:
-            R (N, 3, 3) = exp3(r / s) R_ref.
-        """
-        if self.kind != KIND_POSE:
-            raise InvalidInput(f"task axes {self.task_axes!r} do not hold a full orientation")
-        X = as_matrix(X, self.k, "task vectors")
-        return np.array([pin.exp3(x[3:] / self.scale) @ self.reference for x in X]).reshape(-1, 3, 3)
-
-    def directions(self, X: ArrayLike) -> FloatArray:
-        """The unit tool axes (N, 3) that task vectors stand for.
-
-        Args:
-            X: task vectors (N, k) of an axis or a pose task.
-
-        Returns:
-            An axis task's last three coordinates normalised; a pose task's rotations' z columns.
-        """
-        X = as_matrix(X, self.k, "task vectors")
-        if self.kind == KIND_POSE:
-            return self.rotations(X)[:, :, 2]
-        if self.kind != KIND_AXIS:
-            raise InvalidInput(f"task axes {self.task_axes!r} hold no orientation")
-        a = X[:, 3:6]
-        return a / np.linalg.norm(a, axis=1, keepdims=True)
-
-    def angle_errors(self, reached: ArrayLike, targets: ArrayLike) -> FloatArray:
-        """The angles [rad] between reached and target orientations.
-
-        Args:
-            reached: task vectors (N, k).
-            targets: task vectors (N, k).
-
-        Returns:
-            (N,): the angle of R_reached R_target^T (pose), or between the two tool axes (axis).
-        """
-        if self.kind == KIND_POSITION:
-            raise InvalidInput(f"task axes {self.task_axes!r} hold no orientation")
-        if self.kind == KIND_AXIS:
-            a, b = self.directions(reached), self.directions(targets)
-            # atan2 of |a x b| and a . b is accurate at small angles, where acos(a . b) is not.
-            return np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.einsum("ij,ij->i", a, b))
-        Ra, Rb = self.rotations(reached), self.rotations(targets)
-        return np.array([np.linalg.norm(pin.log3(ra @ rb.T)) for ra, rb in zip(Ra, Rb, strict=True)])
-
     def position_errors(self, reached: ArrayLike, targets: ArrayLike) -> FloatArray:
         """Distances between the position coordinates of task vectors.
 
@@ -275,50 +248,104 @@ class TaskSpace:
         reached, targets = as_matrix(reached, self.k, "reached"), as_matrix(targets, self.k, "targets")
         return np.linalg.norm(reached[:, :n] - targets[:, :n], axis=1)
 
-    def errors(self, reached: FloatArray, targets: FloatArray) -> tuple[FloatArray, FloatArray | None]:
-        """The position and the angle errors of reached task vectors against their targets.
+    def path(self, start: FloatArray, end: FloatArray, steps: int) -> FloatArray:
+        """Goal Babbling's L targets from x_start (excluded) to x_end (included)
+        (:func:`~gbds.robot.task_kernels.path_into`).
 
         Args:
-            reached: task vectors reached, FK(q) (N, k).
-            targets: the targets x* (N, k).
+            start: x_start (k,), finite.
+            end: x_end (k,), finite.
+            steps: L >= 1.
 
         Returns:
-            The position errors (N,) [m] (a position task's |x - x*| over its task axes) and the angle
-            errors (N,) [rad] (None for a position task).
+            The targets (L, k).
         """
-        if not self.has_orientation:
-            return np.asarray(np.linalg.norm(reached - targets, axis=1)), None
-        return self.position_errors(reached, targets), self.angle_errors(reached, targets)
+        out = np.empty((steps, self.k))
+        start = np.ascontiguousarray(start, dtype=np.float64)
+        task_path(start, np.ascontiguousarray(end, dtype=np.float64), steps, *self.path_arguments, out)
+        return out
 
-    def jacobian(self, placement: pin.SE3, J6: FloatArray) -> FloatArray:
-        """The task Jacobian dx/dq (k, n) from the frame's LOCAL_WORLD_ALIGNED Jacobian (6, n).
+    def check(self, X: FloatArray, what: str) -> None:
+        """Refuse task vectors that stand for no pose of this space (none does by default).
 
         Args:
-            placement: the end-effector's placement at q.
-            J6: (v; omega) rows of the frame Jacobian in LOCAL_WORLD_ALIGNED (6, n).
+            X: task vectors (N, k).
+            what: what they are, for the message.
+        """
+
+    def targets(self, values: FloatArray, source: str) -> FloatArray:
+        """The task vectors of a target file's rows (or of ``--target``'s values).
+
+        Args:
+            values: the numbers (N, c), c as :attr:`target_columns`.
+            source: the file, for the messages.
 
         Returns:
-            dx/dq (k, n).
+            x* (N, k).
+
+        Raises:
+            ShapeError: a column count other than the space's.
         """
-        Jv, Jw = J6[:3], J6[3:]
-        if self.kind == KIND_POSITION:
-            return np.asarray(Jv[self.position_index])
-        R = placement.rotation
-        if self.kind == KIND_AXIS:
-            # d(R e)/dt = omega x (R e) = -[R e]x omega.
-            Jo = -_skew(R[:, self.tool_axis]) @ Jw
-        else:
-            # M = R R_ref^T moves as dM = [omega]x M = M [M^T omega]x, so d log3(M) = Jlog3(M) M^T omega.
-            M = R @ self.reference.T
-            Jo = pin.Jlog3(M) @ M.T @ Jw
-        return np.vstack([Jv, self.scale * Jo])
+        if values.shape[1] != self.k:
+            cols, axes = values.shape[1], self.task_axes
+            raise ShapeError(f"{source} has {cols} columns; the robot's task axes {axes} need {self.k}")
+        return values
 
     def describe(self) -> str:
         """The task space in one line, for summaries.
 
         Returns:
-            ``pose (pose, s = 0.3 m/rad)``, ``xyz+z (axis, s = 0.3 m/rad)``, or the position axes (``xyz``).
+            The name and its kind (``xyz+z (axis, s = 0.3 m/rad)``).
         """
-        if self.kind == KIND_POSITION:
-            return self.task_axes
-        return f"{self.task_axes} ({_KIND_NAMES[self.kind]}, s = {self.scale:g} m/rad)"
+        return f"{self.task_axes} ({self.name})"
+
+    def record(self) -> dict[str, Any]:
+        """What a run's ``config.json`` and a model file record of the space besides its ``task_axes``
+        (``load_robot``'s keyword arguments).
+
+        Returns:
+            The values (none by default).
+        """
+        return {}
+
+    def model_entries(self) -> dict[str, NDArray[Any]]:
+        """The arrays a model file keeps of the space, to refuse another robot's (none by default).
+
+        Returns:
+            The entries by name.
+        """
+        return {}
+
+    def difference(self, entries: Mapping[str, NDArray[Any]]) -> str | None:
+        """How a model file's :meth:`model_entries` differ from this space's.
+
+        Args:
+            entries: the file's entries (those of :meth:`model_entries` present and typed as they are).
+
+        Returns:
+            What differs, in words, or None.
+        """
+        return None
+
+    def frame_directions(self, X: ArrayLike) -> FloatArray:
+        """The world directions of the :attr:`frame_axes` at targets, as the viewer draws them.
+
+        Args:
+            X: task vectors (N, k).
+
+        Returns:
+            (N, len(frame_axes), 3) unit vectors.
+        """
+        raise InvalidInput(f"task axes {self.task_axes!r} hold no orientation")
+
+    def frame_quaternions(self, X: ArrayLike) -> FloatArray:
+        """The orientations that place a drawing of the :attr:`frame_axes` (along a node's own axes) on
+        targets' frames.
+
+        Args:
+            X: task vectors (N, k).
+
+        Returns:
+            Quaternions (N, 4) (x, y, z, w).
+        """
+        raise InvalidInput(f"task axes {self.task_axes!r} hold no orientation")

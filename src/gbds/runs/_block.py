@@ -30,8 +30,8 @@ from gbds.learning.compiled import (
     noise_perturb,
 )
 from gbds.learning.weights import sample_weight
-from gbds.robot.exact_chain import ExactChain, exact_pose, exact_position
-from gbds.robot.task_space import KIND_POSITION, task_vector
+from gbds.robot.exact_chain import ExactChain
+from gbds.robot.task_kernels import exact_task_vector
 
 #: A block's status: done; the explorer's arrays must grow first (its ``make_room``); the explorer refused
 #: an observation; the learner refused an update (with the component's code beside it).
@@ -41,7 +41,7 @@ DONE, EXPLORER_ERROR, LEARNER_ERROR = 0, 1, 2
 LoopArrays = tuple[FloatArray, FloatArray]
 #: The sample buffers q (N, n), x (N, k), x_star (N, k), weight (N,), event (N,).
 Buffers = tuple[FloatArray, FloatArray, FloatArray, FloatArray, NDArray[np.uint8]]
-#: The task space as :func:`~gbds.robot.task_space.task_vector` takes it after (p, R): (kind, the position
+#: The task space as :func:`~gbds.robot.task_kernels.task_vector` takes it after (p, R): (kind, the position
 #: coordinates learned, the tool axis, R_ref^T (3, 3), s [m/rad]) (``TaskSpace.kernel_arguments``).
 TaskArrays = tuple[int, IntArray, int, FloatArray, float]
 #: (the exact chain, the end-effector frame's rotation in its joint's frame (3, 3), the task space, the
@@ -79,15 +79,7 @@ def _sample(
     else:
         for j in range(q.shape[0]):
             q[j] = LQ[2, j] + home_frac * (LQ[0, j] - LQ[2, j])
-    chain, t = o[0], o[2]
-    pos, rot, M = scratch[11], scratch[12:15], scratch[15:18]
-    if t[0] == KIND_POSITION:
-        exact_position(q, chain[0], chain[1], chain[2], chain[3], chain[4], chain[5], scratch[:11], pos)
-    else:
-        exact_pose(
-            q, chain[0], chain[1], chain[2], chain[3], chain[4], chain[5], o[1], scratch[:11], pos, rot
-        )
-    task_vector(pos, rot, t[0], t[1], t[2], t[3], t[4], M, x)  # Robot.fk's kernel: the same bits
+    exact_task_vector(q, o[0], o[1], o[2], scratch, x)  # Robot.fk's task vector: the same bits
     w = sample_weight(x_star, LX[1], x, LX[0], q, LQ[1], o[3], o[4][0])
     code, idx, bw = llm_update(x, q, w, m, P, cells, cell_x, key, idx, bw, g)
     b[3][i] = w

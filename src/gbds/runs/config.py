@@ -317,8 +317,8 @@ def eval_target_names(config: RunConfig, robot: Robot) -> tuple[list[str], str |
     """The learning curve's target sets of a run: ``config.eval_targets``, else the default.
 
     The default is the explorer's own targets for an explorer that takes targets (Goal Babbling); for the
-    others ``poses81`` for a task space with orientation, ``grid45`` when it is 3-D (a 3-D grid), else
-    none.
+    others the task space's (:attr:`~gbds.robot.task_space.TaskSpace.evaluation_set`: ``poses81`` for a
+    task space with orientation, ``grid45`` when it is 3-D (a 3-D grid), else none).
 
     Args:
         config: the run's config.
@@ -332,10 +332,8 @@ def eval_target_names(config: RunConfig, robot: Robot) -> tuple[list[str], str |
         return names, None if names else "no evaluation set was given (eval_targets is empty)"
     if (own := own_targets(config.explorer)) is not None:
         return [own], None
-    if robot.task_space.has_orientation:
-        return ["poses81"], None
-    if robot.n_task == 3:
-        return ["grid45"], None
+    if (name := robot.task_space.evaluation_set) is not None:
+        return [name], None
     return [], (
         f"no learning curve: the default evaluation set grid45 is 3-D and the robot's task space is "
         f"{robot.n_task}-D ({robot.task_axes}); give eval_targets (--eval-targets FILE)"

@@ -30,7 +30,8 @@ from gbds.exploration.targets import is_named_set, load_targets
 from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
-from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE, KIND_POSITION, parse_task_axes
+from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE
+from gbds.robot.task_spaces import task_space
 from gbds.runs.collisions import collision_files, run_checker
 from gbds.runs.config import Components, RunConfig, build
 from gbds.runs.folder import RunFolder
@@ -96,8 +97,8 @@ def run_files(config: RunConfig, components: Components) -> tuple[dict[str, byte
         "name": robot.name,
         "end_effector": robot.end_effector,
         "task_axes": robot.task_axes,
-        # only where orientation is learned, so that position runs' config.json stay as they were
-        **({"orientation_scale": robot.orientation_scale} if robot.task_space.has_orientation else {}),
+        # only what the task space records (an orientation scale): position runs' config.json as they were
+        **robot.task_space.record(),
         "planar_base": config.robot.get("planar_base"),
         "locked": _lock_values(robot, config.robot),
         "package_dirs": [str(p) for p in desc.package_dirs],
@@ -259,15 +260,14 @@ def load_run_targets(run: RunFolder, spec: str, robot: Robot | None = None) -> F
     resolved = _resolved(run)
     # A position run's named sets and files need only its home position; pose sets and orientations the
     # robot (its FK, its task space).
-    if robot is None and (
-        resolved is None or is_pose_set(spec) or parse_task_axes(resolved["task_axes"])[0] != KIND_POSITION
-    ):
+    space = task_space(resolved["task_axes"]) if resolved is not None else None
+    if robot is None and (space is None or is_pose_set(spec) or space.uses_rotation):
         robot = load_run_robot(run)
     if robot is not None:
         return load_targets(files.get(spec, spec), robot)
-    assert resolved is not None
-    home, k = np.asarray(resolved["home_position"], dtype=np.float64), len(str(resolved["task_axes"]))
-    return load_targets(files.get(spec, spec), home, k)
+    assert resolved is not None and space is not None
+    home = np.asarray(resolved["home_position"], dtype=np.float64)
+    return load_targets(files.get(spec, spec), home, space.k)
 
 
 def training_targets(run: RunFolder, robot: Robot | None = None) -> FloatArray | None:

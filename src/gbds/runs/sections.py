@@ -27,7 +27,7 @@ from gbds.exceptions import CorruptRun, InvalidInput
 from gbds.exploration.registry import DEFAULT_EXPLORER, EXPLORERS
 from gbds.learning.registry import DEFAULT_LEARNER, LEARNERS
 from gbds.robot.collision_backends import DEFAULT_BACKEND
-from gbds.robot.task_space import TaskSpace
+from gbds.robot.task_spaces import task_space
 from gbds.runs.collisions import COLLISIONS
 from gbds.runs.context import RESOLVED, ROBOT_FACTS
 from gbds.runs.fields import check_collisions, check_text, check_value
@@ -123,7 +123,7 @@ def resolved_defaults(component: type[Any], task_axes: str) -> dict[str, Any]:
     hook = getattr(component, "resolve_defaults", None)
     if hook is None:
         return {}
-    space = TaskSpace(task_axes)
+    space = task_space(task_axes)
     facts = {"n_task": space.k, "task_space": space}
     return dict(hook(**{n: facts[n] for n in inspect.signature(hook).parameters if n in facts}))
 

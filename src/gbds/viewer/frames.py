@@ -1,12 +1,12 @@
 """End-effector frames as small triads, for task spaces with orientation: three short segments from the
 frame's origin along its x (red), y (green) and z (blue) axes.
 
-Targets of a pose task are full frames (their rotations, :meth:`TaskSpace.rotations
-<gbds.robot.task_space.TaskSpace.rotations>`); a target of an axis task (``xyz+x|y|z``) fixes only its
-tool axis, drawn as the one segment of that axis' colour. Many frames go as one line-segments object
-(six vertices a frame); a frame that moves (the current answer's, keyed per animation frame) is one
-triad at its node's origin. Every triad lies under the scene path :data:`FRAMES`, which meshcat's
-controls can hide with one click.
+A target is drawn along the end-effector axes its task space fixes (:attr:`TaskSpace.frame_axes
+<gbds.robot.task_space.TaskSpace.frame_axes>`): a pose task's targets are full frames, an axis task's
+(``xyz+x|y|z``) only its tool axis, the one segment of that axis' colour. Many frames go as one
+line-segments object (six vertices a frame); a frame that moves (the current answer's, keyed per
+animation frame) is one triad at its node's origin. Every triad lies under the scene path
+:data:`FRAMES`, which meshcat's controls can hide with one click.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from gbds._typing import FloatArray
-from gbds.robot.task_space import KIND_POSE, TaskSpace
+from gbds.robot.task_space import TaskSpace
 from gbds.viewer._meshcat import meshcat, mg
 
 __all__ = [
@@ -28,7 +28,6 @@ __all__ = [
     "draw_target_triad",
     "draw_triad",
     "frame_pose",
-    "target_quaternions",
     "target_segments",
 ]
 
@@ -66,12 +65,8 @@ def target_segments(
         columns; of an axis task one, along its tool axis) and their RGB colours (2M, 3).
     """
     origins = np.asarray(X, dtype=np.float64)[:, :3]
-    if task_space.kind == KIND_POSE:
-        axes = np.transpose(task_space.rotations(X), (0, 2, 1))  # (N, axis, xyz): the columns
-        colors = _AXIS_COLORS
-    else:
-        axes = task_space.directions(X)[:, None, :]
-        colors = _AXIS_COLORS[task_space.tool_axis][None, :]
+    axes = task_space.frame_directions(X)  # (N, axis, xyz)
+    colors = _AXIS_COLORS[list(task_space.frame_axes)]
     ends = origins[:, None, :] + length * axes
     starts = np.broadcast_to(origins[:, None, :], ends.shape)
     vertices = np.stack([starts, ends], axis=2).reshape(-1, 3)
@@ -109,34 +104,16 @@ def draw_triad(
 
 
 def draw_target_triad(vis: meshcat.Visualizer, task_space: TaskSpace, length: float = TRIAD_LENGTH) -> None:
-    """Draw a target's frame at the node's origin, to be placed by :func:`target_quaternions`: a triad
-    for a pose task, the tool axis' segment alone for an axis task.
+    """Draw a target's frame at the node's origin, along the axes its task space fixes (a triad for a
+    pose task, the tool axis' segment alone for an axis task), to be placed by
+    :meth:`TaskSpace.frame_quaternions <gbds.robot.task_space.TaskSpace.frame_quaternions>`.
 
     Args:
         vis: the scene node to draw at.
         task_space: the robot's task space (with orientation).
         length: the segments' length [m].
     """
-    draw_triad(vis, length, (0, 1, 2) if task_space.kind == KIND_POSE else (task_space.tool_axis,))
-
-
-def target_quaternions(task_space: TaskSpace, X: FloatArray) -> FloatArray:
-    """The node orientations that place :func:`draw_target_triad`'s drawing on targets' frames.
-
-    Args:
-        task_space: the robot's task space (with orientation).
-        X: the targets' task vectors (N, k).
-
-    Returns:
-        Quaternions (N, 4) (x, y, z, w): a pose task's rotations; for an axis task the shortest rotation
-        from the node's tool axis to the target's.
-    """
-    if task_space.kind == KIND_POSE:
-        rotations = task_space.rotations(X)
-        return np.array([pin.Quaternion(R).coeffs() for R in rotations]).reshape(-1, 4)
-    axis = np.eye(3)[task_space.tool_axis]
-    directions = task_space.directions(X)
-    return np.array([pin.Quaternion.FromTwoVectors(axis, d).coeffs() for d in directions]).reshape(-1, 4)
+    draw_triad(vis, length, task_space.frame_axes)
 
 
 def frame_pose(placement: pin.SE3) -> tuple[list[float], list[float]]:

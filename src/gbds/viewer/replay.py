@@ -41,7 +41,6 @@ from gbds.viewer.frames import (
     draw_target_triad,
     draw_triad,
     frame_pose,
-    target_quaternions,
 )
 from gbds.viewer.geometry import RobotGeometry
 from gbds.viewer.obstacles import draw_obstacles
@@ -247,7 +246,7 @@ def _build_replay(
     if obstacles is not None:
         draw_obstacles(vis, obstacles)
     targets = _training_targets(run, robot) if show_targets else None
-    triads = show_frames and robot.task_space.has_orientation
+    triads = show_frames and bool(robot.task_space.frame_axes)
     _draw_still(vis, robot, geometry, targets, ground_truth, point_size, triads)
     cut = (samples["event"] & EVENT_CUT) != 0
     reveal, chunk_paths = _draw_cloud(vis, x, frames, max_chunks, max_points, point_size, cut)
@@ -257,7 +256,7 @@ def _build_replay(
     if triads:
         draw_triad(vis[REACHED_FRAME])
         draw_target_triad(vis[TARGET_FRAME], robot.task_space)
-        star_frames = target_quaternions(robot.task_space, samples["x_star"][frames])
+        star_frames = robot.task_space.frame_quaternions(samples["x_star"][frames])
     _animate_robot(anim, vis, robot, geometry, frames, (q, x, x_star), star_frames)
     _animate_cloud(anim, vis, chunk_paths, reveal, len(frames) - 1)
     if len(frames) > 1:  # a single frame is a still: three.js chokes on clips of no duration

@@ -92,7 +92,7 @@ def _build_solutions(
     draw_points(vis[TARGETS], X3, _target_colors(np.asarray(solution.reached, dtype=bool)), point_size)
     draw_sphere(vis[TARGET], 2.0 * point_size, CURRENT_COLOR)
     frame_camera(vis, *robot_view(robot, geometry.bounds(robot.to_pinocchio(robot.home))))
-    triads = show_frames and robot.task_space.has_orientation
+    triads = show_frames and bool(robot.task_space.frame_axes)
     if triads:
         draw_target_frames(vis[TARGET_FRAMES], robot.task_space, X)
         draw_triad(vis[REACHED_FRAME])
