@@ -190,7 +190,7 @@ def test_the_example_task_space_runs_compiled_resumes_and_saves(tmp_path: Path) 
         resume(tmp_path / "part", samples=2000)
         assert_identical(tmp_path / "approach", tmp_path / "part")
         run = RunFolder.open(tmp_path / "approach")
-        assert run.config["robot"] == {"spec": "panda", "task_axes": "approach", "orientation_scale": 0.3}
+        assert run.config["robot"] == {"spec": "panda", "task_axes": "approach"}
         # the axis kind's kernels: the samples of an xyz+z run, bit for bit
         assert np.array_equal(run.samples()["x"], RunFolder.open(tmp_path / "z").samples()["x"])
         ik = LearnedIK.from_run(tmp_path / "approach")
