@@ -26,7 +26,7 @@ def _rotations(angles: list[float], seed: int = 0) -> np.ndarray:
 
 def _log3(rotations: np.ndarray) -> np.ndarray:
     """gbds' log3 of each rotation: a pose task's orientation with R_ref = I and s = 1."""
-    space = task_space("pose", 1.0)
+    space = PoseSpace("pose", 1.0)
     return space.vectors(np.zeros((len(rotations), 3)), rotations)[:, 3:]
 
 
@@ -55,7 +55,7 @@ def test_log3_at_pi_is_one_of_the_two_vectors() -> None:
 def test_the_home_rotation_is_exactly_zero() -> None:
     R = _rotations([0.4, 2.0, 3.1])
     for r in R:
-        space = task_space("pose", 0.3, r)
+        space = PoseSpace("pose", 0.3, r)
         x = space.vectors([[0.1, 0.2, 0.3]], r[None])[0]
         assert np.array_equal(x[3:], np.zeros(3))
 
@@ -63,7 +63,7 @@ def test_the_home_rotation_is_exactly_zero() -> None:
 def test_pose_task_vectors_round_trip() -> None:
     rng = np.random.default_rng(1)
     R_ref = pin.exp3(np.array([0.3, -0.2, 0.5]))
-    space = task_space("pose", 0.25, R_ref)
+    space = PoseSpace("pose", 0.25, R_ref)
     P = rng.normal(size=(20, 3))
     world = np.array([pin.log3(pin.exp3(0.8 * v) @ R_ref) for v in rng.normal(size=(20, 3))])
     X = space.from_rotation_vectors(P, world)
@@ -88,7 +88,7 @@ def test_pose_task_vectors_round_trip() -> None:
 
 @pytest.mark.parametrize(("name", "axis"), [("xyz+x", 0), ("xyz+y", 1), ("xyz+z", 2)])
 def test_axis_task_vectors(name: str, axis: int) -> None:
-    space = task_space(name, 0.5)
+    space = AxisSpace(name, 0.5)
     assert isinstance(space, AxisSpace) and (space.tool_axis, space.k, space.frame_axes) == (axis, 6, (axis,))
     assert space.coordinate_names == ("x", "y", "z", "ax", "ay", "az")
     R = _rotations([0.3, 1.7])
@@ -108,7 +108,7 @@ def test_axis_task_vectors(name: str, axis: int) -> None:
 
 def test_angle_errors() -> None:
     rng = np.random.default_rng(2)
-    pose = task_space("pose", 0.3)
+    pose = PoseSpace("pose", 0.3)
     R = _rotations([0.5, 2.5])
     angles = rng.uniform(0.0, 3.0, len(R))
     units = rng.normal(size=(len(R), 3))
@@ -119,7 +119,7 @@ def test_angle_errors() -> None:
     targets = pose.vectors(P, R)
     assert np.abs(pose.angle_errors(reached, targets) - angles).max() < 1e-12
     assert pose.angle_errors(targets, targets).max() < 1e-15
-    tool = task_space("xyz+z", 0.3)
+    tool = AxisSpace("xyz+z", 0.3)
     a, b = tool.vectors(P, np.einsum("nij,njk->nik", turns, R)), tool.vectors(P, R)
     expected = np.arccos(np.clip(np.einsum("ni,ni->n", a[:, 3:], b[:, 3:]) / 0.09, -1, 1))
     assert np.abs(tool.angle_errors(a, b) - expected).max() < 1e-7
@@ -176,7 +176,7 @@ def test_bad_references_and_shapes_are_refused() -> None:
         task_space("pose", 0.3, np.diag([1.0, 1.0, 2.0]))
     with pytest.raises(InvalidInput, match="rotation matrix"):
         task_space("pose", 0.3, np.eye(2))
-    space = task_space("pose")
+    space = PoseSpace("pose")
     with pytest.raises(ShapeError, match=r"rotations must have shape \(2, 3, 3\)"):
         space.vectors(np.zeros((2, 3)), np.zeros((1, 3, 3)))
     with pytest.raises(ShapeError):
@@ -190,7 +190,7 @@ def test_bad_references_and_shapes_are_refused() -> None:
 
 
 def test_what_a_space_records_and_reads() -> None:
-    pose, tool, position = task_space("pose", 0.25), task_space("xyz+z", 0.25), task_space("zx")
+    pose, tool, position = PoseSpace("pose", 0.25), task_space("xyz+z", 0.25), task_space("zx")
     assert pose.record() == tool.record() == {"orientation_scale": 0.25} and position.record() == {}
     assert position.model_entries() == {} and position.difference({}) is None
     entries = pose.model_entries()
@@ -224,7 +224,7 @@ def test_a_position_path_is_the_straight_line_bit_for_bit() -> None:
     start, end = rng.normal(size=3), rng.normal(size=3)
     frac = np.arange(1, 8)[:, None] / 7
     assert np.array_equal(task_space("xyz").path(start, end, 7), (1 - frac) * start + frac * end)
-    pose = task_space("pose")
+    pose = PoseSpace("pose")
     a, b = pose.vectors(rng.normal(size=(2, 3)), _rotations([0.4])[:2])
     steps, f = pose.path(a, b, 5), np.arange(1, 6)[:, None] / 5
     assert np.array_equal(steps[-1], b) and np.array_equal(steps[:, :3], (1 - f) * a[:3] + f * b[:3])

@@ -167,6 +167,18 @@ class TaskSpace:
         """
         raise NotImplementedError
 
+    def angle_errors(self, reached: ArrayLike, targets: ArrayLike) -> FloatArray:
+        """The angles [rad] between reached and target orientations (a space with an orientation's).
+
+        Args:
+            reached: task vectors (N, k).
+            targets: task vectors (N, k).
+
+        Returns:
+            (N,).
+        """
+        raise InvalidInput(f"task axes {self.task_axes!r} hold no orientation")
+
     def jacobian(self, placement: pin.SE3, J6: FloatArray) -> FloatArray:
         """The task Jacobian dx/dq (k, n) from the frame's LOCAL_WORLD_ALIGNED Jacobian (6, n).
 

@@ -64,18 +64,6 @@ class OrientationSpace(TaskSpace):
         """``poses81``: 27 positions around home, each in three orientations."""
         return "poses81"
 
-    def angle_errors(self, reached: ArrayLike, targets: ArrayLike) -> FloatArray:
-        """The angles [rad] between reached and target orientations.
-
-        Args:
-            reached: task vectors (N, k).
-            targets: task vectors (N, k).
-
-        Returns:
-            (N,).
-        """
-        raise NotImplementedError
-
     def errors(self, reached: FloatArray, targets: FloatArray) -> tuple[FloatArray, FloatArray]:
         """The position errors and the angle errors.
 
