@@ -332,19 +332,7 @@ def exact_task_vector(
     """
     pos, rot, M = scratch[11], scratch[12:15], scratch[15:18]
     if task[0] == KIND_POSITION:
-        exact_position(q, chain[0], chain[1], chain[2], chain[3], chain[4], chain[5], scratch[:11], pos)
+        exact_position(q, chain, scratch[:11], pos)
     else:
-        exact_pose(
-            q,
-            chain[0],
-            chain[1],
-            chain[2],
-            chain[3],
-            chain[4],
-            chain[5],
-            tip_rotation,
-            scratch[:11],
-            pos,
-            rot,
-        )
+        exact_pose(q, chain, tip_rotation, scratch[:11], pos, rot)
     task_vector(pos, rot, task[0], task[1], task[2], task[3], task[4], M, x)
