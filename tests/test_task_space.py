@@ -4,6 +4,7 @@ conversions between poses and task vectors, angle errors, and the refusal of bad
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pinocchio as pin
@@ -142,6 +143,8 @@ def test_position_tasks() -> None:
     errors, angles = space.errors(np.array([[3.0, 2.0]]), X)
     assert errors.tolist() == [1.0] and angles is None
     with pytest.raises(InvalidInput, match="hold no orientation"):
+        space.angle_errors(X, X)
+    with pytest.raises(InvalidInput, match="hold no orientation"):
         space.frame_directions(X)
     with pytest.raises(InvalidInput, match="hold no orientation"):
         space.frame_quaternions(X)
@@ -237,11 +240,8 @@ class _Tilted(PoseSpace):
     """A kind of one's own for the registry's tests: a pose named ``"tilted"``."""
 
     name = "tilted"
+    pattern = re.compile("tilted")
     syntax = "'tilted'"
-
-    @classmethod
-    def accepts(cls, task_axes: str) -> bool:
-        return task_axes == "tilted"
 
 
 def test_a_registered_kind_is_found_by_its_name() -> None:

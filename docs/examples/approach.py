@@ -10,6 +10,8 @@ from the classes it derives from.
 
 from __future__ import annotations
 
+import re
+
 from gbds.robot.task_space_axis import AxisSpace
 
 
@@ -17,12 +19,8 @@ class Approach(AxisSpace):
     """x = (p, s n): the end-effector's world position [m] and its approach direction n = R e_z, times s."""
 
     name = "approach"
+    pattern = re.compile("approach")  # the one name it takes
     syntax = "'approach'"
-
-    @classmethod
-    def accepts(cls, task_axes: str) -> bool:
-        """The one name ``"approach"``."""
-        return task_axes == "approach"
 
     @classmethod
     def layout(cls, task_axes: str) -> tuple[str, int]:

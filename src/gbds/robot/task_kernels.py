@@ -300,12 +300,12 @@ def task_path(
     """:func:`path_into` from Python (:meth:`TaskSpace.path <gbds.robot.task_space.TaskSpace.path>`).
 
     Args:
-        start: x_start (k,).
-        end: x_end (k,).
-        steps: L >= 1.
-        kind: the task space's kind.
-        scale: s [m/rad].
-        out: (L, k), written.
+        start: see :func:`path_into`.
+        end: see :func:`path_into`.
+        steps: see :func:`path_into`.
+        kind: see :func:`path_into`.
+        scale: see :func:`path_into`.
+        out: see :func:`path_into`.
     """
     path_into(start, end, steps, kind, scale, out)
 

@@ -28,6 +28,7 @@ columns, errors, Jacobian, record, frames and target files); only the numba kern
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
@@ -71,12 +72,12 @@ class TaskSpace:
     """What a robot learns of its end-effector's pose, and everything the rest of gbds asks of it.
 
     A kind of task space derives from this class, sets the class attributes, and implements
-    :meth:`accepts`, :meth:`layout`, :attr:`k`, :attr:`coordinate_names`, :meth:`errors` and
+    :meth:`layout`, :attr:`k`, :attr:`coordinate_names`, :meth:`errors` and
     :meth:`jacobian` (and, for one that holds an orientation, the frames and the target files:
     :class:`~gbds.robot.task_space_orientation.OrientationSpace` has them).
 
     Args:
-        task_axes: the name (:meth:`accepts` it).
+        task_axes: the name (one the kind :meth:`accepts`).
         scale: s [m/rad], the length one radian of orientation weighs (unused by position tasks).
         reference: R_ref (3, 3), the rotation that orientations are relative to (default: the identity).
     """
@@ -87,7 +88,9 @@ class TaskSpace:
     kind: ClassVar[int]
     #: Whether x depends on the end-effector's rotation (FK then computes it).
     uses_rotation: ClassVar[bool]
-    #: How :meth:`accepts` reads a name, for the message that refuses one (``"'pose'"``).
+    #: The kind's names (``re.compile("pose")``): :meth:`accepts` a name it matches whole.
+    pattern: ClassVar[re.Pattern[str]]
+    #: The names in words, for the message that refuses one (``"'pose'"``).
     syntax: ClassVar[str]
     #: The units of a target's values as files and ``--target`` give them.
     target_units: ClassVar[str] = "[m]"
@@ -120,18 +123,6 @@ class TaskSpace:
         )
 
     # -- what a kind defines -------------------------------------------------------------------------
-    @classmethod
-    def accepts(cls, task_axes: str) -> bool:
-        """Whether a ``task_axes`` name is one of this kind's.
-
-        Args:
-            task_axes: the name.
-
-        Returns:
-            True for this kind's names.
-        """
-        raise NotImplementedError
-
     @classmethod
     def layout(cls, task_axes: str) -> tuple[str, int]:
         """What a name of this kind learns of the pose, as the kernels take it.
@@ -168,14 +159,14 @@ class TaskSpace:
         raise NotImplementedError
 
     def angle_errors(self, reached: ArrayLike, targets: ArrayLike) -> FloatArray:
-        """The angles [rad] between reached and target orientations (a space with an orientation's).
+        """The angles between reached and target orientations, for a space that holds one.
 
         Args:
-            reached: task vectors (N, k).
-            targets: task vectors (N, k).
+            reached: the task vectors reached (N, k).
+            targets: their targets (N, k).
 
         Returns:
-            (N,).
+            The angles (N,) [rad].
         """
         raise InvalidInput(f"task axes {self.task_axes!r} hold no orientation")
 
@@ -192,6 +183,18 @@ class TaskSpace:
         raise NotImplementedError
 
     # -- what every kind shares ----------------------------------------------------------------------
+    @classmethod
+    def accepts(cls, task_axes: str) -> bool:
+        """Whether a ``task_axes`` name is one of this kind's.
+
+        Args:
+            task_axes: the name.
+
+        Returns:
+            Whether the kind's :attr:`pattern` matches it whole.
+        """
+        return cls.pattern.fullmatch(task_axes) is not None
+
     @property
     def position_axes(self) -> str:
         """The letters of the position coordinates learned (``"xyz"`` for a pose): x's first entries."""

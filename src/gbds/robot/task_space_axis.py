@@ -4,6 +4,8 @@ vector, the grasp approach), scaled by s [m/rad]. Rotations about that axis are 
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
@@ -27,19 +29,8 @@ class AxisSpace(OrientationSpace):
 
     name = "axis"
     kind = KIND_AXIS
+    pattern = re.compile(r"xyz\+[xyz]")
     syntax = "'xyz+x', 'xyz+y', 'xyz+z'"
-
-    @classmethod
-    def accepts(cls, task_axes: str) -> bool:
-        """Whether ``task_axes`` is ``"xyz+"`` and an axis' letter.
-
-        Args:
-            task_axes: the name.
-
-        Returns:
-            True for ``"xyz+x"``, ``"xyz+y"``, ``"xyz+z"``.
-        """
-        return task_axes.startswith("xyz+") and task_axes[4:] in AXIS_INDEX
 
     @classmethod
     def layout(cls, task_axes: str) -> tuple[str, int]:
@@ -76,14 +67,14 @@ class AxisSpace(OrientationSpace):
         return a / np.linalg.norm(a, axis=1, keepdims=True)
 
     def angle_errors(self, reached: ArrayLike, targets: ArrayLike) -> FloatArray:
-        """The angles [rad] between the reached and the target tool axes.
+        """The angles between the reached and the target tool axes.
 
         Args:
-            reached: task vectors (N, k).
-            targets: task vectors (N, k).
+            reached: the tool axes reached, in task vectors (N, 6).
+            targets: the target axes, in task vectors (N, 6).
 
         Returns:
-            (N,).
+            atan2(|a x b|, a . b) (N,) [rad].
         """
         a, b = self.directions(reached), self.directions(targets)
         # atan2 of |a x b| and a . b is accurate at small angles, where acos(a . b) is not.
@@ -93,11 +84,11 @@ class AxisSpace(OrientationSpace):
         """dx/dq (k, n): J_v, then -s [R e]x J_omega.
 
         Args:
-            placement: the end-effector's placement at q.
-            J6: (v; omega) rows of the frame Jacobian in LOCAL_WORLD_ALIGNED (6, n).
+            placement: where the end-effector is at q (its tool axis R e).
+            J6: the frame's Jacobian (v; omega), LOCAL_WORLD_ALIGNED (6, n).
 
         Returns:
-            dx/dq (k, n).
+            dx/dq (6, n).
         """
         Jv, Jw = J6[:3], J6[3:]
         # d(R e)/dt = omega x (R e) = -[R e]x omega.

@@ -4,6 +4,8 @@ scaled by s [m/rad]."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
@@ -21,19 +23,8 @@ class PoseSpace(OrientationSpace):
 
     name = "pose"
     kind = KIND_POSE
+    pattern = re.compile("pose")
     syntax = "'pose'"
-
-    @classmethod
-    def accepts(cls, task_axes: str) -> bool:
-        """Whether ``task_axes`` is ``"pose"``.
-
-        Args:
-            task_axes: the name.
-
-        Returns:
-            True for ``"pose"``.
-        """
-        return task_axes == "pose"
 
     @property
     def coordinate_names(self) -> tuple[str, ...]:
@@ -58,14 +49,14 @@ class PoseSpace(OrientationSpace):
         return np.array([pin.exp3(x[3:] / self.scale) @ self.reference for x in X]).reshape(-1, 3, 3)
 
     def angle_errors(self, reached: ArrayLike, targets: ArrayLike) -> FloatArray:
-        """The angles [rad] of R_reached R_target^T.
+        """The angles of R_reached R_target^T.
 
         Args:
-            reached: task vectors (N, k).
-            targets: task vectors (N, k).
+            reached: poses reached, as task vectors (N, 6).
+            targets: the target poses (N, 6).
 
         Returns:
-            (N,).
+            |log3(R_reached R_target^T)| (N,) [rad].
         """
         Ra, Rb = self.rotations(reached), self.rotations(targets)
         return np.array([np.linalg.norm(pin.log3(ra @ rb.T)) for ra, rb in zip(Ra, Rb, strict=True)])
@@ -74,11 +65,11 @@ class PoseSpace(OrientationSpace):
         """dx/dq (k, n): J_v, then s Jlog3(M) M^T J_omega with M = R R_ref^T.
 
         Args:
-            placement: the end-effector's placement at q.
-            J6: (v; omega) rows of the frame Jacobian in LOCAL_WORLD_ALIGNED (6, n).
+            placement: where the end-effector is at q (its rotation R).
+            J6: the frame's Jacobian (v; omega) at q, LOCAL_WORLD_ALIGNED (6, n).
 
         Returns:
-            dx/dq (k, n).
+            dx/dq (6, n).
         """
         Jv, Jw = J6[:3], J6[3:]
         # M = R R_ref^T moves as dM = [omega]x M = M [M^T omega]x, so d log3(M) = Jlog3(M) M^T omega.

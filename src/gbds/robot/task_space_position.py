@@ -3,12 +3,14 @@ position [m] that x holds (k = 1..3), in the name's order."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pinocchio as pin
 
 from gbds._typing import FloatArray
 from gbds.robot.task_kernels import KIND_POSITION
-from gbds.robot.task_space import AXIS_INDEX, TaskSpace
+from gbds.robot.task_space import TaskSpace
 
 __all__ = ["PositionSpace"]
 
@@ -19,23 +21,8 @@ class PositionSpace(TaskSpace):
     name = "position"
     kind = KIND_POSITION
     uses_rotation = False
+    pattern = re.compile(r"(?!.*(.).*\1)[xyz]+")  # no letter twice
     syntax = "distinct letters of 'xyz'"
-
-    @classmethod
-    def accepts(cls, task_axes: str) -> bool:
-        """Whether ``task_axes`` is distinct letters of ``"xyz"``.
-
-        Args:
-            task_axes: the name.
-
-        Returns:
-            True for ``"xyz"``, ``"zx"``, ``"y"``, ...
-        """
-        return (
-            bool(task_axes)
-            and all(a in AXIS_INDEX for a in task_axes)
-            and len(set(task_axes)) == len(task_axes)
-        )
 
     @classmethod
     def layout(cls, task_axes: str) -> tuple[str, int]:
