@@ -4,7 +4,6 @@ robot's name from the URDF, the SRDF's postures."""
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -14,16 +13,6 @@ from gbds import load_robot
 from gbds.robot import descriptions
 from gbds.robot.descriptions import builtin_robots, resolve
 from tests.conftest import DATA
-
-
-@pytest.fixture
-def empty_cache() -> Iterator[None]:
-    """A fresh xacro cache, so that a test sees xacro run."""
-    saved = dict(descriptions._XACRO_CACHE)
-    descriptions._XACRO_CACHE.clear()
-    yield
-    descriptions._XACRO_CACHE.clear()
-    descriptions._XACRO_CACHE.update(saved)
 
 
 def test_threads_load_coman(empty_cache: None) -> None:
@@ -47,9 +36,9 @@ def test_xacro_runs_once_per_file(empty_cache: None, monkeypatch: pytest.MonkeyP
     calls = []
     run = descriptions._run_xacro
 
-    def counted(path: str, args: dict[str, str]) -> tuple[str, list[str]]:
+    def counted(path: str, args: dict[str, str], trusted: bool = False) -> tuple[str, list[str]]:
         calls.append(path)
-        return run(path, args)
+        return run(path, args, trusted)
 
     monkeypatch.setattr(descriptions, "_run_xacro", counted)
     for _ in range(3):
