@@ -106,7 +106,7 @@ def placements(robot: Robot, X: FloatArray) -> list[pin.SE3]:
     out = []
     for x in X:
         R = np.eye(3)
-        if space.has_orientation:
+        if space.uses_rotation:
             R = pin.exp3(x[3:6] / space.scale) @ space.reference
         out.append(pin.SE3(R, x[:3].copy()))
     return out
@@ -138,7 +138,7 @@ def rtb_solvers(robot: Robot, urdf: Path) -> dict[str, Solve]:
 
     links, name, _ = URDF_read(str(urdf))
     ets = rtb.Robot(links, name=name).ets(start=BASES[robot.name], end=robot.end_effector)
-    mask = np.ones(6) if robot.task_space.has_orientation else np.array([1.0, 1, 1, 0, 0, 0])
+    mask = np.ones(6) if robot.task_space.uses_rotation else np.array([1.0, 1, 1, 0, 0, 0])
 
     def make(method: str, **options: Any) -> Solve:
         call = getattr(ets, method)
@@ -180,7 +180,7 @@ def pink_solver(robot: Robot) -> Solve:
 
     if robot.model.nq != robot.n_joints:
         raise SystemExit(f"pink here needs a model of 1-DOF joints, {robot.name} has nq {robot.model.nq}")
-    pose = robot.task_space.has_orientation
+    pose = robot.task_space.uses_rotation
     frame = robot.model.frames[robot.frame_id].name
     task = FrameTask(frame, position_cost=1.0, orientation_cost=1.0 if pose else 0.0)
     limits = [ConfigurationLimit(robot.model)]
@@ -248,7 +248,7 @@ def bench(name: str, task_axes: str, args: argparse.Namespace) -> list[dict[str,
     rng = np.random.default_rng(args.seed)
     ik = learned_ik(name, task_axes, args.runs_dir, args.samples)
     robot = ik.robot
-    pose = robot.task_space.has_orientation
+    pose = robot.task_space.uses_rotation
     X = reachable_targets(ik, args.poses if pose else args.positions, rng)
     Ts = placements(robot, X)
     paths = lines(ik, args.lines, rng)

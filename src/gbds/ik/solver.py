@@ -345,7 +345,7 @@ class LearnedIK:
             and callable(getattr(self.learner, "kernel_arrays", None))
         ):
             robot, space = self.robot, self.robot.task_space
-            oriented = space.has_orientation
+            oriented = space.uses_rotation
             frames = (
                 (_joint_axes(robot), robot.tip_rotation, np.ascontiguousarray(space.reference))
                 if oriented

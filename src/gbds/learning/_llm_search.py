@@ -54,7 +54,15 @@ class Work(NamedTuple):
 
 @helper
 def new_work(dim: int, n: int) -> Work:
-    """Work buffers for queries of a grid of dimension ``dim`` and a map of n joints."""
+    """Work buffers for the queries of one map (for kernels).
+
+    Args:
+        dim: the grid's dimension g = min(k, 3).
+        n: the map's joints (0 for predictions alone).
+
+    Returns:
+        The buffers, the neighbour buffers at their initial length.
+    """
     return Work(
         np.empty(dim, np.int64),
         np.empty(dim, np.int64),
