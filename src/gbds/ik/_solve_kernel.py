@@ -131,7 +131,8 @@ def solve_kernel(
     home = model[2]
     n = Q.shape[1]
     k = X.shape[1]
-    cell_x, key, idx, bw, g = llm_buffers(k, n)
+    queries = llm_buffers(k, n)
+    g = np.empty(n)
     work = (dls_work(len(model[3]), n, model[4].kinds.shape[0]), orientation_work(n, model[4].kinds.shape[0]))
     candidate = np.empty(n)
     for i in range(X.shape[0]):
@@ -147,7 +148,7 @@ def solve_kernel(
             taken += s
             Q[i], position_errors[i], angle_errors[i], starts[i] = candidate, position, angle, START_WARM
         if not ok:
-            idx, bw = llm_predict(x, g, m, P, cells, cell_x, key, idx, bw)
+            queries = llm_predict(x, g, m, P, cells, queries)
             tries = settings if refine else (settings[0], settings[1], 0, settings[3], settings[4])
             position, angle, d, okm, s = _refine(x, g, model, tries, candidate, work)
             taken += s

@@ -184,9 +184,7 @@ class Loop:
             observe_every: samples between the observer's calls.
         """
         path = self.compiled_path()
-        if path is None:
-            self._run_generic(until, on_block, block, observer, observe_every)
-            return
+        fill = path.run if path is not None else self._generic_rows()
         n, k = self.robot.n_joints, self.robot.n_task
         while self.t < until:
             size = min(block, until - self.t)
@@ -194,23 +192,16 @@ class Loop:
             i = 0
             while i < size:
                 stop = size if observer is None else min(size, i + observe_every)
-                path.run(buf, i, stop)
+                fill(buf, i, stop)
                 if observer is not None:
                     observer.update(self.t, {c: v[i:stop] for c, v in buf.items()})
                 i = stop
             on_block(self.t, buf)
 
-    def _run_generic(
-        self,
-        until: int,
-        on_block: Callable[[int, dict[str, NDArray[Any]]], None],
-        block: int,
-        observer: Observer | None,
-        observe_every: int,
-    ) -> None:
-        """:meth:`run`, one sample at a time through the parts' Python interfaces (the reference)."""
+    def _generic_rows(self) -> Callable[[dict[str, NDArray[Any]], int, int], None]:
+        """What the compiled path's ``run`` does, one sample at a time through the parts' Python interfaces
+        (the reference): a function that writes rows i0 .. i1 - 1 of a block's buffers."""
         robot, learner, noise, explorer = self.robot, self.learner, self.noise, self.explorer
-        n, k = robot.n_joints, robot.n_task
         home = robot.home
         scale = unit_scale([j.type for j in robot.joints], self.config.prismatic_scale)
         eff_max = self.config.eff_max
@@ -223,49 +214,37 @@ class Loop:
             predict_into, update = _predict_into(learner), learner.update
         perturb = noise.perturb_into
         checker = self.checker
-        size = min(block, until - self.t)
-        buf = _buffers(size, n, k)
-        # the block's columns as locals: five dict lookups per sample add up over 10^6 samples
-        Q, X, XS, W, E = (buf[c] for c in SAMPLE_COLUMNS)
-        i = 0
-        q_prev, q_from, x_prev, x_star_prev = self.q_prev, self.q_from, self.x_prev, self.x_star_prev
-        last_observed = 0
-        while self.t < until:
-            x_star, home_frac, event = explorer.propose()
-            q = Q[i]
-            if home_frac < 0.0:  # REACH: follow g(x*) and the noise
-                predict_into(x_star, q)
-                perturb(x_star, q)  # adds E_t(x*) w and clips to the joint limits
-                q_from = q
-            else:
-                np.add(q_from, home_frac * (home - q_from), out=q)
-            if checker is not None and _cut(checker, q_prev, q):
-                event |= EVENT_CUT
-            x = fk(q)
-            w = sample_weight(x_star, x_star_prev, x, x_prev, q, q_prev, scale, eff_max)
-            update(x, q, w)
-            explorer.observe(x)
-            X[i] = x
-            XS[i] = x_star
-            W[i] = w
-            E[i] = event
-            q_prev, x_prev, x_star_prev = q, x, x_star
-            i += 1
-            self.t += 1
-            if observer is not None and (i - last_observed >= observe_every or i == size):
-                observer.update(self.t, {c: v[last_observed:i] for c, v in buf.items()})
-                last_observed = i
-            if i == size:
-                # the block's rows are about to be reused: the loop state must not alias them
-                self.q_prev, self.q_from = q_prev.copy(), q_from.copy()
-                self.x_prev, self.x_star_prev = x_prev.copy(), np.array(x_star_prev, dtype=np.float64)
-                q_prev, q_from = self.q_prev, self.q_from
-                on_block(self.t, buf)
-                size = min(block, until - self.t)
-                if size:
-                    buf = _buffers(size, n, k)
-                    Q, X, XS, W, E = (buf[c] for c in SAMPLE_COLUMNS)
-                i = last_observed = 0
+
+        def rows(buf: dict[str, NDArray[Any]], i0: int, i1: int) -> None:
+            # the block's columns as locals: five dict lookups per sample add up over 10^6 samples
+            Q, X, XS, W, E = (buf[c] for c in SAMPLE_COLUMNS)
+            q_prev, q_from, x_prev, x_star_prev = self.q_prev, self.q_from, self.x_prev, self.x_star_prev
+            for i in range(i0, i1):
+                x_star, home_frac, event = explorer.propose()
+                q = Q[i]
+                if home_frac < 0.0:  # REACH: follow g(x*) and the noise
+                    predict_into(x_star, q)
+                    perturb(x_star, q)  # adds E_t(x*) w and clips to the joint limits
+                    q_from = q
+                else:
+                    np.add(q_from, home_frac * (home - q_from), out=q)
+                if checker is not None and _cut(checker, q_prev, q):
+                    event |= EVENT_CUT
+                x = fk(q)
+                w = sample_weight(x_star, x_star_prev, x, x_prev, q, q_prev, scale, eff_max)
+                update(x, q, w)
+                explorer.observe(x)
+                X[i] = x
+                XS[i] = x_star
+                W[i] = w
+                E[i] = event
+                q_prev, x_prev, x_star_prev = q, x, x_star
+                self.t += 1
+            # the block's rows are reused once it is stored: the loop state must not alias them
+            self.q_prev, self.q_from = q_prev.copy(), q_from.copy()
+            self.x_prev, self.x_star_prev = x_prev.copy(), np.array(x_star_prev, dtype=np.float64)
+
+        return rows
 
 
 def _cut(checker: CollisionChecker, q_prev: FloatArray, q: FloatArray) -> bool:
