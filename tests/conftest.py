@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import importlib.util
+import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
 from types import ModuleType
+from typing import TypeVar, cast
 
 import pytest
 
 from gbds import Robot, load_robot
 
 DATA = Path(__file__).parent / "data"
+T = TypeVar("T")
 #: docs/extending.md's complete examples, one file each, run by the tests as written.
 EXAMPLES = Path(__file__).resolve().parents[1] / "docs" / "examples"
 
@@ -48,6 +51,40 @@ def cache_dir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("GBDS_CACHE_DIR", str(folder))
         yield folder
+
+
+#: The explorers whose kernels :func:`warm_kernels` compiles: those the tests' ``gbds`` subprocesses run.
+WARM_METHODS = "ds,gb,active"
+#: A cold compile of :data:`WARM_METHODS` under load, and more [s] (docs/performance.md, "Cold start").
+WARM_TIMEOUT = 1800
+
+
+def warm(test: T) -> T:
+    """Mark a test that starts ``gbds explore`` in a subprocess: the kernels are warmed first
+    (:func:`warm_kernels`, in its setup if it comes first), within a timeout above their cold compile.
+
+    Args:
+        test: the test function.
+
+    Returns:
+        The test, marked.
+    """
+    marked = pytest.mark.timeout(WARM_TIMEOUT)(pytest.mark.usefixtures("warm_kernels")(test))
+    return cast(T, marked)
+
+
+@pytest.fixture(scope="session")
+def warm_kernels(cache_dir: Path) -> None:
+    """The exploration kernels compiled once per test run (``gbds warmup``), before the tests that start
+    ``gbds explore`` in a subprocess with a timeout: a cold compile under load takes minutes
+    (docs/performance.md, "Cold start"), far more than such a test's own run. The timeout here only
+    guards against a hang."""
+    subprocess.run(
+        [sys.executable, "-m", "gbds.cli", "warmup", "--method", WARM_METHODS],
+        check=True,
+        capture_output=True,
+        timeout=WARM_TIMEOUT,
+    )
 
 
 @pytest.fixture(scope="session")

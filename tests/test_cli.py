@@ -11,8 +11,9 @@ from pathlib import Path
 import pytest
 
 from gbds.cli.main import main
-from gbds.cli.summary import duration, size
-from tests.conftest import DATA
+from gbds.cli.summary import Progress, announce_compile, duration, size
+from gbds.runs.warmup import compiled_before
+from tests.conftest import DATA, warm
 
 
 def gbds(*args: str) -> subprocess.CompletedProcess[str]:
@@ -94,6 +95,7 @@ def test_errors_are_one_line_without_traceback(
     assert len(err.strip().splitlines()) == 1
 
 
+@warm
 def test_explore_active_with_its_options(tmp_path: Path) -> None:
     out = str(tmp_path / "run")
     res = gbds(
@@ -109,6 +111,7 @@ def test_explore_active_with_its_options(tmp_path: Path) -> None:
     assert bad.returncode == 2 and "--max-tries must be a whole number >= 1, got 0" in bad.stderr
 
 
+@warm
 def test_resume_of_a_finished_run_exits_0(tmp_path: Path) -> None:
     out = str(tmp_path / "run")
     made = gbds("explore", "coman", "--samples", "200", "--eval-every", "100", "--out", out, "--quiet")
@@ -116,3 +119,32 @@ def test_resume_of_a_finished_run_exits_0(tmp_path: Path) -> None:
     again = gbds("explore", "--out", out, "--resume", "--quiet")
     assert again.returncode == 0 and "Traceback" not in again.stderr
     assert "already has all its 200 samples; nothing to do (give --samples to extend it)" in again.stdout
+
+
+def test_warmup_compiles_what_a_run_loads_and_a_fresh_cache_says_so(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    assert main(["warmup", "--method", "ds"]) == 0
+    out, err = capsys.readouterr()
+    assert out.startswith("ds: ready in ") and "compiling the exploration kernels of ds" in err
+    assert compiled_before("ds")
+    assert announce_compile("ds", quiet=False) is None
+    assert capsys.readouterr().err == ""
+    monkeypatch.setenv("GBDS_CACHE_DIR", str(tmp_path))  # another cache: the kernels' binding is new there
+    assert not compiled_before("ds")
+    note = announce_compile("ds", quiet=False)
+    err = capsys.readouterr().err
+    assert note is not None and note.startswith("compiling")
+    assert err.startswith("gbds: compiling the exploration kernels (first run on this machine, about ")
+    assert len(err.splitlines()) == 1
+    assert announce_compile("ds", quiet=True) is not None and capsys.readouterr().err == ""
+
+
+def test_the_progress_bar_is_drawn_before_the_first_block(capsys: pytest.CaptureFixture[str]) -> None:
+    progress = Progress(True, 1000, "compiling (about 40 s)")
+    first = capsys.readouterr().err
+    assert "compiling (about 40 s)" in first and "0/1" in first
+    progress(500, 1000)
+    progress.close()
+    rest = capsys.readouterr().err
+    assert "500/1" in rest and "compiling" not in rest.split("\r")[-1]

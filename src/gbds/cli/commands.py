@@ -10,8 +10,9 @@ from typing import Any
 from gbds.cli.options import option_terms, print_json, robot_from_args, robot_spec, scene_options
 from gbds.cli.parameters import typed_options
 from gbds.cli.resuming import resume_run
-from gbds.cli.summary import announce_size, drive, live_view, print_summary
+from gbds.cli.summary import announce_compile, announce_size, drive, duration, live_view, print_summary
 from gbds.exceptions import InvalidInput
+from gbds.exploration.registry import DEFAULT_EXPLORER
 
 __all__ = [
     "cmd_evaluate",
@@ -21,6 +22,7 @@ __all__ = [
     "cmd_replay",
     "cmd_reproduce",
     "cmd_robots",
+    "cmd_warmup",
     "cmd_workspace",
 ]
 
@@ -125,6 +127,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
     from gbds.runs.run import explore
 
     config = _explore_config(args)
+    note = announce_compile(config.explorer["method"], args.quiet)
     with option_terms():
         built = build(config)
     out = args.out or _default_out(args)
@@ -144,6 +147,8 @@ def cmd_explore(args: argparse.Namespace) -> int:
             checker=built.checker,
             progress=progress,
         ),
+        config.samples,
+        note,
     )
     sizes = {name: len(targets) for name, targets in built.eval_sets.items()}
     return print_summary(args, result.summary(), per_sample, sizes)
@@ -345,3 +350,30 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     else:
         print(f"results: {summary['results']} ({summary['seconds']:.0f} s)")
     return 1 if summary["failed"] else 0
+
+
+def cmd_warmup(args: argparse.Namespace) -> int:
+    """``gbds warmup``: compile the kernels of exploration runs ahead of the first one, saying how long
+    each explorer's took.
+
+    Args:
+        args: the parsed options.
+
+    Returns:
+        The exit code.
+    """
+    from gbds.runs.config import method_names
+    from gbds.runs.warmup import COLD_SECONDS, warm_up
+
+    methods = args.method or [DEFAULT_EXPLORER]
+    if "all" in methods:
+        methods = method_names()
+    print(
+        f"gbds: compiling the exploration kernels of {', '.join(methods)} "
+        f"(about {COLD_SECONDS} s each on a first run, a second once cached)",
+        file=sys.stderr,
+    )
+    with option_terms():
+        for method, seconds in warm_up(methods).items():
+            print(f"{method}: ready in {duration(seconds)}")
+    return 0

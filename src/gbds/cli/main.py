@@ -20,6 +20,7 @@ from gbds.cli.parameters import add_choice_options, add_parameter_options, run_d
 from gbds.cli.values import counts, floats, names, number, whole
 from gbds.exceptions import GbdsError, GbdsWarning
 from gbds.experiments.protocol import EXPERIMENTS
+from gbds.exploration.registry import DEFAULT_EXPLORER
 from gbds.runs.sections import DEFAULT_COLLISIONS
 
 __all__ = ["Parser", "build_parser", "main"]
@@ -212,6 +213,20 @@ def _add_export(sub: Subcommands) -> None:
     p.set_defaults(func=ik.cmd_export)
 
 
+def _add_warmup(sub: Subcommands) -> None:
+    p = sub.add_parser(
+        "warmup", help="compile the exploration kernels now (a first run on a machine does it otherwise)"
+    )
+    p.add_argument(
+        "--method",
+        type=names,
+        action="extend",
+        metavar="M1,M2",
+        help=f"the explorers whose kernels to compile (default {DEFAULT_EXPLORER}; 'all': every one)",
+    )
+    p.set_defaults(func=commands.cmd_warmup)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``gbds`` parser with all its sub-commands.
 
@@ -232,6 +247,7 @@ def build_parser() -> argparse.ArgumentParser:
         _add_workspace,
         _add_reproduce,
         _add_export,
+        _add_warmup,
         ik.add_ik_command,
     ):
         add(sub)

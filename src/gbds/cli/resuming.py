@@ -17,7 +17,7 @@ from typing import Any
 
 from gbds.cli.options import print_json, typed_robot
 from gbds.cli.parameters import typed_options
-from gbds.cli.summary import announce_size, drive, live_view, print_summary
+from gbds.cli.summary import announce_compile, announce_size, drive, live_view, print_summary
 from gbds.exceptions import InvalidInput
 from gbds.robot.task_space import TaskSpace
 from gbds.runs.config import RunConfig
@@ -167,6 +167,7 @@ def resume_run(args: argparse.Namespace) -> int:
     k = TaskSpace(str(_spec(config).get("task_axes", "xyz"))).k
     per_sample = bytes_per_sample(_n_joints(run.config), k)
     announce_size(new, per_sample * new, per_sample, args.out)
+    note = announce_compile(config.explorer["method"], args.quiet)
     built = run_components(run, config)  # once, for the live view and the resume alike
     robot, targets = (built.robot, built.training_targets) if args.view else (None, None)
     result = drive(
@@ -175,6 +176,8 @@ def resume_run(args: argparse.Namespace) -> int:
         lambda observer, progress: resume(
             args.out, components=built, samples=extend, observer=observer, progress=progress
         ),
+        total,
+        note,
     )
     summary = result.summary()
     name = summary.get("eval_set")

@@ -1,5 +1,6 @@
-"""What ``gbds explore`` shows around a run, new or resumed: the size of a long run before it starts, the
-progress bar, the live view, and the summary after, naming the set its errors are on and the disk use."""
+"""What ``gbds explore`` shows around a run, new or resumed: the size of a long run before it starts, a
+line before a first run's compilation, the progress bar from the start, the live view, and the summary
+after, naming the set its errors are on and the disk use."""
 
 from __future__ import annotations
 
@@ -11,18 +12,36 @@ from typing import Any
 
 from gbds.cli.options import print_json
 
-__all__ = ["LONG_RUN", "Progress", "announce_size", "drive", "live_view", "print_summary", "size"]
+__all__ = [
+    "LONG_RUN",
+    "Progress",
+    "announce_compile",
+    "announce_size",
+    "drive",
+    "live_view",
+    "print_summary",
+    "size",
+]
 
 #: Runs of more samples than this say first what they will write.
 LONG_RUN = 10**6
 
 
 class Progress:
-    """A tqdm bar on stderr, advanced per block of samples (nothing when disabled)."""
+    """A tqdm bar on stderr, advanced per block of samples (nothing when disabled).
 
-    def __init__(self, enabled: bool) -> None:
+    Args:
+        enabled: whether to draw it.
+        total: the run's samples, to draw the bar at once (None: at the first block).
+        note: what the bar says until the first block (the compilation of a first run).
+    """
+
+    def __init__(self, enabled: bool, total: int | None = None, note: str | None = None) -> None:
         self.bar: Any = None
         self.enabled = enabled
+        self.note = note
+        if total is not None:
+            self(0, total)
 
     def __call__(self, done: int, total: int) -> None:
         """Advance the bar.
@@ -36,7 +55,12 @@ class Progress:
         if self.bar is None:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, initial=0, unit="sample", unit_scale=True, file=sys.stderr)
+            self.bar = tqdm(
+                total=total, initial=0, unit="sample", unit_scale=True, file=sys.stderr, desc=self.note
+            )
+        elif self.note is not None and done > self.bar.n:
+            self.note = None
+            self.bar.set_description_str("", refresh=False)
         self.bar.update(done - self.bar.n)
 
     def close(self) -> None:
@@ -90,6 +114,29 @@ def announce_size(new_samples: int, n_bytes: int, per_sample: int, out: Path) ->
         )
 
 
+def announce_compile(method: str, quiet: bool) -> str | None:
+    """Before a run whose kernels are not compiled yet, say on stderr what the wait is and how long.
+
+    Args:
+        method: the run's explorer.
+        quiet: ``--quiet``: say nothing.
+
+    Returns:
+        The progress bar's note while it compiles, or None when the kernels are in numba's cache.
+    """
+    from gbds.runs.warmup import COLD_SECONDS, compiled_before
+
+    if compiled_before(method):
+        return None
+    if not quiet:
+        print(
+            f"gbds: compiling the exploration kernels (first run on this machine, about {COLD_SECONDS} s; "
+            "'gbds warmup' does it ahead of time)",
+            file=sys.stderr,
+        )
+    return f"compiling (about {COLD_SECONDS} s)"
+
+
 def live_view(args: argparse.Namespace, robot: Any, targets: Any, total: int) -> Any:
     """The live view of ``--view``.
 
@@ -109,18 +156,26 @@ def live_view(args: argparse.Namespace, robot: Any, targets: Any, total: int) ->
     return LiveView(robot, targets=targets, total=total, port=args.view_port)
 
 
-def drive(args: argparse.Namespace, view: Any, run: Callable[[Any, Progress], Any]) -> Any:
+def drive(
+    args: argparse.Namespace,
+    view: Any,
+    run: Callable[[Any, Progress], Any],
+    total: int | None = None,
+    note: str | None = None,
+) -> Any:
     """Call ``run(view, progress)`` with the bar of ``--quiet``'s absence; close both whatever happens.
 
     Args:
         args: the parsed options (``quiet``).
         view: the live view, or None.
         run: explores or resumes, given the observer and the progress callback.
+        total: the run's samples, to draw the bar before the run starts.
+        note: the bar's text until the first block (:func:`announce_compile`'s).
 
     Returns:
         What ``run`` returns.
     """
-    progress = Progress(not args.quiet)
+    progress = Progress(not args.quiet, total, note)
     try:
         return run(view, progress)
     finally:

@@ -296,8 +296,7 @@ def _drive(
     total = config.samples
     keep = set(config.keep) | {total}
     block = block_size(config)
-    _compile(loop)
-    loop.compiled_path()  # compiles its kernels (or loads them from the cache) outside the timing
+    _compile(loop, generic=loop.compiled_path() is None)  # outside the timing
     started, t0 = time.perf_counter(), loop.t
 
     def on_block(t: int, buf: dict[str, NDArray[Any]]) -> None:
@@ -339,17 +338,24 @@ def _drive(
     return result
 
 
-def _compile(loop: Loop) -> None:
-    """Run each numba kernel of the loop once on throwaway objects: the first call compiles (or loads
-    the cache), and a run's reported throughput should not include that."""
+def _compile(loop: Loop, generic: bool) -> None:
+    """Run each numba kernel the loop will call once on throwaway objects: the first call compiles (or
+    loads the cache), and a run's reported throughput should not include that.
+
+    The compiled path's block kernel (compiled by :meth:`Loop.compiled_path`) holds the sample's kernels
+    itself: beside it only the evaluation's kernels run, and compiling the generic loop's as well would
+    double a first run's wait (docs/performance.md, "Cold start").
+    """
     robot = loop.robot
     q, x = robot.home.copy(), robot.home_position.copy()
     learner = build_learner(loop.config, robot)  # a fresh one of the config's kind, whatever the run's
+    learner.predict_batch(x[None])
+    robot.fk_batch(q[None])
+    if not generic:
+        return
     if isinstance(learner, FastInverseModel):
         learner.predict_into(x, q.copy())
         learner.update_unchecked(x, q, 0.5)
-    learner.predict_batch(x[None])
     noise = ExplorationNoise(robot.n_joints, robot.n_task, rng=0, lower=robot.lower, upper=robot.upper)
     noise.perturb_into(x, q.copy())
     sample_weight(x, x, x, x, q, q, np.ones(robot.n_joints), 1.0)
-    robot.fk_batch(q[None])
