@@ -19,7 +19,7 @@ from gbds.exploration.explorer import EVENT_HOME
 from gbds.runs.config import RunConfig
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import explore, resume
-from tests.conftest import DATA
+from tests.conftest import DATA, warm
 
 
 def all_bits(run_dir: Path) -> dict[str, np.ndarray]:
@@ -93,6 +93,7 @@ def _cli(*args: str) -> list[str]:
     return [sys.executable, "-m", "gbds.cli", *args]
 
 
+@warm
 def test_killed_run_resumes_to_the_same_end(tmp_path: Path) -> None:
     args = [
         "explore",
