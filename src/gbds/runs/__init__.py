@@ -1,6 +1,6 @@
 """The runs layer: a run's configuration and the one place it becomes objects, the reaching error of the
-learning curve, the run folder on disk (its lock, its commit record, its copies), the sample loop, and
-explore / resume."""
+learning curve, the run folder on disk (its lock, its commit record, its copies), the sample loop,
+explore / resume, and the warm-up of a first run's kernels."""
 
 from gbds.runs.config import (
     Components,
@@ -16,6 +16,7 @@ from gbds.runs.evaluation import reaching_errors
 from gbds.runs.folder import SAMPLE_COLUMNS, RunFolder
 from gbds.runs.loop import Loop, Observer
 from gbds.runs.run import RunResult, check_explorer, config_differences, explore, learner_at, open_run, resume
+from gbds.runs.warmup import compiled_before, warm_up
 
 __all__ = [
     "SAMPLE_COLUMNS",
@@ -28,6 +29,7 @@ __all__ = [
     "build",
     "bytes_per_sample",
     "check_explorer",
+    "compiled_before",
     "config_differences",
     "estimate_bytes",
     "eval_target_names",
@@ -41,4 +43,5 @@ __all__ = [
     "resume",
     "run_components",
     "training_targets",
+    "warm_up",
 ]
