@@ -61,6 +61,7 @@ class Progress:
         elif self.note is not None and done > self.bar.n:
             self.note = None
             self.bar.set_description_str("", refresh=False)
+            self.bar.reset(total)  # the rate and the time left count from here, not from the compilation
         self.bar.update(done - self.bar.n)
 
     def close(self) -> None:
