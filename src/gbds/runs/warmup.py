@@ -20,8 +20,9 @@ from gbds.runs.run import explore
 
 __all__ = ["COLD_SECONDS", "WARMUP_SAMPLES", "compiled_before", "warm_up"]
 
-#: About how long a first run's compilation takes on 2 cores [s] (docs/performance.md, "Cold start").
-COLD_SECONDS = 40
+#: About how long a first run's compilation takes on 2 quiet cores [s] (docs/performance.md, "Cold
+#: start": 59 s in all before the warm-up's change, which saved 1-2%; several times that under load).
+COLD_SECONDS = 55
 #: The samples of a warm-up's run per explorer: enough for every kernel a run calls to run once.
 WARMUP_SAMPLES = 200
 
