@@ -9,10 +9,10 @@ import numpy as np
 
 from gbds._numba import entry
 from gbds._typing import FloatArray, IntArray
-from gbds.exploration._ds_kernels import DsArrays, advance, follow, home_due
+from gbds.exploration._ds_kernels import DsArrays, advance, follow, start
 from gbds.exploration._frontier_kernels import _OUT_OF_RANGE, FrontierArrays, known, needs_room, visit
 from gbds.exploration._frontier_search import aim
-from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_DIRECTION, REACH
+from gbds.exploration.explorer import EVENT_NEW_DIRECTION, REACH
 from gbds.exploration.kernel_explorer import NEED_ROOM
 
 __all__ = ["OUT_OF_KEY_RANGE", "ActiveArrays", "active_observe", "active_propose"]
@@ -54,16 +54,12 @@ def active_propose(a: ActiveArrays, rng: np.random.Generator, x_star: FloatArray
         must grow for the next visit.
     """
     w, f = a.walk, a.frontier
-    if needs_room(f):
-        return 0.0, NEED_ROOM
-    if home_due(w, x_star):
-        return 1.0, EVENT_HOME
-    event = 0
-    if w.fresh[0]:
+    home, event = start(w, x_star, needs_room(f))
+    if home >= 0.0:
+        return home, event
+    if event == EVENT_NEW_DIRECTION:
         draws = rng.standard_normal((w.x_home.shape[0] + 2,))
         a.towards_goal[0] = aim(f, w.x_prev, draws, a.aim, w.direction) >= 0
-        w.fresh[0] = 0
-        event = EVENT_NEW_DIRECTION
     step = w.step_width
     # transit_step == step_width turns the transit off: no lookup on the hot path then
     if a.towards_goal[0] and a.transit_step > step and known(f, w.x_star, w.direction, a.transit_step):

@@ -2,9 +2,9 @@
 
 :class:`~gbds.exploration.direction_sampling.DirectionSampling` runs :func:`ds_propose` and
 :func:`ds_observe` over its :class:`DsArrays`; the active and learning-progress explorers hold a
-:class:`DsArrays` too and build their kernels from the same steps: :func:`home_due` (every
-``home_period`` samples the home posture), :func:`uniform_direction`, :func:`advance` (eq. 1) and
-:func:`follow` (eq. 2).
+:class:`DsArrays` too and build their kernels from the same steps: :func:`start` (every
+``home_period`` samples the home posture, then a new direction), :func:`uniform_direction`,
+:func:`advance` (eq. 1) and :func:`follow` (eq. 2).
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import numpy as np
 from gbds._numba import entry, inlined
 from gbds._typing import FloatArray, IntArray
 from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_DIRECTION, REACH
+from gbds.exploration.kernel_explorer import NEED_ROOM
 
 __all__ = [
     "DsArrays",
@@ -25,7 +26,7 @@ __all__ = [
     "ds_observe",
     "ds_propose",
     "follow",
-    "home_due",
+    "start",
     "uniform_direction",
 ]
 
@@ -73,24 +74,32 @@ def ds_arrays(x_home: FloatArray, step_width: float, home_period: int) -> DsArra
 
 
 @inlined
-def home_due(a: DsArrays, x_star: FloatArray) -> bool:
-    """Count the sample; every ``home_period`` samples (from the first) x* is home and a new direction due.
+def start(a: DsArrays, x_star: FloatArray, full: bool) -> tuple[float, int]:
+    """A sample's start: count it; every ``home_period`` samples (from the first) x* is home and a new
+    direction due, which the next sample that is not a return home takes.
 
     Args:
         a: the arrays, updated.
         x_star: written with x_home (k,) [m] when the home posture is due.
+        full: whether the explorer's arrays must grow first (nothing changes then).
 
     Returns:
-        Whether this sample returns home.
+        (0, ``NEED_ROOM``) when full; (1, ``EVENT_HOME``) when the home posture is due; else (``REACH``,
+        ``EVENT_NEW_DIRECTION``) when a new direction is due (for the caller to draw), or (``REACH``, 0).
     """
+    if full:
+        return 0.0, NEED_ROOM
     t = a.t[0]
     a.t[0] = t + 1
-    if t % a.home_period != 0:
-        return False
-    a.fresh[0] = 1
-    a.x_star[:] = a.x_home
-    x_star[:] = a.x_home
-    return True
+    if t % a.home_period == 0:
+        a.fresh[0] = 1
+        a.x_star[:] = a.x_home
+        x_star[:] = a.x_home
+        return 1.0, EVENT_HOME
+    if a.fresh[0]:
+        a.fresh[0] = 0
+        return REACH, EVENT_NEW_DIRECTION
+    return REACH, 0
 
 
 @inlined
@@ -162,13 +171,11 @@ def ds_propose(a: DsArrays, rng: np.random.Generator, x_star: FloatArray) -> tup
     Returns:
         The home fraction (1 on a return home, else REACH) and the sample's event flags.
     """
-    if home_due(a, x_star):
-        return 1.0, EVENT_HOME
-    event = 0
-    if a.fresh[0]:
+    home, event = start(a, x_star, False)
+    if home >= 0.0:
+        return home, event
+    if event == EVENT_NEW_DIRECTION:
         uniform_direction(rng, a.direction)
-        a.fresh[0] = 0
-        event = EVENT_NEW_DIRECTION
     advance(a, a.step_width, x_star)
     return REACH, event
 

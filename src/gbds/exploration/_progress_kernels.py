@@ -15,9 +15,9 @@ import numpy as np
 
 from gbds._numba import entry, helper
 from gbds._typing import FloatArray, IntArray
-from gbds.exploration._ds_kernels import DsArrays, advance, follow, home_due, uniform_direction
+from gbds.exploration._ds_kernels import DsArrays, advance, follow, start, uniform_direction
 from gbds.exploration._regions_kernels import BOXES, RegionArrays, regions_add, regions_full
-from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_DIRECTION, REACH
+from gbds.exploration.explorer import EVENT_NEW_DIRECTION, REACH
 from gbds.exploration.kernel_explorer import NEED_ROOM
 
 __all__ = ["REGION", "STEPS_LEFT", "ProgressArrays", "progress_observe", "progress_propose"]
@@ -151,12 +151,10 @@ def progress_propose(a: ProgressArrays, rng: np.random.Generator, x_star: FloatA
         must grow for the next goal's record.
     """
     w, r = a.walk, a.regions
-    if regions_full(r):
-        return 0.0, NEED_ROOM
-    if home_due(w, x_star):
-        return 1.0, EVENT_HOME
-    event = 0
-    if w.fresh[0]:
+    home, event = start(w, x_star, regions_full(r))
+    if home >= 0.0:
+        return home, event
+    if event == EVENT_NEW_DIRECTION:
         k = w.x_home.shape[0]
         u = rng.random(3 + k)  # uniform direction, uniform region, the region, the goal
         if u[0] < a.p_random:
@@ -179,8 +177,6 @@ def progress_propose(a: ProgressArrays, rng: np.random.Generator, x_star: FloatA
                 w.direction,
             )
             a.nearest[0] = math.inf
-        w.fresh[0] = 0
-        event = EVENT_NEW_DIRECTION
     a.ints[STEPS_LEFT] -= 1
     advance(w, w.step_width, x_star)
     return REACH, event
