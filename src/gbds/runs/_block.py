@@ -17,14 +17,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from gbds._numba import higher_order, inlined
+from gbds._numba import higher_order
 from gbds._typing import FloatArray, IntArray
 from gbds.exploration.kernel_explorer import NEED_ROOM
 from gbds.learning.compiled import (
     INSERTED_NEW_CELL,
     LlmArrays,
     NoiseArrays,
-    Work,
     llm_buffers,
     llm_predict,
     llm_update,
@@ -48,49 +47,6 @@ TaskArrays = tuple[int, IntArray, int, FloatArray, float]
 #: (the exact chain, the end-effector frame's rotation in its joint's frame (3, 3), the task space, the
 #: weight's unit scale S (n,), [eff_max]).
 Oracle = tuple[ExactChain, FloatArray, TaskArrays, FloatArray, FloatArray]
-
-
-@inlined
-def _sample(
-    i: int,
-    home_frac: float,
-    event: int,
-    b: Buffers,
-    s: LoopArrays,
-    o: Oracle,
-    m: LlmArrays,
-    P: int,
-    cells: int,
-    e: NoiseArrays,
-    normals: FloatArray,
-    rng: np.random.Generator,
-    work: Work,
-    scratch: FloatArray,
-) -> tuple[int, FloatArray, Work]:
-    """Sample i after its proposal (x* already in row i): command, FK, weight, update, the row.
-
-    ``work`` holds the learner's buffers, ``scratch`` (18, 3) FK's: the exact chain's (11, 3), then the
-    end-effector's position, rotation and the task vector's scratch (3, 3). Returns the update's code,
-    the noise's normals and the learner's buffers (both possibly new).
-    """
-    LQ, LX = s
-    q, x, x_star = b[0][i], b[1][i], b[2][i]
-    if home_frac < 0.0:  # REACH
-        work = llm_predict(x_star, q, m, P, cells, work)
-        normals = noise_perturb(q, x_star, e, normals, rng)
-        LQ[2, :] = q
-    else:
-        for j in range(q.shape[0]):
-            q[j] = LQ[2, j] + home_frac * (LQ[0, j] - LQ[2, j])
-    exact_task_vector(q, o[0], o[1], o[2], scratch, x)  # Robot.fk's task vector: the same bits
-    w = sample_weight(x_star, LX[1], x, LX[0], q, LQ[1], o[3], o[4][0])
-    code, work = llm_update(x, q, w, m, P, cells, work)
-    b[3][i] = w
-    b[4][i] = event
-    LQ[1, :] = q
-    LX[0, :] = x
-    LX[1, :] = x_star
-    return code, normals, work
 
 
 @higher_order
@@ -134,15 +90,30 @@ def block(
         component's own code).
     """
     normals = e[4]
-    work = llm_buffers(b[1].shape[1], b[0].shape[1])
+    work = llm_buffers(b[1].shape[1], b[0].shape[1])  # the learner's buffers, grown by its kernels
+    # FK's: the exact chain's (11, 3), then the end-effector's position, rotation, the task vector's (3, 3)
     scratch = np.empty((18, 3))
+    LQ, LX = s
     for i in range(i0, i1):
-        home_frac, event = propose(a, rng, b[2][i])
+        q, x, x_star = b[0][i], b[1][i], b[2][i]
+        home_frac, event = propose(a, rng, x_star)
         if event == NEED_ROOM:
             return i, P, cells, normals, NEED_ROOM, 0
-        code, normals, work = _sample(
-            i, home_frac, event, b, s, o, m, P, cells, e, normals, noise_rng, work, scratch
-        )
+        if home_frac < 0.0:  # REACH
+            work = llm_predict(x_star, q, m, P, cells, work)
+            normals = noise_perturb(q, x_star, e, normals, noise_rng)
+            LQ[2, :] = q
+        else:
+            for j in range(q.shape[0]):
+                q[j] = LQ[2, j] + home_frac * (LQ[0, j] - LQ[2, j])
+        exact_task_vector(q, o[0], o[1], o[2], scratch, x)  # Robot.fk's task vector: the same bits
+        w = sample_weight(x_star, LX[1], x, LX[0], q, LQ[1], o[3], o[4][0])
+        code, work = llm_update(x, q, w, m, P, cells, work)
+        b[3][i] = w
+        b[4][i] = event
+        LQ[1, :] = q
+        LX[0, :] = x
+        LX[1, :] = x_star
         if code < 0:
             return i, P, cells, normals, LEARNER_ERROR, code
         if code > 0:
