@@ -222,12 +222,15 @@ def hostile_files(folder: Path) -> dict[str, str]:
         for i, (what, body) in enumerate(HOSTILE_XACRO.items())
     }
     home_link = '<link name="base"/><link name="$(optenv HOME x)"/><joint name="j" type="revolute">'
-    home_link += f'<parent link="base"/><child link="$(optenv HOME x)"/>{LIMIT}</joint>'
+    home_link += f'<parent link="base"/><child link="$(optenv HOME x)"/><axis xyz="0 0 1"/>{LIMIT}</joint>'
+    home_link += '<link name="tip"/><joint name="t" type="fixed"><parent link="$(optenv HOME x)"/>'
+    home_link += '<child link="tip"/><origin xyz="0.3 0 0"/></joint>'
     files["optenv"] = write(folder, "optenv.urdf.xacro", XACRO.format(home_link))
     (folder / "textured" / "meshes").mkdir(parents=True)
     write(folder / "textured" / "meshes", "tri.dae", COLLADA)
     joint = (
-        f'<joint name="j{{0}}" type="revolute"><parent link="l{{0}}"/><child link="l{{1}}"/>{LIMIT}</joint>'
+        '<joint name="j{0}" type="revolute"><parent link="l{0}"/><child link="l{1}"/>'
+        f'<axis xyz="0 0 1"/>{LIMIT}</joint>'
     )
     visual = '<visual><geometry><mesh filename="meshes/tri.dae"/></geometry></visual>'
     files["textured"] = write(
