@@ -29,7 +29,8 @@ from gbds import InvalidInput, Robot, RunError, ViewerError, load_robot
 from gbds.exploration.explorer import EVENT_HOME, EVENT_NEW_TARGET
 from gbds.exploration.targets import load_targets
 from gbds.robot.task_space_pose import PoseSpace
-from gbds.runs.config import RunConfig
+from gbds.runs.config import RunConfig, build
+from gbds.runs.copies import run_files
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import explore
 from gbds.viewer.frames import FRAMES, REACHED_FRAME, TARGET_FRAMES, TRIAD_LENGTH
@@ -73,8 +74,16 @@ def make_run(
     event = np.zeros(n, np.uint8)
     event[::100], event[50::100] = EVENT_HOME, EVENT_NEW_TARGET
     targets = robot.home_position + rng.normal(0.0, 0.15, (12, robot.n_task))
-    config = {"robot": robot_kwargs, "method": method, "explorer": {"targets": targets.tolist()}}
-    with RunFolder.create(path, config) as run:
+    # the robot's copy and record as a run writes them: a reader loads no robot file a folder names
+    built = RunConfig(robot=robot_kwargs)
+    files, resolved = run_files(built, build(built, robot=robot))
+    config = {
+        "robot": robot_kwargs,
+        "method": method,
+        "explorer": {"targets": targets.tolist()},
+        "resolved": resolved,
+    }
+    with RunFolder.create(path, config, files) as run:
         for part in np.array_split(np.arange(n), 3):
             samples: dict[str, np.ndarray] = {
                 "q": Q[part].astype(np.float32),

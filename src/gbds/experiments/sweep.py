@@ -178,6 +178,10 @@ def _quiet_dask_client() -> Iterator[None]:
             lg.setLevel(level)
 
 
+#: The schemes of Dask addresses that reach other machines (``host:port`` alone is tcp).
+_NETWORK_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
+
+
 def is_loopback_address(address: str) -> bool:
     """Whether a Dask address names this machine's loopback (or the process itself).
 
@@ -226,7 +230,9 @@ def executor_for(
         from dask.distributed import Client
     except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
         raise InvalidInput(f"--scheduler needs dask.distributed: {exc}") from None
-    if not is_loopback_address(scheduler):
+    # an address of no protocol Dask has reaches nothing: its error below is the one line then
+    scheme = scheduler.partition("://")[0] if "://" in scheduler else "tcp"
+    if scheme in _NETWORK_SCHEMES and not is_loopback_address(scheduler):
         warnings.warn(
             f"the Dask scheduler at {scheduler} is not on loopback: a Dask scheduler and its workers run "
             "whatever any client that reaches them submits; use one only on a network you trust "
