@@ -242,6 +242,10 @@ def test_a_long_run_says_what_it_will_write(
     assert code == 2
     first, last = err.strip().splitlines()
     assert first.startswith("gbds: 2,000,000 samples write about 13") and "(65 MB per 10^6 samples)" in first
+    # coman's map: (k + n + n k) 8 B = (3 + 9 + 27) 8 B a prototype, one checkpoint kept (the end)
+    assert first.endswith(
+        ", plus 1 checkpoint of the map, 312 B a prototype (31.2 MB each at 10^5 prototypes)"
+    )
     assert last == "gbds: error: stopped by the test"
 
 

@@ -190,6 +190,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
     from gbds.robot.spec import load_robot_spec
     from gbds.runs.config import build, bytes_per_sample, estimate_bytes
     from gbds.runs.run import explore
+    from gbds.runs.sizes import bytes_per_prototype, kept_checkpoints
 
     config = _explore_config(args)
     note = announce_compile(config.explorer["method"], args.quiet)
@@ -197,7 +198,9 @@ def cmd_explore(args: argparse.Namespace) -> int:
         built = build(config, robot=load_robot_spec(config.robot, trust_xacro=args.trust_xacro))
     out = args.out or _default_out(args)
     per_sample = bytes_per_sample(built.robot.n_joints, built.robot.n_task)
-    announce_size(config.samples, estimate_bytes(config, built.robot), per_sample, out)
+    per_prototype = bytes_per_prototype(built.robot.n_joints, built.robot.n_task)
+    kept = (kept_checkpoints(config), per_prototype)
+    announce_size(config.samples, estimate_bytes(config, built.robot), per_sample, out, kept)
     result = drive(
         args,
         live_view(args, built.robot, built.training_targets, config.samples),

@@ -21,6 +21,7 @@ from gbds.cli.summary import announce_compile, announce_size, drive, live_view, 
 from gbds.exceptions import InvalidInput
 from gbds.robot.task_spaces import task_space
 from gbds.runs.config import RunConfig
+from gbds.runs.sizes import bytes_per_prototype, kept_checkpoints
 
 __all__ = ["resume_differences", "resume_run"]
 
@@ -168,7 +169,9 @@ def resume_run(args: argparse.Namespace) -> int:
     k = task_space(str(_spec(config).get("task_axes", "xyz"))).k
     per_sample = bytes_per_sample(_n_joints(run.config), k)
     if new > 0:
-        announce_size(new, per_sample * new, per_sample, args.out)
+        kept = kept_checkpoints(config) - sum(1 for c in set(config.keep) if c <= run.n_samples)
+        checkpoints = (kept, bytes_per_prototype(_n_joints(run.config), k))
+        announce_size(new, per_sample * new, per_sample, args.out, checkpoints)
     note = announce_compile(config.explorer["method"], args.quiet)
     built = run_components(run, config)  # once, for the live view and the resume alike
     robot, targets = (built.robot, built.training_targets) if args.view else (None, None)

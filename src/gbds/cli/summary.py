@@ -98,7 +98,9 @@ def duration(seconds: float) -> str:
     return f"{seconds:.1f} s" if seconds >= 0.95 else f"{seconds:.2g} s"
 
 
-def announce_size(new_samples: int, n_bytes: int, per_sample: int, out: Path) -> None:
+def announce_size(
+    new_samples: int, n_bytes: int, per_sample: int, out: Path, checkpoints: tuple[int, int] = (0, 0)
+) -> None:
     """Before a run of more than :data:`LONG_RUN` samples, say on stderr what it will write.
 
     Args:
@@ -106,11 +108,21 @@ def announce_size(new_samples: int, n_bytes: int, per_sample: int, out: Path) ->
         n_bytes: what they will write [bytes] (an estimate, at least).
         per_sample: bytes per sample.
         out: the run folder.
+        checkpoints: the checkpoints the run keeps and the bytes each takes per prototype of the map
+            (:func:`~gbds.runs.sizes.kept_checkpoints`, :func:`~gbds.runs.sizes.bytes_per_prototype`);
+            (0, 0): none to announce.
     """
     if new_samples > LONG_RUN:
+        count, per_prototype = checkpoints
+        kept = (
+            f", plus {count} checkpoint{'s' if count != 1 else ''} of the map, {per_prototype} B a prototype "
+            f"({size(per_prototype * 1e5)} each at 10^5 prototypes)"
+            if count
+            else ""
+        )
         print(
             f"gbds: {new_samples:,} samples write about {size(n_bytes)} into {out} "
-            f"({size(per_sample * 1e6)} per 10^6 samples)",
+            f"({size(per_sample * 1e6)} per 10^6 samples){kept}",
             file=sys.stderr,
         )
 

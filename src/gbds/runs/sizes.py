@@ -8,7 +8,15 @@ from typing import Protocol
 
 from gbds.robot.model import Robot
 
-__all__ = ["NPZ_OVERHEAD_PER_ARRAY", "Budget", "block_size", "bytes_per_sample", "estimate_bytes"]
+__all__ = [
+    "NPZ_OVERHEAD_PER_ARRAY",
+    "Budget",
+    "block_size",
+    "bytes_per_prototype",
+    "bytes_per_sample",
+    "estimate_bytes",
+    "kept_checkpoints",
+]
 
 
 class Budget(Protocol):
@@ -49,6 +57,34 @@ def bytes_per_sample(n_joints: int, n_task: int) -> int:
         The bytes per sample [B].
     """
     return 4 * (n_joints + 2 * n_task + 1) + 1
+
+
+def bytes_per_prototype(n_joints: int, n_task: int) -> int:
+    """The bytes one prototype of the local linear map takes in a checkpoint: its centre (k), offset (n)
+    and slopes (n, k), float64. A checkpoint is the learner's state and little else, and how many
+    prototypes a run makes is known only as it runs, so the size of its checkpoints is this rate.
+
+    Args:
+        n_joints: n, the learned joints.
+        n_task: k, the task dimension.
+
+    Returns:
+        The bytes per prototype [B].
+    """
+    return 8 * (n_task + n_joints + n_joints * n_task)
+
+
+def kept_checkpoints(config: Budget) -> int:
+    """The checkpoints a finished run keeps: one at each kept count and one at its end (the periodic
+    ones are pruned as the next is written).
+
+    Args:
+        config: the run's config.
+
+    Returns:
+        Their number.
+    """
+    return len({c for c in config.keep if c <= config.samples} | {config.samples})
 
 
 def estimate_bytes(config: Budget, robot: Robot) -> int:
