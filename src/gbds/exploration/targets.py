@@ -21,6 +21,9 @@ path between two of its targets is the space's (:meth:`TaskSpace.path
 
 from __future__ import annotations
 
+import array
+import io
+import itertools
 import math
 import os
 import re
@@ -236,30 +239,32 @@ def _read_csv(p: Path, rows_are: _Rows = _TARGETS) -> FloatArray:
         ) from None
     if "\x00" in text:
         raise InvalidInput(f"{p} is not a text file (it holds NUL bytes): {what} files are CSV text or .npy")
-    lines = [
-        (i, line.strip())
-        for i, line in enumerate(text.replace("\r\n", "\n").replace("\r", "\n").split("\n"), 1)
-    ]
-    lines = [(i, line) for i, line in lines if line and not line.startswith("#")]
-    if not lines:
+    # line by line, the numbers packed as they come: a list of every line's cells took 1 GB at 10^6 rows
+    lines = ((i, line) for i, raw in enumerate(io.StringIO(text, newline=None), 1) if (line := raw.strip()))
+    lines = ((i, line) for i, line in lines if not line.startswith("#"))
+    i, line = next(lines, (0, ""))
+    if not line:
         raise InvalidInput(f"{p} is empty: a {what} file holds one {one} per line, one column per {column}")
-    sep = next((c for c in _SEPARATORS if c in lines[0][1]), None)
-    rows = [(i, _cells(line, sep)) for i, line in lines]
-    if not any(_is_number(c) for c in rows[0][1]):
-        rows = rows[1:]  # a header: no cell of the first line is a number
-        if not rows:
-            raise InvalidInput(f"{p} holds a header line ({lines[0][1]}) but no {what}")
-    first, width = rows[0][0], len(rows[0][1])
-    out = np.empty((len(rows), width))
-    for r, (i, cells) in enumerate(rows):
-        if len(cells) != width:
+    sep = next((c for c in _SEPARATORS if c in line), None)
+    cells = _cells(line, sep)
+    if not any(_is_number(c) for c in cells):  # a header: no cell of the first line is a number
+        header = line
+        i, line = next(lines, (0, ""))
+        if not line:
+            raise InvalidInput(f"{p} holds a header line ({header}) but no {what}")
+        cells = _cells(line, sep)
+    first, width = i, len(cells)
+    values = array.array("d")
+    rows = itertools.chain([(first, cells)], ((n, _cells(entry, sep)) for n, entry in lines))
+    for n, row in rows:
+        if len(row) != width:
             raise InvalidInput(
-                f"{p}: line {i} has {len(cells)} columns, line {first} has {width} "
+                f"{p}: line {n} has {len(row)} columns, line {first} has {width} "
                 f"(columns separated by {_NAMES[sep]})"
             )
-        for c, cell in enumerate(cells):
-            out[r, c] = _number(p, i, c + 1, cell)
-    return out
+        for c, cell in enumerate(row):
+            values.append(_number(p, n, c + 1, cell))
+    return np.frombuffer(values, dtype=np.float64).reshape(-1, width).copy()
 
 
 def _cells(line: str, sep: str | None) -> list[str]:
