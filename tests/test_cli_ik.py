@@ -18,6 +18,7 @@ from gbds.cli import ik as cli_ik
 from gbds.cli.ik import DEFAULT_REFINE, DEFAULT_TOL
 from gbds.cli.main import main
 from gbds.ik.solver import LearnedIK
+from gbds.robot.collision_coal import CoalBackend
 from gbds.robot.model import Robot
 from gbds.runs.config import RunConfig
 from gbds.runs.folder import RunFolder
@@ -393,3 +394,32 @@ def test_bad_pose_options_are_one_error_line(
     assert main(["ik", str(pose_file), *extra]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1].startswith("gbds: error: ") and message in err[-1]
+
+
+def test_export_of_a_collision_aware_run_keeps_its_checks(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """COMAN explored with ``--collisions self``: the exported file's answers are the run's, free of
+    self-collisions under a checker of the test's own, and ``gbds ik`` prints the same rows for both."""
+    run, path = tmp_path / "run", tmp_path / "model.npz"
+    argv = ["explore", "coman", "--samples", "300", "--eval-every", "300", "--quiet", "--collisions", "self"]
+    assert main([*argv, "--out", str(run)]) == 0
+    assert main(["export", str(run), str(path)]) == 0
+    from_run, from_file = LearnedIK.from_run(run), LearnedIK.from_file(path)
+    assert from_run.checker is not None and from_file.checker is not None
+    assert from_file.checker.mode == "self" and from_file.checker.key() == from_run.checker.key()
+    with RunFolder.open(run) as folder:
+        X = folder.samples()["x"][::10] + 0.05  # near the visited positions, some beyond them
+    own = CoalBackend(from_file.robot)
+    for refine in ("none", "jacobian"):
+        a, b = from_run.solve(X, refine=refine), from_file.solve(X, refine=refine)
+        assert np.array_equal(a.q, b.q) and np.array_equal(a.collision_free, b.collision_free)
+        assert b.collision_free.all() and not own.in_collision_batch(b.q).any()
+    targets = tmp_path / "targets.csv"
+    np.savetxt(targets, X[:5], delimiter=",", header="x,y,z", comments="")
+    capsys.readouterr()
+    outputs = []
+    for source in (run, path):
+        assert main(["ik", str(source), "--targets", str(targets), "--refine", "jacobian"]) == 0
+        outputs.append(capsys.readouterr().out)
+    assert outputs[0] == outputs[1]

@@ -99,7 +99,7 @@ def test_the_round_trip_solves_bit_for_bit(run_ik: LearnedIK, saved: Path, refin
 def test_the_file_holds_the_documented_entries(run_ik: LearnedIK, saved: Path) -> None:
     entries = _entries(saved)
     assert str(entries["format"]) == MODEL_FORMAT == "gbds-learned-ik"
-    assert int(entries["format_version"]) == MODEL_FORMAT_VERSION == 1
+    assert int(entries["format_version"]) == 1 and MODEL_FORMAT_VERSION == 2  # 2: with collision checks
     assert str(entries["gbds_version"]) == gbds.__version__
     assert str(entries["robot_urdf"]) == run_ik.robot.description.urdf
     resolved = json.loads(str(entries["robot_resolved"]))
@@ -227,7 +227,7 @@ def test_another_format_is_refused(saved: Path) -> None:
 def test_a_newer_format_version_is_refused(saved: Path) -> None:
     entries = _entries(saved)
     entries["format_version"] = np.array(MODEL_FORMAT_VERSION + 1, dtype=np.int64)
-    with pytest.raises(ModelFileError, match=r"coman\.npz has model file format version 2; .* update gbds"):
+    with pytest.raises(ModelFileError, match=r"coman\.npz has model file format version 3; .* update gbds"):
         read_parts(_rewrite(saved, entries, reseal=True))
 
 

@@ -134,6 +134,7 @@ def test_the_cli_extends_a_release_folder(tmp_path: Path) -> None:
 
 def test_the_release_model_file_solves_to_the_release_answers() -> None:
     ik = LearnedIK.from_file(RELEASE / "arm-ds-model.npz")
+    assert ik.checker is None  # a file of a gbds before collision checks in model files
     with np.load(RELEASE / "arm-ds-answers.npz") as answers:
         X = answers["X"]
         for refine in ("none", "feedback", "jacobian"):

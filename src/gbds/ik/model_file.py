@@ -3,7 +3,8 @@
 A model file is one uncompressed ``.npz`` archive, written atomically (:mod:`gbds._io`) and read with
 ``allow_pickle=False`` only (it never runs code). Its entries:
 
-- ``format`` (``"gbds-learned-ik"``), ``format_version`` (1), ``gbds_version``;
+- ``format`` (``"gbds-learned-ik"``), ``format_version`` (1; 2 for a file with collision checks, so that
+  a gbds that would drop them refuses the file), ``gbds_version``;
 - ``learner_kind``: the learner's name in :data:`~gbds.learning.registry.LEARNERS` (a file without it,
   written before learners had names, holds a local linear map, ``"llm"``), and its state (``state()``,
   rebuilt by the class's ``from_state``) under ``learner.``;
@@ -15,6 +16,12 @@ A model file is one uncompressed ``.npz`` archive, written atomically (:mod:`gbd
   (3, 3), the end-effector's rotation at q_home that the task vectors' orientations are relative to), the
   space's :meth:`~gbds.robot.task_space.TaskSpace.model_entries`;
 - ``region.keys`` (the explored voxels), ``region.cell`` [m];
+- for a learned inverse with collision checks (a run's, :mod:`gbds.runs.collisions`): ``collisions.record``
+  (JSON: the ``mode`` and the ``backend``'s ``kind`` and ``parameters``), the collision matrix's arrays
+  under ``collisions.matrix.``, and in mode ``"all"`` the obstacles file as text (``collisions.obstacles``,
+  its mesh paths plain names) and each mesh's bytes under ``collisions.mesh.`` + that name. The reader
+  rebuilds the checker from these alone: the meshes are written to a folder of its own, and an obstacle
+  naming any other path is refused;
 - ``sha256``: the SHA-256 of every other entry (its name, dtype, shape and bytes, in sorted order).
 
 :func:`read_parts` refuses, with a :class:`~gbds.exceptions.ModelFileError` naming the file, anything
@@ -29,7 +36,9 @@ import dataclasses
 import hashlib
 import json
 import math
+import shutil
 import tempfile
+import weakref
 import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Mapping
@@ -47,9 +56,12 @@ from gbds.exceptions import GbdsError, InvalidInput, ModelFileError
 from gbds.ik.region import ExploredRegion
 from gbds.learning.model import InverseModel
 from gbds.learning.registry import DEFAULT_LEARNER, LEARNERS
+from gbds.robot.collision import MODES, CollisionChecker
+from gbds.robot.collision_matrix import CollisionMatrix
 from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
 from gbds.robot.task_space import TaskSpace
+from gbds.runs.collisions import MATRIX_COPY, OBSTACLES_COPY, build_checker, collision_files
 from gbds.runs.copies import check_rebuilt_home
 
 __all__ = ["MODEL_FORMAT", "MODEL_FORMAT_VERSION", "ModelParts", "SavedIK", "read_parts", "write_model"]
@@ -57,7 +69,11 @@ __all__ = ["MODEL_FORMAT", "MODEL_FORMAT_VERSION", "ModelParts", "SavedIK", "rea
 #: The ``format`` entry of a model file.
 MODEL_FORMAT = "gbds-learned-ik"
 #: The ``format_version`` this gbds writes, and the newest it reads.
-MODEL_FORMAT_VERSION = 1
+MODEL_FORMAT_VERSION = 2
+_COLLISIONS = "collisions.record"
+_MATRIX = "collisions.matrix."
+_OBSTACLES = "collisions.obstacles"
+_MESH = "collisions.mesh."
 _LEARNER = "learner."
 _LEARNER_KIND = "learner_kind"
 _REQUIRED = (
@@ -88,6 +104,10 @@ class SavedIK(Protocol):
     def region(self) -> ExploredRegion:
         """The explored region."""
 
+    @property
+    def checker(self) -> CollisionChecker | None:
+        """The collision checks its answers pass (None: none)."""
+
 
 @dataclass(frozen=True)
 class ModelParts:
@@ -98,12 +118,14 @@ class ModelParts:
         learner: the learned map.
         region: the explored region.
         source: the file.
+        checker: the collision checks its answers must pass, rebuilt from the file (None: a file without).
     """
 
     robot: Robot
     learner: InverseModel
     region: ExploredRegion
     source: Path
+    checker: CollisionChecker | None = None
 
 
 def _digest(arrays: Mapping[str, NDArray[Any]]) -> str:
@@ -174,7 +196,7 @@ def _entries(ik: SavedIK) -> dict[str, NDArray[Any]]:
         )
     arrays: dict[str, NDArray[Any]] = {
         "format": np.array(MODEL_FORMAT),
-        "format_version": np.array(MODEL_FORMAT_VERSION, dtype=np.int64),
+        "format_version": np.array(1 if ik.checker is None else MODEL_FORMAT_VERSION, dtype=np.int64),
         "gbds_version": np.array(__version__),
         "robot_urdf": np.array(robot.description.urdf),
         "robot_resolved": np.array(json.dumps(_resolved(robot))),
@@ -186,9 +208,34 @@ def _entries(ik: SavedIK) -> dict[str, NDArray[Any]]:
         "region.cell": np.array(float(region.cell)),
     }
     arrays.update(robot.task_space.model_entries())
+    arrays.update(_collision_entries(ik.checker))
     arrays[_LEARNER_KIND] = np.array(kind)
     arrays.update(nested(_LEARNER, ik.learner.state()))
     arrays["sha256"] = np.array(_digest(arrays))
+    return arrays
+
+
+def _collision_entries(checker: CollisionChecker | None) -> dict[str, NDArray[Any]]:
+    """The entries of a learned inverse's collision checks: what a run folder keeps of them, as data."""
+    if checker is None:
+        return {}
+    scene = checker.obstacles
+    if scene.source is None and (scene.items or scene.floor is not None):
+        raise InvalidInput(
+            "only obstacles read from an obstacles file (load_obstacles) can be saved to a model file"
+        )
+    files, record = collision_files(checker)
+    assert record is not None  # a checker's record
+    arrays: dict[str, NDArray[Any]] = {
+        _COLLISIONS: np.array(json.dumps({"mode": checker.mode, "backend": record["backend"]}))
+    }
+    if checker.matrix is not None:
+        arrays.update(nested(_MATRIX, checker.matrix.arrays()))
+    for name, data in files.items():
+        if name == OBSTACLES_COPY:
+            arrays[_OBSTACLES] = np.array(data.decode("utf-8"))
+        elif name != MATRIX_COPY:  # a mesh beside the obstacles file's copy
+            arrays[_MESH + Path(name).name] = np.frombuffer(data, dtype=np.uint8)
     return arrays
 
 
@@ -386,6 +433,63 @@ def _rebuilt_robot(entries: Mapping[str, NDArray[Any]], path: Path) -> Robot:
     return robot
 
 
+def _obstacles_copy(entries: Mapping[str, NDArray[Any]], path: Path) -> Path | None:
+    """The file's obstacles and meshes written to a folder of their own (removed with the checker that
+    reads them, its meshes' digest read by ``key()``), or None for a file without obstacles."""
+    if _OBSTACLES not in entries:
+        return None
+    text = _text(entries, _OBSTACLES, path)
+    meshes = part(entries, _MESH)
+    try:
+        scene = json.loads(text)
+    except (json.JSONDecodeError, RecursionError):
+        raise ModelFileError(f"{path}: its obstacles are not JSON") from None
+    items = scene.get("obstacles", []) if isinstance(scene, dict) else []
+    named = (
+        [i["path"] for i in items if isinstance(i, dict) and "path" in i] if isinstance(items, list) else []
+    )
+    for name, data in meshes.items():
+        if Path(name).name != name or name in (".", "..") or data.dtype != np.uint8 or data.ndim != 1:
+            raise ModelFileError(f"{path}: its obstacle mesh entry {name!r} is mistyped")
+    outside = [p for p in named if not isinstance(p, str) or p not in meshes]
+    if outside:
+        raise ModelFileError(f"{path}: an obstacle names a mesh the file does not hold ({outside[0]!r})")
+    folder = Path(tempfile.mkdtemp(prefix="gbds-obstacles-"))
+    for name, data in meshes.items():
+        (folder / name).write_bytes(data.tobytes())
+    copy = folder / "obstacles.json"
+    copy.write_text(text, encoding="utf-8")
+    return copy
+
+
+def _rebuilt_checker(
+    entries: Mapping[str, NDArray[Any]], robot: Robot, path: Path
+) -> CollisionChecker | None:
+    """The file's collision checks rebuilt by their backend from its entries alone, or None."""
+    if _COLLISIONS not in entries:
+        return None
+    try:
+        record = json.loads(_text(entries, _COLLISIONS, path))
+        mode, kind = str(record["mode"]), str(record["backend"]["kind"])
+        parameters = dict(record["backend"]["parameters"])
+    except (KeyError, TypeError, ValueError, json.JSONDecodeError):
+        raise ModelFileError(f"{path}: its collision checks' record is incomplete or mistyped") from None
+    if mode not in MODES:
+        raise ModelFileError(f"{path}: its collision mode {mode!r} is none of {', '.join(MODES)}")
+    obstacles = _obstacles_copy(entries, path) if mode == "all" else None
+    try:
+        matrix = CollisionMatrix.from_arrays(part(entries, _MATRIX)) if part(entries, _MATRIX) else None
+        checker = build_checker(mode, robot, obstacles, matrix, kind, parameters)
+    except GbdsError as exc:
+        if obstacles is not None:
+            shutil.rmtree(obstacles.parent, ignore_errors=True)
+        raise ModelFileError(f"{path}: its collision checks cannot be rebuilt ({exc})") from None
+    assert checker is not None  # mode is "self" or "all"
+    if obstacles is not None:
+        weakref.finalize(checker, shutil.rmtree, obstacles.parent, ignore_errors=True)
+    return checker
+
+
 def read_parts(path: str | Path, robot: Robot | None = None) -> ModelParts:
     """Read and check a model file.
 
@@ -395,11 +499,12 @@ def read_parts(path: str | Path, robot: Robot | None = None) -> ModelParts:
             the same joint names, limits, task space and URDF text).
 
     Returns:
-        The robot, the learner, the explored region and the file.
+        The robot, the learner, the explored region, the file and its collision checks.
 
     Raises:
         ModelFileError: the file is not a gbds model file, is truncated, of another format or a newer
-            format version, changed since written, or for another robot than ``robot``.
+            format version, changed since written, for another robot than ``robot``, or its collision
+            checks cannot be rebuilt.
     """
     path = Path(path)
     entries = _checked_entries(path)
@@ -421,4 +526,4 @@ def read_parts(path: str | Path, robot: Robot | None = None) -> ModelParts:
         region = ExploredRegion(entries["region.keys"], float(cell), len(robot.task_space.position_index))
     except GbdsError as exc:
         raise ModelFileError(f"{path}: its explored region cannot be restored ({exc})") from None
-    return ModelParts(robot, learner, region, path)
+    return ModelParts(robot, learner, region, path, _rebuilt_checker(entries, robot, path))

@@ -177,12 +177,12 @@ class LearnedIK:
             robot: the robot to use it with (checked against the file's); None: rebuilt from the file.
 
         Returns:
-            The learned inverse, its ``source`` the file.
+            The learned inverse, its ``source`` the file, with the collision checks the file keeps.
         """
         from gbds.ik.model_file import read_parts
 
         parts = read_parts(path, robot)
-        return cls(parts.robot, parts.learner, parts.region, source=parts.source)
+        return cls(parts.robot, parts.learner, parts.region, source=parts.source, checker=parts.checker)
 
     def save(self, path: str | Path) -> None:
         """Export to one model file (:func:`gbds.ik.model_file.write_model`).
