@@ -178,10 +178,15 @@ def test_summary_names_its_set_and_the_disk_use(capsys: pytest.CaptureFixture[st
     code, out, err = run(capsys, "explore", "coman", *SHORT, "--out", str(tmp_path / "a"))
     assert code == 0, err
     assert "reaching error on grid45 (45 targets): mean " in out
-    assert "disk: 65 MB per 10^6 samples" in out  # 9 joints, 3 task axes: 4 * (9 + 6 + 1) + 1 bytes
+    assert "; 65 MB per 10^6 samples" in out  # 9 joints, 3 task axes: 4 * (9 + 6 + 1) + 1 bytes
     code, out, err = run(capsys, "explore", "coman", *SHORT, "--out", str(tmp_path / "b"), "--json")
     summary = json.loads(out)
     assert summary["eval_set"] == "grid45" and summary["disk_bytes_per_sample"] == 65
+    on_disk = summary["disk_bytes"]  # measured: the folder's files, by part
+    chunks = sum(p.stat().st_size for p in (tmp_path / "b" / "samples").iterdir())
+    kept = sum(p.stat().st_size for p in (tmp_path / "b" / "checkpoints").iterdir())
+    assert on_disk["samples"] == chunks > 300 * 65 and on_disk["checkpoints"] == kept > 0
+    assert on_disk["other"] >= (tmp_path / "b" / "config.json").stat().st_size
 
 
 def test_summary_of_a_pose_run_gives_the_angle_error(
@@ -372,7 +377,7 @@ def test_explore_in_pose_space_records_and_resumes_the_task_space(
     argv = ("explore", "panda", "--task-axes", "pose", "--orientation-scale", "0.25", "--method", "ds")
     code, printed, err = run(capsys, *argv, *SHORT, "--out", str(out))
     assert code == 0, err
-    assert "disk: 81 MB per 10^6 samples" in printed  # 7 joints, k = 6: 4 * (7 + 12 + 1) + 1 bytes
+    assert "; 81 MB per 10^6 samples" in printed  # 7 joints, k = 6: 4 * (7 + 12 + 1) + 1 bytes
     config = json.loads((out / "config.json").read_text())
     assert config["robot"] == {"spec": "panda", "task_axes": "pose", "orientation_scale": 0.25}
     assert config["resolved"]["task_axes"] == "pose" and config["resolved"]["orientation_scale"] == 0.25

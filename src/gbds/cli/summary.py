@@ -221,7 +221,8 @@ def _error_line(summary: Mapping[str, Any], sizes: Mapping[str, int]) -> str:
 def print_summary(
     args: argparse.Namespace, summary: Mapping[str, Any], per_sample: int, sizes: Mapping[str, int]
 ) -> int:
-    """Print a run's summary (or, with ``--json``, its JSON with ``disk_bytes_per_sample``).
+    """Print a run's summary (or, with ``--json``, its JSON with ``disk_bytes_per_sample`` and
+    ``disk_bytes``, the run folder's bytes by part, :func:`~gbds.runs.sizes.folder_bytes`).
 
     Args:
         args: the parsed options (``json``).
@@ -232,7 +233,10 @@ def print_summary(
     Returns:
         The exit code (0).
     """
-    data = {**summary, "disk_bytes_per_sample": per_sample}
+    from gbds.runs.sizes import folder_bytes
+
+    disk = folder_bytes(summary["run_dir"])
+    data = {**summary, "disk_bytes_per_sample": per_sample, "disk_bytes": disk._asdict()}
     if args.json:
         print_json(data)
         return 0
@@ -248,6 +252,9 @@ def print_summary(
         )
     print(f"prototypes: {data['n_prototypes']}")
     print(_error_line(data, sizes))
-    print(f"disk: {size(per_sample * 1e6)} per 10^6 samples")
+    print(
+        f"disk: {size(disk.total)} in the run folder (samples {size(disk.samples)}, checkpoints "
+        f"{size(disk.checkpoints)}); {size(per_sample * 1e6)} per 10^6 samples"
+    )
     print(f"run folder: {data['run_dir']}")
     return 0

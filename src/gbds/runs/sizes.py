@@ -4,17 +4,20 @@ bound of a run folder's size on disk, checked against the free space before a ru
 from __future__ import annotations
 
 import math
-from typing import Protocol
+from pathlib import Path
+from typing import NamedTuple, Protocol
 
 from gbds.robot.model import Robot
 
 __all__ = [
     "NPZ_OVERHEAD_PER_ARRAY",
     "Budget",
+    "FolderBytes",
     "block_size",
     "bytes_per_prototype",
     "bytes_per_sample",
     "estimate_bytes",
+    "folder_bytes",
     "kept_checkpoints",
 ]
 
@@ -101,3 +104,38 @@ def estimate_bytes(config: Budget, robot: Robot) -> int:
     chunks = -(-config.samples // block_size(config))
     per_chunk = 6 * NPZ_OVERHEAD_PER_ARRAY  # q, x, x_star, weight, event and the run id
     return config.samples * bytes_per_sample(robot.n_joints, robot.n_task) + chunks * per_chunk
+
+
+class FolderBytes(NamedTuple):
+    """What a run folder holds on disk [B]: its sample chunks, its checkpoints and the rest (config,
+    progress, metrics, the robot's copies)."""
+
+    samples: int
+    checkpoints: int
+    other: int
+
+    @property
+    def total(self) -> int:
+        """All of it [B]."""
+        return self.samples + self.checkpoints + self.other
+
+
+def folder_bytes(run_dir: str | Path) -> FolderBytes:
+    """The bytes a run folder holds, measured on disk: what :func:`estimate_bytes` bounds before a run
+    (its samples) beside what only the run decides (its checkpoints: the map's prototypes).
+
+    Args:
+        run_dir: the run folder.
+
+    Returns:
+        Its bytes by part (symlinks are not followed; a run folder holds none).
+    """
+    parts = {"samples": 0, "checkpoints": 0, "other": 0}
+    root = Path(run_dir)
+    for path in root.rglob("*"):
+        if path.is_file() and not path.is_symlink():
+            top = path.relative_to(root).parts[0]
+            parts[top if top in parts and len(path.relative_to(root).parts) > 1 else "other"] += (
+                path.lstat().st_size
+            )
+    return FolderBytes(**parts)
