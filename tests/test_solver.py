@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 import pytest
 
-import gbds.ik.model_file
 import gbds.ik.solver
 from gbds.exceptions import GbdsError, InvalidInput, NonFiniteError, RunError, ShapeError
 from gbds.ik.dls import dls_batch
@@ -231,27 +229,17 @@ def test_learner_must_fit_the_robot(ik: LearnedIK) -> None:
         LearnedIK(ik.robot, ik.learner, ExploredRegion(ik.region.keys, 0.1, 1 if ik.robot.n_task > 1 else 2))
 
 
-def test_save_and_from_file_go_through_model_file(
-    ik: LearnedIK, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    calls: list[tuple[str, Any, Any]] = []
-
-    def write_model(path: Any, model: Any) -> None:
-        calls.append(("write", path, model))
-
-    def read_parts(path: Any, robot: Any = None) -> Any:
-        calls.append(("read", path, robot))
-        return SimpleNamespace(
-            robot=ik.robot, learner=ik.learner, region=ik.region, source=Path(path), checker=None
-        )
-
-    monkeypatch.setattr(gbds.ik.model_file, "write_model", write_model)
-    monkeypatch.setattr(gbds.ik.model_file, "read_parts", read_parts)
-    ik.save(tmp_path / "m.npz")
-    back = LearnedIK.from_file(tmp_path / "m.npz", robot=ik.robot)
-    assert calls == [("write", tmp_path / "m.npz", ik), ("read", tmp_path / "m.npz", ik.robot)]
-    assert back.robot is ik.robot and back.learner is ik.learner and back.region is ik.region
-    assert back.source == tmp_path / "m.npz" and back.checker is None
+def test_save_and_from_file_round_trip_through_a_real_file(ik: LearnedIK, tmp_path: Path) -> None:
+    path = tmp_path / "m.npz"
+    ik.save(path)
+    assert path.is_file() and not list(tmp_path.glob("*.tmp"))
+    back = LearnedIK.from_file(path, robot=ik.robot)
+    assert back.robot is ik.robot and back.source == path and back.checker is None
+    X = ik.robot.fk_batch(near_home(ik.robot, 20, 5))
+    mine, theirs = ik.solve(X), back.solve(X)
+    np.testing.assert_array_equal(theirs.q, mine.q)  # the same map, region and refinement: the same bits
+    np.testing.assert_array_equal(theirs.explored, mine.explored)
+    np.testing.assert_array_equal(back.learner.predict_batch(X), ik.learner.predict_batch(X))
 
 
 # -- a task space with orientation --------------------------------------------------------------------------

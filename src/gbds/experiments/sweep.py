@@ -166,8 +166,13 @@ class DaskExecutor(cf.Executor):
 @contextmanager
 def _quiet_dask_client() -> Iterator[None]:
     """Dask's client-side loggers silenced: a lost scheduler would print pages of reconnection tracebacks,
-    where the sweep says it in one line (:meth:`DaskExecutor.lost`)."""
-    loggers = [logging.getLogger(n) for n in ("distributed", "distributed.client", "distributed.comm")]
+    where the sweep says it in one line (:meth:`DaskExecutor.lost`). Every ``distributed`` logger, since
+    Dask's logging config gives some their own level, and tornado's and asyncio's, which log the tracebacks
+    of the client's failed callbacks as errors."""
+    names = {"distributed", "tornado", "asyncio"} | {
+        n for n in logging.root.manager.loggerDict if n.startswith(("distributed.", "tornado."))
+    }
+    loggers = [logging.getLogger(n) for n in sorted(names)]
     levels = [lg.level for lg in loggers]
     for lg in loggers:
         lg.setLevel(logging.CRITICAL + 1)
