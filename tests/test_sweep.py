@@ -192,6 +192,45 @@ def test_a_scheduler_killed_during_a_sweep(tmp_path: Path, capfd: pytest.Capture
     assert (tmp_path / first / "analysis.json").exists()  # the finished run is kept for the next sweep
 
 
+def test_a_scheduler_killed_before_the_jobs_are_submitted(
+    tmp_path: Path, capfd: pytest.CaptureFixture[str]
+) -> None:
+    """Killed while the sweep prepares (reproduce's ground truth runs first): the client has closed by the
+    time the jobs are submitted, and submitting is one line too."""
+    import socket
+    import subprocess
+    import sys
+    import time
+
+    from gbds.exceptions import RunError
+
+    pytest.importorskip("dask.distributed")
+    port = _free_port()
+    scheduler = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", str(port),
+         "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    address = f"tcp://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + 120
+        while socket.socket().connect_ex(("127.0.0.1", port)) != 0:  # up, so a short timeout suffices
+            assert time.monotonic() < deadline and scheduler.poll() is None
+            time.sleep(0.1)
+        # the timeout bounds the client's attempts to reconnect too: closed within about 2 s of the kill
+        with executor_for(address, timeout=2) as ex, pytest.raises(RunError, match="is gone") as caught:
+            scheduler.kill()
+            scheduler.wait()
+            while ex.client.status != "closed":  # type: ignore[attr-defined]
+                assert time.monotonic() < deadline
+                time.sleep(0.1)
+            run_sweep(_jobs(tmp_path), ex)
+    finally:
+        scheduler.kill()
+        scheduler.wait()
+    assert str(caught.value).startswith(f"the Dask scheduler at {address} is gone: ")
+    assert "Traceback" not in capfd.readouterr().err
+
+
 def test_a_scheduler_off_loopback_is_warned_of_in_one_line() -> None:
     import warnings
 

@@ -145,8 +145,17 @@ class DaskExecutor(cf.Executor):
 
         Returns:
             The job's future.
+
+        Raises:
+            RunError: the client has lost its scheduler (Dask's ``ClosedClientError`` and its kin).
         """
-        return self._executor.submit(fn, *args, **kwargs)  # type: ignore[no-any-return]
+        try:
+            return self._executor.submit(fn, *args, **kwargs)  # type: ignore[no-any-return]
+        except Exception:
+            lost = self.lost()
+            if lost is None:
+                raise
+            raise RunError(lost) from None
 
     def lost(self) -> str | None:
         """Why the sweep cannot go on, when the client has lost its scheduler.
