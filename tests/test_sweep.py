@@ -235,12 +235,14 @@ def test_a_scheduler_off_loopback_is_warned_of_in_one_line() -> None:
     import warnings
 
     from gbds.exceptions import GbdsWarning, InvalidInput
-    from gbds.experiments.sweep import is_loopback_address
+    from gbds.experiments.sweep import reaches_other_machines
 
-    for address in ("tcp://127.0.0.1:8786", "tcp://localhost:8786", "tcp://[::1]:8786", "inproc://a"):
-        assert is_loopback_address(address)
-    for address in ("tcp://10.0.0.5:8786", "tcp://cluster.example:8786", "tcp://127.0.0.1.example:8786"):
-        assert not is_loopback_address(address)
+    here = ("tcp://127.0.0.1:8786", "tcp://localhost:8786", "tcp://[::1]:8786", "inproc://a", "127.0.0.1:86")
+    for address in (*here, "nosuchscheme://10.0.0.5:8786"):
+        assert not reaches_other_machines(address)
+    there = ("tcp://10.0.0.5:8786", "tcp://cluster.example:8786", "tcp://127.0.0.1.example:8786")
+    for address in (*there, "tls://[2001:db8::1]:8786", "10.0.0.5:8786"):
+        assert reaches_other_machines(address)
     with (
         pytest.warns(GbdsWarning) as record,
         pytest.raises(InvalidInput, match="cannot reach"),

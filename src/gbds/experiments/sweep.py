@@ -27,7 +27,15 @@ from gbds._io import atomic_write_json
 from gbds.exceptions import GbdsError, GbdsWarning, InvalidInput, RunError
 from gbds.runs.folder import RunFolder
 
-__all__ = ["DaskExecutor", "Job", "JobResult", "executor_for", "is_loopback_address", "run_job", "run_sweep"]
+__all__ = [
+    "DaskExecutor",
+    "Job",
+    "JobResult",
+    "executor_for",
+    "reaches_other_machines",
+    "run_job",
+    "run_sweep",
+]
 
 
 @dataclass(frozen=True)
@@ -196,26 +204,27 @@ def _quiet_dask_client() -> Iterator[None]:
 _NETWORK_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
 
 
-def is_loopback_address(address: str) -> bool:
-    """Whether a Dask address names this machine's loopback (or the process itself).
+def reaches_other_machines(address: str) -> bool:
+    """Whether a Dask address may reach another machine: a network scheme and a host not on loopback.
 
     Args:
         address: ``tcp://host:port``, ``tls://...``, ``inproc://...`` or ``host:port``.
 
     Returns:
-        True for ``localhost``, ``127.x.x.x``, ``::1`` and ``inproc://`` addresses.
+        False for ``localhost``, ``127.x.x.x``, ``::1``, ``inproc://`` addresses and schemes Dask has not
+        (an address of no protocol reaches nothing: connecting to it is the one error line then).
     """
     scheme, _, rest = address.rpartition("://")
-    if scheme == "inproc":
-        return True
+    if (scheme or "tcp") not in _NETWORK_SCHEMES:
+        return False
     host = rest.rsplit(":", 1)[0] if rest.count(":") == 1 or rest.startswith("[") else rest
     host = host.strip("[]").lower()
     if host == "localhost":
-        return True
-    try:
-        return ipaddress.ip_address(host).is_loopback
-    except ValueError:
         return False
+    try:
+        return not ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return True
 
 
 @contextmanager
@@ -244,9 +253,7 @@ def executor_for(
         from dask.distributed import Client
     except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
         raise InvalidInput(f"--scheduler needs dask.distributed: {exc}") from None
-    # an address of no protocol Dask has reaches nothing: its error below is the one line then
-    scheme = scheduler.partition("://")[0] if "://" in scheduler else "tcp"
-    if scheme in _NETWORK_SCHEMES and not is_loopback_address(scheduler):
+    if reaches_other_machines(scheduler):
         warnings.warn(
             f"the Dask scheduler at {scheduler} is not on loopback: a Dask scheduler and its workers run "
             "whatever any client that reaches them submits; use one only on a network you trust "
