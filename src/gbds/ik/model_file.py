@@ -16,6 +16,9 @@ A model file is one uncompressed ``.npz`` archive, written atomically (:mod:`gbd
   (3, 3), the end-effector's rotation at q_home that the task vectors' orientations are relative to), the
   space's :meth:`~gbds.robot.task_space.TaskSpace.model_entries`;
 - ``region.keys`` (the explored voxels), ``region.cell`` [m];
+- for a learned inverse with a trust (:mod:`gbds.ik.trust`): ``trust.residuals`` (each prototype's error
+  [m], (P,)) and ``trust.knots`` (its calibration (2, B)); optional, so that files without them (older, or
+  of a learner without prototypes) load without a trust, and a gbds that ignores them reads the file;
 - for a learned inverse with collision checks (a run's, :mod:`gbds.runs.collisions`): ``collisions.record``
   (JSON: the ``mode`` and the ``backend``'s ``kind`` and ``parameters``), the collision matrix's arrays
   under ``collisions.matrix.``, and in mode ``"all"`` the obstacles file as text (``collisions.obstacles``,
@@ -54,6 +57,7 @@ from gbds._state import nested, part
 from gbds._version import __version__
 from gbds.exceptions import GbdsError, InvalidInput, ModelFileError
 from gbds.ik.region import ExploredRegion
+from gbds.ik.trust import MapTrust
 from gbds.learning.model import InverseModel
 from gbds.learning.registry import DEFAULT_LEARNER, LEARNERS
 from gbds.robot.collision import MODES, CollisionChecker
@@ -76,6 +80,7 @@ _OBSTACLES = "collisions.obstacles"
 _MESH = "collisions.mesh."
 _LEARNER = "learner."
 _LEARNER_KIND = "learner_kind"
+_TRUST = ("trust.residuals", "trust.knots")
 _REQUIRED = (
     "gbds_version",
     "robot_urdf",
@@ -108,6 +113,10 @@ class SavedIK(Protocol):
     def checker(self) -> CollisionChecker | None:
         """The collision checks its answers pass (None: none)."""
 
+    @property
+    def trust(self) -> MapTrust | None:
+        """The map's prototype errors and their calibration (None: none)."""
+
 
 @dataclass(frozen=True)
 class ModelParts:
@@ -119,6 +128,7 @@ class ModelParts:
         region: the explored region.
         source: the file.
         checker: the collision checks its answers must pass, rebuilt from the file (None: a file without).
+        trust: the map's trust (None: a file without).
     """
 
     robot: Robot
@@ -126,6 +136,7 @@ class ModelParts:
     region: ExploredRegion
     source: Path
     checker: CollisionChecker | None = None
+    trust: MapTrust | None = None
 
 
 def _digest(arrays: Mapping[str, NDArray[Any]]) -> str:
@@ -209,6 +220,8 @@ def _entries(ik: SavedIK) -> dict[str, NDArray[Any]]:
     }
     arrays.update(robot.task_space.model_entries())
     arrays.update(_collision_entries(ik.checker))
+    if ik.trust is not None:
+        arrays.update(zip(_TRUST, (ik.trust.residuals, ik.trust.knots), strict=True))
     arrays[_LEARNER_KIND] = np.array(kind)
     arrays.update(nested(_LEARNER, ik.learner.state()))
     arrays["sha256"] = np.array(_digest(arrays))
@@ -526,4 +539,24 @@ def read_parts(path: str | Path, robot: Robot | None = None) -> ModelParts:
         region = ExploredRegion(entries["region.keys"], float(cell), len(robot.task_space.position_index))
     except GbdsError as exc:
         raise ModelFileError(f"{path}: its explored region cannot be restored ({exc})") from None
-    return ModelParts(robot, learner, region, path, _rebuilt_checker(entries, robot, path))
+    return ModelParts(
+        robot, learner, region, path, _rebuilt_checker(entries, robot, path), _trust(entries, path)
+    )
+
+
+def _trust(entries: Mapping[str, NDArray[Any]], path: Path) -> MapTrust | None:
+    """The file's trust (None without its entries), its residuals one per prototype of the file's map."""
+    if not all(key in entries for key in _TRUST):
+        return None
+    residuals, knots = (entries[key] for key in _TRUST)
+    prototypes = entries.get(_LEARNER + "centres")
+    if residuals.dtype.kind != "f" or knots.dtype.kind != "f" or prototypes is None:
+        raise ModelFileError(f"{path}: its trust's entries are mistyped")
+    if residuals.shape != prototypes.shape[:1]:
+        raise ModelFileError(
+            f"{path}: its trust holds {residuals.size} errors for {len(prototypes)} prototypes"
+        )
+    try:
+        return MapTrust(residuals, knots)
+    except GbdsError as exc:
+        raise ModelFileError(f"{path}: its trust cannot be restored ({exc})") from None

@@ -51,6 +51,7 @@ from gbds.ik.dls import DEFAULT_MAX_JOINT_STEP, DLS_DAMPING, _joint_axes, dls_ba
 from gbds.ik.errors import DEFAULT_ANGLE_TOL, reached
 from gbds.ik.feedback import feedback_refine
 from gbds.ik.region import DEFAULT_CELL, ExploredRegion
+from gbds.ik.trust import DEFAULT_TRUST_TOL, MapTrust, held_back
 from gbds.robot.collision import CollisionChecker
 from gbds.robot.model import Robot
 from gbds.runs.collisions import run_checker
@@ -89,6 +90,8 @@ class IKSolution:
         angle_error: for a task space with orientation, the angle between the orientation reached and
             the target's (N,) or a float [rad] (None for a position task).
         start: the start the answer was refined from, one of :data:`STARTS`, (N,) str or a str.
+        expected_error: the map-alone error expected at the target from the run's data near it
+            (:mod:`gbds.ik.trust`), (N,) or a float [m] (None without a trust).
     """
 
     q: FloatArray
@@ -100,6 +103,7 @@ class IKSolution:
     collision_free: Any = None
     angle_error: Any = None
     start: Any = None
+    expected_error: Any = None
 
 
 def _position_count(robot: Robot) -> int:
@@ -117,6 +121,8 @@ class LearnedIK:
             dimension for a position task, 3 for a task space with orientation).
         source: where it came from (a run folder or a model file), for messages.
         checker: collision checks the answers must pass (None: none; a run's own with ``from_run``).
+        trust: the map's prototype errors and their calibration (:mod:`gbds.ik.trust`; None: answers
+            carry no expected error).
     """
 
     def __init__(
@@ -126,6 +132,7 @@ class LearnedIK:
         region: ExploredRegion,
         source: str | Path | None = None,
         checker: CollisionChecker | None = None,
+        trust: MapTrust | None = None,
     ) -> None:
         if not callable(getattr(learner, "predict_batch", None)):
             raise InvalidInput(f"learner must offer predict_batch(X), got {type(learner).__name__}")
@@ -143,6 +150,7 @@ class LearnedIK:
         self.region = region
         self.source = source
         self.checker = checker
+        self.trust = trust
         self._model: Model | None = None
         self._restarts = np.empty((0, robot.n_joints))
 
@@ -156,7 +164,8 @@ class LearnedIK:
 
         Returns:
             The learner of that checkpoint, the run's robot (from its own copies), the region its
-            samples' positions visited up to then (cell 0.1 m) and the run's collision checks.
+            samples' positions visited up to then (cell 0.1 m), the run's collision checks and the map's
+            trust, calibrated on samples held back from those up to then (:func:`~gbds.ik.trust.held_back`).
         """
         n = None if at is None else as_int(at, "at", minimum=0)
         with RunFolder.open(run_dir) as run:
@@ -165,7 +174,8 @@ class LearnedIK:
             robot = load_run_robot(run)
             x = run.samples(stop=n)["x"] if n > 0 else np.empty((0, robot.n_task))
             region = ExploredRegion.from_points(x[:, : _position_count(robot)], DEFAULT_CELL)
-            return cls(robot, learner, region, source=run.path, checker=run_checker(run, robot))
+            trust = MapTrust.measure(robot, learner, x[held_back(len(x))].astype(np.float64))
+            return cls(robot, learner, region, run.path, run_checker(run, robot), trust)
 
     @classmethod
     def from_file(cls, path: str | Path, robot: Robot | None = None) -> LearnedIK:
@@ -182,7 +192,7 @@ class LearnedIK:
         from gbds.ik.model_file import read_parts
 
         parts = read_parts(path, robot)
-        return cls(parts.robot, parts.learner, parts.region, source=parts.source, checker=parts.checker)
+        return cls(parts.robot, parts.learner, parts.region, parts.source, parts.checker, parts.trust)
 
     def save(self, path: str | Path) -> None:
         """Export to one model file (:func:`gbds.ik.model_file.write_model`).
@@ -210,6 +220,40 @@ class LearnedIK:
     def _explored(self, X: FloatArray) -> NDArray[np.bool_]:
         """Whether each target's position (its first coordinates) lies in the explored region."""
         return self.region.contains(X[:, : self.region.k])
+
+    def expected_error(self, X: ArrayLike) -> Any:
+        """The map-alone error expected at targets from the run's data near them (:mod:`gbds.ik.trust`).
+
+        Args:
+            X: one target (k,) or several (N, k): task vectors.
+
+        Returns:
+            A float, or an array (N,) [m] (task-space distance); None without a trust.
+        """
+        Xv, single = self._targets(X)
+        expected = self._expected(Xv)
+        if expected is None or not single:
+            return expected
+        return float(expected[0])
+
+    def trusted(self, X: ArrayLike, tol: float = DEFAULT_TRUST_TOL) -> Any:
+        """Whether the map alone is expected within ``tol`` of targets.
+
+        Args:
+            X: one target (k,) or several (N, k): task vectors.
+            tol: the expected map-alone error [m] up to which a target is trusted, > 0.
+
+        Returns:
+            A bool, or a bool array (N,); refused without a trust (no prototypes, or an older model file).
+        """
+        tol = positive_float(tol, "tol", "m")
+        if self.trust is None:
+            raise InvalidInput(f"{self.source or 'this learned inverse'} has no trust (no expected errors)")
+        return self.expected_error(X) <= tol
+
+    def _expected(self, X: FloatArray) -> FloatArray | None:
+        """The expected map-alone errors (N,) [m], or None without a trust."""
+        return None if self.trust is None else self.trust.expected_error(self.learner, X)
 
     def solve(
         self,
@@ -409,6 +453,7 @@ class LearnedIK:
             out,
         )
         Q, error, angle, steps, explored, starts = out
+        expected = self._expected(Xv)
         # the errors are the kernel's, on the compiled chain (Pinocchio's to 1e-12 m and 1e-9 rad)
         angles = angle if model[7] else None
         ok = reached(error, angles, tol, angle_tol)
@@ -423,9 +468,19 @@ class LearnedIK:
                 None,
                 None if angles is None else float(angle[0]),
                 STARTS[starts[0]],
+                None if expected is None else float(expected[0]),
             )
         return IKSolution(
-            Q, self.robot.fk_batch(Q), error, ok, explored, steps, None, angles, np.asarray(STARTS)[starts]
+            Q,
+            self.robot.fk_batch(Q),
+            error,
+            ok,
+            explored,
+            steps,
+            None,
+            angles,
+            np.asarray(STARTS)[starts],
+            expected,
         )
 
     def _jacobian(
@@ -496,6 +551,7 @@ class LearnedIK:
         if explored is None:
             explored = self._explored(X)
         start = np.asarray(STARTS)[starts]
+        expected = self._expected(X)
         free = None if self.checker is None else ~self.checker.in_collision_batch(Q)
         if single:
             return IKSolution(
@@ -508,8 +564,9 @@ class LearnedIK:
                 None if free is None else bool(free[0]),
                 None if angle is None else float(angle[0]),
                 str(start[0]),
+                None if expected is None else float(expected[0]),
             )
-        return IKSolution(Q, position, error, ok, explored, steps, free, angle, start)
+        return IKSolution(Q, position, error, ok, explored, steps, free, angle, start, expected)
 
     def _targets(self, X: ArrayLike) -> tuple[FloatArray, bool]:
         """X as finite (N, k) rows, and whether it was one target (k,)."""
