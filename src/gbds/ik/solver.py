@@ -49,7 +49,7 @@ from gbds.ik._solve_kernel import START_HOME, START_MAP, Model, solve_kernel
 from gbds.ik.collision_free import free_dls, free_start
 from gbds.ik.dls import DEFAULT_MAX_JOINT_STEP, DLS_DAMPING, _joint_axes, dls_batch
 from gbds.ik.errors import DEFAULT_ANGLE_TOL, reached
-from gbds.ik.feedback import feedback_refine
+from gbds.ik.feedback import feedback_refine, neighbour_starts
 from gbds.ik.region import DEFAULT_CELL, ExploredRegion
 from gbds.ik.trust import DEFAULT_TRUST_TOL, MapTrust, held_back
 from gbds.robot.collision import CollisionChecker
@@ -63,10 +63,9 @@ __all__ = ["DEFAULT_STEPS", "REFINE_MODES", "RESTART_SEED", "STARTS", "IKSolutio
 
 #: The refinements of :meth:`LearnedIK.solve`.
 REFINE_MODES = ("none", "feedback", "jacobian")
-#: Their default step budgets; feedback's grows to n + 11 for an arm of more than 9 joints, so that room
-#: for 11 steps remains after its n probes.
-DEFAULT_STEPS = {"none": 0, "feedback": 20, "jacobian": 100}
-_FEEDBACK_ROOM = 11
+#: Their default step budgets: feedback's in robot steps over all its starts (n + 40 each, probes
+#: included: the map's answer, home and four neighbouring answers, :mod:`gbds.ik.feedback`).
+DEFAULT_STEPS = {"none": 0, "feedback": 300, "jacobian": 100}
 #: The seed of the random restarts' postures (:meth:`LearnedIK.solve`'s ``restarts``).
 RESTART_SEED = 25
 #: Where an answer started (:attr:`IKSolution.start`): the map's answer, the warm start (the posture given,
@@ -349,8 +348,6 @@ class LearnedIK:
         angle_tol = positive_float(angle_tol, "angle_tol", "rad")
         if max_steps is None:
             steps_max = DEFAULT_STEPS[refine]
-            if refine == "feedback":
-                steps_max = max(steps_max, self.robot.n_joints + _FEEDBACK_ROOM)
         else:
             steps_max = as_int(max_steps, "max_steps", minimum=0)
         return tol, angle_tol, steps_max, refine != "none", as_int(restarts, "restarts", minimum=0)
@@ -372,8 +369,17 @@ class LearnedIK:
                 )
             Q = free_start(self.checker, Q)
         if refine == "feedback":
+            others = neighbour_starts(self.robot, self._predict, Xv)
             Q, steps = feedback_refine(
-                self.robot, Xv, Q, tol, steps_max, DLS_DAMPING, DEFAULT_MAX_JOINT_STEP, angle_tol
+                self.robot,
+                Xv,
+                Q,
+                tol,
+                steps_max,
+                DLS_DAMPING,
+                DEFAULT_MAX_JOINT_STEP,
+                angle_tol,
+                starts=others,
             )
         elif refine == "jacobian":
             Q, steps, starts = self._jacobian(Xv, Q, (tol, angle_tol), steps_max)

@@ -194,7 +194,7 @@ class MapTrust:
 
     def _run(self, learner: Any, X: FloatArray, raw: bool) -> FloatArray:
         C, _, P, kd_order, kd_rows = _map_parts(learner)
-        if P != self.residuals.shape[0]:
+        if self.residuals.shape[0] != P:
             raise InvalidInput(f"the trust holds {self.residuals.shape[0]} prototypes' errors, the map {P}")
         if kd_order.shape[0] < P:  # positions: the map searches a grid, the trust a forest built once
             if self._forest is None:
