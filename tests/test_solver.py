@@ -16,7 +16,7 @@ from gbds.exceptions import GbdsError, InvalidInput, NonFiniteError, RunError, S
 from gbds.ik.dls import dls_batch
 from gbds.ik.errors import DEFAULT_ANGLE_TOL
 from gbds.ik.region import ExploredRegion
-from gbds.ik.solver import IKSolution, LearnedIK
+from gbds.ik.solver import DEFAULT_STEPS, IKSolution, LearnedIK
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.runs.config import RunConfig
 from gbds.runs.folder import RunFolder
@@ -105,8 +105,7 @@ def test_feedback_never_worse_and_improves(ik: LearnedIK, visited: np.ndarray) -
     assert (fb.error <= none.error).all()
     assert np.median(fb.error) < 0.5 * np.median(none.error)
     assert fb.reached.sum() > none.reached.sum()
-    budget = max(20, ik.robot.n_joints + 11)
-    assert (fb.steps <= budget).all() and (fb.steps[~fb.reached] == budget).all()
+    assert (fb.steps <= DEFAULT_STEPS["feedback"]).all()
     assert (ik.solve(visited, refine="feedback", max_steps=3).steps <= 3).all()
 
 
@@ -152,7 +151,7 @@ def test_feedback_uses_only_the_map_and_fk_batch(
     assert np.array_equal(sol.q, ik.solve(visited, refine="feedback", max_steps=budget).q)
 
 
-def test_feedback_reaches_most_targets_within_twenty_robot_steps(ik: LearnedIK, visited: np.ndarray) -> None:
+def test_feedback_reaches_most_targets_within_its_budget(ik: LearnedIK, visited: np.ndarray) -> None:
     sol = ik.solve(visited, refine="feedback")
     # measured (300 visited targets): coman 99.3%, planar20 100%; DLS with the exact Jacobian alike
     assert sol.reached.mean() >= 0.9
@@ -299,6 +298,8 @@ def test_pose_targets_of_another_shape_are_refused(pose: LearnedIK) -> None:
 def test_feedback_takes_poses(pose: LearnedIK) -> None:
     X = pose.robot.fk_batch(near_home(pose.robot, 30, 4))
     none, fb = pose.solve(X), pose.solve(X, refine="feedback")
-    distance = np.linalg.norm(fb.position - X, axis=1)
-    assert (distance <= np.linalg.norm(none.position - X, axis=1)).all()
-    assert fb.reached.mean() >= 0.9 and (fb.steps <= 20).all()
+    s = pose.robot.orientation_scale  # feedback's distance: the geometric one, (dp, s log3(R R*^T))
+    assert (
+        np.hypot(fb.error, s * fb.angle_error) <= np.hypot(none.error, s * none.angle_error) + 1e-12
+    ).all()
+    assert fb.reached.mean() >= 0.9 and (fb.steps <= DEFAULT_STEPS["feedback"]).all()

@@ -132,7 +132,7 @@ def feedback_refine(
     max_joint_step: float,
     angle_tol: float,
     probe: float = DEFAULT_PROBE,
-    starts: FloatArray | None = None,
+    predict: Callable[[FloatArray], FloatArray] | None = None,
 ) -> tuple[FloatArray, IntArray]:
     """Refine start postures towards their targets with the robot as a black box.
 
@@ -149,8 +149,9 @@ def feedback_refine(
         max_joint_step: the largest change of one joint in a step [rad; m].
         angle_tol: the angle error [rad] at which a target stops (orientation tasks).
         probe: the probing step h [rad; m].
-        starts: further start postures (S, N, n) tried in order for the targets still unreached (None:
-            Q0 alone).
+        predict: the map (task vectors (N, k) -> postures (N, n)), asked for the further starts of the
+            targets Q0 leaves unreached (:func:`neighbour_starts`; None: Q0 alone). Moving the robot to
+            a further start is one robot step.
 
     Returns:
         (Q, steps): the closest posture of each target (N, n) and the robot steps taken (N,).
@@ -161,13 +162,19 @@ def feedback_refine(
     distance = np.linalg.norm(_diff(space, x, X), axis=1)
     steps = np.zeros(len(X), dtype=np.int64)
     todo = _unreached(space, x, X, tolerances)
-    for S in [Q0, *([] if starts is None else list(starts))]:
-        rows = np.flatnonzero(todo & (steps + n < max_steps))
+    starts: list[tuple[IntArray, FloatArray]] = [(np.arange(len(X)), Q0)]
+    while starts:
+        among, S = starts.pop(0)
+        first = len(among) == len(X) and S is Q0  # the robot is there already: no step to move
+        fits = todo[among] & (steps[among] + n + (0 if first else 1) < max_steps)
+        rows, S = among[fits], S[fits]
         if rows.size == 0:
-            break
+            continue
+        xs = x[rows] if first else robot.fk_batch(S)
+        steps[rows] += 0 if first else 1
         budget = np.minimum(max_steps - steps[rows], n + START_ROOM)
         q, xq, taken = _from_start(
-            robot, X[rows], S[rows], budget, (damping, max_joint_step, probe), tolerances
+            robot, X[rows], S, xs, budget, (damping, max_joint_step, probe), tolerances
         )
         steps[rows] += taken
         d = np.linalg.norm(_diff(space, xq, X[rows]), axis=1)
@@ -175,6 +182,9 @@ def feedback_refine(
         kept = rows[better]
         Q[kept], x[kept], distance[kept] = q[better], xq[better], d[better]
         todo[rows] = _unreached(space, x[rows], X[rows], tolerances)
+        if first and predict is not None:
+            left = rows[todo[rows] & (steps[rows] + n + 1 < max_steps)]
+            starts = [(left, S) for S in neighbour_starts(robot, predict, X[left])] if left.size else []
     return Q, steps
 
 
@@ -182,15 +192,17 @@ def _from_start(
     robot: Robot,
     X: FloatArray,
     Q0: FloatArray,
+    x0: FloatArray,
     budget: IntArray,
     settings: tuple[float, float, float],
     tolerances: Tolerances,
 ) -> tuple[FloatArray, FloatArray, IntArray]:
-    """One start per target (see the module), within ``budget`` robot steps each (N,): the closest
-    postures (N, n), what the robot reported there (N, k) and the steps taken (N,)."""
+    """One start per target (see the module), Q0 where the robot reported x0, within ``budget`` robot
+    steps each (N,): the closest postures (N, n), what the robot reported there (N, k) and the steps
+    taken (N,)."""
     damping, max_joint_step, h = settings
     n, space = robot.n_joints, robot.task_space
-    best_q, best_x = Q0.copy(), robot.fk_batch(Q0)
+    best_q, best_x = Q0.copy(), x0.copy()
     best = np.linalg.norm(_diff(space, best_x, X), axis=1)
     steps = np.zeros(len(X), dtype=np.int64)
     todo = _unreached(space, best_x, X, tolerances)

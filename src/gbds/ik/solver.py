@@ -7,8 +7,8 @@ explored. ``solve`` answers one target or a batch, with one of three refinements
 - ``"none"``: the map's answer clip(g(x*)) (0 steps);
 - ``"feedback"``: model-free, from the map's answer with the robot as a black box (command q, observe
   x = FK(q)): one probe per joint, then damped least-squares steps on the Jacobian those probes
-  estimate, corrected by every step observed (:func:`~gbds.ik.feedback.feedback_refine`; at most 20
-  robot steps by default, probes included);
+  estimate, corrected by every step observed, then from home and the map's neighbouring answers
+  (:func:`~gbds.ik.feedback.feedback_refine`; at most 300 robot steps by default, probes included);
 - ``"jacobian"``: damped least squares (:func:`~gbds.ik.dls.dls_batch`) from the map's answer with the
   robot's Jacobian (default 100 steps), and from the home posture for the targets that leaves unreached.
 
@@ -49,7 +49,7 @@ from gbds.ik._solve_kernel import START_HOME, START_MAP, Model, solve_kernel
 from gbds.ik.collision_free import free_dls, free_start
 from gbds.ik.dls import DEFAULT_MAX_JOINT_STEP, DLS_DAMPING, _joint_axes, dls_batch
 from gbds.ik.errors import DEFAULT_ANGLE_TOL, reached
-from gbds.ik.feedback import feedback_refine, neighbour_starts
+from gbds.ik.feedback import feedback_refine
 from gbds.ik.region import DEFAULT_CELL, ExploredRegion
 from gbds.ik.trust import DEFAULT_TRUST_TOL, MapTrust, held_back
 from gbds.robot.collision import CollisionChecker
@@ -271,8 +271,8 @@ class LearnedIK:
                 orientation, :class:`~gbds.robot.task_space.TaskSpace`'s).
             refine: ``"none"``, ``"feedback"`` or ``"jacobian"`` (see the module).
             tol: the position error [m] that counts as reached, > 0 (refinement stops there).
-            max_steps: the most refinement steps (None: 20 for feedback, or n + 11 for more than 9
-                joints, and 100 for jacobian); for feedback, robot steps with the n probes included, so
+            max_steps: the most refinement steps (None: :data:`DEFAULT_STEPS`, 300 for feedback and 100
+                for jacobian); for feedback, robot steps over all its starts with the probes included, so
                 that fewer than n + 1 leave the map's answer; for jacobian, per start posture (a target
                 retried from the map's answer and from home may take three times as many).
             angle_tol: the angle error [rad] that counts as reached, > 0 (task spaces with orientation;
@@ -346,10 +346,7 @@ class LearnedIK:
         """The checked tolerances [m, rad], the step budget, whether to refine and the random restarts."""
         tol = positive_float(tol, "tol", "m")
         angle_tol = positive_float(angle_tol, "angle_tol", "rad")
-        if max_steps is None:
-            steps_max = DEFAULT_STEPS[refine]
-        else:
-            steps_max = as_int(max_steps, "max_steps", minimum=0)
+        steps_max = DEFAULT_STEPS[refine] if max_steps is None else as_int(max_steps, "max_steps", minimum=0)
         return tol, angle_tol, steps_max, refine != "none", as_int(restarts, "restarts", minimum=0)
 
     def _batch(
@@ -369,18 +366,8 @@ class LearnedIK:
                 )
             Q = free_start(self.checker, Q)
         if refine == "feedback":
-            others = neighbour_starts(self.robot, self._predict, Xv)
-            Q, steps = feedback_refine(
-                self.robot,
-                Xv,
-                Q,
-                tol,
-                steps_max,
-                DLS_DAMPING,
-                DEFAULT_MAX_JOINT_STEP,
-                angle_tol,
-                starts=others,
-            )
+            settings_fb = (DLS_DAMPING, DEFAULT_MAX_JOINT_STEP, angle_tol)
+            Q, steps = feedback_refine(self.robot, Xv, Q, tol, steps_max, *settings_fb, predict=self._predict)
         elif refine == "jacobian":
             Q, steps, starts = self._jacobian(Xv, Q, (tol, angle_tol), steps_max)
         return self._solution(Xv, Q, steps, (tol, angle_tol), single, starts)

@@ -148,7 +148,9 @@ class MapTrust:
             raise InvalidInput("knots must be non-decreasing in score and in expected error")
         self.residuals: FloatArray = r
         self.knots: FloatArray = kn
-        self._forest: tuple[NDArray[np.int64], FloatArray] | None = None
+        self._cached: (
+            tuple[tuple[int, int], tuple[FloatArray, tuple[NDArray[np.int64], FloatArray], int]] | None
+        ) = None
 
     @classmethod
     def measure(cls, robot: Robot, learner: Any, held: FloatArray) -> MapTrust | None:
@@ -193,18 +195,25 @@ class MapTrust:
         return self._run(learner, X, raw=False)
 
     def _run(self, learner: Any, X: FloatArray, raw: bool) -> FloatArray:
+        out = np.empty(len(X))
+        knots = np.zeros((2, 0)) if raw else self.knots
+        _trust_kernel(np.ascontiguousarray(X), *self._arguments(learner), self.residuals, knots, out)
+        return out
+
+    def _arguments(self, learner: Any) -> tuple[FloatArray, tuple[NDArray[np.int64], FloatArray], int]:
+        """The kernel's view of the map: its centres' rows, a forest over them and P; kept while the map
+        is this one and has as many prototypes (a map that grows reallocates its rows)."""
+        key = (id(learner), learner.n_prototypes)
+        if self._cached is not None and self._cached[0] == key:
+            return self._cached[1]
         C, _, P, kd_order, kd_rows = _map_parts(learner)
         if self.residuals.shape[0] != P:
             raise InvalidInput(f"the trust holds {self.residuals.shape[0]} prototypes' errors, the map {P}")
         if kd_order.shape[0] < P:  # positions: the map searches a grid, the trust a forest built once
-            if self._forest is None:
-                self._forest = np.zeros((P, 2), np.int64), np.zeros((P, C.shape[1] + 1))
-                build_forest(C, self._forest[0], self._forest[1], P)
-            kd_order, kd_rows = self._forest
-        out = np.empty(len(X))
-        knots = np.zeros((2, 0)) if raw else self.knots
-        _trust_kernel(np.ascontiguousarray(X), C, (kd_order, kd_rows), P, self.residuals, knots, out)
-        return out
+            kd_order, kd_rows = np.zeros((P, 2), np.int64), np.zeros((P, C.shape[1] + 1))
+            build_forest(C, kd_order, kd_rows, P)
+        self._cached = key, (C, (kd_order, kd_rows), P)
+        return self._cached[1]
 
     def __repr__(self) -> str:
         return f"MapTrust({self.residuals.size} prototypes, {self.knots.shape[1]} knots)"

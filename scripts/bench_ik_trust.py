@@ -1,0 +1,168 @@
+"""The trust signal and the model-free refinement on the targets of ``scripts/bench_ik_peers.py``.
+
+Run: ``python scripts/bench_ik_trust.py [--robots panda,ur10] [--tasks xyz,pose] [--samples 1000000]
+[--runs-dir DIR] [--markdown FILE]``. The runs are ``bench_ik_peers.py``'s (explored once with Direction
+Sampling, then reused from ``--runs-dir``) and so are the targets: the same seed draws the same 2000
+reachable positions and 1000 reachable poses (FK of uniform postures, kept where the position lies in an
+explored voxel).
+
+**Trust** (:mod:`gbds.ik.trust`). Every target's map-alone error, |x(clip(g(x*))) - x*| in the task space
+[m] (for poses also the position error [m] and the angle [deg]), against its expected error
+(``LearnedIK.expected_error``): the rank correlation (Spearman), the targets the default tolerance calls
+untrusted and the issue's floor on them (the median error of the untrusted over that of the trusted, >= 3;
+the share of the trusted worse than the untrusted median, <= 20%), the same floor where the 10%, 20% and
+50% of the targets with the largest expected errors are called untrusted (beside the ratio a perfect
+ranking, by the error itself, would give: the ceiling of any signal), and the calibration: by
+quintile of the expected error, its mean against the mean error. The CPU time of one
+``expected_error(x)`` call (median over 300 targets, ``time.process_time_ns``, numba on one thread).
+
+**Feedback** (:mod:`gbds.ik.feedback`). ``LearnedIK.solve(X, refine="feedback")`` at its defaults (0.1 mm,
+0.1 deg; 300 robot steps over its starts): the share within 1 mm (poses also 1 degree) by Pinocchio, the
+median and p99 robot steps, probes included.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(var, "1")
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.stats import spearmanr
+
+from bench_ik import reachable_targets
+from bench_ik_peers import errors, learned_ik
+from gbds._typing import FloatArray
+from gbds.ik.solver import LearnedIK
+from gbds.ik.trust import DEFAULT_TRUST_TOL
+
+SHARES = (0.1, 0.2, 0.5)
+
+
+def split(error: FloatArray, untrusted: FloatArray) -> tuple[float, float, float]:
+    """The share untrusted, the ratio of the untrusted's median error to the trusted's, and the share of
+    the trusted worse than the untrusted median (nan where a side is empty)."""
+    if untrusted.all() or not untrusted.any():
+        return float(untrusted.mean()), float("nan"), float("nan")
+    worse = float(np.median(error[untrusted]))
+    ratio = worse / float(np.median(error[~untrusted]))
+    return float(untrusted.mean()), ratio, float((error[~untrusted] > worse).mean())
+
+
+def floor_text(share: float, ratio: float, worse: float) -> str:
+    met = ratio >= 3.0 and worse <= 0.2
+    return f"{share:.0%} untrusted: x{ratio:.1f}, {worse:.1%} worse ({'met' if met else 'not met'})"
+
+
+def single_call_us(ik: LearnedIK, X: FloatArray) -> float:
+    """The median CPU time of one ``expected_error(x)`` call [us]."""
+    for x in X[:5]:
+        ik.expected_error(x)
+    times = []
+    for x in X[:300]:
+        t0 = time.process_time_ns()
+        ik.expected_error(x)
+        times.append(time.process_time_ns() - t0)
+    return float(np.median(times)) / 1e3
+
+
+def bench(name: str, task_axes: str, args: argparse.Namespace) -> dict[str, Any]:
+    rng = np.random.default_rng(args.seed)
+    ik = learned_ik(name, task_axes, args.runs_dir, args.samples)
+    robot = ik.robot
+    pose = robot.task_space.uses_rotation
+    X = reachable_targets(ik, args.poses if pose else args.positions, rng)
+    alone = ik.solve(X)
+    error = np.linalg.norm(alone.position - X, axis=1)
+    expected = np.asarray(alone.expected_error)
+    row: dict[str, Any] = {"robot": name, "task": task_axes, "targets": len(X)}
+    row["rho"] = float(spearmanr(expected, error)[0])
+    row["default"] = split(error, expected > DEFAULT_TRUST_TOL)
+    for share in SHARES:
+        row[share] = split(error, expected > np.quantile(expected, 1.0 - share))
+        row["best", share] = split(error, error > np.quantile(error, 1.0 - share))[1]
+    edges = np.quantile(expected, np.linspace(0.0, 1.0, 6))
+    bins = np.clip(np.searchsorted(edges, expected, side="right") - 1, 0, 4)
+    row["calibration"] = [(expected[bins == b].mean(), error[bins == b].mean()) for b in range(5)]
+    row["median_error"], row["median_expected"] = float(np.median(error)), float(np.median(expected))
+    if pose:
+        untrusted = expected > DEFAULT_TRUST_TOL
+        row["position_angle"] = [
+            (float(np.median(alone.error[m])), float(np.degrees(np.median(alone.angle_error[m]))))
+            for m in (~untrusted, untrusted)
+            if m.any()
+        ]
+    row["us"] = single_call_us(ik, X)
+    fb = ik.solve(X, refine="feedback")
+    row["feedback"] = float(errors(robot, fb.q, X).mean())
+    row["steps"] = (float(np.median(fb.steps)), float(np.percentile(fb.steps, 99)))
+    print(row_text(row), flush=True)
+    return row
+
+
+def row_text(r: dict[str, Any]) -> str:
+    shares = "; ".join(f"{s:.0%}: x{r[s][1]:.1f} {r[s][2]:.1%} (best x{r['best', s]:.1f})" for s in SHARES)
+    calibration = ", ".join(f"{e:.3f}/{a:.3f}" for e, a in r["calibration"])
+    return (
+        f"{r['robot']} {r['task']} ({r['targets']}): rho {r['rho']:.3f}; "
+        f"default {floor_text(*r['default'])}; {shares}; calibration expected/actual {calibration}; "
+        f"{r['us']:.1f} us; feedback {r['feedback']:.2%} in {r['steps'][0]:.0f} / {r['steps'][1]:.0f} steps"
+    )
+
+
+def markdown(rows: list[dict[str, Any]]) -> str:
+    head = (
+        "| robot | task | median map-alone error / expected | rank correlation | at the default "
+        f"{DEFAULT_TRUST_TOL} m | 10% / 20% / 50% untrusted: ratio, trusted worse (ranked by the error "
+        "itself: ratio) | one call | feedback within 1 mm (1 deg) | its median / p99 robot steps |\n"
+        + "|---" * 9
+        + "|\n"
+    )
+    body = "".join(
+        f"| {r['robot']} | {r['task']} ({r['targets']}) | "
+        f"{r['median_error']:.3f} / {r['median_expected']:.3f} m | {r['rho']:.3f} | "
+        f"{floor_text(*r['default'])} | "
+        + " / ".join(f"x{r[s][1]:.1f}, {r[s][2]:.1%} (x{r['best', s]:.1f})" for s in SHARES)
+        + f" | {r['us']:.1f} us | {r['feedback']:.2%} | {r['steps'][0]:.0f} / {r['steps'][1]:.0f} |\n"
+        for r in rows
+    )
+    calibration = "".join(
+        f"| {r['robot']} | {r['task']} | "
+        + " | ".join(f"{e:.3f} / {a:.3f}" for e, a in r["calibration"])
+        + " |\n"
+        for r in rows
+    )
+    cal_head = "\n| robot | task | expected / actual mean [m] by quintile of the expected error |||||\n"
+    return head + body + cal_head + "|---" * 7 + "|\n" + calibration
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--robots", default="panda,ur10")
+    parser.add_argument("--tasks", default="xyz,pose")
+    parser.add_argument("--samples", type=int, default=1_000_000)
+    parser.add_argument("--positions", type=int, default=2000)
+    parser.add_argument("--poses", type=int, default=1000)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--runs-dir", type=Path, default=Path("/tmp/gbds-bench-ik-peers"))
+    parser.add_argument("--markdown", type=Path, help="write the tables here")
+    args = parser.parse_args()
+    args.runs_dir.mkdir(parents=True, exist_ok=True)
+    rows = [
+        bench(name.strip(), task.strip(), args)
+        for name in args.robots.split(",")
+        if name.strip()
+        for task in args.tasks.split(",")
+    ]
+    if args.markdown:
+        args.markdown.write_text(markdown(rows))
+
+
+if __name__ == "__main__":
+    main()
