@@ -311,28 +311,38 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     return head + body
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
+def common_arguments(description: str | None) -> argparse.ArgumentParser:
+    """The options this bench shares with ``scripts/bench_ik_trust.py`` (the same runs and targets)."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--robots", default="panda,ur10")
     parser.add_argument("--tasks", default="xyz,pose")
     parser.add_argument("--samples", type=int, default=1_000_000)
     parser.add_argument("--positions", type=int, default=2000)
     parser.add_argument("--poses", type=int, default=1000)
-    parser.add_argument("--lines", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--restarts", type=int, default=0, help="also gbds with this many random restarts")
     parser.add_argument("--runs-dir", type=Path, default=Path("/tmp/gbds-bench-ik-peers"))
     parser.add_argument("--markdown", type=Path, help="write the table here")
-    args = parser.parse_args()
+    return parser
+
+
+def each_run(args: argparse.Namespace, bench: Callable[[str, str, argparse.Namespace], Any]) -> list[Any]:
+    """``bench(robot, task, args)`` for every robot and task asked, in order (the runs folder made)."""
     args.runs_dir.mkdir(parents=True, exist_ok=True)
-    print("robot  task  solver          success   median       p99 | cold jump fail motion | warm ...")
-    rows = [
-        row
+    return [
+        bench(name.strip(), task.strip(), args)
         for name in args.robots.split(",")
         if name.strip()
         for task in args.tasks.split(",")
-        for row in bench(name.strip(), task.strip(), args)
     ]
+
+
+def main() -> None:
+    parser = common_arguments(__doc__)
+    parser.add_argument("--lines", type=int, default=20)
+    parser.add_argument("--restarts", type=int, default=0, help="also gbds with this many random restarts")
+    args = parser.parse_args()
+    print("robot  task  solver          success   median       p99 | cold jump fail motion | warm ...")
+    rows = [row for rows in each_run(args, bench) for row in rows]
     if args.markdown:
         args.markdown.write_text(markdown(rows))
 

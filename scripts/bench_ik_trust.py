@@ -30,14 +30,14 @@ for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL
     os.environ.setdefault(var, "1")
 
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.stats import spearmanr
 
 from bench_ik import reachable_targets
-from bench_ik_peers import errors, learned_ik
+from bench_ik_peers import common_arguments, each_run, errors, learned_ik
 from gbds._typing import FloatArray
 from gbds.ik.solver import LearnedIK
 from gbds.ik.trust import DEFAULT_TRUST_TOL
@@ -45,7 +45,7 @@ from gbds.ik.trust import DEFAULT_TRUST_TOL
 SHARES = (0.1, 0.2, 0.5)
 
 
-def split(error: FloatArray, untrusted: FloatArray) -> tuple[float, float, float]:
+def split(error: FloatArray, untrusted: NDArray[np.bool_]) -> tuple[float, float, float]:
     """The share untrusted, the ratio of the untrusted's median error to the trusted's, and the share of
     the trusted worse than the untrusted median (nan where a side is empty)."""
     if untrusted.all() or not untrusted.any():
@@ -72,7 +72,7 @@ def single_call_us(ik: LearnedIK, X: FloatArray) -> float:
     return float(np.median(times)) / 1e3
 
 
-def bench(name: str, task_axes: str, args: argparse.Namespace) -> dict[str, Any]:
+def bench(name: str, task_axes: str, args: argparse.Namespace) -> dict[Any, Any]:
     rng = np.random.default_rng(args.seed)
     ik = learned_ik(name, task_axes, args.runs_dir, args.samples)
     robot = ik.robot
@@ -81,7 +81,7 @@ def bench(name: str, task_axes: str, args: argparse.Namespace) -> dict[str, Any]
     alone = ik.solve(X)
     error = np.linalg.norm(alone.position - X, axis=1)
     expected = np.asarray(alone.expected_error)
-    row: dict[str, Any] = {"robot": name, "task": task_axes, "targets": len(X)}
+    row: dict[Any, Any] = {"robot": name, "task": task_axes, "targets": len(X)}
     row["rho"] = float(spearmanr(expected, error)[0])
     row["default"] = split(error, expected > DEFAULT_TRUST_TOL)
     for share in SHARES:
@@ -102,64 +102,52 @@ def bench(name: str, task_axes: str, args: argparse.Namespace) -> dict[str, Any]
     fb = ik.solve(X, refine="feedback")
     row["feedback"] = float(errors(robot, fb.q, X).mean())
     row["steps"] = (float(np.median(fb.steps)), float(np.percentile(fb.steps, 99)))
-    print(row_text(row), flush=True)
+    print(table_row(row), end="", flush=True)
     return row
 
 
-def row_text(r: dict[str, Any]) -> str:
-    shares = "; ".join(f"{s:.0%}: x{r[s][1]:.1f} {r[s][2]:.1%} (best x{r['best', s]:.1f})" for s in SHARES)
-    calibration = ", ".join(f"{e:.3f}/{a:.3f}" for e, a in r["calibration"])
-    return (
-        f"{r['robot']} {r['task']} ({r['targets']}): rho {r['rho']:.3f}; "
-        f"default {floor_text(*r['default'])}; {shares}; calibration expected/actual {calibration}; "
-        f"{r['us']:.1f} us; feedback {r['feedback']:.2%} in {r['steps'][0]:.0f} / {r['steps'][1]:.0f} steps"
-    )
+def table_row(r: dict[Any, Any]) -> str:
+    """The row's line of the first table (printed as each row is measured)."""
+    shares = " / ".join(f"x{r[s][1]:.1f}, {r[s][2]:.1%} (x{r['best', s]:.1f})" for s in SHARES)
+    cells = [
+        r["robot"],
+        f"{r['task']} ({r['targets']})",
+        f"{r['median_error']:.3f} / {r['median_expected']:.3f} m",
+        f"{r['rho']:.3f}",
+        floor_text(*r["default"]),
+        shares,
+        f"{r['us']:.1f} us",
+        f"{r['feedback']:.2%}",
+        f"{r['steps'][0]:.0f} / {r['steps'][1]:.0f}",
+    ]
+    return "| " + " | ".join(cells) + " |\n"
 
 
-def markdown(rows: list[dict[str, Any]]) -> str:
-    head = (
-        "| robot | task | median map-alone error / expected | rank correlation | at the default "
-        f"{DEFAULT_TRUST_TOL} m | 10% / 20% / 50% untrusted: ratio, trusted worse (ranked by the error "
-        "itself: ratio) | one call | feedback within 1 mm (1 deg) | its median / p99 robot steps |\n"
-        + "|---" * 9
-        + "|\n"
-    )
-    body = "".join(
-        f"| {r['robot']} | {r['task']} ({r['targets']}) | "
-        f"{r['median_error']:.3f} / {r['median_expected']:.3f} m | {r['rho']:.3f} | "
-        f"{floor_text(*r['default'])} | "
-        + " / ".join(f"x{r[s][1]:.1f}, {r[s][2]:.1%} (x{r['best', s]:.1f})" for s in SHARES)
-        + f" | {r['us']:.1f} us | {r['feedback']:.2%} | {r['steps'][0]:.0f} / {r['steps'][1]:.0f} |\n"
-        for r in rows
-    )
-    calibration = "".join(
-        f"| {r['robot']} | {r['task']} | "
-        + " | ".join(f"{e:.3f} / {a:.3f}" for e, a in r["calibration"])
-        + " |\n"
-        for r in rows
-    )
-    cal_head = "\n| robot | task | expected / actual mean [m] by quintile of the expected error |||||\n"
-    return head + body + cal_head + "|---" * 7 + "|\n" + calibration
+def markdown(rows: list[dict[Any, Any]]) -> str:
+    columns = [
+        "robot",
+        "task",
+        "median map-alone error / expected",
+        "rank correlation",
+        f"at the default {DEFAULT_TRUST_TOL} m",
+        "10% / 20% / 50% untrusted: ratio, trusted worse (ceiling)",
+        "one call",
+        "feedback within 1 mm (1 deg)",
+        "its median / p99 robot steps",
+    ]
+    out = ["| " + " | ".join(columns) + " |\n", "|---" * len(columns) + "|\n", *map(table_row, rows)]
+    out.append("\n| robot | task | 1st | 2nd | 3rd | 4th | 5th |\n" + "|---" * 7 + "|\n")
+    for r in rows:
+        out.append(
+            f"| {r['robot']} | {r['task']} | " + " | ".join(f"{e:.3f} / {a:.3f}" for e, a in r["calibration"])
+        )
+        out.append(" |\n")
+    return "".join(out)
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--robots", default="panda,ur10")
-    parser.add_argument("--tasks", default="xyz,pose")
-    parser.add_argument("--samples", type=int, default=1_000_000)
-    parser.add_argument("--positions", type=int, default=2000)
-    parser.add_argument("--poses", type=int, default=1000)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--runs-dir", type=Path, default=Path("/tmp/gbds-bench-ik-peers"))
-    parser.add_argument("--markdown", type=Path, help="write the tables here")
-    args = parser.parse_args()
-    args.runs_dir.mkdir(parents=True, exist_ok=True)
-    rows = [
-        bench(name.strip(), task.strip(), args)
-        for name in args.robots.split(",")
-        if name.strip()
-        for task in args.tasks.split(",")
-    ]
+    args = common_arguments(__doc__).parse_args()
+    rows = each_run(args, bench)
     if args.markdown:
         args.markdown.write_text(markdown(rows))
 

@@ -29,6 +29,7 @@ def test_feedback_reaches_poses_from_nearby_starts(task_axes: str) -> None:
     p0, a0 = robot.task_space.errors(robot.fk_batch(Q0), X)
     s = robot.orientation_scale
     if task_axes == "pose":
+        assert a0 is not None
         assert (np.hypot(position, s * angle) <= np.hypot(p0, s * a0) + 1e-12).all()
     else:
         start = np.linalg.norm(robot.fk_batch(Q0) - X, axis=1)
