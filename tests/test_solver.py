@@ -241,7 +241,12 @@ def test_save_and_from_file_go_through_model_file(
     def read_parts(path: Any, robot: Any = None) -> Any:
         calls.append(("read", path, robot))
         return SimpleNamespace(
-            robot=ik.robot, learner=ik.learner, region=ik.region, source=Path(path), checker=None
+            robot=ik.robot,
+            learner=ik.learner,
+            region=ik.region,
+            source=Path(path),
+            checker=None,
+            trust=ik.trust,
         )
 
     monkeypatch.setattr(gbds.ik.model_file, "write_model", write_model)
@@ -250,7 +255,7 @@ def test_save_and_from_file_go_through_model_file(
     back = LearnedIK.from_file(tmp_path / "m.npz", robot=ik.robot)
     assert calls == [("write", tmp_path / "m.npz", ik), ("read", tmp_path / "m.npz", ik.robot)]
     assert back.robot is ik.robot and back.learner is ik.learner and back.region is ik.region
-    assert back.source == tmp_path / "m.npz" and back.checker is None
+    assert back.source == tmp_path / "m.npz" and back.checker is None and back.trust is ik.trust
 
 
 # -- a task space with orientation --------------------------------------------------------------------------
