@@ -77,7 +77,7 @@ def test_measured_errors_and_knots(run_dir: Path, ik: LearnedIK) -> None:
     np.testing.assert_allclose(
         trust.residuals, np.linalg.norm(robot.fk_batch(robot.clip(offsets)) - C, axis=1)
     )
-    assert (np.diff(trust.knots, axis=1) >= 0).all() and trust.knots.shape == (2, 20)
+    assert (np.diff(trust.knots, axis=1) >= 0).all() and trust.knots.shape == (2, 50)
     # calibrated on the held-back samples: their mean expected error is their mean map-alone error
     # (measured: 0.0949 against 0.0954 m)
     with RunFolder.open(run_dir) as run:

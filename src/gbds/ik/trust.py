@@ -50,8 +50,9 @@ __all__ = ["CALIBRATION_SAMPLES", "DEFAULT_TRUST_TOL", "MapTrust", "held_back"]
 DEFAULT_TRUST_TOL = 0.05
 #: The most held-back samples the calibration measures (one query and one FK each).
 CALIBRATION_SAMPLES = 20_000
-#: The calibration's bins (knots).
-_BINS = 20
+#: The calibration's bins (knots): 50 of 400 held-back samples each read poses' expected errors within
+#: 10-20% of the mean error by quintile on panda, where 20 over-read them by up to 60% (docs/ik.md).
+_BINS = 50
 
 
 def held_back(count: int) -> NDArray[np.int64]:
