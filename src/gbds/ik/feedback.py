@@ -162,10 +162,10 @@ def feedback_refine(
     distance = np.linalg.norm(_diff(space, x, X), axis=1)
     steps = np.zeros(len(X), dtype=np.int64)
     todo = _unreached(space, x, X, tolerances)
-    starts: list[tuple[IntArray, FloatArray]] = [(np.arange(len(X)), Q0)]
+    # (the targets, their start postures, whether this is Q0: the robot is there already, no step to move)
+    starts: list[tuple[IntArray, FloatArray, bool]] = [(np.arange(len(X)), Q0, True)]
     while starts:
-        among, S = starts.pop(0)
-        first = len(among) == len(X) and S is Q0  # the robot is there already: no step to move
+        among, S, first = starts.pop(0)
         fits = todo[among] & (steps[among] + n + (0 if first else 1) < max_steps)
         rows, S = among[fits], S[fits]
         if rows.size == 0:
@@ -184,7 +184,9 @@ def feedback_refine(
         todo[rows] = _unreached(space, x[rows], X[rows], tolerances)
         if first and predict is not None:
             left = rows[todo[rows] & (steps[rows] + n + 1 < max_steps)]
-            starts = [(left, S) for S in neighbour_starts(robot, predict, X[left])] if left.size else []
+            starts = (
+                [(left, S, False) for S in neighbour_starts(robot, predict, X[left])] if left.size else []
+            )
     return Q, steps
 
 
