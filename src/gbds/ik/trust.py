@@ -37,13 +37,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from gbds._numba import entry
+from gbds._numba import entry, helper
 from gbds._typing import FloatArray
 from gbds.exceptions import InvalidInput
 from gbds.learning.compiled import build_forest, forest_nearest_row
 from gbds.robot.model import Robot
 
-__all__ = ["CALIBRATION_SAMPLES", "DEFAULT_TRUST_TOL", "MapTrust", "held_back"]
+__all__ = ["CALIBRATION_SAMPLES", "DEFAULT_TRUST_TOL", "MapTrust", "TrustArrays", "expected_row", "held_back"]
 
 #: The expected map-alone error [m] up to which an answer is trusted (a target whose map answer is
 #: expected within 5 cm: the map knows the region; beyond, it extrapolates or blends branches).
@@ -95,37 +95,47 @@ def _monotone(values: FloatArray, weights: FloatArray) -> FloatArray:
     return np.concatenate([np.full(int(n), v) for v, _, n in blocks])
 
 
-@entry
-def _trust_kernel(
-    X: FloatArray,
-    C: FloatArray,
-    forest: tuple[NDArray[np.int64], FloatArray],
-    P: int,
-    residuals: FloatArray,
-    knots: FloatArray,
-    out: FloatArray,
-) -> None:
-    """out[i] = the raw score of X[i] (r_p + |X[i] - c_p|, p the nearest prototype), or its expected error
-    when ``knots`` has any column (the module's interpolation)."""
-    k = X.shape[1]
+#: The trust as kernels take it (:meth:`MapTrust.kernel_arrays`): the map's centres' rows C (>= P, A), a
+#: forest over them (kd_order, kd_rows), P, the prototypes' errors (P,) and the knots (2, B).
+TrustArrays = tuple[FloatArray, NDArray[np.int64], FloatArray, int, FloatArray, FloatArray]
+
+
+@helper
+def expected_row(x: FloatArray, trust: TrustArrays, raw: bool) -> float:
+    """The expected map-alone error of one target x (k,) [m] (the module's score through the knots), or
+    with ``raw`` the score itself: for a compiled solve to call per target.
+
+    Args:
+        x: the target (k,), a task vector.
+        trust: :meth:`MapTrust.kernel_arrays`.
+        raw: the score r_p + |x - c_p| instead of the expected error.
+
+    Returns:
+        [m].
+    """
+    C, kd_order, kd_rows, P, residuals, knots = trust
+    p = forest_nearest_row(x, C, kd_order, kd_rows, P)
+    d2 = 0.0
+    for a in range(x.shape[0]):
+        d2 += (x[a] - C[p, a]) ** 2
+    s = residuals[p] + math.sqrt(d2)
     m = knots.shape[1]
+    if raw:
+        return s
+    if s <= knots[0, 0]:
+        return knots[1, 0]
+    if s >= knots[0, m - 1]:
+        return knots[1, m - 1] + s - knots[0, m - 1]
+    j = np.searchsorted(knots[0], s)
+    t = (s - knots[0, j - 1]) / (knots[0, j] - knots[0, j - 1])
+    return knots[1, j - 1] + t * (knots[1, j] - knots[1, j - 1])
+
+
+@entry
+def _trust_kernel(X: FloatArray, trust: TrustArrays, raw: bool, out: FloatArray) -> None:
+    """out[i] = :func:`expected_row` of X[i]."""
     for i in range(X.shape[0]):
-        x = X[i]
-        p = forest_nearest_row(x, C, forest[0], forest[1], P)
-        d2 = 0.0
-        for a in range(k):
-            d2 += (x[a] - C[p, a]) ** 2
-        s = residuals[p] + math.sqrt(d2)
-        if m == 0:
-            out[i] = s
-        elif s <= knots[0, 0]:
-            out[i] = knots[1, 0]
-        elif s >= knots[0, m - 1]:
-            out[i] = knots[1, m - 1] + s - knots[0, m - 1]
-        else:
-            j = np.searchsorted(knots[0], s)
-            t = (s - knots[0, j - 1]) / (knots[0, j] - knots[0, j - 1])
-            out[i] = knots[1, j - 1] + t * (knots[1, j] - knots[1, j - 1])
+        out[i] = expected_row(X[i], trust, raw)
 
 
 class MapTrust:
@@ -149,9 +159,7 @@ class MapTrust:
             raise InvalidInput("knots must be non-decreasing in score and in expected error")
         self.residuals: FloatArray = r
         self.knots: FloatArray = kn
-        self._cached: (
-            tuple[tuple[int, int], tuple[FloatArray, tuple[NDArray[np.int64], FloatArray], int]] | None
-        ) = None
+        self._cached: tuple[tuple[int, int], TrustArrays] | None = None
 
     @classmethod
     def measure(cls, robot: Robot, learner: Any, held: FloatArray) -> MapTrust | None:
@@ -173,15 +181,13 @@ class MapTrust:
         k, n = robot.n_task, robot.n_joints
         centres = C[:P, :k]
         residuals = _task_distance(robot.fk_batch(robot.clip(F[:P, :n])), centres)
-        trust = cls(residuals, np.zeros((2, 1)))
-        scores = trust._run(learner, held, raw=True)
+        scores = cls(residuals, np.zeros((2, 1)))._run(learner, held, raw=True)
         errors = _task_distance(robot.fk_batch(robot.clip(learner.predict_batch(held))), held)
         order = np.argsort(scores, kind="stable")
         bins = np.array_split(order, min(_BINS, len(order)))
         score = np.array([np.median(scores[b]) for b in bins])
         mean = _monotone(np.array([errors[b].mean() for b in bins]), np.array([len(b) for b in bins], float))
-        trust.knots = np.ascontiguousarray(np.vstack([np.maximum.accumulate(score), mean]))
-        return trust
+        return cls(residuals, np.vstack([np.maximum.accumulate(score), mean]))
 
     def expected_error(self, learner: Any, X: FloatArray) -> FloatArray:
         """The expected map-alone error of each target [m] (the calibrated score).
@@ -197,13 +203,20 @@ class MapTrust:
 
     def _run(self, learner: Any, X: FloatArray, raw: bool) -> FloatArray:
         out = np.empty(len(X))
-        knots = np.zeros((2, 0)) if raw else self.knots
-        _trust_kernel(np.ascontiguousarray(X), *self._arguments(learner), self.residuals, knots, out)
+        _trust_kernel(np.ascontiguousarray(X), self.kernel_arrays(learner), raw, out)
         return out
 
-    def _arguments(self, learner: Any) -> tuple[FloatArray, tuple[NDArray[np.int64], FloatArray], int]:
-        """The kernel's view of the map: its centres' rows, a forest over them and P; kept while the map
-        is this one and has as many prototypes (a map that grows reallocates its rows)."""
+    def kernel_arrays(self, learner: Any) -> TrustArrays:
+        """The trust as kernels take it (:func:`expected_row`), kept while the map is this one and has as
+        many prototypes (a map that grows reallocates its rows).
+
+        Args:
+            learner: the map these errors were measured on.
+
+        Returns:
+            The map's centres' rows, a forest over them (the map's own for k > 3, else one built here
+            once), P, the prototypes' errors and the knots.
+        """
         key = (id(learner), learner.n_prototypes)
         if self._cached is not None and self._cached[0] == key:
             return self._cached[1]
@@ -213,7 +226,7 @@ class MapTrust:
         if kd_order.shape[0] < P:  # positions: the map searches a grid, the trust a forest built once
             kd_order, kd_rows = np.zeros((P, 2), np.int64), np.zeros((P, C.shape[1] + 1))
             build_forest(C, kd_order, kd_rows, P)
-        self._cached = key, (C, (kd_order, kd_rows), P)
+        self._cached = key, (C, kd_order, kd_rows, P, self.residuals, self.knots)
         return self._cached[1]
 
     def __repr__(self) -> str:
