@@ -1,0 +1,223 @@
+"""GJK on support functions, returning a certified lower bound on the distance of two convex shapes.
+
+The shapes are the kinds of :mod:`gbds.robot._shape_kernels` other than the half-space: a sphere is its
+centre and a capsule its segment (their cores), grown by their radius, which is subtracted from the cores'
+distance at the end. GJK walks the Minkowski difference D = A - B of the cores towards the origin
+(Ericson's closest points on a segment, triangle and tetrahedron); at each step, with v the current
+closest point and w = argmin over D of x . v, the plane through w normal to v separates the origin from D
+by w . v / |v|: that separating-axis bound is a lower bound on the distance whatever GJK's progress, and
+the best one seen is returned once it is within a tolerance of |v| (an upper bound), or when the
+iterations run out (a bound still, only looser).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gbds._numba import helper, inlined
+from gbds._typing import FloatArray, IntArray
+
+__all__ = ["gjk_lower_bound"]
+
+# the kinds of gbds.robot._shape_kernels (which imports this module)
+_SPHERE, _CAPSULE, _BOX = 0, 1, 2
+#: GJK stops when the upper bound |v| exceeds the lower bound by less than this, relative to |v| ...
+_REL_TOL = 1e-5
+#: ... plus this [m].
+_ABS_TOL = 1e-9
+#: The most GJK steps (a smooth cylinder converges in 10-30).
+_MAX_STEPS = 16
+#: The faces of a tetrahedron (0, 1, 2, 3) and each face's opposite vertex.
+_FACES = ((0, 1, 2, 3), (0, 2, 3, 1), (0, 3, 1, 2), (1, 3, 2, 0))
+
+
+@inlined
+def _support(
+    kind: int, P: FloatArray, size: FloatArray, d0: float, d1: float, d2: float
+) -> tuple[float, float, float]:
+    """The point of a shape's core farthest along direction d (world) [m]."""
+    c0, c1, c2 = P[0, 3], P[1, 3], P[2, 3]
+    if kind == _SPHERE:
+        return c0, c1, c2
+    if kind == _BOX:
+        for k in range(3):
+            e = size[k] if d0 * P[0, k] + d1 * P[1, k] + d2 * P[2, k] >= 0.0 else -size[k]
+            c0 += e * P[0, k]
+            c1 += e * P[1, k]
+            c2 += e * P[2, k]
+        return c0, c1, c2
+    along = d0 * P[0, 2] + d1 * P[1, 2] + d2 * P[2, 2]
+    h = size[1] if along >= 0.0 else -size[1]
+    c0, c1, c2 = c0 + h * P[0, 2], c1 + h * P[1, 2], c2 + h * P[2, 2]
+    if kind == _CAPSULE:
+        return c0, c1, c2
+    # the rim point from d's components along the disc's own axes: d minus its axial part would keep an
+    # axial rounding residue that, normalised when d is nearly axial, moves the point off the rim
+    x = d0 * P[0, 0] + d1 * P[1, 0] + d2 * P[2, 0]
+    y = d0 * P[0, 1] + d1 * P[1, 1] + d2 * P[2, 1]
+    norm = math.sqrt(x * x + y * y)
+    if norm > 0.0:
+        x, y = size[0] * x / norm, size[0] * y / norm
+        c0, c1, c2 = (
+            c0 + x * P[0, 0] + y * P[0, 1],
+            c1 + x * P[1, 0] + y * P[1, 1],
+            c2 + x * P[2, 0] + y * P[2, 1],
+        )
+    return c0, c1, c2
+
+
+@inlined
+def _dot(W: FloatArray, i: int, x0: float, x1: float, x2: float) -> float:
+    return W[i, 0] * x0 + W[i, 1] * x1 + W[i, 2] * x2
+
+
+@helper
+def _triangle(W: FloatArray, a: int, b: int, c: int, v: FloatArray, idx: IntArray) -> int:
+    """The point of triangle (W[a], W[b], W[c]) closest to the origin, into v; the vertices it needs
+    (Ericson's Voronoi regions), into idx; returns their count."""
+    ab0, ab1, ab2 = W[b, 0] - W[a, 0], W[b, 1] - W[a, 1], W[b, 2] - W[a, 2]
+    ac0, ac1, ac2 = W[c, 0] - W[a, 0], W[c, 1] - W[a, 1], W[c, 2] - W[a, 2]
+    d1, d2 = -_dot(W, a, ab0, ab1, ab2), -_dot(W, a, ac0, ac1, ac2)
+    if d1 <= 0.0 and d2 <= 0.0:
+        v[:] = W[a]
+        idx[0] = a
+        return 1
+    d3, d4 = -_dot(W, b, ab0, ab1, ab2), -_dot(W, b, ac0, ac1, ac2)
+    if d3 >= 0.0 and d4 <= d3:
+        v[:] = W[b]
+        idx[0] = b
+        return 1
+    vc = d1 * d4 - d3 * d2
+    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
+        t = d1 / (d1 - d3)
+        v[0], v[1], v[2] = W[a, 0] + t * ab0, W[a, 1] + t * ab1, W[a, 2] + t * ab2
+        idx[0], idx[1] = a, b
+        return 2
+    d5, d6 = -_dot(W, c, ab0, ab1, ab2), -_dot(W, c, ac0, ac1, ac2)
+    if d6 >= 0.0 and d5 <= d6:
+        v[:] = W[c]
+        idx[0] = c
+        return 1
+    vb = d5 * d2 - d1 * d6
+    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+        t = d2 / (d2 - d6)
+        v[0], v[1], v[2] = W[a, 0] + t * ac0, W[a, 1] + t * ac1, W[a, 2] + t * ac2
+        idx[0], idx[1] = a, c
+        return 2
+    va = d3 * d6 - d5 * d4
+    if va <= 0.0 and d4 - d3 >= 0.0 and d5 - d6 >= 0.0:
+        t = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+        for k in range(3):
+            v[k] = W[b, k] + t * (W[c, k] - W[b, k])
+        idx[0], idx[1] = b, c
+        return 2
+    denom = 1.0 / (va + vb + vc)
+    s, t = vb * denom, vc * denom
+    v[0], v[1], v[2] = W[a, 0] + s * ab0 + t * ac0, W[a, 1] + s * ab1 + t * ac1, W[a, 2] + s * ab2 + t * ac2
+    idx[0], idx[1], idx[2] = a, b, c
+    return 3
+
+
+@helper
+def _tetrahedron(W: FloatArray, v: FloatArray, idx: IntArray, tv: FloatArray, tidx: IntArray) -> int:
+    """The point of tetrahedron W closest to the origin, into v, its vertices into idx; returns their
+    count, 4 when the origin is inside (then v is unset)."""
+    best = math.inf
+    count = 4
+    for a, b, c, d in _FACES:
+        ab0, ab1, ab2 = W[b, 0] - W[a, 0], W[b, 1] - W[a, 1], W[b, 2] - W[a, 2]
+        ac0, ac1, ac2 = W[c, 0] - W[a, 0], W[c, 1] - W[a, 1], W[c, 2] - W[a, 2]
+        n0, n1, n2 = ab1 * ac2 - ab2 * ac1, ab2 * ac0 - ab0 * ac2, ab0 * ac1 - ab1 * ac0
+        origin_side = -_dot(W, a, n0, n1, n2)
+        far_side = _dot(W, d, n0, n1, n2) - _dot(W, a, n0, n1, n2)
+        if origin_side * far_side > 0.0:  # the origin is on the inner side of this face
+            continue
+        k = _triangle(W, a, b, c, tv, tidx)
+        dist = tv[0] * tv[0] + tv[1] * tv[1] + tv[2] * tv[2]
+        if dist < best:
+            best = dist
+            v[:] = tv
+            idx[:k] = tidx[:k]
+            count = k
+    return count
+
+
+@helper
+def _closest(W: FloatArray, n: int, v: FloatArray, scratch: FloatArray, idx: IntArray, tidx: IntArray) -> int:
+    """Reduce simplex W[:n] to the vertices that hold its point closest to the origin (into v); returns
+    their count (4: the origin is inside the tetrahedron)."""
+    if n == 1:
+        v[:] = W[0]
+        return 1
+    if n == 2:
+        ab0, ab1, ab2 = W[1, 0] - W[0, 0], W[1, 1] - W[0, 1], W[1, 2] - W[0, 2]
+        ll = ab0 * ab0 + ab1 * ab1 + ab2 * ab2
+        t = -_dot(W, 0, ab0, ab1, ab2) / ll if ll > 0.0 else 0.0
+        if t <= 0.0:
+            v[:] = W[0]
+            return 1
+        if t >= 1.0:
+            W[0] = W[1]
+            v[:] = W[0]
+            return 1
+        v[0], v[1], v[2] = W[0, 0] + t * ab0, W[0, 1] + t * ab1, W[0, 2] + t * ab2
+        return 2
+    if n == 3:
+        k = _triangle(W, 0, 1, 2, v, idx)
+    else:
+        k = _tetrahedron(W, v, idx, scratch[0], tidx)
+        if k == 4:
+            return 4
+    for m in range(k):
+        scratch[1 + m] = W[idx[m]]
+    W[:k] = scratch[1 : 1 + k]
+    return k
+
+
+@helper
+def gjk_lower_bound(ka: int, A: FloatArray, sa: FloatArray, kb: int, B: FloatArray, sb: FloatArray) -> float:
+    """A lower bound on the distance between two placed shapes (not half-spaces), never above it.
+
+    Args:
+        ka: the first shape's kind (sphere, capsule, box or cylinder).
+        A: its world placement (3, 4) [m].
+        sa: its size (3,) [m].
+        kb: the second shape's kind.
+        B: its world placement (3, 4) [m].
+        sb: its size (3,) [m].
+
+    Returns:
+        The bound [m]: <= 0 when the shapes touch or overlap.
+    """
+    W = np.empty((4, 3))
+    scratch = np.empty((5, 3))
+    idx = np.empty(3, dtype=np.int64)
+    tidx = np.empty(3, dtype=np.int64)
+    v = np.empty(3)
+    v[0], v[1], v[2] = A[0, 3] - B[0, 3], A[1, 3] - B[1, 3], A[2, 3] - B[2, 3]
+    if v[0] == 0.0 and v[1] == 0.0 and v[2] == 0.0:
+        v[0] = 1.0
+    n = 0
+    lower = -math.inf
+    for _ in range(_MAX_STEPS):
+        a0, a1, a2 = _support(ka, A, sa, -v[0], -v[1], -v[2])
+        b0, b1, b2 = _support(kb, B, sb, v[0], v[1], v[2])
+        w0, w1, w2 = a0 - b0, a1 - b1, a2 - b2
+        norm = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        lower = max(lower, (w0 * v[0] + w1 * v[1] + w2 * v[2]) / norm)
+        if norm - lower <= _REL_TOL * norm + _ABS_TOL:
+            break
+        repeated = False
+        for m in range(n):  # no progress left: the bound stands
+            repeated |= W[m, 0] == w0 and W[m, 1] == w1 and W[m, 2] == w2
+        if repeated:
+            break
+        W[n, 0], W[n, 1], W[n, 2] = w0, w1, w2
+        n = _closest(W, n + 1, v, scratch, idx, tidx)
+        if n == 4 or v[0] * v[0] + v[1] * v[1] + v[2] * v[2] < 1e-30:  # the origin is in D: overlap
+            lower = min(lower, 0.0)
+            break
+    radii = (sa[0] if ka <= _CAPSULE else 0.0) + (sb[0] if kb <= _CAPSULE else 0.0)
+    return lower - radii

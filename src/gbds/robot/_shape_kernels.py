@@ -1,0 +1,305 @@
+"""Compiled distance bounds between convex primitives placed on a robot's bodies (issue 26's geometric
+collision backend).
+
+A :class:`ShapeSet` holds, as plain arrays numba takes as they are, the tree kinematics of the bodies that
+carry shapes, the shapes (sphere, capsule, box, cylinder, half-space: the kinds below) and the pairs to
+check. :func:`body_placements` places the bodies at a configuration, :func:`pair_distance` bounds the
+distance of one pair from below: closed forms for sphere/sphere, sphere/capsule, capsule/capsule,
+sphere/box, sphere/cylinder and any shape against a half-space (its support function), and GJK on the
+shapes' support functions (:mod:`gbds.robot._gjk`) for the rest. A sphere and a capsule are a point and a
+segment grown by their radius: GJK works on those cores and the radii are subtracted.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gbds._numba import entry, helper, inlined
+from gbds._typing import FloatArray
+from gbds.robot._gjk import gjk_lower_bound
+
+__all__ = [
+    "BOX",
+    "CAPSULE",
+    "CYLINDER",
+    "HALFSPACE",
+    "JOINT_PRISMATIC",
+    "JOINT_REVOLUTE",
+    "SPHERE",
+    "ShapeSet",
+    "body_placements",
+    "distances",
+    "pair_distance",
+    "world_placements",
+]
+
+#: Shape kinds. ``size`` (3,): sphere (r, 0, 0); capsule (r, half length, 0) along its local z; box (3 half
+#: extents); cylinder (r, half length, 0) along its local z; half-space: the solid below its placement's
+#: plane z = 0 (the floor: the placement's z axis is its normal).
+SPHERE, CAPSULE, BOX, CYLINDER, HALFSPACE = 0, 1, 2, 3, 4
+#: Joint kinds of :attr:`ShapeSet.joint_kind` (a continuous joint is revolute: gbds holds its angle).
+JOINT_REVOLUTE, JOINT_PRISMATIC = 0, 1
+
+
+class ShapeSet(NamedTuple):
+    """The shapes of a robot and its scene, the kinematics that places them, and the pairs to check.
+
+    Attributes:
+        parent: each body's parent body (B,) int64 (-1: the world; parents come before children).
+        joint_kind: each body's joint kind (B,) int64 (:data:`JOINT_REVOLUTE`, :data:`JOINT_PRISMATIC`).
+        joint_axis: each joint's unit axis in its own frame (B, 3).
+        joint_q: the configuration index of each body's joint (B,) int64 (-1: fixed).
+        joint_placement: each joint's placement in its parent body's frame (B, 3, 4) [m]: rotation, then
+            translation.
+        body: each shape's body (S,) int64 (-1: the world: obstacles and the floor).
+        kind: each shape's kind (S,) int64 (:data:`SPHERE` ... :data:`HALFSPACE`).
+        placement: each shape's placement in its body's frame (S, 3, 4) [m].
+        size: each shape's dimensions (S, 3) [m], as the kinds say.
+        bound: the radius of a sphere about each shape's placement origin that holds it (S,) [m] (inf: a
+            half-space).
+        pairs: the shape pairs to check (Pp, 2) int64.
+        pair_links: the body of each side of each pair (Pp, 2) int64 (-1: the world).
+    """
+
+    parent: NDArray[np.int64]
+    joint_kind: NDArray[np.int64]
+    joint_axis: FloatArray
+    joint_q: NDArray[np.int64]
+    joint_placement: FloatArray
+    body: NDArray[np.int64]
+    kind: NDArray[np.int64]
+    placement: FloatArray
+    size: FloatArray
+    bound: FloatArray
+    pairs: NDArray[np.int64]
+    pair_links: NDArray[np.int64]
+
+
+@helper
+def body_placements(q: FloatArray, shapes: ShapeSet, out: FloatArray) -> None:
+    """The world placement of each body at a configuration.
+
+    Args:
+        q: the configuration (n,) [m, rad].
+        shapes: the shape set.
+        out: written with each body's world placement (B, 3, 4) [m].
+    """
+    local = np.empty((3, 4))
+    for b in range(shapes.parent.shape[0]):
+        M = shapes.joint_placement[b]
+        x, y, z = shapes.joint_axis[b, 0], shapes.joint_axis[b, 1], shapes.joint_axis[b, 2]
+        a = q[shapes.joint_q[b]] if shapes.joint_q[b] >= 0 else 0.0
+        if shapes.joint_kind[b] == JOINT_REVOLUTE:
+            # Rodrigues: R = I + s K + (1 - c) K^2, K = skew(axis)
+            s, k = math.sin(a), 1.0 - math.cos(a)
+            r00, r01, r02 = 1.0 - k * (y * y + z * z), k * x * y - s * z, k * x * z + s * y
+            r10, r11, r12 = k * x * y + s * z, 1.0 - k * (x * x + z * z), k * y * z - s * x
+            r20, r21, r22 = k * x * z - s * y, k * y * z + s * x, 1.0 - k * (x * x + y * y)
+            t0 = t1 = t2 = 0.0
+        else:
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+            t0, t1, t2 = x * a, y * a, z * a
+        for i in range(3):
+            m0, m1, m2 = M[i, 0], M[i, 1], M[i, 2]
+            local[i, 0] = m0 * r00 + m1 * r10 + m2 * r20
+            local[i, 1] = m0 * r01 + m1 * r11 + m2 * r21
+            local[i, 2] = m0 * r02 + m1 * r12 + m2 * r22
+            local[i, 3] = m0 * t0 + m1 * t1 + m2 * t2 + M[i, 3]
+        p = shapes.parent[b]
+        if p < 0:
+            out[b] = local
+        else:
+            _compose(out[p], local, out[b])
+
+
+@inlined
+def _compose(A: FloatArray, B: FloatArray, out: FloatArray) -> None:
+    """out = A B for placements (3, 4): rotation, then translation."""
+    for i in range(3):
+        for j in range(4):
+            acc = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+            out[i, j] = acc + A[i, 3] if j == 3 else acc
+
+
+@inlined
+def _shape_pose(shapes: ShapeSet, s: int, poses: FloatArray, out: FloatArray) -> None:
+    """A shape's world placement (3, 4) from its body's."""
+    b = shapes.body[s]
+    if b < 0:
+        out[:, :] = shapes.placement[s]
+    else:
+        _compose(poses[b], shapes.placement[s], out)
+
+
+@inlined
+def _centre(shapes: ShapeSet, s: int, poses: FloatArray) -> tuple[float, float, float]:
+    """A shape's placement origin in the world [m]."""
+    t = shapes.placement[s]
+    b = shapes.body[s]
+    if b < 0:
+        return t[0, 3], t[1, 3], t[2, 3]
+    P = poses[b]
+    c0 = P[0, 0] * t[0, 3] + P[0, 1] * t[1, 3] + P[0, 2] * t[2, 3] + P[0, 3]
+    c1 = P[1, 0] * t[0, 3] + P[1, 1] * t[1, 3] + P[1, 2] * t[2, 3] + P[1, 3]
+    c2 = P[2, 0] * t[0, 3] + P[2, 1] * t[1, 3] + P[2, 2] * t[2, 3] + P[2, 3]
+    return c0, c1, c2
+
+
+@inlined
+def _halfspace(kind: int, P: FloatArray, size: FloatArray, H: FloatArray) -> float:
+    """The signed distance of a shape to a half-space: the height of its lowest point above the plane."""
+    n0, n1, n2 = H[0, 2], H[1, 2], H[2, 2]
+    height = n0 * (P[0, 3] - H[0, 3]) + n1 * (P[1, 3] - H[1, 3]) + n2 * (P[2, 3] - H[2, 3])
+    if kind == HALFSPACE:  # two half-spaces always meet unless parallel: no world pair is checked
+        return -math.inf
+    if kind == SPHERE:
+        return height - size[0]
+    if kind == BOX:
+        extent = 0.0
+        for k in range(3):
+            extent += size[k] * abs(n0 * P[0, k] + n1 * P[1, k] + n2 * P[2, k])
+        return height - extent
+    along = n0 * P[0, 2] + n1 * P[1, 2] + n2 * P[2, 2]
+    if kind == CAPSULE:
+        return height - size[1] * abs(along) - size[0]
+    return height - size[1] * abs(along) - size[0] * math.sqrt(max(0.0, 1.0 - along * along))
+
+
+@inlined
+def _segment_point(P: FloatArray, h: float, x0: float, x1: float, x2: float) -> float:
+    """The distance [m] from a point to the segment of half length h along P's z axis through P's origin."""
+    d0, d1, d2 = x0 - P[0, 3], x1 - P[1, 3], x2 - P[2, 3]
+    t = min(h, max(-h, d0 * P[0, 2] + d1 * P[1, 2] + d2 * P[2, 2]))
+    e0, e1, e2 = d0 - t * P[0, 2], d1 - t * P[1, 2], d2 - t * P[2, 2]
+    return math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+
+
+@inlined
+def _segments(A: FloatArray, ha: float, B: FloatArray, hb: float) -> float:
+    """The distance [m] between two segments (half lengths ha, hb along A's and B's z axes; Ericson's
+    closest points of two segments, in the centred parametrisation)."""
+    u0, u1, u2 = A[0, 2], A[1, 2], A[2, 2]
+    v0, v1, v2 = B[0, 2], B[1, 2], B[2, 2]
+    w0, w1, w2 = A[0, 3] - B[0, 3], A[1, 3] - B[1, 3], A[2, 3] - B[2, 3]
+    b = u0 * v0 + u1 * v1 + u2 * v2
+    d = u0 * w0 + u1 * w1 + u2 * w2
+    e = v0 * w0 + v1 * w1 + v2 * w2
+    denom = 1.0 - b * b
+    s = min(ha, max(-ha, (b * e - d) / denom)) if denom > 1e-12 else 0.0
+    t = b * s + e
+    if t < -hb or t > hb:  # t clamped: s is then the best for that t
+        t = min(hb, max(-hb, t))
+        s = min(ha, max(-ha, b * t - d))
+    x0, x1, x2 = w0 + s * u0 - t * v0, w1 + s * u1 - t * v1, w2 + s * u2 - t * v2
+    return math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+
+
+@inlined
+def _box_point(P: FloatArray, size: FloatArray, x0: float, x1: float, x2: float) -> float:
+    """The signed distance [m] from a point to a box (negative inside: minus the depth)."""
+    d0, d1, d2 = x0 - P[0, 3], x1 - P[1, 3], x2 - P[2, 3]
+    outside = 0.0
+    depth = math.inf
+    for k in range(3):
+        e = abs(d0 * P[0, k] + d1 * P[1, k] + d2 * P[2, k]) - size[k]
+        if e > 0.0:
+            outside += e * e
+        depth = min(depth, -e)
+    return math.sqrt(outside) if outside > 0.0 else -depth
+
+
+@inlined
+def _cylinder_point(P: FloatArray, size: FloatArray, x0: float, x1: float, x2: float) -> float:
+    """The signed distance [m] from a point to a cylinder (negative inside: minus the depth)."""
+    d0, d1, d2 = x0 - P[0, 3], x1 - P[1, 3], x2 - P[2, 3]
+    z = d0 * P[0, 2] + d1 * P[1, 2] + d2 * P[2, 2]
+    r0, r1, r2 = d0 - z * P[0, 2], d1 - z * P[1, 2], d2 - z * P[2, 2]
+    dr = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) - size[0]
+    dz = abs(z) - size[1]
+    if dr > 0.0 and dz > 0.0:
+        return math.sqrt(dr * dr + dz * dz)
+    return max(dr, dz)
+
+
+@helper
+def _distance_posed(ka: int, A: FloatArray, sa: FloatArray, kb: int, B: FloatArray, sb: FloatArray) -> float:
+    """A lower bound on the distance [m] of two placed shapes, ka <= kb (<= 0: they touch or overlap)."""
+    if kb == HALFSPACE:
+        return _halfspace(ka, A, sa, B)
+    if ka == SPHERE:
+        x0, x1, x2 = A[0, 3], A[1, 3], A[2, 3]
+        if kb == CAPSULE:
+            return _segment_point(B, sb[1], x0, x1, x2) - sa[0] - sb[0]
+        if kb == BOX:
+            return _box_point(B, sb, x0, x1, x2) - sa[0]
+        return _cylinder_point(B, sb, x0, x1, x2) - sa[0]
+    if ka == CAPSULE and kb == CAPSULE:
+        return _segments(A, sa[1], B, sb[1]) - sa[0] - sb[0]
+    return gjk_lower_bound(ka, A, sa, kb, B, sb)
+
+
+@inlined
+def pair_distance(shapes: ShapeSet, p: int, poses: FloatArray) -> float:
+    """A lower bound on the distance [m] between the two shapes of a pair, never above the true distance.
+
+    Args:
+        shapes: the shape set.
+        p: the pair's index in ``shapes.pairs``.
+        poses: the bodies' world placements (B, 3, 4) (:func:`body_placements`).
+
+    Returns:
+        The bound [m]: <= 0 when the shapes touch or overlap (then it is minus a bound on the depth, or 0).
+    """
+    i, j = shapes.pairs[p, 0], shapes.pairs[p, 1]
+    if shapes.kind[i] > shapes.kind[j]:
+        i, j = j, i
+    ka, kb = shapes.kind[i], shapes.kind[j]
+    if ka == SPHERE and kb == SPHERE:  # most pairs of a sphere cover: no placement formed
+        a0, a1, a2 = _centre(shapes, i, poses)
+        b0, b1, b2 = _centre(shapes, j, poses)
+        d0, d1, d2 = a0 - b0, a1 - b1, a2 - b2
+        return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - shapes.size[i, 0] - shapes.size[j, 0]
+    A = np.empty((3, 4))
+    B = np.empty((3, 4))
+    _shape_pose(shapes, i, poses, A)
+    _shape_pose(shapes, j, poses, B)
+    return _distance_posed(ka, A, shapes.size[i], kb, B, shapes.size[j])
+
+
+@entry
+def distances(q: FloatArray, shapes: ShapeSet) -> FloatArray:
+    """The lower bound of :func:`pair_distance` for every pair at a configuration.
+
+    Args:
+        q: the configuration (n,) float64 [m, rad].
+        shapes: the shape set.
+
+    Returns:
+        (Pp,) [m], one per pair of ``shapes.pairs``.
+    """
+    poses = np.empty((shapes.parent.shape[0], 3, 4))
+    body_placements(q, shapes, poses)
+    out = np.empty(shapes.pairs.shape[0])
+    for p in range(shapes.pairs.shape[0]):
+        out[p] = pair_distance(shapes, p, poses)
+    return out
+
+
+@entry
+def world_placements(q: FloatArray, shapes: ShapeSet) -> FloatArray:
+    """:func:`body_placements` for Python callers.
+
+    Args:
+        q: the configuration (n,) float64 [m, rad].
+        shapes: the shape set.
+
+    Returns:
+        Each body's world placement (B, 3, 4) [m].
+    """
+    poses = np.empty((shapes.parent.shape[0], 3, 4))
+    body_placements(q, shapes, poses)
+    return poses
