@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gbds._numba import entry, helper, inlined
-from gbds._typing import FloatArray
+from gbds._typing import FloatArray, IntArray
 from gbds.robot._gjk import gjk_lower_bound
 
 __all__ = [
@@ -126,26 +126,24 @@ def _compose(A: FloatArray, B: FloatArray, out: FloatArray) -> None:
 
 
 @inlined
-def _shape_pose(shapes: ShapeSet, s: int, poses: FloatArray, out: FloatArray) -> None:
-    """A shape's world placement (3, 4) from its body's."""
-    b = shapes.body[s]
-    if b < 0:
-        out[:, :] = shapes.placement[s]
+def _shape_pose(placement: FloatArray, body: int, poses: FloatArray, out: FloatArray) -> None:
+    """A shape's world placement (3, 4) from its placement on its body (-1: the world)."""
+    if body < 0:
+        out[:, :] = placement
     else:
-        _compose(poses[b], shapes.placement[s], out)
+        _compose(poses[body], placement, out)
 
 
 @inlined
-def _centre(shapes: ShapeSet, s: int, poses: FloatArray) -> tuple[float, float, float]:
-    """A shape's placement origin in the world [m]."""
-    t = shapes.placement[s]
-    b = shapes.body[s]
+def _centre(placement: FloatArray, body: IntArray, s: int, poses: FloatArray) -> tuple[float, float, float]:
+    """A shape's placement origin in the world [m] (indexed element by element: no array views)."""
+    t0, t1, t2 = placement[s, 0, 3], placement[s, 1, 3], placement[s, 2, 3]
+    b = body[s]
     if b < 0:
-        return t[0, 3], t[1, 3], t[2, 3]
-    P = poses[b]
-    c0 = P[0, 0] * t[0, 3] + P[0, 1] * t[1, 3] + P[0, 2] * t[2, 3] + P[0, 3]
-    c1 = P[1, 0] * t[0, 3] + P[1, 1] * t[1, 3] + P[1, 2] * t[2, 3] + P[1, 3]
-    c2 = P[2, 0] * t[0, 3] + P[2, 1] * t[1, 3] + P[2, 2] * t[2, 3] + P[2, 3]
+        return t0, t1, t2
+    c0 = poses[b, 0, 0] * t0 + poses[b, 0, 1] * t1 + poses[b, 0, 2] * t2 + poses[b, 0, 3]
+    c1 = poses[b, 1, 0] * t0 + poses[b, 1, 1] * t1 + poses[b, 1, 2] * t2 + poses[b, 1, 3]
+    c2 = poses[b, 2, 0] * t0 + poses[b, 2, 1] * t1 + poses[b, 2, 2] * t2 + poses[b, 2, 3]
     return c0, c1, c2
 
 
@@ -226,8 +224,24 @@ def _cylinder_point(P: FloatArray, size: FloatArray, x0: float, x1: float, x2: f
 
 
 @helper
-def _distance_posed(ka: int, A: FloatArray, sa: FloatArray, kb: int, B: FloatArray, sb: FloatArray) -> float:
-    """A lower bound on the distance [m] of two placed shapes, ka <= kb (<= 0: they touch or overlap)."""
+def _distance_posed(
+    ka: int,
+    kb: int,
+    Ma: FloatArray,
+    Mb: FloatArray,
+    ba: int,
+    bb: int,
+    sa: FloatArray,
+    sb: FloatArray,
+    poses: FloatArray,
+) -> float:
+    """A lower bound on the distance [m] of two shapes, ka <= kb (<= 0: they touch or overlap), from their
+    placements Ma, Mb on bodies ba, bb (a kernel of its own, so that the sphere pairs' path in
+    :func:`pair_distance` holds no allocation)."""
+    A = np.empty((3, 4))
+    B = np.empty((3, 4))
+    _shape_pose(Ma, ba, poses, A)
+    _shape_pose(Mb, bb, poses, B)
     if kb == HALFSPACE:
         return _halfspace(ka, A, sa, B)
     if ka == SPHERE:
@@ -243,6 +257,30 @@ def _distance_posed(ka: int, A: FloatArray, sa: FloatArray, kb: int, B: FloatArr
 
 
 @inlined
+def _pair_distance(
+    pairs: IntArray,
+    kind: IntArray,
+    size: FloatArray,
+    placement: FloatArray,
+    body: IntArray,
+    p: int,
+    poses: FloatArray,
+) -> float:
+    """:func:`pair_distance` on the arrays it reads."""
+    i, j = pairs[p, 0], pairs[p, 1]
+    if kind[i] > kind[j]:
+        i, j = j, i
+    if kind[j] == SPHERE:  # most pairs of a sphere cover: no placement formed
+        a0, a1, a2 = _centre(placement, body, i, poses)
+        b0, b1, b2 = _centre(placement, body, j, poses)
+        d0, d1, d2 = a0 - b0, a1 - b1, a2 - b2
+        return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - size[i, 0] - size[j, 0]
+    return _distance_posed(
+        kind[i], kind[j], placement[i], placement[j], body[i], body[j], size[i], size[j], poses
+    )
+
+
+@inlined
 def pair_distance(shapes: ShapeSet, p: int, poses: FloatArray) -> float:
     """A lower bound on the distance [m] between the two shapes of a pair, never above the true distance.
 
@@ -254,20 +292,8 @@ def pair_distance(shapes: ShapeSet, p: int, poses: FloatArray) -> float:
     Returns:
         The bound [m]: <= 0 when the shapes touch or overlap (then it is minus a bound on the depth, or 0).
     """
-    i, j = shapes.pairs[p, 0], shapes.pairs[p, 1]
-    if shapes.kind[i] > shapes.kind[j]:
-        i, j = j, i
-    ka, kb = shapes.kind[i], shapes.kind[j]
-    if ka == SPHERE and kb == SPHERE:  # most pairs of a sphere cover: no placement formed
-        a0, a1, a2 = _centre(shapes, i, poses)
-        b0, b1, b2 = _centre(shapes, j, poses)
-        d0, d1, d2 = a0 - b0, a1 - b1, a2 - b2
-        return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - shapes.size[i, 0] - shapes.size[j, 0]
-    A = np.empty((3, 4))
-    B = np.empty((3, 4))
-    _shape_pose(shapes, i, poses, A)
-    _shape_pose(shapes, j, poses, B)
-    return _distance_posed(ka, A, shapes.size[i], kb, B, shapes.size[j])
+    # the arrays, not the shape set, go further: a kernel that takes the whole tuple costs ~80 ns a call
+    return _pair_distance(shapes.pairs, shapes.kind, shapes.size, shapes.placement, shapes.body, p, poses)
 
 
 @entry

@@ -42,7 +42,7 @@ from gbds.robot.collision_matrix import DEFAULT_SAMPLES, CollisionMatrix, build_
 from gbds.robot.geometry import reduced_geometry
 from gbds.robot.model import Robot
 from gbds.robot.obstacles import Obstacle, Obstacles
-from gbds.robot.sphere_cover import DEFAULT_COVER_ERROR, DEFAULT_COVER_SPHERES, sphere_cover
+from gbds.robot.sphere_cover import DEFAULT_COVER_ERROR, sphere_cover
 
 __all__ = [
     "BOX",
@@ -90,8 +90,8 @@ def mesh_triangles(geometry: coal.CollisionGeometry) -> tuple[FloatArray, NDArra
 class _Shapes:
     """The shape arrays as they are collected, one row per shape."""
 
-    def __init__(self, error: float, max_spheres: int) -> None:
-        self.error, self.max_spheres = error, max_spheres
+    def __init__(self, error: float) -> None:
+        self.error = error
         self.body: list[int] = []
         self.kind: list[int] = []
         self.placement: list[FloatArray] = []
@@ -124,7 +124,7 @@ class _Shapes:
             return [self.add(body, CYLINDER, placement, (geometry.radius, geometry.halfLength, 0.0))]
         if isinstance(geometry, coal.BVHModelBase | coal.ConvexBase):
             vertices, triangles = mesh_triangles(geometry)
-            centres, radii = sphere_cover(vertices, triangles, self.error, self.max_spheres)
+            centres, radii = sphere_cover(vertices, triangles, self.error)
             out = []
             for centre, radius in zip(centres, radii, strict=True):
                 at = placement.copy()
@@ -185,7 +185,6 @@ def shape_set(
     obstacles: Obstacles | None = None,
     matrix: CollisionMatrix | None = None,
     cover_error: float = DEFAULT_COVER_ERROR,
-    cover_spheres: int = DEFAULT_COVER_SPHERES,
 ) -> ShapeSet:
     """The robot's collision geometry (and the scene's, in mode ``"all"``) as a shape set.
 
@@ -197,7 +196,6 @@ def shape_set(
             builds it, :data:`~gbds.robot.collision_matrix.DEFAULT_SAMPLES` postures, seed 0).
         cover_error: the sphere cover's target reach beyond a mesh [m]
             (:func:`~gbds.robot.sphere_cover.fit_cover`).
-        cover_spheres: the most spheres of one mesh's cover.
 
     Returns:
         The shape set.
@@ -220,7 +218,7 @@ def shape_set(
             j = int(model.parents[j])
     ordered = sorted(joints)  # Pinocchio numbers parents before children
     body_of = {j: b for b, j in enumerate(ordered)}
-    shapes = _Shapes(cover_error, cover_spheres)
+    shapes = _Shapes(cover_error)
     of_link: dict[str, list[int]] = {}
     for g in geometry.geometryObjects:
         link = model.frames[g.parentFrame].name

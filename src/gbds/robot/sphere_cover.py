@@ -17,11 +17,11 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import trimesh
 from numpy.typing import NDArray
-from scipy.optimize import minimize
 
 from gbds._io import atomic_write_bytes, cache_folder, npz_bytes
 from gbds._typing import FloatArray
@@ -29,22 +29,23 @@ from gbds.exceptions import InvalidInput
 
 __all__ = [
     "DEFAULT_COVER_ERROR",
-    "DEFAULT_COVER_SPHERES",
     "cover_excess",
-    "enclosed",
+    "covered",
     "fit_cover",
     "sphere_cover",
 ]
 
 #: The largest reach of a cover's sphere beyond the mesh's convex hull that :func:`fit_cover` aims at [m].
-DEFAULT_COVER_ERROR = 0.01
-#: The most spheres of one mesh's cover.
-DEFAULT_COVER_SPHERES = 16
+DEFAULT_COVER_ERROR = 0.03
 #: The version of the fitting, part of the cache key: a changed fit is not read from an old cache.
 _VERSION = 1
 #: Added to each radius beyond the farthest vertex [m]: the enclosure holds in floating point.
 _MARGIN = 1e-9
-_LLOYD_STEPS = 25
+#: Pieces are split until no edge is longer than this many times ``error``: a piece then fits in a
+#: sphere of radius ``error`` about its centroid, so every piece can be covered.
+_PIECE = 1.5
+#: The interior grid of candidate centres has about this many points along each axis of the mesh's box.
+_GRID_STEPS = 16
 
 
 def _hull_planes(vertices: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -55,133 +56,163 @@ def _hull_planes(vertices: FloatArray) -> tuple[FloatArray, FloatArray]:
     return normals, offsets
 
 
-def _kmeans(points: FloatArray, weights: FloatArray, k: int) -> NDArray[np.int64]:
-    """Lloyd's k-means, seeded by farthest points from the weighted mean: each point's cluster (N,)."""
-    mean = np.average(points, axis=0, weights=weights)
-    centres = [points[np.argmax(np.linalg.norm(points - mean, axis=1))]]
-    for _ in range(1, k):
-        gap = np.min(np.linalg.norm(points[:, None] - np.array(centres)[None], axis=2), axis=1)
-        centres.append(points[np.argmax(gap)])
-    c = np.array(centres)
-    labels = np.zeros(len(points), dtype=np.int64)
-    for _ in range(_LLOYD_STEPS):
-        labels = np.argmin(np.linalg.norm(points[:, None] - c[None], axis=2), axis=1)
-        for j in range(k):
-            members = labels == j
-            if members.any():
-                c[j] = np.average(points[members], axis=0, weights=weights[members])
-    return labels
+def _pieces(corners: FloatArray, longest: float) -> FloatArray:
+    """The triangles (T, 3, 3) split at their edges' midpoints until no edge is longer than ``longest``."""
+    out, todo = [], [corners]
+    while todo:
+        tri = todo.pop()
+        edges = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
+        out.append(tri[edges <= longest])
+        big = tri[edges > longest]
+        if len(big):
+            a, b, c = big[:, 0], big[:, 1], big[:, 2]
+            ab, bc, ca = (a + b) / 2, (b + c) / 2, (c + a) / 2
+            todo.append(
+                np.concatenate(
+                    [np.stack(t, axis=1) for t in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))]
+                )
+            )
+    return np.concatenate(out)
 
 
-def _fit_sphere(
-    points: FloatArray, normals: FloatArray, offsets: FloatArray
-) -> tuple[FloatArray, float, float]:
-    """The sphere holding ``points`` that reaches least beyond the hull planes: (centre, radius, excess)."""
+def _grid(vertices: FloatArray, error: float) -> tuple[FloatArray, FloatArray]:
+    """Candidate spheres that reach at most ``error`` beyond the hull: centres (C, 3) on a grid inside it,
+    radii (C,) their depth plus ``error`` (a point of such a sphere is at most that far from the centre's
+    inscribed ball, which the hull holds)."""
+    normals, offsets = _hull_planes(vertices)
+    low, high = vertices.min(axis=0), vertices.max(axis=0)
+    spacing = max(error / 2, float(np.prod(high - low + error)) ** (1 / 3) / _GRID_STEPS)
+    axes = [np.arange(lo + spacing / 2, hi, spacing) for lo, hi in zip(low, high, strict=True)]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    depth = np.min(offsets[None] - grid @ normals.T, axis=1) if len(grid) else np.zeros(0)
+    inside = depth > 0
+    return grid[inside], depth[inside] + error
 
-    def excess(c: FloatArray) -> float:
-        return float(np.max(normals @ c - offsets) + np.max(np.linalg.norm(points - c, axis=1)))
 
-    start = points.mean(axis=0)
-    inward = -normals[np.argmax(normals @ start - offsets)]
-    best = None
-    for depth in (0.0, 0.5, 1.0):  # a few starts: the minimum is inside, at a depth not known before
-        radius = float(np.max(np.linalg.norm(points - start, axis=1)))
-        x0 = start + depth * radius * inward
-        found = minimize(excess, x0, method="Nelder-Mead", options={"xatol": 1e-6, "fatol": 1e-7})
-        if best is None or found.fun < best.fun:
-            best = found
-    assert best is not None
-    centre = np.asarray(best.x, dtype=np.float64)
-    radius = float(np.max(np.linalg.norm(points - centre, axis=1))) + _MARGIN
-    return centre, radius, float(np.max(normals @ centre - offsets)) + radius
+def _holds(centres: FloatArray, radii: FloatArray, pieces: FloatArray) -> NDArray[np.bool_]:
+    """Whether each sphere holds each piece (C, P), from |p - c|^2 = |p|^2 - 2 p . c + |c|^2 (the radii
+    of the cover are then measured exactly)."""
+    cc = np.einsum("cx,cx->c", centres, centres)[:, None] - (radii * radii)[:, None]
+    out = np.ones((len(centres), len(pieces)), dtype=bool)
+    for k in range(3):
+        corner = pieces[:, k]
+        out &= cc - 2.0 * centres @ corner.T + np.einsum("px,px->p", corner, corner)[None] <= 0.0
+    return out
 
 
 def fit_cover(
-    vertices: FloatArray, triangles: NDArray[np.int64], error: float, max_spheres: int
+    vertices: FloatArray, triangles: NDArray[np.int64], error: float
 ) -> tuple[FloatArray, FloatArray]:
     """Fit a sphere cover to a mesh (the module's method).
 
     Args:
         vertices: the mesh's vertices (V, 3) [m].
         triangles: its triangles (T, 3), indices into ``vertices``.
-        error: the largest reach of a sphere beyond the mesh's convex hull aimed at [m], > 0.
-        max_spheres: the most spheres, >= 1 (the cover stops there even if ``error`` is not reached).
+        error: the largest reach of a sphere beyond the mesh's convex hull [m], > 0.
 
     Returns:
-        (centres (K, 3) [m], radii (K,) [m]): every triangle lies inside at least one sphere.
+        (centres (K, 3) [m], radii (K,) [m]): every triangle lies in the union of the spheres (each piece
+        of it, split at its edges' midpoints to edges of at most 1.5 ``error``, inside one sphere).
     """
-    corners = vertices[triangles]  # (T, 3, 3)
-    centroids = corners.mean(axis=1)
-    areas = 0.5 * np.linalg.norm(
-        np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1
-    )
-    weights = areas + 1e-12 * max(float(areas.max()), 1.0)  # degenerate triangles still count
-    normals, offsets = _hull_planes(vertices)
-    best: tuple[FloatArray, FloatArray] | None = None
-    for k in range(1, min(max_spheres, len(triangles)) + 1):
-        labels = _kmeans(centroids, weights, k)
-        fits = [
-            _fit_sphere(np.unique(corners[labels == j].reshape(-1, 3), axis=0), normals, offsets)
-            for j in range(k)
-            if np.any(labels == j)
-        ]
-        best = (np.array([f[0] for f in fits]), np.array([f[1] for f in fits]))
-        if max(f[2] for f in fits) <= error:
-            break
-    assert best is not None
-    return best
+    pieces = _pieces(vertices[triangles], _PIECE * error)
+    area = 0.5 * np.linalg.norm(np.cross(pieces[:, 1] - pieces[:, 0], pieces[:, 2] - pieces[:, 0]), axis=1)
+    area += 1e-12 * max(float(area.max()), 1.0)  # degenerate pieces still need a sphere
+    centres, radii = _grid(vertices, error)
+    holds = _holds(centres, radii, pieces)
+    alone = ~holds.any(axis=0)  # no inner sphere holds them: a sphere of radius error about their centroid
+    if alone.any():
+        own = pieces[alone].mean(axis=1)
+        centres, radii = np.concatenate([centres, own]), np.concatenate([radii, np.full(len(own), error)])
+        holds = np.concatenate([holds, _holds(own, radii[-len(own) :], pieces)])
+    left = np.ones(len(pieces), dtype=bool)
+    chosen: list[int] = []
+    while left.any():  # greedy set cover by area
+        k = int(np.argmax(holds[:, left] @ area[left]))
+        chosen.append(k)
+        left &= ~holds[k]
+    # each piece to the first chosen sphere that holds it; each sphere shrunk to its pieces, measured exactly
+    owner = np.argmax(holds[chosen], axis=0)
+    out_c, out_r = [], []
+    for j, k in enumerate(chosen):
+        mine = pieces[owner == j].reshape(-1, 3)
+        if len(mine):
+            out_c.append(centres[k])
+            out_r.append(float(np.linalg.norm(mine - centres[k], axis=1).max()) + _MARGIN)
+    return np.array(out_c), np.array(out_r)
 
 
-def enclosed(
-    vertices: FloatArray, triangles: NDArray[np.int64], centres: FloatArray, radii: FloatArray
+def _split(tri: FloatArray) -> FloatArray:
+    """Each triangle (T, 3, 3) as its 4 midpoint triangles (4 T, 3, 3), those of triangle i from row 4 i."""
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+    ab, bc, ca = (a + b) / 2, (b + c) / 2, (c + a) / 2
+    four = [np.stack(t, axis=1) for t in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))]
+    return np.stack(four, axis=1).reshape(-1, 3, 3)
+
+
+def covered(
+    vertices: FloatArray,
+    triangles: NDArray[np.int64],
+    centres: FloatArray,
+    radii: FloatArray,
+    depth: int = 12,
 ) -> NDArray[np.bool_]:
-    """Which triangles lie inside at least one sphere (all three corners inside one).
+    """Which triangles the union of the spheres certainly holds: a triangle inside one sphere (its three
+    corners inside) is held; one that is not is split at its edges' midpoints and each part checked so,
+    down to ``depth`` splits.
 
     Args:
         vertices: the mesh's vertices (V, 3) [m].
         triangles: its triangles (T, 3).
         centres: the spheres' centres (K, 3) [m].
         radii: their radii (K,) [m].
+        depth: the most splits.
 
     Returns:
-        (T,) bool.
+        (T,) bool: True where every part was found inside a sphere.
     """
-    corners = vertices[triangles]  # (T, 3, 3)
-    reach = np.linalg.norm(corners[:, :, None, :] - centres[None, None], axis=3)  # (T, 3, K)
-    return np.any(np.all(reach <= radii[None, None], axis=1), axis=1)
+    tri = vertices[triangles]
+    origin = np.arange(len(tri))
+    ok = np.ones(len(tri), dtype=bool)
+    for level in range(depth + 1):
+        gap = tri[:, :, None, :] - centres[None, None]
+        inside = np.all(np.einsum("tkcx,tkcx->tkc", gap, gap) <= (radii * radii)[None, None], axis=1).any(
+            axis=1
+        )
+        tri, origin = tri[~inside], origin[~inside]
+        if level == depth or len(tri) == 0:
+            break
+        tri, origin = _split(tri), np.repeat(origin, 4)
+    ok[origin] = False
+    return ok
 
 
-def _key(vertices: FloatArray, triangles: NDArray[np.int64], error: float, max_spheres: int) -> str:
+def _key(vertices: FloatArray, triangles: NDArray[np.int64], error: float) -> str:
     digest = hashlib.sha256()
     digest.update(np.ascontiguousarray(vertices, dtype="<f8").tobytes())
     digest.update(np.ascontiguousarray(triangles, dtype="<i8").tobytes())
-    params = {"version": _VERSION, "error": error, "max_spheres": max_spheres}
-    digest.update(json.dumps(params, sort_keys=True).encode())
+    digest.update(json.dumps({"version": _VERSION, "error": error}, sort_keys=True).encode())
     return digest.hexdigest()
 
 
 def _read_cached(
-    path: str, vertices: FloatArray, triangles: NDArray[np.int64]
+    path: Path, vertices: FloatArray, triangles: NDArray[np.int64]
 ) -> tuple[FloatArray, FloatArray] | None:
-    """A cached cover, if the file is one and still holds every triangle."""
+    """A cached cover, if the file is one and it still holds every triangle."""
     try:
         with np.load(path, allow_pickle=False) as data:
             centres = np.asarray(data["centres"], dtype=np.float64)
             radii = np.asarray(data["radii"], dtype=np.float64)
-    except (OSError, ValueError, KeyError):
+    except (OSError, ValueError, KeyError, EOFError):
         return None
     if centres.ndim != 2 or centres.shape[1:] != (3,) or radii.shape != (len(centres),) or len(radii) == 0:
         return None
     if not (np.all(np.isfinite(centres)) and np.all(np.isfinite(radii))):
         return None
-    return (centres, radii) if enclosed(vertices, triangles, centres, radii).all() else None
+    return (centres, radii) if covered(vertices, triangles, centres, radii).all() else None
 
 
 def sphere_cover(
-    vertices: FloatArray,
-    triangles: NDArray[np.int64],
-    error: float = DEFAULT_COVER_ERROR,
-    max_spheres: int = DEFAULT_COVER_SPHERES,
+    vertices: FloatArray, triangles: NDArray[np.int64], error: float = DEFAULT_COVER_ERROR
 ) -> tuple[FloatArray, FloatArray]:
     """:func:`fit_cover`, cached on disk under the mesh's bytes and the parameters.
 
@@ -189,27 +220,28 @@ def sphere_cover(
         vertices: the mesh's vertices (V, 3) [m].
         triangles: its triangles (T, 3), indices into ``vertices``.
         error: as :func:`fit_cover`'s [m], > 0.
-        max_spheres: as :func:`fit_cover`'s, >= 1.
 
     Returns:
         (centres (K, 3) [m], radii (K,) [m]).
 
     Raises:
-        InvalidInput: a parameter out of range, or a mesh without triangles.
+        InvalidInput: ``error`` out of range, or a mesh without triangles.
     """
-    if not (isinstance(error, int | float) and math.isfinite(error) and error > 0):
-        raise InvalidInput(f"cover error must be a finite number > 0 [m], got {error!r}")
-    if isinstance(max_spheres, bool) or not isinstance(max_spheres, int) or max_spheres < 1:
-        raise InvalidInput(f"cover max_spheres must be an integer >= 1, got {max_spheres!r}")
+    if (
+        isinstance(error, bool)
+        or not isinstance(error, int | float)
+        or not (math.isfinite(error) and error > 0)
+    ):
+        raise InvalidInput(f"the sphere cover's error must be a finite number > 0 [m], got {error!r}")
     vertices = np.asarray(vertices, dtype=np.float64)
     triangles = np.asarray(triangles, dtype=np.int64)
     if triangles.ndim != 2 or triangles.shape[1] != 3 or len(triangles) == 0:
         raise InvalidInput(f"a mesh to cover needs triangles (T, 3), got {triangles.shape}")
-    path = cache_folder("sphere_cover") / f"{_key(vertices, triangles, float(error), max_spheres)}.npz"
-    cached = _read_cached(str(path), vertices, triangles)
+    path = cache_folder("sphere_cover") / f"{_key(vertices, triangles, float(error))}.npz"
+    cached = _read_cached(path, vertices, triangles)
     if cached is not None:
         return cached
-    centres, radii = fit_cover(vertices, triangles, float(error), max_spheres)
+    centres, radii = fit_cover(vertices, triangles, float(error))
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(path, npz_bytes({"centres": centres, "radii": radii}))
     return centres, radii
