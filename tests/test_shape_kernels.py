@@ -1,0 +1,148 @@
+"""The compiled distance bounds (gbds.robot._shape_kernels, _gjk) against coal's distances, every pair of
+kinds on random placements, and the bodies' placements against Pinocchio's."""
+
+from __future__ import annotations
+
+import itertools
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from gbds.robot._shape_kernels import (
+    BOX,
+    CAPSULE,
+    CYLINDER,
+    HALFSPACE,
+    SPHERE,
+    ShapeSet,
+    distances,
+    world_placements,
+)
+from gbds.robot.collision_matrix import REASONS, CollisionMatrix, build_matrix
+from gbds.robot.collision_shapes import shape_set
+from gbds.robot.geometry import reduced_geometry
+from gbds.robot.loading import load_robot
+
+KINDS = (SPHERE, CAPSULE, BOX, CYLINDER, HALFSPACE)
+#: Random placements per pair of kinds.
+PLACEMENTS = 400
+
+
+def random_shape(kind: int, rng: np.random.Generator) -> tuple[np.ndarray, coal.CollisionGeometry]:
+    """A shape of a kind with random dimensions [m]: its size row and coal's geometry."""
+    r, h = rng.uniform(0.01, 0.1), rng.uniform(0.005, 0.15)
+    if kind == SPHERE:
+        return np.array([r, 0.0, 0.0]), coal.Sphere(r)
+    if kind == CAPSULE:
+        return np.array([r, h, 0.0]), coal.Capsule(r, 2 * h)
+    if kind == BOX:
+        half = rng.uniform(0.005, 0.12, 3)
+        return half, coal.Box(*(2 * half))
+    if kind == CYLINDER:
+        return np.array([r, h, 0.0]), coal.Cylinder(r, 2 * h)
+    return np.zeros(3), coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)
+
+
+def random_placement(rng: np.random.Generator) -> pin.SE3:
+    return pin.SE3(
+        pin.Quaternion(rng.normal(size=4)).normalized().toRotationMatrix(), rng.uniform(-0.2, 0.2, 3)
+    )
+
+
+def world_pair(kinds: tuple[int, int], sizes: list[np.ndarray], placements: list[pin.SE3]) -> ShapeSet:
+    """Two shapes in the world, one pair."""
+    empty = np.zeros(0, dtype=np.int64)
+    poses = np.array([np.hstack([M.rotation, M.translation[:, None]]) for M in placements])
+    bound = np.full(2, np.inf)
+    return ShapeSet(
+        empty, empty, np.zeros((0, 3)), empty, np.zeros((0, 3, 4)),
+        np.array([-1, -1]), np.array(kinds, dtype=np.int64), poses, np.array(sizes), bound,
+        np.array([[0, 1]]), np.array([[-1, -1]]),
+    )  # fmt: skip
+
+
+def coal_answer(shapes: list[coal.CollisionGeometry], placements: list[pin.SE3]) -> tuple[float, bool]:
+    """coal's distance and collision of two placed shapes (a half-space as coal's, n . x <= d)."""
+    tf = []
+    for shape, M in zip(shapes, placements, strict=True):
+        if isinstance(shape, coal.Halfspace):  # coal's half-space in the world: the plane of M's z axis
+            n = M.rotation[:, 2]
+            shape.n, shape.d = n, float(n @ M.translation)
+            M = pin.SE3.Identity()
+        tf.append(coal.Transform3s(M.rotation, M.translation))
+    distance = coal.distance(
+        shapes[0], tf[0], shapes[1], tf[1], coal.DistanceRequest(), coal.DistanceResult()
+    )
+    result = coal.CollisionResult()
+    coal.collide(shapes[0], tf[0], shapes[1], tf[1], coal.CollisionRequest(), result)
+    return float(distance), bool(result.isCollision())
+
+
+@pytest.mark.parametrize(
+    "kinds", [k for k in itertools.combinations_with_replacement(KINDS, 2) if k != (HALFSPACE, HALFSPACE)]
+)
+def test_every_pair_of_kinds_is_a_lower_bound_close_to_coals_distance(kinds: tuple[int, int]) -> None:
+    rng = np.random.default_rng(sum(kinds) * 7 + kinds[0])
+    separated = overlapping = 0
+    for trial in range(PLACEMENTS):
+        made = [random_shape(k, rng) for k in kinds]
+        placements = [random_placement(rng) for _ in kinds]
+        order = (1, 0) if trial % 2 else (0, 1)  # both orders of the pair
+        shapes = world_pair(
+            tuple(kinds[i] for i in order), [made[i][0] for i in order], [placements[i] for i in order]
+        )
+        ours = float(distances(np.zeros(0), shapes)[0])
+        theirs, collide = coal_answer([made[0][1], made[1][1]], placements)
+        if abs(theirs) < 1e-6:
+            continue  # touching: either answer is right
+        assert (ours <= 0) == collide, (kinds, ours, theirs)
+        if not collide:
+            separated += 1
+            assert ours <= theirs + 1e-9, (kinds, ours, theirs)
+            assert ours >= theirs - max(1e-4, 1e-3 * theirs), (kinds, ours, theirs)
+        else:
+            overlapping += 1
+    assert separated > PLACEMENTS / 10 and overlapping > PLACEMENTS / 20  # both cases were tried
+
+
+def test_a_sphere_over_a_half_space_is_its_height_minus_its_radius() -> None:
+    above = pin.SE3(np.eye(3), np.array([0.3, -0.2, 0.75]))
+    floor = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, 0.4), np.array([0.0, 0.0, 0.5]))
+    shapes = world_pair((SPHERE, HALFSPACE), [np.array([0.1, 0, 0]), np.zeros(3)], [above, floor])
+    assert distances(np.zeros(0), shapes)[0] == pytest.approx(0.15, abs=1e-15)
+
+
+def test_body_placements_place_every_primitive_as_pinocchio_does() -> None:
+    robot = load_robot("coman")  # primitives only: shape s is geometry s
+    shapes = shape_set(robot, "self")
+    model, geometry = reduced_geometry(robot, pin.GeometryType.COLLISION)
+    data, gdata = model.createData(), pin.GeometryData(geometry)
+    assert len(shapes.kind) == geometry.ngeoms
+    for q in robot.sample(50, rng=2):
+        poses = world_placements(q, shapes)
+        pin.framesForwardKinematics(model, data, robot.to_pinocchio(q))
+        pin.updateGeometryPlacements(model, data, geometry, gdata)
+        for s in range(geometry.ngeoms):
+            b, M = shapes.body[s], shapes.placement[s]
+            R = M[:, :3] if b < 0 else poses[b, :, :3] @ M[:, :3]
+            t = M[:, 3] if b < 0 else poses[b, :, :3] @ M[:, 3] + poses[b, :, 3]
+            assert np.allclose(R, gdata.oMg[s].rotation, atol=1e-12)
+            assert np.allclose(t, gdata.oMg[s].translation, atol=1e-12)
+
+
+def test_body_placements_are_pinocchios_joint_placements_on_panda() -> None:
+    robot = load_robot("panda")
+    model, geometry = reduced_geometry(robot, pin.GeometryType.COLLISION)
+    arrays = build_matrix(robot, model, geometry, 0, 0).arrays()
+    arrays["reasons"][:] = REASONS.index("never")  # no pairs: the placements need none (nor sampling)
+    shapes = shape_set(robot, "self", matrix=CollisionMatrix.from_arrays(arrays))
+    assert len(shapes.pairs) == 0
+    data = model.createData()
+    for q in robot.sample(50, rng=3):
+        poses = world_placements(q, shapes)
+        pin.forwardKinematics(model, data, robot.to_pinocchio(q))
+        for b in range(len(shapes.parent)):  # panda's bodies are its joints 1..7 in order
+            assert np.allclose(poses[b, :, :3], data.oMi[b + 1].rotation, atol=1e-12)
+            assert np.allclose(poses[b, :, 3], data.oMi[b + 1].translation, atol=1e-12)
