@@ -44,6 +44,8 @@ _MARGIN = 1e-9
 #: Pieces are split until no edge is longer than this many times ``error``: a piece then fits in a
 #: sphere of radius ``error`` about its centroid, so every piece can be covered.
 _PIECE = 1.5
+#: The most triangle parts :func:`covered` splits at once (4^depth of one triangle would exhaust memory).
+_MOST_PARTS = 250_000
 #: The interior grid of candidate centres has about this many points along each axis of the mesh's box.
 _GRID_STEPS = 16
 
@@ -158,7 +160,8 @@ def covered(
 ) -> NDArray[np.bool_]:
     """Which triangles the union of the spheres certainly holds: a triangle inside one sphere (its three
     corners inside) is held; one that is not is split at its edges' midpoints and each part checked so,
-    down to ``depth`` splits.
+    down to ``depth`` splits; one with a point (a part's corner) in no sphere is not held, nor one whose
+    parts are still unsettled after ``depth`` splits or past 250,000 parts at once.
 
     Args:
         vertices: the mesh's vertices (V, 3) [m].
@@ -175,11 +178,12 @@ def covered(
     ok = np.ones(len(tri), dtype=bool)
     for level in range(depth + 1):
         gap = tri[:, :, None, :] - centres[None, None]
-        inside = np.all(np.einsum("tkcx,tkcx->tkc", gap, gap) <= (radii * radii)[None, None], axis=1).any(
-            axis=1
-        )
-        tri, origin = tri[~inside], origin[~inside]
-        if level == depth or len(tri) == 0:
+        within = np.einsum("tkcx,tkcx->tkc", gap, gap) <= (radii * radii)[None, None]  # (parts, 3, K)
+        inside = np.all(within, axis=1).any(axis=1)
+        stray = ~np.any(within, axis=2).all(axis=1)  # a corner in no sphere: not covered, no need to split
+        ok[origin[stray]] = False
+        tri, origin = tri[~inside & ~stray], origin[~inside & ~stray]
+        if level == depth or not 0 < len(tri) <= _MOST_PARTS:  # too many parts: not certified
             break
         tri, origin = _split(tri), np.repeat(origin, 4)
     ok[origin] = False
