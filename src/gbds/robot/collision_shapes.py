@@ -54,6 +54,7 @@ __all__ = [
     "body_placements",
     "distances",
     "mesh_triangles",
+    "named_shape_set",
     "pair_distance",
     "shape_set",
     "world_placements",
@@ -186,7 +187,31 @@ def shape_set(
     matrix: CollisionMatrix | None = None,
     cover_error: float = DEFAULT_COVER_ERROR,
 ) -> ShapeSet:
-    """The robot's collision geometry (and the scene's, in mode ``"all"``) as a shape set.
+    """The robot's collision geometry (and the scene's, in mode ``"all"``) as a shape set
+    (:func:`named_shape_set`'s, without the names).
+
+    Args:
+        robot: the robot.
+        mode: ``"self"`` or ``"all"``.
+        obstacles: the obstacles and the floor, for mode ``"all"``.
+        matrix: the collision matrix (None: built as the coal backend builds it).
+        cover_error: the sphere cover's target reach beyond a mesh [m].
+
+    Returns:
+        The shape set.
+    """
+    return named_shape_set(robot, mode, obstacles, matrix, cover_error)[0]
+
+
+def named_shape_set(
+    robot: Robot,
+    mode: str = "self",
+    obstacles: Obstacles | None = None,
+    matrix: CollisionMatrix | None = None,
+    cover_error: float = DEFAULT_COVER_ERROR,
+) -> tuple[ShapeSet, list[str]]:
+    """The robot's collision geometry (and the scene's, in mode ``"all"``) as a shape set, and the name of
+    each shape's side: its link, its obstacle, or ``"floor"`` (for messages naming colliding pairs).
 
     Args:
         robot: the robot; its URDF's ``<collision>`` elements are the geometry.
@@ -198,7 +223,7 @@ def shape_set(
             (:func:`~gbds.robot.sphere_cover.fit_cover`).
 
     Returns:
-        The shape set.
+        (shapes, names): the shape set and each shape's name (S,).
 
     Raises:
         InvalidInput: an unknown mode, obstacles in mode ``"self"``, an obstacle named like a link, or a
@@ -220,27 +245,34 @@ def shape_set(
     body_of = {j: b for b, j in enumerate(ordered)}
     shapes = _Shapes(cover_error)
     of_link: dict[str, list[int]] = {}
+    names: list[str] = []
     for g in geometry.geometryObjects:
         link = model.frames[g.parentFrame].name
-        body = body_of.get(int(g.parentJoint), -1)
-        of_link.setdefault(link, []).extend(
-            shapes.add_geometry(body, g.geometry, _placement(g.placement), g.name)
+        added = shapes.add_geometry(
+            body_of.get(int(g.parentJoint), -1), g.geometry, _placement(g.placement), g.name
         )
+        of_link.setdefault(link, []).extend(added)
+        names += [link] * len(added)
     pairs = [(i, j) for a, b in _enabled_pairs(matrix, links) for i in of_link[a] for j in of_link[b]]
     if mode == "all":
         taken = sorted({o.name for o in scene.items} & set(links))
         if taken:
             raise InvalidInput(f"obstacle {taken[0]!r} has the name of a link of {robot.name}")
-        world = [s for o in scene.items for s in _obstacle_shapes(shapes, o)]
+        world = []
+        for o in scene.items:
+            added = _obstacle_shapes(shapes, o)
+            world += added
+            names += [o.name] * len(added)
         if scene.floor is not None:
             floor = np.hstack([np.eye(3), [[0.0], [0.0], [scene.floor]]])
             world.append(shapes.add(-1, HALFSPACE, floor, (0.0, 0.0, 0.0)))
+            names.append("floor")
         moving = [s for s, b in enumerate(shapes.body) if b >= 0]
         pairs += [(i, j) for i in moving for j in world]
     parent, joint_kind, axis, q_index, joint_placement = _kinematics(model, ordered)
     body = np.array(shapes.body, dtype=np.int64)
     pair_array = np.array(pairs, dtype=np.int64).reshape(len(pairs), 2)
-    return ShapeSet(
+    arrays = ShapeSet(
         parent,
         joint_kind,
         axis,
@@ -254,3 +286,4 @@ def shape_set(
         pair_array,
         body[pair_array] if len(pairs) else np.zeros((0, 2), dtype=np.int64),
     )
+    return arrays, names
