@@ -134,6 +134,25 @@ class _Shapes:
             return out
         raise UnsupportedRobot(f"{name}: a {type(geometry).__name__} has no shape in the geometric backend")
 
+    def arrays(
+        self,
+        kinematics: tuple[NDArray[np.int64], NDArray[np.int64], FloatArray, NDArray[np.int64], FloatArray],
+        pairs: list[tuple[int, int]],
+    ) -> ShapeSet:
+        """The shape set of these shapes, the bodies' kinematics and the pairs."""
+        body = np.array(self.body, dtype=np.int64)
+        pair_array = np.array(pairs, dtype=np.int64).reshape(len(pairs), 2)
+        return ShapeSet(
+            *kinematics,
+            body,
+            np.array(self.kind, dtype=np.int64),
+            np.array(self.placement, dtype=np.float64).reshape(len(body), 3, 4),
+            np.array(self.size, dtype=np.float64).reshape(len(body), 3),
+            np.array(self.bound, dtype=np.float64),
+            pair_array,
+            body[pair_array] if len(pairs) else np.zeros((0, 2), dtype=np.int64),
+        )
+
 
 def _kinematics(
     model: pin.Model, joints: list[int]
@@ -166,6 +185,20 @@ def _obstacle_shapes(shapes: _Shapes, obstacle: Obstacle) -> list[int]:
     if obstacle.shape == "cylinder":
         return [shapes.add(-1, CYLINDER, placement, (dims[0], dims[1] / 2, 0.0))]
     return shapes.add_geometry(-1, obstacle.geometry(), placement, obstacle.name)
+
+
+def _scene_shapes(shapes: _Shapes, scene: Obstacles, names: list[str]) -> list[int]:
+    """The obstacles and the floor (a half-space) as world shapes; their names appended to ``names``."""
+    world: list[int] = []
+    for o in scene.items:
+        added = _obstacle_shapes(shapes, o)
+        world += added
+        names += [o.name] * len(added)
+    if scene.floor is not None:
+        floor = np.hstack([np.eye(3), [[0.0], [0.0], [scene.floor]]])
+        world.append(shapes.add(-1, HALFSPACE, floor, (0.0, 0.0, 0.0)))
+        names.append("floor")
+    return world
 
 
 def _enabled_pairs(matrix: CollisionMatrix, links: dict[str, int]) -> list[tuple[str, str]]:
@@ -258,32 +291,8 @@ def named_shape_set(
         taken = sorted({o.name for o in scene.items} & set(links))
         if taken:
             raise InvalidInput(f"obstacle {taken[0]!r} has the name of a link of {robot.name}")
-        world = []
-        for o in scene.items:
-            added = _obstacle_shapes(shapes, o)
-            world += added
-            names += [o.name] * len(added)
-        if scene.floor is not None:
-            floor = np.hstack([np.eye(3), [[0.0], [0.0], [scene.floor]]])
-            world.append(shapes.add(-1, HALFSPACE, floor, (0.0, 0.0, 0.0)))
-            names.append("floor")
+        world = _scene_shapes(shapes, scene, names)
         moving = [s for s, b in enumerate(shapes.body) if b >= 0]
         pairs += [(i, j) for i in moving for j in world]
-    parent, joint_kind, axis, q_index, joint_placement = _kinematics(model, ordered)
-    body = np.array(shapes.body, dtype=np.int64)
-    pair_array = np.array(pairs, dtype=np.int64).reshape(len(pairs), 2)
-    arrays = ShapeSet(
-        parent,
-        joint_kind,
-        axis,
-        q_index,
-        joint_placement,
-        body,
-        np.array(shapes.kind, dtype=np.int64),
-        np.array(shapes.placement, dtype=np.float64).reshape(len(body), 3, 4),
-        np.array(shapes.size, dtype=np.float64).reshape(len(body), 3),
-        np.array(shapes.bound, dtype=np.float64),
-        pair_array,
-        body[pair_array] if len(pairs) else np.zeros((0, 2), dtype=np.int64),
-    )
+    arrays = shapes.arrays(_kinematics(model, ordered), pairs)
     return arrays, names
