@@ -51,7 +51,7 @@ def random_placement(rng: np.random.Generator) -> pin.SE3:
     )
 
 
-def world_pair(kinds: tuple[int, int], sizes: list[np.ndarray], placements: list[pin.SE3]) -> ShapeSet:
+def world_pair(kinds: tuple[int, ...], sizes: list[np.ndarray], placements: list[pin.SE3]) -> ShapeSet:
     """Two shapes in the world, one pair."""
     empty = np.zeros(0, dtype=np.int64)
     poses = np.array([np.hstack([M.rotation, M.translation[:, None]]) for M in placements])
@@ -101,7 +101,7 @@ def test_every_pair_of_kinds_is_a_lower_bound_close_to_coals_distance(kinds: tup
         if not collide:
             separated += 1
             assert ours <= theirs + 1e-9, (kinds, ours, theirs)
-            assert ours >= theirs - max(1e-4, 1e-3 * theirs), (kinds, ours, theirs)
+            assert ours >= theirs - max(1e-5, 2e-3 * theirs), (kinds, ours, theirs)  # GJK stops at 0.1 %
         else:
             overlapping += 1
     assert separated > PLACEMENTS / 10 and overlapping > PLACEMENTS / 20  # both cases were tried

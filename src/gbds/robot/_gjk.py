@@ -14,19 +14,18 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from gbds._numba import helper, inlined
-from gbds._typing import FloatArray, IntArray
+from gbds._typing import FloatArray
 
 __all__ = ["gjk_lower_bound"]
 
 # the kinds of gbds.robot._shape_kernels (which imports this module)
 _SPHERE, _CAPSULE, _BOX = 0, 1, 2
-#: GJK stops when the upper bound |v| exceeds the lower bound by less than this, relative to |v| ...
-_REL_TOL = 1e-5
+#: GJK stops when the upper bound |v| exceeds the lower bound by less than this, relative to the shapes'
+#: distance (the cores' less the radii) ...
+_REL_TOL = 1e-3
 #: ... plus this [m].
-_ABS_TOL = 1e-9
+_ABS_TOL = 1e-6
 #: The most GJK steps (a smooth cylinder converges in 10-30).
 _MAX_STEPS = 16
 #: The faces of a tetrahedron (0, 1, 2, 3) and each face's opposite vertex.
@@ -74,7 +73,7 @@ def _dot(W: FloatArray, i: int, x0: float, x1: float, x2: float) -> float:
 
 
 @helper
-def _triangle(W: FloatArray, a: int, b: int, c: int, v: FloatArray, idx: IntArray) -> int:
+def _triangle(W: FloatArray, a: int, b: int, c: int, v: FloatArray, idx: FloatArray) -> int:
     """The point of triangle (W[a], W[b], W[c]) closest to the origin, into v; the vertices it needs
     (Ericson's Voronoi regions), into idx; returns their count."""
     ab0, ab1, ab2 = W[b, 0] - W[a, 0], W[b, 1] - W[a, 1], W[b, 2] - W[a, 2]
@@ -121,7 +120,7 @@ def _triangle(W: FloatArray, a: int, b: int, c: int, v: FloatArray, idx: IntArra
 
 
 @helper
-def _tetrahedron(W: FloatArray, v: FloatArray, idx: IntArray, tv: FloatArray, tidx: IntArray) -> int:
+def _tetrahedron(W: FloatArray, v: FloatArray, idx: FloatArray, tv: FloatArray, tidx: FloatArray) -> int:
     """The point of tetrahedron W closest to the origin, into v, its vertices into idx; returns their
     count, 4 when the origin is inside (then v is unset)."""
     best = math.inf
@@ -145,7 +144,9 @@ def _tetrahedron(W: FloatArray, v: FloatArray, idx: IntArray, tv: FloatArray, ti
 
 
 @helper
-def _closest(W: FloatArray, n: int, v: FloatArray, scratch: FloatArray, idx: IntArray, tidx: IntArray) -> int:
+def _closest(
+    W: FloatArray, n: int, v: FloatArray, scratch: FloatArray, idx: FloatArray, tidx: FloatArray
+) -> int:
     """Reduce simplex W[:n] to the vertices that hold its point closest to the origin (into v); returns
     their count (4: the origin is inside the tetrahedron)."""
     if n == 1:
@@ -171,13 +172,15 @@ def _closest(W: FloatArray, n: int, v: FloatArray, scratch: FloatArray, idx: Int
         if k == 4:
             return 4
     for m in range(k):
-        scratch[1 + m] = W[idx[m]]
+        scratch[1 + m] = W[int(idx[m])]
     W[:k] = scratch[1 : 1 + k]
     return k
 
 
 @helper
-def gjk_lower_bound(ka: int, A: FloatArray, sa: FloatArray, kb: int, B: FloatArray, sb: FloatArray) -> float:
+def gjk_lower_bound(
+    ka: int, A: FloatArray, sa: FloatArray, kb: int, B: FloatArray, sb: FloatArray, work: FloatArray
+) -> float:
     """A lower bound on the distance between two placed shapes (not half-spaces), never above it.
 
     Args:
@@ -187,18 +190,18 @@ def gjk_lower_bound(ka: int, A: FloatArray, sa: FloatArray, kb: int, B: FloatArr
         kb: the second shape's kind.
         B: its world placement (3, 4) [m].
         sb: its size (3,) [m].
+        work: scratch space (>= 36,), overwritten (one allocation for the caller's whole pair).
 
     Returns:
         The bound [m]: <= 0 when the shapes touch or overlap.
     """
-    W = np.empty((4, 3))
-    scratch = np.empty((5, 3))
-    idx = np.empty(3, dtype=np.int64)
-    tidx = np.empty(3, dtype=np.int64)
-    v = np.empty(3)
+    W = work[0:12].reshape((4, 3))
+    scratch = work[12:27].reshape((5, 3))
+    v, idx, tidx = work[27:30], work[30:33], work[33:36]  # simplex indices held as floats: one buffer
     v[0], v[1], v[2] = A[0, 3] - B[0, 3], A[1, 3] - B[1, 3], A[2, 3] - B[2, 3]
     if v[0] == 0.0 and v[1] == 0.0 and v[2] == 0.0:
         v[0] = 1.0
+    radii = (sa[0] if ka <= _CAPSULE else 0.0) + (sb[0] if kb <= _CAPSULE else 0.0)
     n = 0
     lower = -math.inf
     for _ in range(_MAX_STEPS):
@@ -207,7 +210,7 @@ def gjk_lower_bound(ka: int, A: FloatArray, sa: FloatArray, kb: int, B: FloatArr
         w0, w1, w2 = a0 - b0, a1 - b1, a2 - b2
         norm = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
         lower = max(lower, (w0 * v[0] + w1 * v[1] + w2 * v[2]) / norm)
-        if norm - lower <= _REL_TOL * norm + _ABS_TOL:
+        if norm - lower <= _REL_TOL * max(norm - radii, 0.0) + _ABS_TOL:  # relative to the shapes' gap
             break
         repeated = False
         for m in range(n):  # no progress left: the bound stands
@@ -219,5 +222,4 @@ def gjk_lower_bound(ka: int, A: FloatArray, sa: FloatArray, kb: int, B: FloatArr
         if n == 4 or v[0] * v[0] + v[1] * v[1] + v[2] * v[2] < 1e-30:  # the origin is in D: overlap
             lower = min(lower, 0.0)
             break
-    radii = (sa[0] if ka <= _CAPSULE else 0.0) + (sb[0] if kb <= _CAPSULE else 0.0)
     return lower - radii

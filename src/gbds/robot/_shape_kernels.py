@@ -238,8 +238,8 @@ def _distance_posed(
     """A lower bound on the distance [m] of two shapes, ka <= kb (<= 0: they touch or overlap), from their
     placements Ma, Mb on bodies ba, bb (a kernel of its own, so that the sphere pairs' path in
     :func:`pair_distance` holds no allocation)."""
-    A = np.empty((3, 4))
-    B = np.empty((3, 4))
+    work = np.empty(60)  # one allocation: the placements and GJK's scratch
+    A, B = work[0:12].reshape((3, 4)), work[12:24].reshape((3, 4))
     _shape_pose(Ma, ba, poses, A)
     _shape_pose(Mb, bb, poses, B)
     if kb == HALFSPACE:
@@ -253,7 +253,7 @@ def _distance_posed(
         return _cylinder_point(B, sb, x0, x1, x2) - sa[0]
     if ka == CAPSULE and kb == CAPSULE:
         return _segments(A, sa[1], B, sb[1]) - sa[0] - sb[0]
-    return gjk_lower_bound(ka, A, sa, kb, B, sb)
+    return gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:])
 
 
 @inlined
