@@ -1,15 +1,18 @@
-"""A conservative sphere cover of a triangle mesh: few spheres, every triangle inside one of them.
+"""A conservative sphere cover of a triangle mesh: few spheres whose union holds every triangle.
 
-Where a robot's collision geometry is a mesh, the geometric collision backend checks spheres instead:
-a distance between covers is a lower bound on the distance between the meshes' surfaces, since every
-triangle lies inside a sphere of its cover (:func:`fit_cover`). The triangles are split into clusters
-(k-means on their centroids, weighted by area, seeded), and each cluster gets the sphere that holds its
-triangles' vertices (so the triangles, spheres being convex) and reaches least beyond the mesh's convex
-hull: its centre minimises the radius plus the largest height of the centre above a hull face's plane
-(a convex function, minimised by Nelder-Mead). The count grows until that excess is at most ``error``
-or ``max_spheres`` is reached. :func:`sphere_cover` caches each cover on disk (``$GBDS_CACHE_DIR``) under
-the SHA-256 of the mesh's vertices and triangles and the parameters, and checks on reading that the cover
-still holds every triangle. :func:`cover_excess` measures how far each sphere reaches beyond the hull.
+Where a robot's collision geometry is a mesh, the geometric collision backend checks spheres instead: a
+distance between covers is a lower bound on the distance between the meshes' surfaces, since every
+triangle lies in the union of its mesh's spheres (:func:`fit_cover`). The triangles are split at their
+edges' midpoints into pieces no longer than 1.5 ``error``; candidate spheres are centred on a grid inside
+the mesh's convex hull, each of radius its centre's depth plus ``error`` (so it reaches at most ``error``
+beyond the hull), with, for a piece no such sphere holds, a sphere of radius ``error`` about its centroid;
+a greedy set cover by area picks among them until every piece lies inside a chosen sphere, and each
+sphere is then shrunk to the farthest corner of the pieces it holds. :func:`covered` certifies a cover
+(each triangle, or each part of its midpoint splits, inside one sphere). :func:`sphere_cover` caches each
+cover on disk (``$GBDS_CACHE_DIR/sphere_cover``) under the SHA-256 of the mesh's vertices and triangles
+and the parameters, and checks on reading that the cover still holds every triangle (a changed mesh or
+error is a new key: fitted again). :func:`cover_excess` measures how far each sphere reaches beyond the
+hull.
 """
 
 from __future__ import annotations
