@@ -83,25 +83,34 @@ def test_a_triangle_outside_every_sphere_is_not_covered() -> None:
     assert covered(vertices, triangles[:1], halves, np.full(3, 0.055)).all()
 
 
+def files_since(folder: Path, before: set[Path]) -> set[Path]:
+    """The cache files written since ``before`` was listed."""
+    return set(folder.glob("*.npz")) - before
+
+
+def listed(folder: Path) -> set[Path]:
+    return set(folder.glob("*.npz")) if folder.exists() else set()
+
+
 def test_the_cover_is_cached_under_the_mesh_and_the_error(
     cache_dir: Path, panda_meshes: list[tuple[np.ndarray, np.ndarray]]
 ) -> None:
     vertices, triangles = panda_meshes[7]
     folder = cache_dir / "sphere_cover"
-    before = set(folder.glob("*.npz")) if folder.exists() else set()
+    before = listed(folder)
     first = sphere_cover(vertices, triangles, 0.035)
-    (new,) = set(folder.glob("*.npz")) - before
+    (new,) = files_since(folder, before)
     stamp = new.stat().st_mtime_ns
     again = sphere_cover(vertices, triangles, 0.035)
     assert new.stat().st_mtime_ns == stamp  # read, not fitted and written again
     assert np.array_equal(first[0], again[0]) and np.array_equal(first[1], again[1])
     other = sphere_cover(vertices, triangles, 0.036)  # another error: another file
-    assert len(set(folder.glob("*.npz")) - before) == 2
+    assert len(files_since(folder, before)) == 2
     assert not np.array_equal(first[1], other[1]) or len(first[1]) != len(other[1])
     moved = vertices.copy()
     moved[0] += 0.001  # another mesh: another file
     sphere_cover(moved, triangles, 0.035)
-    assert len(set(folder.glob("*.npz")) - before) == 3
+    assert len(files_since(folder, before)) == 3
 
 
 def test_a_cached_cover_that_no_longer_holds_the_mesh_is_fitted_again(
@@ -109,9 +118,9 @@ def test_a_cached_cover_that_no_longer_holds_the_mesh_is_fitted_again(
 ) -> None:
     vertices, triangles = panda_meshes[6]
     folder = cache_dir / "sphere_cover"
-    before = set(folder.glob("*.npz")) if folder.exists() else set()
+    before = listed(folder)
     centres, radii = sphere_cover(vertices, triangles, 0.045)
-    (path,) = set(folder.glob("*.npz")) - before
+    (path,) = files_since(folder, before)
     np.savez(path.with_suffix(""), centres=centres, radii=radii * 0.5)  # savez adds .npz
     again = sphere_cover(vertices, triangles, 0.045)
     assert np.array_equal(again[1], radii)

@@ -72,6 +72,23 @@ def _dot(W: FloatArray, i: int, x0: float, x1: float, x2: float) -> float:
     return W[i, 0] * x0 + W[i, 1] * x1 + W[i, 2] * x2
 
 
+@inlined
+def _on_edge(W: FloatArray, a: int, b: int, t: float, v: FloatArray, idx: FloatArray) -> int:
+    """v = W[a] + t (W[b] - W[a]), held by vertices a and b; returns 2 (one vertex: t 0, 1 apart)."""
+    for k in range(3):
+        v[k] = W[a, k] + t * (W[b, k] - W[a, k])
+    idx[0], idx[1] = a, b
+    return 2
+
+
+@inlined
+def _at_vertex(W: FloatArray, a: int, v: FloatArray, idx: FloatArray) -> int:
+    """v = W[a], held by vertex a alone; returns 1."""
+    v[:] = W[a]
+    idx[0] = a
+    return 1
+
+
 @helper
 def _triangle(W: FloatArray, a: int, b: int, c: int, v: FloatArray, idx: FloatArray) -> int:
     """The point of triangle (W[a], W[b], W[c]) closest to the origin, into v; the vertices it needs
@@ -80,38 +97,22 @@ def _triangle(W: FloatArray, a: int, b: int, c: int, v: FloatArray, idx: FloatAr
     ac0, ac1, ac2 = W[c, 0] - W[a, 0], W[c, 1] - W[a, 1], W[c, 2] - W[a, 2]
     d1, d2 = -_dot(W, a, ab0, ab1, ab2), -_dot(W, a, ac0, ac1, ac2)
     if d1 <= 0.0 and d2 <= 0.0:
-        v[:] = W[a]
-        idx[0] = a
-        return 1
+        return _at_vertex(W, a, v, idx)
     d3, d4 = -_dot(W, b, ab0, ab1, ab2), -_dot(W, b, ac0, ac1, ac2)
     if d3 >= 0.0 and d4 <= d3:
-        v[:] = W[b]
-        idx[0] = b
-        return 1
+        return _at_vertex(W, b, v, idx)
     vc = d1 * d4 - d3 * d2
     if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
-        t = d1 / (d1 - d3)
-        v[0], v[1], v[2] = W[a, 0] + t * ab0, W[a, 1] + t * ab1, W[a, 2] + t * ab2
-        idx[0], idx[1] = a, b
-        return 2
+        return _on_edge(W, a, b, d1 / (d1 - d3), v, idx)
     d5, d6 = -_dot(W, c, ab0, ab1, ab2), -_dot(W, c, ac0, ac1, ac2)
     if d6 >= 0.0 and d5 <= d6:
-        v[:] = W[c]
-        idx[0] = c
-        return 1
+        return _at_vertex(W, c, v, idx)
     vb = d5 * d2 - d1 * d6
     if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
-        t = d2 / (d2 - d6)
-        v[0], v[1], v[2] = W[a, 0] + t * ac0, W[a, 1] + t * ac1, W[a, 2] + t * ac2
-        idx[0], idx[1] = a, c
-        return 2
+        return _on_edge(W, a, c, d2 / (d2 - d6), v, idx)
     va = d3 * d6 - d5 * d4
     if va <= 0.0 and d4 - d3 >= 0.0 and d5 - d6 >= 0.0:
-        t = (d4 - d3) / ((d4 - d3) + (d5 - d6))
-        for k in range(3):
-            v[k] = W[b, k] + t * (W[c, k] - W[b, k])
-        idx[0], idx[1] = b, c
-        return 2
+        return _on_edge(W, b, c, (d4 - d3) / ((d4 - d3) + (d5 - d6)), v, idx)
     denom = 1.0 / (va + vb + vc)
     s, t = vb * denom, vc * denom
     v[0], v[1], v[2] = W[a, 0] + s * ab0 + t * ac0, W[a, 1] + s * ab1 + t * ac1, W[a, 2] + s * ab2 + t * ac2

@@ -297,25 +297,6 @@ def pair_distance(shapes: ShapeSet, p: int, poses: FloatArray) -> float:
 
 
 @entry
-def distances(q: FloatArray, shapes: ShapeSet) -> FloatArray:
-    """The lower bound of :func:`pair_distance` for every pair at a configuration.
-
-    Args:
-        q: the configuration (n,) float64 [m, rad].
-        shapes: the shape set.
-
-    Returns:
-        (Pp,) [m], one per pair of ``shapes.pairs``.
-    """
-    poses = np.empty((shapes.parent.shape[0], 3, 4))
-    body_placements(q, shapes, poses)
-    out = np.empty(shapes.pairs.shape[0])
-    for p in range(shapes.pairs.shape[0]):
-        out[p] = pair_distance(shapes, p, poses)
-    return out
-
-
-@entry
 def world_placements(q: FloatArray, shapes: ShapeSet) -> FloatArray:
     """:func:`body_placements` for Python callers.
 
@@ -329,3 +310,21 @@ def world_placements(q: FloatArray, shapes: ShapeSet) -> FloatArray:
     poses = np.empty((shapes.parent.shape[0], 3, 4))
     body_placements(q, shapes, poses)
     return poses
+
+
+@entry
+def distances(q: FloatArray, shapes: ShapeSet) -> FloatArray:
+    """The lower bound of :func:`pair_distance` for every pair at a configuration.
+
+    Args:
+        q: the configuration (n,) float64 [m, rad].
+        shapes: the shape set.
+
+    Returns:
+        (Pp,) [m], one per pair of ``shapes.pairs``.
+    """
+    poses = world_placements(q, shapes)
+    out = np.empty(shapes.pairs.shape[0])
+    for p in range(shapes.pairs.shape[0]):
+        out[p] = pair_distance(shapes, p, poses)
+    return out
