@@ -350,8 +350,10 @@ def cmd_workspace(args: argparse.Namespace) -> int:
 
     robot = robot_from_args(args)
     with option_terms():  # the run's checks of the same names: obstacles with collisions all only
-        RunConfig(collisions=args.collisions, obstacles=args.obstacles)
-        checker = build_checker(args.collisions, robot, args.obstacles)
+        section = RunConfig(
+            collisions=args.collisions, obstacles=args.obstacles, collision_backend=args.collision_backend
+        ).collisions
+        checker = build_checker(args.collisions, robot, args.obstacles, backend=section["backend"])
     t0 = time.perf_counter()
     points = motor_babbling(robot, args.samples, rng=args.seed, checker=checker)
     shape = alpha_volume(points, args.alpha_radius)

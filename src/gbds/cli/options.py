@@ -17,6 +17,7 @@ import numpy as np
 
 from gbds.cli.values import floats, locks, names, number, whole
 from gbds.exceptions import InvalidInput
+from gbds.robot.collision_backends import COLLISION_BACKENDS
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
 from gbds.robot.task_space import DEFAULT_ORIENTATION_SCALE
@@ -179,8 +180,8 @@ def add_robot_options(p: argparse.ArgumentParser, optional: bool = False) -> Non
 
 
 def add_collision_options(p: argparse.ArgumentParser, what: str, default: str | None = None) -> None:
-    """``--collisions`` and ``--obstacles``: the mode and file of RunConfig's collision section
-    (docs/collisions.md).
+    """``--collisions``, ``--obstacles`` and ``--collision-backend``: the mode, file and backend of
+    RunConfig's collision section (docs/collisions.md).
 
     Args:
         p: the command's parser.
@@ -195,6 +196,12 @@ def add_collision_options(p: argparse.ArgumentParser, what: str, default: str | 
         f"(default {DEFAULT_COLLISIONS['mode']})",
     )
     _add_obstacles_option(p, "collisions all: the obstacles file (obstacles and floor, JSON)")
+    p.add_argument(
+        "--collision-backend",
+        choices=COLLISION_BACKENDS.names(),
+        help="the collision checks' backend: geometric (conservative shapes, compiled) or coal (the URDF's "
+        f"exact geometry) (default {DEFAULT_COLLISIONS['backend']})",
+    )
 
 
 def add_scene_options(p: argparse.ArgumentParser) -> None:

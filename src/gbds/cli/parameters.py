@@ -21,7 +21,7 @@ from gbds.exceptions import GbdsWarning, InvalidInput
 from gbds.runs.config import RunConfig, flat_names
 from gbds.runs.context import RESOLVED
 from gbds.runs.fields import annotation_kinds
-from gbds.runs.sections import EXPLORER, LEARNER, ROLES, Role, configured, resolved_defaults
+from gbds.runs.sections import EXPLORER, FLAT_KEYS, LEARNER, ROLES, Role, configured, resolved_defaults
 
 __all__ = ["RUN_HELP", "add_choice_options", "add_parameter_options", "run_default", "typed_options"]
 
@@ -144,7 +144,7 @@ def add_parameter_options(group: argparse._ArgumentGroup, components: dict[str, 
         for name in components[role.section]:
             for parameter in configured(role, name).values():
                 takers.setdefault(parameter.name, []).append((role, name, parameter))
-    taken = set(inspect.signature(RunConfig).parameters) | {"method", "obstacles"}
+    taken = set(inspect.signature(RunConfig).parameters) | set(FLAT_KEYS)
     for name, of in takers.items():
         if name not in taken:
             group.add_argument(f"--{name.replace('_', '-')}", type=_convert(of[0][2]), help=_help(of))

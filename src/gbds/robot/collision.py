@@ -10,12 +10,17 @@ A backend is a class built as ``Backend(robot, mode, obstacles, matrix, **parame
 keywords (:data:`BACKEND_ARGUMENTS`) are every backend's, the others its own, each with a default. What it
 returns from :meth:`CollisionChecker.parameters`, with its matrix and its obstacles, is what a run folder
 keeps (:mod:`gbds.runs.collisions`) and passes back to rebuild the same checks when the run resumes.
+
+A backend whose checks are numba code may also ship them as :class:`CollisionKernels` (a
+:class:`KernelChecker`): the compiled exploration loop (:mod:`gbds.runs._block`) then calls its cut kernel
+inside its blocks, where the generic loop calls :meth:`CollisionChecker.last_free_unchecked` and
+:meth:`CollisionChecker.in_collision_unchecked`; the kernel must do what those two calls do, bit for bit.
 """
 
 from __future__ import annotations
 
 import hashlib
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -26,7 +31,15 @@ from gbds.robot.collision_matrix import CollisionMatrix
 from gbds.robot.model import Robot
 from gbds.robot.obstacles import Obstacles
 
-__all__ = ["BACKEND_ARGUMENTS", "MODES", "CollisionChecker", "checked_scene", "scene_digest"]
+__all__ = [
+    "BACKEND_ARGUMENTS",
+    "MODES",
+    "CollisionChecker",
+    "CollisionKernels",
+    "KernelChecker",
+    "checked_scene",
+    "scene_digest",
+]
 
 #: What a backend checks: the robot against itself, or also against the obstacles and the floor.
 MODES = ("self", "all")
@@ -164,6 +177,31 @@ class CollisionChecker(Protocol):
         Returns:
             As :meth:`last_free`'s; q_plus a new array.
         """
+        ...
+
+
+class CollisionKernels(NamedTuple):
+    """A backend's checks as a numba kernel over its arrays, for the compiled exploration loop.
+
+    Attributes:
+        cut: ``(arrays, q_prev, q) -> cut``: the loop's collision cut (:func:`gbds.runs.loop._cut`):
+            replaces the command q (n,) [m, rad] in place by the executed posture q+ reached from the
+            last one, q_prev (n,), and says whether the command was cut short. A module-level numba
+            function (the compiled loop imports it by name to cache its block).
+        arrays: what ``cut`` reads (a tuple of arrays numba takes as it is).
+    """
+
+    cut: Any
+    arrays: Any
+
+
+@runtime_checkable
+class KernelChecker(CollisionChecker, Protocol):
+    """A :class:`CollisionChecker` that also ships its checks as kernels (the compiled loop runs them)."""
+
+    @property
+    def kernels(self) -> CollisionKernels:
+        """The cut kernel and its arrays, the same answers as the loop's generic cut."""
         ...
 
 

@@ -1,7 +1,8 @@
 """The compiled exploration loop's kernel: whole blocks of samples in one call.
 
 One sample is the generic loop's (:meth:`gbds.runs.loop.Loop.run`), operation by operation: the
-explorer's proposal (its own propose kernel, passed in), g(x*) and the noise or the return home, FK with
+explorer's proposal (its own propose kernel, passed in), g(x*) and the noise or the return home, the
+collision cut of the command (the checker's kernel, passed in: :func:`no_collisions` without checks), FK with
 Pinocchio's operations (:mod:`gbds.robot.exact_chain`), the sample weight, the learner's update
 (:mod:`gbds.learning.compiled`), the explorer's observation; the sample's row is written into the block's
 buffers. One kernel serves every explorer that ships kernels: :mod:`gbds.runs._compiled` binds it to an
@@ -17,8 +18,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from gbds._numba import higher_order
+from gbds._numba import helper, higher_order
 from gbds._typing import FloatArray, IntArray
+from gbds.exploration.explorer import EVENT_CUT
 from gbds.exploration.kernel_explorer import NEED_ROOM
 from gbds.learning.compiled import (
     INSERTED_NEW_CELL,
@@ -49,6 +51,21 @@ TaskArrays = tuple[int, IntArray, int, FloatArray, float]
 Oracle = tuple[ExactChain, FloatArray, TaskArrays, FloatArray, FloatArray]
 
 
+@helper
+def no_collisions(c: Any, q_prev: FloatArray, q: FloatArray) -> bool:
+    """The collision kernel of a loop without collision checks: every command is executed as it is.
+
+    Args:
+        c: unused (a collision kernel's arrays).
+        q_prev: the last executed posture (n,) [m, rad].
+        q: the command (n,) [m, rad], left as it is.
+
+    Returns:
+        False: never cut.
+    """
+    return False
+
+
 @higher_order
 def block(
     i0: int,
@@ -65,6 +82,8 @@ def block(
     observe: Any,
     a: Any,
     rng: np.random.Generator,
+    collide: Any,
+    c: Any,
 ) -> tuple[int, int, int, FloatArray, int, int]:
     """Samples i0 .. i1 - 1 of a block, the explorer's kernels (its ``kernels``) over its arrays.
 
@@ -83,6 +102,9 @@ def block(
         observe: the explorer's observe kernel.
         a: the explorer's arrays, updated.
         rng: the explorer's generator.
+        collide: the collision kernel ``(c, q_prev, q) -> cut``: replaces the command q by the executed
+            posture q+ (the loop's :func:`gbds.runs.loop._cut`, the checker's kernel).
+        c: its arrays.
 
     Returns:
         (the row reached, P, cells, the noise's normals, a status: DONE, NEED_ROOM (row not started),
@@ -102,10 +124,13 @@ def block(
         if home_frac < 0.0:  # REACH
             work = llm_predict(x_star, q, m, P, cells, work)
             normals = noise_perturb(q, x_star, e, normals, noise_rng)
-            LQ[2, :] = q
         else:
             for j in range(q.shape[0]):
                 q[j] = LQ[2, j] + home_frac * (LQ[0, j] - LQ[2, j])
+        if collide(c, LQ[1], q):
+            event |= EVENT_CUT
+        if home_frac < 0.0:  # a return home starts from the last executed reach
+            LQ[2, :] = q
         exact_task_vector(q, o[0], o[1], o[2], scratch, x)  # Robot.fk's task vector: the same bits
         w = sample_weight(x_star, LX[1], x, LX[0], q, LQ[1], o[3], o[4][0])
         code, work = llm_update(x, q, w, m, P, cells, work)

@@ -30,9 +30,9 @@ from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.learning.model import InverseModel
 from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import unit_scale
-from gbds.robot.collision import CollisionChecker
+from gbds.robot.collision import CollisionChecker, KernelChecker
 from gbds.robot.model import Robot
-from gbds.runs._block import DONE, EXPLORER_ERROR, Buffers, block
+from gbds.runs._block import DONE, EXPLORER_ERROR, Buffers, block, no_collisions
 from gbds.runs.config import RunConfig
 
 __all__ = ["SAMPLES_PER_CALL", "CompiledPath", "Loop", "block_for"]
@@ -44,20 +44,21 @@ SAMPLES_PER_CALL = 4096
 
 #: The module that binds the block kernel to one explorer's kernels: a file of its own, so that numba
 #: caches the bound kernel (its cache is filed by source file) under plain argument types.
-_BINDING = '''"""The compiled loop's block for the kernels {propose} and {observe} (written by gbds)."""
+_BINDING = '''"""The compiled loop's block for {propose}, {observe} and {collide} (written by gbds)."""
 # sources: {sources}
 
 from gbds._numba import entry
 from gbds.runs._block import block
 from {propose_module} import {propose_name} as propose
 from {observe_module} import {observe_name} as observe
+from {collide_module} import {collide_name} as collide
 
 
 @entry
-def bound(i0, i1, b, s, o, m, P, cells, e, noise_rng, a, rng):
-    return block(i0, i1, b, s, o, m, P, cells, e, noise_rng, propose, observe, a, rng)
+def bound(i0, i1, b, s, o, m, P, cells, e, noise_rng, a, rng, c):
+    return block(i0, i1, b, s, o, m, P, cells, e, noise_rng, propose, observe, a, rng, collide, c)
 '''
-_bound: dict[tuple[Any, Any], Any] = {}
+_bound: dict[tuple[Any, Any, Any], Any] = {}
 
 
 def _importable(kernel: Any) -> tuple[str, str] | None:
@@ -81,15 +82,16 @@ def _sources(modules: tuple[str, ...]) -> str:
     return h.hexdigest()[:16]
 
 
-def _bound_uncached(propose: Any, observe: Any) -> Any:
-    def bound(i0, i1, b, s, o, m, P, cells, e, noise_rng, a, rng):  # type: ignore[no-untyped-def]
-        return block(i0, i1, b, s, o, m, P, cells, e, noise_rng, propose, observe, a, rng)
+def _bound_uncached(propose: Any, observe: Any, collide: Any) -> Any:
+    def bound(i0, i1, b, s, o, m, P, cells, e, noise_rng, a, rng, c):  # type: ignore[no-untyped-def]
+        return block(i0, i1, b, s, o, m, P, cells, e, noise_rng, propose, observe, a, rng, collide, c)
 
     return numba.njit(nogil=True)(bound)
 
 
-def block_for(kernels: ExplorerKernels) -> Any:
-    """The block kernel bound to an explorer's kernels, compiled once and cached by numba across processes.
+def block_for(kernels: ExplorerKernels, collide: Any = no_collisions) -> Any:
+    """The block kernel bound to an explorer's kernels and a collision kernel, compiled once and cached by
+    numba across processes.
 
     The binding is a small module written to gbds's kernel cache (``cache_folder("kernels")``), named by
     its text, that imports the two kernels by name; kernels that cannot be imported by name (a script's
@@ -98,31 +100,35 @@ def block_for(kernels: ExplorerKernels) -> Any:
 
     Args:
         kernels: the explorer's kernels.
+        collide: the collision kernel (:func:`~gbds.runs._block.no_collisions` without checks).
 
     Returns:
-        ``bound(i0, i1, b, s, o, m, P, cells, e, noise_rng, arrays, rng)``, as :func:`~gbds.runs._block.block`
-        without the kernels.
+        ``bound(i0, i1, b, s, o, m, P, cells, e, noise_rng, arrays, rng, c)``, as
+        :func:`~gbds.runs._block.block` without the kernels.
     """
-    key = (kernels.propose, kernels.observe)
+    key = (kernels.propose, kernels.observe, collide)
     if key not in _bound:
         _bound[key] = _bound_in_file(*key) or _bound_uncached(*key)
     return _bound[key]
 
 
-def _bound_in_file(propose: Any, observe: Any) -> Any:
+def _bound_in_file(propose: Any, observe: Any, collide: Any = no_collisions) -> Any:
     """:func:`block_for`'s cached binding, or None where the kernels or the cache folder do not allow one."""
-    names = _importable(propose), _importable(observe)
-    if names[0] is None or names[1] is None:
+    names = _importable(propose), _importable(observe), _importable(collide)
+    if names[0] is None or names[1] is None or names[2] is None:
         return None
-    (pm, pn), (om, on) = names[0], names[1]
+    (pm, pn), (om, on), (cm, cn) = names[0], names[1], names[2]
     text = _BINDING.format(
         propose=f"{pm}.{pn}",
         observe=f"{om}.{on}",
-        sources=_sources((pm, om)),
+        collide=f"{cm}.{cn}",
+        sources=_sources((pm, om, cm)),
         propose_module=pm,
         propose_name=pn,
         observe_module=om,
         observe_name=on,
+        collide_module=cm,
+        collide_name=cn,
     )
     name = "gbds_block_" + hashlib.sha256(text.encode()).hexdigest()[:16]
     folder = cache_folder("kernels")
@@ -174,6 +180,9 @@ class CompiledPath:
         scale = unit_scale([j.type for j in robot.joints], loop.config.prismatic_scale)
         task = robot.task_space.kernel_arguments
         self.oracle = (chain, robot.tip_rotation, task, scale, np.array([loop.config.eff_max]))
+        checks = loop.checker.kernels if isinstance(loop.checker, KernelChecker) else None
+        self.collide: Any = no_collisions if checks is None else checks.cut
+        self.collisions: Any = np.zeros(0) if checks is None else checks.arrays
 
     @staticmethod
     def unfit(loop: Loop) -> str | None:
@@ -185,12 +194,13 @@ class CompiledPath:
         Returns:
             None for the local linear map, the exploratory noise, an explorer whose algorithm is its
             kernels (a :class:`~gbds.exploration.kernel_explorer.KernelExplorer` that overrides neither
-            ``propose`` nor ``observe``) and a robot with an exact chain, without collision checks; else
-            which part keeps the loop generic, and why, in a few words.
+            ``propose`` nor ``observe``), a robot with an exact chain, and no collision checks or a backend
+            that ships its kernels (a :class:`~gbds.robot.collision.KernelChecker`); else which part keeps
+            the loop generic, and why, in a few words.
         """
         explorer = type(loop.explorer)
-        if loop.checker is not None:
-            return "the collision checks call coal for each command"
+        if loop.checker is not None and not isinstance(loop.checker, KernelChecker):
+            return f"the collision backend {type(loop.checker).__name__} ships no kernels"
         if not isinstance(loop.explorer, KernelExplorer):
             return f"the explorer {explorer.__name__} ships no kernels"
         if explorer.propose is not KernelExplorer.propose or explorer.observe is not KernelExplorer.observe:
@@ -219,7 +229,7 @@ class CompiledPath:
         )
         learner, noise, explorer = loop.learner, loop.noise, loop.explorer
         assert isinstance(learner, LocalLinearMap) and isinstance(explorer, KernelExplorer)
-        bound = block_for(explorer.kernels)
+        bound = block_for(explorer.kernels, self.collide)
         while True:
             stop = min(i1, i0 + SAMPLES_PER_CALL)
             learner.reserve(stop - i0)
@@ -227,7 +237,7 @@ class CompiledPath:
             e = noise.kernel_arrays()
             a, rng = explorer.arrays, explorer.rng
             i, P, cells, normals, status, code = bound(
-                i0, stop, b, s, self.oracle, m, P, cells, e, noise.rng, a, rng
+                i0, stop, b, s, self.oracle, m, P, cells, e, noise.rng, a, rng, self.collisions
             )
             learner.set_counts(P, cells)
             noise.set_draws(normals, int(e[5][0]))

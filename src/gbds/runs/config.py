@@ -34,7 +34,16 @@ from gbds.robot.spec import load_robot_spec
 from gbds.runs.collisions import COLLISIONS, build_checker
 from gbds.runs.context import RunContext, TargetSets, construct
 from gbds.runs.fields import check_fields
-from gbds.runs.sections import EXPLORER, LEARNER, flat_values, is_flat, own_targets, parameter_names, sections
+from gbds.runs.sections import (
+    EXPLORER,
+    FLAT_KEYS,
+    LEARNER,
+    flat_values,
+    is_flat,
+    own_targets,
+    parameter_names,
+    sections,
+)
 from gbds.runs.sizes import bytes_per_sample, estimate_bytes
 
 __all__ = [
@@ -89,7 +98,8 @@ class RunConfig:
             "obstacles": FILE}``, or the mode alone, one of :data:`COLLISIONS`; "none" keeps the paper's
             protocol, which ignores collisions; "all" needs the obstacles file (the run keeps a copy).
         flat: the flat spelling of the sections (``method="gb"``, ``steps=4``, ``radius=0.04``,
-            ``obstacles=FILE``), mapped onto them by :func:`~gbds.runs.sections.sections`.
+            ``obstacles=FILE``, ``collision_backend="geometric"``), mapped onto them by
+            :func:`~gbds.runs.sections.sections`.
 
     The sections are completed with every default of their components when the config is made (a radius
     None: the map's default for the robot's task space), so ``config.json`` holds every number. Each
@@ -212,7 +222,7 @@ def flat_names() -> list[str]:
         The names, the fields first.
     """
     own = [n for n in inspect.signature(RunConfig).parameters if n != "flat"]
-    return own + sorted(parameter_names() | {"method", "obstacles"} - set(own))
+    return own + sorted(parameter_names() | set(FLAT_KEYS) - set(own))
 
 
 def method_names() -> list[str]:

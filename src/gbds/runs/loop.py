@@ -62,7 +62,8 @@ class Loop:
         compiled: run the samples in compiled blocks when every part ships kernels
             (:mod:`gbds.runs._compiled`; the same samples bit for bit); False forces the generic loop,
             which any :class:`~gbds.exploration.explorer.Explorer` and
-            :class:`~gbds.learning.model.InverseModel` take. With collision checks the loop is generic.
+            :class:`~gbds.learning.model.InverseModel` take. With collision checks the loop is compiled
+            only with a backend that ships kernels (:class:`~gbds.robot.collision.KernelChecker`).
     """
 
     def __init__(self, components: Components, compiled: bool = True) -> None:
@@ -253,7 +254,8 @@ def _cut(checker: CollisionChecker, q_prev: FloatArray, q: FloatArray) -> bool:
     q_prev, the last outcome, is free: the segment's start needs no check. The run stores postures as
     float32, and the bisection's q+ may lie within 1e-7 rad of the contact, which rounding can cross
     (3 of 2x10^4 COMAN samples): q+ is kept as float32 rounds it, checked, and where that collides the
-    robot stays at q_prev.
+    robot stays at q_prev. A backend's cut kernel (:class:`~gbds.robot.collision.CollisionKernels`) does
+    the same in the compiled loop.
     """
     q_plus, _, cut = checker.last_free_unchecked(q_prev, q)
     if cut:

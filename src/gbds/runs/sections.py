@@ -37,6 +37,7 @@ from gbds.runs.fields import check_collisions, check_text, check_value
 __all__ = [
     "DEFAULT_COLLISIONS",
     "EXPLORER",
+    "FLAT_KEYS",
     "LEARNER",
     "ROLES",
     "Role",
@@ -80,6 +81,11 @@ DEFAULT_COLLISIONS: dict[str, Any] = {
     "mode": COLLISIONS[0],
     "obstacles": None,
 }
+
+
+#: The flat keywords that are no component's parameter: the explorer's method, and the collision section's
+#: obstacles file and backend.
+FLAT_KEYS = ("method", "obstacles", "collision_backend")
 
 
 def configured(role: Role, name: str) -> dict[str, Parameter]:
@@ -186,7 +192,7 @@ def _put(section: dict[str, Any], name: str, value: Any) -> None:
 
 
 def _unknown(name: str, known: set[str]) -> InvalidInput:
-    close = difflib.get_close_matches(name, sorted(known | {"method", "obstacles"}), n=1, cutoff=0.7)
+    close = difflib.get_close_matches(name, sorted(known | set(FLAT_KEYS)), n=1, cutoff=0.7)
     hint = f"; did you mean {close[0]!r}?" if close else ""
     return InvalidInput(f"unknown run option {name!r}{hint}")
 
@@ -219,8 +225,9 @@ def _warn_ignored(name: str, value: Any, chosen: Mapping[str, str]) -> None:
     )
 
 
-def _collisions(given: object, obstacles: Any) -> dict[str, Any]:
-    """The collision section: given as a mode ("self"), an object of its entries, or nothing."""
+def _collisions(given: object, obstacles: Any, backend: Any) -> dict[str, Any]:
+    """The collision section: given as a mode ("self"), an object of its entries, or nothing; the flat
+    ``obstacles`` and ``collision_backend`` (None: not given) put into it."""
     section: dict[str, Any]
     if given is None:
         section = {}
@@ -235,6 +242,8 @@ def _collisions(given: object, obstacles: Any) -> dict[str, Any]:
         raise InvalidInput(f"collisions has no entry {unknown[0]!r}; valid: {', '.join(DEFAULT_COLLISIONS)}")
     if obstacles is not None:
         _put(section, "obstacles", str(obstacles) if isinstance(obstacles, Path) else obstacles)
+    if backend is not None:
+        _put(section, "backend", backend)
     return check_collisions({**DEFAULT_COLLISIONS, **section})
 
 
@@ -247,14 +256,14 @@ def sections(
         explorer: the explorer section (an object, or the method's name alone; None: the defaults).
         learner: the learner section (an object, or the kind's name alone; None: the defaults).
         collisions: the collision section (an object, or the mode alone; None: the defaults).
-        flat: the flat keywords: ``method``, ``obstacles`` and any component's parameters.
+        flat: the flat keywords: :data:`FLAT_KEYS` and any component's parameters.
         task_axes: the robot's task axes.
 
     Returns:
         The sections by name (``explorer``, ``learner``, ``collisions``).
     """
     given = {EXPLORER.section: _given(EXPLORER, explorer), LEARNER.section: _given(LEARNER, learner)}
-    rest = {k: v for k, v in flat.items() if k not in ("method", "obstacles")}
+    rest = {k: v for k, v in flat.items() if k not in FLAT_KEYS}
     if "method" in flat:
         _put(given[EXPLORER.section], EXPLORER.key, flat["method"])
     chosen = {r.section: check_text(given[r.section].get(r.key, r.default), r.key) for r in ROLES}
@@ -267,7 +276,7 @@ def sections(
         for role in takers:
             _put(given[role.section], name, value)
     out = {r.section: complete(r, given[r.section], task_axes) for r in ROLES}
-    out["collisions"] = _collisions(collisions, flat.get("obstacles"))
+    out["collisions"] = _collisions(collisions, flat.get("obstacles"), flat.get("collision_backend"))
     return out
 
 
@@ -278,8 +287,8 @@ def flat_values(config_sections: Mapping[str, Mapping[str, Any]]) -> dict[str, A
         config_sections: the complete sections by name.
 
     Returns:
-        ``method``, ``learner`` (the learner's kind), ``collisions`` (the mode), ``obstacles`` and each
-        component's parameters (an explorer's first, where both take one).
+        ``method``, ``learner`` (the learner's kind), ``collisions`` (the mode), ``obstacles``,
+        ``collision_backend`` and each component's parameters (an explorer's first, where both take one).
     """
     explorer, learner = config_sections[EXPLORER.section], config_sections[LEARNER.section]
     collisions = config_sections["collisions"]
@@ -291,6 +300,7 @@ def flat_values(config_sections: Mapping[str, Mapping[str, Any]]) -> dict[str, A
         "learner": learner[LEARNER.key],
         "collisions": collisions["mode"],
         "obstacles": collisions["obstacles"],
+        "collision_backend": collisions["backend"],
     }
 
 
