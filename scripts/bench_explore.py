@@ -1,10 +1,12 @@
 """Benchmark of the exploration loop: samples per second with learning on a robot, for each method.
 
 Run: ``python scripts/bench_explore.py [--robot coman] [--samples 100000] [--methods ds,active,gb]
-[--path both] [--collisions self] [--task-axes xyz,pose]``; a task space written ``SPACE@C`` (``pose@2``)
+[--path both] [--collisions self] [--collision-backend geometric] [--task-axes xyz,pose]``; a task space
+written ``SPACE@C`` (``pose@2``)
 runs the local linear map with the neighbour cutoff C [d] instead of its default for SPACE.
 Reports each method's throughput on the compiled path, the generic (per-sample Python) path or both (and,
-with ``--collisions``, with collision checks on, which take the generic loop), its
+with ``--collisions``, with collision checks on: compiled with a backend that ships kernels, the geometric
+one, generic with coal), its
 cost per sample as a ratio to a bare Pinocchio FK call (forwardKinematics + updateFramePlacement) measured
 in each round beside it, and each row's throughput relative to the first. Methods, paths and the FK call
 are measured in interleaved rounds so that a busy machine slows all of them alike; the best round counts.
@@ -25,6 +27,7 @@ from typing import Any
 import pinocchio as pin
 
 from gbds import LocalLinearMap, RunConfig, explore, load_robot
+from gbds.robot.collision_backends import DEFAULT_BACKEND
 from gbds.runs.collisions import build_checker
 
 
@@ -41,6 +44,11 @@ def main() -> None:
     )
     parser.add_argument("--obstacles", help="the obstacles file of --collisions all")
     parser.add_argument(
+        "--collision-backend",
+        default=DEFAULT_BACKEND,
+        help=f"the backend of --collisions ({DEFAULT_BACKEND})",
+    )
+    parser.add_argument(
         "--task-axes",
         default="xyz",
         help="comma-separated task spaces to measure each method in (e.g. xyz,pose: pose against position); "
@@ -50,7 +58,7 @@ def main() -> None:
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     paths = ["compiled", "generic"] if args.path == "both" else [args.path]
     if args.collisions:
-        paths.append(args.collisions)  # with collision checks the loop is generic
+        paths.append(args.collisions)  # compiled where the backend ships kernels
     spaces = [a.strip() for a in args.task_axes.split(",") if a.strip()]
     rows = [(m, p, a) for a in spaces for m in methods for p in paths]
 
@@ -58,7 +66,9 @@ def main() -> None:
     robot = robots[spaces[0]]
     checks: dict[str, Any] = {}
     if args.collisions:  # built once, as gbds explore builds it; its matrix is sampled outside the timing
-        checks = {"checker": build_checker(args.collisions, robot, args.obstacles)}
+        checks = {
+            "checker": build_checker(args.collisions, robot, args.obstacles, backend=args.collision_backend)
+        }
 
     def run(method: str, path: str, space: str, samples: int) -> Any:
         axes, _, cutoff = space.partition("@")
@@ -70,6 +80,7 @@ def main() -> None:
             eval_every=samples,
             collisions=path if path == args.collisions else "none",
             obstacles=args.obstacles if path == args.collisions else None,
+            collision_backend=args.collision_backend,
         )
         extra = checks if path == args.collisions else {}
         robot = robots[space]
@@ -82,7 +93,7 @@ def main() -> None:
                 config.learner["learning_rate"],
                 cutoff=float(cutoff),
             )
-        return explore(config, robot=robot, learner=learner, compiled=path == "compiled", **extra)
+        return explore(config, robot=robot, learner=learner, compiled=path != "generic", **extra)
 
     for method, path, axes in rows:  # compile (numba) outside the timing
         run(method, path, axes, 2000)

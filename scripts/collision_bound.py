@@ -1,7 +1,14 @@
 """Ceiling experiment of the collision cost floor (issue 14): what collision-aware exploration costs at least.
 
-Run: ``python scripts/collision_bound.py [--robots coman,panda] [--method ds] [--samples 20000]``.
-In one process, for each robot and on the same run, it times
+Run: ``python scripts/collision_bound.py [--robots coman,panda] [--method ds] [--samples 20000]
+[--backend geometric [--seeds 0,1] [--segments 9000] [--obstacles FILE]]``.
+With ``--backend geometric`` it measures the geometric backend (issue 26) instead, against the exact
+check: Direction Sampling runs with ``--collisions self`` (``all`` with ``--obstacles``) on the compiled
+path, one per seed; their saved postures checked by coal (every posture as stored); the first
+``--segments`` executed segments (q+_{t-1}, q+_t) swept by coal every 2 mrad (a contact there is a miss);
+the fraction of uniform postures free by coal that the backend refuses; the cost of its cut a command
+(in the kernel, on the recorded segments) and of one coal check of a saved q+, against the loop's.
+Otherwise, in one process, for each robot and on the same run, it times
 
 - (a) the compiled loop, collisions off (the floor's baseline), and the generic (per-sample Python) loop
   that collision checks take;
@@ -40,20 +47,28 @@ import os
 for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(var, "1")
 
+import tempfile
 import time
 import warnings
 from collections.abc import Callable
-from typing import Any
+from pathlib import Path
+from typing import Any, Literal
 
 import coal
+import numba
 import numpy as np
 import pinocchio as pin
 
 from gbds import RunConfig, explore, load_robot
 from gbds._typing import FloatArray
+from gbds.exploration.explorer import EVENT_CUT
+from gbds.robot._advance_kernels import Advance, advance
 from gbds.robot.collision_coal import DEFAULT_STEP, CoalBackend
+from gbds.robot.collision_geometric import GeometricBackend
 from gbds.robot.geometry import collision_data
 from gbds.robot.model import Robot
+from gbds.robot.obstacles import load_obstacles
+from gbds.runs.folder import RunFolder
 
 FLOORS = {"coman": 0.5, "panda": 0.1}
 #: coal's broad phases as Pinocchio wraps them (DynamicAABBTreeArray is left out: it misses contacts).
@@ -266,6 +281,85 @@ def bound(name: str, method: str, samples: int, rounds: int, seed: int) -> None:
     print()
 
 
+#: The judge's sweep of the geometric backend's segments [rad, m].
+FINE = 0.002
+
+
+@numba.njit(cache=True)
+def _advance_all(g: Advance, starts: FloatArray, ends: FloatArray) -> int:
+    """The advancement of every segment (starts[i] -> ends[i]) in one kernel: the cut count."""
+    out = np.empty(starts.shape[1])
+    cut = 0
+    for i in range(starts.shape[0]):
+        cut += advance(g, starts[i], ends[i], out)[1]
+    return cut
+
+
+def geometric(name: str, samples: int, seeds: list[int], segments: int, obstacles: str | None) -> None:
+    """Measure and print the geometric backend's rows (the module's docstring) for one robot."""
+    robot = load_robot(name)
+    mode: Literal["self", "all"] = "all" if obstacles else "self"
+    scene = load_obstacles(obstacles) if obstacles else None
+    coal_checker = CoalBackend(robot, mode, scene)
+    checker = GeometricBackend(robot, mode, scene, coal_checker.matrix)
+    print(
+        f"{name}, collisions {mode}, geometric backend {checker.parameters()}, "
+        f"{len(checker.shapes.pairs)} pairs"
+    )
+    for seed in seeds:
+        config = RunConfig(
+            robot={"spec": name},
+            method="ds",
+            samples=samples,
+            seed=seed,
+            eval_every=samples,
+            collisions=mode,
+            obstacles=obstacles,
+            collision_backend="geometric",
+        )
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.process_time()
+            result = explore(config, out=Path(tmp) / "run", robot=robot, checker=checker)
+            loop_us = (time.process_time() - t0) / samples * 1e6
+            with RunFolder.open(Path(tmp) / "run") as run:
+                saved = run.samples()
+                Q = np.asarray(saved["q"], dtype=np.float64)
+                cut = (saved["event"] & EVENT_CUT) != 0
+        t0 = time.process_time()
+        hits = coal_checker.in_collision_batch(Q)
+        check_us = (time.process_time() - t0) / len(Q) * 1e6
+        print(
+            f"  seed {seed}: {hits.sum()} of {len(Q)} saved postures collide by coal; {cut.mean():.3f} of "
+            "the "
+            f"commands cut; loop {loop_us:.1f} us a sample (CPU, with compiling the first time), one coal "
+            f"check of a saved q+ {check_us:.1f} us ({result.samples_per_second:,.0f} samples/s)"
+        )
+        if seed == seeds[0]:
+            starts, ends = Q[:segments], Q[1 : segments + 1]
+            _advance_all(checker.arrays, starts[:10], ends[:10])
+            t0 = time.process_time()
+            _advance_all(checker.arrays, starts, ends)
+            cost = (time.process_time() - t0) / len(starts) * 1e6
+            missed = sum(
+                bool(coal_checker.last_free(a, b, step=FINE)[2]) for a, b in zip(starts, ends, strict=True)
+            )
+            print(
+                f"  {len(starts)} executed segments: {missed} where coal's {FINE} rad sweep finds a "
+                "contact; "
+                f"the advancement {cost:.2f} us a segment (CPU, in the kernel)"
+            )
+    U = robot.sample(20_000, rng=0)
+    free = ~coal_checker.in_collision_batch(U)
+    refused = checker.in_collision_batch(U[free])
+    passed = int(np.count_nonzero(~checker.in_collision_batch(U[~free])))
+    print(
+        f"  uniform postures: {free.mean():.3f} free by coal; the backend refuses {refused.mean():.4f} of "
+        "those "
+        f"and passes {passed} that coal finds in collision"
+    )
+    print()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--robots", default="coman,panda")
@@ -273,10 +367,18 @@ def main() -> None:
     parser.add_argument("--samples", type=lambda v: int(float(v)), default=20_000)
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--backend", choices=("coal", "geometric"), default="coal")
+    parser.add_argument("--seeds", default="0,1", help="--backend geometric: the runs' seeds")
+    parser.add_argument("--segments", type=int, default=9000, help="--backend geometric: segments swept")
+    parser.add_argument("--obstacles", help="--backend geometric: explore with collisions all in this scene")
     args = parser.parse_args()
     warnings.simplefilter("ignore", DeprecationWarning)
     for name in [r.strip() for r in args.robots.split(",") if r.strip()]:
-        bound(name, args.method, args.samples, args.rounds, args.seed)
+        if args.backend == "geometric":
+            seeds = [int(s) for s in args.seeds.split(",")]
+            geometric(name, args.samples, seeds, args.segments, args.obstacles)
+        else:
+            bound(name, args.method, args.samples, args.rounds, args.seed)
 
 
 if __name__ == "__main__":

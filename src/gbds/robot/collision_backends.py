@@ -10,12 +10,14 @@ from __future__ import annotations
 from gbds._registry import Registry
 from gbds.robot.collision import CollisionChecker
 from gbds.robot.collision_coal import CoalBackend
+from gbds.robot.collision_geometric import GeometricBackend
 
 __all__ = ["COLLISION_BACKENDS", "DEFAULT_BACKEND"]
 
 #: The collision backends by name.
 COLLISION_BACKENDS: Registry[CollisionChecker] = Registry("collision backend")
 COLLISION_BACKENDS.register("coal", CoalBackend)
+COLLISION_BACKENDS.register("geometric", GeometricBackend)
 
 #: The backend of a run that names none, and of every run folder written before backends had names.
 DEFAULT_BACKEND = "coal"

@@ -1,0 +1,241 @@
+"""The geometric collision backend: conservative shapes and conservative advancement, in compiled code.
+
+A :class:`GeometricBackend` (registered as ``"geometric"``) checks a robot on its
+:class:`~gbds.robot._shape_kernels.ShapeSet` (:func:`~gbds.robot.collision_shapes.shape_set`): the URDF's
+primitives as themselves, its meshes by a fitted sphere cover that holds every triangle, the obstacles
+and the floor; the pairs of the collision matrix (the one coal's backend samples), and in mode ``"all"``
+every moving shape against the scene. Every distance is a lower bound, so a posture it calls free is free
+(``in_collision``: a pair's bound <= 0). ``last_free`` moves along the segment by conservative advancement
+(:mod:`gbds.robot._advance_kernels`): the path to the posture it returns is certified free, and it stops
+before a pair's clearance falls below ``stop``. It ships its checks as kernels
+(:class:`~gbds.robot.collision.CollisionKernels`): the compiled exploration loop keeps its speed with
+collision checks on (docs/collisions.md).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from typing import Any, Literal
+
+import coal
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from gbds._typing import FloatArray
+from gbds._validation import as_matrix, as_vector, positive_float
+from gbds.exceptions import InvalidInput
+from gbds.robot._advance_kernels import Advance, advance_arrays, collides_batch, collision_cut, last_free
+from gbds.robot._shape_kernels import distances
+from gbds.robot.collision import CollisionKernels, checked_scene, scene_digest
+from gbds.robot.collision_matrix import DEFAULT_SAMPLES, CollisionMatrix, build_matrix
+from gbds.robot.collision_shapes import mesh_triangles, shape_set
+from gbds.robot.geometry import reduced_geometry
+from gbds.robot.model import Robot
+from gbds.robot.obstacles import Obstacles
+from gbds.robot.sphere_cover import DEFAULT_COVER_ERROR, DEFAULT_COVER_SPHERES, sphere_cover
+
+__all__ = ["DEFAULT_STOP", "GeometricBackend"]
+
+#: The clearance below which the advancement stops the robot [m]: 1 mm, the width of a contact sensor's
+#: dead band, far above the float32 rounding of a stored posture (1e-7 rad).
+DEFAULT_STOP = 1e-3
+
+
+class GeometricBackend:
+    """Collision checks of a robot's postures on conservative shapes, in compiled code, built once.
+
+    Args:
+        robot: the robot; its URDF's ``<collision>`` elements are the geometry.
+        mode: ``"self"`` (the robot against itself) or ``"all"`` (also the obstacles and the floor).
+        obstacles: the obstacles and the floor, for mode ``"all"``.
+        matrix: the collision matrix (e.g. read back from a run); None builds it by sampling (with coal,
+            as :class:`~gbds.robot.collision_coal.CoalBackend` does).
+        samples: random postures for a matrix built here.
+        seed: the seed of those postures.
+        stop: the stop clearance of :meth:`last_free` [m], > 0.
+        cover_error: the sphere cover's aim: how far a sphere may reach beyond its mesh's hull [m].
+        cover_spheres: the most spheres of one mesh's cover.
+
+    Raises:
+        InvalidInput: an unknown mode, obstacles in mode ``"self"``, an obstacle named like a link, or a
+            matrix whose links are not the robot's.
+        RobotFileError: a collision mesh cannot be read.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        mode: Literal["self", "all"] = "self",
+        obstacles: Obstacles | None = None,
+        matrix: CollisionMatrix | None = None,
+        samples: int = DEFAULT_SAMPLES,
+        seed: int = 0,
+        stop: float = DEFAULT_STOP,
+        cover_error: float = DEFAULT_COVER_ERROR,
+        cover_spheres: int = DEFAULT_COVER_SPHERES,
+    ) -> None:
+        self.obstacles = checked_scene(mode, obstacles)
+        self.robot = robot
+        self.mode = mode
+        self.stop = positive_float(stop, "stop", "m")
+        self.cover = {"cover_error": cover_error, "cover_spheres": cover_spheres}
+        model, geometry = reduced_geometry(robot, pin.GeometryType.COLLISION)
+        self._matrix = matrix if matrix is not None else build_matrix(robot, model, geometry, samples, seed)
+        self.shapes = shape_set(robot, mode, obstacles, self._matrix, cover_error, cover_spheres)
+        travel = [max(abs(j.lower), abs(j.upper)) if j.type == "prismatic" else 0.0 for j in robot.joints]
+        self._g = advance_arrays(self.shapes, np.array(travel), self.stop)
+        self._names = self._shape_names(model, geometry)
+
+    def _shape_names(self, model: pin.Model, geometry: pin.GeometryModel) -> list[str]:
+        """Each shape's link, obstacle or ``"floor"``, in :func:`shape_set`'s order (a mesh: its cover's
+        spheres, read back from the cover's cache)."""
+        error, spheres = float(self.cover["cover_error"]), int(self.cover["cover_spheres"])
+
+        def count(shape: coal.CollisionGeometry) -> int:
+            if isinstance(shape, coal.BVHModelBase | coal.ConvexBase):
+                return len(sphere_cover(*mesh_triangles(shape), error, spheres)[1])
+            return 1
+
+        names = [
+            model.frames[g.parentFrame].name
+            for g in geometry.geometryObjects
+            for _ in range(count(g.geometry))
+        ]
+        if self.mode == "all":
+            names += [
+                o.name
+                for o in self.obstacles.items
+                for _ in range(1 if o.shape != "mesh" else count(o.geometry()))
+            ]
+            names += ["floor"] if self.obstacles.floor is not None else []
+        assert len(names) == len(self.shapes.body), "the shapes are not in shape_set's order"
+        return names
+
+    @property
+    def matrix(self) -> CollisionMatrix:
+        """The collision matrix: which pairs of links are checked, and why the others are not."""
+        return self._matrix
+
+    @property
+    def kernels(self) -> CollisionKernels:
+        """The loop's cut as a kernel over this backend's arrays (the compiled loop calls it)."""
+        return CollisionKernels(collision_cut, self._g)
+
+    @property
+    def arrays(self) -> Advance:
+        """The advancement's arrays (read only: scripts measure the kernels on them)."""
+        return self._g
+
+    def parameters(self) -> dict[str, Any]:
+        """The stop clearance and the cover's parameters, which fix the answers beside the matrix and the
+        obstacles (``samples`` and ``seed`` only build a matrix, which a run keeps).
+
+        Returns:
+            ``stop`` [m], ``cover_error`` [m] and ``cover_spheres``.
+        """
+        return {"stop": self.stop, **self.cover}
+
+    def key(self) -> str:
+        """What fixes this checker's answers, as a digest: the scene's (mode, matrix, obstacles), the
+        backend's name and parameters and every array of its shape set (the cover included).
+
+        Returns:
+            A hex digest.
+        """
+        arrays = hashlib.sha256()
+        for array in self.shapes:
+            arrays.update(np.ascontiguousarray(array).tobytes())
+        extra = ("geometric", json.dumps(self.parameters(), sort_keys=True), arrays.hexdigest())
+        return scene_digest(self.mode, self._matrix, self.obstacles, *extra)
+
+    def in_collision(self, q: ArrayLike) -> bool:
+        """Whether a posture may be in collision: a pair's distance bound is <= 0.
+
+        Args:
+            q: the configuration (n,) [m, rad].
+
+        Returns:
+            True if any checked pair's bound is <= 0 (never False for a posture in collision).
+        """
+        return self.in_collision_unchecked(as_vector(q, self.robot.n_joints, "q"))
+
+    def in_collision_unchecked(self, q: FloatArray) -> bool:
+        """:meth:`in_collision` without the checks of ``q``.
+
+        Args:
+            q: the configuration (n,) float64 [m, rad], finite.
+
+        Returns:
+            True if any checked pair's bound is <= 0.
+        """
+        out = np.zeros(1, dtype=bool)
+        collides_batch(self._g, q[None, :], out)
+        return bool(out[0])
+
+    def in_collision_batch(self, Q: ArrayLike) -> NDArray[np.bool_]:
+        """:meth:`in_collision` for many postures.
+
+        Args:
+            Q: configurations (N, n) [m, rad].
+
+        Returns:
+            (N,) bool: True where a posture may be in collision.
+        """
+        Q = as_matrix(Q, self.robot.n_joints, "Q")
+        out = np.zeros(len(Q), dtype=bool)
+        collides_batch(self._g, np.ascontiguousarray(Q), out)
+        return out
+
+    def colliding_pairs(self, q: ArrayLike) -> list[tuple[str, str]]:
+        """The pairs whose bound is <= 0 at a posture, by name.
+
+        Args:
+            q: the configuration (n,) [m, rad].
+
+        Returns:
+            (name, name) pairs, sorted, each sorted: link names, obstacle names and ``"floor"``.
+        """
+        d = distances(as_vector(q, self.robot.n_joints, "q"), self.shapes)
+        found = set()
+        for p in np.flatnonzero(d <= 0.0):
+            a, b = (self._names[s] for s in self.shapes.pairs[p])
+            found.add((min(a, b), max(a, b)))
+        return sorted(found)
+
+    def last_free(self, q_from: ArrayLike, q_to: ArrayLike) -> tuple[FloatArray, float, bool]:
+        """Move along the joint-space segment from q_from towards q_to by conservative advancement.
+
+        Args:
+            q_from: the start (n,) [m, rad], collision-free.
+            q_to: the commanded end (n,) [m, rad].
+
+        Returns:
+            (q_plus, fraction, cut): the posture reached (n,), certified free all the way, the fraction s
+            of the segment q_from + s (q_to - q_from), and whether the motion was cut short (before a
+            pair's clearance fell below ``stop``; False: q_plus is q_to, fraction 1).
+
+        Raises:
+            InvalidInput: q_from is in collision (naming the pairs): the segment has no free start.
+        """
+        n = self.robot.n_joints
+        q_from, q_to = as_vector(q_from, n, "q_from"), as_vector(q_to, n, "q_to")
+        if self.in_collision_unchecked(q_from):
+            pairs = ", ".join(f"{a}-{b}" for a, b in self.colliding_pairs(q_from))
+            raise InvalidInput(f"q_from is in collision ({pairs}): last_free needs a free start")
+        return self.last_free_unchecked(q_from, q_to)
+
+    def last_free_unchecked(self, q_from: FloatArray, q_to: FloatArray) -> tuple[FloatArray, float, bool]:
+        """:meth:`last_free` without the checks of its arguments (the loop's start is free by construction).
+
+        Args:
+            q_from: the start (n,) float64 [m, rad].
+            q_to: the commanded end (n,) float64 [m, rad].
+
+        Returns:
+            As :meth:`last_free`'s; q_plus a new array.
+        """
+        out = np.empty_like(q_from)
+        fraction, cut = last_free(self._g, q_from, q_to, out)
+        return out, float(fraction), bool(cut)

@@ -1,0 +1,147 @@
+"""The geometric collision backend against the exact check (coal on the URDF's geometry): it never
+passes a posture or a segment that coal finds in collision (random and recorded, panda, COMAN, a scene);
+its runs record it, resume bit for bit and give the same samples on the compiled and the generic loop."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from gbds import RunConfig, load_robot
+from gbds.robot.collision import KernelChecker
+from gbds.robot.collision_coal import CoalBackend
+from gbds.robot.collision_geometric import DEFAULT_STOP, GeometricBackend
+from gbds.robot.obstacles import load_obstacles
+from gbds.runs.collisions import run_checker
+from gbds.runs.config import build
+from gbds.runs.folder import RunFolder
+from gbds.runs.loop import Loop
+from gbds.runs.run import explore, resume
+from tests.test_run import all_bits, assert_identical
+
+#: The judge's sweep: coal at every 2 mrad of the largest joint's motion.
+FINE = 0.002
+
+SCENE = {
+    "floor": 0.0,
+    "obstacles": [
+        {"name": "table", "shape": "box", "size": [0.5, 0.8, 0.04], "position": [0.55, 0.0, 0.3]},
+        {"name": "box1", "shape": "box", "size": [0.1, 0.1, 0.2], "position": [0.4, 0.3, 0.42]},
+        {"name": "box2", "shape": "box", "size": [0.15, 0.1, 0.1], "position": [0.3, -0.35, 0.6]},
+        {"name": "box3", "shape": "box", "size": [0.1, 0.3, 0.1], "position": [-0.3, 0.3, 0.5]},
+    ],
+}
+
+
+@pytest.fixture(scope="module", params=["panda", "coman", "panda-scene"])
+def pair(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> tuple[Any, ...]:
+    """(robot, coal, geometric) on the same matrix and scene."""
+    name, _, scene = request.param.partition("-")
+    robot = load_robot(name)
+    if scene:
+        path = tmp_path_factory.mktemp("scene") / "scene.json"
+        path.write_text(json.dumps(SCENE))
+        obstacles = load_obstacles(path)
+        coal = CoalBackend(robot, "all", obstacles)
+        return robot, coal, GeometricBackend(robot, "all", obstacles, coal.matrix)
+    coal = CoalBackend(robot)
+    return robot, coal, GeometricBackend(robot, matrix=coal.matrix)
+
+
+def test_it_never_passes_a_posture_the_exact_check_finds_in_collision(pair: tuple[Any, ...]) -> None:
+    robot, coal, geometric = pair
+    Q = robot.sample(3000, rng=1)
+    free = ~geometric.in_collision_batch(Q)
+    assert free.sum() > 300  # it passes postures at all
+    assert not coal.in_collision_batch(Q[free]).any()
+    single = np.array([geometric.in_collision(q) for q in Q[:200]])
+    assert np.array_equal(single, ~free[:200])
+
+
+def test_it_never_passes_a_segment_the_exact_sweep_finds_in_collision(pair: tuple[Any, ...]) -> None:
+    robot, coal, geometric = pair
+    rng = np.random.default_rng(2)
+    starts = robot.sample(400, rng=rng)
+    starts = starts[~geometric.in_collision_batch(starts)][:60]
+    cut = 0
+    for q_from in starts:
+        q_to = np.clip(q_from + rng.normal(0.0, 0.5, robot.n_joints), robot.lower, robot.upper)
+        q_plus, fraction, was_cut = geometric.last_free(q_from, q_to)
+        cut += was_cut
+        assert np.allclose(q_plus, q_from + fraction * (q_to - q_from))
+        # the judge: coal on the URDF's geometry, every 2 mrad along the path actually taken
+        assert not coal.last_free(q_from, q_plus, step=FINE)[2]
+    assert 0 < cut < len(starts)  # both kinds of segment were checked
+
+
+def test_its_checks_are_what_it_records_and_names() -> None:
+    robot = load_robot("panda")
+    checker = GeometricBackend(robot, stop=2e-3)
+    assert isinstance(checker, KernelChecker)
+    assert checker.parameters()["stop"] == 2e-3
+    again = GeometricBackend(robot, matrix=checker.matrix, **checker.parameters())
+    assert again.key() == checker.key() != GeometricBackend(robot, matrix=checker.matrix).key()
+    q = robot.sample(200, rng=3)
+    q = q[checker.in_collision_batch(q)][0]
+    names = {n for pair in checker.colliding_pairs(q) for n in pair}
+    assert names and names <= {link.name for link in robot.model.frames}
+
+
+def _config(samples: int, **extra: Any) -> RunConfig:
+    return RunConfig(
+        robot="panda",
+        method="ds",
+        samples=samples,
+        seed=4,
+        collisions="self",
+        collision_backend="geometric",
+        checkpoint_every=500,
+        eval_every=500,
+        eval_targets=[],
+        **extra,
+    )
+
+
+def test_a_geometric_run_is_compiled_records_its_backend_resumes_and_never_collides(tmp_path: Path) -> None:
+    explore(_config(1000), out=tmp_path / "full")
+    explore(_config(500), out=tmp_path / "part")
+    resume(tmp_path / "part", samples=1000)
+    assert_identical(tmp_path / "full", tmp_path / "part")
+    record = json.loads((tmp_path / "full" / "config.json").read_text())["resolved"]["collisions"]
+    assert (
+        record["backend"]["kind"] == "geometric" and record["backend"]["parameters"]["stop"] == DEFAULT_STOP
+    )
+    robot = load_robot("panda")
+    with RunFolder.open(tmp_path / "full") as run:
+        checker = run_checker(run, robot)
+    assert isinstance(checker, GeometricBackend)
+    bits = all_bits(tmp_path / "full")
+    q = bits["sample.q"].astype(np.float64)
+    coal = CoalBackend(robot, matrix=checker.matrix)
+    assert not coal.in_collision_batch(q).any()  # the saved postures, by the exact check
+    cut = (bits["sample.event"] & 8) != 0
+    assert cut.any()
+    for k in np.flatnonzero(cut)[:20]:  # recorded segments: the path to each cut posture
+        assert not coal.last_free(q[k - 1], q[k], step=FINE)[2]
+
+
+def test_the_compiled_and_generic_loops_give_the_same_bits_with_geometric_checks() -> None:
+    robot = load_robot("panda")
+    checker = GeometricBackend(robot)
+    loops = [Loop(build(_config(1500), robot, checker=checker), compiled=c) for c in (False, True)]
+    blocks: list[list[dict[str, Any]]] = [[], []]
+    for loop, out in zip(loops, blocks, strict=True):
+
+        def keep(t: int, buf: dict[str, Any], out: list[dict[str, Any]] = out) -> None:
+            out.append(dict(buf))
+
+        loop.run(1500, keep, 500, None, 500)
+    assert loops[0].compiled_path() is None and loops[1].compiled_path() is not None
+    for a, b in zip(*blocks, strict=True):
+        for key in a:
+            assert np.array_equal(a[key], b[key]), key
+    assert ((blocks[1][0]["event"] & 8) != 0).any()
