@@ -104,7 +104,9 @@ def test_coal_records_its_parameters_and_a_folder_without_a_backend_is_coal(tmp_
 
 def test_an_unknown_backend_or_parameter_is_one_error_naming_the_valid_ones(tmp_path: Path) -> None:
     robot = arm()
-    with pytest.raises(InvalidInput, match=r"^unknown collision backend 'spheres'; valid: coal, joint-wall$"):
+    with pytest.raises(
+        InvalidInput, match=r"^unknown collision backend 'spheres'; valid: coal, geometric, joint-wall$"
+    ):
         build_checker("self", robot, None, backend="spheres")
     with pytest.raises(
         InvalidInput, match="backend 'coal' has no parameter 'wall'; its parameters: samples, seed"
