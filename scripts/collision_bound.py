@@ -307,16 +307,9 @@ def geometric(name: str, samples: int, seeds: list[int], segments: int, obstacle
         f"{len(checker.shapes.pairs)} pairs"
     )
     for seed in seeds:
-        config = RunConfig(
-            robot={"spec": name},
-            method="ds",
-            samples=samples,
-            seed=seed,
-            eval_every=samples,
-            collisions=mode,
-            obstacles=obstacles,
-            collision_backend="geometric",
-        )
+        section = {"mode": mode, "backend": "geometric", "obstacles": obstacles}
+        options: dict[str, Any] = {"method": "ds", "samples": samples, "seed": seed, "eval_every": samples}
+        config = RunConfig(robot={"spec": name}, collisions=section, **options)
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.process_time()
             result = explore(config, out=Path(tmp) / "run", robot=robot, checker=checker)

@@ -365,8 +365,8 @@ def group_clearances(g: Advance, q: FloatArray) -> FloatArray:
     """Each group's clearance bound at a posture, for tests and scripts.
 
     Args:
-        g: the arrays.
-        q: the configuration (n,) [m, rad].
+        g: the backend's arrays (their memo is set to q).
+        q: the posture (n,) [m, rad].
 
     Returns:
         (G,) [m].
@@ -497,16 +497,16 @@ def collision_cut(g: Advance, q_prev: FloatArray, q: FloatArray) -> bool:
 
 @entry
 def last_free(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -> tuple[float, bool]:
-    """:func:`advance` for Python callers.
+    """:func:`advance` called from Python (the backend's ``last_free``).
 
     Args:
-        g: the arrays.
-        q_from: the start (n,) [m, rad].
-        q_to: the commanded end (n,) [m, rad].
-        out: written with the posture reached (n,).
+        g: the backend's arrays.
+        q_from: where the segment starts (n,) [m, rad].
+        q_to: where it is commanded to end (n,) [m, rad].
+        out: the posture reached (n,), written.
 
     Returns:
-        (fraction, cut).
+        (fraction, cut) as :func:`advance` returns them.
     """
     return advance(g, q_from, q_to, out)
 

@@ -59,9 +59,10 @@ class GeometricBackend:
         cover_spheres: the most spheres of one mesh's cover.
 
     Raises:
-        InvalidInput: an unknown mode, obstacles in mode ``"self"``, an obstacle named like a link, or a
-            matrix whose links are not the robot's.
-        RobotFileError: a collision mesh cannot be read.
+        InvalidInput: a mode not in :data:`~gbds.robot.collision.MODES`, obstacles given in mode
+            ``"self"``, an obstacle with a link's name, a matrix of another robot, or a stop <= 0.
+        RobotFileError: a collision mesh is unreadable.
+        UnsupportedRobot: a collision geometry of a kind the shapes do not have.
     """
 
     def __init__(
@@ -76,9 +77,7 @@ class GeometricBackend:
         cover_error: float = DEFAULT_COVER_ERROR,
         cover_spheres: int = DEFAULT_COVER_SPHERES,
     ) -> None:
-        self.obstacles = checked_scene(mode, obstacles)
-        self.robot = robot
-        self.mode = mode
+        self.robot, self.mode, self.obstacles = robot, mode, checked_scene(mode, obstacles)
         self.stop = positive_float(stop, "stop", "m")
         self.cover = {"cover_error": cover_error, "cover_spheres": cover_spheres}
         model, geometry = reduced_geometry(robot, pin.GeometryType.COLLISION)
