@@ -18,7 +18,6 @@ import hashlib
 import json
 from typing import Any, Literal
 
-import coal
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
@@ -30,11 +29,11 @@ from gbds.robot._advance_kernels import Advance, advance_arrays, collides_batch,
 from gbds.robot._shape_kernels import distances
 from gbds.robot.collision import CollisionKernels, checked_scene, scene_digest
 from gbds.robot.collision_matrix import DEFAULT_SAMPLES, CollisionMatrix, build_matrix
-from gbds.robot.collision_shapes import mesh_triangles, shape_set
+from gbds.robot.collision_shapes import named_shape_set
 from gbds.robot.geometry import reduced_geometry
 from gbds.robot.model import Robot
 from gbds.robot.obstacles import Obstacles
-from gbds.robot.sphere_cover import DEFAULT_COVER_ERROR, DEFAULT_COVER_SPHERES, sphere_cover
+from gbds.robot.sphere_cover import DEFAULT_COVER_ERROR
 
 __all__ = ["DEFAULT_STOP", "GeometricBackend"]
 
@@ -56,7 +55,6 @@ class GeometricBackend:
         seed: the seed of those postures.
         stop: the stop clearance of :meth:`last_free` [m], > 0.
         cover_error: the sphere cover's aim: how far a sphere may reach beyond its mesh's hull [m].
-        cover_spheres: the most spheres of one mesh's cover.
 
     Raises:
         InvalidInput: a mode not in :data:`~gbds.robot.collision.MODES`, obstacles given in mode
@@ -75,42 +73,16 @@ class GeometricBackend:
         seed: int = 0,
         stop: float = DEFAULT_STOP,
         cover_error: float = DEFAULT_COVER_ERROR,
-        cover_spheres: int = DEFAULT_COVER_SPHERES,
     ) -> None:
         self.robot, self.mode, self.obstacles = robot, mode, checked_scene(mode, obstacles)
         self.stop = positive_float(stop, "stop", "m")
-        self.cover = {"cover_error": cover_error, "cover_spheres": cover_spheres}
+        self.cover_error = positive_float(cover_error, "cover_error", "m")
         model, geometry = reduced_geometry(robot, pin.GeometryType.COLLISION)
         self._matrix = matrix if matrix is not None else build_matrix(robot, model, geometry, samples, seed)
-        self.shapes = shape_set(robot, mode, obstacles, self._matrix, cover_error, cover_spheres)
+        # each shape's side by name, for colliding_pairs
+        self.shapes, self._names = named_shape_set(robot, mode, obstacles, self._matrix, self.cover_error)
         travel = [max(abs(j.lower), abs(j.upper)) if j.type == "prismatic" else 0.0 for j in robot.joints]
         self._g = advance_arrays(self.shapes, np.array(travel), self.stop)
-        self._names = self._shape_names(model, geometry)
-
-    def _shape_names(self, model: pin.Model, geometry: pin.GeometryModel) -> list[str]:
-        """Each shape's link, obstacle or ``"floor"``, in :func:`shape_set`'s order (a mesh: its cover's
-        spheres, read back from the cover's cache)."""
-        error, spheres = float(self.cover["cover_error"]), int(self.cover["cover_spheres"])
-
-        def count(shape: coal.CollisionGeometry) -> int:
-            if isinstance(shape, coal.BVHModelBase | coal.ConvexBase):
-                return len(sphere_cover(*mesh_triangles(shape), error, spheres)[1])
-            return 1
-
-        names = [
-            model.frames[g.parentFrame].name
-            for g in geometry.geometryObjects
-            for _ in range(count(g.geometry))
-        ]
-        if self.mode == "all":
-            names += [
-                o.name
-                for o in self.obstacles.items
-                for _ in range(1 if o.shape != "mesh" else count(o.geometry()))
-            ]
-            names += ["floor"] if self.obstacles.floor is not None else []
-        assert len(names) == len(self.shapes.body), "the shapes are not in shape_set's order"
-        return names
 
     @property
     def matrix(self) -> CollisionMatrix:
@@ -132,9 +104,9 @@ class GeometricBackend:
         obstacles (``samples`` and ``seed`` only build a matrix, which a run keeps).
 
         Returns:
-            ``stop`` [m], ``cover_error`` [m] and ``cover_spheres``.
+            ``stop`` [m] and ``cover_error`` [m].
         """
-        return {"stop": self.stop, **self.cover}
+        return {"stop": self.stop, "cover_error": self.cover_error}
 
     def key(self) -> str:
         """What fixes this checker's answers, as a digest: the scene's (mode, matrix, obstacles), the
