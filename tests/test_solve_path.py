@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from gbds.exceptions import InvalidInput, ShapeError
-from gbds.ik.solver import STARTS, LearnedIK
+from gbds.ik._solve_kernel import NEIGHBOURS
+from gbds.ik.solver import DEFAULT_BUDGET, DEFAULT_STEPS, STARTS, LearnedIK
 from tests.pose_ik import near_home, pose_ik
 
 
@@ -34,11 +35,11 @@ def line(ik: LearnedIK, points: int) -> np.ndarray:
 
 
 def test_one_target_is_the_batch_paths_answer(ik: LearnedIK, targets: np.ndarray) -> None:
-    batch = ik.solve(targets, refine="jacobian", max_steps=4)
-    assert set(batch.start) <= {"map", "home"}
+    batch = ik.solve(targets, refine="jacobian", max_steps=4, restarts=0)
+    assert set(batch.start) <= {"map", "home", "neighbour"}
     assert "home" in set(batch.start)  # 4 steps leave far targets to the retry from home
     for i, x in enumerate(targets):
-        one = ik.solve(x, refine="jacobian", max_steps=4)
+        one = ik.solve(x, refine="jacobian", max_steps=4, restarts=0)
         assert np.array_equal(one.q, batch.q[i])  # the same kernels, bit for bit
         assert (one.steps, one.start, one.explored, one.reached) == (
             batch.steps[i],
@@ -113,18 +114,56 @@ def test_a_path_moves_less_than_each_point_solved_cold(ik: LearnedIK) -> None:
 
 
 def test_starts_name_every_start() -> None:
-    assert STARTS == ("map", "warm", "home", "random")
+    assert STARTS == ("map", "warm", "home", "random", "neighbour")
 
 
 def test_restarts_reach_what_the_map_and_home_do_not(ik: LearnedIK, targets: np.ndarray) -> None:
-    cold = ik.solve(targets, refine="jacobian", max_steps=4)
+    cold = ik.solve(targets, refine="jacobian", max_steps=4, restarts=0)
     again = ik.solve(targets, refine="jacobian", max_steps=4, restarts=10)
     assert again.reached.sum() > cold.reached.sum()
     kept = cold.reached
     assert np.array_equal(again.q[kept], cold.q[kept])  # restarts only where the others failed
-    assert "random" in set(again.start[~kept]) and set(again.start[kept]) <= {"map", "home"}
+    assert "random" in set(again.start[~kept]) and set(again.start[kept]) <= {"map", "home", "neighbour"}
     # the same postures for every target: one target alone gets its row of the batch
     i = int(np.flatnonzero(again.start == "random")[0])
     assert np.array_equal(ik.solve(targets[i], refine="jacobian", max_steps=4, restarts=10).q, again.q[i])
     with pytest.raises(InvalidInput, match="restarts need refine 'jacobian'"):
         ik.solve(targets, restarts=3)
+
+
+def test_the_defaults_restart_within_the_budget(ik: LearnedIK, targets: np.ndarray) -> None:
+    alone = ik.solve(targets, refine="jacobian", max_steps=4, restarts=0)
+    default = ik.solve(targets, refine="jacobian", max_steps=4)  # DEFAULT_RESTARTS, DEFAULT_BUDGET
+    assert default.reached.sum() > alone.reached.sum()
+    assert (default.steps <= DEFAULT_BUDGET).all()
+    # the neighbouring prototypes' answers come after home, before the random postures: a target near
+    # the map's data that nothing reaches took a step from each
+    near = ik.solve(targets[:40], refine="jacobian", max_steps=1, restarts=0)
+    assert set(near.steps[~near.reached]) == {2 + NEIGHBOURS - 1}
+    tight = ik.solve(targets, refine="jacobian", max_steps=4, budget=10)
+    assert (tight.steps <= 10).all() and tight.reached.sum() < default.reached.sum()
+    start = ik.solve(targets[:5], refine="jacobian", budget=0)  # no step: the map's answer clipped
+    assert not start.steps.any() and set(start.start) == {"map"}
+    with pytest.raises(InvalidInput, match="budget"):
+        ik.solve(targets[0], refine="jacobian", budget=-1)
+
+
+def test_out_of_reach_spends_the_budget_and_keeps_the_closest(ik: LearnedIK) -> None:
+    far = ik.robot.fk(ik.robot.home)
+    far[:3] *= 10.0  # about 5 m away: out of reach
+    first = ik.solve(far, refine="jacobian", restarts=0, budget=DEFAULT_STEPS["jacobian"])
+    every = ik.solve(far, refine="jacobian", budget=1000)
+    assert not first.reached and not every.reached
+    assert first.steps == DEFAULT_STEPS["jacobian"] and every.steps == 1000
+    assert every.error <= first.error  # the closest of every start tried is kept
+
+
+def test_a_warm_start_keeps_its_branch_where_nothing_reaches(ik: LearnedIK, targets: np.ndarray) -> None:
+    far = targets[0].copy()
+    far[:3] *= 10.0
+    cold = ik.solve(far, refine="jacobian", budget=500)
+    q0 = ik.robot.clip(cold.q + 0.3)
+    warm = ik.solve(far, refine="jacobian", budget=500, q0=q0)
+    assert not warm.reached and warm.start == "warm" and warm.steps == 500
+    alone = ik.solve(far, refine="jacobian", budget=DEFAULT_STEPS["jacobian"], q0=q0)  # the warm start only
+    assert np.array_equal(warm.q, alone.q)

@@ -45,7 +45,17 @@ from numpy.typing import ArrayLike, NDArray
 from gbds._typing import FloatArray, IntArray
 from gbds._validation import as_int, as_matrix, as_vector, positive_float
 from gbds.exceptions import InvalidInput, ShapeError
-from gbds.ik._solve_kernel import START_HOME, START_MAP, Model, solve_kernel
+from gbds.ik._solve_kernel import (
+    START_HOME,
+    START_MAP,
+    Model,
+    Settings,
+    SolverState,
+    new_state,
+    solve_one,
+    solve_rows,
+)
+from gbds.ik._start_index import start_index
 from gbds.ik.collision_free import free_dls, free_start
 from gbds.ik.dls import DEFAULT_MAX_JOINT_STEP, DLS_DAMPING, _joint_axes, dls_batch
 from gbds.ik.errors import DEFAULT_ANGLE_TOL, reached
@@ -58,7 +68,16 @@ from gbds.runs.copies import load_run_robot
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import learner_at
 
-__all__ = ["DEFAULT_STEPS", "REFINE_MODES", "RESTART_SEED", "STARTS", "IKSolution", "LearnedIK"]
+__all__ = [
+    "DEFAULT_BUDGET",
+    "DEFAULT_RESTARTS",
+    "DEFAULT_STEPS",
+    "REFINE_MODES",
+    "RESTART_SEED",
+    "STARTS",
+    "IKSolution",
+    "LearnedIK",
+]
 
 #: The refinements of :meth:`LearnedIK.solve`.
 REFINE_MODES = ("none", "feedback", "jacobian")
@@ -68,9 +87,15 @@ DEFAULT_STEPS = {"none": 0, "feedback": 20, "jacobian": 100}
 _FEEDBACK_ROOM = 11
 #: The seed of the random restarts' postures (:meth:`LearnedIK.solve`'s ``restarts``).
 RESTART_SEED = 25
+#: The random restarts a target gets at most by default (``jacobian``), after the map's answer, home and
+#: the neighbouring prototypes' answers, and the refinement steps a target gets over all its starts, like
+#: TRAC-IK's time budget but the same on every machine (both chosen in docs/ik.md).
+DEFAULT_RESTARTS, DEFAULT_BUDGET = 50, 5000
 #: Where an answer started (:attr:`IKSolution.start`): the map's answer, the warm start (the posture given,
-#: or along a path the previous target's answer), the home posture, a random restart.
-STARTS = ("map", "warm", "home", "random")
+#: or along a path the previous target's answer), the home posture, a random restart, the map's answer at
+#: a neighbouring prototype.
+STARTS = ("map", "warm", "home", "random", "neighbour")
+_F64 = np.dtype(np.float64)
 
 
 @dataclass(frozen=True)
@@ -143,8 +168,10 @@ class LearnedIK:
         self.region = region
         self.source = source
         self.checker = checker
-        self._model: Model | None = None
+        self._state: SolverState | None = None
         self._restarts = np.empty((0, robot.n_joints))
+        self._checked: dict[tuple[Any, ...], Settings] = {}
+        self._one = ((robot.n_task,), np.empty(0), np.empty((1, robot.n_joints)), np.empty((1, robot.n_task)))
 
     @classmethod
     def from_run(cls, run_dir: str | Path, at: int | None = None) -> LearnedIK:
@@ -219,7 +246,8 @@ class LearnedIK:
         max_steps: int | None = None,
         angle_tol: float = DEFAULT_ANGLE_TOL,
         q0: ArrayLike | None = None,
-        restarts: int = 0,
+        restarts: int | None = None,
+        budget: int | None = None,
     ) -> IKSolution:
         """Postures that put the end-effector at the targets.
 
@@ -230,24 +258,58 @@ class LearnedIK:
             tol: the position error [m] that counts as reached, > 0 (refinement stops there).
             max_steps: the most refinement steps (None: 20 for feedback, or n + 11 for more than 9
                 joints, and 100 for jacobian); for feedback, robot steps with the n probes included, so
-                that fewer than n + 1 leave the map's answer; for jacobian, per start posture (a target
-                retried from the map's answer and from home may take three times as many).
+                that fewer than n + 1 leave the map's answer; for jacobian, per start posture.
             angle_tol: the angle error [rad] that counts as reached, > 0 (task spaces with orientation;
                 0.1 deg by default).
             q0: warm starts (``refine="jacobian"`` only): a posture (n,) [m, rad] for one target, or one
-                per target (N, n); each target is refined from it first, from the map's answer if that
-                fails, then from home (``start`` says which answer was kept).
+                per target (N, n); each target is refined from it first, then from the other starts if
+                that fails (``start`` says which answer was kept; an unreached answer stays the warm one).
             restarts: for ``refine="jacobian"``, how many postures drawn uniformly within the limits a
-                target that neither the map's answer nor home reaches is refined from at most (each with
-                ``max_steps``), until one reaches it (the same postures for every target, drawn once per
-                solver with :data:`RESTART_SEED`: an answer does not depend on the other targets).
+                target that the map's answer, home and the neighbouring prototypes' answers leave unreached
+                is refined from at most, in order, until one reaches it (None: :data:`DEFAULT_RESTARTS`;
+                the same postures for every target, drawn once per solver with :data:`RESTART_SEED`: an
+                answer does not depend on the other targets).
+            budget: for ``refine="jacobian"``, the most steps per target over all its starts (None:
+                :data:`DEFAULT_BUDGET`); no start begins once they are spent.
 
         Returns:
             The solution, in the single form for one target and the batch form for several.
         """
-        if not isinstance(refine, str) or refine not in REFINE_MODES:
-            raise InvalidInput(f"refine must be one of {', '.join(REFINE_MODES)}, got {refine!r}")
-        settings = self._settings(refine, tol, max_steps, angle_tol, restarts)
+        settings = self._settings(refine, tol, max_steps, angle_tol, restarts, budget)
+        state, (shape, cold, q, x) = self._state, self._one
+        # one target: a thin shell around one compiled call (the general path below checks and batches)
+        if state is not None and X.__class__ is np.ndarray and X.shape == shape and X.dtype is _F64:  # type: ignore[union-attr]
+            start = (
+                cold
+                if q0 is None
+                else q0
+                if q0.__class__ is np.ndarray and q0.shape == self.robot.home.shape and q0.dtype is _F64  # type: ignore[union-attr]
+                else None
+            )
+            if start is not None and (
+                refine == "jacobian" or (q0 is None and refine == "none" and not restarts)
+            ):
+                error, angle, steps, explored, kept, ok = solve_one(state, X, start, settings)
+                if kept >= 0:  # else X or q0 is not finite: the general path says so
+                    oriented = self.robot.task_space.uses_rotation
+                    return IKSolution(
+                        q[0].copy(),
+                        x[0].copy(),
+                        error,
+                        ok,
+                        explored,
+                        steps,
+                        None,
+                        angle if oriented else None,
+                        STARTS[kept],
+                    )
+        return self._solve(X, refine, settings, q0, restarts)
+
+    def _solve(
+        self, X: ArrayLike, refine: str, settings: Settings, q0: ArrayLike | None, restarts: int | None
+    ) -> IKSolution:
+        """:meth:`solve`'s general path: the targets and the warm starts checked, the compiled solve where
+        it applies (``jacobian``, and one target without refinement), else the batch path."""
         Xv, single = self._targets(X)
         if q0 is not None:
             if refine != "jacobian":
@@ -256,9 +318,10 @@ class LearnedIK:
             if len(Q0) != len(Xv):
                 raise ShapeError(f"q0 must have one posture per target: {len(Q0)} rows for {len(Xv)} targets")
             return self._compiled(Xv, Q0, 1, settings, single)
-        if settings[4] and refine != "jacobian":
+        if restarts and refine != "jacobian":
             raise InvalidInput(f"restarts need refine 'jacobian', got {refine!r}")
-        if settings[4] or (refine != "feedback" and single and self._compiled_model() is not None):
+        compiled = self._compiled_state(settings[6]) is not None
+        if restarts or (compiled and (refine == "jacobian" or (refine == "none" and single))):
             return self._compiled(Xv, np.empty((0, self.robot.n_joints)), 0, settings, single)
         return self._batch(Xv, refine, settings, single)
 
@@ -269,13 +332,15 @@ class LearnedIK:
         tol: float = 1e-4,
         max_steps: int | None = None,
         angle_tol: float = DEFAULT_ANGLE_TOL,
-        restarts: int = 0,
+        restarts: int | None = None,
+        budget: int | None = None,
     ) -> IKSolution:
         """Postures along a path of targets, each refined (``jacobian``) from the previous one's answer
         first: the motion a robot following the path makes, not each target's own best start.
 
-        A target the previous answer does not reach is refined from the map's answer, then from home
-        (``start`` says which answer was kept, per target).
+        A target the previous answer does not reach is refined from the other starts of :meth:`solve`
+        (``start`` says which answer was kept, per target); where none reaches it, the answer stays the
+        one refined from the previous answer, on its branch.
 
         Args:
             X: the targets in order (N, k): task vectors.
@@ -283,12 +348,13 @@ class LearnedIK:
             tol: the position error [m] that counts as reached, > 0.
             max_steps: the most steps per start (None: 100).
             angle_tol: the angle error [rad] that counts as reached, > 0 (with orientation).
-            restarts: random restarts at most where the map's answer and home fail too (:meth:`solve`).
+            restarts: random restarts at most where the other starts fail (:meth:`solve`).
+            budget: the most steps per target over all its starts (:meth:`solve`).
 
         Returns:
             The solution in the batch form.
         """
-        settings = self._settings("jacobian", tol, max_steps, angle_tol, restarts)
+        settings = self._settings("jacobian", tol, max_steps, angle_tol, restarts, budget)
         Xv = as_matrix(X, self.robot.n_task, "X")
         Q0 = (
             np.empty((0, self.robot.n_joints))
@@ -298,9 +364,23 @@ class LearnedIK:
         return self._compiled(Xv, Q0, 2, settings, False)
 
     def _settings(
-        self, refine: str, tol: float, max_steps: int | None, angle_tol: float, restarts: int
-    ) -> tuple[float, float, int, bool, int]:
-        """The checked tolerances [m, rad], the step budget, whether to refine and the random restarts."""
+        self,
+        refine: str,
+        tol: float,
+        max_steps: int | None,
+        angle_tol: float,
+        restarts: int | None,
+        budget: int | None,
+    ) -> Settings:
+        """The checked settings of a solve (:data:`~gbds.ik._solve_kernel.Settings`), remembered per
+        argument values (a repeated call checks nothing)."""
+        key = (refine, tol, max_steps, angle_tol, restarts, budget)
+        try:
+            return self._checked[key]
+        except (KeyError, TypeError):  # new values, or unhashable ones (refused below)
+            pass
+        if not isinstance(refine, str) or refine not in REFINE_MODES:
+            raise InvalidInput(f"refine must be one of {', '.join(REFINE_MODES)}, got {refine!r}")
         tol = positive_float(tol, "tol", "m")
         angle_tol = positive_float(angle_tol, "angle_tol", "rad")
         if max_steps is None:
@@ -309,14 +389,28 @@ class LearnedIK:
                 steps_max = max(steps_max, self.robot.n_joints + _FEEDBACK_ROOM)
         else:
             steps_max = as_int(max_steps, "max_steps", minimum=0)
-        return tol, angle_tol, steps_max, refine != "none", as_int(restarts, "restarts", minimum=0)
+        tries = DEFAULT_RESTARTS if restarts is None else as_int(restarts, "restarts", minimum=0)
+        steps_all = DEFAULT_BUDGET if budget is None else as_int(budget, "budget", minimum=0)
+        settings = (
+            tol,
+            angle_tol,
+            steps_max,
+            DLS_DAMPING,
+            DEFAULT_MAX_JOINT_STEP,
+            refine != "none",
+            tries if refine == "jacobian" else 0,
+            steps_all,
+        )
+        if self._state is not None and len(self._restarts) < settings[6]:
+            self._state = None  # made again with more random postures
+        if len(self._checked) < 64 and all(type(v) in (str, float, int, type(None)) for v in key):
+            self._checked[key] = settings
+        return settings
 
-    def _batch(
-        self, Xv: FloatArray, refine: str, settings: tuple[float, float, int, bool, int], single: bool
-    ) -> IKSolution:
+    def _batch(self, Xv: FloatArray, refine: str, settings: Settings, single: bool) -> IKSolution:
         """Every target from the map's answer, the batch path (queries in voxel order, refinement by
         :func:`~gbds.ik.dls.dls_batch` or :func:`~gbds.ik.feedback.feedback_refine`)."""
-        tol, angle_tol, steps_max, _, _ = settings
+        tol, angle_tol, steps_max = settings[:3]
         Q = self.robot.clip(self._predict(Xv))
         steps: IntArray = np.zeros(len(Xv), dtype=np.int64)
         starts: IntArray = np.full(len(Xv), START_MAP)
@@ -335,12 +429,13 @@ class LearnedIK:
             Q, steps, starts = self._jacobian(Xv, Q, (tol, angle_tol), steps_max)
         return self._solution(Xv, Q, steps, (tol, angle_tol), single, starts)
 
-    def _compiled_model(self) -> Model | None:
-        """The robot as :func:`~gbds.ik._solve_kernel.solve_kernel` takes it, made once per solver; None
-        where the compiled path does not apply (a learner without the local linear map's kernel arrays,
-        or collision checks)."""
+    def _compiled_state(self, restarts: int) -> SolverState | None:
+        """The state of :mod:`gbds.ik._solve_kernel`, made once per solver (again for more random
+        postures than it holds); None where the compiled path does not apply (a learner without the local
+        linear map's kernel arrays, or collision checks). It keeps the map's arrays as they are now: a map
+        that learns on afterwards needs a new solver."""
         if (
-            self._model is None
+            self._state is None
             and self.checker is None
             and callable(getattr(self.learner, "kernel_arrays", None))
         ):
@@ -352,7 +447,7 @@ class LearnedIK:
                 else (np.zeros((1, 3)), np.eye(3), np.eye(3))
             )
             task = (int(space.kind), int(space.tool_axis), float(space.scale))
-            self._model = (
+            model: Model = (
                 robot.lower,
                 robot.upper,
                 robot.home,
@@ -362,71 +457,61 @@ class LearnedIK:
                 task,
                 oriented,
             )
-        return self._model
+            learned = self.learner.kernel_arrays()
+            (_, (C, *_), params, _), P, _ = learned
+            if len(self._restarts) < max(restarts, DEFAULT_RESTARTS):  # every target gets the same
+                self._restarts = robot.sample(max(restarts, DEFAULT_RESTARTS), RESTART_SEED)
+            self._state = new_state(
+                learned,
+                start_index(C, P, float(params[0])),
+                (self.region.keys, self.region.cell, self.region.k),
+                model,
+                self._restarts,
+                np.ascontiguousarray(space.reference.T),
+                self._one[2:],
+            )
+        return self._state
 
     def _compiled(
-        self,
-        Xv: FloatArray,
-        Q0: FloatArray,
-        mode: int,
-        settings: tuple[float, float, int, bool, int],
-        single: bool,
+        self, Xv: FloatArray, Q0: FloatArray, mode: int, settings: Settings, single: bool
     ) -> IKSolution:
-        """:func:`~gbds.ik._solve_kernel.solve_kernel` on the targets: mode 0 cold, 1 from Q0's rows, 2 a
+        """:func:`~gbds.ik._solve_kernel.solve_rows` on the targets: mode 0 cold, 1 from Q0's rows, 2 a
         path (from Q0[0] if given)."""
-        model = self._compiled_model()
-        if model is None:
+        state = self._compiled_state(settings[6])
+        if state is None:
             raise InvalidInput(
-                "warm starts and paths need a learned map with compiled queries (a local linear map) and no "
-                f"collision checks; {self.source or 'this learned inverse'} has "
+                "warm starts, paths and restarts need a learned map with compiled queries (a local linear "
+                f"map) and no collision checks; {self.source or 'this learned inverse'} has "
                 + ("collision checks" if self.checker is not None else type(self.learner).__name__)
             )
-        tol, angle_tol, steps_max, refine, restarts = settings
-        if len(self._restarts) < restarts:  # drawn once per solver: every target gets the same
-            self._restarts = self.robot.sample(restarts, RESTART_SEED)
         N, n = len(Xv), self.robot.n_joints
         out = (
             np.empty((N, n)),
+            np.empty((N, self.robot.n_task)),
             np.empty(N),
             np.empty(N),
             np.empty(N, np.int64),
             np.empty(N, np.bool_),
             np.empty(N, np.int64),
         )
-        arrays, P, cells = self.learner.kernel_arrays()
-        region = (self.region.keys, self.region.cell, self.region.k)
-        dls = (tol, angle_tol, steps_max, DLS_DAMPING, DEFAULT_MAX_JOINT_STEP)
-        solve_kernel(
-            np.ascontiguousarray(Xv),
-            np.ascontiguousarray(Q0),
-            mode,
-            (arrays, P, cells),
-            region,
-            model,
-            dls,
-            refine,
-            self._restarts[:restarts],
-            out,
-        )
-        Q, error, angle, steps, explored, starts = out
-        # the errors are the kernel's, on the compiled chain (Pinocchio's to 1e-12 m and 1e-9 rad)
-        angles = angle if model[7] else None
-        ok = reached(error, angles, tol, angle_tol)
+        solve_rows(state, np.ascontiguousarray(Xv), np.ascontiguousarray(Q0), mode, settings, out)
+        Q, positions, _, _, steps, explored, starts = out
+        # the errors of the task vectors the kernel returns (its own differ from them by 1e-16)
+        error, angles = self.robot.task_space.errors(positions, Xv)
+        ok = reached(error, angles, settings[0], settings[1])
         if single:
             return IKSolution(
                 Q[0],
-                self.robot.fk(Q[0]),
+                positions[0],
                 float(error[0]),
                 bool(ok[0]),
                 bool(explored[0]),
                 int(steps[0]),
                 None,
-                None if angles is None else float(angle[0]),
+                None if angles is None else float(angles[0]),
                 STARTS[starts[0]],
             )
-        return IKSolution(
-            Q, self.robot.fk_batch(Q), error, ok, explored, steps, None, angles, np.asarray(STARTS)[starts]
-        )
+        return IKSolution(Q, positions, error, ok, explored, steps, None, angles, np.asarray(STARTS)[starts])
 
     def _jacobian(
         self, X: FloatArray, Q: FloatArray, tolerances: tuple[float, float], max_steps: int

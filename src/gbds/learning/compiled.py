@@ -13,11 +13,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from gbds._numba import inlined
+from gbds._numba import helper, inlined
 from gbds._typing import FloatArray
 from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _raise_for
-from gbds.learning._llm_grid import grid_dim, with_padded
-from gbds.learning._llm_predict import _predict_row
+from gbds.learning._llm_grid import Padded, grid_dim, with_padded
+from gbds.learning._llm_predict import _linear, _predict_row
 from gbds.learning._llm_search import Work, new_work
 from gbds.learning._llm_update import _update_row
 from gbds.learning.local_linear_map import LlmArrays, LocalLinearMap
@@ -29,6 +29,7 @@ __all__ = [
     "NoiseArrays",
     "Work",
     "llm_buffers",
+    "llm_local",
     "llm_predict",
     "llm_update",
     "noise_perturb",
@@ -86,6 +87,28 @@ def llm_predict(x: FloatArray, out: FloatArray, m: LlmArrays, P: int, cells: int
         return work
     p = m[2]
     return with_padded(_predict_row, x.shape[0], x, (out, m[1], P, cells, p[0], p[1], work))
+
+
+@helper
+def _local_row(
+    x: FloatArray, xs: Padded, out: FloatArray, C: FloatArray, F: FloatArray, p: int, inv_d: float
+) -> None:
+    """:func:`llm_local` on the padded query."""
+    _linear(xs, C, F, p, inv_d, out)
+
+
+@inlined
+def llm_local(x: FloatArray, out: FloatArray, m: LlmArrays, p: int) -> None:
+    """out = W_p (x - c_p) / d + o_p, prototype p's linear model alone: the map's answer where p is the
+    only prototype near x.
+
+    Args:
+        x: the target (k,) [m].
+        out: written with the answer (n,).
+        m: the map's arrays.
+        p: the prototype (< P).
+    """
+    with_padded(_local_row, x.shape[0], x, (out, m[1][0], m[1][1], p, 1.0 / m[2][0]))
 
 
 @inlined
