@@ -31,10 +31,11 @@ The peers, each configured as its documentation advises:
   for a position task), configuration limits, the daqp backend, Tikhonov damping 1e-6 (in place of the
   PostureTask its examples use for redundant arms: a posture task towards the start holds the answer
   short of 1 mm), steps of dt = 1 s until within 0.1 mm (and 1 mrad) or 100 steps.
-- gbds ``LearnedIK.solve(x, refine="jacobian")`` at its default tolerances (0.1 mm, 0.1 deg: stricter
-  than the success threshold), cold from the map's answer (then home); warm ``solve(x, q0=previous)``,
-  the map's answer the fallback (what ``solve_path`` does along a path); with ``--restarts R`` also
-  ``solve(x, refine="jacobian", restarts=R)``.
+- gbds ``LearnedIK.solve(x, refine="jacobian")`` at its defaults (0.1 mm, 0.1 deg: stricter than the
+  success threshold; 100 steps a start, the map's answer at the nearest prototype, home, the next
+  nearest prototypes' answers, then up to 50 random postures within 5000 steps in all); warm
+  ``solve(x, q0=previous)``, the other starts the fallback (what ``solve_path`` does along a path); with
+  ``--restarts R`` also ``solve(x, refine="jacobian", restarts=R)``.
 
 The peers are never imported by gbds: only this script needs them.
 """
@@ -125,7 +126,7 @@ def kinematic_urdf(robot: Robot, folder: Path) -> Path:
     return path
 
 
-def gbds_solver(ik: LearnedIK, restarts: int = 0) -> Solve:
+def gbds_solver(ik: LearnedIK, restarts: int | None = None) -> Solve:
     def solve(x: FloatArray, T: pin.SE3, q0: FloatArray | None) -> FloatArray:
         return np.asarray(ik.solve(x, refine="jacobian", q0=q0, restarts=restarts).q)
 
