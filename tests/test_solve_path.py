@@ -87,7 +87,7 @@ def test_a_failed_warm_start_falls_back_to_the_map(ik: LearnedIK, targets: np.nd
     warm = ik.solve(x, refine="jacobian", max_steps=3, q0=far)
     assert warm.reached and warm.start == "map"
     assert np.array_equal(warm.q, cold.q)
-    assert warm.steps == 3 + cold.steps  # the warm start's steps are counted too
+    assert warm.steps == 2 * 3 + cold.steps  # the warm start's two tries (boxed, free) are counted too
 
 
 def test_warm_starts_per_target(ik: LearnedIK, targets: np.ndarray) -> None:
@@ -137,9 +137,9 @@ def test_the_defaults_restart_within_the_budget(ik: LearnedIK, targets: np.ndarr
     assert default.reached.sum() > alone.reached.sum()
     assert (default.steps <= DEFAULT_BUDGET).all()
     # the neighbouring prototypes' answers come after home, before the random postures: a target near
-    # the map's data that nothing reaches took a step from each
+    # the map's data that nothing reaches took a step from each (fewer where fewer lie in its cells)
     near = ik.solve(targets[:40], refine="jacobian", max_steps=1, restarts=0)
-    assert set(near.steps[~near.reached]) == {2 + NEIGHBOURS - 1}
+    assert max(near.steps[~near.reached]) == 2 + NEIGHBOURS - 1
     tight = ik.solve(targets, refine="jacobian", max_steps=4, budget=10)
     assert (tight.steps <= 10).all() and tight.reached.sum() < default.reached.sum()
     start = ik.solve(targets[:5], refine="jacobian", budget=0)  # no step: the map's answer clipped

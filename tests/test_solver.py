@@ -16,7 +16,7 @@ from gbds.exceptions import GbdsError, InvalidInput, NonFiniteError, RunError, S
 from gbds.ik.dls import dls_batch
 from gbds.ik.errors import DEFAULT_ANGLE_TOL
 from gbds.ik.region import ExploredRegion
-from gbds.ik.solver import IKSolution, LearnedIK
+from gbds.ik.solver import DEFAULT_BUDGET, IKSolution, LearnedIK
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.runs.config import RunConfig
 from gbds.runs.folder import RunFolder
@@ -169,10 +169,10 @@ def test_jacobian_reaches_reachable_targets(ik: LearnedIK, visited: np.ndarray) 
     jac = ik.solve(visited, refine="jacobian")
     assert jac.reached.mean() >= 0.85
     assert (jac.error[jac.reached] <= 1e-4).all()
-    assert (jac.error <= none.error).all()
-    assert (jac.steps <= 200).all()  # 100 from the map's answer, 100 more from home where that fails
+    assert (jac.reached >= none.reached).all()
+    assert (jac.steps <= DEFAULT_BUDGET).all()  # over every start tried
     from_answers = dls_batch(ik.robot, visited, none.q).reached
-    assert (jac.reached >= from_answers).all()  # the retry from home loses no target
+    assert (jac.reached >= from_answers).all()  # the other starts make up for the map's blend
     loose = ik.solve(visited, refine="jacobian", tol=1e-2)
     assert loose.reached.mean() >= jac.reached.mean()
 

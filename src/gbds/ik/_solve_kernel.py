@@ -35,7 +35,7 @@ from gbds.ik._dls_kernel import dls_row, dls_work
 from gbds.ik._dls_orientation import orientation_row, orientation_work
 from gbds.ik._start_index import NO_PROTOTYPE, StartIndex, nearest_prototypes
 from gbds.learning.compiled import LlmArrays, llm_buffers, llm_local, llm_predict
-from gbds.robot.chain import Chain, chain_poses
+from gbds.robot.chain import Chain, chain_poses, chain_positions
 from gbds.robot.task_kernels import task_vector
 from gbds.voxels import CELL_RANGE, KEY_BITS
 
@@ -93,6 +93,18 @@ class SolverState(structref.StructRefProxy):  # type: ignore[misc]
     arrays, P, cells), the start index, the explored region (its keys, cell, k), the robot (:data:`Model`),
     the random postures (R, n), the reference rotation transposed (for the answers' task vectors), the
     scratch arrays, and the single form's answer q (1, n) and its task vector x (1, k)."""
+
+    # the fields (properties made by define_proxy; declared for the type checker)
+    learned: tuple[LlmArrays, int, int]
+    index: StartIndex
+    region: tuple[IntArray, float, int]
+    model: Model
+    restarts: FloatArray
+    reference_t: FloatArray
+    work: Any
+    queries: Any
+    q: FloatArray
+    x: FloatArray
 
 
 structref.define_proxy(
@@ -286,9 +298,15 @@ def _solve_target(
 
 @helper
 def _task_vector(s: SolverState, Q: FloatArray, i: int, out: FloatArray) -> None:
-    """out = the task vector of posture Q[i] (k,), on the compiled chain."""
-    _, _, _, axes, chain, frames, task, _ = s.model
+    """out = the task vector of posture Q[i] (k,), as :meth:`Robot.fk_batch
+    <gbds.robot.model.Robot.fk_batch>` computes it (the same kernels, the same bits)."""
+    _, _, _, axes, chain, frames, task, oriented = s.model
     positions, rotations, M = s.work[6], s.work[7], s.work[8]
+    if not oriented:
+        chain_positions(Q[i : i + 1], chain, positions)
+        for j in range(axes.shape[0]):
+            out[j] = positions[0, axes[j]]
+        return
     chain_poses(Q[i : i + 1], chain, frames[1], positions, rotations)
     task_vector(positions[0], rotations[0], task[0], axes, task[1], s.reference_t, task[2], M, out)
 

@@ -9,8 +9,12 @@ explored. ``solve`` answers one target or a batch, with one of three refinements
   x = FK(q)): one probe per joint, then damped least-squares steps on the Jacobian those probes
   estimate, corrected by every step observed (:func:`~gbds.ik.feedback.feedback_refine`; at most 20
   robot steps by default, probes included);
-- ``"jacobian"``: damped least squares (:func:`~gbds.ik.dls.dls_batch`) from the map's answer with the
-  robot's Jacobian (default 100 steps), and from the home posture for the targets that leaves unreached.
+- ``"jacobian"``: damped least squares with the robot's Jacobian (default 100 steps a start) from
+  several starts in turn until one reaches the target: for a local linear map without collision checks
+  (:mod:`gbds.ik._solve_kernel`, one compiled call for one target or a batch) the map's answer at the
+  nearest prototype, home, the next nearest prototypes' answers and up to :data:`DEFAULT_RESTARTS`
+  random postures, within :data:`DEFAULT_BUDGET` steps per target; otherwise
+  (:func:`~gbds.ik.dls.dls_batch`) the map's answer, then home.
 
 Both refinements clamp the joints at their limits and bound each step (:mod:`gbds.ik._dls_kernel`).
 With collision checks (a run explored with collisions on) the answers stay collision-free
@@ -19,13 +23,12 @@ before the first contact; feedback's probes are not checked, so it is refused th
 
 A target out of reach ends at the closest posture found, with ``reached`` False.
 
-One target (and every warm start or path) is solved in one compiled call (:mod:`gbds.ik._solve_kernel`:
-the region test, the map's query, the clip and the damped least squares), for a local linear map without
-collision checks; its postures are the batch path's bit for bit, its errors those of the compiled chain
-(Pinocchio's to 1e-12 m and 1e-9 rad). ``solve(x, q0=...)`` refines from a given posture first and
-``solve_path(X)`` from the previous target's answer, the map's answer (then home) the fallback where that
-fails; ``restarts=R`` adds up to R random postures after those (the same for every target);
-``IKSolution.start`` names the start each answer was kept from.
+The compiled solve runs on a state made once per solver (the map's arrays, an index of its prototypes,
+the robot's chain, scratch arrays), so that one target costs one kernel call and a thin Python shell;
+one target alone gets its row of a batch, bit for bit. ``solve(x, q0=...)`` refines from a given
+posture first (within a small box around it, then freely) and ``solve_path(X)`` from the previous
+target's answer, the other starts the fallback where that fails; where nothing reaches a target the
+answer stays near the warm start. ``IKSolution.start`` names the start each answer was kept from.
 
 For a task space with orientation (``task_axes`` ``"pose"`` or ``"xyz+x|y|z"``) targets are task vectors
 (:class:`~gbds.robot.task_space.TaskSpace`), a target is reached when its position lies within ``tol`` and
@@ -467,7 +470,7 @@ class LearnedIK:
                 (self.region.keys, self.region.cell, self.region.k),
                 model,
                 self._restarts,
-                np.ascontiguousarray(space.reference.T),
+                space.kernel_arguments[3],
                 self._one[2:],
             )
         return self._state
