@@ -33,9 +33,12 @@ from gbds._numba import entry, helper
 from gbds._typing import FloatArray, IntArray
 from gbds.ik._dls_kernel import dls_row, dls_work
 from gbds.ik._dls_orientation import orientation_row, orientation_work
-from gbds.ik._start_index import NO_PROTOTYPE, StartIndex, nearest_prototypes
+from gbds.ik._start_index import NO_PROTOTYPE, StartIndex, nearest_prototypes, start_index
+from gbds.ik.dls import _joint_axes
+from gbds.ik.region import ExploredRegion
 from gbds.learning.compiled import LlmArrays, llm_buffers, llm_local, llm_predict
 from gbds.robot.chain import Chain, chain_poses, chain_positions
+from gbds.robot.model import Robot
 from gbds.robot.task_kernels import task_vector
 from gbds.voxels import CELL_RANGE, KEY_BITS
 
@@ -52,6 +55,7 @@ __all__ = [
     "new_state",
     "solve_one",
     "solve_rows",
+    "solver_state",
 ]
 
 #: The start an answer came from (:attr:`IKSolution.start <gbds.ik.solver.IKSolution.start>`).
@@ -112,6 +116,49 @@ structref.define_proxy(
     _StateType,
     ["learned", "index", "region", "model", "restarts", "reference_t", "work", "queries", "q", "x"],
 )
+
+
+def solver_state(
+    robot: Robot,
+    learned: tuple[LlmArrays, int, int],
+    region: ExploredRegion,
+    restarts: FloatArray,
+    answer: tuple[FloatArray, FloatArray],
+) -> SolverState:
+    """The state of a solver of ``robot`` (:func:`new_state`), its map's start index made here.
+
+    Args:
+        robot: the robot.
+        learned: the map's arrays, its prototypes and grid cells (:meth:`LocalLinearMap.kernel_arrays`).
+        region: the explored region.
+        restarts: the random postures (R, n) [m, rad].
+        answer: the single form's answer buffers q (1, n) and x (1, k).
+
+    Returns:
+        The state.
+    """
+    space = robot.task_space
+    oriented = space.uses_rotation
+    frames = (
+        (_joint_axes(robot), robot.tip_rotation, np.ascontiguousarray(space.reference))
+        if oriented
+        else (np.zeros((1, 3)), np.eye(3), np.eye(3))
+    )
+    task = (int(space.kind), int(space.tool_axis), float(space.scale))
+    model: Model = (
+        robot.lower,
+        robot.upper,
+        robot.home,
+        space.position_index,
+        robot.chain,
+        frames,
+        task,
+        oriented,
+    )
+    (_, (C, *_), params, _), P, _ = learned
+    index = start_index(C, P, float(params[0]))
+    keys = (region.keys, region.cell, region.k)
+    return new_state(learned, index, keys, model, restarts, space.kernel_arguments[3], answer)  # type: ignore[no-any-return]
 
 
 @entry

@@ -51,16 +51,14 @@ from gbds.exceptions import InvalidInput, ShapeError
 from gbds.ik._solve_kernel import (
     START_HOME,
     START_MAP,
-    Model,
     Settings,
     SolverState,
-    new_state,
     solve_one,
     solve_rows,
+    solver_state,
 )
-from gbds.ik._start_index import start_index
 from gbds.ik.collision_free import free_dls, free_start
-from gbds.ik.dls import DEFAULT_MAX_JOINT_STEP, DLS_DAMPING, _joint_axes, dls_batch
+from gbds.ik.dls import DEFAULT_MAX_JOINT_STEP, DLS_DAMPING, dls_batch
 from gbds.ik.errors import DEFAULT_ANGLE_TOL, reached
 from gbds.ik.feedback import feedback_refine
 from gbds.ik.region import DEFAULT_CELL, ExploredRegion
@@ -442,36 +440,10 @@ class LearnedIK:
             and self.checker is None
             and callable(getattr(self.learner, "kernel_arrays", None))
         ):
-            robot, space = self.robot, self.robot.task_space
-            oriented = space.uses_rotation
-            frames = (
-                (_joint_axes(robot), robot.tip_rotation, np.ascontiguousarray(space.reference))
-                if oriented
-                else (np.zeros((1, 3)), np.eye(3), np.eye(3))
-            )
-            task = (int(space.kind), int(space.tool_axis), float(space.scale))
-            model: Model = (
-                robot.lower,
-                robot.upper,
-                robot.home,
-                space.position_index,
-                robot.chain,
-                frames,
-                task,
-                oriented,
-            )
-            learned = self.learner.kernel_arrays()
-            (_, (C, *_), params, _), P, _ = learned
             if len(self._restarts) < max(restarts, DEFAULT_RESTARTS):  # every target gets the same
-                self._restarts = robot.sample(max(restarts, DEFAULT_RESTARTS), RESTART_SEED)
-            self._state = new_state(
-                learned,
-                start_index(C, P, float(params[0])),
-                (self.region.keys, self.region.cell, self.region.k),
-                model,
-                self._restarts,
-                space.kernel_arguments[3],
-                self._one[2:],
+                self._restarts = self.robot.sample(max(restarts, DEFAULT_RESTARTS), RESTART_SEED)
+            self._state = solver_state(
+                self.robot, self.learner.kernel_arrays(), self.region, self._restarts, self._one[2:]
             )
         return self._state
 
