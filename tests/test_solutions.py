@@ -15,7 +15,8 @@ import pytest
 
 from gbds.cli.main import main
 from gbds.exceptions import InvalidInput, ShapeError
-from gbds.ik.solver import IKSolution, LearnedIK
+from gbds.ik.solution import IKSolution
+from gbds.ik.solver import LearnedIK
 from gbds.robot.task_space_pose import PoseSpace
 from gbds.runs.config import RunConfig
 from gbds.runs.folder import RunFolder

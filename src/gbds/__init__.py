@@ -44,7 +44,8 @@ from gbds.exploration.kernel_explorer import ExplorerKernels, KernelExplorer
 from gbds.exploration.progress import LearningProgress
 from gbds.exploration.targets import grid, load_targets, target_set
 from gbds.ik.region import ExploredRegion
-from gbds.ik.solver import IKSolution, LearnedIK
+from gbds.ik.solution import IKSolution
+from gbds.ik.solver import LearnedIK
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.learning.model import FastInverseModel, InverseModel
 from gbds.learning.noise import ExplorationNoise

@@ -22,7 +22,8 @@ from gbds.cli.options import PORT, Once, add_scene_options, scene_options
 from gbds.cli.values import floats, number, whole
 from gbds.exceptions import GbdsWarning, InvalidInput, WriteError
 from gbds.exploration.targets import load_targets
-from gbds.ik.solver import DEFAULT_STEPS, REFINE_MODES, IKSolution, LearnedIK
+from gbds.ik.solution import IKSolution
+from gbds.ik.solver import DEFAULT_STEPS, REFINE_MODES, LearnedIK
 from gbds.robot.task_space import TaskSpace
 
 __all__ = ["DEFAULT_ANGLE_TOL_DEG", "DEFAULT_REFINE", "DEFAULT_TOL", "REFINE_MODES", "cmd_export", "cmd_ik"]

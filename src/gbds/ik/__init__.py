@@ -5,7 +5,8 @@ expected there."""
 from gbds.ik.dls import dls_batch
 from gbds.ik.model_file import MODEL_FORMAT, MODEL_FORMAT_VERSION, ModelParts, read_parts, write_model
 from gbds.ik.region import ExploredRegion
-from gbds.ik.solver import REFINE_MODES, IKSolution, LearnedIK
+from gbds.ik.solution import IKSolution
+from gbds.ik.solver import REFINE_MODES, LearnedIK
 from gbds.ik.trust import MapTrust
 
 __all__ = [

@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from gbds._validation import as_matrix
 from gbds.exceptions import InvalidInput, ShapeError
-from gbds.ik.solver import IKSolution
+from gbds.ik.solution import IKSolution
 from gbds.robot.model import Robot
 from gbds.robot.obstacles import Obstacles
 from gbds.viewer._animation import CompactAnimation, key_posture, serve_until_interrupted, write_page
