@@ -36,6 +36,7 @@ from gbds.ik._dls_orientation import orientation_row, orientation_work
 from gbds.ik._start_index import NO_PROTOTYPE, StartIndex, nearest_prototypes, start_index
 from gbds.ik.dls import _joint_axes
 from gbds.ik.region import ExploredRegion
+from gbds.ik.trust import TrustArrays, expected_row
 from gbds.learning.compiled import LlmArrays, llm_buffers, llm_local, llm_predict
 from gbds.robot.chain import Chain, chain_poses, chain_positions
 from gbds.robot.model import Robot
@@ -84,6 +85,10 @@ Model = tuple[
 #: A solve's settings: tol [m], angle_tol [rad], max_steps (per start), damping lambda^2 [m^2],
 #: max_joint_step [rad; m], whether to refine, the random restarts at most, the step budget per target.
 Settings = tuple[float, float, int, float, float, bool, int, int]
+#: What :func:`solve_rows` writes per target (see there).
+Rows = tuple[
+    FloatArray, FloatArray, FloatArray, FloatArray, IntArray, NDArray[np.bool_], IntArray, FloatArray
+]
 
 
 @structref.register
@@ -105,6 +110,7 @@ class SolverState(structref.StructRefProxy):  # type: ignore[misc]
     model: Model
     restarts: FloatArray
     reference_t: FloatArray
+    trust: TrustArrays
     work: Any
     queries: Any
     q: FloatArray
@@ -114,7 +120,7 @@ class SolverState(structref.StructRefProxy):  # type: ignore[misc]
 structref.define_proxy(
     SolverState,
     _StateType,
-    ["learned", "index", "region", "model", "restarts", "reference_t", "work", "queries", "q", "x"],
+    ["learned", "index", "region", "model", "restarts", "reference_t", "trust", "work", "queries", "q", "x"],
 )
 
 
@@ -124,6 +130,7 @@ def solver_state(
     region: ExploredRegion,
     restarts: FloatArray,
     answer: tuple[FloatArray, FloatArray],
+    trust: TrustArrays | None = None,
 ) -> SolverState:
     """The state of a solver of ``robot`` (:func:`new_state`), its map's start index made here.
 
@@ -133,6 +140,8 @@ def solver_state(
         region: the explored region.
         restarts: the random postures (R, n) [m, rad].
         answer: the single form's answer buffers q (1, n) and x (1, k).
+        trust: the map's trust (:meth:`~gbds.ik.trust.MapTrust.kernel_arrays`); None: none (the answers'
+            expected errors NaN).
 
     Returns:
         The state.
@@ -158,7 +167,11 @@ def solver_state(
     (_, (C, *_), params, _), P, _ = learned
     index = start_index(C, P, float(params[0]))
     keys = (region.keys, region.cell, region.k)
-    return new_state(learned, index, keys, model, restarts, space.kernel_arguments[3], answer)  # type: ignore[no-any-return]
+    if trust is None:  # no prototypes to search: expected_row is never called (P = 0)
+        forest = (np.zeros((0, 2), np.int64), np.zeros((0, C.shape[1] + 1)))
+        trust = (C, *forest, 0, np.zeros(0), np.zeros((2, 1)))
+    reference_t = space.kernel_arguments[3]
+    return new_state(learned, index, keys, model, restarts, reference_t, trust, answer)  # type: ignore[no-any-return]
 
 
 @entry
@@ -169,6 +182,7 @@ def new_state(
     model: Model,
     restarts: FloatArray,
     reference_t: FloatArray,
+    trust: TrustArrays,
     answer: tuple[FloatArray, FloatArray],
 ) -> SolverState:
     """The state of one solver: the arrays given (kept, not copied) and its scratch arrays.
@@ -180,6 +194,7 @@ def new_state(
         model: the robot (:data:`Model`).
         restarts: the random postures (R, n) [m, rad], tried in order after the neighbours.
         reference_t: the task space's reference rotation, transposed (3, 3).
+        trust: the map's trust (:func:`~gbds.ik.trust.expected_row`'s arrays; P = 0: none).
         answer: the single form's answer q (1, n) and its task vector x (1, k), written by :func:`solve_one`.
 
     Returns:
@@ -207,6 +222,7 @@ def new_state(
         model,
         restarts,
         reference_t,
+        trust,
         work,
         llm_buffers(k, n),
         answer[0],
@@ -367,10 +383,17 @@ def _finite(v: FloatArray) -> bool:
     return finite
 
 
+@helper
+def _expected(s: SolverState, x: FloatArray) -> float:
+    """The target's expected map-alone error [m] (:func:`~gbds.ik.trust.expected_row`), NaN without a
+    trust."""
+    return expected_row(x, s.trust, False) if s.trust[3] > 0 else math.nan
+
+
 @entry
 def solve_one(
     s: SolverState, x: FloatArray, q0: FloatArray, settings: Settings
-) -> tuple[float, float, int, bool, int, bool]:
+) -> tuple[float, float, int, bool, int, bool, float]:
     """One target's answer into ``s.q[0]`` and its task vector into ``s.x[0]`` (see the module).
 
     Args:
@@ -381,15 +404,16 @@ def solve_one(
 
     Returns:
         The position error [m], the angle error [rad] (0 for a position task), the steps, whether
-        explored, the start (``START_*``; -1: x or q0 is not finite, nothing solved) and whether reached.
+        explored, the start (``START_*``; -1: x or q0 is not finite, nothing solved), whether reached and
+        the expected map-alone error [m] (NaN without a trust).
     """
     if not (_finite(x) and _finite(q0)):
-        return 0.0, 0.0, 0, False, -1, False
+        return 0.0, 0.0, 0, False, -1, False, math.nan
     keys, cell, kr = s.region
     explored = _explored(x, kr, keys, cell)
     position, angle, steps, start, ok = _solve_target(s, x, q0.shape[0] > 0, q0, settings, s.q[0])
     _task_vector(s, s.q, 0, s.x[0])
-    return position, angle, steps, explored, start, ok
+    return position, angle, steps, explored, start, ok, _expected(s, x)
 
 
 @entry
@@ -399,7 +423,7 @@ def solve_rows(
     Q0: FloatArray,
     mode: int,
     settings: Settings,
-    out: tuple[FloatArray, FloatArray, FloatArray, FloatArray, IntArray, NDArray[np.bool_], IntArray],
+    out: Rows,
 ) -> None:
     """Solve every target X[i] in order (see the module).
 
@@ -412,13 +436,14 @@ def solve_rows(
         settings: the solve's settings (:data:`Settings`).
         out: written per target: the posture (N, n), its task vector (N, k), its position error (N,) [m]
             and angle error (N,) [rad], the steps of every start tried (N,), whether explored (N,), its
-            start (N,) (``START_*``).
+            start (N,) (``START_*``), its expected map-alone error (N,) [m] (NaN without a trust).
     """
-    Q, positions, position_errors, angle_errors, steps, explored, starts = out
+    Q, positions, position_errors, angle_errors, steps, explored, starts, expected = out
     keys, cell, kr = s.region
     for i in range(X.shape[0]):
         x = X[i]
         explored[i] = _explored(x, kr, keys, cell)
+        expected[i] = _expected(s, x)
         warm = mode == 1 or (mode == 2 and (i > 0 or Q0.shape[0] > 0))
         start = Q0[i] if mode == 1 else (Q[i - 1] if i > 0 else Q0[0] if warm else Q[0])
         position_errors[i], angle_errors[i], steps[i], starts[i], _ = _solve_target(

@@ -290,20 +290,12 @@ class LearnedIK:
             if start is not None and (
                 refine == "jacobian" or (q0 is None and refine == "none" and not restarts)
             ):
-                error, angle, steps, explored, kept, ok = solve_one(state, X, start, settings)
+                error, angle, steps, explored, kept, ok, expected = solve_one(state, X, start, settings)
                 if kept >= 0:  # else X or q0 is not finite: the general path says so
-                    oriented = self.robot.task_space.uses_rotation
-                    return IKSolution(
-                        q[0].copy(),
-                        x[0].copy(),
-                        error,
-                        ok,
-                        explored,
-                        steps,
-                        None,
-                        angle if oriented else None,
-                        STARTS[kept],
-                    )
+                    angles = angle if self.robot.task_space.uses_rotation else None
+                    trusted = None if self.trust is None else expected
+                    one = (error, ok, explored, steps, None, angles, STARTS[kept], trusted)
+                    return IKSolution(q[0].copy(), x[0].copy(), *one)
         return self._solve(X, refine, settings, q0, restarts)
 
     def _solve(
@@ -436,8 +428,9 @@ class LearnedIK:
         ):
             if len(self._restarts) < max(restarts, DEFAULT_RESTARTS):  # every target gets the same
                 self._restarts = self.robot.sample(max(restarts, DEFAULT_RESTARTS), RESTART_SEED)
+            trust = None if self.trust is None else self.trust.kernel_arrays(self.learner)
             self._state = solver_state(
-                self.robot, self.learner.kernel_arrays(), self.region, self._restarts, self._one[2:]
+                self.robot, self.learner.kernel_arrays(), self.region, self._restarts, self._one[2:], trust
             )
         return self._state
 
@@ -462,10 +455,11 @@ class LearnedIK:
             np.empty(N, np.int64),
             np.empty(N, np.bool_),
             np.empty(N, np.int64),
+            np.empty(N),
         )
         solve_rows(state, np.ascontiguousarray(Xv), np.ascontiguousarray(Q0), mode, settings, out)
-        Q, positions, _, _, steps, explored, starts = out
-        expected = self._expected(Xv)
+        Q, positions, _, _, steps, explored, starts, expected_all = out
+        expected = None if self.trust is None else expected_all
         # the errors of the task vectors the kernel returns (its own differ from them by 1e-16)
         error, angles = self.robot.task_space.errors(positions, Xv)
         ok = reached(error, angles, settings[0], settings[1])
