@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import fcntl
 import importlib.util
 import json
+import os
 import subprocess
 import sys
 from collections.abc import Iterator
@@ -46,10 +48,20 @@ def example(name: str) -> ModuleType:
 CTRL_C = "import signal; signal.signal(signal.SIGINT, signal.default_int_handler)\n"
 
 
+def _run_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """This test run's temporary folder, shared by its pytest-xdist workers (each worker's own lies in it)."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
 @pytest.fixture(scope="session", autouse=True)
 def cache_dir(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    """gbds's disk cache (the ground truth) in a temporary folder, for this process and its children."""
-    folder = tmp_path_factory.mktemp("gbds-cache")
+    """gbds's disk cache (the ground truth, the block kernels' bindings) in a temporary folder of this test
+    run, for this process and its children, one for all of the run's workers: a binding's numba cache is
+    filed by the binding's path, so workers with caches of their own would each compile every block kernel
+    (docs/performance.md, "The test suite")."""
+    folder = _run_folder(tmp_path_factory) / "gbds-cache"
+    folder.mkdir(exist_ok=True)
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("GBDS_CACHE_DIR", str(folder))
         yield folder
@@ -89,14 +101,20 @@ def warm(test: T) -> T:
 def warm_kernels(cache_dir: Path) -> None:
     """The exploration kernels compiled once per test run (``gbds warmup``), before the tests that start
     ``gbds explore`` in a subprocess with a timeout: a cold compile under load takes minutes
-    (docs/performance.md, "Cold start"), far more than such a test's own run. The timeout here only
-    guards against a hang."""
-    subprocess.run(
-        [sys.executable, "-m", "gbds.cli", "warmup", "--method", WARM_METHODS],
-        check=True,
-        capture_output=True,
-        timeout=WARM_TIMEOUT,
-    )
+    (docs/performance.md, "Cold start"), far more than such a test's own run. Of the run's pytest-xdist
+    workers the first one warms, under a lock, and the others wait for it. The timeout here only guards
+    against a hang."""
+    done = cache_dir / "warmed"
+    with (cache_dir / "warmup.lock").open("w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
+        if not done.exists():
+            subprocess.run(
+                [sys.executable, "-m", "gbds.cli", "warmup", "--method", WARM_METHODS],
+                check=True,
+                capture_output=True,
+                timeout=WARM_TIMEOUT,
+            )
+            done.touch()
 
 
 @pytest.fixture(scope="session")
