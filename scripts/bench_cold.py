@@ -5,6 +5,9 @@ first command). Each round makes new, empty ``NUMBA_CACHE_DIR`` and ``GBDS_CACHE
 ``python -m gbds.cli explore ...`` in a subprocess twice (cold, then warm) and reports when its first
 output line came and when it ended [s], beside the time of ``python -c "import gbds.cli.main"`` measured
 in the same round (the imports every command pays): the ratios to it are what to compare across loads.
+``--events S`` runs one cold ``gbds explore`` more, with numba's compile events recorded (``numba:compile``:
+one per kernel compiled, its callees' nested inside), and lists those of at least S seconds where each
+ended, callees indented under their caller: where a first run's time goes.
 """
 
 from __future__ import annotations
@@ -35,11 +38,54 @@ def timed(argv: list[str], env: dict[str, str], cwd: Path) -> tuple[float, float
     return (end if first is None else first), end
 
 
+#: A cold ``gbds explore`` (its arguments on the command line) that prints numba's compile events at its
+#: end, one line each: "EVENT depth seconds end kernel", ``end`` the seconds from the start.
+_EVENTS = """
+import sys, time
+from numba.core import event
+started, running, ended = time.perf_counter(), [], []
+class Listener(event.Listener):
+    def on_start(self, ev):
+        running.append((ev.data["dispatcher"].py_func, time.perf_counter()))
+    def on_end(self, ev):
+        f, t = running.pop()
+        now = time.perf_counter()
+        ended.append((len(running), now - t, now - started, f"{f.__module__}.{f.__qualname__}"))
+event.register("numba:compile", Listener())
+from gbds.cli.main import main
+code = main(["explore", *sys.argv[1:]])
+for depth, seconds, end, name in ended:
+    print("EVENT", depth, seconds, end, name)
+sys.exit(code)
+"""
+
+
+def events(explore: list[str], at_least: float) -> None:
+    """Print the compile events of a cold run of at least ``at_least`` seconds (see :data:`_EVENTS`)."""
+    with tempfile.TemporaryDirectory(prefix="gbds-cold-") as tmp:
+        root = Path(tmp)
+        env = {**os.environ, "NUMBA_CACHE_DIR": str(root / "numba"), "GBDS_CACHE_DIR": str(root / "gbds")}
+        argv = [sys.executable, "-c", _EVENTS, *explore, "--quiet", "--out", "cold"]
+        started = time.perf_counter()
+        out = subprocess.run(argv, env=env, cwd=root, capture_output=True, text=True, check=True).stdout
+        print(f"cold run with compile events: {time.perf_counter() - started:.1f} s")
+    print("kernel compiled (first by), with its callees [s], ended at [s]")
+    for line in out.splitlines():
+        if line.startswith("EVENT "):
+            _, depth, seconds, end, name = line.split()
+            if float(seconds) >= at_least:
+                print(f"{'  ' * int(depth)}{name}  {float(seconds):.2f}  {float(end):.1f}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--runs", type=int, default=1, help="rounds, each with new empty caches")
+    parser.add_argument("--events", type=float, metavar="S", help="list the compile events of at least S s")
     parser.add_argument("explore", nargs="*", default=["coman"], help="gbds explore's arguments")
     args = parser.parse_args()
+    if args.events is not None:
+        events(args.explore, args.events)
+        return
     print(f"gbds explore {' '.join(args.explore)}; load {os.getloadavg()[0]:.1f} at the start")
     print("round  imports [s]  cold: first line, end [s]  warm: first line, end [s]  cold end / imports")
     for r in range(args.runs):

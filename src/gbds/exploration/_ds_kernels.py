@@ -93,8 +93,9 @@ def start(a: DsArrays, x_star: FloatArray, full: bool) -> tuple[float, int]:
     a.t[0] = t + 1
     if t % a.home_period == 0:
         a.fresh[0] = 1
-        a.x_star[:] = a.x_home
-        x_star[:] = a.x_home
+        for j in range(x_star.shape[0]):  # element by element: see gbds.learning._llm_grid._copy_row
+            a.x_star[j] = a.x_home[j]
+            x_star[j] = a.x_home[j]
         return 1.0, EVENT_HOME
     if a.fresh[0]:
         a.fresh[0] = 0
@@ -152,10 +153,12 @@ def follow(a: DsArrays, x: FloatArray) -> None:
         dot += (x[j] - a.x_prev[j]) * (a.x_star[j] - a.x_star_prev[j])
     if not a.fresh[0] and dot < 0.0:
         a.fresh[0] = 1
-        a.x_star[:] = x
-    elif a.fresh[0]:
-        a.x_star[:] = x
-    a.x_prev[:] = x
+    # the copies element by element: see gbds.learning._llm_grid._copy_row
+    if a.fresh[0]:
+        for j in range(x.shape[0]):
+            a.x_star[j] = x[j]
+    for j in range(x.shape[0]):
+        a.x_prev[j] = x[j]
 
 
 @entry

@@ -36,6 +36,7 @@ import math
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from gbds._hashgrid import EMPTY as _EMPTY
 from gbds._hashgrid import claim as _claim
@@ -79,6 +80,15 @@ def new_lists(buckets: int, a: int) -> tuple[IntArray, FloatArray]:
     return links, np.full((buckets, BUCKET * a), np.inf)
 
 
+@helper
+def _copy_row(dst: NDArray[Any], i: int, src: NDArray[Any], j: int) -> None:
+    """Row j of src into row i of dst, element by element: numba compiles a slice copy (``dst[i] =
+    src[j]``) with its shape-mismatch message, whose string formatting takes most of a first run's
+    compilation of such a kernel (docs/performance.md, "Cold start")."""
+    for c in range(src.shape[1]):
+        dst[i, c] = src[j, c]
+
+
 @entry
 def grown_lists(links: IntArray, slots: FloatArray) -> tuple[IntArray, FloatArray]:
     """The same cell lists in bucket arrays of twice the rows.
@@ -93,8 +103,9 @@ def grown_lists(links: IntArray, slots: FloatArray) -> tuple[IntArray, FloatArra
     used = links[0, 0]
     new_links = np.zeros((2 * links.shape[0], links.shape[1]), dtype=np.int64)
     new_slots = np.full((2 * slots.shape[0], slots.shape[1]), np.inf)
-    new_links[:used] = links[:used]
-    new_slots[:used] = slots[:used]
+    for r in range(used):
+        _copy_row(new_links, r, links, r)
+        _copy_row(new_slots, r, slots, r)
     return new_links, new_slots
 
 
@@ -136,8 +147,8 @@ def compacted_lists(
         b = table[s, k]
         table[s, k] = fresh
         while b != _EMPTY:
-            new_links[fresh] = links[b]
-            new_slots[fresh] = slots[b]
+            _copy_row(new_links, fresh, links, b)
+            _copy_row(new_slots, fresh, slots, b)
             b = links[b, 0]
             new_links[fresh, 0] = fresh + 1 if b != _EMPTY else _EMPTY
             fresh += 1

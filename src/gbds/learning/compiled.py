@@ -82,7 +82,8 @@ def llm_predict(x: FloatArray, out: FloatArray, m: LlmArrays, P: int, cells: int
         The work buffers.
     """
     if P == 0:
-        out[:] = m[0]
+        for j in range(out.shape[0]):  # element by element: see gbds.learning._llm_grid._copy_row
+            out[j] = m[0][j]
         return work
     p = m[2]
     return with_padded(_predict_row, x.shape[0], x, (out, m[1], P, cells, p[0], p[1], work))

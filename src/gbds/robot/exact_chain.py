@@ -9,7 +9,7 @@ cross product; for a prismatic joint a column times q added to the translation; 
 unaligned revolute joint), oMi = oMparent * liMi, and the frame's placement last. Eigen's 3x3 products
 sum rows 0 and 1 left to right (SSE2 packets) and row 2 as a0 b0 + (a1 b1 + a2 b2) (its unrolled scalar
 reduction): :func:`_dot` does the same. The frame's rotation, for a task space with orientation, is
-oMi's rotation times the frame's, the same product (:func:`exact_pose`). That depends on how Pinocchio
+oMi's rotation times the frame's, the same product (:func:`exact_rotation`). That depends on how Pinocchio
 was built, so a robot keeps its exact chain only if it reproduces Pinocchio's bits on probe
 configurations (:func:`exact_chain`).
 """
@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from gbds._numba import entry, inlined
 from gbds._typing import FloatArray
 
-__all__ = ["ExactChain", "exact_chain", "exact_pose", "exact_poses", "exact_position"]
+__all__ = ["ExactChain", "exact_chain", "exact_poses", "exact_position", "exact_rotation"]
 
 #: Joint kinds of the exact chain.
 _REVOLUTE, _PRISMATIC, _UNALIGNED = 0, 1, 2
@@ -135,26 +135,17 @@ def exact_position(q: FloatArray, chain: ExactChain, scratch: FloatArray, out: F
 
 
 @inlined
-def exact_pose(
-    q: FloatArray,
-    chain: ExactChain,
-    tip_rotation: FloatArray,
-    scratch: FloatArray,
-    out: FloatArray,
-    rotation: FloatArray,
-) -> None:
-    """The end-effector's world position and rotation at one configuration, bit for bit Pinocchio's oMf
-    (for kernels).
+def exact_rotation(scratch: FloatArray, tip_rotation: FloatArray, rotation: FloatArray) -> None:
+    """The end-effector's world rotation, bit for bit Pinocchio's oMf, after :func:`exact_position` (for
+    kernels): oMi's rotation, which it leaves in ``scratch``, times the frame's. A kernel that needs the
+    rotation only for some task spaces calls :func:`exact_position` once and this where it needs it, so
+    that numba inlines the chain once (docs/performance.md, "Cold start").
 
     Args:
-        q: the configuration (n,) [m, rad].
-        chain: the chain, see :func:`exact_position`.
+        scratch: the work space (11, 3) that :func:`exact_position` has just filled.
         tip_rotation: the end-effector frame's rotation in its joint's frame (3, 3).
-        scratch: work space (11, 3).
-        out: written with the position (3,) [m].
         rotation: written with the rotation (3, 3).
     """
-    exact_position(q, chain, scratch, out)
     Rw = scratch[0:3]  # oMi's rotation, as exact_position left it
     for r in range(3):
         for c in range(3):
@@ -165,21 +156,20 @@ def exact_pose(
 def exact_poses(
     Q: FloatArray, chain: ExactChain, tip_rotation: FloatArray, out: FloatArray, rotations: FloatArray
 ) -> None:
-    """:func:`exact_pose` for each row of Q, or :func:`exact_position` when ``rotations`` has no rows.
+    """:func:`exact_position` for each row of Q, and :func:`exact_rotation` unless ``rotations`` has no rows.
 
     Args:
         Q: configurations (N, n) [m, rad].
         chain: the chain.
-        tip_rotation: see :func:`exact_pose` (unread for positions alone).
+        tip_rotation: see :func:`exact_rotation` (unread for positions alone).
         out: written with the positions (N, 3) [m].
         rotations: written with the rotations (N, 3, 3), or (0, 3, 3) for the positions alone.
     """
     scratch = np.empty((11, 3))
     for r in range(Q.shape[0]):
-        if rotations.shape[0] == 0:
-            exact_position(Q[r], chain, scratch, out[r])
-        else:
-            exact_pose(Q[r], chain, tip_rotation, scratch, out[r], rotations[r])
+        exact_position(Q[r], chain, scratch, out[r])
+        if rotations.shape[0] != 0:
+            exact_rotation(scratch, tip_rotation, rotations[r])
 
 
 def _compile(model: pin.Model, frame_id: int) -> ExactChain | None:

@@ -98,7 +98,7 @@ class Robot:
         self.home: FloatArray = self.clip(home)
         self._chain = compile_chain(model, self.frame_id)
         #: The end-effector frame's rotation in its joint's frame (3, 3), as :func:`~gbds.robot.chain.
-        #: chain_poses` and :func:`~gbds.robot.exact_chain.exact_pose` take it; read-only by convention.
+        #: chain_poses` and :func:`~gbds.robot.exact_chain.exact_rotation` take it; read-only by convention.
         self.tip_rotation: FloatArray = np.array(model.frames[self.frame_id].placement.rotation, order="C")
         #: What is learned of the end-effector's pose; orientations are relative to its rotation at q_home.
         self.task_space = task_space(task_axes, orientation_scale, self.placement(self.home).rotation)

@@ -21,7 +21,7 @@ import numpy as np
 
 from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray, IntArray
-from gbds.robot.exact_chain import ExactChain, exact_pose, exact_position
+from gbds.robot.exact_chain import ExactChain, exact_position, exact_rotation
 
 __all__ = [
     "KIND_AXIS",
@@ -331,8 +331,7 @@ def exact_task_vector(
         x: written with the task vector (k,).
     """
     pos, rot, M = scratch[11], scratch[12:15], scratch[15:18]
-    if task[0] == KIND_POSITION:
-        exact_position(q, chain, scratch[:11], pos)
-    else:
-        exact_pose(q, chain, tip_rotation, scratch[:11], pos, rot)
+    exact_position(q, chain, scratch[:11], pos)
+    if task[0] != KIND_POSITION:
+        exact_rotation(scratch[:11], tip_rotation, rot)
     task_vector(pos, rot, task[0], task[1], task[2], task[3], task[4], M, x)

@@ -102,7 +102,8 @@ def block(
         if home_frac < 0.0:  # REACH
             work = llm_predict(x_star, q, m, P, cells, work)
             normals = noise_perturb(q, x_star, e, normals, noise_rng)
-            LQ[2, :] = q
+            for j in range(q.shape[0]):  # element by element: see gbds.learning._llm_grid._copy_row
+                LQ[2, j] = q[j]
         else:
             for j in range(q.shape[0]):
                 q[j] = LQ[2, j] + home_frac * (LQ[0, j] - LQ[2, j])
@@ -111,9 +112,11 @@ def block(
         code, work = llm_update(x, q, w, m, P, cells, work)
         b[3][i] = w
         b[4][i] = event
-        LQ[1, :] = q
-        LX[0, :] = x
-        LX[1, :] = x_star
+        for j in range(q.shape[0]):
+            LQ[1, j] = q[j]
+        for j in range(x.shape[0]):
+            LX[0, j] = x[j]
+            LX[1, j] = x_star[j]
         if code < 0:
             return i, P, cells, normals, LEARNER_ERROR, code
         if code > 0:
