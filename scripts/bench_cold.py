@@ -61,7 +61,12 @@ sys.exit(code)
 
 
 def events(explore: list[str], at_least: float) -> None:
-    """Print the compile events of a cold run of at least ``at_least`` seconds (see :data:`_EVENTS`)."""
+    """Print the compile events of a cold run (see :data:`_EVENTS`).
+
+    Args:
+        explore: ``gbds explore``'s arguments.
+        at_least: the shortest event listed [s].
+    """
     with tempfile.TemporaryDirectory(prefix="gbds-cold-") as tmp:
         root = Path(tmp)
         env = {**os.environ, "NUMBA_CACHE_DIR": str(root / "numba"), "GBDS_CACHE_DIR": str(root / "gbds")}

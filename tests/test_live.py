@@ -130,8 +130,9 @@ def test_live_scene_opens_with_the_robot_in_view(coman: Robot) -> None:
     np.testing.assert_allclose(cloud_points(commands), block["x"], atol=1e-4)
 
 
-def gone(pid: int, timeout: float = 10.0) -> bool:
-    """Whether process pid ends within timeout [s] (a zombie counts as ended: PID 1 may not reap it)."""
+def gone(pid: int, timeout: float = 60.0) -> bool:
+    """Whether process pid ends within timeout [s] (a zombie counts as ended: PID 1 may not reap it);
+    generous: on a loaded machine a view's process took more than 10 s to see its owner gone."""
     end = time.monotonic() + timeout
     while True:
         try:
