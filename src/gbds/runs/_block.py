@@ -130,15 +130,18 @@ def block(
         if collide(c, LQ[1], q):
             event |= EVENT_CUT
         if home_frac < 0.0:  # a return home starts from the last executed reach
-            LQ[2, :] = q
+            for j in range(q.shape[0]):  # element by element: see gbds.learning._llm_grid._copy_row
+                LQ[2, j] = q[j]
         exact_task_vector(q, o[0], o[1], o[2], scratch, x)  # Robot.fk's task vector: the same bits
         w = sample_weight(x_star, LX[1], x, LX[0], q, LQ[1], o[3], o[4][0])
         code, work = llm_update(x, q, w, m, P, cells, work)
         b[3][i] = w
         b[4][i] = event
-        LQ[1, :] = q
-        LX[0, :] = x
-        LX[1, :] = x_star
+        for j in range(q.shape[0]):
+            LQ[1, j] = q[j]
+        for j in range(x.shape[0]):
+            LX[0, j] = x[j]
+            LX[1, j] = x_star[j]
         if code < 0:
             return i, P, cells, normals, LEARNER_ERROR, code
         if code > 0:
