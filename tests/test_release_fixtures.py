@@ -133,13 +133,19 @@ def test_the_cli_extends_a_release_folder(tmp_path: Path) -> None:
 
 
 def test_the_release_model_file_solves_to_the_release_answers() -> None:
+    """The map's own answers are the release's bit for bit; the refinements have changed since (more
+    starts, feedback's re-probing: docs/ik.md), so theirs must reach every target the release's reached,
+    and end about as close to the others (most of them out of the arm's reach: 5-10 cm off either way)."""
     ik = LearnedIK.from_file(RELEASE / "arm-ds-model.npz")
-    assert ik.checker is None  # a file of a gbds before collision checks in model files
+    assert ik.checker is None and ik.trust is None  # a file of a gbds before collision checks and trust
     with np.load(RELEASE / "arm-ds-answers.npz") as answers:
         X = answers["X"]
-        for refine in ("none", "feedback", "jacobian"):
-            solution = ik.solve(X, refine=refine)
-            assert np.array_equal(solution.q, answers[f"{refine}.q"]), refine
-            assert np.array_equal(solution.error, answers[f"{refine}.error"]), refine
+        solution = ik.solve(X, refine="none")
+        assert np.array_equal(solution.q, answers["none.q"])
+        assert np.array_equal(solution.error, answers["none.error"])
+        for refine in ("feedback", "jacobian"):
+            solution, then = ik.solve(X, refine=refine), answers[f"{refine}.error"]
+            assert (solution.reached | (then > 1e-4)).all(), refine  # 1e-4 m: solve's default tol
+            assert (solution.error <= np.maximum(then, 1e-4) + 1e-3).all(), refine  # measured: 0.4 mm
     run_ik = LearnedIK.from_run(RELEASE / "arm-ds")
     assert np.array_equal(run_ik.solve(X).q, ik.solve(X).q)
