@@ -77,10 +77,12 @@ class GeometricBackend:
         self.robot, self.mode, self.obstacles = robot, mode, checked_scene(mode, obstacles)
         self.stop = positive_float(stop, "stop", "m")
         self.cover_error = positive_float(cover_error, "cover_error", "m")
-        model, geometry = reduced_geometry(robot, pin.GeometryType.COLLISION)
-        self._matrix = matrix if matrix is not None else build_matrix(robot, model, geometry, samples, seed)
+        loaded = reduced_geometry(robot, pin.GeometryType.COLLISION)  # the URDF's meshes read once
+        self._matrix = matrix if matrix is not None else build_matrix(robot, *loaded, samples, seed)
         # each shape's side by name, for colliding_pairs
-        self.shapes, self._names = named_shape_set(robot, mode, obstacles, self._matrix, self.cover_error)
+        self.shapes, self._names = named_shape_set(
+            robot, mode, obstacles, self._matrix, self.cover_error, loaded
+        )
         travel = [max(abs(j.lower), abs(j.upper)) if j.type == "prismatic" else 0.0 for j in robot.joints]
         self._g = advance_arrays(self.shapes, np.array(travel), self.stop)
 

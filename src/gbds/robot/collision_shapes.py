@@ -242,6 +242,7 @@ def named_shape_set(
     obstacles: Obstacles | None = None,
     matrix: CollisionMatrix | None = None,
     cover_error: float = DEFAULT_COVER_ERROR,
+    loaded: tuple[pin.Model, pin.GeometryModel] | None = None,
 ) -> tuple[ShapeSet, list[str]]:
     """The robot's collision geometry (and the scene's, in mode ``"all"``) as a shape set, and the name of
     each shape's side: its link, its obstacle, or ``"floor"`` (for messages naming colliding pairs).
@@ -254,6 +255,8 @@ def named_shape_set(
             builds it, :data:`~gbds.robot.collision_matrix.DEFAULT_SAMPLES` postures, seed 0).
         cover_error: the sphere cover's target reach beyond a mesh [m]
             (:func:`~gbds.robot.sphere_cover.fit_cover`).
+        loaded: the robot's collision geometry as :func:`~gbds.robot.geometry.reduced_geometry` builds
+            it, for a caller that has built it already (None: built here).
 
     Returns:
         (shapes, names): the shape set and each shape's name (S,).
@@ -264,7 +267,7 @@ def named_shape_set(
         UnsupportedRobot: a geometry of a kind the backend has no shape for.
     """
     scene = checked_scene(mode, obstacles)
-    model, geometry = reduced_geometry(robot, pin.GeometryType.COLLISION)
+    model, geometry = loaded or reduced_geometry(robot, pin.GeometryType.COLLISION)
     if matrix is None:
         matrix = build_matrix(robot, model, geometry, DEFAULT_SAMPLES, 0)
     links = links_of(model, geometry)

@@ -134,8 +134,6 @@ def folder_bytes(run_dir: str | Path) -> FolderBytes:
     root = Path(run_dir)
     for path in root.rglob("*"):
         if path.is_file() and not path.is_symlink():
-            top = path.relative_to(root).parts[0]
-            parts[top if top in parts and len(path.relative_to(root).parts) > 1 else "other"] += (
-                path.lstat().st_size
-            )
+            where = path.relative_to(root).parts
+            parts[where[0] if len(where) > 1 and where[0] in parts else "other"] += path.lstat().st_size
     return FolderBytes(**parts)
