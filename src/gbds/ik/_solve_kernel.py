@@ -33,10 +33,16 @@ from gbds._numba import entry, helper
 from gbds._typing import FloatArray, IntArray
 from gbds.ik._dls_kernel import dls_row, dls_work
 from gbds.ik._dls_orientation import orientation_row, orientation_work
-from gbds.ik._start_index import NO_PROTOTYPE, StartIndex, nearest_prototypes, start_index
+from gbds.ik._start_index import (
+    NO_PROTOTYPE,
+    StartIndex,
+    certain_nearest,
+    nearest_prototypes,
+    start_index,
+)
 from gbds.ik.dls import _joint_axes
 from gbds.ik.region import ExploredRegion
-from gbds.ik.trust import TrustArrays, expected_row
+from gbds.ik.trust import TrustArrays, expected_at, expected_row
 from gbds.learning.compiled import LlmArrays, llm_buffers, llm_local, llm_predict
 from gbds.robot.chain import Chain, chain_poses, chain_positions
 from gbds.robot.model import Robot
@@ -386,8 +392,14 @@ def _finite(v: FloatArray) -> bool:
 @helper
 def _expected(s: SolverState, x: FloatArray) -> float:
     """The target's expected map-alone error [m] (:func:`~gbds.ik.trust.expected_row`), NaN without a
-    trust."""
-    return expected_row(x, s.trust, False) if s.trust[3] > 0 else math.nan
+    trust; its nearest prototype from the start index where that is certain (a grid search of a few cells,
+    where the trust's forest searches 6-D for a pose), else from the forest."""
+    if s.trust[3] == 0:
+        return math.nan
+    found, dist2 = s.work[4], s.work[5]  # the solve's, free again once a target is solved
+    if certain_nearest(x, s.index, found, dist2):
+        return expected_at(x, s.trust, found[0], False)
+    return expected_row(x, s.trust, False)
 
 
 @entry

@@ -21,7 +21,7 @@ import numpy as np
 from gbds._numba import helper, inlined
 from gbds._typing import FloatArray, IntArray
 
-__all__ = ["NO_PROTOTYPE", "StartIndex", "nearest_prototypes", "start_index"]
+__all__ = ["NO_PROTOTYPE", "StartIndex", "certain_nearest", "nearest_prototypes", "start_index"]
 
 #: The most grid cells the index allocates (its offsets array: 32 MB); a wider map gets wider cells.
 _MAX_CELLS = 1 << 22
@@ -168,3 +168,22 @@ def nearest_prototypes(x: FloatArray, index: StartIndex, found: IntArray, dist2:
         if count == found.shape[0] and dist2[count - 1] <= (r * cell) ** 2:
             break
     return count
+
+
+@helper
+def certain_nearest(x: FloatArray, index: StartIndex, found: IntArray, dist2: FloatArray) -> bool:
+    """The prototype nearest to x into found[0] (its squared distance into dist2[0]), and whether it is
+    the nearest of all: no prototype beyond the shells searched can be closer (a target far from every
+    prototype is not certain, and its caller searches otherwise).
+
+    Args:
+        x: the target (k,) (a task vector).
+        index: the index.
+        found: written with the prototype's index (>= 1,).
+        dist2: written with its squared distance to x (>= 1,).
+
+    Returns:
+        Whether found[0] is the nearest prototype to x (ties to the lower index).
+    """
+    count = nearest_prototypes(x, index, found[:1], dist2[:1])
+    return count > 0 and dist2[0] <= (_MAX_SHELLS * index.cell) ** 2

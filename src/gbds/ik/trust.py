@@ -43,7 +43,15 @@ from gbds.exceptions import InvalidInput
 from gbds.learning.compiled import build_forest, forest_nearest_row
 from gbds.robot.model import Robot
 
-__all__ = ["CALIBRATION_SAMPLES", "DEFAULT_TRUST_TOL", "MapTrust", "TrustArrays", "expected_row", "held_back"]
+__all__ = [
+    "CALIBRATION_SAMPLES",
+    "DEFAULT_TRUST_TOL",
+    "MapTrust",
+    "TrustArrays",
+    "expected_at",
+    "expected_row",
+    "held_back",
+]
 
 #: The expected map-alone error [m] up to which an answer is trusted (a target whose map answer is
 #: expected within 5 cm: the map knows the region; beyond, it extrapolates or blends branches).
@@ -113,8 +121,24 @@ def expected_row(x: FloatArray, trust: TrustArrays, raw: bool) -> float:
     Returns:
         [m].
     """
-    C, kd_order, kd_rows, P, residuals, knots = trust
-    p = forest_nearest_row(x, C, kd_order, kd_rows, P)
+    C, kd_order, kd_rows, P, _, _ = trust
+    return expected_at(x, trust, forest_nearest_row(x, C, kd_order, kd_rows, P), raw)
+
+
+@helper
+def expected_at(x: FloatArray, trust: TrustArrays, p: int, raw: bool) -> float:
+    """:func:`expected_row` with the prototype nearest to x already found (a compiled solve's own search).
+
+    Args:
+        x: the target (k,), a task vector.
+        trust: :meth:`MapTrust.kernel_arrays`.
+        p: the prototype nearest to x (ties to the lower index).
+        raw: the score r_p + |x - c_p| instead of the expected error.
+
+    Returns:
+        [m].
+    """
+    C, _, _, _, residuals, knots = trust
     d2 = 0.0
     for a in range(x.shape[0]):
         d2 += (x[a] - C[p, a]) ** 2
