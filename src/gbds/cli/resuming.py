@@ -169,8 +169,7 @@ def resume_run(args: argparse.Namespace) -> int:
     n, k = _n_joints(run.config), task_space(str(_spec(config).get("task_axes", "xyz"))).k
     per_sample = bytes_per_sample(n, k)
     if new > 0:
-        kept = kept_checkpoints(config) - sum(1 for c in set(config.keep) if c <= run.n_samples)
-        checkpoints = (kept, bytes_per_prototype(n, k))
+        checkpoints = (kept_checkpoints(config, after=run.n_samples), bytes_per_prototype(n, k))
         announce_size(new, per_sample * new, per_sample, args.out, checkpoints)
     note = announce_compile(config.explorer["method"], args.quiet)
     built = run_components(run, config)  # once, for the live view and the resume alike

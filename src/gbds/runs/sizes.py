@@ -77,17 +77,18 @@ def bytes_per_prototype(n_joints: int, n_task: int) -> int:
     return 8 * (n_task + n_joints + n_joints * n_task)
 
 
-def kept_checkpoints(config: Budget) -> int:
+def kept_checkpoints(config: Budget, after: int = 0) -> int:
     """The checkpoints a finished run keeps: one at each kept count and one at its end (the periodic
     ones are pruned as the next is written).
 
     Args:
         config: the run's config.
+        after: the samples the run has already (a resume's: only the checkpoints still to write).
 
     Returns:
         Their number.
     """
-    return len({c for c in config.keep if c <= config.samples} | {config.samples})
+    return len({c for c in config.keep if after < c <= config.samples} | {config.samples})
 
 
 def estimate_bytes(config: Budget, robot: Robot) -> int:
