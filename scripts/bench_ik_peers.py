@@ -1,7 +1,7 @@
 """The learned inverse against the IK solvers a lab would pick instead, side by side in one process.
 
 Run: ``pip install -e '.[bench]'``, then ``python scripts/bench_ik_peers.py [--robots panda,ur10]
-[--samples 1000000] [--positions 2000] [--poses 1000] [--lines 20] [--markdown FILE]``.
+[--samples 1000000] [--positions 2000] [--poses 1000] [--lines 20] [--solvers gbds,ik_LM] [--markdown FILE]``.
 
 For each robot (example-robot-data's panda and ur10) and each task (position ``xyz``, ``pose``) it
 explores with Direction Sampling (``--samples``; the run folders are kept in ``--runs-dir`` and reused),
@@ -261,6 +261,8 @@ def bench(name: str, task_axes: str, args: argparse.Namespace) -> list[dict[str,
     if pose:
         solvers["TRAC-IK 5 ms"] = tracik_solver(robot, urdf)
     solvers["pink"] = pink_solver(robot)
+    if args.solvers:  # those named (a part of the label each: "gbds,ik_LM")
+        solvers = {k: v for k, v in solvers.items() if any(w in k for w in args.solvers.split(","))}
     rows = []
     for label, solve in solvers.items():
         Q, times = run_targets(robot, solve, X, Ts)
@@ -341,6 +343,7 @@ def main() -> None:
     parser = common_arguments(__doc__)
     parser.add_argument("--lines", type=int, default=20)
     parser.add_argument("--restarts", type=int, default=0, help="also gbds with this many random restarts")
+    parser.add_argument("--solvers", default="", help="only these (parts of their labels: gbds,ik_LM)")
     args = parser.parse_args()
     print("robot  task  solver          success   median       p99 | cold jump fail motion | warm ...")
     rows = [row for rows in each_run(args, bench) for row in rows]

@@ -33,16 +33,10 @@ from gbds._numba import entry, helper
 from gbds._typing import FloatArray, IntArray
 from gbds.ik._dls_kernel import dls_row, dls_work
 from gbds.ik._dls_orientation import orientation_row, orientation_work
-from gbds.ik._start_index import (
-    NO_PROTOTYPE,
-    StartIndex,
-    certain_nearest,
-    nearest_prototypes,
-    start_index,
-)
+from gbds.ik._start_index import NO_PROTOTYPE, StartIndex, nearest_prototypes, start_index
 from gbds.ik.dls import _joint_axes
 from gbds.ik.region import ExploredRegion
-from gbds.ik.trust import TrustArrays, expected_at, expected_row
+from gbds.ik.trust import TrustArrays, expected_at
 from gbds.learning.compiled import LlmArrays, llm_buffers, llm_local, llm_predict
 from gbds.robot.chain import Chain, chain_poses, chain_positions
 from gbds.robot.model import Robot
@@ -138,7 +132,7 @@ def solver_state(
     answer: tuple[FloatArray, FloatArray],
     trust: TrustArrays | None = None,
 ) -> SolverState:
-    """The state of a solver of ``robot`` (:func:`new_state`), its map's start index made here.
+    """The state of a solver of ``robot`` (:func:`new_state`), its map's index the trust's (else made here).
 
     Args:
         robot: the robot.
@@ -170,12 +164,11 @@ def solver_state(
         task,
         oriented,
     )
-    (_, (C, *_), params, _), P, _ = learned
-    index = start_index(C, P, float(params[0]))
+    (_, (C, *_), _, _), P, _ = learned
     keys = (region.keys, region.cell, region.k)
-    if trust is None:  # no prototypes to search: expected_row is never called (P = 0)
-        forest = (np.zeros((0, 2), np.int64), np.zeros((0, C.shape[1] + 1)))
-        trust = (C, *forest, 0, np.zeros(0), np.zeros((2, 1)))
+    if trust is None:  # no errors to read: expected_at is never called
+        trust = (C, start_index(C, P), np.zeros(0), np.zeros((2, 1)))
+    index = trust[1]  # the trust's index is the solve's: one search for both
     reference_t = space.kernel_arguments[3]
     return new_state(learned, index, keys, model, restarts, reference_t, trust, answer)  # type: ignore[no-any-return]
 
@@ -200,7 +193,7 @@ def new_state(
         model: the robot (:data:`Model`).
         restarts: the random postures (R, n) [m, rad], tried in order after the neighbours.
         reference_t: the task space's reference rotation, transposed (3, 3).
-        trust: the map's trust (:func:`~gbds.ik.trust.expected_row`'s arrays; P = 0: none).
+        trust: the map's trust (:func:`~gbds.ik.trust.expected_at`'s arrays; no errors: none).
         answer: the single form's answer q (1, n) and its task vector x (1, k), written by :func:`solve_one`.
 
     Returns:
@@ -290,7 +283,7 @@ def _refine(
 @helper
 def _map_answer(s: SolverState, x: FloatArray, nearest: int, out: FloatArray) -> None:
     """out = the map's answer at the prototype ``nearest`` (its linear model), or the map's own g(x)
-    (:data:`~gbds.ik._start_index.NO_PROTOTYPE`: x off the index's grid)."""
+    (:data:`~gbds.ik._start_index.NO_PROTOTYPE`: a map without prototypes)."""
     m, P, cells = s.learned
     if nearest >= 0:
         llm_local(x, out, m, nearest)
@@ -312,10 +305,17 @@ def _box(
 
 @helper
 def _solve_target(
-    s: SolverState, x: FloatArray, warm: bool, q0: FloatArray, settings: Settings, q_out: FloatArray
+    s: SolverState,
+    x: FloatArray,
+    nearest: int,
+    warm: bool,
+    q0: FloatArray,
+    settings: Settings,
+    q_out: FloatArray,
 ) -> tuple[float, float, int, int, bool]:
-    """One target's answer into q_out (see the module): its position error [m], angle error [rad], the
-    steps of every start tried, its start (``START_*``) and whether reached."""
+    """One target's answer into q_out (see the module), ``nearest`` its nearest prototype (:func:`_nearest`):
+    its position error [m], angle error [rad], the steps of every start tried, its start (``START_*``) and
+    whether reached."""
     max_steps, refine, restarts, budget = settings[2], settings[5], settings[6], settings[7]
     g, candidate, found, dist2 = s.work[2], s.work[3], s.work[4], s.work[5]
     taken, ok, merit, kept = 0, False, np.inf, START_MAP
@@ -325,9 +325,6 @@ def _solve_target(
         position, angle, _, ok, _ = _refine(s, x, g, settings, 0, s.model[:2], q_out)
         return position, angle, 0, START_MAP, ok
     # the nearest prototype first; the next nearest only for a target that it and home leave unreached
-    nearest = NO_PROTOTYPE
-    if s.learned[1] > 0 and nearest_prototypes(x, s.index, found[:1], dist2[:1]) > 0:
-        nearest = found[0]
     count = 1
     first = 2 if warm else 0  # the warm start's two tries come first
     limits = s.model[:2]
@@ -390,16 +387,16 @@ def _finite(v: FloatArray) -> bool:
 
 
 @helper
-def _expected(s: SolverState, x: FloatArray) -> float:
-    """The target's expected map-alone error [m] (:func:`~gbds.ik.trust.expected_row`), NaN without a
-    trust; its nearest prototype from the start index where that is certain (a grid search of a few cells,
-    where the trust's forest searches 6-D for a pose), else from the forest."""
-    if s.trust[3] == 0:
-        return math.nan
-    found, dist2 = s.work[4], s.work[5]  # the solve's, free again once a target is solved
-    if certain_nearest(x, s.index, found, dist2):
-        return expected_at(x, s.trust, found[0], False)
-    return expected_row(x, s.trust, False)
+def _nearest(s: SolverState, x: FloatArray, refine: bool) -> tuple[int, float]:
+    """The prototype nearest to x (:data:`~gbds.ik._start_index.NO_PROTOTYPE` for a map without any, or
+    where neither the solve nor the trust needs it) and x's expected map-alone error [m]
+    (:func:`~gbds.ik.trust.expected_at`; NaN without a trust): one search for the start and the trust."""
+    trusted = s.trust[2].shape[0] > 0
+    if s.learned[1] == 0 or not (refine or trusted):
+        return NO_PROTOTYPE, math.nan
+    found, dist2 = s.work[4], s.work[5]
+    nearest_prototypes(x, s.index, found[:1], dist2[:1])
+    return found[0], expected_at(x, s.trust, found[0], False) if trusted else math.nan
 
 
 @entry
@@ -423,9 +420,10 @@ def solve_one(
         return 0.0, 0.0, 0, False, -1, False, math.nan
     keys, cell, kr = s.region
     explored = _explored(x, kr, keys, cell)
-    position, angle, steps, start, ok = _solve_target(s, x, q0.shape[0] > 0, q0, settings, s.q[0])
+    nearest, expected = _nearest(s, x, settings[5])
+    position, angle, steps, start, ok = _solve_target(s, x, nearest, q0.shape[0] > 0, q0, settings, s.q[0])
     _task_vector(s, s.q, 0, s.x[0])
-    return position, angle, steps, explored, start, ok, _expected(s, x)
+    return position, angle, steps, explored, start, ok, expected
 
 
 @entry
@@ -455,10 +453,10 @@ def solve_rows(
     for i in range(X.shape[0]):
         x = X[i]
         explored[i] = _explored(x, kr, keys, cell)
-        expected[i] = _expected(s, x)
+        nearest, expected[i] = _nearest(s, x, settings[5])
         warm = mode == 1 or (mode == 2 and (i > 0 or Q0.shape[0] > 0))
         start = Q0[i] if mode == 1 else (Q[i - 1] if i > 0 else Q0[0] if warm else Q[0])
         position_errors[i], angle_errors[i], steps[i], starts[i], _ = _solve_target(
-            s, x, warm, start, settings, Q[i]
+            s, x, nearest, warm, start, settings, Q[i]
         )
         _task_vector(s, Q, i, positions[i])

@@ -1,101 +1,126 @@
-"""The learned inverse's index of the map's prototypes, built once per solver: the nearest prototypes of a
-target in a few contiguous reads, for the compiled solve's starts (:mod:`gbds.ik._solve_kernel`).
+"""The learned inverse's index of the map's prototypes, built once per solver: a target's K nearest
+prototypes, exactly, in all the task space's coordinates (a pose map's scaled orientation too), for the
+compiled solve's starts and its trust (:mod:`gbds.ik._solve_kernel`, :mod:`gbds.ik.trust`): one search
+serves both.
 
 The map's own query blends every prototype within its cutoff, a few hundred rows scattered over a map of
 tens of megabytes: most of a single solve's time went to those reads (docs/ik.md). A start for the damped
 least squares needs less: the linear model of the prototype nearest to the target, W_p (x* - c_p) / d +
-o_p, and of the next nearest ones for the retries. The index holds a copy of the centres sorted by a
-dense grid over their position coordinates (cells of the map's radius d), so that the cells around a
-target are a few runs of consecutive rows; the search walks the target's cell and the shell of cells
-around it, and stops early where no unseen prototype can be nearer than the K-th found (a prototype r + 1
-shells out lies at least r cells away in position, a lower bound of its distance in all A coordinates).
+o_p, and of the next nearest ones for the retries; the trust needs the nearest one's error and distance.
+
+The index is one balanced k-d tree over the centres (:func:`~gbds.learning.compiled.build_tree`, the
+layout of each tree of the map's forest; the map no longer grows here, so one tree replaces the forest's
+log2(P / 128) trees, each a descent of its own): a range of rows [s, e) splits at its middle row m, rows
+[s, m) at or below the split value on the split axis, rows [m, e) at or above. The split nodes are kept
+apart from the rows, in heap order (a few hundred kilobytes for 10^6 prototypes, which stay in cache
+between calls where the rows' tens of megabytes do not; docs/ik.md has the measurements). The search keeps the K best (squared distance, then index) and visits
+the nearer half first; each node carries the squared distance from x to its box, updated on the split axis
+alone (Arya and Mount), and a node is skipped only where that bound exceeds the K-th best, so ties are kept
+and the answer is the exact K nearest (ties to the lower index) wherever the target lies: far from every
+prototype too, where a grid over positions would visit thousands of prototypes of other orientations.
 """
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import NDArray
 
-from gbds._numba import helper, inlined
+from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray, IntArray
+from gbds.learning.compiled import TREE_LEAF, build_tree
 
-__all__ = ["NO_PROTOTYPE", "StartIndex", "certain_nearest", "nearest_prototypes", "start_index"]
+__all__ = ["NO_PROTOTYPE", "StartIndex", "nearest_prototypes", "start_index"]
 
-#: The most grid cells the index allocates (its offsets array: 32 MB); a wider map gets wider cells.
-_MAX_CELLS = 1 << 22
-#: The shells the search walks at most: the cells next to the target's. Beyond them it takes the nearest
-#: it found (a start need not be the nearest prototype: a pose map's nearest in all six coordinates can lie
-#: several cells away in position, past thousands of prototypes of other orientations).
-_MAX_SHELLS = 1
-#: The prototypes an occupied cell holds at most on average: cells of the radius d hold about one of a
-#: position map's, and 27 of a pose map's (panda, 10^6 samples), which then get cells that much smaller.
-_OCCUPANCY = 2.0
 #: No prototype (an empty slot of the search's results).
 NO_PROTOTYPE = -1
+#: The coordinates of the index's centres: a task vector's at most, the others zero.
+_AXES = 6
+#: A target zero-padded to :data:`_AXES` coordinates (held in registers by the search).
+Padded = tuple[float, float, float, float, float, float]
+#: Depth of the search's stack: a tree of 2^62 rows is 60 levels deep, each level pushing two nodes.
+_STACK = 128
+#: Factor on a box's incremental squared distance: the bound's few roundings stay far below 1e-12 of it.
+_BOUND_SLACK = 1.0 - 1e-12
 
 
 class StartIndex(NamedTuple):
-    """The prototypes' centres in grid order (numba takes the record as it is).
+    """The prototypes' k-d tree (numba takes the record as it is).
 
     Attributes:
-        centres: the centres c_p (P, A), rows sorted by their grid cell, then by prototype index.
-        order: the prototype index of each row (P,).
-        offsets: the first row of each cell, cells in C order over (dims), and P at the end.
-        origin: the grid's corner (3,) [m]: the smallest centre coordinates.
-        dims: the cells per axis (3,).
-        cell: the cells' edge [m].
+        centres: the centres (P, 6) in the tree's row order, zero-padded to :data:`_AXES` coordinates.
+        ids: the prototype of each row (P,).
+        axes: each split node's axis, nodes numbered as a heap (the root 1, a node h's halves 2h and 2h + 1).
+        splits: each split node's value (as ``axes``): rows [s, m) of its range [s, e), m = (s + e) // 2,
+            lie at or below it, rows [m, e) at or above.
+        P: the prototypes.
     """
 
     centres: FloatArray
-    order: IntArray
-    offsets: IntArray
-    origin: FloatArray
-    dims: IntArray
-    cell: float
+    ids: IntArray
+    axes: NDArray[np.int8]
+    splits: FloatArray
+    P: int
 
 
-def start_index(C: FloatArray, P: int, radius: float) -> StartIndex:
-    """The index of the first P centres of a map (its rows zero-padded to A axes).
+def start_index(C: FloatArray, P: int) -> StartIndex:
+    """The index of the first P centres of a map.
 
     Args:
-        C: the map's centres (>= P, A) [m] (a pose map's orientation coordinates scaled as its task vectors).
+        C: the map's centres (>= P, A), A <= 6 [m] (a pose map's orientation coordinates scaled as its task
+            vectors).
         P: the prototypes (>= 0).
-        radius: the map's radius d [m]: the cells' edge, widened if the grid would hold too many cells.
 
     Returns:
         The index.
     """
-    centres = np.ascontiguousarray(C[:P])
-    if P == 0:  # the search finds nothing: the map's own answer (home) is the start
-        return StartIndex(
-            centres, np.empty(0, np.int64), np.zeros(2, np.int64), np.zeros(3), np.ones(3, np.int64), 1.0
-        )
-    position = centres[:, :3]
-    origin = position.min(axis=0)
-    extent = position.max(axis=0) - origin
-    cell = float(radius)
-    flat, dims, cell = _cells(position - origin, extent, cell)
-    # a pose map holds prototypes of many orientations at one position: smaller cells for it
-    occupancy = P / len(np.unique(flat))
-    if occupancy > _OCCUPANCY:
-        cell *= (_OCCUPANCY / occupancy) ** (1.0 / 3.0)
-        flat, dims, cell = _cells(position - origin, extent, cell)
-    order = np.argsort(flat, kind="stable").astype(np.int64)
-    offsets = np.zeros(int(np.prod(dims)) + 1, dtype=np.int64)
-    np.cumsum(np.bincount(flat, minlength=len(offsets) - 1), out=offsets[1:])
-    return StartIndex(np.ascontiguousarray(centres[order]), order, offsets, origin, dims, cell)
+    centres = np.zeros((P, _AXES))
+    centres[:, : C.shape[1]] = C[:P]
+    order = np.zeros((P, 2), dtype=np.int64)
+    rows = np.zeros((P, _AXES + 1))
+    build_tree(centres, order, rows, P)
+    levels, size = 0, P  # the split levels: the largest range at depth d holds ceil(P / 2^d) rows
+    while size > TREE_LEAF:
+        size, levels = (size + 1) // 2, levels + 1
+    axes, splits = np.zeros(1 << levels, np.int8), np.zeros(1 << levels)
+    _heap(order, rows, P, axes, splits)
+    return StartIndex(np.ascontiguousarray(rows[:, :_AXES]), order[:, 0].copy(), axes, splits, P)
 
 
-def _cells(offset: FloatArray, extent: FloatArray, cell: float) -> tuple[IntArray, IntArray, float]:
-    """Each centre's cell (C order) of a grid of cells ``cell`` wide over ``extent``, at most
-    :data:`_MAX_CELLS` of them (wider cells otherwise), the cells per axis and their edge [m]."""
-    while np.prod(np.floor(extent / cell) + 1.0) > _MAX_CELLS:
-        cell *= 2.0
-    dims = (np.floor(extent / cell) + 1.0).astype(np.int64)
-    ijk = np.minimum(np.floor(offset / cell).astype(np.int64), dims - 1)
-    return (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2], dims, cell
+@entry
+def _heap(order: IntArray, rows: FloatArray, P: int, axes: NDArray[np.int8], splits: FloatArray) -> None:
+    """The tree's split nodes (the layout of :func:`~gbds.learning.compiled.build_tree`: a range's split axis
+    and value at its middle row) into heap order, a few hundred kilobytes that stay in cache between
+    searches where the rows' tens of megabytes do not."""
+    stack = np.empty((_STACK, 3), np.int64)
+    stack[0, 0], stack[0, 1], stack[0, 2] = 0, P, 1
+    top = 1
+    while top > 0:
+        top -= 1
+        s, e, h = stack[top, 0], stack[top, 1], stack[top, 2]
+        if e - s <= TREE_LEAF:
+            continue
+        m = (s + e) // 2
+        axes[h] = order[m, 1]
+        splits[h] = rows[m, _AXES]
+        stack[top, 0], stack[top, 1], stack[top, 2] = s, m, 2 * h
+        stack[top + 1, 0], stack[top + 1, 1], stack[top + 1, 2] = m, e, 2 * h + 1
+        top += 2
+
+
+@inlined
+def _padded(x: FloatArray) -> Padded:
+    """x (k,), k <= 6, zero-padded to :data:`_AXES` coordinates."""
+    k = x.shape[0]
+    return (
+        x[0],
+        x[1] if k > 1 else 0.0,
+        x[2] if k > 2 else 0.0,
+        x[3] if k > 3 else 0.0,
+        x[4] if k > 4 else 0.0,
+        x[5] if k > 5 else 0.0,
+    )
 
 
 @inlined
@@ -116,74 +141,60 @@ def _keep(p: int, d2: float, found: IntArray, dist2: FloatArray, count: int) -> 
     return min(count + 1, K)
 
 
-@inlined
-def _run(
-    x: FloatArray, index: StartIndex, lo: int, hi: int, found: IntArray, dist2: FloatArray, count: int
-) -> int:
-    """Every row of the index from ``lo`` to ``hi`` against x (k,); returns the count kept."""
-    centres, order = index.centres, index.order
-    k = x.shape[0]
-    for r in range(lo, hi):
-        d2 = 0.0
-        for j in range(k):  # the padded axes beyond k are zero in x and in every centre
-            d = x[j] - centres[r, j]
-            d2 += d * d
-        count = _keep(order[r], d2, found, dist2, count)
-    return count
-
-
 @helper
 def nearest_prototypes(x: FloatArray, index: StartIndex, found: IntArray, dist2: FloatArray) -> int:
-    """The K = len(found) prototypes nearest to x, nearest first, by the shells of cells around x's.
+    """The K = len(found) prototypes nearest to x, nearest first (ties to the lower index).
 
     Args:
-        x: the target (k,) (a task vector).
+        x: the target (k,) (a task vector, k <= 6).
         index: the index.
         found: written with the prototypes' indices (K,).
         dist2: written with their squared distances to x (K,).
 
     Returns:
-        How many were found: K, fewer where the shells searched hold fewer, 0 where x lies off the grid.
+        How many were found: min(K, P).
     """
-    origin, dims, cell, offsets = index.origin, index.dims, index.cell, index.offsets
-    c = np.empty(3, np.int64)
-    for a in range(3):
-        u = (x[a] - origin[a]) / cell if a < x.shape[0] else 0.0
-        if not (0.0 <= u < dims[a]):
-            return 0
-        c[a] = math.floor(u)
-    count = 0
-    for r in range(_MAX_SHELLS + 1):
-        for i in range(max(c[0] - r, 0), min(c[0] + r, dims[0] - 1) + 1):
-            for j in range(max(c[1] - r, 0), min(c[1] + r, dims[1] - 1) + 1):
-                row = (i * dims[1] + j) * dims[2]
-                lo_z, hi_z = max(c[2] - r, 0), min(c[2] + r, dims[2] - 1)
-                if abs(i - c[0]) == r or abs(j - c[1]) == r:  # on the shell: the whole run along z
-                    count = _run(x, index, offsets[row + lo_z], offsets[row + hi_z + 1], found, dist2, count)
-                    continue
-                for z in (c[2] - r, c[2] + r):  # inside: the shell's two cells at either end of the run
-                    if 0 <= z < dims[2]:
-                        count = _run(x, index, offsets[row + z], offsets[row + z + 1], found, dist2, count)
-        # every prototype not seen yet lies at least r cells away in position
-        if count == found.shape[0] and dist2[count - 1] <= (r * cell) ** 2:
-            break
+    K, P, rows, ids = found.shape[0], index.P, index.centres, index.ids
+    if P == 0 or K == 0:
+        return 0
+    xs = _padded(x)
+    stack = np.empty((_STACK, 3), np.int64)
+    bounds = np.empty(_STACK)
+    gaps = np.empty((_STACK, _AXES))
+    gaps[0, :] = 0.0
+    stack[0, 0], stack[0, 1], stack[0, 2], bounds[0] = 0, P, 1, 0.0
+    top, count, worst = 1, 0, np.inf
+    while top > 0:
+        top -= 1
+        s, e, h, bound = stack[top, 0], stack[top, 1], stack[top, 2], bounds[top]
+        if bound > worst:
+            continue
+        if e - s <= TREE_LEAF:
+            for i in range(s, e):
+                d2 = 0.0
+                for j in range(_AXES):  # the padded axes add 0.0: the bits of the sum over k axes
+                    d = xs[j] - rows[i, j]
+                    d2 += d * d
+                if d2 <= worst:
+                    count = _keep(ids[i], d2, found, dist2, count)
+                    worst = dist2[K - 1] if count == K else np.inf
+            continue
+        m = (s + e) // 2
+        axis = index.axes[h]
+        gap = xs[axis] - index.splits[h]
+        old = gaps[top, axis]
+        far = max(bound, (bound - old * old + gap * gap) * _BOUND_SLACK)
+        for j in range(_AXES):  # the near half (popped first) keeps the parent's gaps, the far one moves one
+            gaps[top + 1, j] = gaps[top, j]
+        gaps[top, axis] = gap
+        low, high = (s, m, 2 * h), (m, e, 2 * h + 1)
+        near, other = (low, high) if gap < 0.0 else (high, low)
+        stack[top, 0], stack[top, 1], stack[top, 2], bounds[top] = other[0], other[1], other[2], far
+        stack[top + 1, 0], stack[top + 1, 1], stack[top + 1, 2], bounds[top + 1] = (
+            near[0],
+            near[1],
+            near[2],
+            bound,
+        )
+        top += 2
     return count
-
-
-@helper
-def certain_nearest(x: FloatArray, index: StartIndex, found: IntArray, dist2: FloatArray) -> bool:
-    """The prototype nearest to x into found[0] (its squared distance into dist2[0]), and whether it is
-    the nearest of all: no prototype beyond the shells searched can be closer (a target far from every
-    prototype is not certain, and its caller searches otherwise).
-
-    Args:
-        x: the target (k,) (a task vector).
-        index: the index.
-        found: written with the prototype's index (>= 1,).
-        dist2: written with its squared distance to x (>= 1,).
-
-    Returns:
-        Whether found[0] is the nearest prototype to x (ties to the lower index).
-    """
-    count = nearest_prototypes(x, index, found[:1], dist2[:1])
-    return count > 0 and dist2[0] <= (_MAX_SHELLS * index.cell) ** 2

@@ -23,10 +23,10 @@ score's excess (the score grows as the extrapolation does, by the same metres). 
 measurements: how well the expected error predicts the error at random reachable targets, and what the
 trusted / untrusted split means on panda and ur10.
 
-The nearest prototype is found in a forest of k-d trees over the centres
-(:func:`~gbds.learning.compiled.forest_nearest_row`): for a task space with orientation the map's own,
-for positions one built here once per solver. :class:`MapTrust` keeps r_p and the knots only; a model file
-stores both (:mod:`gbds.ik.model_file`).
+The nearest prototype is found exactly, in all the task space's coordinates, by the solver's index of the
+prototypes (:mod:`gbds.ik._start_index`, one k-d tree built once per solver), the same search that gives
+the compiled solve its starts: a solve finds it once for both. :class:`MapTrust` keeps r_p and the knots
+only; a model file stores both (:mod:`gbds.ik.model_file`).
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 from gbds._numba import entry, helper
 from gbds._typing import FloatArray
 from gbds.exceptions import InvalidInput
-from gbds.learning.compiled import build_forest, forest_nearest_row
+from gbds.ik._start_index import StartIndex, nearest_prototypes, start_index
 from gbds.robot.model import Robot
 
 __all__ = [
@@ -77,12 +77,11 @@ def held_back(count: int) -> NDArray[np.int64]:
     return np.unique(np.linspace(0, count - 1, m).astype(np.int64)) if m else np.empty(0, np.int64)
 
 
-def _map_parts(learner: Any) -> tuple[FloatArray, FloatArray, int, NDArray[np.int64], FloatArray]:
-    """A local linear map's centres' rows C (>= P, A), offsets rows F (>= P, n + ...), P, and its forest's
-    rows (empty for k <= 3)."""
+def _map_parts(learner: Any) -> tuple[FloatArray, FloatArray, int]:
+    """A local linear map's centres' rows C (>= P, A), offsets rows F (>= P, n + ...) and P."""
     arrays, P, _ = learner.kernel_arrays()
-    C, F, _, _, kd_order, kd_rows, _ = arrays[1]
-    return C, F, P, kd_order, kd_rows
+    C, F, *_ = arrays[1]
+    return C, F, P
 
 
 def _task_distance(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -103,9 +102,9 @@ def _monotone(values: FloatArray, weights: FloatArray) -> FloatArray:
     return np.concatenate([np.full(int(n), v) for v, _, n in blocks])
 
 
-#: The trust as kernels take it (:meth:`MapTrust.kernel_arrays`): the map's centres' rows C (>= P, A), a
-#: forest over them (kd_order, kd_rows), P, the prototypes' errors (P,) and the knots (2, B).
-TrustArrays = tuple[FloatArray, NDArray[np.int64], FloatArray, int, FloatArray, FloatArray]
+#: The trust as kernels take it (:meth:`MapTrust.kernel_arrays`): the map's centres' rows C (>= P, A), the
+#: index of its P prototypes, their errors (P,) and the knots (2, B).
+TrustArrays = tuple[FloatArray, StartIndex, FloatArray, FloatArray]
 
 
 @helper
@@ -121,13 +120,14 @@ def expected_row(x: FloatArray, trust: TrustArrays, raw: bool) -> float:
     Returns:
         [m].
     """
-    C, kd_order, kd_rows, P, _, _ = trust
-    return expected_at(x, trust, forest_nearest_row(x, C, kd_order, kd_rows, P), raw)
+    found, dist2 = np.empty(1, np.int64), np.empty(1)
+    nearest_prototypes(x, trust[1], found, dist2)
+    return expected_at(x, trust, found[0], raw)
 
 
 @helper
 def expected_at(x: FloatArray, trust: TrustArrays, p: int, raw: bool) -> float:
-    """:func:`expected_row` with the prototype nearest to x already found (a compiled solve's own search).
+    """:func:`expected_row` with the prototype nearest to x already found (the compiled solve's own search).
 
     Args:
         x: the target (k,), a task vector.
@@ -138,7 +138,7 @@ def expected_at(x: FloatArray, trust: TrustArrays, p: int, raw: bool) -> float:
     Returns:
         [m].
     """
-    C, _, _, _, residuals, knots = trust
+    C, _, residuals, knots = trust
     d2 = 0.0
     for a in range(x.shape[0]):
         d2 += (x[a] - C[p, a]) ** 2
@@ -199,7 +199,7 @@ class MapTrust:
         """
         if not callable(getattr(learner, "kernel_arrays", None)) or len(held) == 0:
             return None
-        C, F, P, _, _ = _map_parts(learner)
+        C, F, P = _map_parts(learner)
         if P == 0:
             return None
         k, n = robot.n_task, robot.n_joints
@@ -238,19 +238,16 @@ class MapTrust:
             learner: the map these errors were measured on.
 
         Returns:
-            The map's centres' rows, a forest over them (the map's own for k > 3, else one built here
-            once), P, the prototypes' errors and the knots.
+            The map's centres' rows, the index of its prototypes (built here once, and the compiled
+            solve's too), the prototypes' errors and the knots.
         """
         key = (id(learner), learner.n_prototypes)
         if self._cached is not None and self._cached[0] == key:
             return self._cached[1]
-        C, _, P, kd_order, kd_rows = _map_parts(learner)
+        C, _, P = _map_parts(learner)
         if self.residuals.shape[0] != P:
             raise InvalidInput(f"the trust holds {self.residuals.shape[0]} prototypes' errors, the map {P}")
-        if kd_order.shape[0] < P:  # positions: the map searches a grid, the trust a forest built once
-            kd_order, kd_rows = np.zeros((P, 2), np.int64), np.zeros((P, C.shape[1] + 1))
-            build_forest(C, kd_order, kd_rows, P)
-        self._cached = key, (C, kd_order, kd_rows, P, self.residuals, self.knots)
+        self._cached = key, (C, start_index(C, P), self.residuals, self.knots)
         return self._cached[1]
 
     def __repr__(self) -> str:

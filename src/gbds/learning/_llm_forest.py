@@ -160,6 +160,21 @@ def build_forest(C: FloatArray, kd_order: IntArray, kd_rows: FloatArray, P: int)
             lo += BUFFER << bit
 
 
+@entry
+def build_tree(C: FloatArray, kd_order: IntArray, kd_rows: FloatArray, P: int) -> None:
+    """One k-d tree over the first P centres (rows [0, P)), laid out as each tree of the forest: for a set
+    of centres that no longer grows and is searched often (a learned inverse's prototypes,
+    :mod:`gbds.ik._start_index`), where the forest's log2(P / BUFFER) trees cost that many descents.
+
+    Args:
+        C: the centres (>= P, A).
+        kd_order: out: rows (>= P, 2).
+        kd_rows: out: rows (>= P, A + 1).
+        P: the number of centres.
+    """
+    _build(C, kd_order, kd_rows, 0, P)
+
+
 @helper
 def forest_insert(C: FloatArray, kd_order: IntArray, kd_rows: FloatArray, P: int) -> None:
     """Prototype P - 1 was just inserted (P now): merge the ranges it completes into one tree.

@@ -12,13 +12,11 @@ The kernels work on the parts' own arrays (:meth:`LocalLinearMap.kernel_arrays`,
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
-from gbds._hashgrid import EMPTY
 from gbds._numba import helper, inlined
 from gbds._typing import FloatArray
 from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _raise_for
-from gbds.learning._llm_forest import build_forest, forest_nearest
+from gbds.learning._llm_forest import LEAF, build_tree
 from gbds.learning._llm_grid import Padded, grid_dim, with_padded
 from gbds.learning._llm_predict import _linear, _predict_row
 from gbds.learning._llm_search import Work, new_work
@@ -28,11 +26,11 @@ from gbds.learning.noise import _BLOCK, NoiseArrays, _perturb
 
 __all__ = [
     "INSERTED_NEW_CELL",
+    "TREE_LEAF",
     "LlmArrays",
     "NoiseArrays",
     "Work",
-    "build_forest",
-    "forest_nearest_row",
+    "build_tree",
     "llm_buffers",
     "llm_local",
     "llm_predict",
@@ -43,6 +41,8 @@ __all__ = [
 
 #: An update's code when it inserted a prototype in a new grid cell (> 0: a prototype, < 0: an error).
 INSERTED_NEW_CELL = _INSERTED_NEW_CELL
+#: The rows of a k-d tree's leaf (:func:`build_tree`): a node of at most this many rows is not split.
+TREE_LEAF = LEAF
 
 
 def raise_update_error(model: LocalLinearMap, code: int, x: FloatArray, q: FloatArray, weight: float) -> None:
@@ -93,40 +93,6 @@ def llm_predict(x: FloatArray, out: FloatArray, m: LlmArrays, P: int, cells: int
         return work
     p = m[2]
     return with_padded(_predict_row, x.shape[0], x, (out, m[1], P, cells, p[0], p[1], work))
-
-
-@helper
-def _nearest_padded(
-    x: FloatArray,
-    xs: tuple[float, ...],
-    C: FloatArray,
-    kd_order: NDArray[np.int64],
-    kd_rows: FloatArray,
-    P: int,
-) -> int:
-    """:func:`forest_nearest_row` with x padded (xs)."""
-    return forest_nearest(xs, C, kd_order, kd_rows, P, EMPTY, np.inf)
-
-
-@inlined
-def forest_nearest_row(
-    x: FloatArray, C: FloatArray, kd_order: NDArray[np.int64], kd_rows: FloatArray, P: int
-) -> int:
-    """The index of the row of C nearest to x (of smallest index among equals), from a forest of k-d trees
-    over C's first P rows (:func:`build_forest`, as a map with orientation keeps over its centres).
-
-    Args:
-        x: the query (k,) [m].
-        C: the points (>= P, A), zero-padded to A = 3 columns for k <= 3, 6 for k > 3 (the map's own
-            centres' layout).
-        kd_order: the forest's rows (>= P, 2).
-        kd_rows: the forest's rows (>= P, columns of C + 1).
-        P: the points, >= 1.
-
-    Returns:
-        The nearest row's index.
-    """
-    return with_padded(_nearest_padded, x.shape[0], x, (C, kd_order, kd_rows, P))
 
 
 @helper
