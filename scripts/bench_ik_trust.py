@@ -6,14 +6,14 @@ Sampling, then reused from ``--runs-dir``) and so are the targets: the same seed
 reachable positions and 1000 reachable poses (FK of uniform postures, kept where the position lies in an
 explored voxel).
 
-**Trust** (:mod:`gbds.ik.trust`). Every target's map-alone error, |x(clip(g(x*))) - x*| in the task space
-[m] (for poses also the position error [m] and the angle [deg]), against its expected error
-(``LearnedIK.expected_error``): the rank correlation (Spearman), the targets the default tolerance calls
-untrusted and the issue's floor on them (the median error of the untrusted over that of the trusted, >= 3;
-the share of the trusted worse than the untrusted median, <= 20%), the same floor where the 10%, 20% and
-50% of the targets with the largest expected errors are called untrusted (beside the ratio a perfect
-ranking, by the error itself, would give: the ceiling of any signal), and the calibration: by
-quintile of the expected error, its mean against the mean error. The CPU time of one
+**Trust** (:mod:`gbds.ik.trust`). Every target's map-alone error, |x(clip(g(x*))) - x*| in the task space [m]
+(for poses also the position error [m] and the angle [deg]), against its expected error
+(``LearnedIK.expected_error``): the rank correlation (Spearman), the targets ``trusted`` calls untrusted by
+default (beyond the calibration's reach, ``MapTrust.reach``) and the issue's floor on them (the median error
+of the untrusted over that of the trusted, >= 3; the share of the trusted worse than the untrusted median, <=
+20%), the same floor where the 10%, 20% and 50% of the targets with the largest expected errors are called
+untrusted (beside the ratio a perfect ranking, by the error itself, would give: the ceiling of any signal),
+and the calibration: by quintile of the expected error, its mean against the mean error. The CPU time of one
 ``expected_error(x)`` call (median over 300 targets, ``time.process_time_ns``, numba on one thread).
 
 **Feedback** (:mod:`gbds.ik.feedback`). ``LearnedIK.solve(X, refine="feedback")`` at its defaults (0.1 mm,
@@ -40,7 +40,6 @@ from bench_ik import reachable_targets
 from bench_ik_peers import common_arguments, each_run, errors, learned_ik
 from gbds._typing import FloatArray
 from gbds.ik.solver import LearnedIK
-from gbds.ik.trust import DEFAULT_TRUST_TOL
 
 SHARES = (0.1, 0.2, 0.5)
 
@@ -83,7 +82,9 @@ def bench(name: str, task_axes: str, args: argparse.Namespace) -> dict[Any, Any]
     expected = np.asarray(alone.expected_error)
     row: dict[Any, Any] = {"robot": name, "task": task_axes, "targets": len(X)}
     row["rho"] = float(spearmanr(expected, error)[0])
-    row["default"] = split(error, expected > DEFAULT_TRUST_TOL)
+    untrusted = ~np.asarray(ik.trusted(X))
+    row["default"] = split(error, untrusted)
+    row["reach"] = ik.trust.reach if ik.trust is not None else float("nan")
     for share in SHARES:
         row[share] = split(error, expected > np.quantile(expected, 1.0 - share))
         row["best", share] = split(error, error > np.quantile(error, 1.0 - share))[1]
@@ -92,7 +93,6 @@ def bench(name: str, task_axes: str, args: argparse.Namespace) -> dict[Any, Any]
     row["calibration"] = [(expected[bins == b].mean(), error[bins == b].mean()) for b in range(5)]
     row["median_error"], row["median_expected"] = float(np.median(error)), float(np.median(expected))
     if pose:
-        untrusted = expected > DEFAULT_TRUST_TOL
         row["position_angle"] = [
             (float(np.median(alone.error[m])), float(np.degrees(np.median(alone.angle_error[m]))))
             for m in (~untrusted, untrusted)
@@ -114,7 +114,7 @@ def table_row(r: dict[Any, Any]) -> str:
         f"{r['task']} ({r['targets']})",
         f"{r['median_error']:.3f} / {r['median_expected']:.3f} m",
         f"{r['rho']:.3f}",
-        floor_text(*r["default"]),
+        f"reach {r['reach']:.3f} m, " + floor_text(*r["default"]),
         shares,
         f"{r['us']:.1f} us",
         f"{r['feedback']:.2%}",
@@ -129,7 +129,7 @@ def markdown(rows: list[dict[Any, Any]]) -> str:
         "task",
         "median map-alone error / expected",
         "rank correlation",
-        f"at the default {DEFAULT_TRUST_TOL} m",
+        "trusted by default (the calibration's reach)",
         "10% / 20% / 50% untrusted: ratio, trusted worse (ceiling)",
         "one call",
         "feedback within 1 mm (1 deg)",

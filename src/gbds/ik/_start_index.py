@@ -8,16 +8,17 @@ tens of megabytes: most of a single solve's time went to those reads (docs/ik.md
 least squares needs less: the linear model of the prototype nearest to the target, W_p (x* - c_p) / d +
 o_p, and of the next nearest ones for the retries; the trust needs the nearest one's error and distance.
 
-The index is one balanced k-d tree over the centres (:func:`~gbds.learning.compiled.build_tree`, the
-layout of each tree of the map's forest; the map no longer grows here, so one tree replaces the forest's
-log2(P / 128) trees, each a descent of its own): a range of rows [s, e) splits at its middle row m, rows
-[s, m) at or below the split value on the split axis, rows [m, e) at or above. The split nodes are kept
-apart from the rows, in heap order (a few hundred kilobytes for 10^6 prototypes, which stay in cache
-between calls where the rows' tens of megabytes do not; docs/ik.md has the measurements). The search keeps the K best (squared distance, then index) and visits
-the nearer half first; each node carries the squared distance from x to its box, updated on the split axis
-alone (Arya and Mount), and a node is skipped only where that bound exceeds the K-th best, so ties are kept
-and the answer is the exact K nearest (ties to the lower index) wherever the target lies: far from every
-prototype too, where a grid over positions would visit thousands of prototypes of other orientations.
+The index is one balanced k-d tree over the centres (:func:`~gbds.learning.compiled.build_tree`, the layout of
+each tree of the map's forest; the map no longer grows here, so one tree replaces the forest's log2(P / 128)
+trees, each a descent of its own): a range of rows [s, e) splits at its middle row m, rows [s, m) at or below
+the split value on the split axis, rows [m, e) at or above. The split nodes are kept apart from the rows, in
+heap order (a few hundred kilobytes for 10^6 prototypes, which stay in cache between calls where the rows'
+tens of megabytes do not; docs/ik.md has the measurements). The search keeps the K best (squared distance,
+then index) and visits the nearer half first; each node carries the squared distance from x to its box,
+updated on the split axis alone (Arya and Mount), and a node is skipped only where that bound exceeds the K-th
+best, so ties are kept and the answer is the exact K nearest (ties to the lower index) wherever the target
+lies: far from every prototype too, where a grid over positions would visit thousands of prototypes of other
+orientations.
 """
 
 from __future__ import annotations

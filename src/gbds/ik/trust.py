@@ -18,10 +18,17 @@ each with its map-alone error |x(clip(g(x))) - x| measured with the robot. Sorte
 :data:`_BINS` bins of equal count, each bin gives a knot (its median score, its mean error), made
 non-decreasing (pool-adjacent-violators); the expected error of a target is the knots' linear
 interpolation at its score, the first knot's value below them and, beyond the last, that value plus the
-score's excess (the score grows as the extrapolation does, by the same metres). A target then is
-*trusted* when its expected error is within a tolerance (:data:`DEFAULT_TRUST_TOL`). docs/ik.md has the
-measurements: how well the expected error predicts the error at random reachable targets, and what the
-trusted / untrusted split means on panda and ur10.
+score's excess (the score grows as the extrapolation does, by the same metres).
+
+**Trusted.** By default a target is *trusted* when its expected error lies within the calibration's reach
+(:attr:`MapTrust.reach`, the last knot's error): the run's data near it is no sparser, and the map there
+no worse, than at the held-back samples the calibration measured, so its expected error is read from
+those measurements; an untrusted target's score lies beyond all of them (the worst 1% of the run's own
+samples), its expected error an extrapolation. The reach is the run's own, so it means the same in every
+task space: a position map's is centimetres, a pose map's, whose answers are off by tens of centimetres of
+task-space distance wherever random orientations lie, much larger. A tolerance [m] asks instead whether
+the expected error is within it. docs/ik.md has the measurements: how well the expected error predicts
+the error at random reachable targets, and what the trusted / untrusted split means on panda and ur10.
 
 The nearest prototype is found exactly, in all the task space's coordinates, by the solver's index of the
 prototypes (:mod:`gbds.ik._start_index`, one k-d tree built once per solver), the same search that gives
@@ -45,7 +52,6 @@ from gbds.robot.model import Robot
 
 __all__ = [
     "CALIBRATION_SAMPLES",
-    "DEFAULT_TRUST_TOL",
     "MapTrust",
     "TrustArrays",
     "expected_at",
@@ -53,9 +59,6 @@ __all__ = [
     "held_back",
 ]
 
-#: The expected map-alone error [m] up to which an answer is trusted (a target whose map answer is
-#: expected within 5 cm: the map knows the region; beyond, it extrapolates or blends branches).
-DEFAULT_TRUST_TOL = 0.05
 #: The most held-back samples the calibration measures (one query and one FK each).
 CALIBRATION_SAMPLES = 20_000
 #: The calibration's bins (knots): 50 of 400 held-back samples each read poses' expected errors within
@@ -249,6 +252,13 @@ class MapTrust:
             raise InvalidInput(f"the trust holds {self.residuals.shape[0]} prototypes' errors, the map {P}")
         self._cached = key, (C, start_index(C, P), self.residuals, self.knots)
         return self._cached[1]
+
+    @property
+    def reach(self) -> float:
+        """The expected error at the calibration's last knot [m]: up to it a target's expected error is
+        interpolated between the held-back samples' measurements, beyond it extrapolated (a target
+        :meth:`LearnedIK.trusted <gbds.ik.solver.LearnedIK.trusted>` trusts by default is within it)."""
+        return float(self.knots[1, -1])
 
     def __repr__(self) -> str:
         return f"MapTrust({self.residuals.size} prototypes, {self.knots.shape[1]} knots)"
