@@ -121,7 +121,7 @@ def test_answers_carry_their_expected_error(ik: LearnedIK) -> None:
         assert type(one.expected_error) is float and one.expected_error == expected[0]
     assert np.array_equal(ik.solve_path(X).expected_error, expected)
     assert np.array_equal(ik.trusted(X, tol=0.01), expected <= 0.01)
-    assert np.array_equal(ik.trusted(X), expected <= ik.trust.reach)
+    assert ik.trust is not None and np.array_equal(ik.trusted(X), expected <= ik.trust.reach)
     with pytest.raises(InvalidInput, match="tol"):
         ik.trusted(X, tol=0.0)
 
