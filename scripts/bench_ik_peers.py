@@ -10,10 +10,11 @@ kept where the position lies in an explored voxel. Every solver answers every ta
 in CPU time (``time.process_time_ns``, numba and BLAS on one thread), and the median per call is
 reported. A target counts as reached within 1 mm (poses: and 1 degree), measured by Pinocchio.
 
-Lines: ``--lines`` straight lines of 200 points 1 mm apart through the explored region (poses: the
-orientation of the line's first point held), each point solved cold (from the solver's own start) and
-warm (from the previous point's answer); their figure is the largest joint step between consecutive
-answers [rad] per line, the median over the lines, and the points left unreached.
+Lines: ``--lines`` straight lines of 200 points 1 mm apart through the explored region (poses: the orientation
+of the line's first point held), each point solved cold (from the solver's own start) and warm (the first
+point from the home posture, where the peers' cold starts begin too, then each from the previous point's
+answer: a path starts where the robot is); their figure is the largest joint step between consecutive answers
+[rad] per line, the median over the lines, and the points left unreached.
 
 The peers, each configured as its documentation advises:
 
@@ -226,15 +227,16 @@ def run_targets(
 
 
 def run_lines(robot: Robot, solve: Solve, paths: list[FloatArray], warm: bool) -> tuple[float, int, float]:
-    """Each line's points in order, cold or warm: the median over the lines of the largest joint step
-    [rad], the points left unreached, and the median joint motion per line [rad]."""
+    """Each line's points in order, cold or warm (the first point from the home posture, the others from
+    the previous answer): the median over the lines of the largest joint step [rad], the points left
+    unreached, and the median joint motion per line [rad]."""
     largest, motion, failures = [float("nan")], [float("nan")], 0
     if paths:
         largest, motion = [], []
     for line in paths:
         Ts = placements(robot, line)
         Q = np.empty((len(line), robot.n_joints))
-        q: FloatArray | None = None
+        q: FloatArray | None = robot.home if warm else None
         for i in range(len(line)):
             q = solve(line[i], Ts[i], q if warm else None)
             Q[i] = q
