@@ -186,7 +186,7 @@ class MapTrust:
             raise InvalidInput("knots must be non-decreasing in score and in expected error")
         self.residuals: FloatArray = r
         self.knots: FloatArray = kn
-        self._cached: tuple[tuple[int, int], TrustArrays] | None = None
+        self._index: tuple[tuple[int, int], FloatArray, StartIndex] | None = None
 
     @classmethod
     def measure(cls, robot: Robot, learner: Any, held: FloatArray) -> MapTrust | None:
@@ -208,13 +208,16 @@ class MapTrust:
         k, n = robot.n_task, robot.n_joints
         centres = C[:P, :k]
         residuals = _task_distance(robot.fk_batch(robot.clip(F[:P, :n])), centres)
-        scores = cls(residuals, np.zeros((2, 1)))._run(learner, held, raw=True)
+        scoring = cls(residuals, np.zeros((2, 1)))
+        scores = scoring._run(learner, held, raw=True)
         errors = _task_distance(robot.fk_batch(robot.clip(learner.predict_batch(held))), held)
         order = np.argsort(scores, kind="stable")
         bins = np.array_split(order, min(_BINS, len(order)))
         score = np.array([np.median(scores[b]) for b in bins])
         mean = _monotone(np.array([errors[b].mean() for b in bins]), np.array([len(b) for b in bins], float))
-        return cls(residuals, np.vstack([np.maximum.accumulate(score), mean]))
+        trust = cls(residuals, np.vstack([np.maximum.accumulate(score), mean]))
+        trust._index = scoring._index  # the index the scores came from, built once
+        return trust
 
     def expected_error(self, learner: Any, X: FloatArray) -> FloatArray:
         """The expected map-alone error of each target [m] (the calibrated score).
@@ -245,13 +248,12 @@ class MapTrust:
             solve's too), the prototypes' errors and the knots.
         """
         key = (id(learner), learner.n_prototypes)
-        if self._cached is not None and self._cached[0] == key:
-            return self._cached[1]
-        C, _, P = _map_parts(learner)
-        if self.residuals.shape[0] != P:
-            raise InvalidInput(f"the trust holds {self.residuals.shape[0]} prototypes' errors, the map {P}")
-        self._cached = key, (C, start_index(C, P), self.residuals, self.knots)
-        return self._cached[1]
+        if self._index is None or self._index[0] != key:
+            C, _, P = _map_parts(learner)
+            if (count := self.residuals.shape[0]) != P:
+                raise InvalidInput(f"the trust holds {count} prototypes' errors, the map {P}")
+            self._index = key, C, start_index(C, P)
+        return self._index[1], self._index[2], self.residuals, self.knots
 
     @property
     def reach(self) -> float:
