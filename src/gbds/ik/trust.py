@@ -21,14 +21,14 @@ interpolation at its score, the first knot's value below them and, beyond the la
 score's excess (the score grows as the extrapolation does, by the same metres).
 
 **Trusted.** By default a target is *trusted* when its expected error lies within the calibration's reach
-(:attr:`MapTrust.reach`, the last knot's error): the run's data near it is no sparser, and the map there
-no worse, than at the held-back samples the calibration measured, so its expected error is read from
-those measurements; an untrusted target's score lies beyond all of them (the worst 1% of the run's own
-samples), its expected error an extrapolation. The reach is the run's own, so it means the same in every
-task space: a position map's is centimetres, a pose map's, whose answers are off by tens of centimetres of
-task-space distance wherever random orientations lie, much larger. A tolerance [m] asks instead whether
-the expected error is within it. docs/ik.md has the measurements: how well the expected error predicts
-the error at random reachable targets, and what the trusted / untrusted split means on panda and ur10.
+(:attr:`MapTrust.reach`, the last knot's error): its score is within the last knot's, as about 99% of the
+held-back samples' are, so its expected error is interpolated between measurements of the map; an untrusted
+target's score lies beyond the last knot, where the expected error is an extrapolation. The reach is the run's
+own, so the default means the same in every task space, where no fixed tolerance would (a pose map's answers
+are off by tens of centimetres of task-space distance wherever random orientations lie: 5 cm trusts none of
+them). A tolerance [m] asks instead whether the expected error is within it. docs/ik.md has the measurements:
+how well the expected error predicts the error at random reachable targets, and what the trusted / untrusted
+split means on panda and ur10.
 
 The nearest prototype is found exactly, in all the task space's coordinates, by the solver's index of the
 prototypes (:mod:`gbds.ik._start_index`, one k-d tree built once per solver), the same search that gives
