@@ -1,7 +1,7 @@
 """The learned inverse against the IK solvers a lab would pick instead, side by side in one process.
 
 Run: ``pip install -e '.[bench]'``, then ``python scripts/bench_ik_peers.py [--robots panda,ur10]
-[--samples 1000000] [--positions 2000] [--poses 1000] [--lines 20] [--markdown FILE]``.
+[--samples 1000000] [--positions 2000] [--poses 1000] [--lines 20] [--solvers gbds,ik_LM] [--markdown FILE]``.
 
 For each robot (example-robot-data's panda and ur10) and each task (position ``xyz``, ``pose``) it
 explores with Direction Sampling (``--samples``; the run folders are kept in ``--runs-dir`` and reused),
@@ -10,10 +10,11 @@ kept where the position lies in an explored voxel. Every solver answers every ta
 in CPU time (``time.process_time_ns``, numba and BLAS on one thread), and the median per call is
 reported. A target counts as reached within 1 mm (poses: and 1 degree), measured by Pinocchio.
 
-Lines: ``--lines`` straight lines of 200 points 1 mm apart through the explored region (poses: the
-orientation of the line's first point held), each point solved cold (from the solver's own start) and
-warm (from the previous point's answer); their figure is the largest joint step between consecutive
-answers [rad] per line, the median over the lines, and the points left unreached.
+Lines: ``--lines`` straight lines of 200 points 1 mm apart through the explored region (poses: the orientation
+of the line's first point held), each point solved cold (from the solver's own start) and warm (the first
+point from the home posture, where the peers' cold starts begin too, then each from the previous point's
+answer: a path starts where the robot is); their figure is the largest joint step between consecutive answers
+[rad] per line, the median over the lines, and the points left unreached.
 
 The peers, each configured as its documentation advises:
 
@@ -226,15 +227,16 @@ def run_targets(
 
 
 def run_lines(robot: Robot, solve: Solve, paths: list[FloatArray], warm: bool) -> tuple[float, int, float]:
-    """Each line's points in order, cold or warm: the median over the lines of the largest joint step
-    [rad], the points left unreached, and the median joint motion per line [rad]."""
+    """Each line's points in order, cold or warm (the first point from the home posture, the others from
+    the previous answer): the median over the lines of the largest joint step [rad], the points left
+    unreached, and the median joint motion per line [rad]."""
     largest, motion, failures = [float("nan")], [float("nan")], 0
     if paths:
         largest, motion = [], []
     for line in paths:
         Ts = placements(robot, line)
         Q = np.empty((len(line), robot.n_joints))
-        q: FloatArray | None = None
+        q: FloatArray | None = robot.home if warm else None
         for i in range(len(line)):
             q = solve(line[i], Ts[i], q if warm else None)
             Q[i] = q
@@ -261,6 +263,8 @@ def bench(name: str, task_axes: str, args: argparse.Namespace) -> list[dict[str,
     if pose:
         solvers["TRAC-IK 5 ms"] = tracik_solver(robot, urdf)
     solvers["pink"] = pink_solver(robot)
+    if args.solvers:  # those named (a part of the label each: "gbds,ik_LM")
+        solvers = {k: v for k, v in solvers.items() if any(w in k for w in args.solvers.split(","))}
     rows = []
     for label, solve in solvers.items():
         Q, times = run_targets(robot, solve, X, Ts)
@@ -341,6 +345,7 @@ def main() -> None:
     parser = common_arguments(__doc__)
     parser.add_argument("--lines", type=int, default=20)
     parser.add_argument("--restarts", type=int, default=0, help="also gbds with this many random restarts")
+    parser.add_argument("--solvers", default="", help="only these (parts of their labels: gbds,ik_LM)")
     args = parser.parse_args()
     print("robot  task  solver          success   median       p99 | cold jump fail motion | warm ...")
     rows = [row for rows in each_run(args, bench) for row in rows]

@@ -18,15 +18,22 @@ each with its map-alone error |x(clip(g(x))) - x| measured with the robot. Sorte
 :data:`_BINS` bins of equal count, each bin gives a knot (its median score, its mean error), made
 non-decreasing (pool-adjacent-violators); the expected error of a target is the knots' linear
 interpolation at its score, the first knot's value below them and, beyond the last, that value plus the
-score's excess (the score grows as the extrapolation does, by the same metres). A target then is
-*trusted* when its expected error is within a tolerance (:data:`DEFAULT_TRUST_TOL`). docs/ik.md has the
-measurements: how well the expected error predicts the error at random reachable targets, and what the
-trusted / untrusted split means on panda and ur10.
+score's excess (the score grows as the extrapolation does, by the same metres).
 
-The nearest prototype is found in a forest of k-d trees over the centres
-(:func:`~gbds.learning.compiled.forest_nearest_row`): for a task space with orientation the map's own,
-for positions one built here once per solver. :class:`MapTrust` keeps r_p and the knots only; a model file
-stores both (:mod:`gbds.ik.model_file`).
+**Trusted.** By default a target is *trusted* when its expected error lies within the calibration's reach
+(:attr:`MapTrust.reach`, the last knot's error): its score is within the last knot's, as about 99% of the
+held-back samples' are, so its expected error is interpolated between measurements of the map; an untrusted
+target's score lies beyond the last knot, where the expected error is an extrapolation. The reach is the run's
+own, so the default means the same in every task space, where no fixed tolerance would (a pose map's answers
+are off by tens of centimetres of task-space distance wherever random orientations lie: 5 cm trusts none of
+them). A tolerance [m] asks instead whether the expected error is within it. docs/ik.md has the measurements:
+how well the expected error predicts the error at random reachable targets, and what the trusted / untrusted
+split means on panda and ur10.
+
+The nearest prototype is found exactly, in all the task space's coordinates, by the solver's index of the
+prototypes (:mod:`gbds.ik._start_index`, one k-d tree built once per solver), the same search that gives
+the compiled solve its starts: a solve finds it once for both. :class:`MapTrust` keeps r_p and the knots
+only; a model file stores both (:mod:`gbds.ik.model_file`).
 """
 
 from __future__ import annotations
@@ -40,12 +47,11 @@ from numpy.typing import ArrayLike, NDArray
 from gbds._numba import entry, helper
 from gbds._typing import FloatArray
 from gbds.exceptions import InvalidInput
-from gbds.learning.compiled import build_forest, forest_nearest_row
+from gbds.ik._start_index import StartIndex, nearest_prototypes, start_index
 from gbds.robot.model import Robot
 
 __all__ = [
     "CALIBRATION_SAMPLES",
-    "DEFAULT_TRUST_TOL",
     "MapTrust",
     "TrustArrays",
     "expected_at",
@@ -53,9 +59,6 @@ __all__ = [
     "held_back",
 ]
 
-#: The expected map-alone error [m] up to which an answer is trusted (a target whose map answer is
-#: expected within 5 cm: the map knows the region; beyond, it extrapolates or blends branches).
-DEFAULT_TRUST_TOL = 0.05
 #: The most held-back samples the calibration measures (one query and one FK each).
 CALIBRATION_SAMPLES = 20_000
 #: The calibration's bins (knots): 50 of 400 held-back samples each read poses' expected errors within
@@ -77,12 +80,11 @@ def held_back(count: int) -> NDArray[np.int64]:
     return np.unique(np.linspace(0, count - 1, m).astype(np.int64)) if m else np.empty(0, np.int64)
 
 
-def _map_parts(learner: Any) -> tuple[FloatArray, FloatArray, int, NDArray[np.int64], FloatArray]:
-    """A local linear map's centres' rows C (>= P, A), offsets rows F (>= P, n + ...), P, and its forest's
-    rows (empty for k <= 3)."""
+def _map_parts(learner: Any) -> tuple[FloatArray, FloatArray, int]:
+    """A local linear map's centres' rows C (>= P, A), offsets rows F (>= P, n + ...) and P."""
     arrays, P, _ = learner.kernel_arrays()
-    C, F, _, _, kd_order, kd_rows, _ = arrays[1]
-    return C, F, P, kd_order, kd_rows
+    C, F, *_ = arrays[1]
+    return C, F, P
 
 
 def _task_distance(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -103,9 +105,9 @@ def _monotone(values: FloatArray, weights: FloatArray) -> FloatArray:
     return np.concatenate([np.full(int(n), v) for v, _, n in blocks])
 
 
-#: The trust as kernels take it (:meth:`MapTrust.kernel_arrays`): the map's centres' rows C (>= P, A), a
-#: forest over them (kd_order, kd_rows), P, the prototypes' errors (P,) and the knots (2, B).
-TrustArrays = tuple[FloatArray, NDArray[np.int64], FloatArray, int, FloatArray, FloatArray]
+#: The trust as kernels take it (:meth:`MapTrust.kernel_arrays`): the map's centres' rows C (>= P, A), the
+#: index of its P prototypes, their errors (P,) and the knots (2, B).
+TrustArrays = tuple[FloatArray, StartIndex, FloatArray, FloatArray]
 
 
 @helper
@@ -121,13 +123,14 @@ def expected_row(x: FloatArray, trust: TrustArrays, raw: bool) -> float:
     Returns:
         [m].
     """
-    C, kd_order, kd_rows, P, _, _ = trust
-    return expected_at(x, trust, forest_nearest_row(x, C, kd_order, kd_rows, P), raw)
+    found, dist2 = np.empty(1, np.int64), np.empty(1)
+    nearest_prototypes(x, trust[1], found, dist2)
+    return expected_at(x, trust, found[0], raw)
 
 
 @helper
 def expected_at(x: FloatArray, trust: TrustArrays, p: int, raw: bool) -> float:
-    """:func:`expected_row` with the prototype nearest to x already found (a compiled solve's own search).
+    """:func:`expected_row` with the prototype nearest to x already found (the compiled solve's own search).
 
     Args:
         x: the target (k,), a task vector.
@@ -138,7 +141,7 @@ def expected_at(x: FloatArray, trust: TrustArrays, p: int, raw: bool) -> float:
     Returns:
         [m].
     """
-    C, _, _, _, residuals, knots = trust
+    C, _, residuals, knots = trust
     d2 = 0.0
     for a in range(x.shape[0]):
         d2 += (x[a] - C[p, a]) ** 2
@@ -183,7 +186,7 @@ class MapTrust:
             raise InvalidInput("knots must be non-decreasing in score and in expected error")
         self.residuals: FloatArray = r
         self.knots: FloatArray = kn
-        self._cached: tuple[tuple[int, int], TrustArrays] | None = None
+        self._index: tuple[tuple[int, int], FloatArray, StartIndex] | None = None
 
     @classmethod
     def measure(cls, robot: Robot, learner: Any, held: FloatArray) -> MapTrust | None:
@@ -199,19 +202,22 @@ class MapTrust:
         """
         if not callable(getattr(learner, "kernel_arrays", None)) or len(held) == 0:
             return None
-        C, F, P, _, _ = _map_parts(learner)
+        C, F, P = _map_parts(learner)
         if P == 0:
             return None
         k, n = robot.n_task, robot.n_joints
         centres = C[:P, :k]
         residuals = _task_distance(robot.fk_batch(robot.clip(F[:P, :n])), centres)
-        scores = cls(residuals, np.zeros((2, 1)))._run(learner, held, raw=True)
+        scoring = cls(residuals, np.zeros((2, 1)))
+        scores = scoring._run(learner, held, raw=True)
         errors = _task_distance(robot.fk_batch(robot.clip(learner.predict_batch(held))), held)
         order = np.argsort(scores, kind="stable")
         bins = np.array_split(order, min(_BINS, len(order)))
         score = np.array([np.median(scores[b]) for b in bins])
         mean = _monotone(np.array([errors[b].mean() for b in bins]), np.array([len(b) for b in bins], float))
-        return cls(residuals, np.vstack([np.maximum.accumulate(score), mean]))
+        trust = cls(residuals, np.vstack([np.maximum.accumulate(score), mean]))
+        trust._index = scoring._index  # the index the scores came from, built once
+        return trust
 
     def expected_error(self, learner: Any, X: FloatArray) -> FloatArray:
         """The expected map-alone error of each target [m] (the calibrated score).
@@ -238,20 +244,23 @@ class MapTrust:
             learner: the map these errors were measured on.
 
         Returns:
-            The map's centres' rows, a forest over them (the map's own for k > 3, else one built here
-            once), P, the prototypes' errors and the knots.
+            The map's centres' rows, the index of its prototypes (built here once, and the compiled
+            solve's too), the prototypes' errors and the knots.
         """
         key = (id(learner), learner.n_prototypes)
-        if self._cached is not None and self._cached[0] == key:
-            return self._cached[1]
-        C, _, P, kd_order, kd_rows = _map_parts(learner)
-        if self.residuals.shape[0] != P:
-            raise InvalidInput(f"the trust holds {self.residuals.shape[0]} prototypes' errors, the map {P}")
-        if kd_order.shape[0] < P:  # positions: the map searches a grid, the trust a forest built once
-            kd_order, kd_rows = np.zeros((P, 2), np.int64), np.zeros((P, C.shape[1] + 1))
-            build_forest(C, kd_order, kd_rows, P)
-        self._cached = key, (C, kd_order, kd_rows, P, self.residuals, self.knots)
-        return self._cached[1]
+        if self._index is None or self._index[0] != key:
+            C, _, P = _map_parts(learner)
+            if (count := self.residuals.shape[0]) != P:
+                raise InvalidInput(f"the trust holds {count} prototypes' errors, the map {P}")
+            self._index = key, C, start_index(C, P)
+        return self._index[1], self._index[2], self.residuals, self.knots
+
+    @property
+    def reach(self) -> float:
+        """The expected error at the calibration's last knot [m]: up to it a target's expected error is
+        interpolated between the held-back samples' measurements, beyond it extrapolated (a target
+        :meth:`LearnedIK.trusted <gbds.ik.solver.LearnedIK.trusted>` trusts by default is within it)."""
+        return float(self.knots[1, -1])
 
     def __repr__(self) -> str:
         return f"MapTrust({self.residuals.size} prototypes, {self.knots.shape[1]} knots)"
