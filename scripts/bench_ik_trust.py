@@ -9,7 +9,8 @@ explored voxel).
 **Trust** (:mod:`gbds.ik.trust`). Every target's map-alone error, |x(clip(g(x*))) - x*| in the task space [m]
 (for poses also the position error [m] and the angle [deg]), against its expected error
 (``LearnedIK.expected_error``): the rank correlation (Spearman), the targets ``trusted`` calls untrusted by
-default (beyond the calibration's reach, ``MapTrust.reach``) and the issue's floor on them (the median error
+default (expected beyond 5 cm) and those beyond the calibration's reach (``MapTrust.reach``), and the
+issue's floor on each (the median error
 of the untrusted over that of the trusted, >= 3; the share of the trusted worse than the untrusted median, <=
 20%), the same floor where the 10%, 20% and 50% of the targets with the largest expected errors are called
 untrusted (beside the ratio a perfect ranking, by the error itself, would give: the ceiling of any signal),
@@ -55,6 +56,8 @@ def split(error: FloatArray, untrusted: NDArray[np.bool_]) -> tuple[float, float
 
 
 def floor_text(share: float, ratio: float, worse: float) -> str:
+    if np.isnan(ratio):
+        return f"{share:.0%} untrusted: no {'trusted' if share == 1.0 else 'untrusted'} side (not met)"
     met = ratio >= 3.0 and worse <= 0.2
     return f"{share:.0%} untrusted: x{ratio:.1f}, {worse:.1%} worse ({'met' if met else 'not met'})"
 
@@ -85,6 +88,7 @@ def bench(name: str, task_axes: str, args: argparse.Namespace) -> dict[Any, Any]
     untrusted = ~np.asarray(ik.trusted(X))
     row["default"] = split(error, untrusted)
     row["reach"] = ik.trust.reach if ik.trust is not None else float("nan")
+    row["beyond"] = split(error, expected > row["reach"])
     for share in SHARES:
         row[share] = split(error, expected > np.quantile(expected, 1.0 - share))
         row["best", share] = split(error, error > np.quantile(error, 1.0 - share))[1]
@@ -114,7 +118,8 @@ def table_row(r: dict[Any, Any]) -> str:
         f"{r['task']} ({r['targets']})",
         f"{r['median_error']:.3f} / {r['median_expected']:.3f} m",
         f"{r['rho']:.3f}",
-        f"reach {r['reach']:.3f} m, " + floor_text(*r["default"]),
+        floor_text(*r["default"]),
+        f"reach {r['reach']:.3f} m, " + floor_text(*r["beyond"]),
         shares,
         f"{r['us']:.1f} us",
         f"{r['feedback']:.2%}",
@@ -129,7 +134,8 @@ def markdown(rows: list[dict[Any, Any]]) -> str:
         "task",
         "median map-alone error / expected",
         "rank correlation",
-        "trusted by default (the calibration's reach)",
+        "at the default 5 cm",
+        "beyond the calibration's reach",
         "10% / 20% / 50% untrusted: ratio, trusted worse (ceiling)",
         "one call",
         "feedback within 1 mm (1 deg)",

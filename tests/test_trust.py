@@ -14,7 +14,7 @@ from gbds.exceptions import InvalidInput, ModelFileError
 from gbds.ik import model_file
 from gbds.ik.model_file import read_parts, write_model
 from gbds.ik.solver import LearnedIK
-from gbds.ik.trust import CALIBRATION_SAMPLES, MapTrust, held_back
+from gbds.ik.trust import CALIBRATION_SAMPLES, DEFAULT_TRUST_TOL, MapTrust, held_back
 from gbds.runs.config import RunConfig
 from gbds.runs.folder import RunFolder
 from gbds.runs.run import explore
@@ -85,8 +85,8 @@ def test_measured_errors_and_knots(run_dir: Path, ik: LearnedIK) -> None:
     held = x[held_back(len(x))].astype(np.float64)
     actual = np.linalg.norm(robot.fk_batch(robot.clip(ik.learner.predict_batch(held))) - held, axis=1)
     assert ik.expected_error(held).mean() == pytest.approx(actual.mean(), rel=0.15)
-    # trusted by default: within the calibration's reach, which all but the held-back samples' worst 1% are
-    assert 0.98 <= ik.trusted(held).mean() < 1.0
+    # the calibration's reach: all but the held-back samples' worst 1% lie within it
+    assert 0.98 <= (ik.expected_error(held) <= trust.reach).mean() < 1.0
 
 
 def test_held_back_samples_spread_over_the_run() -> None:
@@ -121,7 +121,7 @@ def test_answers_carry_their_expected_error(ik: LearnedIK) -> None:
         assert type(one.expected_error) is float and one.expected_error == expected[0]
     assert np.array_equal(ik.solve_path(X).expected_error, expected)
     assert np.array_equal(ik.trusted(X, tol=0.01), expected <= 0.01)
-    assert ik.trust is not None and np.array_equal(ik.trusted(X), expected <= ik.trust.reach)
+    assert np.array_equal(ik.trusted(X), expected <= DEFAULT_TRUST_TOL)
     with pytest.raises(InvalidInput, match="tol"):
         ik.trusted(X, tol=0.0)
 

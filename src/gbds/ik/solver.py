@@ -61,7 +61,7 @@ from gbds.ik.errors import DEFAULT_ANGLE_TOL, reached
 from gbds.ik.feedback import feedback_refine
 from gbds.ik.region import DEFAULT_CELL, ExploredRegion
 from gbds.ik.solution import STARTS, IKSolution
-from gbds.ik.trust import MapTrust, held_back
+from gbds.ik.trust import DEFAULT_TRUST_TOL, MapTrust, held_back
 from gbds.robot.collision import CollisionChecker
 from gbds.robot.model import Robot
 from gbds.runs.collisions import run_checker
@@ -219,22 +219,20 @@ class LearnedIK:
             return expected
         return float(expected[0])
 
-    def trusted(self, X: ArrayLike, tol: float | None = None) -> Any:
-        """Whether the map alone is expected within ``tol`` of targets, by default within the calibration's
-        reach (:attr:`MapTrust.reach <gbds.ik.trust.MapTrust.reach>`: the run's data near the target is
-        like that where the calibration measured the map's errors; :mod:`gbds.ik.trust`).
+    def trusted(self, X: ArrayLike, tol: float = DEFAULT_TRUST_TOL) -> Any:
+        """Whether the map alone is expected within ``tol`` of targets (:mod:`gbds.ik.trust`).
 
         Args:
             X: one target (k,) or several (N, k): task vectors.
-            tol: the expected map-alone error [m] up to which a target is trusted, > 0; None: the reach.
+            tol: the expected map-alone error [m] up to which a target is trusted, > 0.
 
         Returns:
             A bool, or a bool array (N,); refused without a trust (no prototypes, or an older model file).
         """
-        limit = None if tol is None else positive_float(tol, "tol", "m")
+        tol = positive_float(tol, "tol", "m")
         if self.trust is None:
             raise InvalidInput(f"{self.source or 'this learned inverse'} has no trust (no expected errors)")
-        return self.expected_error(X) <= (self.trust.reach if limit is None else limit)
+        return self.expected_error(X) <= tol
 
     def _expected(self, X: FloatArray) -> FloatArray | None:
         """The expected map-alone errors (N,) [m], or None without a trust."""

@@ -20,15 +20,14 @@ non-decreasing (pool-adjacent-violators); the expected error of a target is the 
 interpolation at its score, the first knot's value below them and, beyond the last, that value plus the
 score's excess (the score grows as the extrapolation does, by the same metres).
 
-**Trusted.** By default a target is *trusted* when its expected error lies within the calibration's reach
-(:attr:`MapTrust.reach`, the last knot's error): its score is within the last knot's, as about 99% of the
-held-back samples' are, so its expected error is interpolated between measurements of the map; an untrusted
-target's score lies beyond the last knot, where the expected error is an extrapolation. The reach is the run's
-own, so the default means the same in every task space, where no fixed tolerance would (a pose map's answers
-are off by tens of centimetres of task-space distance wherever random orientations lie: 5 cm trusts none of
-them). A tolerance [m] asks instead whether the expected error is within it. docs/ik.md has the measurements:
-how well the expected error predicts the error at random reachable targets, and what the trusted / untrusted
-split means on panda and ur10.
+**Trusted.** A target is *trusted* when its expected error is within a tolerance
+(:data:`DEFAULT_TRUST_TOL`, 5 cm: the map alone is expected to land that close). That is a statement about
+the answer, in metres, the same in every task space; on a pose map it trusts few random targets, because
+the map alone is off by tens of centimetres of task-space distance wherever random orientations lie, and
+it says so. Where the expected error is measured rather than extrapolated is another question:
+:attr:`MapTrust.reach`, the last knot's error (about 99% of the held-back samples' scores lie within the
+last knot's). docs/ik.md has the measurements: how well the expected error predicts the error at random
+reachable targets, and what both splits mean on panda and ur10.
 
 The nearest prototype is found exactly, in all the task space's coordinates, by the solver's index of the
 prototypes (:mod:`gbds.ik._start_index`, one k-d tree built once per solver), the same search that gives
@@ -52,6 +51,7 @@ from gbds.robot.model import Robot
 
 __all__ = [
     "CALIBRATION_SAMPLES",
+    "DEFAULT_TRUST_TOL",
     "MapTrust",
     "TrustArrays",
     "expected_at",
@@ -59,6 +59,9 @@ __all__ = [
     "held_back",
 ]
 
+#: The expected map-alone error [m] up to which an answer is trusted (a target whose map answer is
+#: expected within 5 cm: the map knows the region; beyond, it extrapolates or blends branches).
+DEFAULT_TRUST_TOL = 0.05
 #: The most held-back samples the calibration measures (one query and one FK each).
 CALIBRATION_SAMPLES = 20_000
 #: The calibration's bins (knots): 50 of 400 held-back samples each read poses' expected errors within
@@ -258,8 +261,8 @@ class MapTrust:
     @property
     def reach(self) -> float:
         """The expected error at the calibration's last knot [m]: up to it a target's expected error is
-        interpolated between the held-back samples' measurements, beyond it extrapolated (a target
-        :meth:`LearnedIK.trusted <gbds.ik.solver.LearnedIK.trusted>` trusts by default is within it)."""
+        interpolated between the held-back samples' measurements, beyond it extrapolated: where the run's
+        data near a target is sparser, or the map there worse, than anywhere the calibration measured."""
         return float(self.knots[1, -1])
 
     def __repr__(self) -> str:
