@@ -170,12 +170,12 @@ def solver_state(
         task,
         oriented,
     )
-    (_, (C, *_), params, _), P, _ = learned
+    (_, (C, *_), params, _, pad), P, _ = learned
     index = start_index(C, P, float(params[0]))
     keys = (region.keys, region.cell, region.k)
     if trust is None:  # no prototypes to search: expected_row is never called (P = 0)
         forest = (np.zeros((0, 2), np.int64), np.zeros((0, C.shape[1] + 1)))
-        trust = (C, *forest, 0, np.zeros(0), np.zeros((2, 1)))
+        trust = (C, *forest, 0, np.zeros(0), np.zeros((2, 1)), pad)
     reference_t = space.kernel_arguments[3]
     return new_state(learned, index, keys, model, restarts, reference_t, trust, answer)  # type: ignore[no-any-return]
 

@@ -104,8 +104,9 @@ def _monotone(values: FloatArray, weights: FloatArray) -> FloatArray:
 
 
 #: The trust as kernels take it (:meth:`MapTrust.kernel_arrays`): the map's centres' rows C (>= P, A), a
-#: forest over them (kd_order, kd_rows), P, the prototypes' errors (P,) and the knots (2, B).
-TrustArrays = tuple[FloatArray, NDArray[np.int64], FloatArray, int, FloatArray, FloatArray]
+#: forest over them (kd_order, kd_rows), P, the prototypes' errors (P,), the knots (2, B) and the map's pad
+#: (A zeros, :data:`~gbds.learning.compiled.LlmArrays`).
+TrustArrays = tuple[FloatArray, NDArray[np.int64], FloatArray, int, FloatArray, FloatArray, tuple[float, ...]]
 
 
 @helper
@@ -121,8 +122,8 @@ def expected_row(x: FloatArray, trust: TrustArrays, raw: bool) -> float:
     Returns:
         [m].
     """
-    C, kd_order, kd_rows, P, _, _ = trust
-    return expected_at(x, trust, forest_nearest_row(x, C, kd_order, kd_rows, P), raw)
+    C, kd_order, kd_rows, P, _, _, pad = trust
+    return expected_at(x, trust, forest_nearest_row(x, C, kd_order, kd_rows, P, pad), raw)
 
 
 @helper
@@ -138,7 +139,7 @@ def expected_at(x: FloatArray, trust: TrustArrays, p: int, raw: bool) -> float:
     Returns:
         [m].
     """
-    C, _, _, _, residuals, knots = trust
+    C, _, _, _, residuals, knots, _ = trust
     d2 = 0.0
     for a in range(x.shape[0]):
         d2 += (x[a] - C[p, a]) ** 2
@@ -239,7 +240,7 @@ class MapTrust:
 
         Returns:
             The map's centres' rows, a forest over them (the map's own for k > 3, else one built here
-            once), P, the prototypes' errors and the knots.
+            once), P, the prototypes' errors, the knots and the map's pad.
         """
         key = (id(learner), learner.n_prototypes)
         if self._cached is not None and self._cached[0] == key:
@@ -250,7 +251,8 @@ class MapTrust:
         if kd_order.shape[0] < P:  # positions: the map searches a grid, the trust a forest built once
             kd_order, kd_rows = np.zeros((P, 2), np.int64), np.zeros((P, C.shape[1] + 1))
             build_forest(C, kd_order, kd_rows, P)
-        self._cached = key, (C, kd_order, kd_rows, P, self.residuals, self.knots)
+        pad = learner.kernel_arrays()[0][4]
+        self._cached = key, (C, kd_order, kd_rows, P, self.residuals, self.knots, pad)
         return self._cached[1]
 
     def __repr__(self) -> str:

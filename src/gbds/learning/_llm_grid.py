@@ -8,7 +8,9 @@ for a task space of k <= 3 dimensions, A = 6 for k = 4 to 6; axes beyond k are z
 the inner loops run unrolled over A axes without branching on k (a zero axis adds exact zeros, and a branch on
 k slows the neighbour search, docs/orientation.md). The kernels take the query x as the tuple of its A padded
 coordinates (:func:`_padded` or :func:`_padded_wide`): numba compiles them once per tuple length, so the k <=
-3 code does exactly the arithmetic of a 3-axis kernel.
+3 code does exactly the arithmetic of a 3-axis kernel. Which of the two a kernel pads to is chosen by a type,
+the map's pad (:func:`pad_of`: A zeros), not by k at run time: a kernel of 3-axis rows then compiles none
+of the 6-axis code (which numba would type and lower too, for a branch it never takes).
 
 Each grid cell lists its prototypes, newest first, in buckets of :data:`BUCKET`: row b of ``links`` is
 (next bucket or EMPTY, entries used, the entries' prototype indices), row b of ``slots`` their centres,
@@ -238,6 +240,9 @@ def grid_dim(k: int) -> int:
 
 #: A query x padded to A axes: three or six floats (:func:`_padded`, :func:`_padded_wide`).
 Padded = tuple[float, ...]
+#: A map's pad, A zeros (:func:`pad_of`): its length is the rows' axes A in numba's types, so that a kernel
+#: given it compiles the padding of its A only.
+Pad = tuple[float, ...]
 #: A map's arrays as its kernels take them: (C, F, links, slots, kd_order, kd_rows, table), the prototype
 #: rows, the cell lists, the forest of :mod:`gbds.learning._llm_forest` and the hash table.
 MapArrays = tuple[FloatArray, FloatArray, IntArray, FloatArray, IntArray, FloatArray, IntArray]
@@ -257,24 +262,43 @@ def _padded_wide(x: FloatArray) -> tuple[float, float, float, float, float, floa
     return x[0], x[1], x[2], x[3], x[4] if k > 4 else 0.0, x[5] if k > 5 else 0.0
 
 
+def pad_of(k: int) -> Pad:
+    """The pad of a map with task dimension k: A zeros (:func:`axes_of`).
+
+    Args:
+        k: the task dimension (1 to 6).
+
+    Returns:
+        (0.0,) * A.
+    """
+    return (0.0,) * axes_of(k)
+
+
+@helper
+def _padded_as(x: FloatArray, pad: Pad) -> Padded:
+    """x padded to len(pad) axes: numba reads len(pad) from pad's type and prunes the other branch."""
+    if len(pad) <= _AXES:
+        return _padded(x)
+    return _padded_wide(x)
+
+
 @higher_order
-def with_padded(f: Any, k: int, x: FloatArray, args: tuple[Any, ...]) -> Any:
+def with_padded(f: Any, pad: Pad, x: FloatArray, args: tuple[Any, ...]) -> Any:
     """f(x, xs, *args), xs the query x padded to the A axes of the map's rows.
 
-    The padded tuples of 3 and 6 floats are different types to numba: each gets its own call of f.
+    The padded tuples of 3 and 6 floats are different types to numba: the pad's type chooses which, so f
+    is compiled for that one only.
 
     Args:
         f: a kernel taking (x, xs, *args).
-        k: the map's task dimension (1 to 6); x is (k,).
+        pad: the map's pad (:func:`pad_of`); x is (k,), k <= len(pad).
         x: the query (k,) [m].
         args: f's further arguments.
 
     Returns:
         What f returns.
     """
-    if k <= _AXES:
-        return f(x, _padded(x), *args)
-    return f(x, _padded_wide(x), *args)
+    return f(x, _padded_as(x, pad), *args)
 
 
 @helper

@@ -5,7 +5,7 @@ The kernels check their arguments themselves, before changing anything, and repo
 negative return code (:mod:`gbds.learning._llm_codes`), which ``_raise_for`` turns into the exception of
 the shared checks: the loop's fast path then costs no Python-side checks. They take the task dimension k
 (1 to 6) explicitly and work on the query padded to the A axes of the prototype rows
-(:mod:`gbds.learning._llm_grid`), one compiled version per A.
+(:mod:`gbds.learning._llm_grid`), one compiled version per A, chosen by the map's pad.
 """
 
 from __future__ import annotations
@@ -19,11 +19,10 @@ from gbds._numba import entry, helper
 from gbds._typing import FloatArray, IntArray
 from gbds.learning._llm_codes import _check_x_out
 from gbds.learning._llm_grid import (
-    _AXES,
     _CELL_MARGIN,
     _GRID_LIMIT,
-    _WIDE_AXES,
     MapArrays,
+    Pad,
     Padded,
     with_padded,
 )
@@ -119,32 +118,33 @@ def _predict_row(
     return work
 
 
-@helper
-def _joints(F: FloatArray, k: int) -> int:
-    """n, the joints of prototype rows F (n + n A columns) of a map with task dimension k."""
-    a = _AXES if k <= _AXES else _WIDE_AXES
-    return F.shape[1] // (a + 1)
-
-
 @entry
 def _predict_kernel(
-    x: FloatArray, k: int, out: FloatArray, arrays: MapArrays, P: int, cells: int, d: float, cutoff: float
+    x: FloatArray,
+    k: int,
+    out: FloatArray,
+    pad: Pad,
+    arrays: MapArrays,
+    P: int,
+    cells: int,
+    d: float,
+    cutoff: float,
 ) -> int:
-    """out = g(x) with at least one prototype (in ``cells`` cells) of a map with task dimension k; 0 or the
-    code for a bad x or out."""
+    """out = g(x) with at least one prototype (in ``cells`` cells) of a map with task dimension k and pad
+    ``pad``; 0 or the code for a bad x or out."""
     _, F, _, _, _, _, table = arrays
-    code = _check_x_out(x, k, out, _joints(F, k))
+    code = _check_x_out(x, k, out, F.shape[1] // (len(pad) + 1))  # n: the rows are n + n A columns
     if code != 0:
         return code
-    with_padded(_predict_row, k, x, (out, arrays, P, cells, d, cutoff, new_work(table.shape[1] - 1, 0)))
+    with_padded(_predict_row, pad, x, (out, arrays, P, cells, d, cutoff, new_work(table.shape[1] - 1, 0)))
     return 0
 
 
 @entry
 def _predict_batch_kernel(
-    X: FloatArray, out: FloatArray, arrays: MapArrays, P: int, cells: int, d: float, cutoff: float
+    X: FloatArray, out: FloatArray, pad: Pad, arrays: MapArrays, P: int, cells: int, d: float, cutoff: float
 ) -> None:
     """out[r] = g(X[r]) for every row (X (N, k) checked), with at least one prototype (in ``cells`` cells)."""
     work = new_work(arrays[6].shape[1] - 1, 0)  # the table's grid dimension
     for r in range(X.shape[0]):
-        work = with_padded(_predict_row, X.shape[1], X[r], (out[r], arrays, P, cells, d, cutoff, work))
+        work = with_padded(_predict_row, pad, X[r], (out[r], arrays, P, cells, d, cutoff, work))

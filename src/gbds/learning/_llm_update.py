@@ -29,6 +29,7 @@ from gbds.learning._llm_grid import (
     _CELL_MARGIN,
     _INSERT_LIMIT,
     MapArrays,
+    Pad,
     Padded,
     _link,
     with_padded,
@@ -44,6 +45,7 @@ def _update_kernel(
     w: float,
     k: int,
     q_home: FloatArray,
+    pad: Pad,
     arrays: MapArrays,
     P: int,
     cells: int,
@@ -53,13 +55,13 @@ def _update_kernel(
 ) -> int:
     """Insert a prototype at x if none is within d, then take the weighted gradient step.
 
-    k is the map's task dimension, P prototypes in ``cells`` cells so far; the caller guarantees room for
+    k is the map's task dimension and ``pad`` its pad, P prototypes in ``cells`` cells so far; the caller guarantees room for
     one more prototype in C and F, one more bucket in links and slots and one more cell in the table
     (load <= 1/2). Returns 0, _INSERTED or _INSERTED_NEW_CELL, or a negative code for a bad argument
     (nothing is changed then).
     """
     work = new_work(arrays[6].shape[1] - 1, q_home.shape[0])  # the table's grid dimension
-    code, _ = _update_row(x, q, w, k, q_home, arrays, P, cells, d, cutoff, eta, work)
+    code, _ = _update_row(x, q, w, k, pad, q_home, arrays, P, cells, d, cutoff, eta, work)
     return code
 
 
@@ -69,6 +71,7 @@ def _update_row(
     q: FloatArray,
     w: float,
     k: int,
+    pad: Pad,
     q_home: FloatArray,
     arrays: MapArrays,
     P: int,
@@ -87,7 +90,7 @@ def _update_row(
         return code, work
     if not (w >= 0.0 and math.isfinite(w)):
         return _BAD_WEIGHT, work
-    return with_padded(_update_padded, k, x, (q, w, q_home, arrays, P, cells, d, cutoff, eta, work))
+    return with_padded(_update_padded, pad, x, (q, w, q_home, arrays, P, cells, d, cutoff, eta, work))
 
 
 @helper

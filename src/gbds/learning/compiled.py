@@ -19,7 +19,7 @@ from gbds._numba import helper, inlined
 from gbds._typing import FloatArray
 from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _raise_for
 from gbds.learning._llm_forest import build_forest, forest_nearest
-from gbds.learning._llm_grid import Padded, grid_dim, with_padded
+from gbds.learning._llm_grid import Pad, Padded, grid_dim, with_padded
 from gbds.learning._llm_predict import _linear, _predict_row
 from gbds.learning._llm_search import Work, new_work
 from gbds.learning._llm_update import _update_row
@@ -92,7 +92,7 @@ def llm_predict(x: FloatArray, out: FloatArray, m: LlmArrays, P: int, cells: int
             out[j] = m[0][j]
         return work
     p = m[2]
-    return with_padded(_predict_row, x.shape[0], x, (out, m[1], P, cells, p[0], p[1], work))
+    return with_padded(_predict_row, m[4], x, (out, m[1], P, cells, p[0], p[1], work))
 
 
 @helper
@@ -110,7 +110,7 @@ def _nearest_padded(
 
 @inlined
 def forest_nearest_row(
-    x: FloatArray, C: FloatArray, kd_order: NDArray[np.int64], kd_rows: FloatArray, P: int
+    x: FloatArray, C: FloatArray, kd_order: NDArray[np.int64], kd_rows: FloatArray, P: int, pad: Pad
 ) -> int:
     """The index of the row of C nearest to x (of smallest index among equals), from a forest of k-d trees
     over C's first P rows (:func:`build_forest`, as a map with orientation keeps over its centres).
@@ -122,11 +122,12 @@ def forest_nearest_row(
         kd_order: the forest's rows (>= P, 2).
         kd_rows: the forest's rows (>= P, columns of C + 1).
         P: the points, >= 1.
+        pad: the map's pad (A zeros, the map's ``kernel_arrays()[0][4]``).
 
     Returns:
         The nearest row's index.
     """
-    return with_padded(_nearest_padded, x.shape[0], x, (C, kd_order, kd_rows, P))
+    return with_padded(_nearest_padded, pad, x, (C, kd_order, kd_rows, P))
 
 
 @helper
@@ -148,7 +149,7 @@ def llm_local(x: FloatArray, out: FloatArray, m: LlmArrays, p: int) -> None:
         m: the map's arrays.
         p: the prototype (< P).
     """
-    with_padded(_local_row, x.shape[0], x, (out, m[1][0], m[1][1], p, 1.0 / m[2][0]))
+    with_padded(_local_row, m[4], x, (out, m[1][0], m[1][1], p, 1.0 / m[2][0]))
 
 
 @inlined
@@ -171,7 +172,7 @@ def llm_update(
         argument) and the work buffers.
     """
     p = m[2]
-    return _update_row(x, q, w, m[3][0], m[0], m[1], P, cells, p[0], p[1], p[2], work)
+    return _update_row(x, q, w, m[3][0], m[4], m[0], m[1], P, cells, p[0], p[1], p[2], work)
 
 
 @inlined

@@ -32,9 +32,11 @@ from gbds.learning._llm_grid import (
     _CELL_MARGIN,
     MAX_TASK_DIM,
     MapArrays,
+    Pad,
     axes_of,
     compacted_lists,
     grown_lists,
+    pad_of,
 )
 from gbds.learning._llm_predict import _predict_batch_kernel, _predict_kernel
 from gbds.learning._llm_state import _checked_rows, _checked_scalars, _indexed, _state_arrays
@@ -52,8 +54,8 @@ PathLike = str | os.PathLike[str]
 
 _F64 = np.dtype(np.float64)
 #: The map as kernels take it (:meth:`LocalLinearMap.kernel_arrays`): (q_home (n,), its arrays
-#: (``MapArrays``), [d, cutoff, eta], [k]).
-LlmArrays = tuple[FloatArray, MapArrays, FloatArray, IntArray]
+#: (``MapArrays``), [d, cutoff, eta], [k], its pad (``Pad``: A zeros, the rows' axes as a type)).
+LlmArrays = tuple[FloatArray, MapArrays, FloatArray, IntArray, Pad]
 #: The radius d [m] by default, for positions (k <= 3) and for task spaces with orientation (k > 3): a 6-D
 #: task space holds many more prototypes per metre of position at one radius, and on panda's 81 poses d =
 #: 0.05 m learns both position and angle faster than 0.03 m (docs/orientation.md).
@@ -154,6 +156,7 @@ class LocalLinearMap:
             raise InvalidInput(f"cutoff must be between 1 and 10 (in units of the radius), got {cutoff!r}")
         n = self._q_home.shape[0]
         a = axes_of(self._k)
+        self._pad = pad_of(self._k)
         self._C, self._F, self._n = np.zeros((cap, a)), np.zeros((cap, n + n * a)), 0
         self._links, self._slots, self._table, self._cells, self._kd_order, self._kd_rows = _indexed(
             self._C, 0, self._k, self._cell()
@@ -305,10 +308,10 @@ class LocalLinearMap:
         elif code < 0:
             _raise_for(code, x, self._k, self.n_joints, self._d, self._cutoff, q=q, weight=weight)
 
-    def _arguments(self) -> tuple[MapArrays, int, int, float, float]:
-        """The map as its kernels take it: its arrays (``MapArrays``), P, cells, d and cutoff."""
+    def _arguments(self) -> tuple[Pad, MapArrays, int, int, float, float]:
+        """The map as its kernels take it: its pad, its arrays (``MapArrays``), P, cells, d and cutoff."""
         arrays = (self._C, self._F, self._links, self._slots, self._kd_order, self._kd_rows, self._table)
-        return arrays, self._n, self._cells, self._d, self._cutoff
+        return self._pad, arrays, self._n, self._cells, self._d, self._cutoff
 
     def reserve(self, extra: int) -> None:
         """Room for ``extra`` updates that each insert a prototype in a new cell: kernels that update the map
@@ -334,10 +337,12 @@ class LocalLinearMap:
         """The map as the compiled loop's kernels take it: its own arrays, changed in place.
 
         Returns:
-            (q_home, the map's arrays, [d, cutoff, eta], [k]); the number of prototypes P; of grid cells.
+            (q_home, the map's arrays, [d, cutoff, eta], [k], the pad); the number of prototypes P; of grid
+            cells.
         """
         params = np.array([self._d, self._cutoff, self._eta])
-        arrays = (self._q_home, self._arguments()[0], params, np.array([self._k], dtype=np.int64))
+        pad, arrays = self._arguments()[:2]
+        arrays = (self._q_home, arrays, params, np.array([self._k], dtype=np.int64), pad)
         return arrays, self._n, self._cells
 
     def set_counts(self, n_prototypes: int, cells: int) -> None:
