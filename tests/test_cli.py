@@ -12,6 +12,7 @@ import pytest
 
 from gbds.cli.main import main
 from gbds.cli.summary import Progress, announce_compile, duration, size
+from gbds.runs.config import RunConfig
 from gbds.runs.warmup import compiled_before
 from tests.conftest import DATA, warm
 
@@ -130,16 +131,19 @@ def test_warmup_compiles_what_a_run_loads_and_a_fresh_cache_says_so(
     out, err = capsys.readouterr()
     assert out.startswith("ds: ready in ") and "compiling the exploration kernels of ds" in err
     assert compiled_before("ds")
-    assert announce_compile("ds", quiet=False) is None
+    assert not compiled_before("ds", n_task=6)  # a pose run's block has the 6-axis map: not compiled yet
+    assert announce_compile(RunConfig(method="ds"), quiet=False) is None
     assert capsys.readouterr().err == ""
+    pose = RunConfig(robot={"spec": "coman", "task_axes": "pose"}, method="ds")
+    assert announce_compile(pose, quiet=True) is not None
     monkeypatch.setenv("GBDS_CACHE_DIR", str(tmp_path))  # another cache: the kernels' binding is new there
     assert not compiled_before("ds")
-    note = announce_compile("ds", quiet=False)
+    note = announce_compile(RunConfig(method="ds"), quiet=False)
     err = capsys.readouterr().err
     assert note is not None and note.startswith("compiling")
     assert err.startswith("gbds: compiling the exploration kernels (first run on this machine, about ")
     assert len(err.splitlines()) == 1
-    assert announce_compile("ds", quiet=True) is not None and capsys.readouterr().err == ""
+    assert announce_compile(RunConfig(method="ds"), quiet=True) is not None and capsys.readouterr().err == ""
 
 
 def test_the_progress_bar_is_drawn_before_the_first_block(capsys: pytest.CaptureFixture[str]) -> None:

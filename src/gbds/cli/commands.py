@@ -193,7 +193,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
     from gbds.runs.sizes import bytes_per_prototype, kept_checkpoints
 
     config = _explore_config(args)
-    note = announce_compile(config.explorer["method"], args.quiet)
+    note = announce_compile(config, args.quiet)
     with option_terms():
         built = build(config, robot=load_robot_spec(config.robot, trust_xacro=args.trust_xacro))
     out = args.out or _default_out(args)

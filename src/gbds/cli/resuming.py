@@ -171,7 +171,7 @@ def resume_run(args: argparse.Namespace) -> int:
     if new > 0:
         checkpoints = (kept_checkpoints(config, after=run.n_samples), bytes_per_prototype(n, k))
         announce_size(new, per_sample * new, per_sample, args.out, checkpoints)
-    note = announce_compile(config.explorer["method"], args.quiet)
+    note = announce_compile(config, args.quiet)
     built = run_components(run, config)  # once, for the live view and the resume alike
     robot, targets = (built.robot, built.training_targets) if args.view else (None, None)
     result = drive(

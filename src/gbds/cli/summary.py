@@ -8,9 +8,12 @@ import argparse
 import sys
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from gbds.cli.options import print_json
+
+if TYPE_CHECKING:
+    from gbds.runs.config import RunConfig
 
 __all__ = [
     "LONG_RUN",
@@ -127,19 +130,20 @@ def announce_size(
         )
 
 
-def announce_compile(method: str, quiet: bool) -> str | None:
+def announce_compile(config: RunConfig, quiet: bool) -> str | None:
     """Before a run whose kernels are not compiled yet, say on stderr what the wait is and how long.
 
     Args:
-        method: the run's explorer.
+        config: the run's config (its explorer and its robot's task axes).
         quiet: ``--quiet``: say nothing.
 
     Returns:
         The progress bar's note while it compiles, or None when the kernels are in numba's cache.
     """
+    from gbds.robot.task_spaces import task_space
     from gbds.runs.warmup import COLD_SECONDS, compiled_before
 
-    if compiled_before(method):
+    if compiled_before(config.explorer["method"], task_space(str(config.robot.get("task_axes", "xyz"))).k):
         return None
     if not quiet:
         print(

@@ -19,7 +19,7 @@ from gbds._numba import helper, inlined
 from gbds._typing import FloatArray
 from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _raise_for
 from gbds.learning._llm_forest import build_forest, forest_nearest
-from gbds.learning._llm_grid import Pad, Padded, grid_dim, with_padded
+from gbds.learning._llm_grid import Pad, Padded, grid_dim, pad_of, with_padded
 from gbds.learning._llm_predict import _linear, _predict_row
 from gbds.learning._llm_search import Work, new_work
 from gbds.learning._llm_update import _update_row
@@ -38,6 +38,7 @@ __all__ = [
     "llm_predict",
     "llm_update",
     "noise_perturb",
+    "pad_of",
     "raise_update_error",
 ]
 

@@ -12,8 +12,11 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 
+import numba
+
 from gbds.exploration.kernel_explorer import KernelExplorer
 from gbds.exploration.registry import DEFAULT_EXPLORER, EXPLORERS
+from gbds.learning.compiled import pad_of
 from gbds.runs._compiled import _bound_in_file
 from gbds.runs.config import RunConfig
 from gbds.runs.run import explore
@@ -25,26 +28,34 @@ __all__ = ["COLD_SECONDS", "WARMUP_SAMPLES", "compiled_before", "warm_up"]
 COLD_SECONDS = 55
 #: The samples of a warm-up's run per explorer: enough for every kernel a run calls to run once.
 WARMUP_SAMPLES = 200
+#: The position of the learner's arrays (``LlmArrays``, the pad last) among the bound block's arguments.
+_LEARNER_ARGUMENT = 5
 
 
-def compiled_before(method: str = DEFAULT_EXPLORER) -> bool:
-    """Whether numba's cache holds the block kernel of an explorer, which a first run compiles last and
-    longest: False means that a run of this explorer starts with its compilation.
+def compiled_before(method: str = DEFAULT_EXPLORER, n_task: int = 3) -> bool:
+    """Whether numba's cache holds the block kernel of an explorer for a task dimension, which a first run
+    compiles last and longest: False means that a run of this explorer starts with its compilation.
+
+    The block is compiled once per pad width of the map (:func:`~gbds.learning._llm_grid.pad_of`: 3 axes
+    for a position, 6 for a task space with orientation), so the cache may hold one and not the other.
 
     Args:
         method: the explorer's name (``--method``).
+        n_task: the task dimension k of the run's task space.
 
     Returns:
-        True when the cache has the block kernel for the current sources (or the explorer runs in Python,
-        with nothing of its own to compile); False when it has not, or cannot be read.
+        True when the cache has the block kernel for the current sources and this k's pad (or the explorer
+        runs in Python, with nothing of its own to compile); False when it has not, or cannot be read.
     """
     explorer = EXPLORERS[method]
     if not (isinstance(explorer, type) and issubclass(explorer, KernelExplorer)):
         return True
     bound = _bound_in_file(*explorer.kernels)  # the binding in today's cache folder, not this process's
-    try:  # numba's own index: absent, or stale once a source it stamps changed
-        return bound is not None and bool(bound._cache._cache_file._load_index())
-    except (AttributeError, OSError):  # a numba without that index
+    pad = numba.typeof(pad_of(n_task))
+    try:  # numba's own index, by signature: absent, or stale once a source it stamps changed
+        index = bound._cache._cache_file._load_index() if bound is not None else {}
+        return any(key[0][_LEARNER_ARGUMENT][-1] == pad for key in index)
+    except (AttributeError, OSError, IndexError, TypeError):  # a numba with another index
         return False
 
 
