@@ -23,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from gbds._numba import entry, inlined
+from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray
 
 __all__ = ["ExactChain", "exact_chain", "exact_poses", "exact_position", "exact_rotation"]
@@ -99,7 +99,9 @@ def _joint(
         lt[r] = T[r] + _dot(r, M, 0.0, 0.0, 0.0)
 
 
-@inlined
+# a helper, not inlined: the robot's probe (exact_poses) compiles it once and the block kernels call that,
+# where inlined each of them typed and lowered the chain again (docs/performance.md, "Cold start")
+@helper
 def exact_position(q: FloatArray, chain: ExactChain, scratch: FloatArray, out: FloatArray) -> None:
     """The end-effector's world position at one configuration, bit for bit Pinocchio's (for kernels).
 
