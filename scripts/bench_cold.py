@@ -3,11 +3,13 @@
 Run: ``python scripts/bench_cold.py [--runs 1] [-- EXPLORE OPTIONS]`` (default ``coman``, the README's
 first command). Each round makes new, empty ``NUMBA_CACHE_DIR`` and ``GBDS_CACHE_DIR`` folders, runs
 ``python -m gbds.cli explore ...`` in a subprocess twice (cold, then warm) and reports when its first
-output line came and when it ended [s], beside the time of ``python -c "import gbds.cli.main"`` measured
-in the same round (the imports every command pays): the ratios to it are what to compare across loads.
-``--events S`` runs one cold ``gbds explore`` more, with numba's compile events recorded (``numba:compile``:
-one per kernel compiled, its callees' nested inside), and lists those of at least S seconds where each
-ended, callees indented under their caller: where a first run's time goes.
+output line came and when it ended [s], and the CPU time the cold run used (user + system [s]: on a shared
+machine far steadier than the wall time, which the other processes stretch), beside the time of ``python
+-c "import gbds.cli.main"`` measured in the same round (the imports every command pays): the ratios to it
+are what to compare across loads. ``--events S`` runs one cold ``gbds explore`` more, with numba's compile
+events recorded (``numba:compile``: one per kernel compiled, its callees' nested inside), and lists those
+of at least S seconds where each ended, callees indented under their caller, with the CPU time of each:
+where a first run's time goes.
 """
 
 from __future__ import annotations
@@ -21,8 +23,8 @@ import time
 from pathlib import Path
 
 
-def timed(argv: list[str], env: dict[str, str], cwd: Path) -> tuple[float, float]:
-    """(seconds to the first line on stdout or stderr, seconds to the end) of a command."""
+def timed(argv: list[str], env: dict[str, str], cwd: Path) -> tuple[float, float, float]:
+    """(seconds to the first line on stdout or stderr, seconds to the end, CPU seconds) of a command."""
     started = time.perf_counter()
     proc = subprocess.Popen(
         argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, cwd=cwd, bufsize=0
@@ -32,30 +34,33 @@ def timed(argv: list[str], env: dict[str, str], cwd: Path) -> tuple[float, float
     while chunk := proc.stdout.read(4096):  # unbuffered: returns what the child wrote so far
         if first is None and chunk.strip():
             first = time.perf_counter() - started
-    if proc.wait() != 0:
-        raise SystemExit(f"{' '.join(argv)} failed with exit code {proc.returncode}")
+    _, status, usage = os.wait4(proc.pid, 0)
     end = time.perf_counter() - started
-    return (end if first is None else first), end
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise SystemExit(f"{' '.join(argv)} failed with exit code {os.waitstatus_to_exitcode(status)}")
+    return (end if first is None else first), end, usage.ru_utime + usage.ru_stime
 
 
 #: A cold ``gbds explore`` (its arguments on the command line) that prints numba's compile events at its
-#: end, one line each: "EVENT depth seconds end kernel", ``end`` the seconds from the start.
+#: end, one line each: "EVENT depth seconds cpu end kernel", ``cpu`` its CPU seconds, ``end`` the seconds
+#: from the start.
 _EVENTS = """
 import sys, time
 from numba.core import event
 started, running, ended = time.perf_counter(), [], []
 class Listener(event.Listener):
     def on_start(self, ev):
-        running.append((ev.data["dispatcher"].py_func, time.perf_counter()))
+        running.append((ev.data["dispatcher"].py_func, time.perf_counter(), time.process_time()))
     def on_end(self, ev):
-        f, t = running.pop()
-        now = time.perf_counter()
-        ended.append((len(running), now - t, now - started, f"{f.__module__}.{f.__qualname__}"))
+        f, t, c = running.pop()
+        now, cpu = time.perf_counter(), time.process_time() - c
+        ended.append((len(running), now - t, cpu, now - started, f"{f.__module__}.{f.__qualname__}"))
 event.register("numba:compile", Listener())
 from gbds.cli.main import main
 code = main(["explore", *sys.argv[1:]])
-for depth, seconds, end, name in ended:
-    print("EVENT", depth, seconds, end, name)
+for depth, seconds, cpu, end, name in ended:
+    print("EVENT", depth, seconds, cpu, end, name)
+print("CPU", time.process_time())
 sys.exit(code)
 """
 
@@ -73,13 +78,16 @@ def events(explore: list[str], at_least: float) -> None:
         argv = [sys.executable, "-c", _EVENTS, *explore, "--quiet", "--out", "cold"]
         started = time.perf_counter()
         out = subprocess.run(argv, env=env, cwd=root, capture_output=True, text=True, check=True).stdout
-        print(f"cold run with compile events: {time.perf_counter() - started:.1f} s")
-    print("kernel compiled (first by), with its callees [s], ended at [s]")
+        wall = time.perf_counter() - started
+    cpu = next(float(line.split()[1]) for line in out.splitlines() if line.startswith("CPU "))
+    print(f"cold run with compile events: {wall:.1f} s, CPU {cpu:.1f} s")
+    print("kernel compiled (first by), with its callees [s], its CPU time [s], ended at [s]")
     for line in out.splitlines():
         if line.startswith("EVENT "):
-            _, depth, seconds, end, name = line.split()
+            _, depth, seconds, cpu_s, end, name = line.split()
             if float(seconds) >= at_least:
-                print(f"{'  ' * int(depth)}{name}  {float(seconds):.2f}  {float(end):.1f}")
+                times = f"{float(seconds):.2f}  {float(cpu_s):.2f}  {float(end):.1f}"
+                print(f"{'  ' * int(depth)}{name}  {times}")
 
 
 def main() -> None:
@@ -92,7 +100,7 @@ def main() -> None:
         events(args.explore, args.events)
         return
     print(f"gbds explore {' '.join(args.explore)}; load {os.getloadavg()[0]:.1f} at the start")
-    print("round  imports [s]  cold: first line, end [s]  warm: first line, end [s]  cold end / imports")
+    print("round  imports [s]  cold: first line, end, CPU [s]  warm: first line, end [s]  cold end / imports")
     for r in range(args.runs):
         with tempfile.TemporaryDirectory(prefix="gbds-cold-") as tmp:
             root = Path(tmp)
@@ -102,8 +110,8 @@ def main() -> None:
             cold = timed([*explore, "--out", "cold"], env, root)
             warm = timed([*explore, "--out", "warm"], env, root)
             print(
-                f"{r:5d}  {imports:11.2f}  {cold[0]:11.2f} {cold[1]:9.2f}  {warm[0]:11.2f} {warm[1]:9.2f}"
-                f"  {cold[1] / imports:8.1f}"
+                f"{r:5d}  {imports:11.2f}  {cold[0]:11.2f} {cold[1]:6.2f} {cold[2]:6.2f}"
+                f"  {warm[0]:11.2f} {warm[1]:9.2f}  {cold[1] / imports:8.1f}"
             )
     print(f"load {os.getloadavg()[0]:.1f} at the end")
 

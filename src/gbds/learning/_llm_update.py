@@ -12,7 +12,7 @@ import numpy as np
 
 from gbds._hashgrid import EMPTY as _EMPTY
 from gbds._hashgrid import cell_of as _cell_of
-from gbds._numba import entry, helper
+from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray
 from gbds.learning._llm_codes import (
     _BAD_Q_SHAPE,
@@ -65,7 +65,7 @@ def _update_kernel(
     return code
 
 
-@helper
+@inlined
 def _update_row(
     x: FloatArray,
     q: FloatArray,
