@@ -13,7 +13,7 @@ from typing import NoReturn
 
 import numpy as np
 
-from gbds._numba import entry, helper
+from gbds._numba import entry, inlined
 from gbds._typing import FloatArray
 from gbds._validation import as_vector
 from gbds.exceptions import InvalidInput, ShapeError
@@ -63,7 +63,7 @@ def _raise_for(
     raise InvalidInput(f"invalid argument (kernel code {code})")
 
 
-@helper
+@inlined  # inlined: called with each code, a literal, numba would compile one version per code
 def _check_vector(v: FloatArray, size: int, bad_shape: int) -> int:
     """0, or ``bad_shape`` if v is not (size,), or ``bad_shape - 1`` if it holds NaN or inf."""
     if v.shape[0] != size:

@@ -78,7 +78,7 @@ def new_lists(buckets: int, a: int) -> tuple[IntArray, FloatArray]:
     """
     links = np.zeros((buckets, 2 + BUCKET), dtype=np.int64)
     links[0, 0] = 1
-    links[0, 1] = _next_compaction(1)
+    links[0, 1] = _next_compaction(links[0, 0])  # an int64, not the literal 1 (see _build_grid)
     return links, np.full((buckets, BUCKET * a), np.inf)
 
 
@@ -143,7 +143,7 @@ def compacted_lists(
     size = table.shape[0] // 2
     new_links = np.zeros_like(links)
     new_slots = np.full_like(slots, np.inf)
-    fresh = 1
+    fresh = np.int64(1)  # an int64, not the literal 1 (see _build_grid)
     for i in range(cells):
         s = table[size + i, k]
         b = table[s, k]
@@ -200,7 +200,9 @@ def _build_grid(
     k = table.shape[1] - 1
     links, slots = new_lists(16, C.shape[1])
     key = np.empty(k, dtype=np.int64)
-    cells = 0
+    # an int64, not the literal 0: numba would compile _rehash and _link (and what they call) once more for
+    # the type Literal[int](0) that cells has before the loop's first pass is typed
+    cells = np.int64(0)
     for p in range(P):
         if 2 * (cells + 1) > table.shape[0] // 2:
             table = _rehash(table, cells, table.shape[0])

@@ -136,7 +136,8 @@ def _predict_kernel(
     code = _check_x_out(x, k, out, F.shape[1] // (len(pad) + 1))  # n: the rows are n + n A columns
     if code != 0:
         return code
-    with_padded(_predict_row, pad, x, (out, arrays, P, cells, d, cutoff, new_work(table.shape[1] - 1, 0)))
+    work = new_work(table.shape[1] - 1, np.int64(0))  # int64: the update's new_work, not one for 0
+    with_padded(_predict_row, pad, x, (out, arrays, P, cells, d, cutoff, work))
     return 0
 
 
@@ -145,6 +146,6 @@ def _predict_batch_kernel(
     X: FloatArray, out: FloatArray, pad: Pad, arrays: MapArrays, P: int, cells: int, d: float, cutoff: float
 ) -> None:
     """out[r] = g(X[r]) for every row (X (N, k) checked), with at least one prototype (in ``cells`` cells)."""
-    work = new_work(arrays[6].shape[1] - 1, 0)  # the table's grid dimension
+    work = new_work(arrays[6].shape[1] - 1, np.int64(0))  # int64: the update's new_work, not one for 0
     for r in range(X.shape[0]):
         work = with_padded(_predict_row, pad, X[r], (out[r], arrays, P, cells, d, cutoff, work))
