@@ -28,6 +28,7 @@ __all__ = [
     "KIND_POSE",
     "KIND_POSITION",
     "STRAIGHT_PATH",
+    "exact_task",
     "exact_task_vector",
     "exp3",
     "log3",
@@ -116,6 +117,13 @@ def log3(R: FloatArray, out: FloatArray, o: int, scale: float) -> None:
     out[o + 2] = g * w2
 
 
+@inlined
+def _coordinates(p: FloatArray, axes: IntArray, out: FloatArray) -> None:
+    """out = the position coordinates p[axes] of a position task (k,) [m]."""
+    for j in range(axes.shape[0]):
+        out[j] = p[axes[j]]
+
+
 @entry
 def task_vector(
     p: FloatArray,
@@ -143,8 +151,7 @@ def task_vector(
         out: the task vector (k,).
     """
     if kind == KIND_POSITION:
-        for j in range(axes.shape[0]):
-            out[j] = p[axes[j]]
+        _coordinates(p, axes, out)
         return
     out[0] = p[0]
     out[1] = p[1]
@@ -310,12 +317,45 @@ def task_path(
     path_into(start, end, steps, kind, scale, out)
 
 
+#: The task as :func:`exact_task_vector` takes it (:func:`exact_task`): (kind, the position coordinates
+#: learned) for a position task space, :func:`task_vector`'s five arguments after (p, R) for the others.
+ExactTask = tuple[int, IntArray] | tuple[int, IntArray, int, FloatArray, float]
+
+
+def exact_task(arguments: tuple[int, IntArray, int, FloatArray, float]) -> ExactTask:
+    """The task of a task space as :func:`exact_task_vector` takes it: its length tells numba's types
+    whether the kernel needs the end-effector's rotation, so that a position task space's kernel compiles
+    none of the rotation's code (docs/performance.md, "Cold start").
+
+    Args:
+        arguments: ``TaskSpace.kernel_arguments``.
+
+    Returns:
+        (kind, the position coordinates learned (k,)) for a position task space, else ``arguments``.
+    """
+    return arguments[:2] if arguments[0] == KIND_POSITION else arguments
+
+
+@helper
+def _exact_task_of(
+    pos: FloatArray, scratch: FloatArray, tip_rotation: FloatArray, task: ExactTask, x: FloatArray
+) -> None:
+    """x from the position (and the rotation, for a task space with orientation), after
+    :func:`exact_position`; numba reads len(task) from its type and prunes the other branch."""
+    if len(task) == 2:
+        _coordinates(pos, task[1], x)
+        return
+    rot, M = scratch[12:15], scratch[15:18]
+    exact_rotation(scratch[:11], tip_rotation, rot)
+    task_vector(pos, rot, task[0], task[1], task[2], task[3], task[4], M, x)  # type: ignore[misc]
+
+
 @inlined
 def exact_task_vector(
     q: FloatArray,
     chain: ExactChain,
     tip_rotation: FloatArray,
-    task: tuple[int, IntArray, int, FloatArray, float],
+    task: ExactTask,
     scratch: FloatArray,
     x: FloatArray,
 ) -> None:
@@ -326,12 +366,9 @@ def exact_task_vector(
         q: the configuration (n,) [m, rad].
         chain: the exact chain.
         tip_rotation: the end-effector frame's rotation in its joint's frame (3, 3).
-        task: :func:`task_vector`'s arguments after (p, R) (``TaskSpace.kernel_arguments``).
+        task: the task (:func:`exact_task`).
         scratch: (18, 3): the chain's (11, 3), then the position, the rotation and M (3, 3).
         x: written with the task vector (k,).
     """
-    pos, rot, M = scratch[11], scratch[12:15], scratch[15:18]
-    exact_position(q, chain, scratch[:11], pos)
-    if task[0] != KIND_POSITION:
-        exact_rotation(scratch[:11], tip_rotation, rot)
-    task_vector(pos, rot, task[0], task[1], task[2], task[3], task[4], M, x)
+    exact_position(q, chain, scratch[:11], scratch[11])
+    _exact_task_of(scratch[11], scratch, tip_rotation, task, x)

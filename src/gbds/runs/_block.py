@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gbds._numba import helper, higher_order
-from gbds._typing import FloatArray, IntArray
+from gbds._typing import FloatArray
 from gbds.exploration.explorer import EVENT_CUT
 from gbds.exploration.kernel_explorer import NEED_ROOM
 from gbds.learning.compiled import (
@@ -33,7 +33,7 @@ from gbds.learning.compiled import (
 )
 from gbds.learning.weights import sample_weight
 from gbds.robot.exact_chain import ExactChain
-from gbds.robot.task_kernels import exact_task_vector
+from gbds.robot.task_kernels import ExactTask, exact_task_vector
 
 #: A block's status: done; the explorer's arrays must grow first (its ``make_room``); the explorer refused
 #: an observation; the learner refused an update (with the component's code beside it).
@@ -43,12 +43,10 @@ DONE, EXPLORER_ERROR, LEARNER_ERROR = 0, 1, 2
 LoopArrays = tuple[FloatArray, FloatArray]
 #: The sample buffers q (N, n), x (N, k), x_star (N, k), weight (N,), event (N,).
 Buffers = tuple[FloatArray, FloatArray, FloatArray, FloatArray, NDArray[np.uint8]]
-#: The task space as :func:`~gbds.robot.task_kernels.task_vector` takes it after (p, R): (kind, the position
-#: coordinates learned, the tool axis, R_ref^T (3, 3), s [m/rad]) (``TaskSpace.kernel_arguments``).
-TaskArrays = tuple[int, IntArray, int, FloatArray, float]
-#: (the exact chain, the end-effector frame's rotation in its joint's frame (3, 3), the task space, the
-#: weight's unit scale S (n,), [eff_max]).
-Oracle = tuple[ExactChain, FloatArray, TaskArrays, FloatArray, FloatArray]
+#: (the exact chain, the end-effector frame's rotation in its joint's frame (3, 3), the task space as
+#: :func:`~gbds.robot.task_kernels.exact_task_vector` takes it (``exact_task``), the weight's unit scale S
+#: (n,), [eff_max]).
+Oracle = tuple[ExactChain, FloatArray, ExactTask, FloatArray, FloatArray]
 
 
 @helper

@@ -32,6 +32,7 @@ from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import unit_scale
 from gbds.robot.collision import CollisionChecker, KernelChecker
 from gbds.robot.model import Robot
+from gbds.robot.task_kernels import exact_task
 from gbds.runs._block import DONE, EXPLORER_ERROR, Buffers, block, no_collisions
 from gbds.runs.config import RunConfig
 
@@ -178,7 +179,7 @@ class CompiledPath:
         chain = robot.exact_chain
         assert chain is not None
         scale = unit_scale([j.type for j in robot.joints], loop.config.prismatic_scale)
-        task = robot.task_space.kernel_arguments
+        task = exact_task(robot.task_space.kernel_arguments)
         self.oracle = (chain, robot.tip_rotation, task, scale, np.array([loop.config.eff_max]))
         checks = loop.checker.kernels if isinstance(loop.checker, KernelChecker) else None
         self.collide: Any = no_collisions if checks is None else checks.cut
