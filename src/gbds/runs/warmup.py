@@ -24,8 +24,9 @@ from gbds.runs.run import explore
 __all__ = ["COLD_SECONDS", "WARMUP_SAMPLES", "compiled_before", "warm_up"]
 
 #: About how long a first run's compilation takes on 2 quiet cores [s] (docs/performance.md, "Cold
-#: start": 59 s in all before the warm-up's change, which saved 1-2%; several times that under load).
-COLD_SECONDS = 55
+#: start": a cold ``gbds explore coman`` used 25-30 s of CPU in session 12, single-threaded, so about that
+#: long alone on a quiet machine; several times that under load).
+COLD_SECONDS = 30
 #: The samples of a warm-up's run per explorer: enough for every kernel a run calls to run once.
 WARMUP_SAMPLES = 200
 #: The position of the learner's arrays (``LlmArrays``, the pad last) among the bound block's arguments.
@@ -63,7 +64,8 @@ def warm_up(methods: Sequence[str] = (DEFAULT_EXPLORER,), robot: str = "coman") 
     """Compile (or load) every kernel a run of each explorer calls, with a short run in memory each.
 
     The block kernel does not depend on the robot: one warm-up serves every robot's runs of that explorer
-    with a position task space (a pose task space adds its own FK kernels of the evaluation).
+    with a position task space (a task space with orientation compiles its own block, for the map's 6-axis
+    rows and the end-effector's rotation, and its own FK kernels of the evaluation).
 
     Args:
         methods: the explorers' names.
