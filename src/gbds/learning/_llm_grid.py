@@ -202,7 +202,7 @@ def _build_grid(
     key = np.empty(k, dtype=np.int64)
     # an int64, not the literal 0: numba would compile _rehash and _link (and what they call) once more for
     # the type Literal[int](0) that cells has before the loop's first pass is typed
-    cells = np.int64(0)
+    cells: int = np.int64(0)  # type: ignore[assignment]
     for p in range(P):
         if 2 * (cells + 1) > table.shape[0] // 2:
             table = _rehash(table, cells, table.shape[0])

@@ -44,8 +44,8 @@ def _update_kernel(
     q: FloatArray,
     w: float,
     k: int,
-    q_home: FloatArray,
     pad: Pad,
+    q_home: FloatArray,
     arrays: MapArrays,
     P: int,
     cells: int,
@@ -55,10 +55,10 @@ def _update_kernel(
 ) -> int:
     """Insert a prototype at x if none is within d, then take the weighted gradient step.
 
-    k is the map's task dimension and ``pad`` its pad, P prototypes in ``cells`` cells so far; the caller guarantees room for
-    one more prototype in C and F, one more bucket in links and slots and one more cell in the table
-    (load <= 1/2). Returns 0, _INSERTED or _INSERTED_NEW_CELL, or a negative code for a bad argument
-    (nothing is changed then).
+    k is the map's task dimension and ``pad`` its pad, P prototypes in ``cells`` cells so far; the caller
+    guarantees room for one more prototype in C and F, one more bucket in links and slots and one more cell
+    in the table (load <= 1/2). Returns 0, _INSERTED or _INSERTED_NEW_CELL, or a negative code for a bad
+    argument (nothing is changed then).
     """
     work = new_work(arrays[6].shape[1] - 1, q_home.shape[0])  # the table's grid dimension
     code, _ = _update_row(x, q, w, k, pad, q_home, arrays, P, cells, d, cutoff, eta, work)

@@ -253,7 +253,7 @@ class LocalLinearMap:
             if code == 0:
                 out[:] = self._q_home
         else:
-            code = _predict_kernel(xv, self._k, out, *self._arguments())
+            code = _predict_kernel(xv, self._k, out, self._pad, *self._arguments())
         if code != 0:
             _raise_for(code, xv, self._k, self.n_joints, self._d, self._cutoff, out=out)
         return out
@@ -271,7 +271,7 @@ class LocalLinearMap:
         if self._n == 0:
             return np.tile(self._q_home, (Xv.shape[0], 1))
         out = np.empty((Xv.shape[0], self._q_home.shape[0]))
-        _predict_batch_kernel(Xv, out, *self._arguments())
+        _predict_batch_kernel(Xv, out, self._pad, *self._arguments())
         return out
 
     # --- learning ---------------------------------------------------------------------------------------
@@ -300,7 +300,7 @@ class LocalLinearMap:
             weight: the sample weight w >= 0, a float.
         """
         self.reserve(1)
-        code = _update_kernel(x, q, weight, self._k, self._q_home, *self._arguments(), self._eta)
+        code = _update_kernel(x, q, weight, self._k, self._pad, self._q_home, *self._arguments(), self._eta)
         if code > 0:
             self._n += 1
             if code == _INSERTED_NEW_CELL:
@@ -308,10 +308,10 @@ class LocalLinearMap:
         elif code < 0:
             _raise_for(code, x, self._k, self.n_joints, self._d, self._cutoff, q=q, weight=weight)
 
-    def _arguments(self) -> tuple[Pad, MapArrays, int, int, float, float]:
-        """The map as its kernels take it: its pad, its arrays (``MapArrays``), P, cells, d and cutoff."""
+    def _arguments(self) -> tuple[MapArrays, int, int, float, float]:
+        """The map as its kernels take it (after its pad): its arrays (``MapArrays``), P, cells, d, cutoff."""
         arrays = (self._C, self._F, self._links, self._slots, self._kd_order, self._kd_rows, self._table)
-        return self._pad, arrays, self._n, self._cells, self._d, self._cutoff
+        return arrays, self._n, self._cells, self._d, self._cutoff
 
     def reserve(self, extra: int) -> None:
         """Room for ``extra`` updates that each insert a prototype in a new cell: kernels that update the map
@@ -341,8 +341,7 @@ class LocalLinearMap:
             cells.
         """
         params = np.array([self._d, self._cutoff, self._eta])
-        pad, arrays = self._arguments()[:2]
-        arrays = (self._q_home, arrays, params, np.array([self._k], dtype=np.int64), pad)
+        arrays = (self._q_home, self._arguments()[0], params, np.array([self._k], dtype=np.int64), self._pad)
         return arrays, self._n, self._cells
 
     def set_counts(self, n_prototypes: int, cells: int) -> None:
