@@ -164,7 +164,7 @@ def solver_state(
         task,
         oriented,
     )
-    (_, (C, *_), _, _), P, _ = learned
+    (_, (C, *_), *_), P, _ = learned
     keys = (region.keys, region.cell, region.k)
     if trust is None:  # no errors to read: expected_at is never called
         trust = (C, start_index(C, P), np.zeros(0), np.zeros((2, 1)))

@@ -12,7 +12,7 @@ import numpy as np
 
 from gbds._hashgrid import EMPTY as _EMPTY
 from gbds._hashgrid import cell_of as _cell_of
-from gbds._numba import entry, helper
+from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray
 from gbds.learning._llm_codes import (
     _BAD_Q_SHAPE,
@@ -29,6 +29,7 @@ from gbds.learning._llm_grid import (
     _CELL_MARGIN,
     _INSERT_LIMIT,
     MapArrays,
+    Pad,
     Padded,
     _link,
     with_padded,
@@ -43,6 +44,7 @@ def _update_kernel(
     q: FloatArray,
     w: float,
     k: int,
+    pad: Pad,
     q_home: FloatArray,
     arrays: MapArrays,
     P: int,
@@ -53,22 +55,23 @@ def _update_kernel(
 ) -> int:
     """Insert a prototype at x if none is within d, then take the weighted gradient step.
 
-    k is the map's task dimension, P prototypes in ``cells`` cells so far; the caller guarantees room for
-    one more prototype in C and F, one more bucket in links and slots and one more cell in the table
-    (load <= 1/2). Returns 0, _INSERTED or _INSERTED_NEW_CELL, or a negative code for a bad argument
-    (nothing is changed then).
+    k is the map's task dimension and ``pad`` its pad, P prototypes in ``cells`` cells so far; the caller
+    guarantees room for one more prototype in C and F, one more bucket in links and slots and one more cell
+    in the table (load <= 1/2). Returns 0, _INSERTED or _INSERTED_NEW_CELL, or a negative code for a bad
+    argument (nothing is changed then).
     """
     work = new_work(arrays[6].shape[1] - 1, q_home.shape[0])  # the table's grid dimension
-    code, _ = _update_row(x, q, w, k, q_home, arrays, P, cells, d, cutoff, eta, work)
+    code, _ = _update_row(x, q, w, k, pad, q_home, arrays, P, cells, d, cutoff, eta, work)
     return code
 
 
-@helper
+@inlined
 def _update_row(
     x: FloatArray,
     q: FloatArray,
     w: float,
     k: int,
+    pad: Pad,
     q_home: FloatArray,
     arrays: MapArrays,
     P: int,
@@ -87,7 +90,7 @@ def _update_row(
         return code, work
     if not (w >= 0.0 and math.isfinite(w)):
         return _BAD_WEIGHT, work
-    return with_padded(_update_padded, k, x, (q, w, q_home, arrays, P, cells, d, cutoff, eta, work))
+    return with_padded(_update_padded, pad, x, (q, w, q_home, arrays, P, cells, d, cutoff, eta, work))
 
 
 @helper

@@ -17,7 +17,7 @@ from gbds._numba import helper, inlined
 from gbds._typing import FloatArray
 from gbds.learning._llm_codes import _INSERTED_NEW_CELL, _raise_for
 from gbds.learning._llm_forest import LEAF, build_tree
-from gbds.learning._llm_grid import Padded, grid_dim, with_padded
+from gbds.learning._llm_grid import Padded, grid_dim, pad_of, with_padded
 from gbds.learning._llm_predict import _linear, _predict_row
 from gbds.learning._llm_search import Work, new_work
 from gbds.learning._llm_update import _update_row
@@ -36,6 +36,7 @@ __all__ = [
     "llm_predict",
     "llm_update",
     "noise_perturb",
+    "pad_of",
     "raise_update_error",
 ]
 
@@ -92,7 +93,7 @@ def llm_predict(x: FloatArray, out: FloatArray, m: LlmArrays, P: int, cells: int
             out[j] = m[0][j]
         return work
     p = m[2]
-    return with_padded(_predict_row, x.shape[0], x, (out, m[1], P, cells, p[0], p[1], work))
+    return with_padded(_predict_row, m[4], x, (out, m[1], P, cells, p[0], p[1], work))
 
 
 @helper
@@ -114,7 +115,7 @@ def llm_local(x: FloatArray, out: FloatArray, m: LlmArrays, p: int) -> None:
         m: the map's arrays.
         p: the prototype (< P).
     """
-    with_padded(_local_row, x.shape[0], x, (out, m[1][0], m[1][1], p, 1.0 / m[2][0]))
+    with_padded(_local_row, m[4], x, (out, m[1][0], m[1][1], p, 1.0 / m[2][0]))
 
 
 @inlined
@@ -137,7 +138,7 @@ def llm_update(
         argument) and the work buffers.
     """
     p = m[2]
-    return _update_row(x, q, w, m[3][0], m[0], m[1], P, cells, p[0], p[1], p[2], work)
+    return _update_row(x, q, w, m[3][0], m[4], m[0], m[1], P, cells, p[0], p[1], p[2], work)
 
 
 @inlined
