@@ -106,3 +106,11 @@ def test_srdf_postures(tmp_path: Path) -> None:
     assert desc.end_effector == "link10"
     assert desc.home == {"j1": 0.2}  # the "home" group state wins
     assert desc.postures == {"up": {"j1": 0.5}, "home": {"j1": 0.2}}  # NaN is dropped
+
+
+def test_an_example_robots_srdf_under_its_short_name() -> None:
+    # ur5_robot.urdf's SRDF is ur5.srdf: without it every adjacent link pair counts as a collision pair
+    for name in ("ur5", "ur5_robot"):
+        srdf = resolve(name).srdf
+        assert srdf is not None and srdf.name == "ur5.srdf"
+    assert resolve("ur5_joint_limited_robot").srdf.name == "ur5_joint_limited_robot.srdf"  # type: ignore[union-attr]

@@ -128,10 +128,15 @@ def example_robots() -> dict[str, Path]:
     found: dict[str, Path] = {}
     for urdf in sorted(root.glob("*/urdf/*.urdf")):
         found.setdefault(urdf.stem, urdf)
-    for stem, urdf in list(found.items()):
-        short = stem.removesuffix("_robot")
-        found.setdefault(short, urdf)
+    for urdf in list(found.values()):
+        found.setdefault(_stems(urdf)[-1], urdf)
     return dict(sorted(found.items()))
+
+
+def _stems(urdf: Path) -> tuple[str, ...]:
+    """An example-robot-data URDF's names: its stem, and its stem without ``_robot`` if it ends so."""
+    short = urdf.stem.removesuffix("_robot")
+    return (urdf.stem, short) if short != urdf.stem else (urdf.stem,)
 
 
 #: xacro keeps its state in module globals (the file stack, the include list): one expansion at a time.
@@ -305,7 +310,9 @@ def resolve(
     erd = example_robots()
     if text in erd:
         urdf_path = erd[text]
-        srdf = urdf_path.parent.parent / "srdf" / (urdf_path.stem + ".srdf")
+        # the SRDF of NAME_robot.urdf may be NAME.srdf (ur5's), as the robot's short name is
+        srdfs = [urdf_path.parent.parent / "srdf" / (stem + ".srdf") for stem in _stems(urdf_path)]
+        srdf = next((f for f in srdfs if f.is_file()), srdfs[0])
         end_effector, home, postures = _srdf_defaults(srdf) if srdf.is_file() else (None, {}, {})
         # package://NAME/... is DIR/NAME/...: some of its URDFs name a package (panda_description, in
         # robots/), others example-robot-data itself (in share/, two levels up)
