@@ -1,13 +1,19 @@
 """Ceiling experiment of the collision cost floor (issue 14): what collision-aware exploration costs at least.
 
 Run: ``python scripts/collision_bound.py [--robots coman,panda] [--method ds] [--samples 20000]
-[--backend geometric [--seeds 0,1] [--segments 9000] [--obstacles FILE]]``.
+[--backend geometric [--seeds 0,1] [--segments 9000] [--obstacles FILE] [--coverage 100000]
+[--truth 1000000]]``.
 With ``--backend geometric`` it measures the geometric backend (issue 26) instead, against the exact
 check: Direction Sampling runs with ``--collisions self`` (``all`` with ``--obstacles``) on the compiled
 path, one per seed; their saved postures checked by coal (every posture as stored); the first
 ``--segments`` executed segments (q+_{t-1}, q+_t) swept by coal every 2 mrad (a contact there is a miss);
 the fraction of uniform postures free by coal that the backend refuses; the cost of its cut a command
-(in the kernel, on the recorded segments) and of one coal check of a saved q+, against the loop's.
+(in the kernel, on the recorded segments) and of one coal check of a saved q+, against the loop's; and the
+commands the coal backend cuts in the same run (same seed, the generic loop). With ``--coverage N``
+instead: Direction Sampling runs of N samples with either backend, one per seed, each run's coverage (the
+fraction of the ground truth's occupied voxels it visited, as ``gbds evaluate`` measures it) of the
+collision-free ground truths that coal and the geometric backend keep, and its discovered alpha volume;
+the median over the seeds.
 Otherwise, in one process, for each robot and on the same run, it times
 
 - (a) the compiled loop, collisions off (the floor's baseline), and the generic (per-sample Python) loop
@@ -42,6 +48,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import inspect
 import os
 
 for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -58,9 +65,13 @@ import coal
 import numba
 import numpy as np
 import pinocchio as pin
+from numpy.typing import NDArray
 
 from gbds import RunConfig, explore, load_robot
 from gbds._typing import FloatArray
+from gbds.analysis.alpha_shape import alpha_volume
+from gbds.analysis.ground_truth import ground_truth_points
+from gbds.analysis.report import evaluate_run
 from gbds.exploration.explorer import EVENT_CUT
 from gbds.robot._advance_kernels import Advance, advance
 from gbds.robot.collision_coal import DEFAULT_STEP, CoalBackend
@@ -69,6 +80,7 @@ from gbds.robot.geometry import collision_data
 from gbds.robot.model import Robot
 from gbds.robot.obstacles import load_obstacles
 from gbds.runs.folder import RunFolder
+from gbds.voxels import coverage
 
 FLOORS = {"coman": 0.5, "panda": 0.1}
 #: coal's broad phases as Pinocchio wraps them (DynamicAABBTreeArray is left out: it misses contacts).
@@ -295,37 +307,56 @@ def _advance_all(g: Advance, starts: FloatArray, ends: FloatArray) -> int:
     return cut
 
 
-def geometric(name: str, samples: int, seeds: list[int], segments: int, obstacles: str | None) -> None:
-    """Measure and print the geometric backend's rows (the module's docstring) for one robot."""
+def _checkers(name: str, obstacles: str | None) -> tuple[Robot, CoalBackend, GeometricBackend]:
+    """The robot, and the coal and geometric backends on one matrix and scene (mode "all" with obstacles)."""
     robot = load_robot(name)
     mode: Literal["self", "all"] = "all" if obstacles else "self"
     scene = load_obstacles(obstacles) if obstacles else None
     coal_checker = CoalBackend(robot, mode, scene)
-    checker = GeometricBackend(robot, mode, scene, coal_checker.matrix)
+    return robot, coal_checker, GeometricBackend(robot, mode, scene, coal_checker.matrix)
+
+
+def _ds_run(
+    robot: Robot, checker: CoalBackend | GeometricBackend, samples: int, seed: int, obstacles: str | None
+) -> tuple[Any, FloatArray, FloatArray, NDArray[np.bool_], float]:
+    """A Direction Sampling run with these checks (compiled where the backend ships kernels): its result,
+    saved postures q (N, n) [rad, m] and positions x (N, k) [m] (as stored), which commands were cut, and
+    its CPU time a sample [us]."""
+    backend = "geometric" if isinstance(checker, GeometricBackend) else "coal"
+    section = {"mode": checker.mode, "backend": backend, "obstacles": obstacles}
+    options: dict[str, Any] = {"method": "ds", "samples": samples, "seed": seed, "eval_every": samples}
+    config = RunConfig(robot={"spec": robot.name}, collisions=section, **options)
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.process_time()
+        result = explore(config, out=Path(tmp) / "run", robot=robot, checker=checker)
+        loop_us = (time.process_time() - t0) / samples * 1e6
+        with RunFolder.open(Path(tmp) / "run") as run:
+            saved = run.samples()
+            Q = np.asarray(saved["q"], dtype=np.float64)
+            X = np.asarray(saved["x"], dtype=np.float64)
+            cut = (saved["event"] & EVENT_CUT) != 0
+    return result, Q, X, cut, loop_us
+
+
+def geometric(name: str, samples: int, seeds: list[int], segments: int, obstacles: str | None) -> None:
+    """Measure and print the geometric backend's rows (the module's docstring) for one robot."""
+    robot, coal_checker, checker = _checkers(name, obstacles)
     print(
-        f"{name}, collisions {mode}, geometric backend {checker.parameters()}, "
+        f"{name}, collisions {checker.mode}, geometric backend {checker.parameters()}, "
         f"{len(checker.shapes.pairs)} pairs"
     )
     for seed in seeds:
-        section = {"mode": mode, "backend": "geometric", "obstacles": obstacles}
-        options: dict[str, Any] = {"method": "ds", "samples": samples, "seed": seed, "eval_every": samples}
-        config = RunConfig(robot={"spec": name}, collisions=section, **options)
-        with tempfile.TemporaryDirectory() as tmp:
-            t0 = time.process_time()
-            result = explore(config, out=Path(tmp) / "run", robot=robot, checker=checker)
-            loop_us = (time.process_time() - t0) / samples * 1e6
-            with RunFolder.open(Path(tmp) / "run") as run:
-                saved = run.samples()
-                Q = np.asarray(saved["q"], dtype=np.float64)
-                cut = (saved["event"] & EVENT_CUT) != 0
+        result, Q, _, cut, loop_us = _ds_run(robot, checker, samples, seed, obstacles)
+        coal_cut = _ds_run(robot, coal_checker, samples, seed, obstacles)[3]
         t0 = time.process_time()
         hits = coal_checker.in_collision_batch(Q)
         check_us = (time.process_time() - t0) / len(Q) * 1e6
         print(
             f"  seed {seed}: {hits.sum()} of {len(Q)} saved postures collide by coal; {cut.mean():.3f} of "
             "the "
-            f"commands cut; loop {loop_us:.1f} us a sample (CPU, with compiling the first time), one coal "
-            f"check of a saved q+ {check_us:.1f} us ({result.samples_per_second:,.0f} samples/s)"
+            f"commands cut (coal's backend: {coal_cut.mean():.3f}); loop {loop_us:.1f} us a sample (CPU, "
+            f"with compiling the first time), one coal check of a saved q+ {check_us:.1f} us "
+            f"({result.samples_per_second:,.0f} samples/s)"
         )
         if seed == seeds[0]:
             starts, ends = Q[:segments], Q[1 : segments + 1]
@@ -353,6 +384,47 @@ def geometric(name: str, samples: int, seeds: list[int], segments: int, obstacle
     print()
 
 
+def coverages(name: str, samples: int, seeds: list[int], obstacles: str | None, truth: int) -> None:
+    """Print each backend's Direction Sampling coverage of either backend's collision-free ground truth, and
+    its discovered alpha volume, per seed and the median (the module's docstring)."""
+    robot, coal_checker, checker = _checkers(name, obstacles)
+    defaults = inspect.signature(evaluate_run).parameters
+    cell, radius = defaults["cell"].default, defaults["alpha_radius"].default
+    truths = {
+        "coal": ground_truth_points(robot, truth, checker=coal_checker)[:, :3],
+        "geometric": ground_truth_points(robot, truth, checker=checker)[:, :3],
+    }
+    print(
+        f"{name}, collisions {checker.mode}, Direction Sampling, {samples} samples, seeds {seeds}; ground "
+        f"truths of {truth} configurations: {', '.join(f'{k} keeps {len(v)}' for k, v in truths.items())}; "
+        f"coverage at cell {cell} m, alpha volume at R = {radius} m"
+    )
+    rows: dict[str, list[list[float]]] = {}
+    for label, chk in (("coal", coal_checker), ("geometric", checker)):
+        for seed in seeds:
+            _, _, X, cut, loop_us = _ds_run(robot, chk, samples, seed, obstacles)
+            x = X[:, :3]
+            row = [coverage(x, t, cell) for t in truths.values()] + [alpha_volume(x, radius).volume]
+            rows.setdefault(label, []).append(row)
+            print(
+                f"  {label} backend, seed {seed}: coverage of the coal truth {row[0]:.4f}, of the geometric "
+                f"truth {row[1]:.4f}; alpha volume {row[2]:.4f} m^3; {cut.mean():.3f} of the commands cut; "
+                f"{loop_us:.1f} us a sample (CPU)"
+            )
+    medians = {label: np.median(np.array(r), axis=0) for label, r in rows.items()}
+    for label, m in medians.items():
+        print(
+            f"  {label} backend, median: coverage of the coal truth {m[0]:.4f}, of the geometric truth "
+            f"{m[1]:.4f}; alpha volume {m[2]:.4f} m^3"
+        )
+    g, c = medians["geometric"], medians["coal"]
+    print(
+        f"  geometric / coal: {g[0] / c[0]:.3f}x (both of the coal truth), {g[1] / c[0]:.3f}x (each of its "
+        f"own truth), alpha volume {g[2] / c[2]:.3f}x"
+    )
+    print()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--robots", default="coman,panda")
@@ -364,12 +436,23 @@ def main() -> None:
     parser.add_argument("--seeds", default="0,1", help="--backend geometric: the runs' seeds")
     parser.add_argument("--segments", type=int, default=9000, help="--backend geometric: segments swept")
     parser.add_argument("--obstacles", help="--backend geometric: explore with collisions all in this scene")
+    parser.add_argument(
+        "--coverage",
+        type=lambda v: int(float(v)),
+        help="--backend geometric: measure the coverage of runs of this many samples instead",
+    )
+    parser.add_argument(
+        "--truth", type=lambda v: int(float(v)), default=1_000_000, help="--coverage: ground truth samples"
+    )
     args = parser.parse_args()
     warnings.simplefilter("ignore", DeprecationWarning)
     for name in [r.strip() for r in args.robots.split(",") if r.strip()]:
         if args.backend == "geometric":
             seeds = [int(s) for s in args.seeds.split(",")]
-            geometric(name, args.samples, seeds, args.segments, args.obstacles)
+            if args.coverage:
+                coverages(name, args.coverage, seeds, args.obstacles, args.truth)
+            else:
+                geometric(name, args.samples, seeds, args.segments, args.obstacles)
         else:
             bound(name, args.method, args.samples, args.rounds, args.seed)
 

@@ -13,6 +13,9 @@ import numpy as np
 import pytest
 
 from gbds import load_robot, load_targets
+from gbds.robot.collision_coal import CoalBackend
+from gbds.robot.collision_geometric import GeometricBackend
+from gbds.robot.obstacles import load_obstacles
 
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 
@@ -197,3 +200,63 @@ def test_reach_mask_finds_the_samples_that_commanded_g(method: str) -> None:
     reach = np.array([p.home == REACH for p in proposals])
     assert (~reach).sum() >= 5  # some returns home
     np.testing.assert_array_equal(_module("bench_breakdown").reach_mask(events, method), reach)
+
+
+def test_collision_bound_holds_the_geometric_backend_to_coal_in_a_scene(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """scripts/collision_bound.py --backend geometric (docs/collisions.md) on short COMAN runs in mode all
+    (the table scene): per seed, no saved posture in collision by coal, the cut fractions of both backends;
+    no executed segment with a contact under coal's fine sweep; the refusals of uniform postures."""
+    scene = Path(__file__).resolve().parents[1] / "docs" / "data" / "coman_table.json"
+    argv = ("--backend", "geometric", "--robots", "coman", "--samples", "300", "--seeds", "0,1")
+    out = _script(
+        "collision_bound",
+        *argv,
+        "--segments",
+        "40",
+        "--obstacles",
+        str(scene),
+        capsys=capsys,
+        monkeypatch=monkeypatch,
+    )
+    assert out.startswith("coman, collisions all, geometric backend")
+    seeds = [line.strip() for line in out.splitlines() if line.strip().startswith("seed ")]
+    assert [s.split(":")[0] for s in seeds] == ["seed 0", "seed 1"]
+    assert all(s.split(":")[1].startswith(" 0 of 300 saved postures collide by coal") for s in seeds)
+    assert all("(coal's backend: " in s for s in seeds)
+    assert "40 executed segments: 0 where coal's 0.002 rad sweep finds a contact" in out
+    assert "and passes 0 that coal finds in collision" in out
+
+
+def test_collision_bound_measures_both_backends_coverage_of_both_truths(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """scripts/collision_bound.py --coverage (docs/collisions.md) on short COMAN runs: each backend's runs
+    cover part of either ground truth, and the medians and their ratio are printed."""
+    monkeypatch.setenv("GBDS_CACHE_DIR", str(tmp_path))
+    argv = ("--backend", "geometric", "--robots", "coman", "--coverage", "400", "--seeds", "0,1,2")
+    out = _script("collision_bound", *argv, "--truth", "5000", capsys=capsys, monkeypatch=monkeypatch)
+    runs = [line.split() for line in out.splitlines() if " backend, seed " in line]
+    assert [(r[0], r[3]) for r in runs] == [("coal", "0:"), ("coal", "1:"), ("coal", "2:")] + [
+        ("geometric", "0:"),
+        ("geometric", "1:"),
+        ("geometric", "2:"),
+    ]
+    covered = [float(r[i].rstrip(";,")) for r in runs for i in (9, 14)]
+    assert all(0.0 < c <= 1.0 for c in covered)
+    assert "geometric backend, median: coverage of the coal truth" in out
+    assert "geometric / coal: " in out
+
+
+def test_the_panda_scene_of_the_measurements_leaves_home_free() -> None:
+    """tests/data/panda_table_boxes.json (docs/collisions.md, the measurements in a scene): a table and three
+    boxes, panda's home posture free of them under both backends."""
+    scene = load_obstacles(Path(__file__).resolve().parent / "data" / "panda_table_boxes.json")
+    assert [o.name for o in scene.items] == ["table", "box1", "box2", "box3"]
+    robot = load_robot("panda")
+    coal = CoalBackend(robot, "all", scene)
+    geometric = GeometricBackend(robot, "all", scene, coal.matrix)
+    assert not coal.in_collision(robot.home) and not geometric.in_collision(robot.home)
+    Q = robot.sample(500, rng=0)
+    assert coal.in_collision_batch(Q).mean() > 0.2  # the scene is in the way
