@@ -87,19 +87,30 @@ FLOORS = {"coman": 0.5, "panda": 0.1}
 MANAGERS = ("DynamicAABBTree", "Naive", "SSaP", "SaP", "IntervalTree")
 
 
-class Recorder(CoalBackend):
-    """A checker that keeps every segment the loop asks it to move along, and its outcome."""
+class _Recording:
+    """A checker that keeps every segment the loop asks it to move along, its outcome and the fraction
+    moved (a mixin before a backend class)."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.segments: list[tuple[FloatArray, FloatArray, bool]] = []
         self.outcomes: list[FloatArray] = []
+        self.fractions: list[float] = []
 
     def last_free_unchecked(self, q_from: FloatArray, q_to: FloatArray, *args: Any) -> Any:
-        q_plus, fraction, cut = super().last_free_unchecked(q_from, q_to, *args)
+        q_plus, fraction, cut = super().last_free_unchecked(q_from, q_to, *args)  # type: ignore[misc]
         self.segments.append((q_from.copy(), q_to.copy(), cut))
         self.outcomes.append(q_plus.copy())
+        self.fractions.append(fraction)
         return q_plus, fraction, cut
+
+
+class Recorder(_Recording, CoalBackend):
+    """The coal backend, recording."""
+
+
+class GeometricRecorder(_Recording, GeometricBackend):
+    """The geometric backend, recording (its runs take the generic loop: the same samples, bit for bit)."""
 
 
 def _check_all(model: pin.Model, data: pin.Data, manager: Any, P: list[FloatArray]) -> list[bool]:
@@ -402,14 +413,16 @@ def coverages(name: str, samples: int, seeds: list[int], obstacles: str | None, 
     rows: dict[str, list[list[float]]] = {}
     for label, chk in (("coal", coal_checker), ("geometric", checker)):
         for seed in seeds:
-            _, _, X, cut, loop_us = _ds_run(robot, chk, samples, seed, obstacles)
+            _, Q, X, cut, loop_us = _ds_run(robot, chk, samples, seed, obstacles)
+            still, since = _longest_still(Q)
             x = X[:, :3]
             row = [coverage(x, t, cell) for t in truths.values()] + [alpha_volume(x, radius).volume]
             rows.setdefault(label, []).append(row)
             print(
                 f"  {label} backend, seed {seed}: coverage of the coal truth {row[0]:.4f}, of the geometric "
                 f"truth {row[1]:.4f}; alpha volume {row[2]:.4f} m^3; {cut.mean():.3f} of the commands cut; "
-                f"{loop_us:.1f} us a sample (CPU)"
+                f"{loop_us:.1f} us a sample (CPU); the longest stretch standing still {still} samples (after "
+                f"sample {since})"
             )
     medians = {label: np.median(np.array(r), axis=0) for label, r in rows.items()}
     for label, m in medians.items():
@@ -422,7 +435,50 @@ def coverages(name: str, samples: int, seeds: list[int], obstacles: str | None, 
         f"  geometric / coal: {g[0] / c[0]:.3f}x (both of the coal truth), {g[1] / c[0]:.3f}x (each of its "
         f"own truth), alpha volume {g[2] / c[2]:.3f}x"
     )
+    _cut_depth(robot, coal_checker, checker, min(samples, 20_000), seeds[0], obstacles)
     print()
+
+
+#: A saved posture within this of the one before in every joint [rad, m] counts as the robot standing still.
+STILL = 1e-4
+
+
+def _longest_still(Q: FloatArray) -> tuple[int, int]:
+    """The longest stretch of consecutive samples whose postures Q (N, n) stand still, and where it starts."""
+    still = np.concatenate([[False], np.abs(np.diff(Q, axis=0)).max(axis=1) <= STILL, [False]])
+    edges = np.flatnonzero(np.diff(still.astype(np.int8)))
+    if len(edges) == 0:
+        return 0, 0
+    starts, ends = edges[::2], edges[1::2]
+    i = int(np.argmax(ends - starts))
+    return int(ends[i] - starts[i]), int(starts[i])
+
+
+def _cut_depth(
+    robot: Robot,
+    coal_checker: CoalBackend,
+    checker: GeometricBackend,
+    samples: int,
+    seed: int,
+    obstacles: Any,
+) -> None:
+    """Print how far along the geometric run's own commands either backend moves, where they cut them."""
+    scene = checker.obstacles if checker.mode == "all" else None
+    recorder = GeometricRecorder(robot, checker.mode, scene, checker.matrix)
+    section = {"mode": checker.mode, "backend": "geometric", "obstacles": obstacles}
+    options: dict[str, Any] = {"method": "ds", "samples": samples, "seed": seed, "eval_every": samples}
+    config = RunConfig(robot={"spec": robot.name}, collisions=section, **options)
+    explore(config, robot=robot, compiled=False, checker=recorder)
+    geo = np.array(recorder.fractions)
+    ref = np.array([coal_checker.last_free_unchecked(a, b)[1] for a, b, _ in recorder.segments])
+    both = (geo < 1) & (ref < 1)
+    print(
+        f"  the geometric run's first {samples} commands (seed {seed}): cut by the geometric backend "
+        f"{np.mean(geo < 1):.3f}, by coal {np.mean(ref < 1):.3f}, by the geometric backend alone "
+        f"{np.mean((geo < 1) & (ref == 1)):.3f}; where both cut, the fraction moved: median "
+        f"{np.median(geo[both]) if both.any() else np.nan:.5f} (geometric) against "
+        f"{np.median(ref[both]) if both.any() else np.nan:.5f} (coal)"
+    )
 
 
 def main() -> None:
