@@ -1,11 +1,11 @@
 """The geometric backend lets a robot pressed against itself move away (issue 26's coverage floor).
 
-A Direction Sampling run on COMAN with the geometric backend (seed 2, 10^4 samples) ends pressed against
-its pelvis: the torso's resting arm 0.3 um from the pelvis box by the backend's own bound, free by coal.
-From there the backend moved none of the remaining commands, returns home included, and the run stood
-still for the last 2,659 of its 10^4 samples (92,659 of 10^5: docs/collisions.md, the coverage at 10^5
-samples). The test holds it to moving along segments whose own clearance bound grows from the start and
-that coal's fine sweep finds free all the way.
+A Direction Sampling run on COMAN with the geometric backend (seed 2) is pressed against its pelvis by
+sample 7,366: the torso's resting arm 0.3 um from the pelvis box by the backend's own bound, free by
+coal. From there the backend moved none of the commands, returns home included, and the run stood still
+to its end (10^5 samples: docs/collisions.md, the coverage at 10^5 samples). The test holds it to moving
+along segments whose own clearance bound grows from the start and that coal's fine sweep finds free all
+the way.
 """
 
 from __future__ import annotations
