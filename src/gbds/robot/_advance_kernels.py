@@ -15,9 +15,10 @@ certificate's end, evaluates only the groups whose certificate ends there, and r
 is evaluated at both ends. A group's floor is the stop clearance, or, for a group that starts closer than
 that (a posture resting against another body), its last clearance: such a group may move apart, or on
 while its clearance does not decrease from one check to the next. The robot stops at the first check
-where a group's clearance is below its floor (at the check before, should a bound there be <= 0): the
-whole path to the posture returned is certified free of contact between the shapes, which is stricter
-than any discrete sweep, and that posture keeps a clearance of about half the stop clearance or more.
+where a group's clearance is below its floor (at the check before, should a bound there be <= 0 or the
+group have started closer than the stop clearance): the whole path to the posture returned is certified
+free of contact between the shapes, which is stricter than any discrete sweep, and that posture keeps a
+clearance of about half the stop clearance or more, also over many commands.
 
 The clearances at the last posture evaluated whole are memoised (the next segment starts where the last
 ended): a pure function of the posture, so the answers do not depend on the calls before.
@@ -387,7 +388,9 @@ def _check(g: Advance, k: int, s: float, d: float) -> int:
     if d <= 0.0:
         return _BACK
     if d < g.floor[k]:
-        return _HERE
+        # a group closer than the stop clearance ends no command closer than it was: else each command could
+        # take half of what is left, until the clearance is within the bounds' noise and nothing moves
+        return _BACK if g.floor[k] < g.stop[0] else _HERE
     f = min(g.stop[0], d)
     g.floor[k] = f
     r = g.rate[k]
