@@ -3,9 +3,10 @@
 A Direction Sampling run on COMAN with the geometric backend (seed 2) is pressed against its pelvis by
 sample 7,366: the torso's resting arm 0.3 um from the pelvis box by the backend's own bound, free by
 coal. From there the backend moved none of the commands, returns home included, and the run stood still
-to its end (10^5 samples: docs/collisions.md, the coverage at 10^5 samples). The test holds it to moving
-along segments whose own clearance bound grows from the start and that coal's fine sweep finds free all
-the way.
+to its end (10^5 samples: docs/collisions.md, the coverage at 10^5 samples). Since a group that starts
+closer than the stop clearance ends its commands at the check before, runs no longer get there; a posture
+given there still does not move. The test holds it to moving along segments whose own clearance bound
+grows from the start and that coal's fine sweep finds free all the way.
 """
 
 from __future__ import annotations
