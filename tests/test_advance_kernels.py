@@ -98,9 +98,9 @@ def test_a_pair_closer_than_the_stop_may_move_apart_but_not_closer() -> None:
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_the_closing_bound_holds_along_random_segments(seed: int) -> None:
-    """The certificate's premise: no pair's clearance falls faster than its rate (sphere distances are
-    exact, so their change is the shapes' closing speed), on a chain with a prismatic joint between two
-    revolute ones."""
+    """The certificates' premise: no pair's clearance falls faster than its rate, nor than the twist at the
+    start plus its change times s (sphere distances are exact, so their change is the shapes' closing
+    speed), on a chain with a prismatic joint between two revolute ones."""
     shapes = ShapeSet(
         parent=np.array([-1, 0, 1]),
         joint_kind=np.array([JOINT_REVOLUTE, JOINT_PRISMATIC, JOINT_REVOLUTE]),
@@ -130,12 +130,16 @@ def test_the_closing_bound_holds_along_random_segments(seed: int) -> None:
         q_from = rng.uniform([-3, -0.3, -3], [3, 0.3, 3])
         q_to = rng.uniform([-3, -0.3, -3], [3, 0.3, 3])
         dq = q_to - q_from
-        rate = segment_rates(g, q_from, q_to)
+        rate, twist, change = segment_rates(g, q_from, q_to)
         d = np.array([distances(q_from + t * dq, shapes) for t in s])
-        speed = np.abs(np.diff(d, axis=0)).max(axis=0) / (s[1] - s[0])
-        for k in range(len(rate)):  # each group's pairs close no faster than the group's bound
+        local = np.abs(np.diff(d, axis=0)) / (s[1] - s[0])  # (steps, pairs)
+        speed = local.max(axis=0)
+        assert (twist < rate).any()  # the twist is the tighter bound somewhere
+        for k in range(len(rate)):  # each group's pairs close no faster than the group's bounds
             members = g.group_pairs[g.group_start[k] : g.group_start[k + 1]]
             assert (speed[members] <= rate[k] * (1 + 1e-9) + 1e-12).all()
+            grown = twist[k] + change[k] * s[1:, None]
+            assert (local[:, members] <= grown * (1 + 1e-9) + 1e-12).all()
         clear = np.array([group_clearances(g, q_from + t * dq) for t in s[::50]])
         for k in range(len(rate)):  # a group's clearance bounds its pairs' distances from below
             members = g.group_pairs[g.group_start[k] : g.group_start[k + 1]]

@@ -32,7 +32,13 @@ from numpy.typing import NDArray
 
 from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray, IntArray
-from gbds.robot._shape_kernels import JOINT_PRISMATIC, SPHERE, ShapeSet, body_placements, pair_distance
+from gbds.robot._shape_kernels import (
+    JOINT_PRISMATIC,
+    SPHERE,
+    ShapeSet,
+    body_placements,
+    pair_distance_of,
+)
 
 __all__ = [
     "MAX_CHECKS",
@@ -70,44 +76,69 @@ class Advance(NamedTuple):
         shapes: the shapes and the pairs to check.
         group_pairs: the pairs' indices, group after group (Pp,) int64.
         group_start: where each group's pairs begin in ``group_pairs`` (G + 1,) int64.
+        member: the two shapes of each pair, in ``group_pairs``' order (Pp, 2) int64.
+        member_body: their bodies (Pp, 2) int64 (-1: the world).
+        member_origin: their placements' origins in their bodies' frames (Pp, 2, 3) [m].
+        member_bound: their bounding radii about those origins (Pp, 2) [m] (inf: a half-space).
+        member_spheres: 1 where both are spheres (their bounding spheres are the shapes) (Pp,) int64.
         side_body: each group side's body (G, 2) int64 (-1: the world).
         side_centre: its bounding sphere's centre in its body's frame (the world's) (G, 2, 3) [m].
         side_radius: its radius (G, 2) [m] (inf: a half-space).
         chain_joint: for each side (row 2 g + k), the configuration index of each moving joint from its
             body up to the root (2G, D) int64, -1 after the last.
         chain_lever: each such joint's lever for the side's sphere (2G, D) [m] (1 for a prismatic joint).
+        chain_body: each such joint's body (2G, D) int64 (its world placement gives the joint's origin).
+        chain_axis: each such joint's axis in its body's frame (2G, D, 3).
+        chain_prismatic: 1 where it is prismatic (2G, D) int64.
         cut: for each group and side, how many entries of the side's chain lie below the two bodies'
             common ancestor (G, 2) int64.
         stop: the stop clearance (1,) [m].
-        poses: scratch: the bodies' placements (B, 3, 4).
-        pair_bound: scratch: each pair's bounding-sphere distance, in ``group_pairs``' order (Pp,) [m].
+        poses: scratch: the bodies' placements (B + 1, 3, 4), the last the world's: the identity, so
+            that body -1 reads it.
+        pair_bound: scratch: each pair's bound at its group's last evaluation, in ``group_pairs``' order
+            (Pp,) [m].
+        near: scratch: whether each group's bounding spheres were within :data:`SPHERE_TRUST` at its last
+            evaluation (its pairs' bounds then computed) (G,) int64.
         rate: scratch: each group's closing bound per unit of s (G,) [m].
+        accel: scratch: each group's bound on the change of its twist bound per unit of s (G,) [m].
         expiry: scratch: where each group's certificate ends (G,).
         floor: scratch: the clearance each group may not go below at its next check (G,) [m].
         memo_q: the posture last evaluated whole (n,) [m, rad].
         memo_d: its groups' clearances (G,) [m].
         memo_valid: (1,) int64: 1 when memo_q and memo_d hold.
+        step: scratch: the segment's q_to - q_from (n,).
         plus: scratch: the loop's q+ (n,).
     """
 
     shapes: ShapeSet
     group_pairs: IntArray
     group_start: IntArray
+    member: IntArray
+    member_body: IntArray
+    member_origin: FloatArray
+    member_bound: FloatArray
+    member_spheres: IntArray
     side_body: IntArray
     side_centre: FloatArray
     side_radius: FloatArray
     chain_joint: IntArray
     chain_lever: FloatArray
+    chain_body: IntArray
+    chain_axis: FloatArray
+    chain_prismatic: IntArray
     cut: IntArray
     stop: FloatArray
     poses: FloatArray
     pair_bound: FloatArray
+    near: IntArray
     rate: FloatArray
+    accel: FloatArray
     expiry: FloatArray
     floor: FloatArray
     memo_q: FloatArray
     memo_d: FloatArray
     memo_valid: IntArray
+    step: FloatArray
     plus: FloatArray
 
 
@@ -148,7 +179,7 @@ def groups(shapes: ShapeSet) -> tuple[IntArray, IntArray, IntArray, FloatArray, 
 
 def levers(
     shapes: ShapeSet, side_body: IntArray, side_reach: FloatArray, travel: FloatArray
-) -> tuple[IntArray, FloatArray, IntArray]:
+) -> tuple[IntArray, FloatArray, IntArray, IntArray]:
     """The posture-independent closing bounds of every group (see the module).
 
     Args:
@@ -159,9 +190,10 @@ def levers(
             else 0: a prismatic joint between a revolute one and a shape lengthens the lever.
 
     Returns:
-        (chain_joint (2G, D), chain_lever (2G, D) [m], cut (G, 2)), as :class:`Advance` names them.
+        (chain_joint (2G, D), chain_lever (2G, D) [m], chain_body (2G, D), cut (G, 2)), as
+        :class:`Advance` names them.
     """
-    chains: list[list[tuple[int, float]]] = []
+    chains: list[list[tuple[int, float, int]]] = []
     paths: list[list[int]] = []
     for b0, reach in zip(side_body.ravel(), side_reach.ravel(), strict=True):
         chain, path, b = [], [], int(b0)
@@ -170,7 +202,7 @@ def levers(
             j = int(shapes.joint_q[b])
             prismatic = shapes.joint_kind[b] == JOINT_PRISMATIC
             if j >= 0:
-                chain.append((j, axis if prismatic else axis * reach))
+                chain.append((j, axis if prismatic else axis * reach, b))
                 path.append(b)
             reach += float(np.linalg.norm(shapes.joint_placement[b][:, 3]))
             reach += travel[j] * axis if j >= 0 and prismatic else 0.0
@@ -180,9 +212,10 @@ def levers(
     depth = max([len(c) for c in chains] + [1])
     chain_joint = np.full((len(chains), depth), -1, dtype=np.int64)
     chain_lever = np.zeros((len(chains), depth))
+    chain_body = np.full((len(chains), depth), -1, dtype=np.int64)
     for row, chain in enumerate(chains):
-        for k, (j, lever) in enumerate(chain):
-            chain_joint[row, k], chain_lever[row, k] = j, lever
+        for k, (j, lever, b) in enumerate(chain):
+            chain_joint[row, k], chain_lever[row, k], chain_body[row, k] = j, lever, b
     cut = np.zeros(side_body.shape, dtype=np.int64)
     for g in range(len(side_body)):
         above = [_ancestors(shapes, int(b)) for b in side_body[g]]
@@ -190,7 +223,7 @@ def levers(
         for k in range(2):
             path = paths[2 * g + k]  # the moving bodies below the common ancestor: the chain's first entries
             cut[g, k] = path.index(common) if common in path else len(path)
-    return chain_joint, chain_lever, cut
+    return chain_joint, chain_lever, chain_body, cut
 
 
 def _ancestors(shapes: ShapeSet, b: int) -> list[int]:
@@ -215,95 +248,152 @@ def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance
     """
     group_pairs, group_start, side_body, side_centre, side_radius = groups(shapes)
     reach = np.linalg.norm(side_centre, axis=2) + side_radius
-    chain_joint, chain_lever, cut = levers(shapes, side_body, reach, travel)
+    chain_joint, chain_lever, chain_body, cut = levers(shapes, side_body, reach, travel)
     n, G = len(travel), len(side_body)
+    # the members' and the chains' arrays flat: in numba each access to a field of the nested shape set
+    # counts a reference to every one of its arrays
+    member = shapes.pairs[group_pairs]
+    joint = np.maximum(chain_body, 0)
     return Advance(
         shapes=shapes,
         group_pairs=group_pairs,
         group_start=group_start,
+        member=member,
+        member_body=shapes.body[member],
+        member_origin=np.ascontiguousarray(shapes.placement[member][..., 3]),
+        member_bound=shapes.bound[member],
+        member_spheres=((shapes.kind[member] == SPHERE).all(axis=1)).astype(np.int64),
         side_body=side_body,
         side_centre=side_centre,
         side_radius=side_radius,
         chain_joint=chain_joint,
         chain_lever=chain_lever,
+        chain_body=chain_body,
+        chain_axis=np.where((chain_body >= 0)[..., None], shapes.joint_axis[joint], 0.0),
+        chain_prismatic=((chain_body >= 0) & (shapes.joint_kind[joint] == JOINT_PRISMATIC)).astype(np.int64),
         cut=cut,
         stop=np.array([stop]),
-        poses=np.zeros((len(shapes.parent), 3, 4)),
+        poses=np.concatenate([np.zeros((len(shapes.parent), 3, 4)), np.eye(3, 4)[None]]),
         pair_bound=np.zeros(len(group_pairs)),
+        near=np.zeros(G, dtype=np.int64),
         rate=np.zeros(G),
+        accel=np.zeros(G),
         expiry=np.zeros(G),
         floor=np.zeros(G),
         memo_q=np.zeros(n),
         memo_d=np.zeros(G),
         memo_valid=np.zeros(1, dtype=np.int64),
+        step=np.zeros(n),
         plus=np.zeros(n),
+    )
+
+
+@inlined
+def _placed(poses: FloatArray, b: int, x0: float, x1: float, x2: float) -> tuple[float, float, float]:
+    """A point given in body b's frame, in the world [m] (b = -1: the world's, the identity last in
+    ``poses``). No array views, and no branch: an early return in an inlined kernel costs numba a
+    reference count of every array in reach, at each call."""
+    return (
+        poses[b, 0, 0] * x0 + poses[b, 0, 1] * x1 + poses[b, 0, 2] * x2 + poses[b, 0, 3],
+        poses[b, 1, 0] * x0 + poses[b, 1, 1] * x1 + poses[b, 1, 2] * x2 + poses[b, 1, 3],
+        poses[b, 2, 0] * x0 + poses[b, 2, 1] * x1 + poses[b, 2, 2] * x2 + poses[b, 2, 3],
     )
 
 
 @inlined
 def _side_centre(g: Advance, k: int, side: int) -> tuple[float, float, float]:
     """A group side's sphere centre in the world [m]."""
-    c = g.side_centre[k, side]
-    b = g.side_body[k, side]
-    if b < 0:
-        return c[0], c[1], c[2]
-    P = g.poses[b]
-    return (
-        P[0, 0] * c[0] + P[0, 1] * c[1] + P[0, 2] * c[2] + P[0, 3],
-        P[1, 0] * c[0] + P[1, 1] * c[1] + P[1, 2] * c[2] + P[1, 3],
-        P[2, 0] * c[0] + P[2, 1] * c[1] + P[2, 2] * c[2] + P[2, 3],
-    )
+    c = g.side_centre
+    return _placed(g.poses, g.side_body[k, side], c[k, side, 0], c[k, side, 1], c[k, side, 2])
 
 
 @inlined
-def _origin(g: Advance, u: int) -> tuple[float, float, float]:
-    """Shape u's placement origin in the world [m]."""
-    t = g.shapes.placement[u]
-    b = g.shapes.body[u]
-    if b < 0:
-        return t[0, 3], t[1, 3], t[2, 3]
-    P = g.poses[b]
-    return (
-        P[0, 0] * t[0, 3] + P[0, 1] * t[1, 3] + P[0, 2] * t[2, 3] + P[0, 3],
-        P[1, 0] * t[0, 3] + P[1, 1] * t[1, 3] + P[1, 2] * t[2, 3] + P[1, 3],
-        P[2, 0] * t[0, 3] + P[2, 1] * t[1, 3] + P[2, 2] * t[2, 3] + P[2, 3],
+def _member(
+    poses: FloatArray, body: IntArray, origin: FloatArray, i: int, side: int
+) -> tuple[float, float, float]:
+    """The placement origin of pair entry i's shape on a side, in the world [m] (``member_body``,
+    ``member_origin``: the arrays are taken out of the tuple once, not in the loops)."""
+    return _placed(poses, body[i, side], origin[i, side, 0], origin[i, side, 1], origin[i, side, 2])
+
+
+@helper
+def _exact(
+    pairs: IntArray,
+    kind: IntArray,
+    size: FloatArray,
+    placement: FloatArray,
+    body: IntArray,
+    p: int,
+    poses: FloatArray,
+) -> float:
+    """:func:`~gbds.robot._shape_kernels.pair_distance` as a call of its own on the arrays it reads:
+    taken rarely, and inlined in a branch it would cost numba reference counts at every pair."""
+    return pair_distance_of(pairs, kind, size, placement, body, p, poses)
+
+
+@helper
+def _pairs_least(
+    i0: int,
+    i1: int,
+    bound: FloatArray,
+    exact: IntArray,
+    radius: FloatArray,
+    poses: FloatArray,
+    body: IntArray,
+    origin: FloatArray,
+    index: IntArray,
+    shapes: ShapeSet,
+) -> float:
+    """The least bound of a near group's pairs (entries i0 to i1 of ``group_pairs``; each pair's into
+    ``bound``): each pair's bounding spheres (a sphere's is itself), then the others' own bounds where
+    they could lower the least (pair_distance costs a hundred times a sphere distance). A call of its
+    own, on the arrays it reads: inlined, or on the whole tuple, it would cost every group's clearance
+    numba's reference counts."""
+    least = np.inf
+    pairs, kind, size, placement, owner = (
+        shapes.pairs,
+        shapes.kind,
+        shapes.size,
+        shapes.placement,
+        shapes.body,
     )
+    for i in range(i0, i1):
+        u0, u1, u2 = _member(poses, body, origin, i, 0)
+        v0, v1, v2 = _member(poses, body, origin, i, 1)
+        e0, e1, e2 = u0 - v0, u1 - v1, u2 - v2
+        d = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - radius[i, 0] - radius[i, 1]
+        bound[i] = d
+        if exact[i] == 1:
+            least = min(least, d)
+    for i in range(i0, i1):
+        if least <= 0.0:
+            break
+        if bound[i] < least and exact[i] == 0:
+            d = _exact(pairs, kind, size, placement, owner, index[i], poses)
+            bound[i] = max(bound[i], d)
+            least = min(least, bound[i])
+    return least
 
 
 @inlined
 def _clearance(g: Advance, k: int) -> float:
     """Group k's clearance bound [m] at the placed posture: its spheres' distance when that is at least
-    :data:`SPHERE_TRUST`, else the larger of it and its pairs' least bound (<= 0 at the first touch): a
-    pair's bounding spheres' distance, or, where that is below the least so far, the larger of it and
-    the pair's own bound."""
+    :data:`SPHERE_TRUST`, else the larger of it and its pairs' least bound (<= 0 at the first touch,
+    :func:`_pairs_least`). Whether the group was near, and then each pair's bound, are kept for its
+    certificate (``near``, ``pair_bound``)."""
     a0, a1, a2 = _side_centre(g, k, 0)
     b0, b1, b2 = _side_centre(g, k, 1)
     d0, d1, d2 = a0 - b0, a1 - b1, a2 - b2
     spheres = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - g.side_radius[k, 0] - g.side_radius[k, 1]
-    if spheres >= SPHERE_TRUST:
-        return spheres
-    # each pair's bounding spheres (a sphere's is itself), then the others' own bounds where they
-    # could lower the least: pair_distance's call costs a hundred times a sphere distance
-    S = g.shapes
-    least = np.inf
-    for i in range(g.group_start[k], g.group_start[k + 1]):
-        p = g.group_pairs[i]
-        u, v = S.pairs[p, 0], S.pairs[p, 1]
-        u0, u1, u2 = _origin(g, u)
-        v0, v1, v2 = _origin(g, v)
-        e0, e1, e2 = u0 - v0, u1 - v1, u2 - v2
-        d = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - S.bound[u] - S.bound[v]
-        g.pair_bound[i] = d
-        if S.kind[u] == SPHERE and S.kind[v] == SPHERE:
-            least = min(least, d)
-    for i in range(g.group_start[k], g.group_start[k + 1]):
-        if least <= 0.0:
-            break
-        p = g.group_pairs[i]
-        if g.pair_bound[i] < least and not (
-            S.kind[S.pairs[p, 0]] == SPHERE and S.kind[S.pairs[p, 1]] == SPHERE
-        ):
-            least = min(least, max(g.pair_bound[i], pair_distance(S, p, g.poses)))
+    near = spheres < SPHERE_TRUST
+    g.near[k] = near
+    least = spheres
+    if near:
+        i0, i1 = g.group_start[k], g.group_start[k + 1]
+        least = _pairs_least(
+            i0, i1, g.pair_bound, g.member_spheres, g.member_bound, g.poses, g.member_body,
+            g.member_origin, g.group_pairs, g.shapes,
+        )  # fmt: skip
     return max(spheres, least)
 
 
@@ -311,10 +401,10 @@ def _clearance(g: Advance, k: int) -> float:
 def _evaluate_all(g: Advance, q: FloatArray) -> float:
     """Every group's clearance at q into the memo; the least of them [m] (inf without groups)."""
     body_placements(q, g.shapes, g.poses)
-    least = np.inf
-    for k in range(g.memo_d.shape[0]):
+    least, memo = np.inf, g.memo_d
+    for k in range(memo.shape[0]):
         d = _clearance(g, k)
-        g.memo_d[k] = d
+        memo[k] = d
         least = min(least, d)
     g.memo_q[:] = q
     g.memo_valid[0] = 1
@@ -334,19 +424,134 @@ def _memoised(g: Advance, q: FloatArray) -> bool:
 
 @inlined
 def _rates(g: Advance, dq: FloatArray) -> None:
-    """Each group's closing bound over the whole segment (dq (n,)) into ``g.rate`` [m per unit s]."""
+    """Each group's closing bounds over the whole segment (dq (n,)): the posture-independent rate into
+    ``g.rate`` and the bound on its twist bound's change into ``g.accel`` [m per unit s]."""
+    cut, joint, levers = g.cut, g.chain_joint, g.chain_lever
     for k in range(g.rate.shape[0]):
-        total = 0.0
+        total, accel = 0.0, 0.0
         for side in range(2):
             row = 2 * k + side
-            for e in range(g.cut[k, side]):
-                total += abs(dq[g.chain_joint[row, e]]) * g.chain_lever[row, e]
+            turned = 0.0  # sum of |dq| over the side's chain below the common ancestor
+            for e in range(cut[k, side]):
+                turned += abs(dq[joint[row, e]])
+            below, above = 0.0, turned
+            for e in range(cut[k, side]):
+                w = abs(dq[joint[row, e]])
+                lever = levers[row, e]
+                total += w * lever
+                # a point's acceleration: the axis turned by the joints above, the point moving about the
+                # joint's origin by all of them (see the module)
+                above -= w
+                below += w * lever
+                accel += w * (2.0 * above * lever + below)
         g.rate[k] = total
+        g.accel[k] = accel
+
+
+@inlined
+def _side_motion(
+    g: Advance, k: int, side: int
+) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """A group side's sphere centre c [m], the velocity of its body's point at c relative to the two
+    bodies' common ancestor, and its body's turn rate (both per unit of s along the segment ``g.step``),
+    all in the world at the placed posture: (c, v, w), 9 floats."""
+    row = 2 * k + side
+    c0, c1, c2 = _side_centre(g, k, side)
+    v0 = v1 = v2 = w0 = w1 = w2 = 0.0
+    P = g.poses
+    x = g.chain_axis
+    body = g.chain_body
+    step = g.step
+    joint = g.chain_joint
+    prismatic = g.chain_prismatic
+    for e in range(g.cut[k, side]):
+        b = body[row, e]
+        rate = step[joint[row, e]]
+        x0, x1, x2 = x[row, e, 0], x[row, e, 1], x[row, e, 2]
+        a0 = P[b, 0, 0] * x0 + P[b, 0, 1] * x1 + P[b, 0, 2] * x2
+        a1 = P[b, 1, 0] * x0 + P[b, 1, 1] * x1 + P[b, 1, 2] * x2
+        a2 = P[b, 2, 0] * x0 + P[b, 2, 1] * x1 + P[b, 2, 2] * x2
+        if prismatic[row, e] == 1:
+            v0, v1, v2 = v0 + rate * a0, v1 + rate * a1, v2 + rate * a2
+            continue
+        r0, r1, r2 = c0 - P[b, 0, 3], c1 - P[b, 1, 3], c2 - P[b, 2, 3]
+        v0 += rate * (a1 * r2 - a2 * r1)
+        v1 += rate * (a2 * r0 - a0 * r2)
+        v2 += rate * (a0 * r1 - a1 * r0)
+        w0, w1, w2 = w0 + rate * a0, w1 + rate * a1, w2 + rate * a2
+    return c0, c1, c2, v0, v1, v2, w0, w1, w2
+
+
+@inlined
+def _reach(v0: float, v1: float, v2: float, w: float, radius: float) -> float:
+    """How fast a ball of ``radius`` about a point moving at v can move, its body turning at |w| = w."""
+    return np.sqrt(v0 * v0 + v1 * v1 + v2 * v2) + (w * radius if w > 0.0 else 0.0)
+
+
+@inlined
+def _sphere_reach(
+    motion: tuple[float, float, float, float, float, float, float, float, float], radius: float
+) -> float:
+    """:func:`_reach` of a side's sphere of ``radius`` from its :func:`_side_motion`."""
+    w0, w1, w2 = motion[6], motion[7], motion[8]
+    return _reach(motion[3], motion[4], motion[5], np.sqrt(w0 * w0 + w1 * w1 + w2 * w2), radius)
+
+
+@inlined
+def _point_reach(
+    c0: float,
+    c1: float,
+    c2: float,
+    v0: float,
+    v1: float,
+    v2: float,
+    w0: float,
+    w1: float,
+    w2: float,
+    x: tuple[float, float, float],
+    radius: float,
+) -> float:
+    """:func:`_reach` of a ball about x on a body whose point c moves at v and which turns at w."""
+    r0, r1, r2 = x[0] - c0, x[1] - c1, x[2] - c2
+    u0, u1, u2 = v0 + w1 * r2 - w2 * r1, v1 + w2 * r0 - w0 * r2, v2 + w0 * r1 - w1 * r0
+    return _reach(u0, u1, u2, np.sqrt(w0 * w0 + w1 * w1 + w2 * w2), radius)
+
+
+@inlined
+def _within(room: float, twist: float, accel: float) -> float:
+    """The longest t [unit s] with twist t + accel t^2 / 2 <= room."""
+    root = twist + np.sqrt(twist * twist + 2.0 * accel * room)
+    return 2.0 * room / root if root > 0.0 else np.inf
+
+
+@inlined
+def _twist_certificate(g: Advance, k: int, low: float) -> float:
+    """How far along s group k's clearance cannot fall to ``low`` by the twist bound [unit s], from the
+    placed posture where it was just evaluated: a far group by its two spheres, a near one by each pair's
+    bound and the twist at each pair's shapes (the same change bound M serves every point of a side)."""
+    a = _side_motion(g, k, 0)
+    b = _side_motion(g, k, 1)
+    a0, a1, a2, av0, av1, av2, aw0, aw1, aw2 = a
+    b0, b1, b2, bv0, bv1, bv2, bw0, bw1, bw2 = b
+    accel, near = g.accel[k], g.near[k] == 1
+    twist = _sphere_reach(a, g.side_radius[k, 0]) + _sphere_reach(b, g.side_radius[k, 1])
+    t = np.inf if near else _within(g.memo_d[k] - low, twist, accel)
+    bound, radius = g.pair_bound, g.member_bound
+    poses, body, origin = g.poses, g.member_body, g.member_origin
+    for i in range(g.group_start[k], g.group_start[k + 1] if near else g.group_start[k]):
+        u = _member(poses, body, origin, i, 0)
+        v = _member(poses, body, origin, i, 1)
+        twist = _point_reach(a0, a1, a2, av0, av1, av2, aw0, aw1, aw2, u, radius[i, 0])
+        twist += _point_reach(b0, b1, b2, bv0, bv1, bv2, bw0, bw1, bw2, v, radius[i, 1])
+        t = min(t, _within(bound[i] - low, twist, accel))
+    return t
 
 
 @entry
-def segment_rates(g: Advance, q_from: FloatArray, q_to: FloatArray) -> FloatArray:
-    """Each group's closing bound along a segment, for tests and scripts.
+def segment_rates(
+    g: Advance, q_from: FloatArray, q_to: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Each group's closing bounds along a segment, for tests and scripts.
 
     Args:
         g: the arrays.
@@ -354,10 +559,18 @@ def segment_rates(g: Advance, q_from: FloatArray, q_to: FloatArray) -> FloatArra
         q_to: the end (n,) [m, rad].
 
     Returns:
-        (G,) [m per unit of s].
+        (the posture-independent rate, the twist bound at q_from, the bound on the twist bound's change),
+        each (G,) [m per unit of s]: along the segment a group closes no faster than the rate, nor than
+        twist + change x s.
     """
-    _rates(g, q_to - q_from)
-    return g.rate.copy()
+    g.step[:] = q_to - q_from
+    _rates(g, g.step)
+    body_placements(q_from, g.shapes, g.poses)
+    twist = np.empty(g.rate.shape[0])
+    for k in range(twist.shape[0]):
+        a, b = _side_motion(g, k, 0), _side_motion(g, k, 1)
+        twist[k] = _sphere_reach(a, g.side_radius[k, 0]) + _sphere_reach(b, g.side_radius[k, 1])
+    return g.rate.copy(), twist, g.accel.copy()
 
 
 @entry
@@ -382,17 +595,22 @@ _PASS, _HERE, _BACK = 0, 1, 2
 
 @inlined
 def _check(g: Advance, k: int, s: float, d: float) -> int:
-    """Group k checked at s with clearance d: the outcome; when it passes, its next floor and certificate
-    (up to where its clearance may have fallen to half its floor: steps of at least floor / 2r)."""
-    if d <= 0.0:
-        return _BACK
-    if d < g.floor[k]:
-        return _HERE
+    """Group k checked at s with clearance d = ``memo_d[k]`` (its bodies placed there): the outcome; when
+    it passes, its next floor and certificate, up to where its clearance may have fallen to half its
+    floor by either closing bound: d - r t (the rate) or d - R t - M t^2 / 2 (the twist R here, its
+    change M)."""
+    # the certificate formed whatever the outcome, the arrays taken out first: inlined code in a branch
+    # costs numba reference counts
+    floor, expiry, rate = g.floor, g.expiry, g.rate
     f = min(g.stop[0], d)
-    g.floor[k] = f
-    r = g.rate[k]
-    g.expiry[k] = s + (d - 0.5 * f) / r if r > 0.0 else np.inf
-    return _PASS
+    r = rate[k]
+    linear = (d - 0.5 * f) / r if r > 0.0 else np.inf
+    certified = max(linear, _twist_certificate(g, k, 0.5 * f))
+    outcome = _BACK if d <= 0.0 else _HERE if d < floor[k] else _PASS
+    if outcome == _PASS:
+        floor[k] = f
+        expiry[k] = s + certified
+    return outcome
 
 
 @helper
@@ -410,21 +628,24 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         bound <= 0) is cut at 0.
     """
     n, G = q_from.shape[0], g.rate.shape[0]
-    dq = q_to - q_from
+    dq = g.step
+    for j in range(n):
+        dq[j] = q_to[j] - q_from[j]
     _rates(g, dq)
-    if not _memoised(g, q_from):
+    if _memoised(g, q_from):
+        body_placements(q_from, g.shapes, g.poses)  # the certificates' twists
+    else:
         _evaluate_all(g, q_from)
+    nxt, expiry, memo = 1.0, g.expiry, g.memo_d  # the earliest certificate's end
+    g.floor[:] = 0.0  # a group closer than the stop clearance at the start may move apart
     for k in range(G):
-        g.floor[k] = 0.0  # a group closer than the stop clearance at the start may move apart
-        if _check(g, k, 0.0, g.memo_d[k]) != _PASS:
+        if _check(g, k, 0.0, memo[k]) != _PASS:
             out[:] = q_from
             return 0.0, True
+        nxt = min(nxt, expiry[k])
     g.memo_valid[0] = 0  # memo_d is overwritten from here on
     s, q = 0.0, np.empty(n)
     for _ in range(MAX_CHECKS):
-        nxt = 1.0
-        for k in range(G):
-            nxt = min(nxt, g.expiry[k])
         end = nxt >= 1.0  # every pair is checked there, the memo the next segment starts from
         if end:
             q[:] = q_to
@@ -432,14 +653,15 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
             for j in range(n):
                 q[j] = q_from[j] + nxt * dq[j]
         body_placements(q, g.shapes, g.poses)
-        outcome = _PASS
+        outcome, after = _PASS, 1.0
         for k in range(G):
-            if end or g.expiry[k] <= nxt:
+            if end or expiry[k] <= nxt:
                 d = _clearance(g, k)
-                g.memo_d[k] = d
+                memo[k] = d
                 outcome = _check(g, k, 1.0 if end else nxt, d)
                 if outcome != _PASS:
                     break
+            after = min(after, expiry[k])
         if outcome == _BACK:
             break
         if outcome == _HERE or end:
@@ -448,7 +670,7 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
                 g.memo_valid[0] = 1
             out[:] = q
             return (1.0, False) if end else (nxt, True)
-        s = nxt
+        s, nxt = nxt, after
     for j in range(n):
         out[j] = q_from[j] + s * dq[j]
     return s, True

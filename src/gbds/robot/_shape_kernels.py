@@ -34,6 +34,7 @@ __all__ = [
     "body_placements",
     "distances",
     "pair_distance",
+    "pair_distance_of",
     "world_placements",
 ]
 
@@ -136,14 +137,15 @@ def _shape_pose(placement: FloatArray, body: int, poses: FloatArray, out: FloatA
 
 @inlined
 def _centre(placement: FloatArray, body: IntArray, s: int, poses: FloatArray) -> tuple[float, float, float]:
-    """A shape's placement origin in the world [m] (indexed element by element: no array views)."""
+    """A shape's placement origin in the world [m] (indexed element by element: no array views; one
+    return: an early return in an inlined kernel costs numba a reference count of every array in reach)."""
     t0, t1, t2 = placement[s, 0, 3], placement[s, 1, 3], placement[s, 2, 3]
     b = body[s]
-    if b < 0:
-        return t0, t1, t2
-    c0 = poses[b, 0, 0] * t0 + poses[b, 0, 1] * t1 + poses[b, 0, 2] * t2 + poses[b, 0, 3]
-    c1 = poses[b, 1, 0] * t0 + poses[b, 1, 1] * t1 + poses[b, 1, 2] * t2 + poses[b, 1, 3]
-    c2 = poses[b, 2, 0] * t0 + poses[b, 2, 1] * t1 + poses[b, 2, 2] * t2 + poses[b, 2, 3]
+    c0, c1, c2 = t0, t1, t2
+    if b >= 0:
+        c0 = poses[b, 0, 0] * t0 + poses[b, 0, 1] * t1 + poses[b, 0, 2] * t2 + poses[b, 0, 3]
+        c1 = poses[b, 1, 0] * t0 + poses[b, 1, 1] * t1 + poses[b, 1, 2] * t2 + poses[b, 1, 3]
+        c2 = poses[b, 2, 0] * t0 + poses[b, 2, 1] * t1 + poses[b, 2, 2] * t2 + poses[b, 2, 3]
     return c0, c1, c2
 
 
@@ -257,7 +259,7 @@ def _distance_posed(
 
 
 @inlined
-def _pair_distance(
+def pair_distance_of(
     pairs: IntArray,
     kind: IntArray,
     size: FloatArray,
@@ -266,7 +268,8 @@ def _pair_distance(
     p: int,
     poses: FloatArray,
 ) -> float:
-    """:func:`pair_distance` on the arrays it reads."""
+    """:func:`pair_distance` on the arrays it reads (``pairs``, ``kind``, ``size``, ``placement`` and
+    ``body`` of the shape set)."""
     i, j = pairs[p, 0], pairs[p, 1]
     if kind[i] > kind[j]:
         i, j = j, i
@@ -274,10 +277,12 @@ def _pair_distance(
         a0, a1, a2 = _centre(placement, body, i, poses)
         b0, b1, b2 = _centre(placement, body, j, poses)
         d0, d1, d2 = a0 - b0, a1 - b1, a2 - b2
-        return math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - size[i, 0] - size[j, 0]
-    return _distance_posed(
-        kind[i], kind[j], placement[i], placement[j], body[i], body[j], size[i], size[j], poses
-    )
+        d = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - size[i, 0] - size[j, 0]
+    else:
+        d = _distance_posed(
+            kind[i], kind[j], placement[i], placement[j], body[i], body[j], size[i], size[j], poses
+        )
+    return d
 
 
 @inlined
@@ -293,7 +298,7 @@ def pair_distance(shapes: ShapeSet, p: int, poses: FloatArray) -> float:
         The bound [m]: <= 0 when the shapes touch or overlap (then it is minus a bound on the depth, or 0).
     """
     # the arrays, not the shape set, go further: a kernel that takes the whole tuple costs ~80 ns a call
-    return _pair_distance(shapes.pairs, shapes.kind, shapes.size, shapes.placement, shapes.body, p, poses)
+    return pair_distance_of(shapes.pairs, shapes.kind, shapes.size, shapes.placement, shapes.body, p, poses)
 
 
 @entry
