@@ -97,6 +97,8 @@ class Advance(NamedTuple):
             that body -1 reads it.
         pair_bound: scratch: each pair's bound at its group's last evaluation, in ``group_pairs``' order
             (Pp,) [m].
+        every: each group's index (G,) int64.
+        todo: scratch: the groups a check evaluates (G,) int64.
         near: scratch: whether each group's bounding spheres were within :data:`SPHERE_TRUST` at its last
             evaluation (its pairs' bounds then computed) (G,) int64.
         rate: scratch: each group's closing bound per unit of s (G,) [m].
@@ -130,6 +132,8 @@ class Advance(NamedTuple):
     stop: FloatArray
     poses: FloatArray
     pair_bound: FloatArray
+    every: IntArray
+    todo: IntArray
     near: IntArray
     rate: FloatArray
     accel: FloatArray
@@ -275,6 +279,8 @@ def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance
         stop=np.array([stop]),
         poses=np.concatenate([np.zeros((len(shapes.parent), 3, 4)), np.eye(3, 4)[None]]),
         pair_bound=np.zeros(len(group_pairs)),
+        every=np.arange(G, dtype=np.int64),
+        todo=np.zeros(G, dtype=np.int64),
         near=np.zeros(G, dtype=np.int64),
         rate=np.zeros(G),
         accel=np.zeros(G),
@@ -376,36 +382,49 @@ def _pairs_least(
 
 
 @inlined
-def _clearance(g: Advance, k: int) -> float:
-    """Group k's clearance bound [m] at the placed posture: its spheres' distance when that is at least
-    :data:`SPHERE_TRUST`, else the larger of it and its pairs' least bound (<= 0 at the first touch,
-    :func:`_pairs_least`). Whether the group was near, and then each pair's bound, are kept for its
-    certificate (``near``, ``pair_bound``)."""
+def _spheres(g: Advance, k: int) -> float:
+    """The distance of group k's two bounding spheres at the placed posture [m]."""
     a0, a1, a2 = _side_centre(g, k, 0)
     b0, b1, b2 = _side_centre(g, k, 1)
     d0, d1, d2 = a0 - b0, a1 - b1, a2 - b2
-    spheres = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - g.side_radius[k, 0] - g.side_radius[k, 1]
-    near = spheres < SPHERE_TRUST
-    g.near[k] = near
-    least = spheres
-    if near:
-        i0, i1 = g.group_start[k], g.group_start[k + 1]
-        least = _pairs_least(
-            i0, i1, g.pair_bound, g.member_spheres, g.member_bound, g.poses, g.member_body,
-            g.member_origin, g.group_pairs, g.shapes,
-        )  # fmt: skip
-    return max(spheres, least)
+    return np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - g.side_radius[k, 0] - g.side_radius[k, 1]
+
+
+@helper
+def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
+    """The clearance bounds of groups todo[:m] at the placed posture into ``memo_d``; the least [m].
+
+    A group's clearance is its spheres' distance when that is at least :data:`SPHERE_TRUST`, else the
+    larger of it and its pairs' least bound (<= 0 at the first touch, :func:`_pairs_least`); whether it
+    was near, and then each pair's bound, are kept for its certificate (``near``, ``pair_bound``). The
+    spheres first, the near groups after, every array taken out of the tuple once: numba counts
+    references of the arrays an inlined kernel reads in a branch at each pass.
+    """
+    memo, near, start = g.memo_d, g.near, g.group_start
+    for t in range(m):
+        k = todo[t]
+        d = _spheres(g, k)
+        memo[k] = d
+        near[k] = d < SPHERE_TRUST
+    bound, exact, radius, poses = g.pair_bound, g.member_spheres, g.member_bound, g.poses
+    body, origin, index, shapes = g.member_body, g.member_origin, g.group_pairs, g.shapes
+    least = np.inf
+    for t in range(m):
+        k = todo[t]
+        if near[k] == 1:
+            pairs = _pairs_least(
+                start[k], start[k + 1], bound, exact, radius, poses, body, origin, index, shapes
+            )
+            memo[k] = max(memo[k], pairs)
+        least = min(least, memo[k])
+    return least
 
 
 @inlined
 def _evaluate_all(g: Advance, q: FloatArray) -> float:
     """Every group's clearance at q into the memo; the least of them [m] (inf without groups)."""
     body_placements(q, g.shapes, g.poses)
-    least, memo = np.inf, g.memo_d
-    for k in range(memo.shape[0]):
-        d = _clearance(g, k)
-        memo[k] = d
-        least = min(least, d)
+    least = _evaluate(g, g.every, g.every.shape[0])
     g.memo_q[:] = q
     g.memo_valid[0] = 1
     return least
@@ -414,11 +433,9 @@ def _evaluate_all(g: Advance, q: FloatArray) -> float:
 @inlined
 def _memoised(g: Advance, q: FloatArray) -> bool:
     """Whether the memo holds the clearances of exactly q."""
-    if g.memo_valid[0] == 0:
-        return False
-    same = True
+    same, memo = g.memo_valid[0] == 1, g.memo_q
     for j in range(q.shape[0]):
-        same = same and g.memo_q[j] == q[j]
+        same &= memo[j] == q[j]
     return same
 
 
@@ -450,13 +467,13 @@ def _rates(g: Advance, dq: FloatArray) -> None:
 
 @inlined
 def _side_motion(
-    g: Advance, k: int, side: int
+    g: Advance, c: tuple[float, float, float], row: int, count: int
 ) -> tuple[float, float, float, float, float, float, float, float, float]:
-    """A group side's sphere centre c [m], the velocity of its body's point at c relative to the two
-    bodies' common ancestor, and its body's turn rate (both per unit of s along the segment ``g.step``),
-    all in the world at the placed posture: (c, v, w), 9 floats."""
-    row = 2 * k + side
-    c0, c1, c2 = _side_centre(g, k, side)
+    """The velocity of a group side's body at its sphere's centre c [m] relative to the two bodies'
+    common ancestor, and the body's turn rate (both per unit of s along the segment ``g.step``), in the
+    world at the placed posture, from the side's chain (row ``row`` of the chains, its first ``count``
+    entries): (c, v, w), 9 floats."""
+    c0, c1, c2 = c
     v0 = v1 = v2 = w0 = w1 = w2 = 0.0
     P = g.poses
     x = g.chain_axis
@@ -464,22 +481,33 @@ def _side_motion(
     step = g.step
     joint = g.chain_joint
     prismatic = g.chain_prismatic
-    for e in range(g.cut[k, side]):
+    for e in range(count):
         b = body[row, e]
         rate = step[joint[row, e]]
         x0, x1, x2 = x[row, e, 0], x[row, e, 1], x[row, e, 2]
         a0 = P[b, 0, 0] * x0 + P[b, 0, 1] * x1 + P[b, 0, 2] * x2
         a1 = P[b, 1, 0] * x0 + P[b, 1, 1] * x1 + P[b, 1, 2] * x2
         a2 = P[b, 2, 0] * x0 + P[b, 2, 1] * x1 + P[b, 2, 2] * x2
-        if prismatic[row, e] == 1:
-            v0, v1, v2 = v0 + rate * a0, v1 + rate * a1, v2 + rate * a2
-            continue
+        turning = 1.0 - prismatic[row, e]  # a prismatic joint moves every point alike along its axis
         r0, r1, r2 = c0 - P[b, 0, 3], c1 - P[b, 1, 3], c2 - P[b, 2, 3]
-        v0 += rate * (a1 * r2 - a2 * r1)
-        v1 += rate * (a2 * r0 - a0 * r2)
-        v2 += rate * (a0 * r1 - a1 * r0)
-        w0, w1, w2 = w0 + rate * a0, w1 + rate * a1, w2 + rate * a2
+        v0 += rate * (turning * (a1 * r2 - a2 * r1) + (1.0 - turning) * a0)
+        v1 += rate * (turning * (a2 * r0 - a0 * r2) + (1.0 - turning) * a1)
+        v2 += rate * (turning * (a0 * r1 - a1 * r0) + (1.0 - turning) * a2)
+        w0, w1, w2 = w0 + turning * rate * a0, w1 + turning * rate * a1, w2 + turning * rate * a2
     return c0, c1, c2, v0, v1, v2, w0, w1, w2
+
+
+@inlined
+def _motions(
+    g: Advance, k: int
+) -> tuple[
+    tuple[float, float, float, float, float, float, float, float, float],
+    tuple[float, float, float, float, float, float, float, float, float],
+]:
+    """:func:`_side_motion` of both sides of group k."""
+    a = _side_motion(g, _side_centre(g, k, 0), 2 * k, g.cut[k, 0])
+    b = _side_motion(g, _side_centre(g, k, 1), 2 * k + 1, g.cut[k, 1])
+    return a, b
 
 
 @inlined
@@ -524,21 +552,26 @@ def _within(room: float, twist: float, accel: float) -> float:
     return 2.0 * room / root if root > 0.0 else np.inf
 
 
-@inlined
-def _twist_certificate(g: Advance, k: int, low: float) -> float:
-    """How far along s group k's clearance cannot fall to ``low`` by the twist bound [unit s], from the
-    placed posture where it was just evaluated: a far group by its two spheres, a near one by each pair's
-    bound and the twist at each pair's shapes (the same change bound M serves every point of a side)."""
-    a = _side_motion(g, k, 0)
-    b = _side_motion(g, k, 1)
+@helper
+def _pairs_certificate(
+    i0: int,
+    i1: int,
+    a: tuple[float, float, float, float, float, float, float, float, float],
+    b: tuple[float, float, float, float, float, float, float, float, float],
+    low: float,
+    accel: float,
+    bound: FloatArray,
+    radius: FloatArray,
+    poses: FloatArray,
+    body: IntArray,
+    origin: FloatArray,
+) -> float:
+    """How far along s a near group's pairs (entries i0 to i1) cannot fall to ``low`` [unit s], by each
+    pair's bound and the twist at its shapes (the side's change bound serves every point of the side)."""
     a0, a1, a2, av0, av1, av2, aw0, aw1, aw2 = a
     b0, b1, b2, bv0, bv1, bv2, bw0, bw1, bw2 = b
-    accel, near = g.accel[k], g.near[k] == 1
-    twist = _sphere_reach(a, g.side_radius[k, 0]) + _sphere_reach(b, g.side_radius[k, 1])
-    t = np.inf if near else _within(g.memo_d[k] - low, twist, accel)
-    bound, radius = g.pair_bound, g.member_bound
-    poses, body, origin = g.poses, g.member_body, g.member_origin
-    for i in range(g.group_start[k], g.group_start[k + 1] if near else g.group_start[k]):
+    t = np.inf
+    for i in range(i0, i1):
         u = _member(poses, body, origin, i, 0)
         v = _member(poses, body, origin, i, 1)
         twist = _point_reach(a0, a1, a2, av0, av1, av2, aw0, aw1, aw2, u, radius[i, 0])
@@ -568,7 +601,7 @@ def segment_rates(
     body_placements(q_from, g.shapes, g.poses)
     twist = np.empty(g.rate.shape[0])
     for k in range(twist.shape[0]):
-        a, b = _side_motion(g, k, 0), _side_motion(g, k, 1)
+        a, b = _motions(g, k)
         twist[k] = _sphere_reach(a, g.side_radius[k, 0]) + _sphere_reach(b, g.side_radius[k, 1])
     return g.rate.copy(), twist, g.accel.copy()
 
@@ -593,24 +626,37 @@ def group_clearances(g: Advance, q: FloatArray) -> FloatArray:
 _PASS, _HERE, _BACK = 0, 1, 2
 
 
-@inlined
-def _check(g: Advance, k: int, s: float, d: float) -> int:
-    """Group k checked at s with clearance d = ``memo_d[k]`` (its bodies placed there): the outcome; when
-    it passes, its next floor and certificate, up to where its clearance may have fallen to half its
-    floor by either closing bound: d - r t (the rate) or d - R t - M t^2 / 2 (the twist R here, its
-    change M)."""
-    # the certificate formed whatever the outcome, the arrays taken out first: inlined code in a branch
-    # costs numba reference counts
-    floor, expiry, rate = g.floor, g.expiry, g.rate
-    f = min(g.stop[0], d)
-    r = rate[k]
-    linear = (d - 0.5 * f) / r if r > 0.0 else np.inf
-    certified = max(linear, _twist_certificate(g, k, 0.5 * f))
-    outcome = _BACK if d <= 0.0 else _HERE if d < floor[k] else _PASS
-    if outcome == _PASS:
+@helper
+def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
+    """Groups todo[:m] checked at s, their clearances in ``memo_d`` (the bodies placed there): the first
+    outcome that is not a pass, else a pass. Each group that passes gets its next floor and certificate,
+    up to where its clearance may have fallen to half its floor by either closing bound: d - r t (the
+    rate) or d - R t - M t^2 / 2 (the twist R here, by its spheres and, when near, by each pair; M its
+    change)."""
+    memo, floor, expiry, rate, accel, near = g.memo_d, g.floor, g.expiry, g.rate, g.accel, g.near
+    start, side, stop = g.group_start, g.side_radius, g.stop[0]
+    bound, radius, poses, body, origin = g.pair_bound, g.member_bound, g.poses, g.member_body, g.member_origin
+    for t in range(m):
+        k = todo[t]
+        d = memo[k]
+        if d <= 0.0:
+            return _BACK
+        if d < floor[k]:
+            return _HERE
+        f = min(stop, d)
         floor[k] = f
+        r = rate[k]
+        certified = (d - 0.5 * f) / r if r > 0.0 else np.inf
+        a, b = _motions(g, k)
+        twist = _sphere_reach(a, side[k, 0]) + _sphere_reach(b, side[k, 1])
+        certified = max(certified, _within(d - 0.5 * f, twist, accel[k]))
+        if near[k] == 1:
+            pairs = _pairs_certificate(
+                start[k], start[k + 1], a, b, 0.5 * f, accel[k], bound, radius, poses, body, origin
+            )
+            certified = max(certified, pairs)
         expiry[k] = s + certified
-    return outcome
+    return _PASS
 
 
 @helper
@@ -628,7 +674,7 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         bound <= 0) is cut at 0.
     """
     n, G = q_from.shape[0], g.rate.shape[0]
-    dq = g.step
+    dq, todo, expiry = g.step, g.todo, g.expiry
     for j in range(n):
         dq[j] = q_to[j] - q_from[j]
     _rates(g, dq)
@@ -636,32 +682,26 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         body_placements(q_from, g.shapes, g.poses)  # the certificates' twists
     else:
         _evaluate_all(g, q_from)
-    nxt, expiry, memo = 1.0, g.expiry, g.memo_d  # the earliest certificate's end
     g.floor[:] = 0.0  # a group closer than the stop clearance at the start may move apart
-    for k in range(G):
-        if _check(g, k, 0.0, memo[k]) != _PASS:
-            out[:] = q_from
-            return 0.0, True
-        nxt = min(nxt, expiry[k])
+    if _certify(g, g.every, G, 0.0) != _PASS:
+        out[:] = q_from
+        return 0.0, True
     g.memo_valid[0] = 0  # memo_d is overwritten from here on
+    nxt = 1.0  # the earliest certificate's end
+    for k in range(G):
+        nxt = min(nxt, expiry[k])
     s, q = 0.0, np.empty(n)
     for _ in range(MAX_CHECKS):
         end = nxt >= 1.0  # every pair is checked there, the memo the next segment starts from
-        if end:
-            q[:] = q_to
-        else:
-            for j in range(n):
-                q[j] = q_from[j] + nxt * dq[j]
+        for j in range(n):
+            q[j] = q_to[j] if end else q_from[j] + nxt * dq[j]
         body_placements(q, g.shapes, g.poses)
-        outcome, after = _PASS, 1.0
-        for k in range(G):
-            if end or expiry[k] <= nxt:
-                d = _clearance(g, k)
-                memo[k] = d
-                outcome = _check(g, k, 1.0 if end else nxt, d)
-                if outcome != _PASS:
-                    break
-            after = min(after, expiry[k])
+        m = 0
+        for k in range(G):  # the groups whose certificates end here
+            todo[m] = k
+            m += 1 if end or expiry[k] <= nxt else 0
+        _evaluate(g, todo, m)
+        outcome = _certify(g, todo, m, 1.0 if end else nxt)
         if outcome == _BACK:
             break
         if outcome == _HERE or end:
@@ -670,7 +710,9 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
                 g.memo_valid[0] = 1
             out[:] = q
             return (1.0, False) if end else (nxt, True)
-        s, nxt = nxt, after
+        s, nxt = nxt, 1.0
+        for k in range(G):
+            nxt = min(nxt, expiry[k])
     for j in range(n):
         out[j] = q_from[j] + s * dq[j]
     return s, True
