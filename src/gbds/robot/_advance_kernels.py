@@ -660,6 +660,19 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
 
 
 @helper
+def _verdict(g: Advance) -> int:
+    """Every group checked at the segment's end, its clearance in ``memo_d``: the first outcome that is
+    not a pass (as :func:`_certify` gives it), else a pass."""
+    memo, floor = g.memo_d, g.floor
+    for k in range(memo.shape[0]):
+        if memo[k] <= 0.0:
+            return _BACK
+        if memo[k] < floor[k]:
+            return _HERE
+    return _PASS
+
+
+@helper
 def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -> tuple[float, bool]:
     """Move from q_from towards q_to by conservative advancement (see the module).
 
@@ -701,7 +714,8 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
             todo[m] = k
             m += 1 if end or expiry[k] <= nxt else 0
         _evaluate(g, todo, m)
-        outcome = _certify(g, todo, m, 1.0 if end else nxt)
+        # at the end no certificate is needed: the next segment renews them all for its own motion
+        outcome = _verdict(g) if end else _certify(g, todo, m, nxt)
         if outcome == _BACK:
             break
         if outcome == _HERE or end:
