@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
+from gbds.robot._advance_arrays import advance_arrays
 from gbds.robot._advance_kernels import (
-    advance_arrays,
     collides_batch,
     group_clearances,
     last_free,

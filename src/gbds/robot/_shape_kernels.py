@@ -258,7 +258,7 @@ def _distance_posed(
     return gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:])
 
 
-@inlined
+@helper
 def pair_distance_of(
     pairs: IntArray,
     kind: IntArray,
@@ -269,7 +269,21 @@ def pair_distance_of(
     poses: FloatArray,
 ) -> float:
     """:func:`pair_distance` on the arrays it reads (``pairs``, ``kind``, ``size``, ``placement`` and
-    ``body`` of the shape set)."""
+    ``body`` of the shape set): a call of its own, which the advancement makes rarely (inlined in a
+    branch it would cost numba reference counts at every pair).
+
+    Args:
+        pairs: the shape set's pairs (Pp, 2).
+        kind: its shapes' kinds (S,).
+        size: their dimensions (S, 3) [m].
+        placement: their placements on their bodies (S, 3, 4) [m].
+        body: their bodies (S,) (-1: the world).
+        p: the pair's index.
+        poses: the bodies' world placements (B, 3, 4) [m].
+
+    Returns:
+        The bound [m], as :func:`pair_distance`'s.
+    """
     i, j = pairs[p, 0], pairs[p, 1]
     if kind[i] > kind[j]:
         i, j = j, i

@@ -25,7 +25,8 @@ from numpy.typing import ArrayLike, NDArray
 from gbds._typing import FloatArray
 from gbds._validation import as_matrix, as_vector, positive_float
 from gbds.exceptions import InvalidInput
-from gbds.robot._advance_kernels import Advance, advance_arrays, collides_batch, collision_cut, last_free
+from gbds.robot._advance_arrays import Advance, advance_arrays
+from gbds.robot._advance_kernels import collides_batch, collision_cut, last_free
 from gbds.robot._shape_kernels import distances
 from gbds.robot.collision import CollisionKernels, checked_scene, scene_digest
 from gbds.robot.collision_matrix import DEFAULT_SAMPLES, CollisionMatrix, build_matrix

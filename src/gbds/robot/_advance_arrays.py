@@ -1,0 +1,243 @@
+"""The arrays of conservative advancement (:mod:`gbds.robot._advance_kernels`): the pairs grouped by the
+two bodies they join, each group side's bounding sphere and chain of joints with their levers, the pairs'
+shapes as flat arrays, and the kernels' scratch."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from gbds._typing import FloatArray, IntArray
+from gbds.robot._shape_kernels import JOINT_PRISMATIC, SPHERE, ShapeSet
+
+__all__ = ["Advance", "advance_arrays", "groups", "levers"]
+
+
+class Advance(NamedTuple):
+    """What the advancement reads, and its scratch arrays (numba takes it as it is).
+
+    A group is the pairs of shapes between two bodies (or a body and one world shape); each side of a
+    group has a bounding sphere fixed on its body, which holds every shape of the side.
+
+    Attributes:
+        shapes: the shapes and the pairs to check.
+        group_pairs: the pairs' indices, group after group (Pp,) int64.
+        group_start: where each group's pairs begin in ``group_pairs`` (G + 1,) int64.
+        member: the two shapes of each pair, in ``group_pairs``' order (Pp, 2) int64.
+        member_body: their bodies (Pp, 2) int64 (-1: the world).
+        member_origin: their placements' origins in their bodies' frames (Pp, 2, 3) [m].
+        member_bound: their bounding radii about those origins (Pp, 2) [m] (inf: a half-space).
+        member_spheres: 1 where both are spheres (their bounding spheres are the shapes) (Pp,) int64.
+        side_body: each group side's body (G, 2) int64 (-1: the world).
+        side_centre: its bounding sphere's centre in its body's frame (the world's) (G, 2, 3) [m].
+        side_radius: its radius (G, 2) [m] (inf: a half-space).
+        chain_joint: for each side (row 2 g + k), the configuration index of each moving joint from its
+            body up to the root (2G, D) int64, -1 after the last.
+        chain_lever: each such joint's lever for the side's sphere (2G, D) [m] (1 for a prismatic joint).
+        chain_body: each such joint's body (2G, D) int64 (its world placement gives the joint's origin).
+        chain_axis: each such joint's axis in its body's frame (2G, D, 3).
+        chain_prismatic: 1 where it is prismatic (2G, D) int64.
+        cut: for each group and side, how many entries of the side's chain lie below the two bodies'
+            common ancestor (G, 2) int64.
+        stop: the stop clearance (1,) [m].
+        poses: scratch: the bodies' placements (B + 1, 3, 4), the last the world's: the identity, so
+            that body -1 reads it.
+        pair_bound: scratch: each pair's bound at its group's last evaluation, in ``group_pairs``' order
+            (Pp,) [m].
+        every: each group's index (G,) int64.
+        todo: scratch: the groups a check evaluates (G,) int64.
+        near: scratch: whether each group's bounding spheres were within
+            :data:`~gbds.robot._advance_kernels.SPHERE_TRUST` at its last evaluation (its pairs' bounds
+            then computed) (G,) int64.
+        rate: scratch: each group's closing bound per unit of s (G,) [m].
+        accel: scratch: each group's bound on the change of its twist bound per unit of s (G,) [m].
+        expiry: scratch: where each group's certificate ends (G,).
+        floor: scratch: the clearance each group may not go below at its next check (G,) [m].
+        memo_q: the posture last evaluated whole (n,) [m, rad].
+        memo_d: its groups' clearances (G,) [m].
+        memo_valid: (1,) int64: 1 when memo_q and memo_d hold.
+        step: scratch: the segment's q_to - q_from (n,).
+        plus: scratch: the loop's q+ (n,).
+    """
+
+    shapes: ShapeSet
+    group_pairs: IntArray
+    group_start: IntArray
+    member: IntArray
+    member_body: IntArray
+    member_origin: FloatArray
+    member_bound: FloatArray
+    member_spheres: IntArray
+    side_body: IntArray
+    side_centre: FloatArray
+    side_radius: FloatArray
+    chain_joint: IntArray
+    chain_lever: FloatArray
+    chain_body: IntArray
+    chain_axis: FloatArray
+    chain_prismatic: IntArray
+    cut: IntArray
+    stop: FloatArray
+    poses: FloatArray
+    pair_bound: FloatArray
+    every: IntArray
+    todo: IntArray
+    near: IntArray
+    rate: FloatArray
+    accel: FloatArray
+    expiry: FloatArray
+    floor: FloatArray
+    memo_q: FloatArray
+    memo_d: FloatArray
+    memo_valid: IntArray
+    step: FloatArray
+    plus: FloatArray
+
+
+def groups(shapes: ShapeSet) -> tuple[IntArray, IntArray, IntArray, FloatArray, FloatArray]:
+    """The pairs grouped by the two bodies they join, and each group side's bounding sphere.
+
+    Args:
+        shapes: the shape set.
+
+    Returns:
+        (group_pairs (Pp,), group_start (G + 1,), side_body (G, 2), side_centre (G, 2, 3) [m],
+        side_radius (G, 2) [m]), as :class:`Advance` names them.
+    """
+    keys: dict[tuple[int, int], list[int]] = {}
+    for p, (a, b) in enumerate(shapes.pairs):
+        # a world shape is a side of its own: the scene's shapes lie far apart
+        side = [int(shapes.body[s]) if shapes.body[s] >= 0 else -2 - int(s) for s in (a, b)]
+        keys.setdefault((side[0], side[1]), []).append(p)
+    order = list(keys.values())
+    G = len(order)
+    side_body = np.full((G, 2), -1, dtype=np.int64)
+    side_centre, side_radius = np.zeros((G, 2, 3)), np.zeros((G, 2))
+    for g, members in enumerate(order):
+        for k in range(2):
+            held = sorted({int(shapes.pairs[p, k]) for p in members})
+            origins = np.array([shapes.placement[s][:, 3] for s in held])
+            centre = origins.mean(axis=0)
+            side_body[g, k] = shapes.body[held[0]]
+            side_centre[g, k] = centre
+            side_radius[g, k] = max(
+                float(np.linalg.norm(o - centre) + shapes.bound[s])
+                for o, s in zip(origins, held, strict=True)
+            )
+    group_pairs = np.array([p for members in order for p in members], dtype=np.int64)
+    group_start = np.cumsum([0] + [len(m) for m in order]).astype(np.int64)
+    return group_pairs, group_start, side_body, side_centre, side_radius
+
+
+def levers(
+    shapes: ShapeSet, side_body: IntArray, side_reach: FloatArray, travel: FloatArray
+) -> tuple[IntArray, FloatArray, IntArray, IntArray]:
+    """The posture-independent closing bounds of every group (see the module).
+
+    Args:
+        shapes: the shape set (its bodies' kinematics).
+        side_body: each group side's body (G, 2) (-1: the world).
+        side_reach: how far each side's sphere reaches from its body's origin (G, 2) [m].
+        travel: each configuration index's largest |q| (n,) [m] for a prismatic joint (its limits),
+            else 0: a prismatic joint between a revolute one and a shape lengthens the lever.
+
+    Returns:
+        (chain_joint (2G, D), chain_lever (2G, D) [m], chain_body (2G, D), cut (G, 2)), as
+        :class:`Advance` names them.
+    """
+    chains: list[list[tuple[int, float, int]]] = []
+    paths: list[list[int]] = []
+    for b0, reach in zip(side_body.ravel(), side_reach.ravel(), strict=True):
+        chain, path, b = [], [], int(b0)
+        while b >= 0:
+            axis = float(np.linalg.norm(shapes.joint_axis[b]))
+            j = int(shapes.joint_q[b])
+            prismatic = shapes.joint_kind[b] == JOINT_PRISMATIC
+            if j >= 0:
+                chain.append((j, axis if prismatic else axis * reach, b))
+                path.append(b)
+            reach += float(np.linalg.norm(shapes.joint_placement[b][:, 3]))
+            reach += travel[j] * axis if j >= 0 and prismatic else 0.0
+            b = int(shapes.parent[b])
+        chains.append(chain)
+        paths.append(path)
+    depth = max([len(c) for c in chains] + [1])
+    chain_joint = np.full((len(chains), depth), -1, dtype=np.int64)
+    chain_lever = np.zeros((len(chains), depth))
+    chain_body = np.full((len(chains), depth), -1, dtype=np.int64)
+    for row, chain in enumerate(chains):
+        for k, (j, lever, b) in enumerate(chain):
+            chain_joint[row, k], chain_lever[row, k], chain_body[row, k] = j, lever, b
+    cut = np.zeros(side_body.shape, dtype=np.int64)
+    for g in range(len(side_body)):
+        above = [_ancestors(shapes, int(b)) for b in side_body[g]]
+        common = next((c for c in above[0] if c in above[1]), -1)
+        for k in range(2):
+            path = paths[2 * g + k]  # the moving bodies below the common ancestor: the chain's first entries
+            cut[g, k] = path.index(common) if common in path else len(path)
+    return chain_joint, chain_lever, chain_body, cut
+
+
+def _ancestors(shapes: ShapeSet, b: int) -> list[int]:
+    """A body and its ancestors, from it up to the root (empty for the world)."""
+    out = []
+    while b >= 0:
+        out.append(b)
+        b = int(shapes.parent[b])
+    return out
+
+
+def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance:
+    """The advancement's arrays for a shape set.
+
+    Args:
+        shapes: the shape set.
+        travel: each configuration index's largest |q| for a prismatic joint, else 0 (n,) [m].
+        stop: the stop clearance [m], > 0.
+
+    Returns:
+        The arrays, scratch included (one user at a time).
+    """
+    group_pairs, group_start, side_body, side_centre, side_radius = groups(shapes)
+    reach = np.linalg.norm(side_centre, axis=2) + side_radius
+    chain_joint, chain_lever, chain_body, cut = levers(shapes, side_body, reach, travel)
+    n, G = len(travel), len(side_body)
+    # the members' and the chains' arrays flat: in numba each access to a field of the nested shape set
+    # counts a reference to every one of its arrays
+    member = shapes.pairs[group_pairs]
+    joint = np.maximum(chain_body, 0)
+    return Advance(
+        shapes=shapes,
+        group_pairs=group_pairs,
+        group_start=group_start,
+        member=member,
+        member_body=shapes.body[member],
+        member_origin=np.ascontiguousarray(shapes.placement[member][..., 3]),
+        member_bound=shapes.bound[member],
+        member_spheres=((shapes.kind[member] == SPHERE).all(axis=1)).astype(np.int64),
+        side_body=side_body,
+        side_centre=side_centre,
+        side_radius=side_radius,
+        chain_joint=chain_joint,
+        chain_lever=chain_lever,
+        chain_body=chain_body,
+        chain_axis=np.where((chain_body >= 0)[..., None], shapes.joint_axis[joint], 0.0),
+        chain_prismatic=((chain_body >= 0) & (shapes.joint_kind[joint] == JOINT_PRISMATIC)).astype(np.int64),
+        cut=cut,
+        stop=np.array([stop]),
+        poses=np.concatenate([np.zeros((len(shapes.parent), 3, 4)), np.eye(3, 4)[None]]),
+        pair_bound=np.zeros(len(group_pairs)),
+        every=np.arange(G, dtype=np.int64),
+        todo=np.zeros(G, dtype=np.int64),
+        near=np.zeros(G, dtype=np.int64),
+        rate=np.zeros(G),
+        accel=np.zeros(G),
+        expiry=np.zeros(G),
+        floor=np.zeros(G),
+        memo_q=np.zeros(n),
+        memo_d=np.zeros(G),
+        memo_valid=np.zeros(1, dtype=np.int64),
+        step=np.zeros(n),
+        plus=np.zeros(n),
+    )
