@@ -23,7 +23,9 @@ certificate's end, evaluates only the groups whose certificate ends there, and r
 is evaluated at both ends. A group's floor is the stop clearance, or, for a group that starts closer than
 that (a posture resting against another body), its last clearance: such a group may move apart, or on
 while its clearance does not decrease from one check to the next. The robot stops at the first check
-where a group's clearance is below its floor (at the check before, should a bound there be <= 0): the
+where a group's clearance is below its floor (at the check before, should a bound there be <= 0 or the
+group have started closer than the stop clearance: a resting group's clearance never falls below its
+start's, so it cannot creep towards the contact over commands, halving at each stop): the
 whole path to the posture returned is certified free of contact between the shapes, which is stricter
 than any discrete sweep, and that posture keeps a clearance of about half the stop clearance or more.
 
@@ -376,7 +378,7 @@ def group_clearances(g: Advance, q: FloatArray) -> FloatArray:
 
 
 #: A check's outcome for one group: it passes; the robot stops at this check (a clearance below its
-#: floor, still > 0); the robot stops at the check before (a clearance bound <= 0).
+#: floor, still > 0); the robot stops at the check before (a clearance bound <= 0, or a resting group closer).
 _PASS, _HERE, _BACK = 0, 1, 2
 
 
@@ -395,8 +397,8 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
         d = memo[k]
         if d <= 0.0:
             return _BACK
-        if d < floor[k]:
-            return _HERE
+        if d < floor[k]:  # a resting group stops the robot where its clearance was: no creep
+            return _HERE if floor[k] >= stop else _BACK
         f = min(stop, d)
         floor[k] = f
         r = rate[k]
@@ -417,12 +419,12 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
 def _verdict(g: Advance) -> int:
     """Every group checked at the segment's end, its clearance in ``memo_d``: the first outcome that is
     not a pass (as :func:`_certify` gives it), else a pass."""
-    memo, floor = g.memo_d, g.floor
+    memo, floor, stop = g.memo_d, g.floor, g.stop[0]
     for k in range(memo.shape[0]):
         if memo[k] <= 0.0:
             return _BACK
         if memo[k] < floor[k]:
-            return _HERE
+            return _HERE if floor[k] >= stop else _BACK
     return _PASS
 
 
