@@ -73,7 +73,8 @@ from gbds.analysis.alpha_shape import alpha_volume
 from gbds.analysis.ground_truth import ground_truth_points
 from gbds.analysis.report import evaluate_run
 from gbds.exploration.explorer import EVENT_CUT
-from gbds.robot._advance_kernels import Advance, advance
+from gbds.robot._advance_arrays import Advance
+from gbds.robot._advance_kernels import advance
 from gbds.robot.collision_coal import DEFAULT_STEP, CoalBackend
 from gbds.robot.collision_geometric import GeometricBackend
 from gbds.robot.geometry import collision_data

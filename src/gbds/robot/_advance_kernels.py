@@ -9,16 +9,25 @@ a group at clearance d cannot touch before s + d / r, where r bounds how fast it
 every point of a side's sphere moves at most sum_j |dq_j| L_j, over the joints j between its body and
 the two bodies' common ancestor (the joints above it move both alike), L_j the lever of joint j
 (revolute: the chain's joint-to-joint offsets from j down to the body, plus the sphere's reach from the
-body's origin; prismatic: 1), posture independent (:func:`levers`). Each group keeps such a certificate,
+body's origin; prismatic: 1), posture independent (:func:`~gbds.robot._advance_arrays.levers`).
+A second, posture-dependent bound is the twist at the check: the velocity v of each side's body at its
+sphere's centre relative to the common ancestor and its turn rate w (joint axes and origins from the placed
+bodies), so that no point of the sphere moves faster than R = |v| + |w| r; along the segment R grows by at
+most M per unit of s, M the bound on a point's acceleration under constant joint rates (each joint's axis
+turned by the joints above it, the point moving about the joint's origin: sum_j |dq_j| (2 L_j sum_{i above j}
+|dq_i| + sum_{i at or below j} |dq_i| L_i)), so the clearance stays above d - R t - M t^2 / 2. A near group
+takes R at each pair's shapes (their bounding radii instead of the side's), which is much tighter for the
+bodies that pass close to each other. Each group keeps the longer of the two certificates,
 up to where its clearance may have fallen to half its floor (below); the segment advances to the earliest
 certificate's end, evaluates only the groups whose certificate ends there, and renews them; every group
 is evaluated at both ends. A group's floor is the stop clearance, or, for a group that starts closer than
 that (a posture resting against another body), its last clearance: such a group may move apart, or on
 while its clearance does not decrease from one check to the next. The robot stops at the first check
 where a group's clearance is below its floor (at the check before, should a bound there be <= 0 or the
-group have started closer than the stop clearance): the whole path to the posture returned is certified
-free of contact between the shapes, which is stricter than any discrete sweep, and that posture keeps a
-clearance of about half the stop clearance or more, also over many commands.
+group have started closer than the stop clearance: a resting group's clearance never falls below its
+start's, so it cannot creep towards the contact over commands, halving at each stop): the
+whole path to the posture returned is certified free of contact between the shapes, which is stricter
+than any discrete sweep, and that posture keeps a clearance of about half the stop clearance or more.
 
 The clearances at the last posture evaluated whole are memoised (the next segment starts where the last
 ended): a pure function of the posture, so the answers do not depend on the calls before.
@@ -26,28 +35,23 @@ ended): a pure function of the posture, so the answers do not depend on the call
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 from numpy.typing import NDArray
 
 from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray, IntArray
-from gbds.robot._shape_kernels import JOINT_PRISMATIC, SPHERE, ShapeSet, body_placements, pair_distance
+from gbds.robot._advance_arrays import Advance
+from gbds.robot._shape_kernels import ShapeSet, body_placements, pair_distance_of
 
 __all__ = [
     "MAX_CHECKS",
     "SPHERE_TRUST",
-    "Advance",
     "advance",
-    "advance_arrays",
     "collides",
     "collides_batch",
     "collision_cut",
     "group_clearances",
-    "groups",
     "last_free",
-    "levers",
     "segment_rates",
 ]
 
@@ -61,262 +65,122 @@ MAX_CHECKS = 4096
 SPHERE_TRUST = 0.03
 
 
-class Advance(NamedTuple):
-    """What the advancement reads, and its scratch arrays (numba takes it as it is).
-
-    A group is the pairs of shapes between two bodies (or a body and one world shape); each side of a
-    group has a bounding sphere fixed on its body, which holds every shape of the side.
-
-    Attributes:
-        shapes: the shapes and the pairs to check.
-        group_pairs: the pairs' indices, group after group (Pp,) int64.
-        group_start: where each group's pairs begin in ``group_pairs`` (G + 1,) int64.
-        side_body: each group side's body (G, 2) int64 (-1: the world).
-        side_centre: its bounding sphere's centre in its body's frame (the world's) (G, 2, 3) [m].
-        side_radius: its radius (G, 2) [m] (inf: a half-space).
-        chain_joint: for each side (row 2 g + k), the configuration index of each moving joint from its
-            body up to the root (2G, D) int64, -1 after the last.
-        chain_lever: each such joint's lever for the side's sphere (2G, D) [m] (1 for a prismatic joint).
-        cut: for each group and side, how many entries of the side's chain lie below the two bodies'
-            common ancestor (G, 2) int64.
-        stop: the stop clearance (1,) [m].
-        poses: scratch: the bodies' placements (B, 3, 4).
-        pair_bound: scratch: each pair's bounding-sphere distance, in ``group_pairs``' order (Pp,) [m].
-        rate: scratch: each group's closing bound per unit of s (G,) [m].
-        expiry: scratch: where each group's certificate ends (G,).
-        floor: scratch: the clearance each group may not go below at its next check (G,) [m].
-        memo_q: the posture last evaluated whole (n,) [m, rad].
-        memo_d: its groups' clearances (G,) [m].
-        memo_valid: (1,) int64: 1 when memo_q and memo_d hold.
-        plus: scratch: the loop's q+ (n,).
-    """
-
-    shapes: ShapeSet
-    group_pairs: IntArray
-    group_start: IntArray
-    side_body: IntArray
-    side_centre: FloatArray
-    side_radius: FloatArray
-    chain_joint: IntArray
-    chain_lever: FloatArray
-    cut: IntArray
-    stop: FloatArray
-    poses: FloatArray
-    pair_bound: FloatArray
-    rate: FloatArray
-    expiry: FloatArray
-    floor: FloatArray
-    memo_q: FloatArray
-    memo_d: FloatArray
-    memo_valid: IntArray
-    plus: FloatArray
-
-
-def groups(shapes: ShapeSet) -> tuple[IntArray, IntArray, IntArray, FloatArray, FloatArray]:
-    """The pairs grouped by the two bodies they join, and each group side's bounding sphere.
-
-    Args:
-        shapes: the shape set.
-
-    Returns:
-        (group_pairs (Pp,), group_start (G + 1,), side_body (G, 2), side_centre (G, 2, 3) [m],
-        side_radius (G, 2) [m]), as :class:`Advance` names them.
-    """
-    keys: dict[tuple[int, int], list[int]] = {}
-    for p, (a, b) in enumerate(shapes.pairs):
-        # a world shape is a side of its own: the scene's shapes lie far apart
-        side = [int(shapes.body[s]) if shapes.body[s] >= 0 else -2 - int(s) for s in (a, b)]
-        keys.setdefault((side[0], side[1]), []).append(p)
-    order = list(keys.values())
-    G = len(order)
-    side_body = np.full((G, 2), -1, dtype=np.int64)
-    side_centre, side_radius = np.zeros((G, 2, 3)), np.zeros((G, 2))
-    for g, members in enumerate(order):
-        for k in range(2):
-            held = sorted({int(shapes.pairs[p, k]) for p in members})
-            origins = np.array([shapes.placement[s][:, 3] for s in held])
-            centre = origins.mean(axis=0)
-            side_body[g, k] = shapes.body[held[0]]
-            side_centre[g, k] = centre
-            side_radius[g, k] = max(
-                float(np.linalg.norm(o - centre) + shapes.bound[s])
-                for o, s in zip(origins, held, strict=True)
-            )
-    group_pairs = np.array([p for members in order for p in members], dtype=np.int64)
-    group_start = np.cumsum([0] + [len(m) for m in order]).astype(np.int64)
-    return group_pairs, group_start, side_body, side_centre, side_radius
-
-
-def levers(
-    shapes: ShapeSet, side_body: IntArray, side_reach: FloatArray, travel: FloatArray
-) -> tuple[IntArray, FloatArray, IntArray]:
-    """The posture-independent closing bounds of every group (see the module).
-
-    Args:
-        shapes: the shape set (its bodies' kinematics).
-        side_body: each group side's body (G, 2) (-1: the world).
-        side_reach: how far each side's sphere reaches from its body's origin (G, 2) [m].
-        travel: each configuration index's largest |q| (n,) [m] for a prismatic joint (its limits),
-            else 0: a prismatic joint between a revolute one and a shape lengthens the lever.
-
-    Returns:
-        (chain_joint (2G, D), chain_lever (2G, D) [m], cut (G, 2)), as :class:`Advance` names them.
-    """
-    chains: list[list[tuple[int, float]]] = []
-    paths: list[list[int]] = []
-    for b0, reach in zip(side_body.ravel(), side_reach.ravel(), strict=True):
-        chain, path, b = [], [], int(b0)
-        while b >= 0:
-            axis = float(np.linalg.norm(shapes.joint_axis[b]))
-            j = int(shapes.joint_q[b])
-            prismatic = shapes.joint_kind[b] == JOINT_PRISMATIC
-            if j >= 0:
-                chain.append((j, axis if prismatic else axis * reach))
-                path.append(b)
-            reach += float(np.linalg.norm(shapes.joint_placement[b][:, 3]))
-            reach += travel[j] * axis if j >= 0 and prismatic else 0.0
-            b = int(shapes.parent[b])
-        chains.append(chain)
-        paths.append(path)
-    depth = max([len(c) for c in chains] + [1])
-    chain_joint = np.full((len(chains), depth), -1, dtype=np.int64)
-    chain_lever = np.zeros((len(chains), depth))
-    for row, chain in enumerate(chains):
-        for k, (j, lever) in enumerate(chain):
-            chain_joint[row, k], chain_lever[row, k] = j, lever
-    cut = np.zeros(side_body.shape, dtype=np.int64)
-    for g in range(len(side_body)):
-        above = [_ancestors(shapes, int(b)) for b in side_body[g]]
-        common = next((c for c in above[0] if c in above[1]), -1)
-        for k in range(2):
-            path = paths[2 * g + k]  # the moving bodies below the common ancestor: the chain's first entries
-            cut[g, k] = path.index(common) if common in path else len(path)
-    return chain_joint, chain_lever, cut
-
-
-def _ancestors(shapes: ShapeSet, b: int) -> list[int]:
-    """A body and its ancestors, from it up to the root (empty for the world)."""
-    out = []
-    while b >= 0:
-        out.append(b)
-        b = int(shapes.parent[b])
-    return out
-
-
-def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance:
-    """The advancement's arrays for a shape set.
-
-    Args:
-        shapes: the shape set.
-        travel: each configuration index's largest |q| for a prismatic joint, else 0 (n,) [m].
-        stop: the stop clearance [m], > 0.
-
-    Returns:
-        The arrays, scratch included (one user at a time).
-    """
-    group_pairs, group_start, side_body, side_centre, side_radius = groups(shapes)
-    reach = np.linalg.norm(side_centre, axis=2) + side_radius
-    chain_joint, chain_lever, cut = levers(shapes, side_body, reach, travel)
-    n, G = len(travel), len(side_body)
-    return Advance(
-        shapes=shapes,
-        group_pairs=group_pairs,
-        group_start=group_start,
-        side_body=side_body,
-        side_centre=side_centre,
-        side_radius=side_radius,
-        chain_joint=chain_joint,
-        chain_lever=chain_lever,
-        cut=cut,
-        stop=np.array([stop]),
-        poses=np.zeros((len(shapes.parent), 3, 4)),
-        pair_bound=np.zeros(len(group_pairs)),
-        rate=np.zeros(G),
-        expiry=np.zeros(G),
-        floor=np.zeros(G),
-        memo_q=np.zeros(n),
-        memo_d=np.zeros(G),
-        memo_valid=np.zeros(1, dtype=np.int64),
-        plus=np.zeros(n),
+@inlined
+def _placed(poses: FloatArray, b: int, x0: float, x1: float, x2: float) -> tuple[float, float, float]:
+    """A point given in body b's frame, in the world [m] (b = -1: the world's, the identity last in
+    ``poses``). No array views, and no branch: an early return in an inlined kernel costs numba a
+    reference count of every array in reach, at each call."""
+    return (
+        poses[b, 0, 0] * x0 + poses[b, 0, 1] * x1 + poses[b, 0, 2] * x2 + poses[b, 0, 3],
+        poses[b, 1, 0] * x0 + poses[b, 1, 1] * x1 + poses[b, 1, 2] * x2 + poses[b, 1, 3],
+        poses[b, 2, 0] * x0 + poses[b, 2, 1] * x1 + poses[b, 2, 2] * x2 + poses[b, 2, 3],
     )
 
 
 @inlined
 def _side_centre(g: Advance, k: int, side: int) -> tuple[float, float, float]:
     """A group side's sphere centre in the world [m]."""
-    c = g.side_centre[k, side]
-    b = g.side_body[k, side]
-    if b < 0:
-        return c[0], c[1], c[2]
-    P = g.poses[b]
-    return (
-        P[0, 0] * c[0] + P[0, 1] * c[1] + P[0, 2] * c[2] + P[0, 3],
-        P[1, 0] * c[0] + P[1, 1] * c[1] + P[1, 2] * c[2] + P[1, 3],
-        P[2, 0] * c[0] + P[2, 1] * c[1] + P[2, 2] * c[2] + P[2, 3],
-    )
+    c = g.side_centre
+    return _placed(g.poses, g.side_body[k, side], c[k, side, 0], c[k, side, 1], c[k, side, 2])
 
 
 @inlined
-def _origin(g: Advance, u: int) -> tuple[float, float, float]:
-    """Shape u's placement origin in the world [m]."""
-    t = g.shapes.placement[u]
-    b = g.shapes.body[u]
-    if b < 0:
-        return t[0, 3], t[1, 3], t[2, 3]
-    P = g.poses[b]
-    return (
-        P[0, 0] * t[0, 3] + P[0, 1] * t[1, 3] + P[0, 2] * t[2, 3] + P[0, 3],
-        P[1, 0] * t[0, 3] + P[1, 1] * t[1, 3] + P[1, 2] * t[2, 3] + P[1, 3],
-        P[2, 0] * t[0, 3] + P[2, 1] * t[1, 3] + P[2, 2] * t[2, 3] + P[2, 3],
+def _member(
+    poses: FloatArray, body: IntArray, origin: FloatArray, i: int, side: int
+) -> tuple[float, float, float]:
+    """The placement origin of pair entry i's shape on a side, in the world [m] (``member_body``,
+    ``member_origin``: the arrays are taken out of the tuple once, not in the loops)."""
+    return _placed(poses, body[i, side], origin[i, side, 0], origin[i, side, 1], origin[i, side, 2])
+
+
+@helper
+def _pairs_least(
+    i0: int,
+    i1: int,
+    bound: FloatArray,
+    exact: IntArray,
+    radius: FloatArray,
+    poses: FloatArray,
+    body: IntArray,
+    origin: FloatArray,
+    index: IntArray,
+    shapes: ShapeSet,
+) -> float:
+    """The least bound of a near group's pairs (entries i0 to i1 of ``group_pairs``; each pair's into
+    ``bound``): each pair's bounding spheres (a sphere's is itself), then the others' own bounds where
+    they could lower the least (pair_distance costs a hundred times a sphere distance). A call of its
+    own, on the arrays it reads: inlined, or on the whole tuple, it would cost every group's clearance
+    numba's reference counts."""
+    least = np.inf
+    pairs, kind, size, placement, owner = (
+        shapes.pairs,
+        shapes.kind,
+        shapes.size,
+        shapes.placement,
+        shapes.body,
     )
+    for i in range(i0, i1):
+        u0, u1, u2 = _member(poses, body, origin, i, 0)
+        v0, v1, v2 = _member(poses, body, origin, i, 1)
+        e0, e1, e2 = u0 - v0, u1 - v1, u2 - v2
+        d = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - radius[i, 0] - radius[i, 1]
+        bound[i] = d
+        if exact[i] == 1:
+            least = min(least, d)
+    for i in range(i0, i1):
+        if least <= 0.0:
+            break
+        if bound[i] < least and exact[i] == 0:
+            d = pair_distance_of(pairs, kind, size, placement, owner, index[i], poses)
+            bound[i] = max(bound[i], d)
+            least = min(least, bound[i])
+    return least
 
 
 @inlined
-def _clearance(g: Advance, k: int) -> float:
-    """Group k's clearance bound [m] at the placed posture: its spheres' distance when that is at least
-    :data:`SPHERE_TRUST`, else the larger of it and its pairs' least bound (<= 0 at the first touch): a
-    pair's bounding spheres' distance, or, where that is below the least so far, the larger of it and
-    the pair's own bound."""
+def _spheres(g: Advance, k: int) -> float:
+    """The distance of group k's two bounding spheres at the placed posture [m]."""
     a0, a1, a2 = _side_centre(g, k, 0)
     b0, b1, b2 = _side_centre(g, k, 1)
     d0, d1, d2 = a0 - b0, a1 - b1, a2 - b2
-    spheres = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - g.side_radius[k, 0] - g.side_radius[k, 1]
-    if spheres >= SPHERE_TRUST:
-        return spheres
-    # each pair's bounding spheres (a sphere's is itself), then the others' own bounds where they
-    # could lower the least: pair_distance's call costs a hundred times a sphere distance
-    S = g.shapes
+    return np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - g.side_radius[k, 0] - g.side_radius[k, 1]
+
+
+@helper
+def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
+    """The clearance bounds of groups todo[:m] at the placed posture into ``memo_d``; the least [m].
+
+    A group's clearance is its spheres' distance when that is at least :data:`SPHERE_TRUST`, else the
+    larger of it and its pairs' least bound (<= 0 at the first touch, :func:`_pairs_least`); whether it
+    was near, and then each pair's bound, are kept for its certificate (``near``, ``pair_bound``). The
+    spheres first, the near groups after, every array taken out of the tuple once: numba counts
+    references of the arrays an inlined kernel reads in a branch at each pass.
+    """
+    memo, near, start = g.memo_d, g.near, g.group_start
+    for t in range(m):
+        k = todo[t]
+        d = _spheres(g, k)
+        memo[k] = d
+        near[k] = d < SPHERE_TRUST
+    bound, exact, radius, poses = g.pair_bound, g.member_spheres, g.member_bound, g.poses
+    body, origin, index, shapes = g.member_body, g.member_origin, g.group_pairs, g.shapes
     least = np.inf
-    for i in range(g.group_start[k], g.group_start[k + 1]):
-        p = g.group_pairs[i]
-        u, v = S.pairs[p, 0], S.pairs[p, 1]
-        u0, u1, u2 = _origin(g, u)
-        v0, v1, v2 = _origin(g, v)
-        e0, e1, e2 = u0 - v0, u1 - v1, u2 - v2
-        d = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - S.bound[u] - S.bound[v]
-        g.pair_bound[i] = d
-        if S.kind[u] == SPHERE and S.kind[v] == SPHERE:
-            least = min(least, d)
-    for i in range(g.group_start[k], g.group_start[k + 1]):
-        if least <= 0.0:
-            break
-        p = g.group_pairs[i]
-        if g.pair_bound[i] < least and not (
-            S.kind[S.pairs[p, 0]] == SPHERE and S.kind[S.pairs[p, 1]] == SPHERE
-        ):
-            least = min(least, max(g.pair_bound[i], pair_distance(S, p, g.poses)))
-    return max(spheres, least)
+    for t in range(m):
+        k = todo[t]
+        if near[k] == 1:
+            pairs = _pairs_least(
+                start[k], start[k + 1], bound, exact, radius, poses, body, origin, index, shapes
+            )
+            memo[k] = max(memo[k], pairs)
+        least = min(least, memo[k])
+    return least
 
 
 @inlined
 def _evaluate_all(g: Advance, q: FloatArray) -> float:
     """Every group's clearance at q into the memo; the least of them [m] (inf without groups)."""
     body_placements(q, g.shapes, g.poses)
-    least = np.inf
-    for k in range(g.memo_d.shape[0]):
-        d = _clearance(g, k)
-        g.memo_d[k] = d
-        least = min(least, d)
+    least = _evaluate(g, g.every, g.every.shape[0])
     g.memo_q[:] = q
     g.memo_valid[0] = 1
     return least
@@ -325,29 +189,158 @@ def _evaluate_all(g: Advance, q: FloatArray) -> float:
 @inlined
 def _memoised(g: Advance, q: FloatArray) -> bool:
     """Whether the memo holds the clearances of exactly q."""
-    if g.memo_valid[0] == 0:
-        return False
-    same = True
+    same, memo = g.memo_valid[0] == 1, g.memo_q
     for j in range(q.shape[0]):
-        same = same and g.memo_q[j] == q[j]
+        same &= memo[j] == q[j]
     return same
 
 
 @inlined
 def _rates(g: Advance, dq: FloatArray) -> None:
-    """Each group's closing bound over the whole segment (dq (n,)) into ``g.rate`` [m per unit s]."""
+    """Each group's closing bounds over the whole segment (dq (n,)): the posture-independent rate into
+    ``g.rate`` and the bound on its twist bound's change into ``g.accel`` [m per unit s]."""
+    cut, joint, levers = g.cut, g.chain_joint, g.chain_lever
     for k in range(g.rate.shape[0]):
-        total = 0.0
+        total, accel = 0.0, 0.0
         for side in range(2):
             row = 2 * k + side
-            for e in range(g.cut[k, side]):
-                total += abs(dq[g.chain_joint[row, e]]) * g.chain_lever[row, e]
+            turned = 0.0  # sum of |dq| over the side's chain below the common ancestor
+            for e in range(cut[k, side]):
+                turned += abs(dq[joint[row, e]])
+            below, above = 0.0, turned
+            for e in range(cut[k, side]):
+                w = abs(dq[joint[row, e]])
+                lever = levers[row, e]
+                total += w * lever
+                # a point's acceleration: the axis turned by the joints above, the point moving about the
+                # joint's origin by all of them (see the module)
+                above -= w
+                below += w * lever
+                accel += w * (2.0 * above * lever + below)
         g.rate[k] = total
+        g.accel[k] = accel
+
+
+@inlined
+def _side_motion(
+    g: Advance, c: tuple[float, float, float], row: int, count: int
+) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """The velocity of a group side's body at its sphere's centre c [m] relative to the two bodies'
+    common ancestor, and the body's turn rate (both per unit of s along the segment ``g.step``), in the
+    world at the placed posture, from the side's chain (row ``row`` of the chains, its first ``count``
+    entries): (c, v, w), 9 floats."""
+    c0, c1, c2 = c
+    v0 = v1 = v2 = w0 = w1 = w2 = 0.0
+    P = g.poses
+    x = g.chain_axis
+    body = g.chain_body
+    step = g.step
+    joint = g.chain_joint
+    prismatic = g.chain_prismatic
+    for e in range(count):
+        b = body[row, e]
+        rate = step[joint[row, e]]
+        x0, x1, x2 = x[row, e, 0], x[row, e, 1], x[row, e, 2]
+        a0 = P[b, 0, 0] * x0 + P[b, 0, 1] * x1 + P[b, 0, 2] * x2
+        a1 = P[b, 1, 0] * x0 + P[b, 1, 1] * x1 + P[b, 1, 2] * x2
+        a2 = P[b, 2, 0] * x0 + P[b, 2, 1] * x1 + P[b, 2, 2] * x2
+        turning = 1.0 - prismatic[row, e]  # a prismatic joint moves every point alike along its axis
+        r0, r1, r2 = c0 - P[b, 0, 3], c1 - P[b, 1, 3], c2 - P[b, 2, 3]
+        v0 += rate * (turning * (a1 * r2 - a2 * r1) + (1.0 - turning) * a0)
+        v1 += rate * (turning * (a2 * r0 - a0 * r2) + (1.0 - turning) * a1)
+        v2 += rate * (turning * (a0 * r1 - a1 * r0) + (1.0 - turning) * a2)
+        w0, w1, w2 = w0 + turning * rate * a0, w1 + turning * rate * a1, w2 + turning * rate * a2
+    return c0, c1, c2, v0, v1, v2, w0, w1, w2
+
+
+@inlined
+def _motions(
+    g: Advance, k: int
+) -> tuple[
+    tuple[float, float, float, float, float, float, float, float, float],
+    tuple[float, float, float, float, float, float, float, float, float],
+]:
+    """:func:`_side_motion` of both sides of group k."""
+    a = _side_motion(g, _side_centre(g, k, 0), 2 * k, g.cut[k, 0])
+    b = _side_motion(g, _side_centre(g, k, 1), 2 * k + 1, g.cut[k, 1])
+    return a, b
+
+
+@inlined
+def _reach(v0: float, v1: float, v2: float, w: float, radius: float) -> float:
+    """How fast a ball of ``radius`` about a point moving at v can move, its body turning at |w| = w."""
+    return np.sqrt(v0 * v0 + v1 * v1 + v2 * v2) + (w * radius if w > 0.0 else 0.0)
+
+
+@inlined
+def _sphere_reach(
+    motion: tuple[float, float, float, float, float, float, float, float, float], radius: float
+) -> float:
+    """:func:`_reach` of a side's sphere of ``radius`` from its :func:`_side_motion`."""
+    w0, w1, w2 = motion[6], motion[7], motion[8]
+    return _reach(motion[3], motion[4], motion[5], np.sqrt(w0 * w0 + w1 * w1 + w2 * w2), radius)
+
+
+@inlined
+def _point_reach(
+    c0: float,
+    c1: float,
+    c2: float,
+    v0: float,
+    v1: float,
+    v2: float,
+    w0: float,
+    w1: float,
+    w2: float,
+    x: tuple[float, float, float],
+    radius: float,
+) -> float:
+    """:func:`_reach` of a ball about x on a body whose point c moves at v and which turns at w."""
+    r0, r1, r2 = x[0] - c0, x[1] - c1, x[2] - c2
+    u0, u1, u2 = v0 + w1 * r2 - w2 * r1, v1 + w2 * r0 - w0 * r2, v2 + w0 * r1 - w1 * r0
+    return _reach(u0, u1, u2, np.sqrt(w0 * w0 + w1 * w1 + w2 * w2), radius)
+
+
+@inlined
+def _within(room: float, twist: float, accel: float) -> float:
+    """The longest t [unit s] with twist t + accel t^2 / 2 <= room."""
+    root = twist + np.sqrt(twist * twist + 2.0 * accel * room)
+    return 2.0 * room / root if root > 0.0 else np.inf
+
+
+@helper
+def _pairs_certificate(
+    i0: int,
+    i1: int,
+    a: tuple[float, float, float, float, float, float, float, float, float],
+    b: tuple[float, float, float, float, float, float, float, float, float],
+    low: float,
+    accel: float,
+    bound: FloatArray,
+    radius: FloatArray,
+    poses: FloatArray,
+    body: IntArray,
+    origin: FloatArray,
+) -> float:
+    """How far along s a near group's pairs (entries i0 to i1) cannot fall to ``low`` [unit s], by each
+    pair's bound and the twist at its shapes (the side's change bound serves every point of the side)."""
+    a0, a1, a2, av0, av1, av2, aw0, aw1, aw2 = a
+    b0, b1, b2, bv0, bv1, bv2, bw0, bw1, bw2 = b
+    t = np.inf
+    for i in range(i0, i1):
+        u = _member(poses, body, origin, i, 0)
+        v = _member(poses, body, origin, i, 1)
+        twist = _point_reach(a0, a1, a2, av0, av1, av2, aw0, aw1, aw2, u, radius[i, 0])
+        twist += _point_reach(b0, b1, b2, bv0, bv1, bv2, bw0, bw1, bw2, v, radius[i, 1])
+        t = min(t, _within(bound[i] - low, twist, accel))
+    return t
 
 
 @entry
-def segment_rates(g: Advance, q_from: FloatArray, q_to: FloatArray) -> FloatArray:
-    """Each group's closing bound along a segment, for tests and scripts.
+def segment_rates(
+    g: Advance, q_from: FloatArray, q_to: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Each group's closing bounds along a segment, for tests and scripts.
 
     Args:
         g: the arrays.
@@ -355,10 +348,18 @@ def segment_rates(g: Advance, q_from: FloatArray, q_to: FloatArray) -> FloatArra
         q_to: the end (n,) [m, rad].
 
     Returns:
-        (G,) [m per unit of s].
+        (the posture-independent rate, the twist bound at q_from, the bound on the twist bound's change),
+        each (G,) [m per unit of s]: along the segment a group closes no faster than the rate, nor than
+        twist + change x s.
     """
-    _rates(g, q_to - q_from)
-    return g.rate.copy()
+    g.step[:] = q_to - q_from
+    _rates(g, g.step)
+    body_placements(q_from, g.shapes, g.poses)
+    twist = np.empty(g.rate.shape[0])
+    for k in range(twist.shape[0]):
+        a, b = _motions(g, k)
+        twist[k] = _sphere_reach(a, g.side_radius[k, 0]) + _sphere_reach(b, g.side_radius[k, 1])
+    return g.rate.copy(), twist, g.accel.copy()
 
 
 @entry
@@ -377,24 +378,53 @@ def group_clearances(g: Advance, q: FloatArray) -> FloatArray:
 
 
 #: A check's outcome for one group: it passes; the robot stops at this check (a clearance below its
-#: floor, still > 0); the robot stops at the check before (a clearance bound <= 0).
+#: floor, still > 0); the robot stops at the check before (a clearance bound <= 0, or a resting group closer).
 _PASS, _HERE, _BACK = 0, 1, 2
 
 
-@inlined
-def _check(g: Advance, k: int, s: float, d: float) -> int:
-    """Group k checked at s with clearance d: the outcome; when it passes, its next floor and certificate
-    (up to where its clearance may have fallen to half its floor: steps of at least floor / 2r)."""
-    if d <= 0.0:
-        return _BACK
-    if d < g.floor[k]:
-        # a group closer than the stop clearance ends no command closer than it was: else each command could
-        # take half of what is left, until the clearance is within the bounds' noise and nothing moves
-        return _BACK if g.floor[k] < g.stop[0] else _HERE
-    f = min(g.stop[0], d)
-    g.floor[k] = f
-    r = g.rate[k]
-    g.expiry[k] = s + (d - 0.5 * f) / r if r > 0.0 else np.inf
+@helper
+def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
+    """Groups todo[:m] checked at s, their clearances in ``memo_d`` (the bodies placed there): the first
+    outcome that is not a pass, else a pass. Each group that passes gets its next floor and certificate,
+    up to where its clearance may have fallen to half its floor by either closing bound: d - r t (the
+    rate) or d - R t - M t^2 / 2 (the twist R here, by its spheres and, when near, by each pair; M its
+    change)."""
+    memo, floor, expiry, rate, accel, near = g.memo_d, g.floor, g.expiry, g.rate, g.accel, g.near
+    start, side, stop = g.group_start, g.side_radius, g.stop[0]
+    bound, radius, poses, body, origin = g.pair_bound, g.member_bound, g.poses, g.member_body, g.member_origin
+    for t in range(m):
+        k = todo[t]
+        d = memo[k]
+        if d <= 0.0:
+            return _BACK
+        if d < floor[k]:  # a resting group stops the robot where its clearance was: no creep
+            return _HERE if floor[k] >= stop else _BACK
+        f = min(stop, d)
+        floor[k] = f
+        r = rate[k]
+        certified = (d - 0.5 * f) / r if r > 0.0 else np.inf
+        a, b = _motions(g, k)
+        twist = _sphere_reach(a, side[k, 0]) + _sphere_reach(b, side[k, 1])
+        certified = max(certified, _within(d - 0.5 * f, twist, accel[k]))
+        if near[k] == 1:
+            pairs = _pairs_certificate(
+                start[k], start[k + 1], a, b, 0.5 * f, accel[k], bound, radius, poses, body, origin
+            )
+            certified = max(certified, pairs)
+        expiry[k] = s + certified
+    return _PASS
+
+
+@helper
+def _verdict(g: Advance) -> int:
+    """Every group checked at the segment's end, its clearance in ``memo_d``: the first outcome that is
+    not a pass (as :func:`_certify` gives it), else a pass."""
+    memo, floor, stop = g.memo_d, g.floor, g.stop[0]
+    for k in range(memo.shape[0]):
+        if memo[k] <= 0.0:
+            return _BACK
+        if memo[k] < floor[k]:
+            return _HERE if floor[k] >= stop else _BACK
     return _PASS
 
 
@@ -413,36 +443,35 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         bound <= 0) is cut at 0.
     """
     n, G = q_from.shape[0], g.rate.shape[0]
-    dq = q_to - q_from
+    dq, todo, expiry = g.step, g.todo, g.expiry
+    for j in range(n):
+        dq[j] = q_to[j] - q_from[j]
     _rates(g, dq)
-    if not _memoised(g, q_from):
+    if _memoised(g, q_from):
+        body_placements(q_from, g.shapes, g.poses)  # the certificates' twists
+    else:
         _evaluate_all(g, q_from)
-    for k in range(G):
-        g.floor[k] = 0.0  # a group closer than the stop clearance at the start may move apart
-        if _check(g, k, 0.0, g.memo_d[k]) != _PASS:
-            out[:] = q_from
-            return 0.0, True
+    g.floor[:] = 0.0  # a group closer than the stop clearance at the start may move apart
+    if _certify(g, g.every, G, 0.0) != _PASS:
+        out[:] = q_from
+        return 0.0, True
     g.memo_valid[0] = 0  # memo_d is overwritten from here on
+    nxt = 1.0  # the earliest certificate's end
+    for k in range(G):
+        nxt = min(nxt, expiry[k])
     s, q = 0.0, np.empty(n)
     for _ in range(MAX_CHECKS):
-        nxt = 1.0
-        for k in range(G):
-            nxt = min(nxt, g.expiry[k])
         end = nxt >= 1.0  # every pair is checked there, the memo the next segment starts from
-        if end:
-            q[:] = q_to
-        else:
-            for j in range(n):
-                q[j] = q_from[j] + nxt * dq[j]
+        for j in range(n):
+            q[j] = q_to[j] if end else q_from[j] + nxt * dq[j]
         body_placements(q, g.shapes, g.poses)
-        outcome = _PASS
-        for k in range(G):
-            if end or g.expiry[k] <= nxt:
-                d = _clearance(g, k)
-                g.memo_d[k] = d
-                outcome = _check(g, k, 1.0 if end else nxt, d)
-                if outcome != _PASS:
-                    break
+        m = 0
+        for k in range(G):  # the groups whose certificates end here
+            todo[m] = k
+            m += 1 if end or expiry[k] <= nxt else 0
+        _evaluate(g, todo, m)
+        # at the end no certificate is needed: the next segment renews them all for its own motion
+        outcome = _verdict(g) if end else _certify(g, todo, m, nxt)
         if outcome == _BACK:
             break
         if outcome == _HERE or end:
@@ -451,7 +480,9 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
                 g.memo_valid[0] = 1
             out[:] = q
             return (1.0, False) if end else (nxt, True)
-        s = nxt
+        s, nxt = nxt, 1.0
+        for k in range(G):
+            nxt = min(nxt, expiry[k])
     for j in range(n):
         out[j] = q_from[j] + s * dq[j]
     return s, True
