@@ -135,3 +135,12 @@ def test_public_functions_have_google_style_docstrings(path: Path) -> None:
             if returns and "Returns:" not in doc and "Yields:" not in doc:
                 offences.append(f"{name}: no Returns:")
     assert not offences, "\n".join(offences)
+
+
+def test_a_gbds_command_starts_without_the_heavy_optional_imports() -> None:
+    # trimesh and scipy.spatial take about 1.5 s to import, most of a first `gbds explore`'s first line:
+    # they are imported where volumes or sphere covers are computed, not at gbds's import
+    heavy = "('trimesh', 'scipy.spatial')"
+    code = f"import sys, gbds.cli.main; print(sorted(m for m in {heavy} if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

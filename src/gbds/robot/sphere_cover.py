@@ -21,9 +21,9 @@ import hashlib
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
-import trimesh
 from numpy.typing import NDArray
 
 from gbds._io import atomic_write_bytes, cache_folder, npz_bytes
@@ -53,9 +53,17 @@ _MOST_PARTS = 250_000
 _GRID_STEPS = 16
 
 
+def _convex_hull(vertices: FloatArray) -> Any:
+    """The vertices' convex hull (a ``trimesh.Trimesh``)."""
+    # imported here: trimesh takes about half of gbds's import time, and only a cover's fit needs it
+    import trimesh.convex
+
+    return trimesh.convex.convex_hull(vertices)
+
+
 def _hull_planes(vertices: FloatArray) -> tuple[FloatArray, FloatArray]:
     """The convex hull's face planes: unit normals (F, 3) and offsets (F,), n . x <= d inside [m]."""
-    hull = trimesh.convex.convex_hull(vertices)
+    hull = _convex_hull(vertices)
     normals = np.asarray(hull.face_normals, dtype=np.float64)
     offsets = np.einsum("ij,ij->i", normals, np.asarray(hull.triangles_center, dtype=np.float64))
     return normals, offsets
@@ -295,7 +303,7 @@ def cover_excess(
     Returns:
         (K,) [m]: the largest distance from a sampled point of the sphere to the hull's solid.
     """
-    hull = trimesh.convex.convex_hull(vertices)
+    hull = _convex_hull(vertices)
     corners = np.asarray(hull.triangles, dtype=np.float64)
     normals, offsets = _hull_planes(vertices)
     out = np.empty(len(radii))
