@@ -382,6 +382,17 @@ def group_clearances(g: Advance, q: FloatArray) -> FloatArray:
 _PASS, _HERE, _BACK = 0, 1, 2
 
 
+@inlined
+def _outcome(d: float, floor: float, stop: float) -> int:
+    """A group's check at clearance d against its floor: the outcome. A resting group (its floor below
+    the stop clearance) stops the robot at the check before, where its clearance was: no creep."""
+    if d <= 0.0:
+        return _BACK
+    if d < floor:
+        return _HERE if floor >= stop else _BACK
+    return _PASS
+
+
 @helper
 def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
     """Groups todo[:m] checked at s, their clearances in ``memo_d`` (the bodies placed there): the first
@@ -395,10 +406,9 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
     for t in range(m):
         k = todo[t]
         d = memo[k]
-        if d <= 0.0:
-            return _BACK
-        if d < floor[k]:  # a resting group stops the robot where its clearance was: no creep
-            return _HERE if floor[k] >= stop else _BACK
+        outcome = _outcome(d, floor[k], stop)
+        if outcome != _PASS:
+            return outcome
         f = min(stop, d)
         floor[k] = f
         r = rate[k]
@@ -421,10 +431,9 @@ def _verdict(g: Advance) -> int:
     not a pass (as :func:`_certify` gives it), else a pass."""
     memo, floor, stop = g.memo_d, g.floor, g.stop[0]
     for k in range(memo.shape[0]):
-        if memo[k] <= 0.0:
-            return _BACK
-        if memo[k] < floor[k]:
-            return _HERE if floor[k] >= stop else _BACK
+        outcome = _outcome(memo[k], floor[k], stop)
+        if outcome != _PASS:
+            return outcome
     return _PASS
 
 
@@ -456,11 +465,11 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         out[:] = q_from
         return 0.0, True
     g.memo_valid[0] = 0  # memo_d is overwritten from here on
-    nxt = 1.0  # the earliest certificate's end
-    for k in range(G):
-        nxt = min(nxt, expiry[k])
     s, q = 0.0, np.empty(n)
     for _ in range(MAX_CHECKS):
+        nxt = 1.0  # the earliest certificate's end
+        for k in range(G):
+            nxt = min(nxt, expiry[k])
         end = nxt >= 1.0  # every pair is checked there, the memo the next segment starts from
         for j in range(n):
             q[j] = q_to[j] if end else q_from[j] + nxt * dq[j]
@@ -480,9 +489,7 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
                 g.memo_valid[0] = 1
             out[:] = q
             return (1.0, False) if end else (nxt, True)
-        s, nxt = nxt, 1.0
-        for k in range(G):
-            nxt = min(nxt, expiry[k])
+        s = nxt
     for j in range(n):
         out[j] = q_from[j] + s * dq[j]
     return s, True
