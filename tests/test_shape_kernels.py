@@ -18,6 +18,7 @@ from gbds.robot._shape_kernels import (
     SPHERE,
     ShapeSet,
     distances,
+    separations,
     world_placements,
 )
 from gbds.robot.collision_matrix import REASONS, CollisionMatrix, build_matrix
@@ -105,6 +106,47 @@ def test_every_pair_of_kinds_is_a_lower_bound_close_to_coals_distance(kinds: tup
         else:
             overlapping += 1
     assert separated > PLACEMENTS / 10 and overlapping > PLACEMENTS / 20  # both cases were tried
+
+
+def support(kind: int, M: pin.SE3, size: np.ndarray, n: np.ndarray) -> float:
+    """The most of n . x over a placed shape's points [m] (a half-space: finite only along its normal)."""
+    centre, z = float(n @ M.translation), float(n @ M.rotation[:, 2])
+    if kind == SPHERE:
+        return centre + size[0]
+    if kind == CAPSULE:
+        return centre + size[1] * abs(z) + size[0]
+    if kind == BOX:
+        return centre + float(np.abs(n @ M.rotation) @ size)
+    if kind == CYLINDER:  # the disc's part from n's components along its own axes: sqrt(1 - z^2) is
+        # ill-conditioned where n is nearly axial (a 1e-16 residue in z is 1e-8 in the root)
+        return centre + size[1] * abs(z) + size[0] * float(np.hypot(*(n @ M.rotation[:, :2])))
+    return centre if np.allclose(n, M.rotation[:, 2], atol=1e-12) else np.inf
+
+
+@pytest.mark.parametrize(
+    "kinds", [k for k in itertools.combinations_with_replacement(KINDS, 2) if k != (HALFSPACE, HALFSPACE)]
+)
+def test_every_bound_is_a_gap_along_its_direction(kinds: tuple[int, int]) -> None:
+    rng = np.random.default_rng(sum(kinds) * 11 + kinds[1])
+    apart = 0
+    for trial in range(PLACEMENTS):
+        order = (1, 0) if trial % 2 else (0, 1)  # both orders of the pair
+        ordered = tuple(kinds[i] for i in order)
+        sizes = [random_shape(k, rng)[0] for k in ordered]
+        placements = [random_placement(rng) for _ in ordered]
+        shapes = world_pair(ordered, sizes, placements)
+        d, *direction = separations(np.zeros(0), shapes)[0]
+        n = np.array(direction)
+        assert d == distances(np.zeros(0), shapes)[0]
+        assert np.linalg.norm(n) == pytest.approx(1.0, abs=1e-12)
+        if d <= 0:
+            continue
+        apart += 1
+        gap = -support(ordered[1], placements[1], sizes[1], -n) - support(
+            ordered[0], placements[0], sizes[0], n
+        )
+        assert gap >= d - 1e-12, (ordered, d, gap)
+    assert apart > PLACEMENTS / 10
 
 
 def test_a_sphere_over_a_half_space_is_its_height_minus_its_radius() -> None:

@@ -181,8 +181,9 @@ def _closest(
 @helper
 def gjk_lower_bound(
     ka: int, A: FloatArray, sa: FloatArray, kb: int, B: FloatArray, sb: FloatArray, work: FloatArray
-) -> float:
-    """A lower bound on the distance between two placed shapes (not half-spaces), never above it.
+) -> tuple[float, float, float, float]:
+    """A lower bound on the distance between two placed shapes (not half-spaces), never above it, and the
+    direction it is a gap along.
 
     Args:
         ka: the first shape's kind (sphere, capsule, box or cylinder).
@@ -194,7 +195,9 @@ def gjk_lower_bound(
         work: scratch space (>= 36,), overwritten (one allocation for the caller's whole pair).
 
     Returns:
-        The bound [m]: <= 0 when the shapes touch or overlap.
+        (d, n0, n1, n2): the bound d [m] (<= 0 when the shapes touch or overlap) and a unit direction n
+        (world, from the first shape towards the second) along which the second's points lie at least d
+        beyond the first's (the best search direction's separating plane).
     """
     W = work[0:12].reshape((4, 3))
     scratch = work[12:27].reshape((5, 3))
@@ -205,12 +208,16 @@ def gjk_lower_bound(
     radii = (sa[0] if ka <= _CAPSULE else 0.0) + (sb[0] if kb <= _CAPSULE else 0.0)
     n = 0
     lower = -math.inf
+    n0, n1, n2 = 1.0, 0.0, 0.0
     for _ in range(_MAX_STEPS):
         a0, a1, a2 = _support(ka, A, sa, -v[0], -v[1], -v[2])
         b0, b1, b2 = _support(kb, B, sb, v[0], v[1], v[2])
         w0, w1, w2 = a0 - b0, a1 - b1, a2 - b2
         norm = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-        lower = max(lower, (w0 * v[0] + w1 * v[1] + w2 * v[2]) / norm)
+        gap = (w0 * v[0] + w1 * v[1] + w2 * v[2]) / norm  # A's least along v less B's most
+        if gap > lower:
+            lower = gap
+            n0, n1, n2 = -v[0] / norm, -v[1] / norm, -v[2] / norm  # from A towards B
         if norm - lower <= _REL_TOL * max(norm - radii, 0.0) + _ABS_TOL:  # relative to the shapes' gap
             break
         repeated = False
@@ -223,4 +230,4 @@ def gjk_lower_bound(
         if n == 4 or v[0] * v[0] + v[1] * v[1] + v[2] * v[2] < 1e-30:  # the origin is in D: overlap
             lower = min(lower, 0.0)
             break
-    return lower - radii
+    return lower - radii, n0, n1, n2

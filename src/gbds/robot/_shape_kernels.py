@@ -35,6 +35,8 @@ __all__ = [
     "distances",
     "pair_distance",
     "pair_distance_of",
+    "pair_separation_of",
+    "separations",
     "world_placements",
 ]
 
@@ -150,38 +152,57 @@ def _centre(placement: FloatArray, body: IntArray, s: int, poses: FloatArray) ->
 
 
 @inlined
-def _halfspace(kind: int, P: FloatArray, size: FloatArray, H: FloatArray) -> float:
-    """The signed distance of a shape to a half-space: the height of its lowest point above the plane."""
+def _unit(x0: float, x1: float, x2: float) -> tuple[float, float, float]:
+    """x normalised (any unit vector for x = 0: the direction of a touching pair is immaterial)."""
+    norm = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+    if norm > 0.0:
+        return x0 / norm, x1 / norm, x2 / norm
+    return 1.0, 0.0, 0.0
+
+
+@inlined
+def _halfspace(
+    kind: int, P: FloatArray, size: FloatArray, H: FloatArray
+) -> tuple[float, float, float, float]:
+    """The signed distance of a shape to a half-space (the height of its lowest point above the plane)
+    and the direction from the shape to the half-space (down the plane's normal)."""
     n0, n1, n2 = H[0, 2], H[1, 2], H[2, 2]
     height = n0 * (P[0, 3] - H[0, 3]) + n1 * (P[1, 3] - H[1, 3]) + n2 * (P[2, 3] - H[2, 3])
+    along = n0 * P[0, 2] + n1 * P[1, 2] + n2 * P[2, 2]
     if kind == HALFSPACE:  # two half-spaces always meet unless parallel: no world pair is checked
-        return -math.inf
-    if kind == SPHERE:
-        return height - size[0]
-    if kind == BOX:
+        d = -math.inf
+    elif kind == SPHERE:
+        d = height - size[0]
+    elif kind == BOX:
         extent = 0.0
         for k in range(3):
             extent += size[k] * abs(n0 * P[0, k] + n1 * P[1, k] + n2 * P[2, k])
-        return height - extent
-    along = n0 * P[0, 2] + n1 * P[1, 2] + n2 * P[2, 2]
-    if kind == CAPSULE:
-        return height - size[1] * abs(along) - size[0]
-    return height - size[1] * abs(along) - size[0] * math.sqrt(max(0.0, 1.0 - along * along))
+        d = height - extent
+    elif kind == CAPSULE:
+        d = height - size[1] * abs(along) - size[0]
+    else:
+        d = height - size[1] * abs(along) - size[0] * math.sqrt(max(0.0, 1.0 - along * along))
+    return d, -n0, -n1, -n2
 
 
 @inlined
-def _segment_point(P: FloatArray, h: float, x0: float, x1: float, x2: float) -> float:
-    """The distance [m] from a point to the segment of half length h along P's z axis through P's origin."""
+def _segment_point(
+    P: FloatArray, h: float, x0: float, x1: float, x2: float
+) -> tuple[float, float, float, float]:
+    """The distance [m] from a point to the segment of half length h along P's z axis through P's origin,
+    and the direction from the point to the segment's closest point."""
     d0, d1, d2 = x0 - P[0, 3], x1 - P[1, 3], x2 - P[2, 3]
     t = min(h, max(-h, d0 * P[0, 2] + d1 * P[1, 2] + d2 * P[2, 2]))
-    e0, e1, e2 = d0 - t * P[0, 2], d1 - t * P[1, 2], d2 - t * P[2, 2]
-    return math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    e0, e1, e2 = t * P[0, 2] - d0, t * P[1, 2] - d1, t * P[2, 2] - d2
+    u0, u1, u2 = _unit(e0, e1, e2)
+    return math.sqrt(e0 * e0 + e1 * e1 + e2 * e2), u0, u1, u2
 
 
 @inlined
-def _segments(A: FloatArray, ha: float, B: FloatArray, hb: float) -> float:
+def _segments(A: FloatArray, ha: float, B: FloatArray, hb: float) -> tuple[float, float, float, float]:
     """The distance [m] between two segments (half lengths ha, hb along A's and B's z axes; Ericson's
-    closest points of two segments, in the centred parametrisation)."""
+    closest points of two segments, in the centred parametrisation) and the direction from A's closest
+    point to B's."""
     u0, u1, u2 = A[0, 2], A[1, 2], A[2, 2]
     v0, v1, v2 = B[0, 2], B[1, 2], B[2, 2]
     w0, w1, w2 = A[0, 3] - B[0, 3], A[1, 3] - B[1, 3], A[2, 3] - B[2, 3]
@@ -194,39 +215,58 @@ def _segments(A: FloatArray, ha: float, B: FloatArray, hb: float) -> float:
     if t < -hb or t > hb:  # t clamped: s is then the best for that t
         t = min(hb, max(-hb, t))
         s = min(ha, max(-ha, b * t - d))
-    x0, x1, x2 = w0 + s * u0 - t * v0, w1 + s * u1 - t * v1, w2 + s * u2 - t * v2
-    return math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+    x0, x1, x2 = t * v0 - s * u0 - w0, t * v1 - s * u1 - w1, t * v2 - s * u2 - w2
+    n0, n1, n2 = _unit(x0, x1, x2)
+    return math.sqrt(x0 * x0 + x1 * x1 + x2 * x2), n0, n1, n2
 
 
 @inlined
-def _box_point(P: FloatArray, size: FloatArray, x0: float, x1: float, x2: float) -> float:
-    """The signed distance [m] from a point to a box (negative inside: minus the depth)."""
+def _box_point(
+    P: FloatArray, size: FloatArray, x0: float, x1: float, x2: float
+) -> tuple[float, float, float, float]:
+    """The signed distance [m] from a point to a box (negative inside: minus the depth) and the direction
+    from the point to the box's closest point."""
     d0, d1, d2 = x0 - P[0, 3], x1 - P[1, 3], x2 - P[2, 3]
     outside = 0.0
     depth = math.inf
+    n0 = n1 = n2 = 0.0
     for k in range(3):
-        e = abs(d0 * P[0, k] + d1 * P[1, k] + d2 * P[2, k]) - size[k]
+        along = d0 * P[0, k] + d1 * P[1, k] + d2 * P[2, k]
+        e = abs(along) - size[k]
         if e > 0.0:
             outside += e * e
+            push = -e if along > 0.0 else e  # back onto the face, along the box's axis k
+            n0, n1, n2 = n0 + push * P[0, k], n1 + push * P[1, k], n2 + push * P[2, k]
         depth = min(depth, -e)
-    return math.sqrt(outside) if outside > 0.0 else -depth
+    u0, u1, u2 = _unit(n0, n1, n2)
+    return (math.sqrt(outside) if outside > 0.0 else -depth), u0, u1, u2
 
 
 @inlined
-def _cylinder_point(P: FloatArray, size: FloatArray, x0: float, x1: float, x2: float) -> float:
-    """The signed distance [m] from a point to a cylinder (negative inside: minus the depth)."""
+def _cylinder_point(
+    P: FloatArray, size: FloatArray, x0: float, x1: float, x2: float
+) -> tuple[float, float, float, float]:
+    """The signed distance [m] from a point to a cylinder (negative inside: minus the depth) and the
+    direction from the point to the cylinder's closest point."""
     d0, d1, d2 = x0 - P[0, 3], x1 - P[1, 3], x2 - P[2, 3]
     z = d0 * P[0, 2] + d1 * P[1, 2] + d2 * P[2, 2]
     r0, r1, r2 = d0 - z * P[0, 2], d1 - z * P[1, 2], d2 - z * P[2, 2]
-    dr = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) - size[0]
+    radial = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+    dr = radial - size[0]
     dz = abs(z) - size[1]
-    if dr > 0.0 and dz > 0.0:
-        return math.sqrt(dr * dr + dz * dz)
-    return max(dr, dz)
+    n0 = n1 = n2 = 0.0
+    if dr > 0.0:  # back onto the mantle
+        n0, n1, n2 = -dr * r0 / radial, -dr * r1 / radial, -dr * r2 / radial
+    if dz > 0.0:  # back onto the disc
+        push = -dz if z > 0.0 else dz
+        n0, n1, n2 = n0 + push * P[0, 2], n1 + push * P[1, 2], n2 + push * P[2, 2]
+    u0, u1, u2 = _unit(n0, n1, n2)
+    d = math.sqrt(dr * dr + dz * dz) if dr > 0.0 and dz > 0.0 else max(dr, dz)
+    return d, u0, u1, u2
 
 
 @helper
-def _distance_posed(
+def _separation_posed(
     ka: int,
     kb: int,
     Ma: FloatArray,
@@ -236,10 +276,11 @@ def _distance_posed(
     sa: FloatArray,
     sb: FloatArray,
     poses: FloatArray,
-) -> float:
+) -> tuple[float, float, float, float]:
     """A lower bound on the distance [m] of two shapes, ka <= kb (<= 0: they touch or overlap), from their
-    placements Ma, Mb on bodies ba, bb (a kernel of its own, so that the sphere pairs' path in
-    :func:`pair_distance` holds no allocation)."""
+    placements Ma, Mb on bodies ba, bb, and a unit direction from the first to the second along which
+    it is a gap (a kernel of its own, so that the sphere pairs' path in :func:`pair_separation_of` holds
+    no allocation)."""
     work = np.empty(60)  # one allocation: the placements and GJK's scratch
     A, B = work[0:12].reshape((3, 4)), work[12:24].reshape((3, 4))
     _shape_pose(Ma, ba, poses, A)
@@ -249,13 +290,63 @@ def _distance_posed(
     if ka == SPHERE:
         x0, x1, x2 = A[0, 3], A[1, 3], A[2, 3]
         if kb == CAPSULE:
-            return _segment_point(B, sb[1], x0, x1, x2) - sa[0] - sb[0]
+            d, n0, n1, n2 = _segment_point(B, sb[1], x0, x1, x2)
+            return d - sa[0] - sb[0], n0, n1, n2
         if kb == BOX:
-            return _box_point(B, sb, x0, x1, x2) - sa[0]
-        return _cylinder_point(B, sb, x0, x1, x2) - sa[0]
+            d, n0, n1, n2 = _box_point(B, sb, x0, x1, x2)
+        else:
+            d, n0, n1, n2 = _cylinder_point(B, sb, x0, x1, x2)
+        return d - sa[0], n0, n1, n2
     if ka == CAPSULE and kb == CAPSULE:
-        return _segments(A, sa[1], B, sb[1]) - sa[0] - sb[0]
+        d, n0, n1, n2 = _segments(A, sa[1], B, sb[1])
+        return d - sa[0] - sb[0], n0, n1, n2
     return gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:])
+
+
+@helper
+def pair_separation_of(
+    pairs: IntArray,
+    kind: IntArray,
+    size: FloatArray,
+    placement: FloatArray,
+    body: IntArray,
+    p: int,
+    poses: FloatArray,
+) -> tuple[float, float, float, float]:
+    """A lower bound on pair p's distance and a direction it is a gap along, on the arrays it reads
+    (``pairs``, ``kind``, ``size``, ``placement`` and ``body`` of the shape set): a call of its own, which
+    the advancement makes rarely (inlined in a branch it would cost numba reference counts at every pair).
+
+    Args:
+        pairs: the shape set's pairs (Pp, 2).
+        kind: its shapes' kinds (S,).
+        size: their dimensions (S, 3) [m].
+        placement: their placements on their bodies (S, 3, 4) [m].
+        body: their bodies (S,) (-1: the world).
+        p: the pair's index.
+        poses: the bodies' world placements (B, 3, 4) [m].
+
+    Returns:
+        (d, n0, n1, n2): the bound d [m], as :func:`pair_distance`'s, and a unit direction n (world, from
+        the pair's first shape towards its second) such that the least of n . y over the second's points
+        less the most of n . x over the first's is at least d (any unit n when d <= 0).
+    """
+    i, j = pairs[p, 0], pairs[p, 1]
+    flip = kind[i] > kind[j]  # the kernels take the lower kind first
+    if flip:
+        i, j = j, i
+    if kind[j] == SPHERE:  # most pairs of a sphere cover: no placement formed
+        a0, a1, a2 = _centre(placement, body, i, poses)
+        b0, b1, b2 = _centre(placement, body, j, poses)
+        e0, e1, e2 = b0 - a0, b1 - a1, b2 - a2
+        n0, n1, n2 = _unit(e0, e1, e2)
+        d = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - size[i, 0] - size[j, 0]
+    else:
+        d, n0, n1, n2 = _separation_posed(
+            kind[i], kind[j], placement[i], placement[j], body[i], body[j], size[i], size[j], poses
+        )
+    sign = -1.0 if flip else 1.0
+    return d, sign * n0, sign * n1, sign * n2
 
 
 @helper
@@ -268,9 +359,7 @@ def pair_distance_of(
     p: int,
     poses: FloatArray,
 ) -> float:
-    """:func:`pair_distance` on the arrays it reads (``pairs``, ``kind``, ``size``, ``placement`` and
-    ``body`` of the shape set): a call of its own, which the advancement makes rarely (inlined in a
-    branch it would cost numba reference counts at every pair).
+    """:func:`pair_separation_of`'s bound alone.
 
     Args:
         pairs: the shape set's pairs (Pp, 2).
@@ -284,19 +373,7 @@ def pair_distance_of(
     Returns:
         The bound [m], as :func:`pair_distance`'s.
     """
-    i, j = pairs[p, 0], pairs[p, 1]
-    if kind[i] > kind[j]:
-        i, j = j, i
-    if kind[j] == SPHERE:  # most pairs of a sphere cover: no placement formed
-        a0, a1, a2 = _centre(placement, body, i, poses)
-        b0, b1, b2 = _centre(placement, body, j, poses)
-        d0, d1, d2 = a0 - b0, a1 - b1, a2 - b2
-        d = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - size[i, 0] - size[j, 0]
-    else:
-        d = _distance_posed(
-            kind[i], kind[j], placement[i], placement[j], body[i], body[j], size[i], size[j], poses
-        )
-    return d
+    return pair_separation_of(pairs, kind, size, placement, body, p, poses)[0]
 
 
 @inlined
@@ -332,6 +409,27 @@ def world_placements(q: FloatArray, shapes: ShapeSet) -> FloatArray:
 
 
 @entry
+def separations(q: FloatArray, shapes: ShapeSet) -> FloatArray:
+    """:func:`pair_separation_of` for every pair at a configuration.
+
+    Args:
+        q: the configuration (n,) float64 [m, rad].
+        shapes: the shape set.
+
+    Returns:
+        (Pp, 4): each pair's bound [m] and unit direction (world, from its first shape to its second).
+    """
+    poses = world_placements(q, shapes)
+    out = np.empty((shapes.pairs.shape[0], 4))
+    for p in range(shapes.pairs.shape[0]):
+        d, n0, n1, n2 = pair_separation_of(
+            shapes.pairs, shapes.kind, shapes.size, shapes.placement, shapes.body, p, poses
+        )
+        out[p, 0], out[p, 1], out[p, 2], out[p, 3] = d, n0, n1, n2
+    return out
+
+
+@entry
 def distances(q: FloatArray, shapes: ShapeSet) -> FloatArray:
     """The lower bound of :func:`pair_distance` for every pair at a configuration.
 
@@ -342,8 +440,4 @@ def distances(q: FloatArray, shapes: ShapeSet) -> FloatArray:
     Returns:
         (Pp,) [m], one per pair of ``shapes.pairs``.
     """
-    poses = world_placements(q, shapes)
-    out = np.empty(shapes.pairs.shape[0])
-    for p in range(shapes.pairs.shape[0]):
-        out[p] = pair_distance(shapes, p, poses)
-    return out
+    return separations(q, shapes)[:, 0].copy()
