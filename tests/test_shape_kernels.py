@@ -102,10 +102,44 @@ def test_every_pair_of_kinds_is_a_lower_bound_close_to_coals_distance(kinds: tup
         if not collide:
             separated += 1
             assert ours <= theirs + 1e-9, (kinds, ours, theirs)
-            assert ours >= theirs - max(1e-5, 2e-3 * theirs), (kinds, ours, theirs)  # GJK stops at 0.1 %
+            assert ours >= theirs - max(1e-5, 2e-3 * theirs), (
+                kinds,
+                ours,
+                theirs,
+            )  # the search stops at 0.03 %
         else:
             overlapping += 1
     assert separated > PLACEMENTS / 10 and overlapping > PLACEMENTS / 20  # both cases were tried
+
+
+@pytest.mark.parametrize(
+    "kinds", [k for k in itertools.combinations_with_replacement(KINDS, 2) if HALFSPACE not in k]
+)
+def test_every_bound_stays_below_coals_distance_at_touching_placements(kinds: tuple[int, int]) -> None:
+    """The second shape moved along coal's closest points to within +-1 mm of contact: grazing, touching
+    and slightly overlapping, where the alternating projections and GJK meet their hardest cases."""
+    rng = np.random.default_rng(sum(kinds) * 13 + kinds[0])
+    near = 0
+    for _ in range(PLACEMENTS):
+        made = [random_shape(k, rng) for k in kinds]
+        placements = [random_placement(rng) for _ in kinds]
+        tf = [coal.Transform3s(M.rotation, M.translation) for M in placements]
+        result = coal.DistanceResult()
+        gap = coal.distance(made[0][1], tf[0], made[1][1], tf[1], coal.DistanceRequest(), result)
+        if gap <= 0:
+            continue
+        towards = result.getNearestPoint1() - result.getNearestPoint2()
+        shift = towards / np.linalg.norm(towards) * (gap - rng.uniform(-1e-3, 1e-3))
+        placements[1] = pin.SE3(placements[1].rotation, placements[1].translation + shift)
+        shapes = world_pair(kinds, [made[0][0], made[1][0]], placements)
+        ours = float(distances(np.zeros(0), shapes)[0])
+        theirs, collide = coal_answer([made[0][1], made[1][1]], placements)
+        assert ours <= max(theirs, 0.0) + 1e-9, (kinds, ours, theirs)  # overlapping: <= 0, not a depth
+        assert not collide or ours <= 0, (kinds, ours, theirs)
+        # loose by at most 0.1 mm at contact: GJK's step cap on two cylinders' rims (up to 0.06 mm seen)
+        assert collide or ours >= theirs - 1e-4, (kinds, ours, theirs)
+        near += not collide
+    assert PLACEMENTS / 4 < near < PLACEMENTS * 3 / 4  # both sides of contact were tried
 
 
 def support(kind: int, M: pin.SE3, size: np.ndarray, n: np.ndarray) -> float:

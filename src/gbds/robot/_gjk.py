@@ -2,12 +2,16 @@
 
 The shapes are the kinds of :mod:`gbds.robot._shape_kernels` other than the half-space: a sphere is its
 centre and a capsule its segment (their cores), grown by their radius, which is subtracted from the cores'
-distance at the end. GJK walks the Minkowski difference D = A - B of the cores towards the origin
-(Ericson's closest points on a segment, triangle and tetrahedron); at each step, with v the current
-closest point and w = argmin over D of x . v, the plane through w normal to v separates the origin from D
-by w . v / |v|: that separating-axis bound is a lower bound on the distance whatever GJK's progress, and
-the best one seen is returned once it is within a tolerance of |v| (an upper bound), or when the
-iterations run out (a bound still, only looser).
+distance at the end. First, alternating projections: the point of B's core closest to a point of A's and
+back, from B's centre; their distance is an upper bound, and the gap of the two cores along the line
+between them (each core's extent along a direction in closed form) a lower bound. Most pairs of boxes
+and cylinders placed close together meet the tolerance there in a few projections (a face against a
+face: two). The others go on from the last pair of points with GJK, which walks the Minkowski difference
+D = A - B of the cores towards the origin (Ericson's closest points on a segment, triangle and
+tetrahedron); at each step, with v the current closest point and w = argmin over D of x . v, the plane
+through w normal to v separates the origin from D by w . v / |v|: that separating-axis bound is a lower
+bound on the distance whatever GJK's progress, and the best one seen is returned once it is within a
+tolerance of |v| (an upper bound), or when the iterations run out (a bound still, only looser).
 """
 
 from __future__ import annotations
@@ -21,11 +25,13 @@ __all__ = ["gjk_lower_bound"]
 
 # the kinds of gbds.robot._shape_kernels (which imports this module)
 _SPHERE, _CAPSULE, _BOX = 0, 1, 2
-#: GJK stops when the upper bound |v| exceeds the lower bound by less than this, relative to the shapes'
-#: distance (the cores' less the radii) ...
-_REL_TOL = 1e-3
+#: The search stops when the upper bound exceeds the lower bound by less than this, relative to the
+#: shapes' distance (the cores' less the radii) ...
+_REL_TOL = 3e-4
 #: ... plus this [m].
-_ABS_TOL = 1e-6
+_ABS_TOL = 1e-7
+#: The most alternating projections before GJK takes over.
+_PROJECTIONS = 16
 #: The most GJK steps (a smooth cylinder converges in 10-30).
 _MAX_STEPS = 16
 #: The faces of a tetrahedron (0, 1, 2, 3) and each face's opposite vertex.
@@ -65,6 +71,76 @@ def _support(
             c2 + x * P[2, 0] + y * P[2, 1],
         )
     return c0, c1, c2
+
+
+@inlined
+def _extent(kind: int, P: FloatArray, size: FloatArray, n0: float, n1: float, n2: float) -> float:
+    """The most of n . (x - c) over a shape's core, c its placement's origin (n any length) [m] (a
+    cylinder's disc part from n's components along the disc's own axes: sqrt(|n|^2 - z^2) loses the
+    digits where n is nearly axial)."""
+    z = abs(n0 * P[0, 2] + n1 * P[1, 2] + n2 * P[2, 2])
+    if kind == _SPHERE:
+        e = 0.0
+    elif kind == _BOX:
+        e = size[2] * z
+        for k in range(2):
+            e += size[k] * abs(n0 * P[0, k] + n1 * P[1, k] + n2 * P[2, k])
+    elif kind == _CAPSULE:
+        e = size[1] * z
+    else:
+        x = n0 * P[0, 0] + n1 * P[1, 0] + n2 * P[2, 0]
+        y = n0 * P[0, 1] + n1 * P[1, 1] + n2 * P[2, 1]
+        e = size[1] * z + size[0] * math.sqrt(x * x + y * y)
+    return e
+
+
+@inlined
+def _project(
+    kind: int, P: FloatArray, size: FloatArray, x0: float, x1: float, x2: float
+) -> tuple[float, float, float]:
+    """The point of a shape's core closest to x (world) [m]."""
+    c0, c1, c2 = P[0, 3], P[1, 3], P[2, 3]
+    d0, d1, d2 = x0 - c0, x1 - c1, x2 - c2
+    if kind == _BOX:
+        for k in range(3):
+            t = min(size[k], max(-size[k], d0 * P[0, k] + d1 * P[1, k] + d2 * P[2, k]))
+            c0, c1, c2 = c0 + t * P[0, k], c1 + t * P[1, k], c2 + t * P[2, k]
+    elif kind != _SPHERE:
+        t = min(size[1], max(-size[1], d0 * P[0, 2] + d1 * P[1, 2] + d2 * P[2, 2]))
+        c0, c1, c2 = c0 + t * P[0, 2], c1 + t * P[1, 2], c2 + t * P[2, 2]
+        if kind != _CAPSULE:  # the disc: the radial part, shortened to the radius
+            x = d0 * P[0, 0] + d1 * P[1, 0] + d2 * P[2, 0]
+            y = d0 * P[0, 1] + d1 * P[1, 1] + d2 * P[2, 1]
+            radial = math.sqrt(x * x + y * y)
+            if radial > size[0]:
+                x, y = x * size[0] / radial, y * size[0] / radial
+            c0, c1, c2 = (
+                c0 + x * P[0, 0] + y * P[0, 1],
+                c1 + x * P[1, 0] + y * P[1, 1],
+                c2 + x * P[2, 0] + y * P[2, 1],
+            )
+    return c0, c1, c2
+
+
+@inlined
+def _gap(
+    ka: int,
+    A: FloatArray,
+    sa: FloatArray,
+    kb: int,
+    B: FloatArray,
+    sb: FloatArray,
+    n0: float,
+    n1: float,
+    n2: float,
+) -> tuple[float, float, float, float]:
+    """The gap of two cores along the line of n [m] (the least of m . y over B's core less the most of m . x
+    over A's, m = +-n / |n| whichever is larger) and m: a lower bound on the cores' distance whatever n."""
+    norm = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+    along = n0 * (B[0, 3] - A[0, 3]) + n1 * (B[1, 3] - A[1, 3]) + n2 * (B[2, 3] - A[2, 3])
+    sign = 1.0 if along >= 0.0 else -1.0
+    gap = (abs(along) - _extent(ka, A, sa, n0, n1, n2) - _extent(kb, B, sb, n0, n1, n2)) / norm
+    return gap, sign * n0 / norm, sign * n1 / norm, sign * n2 / norm
 
 
 @inlined
@@ -197,18 +273,29 @@ def gjk_lower_bound(
     Returns:
         (d, n0, n1, n2): the bound d [m] (<= 0 when the shapes touch or overlap) and a unit direction n
         (world, from the first shape towards the second) along which the second's points lie at least d
-        beyond the first's (the best search direction's separating plane).
+        beyond the first's (the best separating plane found).
     """
+    radii = (sa[0] if ka <= _CAPSULE else 0.0) + (sb[0] if kb <= _CAPSULE else 0.0)
+    lower, n0, n1, n2 = -math.inf, 1.0, 0.0, 0.0
+    a0, a1, a2 = A[0, 3], A[1, 3], A[2, 3]
+    b0, b1, b2 = B[0, 3], B[1, 3], B[2, 3]
+    for _ in range(_PROJECTIONS):
+        a0, a1, a2 = _project(ka, A, sa, b0, b1, b2)
+        b0, b1, b2 = _project(kb, B, sb, a0, a1, a2)
+        e0, e1, e2 = b0 - a0, b1 - a1, b2 - a2
+        upper = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+        if upper == 0.0:  # a point of A's core in B's: they overlap
+            return (min(lower, 0.0) if lower > -math.inf else 0.0) - radii, n0, n1, n2
+        gap, m0, m1, m2 = _gap(ka, A, sa, kb, B, sb, e0, e1, e2)
+        if gap > lower:
+            lower, n0, n1, n2 = gap, m0, m1, m2
+        if upper - lower <= _REL_TOL * max(upper - radii, 0.0) + _ABS_TOL:
+            return lower - radii, n0, n1, n2
     W = work[0:12].reshape((4, 3))
     scratch = work[12:27].reshape((5, 3))
     v, idx, tidx = work[27:30], work[30:33], work[33:36]  # simplex indices held as floats: one buffer
-    v[0], v[1], v[2] = A[0, 3] - B[0, 3], A[1, 3] - B[1, 3], A[2, 3] - B[2, 3]
-    if v[0] == 0.0 and v[1] == 0.0 and v[2] == 0.0:
-        v[0] = 1.0
-    radii = (sa[0] if ka <= _CAPSULE else 0.0) + (sb[0] if kb <= _CAPSULE else 0.0)
+    v[0], v[1], v[2] = a0 - b0, a1 - b1, a2 - b2  # a point of D: GJK goes on from the projections
     n = 0
-    lower = -math.inf
-    n0, n1, n2 = 1.0, 0.0, 0.0
     for _ in range(_MAX_STEPS):
         a0, a1, a2 = _support(ka, A, sa, -v[0], -v[1], -v[2])
         b0, b1, b2 = _support(kb, B, sb, v[0], v[1], v[2])
@@ -216,8 +303,7 @@ def gjk_lower_bound(
         norm = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
         gap = (w0 * v[0] + w1 * v[1] + w2 * v[2]) / norm  # A's least along v less B's most
         if gap > lower:
-            lower = gap
-            n0, n1, n2 = -v[0] / norm, -v[1] / norm, -v[2] / norm  # from A towards B
+            lower, n0, n1, n2 = gap, -v[0] / norm, -v[1] / norm, -v[2] / norm  # from A towards B
         if norm - lower <= _REL_TOL * max(norm - radii, 0.0) + _ABS_TOL:  # relative to the shapes' gap
             break
         repeated = False

@@ -303,6 +303,36 @@ def _separation_posed(
     return gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:])
 
 
+@inlined
+def _pair_separation(
+    pairs: IntArray,
+    kind: IntArray,
+    size: FloatArray,
+    placement: FloatArray,
+    body: IntArray,
+    p: int,
+    poses: FloatArray,
+) -> tuple[float, float, float, float]:
+    """:func:`pair_separation_of`'s body, inlined into it and into :func:`pair_distance_of` (one call
+    each, not two)."""
+    i, j = pairs[p, 0], pairs[p, 1]
+    flip = kind[i] > kind[j]  # the kernels take the lower kind first
+    if flip:
+        i, j = j, i
+    if kind[j] == SPHERE:  # most pairs of a sphere cover: no placement formed
+        a0, a1, a2 = _centre(placement, body, i, poses)
+        b0, b1, b2 = _centre(placement, body, j, poses)
+        e0, e1, e2 = b0 - a0, b1 - a1, b2 - a2
+        n0, n1, n2 = _unit(e0, e1, e2)
+        d = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - size[i, 0] - size[j, 0]
+    else:
+        d, n0, n1, n2 = _separation_posed(
+            kind[i], kind[j], placement[i], placement[j], body[i], body[j], size[i], size[j], poses
+        )
+    sign = -1.0 if flip else 1.0
+    return d, sign * n0, sign * n1, sign * n2
+
+
 @helper
 def pair_separation_of(
     pairs: IntArray,
@@ -331,22 +361,7 @@ def pair_separation_of(
         the pair's first shape towards its second) such that the least of n . y over the second's points
         less the most of n . x over the first's is at least d (any unit n when d <= 0).
     """
-    i, j = pairs[p, 0], pairs[p, 1]
-    flip = kind[i] > kind[j]  # the kernels take the lower kind first
-    if flip:
-        i, j = j, i
-    if kind[j] == SPHERE:  # most pairs of a sphere cover: no placement formed
-        a0, a1, a2 = _centre(placement, body, i, poses)
-        b0, b1, b2 = _centre(placement, body, j, poses)
-        e0, e1, e2 = b0 - a0, b1 - a1, b2 - a2
-        n0, n1, n2 = _unit(e0, e1, e2)
-        d = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - size[i, 0] - size[j, 0]
-    else:
-        d, n0, n1, n2 = _separation_posed(
-            kind[i], kind[j], placement[i], placement[j], body[i], body[j], size[i], size[j], poses
-        )
-    sign = -1.0 if flip else 1.0
-    return d, sign * n0, sign * n1, sign * n2
+    return _pair_separation(pairs, kind, size, placement, body, p, poses)
 
 
 @helper
@@ -373,7 +388,7 @@ def pair_distance_of(
     Returns:
         The bound [m], as :func:`pair_distance`'s.
     """
-    return pair_separation_of(pairs, kind, size, placement, body, p, poses)[0]
+    return _pair_separation(pairs, kind, size, placement, body, p, poses)[0]
 
 
 @inlined
