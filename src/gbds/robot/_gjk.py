@@ -58,19 +58,24 @@ def _support(
     c0, c1, c2 = c0 + h * P[0, 2], c1 + h * P[1, 2], c2 + h * P[2, 2]
     if kind == _CAPSULE:
         return c0, c1, c2
-    # the rim point from d's components along the disc's own axes: d minus its axial part would keep an
-    # axial rounding residue that, normalised when d is nearly axial, moves the point off the rim
+    return _disc(P, size[0], d0, d1, d2, c0, c1, c2, True)
+
+
+@inlined
+def _disc(
+    P: FloatArray, r: float, d0: float, d1: float, d2: float, c0: float, c1: float, c2: float, rim: bool
+) -> tuple[float, float, float]:
+    """c plus d's part in the plane of P's x and y axes, taken to length r (rim) or shortened to it.
+
+    The part is formed from d's components along the disc's own axes: d minus its axial part would keep an
+    axial rounding residue that, normalised when d is nearly axial, moves the point off the rim.
+    """
     x = d0 * P[0, 0] + d1 * P[1, 0] + d2 * P[2, 0]
     y = d0 * P[0, 1] + d1 * P[1, 1] + d2 * P[2, 1]
     norm = math.sqrt(x * x + y * y)
-    if norm > 0.0:
-        x, y = size[0] * x / norm, size[0] * y / norm
-        c0, c1, c2 = (
-            c0 + x * P[0, 0] + y * P[0, 1],
-            c1 + x * P[1, 0] + y * P[1, 1],
-            c2 + x * P[2, 0] + y * P[2, 1],
-        )
-    return c0, c1, c2
+    if norm > r or (rim and norm > 0.0):
+        x, y = r * x / norm, r * y / norm
+    return c0 + x * P[0, 0] + y * P[0, 1], c1 + x * P[1, 0] + y * P[1, 1], c2 + x * P[2, 0] + y * P[2, 1]
 
 
 @inlined
@@ -109,16 +114,7 @@ def _project(
         t = min(size[1], max(-size[1], d0 * P[0, 2] + d1 * P[1, 2] + d2 * P[2, 2]))
         c0, c1, c2 = c0 + t * P[0, 2], c1 + t * P[1, 2], c2 + t * P[2, 2]
         if kind != _CAPSULE:  # the disc: the radial part, shortened to the radius
-            x = d0 * P[0, 0] + d1 * P[1, 0] + d2 * P[2, 0]
-            y = d0 * P[0, 1] + d1 * P[1, 1] + d2 * P[2, 1]
-            radial = math.sqrt(x * x + y * y)
-            if radial > size[0]:
-                x, y = x * size[0] / radial, y * size[0] / radial
-            c0, c1, c2 = (
-                c0 + x * P[0, 0] + y * P[0, 1],
-                c1 + x * P[1, 0] + y * P[1, 1],
-                c2 + x * P[2, 0] + y * P[2, 1],
-            )
+            c0, c1, c2 = _disc(P, size[0], d0, d1, d2, c0, c1, c2, False)
     return c0, c1, c2
 
 

@@ -377,13 +377,7 @@ def pair_distance_of(
     """:func:`pair_separation_of`'s bound alone.
 
     Args:
-        pairs: the shape set's pairs (Pp, 2).
-        kind: its shapes' kinds (S,).
-        size: their dimensions (S, 3) [m].
-        placement: their placements on their bodies (S, 3, 4) [m].
-        body: their bodies (S,) (-1: the world).
-        p: the pair's index.
-        poses: the bodies' world placements (B, 3, 4) [m].
+        pairs, kind, size, placement, body, p, poses: as :func:`pair_separation_of`'s.
 
     Returns:
         The bound [m], as :func:`pair_distance`'s.
@@ -449,8 +443,7 @@ def distances(q: FloatArray, shapes: ShapeSet) -> FloatArray:
     """The lower bound of :func:`pair_distance` for every pair at a configuration.
 
     Args:
-        q: the configuration (n,) float64 [m, rad].
-        shapes: the shape set.
+        q, shapes: as :func:`separations`'s.
 
     Returns:
         (Pp,) [m], one per pair of ``shapes.pairs``.
