@@ -18,6 +18,7 @@ from gbds.robot._shape_kernels import (
     SPHERE,
     ShapeSet,
     distances,
+    separations,
     world_placements,
 )
 from gbds.robot.collision_matrix import REASONS, CollisionMatrix, build_matrix
@@ -101,10 +102,85 @@ def test_every_pair_of_kinds_is_a_lower_bound_close_to_coals_distance(kinds: tup
         if not collide:
             separated += 1
             assert ours <= theirs + 1e-9, (kinds, ours, theirs)
-            assert ours >= theirs - max(1e-5, 2e-3 * theirs), (kinds, ours, theirs)  # GJK stops at 0.1 %
+            assert ours >= theirs - max(1e-5, 2e-3 * theirs), (
+                kinds,
+                ours,
+                theirs,
+            )  # the search stops at 0.03 %
         else:
             overlapping += 1
     assert separated > PLACEMENTS / 10 and overlapping > PLACEMENTS / 20  # both cases were tried
+
+
+@pytest.mark.parametrize(
+    "kinds", [k for k in itertools.combinations_with_replacement(KINDS, 2) if HALFSPACE not in k]
+)
+def test_every_bound_stays_below_coals_distance_at_touching_placements(kinds: tuple[int, int]) -> None:
+    """The second shape moved along coal's closest points to within +-1 mm of contact: grazing, touching
+    and slightly overlapping, where the alternating projections and GJK meet their hardest cases."""
+    rng = np.random.default_rng(sum(kinds) * 13 + kinds[0])
+    near = 0
+    for _ in range(PLACEMENTS):
+        made = [random_shape(k, rng) for k in kinds]
+        placements = [random_placement(rng) for _ in kinds]
+        tf = [coal.Transform3s(M.rotation, M.translation) for M in placements]
+        result = coal.DistanceResult()
+        gap = coal.distance(made[0][1], tf[0], made[1][1], tf[1], coal.DistanceRequest(), result)
+        if gap <= 0:
+            continue
+        towards = result.getNearestPoint1() - result.getNearestPoint2()
+        shift = towards / np.linalg.norm(towards) * (gap - rng.uniform(-1e-3, 1e-3))
+        placements[1] = pin.SE3(placements[1].rotation, placements[1].translation + shift)
+        shapes = world_pair(kinds, [made[0][0], made[1][0]], placements)
+        ours = float(distances(np.zeros(0), shapes)[0])
+        theirs, collide = coal_answer([made[0][1], made[1][1]], placements)
+        assert ours <= max(theirs, 0.0) + 1e-9, (kinds, ours, theirs)  # overlapping: <= 0, not a depth
+        assert not collide or ours <= 0, (kinds, ours, theirs)
+        # loose by at most 0.1 mm at contact: GJK's step cap on two cylinders' rims (up to 0.06 mm seen)
+        assert collide or ours >= theirs - 1e-4, (kinds, ours, theirs)
+        near += not collide
+    assert PLACEMENTS / 4 < near < PLACEMENTS * 3 / 4  # both sides of contact were tried
+
+
+def support(kind: int, M: pin.SE3, size: np.ndarray, n: np.ndarray) -> float:
+    """The most of n . x over a placed shape's points [m] (a half-space: finite only along its normal)."""
+    centre, z = float(n @ M.translation), float(n @ M.rotation[:, 2])
+    if kind == SPHERE:
+        return centre + size[0]
+    if kind == CAPSULE:
+        return centre + size[1] * abs(z) + size[0]
+    if kind == BOX:
+        return centre + float(np.abs(n @ M.rotation) @ size)
+    if kind == CYLINDER:  # the disc's part from n's components along its own axes: sqrt(1 - z^2) is
+        # ill-conditioned where n is nearly axial (a 1e-16 residue in z is 1e-8 in the root)
+        return centre + size[1] * abs(z) + size[0] * float(np.hypot(*(n @ M.rotation[:, :2])))
+    return centre if np.allclose(n, M.rotation[:, 2], atol=1e-12) else np.inf
+
+
+@pytest.mark.parametrize(
+    "kinds", [k for k in itertools.combinations_with_replacement(KINDS, 2) if k != (HALFSPACE, HALFSPACE)]
+)
+def test_every_bound_is_a_gap_along_its_direction(kinds: tuple[int, int]) -> None:
+    rng = np.random.default_rng(sum(kinds) * 11 + kinds[1])
+    apart = 0
+    for trial in range(PLACEMENTS):
+        order = (1, 0) if trial % 2 else (0, 1)  # both orders of the pair
+        ordered = tuple(kinds[i] for i in order)
+        sizes = [random_shape(k, rng)[0] for k in ordered]
+        placements = [random_placement(rng) for _ in ordered]
+        shapes = world_pair(ordered, sizes, placements)
+        d, *direction = separations(np.zeros(0), shapes)[0]
+        n = np.array(direction)
+        assert d == distances(np.zeros(0), shapes)[0]
+        assert np.linalg.norm(n) == pytest.approx(1.0, abs=1e-12)
+        if d <= 0:
+            continue
+        apart += 1
+        gap = -support(ordered[1], placements[1], sizes[1], -n) - support(
+            ordered[0], placements[0], sizes[0], n
+        )
+        assert gap >= d - 1e-12, (ordered, d, gap)
+    assert apart > PLACEMENTS / 10
 
 
 def test_a_sphere_over_a_half_space_is_its_height_minus_its_radius() -> None:
