@@ -45,6 +45,8 @@ class Advance(NamedTuple):
             that body -1 reads it.
         pair_bound: scratch: each pair's bound at its group's last evaluation, in ``group_pairs``' order
             (Pp,) [m].
+        pair_own: scratch: 1 where that bound is the shapes' own, 0 where it is their bounding spheres'
+            (Pp,) int64.
         every: each group's index (G,) int64.
         todo: scratch: the groups a check evaluates (G,) int64.
         near: scratch: whether each group's bounding spheres were within
@@ -53,6 +55,7 @@ class Advance(NamedTuple):
         rate: scratch: each group's closing bound per unit of s (G,) [m].
         accel: scratch: each group's bound on the change of its twist bound per unit of s (G,) [m].
         expiry: scratch: where each group's certificate ends (G,).
+        halfway: scratch: its middle (inf where it ends past the segment's end) (G,).
         floor: scratch: the clearance each group may not go below at its next check (G,) [m].
         memo_q: the posture last evaluated whole (n,) [m, rad].
         memo_d: its groups' clearances (G,) [m].
@@ -81,12 +84,14 @@ class Advance(NamedTuple):
     stop: FloatArray
     poses: FloatArray
     pair_bound: FloatArray
+    pair_own: IntArray
     every: IntArray
     todo: IntArray
     near: IntArray
     rate: FloatArray
     accel: FloatArray
     expiry: FloatArray
+    halfway: FloatArray
     floor: FloatArray
     memo_q: FloatArray
     memo_d: FloatArray
@@ -228,12 +233,14 @@ def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance
         stop=np.array([stop]),
         poses=np.concatenate([np.zeros((len(shapes.parent), 3, 4)), np.eye(3, 4)[None]]),
         pair_bound=np.zeros(len(group_pairs)),
+        pair_own=np.zeros(len(group_pairs), dtype=np.int64),
         every=np.arange(G, dtype=np.int64),
         todo=np.zeros(G, dtype=np.int64),
         near=np.zeros(G, dtype=np.int64),
         rate=np.zeros(G),
         accel=np.zeros(G),
         expiry=np.zeros(G),
+        halfway=np.zeros(G),
         floor=np.zeros(G),
         memo_q=np.zeros(n),
         memo_d=np.zeros(G),

@@ -98,6 +98,7 @@ def _pairs_least(
     i0: int,
     i1: int,
     bound: FloatArray,
+    own: IntArray,
     exact: IntArray,
     radius: FloatArray,
     poses: FloatArray,
@@ -107,8 +108,8 @@ def _pairs_least(
     shapes: ShapeSet,
 ) -> float:
     """The least bound of a near group's pairs (entries i0 to i1 of ``group_pairs``; each pair's into
-    ``bound``): each pair's bounding spheres (a sphere's is itself), then the others' own bounds where
-    they could lower the least (pair_distance costs a hundred times a sphere distance). A call of its
+    ``bound``, and into ``own`` whether it is the shapes' own): each pair's bounding spheres (a sphere's
+    is itself), then the others' own bounds where they could lower the least (pair_distance costs a hundred times a sphere distance). A call of its
     own, on the arrays it reads: inlined, or on the whole tuple, it would cost every group's clearance
     numba's reference counts."""
     least = np.inf
@@ -125,6 +126,7 @@ def _pairs_least(
         e0, e1, e2 = u0 - v0, u1 - v1, u2 - v2
         d = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - radius[i, 0] - radius[i, 1]
         bound[i] = d
+        own[i] = 0
         if exact[i] == 1:
             least = min(least, d)
     for i in range(i0, i1):
@@ -132,6 +134,7 @@ def _pairs_least(
             break
         if bound[i] < least and exact[i] == 0:
             d = pair_distance_of(pairs, kind, size, placement, owner, index[i], poses)
+            own[i] = 1 if d > bound[i] else 0
             bound[i] = max(bound[i], d)
             least = min(least, bound[i])
     return least
@@ -162,14 +165,14 @@ def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
         d = _spheres(g, k)
         memo[k] = d
         near[k] = d < SPHERE_TRUST
-    bound, exact, radius, poses = g.pair_bound, g.member_spheres, g.member_bound, g.poses
+    bound, own, exact, radius, poses = g.pair_bound, g.pair_own, g.member_spheres, g.member_bound, g.poses
     body, origin, index, shapes = g.member_body, g.member_origin, g.group_pairs, g.shapes
     least = np.inf
     for t in range(m):
         k = todo[t]
         if near[k] == 1:
             pairs = _pairs_least(
-                start[k], start[k + 1], bound, exact, radius, poses, body, origin, index, shapes
+                start[k], start[k + 1], bound, own, exact, radius, poses, body, origin, index, shapes
             )
             memo[k] = max(memo[k], pairs)
         least = min(least, memo[k])
@@ -302,10 +305,61 @@ def _point_reach(
 
 
 @inlined
-def _within(room: float, twist: float, accel: float) -> float:
-    """The longest t [unit s] with twist t + accel t^2 / 2 <= room."""
-    root = twist + np.sqrt(twist * twist + 2.0 * accel * room)
-    return 2.0 * room / root if root > 0.0 else np.inf
+def _within(room: float, closing: float, accel: float) -> float:
+    """The longest t [unit s] with closing t + accel t^2 / 2 <= room: how long a gap of ``room`` above a
+    floor lasts when it shrinks at ``closing`` (< 0: it grows) with a change of at most ``accel``; 0 for
+    room <= 0."""
+    root = np.sqrt(closing * closing + 2.0 * accel * max(room, 0.0))
+    grows = (root - closing) / accel if accel > 0.0 else np.inf
+    t = 2.0 * room / (closing + root) if closing > 0.0 else grows
+    return t if room > 0.0 else 0.0
+
+
+@inlined
+def _turned(cross: float, rho: float) -> float:
+    """How far a body turning at |n x w| = cross moves its shape's support point along n, the shape within
+    rho of its reference point (0 for a body that does not turn, whatever rho: a half-space's is inf)."""
+    return cross * rho if cross > 0.0 else 0.0
+
+
+@inlined
+def _closing(
+    a: tuple[float, float, float, float, float, float, float, float, float],
+    b: tuple[float, float, float, float, float, float, float, float, float],
+    x: tuple[float, float, float],
+    y: tuple[float, float, float],
+    n: tuple[float, float, float],
+    rho_a: float,
+    rho_b: float,
+) -> float:
+    """How fast the gap along n (held fixed in the common ancestor's frame) between a shape about x on side
+    a and one about y on side b can shrink per unit of s at the check: n.(v_a(x) - v_b(y)) + |n x w_a|
+    rho_a + |n x w_b| rho_b, from the sides' :func:`_side_motion` (see the module)."""
+    a0, a1, a2, av0, av1, av2, aw0, aw1, aw2 = a
+    b0, b1, b2, bv0, bv1, bv2, bw0, bw1, bw2 = b
+    n0, n1, n2 = n
+    r0, r1, r2 = x[0] - a0, x[1] - a1, x[2] - a2
+    s0, s1, s2 = y[0] - b0, y[1] - b1, y[2] - b2
+    u0 = av0 + aw1 * r2 - aw2 * r1 - (bv0 + bw1 * s2 - bw2 * s1)
+    u1 = av1 + aw2 * r0 - aw0 * r2 - (bv1 + bw2 * s0 - bw0 * s2)
+    u2 = av2 + aw0 * r1 - aw1 * r0 - (bv2 + bw0 * s1 - bw1 * s0)
+    c0, c1, c2 = n1 * aw2 - n2 * aw1, n2 * aw0 - n0 * aw2, n0 * aw1 - n1 * aw0
+    e0, e1, e2 = n1 * bw2 - n2 * bw1, n2 * bw0 - n0 * bw2, n0 * bw1 - n1 * bw0
+    turning = _turned(np.sqrt(c0 * c0 + c1 * c1 + c2 * c2), rho_a)
+    turning += _turned(np.sqrt(e0 * e0 + e1 * e1 + e2 * e2), rho_b)
+    return n0 * u0 + n1 * u1 + n2 * u2 + turning
+
+
+@inlined
+def _line(
+    x: tuple[float, float, float], y: tuple[float, float, float]
+) -> tuple[float, float, float, float]:
+    """The distance from x to y [m] and the unit direction from x towards y (any unit vector when they
+    coincide)."""
+    e0, e1, e2 = y[0] - x[0], y[1] - x[1], y[2] - x[2]
+    length = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    scale = 1.0 / length if length > 0.0 else 0.0
+    return length, e0 * scale, e1 * scale, (e2 * scale if length > 0.0 else 1.0)
 
 
 @helper
@@ -317,22 +371,28 @@ def _pairs_certificate(
     low: float,
     accel: float,
     bound: FloatArray,
+    own: IntArray,
     radius: FloatArray,
     poses: FloatArray,
     body: IntArray,
     origin: FloatArray,
 ) -> float:
-    """How far along s a near group's pairs (entries i0 to i1) cannot fall to ``low`` [unit s], by each
-    pair's bound and the twist at its shapes (the side's change bound serves every point of the side)."""
+    """How far along s a near group's pairs (entries i0 to i1) cannot fall to ``low`` [unit s]: each
+    pair's bound along the line between its shapes' bounding spheres, which are spheres (no turn term),
+    or, where the bound is the shapes' own (``own``), by the twist at its shapes (the side's change bound
+    serves every point of the side)."""
     a0, a1, a2, av0, av1, av2, aw0, aw1, aw2 = a
     b0, b1, b2, bv0, bv1, bv2, bw0, bw1, bw2 = b
     t = np.inf
     for i in range(i0, i1):
         u = _member(poses, body, origin, i, 0)
         v = _member(poses, body, origin, i, 1)
+        _, n0, n1, n2 = _line(u, v)
+        closing = _closing(a, b, u, v, (n0, n1, n2), 0.0, 0.0)
         twist = _point_reach(a0, a1, a2, av0, av1, av2, aw0, aw1, aw2, u, radius[i, 0])
         twist += _point_reach(b0, b1, b2, bv0, bv1, bv2, bw0, bw1, bw2, v, radius[i, 1])
-        t = min(t, _within(bound[i] - low, twist, accel))
+        closing = twist if own[i] == 1 else closing
+        t = min(t, _within(bound[i] - low, closing, accel))
     return t
 
 
@@ -398,11 +458,12 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
     """Groups todo[:m] checked at s, their clearances in ``memo_d`` (the bodies placed there): the first
     outcome that is not a pass, else a pass. Each group that passes gets its next floor and certificate,
     up to where its clearance may have fallen to half its floor by either closing bound: d - r t (the
-    rate) or d - R t - M t^2 / 2 (the twist R here, by its spheres and, when near, by each pair; M its
-    change)."""
+    rate) or the gap along the line between its bounding spheres, d - c t - M t^2 / 2 (c its closing
+    speed along that line here, M the twist's change), and, when near, each pair's (see the module)."""
     memo, floor, expiry, rate, accel, near = g.memo_d, g.floor, g.expiry, g.rate, g.accel, g.near
-    start, side, stop = g.group_start, g.side_radius, g.stop[0]
-    bound, radius, poses, body, origin = g.pair_bound, g.member_bound, g.poses, g.member_body, g.member_origin
+    halfway, start, side, stop = g.halfway, g.group_start, g.side_radius, g.stop[0]
+    bound, own, radius, poses = g.pair_bound, g.pair_own, g.member_bound, g.poses
+    body, origin = g.member_body, g.member_origin
     for t in range(m):
         k = todo[t]
         d = memo[k]
@@ -414,14 +475,18 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
         r = rate[k]
         certified = (d - 0.5 * f) / r if r > 0.0 else np.inf
         a, b = _motions(g, k)
-        twist = _sphere_reach(a, side[k, 0]) + _sphere_reach(b, side[k, 1])
-        certified = max(certified, _within(d - 0.5 * f, twist, accel[k]))
+        length, n0, n1, n2 = _line((a[0], a[1], a[2]), (b[0], b[1], b[2]))
+        gap = length - side[k, 0] - side[k, 1]  # the bounding spheres' distance, <= d
+        closing = _closing(a, b, (a[0], a[1], a[2]), (b[0], b[1], b[2]), (n0, n1, n2), 0.0, 0.0)
+        certified = max(certified, _within(gap - 0.5 * f, closing, accel[k]))
         if near[k] == 1:
             pairs = _pairs_certificate(
-                start[k], start[k + 1], a, b, 0.5 * f, accel[k], bound, radius, poses, body, origin
+                start[k], start[k + 1], a, b, 0.5 * f, accel[k], bound, own, radius, poses, body, origin
             )
             certified = max(certified, pairs)
         expiry[k] = s + certified
+        # renewed at a check past its certificate's middle: the groups' checks fall together
+        halfway[k] = s + 0.5 * certified if s + certified < 1.0 else np.inf
     return _PASS
 
 
@@ -452,7 +517,7 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         bound <= 0) is cut at 0.
     """
     n, G = q_from.shape[0], g.rate.shape[0]
-    dq, todo, expiry = g.step, g.todo, g.expiry
+    dq, todo, expiry, halfway = g.step, g.todo, g.expiry, g.halfway
     for j in range(n):
         dq[j] = q_to[j] - q_from[j]
     _rates(g, dq)
@@ -475,9 +540,9 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
             q[j] = q_to[j] if end else q_from[j] + nxt * dq[j]
         body_placements(q, g.shapes, g.poses)
         m = 0
-        for k in range(G):  # the groups whose certificates end here
+        for k in range(G):  # the groups whose certificates end here or are past their middle
             todo[m] = k
-            m += 1 if end or expiry[k] <= nxt else 0
+            m += 1 if end or halfway[k] <= nxt else 0
         _evaluate(g, todo, m)
         # at the end no certificate is needed: the next segment renews them all for its own motion
         outcome = _verdict(g) if end else _certify(g, todo, m, nxt)
