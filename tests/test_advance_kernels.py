@@ -98,9 +98,10 @@ def test_a_pair_closer_than_the_stop_may_move_apart_but_not_closer() -> None:
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_the_closing_bound_holds_along_random_segments(seed: int) -> None:
-    """The certificates' premise: no pair's clearance falls faster than its rate, nor than the twist at the
-    start plus its change times s (sphere distances are exact, so their change is the shapes' closing
-    speed), on a chain with a prismatic joint between two revolute ones."""
+    """The certificates' premise: no pair's clearance falls faster than its rate, and each pair's distance
+    stays above the gap d - c s - M s^2 / 2 along the direction between its group's bounding spheres, and
+    along its own, held in the common ancestor's frame (sphere distances are exact), on a chain with a
+    prismatic joint between two revolute ones."""
     shapes = ShapeSet(
         parent=np.array([-1, 0, 1]),
         joint_kind=np.array([JOINT_REVOLUTE, JOINT_PRISMATIC, JOINT_REVOLUTE]),
@@ -126,20 +127,24 @@ def test_the_closing_bound_holds_along_random_segments(seed: int) -> None:
     g = advance_arrays(shapes, travel, STOP)
     rng = np.random.default_rng(seed)
     s = np.linspace(0.0, 1.0, 2001)
+    apart = False
     for _ in range(20):
         q_from = rng.uniform([-3, -0.3, -3], [3, 0.3, 3])
         q_to = rng.uniform([-3, -0.3, -3], [3, 0.3, 3])
         dq = q_to - q_from
-        rate, twist, change = segment_rates(g, q_from, q_to)
+        rate, gap, closing, change, own, along = segment_rates(g, q_from, q_to)
         d = np.array([distances(q_from + t * dq, shapes) for t in s])
         local = np.abs(np.diff(d, axis=0)) / (s[1] - s[0])  # (steps, pairs)
         speed = local.max(axis=0)
-        assert (twist < rate).any()  # the twist is the tighter bound somewhere
         for k in range(len(rate)):  # each group's pairs close no faster than the group's bounds
             members = g.group_pairs[g.group_start[k] : g.group_start[k + 1]]
             assert (speed[members] <= rate[k] * (1 + 1e-9) + 1e-12).all()
-            grown = twist[k] + change[k] * s[1:, None]
-            assert (local[:, members] <= grown * (1 + 1e-9) + 1e-12).all()
+            # the gap along the spheres' line held in the common ancestor: below each pair's distance
+            held = gap[k] - closing[k] * s - change[k] * s**2 / 2
+            assert (d[:, members] >= held[:, None] - 1e-12).all()
+            held = own[g.group_start[k] : g.group_start[k + 1]] - np.outer(s, along[g.group_start[k] : g.group_start[k + 1]])
+            assert (d[:, members] >= held - change[k] * s[:, None] ** 2 / 2 - 1e-12).all()
+            apart |= closing[k] < 0.0
         clear = np.array([group_clearances(g, q_from + t * dq) for t in s[::50]])
         for k in range(len(rate)):  # a group's clearance bounds its pairs' distances from below
             members = g.group_pairs[g.group_start[k] : g.group_start[k + 1]]
@@ -149,6 +154,7 @@ def test_the_closing_bound_holds_along_random_segments(seed: int) -> None:
         if distances(q_from, shapes).min() > 0.0:
             reached = s <= fraction
             assert d[reached].min() > 0.0  # free along the way, at this resolution too
+    assert apart  # the bound along the line is negative somewhere: moving apart
 
 
 def test_the_answers_do_not_depend_on_the_calls_before() -> None:

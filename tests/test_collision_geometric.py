@@ -12,6 +12,8 @@ import numpy as np
 import pytest
 
 from gbds import RunConfig, load_robot
+from gbds.robot._advance_kernels import segment_rates
+from gbds.robot._shape_kernels import distances
 from gbds.robot.collision import KernelChecker
 from gbds.robot.collision_coal import CoalBackend
 from gbds.robot.collision_geometric import DEFAULT_STOP, GeometricBackend
@@ -76,6 +78,31 @@ def test_it_never_passes_a_segment_the_exact_sweep_finds_in_collision(pair: tupl
         # the judge: coal on the URDF's geometry, every 2 mrad along the path actually taken
         assert not coal.last_free(q_from, q_plus, step=FINE)[2]
     assert 0 < cut < len(starts)  # both kinds of segment were checked
+
+
+def test_each_pairs_gap_along_its_direction_bounds_its_distance_along_a_segment(pair: tuple[Any, ...]) -> None:
+    """The closing bound along a pair's separating direction (module docstring of _advance_kernels): the
+    pair's own bound d, its closing speed c along the direction it is a gap along, held in the common
+    ancestor's frame, and the change bound M give d - c s - M s^2 / 2 <= its distance along the segment
+    while that is positive (boxes, cylinders and the floor turn their support points: the |n x w| rho terms). The judge
+    is the pairs' distance bounds on a fine grid, within their 0.1 % of the distance."""
+    robot, _, geometric = pair
+    g = geometric.arrays
+    rng = np.random.default_rng(4)
+    Q = robot.sample(120, rng=5)
+    s = np.linspace(0.0, 1.0, 201)
+    apart = informative = 0
+    for q_from, q_to in zip(Q[:60], Q[60:], strict=True):
+        q_to = q_from + rng.uniform(0.1, 0.5) * (q_to - q_from)
+        _, _, _, change, own, along = segment_rates(g, q_from, q_to)
+        M = np.repeat(change, np.diff(g.group_start))
+        d = np.array([distances(q_from + t * (q_to - q_from), g.shapes) for t in s])[:, g.group_pairs]
+        held = own - np.outer(s, along) - np.outer(s**2 / 2, M)
+        wrong = (held > 0.0) & (held > d + 2e-3 * np.abs(d) + 1e-9)  # a certificate ends where held <= 0
+        assert not wrong.any(), np.argwhere(wrong)[:5]
+        apart += int((along < 0.0).sum())
+        informative += int(((held[20] > 0.0) & (own < 0.05)).sum())  # near pairs still certified at s = 0.1
+    assert apart > 0 and informative > 0
 
 
 def test_its_checks_are_what_it_records_and_names() -> None:

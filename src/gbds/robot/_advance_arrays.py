@@ -29,24 +29,30 @@ class Advance(NamedTuple):
         member_origin: their placements' origins in their bodies' frames (Pp, 2, 3) [m].
         member_bound: their bounding radii about those origins (Pp, 2) [m] (inf: a half-space).
         member_spheres: 1 where both are spheres (their bounding spheres are the shapes) (Pp,) int64.
+        member_rho: how far a shape's support point along a fixed direction can move as its body turns,
+            per unit turn: its bounding radius, 0 for a sphere (its support point turns with its centre)
+            and for a world shape (it does not turn) (Pp, 2) [m].
         side_body: each group side's body (G, 2) int64 (-1: the world).
         side_centre: its bounding sphere's centre in its body's frame (the world's) (G, 2, 3) [m].
         side_radius: its radius (G, 2) [m] (inf: a half-space).
         chain_joint: for each side (row 2 g + k), the configuration index of each moving joint from its
             body up to the root (2G, D) int64, -1 after the last.
         chain_lever: each such joint's lever for the side's sphere (2G, D) [m] (1 for a prismatic joint).
-        chain_body: each such joint's body (2G, D) int64 (its world placement gives the joint's origin).
-        chain_axis: each such joint's axis in its body's frame (2G, D, 3).
-        chain_prismatic: 1 where it is prismatic (2G, D) int64.
         cut: for each group and side, how many entries of the side's chain lie below the two bodies'
             common ancestor (G, 2) int64.
+        ancestor: each group's two bodies' common ancestor (G,) int64 (-1: the world).
         stop: the stop clearance (1,) [m].
         poses: scratch: the bodies' placements (B + 1, 3, 4), the last the world's: the identity, so
             that body -1 reads it.
+        twists: scratch: each body's twist at the placed posture per unit of s along the segment, in the
+            world: the velocity of the point at the world's origin and the turn rate (B + 1, 6), the last
+            the world's (zero), so that body -1 reads it.
         pair_bound: scratch: each pair's bound at its group's last evaluation, in ``group_pairs``' order
             (Pp,) [m].
         pair_own: scratch: 1 where that bound is the shapes' own, 0 where it is their bounding spheres'
             (Pp,) int64.
+        pair_normal: scratch: where it is the shapes' own, the unit direction from the first shape to the
+            second that it is a gap along (Pp, 3).
         every: each group's index (G,) int64.
         todo: scratch: the groups a check evaluates (G,) int64.
         near: scratch: whether each group's bounding spheres were within
@@ -72,19 +78,20 @@ class Advance(NamedTuple):
     member_origin: FloatArray
     member_bound: FloatArray
     member_spheres: IntArray
+    member_rho: FloatArray
     side_body: IntArray
     side_centre: FloatArray
     side_radius: FloatArray
     chain_joint: IntArray
     chain_lever: FloatArray
-    chain_body: IntArray
-    chain_axis: FloatArray
-    chain_prismatic: IntArray
     cut: IntArray
+    ancestor: IntArray
     stop: FloatArray
     poses: FloatArray
+    twists: FloatArray
     pair_bound: FloatArray
     pair_own: IntArray
+    pair_normal: FloatArray
     every: IntArray
     todo: IntArray
     near: IntArray
@@ -148,10 +155,10 @@ def levers(
             else 0: a prismatic joint between a revolute one and a shape lengthens the lever.
 
     Returns:
-        (chain_joint (2G, D), chain_lever (2G, D) [m], chain_body (2G, D), cut (G, 2)), as
-        :class:`Advance` names them.
+        (chain_joint (2G, D), chain_lever (2G, D) [m], cut (G, 2), ancestor (G,)), as :class:`Advance`
+        names them.
     """
-    chains: list[list[tuple[int, float, int]]] = []
+    chains: list[list[tuple[int, float]]] = []
     paths: list[list[int]] = []
     for b0, reach in zip(side_body.ravel(), side_reach.ravel(), strict=True):
         chain, path, b = [], [], int(b0)
@@ -160,7 +167,7 @@ def levers(
             j = int(shapes.joint_q[b])
             prismatic = shapes.joint_kind[b] == JOINT_PRISMATIC
             if j >= 0:
-                chain.append((j, axis if prismatic else axis * reach, b))
+                chain.append((j, axis if prismatic else axis * reach))
                 path.append(b)
             reach += float(np.linalg.norm(shapes.joint_placement[b][:, 3]))
             reach += travel[j] * axis if j >= 0 and prismatic else 0.0
@@ -170,18 +177,18 @@ def levers(
     depth = max([len(c) for c in chains] + [1])
     chain_joint = np.full((len(chains), depth), -1, dtype=np.int64)
     chain_lever = np.zeros((len(chains), depth))
-    chain_body = np.full((len(chains), depth), -1, dtype=np.int64)
     for row, chain in enumerate(chains):
-        for k, (j, lever, b) in enumerate(chain):
-            chain_joint[row, k], chain_lever[row, k], chain_body[row, k] = j, lever, b
+        for k, (j, lever) in enumerate(chain):
+            chain_joint[row, k], chain_lever[row, k] = j, lever
     cut = np.zeros(side_body.shape, dtype=np.int64)
+    ancestor = np.full(len(side_body), -1, dtype=np.int64)
     for g in range(len(side_body)):
         above = [_ancestors(shapes, int(b)) for b in side_body[g]]
-        common = next((c for c in above[0] if c in above[1]), -1)
+        ancestor[g] = next((c for c in above[0] if c in above[1]), -1)
         for k in range(2):
             path = paths[2 * g + k]  # the moving bodies below the common ancestor: the chain's first entries
-            cut[g, k] = path.index(common) if common in path else len(path)
-    return chain_joint, chain_lever, chain_body, cut
+            cut[g, k] = path.index(ancestor[g]) if ancestor[g] in path else len(path)
+    return chain_joint, chain_lever, cut, ancestor
 
 
 def _ancestors(shapes: ShapeSet, b: int) -> list[int]:
@@ -206,12 +213,11 @@ def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance
     """
     group_pairs, group_start, side_body, side_centre, side_radius = groups(shapes)
     reach = np.linalg.norm(side_centre, axis=2) + side_radius
-    chain_joint, chain_lever, chain_body, cut = levers(shapes, side_body, reach, travel)
+    chain_joint, chain_lever, cut, ancestor = levers(shapes, side_body, reach, travel)
     n, G = len(travel), len(side_body)
     # the members' and the chains' arrays flat: in numba each access to a field of the nested shape set
     # counts a reference to every one of its arrays
     member = shapes.pairs[group_pairs]
-    joint = np.maximum(chain_body, 0)
     return Advance(
         shapes=shapes,
         group_pairs=group_pairs,
@@ -221,19 +227,20 @@ def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance
         member_origin=np.ascontiguousarray(shapes.placement[member][..., 3]),
         member_bound=shapes.bound[member],
         member_spheres=((shapes.kind[member] == SPHERE).all(axis=1)).astype(np.int64),
+        member_rho=np.where((shapes.kind[member] == SPHERE) | (shapes.body[member] < 0), 0.0, shapes.bound[member]),
         side_body=side_body,
         side_centre=side_centre,
         side_radius=side_radius,
         chain_joint=chain_joint,
         chain_lever=chain_lever,
-        chain_body=chain_body,
-        chain_axis=np.where((chain_body >= 0)[..., None], shapes.joint_axis[joint], 0.0),
-        chain_prismatic=((chain_body >= 0) & (shapes.joint_kind[joint] == JOINT_PRISMATIC)).astype(np.int64),
         cut=cut,
+        ancestor=ancestor,
         stop=np.array([stop]),
         poses=np.concatenate([np.zeros((len(shapes.parent), 3, 4)), np.eye(3, 4)[None]]),
+        twists=np.zeros((len(shapes.parent) + 1, 6)),
         pair_bound=np.zeros(len(group_pairs)),
         pair_own=np.zeros(len(group_pairs), dtype=np.int64),
+        pair_normal=np.zeros((len(group_pairs), 3)),
         every=np.arange(G, dtype=np.int64),
         todo=np.zeros(G, dtype=np.int64),
         near=np.zeros(G, dtype=np.int64),

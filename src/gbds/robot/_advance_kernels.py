@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray, IntArray
 from gbds.robot._advance_arrays import Advance
-from gbds.robot._shape_kernels import ShapeSet, body_placements, pair_distance_of
+from gbds.robot._shape_kernels import JOINT_REVOLUTE, ShapeSet, body_placements, pair_separation_of
 
 __all__ = [
     "MAX_CHECKS",
@@ -99,6 +99,7 @@ def _pairs_least(
     i1: int,
     bound: FloatArray,
     own: IntArray,
+    normal: FloatArray,
     exact: IntArray,
     radius: FloatArray,
     poses: FloatArray,
@@ -108,8 +109,9 @@ def _pairs_least(
     shapes: ShapeSet,
 ) -> float:
     """The least bound of a near group's pairs (entries i0 to i1 of ``group_pairs``; each pair's into
-    ``bound``, and into ``own`` whether it is the shapes' own): each pair's bounding spheres (a sphere's
-    is itself), then the others' own bounds where they could lower the least (pair_distance costs a hundred times a sphere distance). A call of its
+    ``bound``; into ``own`` whether it is the shapes' own, and then into ``normal`` the direction it is a
+    gap along): each pair's bounding spheres (a sphere's is itself), then the others' own bounds where
+    they could lower the least (pair_distance costs a hundred times a sphere distance). A call of its
     own, on the arrays it reads: inlined, or on the whole tuple, it would cost every group's clearance
     numba's reference counts."""
     least = np.inf
@@ -133,8 +135,9 @@ def _pairs_least(
         if least <= 0.0:
             break
         if bound[i] < least and exact[i] == 0:
-            d = pair_distance_of(pairs, kind, size, placement, owner, index[i], poses)
+            d, n0, n1, n2 = pair_separation_of(pairs, kind, size, placement, owner, index[i], poses)
             own[i] = 1 if d > bound[i] else 0
+            normal[i, 0], normal[i, 1], normal[i, 2] = n0, n1, n2
             bound[i] = max(bound[i], d)
             least = min(least, bound[i])
     return least
@@ -165,14 +168,14 @@ def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
         d = _spheres(g, k)
         memo[k] = d
         near[k] = d < SPHERE_TRUST
-    bound, own, exact, radius, poses = g.pair_bound, g.pair_own, g.member_spheres, g.member_bound, g.poses
-    body, origin, index, shapes = g.member_body, g.member_origin, g.group_pairs, g.shapes
+    bound, own, normal, exact, radius = g.pair_bound, g.pair_own, g.pair_normal, g.member_spheres, g.member_bound
+    poses, body, origin, index, shapes = g.poses, g.member_body, g.member_origin, g.group_pairs, g.shapes
     least = np.inf
     for t in range(m):
         k = todo[t]
         if near[k] == 1:
             pairs = _pairs_least(
-                start[k], start[k + 1], bound, own, exact, radius, poses, body, origin, index, shapes
+                start[k], start[k + 1], bound, own, normal, exact, radius, poses, body, origin, index, shapes
             )
             memo[k] = max(memo[k], pairs)
         least = min(least, memo[k])
@@ -224,84 +227,61 @@ def _rates(g: Advance, dq: FloatArray) -> None:
         g.accel[k] = accel
 
 
+@helper
+def _twists(g: Advance) -> None:
+    """Each body's twist at the placed posture per unit of s along the segment ``g.step``, in the world,
+    into ``g.twists``: the parent's plus its joint's (a revolute joint about its axis a through its origin
+    o turns at w = dq a and moves the world's origin at o x w; a prismatic one moves every point at dq a).
+    A group side's motion relative to the common ancestor is the difference of the two bodies' twists."""
+    parent, kind, axis, joint = g.shapes.parent, g.shapes.joint_kind, g.shapes.joint_axis, g.shapes.joint_q
+    P, T, step = g.poses, g.twists, g.step
+    for b in range(parent.shape[0]):
+        j = joint[b]
+        rate = step[j] if j >= 0 else 0.0
+        x0, x1, x2 = axis[b, 0], axis[b, 1], axis[b, 2]
+        a0 = rate * (P[b, 0, 0] * x0 + P[b, 0, 1] * x1 + P[b, 0, 2] * x2)
+        a1 = rate * (P[b, 1, 0] * x0 + P[b, 1, 1] * x1 + P[b, 1, 2] * x2)
+        a2 = rate * (P[b, 2, 0] * x0 + P[b, 2, 1] * x1 + P[b, 2, 2] * x2)
+        o0, o1, o2 = P[b, 0, 3], P[b, 1, 3], P[b, 2, 3]
+        turning = 1.0 if kind[b] == JOINT_REVOLUTE else 0.0
+        p = parent[b]  # -1: the world's row, zero
+        T[b, 0] = T[p, 0] + turning * (o1 * a2 - o2 * a1) + (1.0 - turning) * a0
+        T[b, 1] = T[p, 1] + turning * (o2 * a0 - o0 * a2) + (1.0 - turning) * a1
+        T[b, 2] = T[p, 2] + turning * (o0 * a1 - o1 * a0) + (1.0 - turning) * a2
+        T[b, 3] = T[p, 3] + turning * a0
+        T[b, 4] = T[p, 4] + turning * a1
+        T[b, 5] = T[p, 5] + turning * a2
+
+
 @inlined
 def _side_motion(
-    g: Advance, c: tuple[float, float, float], row: int, count: int
+    T: FloatArray, b: int, anc: int, c: tuple[float, float, float]
 ) -> tuple[float, float, float, float, float, float, float, float, float]:
-    """The velocity of a group side's body at its sphere's centre c [m] relative to the two bodies'
-    common ancestor, and the body's turn rate (both per unit of s along the segment ``g.step``), in the
-    world at the placed posture, from the side's chain (row ``row`` of the chains, its first ``count``
-    entries): (c, v, w), 9 floats."""
+    """The velocity at c [m] of body b relative to body ``anc`` and b's turn rate relative to it (per unit
+    of s), in the world, from the placed bodies' twists T: (c, v, w), 9 floats."""
+    w0, w1, w2 = T[b, 3] - T[anc, 3], T[b, 4] - T[anc, 4], T[b, 5] - T[anc, 5]
     c0, c1, c2 = c
-    v0 = v1 = v2 = w0 = w1 = w2 = 0.0
-    P = g.poses
-    x = g.chain_axis
-    body = g.chain_body
-    step = g.step
-    joint = g.chain_joint
-    prismatic = g.chain_prismatic
-    for e in range(count):
-        b = body[row, e]
-        rate = step[joint[row, e]]
-        x0, x1, x2 = x[row, e, 0], x[row, e, 1], x[row, e, 2]
-        a0 = P[b, 0, 0] * x0 + P[b, 0, 1] * x1 + P[b, 0, 2] * x2
-        a1 = P[b, 1, 0] * x0 + P[b, 1, 1] * x1 + P[b, 1, 2] * x2
-        a2 = P[b, 2, 0] * x0 + P[b, 2, 1] * x1 + P[b, 2, 2] * x2
-        turning = 1.0 - prismatic[row, e]  # a prismatic joint moves every point alike along its axis
-        r0, r1, r2 = c0 - P[b, 0, 3], c1 - P[b, 1, 3], c2 - P[b, 2, 3]
-        v0 += rate * (turning * (a1 * r2 - a2 * r1) + (1.0 - turning) * a0)
-        v1 += rate * (turning * (a2 * r0 - a0 * r2) + (1.0 - turning) * a1)
-        v2 += rate * (turning * (a0 * r1 - a1 * r0) + (1.0 - turning) * a2)
-        w0, w1, w2 = w0 + turning * rate * a0, w1 + turning * rate * a1, w2 + turning * rate * a2
+    v0 = T[b, 0] - T[anc, 0] + w1 * c2 - w2 * c1
+    v1 = T[b, 1] - T[anc, 1] + w2 * c0 - w0 * c2
+    v2 = T[b, 2] - T[anc, 2] + w0 * c1 - w1 * c0
     return c0, c1, c2, v0, v1, v2, w0, w1, w2
 
 
 @inlined
 def _motions(
-    g: Advance, k: int
+    T: FloatArray, body: IntArray, ancestor: IntArray, poses: FloatArray, centre: FloatArray, k: int
 ) -> tuple[
     tuple[float, float, float, float, float, float, float, float, float],
     tuple[float, float, float, float, float, float, float, float, float],
 ]:
-    """:func:`_side_motion` of both sides of group k."""
-    a = _side_motion(g, _side_centre(g, k, 0), 2 * k, g.cut[k, 0])
-    b = _side_motion(g, _side_centre(g, k, 1), 2 * k + 1, g.cut[k, 1])
-    return a, b
-
-
-@inlined
-def _reach(v0: float, v1: float, v2: float, w: float, radius: float) -> float:
-    """How fast a ball of ``radius`` about a point moving at v can move, its body turning at |w| = w."""
-    return np.sqrt(v0 * v0 + v1 * v1 + v2 * v2) + (w * radius if w > 0.0 else 0.0)
-
-
-@inlined
-def _sphere_reach(
-    motion: tuple[float, float, float, float, float, float, float, float, float], radius: float
-) -> float:
-    """:func:`_reach` of a side's sphere of ``radius`` from its :func:`_side_motion`."""
-    w0, w1, w2 = motion[6], motion[7], motion[8]
-    return _reach(motion[3], motion[4], motion[5], np.sqrt(w0 * w0 + w1 * w1 + w2 * w2), radius)
-
-
-@inlined
-def _point_reach(
-    c0: float,
-    c1: float,
-    c2: float,
-    v0: float,
-    v1: float,
-    v2: float,
-    w0: float,
-    w1: float,
-    w2: float,
-    x: tuple[float, float, float],
-    radius: float,
-) -> float:
-    """:func:`_reach` of a ball about x on a body whose point c moves at v and which turns at w."""
-    r0, r1, r2 = x[0] - c0, x[1] - c1, x[2] - c2
-    u0, u1, u2 = v0 + w1 * r2 - w2 * r1, v1 + w2 * r0 - w0 * r2, v2 + w0 * r1 - w1 * r0
-    return _reach(u0, u1, u2, np.sqrt(w0 * w0 + w1 * w1 + w2 * w2), radius)
+    """:func:`_side_motion` of both sides of group k at their spheres' centres, from the twists T, the
+    sides' bodies, the groups' ancestors, the placements and the spheres' centres on their bodies (the
+    arrays taken out of the tuple by the caller: read from it in a branch, each costs a reference count)."""
+    anc = ancestor[k]
+    b0, b1 = body[k, 0], body[k, 1]
+    x = _placed(poses, b0, centre[k, 0, 0], centre[k, 0, 1], centre[k, 0, 2])
+    y = _placed(poses, b1, centre[k, 1, 0], centre[k, 1, 1], centre[k, 1, 2])
+    return _side_motion(T, b0, anc, x), _side_motion(T, b1, anc, y)
 
 
 @inlined
@@ -310,8 +290,8 @@ def _within(room: float, closing: float, accel: float) -> float:
     floor lasts when it shrinks at ``closing`` (< 0: it grows) with a change of at most ``accel``; 0 for
     room <= 0."""
     root = np.sqrt(closing * closing + 2.0 * accel * max(room, 0.0))
-    grows = (root - closing) / accel if accel > 0.0 else np.inf
-    t = 2.0 * room / (closing + root) if closing > 0.0 else grows
+    # one division, the form without cancellation on either side
+    t = 2.0 * room / (closing + root) if closing > 0.0 else ((root - closing) / accel if accel > 0.0 else np.inf)
     return t if room > 0.0 else 0.0
 
 
@@ -320,6 +300,27 @@ def _turned(cross: float, rho: float) -> float:
     """How far a body turning at |n x w| = cross moves its shape's support point along n, the shape within
     rho of its reference point (0 for a body that does not turn, whatever rho: a half-space's is inf)."""
     return cross * rho if cross > 0.0 else 0.0
+
+
+@inlined
+def _approach(
+    a: tuple[float, float, float, float, float, float, float, float, float],
+    b: tuple[float, float, float, float, float, float, float, float, float],
+    x: tuple[float, float, float],
+    y: tuple[float, float, float],
+    n: tuple[float, float, float],
+) -> float:
+    """How fast a point x on side a nears a point y on side b along n (held fixed in the common
+    ancestor's frame) per unit of s at the check: n.(v_a(x) - v_b(y)), from the sides' :func:`_side_motion`.
+    It is the closing speed of two spheres about x and y along their centre line (see the module)."""
+    a0, a1, a2, av0, av1, av2, aw0, aw1, aw2 = a
+    b0, b1, b2, bv0, bv1, bv2, bw0, bw1, bw2 = b
+    r0, r1, r2 = x[0] - a0, x[1] - a1, x[2] - a2
+    s0, s1, s2 = y[0] - b0, y[1] - b1, y[2] - b2
+    u0 = av0 + aw1 * r2 - aw2 * r1 - (bv0 + bw1 * s2 - bw2 * s1)
+    u1 = av1 + aw2 * r0 - aw0 * r2 - (bv1 + bw2 * s0 - bw0 * s2)
+    u2 = av2 + aw0 * r1 - aw1 * r0 - (bv2 + bw0 * s1 - bw1 * s0)
+    return n[0] * u0 + n[1] * u1 + n[2] * u2
 
 
 @inlined
@@ -333,21 +334,15 @@ def _closing(
     rho_b: float,
 ) -> float:
     """How fast the gap along n (held fixed in the common ancestor's frame) between a shape about x on side
-    a and one about y on side b can shrink per unit of s at the check: n.(v_a(x) - v_b(y)) + |n x w_a|
-    rho_a + |n x w_b| rho_b, from the sides' :func:`_side_motion` (see the module)."""
-    a0, a1, a2, av0, av1, av2, aw0, aw1, aw2 = a
-    b0, b1, b2, bv0, bv1, bv2, bw0, bw1, bw2 = b
+    a and one about y on side b can shrink per unit of s at the check: :func:`_approach` plus |n x w_a|
+    rho_a + |n x w_b| rho_b, the support points' shift as the bodies turn (see the module)."""
+    aw0, aw1, aw2, bw0, bw1, bw2 = a[6], a[7], a[8], b[6], b[7], b[8]
     n0, n1, n2 = n
-    r0, r1, r2 = x[0] - a0, x[1] - a1, x[2] - a2
-    s0, s1, s2 = y[0] - b0, y[1] - b1, y[2] - b2
-    u0 = av0 + aw1 * r2 - aw2 * r1 - (bv0 + bw1 * s2 - bw2 * s1)
-    u1 = av1 + aw2 * r0 - aw0 * r2 - (bv1 + bw2 * s0 - bw0 * s2)
-    u2 = av2 + aw0 * r1 - aw1 * r0 - (bv2 + bw0 * s1 - bw1 * s0)
     c0, c1, c2 = n1 * aw2 - n2 * aw1, n2 * aw0 - n0 * aw2, n0 * aw1 - n1 * aw0
     e0, e1, e2 = n1 * bw2 - n2 * bw1, n2 * bw0 - n0 * bw2, n0 * bw1 - n1 * bw0
     turning = _turned(np.sqrt(c0 * c0 + c1 * c1 + c2 * c2), rho_a)
     turning += _turned(np.sqrt(e0 * e0 + e1 * e1 + e2 * e2), rho_b)
-    return n0 * u0 + n1 * u1 + n2 * u2 + turning
+    return _approach(a, b, x, y, n) + turning
 
 
 @inlined
@@ -372,26 +367,29 @@ def _pairs_certificate(
     accel: float,
     bound: FloatArray,
     own: IntArray,
-    radius: FloatArray,
+    normal: FloatArray,
+    rho: FloatArray,
     poses: FloatArray,
     body: IntArray,
     origin: FloatArray,
 ) -> float:
     """How far along s a near group's pairs (entries i0 to i1) cannot fall to ``low`` [unit s]: each
-    pair's bound along the line between its shapes' bounding spheres, which are spheres (no turn term),
-    or, where the bound is the shapes' own (``own``), by the twist at its shapes (the side's change bound
+    pair's gap along the line between its shapes' bounding spheres (spheres: no turn term) or, where its
+    bound is the shapes' own (``own``), along the direction it is a gap along (``normal``; the shapes
+    within ``rho`` of their placements' origins), closing at :func:`_closing` (the side's change bound
     serves every point of the side)."""
-    a0, a1, a2, av0, av1, av2, aw0, aw1, aw2 = a
-    b0, b1, b2, bv0, bv1, bv2, bw0, bw1, bw2 = b
     t = np.inf
     for i in range(i0, i1):
         u = _member(poses, body, origin, i, 0)
         v = _member(poses, body, origin, i, 1)
-        _, n0, n1, n2 = _line(u, v)
-        closing = _closing(a, b, u, v, (n0, n1, n2), 0.0, 0.0)
-        twist = _point_reach(a0, a1, a2, av0, av1, av2, aw0, aw1, aw2, u, radius[i, 0])
-        twist += _point_reach(b0, b1, b2, bv0, bv1, bv2, bw0, bw1, bw2, v, radius[i, 1])
-        closing = twist if own[i] == 1 else closing
+        _, l0, l1, l2 = _line(u, v)
+        mine = own[i] == 1
+        n = (
+            normal[i, 0] if mine else l0,
+            normal[i, 1] if mine else l1,
+            normal[i, 2] if mine else l2,
+        )
+        closing = _closing(a, b, u, v, n, rho[i, 0], rho[i, 1]) if mine else _approach(a, b, u, v, n)
         t = min(t, _within(bound[i] - low, closing, accel))
     return t
 
@@ -399,8 +397,8 @@ def _pairs_certificate(
 @entry
 def segment_rates(
     g: Advance, q_from: FloatArray, q_to: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Each group's closing bounds along a segment, for tests and scripts.
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Each group's and each pair's closing bounds along a segment at its start, for tests and scripts.
 
     Args:
         g: the arrays.
@@ -408,18 +406,32 @@ def segment_rates(
         q_to: the end (n,) [m, rad].
 
     Returns:
-        (the posture-independent rate, the twist bound at q_from, the bound on the twist bound's change),
-        each (G,) [m per unit of s]: along the segment a group closes no faster than the rate, nor than
-        twist + change x s.
+        (the posture-independent rate (G,), the distance of each group's bounding spheres [m] (G,) and
+        their closing speed along the line between them (G,), the bound on the change of a closing speed (G,), each pair's own bound (Pp,) [m] and
+        its closing speed along the direction it is a gap along (Pp,), pairs in ``group_pairs``' order), in
+        m per unit of s: along the segment a group closes no faster than the rate, and a gap d closing at
+        c with change M at s = 0 stays above d - c s - M s^2 / 2.
     """
     g.step[:] = q_to - q_from
     _rates(g, g.step)
     body_placements(q_from, g.shapes, g.poses)
-    twist = np.empty(g.rate.shape[0])
-    for k in range(twist.shape[0]):
-        a, b = _motions(g, k)
-        twist[k] = _sphere_reach(a, g.side_radius[k, 0]) + _sphere_reach(b, g.side_radius[k, 1])
-    return g.rate.copy(), twist, g.accel.copy()
+    _twists(g)
+    S = g.shapes
+    closing, gap = np.empty(g.rate.shape[0]), np.empty(g.rate.shape[0])
+    own, along = np.empty(g.group_pairs.shape[0]), np.empty(g.group_pairs.shape[0])
+    for k in range(closing.shape[0]):
+        a, b = _motions(g.twists, g.side_body, g.ancestor, g.poses, g.side_centre, k)
+        x, y = (a[0], a[1], a[2]), (b[0], b[1], b[2])
+        length, n0, n1, n2 = _line(x, y)
+        gap[k] = length - g.side_radius[k, 0] - g.side_radius[k, 1]
+        closing[k] = _approach(a, b, x, y, (n0, n1, n2))
+        for i in range(g.group_start[k], g.group_start[k + 1]):
+            d, n0, n1, n2 = pair_separation_of(S.pairs, S.kind, S.size, S.placement, S.body, g.group_pairs[i], g.poses)
+            u = _member(g.poses, g.member_body, g.member_origin, i, 0)
+            v = _member(g.poses, g.member_body, g.member_origin, i, 1)
+            own[i] = d
+            along[i] = _closing(a, b, u, v, (n0, n1, n2), g.member_rho[i, 0], g.member_rho[i, 1])
+    return g.rate.copy(), gap, closing, g.accel.copy(), own, along
 
 
 @entry
@@ -462,8 +474,9 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
     speed along that line here, M the twist's change), and, when near, each pair's (see the module)."""
     memo, floor, expiry, rate, accel, near = g.memo_d, g.floor, g.expiry, g.rate, g.accel, g.near
     halfway, start, side, stop = g.halfway, g.group_start, g.side_radius, g.stop[0]
-    bound, own, radius, poses = g.pair_bound, g.pair_own, g.member_bound, g.poses
+    bound, own, normal, rho, poses = g.pair_bound, g.pair_own, g.pair_normal, g.member_rho, g.poses
     body, origin = g.member_body, g.member_origin
+    twists, side_body, ancestor, centre = g.twists, g.side_body, g.ancestor, g.side_centre
     for t in range(m):
         k = todo[t]
         d = memo[k]
@@ -474,16 +487,18 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
         floor[k] = f
         r = rate[k]
         certified = (d - 0.5 * f) / r if r > 0.0 else np.inf
-        a, b = _motions(g, k)
-        length, n0, n1, n2 = _line((a[0], a[1], a[2]), (b[0], b[1], b[2]))
-        gap = length - side[k, 0] - side[k, 1]  # the bounding spheres' distance, <= d
-        closing = _closing(a, b, (a[0], a[1], a[2]), (b[0], b[1], b[2]), (n0, n1, n2), 0.0, 0.0)
-        certified = max(certified, _within(gap - 0.5 * f, closing, accel[k]))
-        if near[k] == 1:
-            pairs = _pairs_certificate(
-                start[k], start[k + 1], a, b, 0.5 * f, accel[k], bound, own, radius, poses, body, origin
-            )
-            certified = max(certified, pairs)
+        if s + certified < 1.0:  # the rate does not reach the segment's end: the twists may
+            a, b = _motions(twists, side_body, ancestor, poses, centre, k)
+            x, y = (a[0], a[1], a[2]), (b[0], b[1], b[2])
+            length, n0, n1, n2 = _line(x, y)
+            gap = length - side[k, 0] - side[k, 1]  # the bounding spheres' distance, <= d
+            closing = _approach(a, b, x, y, (n0, n1, n2))
+            certified = max(certified, _within(gap - 0.5 * f, closing, accel[k]))
+            if near[k] == 1:
+                pairs = _pairs_certificate(
+                    start[k], start[k + 1], a, b, 0.5 * f, accel[k], bound, own, normal, rho, poses, body, origin
+                )
+                certified = max(certified, pairs)
         expiry[k] = s + certified
         # renewed at a check past its certificate's middle: the groups' checks fall together
         halfway[k] = s + 0.5 * certified if s + certified < 1.0 else np.inf
@@ -525,6 +540,7 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         body_placements(q_from, g.shapes, g.poses)  # the certificates' twists
     else:
         _evaluate_all(g, q_from)
+    _twists(g)
     g.floor[:] = 0.0  # a group closer than the stop clearance at the start may move apart
     if _certify(g, g.every, G, 0.0) != _PASS:
         out[:] = q_from
@@ -545,6 +561,8 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
             m += 1 if end or halfway[k] <= nxt else 0
         _evaluate(g, todo, m)
         # at the end no certificate is needed: the next segment renews them all for its own motion
+        if not end:
+            _twists(g)
         outcome = _verdict(g) if end else _certify(g, todo, m, nxt)
         if outcome == _BACK:
             break
