@@ -9,12 +9,8 @@ import numpy as np
 import pytest
 
 from gbds.robot._advance_arrays import advance_arrays
-from gbds.robot._advance_kernels import (
-    collides_batch,
-    group_clearances,
-    last_free,
-    segment_rates,
-)
+from gbds.robot._advance_bounds import segment_rates
+from gbds.robot._advance_kernels import collides_batch, group_clearances, last_free
 from gbds.robot._shape_kernels import JOINT_PRISMATIC, JOINT_REVOLUTE, SPHERE, ShapeSet, distances
 
 STOP = 1e-3
@@ -142,7 +138,9 @@ def test_the_closing_bound_holds_along_random_segments(seed: int) -> None:
             # the gap along the spheres' line held in the common ancestor: below each pair's distance
             held = gap[k] - closing[k] * s - change[k] * s**2 / 2
             assert (d[:, members] >= held[:, None] - 1e-12).all()
-            held = own[g.group_start[k] : g.group_start[k + 1]] - np.outer(s, along[g.group_start[k] : g.group_start[k + 1]])
+            held = own[g.group_start[k] : g.group_start[k + 1]] - np.outer(
+                s, along[g.group_start[k] : g.group_start[k + 1]]
+            )
             assert (d[:, members] >= held - change[k] * s[:, None] ** 2 / 2 - 1e-12).all()
             apart |= closing[k] < 0.0
         clear = np.array([group_clearances(g, q_from + t * dq) for t in s[::50]])

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from gbds import RunConfig, load_robot
-from gbds.robot._advance_kernels import segment_rates
+from gbds.robot._advance_bounds import segment_rates
 from gbds.robot._shape_kernels import distances
 from gbds.robot.collision import KernelChecker
 from gbds.robot.collision_coal import CoalBackend
@@ -80,12 +80,14 @@ def test_it_never_passes_a_segment_the_exact_sweep_finds_in_collision(pair: tupl
     assert 0 < cut < len(starts)  # both kinds of segment were checked
 
 
-def test_each_pairs_gap_along_its_direction_bounds_its_distance_along_a_segment(pair: tuple[Any, ...]) -> None:
+def test_each_pairs_gap_along_its_direction_bounds_its_distance_along_a_segment(
+    pair: tuple[Any, ...],
+) -> None:
     """The closing bound along a pair's separating direction (module docstring of _advance_kernels): the
     pair's own bound d, its closing speed c along the direction it is a gap along, held in the common
-    ancestor's frame, and the change bound M give d - c s - M s^2 / 2 <= its distance along the segment
-    while that is positive (boxes, cylinders and the floor turn their support points: the |n x w| rho terms). The judge
-    is the pairs' distance bounds on a fine grid, within their 0.1 % of the distance."""
+    ancestor's frame, and the change bound M give d - c s - M s^2 / 2 <= its distance along the segment while
+    that is positive (boxes, cylinders and the floor turn their support points: the |n x w| rho terms). The
+    judge is the pairs' distance bounds on a fine grid, within their 0.1 % of the distance."""
     robot, _, geometric = pair
     g = geometric.arrays
     rng = np.random.default_rng(4)

@@ -4,8 +4,9 @@ A Direction Sampling run on COMAN with the geometric backend (seed 2) is pressed
 sample 7,366: the torso's resting arm 0.3 um from the pelvis box by the backend's own bound, free by
 coal. From there the backend moved none of the commands, returns home included, and the run stood still
 to its end (10^5 samples: docs/collisions.md, the coverage at 10^5 samples). Since a group that starts
-closer than the stop clearance ends its commands at the check before, runs no longer get there; a posture
-given there still does not move. The test holds it to moving along segments whose own clearance bound
+closer than the stop clearance ends its commands at the check before, runs no longer get there; from a
+posture given there the gap along each pair's separating direction moves most segments away (21 of 27),
+not all. The test holds it to moving along segments whose own clearance bound
 grows from the start and that coal's fine sweep finds free all the way.
 """
 
@@ -37,8 +38,9 @@ FINE = 0.002
 
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 26: from a clearance far below the stop clearance the advancement moves nowhere, "
-    "even straight away from the contact (branch collmeasure's report)",
+    reason="issue 26: with the gap along the pair's direction 21 of the 27 segments go all the way, 6 "
+    "none: at 3e-7 m the box-cylinder bound varies by ~1e-6 m a micro-step away (<= 0 there), or its "
+    "direction has the pair close first (branch advnormal's report)",
 )
 def test_a_robot_pressed_against_itself_moves_away_from_the_contact() -> None:
     robot = load_robot("coman")

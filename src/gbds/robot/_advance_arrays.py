@@ -227,7 +227,9 @@ def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance
         member_origin=np.ascontiguousarray(shapes.placement[member][..., 3]),
         member_bound=shapes.bound[member],
         member_spheres=((shapes.kind[member] == SPHERE).all(axis=1)).astype(np.int64),
-        member_rho=np.where((shapes.kind[member] == SPHERE) | (shapes.body[member] < 0), 0.0, shapes.bound[member]),
+        member_rho=np.where(
+            (shapes.kind[member] == SPHERE) | (shapes.body[member] < 0), 0.0, shapes.bound[member]
+        ),
         side_body=side_body,
         side_centre=side_centre,
         side_radius=side_radius,

@@ -1,33 +1,30 @@
 """Conservative advancement along a joint-space segment: the geometric collision backend's kernels.
 
-The pairs of shapes are taken by groups, one per two bodies (a body and a world shape): a group's
-clearance is the distance of two bounding spheres fixed on its bodies while they are
-:data:`SPHERE_TRUST` apart or more, else the least bound of its pairs
-(:func:`~gbds.robot._shape_kernels.pair_distance`): a lower bound either way, a pure function of the
-posture, and most groups cost one sphere distance. Along q(s) = q_from + s (q_to - q_from), s in [0, 1],
-a group at clearance d cannot touch before s + d / r, where r bounds how fast it can close per unit of s:
-every point of a side's sphere moves at most sum_j |dq_j| L_j, over the joints j between its body and
-the two bodies' common ancestor (the joints above it move both alike), L_j the lever of joint j
-(revolute: the chain's joint-to-joint offsets from j down to the body, plus the sphere's reach from the
-body's origin; prismatic: 1), posture independent (:func:`~gbds.robot._advance_arrays.levers`).
-A second, posture-dependent bound is the twist at the check: the velocity v of each side's body at its
-sphere's centre relative to the common ancestor and its turn rate w (joint axes and origins from the placed
-bodies), so that no point of the sphere moves faster than R = |v| + |w| r; along the segment R grows by at
-most M per unit of s, M the bound on a point's acceleration under constant joint rates (each joint's axis
-turned by the joints above it, the point moving about the joint's origin: sum_j |dq_j| (2 L_j sum_{i above j}
-|dq_i| + sum_{i at or below j} |dq_i| L_i)), so the clearance stays above d - R t - M t^2 / 2. A near group
-takes R at each pair's shapes (their bounding radii instead of the side's), which is much tighter for the
-bodies that pass close to each other. Each group keeps the longer of the two certificates,
-up to where its clearance may have fallen to half its floor (below); the segment advances to the earliest
-certificate's end, evaluates only the groups whose certificate ends there, and renews them; every group
-is evaluated at both ends. A group's floor is the stop clearance, or, for a group that starts closer than
-that (a posture resting against another body), its last clearance: such a group may move apart, or on
-while its clearance does not decrease from one check to the next. The robot stops at the first check
-where a group's clearance is below its floor (at the check before, should a bound there be <= 0 or the
-group have started closer than the stop clearance: a resting group's clearance never falls below its
-start's, so it cannot creep towards the contact over commands, halving at each stop): the
-whole path to the posture returned is certified free of contact between the shapes, which is stricter
-than any discrete sweep, and that posture keeps a clearance of about half the stop clearance or more.
+The pairs of shapes are taken by groups, one per two bodies (a body and a world shape): a group's clearance is
+the distance of two bounding spheres fixed on its bodies while they are :data:`SPHERE_TRUST` apart or more,
+else the least bound of its pairs (:func:`~gbds.robot._shape_kernels.pair_distance`): a lower bound either
+way, a pure function of the posture, and most groups cost one sphere distance. Along q(s) = q_from + s (q_to -
+q_from), s in [0, 1], a group at clearance d cannot touch before s + d / r, where r bounds how fast it can
+close per unit of s: every point of a side's sphere moves at most sum_j |dq_j| L_j, over the joints j between
+its body and the two bodies' common ancestor (the joints above it move both alike), L_j the lever of joint j
+(revolute: the chain's joint-to-joint offsets from j down to the body, plus the sphere's reach from the body's
+origin; prismatic: 1), posture independent (:func:`~gbds.robot._advance_arrays.levers`). A second,
+posture-dependent bound is the gap along a separating direction, held in the common ancestor's frame: it stays
+above d - c t - M t^2 / 2, with c the pair's closing speed along it at the check (~0 or negative for a pair
+that slides past or moves apart) and M a bound on a point's acceleration (derived in
+:mod:`gbds.robot._advance_bounds`). A far group takes its bounding spheres and the line between them; a near
+group each pair's, along the direction :func:`~gbds.robot._shape_kernels.pair_separation_of` gives with its
+bound. Each group keeps the longer of the two certificates (each is sound), up to where its clearance may have
+fallen to half its floor (below); the segment advances to the earliest certificate's end, evaluates there the
+groups whose certificate ends there or is past its middle (a renewal is sound at any check: that the renewals
+fall together saves most checks), and renews them; every group is evaluated at both ends. A group's floor is
+the stop clearance, or, for a group that starts closer than that (a posture resting against another body), its
+last clearance: such a group may move apart, or on while its clearance does not decrease from one check to the
+next. The robot stops at the first check where a group's clearance is below its floor (at the check before,
+should a bound there be <= 0 or the group have started closer than the stop clearance: a resting group's
+clearance never falls below its start's, so it cannot creep towards the contact over commands, halving at each
+stop): the whole path to the posture returned is certified free of contact between the shapes, which is
+stricter than any discrete sweep, and that posture keeps a clearance of about half the stop clearance or more.
 
 The clearances at the last posture evaluated whole are memoised (the next segment starts where the last
 ended): a pure function of the posture, so the answers do not depend on the calls before.
@@ -41,7 +38,18 @@ from numpy.typing import NDArray
 from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray, IntArray
 from gbds.robot._advance_arrays import Advance
-from gbds.robot._shape_kernels import JOINT_REVOLUTE, ShapeSet, body_placements, pair_separation_of
+from gbds.robot._advance_bounds import (
+    _approach,
+    _line,
+    _member,
+    _motions,
+    _pairs_certificate,
+    _placed,
+    _rates,
+    _twists,
+    _within,
+)
+from gbds.robot._shape_kernels import ShapeSet, body_placements, pair_separation_of
 
 __all__ = [
     "MAX_CHECKS",
@@ -52,11 +60,11 @@ __all__ = [
     "collision_cut",
     "group_clearances",
     "last_free",
-    "segment_rates",
 ]
 
 #: Checks along one segment at most: a pair that slides along another just above the stop clearance
-#: advances by steps of about clearance / rate; past this many the robot stops where it is (certified).
+#: advances by steps of about sqrt(clearance / M) (the gap along its direction); past this many the robot
+#: stops where it is (certified).
 MAX_CHECKS = 4096
 
 
@@ -66,31 +74,10 @@ SPHERE_TRUST = 0.03
 
 
 @inlined
-def _placed(poses: FloatArray, b: int, x0: float, x1: float, x2: float) -> tuple[float, float, float]:
-    """A point given in body b's frame, in the world [m] (b = -1: the world's, the identity last in
-    ``poses``). No array views, and no branch: an early return in an inlined kernel costs numba a
-    reference count of every array in reach, at each call."""
-    return (
-        poses[b, 0, 0] * x0 + poses[b, 0, 1] * x1 + poses[b, 0, 2] * x2 + poses[b, 0, 3],
-        poses[b, 1, 0] * x0 + poses[b, 1, 1] * x1 + poses[b, 1, 2] * x2 + poses[b, 1, 3],
-        poses[b, 2, 0] * x0 + poses[b, 2, 1] * x1 + poses[b, 2, 2] * x2 + poses[b, 2, 3],
-    )
-
-
-@inlined
 def _side_centre(g: Advance, k: int, side: int) -> tuple[float, float, float]:
     """A group side's sphere centre in the world [m]."""
     c = g.side_centre
     return _placed(g.poses, g.side_body[k, side], c[k, side, 0], c[k, side, 1], c[k, side, 2])
-
-
-@inlined
-def _member(
-    poses: FloatArray, body: IntArray, origin: FloatArray, i: int, side: int
-) -> tuple[float, float, float]:
-    """The placement origin of pair entry i's shape on a side, in the world [m] (``member_body``,
-    ``member_origin``: the arrays are taken out of the tuple once, not in the loops)."""
-    return _placed(poses, body[i, side], origin[i, side, 0], origin[i, side, 1], origin[i, side, 2])
 
 
 @helper
@@ -168,7 +155,13 @@ def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
         d = _spheres(g, k)
         memo[k] = d
         near[k] = d < SPHERE_TRUST
-    bound, own, normal, exact, radius = g.pair_bound, g.pair_own, g.pair_normal, g.member_spheres, g.member_bound
+    bound, own, normal, exact, radius = (
+        g.pair_bound,
+        g.pair_own,
+        g.pair_normal,
+        g.member_spheres,
+        g.member_bound,
+    )
     poses, body, origin, index, shapes = g.poses, g.member_body, g.member_origin, g.group_pairs, g.shapes
     least = np.inf
     for t in range(m):
@@ -199,239 +192,6 @@ def _memoised(g: Advance, q: FloatArray) -> bool:
     for j in range(q.shape[0]):
         same &= memo[j] == q[j]
     return same
-
-
-@inlined
-def _rates(g: Advance, dq: FloatArray) -> None:
-    """Each group's closing bounds over the whole segment (dq (n,)): the posture-independent rate into
-    ``g.rate`` and the bound on its twist bound's change into ``g.accel`` [m per unit s]."""
-    cut, joint, levers = g.cut, g.chain_joint, g.chain_lever
-    for k in range(g.rate.shape[0]):
-        total, accel = 0.0, 0.0
-        for side in range(2):
-            row = 2 * k + side
-            turned = 0.0  # sum of |dq| over the side's chain below the common ancestor
-            for e in range(cut[k, side]):
-                turned += abs(dq[joint[row, e]])
-            below, above = 0.0, turned
-            for e in range(cut[k, side]):
-                w = abs(dq[joint[row, e]])
-                lever = levers[row, e]
-                total += w * lever
-                # a point's acceleration: the axis turned by the joints above, the point moving about the
-                # joint's origin by all of them (see the module)
-                above -= w
-                below += w * lever
-                accel += w * (2.0 * above * lever + below)
-        g.rate[k] = total
-        g.accel[k] = accel
-
-
-@helper
-def _twists(g: Advance) -> None:
-    """Each body's twist at the placed posture per unit of s along the segment ``g.step``, in the world,
-    into ``g.twists``: the parent's plus its joint's (a revolute joint about its axis a through its origin
-    o turns at w = dq a and moves the world's origin at o x w; a prismatic one moves every point at dq a).
-    A group side's motion relative to the common ancestor is the difference of the two bodies' twists."""
-    parent, kind, axis, joint = g.shapes.parent, g.shapes.joint_kind, g.shapes.joint_axis, g.shapes.joint_q
-    P, T, step = g.poses, g.twists, g.step
-    for b in range(parent.shape[0]):
-        j = joint[b]
-        rate = step[j] if j >= 0 else 0.0
-        x0, x1, x2 = axis[b, 0], axis[b, 1], axis[b, 2]
-        a0 = rate * (P[b, 0, 0] * x0 + P[b, 0, 1] * x1 + P[b, 0, 2] * x2)
-        a1 = rate * (P[b, 1, 0] * x0 + P[b, 1, 1] * x1 + P[b, 1, 2] * x2)
-        a2 = rate * (P[b, 2, 0] * x0 + P[b, 2, 1] * x1 + P[b, 2, 2] * x2)
-        o0, o1, o2 = P[b, 0, 3], P[b, 1, 3], P[b, 2, 3]
-        turning = 1.0 if kind[b] == JOINT_REVOLUTE else 0.0
-        p = parent[b]  # -1: the world's row, zero
-        T[b, 0] = T[p, 0] + turning * (o1 * a2 - o2 * a1) + (1.0 - turning) * a0
-        T[b, 1] = T[p, 1] + turning * (o2 * a0 - o0 * a2) + (1.0 - turning) * a1
-        T[b, 2] = T[p, 2] + turning * (o0 * a1 - o1 * a0) + (1.0 - turning) * a2
-        T[b, 3] = T[p, 3] + turning * a0
-        T[b, 4] = T[p, 4] + turning * a1
-        T[b, 5] = T[p, 5] + turning * a2
-
-
-@inlined
-def _side_motion(
-    T: FloatArray, b: int, anc: int, c: tuple[float, float, float]
-) -> tuple[float, float, float, float, float, float, float, float, float]:
-    """The velocity at c [m] of body b relative to body ``anc`` and b's turn rate relative to it (per unit
-    of s), in the world, from the placed bodies' twists T: (c, v, w), 9 floats."""
-    w0, w1, w2 = T[b, 3] - T[anc, 3], T[b, 4] - T[anc, 4], T[b, 5] - T[anc, 5]
-    c0, c1, c2 = c
-    v0 = T[b, 0] - T[anc, 0] + w1 * c2 - w2 * c1
-    v1 = T[b, 1] - T[anc, 1] + w2 * c0 - w0 * c2
-    v2 = T[b, 2] - T[anc, 2] + w0 * c1 - w1 * c0
-    return c0, c1, c2, v0, v1, v2, w0, w1, w2
-
-
-@inlined
-def _motions(
-    T: FloatArray, body: IntArray, ancestor: IntArray, poses: FloatArray, centre: FloatArray, k: int
-) -> tuple[
-    tuple[float, float, float, float, float, float, float, float, float],
-    tuple[float, float, float, float, float, float, float, float, float],
-]:
-    """:func:`_side_motion` of both sides of group k at their spheres' centres, from the twists T, the
-    sides' bodies, the groups' ancestors, the placements and the spheres' centres on their bodies (the
-    arrays taken out of the tuple by the caller: read from it in a branch, each costs a reference count)."""
-    anc = ancestor[k]
-    b0, b1 = body[k, 0], body[k, 1]
-    x = _placed(poses, b0, centre[k, 0, 0], centre[k, 0, 1], centre[k, 0, 2])
-    y = _placed(poses, b1, centre[k, 1, 0], centre[k, 1, 1], centre[k, 1, 2])
-    return _side_motion(T, b0, anc, x), _side_motion(T, b1, anc, y)
-
-
-@inlined
-def _within(room: float, closing: float, accel: float) -> float:
-    """The longest t [unit s] with closing t + accel t^2 / 2 <= room: how long a gap of ``room`` above a
-    floor lasts when it shrinks at ``closing`` (< 0: it grows) with a change of at most ``accel``; 0 for
-    room <= 0."""
-    root = np.sqrt(closing * closing + 2.0 * accel * max(room, 0.0))
-    # one division, the form without cancellation on either side
-    t = 2.0 * room / (closing + root) if closing > 0.0 else ((root - closing) / accel if accel > 0.0 else np.inf)
-    return t if room > 0.0 else 0.0
-
-
-@inlined
-def _turned(cross: float, rho: float) -> float:
-    """How far a body turning at |n x w| = cross moves its shape's support point along n, the shape within
-    rho of its reference point (0 for a body that does not turn, whatever rho: a half-space's is inf)."""
-    return cross * rho if cross > 0.0 else 0.0
-
-
-@inlined
-def _approach(
-    a: tuple[float, float, float, float, float, float, float, float, float],
-    b: tuple[float, float, float, float, float, float, float, float, float],
-    x: tuple[float, float, float],
-    y: tuple[float, float, float],
-    n: tuple[float, float, float],
-) -> float:
-    """How fast a point x on side a nears a point y on side b along n (held fixed in the common
-    ancestor's frame) per unit of s at the check: n.(v_a(x) - v_b(y)), from the sides' :func:`_side_motion`.
-    It is the closing speed of two spheres about x and y along their centre line (see the module)."""
-    a0, a1, a2, av0, av1, av2, aw0, aw1, aw2 = a
-    b0, b1, b2, bv0, bv1, bv2, bw0, bw1, bw2 = b
-    r0, r1, r2 = x[0] - a0, x[1] - a1, x[2] - a2
-    s0, s1, s2 = y[0] - b0, y[1] - b1, y[2] - b2
-    u0 = av0 + aw1 * r2 - aw2 * r1 - (bv0 + bw1 * s2 - bw2 * s1)
-    u1 = av1 + aw2 * r0 - aw0 * r2 - (bv1 + bw2 * s0 - bw0 * s2)
-    u2 = av2 + aw0 * r1 - aw1 * r0 - (bv2 + bw0 * s1 - bw1 * s0)
-    return n[0] * u0 + n[1] * u1 + n[2] * u2
-
-
-@inlined
-def _closing(
-    a: tuple[float, float, float, float, float, float, float, float, float],
-    b: tuple[float, float, float, float, float, float, float, float, float],
-    x: tuple[float, float, float],
-    y: tuple[float, float, float],
-    n: tuple[float, float, float],
-    rho_a: float,
-    rho_b: float,
-) -> float:
-    """How fast the gap along n (held fixed in the common ancestor's frame) between a shape about x on side
-    a and one about y on side b can shrink per unit of s at the check: :func:`_approach` plus |n x w_a|
-    rho_a + |n x w_b| rho_b, the support points' shift as the bodies turn (see the module)."""
-    aw0, aw1, aw2, bw0, bw1, bw2 = a[6], a[7], a[8], b[6], b[7], b[8]
-    n0, n1, n2 = n
-    c0, c1, c2 = n1 * aw2 - n2 * aw1, n2 * aw0 - n0 * aw2, n0 * aw1 - n1 * aw0
-    e0, e1, e2 = n1 * bw2 - n2 * bw1, n2 * bw0 - n0 * bw2, n0 * bw1 - n1 * bw0
-    turning = _turned(np.sqrt(c0 * c0 + c1 * c1 + c2 * c2), rho_a)
-    turning += _turned(np.sqrt(e0 * e0 + e1 * e1 + e2 * e2), rho_b)
-    return _approach(a, b, x, y, n) + turning
-
-
-@inlined
-def _line(
-    x: tuple[float, float, float], y: tuple[float, float, float]
-) -> tuple[float, float, float, float]:
-    """The distance from x to y [m] and the unit direction from x towards y (any unit vector when they
-    coincide)."""
-    e0, e1, e2 = y[0] - x[0], y[1] - x[1], y[2] - x[2]
-    length = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-    scale = 1.0 / length if length > 0.0 else 0.0
-    return length, e0 * scale, e1 * scale, (e2 * scale if length > 0.0 else 1.0)
-
-
-@helper
-def _pairs_certificate(
-    i0: int,
-    i1: int,
-    a: tuple[float, float, float, float, float, float, float, float, float],
-    b: tuple[float, float, float, float, float, float, float, float, float],
-    low: float,
-    accel: float,
-    bound: FloatArray,
-    own: IntArray,
-    normal: FloatArray,
-    rho: FloatArray,
-    poses: FloatArray,
-    body: IntArray,
-    origin: FloatArray,
-) -> float:
-    """How far along s a near group's pairs (entries i0 to i1) cannot fall to ``low`` [unit s]: each
-    pair's gap along the line between its shapes' bounding spheres (spheres: no turn term) or, where its
-    bound is the shapes' own (``own``), along the direction it is a gap along (``normal``; the shapes
-    within ``rho`` of their placements' origins), closing at :func:`_closing` (the side's change bound
-    serves every point of the side)."""
-    t = np.inf
-    for i in range(i0, i1):
-        u = _member(poses, body, origin, i, 0)
-        v = _member(poses, body, origin, i, 1)
-        _, l0, l1, l2 = _line(u, v)
-        mine = own[i] == 1
-        n = (
-            normal[i, 0] if mine else l0,
-            normal[i, 1] if mine else l1,
-            normal[i, 2] if mine else l2,
-        )
-        closing = _closing(a, b, u, v, n, rho[i, 0], rho[i, 1]) if mine else _approach(a, b, u, v, n)
-        t = min(t, _within(bound[i] - low, closing, accel))
-    return t
-
-
-@entry
-def segment_rates(
-    g: Advance, q_from: FloatArray, q_to: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Each group's and each pair's closing bounds along a segment at its start, for tests and scripts.
-
-    Args:
-        g: the arrays.
-        q_from: the start (n,) [m, rad].
-        q_to: the end (n,) [m, rad].
-
-    Returns:
-        (the posture-independent rate (G,), the distance of each group's bounding spheres [m] (G,) and
-        their closing speed along the line between them (G,), the bound on the change of a closing speed (G,), each pair's own bound (Pp,) [m] and
-        its closing speed along the direction it is a gap along (Pp,), pairs in ``group_pairs``' order), in
-        m per unit of s: along the segment a group closes no faster than the rate, and a gap d closing at
-        c with change M at s = 0 stays above d - c s - M s^2 / 2.
-    """
-    g.step[:] = q_to - q_from
-    _rates(g, g.step)
-    body_placements(q_from, g.shapes, g.poses)
-    _twists(g)
-    S = g.shapes
-    closing, gap = np.empty(g.rate.shape[0]), np.empty(g.rate.shape[0])
-    own, along = np.empty(g.group_pairs.shape[0]), np.empty(g.group_pairs.shape[0])
-    for k in range(closing.shape[0]):
-        a, b = _motions(g.twists, g.side_body, g.ancestor, g.poses, g.side_centre, k)
-        x, y = (a[0], a[1], a[2]), (b[0], b[1], b[2])
-        length, n0, n1, n2 = _line(x, y)
-        gap[k] = length - g.side_radius[k, 0] - g.side_radius[k, 1]
-        closing[k] = _approach(a, b, x, y, (n0, n1, n2))
-        for i in range(g.group_start[k], g.group_start[k + 1]):
-            d, n0, n1, n2 = pair_separation_of(S.pairs, S.kind, S.size, S.placement, S.body, g.group_pairs[i], g.poses)
-            u = _member(g.poses, g.member_body, g.member_origin, i, 0)
-            v = _member(g.poses, g.member_body, g.member_origin, i, 1)
-            own[i] = d
-            along[i] = _closing(a, b, u, v, (n0, n1, n2), g.member_rho[i, 0], g.member_rho[i, 1])
-    return g.rate.copy(), gap, closing, g.accel.copy(), own, along
 
 
 @entry
@@ -496,7 +256,19 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
             certified = max(certified, _within(gap - 0.5 * f, closing, accel[k]))
             if near[k] == 1:
                 pairs = _pairs_certificate(
-                    start[k], start[k + 1], a, b, 0.5 * f, accel[k], bound, own, normal, rho, poses, body, origin
+                    start[k],
+                    start[k + 1],
+                    a,
+                    b,
+                    0.5 * f,
+                    accel[k],
+                    bound,
+                    own,
+                    normal,
+                    rho,
+                    poses,
+                    body,
+                    origin,
                 )
                 certified = max(certified, pairs)
         expiry[k] = s + certified
