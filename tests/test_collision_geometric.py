@@ -96,14 +96,19 @@ def test_each_pairs_gap_along_its_direction_bounds_its_distance_along_a_segment(
     apart = informative = 0
     for q_from, q_to in zip(Q[:60], Q[60:], strict=True):
         q_to = q_from + rng.uniform(0.1, 0.5) * (q_to - q_from)
-        _, _, _, change, own, along = segment_rates(g, q_from, q_to)
+        _, gap, closing, change, own, along = segment_rates(g, q_from, q_to)
         M = np.repeat(change, np.diff(g.group_start))
         d = np.array([distances(q_from + t * (q_to - q_from), g.shapes) for t in s])[:, g.group_pairs]
         held = own - np.outer(s, along) - np.outer(s**2 / 2, M)
         wrong = (held > 0.0) & (held > d + 2e-3 * np.abs(d) + 1e-9)  # a certificate ends where held <= 0
         assert not wrong.any(), np.argwhere(wrong)[:5]
-        apart += int((along < 0.0).sum())
         informative += int(((held[20] > 0.0) & (own < 0.05)).sum())  # near pairs still certified at s = 0.1
+        # a group's bounding spheres (a half-space or a box of the scene as itself) along their direction
+        least = np.minimum.reduceat(d, g.group_start[:-1], axis=1)
+        spheres = gap - np.outer(s, closing) - np.outer(s**2 / 2, change)
+        wrong = (spheres > 0.0) & (spheres > least + 2e-3 * np.abs(least) + 1e-9)
+        assert not wrong.any(), np.argwhere(wrong)[:5]
+        apart += int((along < 0.0).sum())
     assert apart > 0 and informative > 0
 
 

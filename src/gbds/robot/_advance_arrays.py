@@ -9,7 +9,7 @@ from typing import NamedTuple
 import numpy as np
 
 from gbds._typing import FloatArray, IntArray
-from gbds.robot._shape_kernels import JOINT_PRISMATIC, SPHERE, ShapeSet
+from gbds.robot._shape_kernels import BOX, HALFSPACE, JOINT_PRISMATIC, SPHERE, ShapeSet
 
 __all__ = ["Advance", "advance_arrays", "groups", "levers"]
 
@@ -34,7 +34,11 @@ class Advance(NamedTuple):
             and for a world shape (it does not turn) (Pp, 2) [m].
         side_body: each group side's body (G, 2) int64 (-1: the world).
         side_centre: its bounding sphere's centre in its body's frame (the world's) (G, 2, 3) [m].
-        side_radius: its radius (G, 2) [m] (inf: a half-space).
+        side_radius: its radius (G, 2) [m] (0 for a half-space).
+        side_world: where a group's second side is a world shape taken as itself: 1 a half-space (the
+            floor), 2 a box (a table); else 0 (G,) int64.
+        side_frame: that shape's placement in the world (G, 3, 4) (a half-space's normal: its z axis).
+        side_size: a box's half extents (G, 3) [m].
         chain_joint: for each side (row 2 g + k), the configuration index of each moving joint from its
             body up to the root (2G, D) int64, -1 after the last.
         chain_lever: each such joint's lever for the side's sphere (2G, D) [m] (1 for a prismatic joint).
@@ -82,6 +86,9 @@ class Advance(NamedTuple):
     side_body: IntArray
     side_centre: FloatArray
     side_radius: FloatArray
+    side_world: IntArray
+    side_frame: FloatArray
+    side_size: FloatArray
     chain_joint: IntArray
     chain_lever: FloatArray
     cut: IntArray
@@ -107,7 +114,9 @@ class Advance(NamedTuple):
     plus: FloatArray
 
 
-def groups(shapes: ShapeSet) -> tuple[IntArray, IntArray, IntArray, FloatArray, FloatArray]:
+def groups(
+    shapes: ShapeSet,
+) -> tuple[IntArray, IntArray, IntArray, FloatArray, FloatArray, IntArray, FloatArray, FloatArray]:
     """The pairs grouped by the two bodies they join, and each group side's bounding sphere.
 
     Args:
@@ -115,7 +124,8 @@ def groups(shapes: ShapeSet) -> tuple[IntArray, IntArray, IntArray, FloatArray, 
 
     Returns:
         (group_pairs (Pp,), group_start (G + 1,), side_body (G, 2), side_centre (G, 2, 3) [m],
-        side_radius (G, 2) [m]), as :class:`Advance` names them.
+        side_radius (G, 2) [m], side_world (G,), side_frame (G, 3, 4), side_size (G, 3)), as
+        :class:`Advance` names them.
     """
     keys: dict[tuple[int, int], list[int]] = {}
     for p, (a, b) in enumerate(shapes.pairs):
@@ -126,9 +136,18 @@ def groups(shapes: ShapeSet) -> tuple[IntArray, IntArray, IntArray, FloatArray, 
     G = len(order)
     side_body = np.full((G, 2), -1, dtype=np.int64)
     side_centre, side_radius = np.zeros((G, 2, 3)), np.zeros((G, 2))
+    side_world = np.zeros(G, dtype=np.int64)
+    side_frame, side_size = np.zeros((G, 3, 4)), np.zeros((G, 3))
     for g, members in enumerate(order):
         for k in range(2):
             held = sorted({int(shapes.pairs[p, k]) for p in members})
+            s = held[0]
+            if k == 1 and shapes.body[s] < 0 and shapes.kind[s] in (HALFSPACE, BOX):  # a world side: itself
+                side_body[g, k] = -1
+                side_centre[g, k] = shapes.placement[s][:, 3]
+                side_world[g] = 1 if shapes.kind[s] == HALFSPACE else 2
+                side_frame[g], side_size[g] = shapes.placement[s], shapes.size[s]
+                continue
             origins = np.array([shapes.placement[s][:, 3] for s in held])
             centre = origins.mean(axis=0)
             side_body[g, k] = shapes.body[held[0]]
@@ -139,7 +158,7 @@ def groups(shapes: ShapeSet) -> tuple[IntArray, IntArray, IntArray, FloatArray, 
             )
     group_pairs = np.array([p for members in order for p in members], dtype=np.int64)
     group_start = np.cumsum([0] + [len(m) for m in order]).astype(np.int64)
-    return group_pairs, group_start, side_body, side_centre, side_radius
+    return group_pairs, group_start, side_body, side_centre, side_radius, side_world, side_frame, side_size
 
 
 def levers(
@@ -211,7 +230,7 @@ def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance
     Returns:
         The arrays, scratch included (one user at a time).
     """
-    group_pairs, group_start, side_body, side_centre, side_radius = groups(shapes)
+    group_pairs, group_start, side_body, side_centre, side_radius, world, frame, size = groups(shapes)
     reach = np.linalg.norm(side_centre, axis=2) + side_radius
     chain_joint, chain_lever, cut, ancestor = levers(shapes, side_body, reach, travel)
     n, G = len(travel), len(side_body)
@@ -233,6 +252,9 @@ def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance
         side_body=side_body,
         side_centre=side_centre,
         side_radius=side_radius,
+        side_world=world,
+        side_frame=frame,
+        side_size=size,
         chain_joint=chain_joint,
         chain_lever=chain_lever,
         cut=cut,

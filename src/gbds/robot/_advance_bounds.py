@@ -222,6 +222,56 @@ def _line(x: tuple[float, float, float], y: tuple[float, float, float]) -> tuple
     return length, e0 * scale, e1 * scale, (e2 * scale if length > 0.0 else 1.0)
 
 
+@inlined
+def _side_gap(
+    x: tuple[float, float, float],
+    y: tuple[float, float, float],
+    radius: FloatArray,
+    world: IntArray,
+    frame: FloatArray,
+    size: FloatArray,
+    k: int,
+) -> tuple[float, float, float, float]:
+    """A lower bound on group k's distance from its bounding spheres (centres x, y) [m], and a unit direction
+    from the first side towards the second that it is a gap along. A world side taken as itself
+    (``world[k]``, placed at ``frame[k]``): a half-space, the first sphere's height above it and down its
+    normal; a box (half extents ``size[k]``), the sphere's distance to it (<= 0 inside) and the direction
+    to its closest point (the box lies beyond the plane through that point across it)."""
+    length, l0, l1, l2 = _line(x, y)
+    e0, e1, e2 = x[0] - frame[k, 0, 3], x[1] - frame[k, 1, 3], x[2] - frame[k, 2, 3]
+    out0 = out1 = out2 = 0.0  # from x back to the box's closest point, in the world
+    outside, inside = 0.0, -np.inf
+    for j in range(3):
+        along = e0 * frame[k, 0, j] + e1 * frame[k, 1, j] + e2 * frame[k, 2, j]
+        over = abs(along) - size[k, j]
+        push = max(over, 0.0) * (-1.0 if along > 0.0 else 1.0)
+        out0, out1, out2 = (
+            out0 + push * frame[k, 0, j],
+            out1 + push * frame[k, 1, j],
+            out2 + push * frame[k, 2, j],
+        )
+        outside += max(over, 0.0) * max(over, 0.0)
+        inside = max(inside, over)
+    box = np.sqrt(outside) if outside > 0.0 else inside
+    b0, b1, b2 = _unit(out0, out1, out2)
+    height = frame[k, 0, 2] * e0 + frame[k, 1, 2] * e1 + frame[k, 2, 2] * e2
+    kind = world[k]
+    gap = length - radius[k, 0] - radius[k, 1]
+    gap = height - radius[k, 0] if kind == 1 else (box - radius[k, 0] if kind == 2 else gap)
+    n0 = -frame[k, 0, 2] if kind == 1 else (b0 if kind == 2 else l0)
+    n1 = -frame[k, 1, 2] if kind == 1 else (b1 if kind == 2 else l1)
+    n2 = -frame[k, 2, 2] if kind == 1 else (b2 if kind == 2 else l2)
+    return gap, n0, n1, n2
+
+
+@inlined
+def _unit(x0: float, x1: float, x2: float) -> tuple[float, float, float]:
+    """x normalised (the x axis for x = 0: the direction of a touching pair is immaterial)."""
+    norm = np.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+    scale = 1.0 / norm if norm > 0.0 else 0.0
+    return (x0 * scale if norm > 0.0 else 1.0), x1 * scale, x2 * scale
+
+
 @helper
 def _pairs_certificate(
     i0: int,
@@ -271,7 +321,8 @@ def segment_rates(
         q_to: the end (n,) [m, rad].
 
     Returns:
-        (the posture-independent rate (G,), the distance of each group's bounding spheres [m] (G,) and their
+        (the posture-independent rate (G,), the distance of each group's bounding spheres (a sphere's height
+        above a half-space side) [m] (G,) and their
         closing speed along the line between them (G,), the bound on the change of a closing speed (G,), each
         pair's own bound (Pp,) [m] and its closing speed along the direction it is a gap along (Pp,), pairs in
         ``group_pairs``' order), in m per unit of s: along the segment a group closes no faster than the rate,
@@ -287,8 +338,7 @@ def segment_rates(
     for k in range(closing.shape[0]):
         a, b = _motions(g.twists, g.side_body, g.ancestor, g.poses, g.side_centre, k)
         x, y = (a[0], a[1], a[2]), (b[0], b[1], b[2])
-        length, n0, n1, n2 = _line(x, y)
-        gap[k] = length - g.side_radius[k, 0] - g.side_radius[k, 1]
+        gap[k], n0, n1, n2 = _side_gap(x, y, g.side_radius, g.side_world, g.side_frame, g.side_size, k)
         closing[k] = _approach(a, b, x, y, (n0, n1, n2))
         for i in range(g.group_start[k], g.group_start[k + 1]):
             d, n0, n1, n2 = pair_separation_of(

@@ -40,12 +40,12 @@ from gbds._typing import FloatArray, IntArray
 from gbds.robot._advance_arrays import Advance
 from gbds.robot._advance_bounds import (
     _approach,
-    _line,
     _member,
     _motions,
     _pairs_certificate,
     _placed,
     _rates,
+    _side_gap,
     _twists,
     _within,
 )
@@ -132,11 +132,18 @@ def _pairs_least(
 
 @inlined
 def _spheres(g: Advance, k: int) -> float:
-    """The distance of group k's two bounding spheres at the placed posture [m]."""
-    a0, a1, a2 = _side_centre(g, k, 0)
-    b0, b1, b2 = _side_centre(g, k, 1)
-    d0, d1, d2 = a0 - b0, a1 - b1, a2 - b2
-    return np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - g.side_radius[k, 0] - g.side_radius[k, 1]
+    """The distance of group k's two bounding spheres at the placed posture (the first's height above a
+    half-space second side) [m]."""
+    gap, _, _, _ = _side_gap(
+        _side_centre(g, k, 0),
+        _side_centre(g, k, 1),
+        g.side_radius,
+        g.side_world,
+        g.side_frame,
+        g.side_size,
+        k,
+    )
+    return gap
 
 
 @helper
@@ -237,6 +244,7 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
     bound, own, normal, rho, poses = g.pair_bound, g.pair_own, g.pair_normal, g.member_rho, g.poses
     body, origin = g.member_body, g.member_origin
     twists, side_body, ancestor, centre = g.twists, g.side_body, g.ancestor, g.side_centre
+    world, frame, size = g.side_world, g.side_frame, g.side_size
     for t in range(m):
         k = todo[t]
         d = memo[k]
@@ -250,8 +258,7 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
         if s + certified < 1.0:  # the rate does not reach the segment's end: the twists may
             a, b = _motions(twists, side_body, ancestor, poses, centre, k)
             x, y = (a[0], a[1], a[2]), (b[0], b[1], b[2])
-            length, n0, n1, n2 = _line(x, y)
-            gap = length - side[k, 0] - side[k, 1]  # the bounding spheres' distance, <= d
+            gap, n0, n1, n2 = _side_gap(x, y, side, world, frame, size, k)  # <= d
             closing = _approach(a, b, x, y, (n0, n1, n2))
             certified = max(certified, _within(gap - 0.5 * f, closing, accel[k]))
             if near[k] == 1:
