@@ -40,7 +40,11 @@ from gbds._typing import FloatArray, IntArray
 from gbds.robot._advance_arrays import Advance
 from gbds.robot._shape_kernels import JOINT_REVOLUTE, body_placements, pair_separation_of
 
-__all__ = ["segment_rates"]
+__all__ = ["Motion", "segment_rates"]
+
+#: A group side's motion at a check: a point c [m], its velocity v and its body's turn rate w relative to
+#: the common ancestor (per unit of s), in the world: (c, v, w).
+Motion = tuple[float, float, float, float, float, float, float, float, float]
 
 
 @inlined
@@ -117,9 +121,7 @@ def _twists(g: Advance) -> None:
 
 
 @inlined
-def _side_motion(
-    T: FloatArray, b: int, anc: int, c: tuple[float, float, float]
-) -> tuple[float, float, float, float, float, float, float, float, float]:
+def _side_motion(T: FloatArray, b: int, anc: int, c: tuple[float, float, float]) -> Motion:
     """The velocity at c [m] of body b relative to body ``anc`` and b's turn rate relative to it (per unit
     of s), in the world, from the placed bodies' twists T: (c, v, w), 9 floats."""
     w0, w1, w2 = T[b, 3] - T[anc, 3], T[b, 4] - T[anc, 4], T[b, 5] - T[anc, 5]
@@ -134,8 +136,8 @@ def _side_motion(
 def _motions(
     T: FloatArray, body: IntArray, ancestor: IntArray, poses: FloatArray, centre: FloatArray, k: int
 ) -> tuple[
-    tuple[float, float, float, float, float, float, float, float, float],
-    tuple[float, float, float, float, float, float, float, float, float],
+    Motion,
+    Motion,
 ]:
     """:func:`_side_motion` of both sides of group k at their spheres' centres, from the twists T, the
     sides' bodies, the groups' ancestors, the placements and the spheres' centres on their bodies (the
@@ -171,8 +173,8 @@ def _turned(cross: float, rho: float) -> float:
 
 @inlined
 def _approach(
-    a: tuple[float, float, float, float, float, float, float, float, float],
-    b: tuple[float, float, float, float, float, float, float, float, float],
+    a: Motion,
+    b: Motion,
     x: tuple[float, float, float],
     y: tuple[float, float, float],
     n: tuple[float, float, float],
@@ -191,25 +193,17 @@ def _approach(
 
 
 @inlined
-def _closing(
-    a: tuple[float, float, float, float, float, float, float, float, float],
-    b: tuple[float, float, float, float, float, float, float, float, float],
-    x: tuple[float, float, float],
-    y: tuple[float, float, float],
-    n: tuple[float, float, float],
-    rho_a: float,
-    rho_b: float,
-) -> float:
-    """How fast the gap along n (held fixed in the common ancestor's frame) between a shape about x on side
-    a and one about y on side b can shrink per unit of s at the check: :func:`_approach` plus |n x w_a|
-    rho_a + |n x w_b| rho_b, the support points' shift as the bodies turn (see the module)."""
+def _turning(a: Motion, b: Motion, n: tuple[float, float, float], rho_a: float, rho_b: float) -> float:
+    """How fast the support points along n of two shapes within rho_a and rho_b of their reference points
+    can shift as sides a and b turn, per unit of s: |n x w_a| rho_a + |n x w_b| rho_b. With
+    :func:`_approach` at the reference points, the closing speed of the shapes' gap along n (see the
+    module)."""
     aw0, aw1, aw2, bw0, bw1, bw2 = a[6], a[7], a[8], b[6], b[7], b[8]
     n0, n1, n2 = n
     c0, c1, c2 = n1 * aw2 - n2 * aw1, n2 * aw0 - n0 * aw2, n0 * aw1 - n1 * aw0
     e0, e1, e2 = n1 * bw2 - n2 * bw1, n2 * bw0 - n0 * bw2, n0 * bw1 - n1 * bw0
     turning = _turned(np.sqrt(c0 * c0 + c1 * c1 + c2 * c2), rho_a)
-    turning += _turned(np.sqrt(e0 * e0 + e1 * e1 + e2 * e2), rho_b)
-    return _approach(a, b, x, y, n) + turning
+    return turning + _turned(np.sqrt(e0 * e0 + e1 * e1 + e2 * e2), rho_b)
 
 
 @inlined
@@ -276,8 +270,8 @@ def _unit(x0: float, x1: float, x2: float) -> tuple[float, float, float]:
 def _pairs_certificate(
     i0: int,
     i1: int,
-    a: tuple[float, float, float, float, float, float, float, float, float],
-    b: tuple[float, float, float, float, float, float, float, float, float],
+    a: Motion,
+    b: Motion,
     low: float,
     accel: float,
     bound: FloatArray,
@@ -291,8 +285,8 @@ def _pairs_certificate(
     """How far along s a near group's pairs (entries i0 to i1) cannot fall to ``low`` [unit s]: each
     pair's gap along the line between its shapes' bounding spheres (spheres: no turn term) or, where its
     bound is the shapes' own (``own``), along the direction it is a gap along (``normal``; the shapes
-    within ``rho`` of their placements' origins), closing at :func:`_closing` (the side's change bound
-    serves every point of the side)."""
+    within ``rho`` of their placements' origins), closing at :func:`_approach` plus :func:`_turning`
+    (the side's change bound serves every point of the side)."""
     t = np.inf
     for i in range(i0, i1):
         u = _member(poses, body, origin, i, 0)
@@ -304,7 +298,8 @@ def _pairs_certificate(
             normal[i, 1] if mine else l1,
             normal[i, 2] if mine else l2,
         )
-        closing = _closing(a, b, u, v, n, rho[i, 0], rho[i, 1]) if mine else _approach(a, b, u, v, n)
+        turning = _turning(a, b, n, rho[i, 0], rho[i, 1]) if mine else 0.0
+        closing = _approach(a, b, u, v, n) + turning
         t = min(t, _within(bound[i] - low, closing, accel))
     return t
 
@@ -347,5 +342,6 @@ def segment_rates(
             u = _member(g.poses, g.member_body, g.member_origin, i, 0)
             v = _member(g.poses, g.member_body, g.member_origin, i, 1)
             own[i] = d
-            along[i] = _closing(a, b, u, v, (n0, n1, n2), g.member_rho[i, 0], g.member_rho[i, 1])
+            n = (n0, n1, n2)
+            along[i] = _approach(a, b, u, v, n) + _turning(a, b, n, g.member_rho[i, 0], g.member_rho[i, 1])
     return g.rate.copy(), gap, closing, g.accel.copy(), own, along
