@@ -1,33 +1,30 @@
 """Conservative advancement along a joint-space segment: the geometric collision backend's kernels.
 
-The pairs of shapes are taken by groups, one per two bodies (a body and a world shape): a group's
-clearance is the distance of two bounding spheres fixed on its bodies while they are
-:data:`SPHERE_TRUST` apart or more, else the least bound of its pairs
-(:func:`~gbds.robot._shape_kernels.pair_distance`): a lower bound either way, a pure function of the
-posture, and most groups cost one sphere distance. Along q(s) = q_from + s (q_to - q_from), s in [0, 1],
-a group at clearance d cannot touch before s + d / r, where r bounds how fast it can close per unit of s:
-every point of a side's sphere moves at most sum_j |dq_j| L_j, over the joints j between its body and
-the two bodies' common ancestor (the joints above it move both alike), L_j the lever of joint j
-(revolute: the chain's joint-to-joint offsets from j down to the body, plus the sphere's reach from the
-body's origin; prismatic: 1), posture independent (:func:`~gbds.robot._advance_arrays.levers`).
-A second, posture-dependent bound is the twist at the check: the velocity v of each side's body at its
-sphere's centre relative to the common ancestor and its turn rate w (joint axes and origins from the placed
-bodies), so that no point of the sphere moves faster than R = |v| + |w| r; along the segment R grows by at
-most M per unit of s, M the bound on a point's acceleration under constant joint rates (each joint's axis
-turned by the joints above it, the point moving about the joint's origin: sum_j |dq_j| (2 L_j sum_{i above j}
-|dq_i| + sum_{i at or below j} |dq_i| L_i)), so the clearance stays above d - R t - M t^2 / 2. A near group
-takes R at each pair's shapes (their bounding radii instead of the side's), which is much tighter for the
-bodies that pass close to each other. Each group keeps the longer of the two certificates,
-up to where its clearance may have fallen to half its floor (below); the segment advances to the earliest
-certificate's end, evaluates only the groups whose certificate ends there, and renews them; every group
-is evaluated at both ends. A group's floor is the stop clearance, or, for a group that starts closer than
-that (a posture resting against another body), its last clearance: such a group may move apart, or on
-while its clearance does not decrease from one check to the next. The robot stops at the first check
-where a group's clearance is below its floor (at the check before, should a bound there be <= 0 or the
-group have started closer than the stop clearance: a resting group's clearance never falls below its
-start's, so it cannot creep towards the contact over commands, halving at each stop): the
-whole path to the posture returned is certified free of contact between the shapes, which is stricter
-than any discrete sweep, and that posture keeps a clearance of about half the stop clearance or more.
+The pairs of shapes are taken by groups, one per two bodies (a body and a world shape): a group's clearance is
+the distance of two bounding spheres fixed on its bodies while they are :data:`SPHERE_TRUST` apart or more,
+else the least bound of its pairs (:func:`~gbds.robot._shape_kernels.pair_distance`): a lower bound either
+way, a pure function of the posture, and most groups cost one sphere distance. Along q(s) = q_from + s (q_to -
+q_from), s in [0, 1], a group at clearance d cannot touch before s + d / r, where r bounds how fast it can
+close per unit of s: every point of a side's sphere moves at most sum_j |dq_j| L_j, over the joints j between
+its body and the two bodies' common ancestor (the joints above it move both alike), L_j the lever of joint j
+(revolute: the chain's joint-to-joint offsets from j down to the body, plus the sphere's reach from the body's
+origin; prismatic: 1), posture independent (:func:`~gbds.robot._advance_arrays.levers`). A second,
+posture-dependent bound is the gap along a separating direction, held in the common ancestor's frame: it stays
+above d - c t - M t^2 / 2, with c the pair's closing speed along it at the check (~0 or negative for a pair
+that slides past or moves apart) and M a bound on a point's acceleration (derived in
+:mod:`gbds.robot._advance_bounds`). A far group takes its bounding spheres and the line between them; a near
+group each pair's, along the direction :func:`~gbds.robot._shape_kernels.pair_separation_of` gives with its
+bound. Each group keeps the longer of the two certificates (each is sound), up to where its clearance may have
+fallen to half its floor (below); the segment advances to the earliest certificate's end, evaluates there the
+groups whose certificate ends there or is past its middle (a renewal is sound at any check: that the renewals
+fall together saves most checks), and renews them; every group is evaluated at both ends. A group's floor is
+the stop clearance, or, for a group that starts closer than that (a posture resting against another body), its
+last clearance: such a group may move apart, or on while its clearance does not decrease from one check to the
+next. The robot stops at the first check where a group's clearance is below its floor (at the check before,
+should a bound there be <= 0 or the group have started closer than the stop clearance: a resting group's
+clearance never falls below its start's, so it cannot creep towards the contact over commands, halving at each
+stop): the whole path to the posture returned is certified free of contact between the shapes, which is
+stricter than any discrete sweep, and that posture keeps a clearance of about half the stop clearance or more.
 
 The clearances at the last posture evaluated whole are memoised (the next segment starts where the last
 ended): a pure function of the posture, so the answers do not depend on the calls before.
@@ -41,7 +38,18 @@ from numpy.typing import NDArray
 from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray, IntArray
 from gbds.robot._advance_arrays import Advance
-from gbds.robot._shape_kernels import ShapeSet, body_placements, pair_distance_of
+from gbds.robot._advance_bounds import (
+    _approach,
+    _member,
+    _motions,
+    _pairs_certificate,
+    _placed,
+    _rates,
+    _side_gap,
+    _twists,
+    _within,
+)
+from gbds.robot._shape_kernels import ShapeSet, body_placements, pair_separation_of
 
 __all__ = [
     "MAX_CHECKS",
@@ -52,11 +60,11 @@ __all__ = [
     "collision_cut",
     "group_clearances",
     "last_free",
-    "segment_rates",
 ]
 
 #: Checks along one segment at most: a pair that slides along another just above the stop clearance
-#: advances by steps of about clearance / rate; past this many the robot stops where it is (certified).
+#: advances by steps of about sqrt(clearance / M) (the gap along its direction); past this many the robot
+#: stops where it is (certified).
 MAX_CHECKS = 4096
 
 
@@ -66,31 +74,10 @@ SPHERE_TRUST = 0.03
 
 
 @inlined
-def _placed(poses: FloatArray, b: int, x0: float, x1: float, x2: float) -> tuple[float, float, float]:
-    """A point given in body b's frame, in the world [m] (b = -1: the world's, the identity last in
-    ``poses``). No array views, and no branch: an early return in an inlined kernel costs numba a
-    reference count of every array in reach, at each call."""
-    return (
-        poses[b, 0, 0] * x0 + poses[b, 0, 1] * x1 + poses[b, 0, 2] * x2 + poses[b, 0, 3],
-        poses[b, 1, 0] * x0 + poses[b, 1, 1] * x1 + poses[b, 1, 2] * x2 + poses[b, 1, 3],
-        poses[b, 2, 0] * x0 + poses[b, 2, 1] * x1 + poses[b, 2, 2] * x2 + poses[b, 2, 3],
-    )
-
-
-@inlined
 def _side_centre(g: Advance, k: int, side: int) -> tuple[float, float, float]:
     """A group side's sphere centre in the world [m]."""
     c = g.side_centre
     return _placed(g.poses, g.side_body[k, side], c[k, side, 0], c[k, side, 1], c[k, side, 2])
-
-
-@inlined
-def _member(
-    poses: FloatArray, body: IntArray, origin: FloatArray, i: int, side: int
-) -> tuple[float, float, float]:
-    """The placement origin of pair entry i's shape on a side, in the world [m] (``member_body``,
-    ``member_origin``: the arrays are taken out of the tuple once, not in the loops)."""
-    return _placed(poses, body[i, side], origin[i, side, 0], origin[i, side, 1], origin[i, side, 2])
 
 
 @helper
@@ -98,6 +85,8 @@ def _pairs_least(
     i0: int,
     i1: int,
     bound: FloatArray,
+    own: IntArray,
+    normal: FloatArray,
     exact: IntArray,
     radius: FloatArray,
     poses: FloatArray,
@@ -107,7 +96,8 @@ def _pairs_least(
     shapes: ShapeSet,
 ) -> float:
     """The least bound of a near group's pairs (entries i0 to i1 of ``group_pairs``; each pair's into
-    ``bound``): each pair's bounding spheres (a sphere's is itself), then the others' own bounds where
+    ``bound``; into ``own`` whether it is the shapes' own, and then into ``normal`` the direction it is a
+    gap along): each pair's bounding spheres (a sphere's is itself), then the others' own bounds where
     they could lower the least (pair_distance costs a hundred times a sphere distance). A call of its
     own, on the arrays it reads: inlined, or on the whole tuple, it would cost every group's clearance
     numba's reference counts."""
@@ -125,13 +115,16 @@ def _pairs_least(
         e0, e1, e2 = u0 - v0, u1 - v1, u2 - v2
         d = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - radius[i, 0] - radius[i, 1]
         bound[i] = d
+        own[i] = 0
         if exact[i] == 1:
             least = min(least, d)
     for i in range(i0, i1):
         if least <= 0.0:
             break
         if bound[i] < least and exact[i] == 0:
-            d = pair_distance_of(pairs, kind, size, placement, owner, index[i], poses)
+            d, n0, n1, n2 = pair_separation_of(pairs, kind, size, placement, owner, index[i], poses)
+            own[i] = 1 if d > bound[i] else 0
+            normal[i, 0], normal[i, 1], normal[i, 2] = n0, n1, n2
             bound[i] = max(bound[i], d)
             least = min(least, bound[i])
     return least
@@ -139,11 +132,18 @@ def _pairs_least(
 
 @inlined
 def _spheres(g: Advance, k: int) -> float:
-    """The distance of group k's two bounding spheres at the placed posture [m]."""
-    a0, a1, a2 = _side_centre(g, k, 0)
-    b0, b1, b2 = _side_centre(g, k, 1)
-    d0, d1, d2 = a0 - b0, a1 - b1, a2 - b2
-    return np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - g.side_radius[k, 0] - g.side_radius[k, 1]
+    """The distance of group k's two bounding spheres at the placed posture (the first's height above a
+    half-space second side) [m]."""
+    gap, _, _, _ = _side_gap(
+        _side_centre(g, k, 0),
+        _side_centre(g, k, 1),
+        g.side_radius,
+        g.side_world,
+        g.side_frame,
+        g.side_size,
+        k,
+    )
+    return gap
 
 
 @helper
@@ -162,14 +162,20 @@ def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
         d = _spheres(g, k)
         memo[k] = d
         near[k] = d < SPHERE_TRUST
-    bound, exact, radius, poses = g.pair_bound, g.member_spheres, g.member_bound, g.poses
-    body, origin, index, shapes = g.member_body, g.member_origin, g.group_pairs, g.shapes
+    bound, own, normal, exact, radius = (
+        g.pair_bound,
+        g.pair_own,
+        g.pair_normal,
+        g.member_spheres,
+        g.member_bound,
+    )
+    poses, body, origin, index, shapes = g.poses, g.member_body, g.member_origin, g.group_pairs, g.shapes
     least = np.inf
     for t in range(m):
         k = todo[t]
         if near[k] == 1:
             pairs = _pairs_least(
-                start[k], start[k + 1], bound, exact, radius, poses, body, origin, index, shapes
+                start[k], start[k + 1], bound, own, normal, exact, radius, poses, body, origin, index, shapes
             )
             memo[k] = max(memo[k], pairs)
         least = min(least, memo[k])
@@ -193,173 +199,6 @@ def _memoised(g: Advance, q: FloatArray) -> bool:
     for j in range(q.shape[0]):
         same &= memo[j] == q[j]
     return same
-
-
-@inlined
-def _rates(g: Advance, dq: FloatArray) -> None:
-    """Each group's closing bounds over the whole segment (dq (n,)): the posture-independent rate into
-    ``g.rate`` and the bound on its twist bound's change into ``g.accel`` [m per unit s]."""
-    cut, joint, levers = g.cut, g.chain_joint, g.chain_lever
-    for k in range(g.rate.shape[0]):
-        total, accel = 0.0, 0.0
-        for side in range(2):
-            row = 2 * k + side
-            turned = 0.0  # sum of |dq| over the side's chain below the common ancestor
-            for e in range(cut[k, side]):
-                turned += abs(dq[joint[row, e]])
-            below, above = 0.0, turned
-            for e in range(cut[k, side]):
-                w = abs(dq[joint[row, e]])
-                lever = levers[row, e]
-                total += w * lever
-                # a point's acceleration: the axis turned by the joints above, the point moving about the
-                # joint's origin by all of them (see the module)
-                above -= w
-                below += w * lever
-                accel += w * (2.0 * above * lever + below)
-        g.rate[k] = total
-        g.accel[k] = accel
-
-
-@inlined
-def _side_motion(
-    g: Advance, c: tuple[float, float, float], row: int, count: int
-) -> tuple[float, float, float, float, float, float, float, float, float]:
-    """The velocity of a group side's body at its sphere's centre c [m] relative to the two bodies'
-    common ancestor, and the body's turn rate (both per unit of s along the segment ``g.step``), in the
-    world at the placed posture, from the side's chain (row ``row`` of the chains, its first ``count``
-    entries): (c, v, w), 9 floats."""
-    c0, c1, c2 = c
-    v0 = v1 = v2 = w0 = w1 = w2 = 0.0
-    P = g.poses
-    x = g.chain_axis
-    body = g.chain_body
-    step = g.step
-    joint = g.chain_joint
-    prismatic = g.chain_prismatic
-    for e in range(count):
-        b = body[row, e]
-        rate = step[joint[row, e]]
-        x0, x1, x2 = x[row, e, 0], x[row, e, 1], x[row, e, 2]
-        a0 = P[b, 0, 0] * x0 + P[b, 0, 1] * x1 + P[b, 0, 2] * x2
-        a1 = P[b, 1, 0] * x0 + P[b, 1, 1] * x1 + P[b, 1, 2] * x2
-        a2 = P[b, 2, 0] * x0 + P[b, 2, 1] * x1 + P[b, 2, 2] * x2
-        turning = 1.0 - prismatic[row, e]  # a prismatic joint moves every point alike along its axis
-        r0, r1, r2 = c0 - P[b, 0, 3], c1 - P[b, 1, 3], c2 - P[b, 2, 3]
-        v0 += rate * (turning * (a1 * r2 - a2 * r1) + (1.0 - turning) * a0)
-        v1 += rate * (turning * (a2 * r0 - a0 * r2) + (1.0 - turning) * a1)
-        v2 += rate * (turning * (a0 * r1 - a1 * r0) + (1.0 - turning) * a2)
-        w0, w1, w2 = w0 + turning * rate * a0, w1 + turning * rate * a1, w2 + turning * rate * a2
-    return c0, c1, c2, v0, v1, v2, w0, w1, w2
-
-
-@inlined
-def _motions(
-    g: Advance, k: int
-) -> tuple[
-    tuple[float, float, float, float, float, float, float, float, float],
-    tuple[float, float, float, float, float, float, float, float, float],
-]:
-    """:func:`_side_motion` of both sides of group k."""
-    a = _side_motion(g, _side_centre(g, k, 0), 2 * k, g.cut[k, 0])
-    b = _side_motion(g, _side_centre(g, k, 1), 2 * k + 1, g.cut[k, 1])
-    return a, b
-
-
-@inlined
-def _reach(v0: float, v1: float, v2: float, w: float, radius: float) -> float:
-    """How fast a ball of ``radius`` about a point moving at v can move, its body turning at |w| = w."""
-    return np.sqrt(v0 * v0 + v1 * v1 + v2 * v2) + (w * radius if w > 0.0 else 0.0)
-
-
-@inlined
-def _sphere_reach(
-    motion: tuple[float, float, float, float, float, float, float, float, float], radius: float
-) -> float:
-    """:func:`_reach` of a side's sphere of ``radius`` from its :func:`_side_motion`."""
-    w0, w1, w2 = motion[6], motion[7], motion[8]
-    return _reach(motion[3], motion[4], motion[5], np.sqrt(w0 * w0 + w1 * w1 + w2 * w2), radius)
-
-
-@inlined
-def _point_reach(
-    c0: float,
-    c1: float,
-    c2: float,
-    v0: float,
-    v1: float,
-    v2: float,
-    w0: float,
-    w1: float,
-    w2: float,
-    x: tuple[float, float, float],
-    radius: float,
-) -> float:
-    """:func:`_reach` of a ball about x on a body whose point c moves at v and which turns at w."""
-    r0, r1, r2 = x[0] - c0, x[1] - c1, x[2] - c2
-    u0, u1, u2 = v0 + w1 * r2 - w2 * r1, v1 + w2 * r0 - w0 * r2, v2 + w0 * r1 - w1 * r0
-    return _reach(u0, u1, u2, np.sqrt(w0 * w0 + w1 * w1 + w2 * w2), radius)
-
-
-@inlined
-def _within(room: float, twist: float, accel: float) -> float:
-    """The longest t [unit s] with twist t + accel t^2 / 2 <= room."""
-    root = twist + np.sqrt(twist * twist + 2.0 * accel * room)
-    return 2.0 * room / root if root > 0.0 else np.inf
-
-
-@helper
-def _pairs_certificate(
-    i0: int,
-    i1: int,
-    a: tuple[float, float, float, float, float, float, float, float, float],
-    b: tuple[float, float, float, float, float, float, float, float, float],
-    low: float,
-    accel: float,
-    bound: FloatArray,
-    radius: FloatArray,
-    poses: FloatArray,
-    body: IntArray,
-    origin: FloatArray,
-) -> float:
-    """How far along s a near group's pairs (entries i0 to i1) cannot fall to ``low`` [unit s], by each
-    pair's bound and the twist at its shapes (the side's change bound serves every point of the side)."""
-    a0, a1, a2, av0, av1, av2, aw0, aw1, aw2 = a
-    b0, b1, b2, bv0, bv1, bv2, bw0, bw1, bw2 = b
-    t = np.inf
-    for i in range(i0, i1):
-        u = _member(poses, body, origin, i, 0)
-        v = _member(poses, body, origin, i, 1)
-        twist = _point_reach(a0, a1, a2, av0, av1, av2, aw0, aw1, aw2, u, radius[i, 0])
-        twist += _point_reach(b0, b1, b2, bv0, bv1, bv2, bw0, bw1, bw2, v, radius[i, 1])
-        t = min(t, _within(bound[i] - low, twist, accel))
-    return t
-
-
-@entry
-def segment_rates(
-    g: Advance, q_from: FloatArray, q_to: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Each group's closing bounds along a segment, for tests and scripts.
-
-    Args:
-        g: the arrays.
-        q_from: the start (n,) [m, rad].
-        q_to: the end (n,) [m, rad].
-
-    Returns:
-        (the posture-independent rate, the twist bound at q_from, the bound on the twist bound's change),
-        each (G,) [m per unit of s]: along the segment a group closes no faster than the rate, nor than
-        twist + change x s.
-    """
-    g.step[:] = q_to - q_from
-    _rates(g, g.step)
-    body_placements(q_from, g.shapes, g.poses)
-    twist = np.empty(g.rate.shape[0])
-    for k in range(twist.shape[0]):
-        a, b = _motions(g, k)
-        twist[k] = _sphere_reach(a, g.side_radius[k, 0]) + _sphere_reach(b, g.side_radius[k, 1])
-    return g.rate.copy(), twist, g.accel.copy()
 
 
 @entry
@@ -398,11 +237,14 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
     """Groups todo[:m] checked at s, their clearances in ``memo_d`` (the bodies placed there): the first
     outcome that is not a pass, else a pass. Each group that passes gets its next floor and certificate,
     up to where its clearance may have fallen to half its floor by either closing bound: d - r t (the
-    rate) or d - R t - M t^2 / 2 (the twist R here, by its spheres and, when near, by each pair; M its
-    change)."""
+    rate) or the gap along the line between its bounding spheres, d - c t - M t^2 / 2 (c its closing
+    speed along that line here, M the twist's change), and, when near, each pair's (see the module)."""
     memo, floor, expiry, rate, accel, near = g.memo_d, g.floor, g.expiry, g.rate, g.accel, g.near
-    start, side, stop = g.group_start, g.side_radius, g.stop[0]
-    bound, radius, poses, body, origin = g.pair_bound, g.member_bound, g.poses, g.member_body, g.member_origin
+    halfway, start, side, stop = g.halfway, g.group_start, g.side_radius, g.stop[0]
+    bound, own, normal, rho, poses = g.pair_bound, g.pair_own, g.pair_normal, g.member_rho, g.poses
+    body, origin = g.member_body, g.member_origin
+    twists, side_body, ancestor, centre = g.twists, g.side_body, g.ancestor, g.side_centre
+    world, frame, size = g.side_world, g.side_frame, g.side_size
     for t in range(m):
         k = todo[t]
         d = memo[k]
@@ -413,15 +255,32 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
         floor[k] = f
         r = rate[k]
         certified = (d - 0.5 * f) / r if r > 0.0 else np.inf
-        a, b = _motions(g, k)
-        twist = _sphere_reach(a, side[k, 0]) + _sphere_reach(b, side[k, 1])
-        certified = max(certified, _within(d - 0.5 * f, twist, accel[k]))
-        if near[k] == 1:
-            pairs = _pairs_certificate(
-                start[k], start[k + 1], a, b, 0.5 * f, accel[k], bound, radius, poses, body, origin
-            )
-            certified = max(certified, pairs)
+        if s + certified < 1.0:  # the rate does not reach the segment's end: the twists may
+            a, b = _motions(twists, side_body, ancestor, poses, centre, k)
+            x, y = (a[0], a[1], a[2]), (b[0], b[1], b[2])
+            gap, n0, n1, n2 = _side_gap(x, y, side, world, frame, size, k)  # <= d
+            closing = _approach(a, b, x, y, (n0, n1, n2))
+            certified = max(certified, _within(gap - 0.5 * f, closing, accel[k]))
+            if near[k] == 1:
+                pairs = _pairs_certificate(
+                    start[k],
+                    start[k + 1],
+                    a,
+                    b,
+                    0.5 * f,
+                    accel[k],
+                    bound,
+                    own,
+                    normal,
+                    rho,
+                    poses,
+                    body,
+                    origin,
+                )
+                certified = max(certified, pairs)
         expiry[k] = s + certified
+        # renewed at a check past its certificate's middle: the groups' checks fall together
+        halfway[k] = s + 0.5 * certified if s + certified < 1.0 else np.inf
     return _PASS
 
 
@@ -452,7 +311,7 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         bound <= 0) is cut at 0.
     """
     n, G = q_from.shape[0], g.rate.shape[0]
-    dq, todo, expiry = g.step, g.todo, g.expiry
+    dq, todo, expiry, halfway = g.step, g.todo, g.expiry, g.halfway
     for j in range(n):
         dq[j] = q_to[j] - q_from[j]
     _rates(g, dq)
@@ -460,6 +319,7 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         body_placements(q_from, g.shapes, g.poses)  # the certificates' twists
     else:
         _evaluate_all(g, q_from)
+    _twists(g)
     g.floor[:] = 0.0  # a group closer than the stop clearance at the start may move apart
     if _certify(g, g.every, G, 0.0) != _PASS:
         out[:] = q_from
@@ -475,11 +335,13 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
             q[j] = q_to[j] if end else q_from[j] + nxt * dq[j]
         body_placements(q, g.shapes, g.poses)
         m = 0
-        for k in range(G):  # the groups whose certificates end here
+        for k in range(G):  # the groups whose certificates end here or are past their middle
             todo[m] = k
-            m += 1 if end or expiry[k] <= nxt else 0
+            m += 1 if end or halfway[k] <= nxt else 0
         _evaluate(g, todo, m)
         # at the end no certificate is needed: the next segment renews them all for its own motion
+        if not end:
+            _twists(g)
         outcome = _verdict(g) if end else _certify(g, todo, m, nxt)
         if outcome == _BACK:
             break
