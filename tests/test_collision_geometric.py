@@ -100,13 +100,15 @@ def test_each_pairs_gap_along_its_direction_bounds_its_distance_along_a_segment(
         M = np.repeat(change, np.diff(g.group_start))
         d = np.array([distances(q_from + t * (q_to - q_from), g.shapes) for t in s])[:, g.group_pairs]
         held = own - np.outer(s, along) - np.outer(s**2 / 2, M)
-        wrong = (held > 0.0) & (held > d + 2e-3 * np.abs(d) + 1e-9)  # a certificate ends where held <= 0
+        # a certificate ends where held <= 0, and a pair whose own bound is <= 0 (touching or overlapping:
+        # its direction is any) gets none
+        wrong = (own > 0.0) & (held > 0.0) & (held > d + 2e-3 * np.abs(d) + 1e-9)
         assert not wrong.any(), np.argwhere(wrong)[:5]
-        informative += int(((held[20] > 0.0) & (own < 0.05)).sum())  # near pairs still certified at s = 0.1
+        informative += int(((own > 0.0) & (held[20] > 0.0) & (own < 0.05)).sum())  # near pairs still certified at s = 0.1
         # a group's bounding spheres (a half-space or a box of the scene as itself) along their direction
         least = np.minimum.reduceat(d, g.group_start[:-1], axis=1)
         spheres = gap - np.outer(s, closing) - np.outer(s**2 / 2, change)
-        wrong = (spheres > 0.0) & (spheres > least + 2e-3 * np.abs(least) + 1e-9)
+        wrong = (gap > 0.0) & (spheres > 0.0) & (spheres > least + 2e-3 * np.abs(least) + 1e-9)
         assert not wrong.any(), np.argwhere(wrong)[:5]
         apart += int((along < 0.0).sum())
     assert apart > 0 and informative > 0
