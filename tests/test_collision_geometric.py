@@ -104,7 +104,8 @@ def test_each_pairs_gap_along_its_direction_bounds_its_distance_along_a_segment(
         # its direction is any) gets none
         wrong = (own > 0.0) & (held > 0.0) & (held > d + 2e-3 * np.abs(d) + 1e-9)
         assert not wrong.any(), np.argwhere(wrong)[:5]
-        informative += int(((own > 0.0) & (held[20] > 0.0) & (own < 0.05)).sum())  # near pairs still certified at s = 0.1
+        # near pairs still certified at s = 0.1
+        informative += int(((own > 0.0) & (held[20] > 0.0) & (own < 0.05)).sum())
         # a group's bounding spheres (a half-space or a box of the scene as itself) along their direction
         least = np.minimum.reduceat(d, g.group_start[:-1], axis=1)
         spheres = gap - np.outer(s, closing) - np.outer(s**2 / 2, change)
