@@ -58,8 +58,7 @@ def active_propose(a: ActiveArrays, rng: np.random.Generator, x_star: FloatArray
     if home >= 0.0:
         return home, event
     if event == EVENT_NEW_DIRECTION:
-        # one signature of the draw: see _ds_kernels.uniform_direction
-        draws = rng.standard_normal((1, w.x_home.shape[0] + 2))[0]
+        draws = rng.standard_normal((w.x_home.shape[0] + 2,))
         a.towards_goal[0] = aim(f, w.x_prev, draws, a.aim, w.direction) >= 0
     step = w.step_width
     # transit_step == step_width turns the transit off: no lookup on the hot path then

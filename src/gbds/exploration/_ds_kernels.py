@@ -115,9 +115,7 @@ def uniform_direction(rng: np.random.Generator, out: FloatArray) -> None:
         out: written with the unit direction (k,).
     """
     k = out.shape[0]
-    # a row of a (1, k) draw: the draws of (k,), with the signature of the noise's (rows, width) draw, so
-    # numba compiles its implementation of the draw once (docs/performance.md, "Cold start")
-    d = rng.standard_normal((1, k))[0]
+    d = rng.standard_normal((k,))
     norm = 0.0
     for j in range(k):
         norm += d[j] * d[j]

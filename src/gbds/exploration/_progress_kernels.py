@@ -161,7 +161,7 @@ def progress_propose(a: ProgressArrays, rng: np.random.Generator, x_star: FloatA
             a.ints[REGION] = -1
             uniform_direction(rng, w.direction)
         else:
-            normals = rng.standard_normal((1, k))[0]  # one signature of the draw: see uniform_direction
+            normals = rng.standard_normal((k,))
             n = r.sizes[BOXES]
             _aim(
                 w.x_prev,
