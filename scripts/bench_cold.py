@@ -63,8 +63,11 @@ class Listener(event.Listener):
 event.register("numba:compile", Listener())
 from numba.core import codegen
 llvm = {}
-def timing(step):  # LLVM's CPU time in one of the code library's steps, by step
-    run = getattr(codegen.JITCodeLibrary, step)
+def timing(step):  # LLVM's CPU time in one of numba's code library's steps (numba 0.68's), by step
+    run = getattr(codegen.JITCodeLibrary, step, None)
+    if run is None:  # another numba: reported as nan
+        llvm[step] = float("nan")
+        return
     def timed(self, *args):
         c = time.process_time()
         try:
