@@ -7,7 +7,7 @@ that file exists: two trees compared on the same postures); on them, in compiled
 ``--rounds`` interleaved rounds (CPU time, one thread):
 
 - the bodies' placements at a posture;
-- every pair's lower bound (``pair_distance_of`` on each pair of the shape set);
+- every pair's lower bound (``pair_separation_of`` on each pair of the shape set);
 - a full evaluation: every group's clearance, as the advancement evaluates it at a segment's start
   (the spheres first, a pair's own bound only where it could lower its group's least);
 - the advancement along each of the first ``--segments`` executed segments (q+_{t-1}, q+_t), and how many
@@ -34,7 +34,7 @@ from collision_bound import _checkers, _ds_run
 from gbds._typing import FloatArray
 from gbds.robot._advance_arrays import Advance
 from gbds.robot._advance_kernels import _evaluate_all, advance
-from gbds.robot._shape_kernels import body_placements, pair_distance_of
+from gbds.robot._shape_kernels import body_placements, pair_separation_of
 
 
 @numba.njit(cache=True)
@@ -54,7 +54,7 @@ def _every_pair(g: Advance, Q: FloatArray) -> float:
     for i in range(Q.shape[0]):
         body_placements(Q[i], S, g.poses)
         for p in range(S.pairs.shape[0]):
-            acc += pair_distance_of(S.pairs, S.kind, S.size, S.placement, S.body, p, g.poses)
+            acc += pair_separation_of(S.pairs, S.kind, S.size, S.placement, S.body, p, g.poses)[0]
     return acc
 
 

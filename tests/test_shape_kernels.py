@@ -169,7 +169,7 @@ def test_every_bound_is_a_gap_along_its_direction(kinds: tuple[int, int]) -> Non
         sizes = [random_shape(k, rng)[0] for k in ordered]
         placements = [random_placement(rng) for _ in ordered]
         shapes = world_pair(ordered, sizes, placements)
-        d, *direction = separations(np.zeros(0), shapes)[0]
+        d, *direction = separations(np.zeros(0), shapes, np.inf)[0]
         n = np.array(direction)
         assert d == distances(np.zeros(0), shapes)[0]
         assert np.linalg.norm(n) == pytest.approx(1.0, abs=1e-12)
@@ -222,3 +222,57 @@ def test_body_placements_are_pinocchios_joint_placements_on_panda() -> None:
         for b in range(len(shapes.parent)):  # panda's bodies are its joints 1..7 in order
             assert np.allclose(poses[b, :, :3], data.oMi[b + 1].rotation, atol=1e-12)
             assert np.allclose(poses[b, :, 3], data.oMi[b + 1].translation, atol=1e-12)
+
+
+def _touching(
+    made: list[tuple[np.ndarray, coal.CollisionGeometry]], placements: list[pin.SE3], rng: np.random.Generator
+) -> list[pin.SE3]:
+    """The second shape moved along coal's closest points to within +-1 mm of contact (unmoved where the
+    shapes overlap)."""
+    tf = [coal.Transform3s(M.rotation, M.translation) for M in placements]
+    result = coal.DistanceResult()
+    gap = coal.distance(made[0][1], tf[0], made[1][1], tf[1], coal.DistanceRequest(), result)
+    if gap <= 0:
+        return placements
+    towards = result.getNearestPoint1() - result.getNearestPoint2()
+    shift = towards / np.linalg.norm(towards) * (gap - rng.uniform(-1e-3, 1e-3))
+    return [placements[0], pin.SE3(placements[1].rotation, placements[1].translation + shift)]
+
+
+@pytest.mark.parametrize(
+    "kinds", list(itertools.combinations_with_replacement((CAPSULE, BOX, CYLINDER), 2))
+)
+def test_a_bound_sought_only_up_to_enough_is_a_lower_bound_and_a_gap_along_its_direction(
+    kinds: tuple[int, int],
+) -> None:
+    """pair_separation_to on random and touching placements, with enough from -inf (the first separating
+    axis found) to above coal's distance: never above coal's distance, <= 0 where coal finds a contact,
+    a gap along its direction, and either at least ``enough`` or as close to the distance as GJK's."""
+    rng = np.random.default_rng(sum(kinds) * 17 + kinds[0])
+    reached = short = 0
+    for trial in range(2 * PLACEMENTS):
+        made = [random_shape(k, rng) for k in kinds]
+        placements = [random_placement(rng) for _ in kinds]
+        if trial % 2:
+            placements = _touching(made, placements, rng)
+        theirs, collide = coal_answer([made[0][1], made[1][1]], placements)
+        shapes = world_pair(kinds, [made[0][0], made[1][0]], placements)
+        for enough in (-np.inf, theirs * rng.uniform(0.0, 1.2), theirs - 1e-5):
+            d, *direction = separations(np.zeros(0), shapes, enough)[0]
+            n = np.array(direction)
+            assert np.linalg.norm(n) == pytest.approx(1.0, abs=1e-12)
+            if d > 0:  # the exact support functions along n confirm the gap
+                gap = -support(kinds[1], placements[1], made[1][0], -n) - support(
+                    kinds[0], placements[0], made[0][0], n
+                )
+                assert gap >= d - 1e-12, (kinds, d, gap)
+            # above coal's distance, or a contact by coal, only within coal's own precision (a box 0.4 um
+            # from a cylinder, the gap along n confirmed above, is a contact to coal)
+            assert d <= max(theirs, 0.0) + 1e-6, (kinds, enough, d, theirs)
+            assert not collide or d <= 1e-6, (kinds, enough, d, theirs)
+            if d >= enough:
+                reached += 1
+            else:  # the exact bound fell short of enough: it is GJK's, to its tolerance
+                short += 1
+                assert collide or d >= theirs - max(1e-4, 2e-3 * theirs), (kinds, enough, d, theirs)
+    assert reached > PLACEMENTS / 4 and short > PLACEMENTS / 10  # both ends were tried

@@ -49,7 +49,7 @@ from gbds.robot._advance_bounds import (
     _twists,
     _within,
 )
-from gbds.robot._shape_kernels import ShapeSet, body_placements, pair_separation_of
+from gbds.robot._shape_kernels import ShapeSet, body_placements, pair_separation_to
 
 __all__ = [
     "MAX_CHECKS",
@@ -97,11 +97,13 @@ def _pairs_least(
 ) -> float:
     """The least bound of a near group's pairs (entries i0 to i1 of ``group_pairs``; each pair's into
     ``bound``; into ``own`` whether it is the shapes' own, and then into ``normal`` the direction it is a
-    gap along): each pair's bounding spheres (a sphere's is itself), then the others' own bounds where
-    they could lower the least (pair_distance costs a hundred times a sphere distance). A call of its
-    own, on the arrays it reads: inlined, or on the whole tuple, it would cost every group's clearance
-    numba's reference counts."""
-    least = np.inf
+    gap along): each pair's bounding spheres (a sphere's is itself), then the others' own bounds in
+    ascending order of their spheres' where they could lower the least, each sought only up to the
+    least (:func:`~gbds.robot._shape_kernels.pair_separation_to`: the separating axes first, GJK
+    where they fall short). The bound is the least over the pairs of the largest bound each got, a pure
+    function of the posture. A call of its own, on the arrays it reads: inlined, or on the whole tuple,
+    it would cost every group's clearance numba's reference counts."""
+    least, pending = np.inf, 0
     pairs, kind, size, placement, owner = (
         shapes.pairs,
         shapes.kind,
@@ -115,18 +117,28 @@ def _pairs_least(
         e0, e1, e2 = u0 - v0, u1 - v1, u2 - v2
         d = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - radius[i, 0] - radius[i, 1]
         bound[i] = d
-        own[i] = 0
+        own[i] = -1 + exact[i]  # -1: a pair whose own bound is still to be sought
+        pending += 1 - exact[i]
         if exact[i] == 1:
             least = min(least, d)
-    for i in range(i0, i1):
-        if least <= 0.0:
-            break
-        if bound[i] < least and exact[i] == 0:
-            d, n0, n1, n2 = pair_separation_of(pairs, kind, size, placement, owner, index[i], poses)
-            own[i] = 1 if d > bound[i] else 0
-            normal[i, 0], normal[i, 1], normal[i, 2] = n0, n1, n2
-            bound[i] = max(bound[i], d)
-            least = min(least, bound[i])
+    if pending > 0:
+        work = np.empty(60)  # the shape kernels' scratch, once for the group
+        while least > 0.0:  # the pairs in ascending order of their spheres' bound, no sorted copy
+            nearest, best = -1, least
+            for i in range(i0, i1):
+                if own[i] == -1 and bound[i] < best:
+                    nearest, best = i, bound[i]
+            if nearest < 0:
+                break
+            d, n0, n1, n2 = pair_separation_to(
+                pairs, kind, size, placement, owner, index[nearest], poses, least, work
+            )
+            own[nearest] = 1 if d > bound[nearest] else 0
+            normal[nearest, 0], normal[nearest, 1], normal[nearest, 2] = n0, n1, n2
+            bound[nearest] = max(bound[nearest], d)
+            least = min(least, bound[nearest])
+        for i in range(i0, i1):
+            own[i] = max(own[i], 0)
     return least
 
 

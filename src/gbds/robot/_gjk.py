@@ -21,10 +21,10 @@ import math
 from gbds._numba import helper, inlined
 from gbds._typing import FloatArray
 
-__all__ = ["gjk_lower_bound"]
+__all__ = ["axes_lower_bound", "gjk_lower_bound"]
 
 # the kinds of gbds.robot._shape_kernels (which imports this module)
-_SPHERE, _CAPSULE, _BOX = 0, 1, 2
+_SPHERE, _CAPSULE, _BOX, _CYLINDER = 0, 1, 2, 3
 #: The search stops when the upper bound exceeds the lower bound by less than this, relative to the
 #: shapes' distance (the cores' less the radii) ...
 _REL_TOL = 3e-4
@@ -250,9 +250,148 @@ def _closest(
     return k
 
 
+@inlined
+def _frame_extent(kind: int, size: FloatArray, x: float, y: float, z: float) -> float:
+    """The most of n . (p - c) over a shape's core from n's components (x, y, z) along the shape's own
+    axes (n any length) [m]."""
+    if kind == _BOX:
+        return size[0] * abs(x) + size[1] * abs(y) + size[2] * abs(z)
+    e = size[1] * abs(z) if kind != _SPHERE else 0.0
+    if kind == _CYLINDER:
+        e += size[0] * math.sqrt(x * x + y * y)
+    return e
+
+
+@inlined
+def _axis_gap(
+    ka: int,
+    sa: FloatArray,
+    kb: int,
+    sb: FloatArray,
+    a: tuple[float, float, float],
+    b: tuple[float, float, float],
+    t: tuple[float, float, float],
+    best: tuple[float, float, float, float, float],
+) -> tuple[float, float, float, float, float]:
+    """The larger of ``best`` and the cores' gap along a line n, given by its components along the first
+    shape's axes (a) and the second's (b), t the centres' offset along the first's. A gap is held as
+    (g |n|, |n|^2, n signed towards the second): compared without a square root, one taken at the end.
+    Lines shorter than 1e-6 are passed over (parallel axes' cross product is no line)."""
+    norm2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2]
+    if norm2 <= 1e-12:
+        return best
+    along = a[0] * t[0] + a[1] * t[1] + a[2] * t[2]
+    scaled = abs(along) - _frame_extent(ka, sa, a[0], a[1], a[2]) - _frame_extent(kb, sb, b[0], b[1], b[2])
+    held, held2 = best[0], best[1]
+    if scaled > 0.0:
+        larger = held <= 0.0 or scaled * scaled * held2 > held * held * norm2
+    else:
+        larger = held <= 0.0 and scaled * scaled * held2 < held * held * norm2
+    if larger:
+        sign = 1.0 if along >= 0.0 else -1.0
+        return scaled, norm2, sign * a[0], sign * a[1], sign * a[2]
+    return best
+
+
+@inlined
+def _enough(best: tuple[float, float, float, float, float], at_least: float) -> bool:
+    """Whether a held gap (as :func:`_axis_gap` holds it) is at least ``at_least`` > 0 [m]."""
+    return best[0] > 0.0 and best[0] * best[0] >= at_least * at_least * best[1]
+
+
+@inlined
+def _cross(x: tuple[float, float, float], y: tuple[float, float, float]) -> tuple[float, float, float]:
+    return x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]
+
+
+@inlined
+def _unit_axis(k: int) -> tuple[float, float, float]:
+    return 1.0 if k == 0 else 0.0, 1.0 if k == 1 else 0.0, 1.0 if k == 2 else 0.0
+
+
+@helper
+def axes_lower_bound(
+    ka: int, A: FloatArray, sa: FloatArray, kb: int, B: FloatArray, sb: FloatArray, enough: float
+) -> tuple[float, float, float, float]:
+    """A separating-axis bound on the distance of two placed shapes (not half-spaces): the largest gap of
+    their cores along the line between their centres, each shape's face normals (a box) or axis (a
+    cylinder, a capsule), and the cross products of the first's with the second's, less the radii (a
+    sphere's, a capsule's), taken in that order and returned at the first at least ``enough``. The gap
+    along any line is a lower bound on the distance; every line's components along both shapes' axes
+    come from the nine products of their axes (the boxes' classic separating-axis test), a fraction of
+    :func:`gjk_lower_bound`'s cost.
+
+    Args:
+        ka, A, sa, kb, B, sb: as :func:`gjk_lower_bound`'s.
+        enough: a bound at least this [m] is returned as soon as it is found (> 0 to take effect).
+
+    Returns:
+        (d, n0, n1, n2): the bound d [m] (<= 0 where no axis separates them) and the unit direction n
+        (world, from the first shape towards the second) it is a gap along.
+    """
+    radii = (sa[0] if ka <= _CAPSULE else 0.0) + (sb[0] if kb <= _CAPSULE else 0.0)
+    at_least = max(enough + radii, 0.0) if enough > -math.inf else 0.0
+    e0, e1, e2 = B[0, 3] - A[0, 3], B[1, 3] - A[1, 3], B[2, 3] - A[2, 3]
+    R = (  # R[k][l]: A's axis k . B's axis l
+        (
+            A[0, 0] * B[0, 0] + A[1, 0] * B[1, 0] + A[2, 0] * B[2, 0],
+            A[0, 0] * B[0, 1] + A[1, 0] * B[1, 1] + A[2, 0] * B[2, 1],
+            A[0, 0] * B[0, 2] + A[1, 0] * B[1, 2] + A[2, 0] * B[2, 2],
+        ),
+        (
+            A[0, 1] * B[0, 0] + A[1, 1] * B[1, 0] + A[2, 1] * B[2, 0],
+            A[0, 1] * B[0, 1] + A[1, 1] * B[1, 1] + A[2, 1] * B[2, 1],
+            A[0, 1] * B[0, 2] + A[1, 1] * B[1, 2] + A[2, 1] * B[2, 2],
+        ),
+        (
+            A[0, 2] * B[0, 0] + A[1, 2] * B[1, 0] + A[2, 2] * B[2, 0],
+            A[0, 2] * B[0, 1] + A[1, 2] * B[1, 1] + A[2, 2] * B[2, 1],
+            A[0, 2] * B[0, 2] + A[1, 2] * B[1, 2] + A[2, 2] * B[2, 2],
+        ),
+    )
+    t = (  # the centres' offset along A's axes, and along B's
+        A[0, 0] * e0 + A[1, 0] * e1 + A[2, 0] * e2,
+        A[0, 1] * e0 + A[1, 1] * e1 + A[2, 1] * e2,
+        A[0, 2] * e0 + A[1, 2] * e1 + A[2, 2] * e2,
+    )
+    u = (
+        B[0, 0] * e0 + B[1, 0] * e1 + B[2, 0] * e2,
+        B[0, 1] * e0 + B[1, 1] * e1 + B[2, 1] * e2,
+        B[0, 2] * e0 + B[1, 2] * e1 + B[2, 2] * e2,
+    )
+    best = _axis_gap(ka, sa, kb, sb, t, u, t, (-math.inf, 1.0, 1.0, 0.0, 0.0))
+    first = 0 if ka == _BOX else 2  # a cylinder's or capsule's one axis is its z
+    second = 0 if kb == _BOX else 2
+    for k in range(first, 3):
+        if not _enough(best, at_least):
+            best = _axis_gap(ka, sa, kb, sb, _unit_axis(k), R[k], t, best)
+    for l in range(second, 3):
+        if not _enough(best, at_least):
+            best = _axis_gap(ka, sa, kb, sb, (R[0][l], R[1][l], R[2][l]), _unit_axis(l), t, best)
+    for k in range(first, 3):
+        for l in range(second, 3):
+            if not _enough(best, at_least):
+                a = _cross(_unit_axis(k), (R[0][l], R[1][l], R[2][l]))
+                best = _axis_gap(ka, sa, kb, sb, a, _cross(R[k], _unit_axis(l)), t, best)
+    scaled, norm2, a0, a1, a2 = best
+    norm = math.sqrt(norm2)
+    a0, a1, a2 = a0 / norm, a1 / norm, a2 / norm
+    n0 = a0 * A[0, 0] + a1 * A[0, 1] + a2 * A[0, 2]
+    n1 = a0 * A[1, 0] + a1 * A[1, 1] + a2 * A[1, 2]
+    n2 = a0 * A[2, 0] + a1 * A[2, 1] + a2 * A[2, 2]
+    return scaled / norm - radii, n0, n1, n2
+
+
 @helper
 def gjk_lower_bound(
-    ka: int, A: FloatArray, sa: FloatArray, kb: int, B: FloatArray, sb: FloatArray, work: FloatArray
+    ka: int,
+    A: FloatArray,
+    sa: FloatArray,
+    kb: int,
+    B: FloatArray,
+    sb: FloatArray,
+    work: FloatArray,
+    enough: float,
 ) -> tuple[float, float, float, float]:
     """A lower bound on the distance between two placed shapes (not half-spaces), never above it, and the
     direction it is a gap along.
@@ -265,6 +404,8 @@ def gjk_lower_bound(
         B: its world placement (3, 4) [m].
         sb: its size (3,) [m].
         work: scratch space (>= 36,), overwritten (one allocation for the caller's whole pair).
+        enough: a bound at least this [m] is returned as soon as it is found (the caller needs no
+            more: a pair that cannot lower its group's least); inf: to the tolerance.
 
     Returns:
         (d, n0, n1, n2): the bound d [m] (<= 0 when the shapes touch or overlap) and a unit direction n
@@ -285,7 +426,7 @@ def gjk_lower_bound(
         gap, m0, m1, m2 = _gap(ka, A, sa, kb, B, sb, e0, e1, e2)
         if gap > lower:
             lower, n0, n1, n2 = gap, m0, m1, m2
-        if upper - lower <= _REL_TOL * max(upper - radii, 0.0) + _ABS_TOL:
+        if upper - lower <= _REL_TOL * max(upper - radii, 0.0) + _ABS_TOL or lower - radii >= enough:
             return lower - radii, n0, n1, n2
     W = work[0:12].reshape((4, 3))
     scratch = work[12:27].reshape((5, 3))
@@ -300,8 +441,8 @@ def gjk_lower_bound(
         gap = (w0 * v[0] + w1 * v[1] + w2 * v[2]) / norm  # A's least along v less B's most
         if gap > lower:
             lower, n0, n1, n2 = gap, -v[0] / norm, -v[1] / norm, -v[2] / norm  # from A towards B
-        if norm - lower <= _REL_TOL * max(norm - radii, 0.0) + _ABS_TOL:  # relative to the shapes' gap
-            break
+        if norm - lower <= _REL_TOL * max(norm - radii, 0.0) + _ABS_TOL or lower - radii >= enough:
+            break  # the tolerance is relative to the shapes' gap
         repeated = False
         for m in range(n):  # no progress left: the bound stands
             repeated |= W[m, 0] == w0 and W[m, 1] == w1 and W[m, 2] == w2

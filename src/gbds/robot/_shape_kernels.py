@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray, IntArray
-from gbds.robot._gjk import gjk_lower_bound
+from gbds.robot._gjk import axes_lower_bound, gjk_lower_bound
 
 __all__ = [
     "BOX",
@@ -34,8 +34,8 @@ __all__ = [
     "body_placements",
     "distances",
     "pair_distance",
-    "pair_distance_of",
     "pair_separation_of",
+    "pair_separation_to",
     "separations",
     "world_placements",
 ]
@@ -276,12 +276,14 @@ def _separation_posed(
     sa: FloatArray,
     sb: FloatArray,
     poses: FloatArray,
+    enough: float,
+    work: FloatArray,
 ) -> tuple[float, float, float, float]:
     """A lower bound on the distance [m] of two shapes, ka <= kb (<= 0: they touch or overlap), from their
     placements Ma, Mb on bodies ba, bb, and a unit direction from the first to the second along which
-    it is a gap (a kernel of its own, so that the sphere pairs' path in :func:`pair_separation_of` holds
-    no allocation)."""
-    work = np.empty(60)  # one allocation: the placements and GJK's scratch
+    it is a gap (a kernel of its own: the sphere pairs' path in :func:`_pair_separation` forms no
+    placement), ``work`` (60,) its scratch. Where GJK would be needed, the separating axes first: their
+    bound when it is at least ``enough``, else the larger of theirs and GJK's."""
     A, B = work[0:12].reshape((3, 4)), work[12:24].reshape((3, 4))
     _shape_pose(Ma, ba, poses, A)
     _shape_pose(Mb, bb, poses, B)
@@ -300,7 +302,11 @@ def _separation_posed(
     if ka == CAPSULE and kb == CAPSULE:
         d, n0, n1, n2 = _segments(A, sa[1], B, sb[1])
         return d - sa[0] - sb[0], n0, n1, n2
-    return gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:])
+    axes = axes_lower_bound(ka, A, sa, kb, B, sb, enough)
+    if axes[0] >= enough:
+        return axes
+    exact = gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:], enough)
+    return exact if exact[0] >= axes[0] else axes
 
 
 @inlined
@@ -312,8 +318,10 @@ def _pair_separation(
     body: IntArray,
     p: int,
     poses: FloatArray,
+    enough: float,
+    work: FloatArray,
 ) -> tuple[float, float, float, float]:
-    """:func:`pair_separation_of`'s body, inlined into it and into :func:`pair_distance_of` (one call
+    """:func:`pair_separation_to`'s body, inlined into it and into :func:`pair_separation_of` (one call
     each, not two)."""
     i, j = pairs[p, 0], pairs[p, 1]
     flip = kind[i] > kind[j]  # the kernels take the lower kind first
@@ -327,7 +335,7 @@ def _pair_separation(
         d = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - size[i, 0] - size[j, 0]
     else:
         d, n0, n1, n2 = _separation_posed(
-            kind[i], kind[j], placement[i], placement[j], body[i], body[j], size[i], size[j], poses
+            kind[i], kind[j], placement[i], placement[j], body[i], body[j], size[i], size[j], poses, enough, work
         )
     sign = -1.0 if flip else 1.0
     return d, sign * n0, sign * n1, sign * n2
@@ -361,11 +369,11 @@ def pair_separation_of(
         the pair's first shape towards its second) such that the least of n . y over the second's points
         less the most of n . x over the first's is at least d (any unit n when d <= 0).
     """
-    return _pair_separation(pairs, kind, size, placement, body, p, poses)
+    return _pair_separation(pairs, kind, size, placement, body, p, poses, math.inf, np.empty(60))
 
 
 @helper
-def pair_distance_of(
+def pair_separation_to(
     pairs: IntArray,
     kind: IntArray,
     size: FloatArray,
@@ -373,16 +381,22 @@ def pair_distance_of(
     body: IntArray,
     p: int,
     poses: FloatArray,
-) -> float:
-    """:func:`pair_separation_of`'s bound alone.
+    enough: float,
+    work: FloatArray,
+) -> tuple[float, float, float, float]:
+    """:func:`pair_separation_of` sought only up to ``enough``: a pair of boxes, cylinders or capsules
+    first takes its separating axes' bound, and GJK stops at a bound this large (the advancement's pair
+    loop asks for a pair's bound only to learn whether it lowers its group's least).
 
     Args:
         pairs, kind, size, placement, body, p, poses: as :func:`pair_separation_of`'s.
+        enough: the bound that suffices [m].
+        work: scratch (60,), overwritten (one allocation for a caller's many pairs).
 
     Returns:
-        The bound [m], as :func:`pair_distance`'s.
+        (d, n0, n1, n2) as :func:`pair_separation_of` gives them, d below its bound only where d >= enough.
     """
-    return _pair_separation(pairs, kind, size, placement, body, p, poses)[0]
+    return _pair_separation(pairs, kind, size, placement, body, p, poses, enough, work)
 
 
 @inlined
@@ -398,7 +412,7 @@ def pair_distance(shapes: ShapeSet, p: int, poses: FloatArray) -> float:
         The bound [m]: <= 0 when the shapes touch or overlap (then it is minus a bound on the depth, or 0).
     """
     # the arrays, not the shape set, go further: a kernel that takes the whole tuple costs ~80 ns a call
-    return pair_distance_of(shapes.pairs, shapes.kind, shapes.size, shapes.placement, shapes.body, p, poses)
+    return pair_separation_of(shapes.pairs, shapes.kind, shapes.size, shapes.placement, shapes.body, p, poses)[0]
 
 
 @entry
@@ -418,21 +432,22 @@ def world_placements(q: FloatArray, shapes: ShapeSet) -> FloatArray:
 
 
 @entry
-def separations(q: FloatArray, shapes: ShapeSet) -> FloatArray:
-    """:func:`pair_separation_of` for every pair at a configuration.
+def separations(q: FloatArray, shapes: ShapeSet, enough: float) -> FloatArray:
+    """:func:`pair_separation_to` for every pair at a configuration.
 
     Args:
         q: the configuration (n,) float64 [m, rad].
         shapes: the shape set.
+        enough: the bound that suffices [m] (inf: :func:`pair_separation_of`'s).
 
     Returns:
         (Pp, 4): each pair's bound [m] and unit direction (world, from its first shape to its second).
     """
     poses = world_placements(q, shapes)
-    out = np.empty((shapes.pairs.shape[0], 4))
+    out, work = np.empty((shapes.pairs.shape[0], 4)), np.empty(60)
     for p in range(shapes.pairs.shape[0]):
-        d, n0, n1, n2 = pair_separation_of(
-            shapes.pairs, shapes.kind, shapes.size, shapes.placement, shapes.body, p, poses
+        d, n0, n1, n2 = pair_separation_to(
+            shapes.pairs, shapes.kind, shapes.size, shapes.placement, shapes.body, p, poses, enough, work
         )
         out[p, 0], out[p, 1], out[p, 2], out[p, 3] = d, n0, n1, n2
     return out
@@ -448,4 +463,4 @@ def distances(q: FloatArray, shapes: ShapeSet) -> FloatArray:
     Returns:
         (Pp,) [m], one per pair of ``shapes.pairs``.
     """
-    return separations(q, shapes)[:, 0].copy()
+    return separations(q, shapes, math.inf)[:, 0].copy()
