@@ -282,8 +282,8 @@ def _separation_posed(
     """A lower bound on the distance [m] of two shapes, ka <= kb (<= 0: they touch or overlap), from their
     placements Ma, Mb on bodies ba, bb, and a unit direction from the first to the second along which
     it is a gap (a kernel of its own: the sphere pairs' path in :func:`_pair_separation` forms no
-    placement), ``work`` (60,) its scratch. Where GJK would be needed, the separating axes first: their
-    bound when it is at least ``enough``, else the larger of theirs and GJK's."""
+    placement), ``work`` (60,) its scratch. Where GJK is needed and ``enough`` is finite, the separating
+    axes first: their bound when it is at least ``enough``, else the larger of theirs and GJK's."""
     A, B = work[0:12].reshape((3, 4)), work[12:24].reshape((3, 4))
     _shape_pose(Ma, ba, poses, A)
     _shape_pose(Mb, bb, poses, B)
@@ -302,6 +302,8 @@ def _separation_posed(
     if ka == CAPSULE and kb == CAPSULE:
         d, n0, n1, n2 = _segments(A, sa[1], B, sb[1])
         return d - sa[0] - sb[0], n0, n1, n2
+    if enough == math.inf:  # the bound to the tolerance: GJK's
+        return gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:], enough)
     axes = axes_lower_bound(ka, A, sa, kb, B, sb, enough)
     if axes[0] >= enough:
         return axes
