@@ -239,9 +239,7 @@ def _touching(
     return [placements[0], pin.SE3(placements[1].rotation, placements[1].translation + shift)]
 
 
-@pytest.mark.parametrize(
-    "kinds", list(itertools.combinations_with_replacement((CAPSULE, BOX, CYLINDER), 2))
-)
+@pytest.mark.parametrize("kinds", list(itertools.combinations_with_replacement((CAPSULE, BOX, CYLINDER), 2)))
 def test_a_bound_sought_only_up_to_enough_is_a_lower_bound_and_a_gap_along_its_direction(
     kinds: tuple[int, int],
 ) -> None:

@@ -301,11 +301,13 @@ def _enough(best: tuple[float, float, float, float, float], at_least: float) -> 
 
 @inlined
 def _cross(x: tuple[float, float, float], y: tuple[float, float, float]) -> tuple[float, float, float]:
+    """x cross y."""
     return x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]
 
 
 @inlined
 def _unit_axis(k: int) -> tuple[float, float, float]:
+    """The k-th axis of a shape's own frame, in that frame."""
     return 1.0 if k == 0 else 0.0, 1.0 if k == 1 else 0.0, 1.0 if k == 2 else 0.0
 
 
@@ -365,14 +367,14 @@ def axes_lower_bound(
     for k in range(first, 3):
         if not _enough(best, at_least):
             best = _axis_gap(ka, sa, kb, sb, _unit_axis(k), R[k], t, best)
-    for l in range(second, 3):
+    for m in range(second, 3):
         if not _enough(best, at_least):
-            best = _axis_gap(ka, sa, kb, sb, (R[0][l], R[1][l], R[2][l]), _unit_axis(l), t, best)
+            best = _axis_gap(ka, sa, kb, sb, (R[0][m], R[1][m], R[2][m]), _unit_axis(m), t, best)
     for k in range(first, 3):
-        for l in range(second, 3):
+        for m in range(second, 3):
             if not _enough(best, at_least):
-                a = _cross(_unit_axis(k), (R[0][l], R[1][l], R[2][l]))
-                best = _axis_gap(ka, sa, kb, sb, a, _cross(R[k], _unit_axis(l)), t, best)
+                a = _cross(_unit_axis(k), (R[0][m], R[1][m], R[2][m]))
+                best = _axis_gap(ka, sa, kb, sb, a, _cross(R[k], _unit_axis(m)), t, best)
     scaled, norm2, a0, a1, a2 = best
     norm = math.sqrt(norm2)
     a0, a1, a2 = a0 / norm, a1 / norm, a2 / norm

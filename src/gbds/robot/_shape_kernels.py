@@ -337,7 +337,17 @@ def _pair_separation(
         d = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - size[i, 0] - size[j, 0]
     else:
         d, n0, n1, n2 = _separation_posed(
-            kind[i], kind[j], placement[i], placement[j], body[i], body[j], size[i], size[j], poses, enough, work
+            kind[i],
+            kind[j],
+            placement[i],
+            placement[j],
+            body[i],
+            body[j],
+            size[i],
+            size[j],
+            poses,
+            enough,
+            work,
         )
     sign = -1.0 if flip else 1.0
     return d, sign * n0, sign * n1, sign * n2
@@ -414,7 +424,9 @@ def pair_distance(shapes: ShapeSet, p: int, poses: FloatArray) -> float:
         The bound [m]: <= 0 when the shapes touch or overlap (then it is minus a bound on the depth, or 0).
     """
     # the arrays, not the shape set, go further: a kernel that takes the whole tuple costs ~80 ns a call
-    return pair_separation_of(shapes.pairs, shapes.kind, shapes.size, shapes.placement, shapes.body, p, poses)[0]
+    return pair_separation_of(
+        shapes.pairs, shapes.kind, shapes.size, shapes.placement, shapes.body, p, poses
+    )[0]
 
 
 @entry
