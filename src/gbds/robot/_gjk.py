@@ -34,6 +34,9 @@ _ABS_TOL = 1e-7
 _PROJECTIONS = 16
 #: The most GJK steps (a smooth cylinder converges in 10-30).
 _MAX_STEPS = 16
+#: A line's or offset's three components; a gap held as :func:`_axis_gap` holds it.
+Vec = tuple[float, float, float]
+Held = tuple[float, float, float, float, float]
 #: The faces of a tetrahedron (0, 1, 2, 3) and each face's opposite vertex.
 _FACES = ((0, 1, 2, 3), (0, 2, 3, 1), (0, 3, 1, 2), (1, 3, 2, 0))
 
@@ -263,16 +266,7 @@ def _frame_extent(kind: int, size: FloatArray, x: float, y: float, z: float) -> 
 
 
 @inlined
-def _axis_gap(
-    ka: int,
-    sa: FloatArray,
-    kb: int,
-    sb: FloatArray,
-    a: tuple[float, float, float],
-    b: tuple[float, float, float],
-    t: tuple[float, float, float],
-    best: tuple[float, float, float, float, float],
-) -> tuple[float, float, float, float, float]:
+def _axis_gap(ka: int, sa: FloatArray, kb: int, sb: FloatArray, a: Vec, b: Vec, t: Vec, best: Held) -> Held:
     """The larger of ``best`` and the cores' gap along a line n, given by its components along the first
     shape's axes (a) and the second's (b), t the centres' offset along the first's. A gap is held as
     (g |n|, |n|^2, n signed towards the second): compared without a square root, one taken at the end.
@@ -294,19 +288,19 @@ def _axis_gap(
 
 
 @inlined
-def _enough(best: tuple[float, float, float, float, float], at_least: float) -> bool:
+def _enough(best: Held, at_least: float) -> bool:
     """Whether a held gap (as :func:`_axis_gap` holds it) is at least ``at_least`` > 0 [m]."""
     return best[0] > 0.0 and best[0] * best[0] >= at_least * at_least * best[1]
 
 
 @inlined
-def _cross(x: tuple[float, float, float], y: tuple[float, float, float]) -> tuple[float, float, float]:
+def _cross(x: Vec, y: Vec) -> Vec:
     """x cross y."""
     return x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]
 
 
 @inlined
-def _unit_axis(k: int) -> tuple[float, float, float]:
+def _unit_axis(k: int) -> Vec:
     """The k-th axis of a shape's own frame, in that frame."""
     return 1.0 if k == 0 else 0.0, 1.0 if k == 1 else 0.0, 1.0 if k == 2 else 0.0
 
