@@ -29,6 +29,7 @@ class Advance(NamedTuple):
         member_origin: their placements' origins in their bodies' frames (Pp, 2, 3) [m].
         member_bound: their bounding radii about those origins (Pp, 2) [m] (inf: a half-space).
         member_spheres: 1 where both are spheres (their bounding spheres are the shapes) (Pp,) int64.
+        member_first: 1 where the first is a sphere (against a world box: its distance is exact) (Pp,) int64.
         member_rho: how far a shape's support point along a fixed direction can move as its body turns,
             per unit turn: its bounding radius, 0 for a sphere (its support point turns with its centre)
             and for a world shape (it does not turn) (Pp, 2) [m].
@@ -82,6 +83,7 @@ class Advance(NamedTuple):
     member_origin: FloatArray
     member_bound: FloatArray
     member_spheres: IntArray
+    member_first: IntArray
     member_rho: FloatArray
     side_body: IntArray
     side_centre: FloatArray
@@ -246,6 +248,7 @@ def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance
         member_origin=np.ascontiguousarray(shapes.placement[member][..., 3]),
         member_bound=shapes.bound[member],
         member_spheres=((shapes.kind[member] == SPHERE).all(axis=1)).astype(np.int64),
+        member_first=(shapes.kind[member[:, 0]] == SPHERE).astype(np.int64),
         member_rho=np.where(
             (shapes.kind[member] == SPHERE) | (shapes.body[member] < 0), 0.0, shapes.bound[member]
         ),

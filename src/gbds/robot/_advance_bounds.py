@@ -274,6 +274,7 @@ def _pairs_certificate(
     b: Motion,
     low: float,
     accel: float,
+    beaten: float,
     bound: FloatArray,
     own: IntArray,
     normal: FloatArray,
@@ -286,9 +287,12 @@ def _pairs_certificate(
     pair's gap along the line between its shapes' bounding spheres (spheres: no turn term) or, where its
     bound is the shapes' own (``own``), along the direction it is a gap along (``normal``; the shapes
     within ``rho`` of their placements' origins), closing at :func:`_approach` plus :func:`_turning`
-    (the side's change bound serves every point of the side)."""
+    (the side's change bound serves every point of the side); any t <= ``beaten`` (the certificate it
+    would replace) as soon as one pair's is."""
     t = np.inf
     for i in range(i0, i1):
+        if t <= beaten:
+            break
         u = _member(poses, body, origin, i, 0)
         v = _member(poses, body, origin, i, 1)
         _, l0, l1, l2 = _line(u, v)

@@ -49,7 +49,7 @@ from gbds.robot._advance_bounds import (
     _twists,
     _within,
 )
-from gbds.robot._shape_kernels import ShapeSet, body_placements, pair_separation_of
+from gbds.robot._shape_kernels import ShapeSet, _box_point, body_placements, pair_separation_of
 
 __all__ = [
     "MAX_CHECKS",
@@ -130,6 +130,54 @@ def _pairs_least(
     return least
 
 
+@helper
+def _box_pairs_least(
+    i0: int,
+    i1: int,
+    bound: FloatArray,
+    own: IntArray,
+    normal: FloatArray,
+    first: IntArray,
+    radius: FloatArray,
+    poses: FloatArray,
+    body: IntArray,
+    origin: FloatArray,
+    frame: FloatArray,
+    size: FloatArray,
+    index: IntArray,
+    shapes: ShapeSet,
+) -> float:
+    """:func:`_pairs_least` for a group against a world box (placed at ``frame``, half extents ``size``;
+    the box's bounding sphere holds little of a table): each pair's first shape's bounding sphere against
+    the box itself, a few operations, along the direction to the box's closest point (exact for a sphere,
+    ``first``); then pair_separation_of for the other shapes where that could lower the least."""
+    least = np.inf
+    for i in range(i0, i1):
+        u0, u1, u2 = _member(poses, body, origin, i, 0)
+        d, n0, n1, n2 = _box_point(frame, size, u0, u1, u2)
+        bound[i], own[i] = d - radius[i, 0], 1
+        normal[i, 0], normal[i, 1], normal[i, 2] = n0, n1, n2
+        if first[i] == 1:
+            least = min(least, bound[i])
+    pairs, kind, dims, placement, owner = (
+        shapes.pairs,
+        shapes.kind,
+        shapes.size,
+        shapes.placement,
+        shapes.body,
+    )
+    for i in range(i0, i1):
+        if least <= 0.0:
+            break
+        if bound[i] < least and first[i] == 0:
+            d, n0, n1, n2 = pair_separation_of(pairs, kind, dims, placement, owner, index[i], poses)
+            if d > bound[i]:
+                bound[i] = d
+                normal[i, 0], normal[i, 1], normal[i, 2] = n0, n1, n2
+            least = min(least, bound[i])
+    return least
+
+
 @inlined
 def _spheres(g: Advance, k: int) -> float:
     """The distance of group k's two bounding spheres at the placed posture (the first's height above a
@@ -170,10 +218,30 @@ def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
         g.member_bound,
     )
     poses, body, origin, index, shapes = g.poses, g.member_body, g.member_origin, g.group_pairs, g.shapes
+    world, frame, size, first = g.side_world, g.side_frame, g.side_size, g.member_first
     least = np.inf
     for t in range(m):
         k = todo[t]
-        if near[k] == 1:
+        if near[k] == 1 and world[k] == 2:
+            i0, i1 = start[k], start[k + 1]
+            pairs = _box_pairs_least(
+                i0,
+                i1,
+                bound,
+                own,
+                normal,
+                first,
+                radius,
+                poses,
+                body,
+                origin,
+                frame[k],
+                size[k],
+                index,
+                shapes,
+            )
+            memo[k] = max(memo[k], pairs)
+        elif near[k] == 1:
             pairs = _pairs_least(
                 start[k], start[k + 1], bound, own, normal, exact, radius, poses, body, origin, index, shapes
             )
@@ -261,7 +329,7 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
             gap, n0, n1, n2 = _side_gap(x, y, side, world, frame, size, k)  # <= d
             closing = _approach(a, b, x, y, (n0, n1, n2))
             certified = max(certified, _within(gap - 0.5 * f, closing, accel[k]))
-            if near[k] == 1:
+            if near[k] == 1 and s + certified < 1.0:  # the pairs' could last longer
                 pairs = _pairs_certificate(
                     start[k],
                     start[k + 1],
@@ -269,6 +337,7 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
                     b,
                     0.5 * f,
                     accel[k],
+                    certified,
                     bound,
                     own,
                     normal,
