@@ -159,18 +159,12 @@ def _box_pairs_least(
         normal[i, 0], normal[i, 1], normal[i, 2] = n0, n1, n2
         if first[i] == 1:
             least = min(least, bound[i])
-    pairs, kind, dims, placement, owner = (
-        shapes.pairs,
-        shapes.kind,
-        shapes.size,
-        shapes.placement,
-        shapes.body,
-    )
+    S = shapes
     for i in range(i0, i1):
         if least <= 0.0:
             break
         if bound[i] < least and first[i] == 0:
-            d, n0, n1, n2 = pair_separation_of(pairs, kind, dims, placement, owner, index[i], poses)
+            d, n0, n1, n2 = pair_separation_of(S.pairs, S.kind, S.size, S.placement, S.body, index[i], poses)
             if d > bound[i]:
                 bound[i] = d
                 normal[i, 0], normal[i, 1], normal[i, 2] = n0, n1, n2
