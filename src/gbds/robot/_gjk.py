@@ -83,23 +83,13 @@ def _disc(
 
 @inlined
 def _extent(kind: int, P: FloatArray, size: FloatArray, n0: float, n1: float, n2: float) -> float:
-    """The most of n . (x - c) over a shape's core, c its placement's origin (n any length) [m] (a
-    cylinder's disc part from n's components along the disc's own axes: sqrt(|n|^2 - z^2) loses the
-    digits where n is nearly axial)."""
-    z = abs(n0 * P[0, 2] + n1 * P[1, 2] + n2 * P[2, 2])
-    if kind == _SPHERE:
-        e = 0.0
-    elif kind == _BOX:
-        e = size[2] * z
-        for k in range(2):
-            e += size[k] * abs(n0 * P[0, k] + n1 * P[1, k] + n2 * P[2, k])
-    elif kind == _CAPSULE:
-        e = size[1] * z
-    else:
-        x = n0 * P[0, 0] + n1 * P[1, 0] + n2 * P[2, 0]
-        y = n0 * P[0, 1] + n1 * P[1, 1] + n2 * P[2, 1]
-        e = size[1] * z + size[0] * math.sqrt(x * x + y * y)
-    return e
+    """The most of n . (x - c) over a shape's core, c its placement's origin (n any length, in the world)
+    [m]: :func:`_frame_extent` of n's components along the shape's own axes (a cylinder's disc part from
+    them: sqrt(|n|^2 - z^2) loses the digits where n is nearly axial)."""
+    x = n0 * P[0, 0] + n1 * P[1, 0] + n2 * P[2, 0]
+    y = n0 * P[0, 1] + n1 * P[1, 1] + n2 * P[2, 1]
+    z = n0 * P[0, 2] + n1 * P[1, 2] + n2 * P[2, 2]
+    return _frame_extent(kind, size, x, y, z)
 
 
 @inlined
