@@ -38,7 +38,7 @@ import numpy as np
 from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray, IntArray
 from gbds.robot._advance_arrays import Advance
-from gbds.robot._shape_kernels import JOINT_REVOLUTE, body_placements, pair_separation_of
+from gbds.robot._shape_kernels import JOINT_REVOLUTE, _unit, body_placements, pair_separation_of
 
 __all__ = ["Motion", "segment_rates"]
 
@@ -256,14 +256,6 @@ def _side_gap(
     n1 = -frame[k, 1, 2] if kind == 1 else (b1 if kind == 2 else l1)
     n2 = -frame[k, 2, 2] if kind == 1 else (b2 if kind == 2 else l2)
     return gap, n0, n1, n2
-
-
-@inlined
-def _unit(x0: float, x1: float, x2: float) -> tuple[float, float, float]:
-    """x normalised (the x axis for x = 0: the direction of a touching pair is immaterial)."""
-    norm = np.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
-    scale = 1.0 / norm if norm > 0.0 else 0.0
-    return (x0 * scale if norm > 0.0 else 1.0), x1 * scale, x2 * scale
 
 
 @helper
