@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray
 
-__all__ = ["ExactChain", "exact_chain", "exact_poses", "exact_position", "exact_rotation"]
+__all__ = ["ExactChain", "exact_chain", "exact_poses", "exact_position", "exact_rotation", "unprobed_chain"]
 
 #: Joint kinds of the exact chain.
 _REVOLUTE, _PRISMATIC, _UNALIGNED = 0, 1, 2
@@ -174,8 +174,17 @@ def exact_poses(
             exact_rotation(scratch, tip_rotation, rotations[r])
 
 
-def _compile(model: pin.Model, frame_id: int) -> ExactChain | None:
-    """The chain from the root to a frame, or None if a joint is of a kind the kernel lacks."""
+def unprobed_chain(model: pin.Model, frame_id: int) -> ExactChain | None:
+    """The chain from the root to a frame, not probed against Pinocchio (what :func:`exact_chain` probes;
+    a process that only compiles a kernel for the chain's types takes it so: :mod:`gbds.runs.ahead`).
+
+    Args:
+        model: the reduced model.
+        frame_id: the frame's index in ``model.frames``.
+
+    Returns:
+        The chain, or None if a joint is of a kind the kernel lacks.
+    """
     frame = model.frames[frame_id]
     cols, kinds, axes, R, T = [], [], [], [], []
     for j in (j for j in model.supports[frame.parentJoint] if j > 0):
@@ -220,7 +229,7 @@ def exact_chain(
     """
     if model.nq != model.nv or model.nq != q_home.shape[0]:
         return None
-    chain = _compile(model, frame_id)
+    chain = unprobed_chain(model, frame_id)
     if chain is None:
         return None
     Q = q_home + np.random.default_rng(0).normal(0.0, 1.5, (_PROBES, model.nq))

@@ -14,6 +14,7 @@ import hashlib
 import importlib.util
 import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -31,12 +32,21 @@ from gbds.learning.model import InverseModel
 from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import unit_scale
 from gbds.robot.collision import CollisionChecker, KernelChecker
+from gbds.robot.exact_chain import ExactChain
 from gbds.robot.model import Robot
 from gbds.robot.task_kernels import exact_task
-from gbds.runs._block import DONE, EXPLORER_ERROR, Buffers, block, no_collisions
+from gbds.runs._block import DONE, EXPLORER_ERROR, Buffers, LoopArrays, Oracle, block, no_collisions
 from gbds.runs.config import RunConfig
 
-__all__ = ["SAMPLES_PER_CALL", "CompiledPath", "Loop", "block_for"]
+__all__ = [
+    "SAMPLES_PER_CALL",
+    "CompiledPath",
+    "Loop",
+    "block_for",
+    "expect_ahead",
+    "loop_arrays",
+    "oracle_of",
+]
 
 #: Samples per kernel call at most: the learner's arrays are grown for this many insertions before a call
 #: (a whole block's worth would inflate the grid's hash table, and its probes would miss the cache).
@@ -60,6 +70,7 @@ def bound(i0, i1, b, s, o, m, P, cells, e, noise_rng, a, rng, c):
     return block(i0, i1, b, s, o, m, P, cells, e, noise_rng, propose, observe, a, rng, collide, c)
 '''
 _bound: dict[tuple[Any, Any, Any], Any] = {}
+_ahead: dict[tuple[Any, Any, Any], Callable[[], None]] = {}
 
 
 def _importable(kernel: Any) -> tuple[str, str] | None:
@@ -109,8 +120,60 @@ def block_for(kernels: ExplorerKernels, collide: Any = no_collisions) -> Any:
     """
     key = (kernels.propose, kernels.observe, collide)
     if key not in _bound:
+        wait = _ahead.pop(key, None)
+        if wait is not None:  # another process compiles it into numba's cache: loaded from there after
+            wait()
         _bound[key] = _bound_in_file(*key) or _bound_uncached(*key)
     return _bound[key]
+
+
+def expect_ahead(kernels: ExplorerKernels, wait: Callable[[], None], collide: Any = no_collisions) -> None:
+    """Have :func:`block_for` call ``wait`` before it binds these kernels the first time: another process
+    compiles that block into numba's cache (:mod:`gbds.runs.ahead`); whatever ``wait`` finds, the block
+    is then bound and, where the cache has not got its signature, compiled here.
+
+    Args:
+        kernels: the explorer's kernels.
+        wait: returns when the other process has ended (or is given up on).
+        collide: the collision kernel.
+    """
+    _ahead[(kernels.propose, kernels.observe, collide)] = wait
+
+
+def loop_arrays(
+    home: FloatArray, q_prev: FloatArray, q_from: FloatArray, x_prev: FloatArray, x_star_prev: FloatArray
+) -> LoopArrays:
+    """The loop's state as the block takes it (:data:`~gbds.runs._block.LoopArrays`).
+
+    Args:
+        home: q_home (n,) [m, rad].
+        q_prev: the last executed posture (n,) [m, rad].
+        q_from: the last reach's posture, where a return home starts (n,) [m, rad].
+        x_prev: the last position reached (k,) [m].
+        x_star_prev: the last target (k,) [m].
+
+    Returns:
+        The rows (q_home, q_prev, q_from) and (x_prev, x_star_prev), new arrays.
+    """
+    return np.array([home, q_prev, q_from], dtype=np.float64), np.array(
+        [x_prev, x_star_prev], dtype=np.float64
+    )
+
+
+def oracle_of(robot: Robot, chain: ExactChain, config: RunConfig) -> Oracle:
+    """The block's robot and weight constants (:data:`~gbds.runs._block.Oracle`).
+
+    Args:
+        robot: the robot.
+        chain: its exact chain.
+        config: the run's config (the prismatic joints' scale and eff_max).
+
+    Returns:
+        (the chain, the tip's rotation, the task, the weight's unit scale, [eff_max]).
+    """
+    scale = unit_scale([j.type for j in robot.joints], config.prismatic_scale)
+    task = exact_task(robot.task_space.kernel_arguments)
+    return chain, robot.tip_rotation, task, scale, np.array([config.eff_max])
 
 
 def _bound_in_file(propose: Any, observe: Any, collide: Any = no_collisions) -> Any:
@@ -174,13 +237,10 @@ class CompiledPath:
     """
 
     def __init__(self, loop: Loop) -> None:
-        robot = loop.robot
         self.loop = loop
-        chain = robot.exact_chain
+        chain = loop.robot.exact_chain
         assert chain is not None
-        scale = unit_scale([j.type for j in robot.joints], loop.config.prismatic_scale)
-        task = exact_task(robot.task_space.kernel_arguments)
-        self.oracle = (chain, robot.tip_rotation, task, scale, np.array([loop.config.eff_max]))
+        self.oracle = oracle_of(loop.robot, chain, loop.config)
         checks = loop.checker.kernels if isinstance(loop.checker, KernelChecker) else None
         self.collide: Any = no_collisions if checks is None else checks.cut
         self.collisions: Any = np.zeros(0) if checks is None else checks.arrays
@@ -214,6 +274,40 @@ class CompiledPath:
             return "the robot's FK has no exact compiled chain (a joint Pinocchio parametrises otherwise)"
         return None
 
+    def arguments(self, b: Buffers, s: LoopArrays, i0: int, i1: int) -> tuple[Any, ...]:
+        """The bound block's arguments (:func:`block_for`) for rows i0 .. i1 - 1, the learner's room made.
+
+        Args:
+            b: the block's sample buffers.
+            s: the loop's state (:func:`loop_arrays`).
+            i0: the first row.
+            i1: the row to stop at.
+
+        Returns:
+            ``(i0, i1, b, s, o, m, P, cells, e, noise_rng, arrays, rng, c)``.
+        """
+        loop = self.loop
+        learner, noise, explorer = loop.learner, loop.noise, loop.explorer
+        assert isinstance(learner, LocalLinearMap) and isinstance(explorer, KernelExplorer)
+        learner.reserve(i1 - i0)
+        m, P, cells = learner.kernel_arrays()
+        e = noise.kernel_arrays()
+        return (
+            i0,
+            i1,
+            b,
+            s,
+            self.oracle,
+            m,
+            P,
+            cells,
+            e,
+            noise.rng,
+            explorer.arrays,
+            explorer.rng,
+            self.collisions,
+        )
+
     def run(self, buf: dict[str, NDArray[Any]], i0: int, i1: int) -> None:
         """Samples into rows i0 .. i1 - 1 of a block's buffers; the loop's state and ``t`` advance.
 
@@ -224,22 +318,14 @@ class CompiledPath:
         """
         loop = self.loop
         b: Buffers = (buf["q"], buf["x"], buf["x_star"], buf["weight"], buf["event"])
-        s = (
-            np.array([loop.robot.home, loop.q_prev, loop.q_from], dtype=np.float64),
-            np.array([loop.x_prev, loop.x_star_prev], dtype=np.float64),
-        )
+        s = loop_arrays(loop.robot.home, loop.q_prev, loop.q_from, loop.x_prev, loop.x_star_prev)
         learner, noise, explorer = loop.learner, loop.noise, loop.explorer
         assert isinstance(learner, LocalLinearMap) and isinstance(explorer, KernelExplorer)
         bound = block_for(explorer.kernels, self.collide)
         while True:
-            stop = min(i1, i0 + SAMPLES_PER_CALL)
-            learner.reserve(stop - i0)
-            m, P, cells = learner.kernel_arrays()
-            e = noise.kernel_arrays()
-            a, rng = explorer.arrays, explorer.rng
-            i, P, cells, normals, status, code = bound(
-                i0, stop, b, s, self.oracle, m, P, cells, e, noise.rng, a, rng, self.collisions
-            )
+            arguments = self.arguments(b, s, i0, min(i1, i0 + SAMPLES_PER_CALL))
+            e = arguments[8]
+            i, P, cells, normals, status, code = bound(*arguments)
             learner.set_counts(P, cells)
             noise.set_draws(normals, int(e[5][0]))
             loop.t += i - i0
