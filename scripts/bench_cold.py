@@ -10,10 +10,10 @@ are what to compare across loads. ``--events S`` runs one cold ``gbds explore`` 
 events recorded (``numba:compile``: one per kernel compiled, its callees' nested inside), and lists those
 of at least S seconds where each ended, callees indented under their caller, with the CPU time of each,
 and LLVM's share of it (its function passes, its module passes over each kernel with its callees linked
-in, its machine code): where a first run's time goes. ``--ahead`` measures compiling the block kernel in
-a second process (an experiment: a child given the block's arguments, recorded in an earlier cold run of
-the same command, compiles it into the shared cache while the run builds the robot and the map; the run
-waits for it at its first block), against the same cold run without the child, in alternating order.
+in, its machine code): where a first run's time goes. ``--ahead`` measures ``gbds explore --compile-ahead on``
+(the block kernel compiled in a second process, :mod:`gbds.runs.ahead`) against ``--compile-ahead off``,
+in pairs of alternating order, with the CPU time of the run and of its second process apiece, then lists
+the kernels each process compiled in one cold run more, and those both did (none, by design).
 """
 
 from __future__ import annotations
@@ -87,58 +87,44 @@ print("CPU", time.process_time())
 sys.exit(code)
 """
 
-#: A cold ``gbds explore`` (the pickle's path, then its arguments) that records the names of its block's
-#: kernels and the arguments of its first block call in the pickle, for :data:`_AHEAD`'s child.
-_RECORD = """
-import pickle, sys
-import gbds.runs._compiled as compiled
-bind = compiled.block_for
-def block_for(kernels, collide=compiled.no_collisions):
-    bound = bind(kernels, collide)
-    def first(*args):
-        if not first.done:
-            first.done = True
-            used = (kernels.propose, kernels.observe, collide)
-            names = [(k.py_func.__module__, k.py_func.__qualname__) for k in used]
-            with open(sys.argv[1], "wb") as f:
-                pickle.dump((names, args), f)
-        return bound(*args)
-    first.done = False
-    return first
-compiled.block_for = block_for
-from gbds.cli.main import main
-sys.exit(main(["explore", *sys.argv[2:]]))
-"""
-
-#: The child of :data:`_AHEAD`: compiles (and caches) the block kernel for the recorded arguments.
-_CHILD = """
-import importlib, pickle, sys, types
-from gbds.runs._compiled import block_for
-with open(sys.argv[1], "rb") as f:
-    names, args = pickle.load(f)
-propose, observe, collide = (getattr(importlib.import_module(m), n) for m, n in names)
-bound = block_for(types.SimpleNamespace(propose=propose, observe=observe), collide)
-bound(args[0], args[0], *args[2:])  # no samples: compiles only
-"""
-
-#: A cold ``gbds explore`` (the pickle's path, then its arguments) with :data:`_CHILD` started first; the
-#: run waits for the child before its first block and prints how long it waited ("WAITED s").
+#: A cold ``gbds explore`` (its arguments on the command line) that prints, on stderr, how long its first
+#: block waited for the block's compilation in the second process and the run's CPU time then ("WAITED s
+#: ok cpu"), and at its end the CPU time of its children ("CHILD cpu": the second process's).
 _AHEAD = """
-import subprocess, sys, time
-child = subprocess.Popen([sys.executable, "-c", sys.argv[1], sys.argv[2]])
-import gbds.runs._compiled as compiled
-bind = compiled.block_for
-def block_for(kernels, collide=compiled.no_collisions):
-    if child.poll() is None:
-        started = time.perf_counter()
-        child.wait()
-        print("WAITED", time.perf_counter() - started, flush=True)
-    return bind(kernels, collide)
-compiled.block_for = block_for
+import resource, sys, time
+import gbds.runs.ahead as ahead
+wait = ahead.BlockAhead.wait
+def timed(self):
+    started = time.perf_counter()
+    ok = wait(self)
+    print("WAITED", time.perf_counter() - started, ok, time.process_time(), file=sys.stderr, flush=True)
+    return ok
+ahead.BlockAhead.wait = timed
 from gbds.cli.main import main
-code = main(["explore", *sys.argv[3:]])
-child.wait()
+code = main(["explore", *sys.argv[1:]])
+child = resource.getrusage(resource.RUSAGE_CHILDREN)
+print("CHILD", child.ru_utime + child.ru_stime, file=sys.stderr)
 sys.exit(code)
+"""
+
+#: A ``sitecustomize`` that records the kernels numba compiles in each process that imports it (the run
+#: and its second process, through ``PYTHONPATH``), one file per process in the folder of the environment
+#: variable ``BENCH_COLD_LISTING``: "module.name" per line.
+_LISTING = """
+import atexit, os
+from numba.core import event
+names = []
+class Listener(event.Listener):
+    def on_start(self, ev):
+        pass
+    def on_end(self, ev):
+        f = ev.data["dispatcher"].py_func
+        names.append(f"{f.__module__}.{f.__qualname__}")
+event.register("numba:compile", Listener())
+def write():
+    with open(os.path.join(os.environ["BENCH_COLD_LISTING"], str(os.getpid())), "w") as f:
+        f.write("\\n".join(names))
+atexit.register(write)
 """
 
 
@@ -175,35 +161,81 @@ def cold_env(root: Path) -> dict[str, str]:
 
 
 def ahead(explore: list[str], runs: int) -> None:
-    """Print cold runs without and with the block compiled in a second process (see :data:`_AHEAD`), one
-    pair a round, the order alternating; the first round's run without records the child's arguments.
+    """Print cold runs without and with the block compiled in a second process (``--compile-ahead off``
+    and ``on``), one pair a round, the order alternating, with the CPU times of the run and of the second
+    process, how long the run waited for it and its CPU time when it began to; then one cold run more
+    with the kernels each process compiled, and those both compiled.
 
     Args:
         explore: ``gbds explore``'s arguments.
         runs: rounds.
     """
     print(f"gbds explore {' '.join(explore)}; load {os.getloadavg()[0]:.1f} at the start")
-    print("round  run             end [s]  CPU [s], both processes  waited [s]  load at the end")
-    with tempfile.TemporaryDirectory(prefix="gbds-ahead-") as keep:
-        record = str(Path(keep) / "block.pickle")
-        for r in range(runs):
-            for with_child in (False, True) if r % 2 == 0 else (True, False):
-                with tempfile.TemporaryDirectory(prefix="gbds-cold-") as tmp:
-                    script = [_AHEAD, _CHILD] if with_child else [_RECORD]
-                    argv = [sys.executable, "-c", *script, record, *explore, "--quiet"]
-                    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-                    started = time.perf_counter()
-                    out = subprocess.run(
-                        argv, env=cold_env(Path(tmp)), cwd=tmp, capture_output=True, text=True, check=True
-                    ).stdout
-                    wall = time.perf_counter() - started
-                    after = resource.getrusage(resource.RUSAGE_CHILDREN)  # the run waits for its child
-                    cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
-                    waited = sum(
-                        float(line.split()[1]) for line in out.splitlines() if line.startswith("WAITED")
-                    )
-                    name, load = "with the child" if with_child else "without", os.getloadavg()[0]
-                    print(f"{r:5d}  {name:14s}  {wall:7.2f}  {cpu:23.2f}  {waited:10.2f}  {load:.1f}")
+    print("round  run             end [s]  CPU: run, second process [s]  waited [s] (run's CPU then)  load")
+    for r in range(runs):
+        for mode in ("off", "on") if r % 2 == 0 else ("on", "off"):
+            with tempfile.TemporaryDirectory(prefix="gbds-cold-") as tmp:
+                argv = [sys.executable, "-c", _AHEAD, *explore, "--quiet", "--compile-ahead", mode]
+                before = resource.getrusage(resource.RUSAGE_CHILDREN)
+                started = time.perf_counter()
+                proc = subprocess.run(argv, env=cold_env(Path(tmp)), cwd=tmp, capture_output=True, text=True)
+                wall = time.perf_counter() - started
+                if proc.returncode != 0:
+                    raise SystemExit(f"the run failed: {proc.stderr[-2000:]}")
+                lines = [line.split() for line in proc.stderr.splitlines()]
+                child = next(float(w[1]) for w in lines if w and w[0] == "CHILD")
+                waited = next((w[1:] for w in lines if w and w[0] == "WAITED"), None)
+                after = resource.getrusage(resource.RUSAGE_CHILDREN)  # the run's and its child's
+                cpu = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime - child
+                wait = (
+                    "" if waited is None else f"{float(waited[0]):6.2f} ({waited[1]}, {float(waited[2]):.2f})"
+                )
+                name, load = "with the child" if mode == "on" else "without", os.getloadavg()[0]
+                print(f"{r:5d}  {name:14s}  {wall:7.2f}  {cpu:8.2f} {child:8.2f}  {wait:30s}  {load:.1f}")
+    listing(explore)
+
+
+def compiled_by(explore: list[str], root: Path) -> tuple[set[str], set[str]]:
+    """The kernels a cold ``gbds explore --compile-ahead on`` and its second process each compiled (numba's
+    compile events, :data:`_LISTING`), run in ``root`` with new, empty caches there.
+
+    Args:
+        explore: ``gbds explore``'s arguments.
+        root: an empty folder, the run's working folder.
+
+    Returns:
+        The run's kernels and the second process's, "module.name" each.
+    """
+    (root / "site").mkdir()
+    (root / "site" / "sitecustomize.py").write_text(_LISTING)
+    (root / "listing").mkdir()
+    env = cold_env(root)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(root / "site"), env.get("PYTHONPATH")) if p)
+    env["BENCH_COLD_LISTING"] = str(root / "listing")
+    argv = [sys.executable, "-m", "gbds.cli", "explore", *explore, "--quiet", "--compile-ahead", "on"]
+    proc = subprocess.run(argv, env=env, cwd=root, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise SystemExit(f"the run failed: {proc.stderr[-2000:]}")
+    # the run started first: the lower pid (barring a wrap-around), its child the other
+    files = sorted((root / "listing").iterdir(), key=lambda f: int(f.name))
+    if len(files) != 2:
+        raise SystemExit(f"{len(files)} processes recorded compile events (expected the run and its child)")
+    run, child = (set(f.read_text().split()) for f in files)
+    return run, child
+
+
+def listing(explore: list[str]) -> None:
+    """Print the kernels a cold run with the block ahead and its second process each compiled, and those
+    both compiled (:func:`compiled_by`).
+
+    Args:
+        explore: ``gbds explore``'s arguments.
+    """
+    with tempfile.TemporaryDirectory(prefix="gbds-cold-") as tmp:
+        run, child = compiled_by(explore, Path(tmp))
+    print(f"kernels compiled: by the run {len(run)}, by the second process {len(child)}")
+    print(f"  by the second process: {', '.join(sorted(n.rsplit('.', 1)[-1] for n in child))}")
+    print(f"  by both: {', '.join(sorted(run & child)) or 'none'}")
 
 
 def main() -> None:
@@ -211,7 +243,7 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=1, help="rounds, each with new empty caches")
     parser.add_argument("--events", type=float, metavar="S", help="list the compile events of at least S s")
     parser.add_argument("explore", nargs="*", default=["coman"], help="gbds explore's arguments")
-    parser.add_argument("--ahead", action="store_true", help="cold runs without and with the block ahead")
+    parser.add_argument("--ahead", action="store_true", help="cold runs with and without --compile-ahead")
     args = parser.parse_args()
     if args.ahead:
         ahead(args.explore, args.runs)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 from typing import Any
@@ -187,15 +188,30 @@ def cmd_explore(args: argparse.Namespace) -> int:
     """
     if args.resume:
         return resume_run(args)
+    from gbds.runs.ahead import start_ahead
+
+    config = _explore_config(args)
+    ahead = start_ahead(config, args.compile_ahead, args.trust_xacro)
+    with ahead if ahead is not None else contextlib.nullcontext():  # the child never outlives the run
+        return _explore_new(args, config, ahead)
+
+
+def _explore_new(args: argparse.Namespace, config: Any, ahead: Any) -> int:
+    """A new run of ``gbds explore``: announced, built, run and summed up (``ahead``: the block's
+    compilation in a second process, :mod:`gbds.runs.ahead`, or None)."""
     from gbds.robot.spec import load_robot_spec
     from gbds.runs.config import build, bytes_per_sample, estimate_bytes
     from gbds.runs.run import explore
     from gbds.runs.sizes import bytes_per_prototype, kept_checkpoints
 
-    config = _explore_config(args)
-    note = announce_compile(config, args.quiet)
+    note = announce_compile(config, args.quiet, ahead is not None)
     with option_terms():
-        built = build(config, robot=load_robot_spec(config.robot, trust_xacro=args.trust_xacro))
+        robot = load_robot_spec(config.robot, trust_xacro=args.trust_xacro)
+        if (
+            ahead is not None
+        ):  # the probe first: its exact_position is in the cache when the child's block calls it
+            robot.exact_chain  # noqa: B018
+        built = build(config, robot=robot)
     out = args.out or _default_out(args)
     per_sample = bytes_per_sample(built.robot.n_joints, built.robot.n_task)
     per_prototype = bytes_per_prototype(built.robot.n_joints, built.robot.n_task)
@@ -217,6 +233,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
         ),
         config.samples,
         note,
+        ahead,
     )
     sizes = {name: len(targets) for name, targets in built.eval_sets.items()}
     return print_summary(args, result.summary(), per_sample, sizes)

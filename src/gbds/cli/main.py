@@ -21,6 +21,7 @@ from gbds.cli.values import counts, floats, names, number, whole
 from gbds.exceptions import GbdsError, GbdsWarning
 from gbds.experiments.protocol import DEFAULT_OUT, EXPERIMENTS
 from gbds.exploration.registry import DEFAULT_EXPLORER
+from gbds.runs.ahead import AHEAD, AHEAD_MODES
 from gbds.runs.sections import DEFAULT_COLLISIONS
 
 __all__ = ["Parser", "build_parser", "main"]
@@ -117,6 +118,13 @@ def _add_explore(sub: Subcommands) -> None:
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--compile-ahead",
+        choices=AHEAD_MODES,
+        default=AHEAD,
+        help="a first run compiles its block kernel in a second process: 'auto' when a core is free "
+        f"(the load average at most the cores less one), 'on', 'off' (default {AHEAD})",
+    )
     p.add_argument("--view", action="store_true", help="watch the exploration live in a browser (meshcat)")
     p.add_argument(
         "--view-port", type=PORT, help="the viewer's port on 127.0.0.1 (default: 7000 or the next free)"

@@ -67,6 +67,16 @@ class Progress:
             self.bar.reset(total)  # the rate and the time left count from here, not from the compilation
         self.bar.update(done - self.bar.n)
 
+    def describe(self, text: str) -> None:
+        """Say what the wait before the first block is now (the note's text), if the bar is drawn.
+
+        Args:
+            text: the bar's new note.
+        """
+        if self.bar is not None and self.note is not None:
+            self.note = text
+            self.bar.set_description_str(text)
+
     def close(self) -> None:
         """Close the bar, if it was drawn."""
         if self.bar is not None:
@@ -130,28 +140,30 @@ def announce_size(
         )
 
 
-def announce_compile(config: RunConfig, quiet: bool) -> str | None:
+def announce_compile(config: RunConfig, quiet: bool, ahead: bool = False) -> str | None:
     """Before a run whose kernels are not compiled yet, say on stderr what the wait is and how long.
 
     Args:
         config: the run's config (its explorer and its robot's task axes).
         quiet: ``--quiet``: say nothing.
+        ahead: the block is compiled in a second process (:mod:`gbds.runs.ahead`).
 
     Returns:
         The progress bar's note while it compiles, or None when the kernels are in numba's cache.
     """
     from gbds.robot.task_spaces import task_space
-    from gbds.runs.warmup import COLD_SECONDS, compiled_before
+    from gbds.runs.warmup import AHEAD_SECONDS, COLD_SECONDS, compiled_before
 
     if compiled_before(config.explorer["method"], task_space(str(config.robot.get("task_axes", "xyz"))).k):
         return None
+    seconds, where = (AHEAD_SECONDS, ", the block in a second process") if ahead else (COLD_SECONDS, "")
     if not quiet:
         print(
-            f"gbds: compiling the exploration kernels (first run on this machine, about {COLD_SECONDS} s; "
+            f"gbds: compiling the exploration kernels (first run on this machine, about {seconds} s{where}; "
             "'gbds warmup' does it ahead of time)",
             file=sys.stderr,
         )
-    return f"compiling (about {COLD_SECONDS} s)"
+    return f"compiling (about {seconds} s)"
 
 
 def live_view(args: argparse.Namespace, robot: Any, targets: Any, total: int) -> Any:
@@ -179,6 +191,7 @@ def drive(
     run: Callable[[Any, Progress], Any],
     total: int | None = None,
     note: str | None = None,
+    ahead: Any = None,
 ) -> Any:
     """Call ``run(view, progress)`` with the bar of ``--quiet``'s absence; close both whatever happens.
 
@@ -188,11 +201,15 @@ def drive(
         run: explores or resumes, given the observer and the progress callback.
         total: the run's samples, to draw the bar before the run starts.
         note: the bar's text until the first block (:func:`announce_compile`'s).
+        ahead: the block's compilation in a second process (:class:`~gbds.runs.ahead.BlockAhead`), whose
+            wait the bar's note tells, or None.
 
     Returns:
         What ``run`` returns.
     """
     progress = Progress(not args.quiet, total, note)
+    if ahead is not None:
+        ahead.on_wait = progress.describe
     try:
         return run(view, progress)
     finally:

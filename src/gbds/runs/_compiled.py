@@ -70,7 +70,7 @@ def bound(i0, i1, b, s, o, m, P, cells, e, noise_rng, a, rng, c):
     return block(i0, i1, b, s, o, m, P, cells, e, noise_rng, propose, observe, a, rng, collide, c)
 '''
 _bound: dict[tuple[Any, Any, Any], Any] = {}
-_ahead: dict[tuple[Any, Any, Any], Callable[[], None]] = {}
+_ahead: dict[tuple[Any, Any, Any], Callable[[], object]] = {}
 
 
 def _importable(kernel: Any) -> tuple[str, str] | None:
@@ -119,25 +119,31 @@ def block_for(kernels: ExplorerKernels, collide: Any = no_collisions) -> Any:
         :func:`~gbds.runs._block.block` without the kernels.
     """
     key = (kernels.propose, kernels.observe, collide)
+    wait = _ahead.pop(key, None)
+    if wait is not None:  # another process compiles it into numba's cache: loaded from there after
+        wait()
     if key not in _bound:
-        wait = _ahead.pop(key, None)
-        if wait is not None:  # another process compiles it into numba's cache: loaded from there after
-            wait()
         _bound[key] = _bound_in_file(*key) or _bound_uncached(*key)
     return _bound[key]
 
 
-def expect_ahead(kernels: ExplorerKernels, wait: Callable[[], None], collide: Any = no_collisions) -> None:
-    """Have :func:`block_for` call ``wait`` before it binds these kernels the first time: another process
-    compiles that block into numba's cache (:mod:`gbds.runs.ahead`); whatever ``wait`` finds, the block
-    is then bound and, where the cache has not got its signature, compiled here.
+def expect_ahead(
+    kernels: ExplorerKernels, wait: Callable[[], object] | None, collide: Any = no_collisions
+) -> None:
+    """Have :func:`block_for` call ``wait`` before it next binds these kernels (a run's first block):
+    another process compiles that block into numba's cache (:mod:`gbds.runs.ahead`); whatever ``wait``
+    finds, the block is then bound and, where the cache has not got its signature, compiled here.
 
     Args:
         kernels: the explorer's kernels.
-        wait: returns when the other process has ended (or is given up on).
+        wait: returns when the other process has ended (or is given up on); None: wait for none.
         collide: the collision kernel.
     """
-    _ahead[(kernels.propose, kernels.observe, collide)] = wait
+    key = (kernels.propose, kernels.observe, collide)
+    if wait is None:
+        _ahead.pop(key, None)
+    else:
+        _ahead[key] = wait
 
 
 def loop_arrays(

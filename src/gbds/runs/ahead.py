@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from gbds.exploration.kernel_explorer import KernelExplorer
+from gbds.exploration.kernel_explorer import ExplorerKernels, KernelExplorer
 from gbds.exploration.registry import EXPLORERS
 from gbds.learning._llm_forest import new_forest
 from gbds.learning._llm_grid import BUCKET, pad_of
@@ -57,8 +57,10 @@ __all__ = [
 ]
 
 #: When ``gbds explore`` compiles a first run's block in a second process (``--compile-ahead``): ``auto``
-#: when the cache has not got the block and a core is free (:func:`core_free`), ``on`` whenever the cache
-#: has not got it, ``off`` never.
+#: when the cache has not got the block and a core is free (:func:`core_free`), ``on`` always (a child that
+#: finds the block in the cache loads it and ends: for benchmarks and tests), ``off`` never. Only a run
+#: whose block the child compiles starts one: an explorer with kernels, the local linear map, no
+#: collision checks.
 AHEAD_MODES = ("auto", "on", "off")
 #: The default of ``--compile-ahead`` and of :func:`start_ahead`.
 AHEAD = "auto"
@@ -80,7 +82,7 @@ def core_free() -> bool:
 def _fits(config: RunConfig) -> bool:
     """Whether a run of ``config`` runs the compiled block that the child compiles: an explorer with
     kernels, the local linear map, no collision checks (the child compiles no checker's block)."""
-    explorer = EXPLORERS.get(config.explorer["method"])
+    explorer = EXPLORERS[config.explorer["method"]]
     return (
         isinstance(explorer, type)
         and issubclass(explorer, KernelExplorer)
@@ -97,8 +99,11 @@ class BlockAhead:
         timeout: the longest :meth:`wait` waits [s].
     """
 
-    def __init__(self, process: subprocess.Popen[bytes], timeout: float = AHEAD_TIMEOUT) -> None:
+    def __init__(
+        self, process: subprocess.Popen[bytes], kernels: ExplorerKernels, timeout: float = AHEAD_TIMEOUT
+    ) -> None:
         self.process = process
+        self.kernels = kernels
         self.timeout = timeout
         #: Called with what the run waits for, when it starts waiting (the progress bar's note).
         self.on_wait: Callable[[str], None] | None = None
@@ -125,7 +130,8 @@ class BlockAhead:
         return code == 0
 
     def stop(self) -> None:
-        """Stop the child if it still runs, and reap it."""
+        """Stop the child if it still runs, and reap it; a run no longer waits for it."""
+        expect_ahead(self.kernels, None)
         if self.process.poll() is None:
             self.process.kill()
         self.process.wait()
@@ -161,16 +167,17 @@ def start_ahead(config: RunConfig, mode: str = AHEAD, trust_xacro: bool = False)
         trust_xacro: whether the robot's xacro may be expanded (as the run's load takes it).
 
     Returns:
-        The child, or None when none was started (off, the cache has the block, the run compiles none,
-        or ``auto`` and no core is free).
+        The child, or None when none was started (off, the run compiles no block the child compiles, or
+        ``auto`` and the cache has the block or no core is free).
     """
     if mode not in AHEAD_MODES:
         raise ValueError(f"compile ahead: {mode!r} is none of {', '.join(AHEAD_MODES)}")
     if mode == "off" or not _fits(config):
         return None
-    k = task_space(str(config.robot.get("task_axes", "xyz"))).k
-    if compiled_before(config.explorer["method"], k) or (mode == "auto" and not core_free()):
-        return None
+    if mode == "auto":
+        k = task_space(str(config.robot.get("task_axes", "xyz"))).k
+        if compiled_before(config.explorer["method"], k) or not core_free():
+            return None
     process = subprocess.Popen(
         [sys.executable, "-m", "gbds.runs.ahead"],
         stdin=subprocess.PIPE,
@@ -184,8 +191,8 @@ def start_ahead(config: RunConfig, mode: str = AHEAD, trust_xacro: bool = False)
         process.stdin.close()
     except OSError:  # the child ended already: the run compiles the block itself
         pass
-    ahead = BlockAhead(process)
-    expect_ahead(EXPLORERS[config.explorer["method"]].kernels, ahead.wait)
+    ahead = BlockAhead(process, EXPLORERS[config.explorer["method"]].kernels)
+    expect_ahead(ahead.kernels, ahead.wait)
     return ahead
 
 

@@ -21,12 +21,14 @@ from gbds.runs._compiled import _bound_in_file
 from gbds.runs.config import RunConfig
 from gbds.runs.run import explore
 
-__all__ = ["COLD_SECONDS", "WARMUP_SAMPLES", "compiled_before", "warm_up"]
+__all__ = ["AHEAD_SECONDS", "COLD_SECONDS", "WARMUP_SAMPLES", "compiled_before", "warm_up"]
 
 #: About how long a first run's compilation takes on 2 quiet cores [s] (docs/performance.md, "Cold
 #: start": a cold ``gbds explore coman`` used 25-30 s of CPU in session 12, single-threaded, so about that
 #: long alone on a quiet machine; several times that under load).
 COLD_SECONDS = 30
+#: The same with the block compiled in a second process on a free core (:mod:`gbds.runs.ahead`) [s].
+AHEAD_SECONDS = 20
 #: The samples of a warm-up's run per explorer: enough for every kernel a run calls to run once.
 WARMUP_SAMPLES = 200
 #: The position of the learner's arrays (``LlmArrays``, the pad last) among the bound block's arguments.
