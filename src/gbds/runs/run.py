@@ -363,7 +363,7 @@ def _drive(
     total = config.samples
     keep = set(config.keep) | {total}
     block = block_size(config)
-    _compile(loop, generic=loop.compiled_path() is None)  # outside the timing
+    _compile(loop)  # outside the timing
     started, t0 = time.perf_counter(), loop.t
     cut = [0]
 
@@ -413,19 +413,22 @@ def _rate(samples: int, seconds: float) -> float:
     return samples / seconds if seconds > 0 else float("inf")
 
 
-def _compile(loop: Loop, generic: bool) -> None:
+def _compile(loop: Loop) -> None:
     """Run each numba kernel the loop will call once on throwaway objects: the first call compiles (or
     loads the cache), and a run's reported throughput should not include that.
 
     The compiled path's block kernel (compiled by :meth:`Loop.compiled_path`) holds the sample's kernels
     itself: beside it only the evaluation's kernels run, and compiling the generic loop's as well would
-    double a first run's wait (docs/performance.md, "Cold start").
+    double a first run's wait (docs/performance.md, "Cold start"). The evaluation's FK comes before the
+    block, its prediction after: a block compiled in a second process (:mod:`gbds.runs.ahead`) compiles the
+    prediction's kernels, and the run compiles the FK's while it waits for it.
     """
     robot = loop.robot
     q, x = robot.home.copy(), robot.home_position.copy()
+    robot.fk_batch(q[None])
+    generic = loop.compiled_path() is None
     learner = build_learner(loop.config, robot)  # a fresh one of the config's kind, whatever the run's
     learner.predict_batch(x[None])
-    robot.fk_batch(q[None])
     if not generic:
         return
     if isinstance(learner, FastInverseModel):
