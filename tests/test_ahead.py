@@ -17,7 +17,6 @@ import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-from gbds.exploration.registry import EXPLORERS
 from gbds.robot.spec import load_robot_spec
 from gbds.runs import _compiled
 from gbds.runs.ahead import block_arguments, core_free, start_ahead
@@ -47,7 +46,9 @@ def _real_arguments(config: RunConfig) -> tuple[object, ...]:
     return path.arguments(b, s, 0, 0)
 
 
-@pytest.mark.parametrize(("method", "axes"), [("ds", "xyz"), ("gb", "xyz"), ("ds", "pose"), ("ds", "xy"), ("active", "xyz")])
+@pytest.mark.parametrize(
+    ("method", "axes"), [("ds", "xyz"), ("gb", "xyz"), ("ds", "pose"), ("ds", "xy"), ("active", "xyz")]
+)
 def test_the_childs_arguments_are_typed_as_the_runs(method: str, axes: str) -> None:
     config = RunConfig(robot={"spec": "coman", "task_axes": axes}, method=method, samples=200)
     child = block_arguments(config, load_robot_spec(config.robot))
@@ -114,7 +115,6 @@ def test_off_starts_no_child_nor_does_a_run_the_child_does_not_compile() -> None
         start_ahead(config, "always")
     assert core_free() == (os.getloadavg()[0] <= (os.cpu_count() or 1) - 1)
     assert not _compiled._ahead  # nothing left for a later run to wait for
-    assert EXPLORERS["ds"].kernels  # the child binds these: the run's own
 
 
 @pytest.fixture(scope="module")

@@ -91,6 +91,13 @@ def _fits(config: RunConfig) -> bool:
     )
 
 
+def _kernels(config: RunConfig) -> ExplorerKernels:
+    """The kernels of the run's explorer (one that :func:`_fits`)."""
+    explorer = EXPLORERS[config.explorer["method"]]
+    assert isinstance(explorer, type) and issubclass(explorer, KernelExplorer)
+    return explorer.kernels
+
+
 class BlockAhead:
     """The child process compiling a run's block; the run's first block waits for it (:meth:`wait`).
 
@@ -191,7 +198,7 @@ def start_ahead(config: RunConfig, mode: str = AHEAD, trust_xacro: bool = False)
         process.stdin.close()
     except OSError:  # the child ended already: the run compiles the block itself
         pass
-    ahead = BlockAhead(process, EXPLORERS[config.explorer["method"]].kernels)
+    ahead = BlockAhead(process, _kernels(config))
     expect_ahead(ahead.kernels, ahead.wait)
     return ahead
 
@@ -239,8 +246,7 @@ def compile_block(config: RunConfig, trust_xacro: bool = False) -> None:
     """
     robot = load_robot_spec(config.robot, trust_xacro=trust_xacro)
     arguments = block_arguments(config, robot)
-    explorer = EXPLORERS[config.explorer["method"]]
-    bound = block_for(explorer.kernels)
+    bound = block_for(_kernels(config))
     bound.compile(tuple(bound.typeof_pyval(a) for a in arguments))
 
 
