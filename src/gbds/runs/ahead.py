@@ -34,8 +34,7 @@ import numpy as np
 
 from gbds.exploration.kernel_explorer import ExplorerKernels, KernelExplorer
 from gbds.exploration.registry import EXPLORERS
-from gbds.learning._llm_forest import new_forest
-from gbds.learning._llm_grid import BUCKET, pad_of
+from gbds.learning.compiled import pad_of
 from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.robot.exact_chain import unprobed_chain
 from gbds.robot.model import Robot
@@ -228,9 +227,9 @@ def block_arguments(config: RunConfig, robot: Robot) -> tuple[Any, ...]:
     noise = build_noise(config, robot, np.random.default_rng(seeds[1]))
     b = (np.zeros((0, n)), np.zeros((0, k)), np.zeros((0, k)), np.zeros(0), np.zeros(0, dtype=np.uint8))
     s = loop_arrays(home, home, home, x_home, x_home)
+    # the map's arrays (C, F, links, slots, kd_order, kd_rows, table): their types are dtype and dimensions
     rows, ints = np.zeros((0, 0)), np.zeros((0, 0), dtype=np.int64)
-    kd_order, kd_rows = new_forest(0, k)
-    maps = (rows, rows, np.zeros((0, 2 + BUCKET), dtype=np.int64), rows, kd_order, kd_rows, ints)
+    maps = (rows, rows, ints, rows, ints, rows, ints)
     m = (home.copy(), maps, np.zeros(3), np.array([k], dtype=np.int64), pad_of(k))
     e = noise.kernel_arrays()
     arrays, c = explorer.arrays, np.zeros(0)
