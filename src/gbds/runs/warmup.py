@@ -27,7 +27,8 @@ __all__ = ["AHEAD_SECONDS", "COLD_SECONDS", "WARMUP_SAMPLES", "compiled_before",
 #: start": a cold ``gbds explore coman`` used 25-30 s of CPU in session 12, single-threaded, so about that
 #: long alone on a quiet machine; several times that under load).
 COLD_SECONDS = 30
-#: The same with the block compiled in a second process on a free core (:mod:`gbds.runs.ahead`) [s].
+#: The same with the block compiled in a second process on a free core (:mod:`gbds.runs.ahead`) [s]
+#: (docs/performance.md, "Cold start", session 14: about 19-19.5 s by the CPU times of both processes).
 AHEAD_SECONDS = 20
 #: The samples of a warm-up's run per explorer: enough for every kernel a run calls to run once.
 WARMUP_SAMPLES = 200
