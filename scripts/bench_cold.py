@@ -122,7 +122,7 @@ class Listener(event.Listener):
         names.append(f"{f.__module__}.{f.__qualname__}")
 event.register("numba:compile", Listener())
 def write():
-    with open(os.path.join(os.environ["BENCH_COLD_LISTING"], str(os.getpid())), "w") as f:
+    with open(os.path.join(os.environ["BENCH_COLD_LISTING"], f"{os.getpid()}-{os.getppid()}"), "w") as f:
         f.write("\\n".join(names))
 atexit.register(write)
 """
@@ -216,12 +216,16 @@ def compiled_by(explore: list[str], root: Path) -> tuple[set[str], set[str]]:
     proc = subprocess.run(argv, env=env, cwd=root, capture_output=True, text=True)
     if proc.returncode != 0:
         raise SystemExit(f"the run failed: {proc.stderr[-2000:]}")
-    # the run started first: the lower pid (barring a wrap-around), its child the other
-    files = sorted((root / "listing").iterdir(), key=lambda f: int(f.name))
-    if len(files) != 2:
-        raise SystemExit(f"{len(files)} processes recorded compile events (expected the run and its child)")
-    run, child = (set(f.read_text().split()) for f in files)
-    return run, child
+    # each file is named "pid-ppid": the child's parent is the run
+    ids = [tuple(f.name.split("-")) for f in (root / "listing").iterdir()]
+    if len(ids) != 2:
+        raise SystemExit(f"{len(ids)} processes recorded compile events (expected the run and its child)")
+    first, second = ids
+    run_ids, child_ids = (first, second) if second[1] == first[0] else (second, first)
+    if child_ids[1] != run_ids[0]:
+        raise SystemExit("the two processes that recorded compile events are not a run and its child")
+    run_file, child_file = (root / "listing" / "-".join(i) for i in (run_ids, child_ids))
+    return set(run_file.read_text().split()), set(child_file.read_text().split())
 
 
 def listing(explore: list[str]) -> None:

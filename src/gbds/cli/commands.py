@@ -207,9 +207,8 @@ def _explore_new(args: argparse.Namespace, config: Any, ahead: Any) -> int:
     note = announce_compile(config, args.quiet, ahead is not None)
     with option_terms():
         robot = load_robot_spec(config.robot, trust_xacro=args.trust_xacro)
-        if (
-            ahead is not None
-        ):  # the probe first: its exact_position is in the cache when the child's block calls it
+        # the probe first: its exact_position is in the cache when the child's block calls it
+        if ahead is not None:
             robot.exact_chain  # noqa: B018
         built = build(config, robot=robot)
     out = args.out or _default_out(args)

@@ -123,7 +123,7 @@ def _add_explore(sub: Subcommands) -> None:
         choices=AHEAD_MODES,
         default=AHEAD,
         help="a first run compiles its block kernel in a second process: 'auto' when a core is free "
-        f"(the load average at most the cores less one), 'on', 'off' (default {AHEAD})",
+        f"(no other process running on it), 'on', 'off' (default {AHEAD})",
     )
     p.add_argument("--view", action="store_true", help="watch the exploration live in a browser (meshcat)")
     p.add_argument(

@@ -27,11 +27,13 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 from types import TracebackType
 from typing import Any
 
 import numpy as np
 
+from gbds.exceptions import InvalidInput, UnsupportedRobot
 from gbds.exploration.kernel_explorer import ExplorerKernels, KernelExplorer
 from gbds.exploration.registry import EXPLORERS
 from gbds.learning.compiled import pad_of
@@ -68,14 +70,22 @@ AHEAD_TIMEOUT = 300.0
 
 
 def core_free() -> bool:
-    """Whether a core is free for the child: the load average of the last minute at most one below the
-    cores (``os.cpu_count()``). On two cores shared with other work the child loses: it pays its own imports
-    and, with more processes than cores, both processes' compilations stretch (docs/performance.md).
+    """Whether a core is free for the child besides the run's own: on Linux, the processes runnable now
+    (``/proc/loadavg``'s fourth field, the run itself among them) at most the cores less one; elsewhere the
+    load average of the last minute at most the cores less one. On two cores shared with other work the
+    child loses: it pays its own imports and, with more processes than cores, both processes' compilations
+    stretch (docs/performance.md). Linux takes the processes runnable now, not the load average, because a
+    minute's average still counts the install that a first run follows (the README's first command).
 
     Returns:
-        True when the load average over one minute is at most the cores less one.
+        True when a core is free by that count.
     """
-    return os.getloadavg()[0] <= (os.cpu_count() or 1) - 1
+    cores = os.cpu_count() or 1
+    try:
+        runnable = int(Path("/proc/loadavg").read_text().split()[3].split("/")[0])
+    except (OSError, IndexError, ValueError):
+        return os.getloadavg()[0] <= cores - 1
+    return runnable <= cores - 1
 
 
 def _fits(config: RunConfig) -> bool:
@@ -177,7 +187,7 @@ def start_ahead(config: RunConfig, mode: str = AHEAD, trust_xacro: bool = False)
         ``auto`` and the cache has the block or no core is free).
     """
     if mode not in AHEAD_MODES:
-        raise ValueError(f"compile ahead: {mode!r} is none of {', '.join(AHEAD_MODES)}")
+        raise InvalidInput(f"compile ahead: {mode!r} is none of {', '.join(AHEAD_MODES)}")
     if mode == "off" or not _fits(config):
         return None
     if mode == "auto":
@@ -214,11 +224,11 @@ def block_arguments(config: RunConfig, robot: Robot) -> tuple[Any, ...]:
         ``(i0, i1, b, s, o, m, P, cells, e, noise_rng, arrays, rng, c)`` (:func:`block_for`'s), no rows.
 
     Raises:
-        ValueError: the robot has no exact chain (the run would not compile the block).
+        UnsupportedRobot: the robot has no exact chain (the run would not compile the block).
     """
     chain = unprobed_chain(robot.model, robot.frame_id)
     if chain is None:
-        raise ValueError("the robot has no exact chain")
+        raise UnsupportedRobot("the robot has no exact chain: a run of it compiles no block")
     n, k, home, x_home = robot.n_joints, robot.n_task, robot.home, robot.home_position
     seeds = np.random.SeedSequence(config.seed).spawn(2)
     explorer = build_explorer(config, robot)
