@@ -40,9 +40,12 @@ class Advance(NamedTuple):
             floor), 2 a box (a table); else 0 (G,) int64.
         side_frame: that shape's placement in the world (G, 3, 4) (a half-space's normal: its z axis).
         side_size: a box's half extents (G, 3) [m].
-        chain_joint: for each side (row 2 g + k), the configuration index of each moving joint from its
-            body up to the root (2G, D) int64, -1 after the last.
-        chain_lever: each such joint's lever for the side's sphere (2G, D) [m] (1 for a prismatic joint).
+        side_reach: how far each side's sphere reaches from its body's origin (G, 2) [m].
+        body_joint: for each body (the last row the world's), the configuration index of each moving joint
+            from the body up to the root (B + 1, D) int64, -1 after the last.
+        body_alpha, body_beta: each such joint's lever for a sphere on the body reaching R from its origin
+            is alpha R + beta (B + 1, D) [1, m] (a revolute joint: its axis's norm, and that times the
+            chain's joint-to-joint offsets from the body up to it; a prismatic one: 0 and its axis's norm).
         cut: for each group and side, how many entries of the side's chain lie below the two bodies'
             common ancestor (G, 2) int64.
         ancestor: each group's two bodies' common ancestor (G,) int64 (-1: the world).
@@ -73,6 +76,11 @@ class Advance(NamedTuple):
         memo_valid: (1,) int64: 1 when memo_q and memo_d hold.
         step: scratch: the segment's q_to - q_from (n,).
         plus: scratch: the loop's q+ (n,).
+        prefix: scratch: along each body's chain (the world's last), the prefix sums of the segment's
+            lever terms from which a side's rate and change bound follow in O(1): for e entries,
+            sum |dq| alpha, sum |dq| beta, and the change bound's alpha and beta parts (B + 1, D + 1, 4).
+        memo_poses: the bodies' placements at ``memo_q`` (B + 1, 3, 4).
+        point: scratch: the posture of a check (n,).
     """
 
     shapes: ShapeSet
@@ -91,8 +99,10 @@ class Advance(NamedTuple):
     side_world: IntArray
     side_frame: FloatArray
     side_size: FloatArray
-    chain_joint: IntArray
-    chain_lever: FloatArray
+    side_reach: FloatArray
+    body_joint: IntArray
+    body_alpha: FloatArray
+    body_beta: FloatArray
     cut: IntArray
     ancestor: IntArray
     stop: FloatArray
@@ -114,6 +124,10 @@ class Advance(NamedTuple):
     memo_valid: IntArray
     step: FloatArray
     plus: FloatArray
+    # the advancement's own scratch (branch advpanda)
+    prefix: FloatArray
+    memo_poses: FloatArray
+    point: FloatArray
 
 
 def groups(
@@ -164,52 +178,54 @@ def groups(
 
 
 def levers(
-    shapes: ShapeSet, side_body: IntArray, side_reach: FloatArray, travel: FloatArray
-) -> tuple[IntArray, FloatArray, IntArray, IntArray]:
-    """The posture-independent closing bounds of every group (see the module).
+    shapes: ShapeSet, side_body: IntArray, travel: FloatArray
+) -> tuple[IntArray, FloatArray, FloatArray, IntArray, IntArray]:
+    """The posture-independent closing bounds of every group (see the module), per body: a side's lever
+    for joint j is alpha_j R + beta_j, linear in its sphere's reach R from its body's origin.
 
     Args:
         shapes: the shape set (its bodies' kinematics).
         side_body: each group side's body (G, 2) (-1: the world).
-        side_reach: how far each side's sphere reaches from its body's origin (G, 2) [m].
         travel: each configuration index's largest |q| (n,) [m] for a prismatic joint (its limits),
             else 0: a prismatic joint between a revolute one and a shape lengthens the lever.
 
     Returns:
-        (chain_joint (2G, D), chain_lever (2G, D) [m], cut (G, 2), ancestor (G,)), as :class:`Advance`
-        names them.
+        (body_joint (B + 1, D), body_alpha (B + 1, D), body_beta (B + 1, D) [m], cut (G, 2),
+        ancestor (G,)), as :class:`Advance` names them.
     """
-    chains: list[list[tuple[int, float]]] = []
+    B = len(shapes.parent)
+    chains: list[list[tuple[int, float, float]]] = []
     paths: list[list[int]] = []
-    for b0, reach in zip(side_body.ravel(), side_reach.ravel(), strict=True):
-        chain, path, b = [], [], int(b0)
+    for b0 in range(B):
+        chain, path, b, offset = [], [], b0, 0.0
         while b >= 0:
             axis = float(np.linalg.norm(shapes.joint_axis[b]))
             j = int(shapes.joint_q[b])
             prismatic = shapes.joint_kind[b] == JOINT_PRISMATIC
             if j >= 0:
-                chain.append((j, axis if prismatic else axis * reach))
+                chain.append((j, 0.0, axis) if prismatic else (j, axis, axis * offset))
                 path.append(b)
-            reach += float(np.linalg.norm(shapes.joint_placement[b][:, 3]))
-            reach += travel[j] * axis if j >= 0 and prismatic else 0.0
+            offset += float(np.linalg.norm(shapes.joint_placement[b][:, 3]))
+            offset += travel[j] * axis if j >= 0 and prismatic else 0.0
             b = int(shapes.parent[b])
         chains.append(chain)
         paths.append(path)
     depth = max([len(c) for c in chains] + [1])
-    chain_joint = np.full((len(chains), depth), -1, dtype=np.int64)
-    chain_lever = np.zeros((len(chains), depth))
+    body_joint = np.full((B + 1, depth), -1, dtype=np.int64)  # the last row the world's: no joints
+    body_alpha, body_beta = np.zeros((B + 1, depth)), np.zeros((B + 1, depth))
     for row, chain in enumerate(chains):
-        for k, (j, lever) in enumerate(chain):
-            chain_joint[row, k], chain_lever[row, k] = j, lever
+        for k, (j, alpha, beta) in enumerate(chain):
+            body_joint[row, k], body_alpha[row, k], body_beta[row, k] = j, alpha, beta
     cut = np.zeros(side_body.shape, dtype=np.int64)
     ancestor = np.full(len(side_body), -1, dtype=np.int64)
     for g in range(len(side_body)):
         above = [_ancestors(shapes, int(b)) for b in side_body[g]]
         ancestor[g] = next((c for c in above[0] if c in above[1]), -1)
         for k in range(2):
-            path = paths[2 * g + k]  # the moving bodies below the common ancestor: the chain's first entries
+            # the moving bodies below the common ancestor: the chain's first entries
+            path = paths[side_body[g, k]] if side_body[g, k] >= 0 else []
             cut[g, k] = path.index(ancestor[g]) if ancestor[g] in path else len(path)
-    return chain_joint, chain_lever, cut, ancestor
+    return body_joint, body_alpha, body_beta, cut, ancestor
 
 
 def _ancestors(shapes: ShapeSet, b: int) -> list[int]:
@@ -234,7 +250,7 @@ def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance
     """
     group_pairs, group_start, side_body, side_centre, side_radius, world, frame, size = groups(shapes)
     reach = np.linalg.norm(side_centre, axis=2) + side_radius
-    chain_joint, chain_lever, cut, ancestor = levers(shapes, side_body, reach, travel)
+    body_joint, body_alpha, body_beta, cut, ancestor = levers(shapes, side_body, travel)
     n, G = len(travel), len(side_body)
     # the members' and the chains' arrays flat: in numba each access to a field of the nested shape set
     # counts a reference to every one of its arrays
@@ -258,8 +274,10 @@ def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance
         side_world=world,
         side_frame=frame,
         side_size=size,
-        chain_joint=chain_joint,
-        chain_lever=chain_lever,
+        side_reach=reach,
+        body_joint=body_joint,
+        body_alpha=body_alpha,
+        body_beta=body_beta,
         cut=cut,
         ancestor=ancestor,
         stop=np.array([stop]),
@@ -281,4 +299,7 @@ def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance
         memo_valid=np.zeros(1, dtype=np.int64),
         step=np.zeros(n),
         plus=np.zeros(n),
+        prefix=np.zeros((len(shapes.parent) + 1, body_joint.shape[1] + 1, 4)),
+        memo_poses=np.concatenate([np.zeros((len(shapes.parent), 3, 4)), np.eye(3, 4)[None]]),
+        point=np.zeros(n),
     )

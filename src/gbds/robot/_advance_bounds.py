@@ -4,6 +4,7 @@ of pairs keeps its clearance along a joint-space segment q(s) = q_from + s (q_to
 **The rate** (posture independent, :func:`_rates`): every point of a side's sphere moves at most
 r = sum_j |dq_j| L_j per unit of s, over the joints j between its body and the two bodies' common
 ancestor, L_j the joint's lever (:func:`~gbds.robot._advance_arrays.levers`); a clearance d lasts d / r.
+L_j is linear in the sphere's reach, so the sums are prefix sums along each body's chain (:func:`_rates`).
 
 **The gap along a separating direction** (at the check). Let shapes A and B have a lower bound d on their
 distance and a unit direction n from A towards B with gap(n) = min_{y in B} n.y - max_{x in A} n.x >= d
@@ -71,25 +72,34 @@ def _member(
 @inlined
 def _rates(g: Advance, dq: FloatArray) -> None:
     """Each group's closing bounds over the whole segment (dq (n,)): the posture-independent rate into
-    ``g.rate`` and the bound on its twist bound's change into ``g.accel`` [m per unit s]."""
-    cut, joint, levers = g.cut, g.chain_joint, g.chain_lever
+    ``g.rate`` and the bound on its twist bound's change into ``g.accel`` [m per unit s].
+
+    A side's lever for the e-th joint of its body's chain is alpha_e R + beta_e (R its sphere's reach), so
+    with w_e = |dq_e| its rate sum_{e < c} w_e L_e and its change bound sum_{e < c} w_e (2 L_e
+    sum_{c > i > e} w_i + sum_{i <= e} w_i L_i) = sum_{e < c} w_e (sum_{i <= e} w_i L_i + 2 sum_{i < e}
+    w_i L_i) (the same pairs of joints, each taken at the lower one; c the entries below the common
+    ancestor) are R times one prefix sum plus another: the body's sums once, then O(1) a group side, all
+    of positive terms."""
+    P, joint, alpha, beta = g.prefix, g.body_joint, g.body_alpha, g.body_beta
+    for b in range(joint.shape[0] - 1):  # the world's row stays zero
+        la = lb = va = vb = 0.0
+        for e in range(joint.shape[1]):
+            j = joint[b, e]
+            if j < 0:
+                break
+            w = abs(dq[j])
+            la1, lb1 = la + w * alpha[b, e], lb + w * beta[b, e]
+            va += w * (la1 + 2.0 * la)
+            vb += w * (lb1 + 2.0 * lb)
+            la, lb = la1, lb1
+            P[b, e + 1, 0], P[b, e + 1, 1], P[b, e + 1, 2], P[b, e + 1, 3] = la, lb, va, vb
+    cut, body, reach = g.cut, g.side_body, g.side_reach
     for k in range(g.rate.shape[0]):
         total, accel = 0.0, 0.0
         for side in range(2):
-            row = 2 * k + side
-            turned = 0.0  # sum of |dq| over the side's chain below the common ancestor
-            for e in range(cut[k, side]):
-                turned += abs(dq[joint[row, e]])
-            below, above = 0.0, turned
-            for e in range(cut[k, side]):
-                w = abs(dq[joint[row, e]])
-                lever = levers[row, e]
-                total += w * lever
-                # a point's acceleration: the axis turned by the joints above, the point moving about the
-                # joint's origin by all of them (see the module)
-                above -= w
-                below += w * lever
-                accel += w * (2.0 * above * lever + below)
+            b, c, R = body[k, side], cut[k, side], reach[k, side]
+            total += R * P[b, c, 0] + P[b, c, 1]
+            accel += R * P[b, c, 2] + P[b, c, 3]
         g.rate[k] = total
         g.accel[k] = accel
 

@@ -265,9 +265,16 @@ def _evaluate_all(g: Advance, q: FloatArray) -> float:
     """Every group's clearance at q into the memo; the least of them [m] (inf without groups)."""
     body_placements(q, g.shapes, g.poses)
     least = _evaluate(g, g.every, g.every.shape[0])
-    g.memo_q[:] = q
-    g.memo_valid[0] = 1
+    _memorise(g, q)
     return least
+
+
+@inlined
+def _memorise(g: Advance, q: FloatArray) -> None:
+    """The memo set to q, its clearances already in ``memo_d`` and its placements in ``poses``."""
+    g.memo_q[:] = q
+    g.memo_poses[:] = g.poses
+    g.memo_valid[0] = 1
 
 
 @inlined
@@ -395,7 +402,7 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         dq[j] = q_to[j] - q_from[j]
     _rates(g, dq)
     if _memoised(g, q_from):
-        body_placements(q_from, g.shapes, g.poses)  # the certificates' twists
+        g.poses[:] = g.memo_poses  # the certificates' twists
     else:
         _evaluate_all(g, q_from)
     _twists(g)
@@ -404,7 +411,7 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         out[:] = q_from
         return 0.0, True
     g.memo_valid[0] = 0  # memo_d is overwritten from here on
-    s, q = 0.0, np.empty(n)
+    s, q = 0.0, g.point
     for _ in range(MAX_CHECKS):
         nxt = 1.0  # the earliest certificate's end
         for k in range(G):
@@ -426,8 +433,7 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
             break
         if outcome == _HERE or end:
             if end and outcome == _PASS:
-                g.memo_q[:] = q_to
-                g.memo_valid[0] = 1
+                _memorise(g, q_to)
             out[:] = q
             return (1.0, False) if end else (nxt, True)
         s = nxt
