@@ -227,21 +227,12 @@ def _line(x: tuple[float, float, float], y: tuple[float, float, float]) -> tuple
 
 
 @inlined
-def _side_gap(
-    x: tuple[float, float, float],
-    y: tuple[float, float, float],
-    radius: FloatArray,
-    world: IntArray,
-    frame: FloatArray,
-    size: FloatArray,
-    k: int,
+def _world_gap(
+    x: tuple[float, float, float], radius: float, kind: int, frame: FloatArray, size: FloatArray, k: int
 ) -> tuple[float, float, float, float]:
-    """A lower bound on group k's distance from its bounding spheres (centres x, y) [m], and a unit direction
-    from the first side towards the second that it is a gap along. A world side taken as itself
-    (``world[k]``, placed at ``frame[k]``): a half-space, the first sphere's height above it and down its
-    normal; a box (half extents ``size[k]``), the sphere's distance to it (<= 0 inside) and the direction
-    to its closest point (the box lies beyond the plane through that point across it)."""
-    length, l0, l1, l2 = _line(x, y)
+    """:func:`_side_gap` for group k's world side taken as itself (``kind`` 1 a half-space, 2 a box of half
+    extents ``size[k]``, placed at ``frame[k]``) and a sphere of ``radius`` at x: the gap [m] and its
+    direction (no views: indexed in place)."""
     e0, e1, e2 = x[0] - frame[k, 0, 3], x[1] - frame[k, 1, 3], x[2] - frame[k, 2, 3]
     out0 = out1 = out2 = 0.0  # from x back to the box's closest point, in the world
     outside, inside = 0.0, -np.inf
@@ -259,12 +250,32 @@ def _side_gap(
     box = np.sqrt(outside) if outside > 0.0 else inside
     b0, b1, b2 = _unit(out0, out1, out2)
     height = frame[k, 0, 2] * e0 + frame[k, 1, 2] * e1 + frame[k, 2, 2] * e2
-    kind = world[k]
-    gap = length - radius[k, 0] - radius[k, 1]
-    gap = height - radius[k, 0] if kind == 1 else (box - radius[k, 0] if kind == 2 else gap)
-    n0 = -frame[k, 0, 2] if kind == 1 else (b0 if kind == 2 else l0)
-    n1 = -frame[k, 1, 2] if kind == 1 else (b1 if kind == 2 else l1)
-    n2 = -frame[k, 2, 2] if kind == 1 else (b2 if kind == 2 else l2)
+    gap = height - radius if kind == 1 else box - radius
+    n0 = -frame[k, 0, 2] if kind == 1 else b0
+    n1 = -frame[k, 1, 2] if kind == 1 else b1
+    n2 = -frame[k, 2, 2] if kind == 1 else b2
+    return gap, n0, n1, n2
+
+
+@inlined
+def _side_gap(
+    x: tuple[float, float, float],
+    y: tuple[float, float, float],
+    radius: FloatArray,
+    world: IntArray,
+    frame: FloatArray,
+    size: FloatArray,
+    k: int,
+) -> tuple[float, float, float, float]:
+    """A lower bound on group k's distance from its bounding spheres (centres x, y) [m], and a unit direction
+    from the first side towards the second that it is a gap along. A world side taken as itself
+    (``world[k]``, placed at ``frame[k]``): a half-space, the first sphere's height above it and down its
+    normal; a box (half extents ``size[k]``), the sphere's distance to it (<= 0 inside) and the direction
+    to its closest point (the box lies beyond the plane through that point across it)."""
+    length, n0, n1, n2 = _line(x, y)
+    gap, kind = length - radius[k, 0] - radius[k, 1], world[k]
+    if kind != 0:  # most groups join two bodies: the box and the floor only where they are a side
+        gap, n0, n1, n2 = _world_gap(x, radius[k, 0], kind, frame, size, k)
     return gap, n0, n1, n2
 
 
