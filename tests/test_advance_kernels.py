@@ -128,7 +128,7 @@ def test_the_closing_bound_holds_along_random_segments(seed: int) -> None:
         q_from = rng.uniform([-3, -0.3, -3], [3, 0.3, 3])
         q_to = rng.uniform([-3, -0.3, -3], [3, 0.3, 3])
         dq = q_to - q_from
-        rate, gap, closing, change, own, along = segment_rates(g, q_from, q_to)
+        rate, gap, closing, change, own, along, fastest = segment_rates(g, q_from, q_to)
         d = np.array([distances(q_from + t * dq, shapes) for t in s])
         local = np.abs(np.diff(d, axis=0)) / (s[1] - s[0])  # (steps, pairs)
         speed = local.max(axis=0)
@@ -143,6 +143,10 @@ def test_the_closing_bound_holds_along_random_segments(seed: int) -> None:
             )
             assert (d[:, members] >= held - change[k] * s[:, None] ** 2 / 2 - 1e-12).all()
             apart |= closing[k] < 0.0
+            # the skip of a near group's pairs' certificate: no pair closes faster than the group's speed
+            pairs = slice(g.group_start[k], g.group_start[k + 1])
+            assert (np.abs(along[pairs]) <= fastest[k] * (1 + 1e-9)).all()
+            assert abs(closing[k]) <= fastest[k] * (1 + 1e-9) <= rate[k] * (1 + 1e-6)
         clear = np.array([group_clearances(g, q_from + t * dq) for t in s[::50]])
         for k in range(len(rate)):  # a group's clearance bounds its pairs' distances from below
             members = g.group_pairs[g.group_start[k] : g.group_start[k + 1]]

@@ -96,8 +96,10 @@ def test_each_pairs_gap_along_its_direction_bounds_its_distance_along_a_segment(
     apart = informative = 0
     for q_from, q_to in zip(Q[:60], Q[60:], strict=True):
         q_to = q_from + rng.uniform(0.1, 0.5) * (q_to - q_from)
-        _, gap, closing, change, own, along = segment_rates(g, q_from, q_to)
+        _, gap, closing, change, own, along, fastest = segment_rates(g, q_from, q_to)
         M = np.repeat(change, np.diff(g.group_start))
+        # no pair closes faster than its group's speed (the skip in a near group's pairs' certificate)
+        assert (np.abs(along) <= np.repeat(fastest, np.diff(g.group_start)) * (1 + 1e-9)).all()
         d = np.array([distances(q_from + t * (q_to - q_from), g.shapes) for t in s])[:, g.group_pairs]
         held = own - np.outer(s, along) - np.outer(s**2 / 2, M)
         # a certificate ends where held <= 0, and a pair whose own bound is <= 0 (touching or overlapping:

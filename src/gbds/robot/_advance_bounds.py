@@ -227,12 +227,21 @@ def _line(x: tuple[float, float, float], y: tuple[float, float, float]) -> tuple
 
 
 @inlined
-def _world_gap(
-    x: tuple[float, float, float], radius: float, kind: int, frame: FloatArray, size: FloatArray, k: int
+def _side_gap(
+    x: tuple[float, float, float],
+    y: tuple[float, float, float],
+    radius: FloatArray,
+    world: IntArray,
+    frame: FloatArray,
+    size: FloatArray,
+    k: int,
 ) -> tuple[float, float, float, float]:
-    """:func:`_side_gap` for group k's world side taken as itself (``kind`` 1 a half-space, 2 a box of half
-    extents ``size[k]``, placed at ``frame[k]``) and a sphere of ``radius`` at x: the gap [m] and its
-    direction (no views: indexed in place)."""
+    """A lower bound on group k's distance from its bounding spheres (centres x, y) [m], and a unit direction
+    from the first side towards the second that it is a gap along. A world side taken as itself
+    (``world[k]``, placed at ``frame[k]``): a half-space, the first sphere's height above it and down its
+    normal; a box (half extents ``size[k]``), the sphere's distance to it (<= 0 inside) and the direction
+    to its closest point (the box lies beyond the plane through that point across it)."""
+    length, l0, l1, l2 = _line(x, y)
     e0, e1, e2 = x[0] - frame[k, 0, 3], x[1] - frame[k, 1, 3], x[2] - frame[k, 2, 3]
     out0 = out1 = out2 = 0.0  # from x back to the box's closest point, in the world
     outside, inside = 0.0, -np.inf
@@ -250,33 +259,25 @@ def _world_gap(
     box = np.sqrt(outside) if outside > 0.0 else inside
     b0, b1, b2 = _unit(out0, out1, out2)
     height = frame[k, 0, 2] * e0 + frame[k, 1, 2] * e1 + frame[k, 2, 2] * e2
-    gap = height - radius if kind == 1 else box - radius
-    n0 = -frame[k, 0, 2] if kind == 1 else b0
-    n1 = -frame[k, 1, 2] if kind == 1 else b1
-    n2 = -frame[k, 2, 2] if kind == 1 else b2
+    kind = world[k]
+    gap = length - radius[k, 0] - radius[k, 1]
+    gap = height - radius[k, 0] if kind == 1 else (box - radius[k, 0] if kind == 2 else gap)
+    n0 = -frame[k, 0, 2] if kind == 1 else (b0 if kind == 2 else l0)
+    n1 = -frame[k, 1, 2] if kind == 1 else (b1 if kind == 2 else l1)
+    n2 = -frame[k, 2, 2] if kind == 1 else (b2 if kind == 2 else l2)
     return gap, n0, n1, n2
 
 
 @inlined
-def _side_gap(
-    x: tuple[float, float, float],
-    y: tuple[float, float, float],
-    radius: FloatArray,
-    world: IntArray,
-    frame: FloatArray,
-    size: FloatArray,
-    k: int,
-) -> tuple[float, float, float, float]:
-    """A lower bound on group k's distance from its bounding spheres (centres x, y) [m], and a unit direction
-    from the first side towards the second that it is a gap along. A world side taken as itself
-    (``world[k]``, placed at ``frame[k]``): a half-space, the first sphere's height above it and down its
-    normal; a box (half extents ``size[k]``), the sphere's distance to it (<= 0 inside) and the direction
-    to its closest point (the box lies beyond the plane through that point across it)."""
-    length, n0, n1, n2 = _line(x, y)
-    gap, kind = length - radius[k, 0] - radius[k, 1], world[k]
-    if kind != 0:  # most groups join two bodies: the box and the floor only where they are a side
-        gap, n0, n1, n2 = _world_gap(x, radius[k, 0], kind, frame, size, k)
-    return gap, n0, n1, n2
+def _speed(a: Motion, b: Motion, reach_a: float, reach_b: float) -> float:
+    """How fast any point of side a's sphere (radius ``reach_a`` about a's point) can near any point of
+    side b's at the check, per unit of s: |v_a - v_b| + |w_a| reach_a + |w_b| reach_b (a point x of a
+    moves at v_a + w_a x (x - c_a)); it bounds every pair's closing speed :func:`_pairs_certificate`
+    forms (a shape's reference point and its bounding radius lie within its side's sphere)."""
+    v0, v1, v2 = a[3] - b[3], a[4] - b[4], a[5] - b[5]
+    wa = np.sqrt(a[6] * a[6] + a[7] * a[7] + a[8] * a[8])
+    wb = np.sqrt(b[6] * b[6] + b[7] * b[7] + b[8] * b[8])
+    return np.sqrt(v0 * v0 + v1 * v1 + v2 * v2) + wa * reach_a + wb * reach_b
 
 
 @helper
@@ -286,6 +287,7 @@ def _pairs_certificate(
     a: Motion,
     b: Motion,
     low: float,
+    speed: float,
     accel: float,
     beaten: float,
     bound: FloatArray,
@@ -301,11 +303,15 @@ def _pairs_certificate(
     bound is the shapes' own (``own``), along the direction it is a gap along (``normal``; the shapes
     within ``rho`` of their placements' origins), closing at :func:`_approach` plus :func:`_turning`
     (the side's change bound serves every point of the side); any t <= ``beaten`` (the certificate it
-    would replace) as soon as one pair's is."""
-    t = np.inf
+    would replace) as soon as one pair's is. No pair closes faster than ``speed`` (:func:`_speed`), so a
+    pair whose gap is above t (speed + accel t / 2) lasts past t and cannot lower it: it is skipped (the
+    same certificate)."""
+    t, reach = np.inf, np.inf  # reach: the room that lasts past t at that speed
     for i in range(i0, i1):
         if t <= beaten:
             break
+        if bound[i] - low > reach:
+            continue
         u = _member(poses, body, origin, i, 0)
         v = _member(poses, body, origin, i, 1)
         _, l0, l1, l2 = _line(u, v)
@@ -318,13 +324,14 @@ def _pairs_certificate(
         turning = _turning(a, b, n, rho[i, 0], rho[i, 1]) if mine else 0.0
         closing = _approach(a, b, u, v, n) + turning
         t = min(t, _within(bound[i] - low, closing, accel))
+        reach = t * (speed + 0.5 * accel * t) * (1.0 + 1e-9)
     return t
 
 
 @entry
 def segment_rates(
     g: Advance, q_from: FloatArray, q_to: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """Each group's and each pair's closing bounds along a segment at its start, for tests and scripts.
 
     Args:
@@ -337,21 +344,23 @@ def segment_rates(
         above a half-space side) [m] (G,) and their
         closing speed along the line between them (G,), the bound on the change of a closing speed (G,), each
         pair's own bound (Pp,) [m] and its closing speed along the direction it is a gap along (Pp,), pairs in
-        ``group_pairs``' order), in m per unit of s: along the segment a group closes no faster than the rate,
-        and a gap d closing at c with change M at s = 0 stays above d - c s - M s^2 / 2.
+        ``group_pairs``' order, and each group's :func:`_speed` (G,)), in m per unit of s: along the segment a
+        group closes no faster than the rate, a gap d closing at c with change M at s = 0 stays above d - c s
+        - M s^2 / 2, and no pair's closing speed at s = 0 exceeds its group's speed.
     """
     g.step[:] = q_to - q_from
     _rates(g, g.step)
     body_placements(q_from, g.shapes, g.poses)
     _twists(g)
     S = g.shapes
-    closing, gap = np.empty(g.rate.shape[0]), np.empty(g.rate.shape[0])
+    closing, gap, speed = np.empty(g.rate.shape[0]), np.empty(g.rate.shape[0]), np.empty(g.rate.shape[0])
     own, along = np.empty(g.group_pairs.shape[0]), np.empty(g.group_pairs.shape[0])
     for k in range(closing.shape[0]):
         a, b = _motions(g.twists, g.side_body, g.ancestor, g.poses, g.side_centre, k)
         x, y = (a[0], a[1], a[2]), (b[0], b[1], b[2])
         gap[k], n0, n1, n2 = _side_gap(x, y, g.side_radius, g.side_world, g.side_frame, g.side_size, k)
         closing[k] = _approach(a, b, x, y, (n0, n1, n2))
+        speed[k] = _speed(a, b, g.side_radius[k, 0], g.side_radius[k, 1])
         for i in range(g.group_start[k], g.group_start[k + 1]):
             d, n0, n1, n2 = pair_separation_of(
                 S.pairs, S.kind, S.size, S.placement, S.body, g.group_pairs[i], g.poses
@@ -361,4 +370,4 @@ def segment_rates(
             own[i] = d
             n = (n0, n1, n2)
             along[i] = _approach(a, b, u, v, n) + _turning(a, b, n, g.member_rho[i, 0], g.member_rho[i, 1])
-    return g.rate.copy(), gap, closing, g.accel.copy(), own, along
+    return g.rate.copy(), gap, closing, g.accel.copy(), own, along, speed

@@ -46,6 +46,7 @@ from gbds.robot._advance_bounds import (
     _placed,
     _rates,
     _side_gap,
+    _speed,
     _twists,
     _within,
 )
@@ -353,6 +354,7 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
                     a,
                     b,
                     0.5 * f,
+                    _speed(a, b, side[k, 0], side[k, 1]),
                     accel[k],
                     certified,
                     bound,
