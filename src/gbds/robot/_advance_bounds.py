@@ -4,6 +4,7 @@ of pairs keeps its clearance along a joint-space segment q(s) = q_from + s (q_to
 **The rate** (posture independent, :func:`_rates`): every point of a side's sphere moves at most
 r = sum_j |dq_j| L_j per unit of s, over the joints j between its body and the two bodies' common
 ancestor, L_j the joint's lever (:func:`~gbds.robot._advance_arrays.levers`); a clearance d lasts d / r.
+L_j is linear in the sphere's reach, so the sums are prefix sums along each body's chain (:func:`_rates`).
 
 **The gap along a separating direction** (at the check). Let shapes A and B have a lower bound d on their
 distance and a unit direction n from A towards B with gap(n) = min_{y in B} n.y - max_{x in A} n.x >= d
@@ -71,25 +72,34 @@ def _member(
 @inlined
 def _rates(g: Advance, dq: FloatArray) -> None:
     """Each group's closing bounds over the whole segment (dq (n,)): the posture-independent rate into
-    ``g.rate`` and the bound on its twist bound's change into ``g.accel`` [m per unit s]."""
-    cut, joint, levers = g.cut, g.chain_joint, g.chain_lever
+    ``g.rate`` and the bound on its twist bound's change into ``g.accel`` [m per unit s].
+
+    A side's lever for the e-th joint of its body's chain is alpha_e R + beta_e (R its sphere's reach), so
+    with w_e = |dq_e| its rate sum_{e < c} w_e L_e and its change bound sum_{e < c} w_e (2 L_e
+    sum_{c > i > e} w_i + sum_{i <= e} w_i L_i) = sum_{e < c} w_e (sum_{i <= e} w_i L_i + 2 sum_{i < e}
+    w_i L_i) (the same pairs of joints, each taken at the lower one; c the entries below the common
+    ancestor) are R times one prefix sum plus another: the body's sums once, then O(1) a group side, all
+    of positive terms."""
+    P, joint, alpha, beta = g.prefix, g.body_joint, g.body_alpha, g.body_beta
+    for b in range(joint.shape[0] - 1):  # the world's row stays zero
+        la = lb = va = vb = 0.0
+        for e in range(joint.shape[1]):
+            j = joint[b, e]
+            if j < 0:
+                break
+            w = abs(dq[j])
+            la1, lb1 = la + w * alpha[b, e], lb + w * beta[b, e]
+            va += w * (la1 + 2.0 * la)
+            vb += w * (lb1 + 2.0 * lb)
+            la, lb = la1, lb1
+            P[b, e + 1, 0], P[b, e + 1, 1], P[b, e + 1, 2], P[b, e + 1, 3] = la, lb, va, vb
+    cut, body, reach = g.cut, g.side_body, g.side_reach
     for k in range(g.rate.shape[0]):
         total, accel = 0.0, 0.0
         for side in range(2):
-            row = 2 * k + side
-            turned = 0.0  # sum of |dq| over the side's chain below the common ancestor
-            for e in range(cut[k, side]):
-                turned += abs(dq[joint[row, e]])
-            below, above = 0.0, turned
-            for e in range(cut[k, side]):
-                w = abs(dq[joint[row, e]])
-                lever = levers[row, e]
-                total += w * lever
-                # a point's acceleration: the axis turned by the joints above, the point moving about the
-                # joint's origin by all of them (see the module)
-                above -= w
-                below += w * lever
-                accel += w * (2.0 * above * lever + below)
+            b, c, R = body[k, side], cut[k, side], reach[k, side]
+            total += R * P[b, c, 0] + P[b, c, 1]
+            accel += R * P[b, c, 2] + P[b, c, 3]
         g.rate[k] = total
         g.accel[k] = accel
 
@@ -258,6 +268,18 @@ def _side_gap(
     return gap, n0, n1, n2
 
 
+@inlined
+def _speed(a: Motion, b: Motion, reach_a: float, reach_b: float) -> float:
+    """How fast any point of side a's sphere (radius ``reach_a`` about a's point) can near any point of
+    side b's at the check, per unit of s: |v_a - v_b| + |w_a| reach_a + |w_b| reach_b (a point x of a
+    moves at v_a + w_a x (x - c_a)); it bounds every pair's closing speed :func:`_pairs_certificate`
+    forms (a shape's reference point and its bounding radius lie within its side's sphere)."""
+    v0, v1, v2 = a[3] - b[3], a[4] - b[4], a[5] - b[5]
+    wa = np.sqrt(a[6] * a[6] + a[7] * a[7] + a[8] * a[8])
+    wb = np.sqrt(b[6] * b[6] + b[7] * b[7] + b[8] * b[8])
+    return np.sqrt(v0 * v0 + v1 * v1 + v2 * v2) + wa * reach_a + wb * reach_b
+
+
 @helper
 def _pairs_certificate(
     i0: int,
@@ -265,6 +287,7 @@ def _pairs_certificate(
     a: Motion,
     b: Motion,
     low: float,
+    speed: float,
     accel: float,
     beaten: float,
     bound: FloatArray,
@@ -280,11 +303,15 @@ def _pairs_certificate(
     bound is the shapes' own (``own``), along the direction it is a gap along (``normal``; the shapes
     within ``rho`` of their placements' origins), closing at :func:`_approach` plus :func:`_turning`
     (the side's change bound serves every point of the side); any t <= ``beaten`` (the certificate it
-    would replace) as soon as one pair's is."""
-    t = np.inf
+    would replace) as soon as one pair's is. No pair closes faster than ``speed`` (:func:`_speed`), so a
+    pair whose gap is above t (speed + accel t / 2) lasts past t and cannot lower it: it is skipped (the
+    same certificate)."""
+    t, reach = np.inf, np.inf  # reach: the room that lasts past t at that speed
     for i in range(i0, i1):
         if t <= beaten:
             break
+        if bound[i] - low > reach:
+            continue
         u = _member(poses, body, origin, i, 0)
         v = _member(poses, body, origin, i, 1)
         _, l0, l1, l2 = _line(u, v)
@@ -297,13 +324,14 @@ def _pairs_certificate(
         turning = _turning(a, b, n, rho[i, 0], rho[i, 1]) if mine else 0.0
         closing = _approach(a, b, u, v, n) + turning
         t = min(t, _within(bound[i] - low, closing, accel))
+        reach = t * (speed + 0.5 * accel * t) * (1.0 + 1e-9)
     return t
 
 
 @entry
 def segment_rates(
     g: Advance, q_from: FloatArray, q_to: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """Each group's and each pair's closing bounds along a segment at its start, for tests and scripts.
 
     Args:
@@ -316,21 +344,23 @@ def segment_rates(
         above a half-space side) [m] (G,) and their
         closing speed along the line between them (G,), the bound on the change of a closing speed (G,), each
         pair's own bound (Pp,) [m] and its closing speed along the direction it is a gap along (Pp,), pairs in
-        ``group_pairs``' order), in m per unit of s: along the segment a group closes no faster than the rate,
-        and a gap d closing at c with change M at s = 0 stays above d - c s - M s^2 / 2.
+        ``group_pairs``' order, and each group's :func:`_speed` (G,)), in m per unit of s: along the segment a
+        group closes no faster than the rate, a gap d closing at c with change M at s = 0 stays above d - c s
+        - M s^2 / 2, and no pair's closing speed at s = 0 exceeds its group's speed.
     """
     g.step[:] = q_to - q_from
     _rates(g, g.step)
     body_placements(q_from, g.shapes, g.poses)
     _twists(g)
     S = g.shapes
-    closing, gap = np.empty(g.rate.shape[0]), np.empty(g.rate.shape[0])
+    closing, gap, speed = np.empty(g.rate.shape[0]), np.empty(g.rate.shape[0]), np.empty(g.rate.shape[0])
     own, along = np.empty(g.group_pairs.shape[0]), np.empty(g.group_pairs.shape[0])
     for k in range(closing.shape[0]):
         a, b = _motions(g.twists, g.side_body, g.ancestor, g.poses, g.side_centre, k)
         x, y = (a[0], a[1], a[2]), (b[0], b[1], b[2])
         gap[k], n0, n1, n2 = _side_gap(x, y, g.side_radius, g.side_world, g.side_frame, g.side_size, k)
         closing[k] = _approach(a, b, x, y, (n0, n1, n2))
+        speed[k] = _speed(a, b, g.side_radius[k, 0], g.side_radius[k, 1])
         for i in range(g.group_start[k], g.group_start[k + 1]):
             d, n0, n1, n2 = pair_separation_of(
                 S.pairs, S.kind, S.size, S.placement, S.body, g.group_pairs[i], g.poses
@@ -340,4 +370,4 @@ def segment_rates(
             own[i] = d
             n = (n0, n1, n2)
             along[i] = _approach(a, b, u, v, n) + _turning(a, b, n, g.member_rho[i, 0], g.member_rho[i, 1])
-    return g.rate.copy(), gap, closing, g.accel.copy(), own, along
+    return g.rate.copy(), gap, closing, g.accel.copy(), own, along, speed

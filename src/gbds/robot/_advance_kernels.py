@@ -46,6 +46,7 @@ from gbds.robot._advance_bounds import (
     _placed,
     _rates,
     _side_gap,
+    _speed,
     _twists,
     _within,
 )
@@ -265,9 +266,16 @@ def _evaluate_all(g: Advance, q: FloatArray) -> float:
     """Every group's clearance at q into the memo; the least of them [m] (inf without groups)."""
     body_placements(q, g.shapes, g.poses)
     least = _evaluate(g, g.every, g.every.shape[0])
-    g.memo_q[:] = q
-    g.memo_valid[0] = 1
+    _memorise(g, q)
     return least
+
+
+@inlined
+def _memorise(g: Advance, q: FloatArray) -> None:
+    """The memo set to q, its clearances already in ``memo_d`` and its placements in ``poses``."""
+    g.memo_q[:] = q
+    g.memo_poses[:] = g.poses
+    g.memo_valid[0] = 1
 
 
 @inlined
@@ -346,6 +354,7 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
                     a,
                     b,
                     0.5 * f,
+                    _speed(a, b, side[k, 0], side[k, 1]),
                     accel[k],
                     certified,
                     bound,
@@ -395,7 +404,7 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         dq[j] = q_to[j] - q_from[j]
     _rates(g, dq)
     if _memoised(g, q_from):
-        body_placements(q_from, g.shapes, g.poses)  # the certificates' twists
+        g.poses[:] = g.memo_poses  # the certificates' twists
     else:
         _evaluate_all(g, q_from)
     _twists(g)
@@ -404,7 +413,7 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         out[:] = q_from
         return 0.0, True
     g.memo_valid[0] = 0  # memo_d is overwritten from here on
-    s, q = 0.0, np.empty(n)
+    s, q = 0.0, g.point
     for _ in range(MAX_CHECKS):
         nxt = 1.0  # the earliest certificate's end
         for k in range(G):
@@ -426,8 +435,7 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
             break
         if outcome == _HERE or end:
             if end and outcome == _PASS:
-                g.memo_q[:] = q_to
-                g.memo_valid[0] = 1
+                _memorise(g, q_to)
             out[:] = q
             return (1.0, False) if end else (nxt, True)
         s = nxt
