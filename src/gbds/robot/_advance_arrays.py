@@ -73,6 +73,10 @@ class Advance(NamedTuple):
         memo_valid: (1,) int64: 1 when memo_q and memo_d hold.
         step: scratch: the segment's q_to - q_from (n,).
         plus: scratch: the loop's q+ (n,).
+        start_d, start_near, start_bound, start_own, start_normal: scratch: ``memo_d``, ``near``,
+            ``pair_bound``, ``pair_own`` and ``pair_normal`` as the segment's start left them, kept at its
+            first check: a segment stopped there ends at its start, whose memo they restore (its
+            float32 re-check then needs no evaluation).
     """
 
     shapes: ShapeSet
@@ -114,6 +118,11 @@ class Advance(NamedTuple):
     memo_valid: IntArray
     step: FloatArray
     plus: FloatArray
+    start_d: FloatArray
+    start_near: IntArray
+    start_bound: FloatArray
+    start_own: IntArray
+    start_normal: FloatArray
 
 
 def groups(
@@ -281,4 +290,9 @@ def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance
         memo_valid=np.zeros(1, dtype=np.int64),
         step=np.zeros(n),
         plus=np.zeros(n),
+        start_d=np.zeros(G),
+        start_near=np.zeros(G, dtype=np.int64),
+        start_bound=np.zeros(len(group_pairs)),
+        start_own=np.zeros(len(group_pairs), dtype=np.int64),
+        start_normal=np.zeros((len(group_pairs), 3)),
     )

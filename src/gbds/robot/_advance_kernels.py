@@ -375,6 +375,30 @@ def _verdict(g: Advance) -> int:
     return _PASS
 
 
+@inlined
+def _keep_start(g: Advance) -> None:
+    """The start's clearances and pair bounds (every group evaluated there) kept before the checks
+    overwrite them."""
+    g.start_d[:] = g.memo_d
+    g.start_near[:] = g.near
+    g.start_bound[:] = g.pair_bound
+    g.start_own[:] = g.pair_own
+    g.start_normal[:] = g.pair_normal
+
+
+@inlined
+def _restore_start(g: Advance, q_from: FloatArray) -> None:
+    """The memo set back to the start's evaluation (:func:`_keep_start`): the same numbers a fresh
+    evaluation of q_from gives, a pure function of the posture."""
+    g.memo_d[:] = g.start_d
+    g.near[:] = g.start_near
+    g.pair_bound[:] = g.start_bound
+    g.pair_own[:] = g.start_own
+    g.pair_normal[:] = g.start_normal
+    g.memo_q[:] = q_from
+    g.memo_valid[0] = 1
+
+
 @helper
 def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -> tuple[float, bool]:
     """Move from q_from towards q_to by conservative advancement (see the module).
@@ -404,6 +428,7 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         out[:] = q_from
         return 0.0, True
     g.memo_valid[0] = 0  # memo_d is overwritten from here on
+    _keep_start(g)
     s, q = 0.0, np.empty(n)
     for _ in range(MAX_CHECKS):
         nxt = 1.0  # the earliest certificate's end
@@ -431,6 +456,8 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
             out[:] = q
             return (1.0, False) if end else (nxt, True)
         s = nxt
+    if s == 0.0:  # stopped where it started (a resting group closing at once): the start's memo holds
+        _restore_start(g, q_from)
     for j in range(n):
         out[j] = q_from[j] + s * dq[j]
     return s, True
@@ -447,6 +474,11 @@ def collides(g: Advance, q: FloatArray) -> bool:
     Returns:
         True if a group's lower bound is <= 0.
     """
+    if _memoised(g, q):  # the loop's re-check of a cut that stopped where it started
+        least = np.inf
+        for k in range(g.memo_d.shape[0]):
+            least = min(least, g.memo_d[k])
+        return least <= 0.0
     return _evaluate_all(g, q) <= 0.0
 
 
