@@ -274,3 +274,38 @@ def test_a_bound_sought_only_up_to_enough_is_a_lower_bound_and_a_gap_along_its_d
                 short += 1
                 assert collide or d >= theirs - max(1e-4, 2e-3 * theirs), (kinds, enough, d, theirs)
     assert reached > PLACEMENTS / 4 and short > PLACEMENTS / 10  # both ends were tried
+
+
+@pytest.mark.parametrize("kinds", [(CAPSULE, CYLINDER), (BOX, CYLINDER), (CYLINDER, CYLINDER)])
+def test_cylinders_side_by_side_are_bounded_at_their_distance(kinds: tuple[int, int]) -> None:
+    """Two cylinders (or a capsule or a box and a cylinder) nearly parallel beside each other, as COMAN's
+    legs and arms stand, from touching to 5 cm apart: the bound (their capsules' closed form, GJK where
+    it falls short) is coal's distance within GJK's tolerance, a gap along its direction, and <= 0 in
+    contact."""
+    rng = np.random.default_rng(29 + kinds[0])
+    separated = touching = 0
+    for _ in range(PLACEMENTS):
+        made = [random_shape(k, rng) for k in kinds]
+        tilt = [pin.exp3(rng.normal(scale=0.15, size=3)) for _ in kinds]
+        apart = made[0][0][0] + made[1][0][0] + rng.uniform(-2e-3, 0.05)
+        placements = [
+            pin.SE3(tilt[0], np.zeros(3)),
+            pin.SE3(tilt[1], np.array([apart, 0.0, rng.uniform(-0.05, 0.05)])),
+        ]
+        theirs, collide = coal_answer([made[0][1], made[1][1]], placements)
+        shapes = world_pair(kinds, [made[0][0], made[1][0]], placements)
+        for enough in (np.inf, theirs * rng.uniform(0.0, 1.2)):
+            d, *direction = separations(np.zeros(0), shapes, enough)[0]
+            n = np.array(direction)
+            assert d <= max(theirs, 0.0) + 1e-9, (kinds, d, theirs)
+            assert not collide or d <= 1e-9, (kinds, d, theirs)
+            if d > 0:
+                gap = -support(kinds[1], placements[1], made[1][0], -n) - support(
+                    kinds[0], placements[0], made[0][0], n
+                )
+                assert gap >= d - 1e-12, (kinds, d, gap)
+            if enough == np.inf and not collide:
+                assert d >= theirs - max(1e-6, 2e-3 * theirs), (kinds, d, theirs)
+        separated += not collide
+        touching += collide
+    assert separated > PLACEMENTS / 2 and touching > PLACEMENTS / 50  # both sides of contact were tried

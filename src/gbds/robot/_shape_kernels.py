@@ -6,7 +6,10 @@ carry shapes, the shapes (sphere, capsule, box, cylinder, half-space: the kinds 
 check. :func:`body_placements` places the bodies at a configuration, :func:`pair_distance` bounds the
 distance of one pair from below: closed forms for sphere/sphere, sphere/capsule, capsule/capsule,
 sphere/box, sphere/cylinder and any shape against a half-space (its support function), and GJK on the
-shapes' support functions (:mod:`gbds.robot._gjk`) for the rest. A sphere and a capsule are a point and a
+shapes' support functions (:mod:`gbds.robot._gjk`) for the rest. A cylinder lies in the capsule of its
+radius and segment: against a cylinder, the points where the capsule's segment is closest (closed form,
+or a few projections against a box) give a lower bound and, from two points of the shapes there, an
+upper one, which meet where the shapes stand side by side; GJK only where they do not. A sphere and a capsule are a point and a
 segment grown by their radius: GJK works on those cores and the radii are subtracted.
 """
 
@@ -20,7 +23,7 @@ from numpy.typing import NDArray
 
 from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray, IntArray
-from gbds.robot._gjk import axes_lower_bound, gjk_lower_bound
+from gbds.robot._gjk import _ABS_TOL, _REL_TOL, _gap, _project, axes_lower_bound, gjk_lower_bound
 
 __all__ = [
     "BOX",
@@ -199,10 +202,9 @@ def _segment_point(
 
 
 @inlined
-def _segments(A: FloatArray, ha: float, B: FloatArray, hb: float) -> tuple[float, float, float, float]:
-    """The distance [m] between two segments (half lengths ha, hb along A's and B's z axes; Ericson's
-    closest points of two segments, in the centred parametrisation) and the direction from A's closest
-    point to B's."""
+def _closest_on_segments(A: FloatArray, ha: float, B: FloatArray, hb: float) -> tuple[float, float]:
+    """The closest points of two segments (half lengths ha, hb along A's and B's z axes through their
+    origins; Ericson's, in the centred parametrisation): their parameters s on A's, t on B's [m]."""
     u0, u1, u2 = A[0, 2], A[1, 2], A[2, 2]
     v0, v1, v2 = B[0, 2], B[1, 2], B[2, 2]
     w0, w1, w2 = A[0, 3] - B[0, 3], A[1, 3] - B[1, 3], A[2, 3] - B[2, 3]
@@ -215,9 +217,107 @@ def _segments(A: FloatArray, ha: float, B: FloatArray, hb: float) -> tuple[float
     if t < -hb or t > hb:  # t clamped: s is then the best for that t
         t = min(hb, max(-hb, t))
         s = min(ha, max(-ha, b * t - d))
-    x0, x1, x2 = t * v0 - s * u0 - w0, t * v1 - s * u1 - w1, t * v2 - s * u2 - w2
+    return s, t
+
+
+@inlined
+def _segments(A: FloatArray, ha: float, B: FloatArray, hb: float) -> tuple[float, float, float, float]:
+    """The distance [m] between two segments (as :func:`_closest_on_segments` takes them) and the
+    direction from A's closest point to B's."""
+    s, t = _closest_on_segments(A, ha, B, hb)
+    w0, w1, w2 = A[0, 3] - B[0, 3], A[1, 3] - B[1, 3], A[2, 3] - B[2, 3]
+    x0, x1, x2 = (
+        t * B[0, 2] - s * A[0, 2] - w0,
+        t * B[1, 2] - s * A[1, 2] - w1,
+        t * B[2, 2] - s * A[2, 2] - w2,
+    )
     n0, n1, n2 = _unit(x0, x1, x2)
     return math.sqrt(x0 * x0 + x1 * x1 + x2 * x2), n0, n1, n2
+
+
+@inlined
+def _rim(
+    kind: int, P: FloatArray, r: float, p: tuple[float, float, float], x: tuple[float, float, float]
+) -> tuple[float, float, float]:
+    """A point of a shape near the point p of its core, towards x: a cylinder's across its axis (on the
+    mantle at p's height, p on its segment), a capsule's straight towards x, a box's p itself."""
+    e0, e1, e2 = x[0] - p[0], x[1] - p[1], x[2] - p[2]
+    if kind == CYLINDER:
+        z = e0 * P[0, 2] + e1 * P[1, 2] + e2 * P[2, 2]
+        e0, e1, e2 = e0 - z * P[0, 2], e1 - z * P[1, 2], e2 - z * P[2, 2]
+    norm = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    scale = r / norm if norm > 0.0 and kind != BOX else 0.0
+    return p[0] + scale * e0, p[1] + scale * e1, p[2] + scale * e2
+
+
+@inlined
+def _held(
+    ka: int,
+    A: FloatArray,
+    sa: FloatArray,
+    kb: int,
+    B: FloatArray,
+    sb: FloatArray,
+    a: tuple[float, float, float],
+    b: tuple[float, float, float],
+) -> tuple[float, float, float, float, bool]:
+    """From a point a of the first shape's core and b of the second's segment (a cylinder, held in the
+    capsule of its radius and segment): a lower bound on the shapes' distance, the larger of their gaps
+    along the line from a to b and along the line between two points of the shapes, x near a towards b
+    (:func:`_rim`) and y the cylinder's point closest to x; its direction; and whether it is within
+    GJK's tolerance of the distance, which |y - x| bounds from above. Where a and b are the cores'
+    closest points within the segments' lengths (cylinders side by side, an arm beside the trunk) the
+    bounds meet."""
+    e0, e1, e2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    x = _rim(ka, A, sa[0], a, b)
+    y = _project(kb, B, sb, x[0], x[1], x[2])
+    f0, f1, f2 = y[0] - x[0], y[1] - x[1], y[2] - x[2]
+    upper = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
+    if e0 * e0 + e1 * e1 + e2 * e2 == 0.0 or upper == 0.0:  # the shapes meet there: GJK decides
+        return -math.inf, 1.0, 0.0, 0.0, False
+    radius = sa[0] if ka == CAPSULE else 0.0  # the second is a cylinder: its radius is in its extent
+    gap, n0, n1, n2 = _gap(ka, A, sa, kb, B, sb, e0, e1, e2)
+    other, m0, m1, m2 = _gap(ka, A, sa, kb, B, sb, f0, f1, f2)
+    if other > gap:
+        gap, n0, n1, n2 = other, m0, m1, m2
+    lower = gap - radius
+    return lower, n0, n1, n2, lower > 0.0 and upper - lower <= _REL_TOL * upper + _ABS_TOL
+
+
+@inlined
+def _capsules(
+    ka: int, A: FloatArray, sa: FloatArray, kb: int, B: FloatArray, sb: FloatArray
+) -> tuple[float, float, float, float, bool]:
+    """:func:`_held` of a capsule or cylinder and a cylinder at their segments' closest points (closed
+    form)."""
+    s, t = _closest_on_segments(A, sa[1], B, sb[1])
+    a = (A[0, 3] + s * A[0, 2], A[1, 3] + s * A[1, 2], A[2, 3] + s * A[2, 2])
+    b = (B[0, 3] + t * B[0, 2], B[1, 3] + t * B[1, 2], B[2, 3] + t * B[2, 2])
+    return _held(ka, A, sa, kb, B, sb, a, b)
+
+
+#: The most alternating projections of a box and a cylinder's segment (:func:`_box_segment`).
+_BOX_PROJECTIONS = 4
+
+
+@inlined
+def _box_segment(
+    A: FloatArray, sa: FloatArray, B: FloatArray, sb: FloatArray, enough: float
+) -> tuple[float, float, float, float, bool]:
+    """:func:`_held` of a box and a cylinder at the points of the box and the cylinder's segment that
+    alternating projections reach from the box's centre, the first that meets the tolerance or
+    ``enough``, else the best (a box face beside a cylinder's side: one or two projections)."""
+    best = (-math.inf, 1.0, 0.0, 0.0, False)
+    b0, b1, b2 = A[0, 3], A[1, 3], A[2, 3]
+    for _ in range(_BOX_PROJECTIONS):
+        b0, b1, b2 = _project(CAPSULE, B, sb, b0, b1, b2)
+        a0, a1, a2 = _project(BOX, A, sa, b0, b1, b2)
+        held = _held(BOX, A, sa, CYLINDER, B, sb, (a0, a1, a2), (b0, b1, b2))
+        if held[0] > best[0]:
+            best = held
+        if best[4] or best[0] >= enough:
+            break
+    return best
 
 
 @inlined
@@ -283,7 +383,9 @@ def _separation_posed(
     placements Ma, Mb on bodies ba, bb, and a unit direction from the first to the second along which
     it is a gap (a kernel of its own: the sphere pairs' path in :func:`_pair_separation` forms no
     placement), ``work`` (60,) its scratch. Where GJK is needed and ``enough`` is finite, the separating
-    axes first: their bound when it is at least ``enough``, else the larger of theirs and GJK's."""
+    axes first: their bound when it is at least ``enough``, else the larger of theirs and GJK's; a pair
+    with a cylinder second takes, in the axes' place, the bound its capsule gives (:func:`_capsules`,
+    :func:`_box_segment`), returned where it is at least ``enough`` or within GJK's tolerance."""
     A, B = work[0:12].reshape((3, 4)), work[12:24].reshape((3, 4))
     _shape_pose(Ma, ba, poses, A)
     _shape_pose(Mb, bb, poses, B)
@@ -302,6 +404,28 @@ def _separation_posed(
     if ka == CAPSULE and kb == CAPSULE:
         d, n0, n1, n2 = _segments(A, sa[1], B, sb[1])
         return d - sa[0] - sb[0], n0, n1, n2
+    if kb == CYLINDER:  # the cylinder's capsule first (exact side by side), in the axes' place
+        held = _capsules(ka, A, sa, kb, B, sb) if ka != BOX else _box_segment(A, sa, B, sb, enough)
+        if held[4] or held[0] >= enough:
+            return held[0], held[1], held[2], held[3]
+        exact = gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:], enough)
+        return exact if exact[0] >= held[0] else (held[0], held[1], held[2], held[3])
+    return _bounded(ka, A, sa, kb, B, sb, enough, work)
+
+
+@inlined
+def _bounded(
+    ka: int,
+    A: FloatArray,
+    sa: FloatArray,
+    kb: int,
+    B: FloatArray,
+    sb: FloatArray,
+    enough: float,
+    work: FloatArray,
+) -> tuple[float, float, float, float]:
+    """The separating axes' and GJK's bound of two placed shapes, as :func:`_separation_posed` takes
+    them."""
     if enough == math.inf:  # the bound to the tolerance: GJK's
         return gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:], enough)
     axes = axes_lower_bound(ka, A, sa, kb, B, sb, enough)
