@@ -9,8 +9,9 @@ sphere/box, sphere/cylinder and any shape against a half-space (its support func
 shapes' support functions (:mod:`gbds.robot._gjk`) for the rest. A cylinder lies in the capsule of its
 radius and segment: against a cylinder, the points where the capsule's segment is closest (closed form,
 or a few projections against a box) give a lower bound and, from two points of the shapes there, an
-upper one, which meet where the shapes stand side by side; GJK only where they do not. A sphere and a capsule are a point and a
-segment grown by their radius: GJK works on those cores and the radii are subtracted.
+upper one, which meet where the shapes stand side by side; GJK only where they do not. A sphere and a
+capsule are a point and a segment grown by their radius: GJK works on those cores and the radii are
+subtracted.
 """
 
 from __future__ import annotations
