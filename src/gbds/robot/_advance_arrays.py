@@ -73,10 +73,12 @@ class Advance(NamedTuple):
         memo_valid: (1,) int64: 1 when memo_q and memo_d hold.
         step: scratch: the segment's q_to - q_from (n,).
         plus: scratch: the loop's q+ (n,).
-        start_d, start_near, start_bound, start_own, start_normal: scratch: ``memo_d``, ``near``,
-            ``pair_bound``, ``pair_own`` and ``pair_normal`` as the segment's start left them, kept at its
-            first check: a segment stopped there ends at its start, whose memo they restore (its
-            float32 re-check then needs no evaluation).
+        start_d, start_near: scratch: ``memo_d`` and ``near`` as the segment's start left them, kept at
+            its first check: a segment stopped there ends at its start, whose memo they restore (its
+            float32 re-check then needs no evaluation) (G,).
+        start_todo: scratch: the groups that check evaluates, their count last (G + 1,) int64.
+        start_bound, start_own, start_normal: scratch: their pairs' ``pair_bound``, ``pair_own`` and
+            ``pair_normal`` at the start, group after group (Pp,), (Pp,), (Pp, 3).
     """
 
     shapes: ShapeSet
@@ -120,6 +122,7 @@ class Advance(NamedTuple):
     plus: FloatArray
     start_d: FloatArray
     start_near: IntArray
+    start_todo: IntArray
     start_bound: FloatArray
     start_own: IntArray
     start_normal: FloatArray
@@ -292,6 +295,7 @@ def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance
         plus=np.zeros(n),
         start_d=np.zeros(G),
         start_near=np.zeros(G, dtype=np.int64),
+        start_todo=np.zeros(G + 1, dtype=np.int64),
         start_bound=np.zeros(len(group_pairs)),
         start_own=np.zeros(len(group_pairs), dtype=np.int64),
         start_normal=np.zeros((len(group_pairs), 3)),

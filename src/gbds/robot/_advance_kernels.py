@@ -375,26 +375,41 @@ def _verdict(g: Advance) -> int:
     return _PASS
 
 
-@inlined
-def _keep_start(g: Advance) -> None:
-    """The start's clearances and pair bounds (every group evaluated there) kept before the checks
-    overwrite them."""
+@helper
+def _keep_start(g: Advance, todo: IntArray, m: int) -> None:
+    """Before the first check overwrites them: every group's start clearance and nearness, and the
+    pair bounds of the groups todo[:m] it evaluates (the others' stay as the start left them)."""
     g.start_d[:] = g.memo_d
     g.start_near[:] = g.near
-    g.start_bound[:] = g.pair_bound
-    g.start_own[:] = g.pair_own
-    g.start_normal[:] = g.pair_normal
+    start, kept = g.group_start, 0
+    for t in range(m):
+        k = todo[t]
+        g.start_todo[t] = k
+        for i in range(start[k], start[k + 1]):
+            g.start_bound[kept] = g.pair_bound[i]
+            g.start_own[kept] = g.pair_own[i]
+            for e in range(3):
+                g.start_normal[kept, e] = g.pair_normal[i, e]
+            kept += 1
+    g.start_todo[g.start_todo.shape[0] - 1] = m
 
 
-@inlined
+@helper
 def _restore_start(g: Advance, q_from: FloatArray) -> None:
-    """The memo set back to the start's evaluation (:func:`_keep_start`): the same numbers a fresh
-    evaluation of q_from gives, a pure function of the posture."""
+    """The memo set back to the start's evaluation (:func:`_keep_start`; the checks at s = 0 after the
+    first evaluate q_from itself): the same numbers a fresh evaluation of q_from gives, a pure function
+    of the posture."""
     g.memo_d[:] = g.start_d
     g.near[:] = g.start_near
-    g.pair_bound[:] = g.start_bound
-    g.pair_own[:] = g.start_own
-    g.pair_normal[:] = g.start_normal
+    start, kept = g.group_start, 0
+    for t in range(g.start_todo[g.start_todo.shape[0] - 1]):
+        k = g.start_todo[t]
+        for i in range(start[k], start[k + 1]):
+            g.pair_bound[i] = g.start_bound[kept]
+            g.pair_own[i] = g.start_own[kept]
+            for e in range(3):
+                g.pair_normal[i, e] = g.start_normal[kept, e]
+            kept += 1
     g.memo_q[:] = q_from
     g.memo_valid[0] = 1
 
@@ -428,9 +443,8 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         out[:] = q_from
         return 0.0, True
     g.memo_valid[0] = 0  # memo_d is overwritten from here on
-    _keep_start(g)
     s, q = 0.0, np.empty(n)
-    for _ in range(MAX_CHECKS):
+    for c in range(MAX_CHECKS):
         nxt = 1.0  # the earliest certificate's end
         for k in range(G):
             nxt = min(nxt, expiry[k])
@@ -442,6 +456,8 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         for k in range(G):  # the groups whose certificates end here or are past their middle
             todo[m] = k
             m += 1 if end or halfway[k] <= nxt else 0
+        if c == 0:  # a segment stopped at its first check ends at its start: its memo kept
+            _keep_start(g, todo, m)
         _evaluate(g, todo, m)
         # at the end no certificate is needed: the next segment renews them all for its own motion
         if not end:

@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray, IntArray
-from gbds.robot._gjk import _ABS_TOL, _REL_TOL, _gap, _project, axes_lower_bound, gjk_lower_bound
+from gbds.robot._gjk import _ABS_TOL, _REL_TOL, Vec, _gap, _project, axes_lower_bound, gjk_lower_bound
 
 __all__ = [
     "BOX",
@@ -237,9 +237,7 @@ def _segments(A: FloatArray, ha: float, B: FloatArray, hb: float) -> tuple[float
 
 
 @inlined
-def _rim(
-    kind: int, P: FloatArray, r: float, p: tuple[float, float, float], x: tuple[float, float, float]
-) -> tuple[float, float, float]:
+def _rim(kind: int, P: FloatArray, r: float, p: Vec, x: Vec) -> Vec:
     """A point of a shape near the point p of its core, towards x: a cylinder's across its axis (on the
     mantle at p's height, p on its segment), a capsule's straight towards x, a box's p itself."""
     e0, e1, e2 = x[0] - p[0], x[1] - p[1], x[2] - p[2]
@@ -253,14 +251,7 @@ def _rim(
 
 @inlined
 def _held(
-    ka: int,
-    A: FloatArray,
-    sa: FloatArray,
-    kb: int,
-    B: FloatArray,
-    sb: FloatArray,
-    a: tuple[float, float, float],
-    b: tuple[float, float, float],
+    ka: int, A: FloatArray, sa: FloatArray, B: FloatArray, sb: FloatArray, a: Vec, b: Vec
 ) -> tuple[float, float, float, float, bool]:
     """From a point a of the first shape's core and b of the second's segment (a cylinder, held in the
     capsule of its radius and segment): a lower bound on the shapes' distance, the larger of their gaps
@@ -271,14 +262,14 @@ def _held(
     bounds meet."""
     e0, e1, e2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
     x = _rim(ka, A, sa[0], a, b)
-    y = _project(kb, B, sb, x[0], x[1], x[2])
+    y = _project(CYLINDER, B, sb, x[0], x[1], x[2])
     f0, f1, f2 = y[0] - x[0], y[1] - x[1], y[2] - x[2]
     upper = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
     if e0 * e0 + e1 * e1 + e2 * e2 == 0.0 or upper == 0.0:  # the shapes meet there: GJK decides
         return -math.inf, 1.0, 0.0, 0.0, False
     radius = sa[0] if ka == CAPSULE else 0.0  # the second is a cylinder: its radius is in its extent
-    gap, n0, n1, n2 = _gap(ka, A, sa, kb, B, sb, e0, e1, e2)
-    other, m0, m1, m2 = _gap(ka, A, sa, kb, B, sb, f0, f1, f2)
+    gap, n0, n1, n2 = _gap(ka, A, sa, CYLINDER, B, sb, e0, e1, e2)
+    other, m0, m1, m2 = _gap(ka, A, sa, CYLINDER, B, sb, f0, f1, f2)
     if other > gap:
         gap, n0, n1, n2 = other, m0, m1, m2
     lower = gap - radius
@@ -287,14 +278,14 @@ def _held(
 
 @inlined
 def _capsules(
-    ka: int, A: FloatArray, sa: FloatArray, kb: int, B: FloatArray, sb: FloatArray
+    ka: int, A: FloatArray, sa: FloatArray, B: FloatArray, sb: FloatArray
 ) -> tuple[float, float, float, float, bool]:
     """:func:`_held` of a capsule or cylinder and a cylinder at their segments' closest points (closed
     form)."""
     s, t = _closest_on_segments(A, sa[1], B, sb[1])
     a = (A[0, 3] + s * A[0, 2], A[1, 3] + s * A[1, 2], A[2, 3] + s * A[2, 2])
     b = (B[0, 3] + t * B[0, 2], B[1, 3] + t * B[1, 2], B[2, 3] + t * B[2, 2])
-    return _held(ka, A, sa, kb, B, sb, a, b)
+    return _held(ka, A, sa, B, sb, a, b)
 
 
 #: The most alternating projections of a box and a cylinder's segment (:func:`_box_segment`).
@@ -313,7 +304,7 @@ def _box_segment(
     for _ in range(_BOX_PROJECTIONS):
         b0, b1, b2 = _project(CAPSULE, B, sb, b0, b1, b2)
         a0, a1, a2 = _project(BOX, A, sa, b0, b1, b2)
-        held = _held(BOX, A, sa, CYLINDER, B, sb, (a0, a1, a2), (b0, b1, b2))
+        held = _held(BOX, A, sa, B, sb, (a0, a1, a2), (b0, b1, b2))
         if held[0] > best[0]:
             best = held
         if best[4] or best[0] >= enough:
@@ -406,27 +397,11 @@ def _separation_posed(
         d, n0, n1, n2 = _segments(A, sa[1], B, sb[1])
         return d - sa[0] - sb[0], n0, n1, n2
     if kb == CYLINDER:  # the cylinder's capsule first (exact side by side), in the axes' place
-        held = _capsules(ka, A, sa, kb, B, sb) if ka != BOX else _box_segment(A, sa, B, sb, enough)
+        held = _capsules(ka, A, sa, B, sb) if ka != BOX else _box_segment(A, sa, B, sb, enough)
         if held[4] or held[0] >= enough:
             return held[0], held[1], held[2], held[3]
         exact = gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:], enough)
         return exact if exact[0] >= held[0] else (held[0], held[1], held[2], held[3])
-    return _bounded(ka, A, sa, kb, B, sb, enough, work)
-
-
-@inlined
-def _bounded(
-    ka: int,
-    A: FloatArray,
-    sa: FloatArray,
-    kb: int,
-    B: FloatArray,
-    sb: FloatArray,
-    enough: float,
-    work: FloatArray,
-) -> tuple[float, float, float, float]:
-    """The separating axes' and GJK's bound of two placed shapes, as :func:`_separation_posed` takes
-    them."""
     if enough == math.inf:  # the bound to the tolerance: GJK's
         return gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:], enough)
     axes = axes_lower_bound(ka, A, sa, kb, B, sb, enough)
