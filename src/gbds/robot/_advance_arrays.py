@@ -73,12 +73,11 @@ class Advance(NamedTuple):
         memo_valid: (1,) int64: 1 when memo_q and memo_d hold.
         step: scratch: the segment's q_to - q_from (n,).
         plus: scratch: the loop's q+ (n,).
-        start_d, start_near: scratch: ``memo_d`` and ``near`` as the segment's start left them, kept at
-            its first check: a segment stopped there ends at its start, whose memo they restore (its
-            float32 re-check then needs no evaluation) (G,).
-        start_todo: scratch: the groups that check evaluates, their count last (G + 1,) int64.
-        start_bound, start_own, start_normal: scratch: their pairs' ``pair_bound``, ``pair_own`` and
-            ``pair_normal`` at the start, group after group (Pp,), (Pp,), (Pp, 3).
+        start_memo: scratch: the start's memo, kept before a segment's checks (a segment stopped at its
+            first ends at its start, whose memo it restores: its float32 re-check then needs no
+            evaluation): ``memo_d`` (G), ``near`` (G), the groups near there and their count (G + 1),
+            then for each of their pairs ``pair_bound``, ``pair_own`` and ``pair_normal`` (5 Pp); one
+            array, since each array of the tuple costs every kernel call that takes it a reference count.
     """
 
     shapes: ShapeSet
@@ -120,12 +119,7 @@ class Advance(NamedTuple):
     memo_valid: IntArray
     step: FloatArray
     plus: FloatArray
-    start_d: FloatArray
-    start_near: IntArray
-    start_todo: IntArray
-    start_bound: FloatArray
-    start_own: IntArray
-    start_normal: FloatArray
+    start_memo: FloatArray
 
 
 def groups(
@@ -293,10 +287,5 @@ def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance
         memo_valid=np.zeros(1, dtype=np.int64),
         step=np.zeros(n),
         plus=np.zeros(n),
-        start_d=np.zeros(G),
-        start_near=np.zeros(G, dtype=np.int64),
-        start_todo=np.zeros(G + 1, dtype=np.int64),
-        start_bound=np.zeros(len(group_pairs)),
-        start_own=np.zeros(len(group_pairs), dtype=np.int64),
-        start_normal=np.zeros((len(group_pairs), 3)),
+        start_memo=np.zeros(3 * G + 1 + 5 * len(group_pairs)),
     )

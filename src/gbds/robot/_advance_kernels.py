@@ -376,40 +376,43 @@ def _verdict(g: Advance) -> int:
 
 
 @helper
-def _keep_start(g: Advance, todo: IntArray, m: int) -> None:
-    """Before the first check overwrites them: every group's start clearance and nearness, and the
-    pair bounds of the groups todo[:m] it evaluates (the others' stay as the start left them)."""
-    g.start_d[:] = g.memo_d
-    g.start_near[:] = g.near
-    start, kept = g.group_start, 0
-    for t in range(m):
-        k = todo[t]
-        g.start_todo[t] = k
+def _keep_start(g: Advance) -> None:
+    """Before the checks overwrite them: every group's start clearance and nearness, and the pair
+    bounds of the groups near at the start (no other group's are read), into ``start_memo``."""
+    G, kept, start, memo = g.memo_d.shape[0], 0, g.group_start, g.start_memo
+    memo[:G] = g.memo_d
+    pairs = 3 * G + 1
+    for k in range(G):
+        memo[G + k] = g.near[k]
+        if g.near[k] == 0:
+            continue
+        memo[2 * G + kept] = k
+        kept += 1
         for i in range(start[k], start[k + 1]):
-            g.start_bound[kept] = g.pair_bound[i]
-            g.start_own[kept] = g.pair_own[i]
+            memo[pairs], memo[pairs + 1] = g.pair_bound[i], g.pair_own[i]
             for e in range(3):
-                g.start_normal[kept, e] = g.pair_normal[i, e]
-            kept += 1
-    g.start_todo[g.start_todo.shape[0] - 1] = m
+                memo[pairs + 2 + e] = g.pair_normal[i, e]
+            pairs += 5
+    memo[3 * G] = kept
 
 
 @helper
 def _restore_start(g: Advance, q_from: FloatArray) -> None:
-    """The memo set back to the start's evaluation (:func:`_keep_start`; the checks at s = 0 after the
-    first evaluate q_from itself): the same numbers a fresh evaluation of q_from gives, a pure function
-    of the posture."""
-    g.memo_d[:] = g.start_d
-    g.near[:] = g.start_near
-    start, kept = g.group_start, 0
-    for t in range(g.start_todo[g.start_todo.shape[0] - 1]):
-        k = g.start_todo[t]
+    """The memo set back to the start's evaluation (:func:`_keep_start`; any check at s = 0 evaluates
+    q_from itself): the same numbers a fresh evaluation of q_from gives, a pure function of the
+    posture."""
+    G, start, memo = g.memo_d.shape[0], g.group_start, g.start_memo
+    g.memo_d[:] = memo[:G]
+    for k in range(G):
+        g.near[k] = int(memo[G + k])
+    pairs = 3 * G + 1
+    for t in range(int(memo[3 * G])):
+        k = int(memo[2 * G + t])
         for i in range(start[k], start[k + 1]):
-            g.pair_bound[i] = g.start_bound[kept]
-            g.pair_own[i] = g.start_own[kept]
+            g.pair_bound[i], g.pair_own[i] = memo[pairs], int(memo[pairs + 1])
             for e in range(3):
-                g.pair_normal[i, e] = g.start_normal[kept, e]
-            kept += 1
+                g.pair_normal[i, e] = memo[pairs + 2 + e]
+            pairs += 5
     g.memo_q[:] = q_from
     g.memo_valid[0] = 1
 
@@ -443,8 +446,13 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         out[:] = q_from
         return 0.0, True
     g.memo_valid[0] = 0  # memo_d is overwritten from here on
+    resting = False  # only a resting group stops a segment at its first check: it ends at its start
+    for k in range(G):
+        resting |= g.floor[k] < g.stop[0]
+    if resting:
+        _keep_start(g)
     s, q = 0.0, np.empty(n)
-    for c in range(MAX_CHECKS):
+    for _ in range(MAX_CHECKS):
         nxt = 1.0  # the earliest certificate's end
         for k in range(G):
             nxt = min(nxt, expiry[k])
@@ -456,8 +464,6 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         for k in range(G):  # the groups whose certificates end here or are past their middle
             todo[m] = k
             m += 1 if end or halfway[k] <= nxt else 0
-        if c == 0:  # a segment stopped at its first check ends at its start: its memo kept
-            _keep_start(g, todo, m)
         _evaluate(g, todo, m)
         # at the end no certificate is needed: the next segment renews them all for its own motion
         if not end:
@@ -472,7 +478,7 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
             out[:] = q
             return (1.0, False) if end else (nxt, True)
         s = nxt
-    if s == 0.0:  # stopped where it started (a resting group closing at once): the start's memo holds
+    if s == 0.0 and resting:  # stopped where it started (a resting group closing at once): its memo
         _restore_start(g, q_from)
     for j in range(n):
         out[j] = q_from[j] + s * dq[j]
