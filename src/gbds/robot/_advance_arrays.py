@@ -81,6 +81,11 @@ class Advance(NamedTuple):
             sum |dq| alpha, sum |dq| beta, and the change bound's alpha and beta parts (B + 1, D + 1, 4).
         memo_poses: the bodies' placements at ``memo_q`` (B + 1, 3, 4).
         point: scratch: the posture of a check (n,).
+        start_memo: scratch: the start's memo, kept before a segment's checks (a segment stopped at its
+            first ends at its start, whose memo it restores: its float32 re-check then needs no
+            evaluation): ``memo_d`` (G), ``near`` (G), the groups near there and their count (G + 1),
+            then for each of their pairs ``pair_bound``, ``pair_own`` and ``pair_normal`` (5 Pp); one
+            array, since each array of the tuple costs every kernel call that takes it a reference count.
     """
 
     shapes: ShapeSet
@@ -124,10 +129,10 @@ class Advance(NamedTuple):
     memo_valid: IntArray
     step: FloatArray
     plus: FloatArray
-    # the advancement's own scratch (branch advpanda)
     prefix: FloatArray
     memo_poses: FloatArray
     point: FloatArray
+    start_memo: FloatArray
 
 
 def groups(
@@ -302,4 +307,5 @@ def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance
         prefix=np.zeros((len(shapes.parent) + 1, body_joint.shape[1] + 1, 4)),
         memo_poses=np.concatenate([np.zeros((len(shapes.parent), 3, 4)), np.eye(3, 4)[None]]),
         point=np.zeros(n),
+        start_memo=np.zeros(3 * G + 1 + 5 * len(group_pairs)),
     )

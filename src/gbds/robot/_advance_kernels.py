@@ -385,6 +385,48 @@ def _verdict(g: Advance) -> int:
 
 
 @helper
+def _keep_start(g: Advance) -> None:
+    """Before the checks overwrite them: every group's start clearance and nearness, and the pair
+    bounds of the groups near at the start (no other group's are read), into ``start_memo``."""
+    G, kept, start, memo = g.memo_d.shape[0], 0, g.group_start, g.start_memo
+    memo[:G] = g.memo_d
+    pairs = 3 * G + 1
+    for k in range(G):
+        memo[G + k] = g.near[k]
+        if g.near[k] == 0:
+            continue
+        memo[2 * G + kept] = k
+        kept += 1
+        for i in range(start[k], start[k + 1]):
+            memo[pairs], memo[pairs + 1] = g.pair_bound[i], g.pair_own[i]
+            for e in range(3):
+                memo[pairs + 2 + e] = g.pair_normal[i, e]
+            pairs += 5
+    memo[3 * G] = kept
+
+
+@helper
+def _restore_start(g: Advance, q_from: FloatArray) -> None:
+    """The memo set back to the start's evaluation (:func:`_keep_start`; any check at s = 0 evaluates
+    q_from itself): the same numbers a fresh evaluation of q_from gives, a pure function of the
+    posture."""
+    G, start, memo = g.memo_d.shape[0], g.group_start, g.start_memo
+    g.memo_d[:] = memo[:G]
+    for k in range(G):
+        g.near[k] = int(memo[G + k])
+    pairs = 3 * G + 1
+    for t in range(int(memo[3 * G])):
+        k = int(memo[2 * G + t])
+        for i in range(start[k], start[k + 1]):
+            g.pair_bound[i], g.pair_own[i] = memo[pairs], int(memo[pairs + 1])
+            for e in range(3):
+                g.pair_normal[i, e] = memo[pairs + 2 + e]
+            pairs += 5
+    g.memo_q[:] = q_from
+    g.memo_valid[0] = 1
+
+
+@helper
 def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -> tuple[float, bool]:
     """Move from q_from towards q_to by conservative advancement (see the module).
 
@@ -413,6 +455,11 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         out[:] = q_from
         return 0.0, True
     g.memo_valid[0] = 0  # memo_d is overwritten from here on
+    resting = False  # only a resting group stops a segment at its first check: it ends at its start
+    for k in range(G):
+        resting |= g.floor[k] < g.stop[0]
+    if resting:
+        _keep_start(g)
     s, q = 0.0, g.point
     for _ in range(MAX_CHECKS):
         nxt = 1.0  # the earliest certificate's end
@@ -439,6 +486,8 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
             out[:] = q
             return (1.0, False) if end else (nxt, True)
         s = nxt
+    if s == 0.0 and resting:  # stopped where it started (a resting group closing at once): its memo
+        _restore_start(g, q_from)
     for j in range(n):
         out[j] = q_from[j] + s * dq[j]
     return s, True
@@ -455,6 +504,11 @@ def collides(g: Advance, q: FloatArray) -> bool:
     Returns:
         True if a group's lower bound is <= 0.
     """
+    if _memoised(g, q):  # the loop's re-check of a cut that stopped where it started
+        least = np.inf
+        for k in range(g.memo_d.shape[0]):
+            least = min(least, g.memo_d[k])
+        return least <= 0.0
     return _evaluate_all(g, q) <= 0.0
 
 
