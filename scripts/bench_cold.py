@@ -171,7 +171,9 @@ def ahead(explore: list[str], runs: int) -> None:
         runs: rounds.
     """
     print(f"gbds explore {' '.join(explore)}; load {os.getloadavg()[0]:.1f} at the start")
-    print("round  run             end [s]  CPU: run, second process [s]  waited [s] (run's CPU then)  load")
+    print(
+        "round  run             end [s]  CPU: run, second process [s]  waited [s] (compiled by it, run's CPU then)  load"
+    )
     for r in range(runs):
         for mode in ("off", "on") if r % 2 == 0 else ("on", "off"):
             with tempfile.TemporaryDirectory(prefix="gbds-cold-") as tmp:
