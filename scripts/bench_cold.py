@@ -172,7 +172,8 @@ def ahead(explore: list[str], runs: int) -> None:
     """
     print(f"gbds explore {' '.join(explore)}; load {os.getloadavg()[0]:.1f} at the start")
     print(
-        "round  run             end [s]  CPU: run, second process [s]  waited [s] (compiled by it, run's CPU then)  load"
+        "round  run             end [s]  CPU: run, second process [s]  "
+        "waited [s] (compiled by it, run's CPU then)  load"
     )
     for r in range(runs):
         for mode in ("off", "on") if r % 2 == 0 else ("on", "off"):
