@@ -11,7 +11,7 @@ import pytest
 from gbds.robot._advance_arrays import advance_arrays
 from gbds.robot._advance_bounds import segment_rates
 from gbds.robot._advance_kernels import collides_batch, group_clearances, last_free
-from gbds.robot._shape_kernels import JOINT_PRISMATIC, JOINT_REVOLUTE, SPHERE, ShapeSet, distances
+from gbds.robot._shape_kernels import JOINT_PRISMATIC, JOINT_REVOLUTE, SPHERE, WORK, ShapeSet, distances
 
 STOP = 1e-3
 
@@ -39,6 +39,7 @@ def _arm(obstacle: list[float], radius: float = 0.1) -> ShapeSet:
         bound=np.array([0.05, radius, 0.05]),
         pairs=np.array([[0, 1], [2, 1]]),
         pair_links=np.array([[1, -1], [1, -1]]),
+        work=np.empty(WORK),
     )
 
 
@@ -118,6 +119,7 @@ def test_the_closing_bound_holds_along_random_segments(seed: int) -> None:
         bound=np.array([0.03, 0.05, 0.1, 0.02]),
         pairs=np.array([[0, 1], [0, 2], [3, 2], [0, 3]]),
         pair_links=np.array([[2, 0], [2, -1], [1, -1], [2, 1]]),
+        work=np.empty(WORK),
     )
     travel = np.array([0.0, 0.3, 0.0])
     g = advance_arrays(shapes, travel, STOP)

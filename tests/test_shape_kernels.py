@@ -16,6 +16,7 @@ from gbds.robot._shape_kernels import (
     CYLINDER,
     HALFSPACE,
     SPHERE,
+    WORK,
     ShapeSet,
     distances,
     separations,
@@ -60,7 +61,7 @@ def world_pair(kinds: tuple[int, ...], sizes: list[np.ndarray], placements: list
     return ShapeSet(
         empty, empty, np.zeros((0, 3)), empty, np.zeros((0, 3, 4)),
         np.array([-1, -1]), np.array(kinds, dtype=np.int64), poses, np.array(sizes), bound,
-        np.array([[0, 1]]), np.array([[-1, -1]]),
+        np.array([[0, 1]]), np.array([[-1, -1]]), np.empty(WORK),
     )  # fmt: skip
 
 

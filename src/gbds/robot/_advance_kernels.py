@@ -105,12 +105,13 @@ def _pairs_least(
     function of the posture. A call of its own, on the arrays it reads: inlined, or on the whole tuple,
     it would cost every group's clearance numba's reference counts."""
     least, pending = np.inf, 0
-    pairs, kind, size, placement, owner = (
+    pairs, kind, size, placement, owner, work = (  # out of the tuple once, outside any branch
         shapes.pairs,
         shapes.kind,
         shapes.size,
         shapes.placement,
         shapes.body,
+        shapes.work,
     )
     for i in range(i0, i1):
         u0, u1, u2 = _member(poses, body, origin, i, 0)
@@ -123,7 +124,6 @@ def _pairs_least(
         if exact[i] == 1:
             least = min(least, d)
     if pending > 0:
-        work = np.empty(60)  # the shape kernels' scratch, once for the group
         while least > 0.0:  # the pairs in ascending order of their spheres' bound, no sorted copy
             nearest, best = -1, least
             for i in range(i0, i1):
@@ -172,15 +172,20 @@ def _box_pairs_least(
         normal[i, 0], normal[i, 1], normal[i, 2] = n0, n1, n2
         if first[i] == 1:
             least = min(least, bound[i])
-    S, work = shapes, np.empty(0)
+    pairs, kind, sizes, placement, owner, work = (  # out of the tuple once, outside any branch
+        shapes.pairs,
+        shapes.kind,
+        shapes.size,
+        shapes.placement,
+        shapes.body,
+        shapes.work,
+    )
     for i in range(i0, i1):
         if least <= 0.0:
             break
         if bound[i] < least and first[i] == 0:
-            if work.shape[0] == 0:  # the shape kernels' scratch, once for the group, only if needed
-                work = np.empty(60)
             d, n0, n1, n2 = pair_separation_to(
-                S.pairs, S.kind, S.size, S.placement, S.body, index[i], poses, least, work
+                pairs, kind, sizes, placement, owner, index[i], poses, least, work
             )
             if d > bound[i]:
                 bound[i] = d

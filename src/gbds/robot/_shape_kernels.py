@@ -34,6 +34,7 @@ __all__ = [
     "JOINT_PRISMATIC",
     "JOINT_REVOLUTE",
     "SPHERE",
+    "WORK",
     "ShapeSet",
     "body_placements",
     "distances",
@@ -48,6 +49,8 @@ __all__ = [
 #: extents); cylinder (r, half length, 0) along its local z; half-space: the solid below its placement's
 #: plane z = 0 (the floor: the placement's z axis is its normal).
 SPHERE, CAPSULE, BOX, CYLINDER, HALFSPACE = 0, 1, 2, 3, 4
+#: The length of the pair kernels' scratch (:attr:`ShapeSet.work`): two placements and GJK's simplex.
+WORK = 60
 #: Joint kinds of :attr:`ShapeSet.joint_kind` (a continuous joint is revolute: gbds holds its angle).
 JOINT_REVOLUTE, JOINT_PRISMATIC = 0, 1
 
@@ -70,6 +73,8 @@ class ShapeSet(NamedTuple):
             half-space).
         pairs: the shape pairs to check (Pp, 2) int64.
         pair_links: the body of each side of each pair (Pp, 2) int64 (-1: the world).
+        work: the pair kernels' scratch (:data:`WORK`,), overwritten by each call that takes it (a
+            kernel's allocation costs about as much as a pair's bound; the calls never overlap).
     """
 
     parent: NDArray[np.int64]
@@ -84,6 +89,7 @@ class ShapeSet(NamedTuple):
     bound: FloatArray
     pairs: NDArray[np.int64]
     pair_links: NDArray[np.int64]
+    work: FloatArray
 
 
 @helper
@@ -95,7 +101,6 @@ def body_placements(q: FloatArray, shapes: ShapeSet, out: FloatArray) -> None:
         shapes: the shape set.
         out: written with each body's world placement (B, 3, 4) [m].
     """
-    local = np.empty((3, 4))
     for b in range(shapes.parent.shape[0]):
         M = shapes.joint_placement[b]
         x, y, z = shapes.joint_axis[b, 0], shapes.joint_axis[b, 1], shapes.joint_axis[b, 2]
@@ -110,17 +115,38 @@ def body_placements(q: FloatArray, shapes: ShapeSet, out: FloatArray) -> None:
         else:
             r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
             t0, t1, t2 = x * a, y * a, z * a
-        for i in range(3):
-            m0, m1, m2 = M[i, 0], M[i, 1], M[i, 2]
-            local[i, 0] = m0 * r00 + m1 * r10 + m2 * r20
-            local[i, 1] = m0 * r01 + m1 * r11 + m2 * r21
-            local[i, 2] = m0 * r02 + m1 * r12 + m2 * r22
-            local[i, 3] = m0 * t0 + m1 * t1 + m2 * t2 + M[i, 3]
+        R = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
+        # the joint's placement in the parent's frame, M (R, t), held in scalars: no scratch array
+        L = (
+            _joint_row(M, 0, R, t0, t1, t2),
+            _joint_row(M, 1, R, t0, t1, t2),
+            _joint_row(M, 2, R, t0, t1, t2),
+        )
         p = shapes.parent[b]
         if p < 0:
-            out[b] = local
+            for i in range(3):
+                for j in range(4):
+                    out[b, i, j] = L[i][j]
         else:
-            _compose(out[p], local, out[b])
+            for i in range(3):
+                a0, a1, a2 = out[p, i, 0], out[p, i, 1], out[p, i, 2]
+                for j in range(4):
+                    acc = a0 * L[0][j] + a1 * L[1][j] + a2 * L[2][j]
+                    out[b, i, j] = acc + out[p, i, 3] if j == 3 else acc
+
+
+@inlined
+def _joint_row(
+    M: FloatArray, i: int, R: tuple[Vec, Vec, Vec], t0: float, t1: float, t2: float
+) -> tuple[float, float, float, float]:
+    """Row i of M (R, t), M a joint's placement (3, 4), (R, t) its motion."""
+    m0, m1, m2 = M[i, 0], M[i, 1], M[i, 2]
+    return (
+        m0 * R[0][0] + m1 * R[1][0] + m2 * R[2][0],
+        m0 * R[0][1] + m1 * R[1][1] + m2 * R[2][1],
+        m0 * R[0][2] + m1 * R[1][2] + m2 * R[2][2],
+        m0 * t0 + m1 * t1 + m2 * t2 + M[i, 3],
+    )
 
 
 @inlined
@@ -374,10 +400,11 @@ def _separation_posed(
     """A lower bound on the distance [m] of two shapes, ka <= kb (<= 0: they touch or overlap), from their
     placements Ma, Mb on bodies ba, bb, and a unit direction from the first to the second along which
     it is a gap (a kernel of its own: the sphere pairs' path in :func:`_pair_separation` forms no
-    placement), ``work`` (60,) its scratch. Where GJK is needed and ``enough`` is finite, the separating
-    axes first: their bound when it is at least ``enough``, else the larger of theirs and GJK's; a pair
-    with a cylinder second takes, in the axes' place, the bound its capsule gives (:func:`_capsules`,
-    :func:`_box_segment`), returned where it is at least ``enough`` or within GJK's tolerance."""
+    placement), ``work`` (:data:`WORK`,) its scratch. Where GJK is needed and ``enough`` is finite,
+    the separating axes first: their bound when it is at least ``enough``, else the larger of theirs and
+    GJK's; a pair with a cylinder second takes, in the axes' place, the bound its capsule gives
+    (:func:`_capsules`, :func:`_box_segment`), returned where it is at least ``enough`` or within
+    GJK's tolerance."""
     A, B = work[0:12].reshape((3, 4)), work[12:24].reshape((3, 4))
     _shape_pose(Ma, ba, poses, A)
     _shape_pose(Mb, bb, poses, B)
@@ -481,7 +508,7 @@ def pair_separation_of(
         the pair's first shape towards its second) such that the least of n . y over the second's points
         less the most of n . x over the first's is at least d (any unit n when d <= 0).
     """
-    return _pair_separation(pairs, kind, size, placement, body, p, poses, math.inf, np.empty(60))
+    return _pair_separation(pairs, kind, size, placement, body, p, poses, math.inf, np.empty(WORK))
 
 
 @helper
@@ -503,7 +530,7 @@ def pair_separation_to(
     Args:
         pairs, kind, size, placement, body, p, poses: as :func:`pair_separation_of`'s.
         enough: the bound that suffices [m].
-        work: scratch (60,), overwritten (one allocation for a caller's many pairs).
+        work: scratch (:data:`WORK`,), overwritten (:attr:`ShapeSet.work`: no allocation a call).
 
     Returns:
         (d, n0, n1, n2) as :func:`pair_separation_of` gives them, d below its bound only where d >= enough.
@@ -558,10 +585,18 @@ def separations(q: FloatArray, shapes: ShapeSet, enough: float) -> FloatArray:
         (Pp, 4): each pair's bound [m] and unit direction (world, from its first shape to its second).
     """
     poses = world_placements(q, shapes)
-    out, work = np.empty((shapes.pairs.shape[0], 4)), np.empty(60)
+    out = np.empty((shapes.pairs.shape[0], 4))
     for p in range(shapes.pairs.shape[0]):
         d, n0, n1, n2 = pair_separation_to(
-            shapes.pairs, shapes.kind, shapes.size, shapes.placement, shapes.body, p, poses, enough, work
+            shapes.pairs,
+            shapes.kind,
+            shapes.size,
+            shapes.placement,
+            shapes.body,
+            p,
+            poses,
+            enough,
+            shapes.work,
         )
         out[p, 0], out[p, 1], out[p, 2], out[p, 3] = d, n0, n1, n2
     return out

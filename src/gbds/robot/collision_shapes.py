@@ -30,6 +30,7 @@ from gbds.robot._shape_kernels import (
     JOINT_PRISMATIC,
     JOINT_REVOLUTE,
     SPHERE,
+    WORK,
     ShapeSet,
     body_placements,
     distances,
@@ -151,6 +152,7 @@ class _Shapes:
             np.array(self.bound, dtype=np.float64),
             pair_array,
             body[pair_array] if len(pairs) else np.zeros((0, 2), dtype=np.int64),
+            np.empty(WORK),
         )
 
 
