@@ -378,6 +378,7 @@ def gjk_lower_bound(
     sb: FloatArray,
     work: FloatArray,
     enough: float,
+    seed: tuple[float, float, float, float],
 ) -> tuple[float, float, float, float]:
     """A lower bound on the distance between two placed shapes (not half-spaces), never above it, and the
     direction it is a gap along.
@@ -392,6 +393,9 @@ def gjk_lower_bound(
         work: scratch space (>= 36,), overwritten (one allocation for the caller's whole pair).
         enough: a bound at least this [m] is returned as soon as it is found (the caller needs no
             more: a pair that cannot lower its group's least); inf: to the tolerance.
+        seed: a lower bound found before, (d, n0, n1, n2) as returned here (-inf: none): the search
+            starts from it, and stops where an upper bound comes within the tolerance of it (the
+            separating axes' bound is often the distance, the projections' points soon near it).
 
     Returns:
         (d, n0, n1, n2): the bound d [m] (<= 0 when the shapes touch or overlap) and a unit direction n
@@ -399,7 +403,7 @@ def gjk_lower_bound(
         beyond the first's (the best separating plane found).
     """
     radii = (sa[0] if ka <= _CAPSULE else 0.0) + (sb[0] if kb <= _CAPSULE else 0.0)
-    lower, n0, n1, n2 = -math.inf, 1.0, 0.0, 0.0
+    lower, n0, n1, n2 = seed[0] + radii, seed[1], seed[2], seed[3]  # the cores' gap
     a0, a1, a2 = A[0, 3], A[1, 3], A[2, 3]
     b0, b1, b2 = B[0, 3], B[1, 3], B[2, 3]
     for _ in range(_PROJECTIONS):

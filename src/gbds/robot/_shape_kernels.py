@@ -8,7 +8,7 @@ distance of one pair from below: closed forms for sphere/sphere, sphere/capsule,
 sphere/box, sphere/cylinder and any shape against a half-space (its support function), and GJK on the
 shapes' support functions (:mod:`gbds.robot._gjk`) for the rest. A cylinder lies in the capsule of its
 radius and segment: against a cylinder, the points where the capsule's segment is closest (closed form,
-or a few projections against a box) give a lower bound and, from two points of the shapes there, an
+also against a box) give a lower bound and, from two points of the shapes there, an
 upper one, which meet where the shapes stand side by side; GJK only where they do not. A sphere and a
 capsule are a point and a segment grown by their radius: GJK works on those cores and the radii are
 subtracted.
@@ -314,28 +314,59 @@ def _capsules(
     return _held(ka, A, sa, B, sb, a, b)
 
 
-#: The most alternating projections of a box and a cylinder's segment (:func:`_box_segment`).
-_BOX_PROJECTIONS = 4
+@inlined
+def _slope(A: FloatArray, sa: FloatArray, p: Vec, u: Vec, t: float) -> float:
+    """Half the derivative in t of the squared distance from the point p + t u to a box (A, sa), p and u
+    along the box's axes: nondecreasing (the squared distance is convex, piecewise quadratic)."""
+    slope = 0.0
+    for k in range(3):
+        x = p[k] + t * u[k]
+        if x > sa[k]:
+            slope += u[k] * (x - sa[k])
+        elif x < -sa[k]:
+            slope += u[k] * (x + sa[k])
+    return slope
 
 
 @inlined
 def _box_segment(
-    A: FloatArray, sa: FloatArray, B: FloatArray, sb: FloatArray, enough: float
+    A: FloatArray, sa: FloatArray, B: FloatArray, sb: FloatArray
 ) -> tuple[float, float, float, float, bool]:
-    """:func:`_held` of a box and a cylinder at the points of the box and the cylinder's segment that
-    alternating projections reach from the box's centre, the first that meets the tolerance or
-    ``enough``, else the best (a box face beside a cylinder's side: one or two projections)."""
-    best = (-math.inf, 1.0, 0.0, 0.0, False)
-    b0, b1, b2 = A[0, 3], A[1, 3], A[2, 3]
-    for _ in range(_BOX_PROJECTIONS):
-        b0, b1, b2 = _project(CAPSULE, B, sb, b0, b1, b2)
-        a0, a1, a2 = _project(BOX, A, sa, b0, b1, b2)
-        held = _held(BOX, A, sa, B, sb, (a0, a1, a2), (b0, b1, b2))
-        if held[0] > best[0]:
-            best = held
-        if best[4] or best[0] >= enough:
-            break
-    return best
+    """:func:`_held` of a box and a cylinder at the closest points of the box and the cylinder's segment
+    (closed form: the squared distance along the segment is convex and piecewise quadratic; its slope,
+    linear between the points where the segment crosses a face's plane, vanishes between the last of
+    those below zero and the first above; a box face beside a cylinder's side is then exact)."""
+    e0, e1, e2 = B[0, 3] - A[0, 3], B[1, 3] - A[1, 3], B[2, 3] - A[2, 3]
+    p = (  # the segment's centre and direction along the box's axes
+        A[0, 0] * e0 + A[1, 0] * e1 + A[2, 0] * e2,
+        A[0, 1] * e0 + A[1, 1] * e1 + A[2, 1] * e2,
+        A[0, 2] * e0 + A[1, 2] * e1 + A[2, 2] * e2,
+    )
+    u = (
+        A[0, 0] * B[0, 2] + A[1, 0] * B[1, 2] + A[2, 0] * B[2, 2],
+        A[0, 1] * B[0, 2] + A[1, 1] * B[1, 2] + A[2, 1] * B[2, 2],
+        A[0, 2] * B[0, 2] + A[1, 2] * B[1, 2] + A[2, 2] * B[2, 2],
+    )
+    h = sb[1]
+    lo, hi = -h, h
+    f_lo, f_hi = _slope(A, sa, p, u, lo), _slope(A, sa, p, u, hi)
+    if f_lo < 0.0 < f_hi:
+        for k in range(3):
+            if u[k] != 0.0:
+                for side in (-1.0, 1.0):
+                    t = (side * sa[k] - p[k]) / u[k]
+                    if lo < t < hi:
+                        f = _slope(A, sa, p, u, t)
+                        if f <= 0.0:
+                            lo, f_lo = t, f
+                        else:
+                            hi, f_hi = t, f
+        t = lo - f_lo * (hi - lo) / (f_hi - f_lo) if f_hi > f_lo else lo
+    else:
+        t = lo if f_lo >= 0.0 else hi
+    b = (B[0, 3] + t * B[0, 2], B[1, 3] + t * B[1, 2], B[2, 3] + t * B[2, 2])
+    a = _project(BOX, A, sa, b[0], b[1], b[2])
+    return _held(BOX, A, sa, B, sb, a, b)
 
 
 @inlined
@@ -400,11 +431,11 @@ def _separation_posed(
     """A lower bound on the distance [m] of two shapes, ka <= kb (<= 0: they touch or overlap), from their
     placements Ma, Mb on bodies ba, bb, and a unit direction from the first to the second along which
     it is a gap (a kernel of its own: the sphere pairs' path in :func:`_pair_separation` forms no
-    placement), ``work`` (:data:`WORK`,) its scratch. Where GJK is needed and ``enough`` is finite,
-    the separating axes first: their bound when it is at least ``enough``, else the larger of theirs and
-    GJK's; a pair with a cylinder second takes, in the axes' place, the bound its capsule gives
-    (:func:`_capsules`, :func:`_box_segment`), returned where it is at least ``enough`` or within
-    GJK's tolerance."""
+    placement), ``work`` (:data:`WORK`,) its scratch. A pair with a cylinder second takes first the
+    bound its capsule gives (:func:`_capsules`, :func:`_box_segment`), returned where it is at least
+    ``enough`` or within GJK's tolerance; the others, where ``enough`` is finite, the separating axes'
+    bound, returned where it is at least ``enough``; then GJK, seeded with that bound (it stops once an
+    upper bound comes within the tolerance of it)."""
     A, B = work[0:12].reshape((3, 4)), work[12:24].reshape((3, 4))
     _shape_pose(Ma, ba, poses, A)
     _shape_pose(Mb, bb, poses, B)
@@ -424,18 +455,17 @@ def _separation_posed(
         d, n0, n1, n2 = _segments(A, sa[1], B, sb[1])
         return d - sa[0] - sb[0], n0, n1, n2
     if kb == CYLINDER:  # the cylinder's capsule first (exact side by side), in the axes' place
-        held = _capsules(ka, A, sa, B, sb) if ka != BOX else _box_segment(A, sa, B, sb, enough)
+        held = _capsules(ka, A, sa, B, sb) if ka != BOX else _box_segment(A, sa, B, sb)
+        best = (held[0], held[1], held[2], held[3])
         if held[4] or held[0] >= enough:
-            return held[0], held[1], held[2], held[3]
-        exact = gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:], enough)
-        return exact if exact[0] >= held[0] else (held[0], held[1], held[2], held[3])
-    if enough == math.inf:  # the bound to the tolerance: GJK's
-        return gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:], enough)
-    axes = axes_lower_bound(ka, A, sa, kb, B, sb, enough)
-    if axes[0] >= enough:
-        return axes
-    exact = gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:], enough)
-    return exact if exact[0] >= axes[0] else axes
+            return best
+    elif enough < math.inf:
+        best = axes_lower_bound(ka, A, sa, kb, B, sb, enough)
+        if best[0] >= enough:
+            return best
+    else:  # the bound to the tolerance: GJK's
+        best = (-math.inf, 1.0, 0.0, 0.0)
+    return gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:], enough, best)
 
 
 @inlined
