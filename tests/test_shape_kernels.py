@@ -310,3 +310,37 @@ def test_cylinders_side_by_side_are_bounded_at_their_distance(kinds: tuple[int, 
         separated += not collide
         touching += collide
     assert separated > PLACEMENTS / 2 and touching > PLACEMENTS / 50  # both sides of contact were tried
+
+
+def test_a_cylinders_end_face_towards_a_box_is_bounded_at_its_distance() -> None:
+    """A cylinder standing on a box's face, its axis along the face's normal up to about 0.3 rad off, its
+    disc from 2 mm into the box to 5 cm above it (the case the capsule's bound does not settle: GJK from
+    the capsule's bound): never above coal's distance, <= 0 in contact, a gap along its direction, coal's
+    distance within GJK's tolerance where sought to the end, at least ``enough`` or that otherwise."""
+    rng = np.random.default_rng(31)
+    separated = touching = 0
+    for _ in range(3 * PLACEMENTS):
+        made = [random_shape(k, rng) for k in (BOX, CYLINDER)]
+        half, (r, h, _) = made[0][0], made[1][0]
+        box = random_placement(rng)
+        axis = pin.exp3(rng.normal(scale=0.15, size=3))
+        lift = rng.uniform(-2e-3, 0.05) + half[2] + h * abs(axis[2, 2]) + r * np.hypot(*axis[2, :2])
+        centre = np.array([rng.uniform(-half[0], half[0]), rng.uniform(-half[1], half[1]), lift])
+        placements = [box, box * pin.SE3(axis, centre)]
+        theirs, collide = coal_answer([made[0][1], made[1][1]], placements)
+        shapes = world_pair((BOX, CYLINDER), [made[0][0], made[1][0]], placements)
+        for enough in (np.inf, theirs * rng.uniform(0.0, 1.2)):
+            d, *direction = separations(np.zeros(0), shapes, enough)[0]
+            n = np.array(direction)
+            assert d <= max(theirs, 0.0) + 1e-9, (d, theirs)
+            assert not collide or d <= 1e-9, (d, theirs)
+            if d > 0:
+                gap = -support(CYLINDER, placements[1], made[1][0], -n) - support(
+                    BOX, placements[0], made[0][0], n
+                )
+                assert gap >= d - 1e-12, (d, gap)
+            if not collide and (enough == np.inf or d < enough):
+                assert d >= theirs - max(1e-6, 2e-3 * theirs), (enough, d, theirs)
+        separated += not collide
+        touching += collide
+    assert separated > PLACEMENTS and touching > PLACEMENTS / 20  # both sides of contact were tried
