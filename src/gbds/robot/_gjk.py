@@ -379,6 +379,7 @@ def gjk_lower_bound(
     work: FloatArray,
     enough: float,
     seed: tuple[float, float, float, float],
+    start: Vec,
 ) -> tuple[float, float, float, float]:
     """A lower bound on the distance between two placed shapes (not half-spaces), never above it, and the
     direction it is a gap along.
@@ -396,6 +397,8 @@ def gjk_lower_bound(
         seed: a lower bound found before, (d, n0, n1, n2) as returned here (-inf: none): the search
             starts from it, and stops where an upper bound comes within the tolerance of it (the
             separating axes' bound is often the distance, the projections' points soon near it).
+        start: a point of the second shape's core where the alternating projections start (world) [m]
+            (its centre, or a point near the first: fewer projections).
 
     Returns:
         (d, n0, n1, n2): the bound d [m] (<= 0 when the shapes touch or overlap) and a unit direction n
@@ -405,7 +408,7 @@ def gjk_lower_bound(
     radii = (sa[0] if ka <= _CAPSULE else 0.0) + (sb[0] if kb <= _CAPSULE else 0.0)
     lower, n0, n1, n2 = seed[0] + radii, seed[1], seed[2], seed[3]  # the cores' gap
     a0, a1, a2 = A[0, 3], A[1, 3], A[2, 3]
-    b0, b1, b2 = B[0, 3], B[1, 3], B[2, 3]
+    b0, b1, b2 = start
     for _ in range(_PROJECTIONS):
         a0, a1, a2 = _project(ka, A, sa, b0, b1, b2)
         b0, b1, b2 = _project(kb, B, sb, a0, a1, a2)

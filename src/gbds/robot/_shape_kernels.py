@@ -49,6 +49,9 @@ __all__ = [
 #: extents); cylinder (r, half length, 0) along its local z; half-space: the solid below its placement's
 #: plane z = 0 (the floor: the placement's z axis is its normal).
 SPHERE, CAPSULE, BOX, CYLINDER, HALFSPACE = 0, 1, 2, 3, 4
+#: A bound from a cylinder's capsule (:func:`_held`): the bound, its direction, whether it is within GJK's
+#: tolerance, and the cylinder's point where GJK starts otherwise.
+CapsuleBound = tuple[float, float, float, float, bool, Vec]
 #: The length of the pair kernels' scratch (:attr:`ShapeSet.work`): two placements and GJK's simplex.
 WORK = 60
 #: Joint kinds of :attr:`ShapeSet.joint_kind` (a continuous joint is revolute: gbds holds its angle).
@@ -278,34 +281,32 @@ def _rim(kind: int, P: FloatArray, r: float, p: Vec, x: Vec) -> Vec:
 @inlined
 def _held(
     ka: int, A: FloatArray, sa: FloatArray, B: FloatArray, sb: FloatArray, a: Vec, b: Vec
-) -> tuple[float, float, float, float, bool]:
+) -> CapsuleBound:
     """From a point a of the first shape's core and b of the second's segment (a cylinder, held in the
     capsule of its radius and segment): a lower bound on the shapes' distance, the larger of their gaps
     along the line from a to b and along the line between two points of the shapes, x near a towards b
     (:func:`_rim`) and y the cylinder's point closest to x; its direction; and whether it is within
     GJK's tolerance of the distance, which |y - x| bounds from above. Where a and b are the cores'
     closest points within the segments' lengths (cylinders side by side, an arm beside the trunk) the
-    bounds meet."""
+    bounds meet; and y, where GJK starts when they do not."""
     e0, e1, e2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
     x = _rim(ka, A, sa[0], a, b)
     y = _project(CYLINDER, B, sb, x[0], x[1], x[2])
     f0, f1, f2 = y[0] - x[0], y[1] - x[1], y[2] - x[2]
     upper = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
     if e0 * e0 + e1 * e1 + e2 * e2 == 0.0 or upper == 0.0:  # the shapes meet there: GJK decides
-        return -math.inf, 1.0, 0.0, 0.0, False
+        return -math.inf, 1.0, 0.0, 0.0, False, y
     radius = sa[0] if ka == CAPSULE else 0.0  # the second is a cylinder: its radius is in its extent
     gap, n0, n1, n2 = _gap(ka, A, sa, CYLINDER, B, sb, e0, e1, e2)
     other, m0, m1, m2 = _gap(ka, A, sa, CYLINDER, B, sb, f0, f1, f2)
     if other > gap:
         gap, n0, n1, n2 = other, m0, m1, m2
     lower = gap - radius
-    return lower, n0, n1, n2, lower > 0.0 and upper - lower <= _REL_TOL * upper + _ABS_TOL
+    return lower, n0, n1, n2, lower > 0.0 and upper - lower <= _REL_TOL * upper + _ABS_TOL, y
 
 
 @inlined
-def _capsules(
-    ka: int, A: FloatArray, sa: FloatArray, B: FloatArray, sb: FloatArray
-) -> tuple[float, float, float, float, bool]:
+def _capsules(ka: int, A: FloatArray, sa: FloatArray, B: FloatArray, sb: FloatArray) -> CapsuleBound:
     """:func:`_held` of a capsule or cylinder and a cylinder at their segments' closest points (closed
     form)."""
     s, t = _closest_on_segments(A, sa[1], B, sb[1])
@@ -329,9 +330,7 @@ def _slope(A: FloatArray, sa: FloatArray, p: Vec, u: Vec, t: float) -> float:
 
 
 @inlined
-def _box_segment(
-    A: FloatArray, sa: FloatArray, B: FloatArray, sb: FloatArray
-) -> tuple[float, float, float, float, bool]:
+def _box_segment(A: FloatArray, sa: FloatArray, B: FloatArray, sb: FloatArray) -> CapsuleBound:
     """:func:`_held` of a box and a cylinder at the closest points of the box and the cylinder's segment
     (closed form: the squared distance along the segment is convex and piecewise quadratic; its slope,
     linear between the points where the segment crosses a face's plane, vanishes between the last of
@@ -435,7 +434,8 @@ def _separation_posed(
     bound its capsule gives (:func:`_capsules`, :func:`_box_segment`), returned where it is at least
     ``enough`` or within GJK's tolerance; the others, where ``enough`` is finite, the separating axes'
     bound, returned where it is at least ``enough``; then GJK, seeded with that bound (it stops once an
-    upper bound comes within the tolerance of it)."""
+    upper bound comes within the tolerance of it), from the capsule's point of the cylinder nearest the
+    first shape (else from the second's centre)."""
     A, B = work[0:12].reshape((3, 4)), work[12:24].reshape((3, 4))
     _shape_pose(Ma, ba, poses, A)
     _shape_pose(Mb, bb, poses, B)
@@ -454,9 +454,10 @@ def _separation_posed(
     if ka == CAPSULE and kb == CAPSULE:
         d, n0, n1, n2 = _segments(A, sa[1], B, sb[1])
         return d - sa[0] - sb[0], n0, n1, n2
+    start = (B[0, 3], B[1, 3], B[2, 3])
     if kb == CYLINDER:  # the cylinder's capsule first (exact side by side), in the axes' place
         held = _capsules(ka, A, sa, B, sb) if ka != BOX else _box_segment(A, sa, B, sb)
-        best = (held[0], held[1], held[2], held[3])
+        best, start = (held[0], held[1], held[2], held[3]), held[5]
         if held[4] or held[0] >= enough:
             return best
     elif enough < math.inf:
@@ -465,7 +466,7 @@ def _separation_posed(
             return best
     else:  # the bound to the tolerance: GJK's
         best = (-math.inf, 1.0, 0.0, 0.0)
-    return gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:], enough, best)
+    return gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:], enough, best, start)
 
 
 @inlined
