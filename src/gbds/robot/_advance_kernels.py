@@ -50,7 +50,7 @@ from gbds.robot._advance_bounds import (
     _twists,
     _within,
 )
-from gbds.robot._shape_kernels import ShapeSet, _box_point, body_placements, pair_separation_to
+from gbds.robot._shape_kernels import ShapeSet, _box_point, body_placements, pair_arrays, pair_separation_to
 
 __all__ = [
     "MAX_CHECKS",
@@ -105,14 +105,7 @@ def _pairs_least(
     function of the posture. A call of its own, on the arrays it reads: inlined, or on the whole tuple,
     it would cost every group's clearance numba's reference counts."""
     least, pending = np.inf, 0
-    pairs, kind, size, placement, owner, work = (  # out of the tuple once, outside any branch
-        shapes.pairs,
-        shapes.kind,
-        shapes.size,
-        shapes.placement,
-        shapes.body,
-        shapes.work,
-    )
+    pairs, kind, size, placement, owner, work = pair_arrays(shapes)
     for i in range(i0, i1):
         u0, u1, u2 = _member(poses, body, origin, i, 0)
         v0, v1, v2 = _member(poses, body, origin, i, 1)
@@ -172,14 +165,7 @@ def _box_pairs_least(
         normal[i, 0], normal[i, 1], normal[i, 2] = n0, n1, n2
         if first[i] == 1:
             least = min(least, bound[i])
-    pairs, kind, sizes, placement, owner, work = (  # out of the tuple once, outside any branch
-        shapes.pairs,
-        shapes.kind,
-        shapes.size,
-        shapes.placement,
-        shapes.body,
-        shapes.work,
-    )
+    pairs, kind, sizes, placement, owner, work = pair_arrays(shapes)
     for i in range(i0, i1):
         if least <= 0.0:
             break

@@ -39,6 +39,7 @@ __all__ = [
     "ShapeSet",
     "body_placements",
     "distances",
+    "pair_arrays",
     "pair_distance",
     "pair_separation_of",
     "pair_separation_to",
@@ -443,6 +444,23 @@ def pair_separation_to(
         (d, n0, n1, n2) as :func:`pair_separation_of` gives them, d below its bound only where d >= enough.
     """
     return _pair_separation(pairs, kind, size, placement, body, p, poses, enough, work)
+
+
+@inlined
+def pair_arrays(
+    shapes: ShapeSet,
+) -> tuple[IntArray, IntArray, FloatArray, FloatArray, IntArray, FloatArray]:
+    """The arrays :func:`pair_separation_to` reads (``pairs``, ``kind``, ``size``, ``placement``, ``body``)
+    and its scratch (``work``), for a caller to take out of the shape set once, outside any branch (numba
+    counts references of the arrays read in one).
+
+    Args:
+        shapes: the shape set.
+
+    Returns:
+        (pairs, kind, size, placement, body, work), the shape set's arrays of those names.
+    """
+    return shapes.pairs, shapes.kind, shapes.size, shapes.placement, shapes.body, shapes.work
 
 
 @inlined
