@@ -7,11 +7,11 @@ check. :func:`body_placements` places the bodies at a configuration, :func:`pair
 distance of one pair from below: closed forms for sphere/sphere, sphere/capsule, capsule/capsule,
 sphere/box, sphere/cylinder and any shape against a half-space (its support function), and GJK on the
 shapes' support functions (:mod:`gbds.robot._gjk`) for the rest. A cylinder lies in the capsule of its
-radius and segment: against a cylinder, the points where the capsule's segment is closest (closed form,
-or a few projections against a box) give a lower bound and, from two points of the shapes there, an
-upper one, which meet where the shapes stand side by side; GJK only where they do not. A sphere and a
-capsule are a point and a segment grown by their radius: GJK works on those cores and the radii are
-subtracted.
+radius and segment: against a cylinder, the points where the capsule's segment is closest (closed forms,
+also against a box) give a lower bound and, from two points of the shapes there, an upper one, which meet
+where the shapes stand side by side (:mod:`gbds.robot._cylinder_bounds`); GJK only where they do not. A
+sphere and a capsule are a point and a segment grown by their radius: GJK works on those cores and the
+radii are subtracted.
 """
 
 from __future__ import annotations
@@ -24,7 +24,8 @@ from numpy.typing import NDArray
 
 from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray, IntArray
-from gbds.robot._gjk import _ABS_TOL, _REL_TOL, Vec, _gap, _project, axes_lower_bound, gjk_lower_bound
+from gbds.robot._cylinder_bounds import _box_segment, _capsules, _closest_on_segments
+from gbds.robot._gjk import Vec, axes_lower_bound, gjk_lower_bound
 
 __all__ = [
     "BOX",
@@ -34,9 +35,11 @@ __all__ = [
     "JOINT_PRISMATIC",
     "JOINT_REVOLUTE",
     "SPHERE",
+    "WORK",
     "ShapeSet",
     "body_placements",
     "distances",
+    "pair_arrays",
     "pair_distance",
     "pair_separation_of",
     "pair_separation_to",
@@ -48,6 +51,8 @@ __all__ = [
 #: extents); cylinder (r, half length, 0) along its local z; half-space: the solid below its placement's
 #: plane z = 0 (the floor: the placement's z axis is its normal).
 SPHERE, CAPSULE, BOX, CYLINDER, HALFSPACE = 0, 1, 2, 3, 4
+#: The length of the pair kernels' scratch (:attr:`ShapeSet.work`): two placements and GJK's simplex.
+WORK = 60
 #: Joint kinds of :attr:`ShapeSet.joint_kind` (a continuous joint is revolute: gbds holds its angle).
 JOINT_REVOLUTE, JOINT_PRISMATIC = 0, 1
 
@@ -70,6 +75,8 @@ class ShapeSet(NamedTuple):
             half-space).
         pairs: the shape pairs to check (Pp, 2) int64.
         pair_links: the body of each side of each pair (Pp, 2) int64 (-1: the world).
+        work: the pair kernels' scratch (:data:`WORK`,), overwritten by each call that takes it (a
+            kernel's allocation costs about as much as a pair's bound; the calls never overlap).
     """
 
     parent: NDArray[np.int64]
@@ -84,6 +91,7 @@ class ShapeSet(NamedTuple):
     bound: FloatArray
     pairs: NDArray[np.int64]
     pair_links: NDArray[np.int64]
+    work: FloatArray
 
 
 @helper
@@ -95,7 +103,6 @@ def body_placements(q: FloatArray, shapes: ShapeSet, out: FloatArray) -> None:
         shapes: the shape set.
         out: written with each body's world placement (B, 3, 4) [m].
     """
-    local = np.empty((3, 4))
     for b in range(shapes.parent.shape[0]):
         M = shapes.joint_placement[b]
         x, y, z = shapes.joint_axis[b, 0], shapes.joint_axis[b, 1], shapes.joint_axis[b, 2]
@@ -110,17 +117,38 @@ def body_placements(q: FloatArray, shapes: ShapeSet, out: FloatArray) -> None:
         else:
             r00, r01, r02, r10, r11, r12, r20, r21, r22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
             t0, t1, t2 = x * a, y * a, z * a
-        for i in range(3):
-            m0, m1, m2 = M[i, 0], M[i, 1], M[i, 2]
-            local[i, 0] = m0 * r00 + m1 * r10 + m2 * r20
-            local[i, 1] = m0 * r01 + m1 * r11 + m2 * r21
-            local[i, 2] = m0 * r02 + m1 * r12 + m2 * r22
-            local[i, 3] = m0 * t0 + m1 * t1 + m2 * t2 + M[i, 3]
+        R = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
+        # the joint's placement in the parent's frame, M (R, t), held in scalars: no scratch array
+        L = (
+            _joint_row(M, 0, R, t0, t1, t2),
+            _joint_row(M, 1, R, t0, t1, t2),
+            _joint_row(M, 2, R, t0, t1, t2),
+        )
         p = shapes.parent[b]
         if p < 0:
-            out[b] = local
+            for i in range(3):
+                for j in range(4):
+                    out[b, i, j] = L[i][j]
         else:
-            _compose(out[p], local, out[b])
+            for i in range(3):
+                a0, a1, a2 = out[p, i, 0], out[p, i, 1], out[p, i, 2]
+                for j in range(4):
+                    acc = a0 * L[0][j] + a1 * L[1][j] + a2 * L[2][j]
+                    out[b, i, j] = acc + out[p, i, 3] if j == 3 else acc
+
+
+@inlined
+def _joint_row(
+    M: FloatArray, i: int, R: tuple[Vec, Vec, Vec], t0: float, t1: float, t2: float
+) -> tuple[float, float, float, float]:
+    """Row i of M (R, t), M a joint's placement (3, 4), (R, t) its motion."""
+    m0, m1, m2 = M[i, 0], M[i, 1], M[i, 2]
+    return (
+        m0 * R[0][0] + m1 * R[1][0] + m2 * R[2][0],
+        m0 * R[0][1] + m1 * R[1][1] + m2 * R[2][1],
+        m0 * R[0][2] + m1 * R[1][2] + m2 * R[2][2],
+        m0 * t0 + m1 * t1 + m2 * t2 + M[i, 3],
+    )
 
 
 @inlined
@@ -203,25 +231,6 @@ def _segment_point(
 
 
 @inlined
-def _closest_on_segments(A: FloatArray, ha: float, B: FloatArray, hb: float) -> tuple[float, float]:
-    """The closest points of two segments (half lengths ha, hb along A's and B's z axes through their
-    origins; Ericson's, in the centred parametrisation): their parameters s on A's, t on B's [m]."""
-    u0, u1, u2 = A[0, 2], A[1, 2], A[2, 2]
-    v0, v1, v2 = B[0, 2], B[1, 2], B[2, 2]
-    w0, w1, w2 = A[0, 3] - B[0, 3], A[1, 3] - B[1, 3], A[2, 3] - B[2, 3]
-    b = u0 * v0 + u1 * v1 + u2 * v2
-    d = u0 * w0 + u1 * w1 + u2 * w2
-    e = v0 * w0 + v1 * w1 + v2 * w2
-    denom = 1.0 - b * b
-    s = min(ha, max(-ha, (b * e - d) / denom)) if denom > 1e-12 else 0.0
-    t = b * s + e
-    if t < -hb or t > hb:  # t clamped: s is then the best for that t
-        t = min(hb, max(-hb, t))
-        s = min(ha, max(-ha, b * t - d))
-    return s, t
-
-
-@inlined
 def _segments(A: FloatArray, ha: float, B: FloatArray, hb: float) -> tuple[float, float, float, float]:
     """The distance [m] between two segments (as :func:`_closest_on_segments` takes them) and the
     direction from A's closest point to B's."""
@@ -234,82 +243,6 @@ def _segments(A: FloatArray, ha: float, B: FloatArray, hb: float) -> tuple[float
     )
     n0, n1, n2 = _unit(x0, x1, x2)
     return math.sqrt(x0 * x0 + x1 * x1 + x2 * x2), n0, n1, n2
-
-
-@inlined
-def _rim(kind: int, P: FloatArray, r: float, p: Vec, x: Vec) -> Vec:
-    """A point of a shape near the point p of its core, towards x: a cylinder's across its axis (on the
-    mantle at p's height, p on its segment), a capsule's straight towards x, a box's p itself."""
-    e0, e1, e2 = x[0] - p[0], x[1] - p[1], x[2] - p[2]
-    if kind == CYLINDER:
-        z = e0 * P[0, 2] + e1 * P[1, 2] + e2 * P[2, 2]
-        e0, e1, e2 = e0 - z * P[0, 2], e1 - z * P[1, 2], e2 - z * P[2, 2]
-    norm = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-    scale = r / norm if norm > 0.0 and kind != BOX else 0.0
-    return p[0] + scale * e0, p[1] + scale * e1, p[2] + scale * e2
-
-
-@inlined
-def _held(
-    ka: int, A: FloatArray, sa: FloatArray, B: FloatArray, sb: FloatArray, a: Vec, b: Vec
-) -> tuple[float, float, float, float, bool]:
-    """From a point a of the first shape's core and b of the second's segment (a cylinder, held in the
-    capsule of its radius and segment): a lower bound on the shapes' distance, the larger of their gaps
-    along the line from a to b and along the line between two points of the shapes, x near a towards b
-    (:func:`_rim`) and y the cylinder's point closest to x; its direction; and whether it is within
-    GJK's tolerance of the distance, which |y - x| bounds from above. Where a and b are the cores'
-    closest points within the segments' lengths (cylinders side by side, an arm beside the trunk) the
-    bounds meet."""
-    e0, e1, e2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
-    x = _rim(ka, A, sa[0], a, b)
-    y = _project(CYLINDER, B, sb, x[0], x[1], x[2])
-    f0, f1, f2 = y[0] - x[0], y[1] - x[1], y[2] - x[2]
-    upper = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
-    if e0 * e0 + e1 * e1 + e2 * e2 == 0.0 or upper == 0.0:  # the shapes meet there: GJK decides
-        return -math.inf, 1.0, 0.0, 0.0, False
-    radius = sa[0] if ka == CAPSULE else 0.0  # the second is a cylinder: its radius is in its extent
-    gap, n0, n1, n2 = _gap(ka, A, sa, CYLINDER, B, sb, e0, e1, e2)
-    other, m0, m1, m2 = _gap(ka, A, sa, CYLINDER, B, sb, f0, f1, f2)
-    if other > gap:
-        gap, n0, n1, n2 = other, m0, m1, m2
-    lower = gap - radius
-    return lower, n0, n1, n2, lower > 0.0 and upper - lower <= _REL_TOL * upper + _ABS_TOL
-
-
-@inlined
-def _capsules(
-    ka: int, A: FloatArray, sa: FloatArray, B: FloatArray, sb: FloatArray
-) -> tuple[float, float, float, float, bool]:
-    """:func:`_held` of a capsule or cylinder and a cylinder at their segments' closest points (closed
-    form)."""
-    s, t = _closest_on_segments(A, sa[1], B, sb[1])
-    a = (A[0, 3] + s * A[0, 2], A[1, 3] + s * A[1, 2], A[2, 3] + s * A[2, 2])
-    b = (B[0, 3] + t * B[0, 2], B[1, 3] + t * B[1, 2], B[2, 3] + t * B[2, 2])
-    return _held(ka, A, sa, B, sb, a, b)
-
-
-#: The most alternating projections of a box and a cylinder's segment (:func:`_box_segment`).
-_BOX_PROJECTIONS = 4
-
-
-@inlined
-def _box_segment(
-    A: FloatArray, sa: FloatArray, B: FloatArray, sb: FloatArray, enough: float
-) -> tuple[float, float, float, float, bool]:
-    """:func:`_held` of a box and a cylinder at the points of the box and the cylinder's segment that
-    alternating projections reach from the box's centre, the first that meets the tolerance or
-    ``enough``, else the best (a box face beside a cylinder's side: one or two projections)."""
-    best = (-math.inf, 1.0, 0.0, 0.0, False)
-    b0, b1, b2 = A[0, 3], A[1, 3], A[2, 3]
-    for _ in range(_BOX_PROJECTIONS):
-        b0, b1, b2 = _project(CAPSULE, B, sb, b0, b1, b2)
-        a0, a1, a2 = _project(BOX, A, sa, b0, b1, b2)
-        held = _held(BOX, A, sa, B, sb, (a0, a1, a2), (b0, b1, b2))
-        if held[0] > best[0]:
-            best = held
-        if best[4] or best[0] >= enough:
-            break
-    return best
 
 
 @inlined
@@ -374,10 +307,12 @@ def _separation_posed(
     """A lower bound on the distance [m] of two shapes, ka <= kb (<= 0: they touch or overlap), from their
     placements Ma, Mb on bodies ba, bb, and a unit direction from the first to the second along which
     it is a gap (a kernel of its own: the sphere pairs' path in :func:`_pair_separation` forms no
-    placement), ``work`` (60,) its scratch. Where GJK is needed and ``enough`` is finite, the separating
-    axes first: their bound when it is at least ``enough``, else the larger of theirs and GJK's; a pair
-    with a cylinder second takes, in the axes' place, the bound its capsule gives (:func:`_capsules`,
-    :func:`_box_segment`), returned where it is at least ``enough`` or within GJK's tolerance."""
+    placement), ``work`` (:data:`WORK`,) its scratch. A pair with a cylinder second takes first the
+    bound its capsule gives (:func:`_capsules`, :func:`_box_segment`), returned where it is at least
+    ``enough`` or within GJK's tolerance; the others, where ``enough`` is finite, the separating axes'
+    bound, returned where it is at least ``enough``; then GJK, seeded with that bound (it stops once an
+    upper bound comes within the tolerance of it), from the capsule's point of the cylinder nearest the
+    first shape (else from the second's centre)."""
     A, B = work[0:12].reshape((3, 4)), work[12:24].reshape((3, 4))
     _shape_pose(Ma, ba, poses, A)
     _shape_pose(Mb, bb, poses, B)
@@ -396,19 +331,19 @@ def _separation_posed(
     if ka == CAPSULE and kb == CAPSULE:
         d, n0, n1, n2 = _segments(A, sa[1], B, sb[1])
         return d - sa[0] - sb[0], n0, n1, n2
+    start = (B[0, 3], B[1, 3], B[2, 3])
     if kb == CYLINDER:  # the cylinder's capsule first (exact side by side), in the axes' place
-        held = _capsules(ka, A, sa, B, sb) if ka != BOX else _box_segment(A, sa, B, sb, enough)
+        held = _capsules(ka, A, sa, B, sb) if ka != BOX else _box_segment(A, sa, B, sb)
+        best, start = (held[0], held[1], held[2], held[3]), held[5]
         if held[4] or held[0] >= enough:
-            return held[0], held[1], held[2], held[3]
-        exact = gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:], enough)
-        return exact if exact[0] >= held[0] else (held[0], held[1], held[2], held[3])
-    if enough == math.inf:  # the bound to the tolerance: GJK's
-        return gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:], enough)
-    axes = axes_lower_bound(ka, A, sa, kb, B, sb, enough)
-    if axes[0] >= enough:
-        return axes
-    exact = gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:], enough)
-    return exact if exact[0] >= axes[0] else axes
+            return best
+    elif enough < math.inf:
+        best = axes_lower_bound(ka, A, sa, kb, B, sb, enough)
+        if best[0] >= enough:
+            return best
+    else:  # the bound to the tolerance: GJK's
+        best = (-math.inf, 1.0, 0.0, 0.0)
+    return gjk_lower_bound(ka, A, sa, kb, B, sb, work[24:], enough, best, start)
 
 
 @inlined
@@ -481,7 +416,7 @@ def pair_separation_of(
         the pair's first shape towards its second) such that the least of n . y over the second's points
         less the most of n . x over the first's is at least d (any unit n when d <= 0).
     """
-    return _pair_separation(pairs, kind, size, placement, body, p, poses, math.inf, np.empty(60))
+    return _pair_separation(pairs, kind, size, placement, body, p, poses, math.inf, np.empty(WORK))
 
 
 @helper
@@ -503,12 +438,29 @@ def pair_separation_to(
     Args:
         pairs, kind, size, placement, body, p, poses: as :func:`pair_separation_of`'s.
         enough: the bound that suffices [m].
-        work: scratch (60,), overwritten (one allocation for a caller's many pairs).
+        work: scratch (:data:`WORK`,), overwritten (:attr:`ShapeSet.work`: no allocation a call).
 
     Returns:
         (d, n0, n1, n2) as :func:`pair_separation_of` gives them, d below its bound only where d >= enough.
     """
     return _pair_separation(pairs, kind, size, placement, body, p, poses, enough, work)
+
+
+@inlined
+def pair_arrays(
+    shapes: ShapeSet,
+) -> tuple[IntArray, IntArray, FloatArray, FloatArray, IntArray, FloatArray]:
+    """The arrays :func:`pair_separation_to` reads (``pairs``, ``kind``, ``size``, ``placement``, ``body``)
+    and its scratch (``work``), for a caller to take out of the shape set once, outside any branch (numba
+    counts references of the arrays read in one).
+
+    Args:
+        shapes: the shape set.
+
+    Returns:
+        (pairs, kind, size, placement, body, work), the shape set's arrays of those names.
+    """
+    return shapes.pairs, shapes.kind, shapes.size, shapes.placement, shapes.body, shapes.work
 
 
 @inlined
@@ -558,10 +510,18 @@ def separations(q: FloatArray, shapes: ShapeSet, enough: float) -> FloatArray:
         (Pp, 4): each pair's bound [m] and unit direction (world, from its first shape to its second).
     """
     poses = world_placements(q, shapes)
-    out, work = np.empty((shapes.pairs.shape[0], 4)), np.empty(60)
+    out = np.empty((shapes.pairs.shape[0], 4))
     for p in range(shapes.pairs.shape[0]):
         d, n0, n1, n2 = pair_separation_to(
-            shapes.pairs, shapes.kind, shapes.size, shapes.placement, shapes.body, p, poses, enough, work
+            shapes.pairs,
+            shapes.kind,
+            shapes.size,
+            shapes.placement,
+            shapes.body,
+            p,
+            poses,
+            enough,
+            shapes.work,
         )
         out[p, 0], out[p, 1], out[p, 2], out[p, 3] = d, n0, n1, n2
     return out
