@@ -6,7 +6,7 @@ import argparse
 import contextlib
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from gbds.cli.options import option_terms, print_json, robot_from_args, robot_spec, scene_options
 from gbds.cli.parameters import typed_options
@@ -14,6 +14,10 @@ from gbds.cli.resuming import resume_run
 from gbds.cli.summary import announce_compile, announce_size, drive, duration, live_view, print_summary
 from gbds.exceptions import AmbiguousEndEffector, GbdsWarning, InvalidInput
 from gbds.exploration.registry import DEFAULT_EXPLORER
+
+if TYPE_CHECKING:  # imported where used: a command's first line comes before the heavy imports
+    from gbds.runs.ahead import BlockAhead
+    from gbds.runs.config import RunConfig
 
 __all__ = [
     "cmd_evaluate",
@@ -196,7 +200,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
         return _explore_new(args, config, ahead)
 
 
-def _explore_new(args: argparse.Namespace, config: Any, ahead: Any) -> int:
+def _explore_new(args: argparse.Namespace, config: RunConfig, ahead: BlockAhead | None) -> int:
     """A new run of ``gbds explore``: announced, built, run and summed up (``ahead``: the block's
     compilation in a second process, :mod:`gbds.runs.ahead`, or None)."""
     from gbds.robot.spec import load_robot_spec

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 from gbds.cli.options import print_json
 
 if TYPE_CHECKING:
+    from gbds.runs.ahead import BlockAhead
     from gbds.runs.config import RunConfig
 
 __all__ = [
@@ -151,10 +152,9 @@ def announce_compile(config: RunConfig, quiet: bool, ahead: bool = False) -> str
     Returns:
         The progress bar's note while it compiles, or None when the kernels are in numba's cache.
     """
-    from gbds.robot.task_spaces import task_space
-    from gbds.runs.warmup import AHEAD_SECONDS, COLD_SECONDS, compiled_before
+    from gbds.runs.warmup import AHEAD_SECONDS, COLD_SECONDS, compiled_for
 
-    if compiled_before(config.explorer["method"], task_space(str(config.robot.get("task_axes", "xyz"))).k):
+    if compiled_for(config):
         return None
     seconds, where = (AHEAD_SECONDS, ", the block in a second process") if ahead else (COLD_SECONDS, "")
     if not quiet:
@@ -191,7 +191,7 @@ def drive(
     run: Callable[[Any, Progress], Any],
     total: int | None = None,
     note: str | None = None,
-    ahead: Any = None,
+    ahead: BlockAhead | None = None,
 ) -> Any:
     """Call ``run(view, progress)`` with the bar of ``--quiet``'s absence; close both whatever happens.
 

@@ -11,7 +11,7 @@ import math
 
 from gbds._numba import inlined
 from gbds._typing import FloatArray
-from gbds.robot._gjk import _ABS_TOL, _BOX, _CAPSULE, _CYLINDER, _REL_TOL, Vec, _gap, _project
+from gbds.robot._gjk import _BOX, _CAPSULE, _CYLINDER, Vec, _gap, _project, _settled
 
 #: A bound from a cylinder's capsule (:func:`_held`): the bound, its direction, whether it is within GJK's
 #: tolerance, and the cylinder's point where GJK starts otherwise.
@@ -74,7 +74,7 @@ def _held(
     if other > gap:
         gap, n0, n1, n2 = other, m0, m1, m2
     lower = gap - radius
-    return lower, n0, n1, n2, lower > 0.0 and upper - lower <= _REL_TOL * upper + _ABS_TOL, y
+    return lower, n0, n1, n2, lower > 0.0 and _settled(upper, lower, 0.0, math.inf), y
 
 
 @inlined

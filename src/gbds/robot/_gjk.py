@@ -368,6 +368,14 @@ def axes_lower_bound(
     return scaled / norm - radii, n0, n1, n2
 
 
+@inlined
+def _settled(upper: float, lower: float, radii: float, enough: float) -> bool:
+    """Whether a search for the cores' distance may stop: its upper and lower bounds on it [m] within the
+    tolerance, relative to the shapes' distance (the cores' less ``radii``), or the shapes' lower bound at
+    least ``enough``."""
+    return upper - lower <= _REL_TOL * max(upper - radii, 0.0) + _ABS_TOL or lower - radii >= enough
+
+
 @helper
 def gjk_lower_bound(
     ka: int,
@@ -419,7 +427,7 @@ def gjk_lower_bound(
         gap, m0, m1, m2 = _gap(ka, A, sa, kb, B, sb, e0, e1, e2)
         if gap > lower:
             lower, n0, n1, n2 = gap, m0, m1, m2
-        if upper - lower <= _REL_TOL * max(upper - radii, 0.0) + _ABS_TOL or lower - radii >= enough:
+        if _settled(upper, lower, radii, enough):
             return lower - radii, n0, n1, n2
     W = work[0:12].reshape((4, 3))
     scratch = work[12:27].reshape((5, 3))
@@ -434,8 +442,8 @@ def gjk_lower_bound(
         gap = (w0 * v[0] + w1 * v[1] + w2 * v[2]) / norm  # A's least along v less B's most
         if gap > lower:
             lower, n0, n1, n2 = gap, -v[0] / norm, -v[1] / norm, -v[2] / norm  # from A towards B
-        if norm - lower <= _REL_TOL * max(norm - radii, 0.0) + _ABS_TOL or lower - radii >= enough:
-            break  # the tolerance is relative to the shapes' gap
+        if _settled(norm, lower, radii, enough):
+            break
         repeated = False
         for m in range(n):  # no progress left: the bound stands
             repeated |= W[m, 0] == w0 and W[m, 1] == w1 and W[m, 2] == w2

@@ -475,10 +475,10 @@ def pair_distance(shapes: ShapeSet, p: int, poses: FloatArray) -> float:
     Returns:
         The bound [m]: <= 0 when the shapes touch or overlap (then it is minus a bound on the depth, or 0).
     """
-    # the arrays, not the shape set, go further: a kernel that takes the whole tuple costs ~80 ns a call
-    return pair_separation_of(
-        shapes.pairs, shapes.kind, shapes.size, shapes.placement, shapes.body, p, poses
-    )[0]
+    # the arrays, not the shape set, go further: a kernel that takes the whole tuple costs ~80 ns a call;
+    # the set's scratch, not an allocation a call
+    pairs, kind, size, placement, body, work = pair_arrays(shapes)
+    return pair_separation_to(pairs, kind, size, placement, body, p, poses, math.inf, work)[0]
 
 
 @entry

@@ -41,11 +41,10 @@ from gbds.learning.local_linear_map import LocalLinearMap
 from gbds.robot.exact_chain import unprobed_chain
 from gbds.robot.model import Robot
 from gbds.robot.spec import load_robot_spec
-from gbds.robot.task_spaces import task_space
 from gbds.runs._compiled import block_for, expect_ahead, loop_arrays, oracle_of
 from gbds.runs.config import RunConfig, build_explorer, build_noise
 from gbds.runs.sections import LEARNER
-from gbds.runs.warmup import compiled_before
+from gbds.runs.warmup import compiled_for
 
 __all__ = [
     "AHEAD",
@@ -88,23 +87,18 @@ def core_free() -> bool:
     return runnable <= cores - 1
 
 
-def _fits(config: RunConfig) -> bool:
-    """Whether a run of ``config`` runs the compiled block that the child compiles: an explorer with
-    kernels, the local linear map, no collision checks (the child compiles no checker's block)."""
+def _block_kernels(config: RunConfig) -> ExplorerKernels | None:
+    """The explorer's kernels of a run of ``config`` whose block the child compiles (an explorer with
+    kernels, the local linear map, no collision checks: the child compiles no checker's block), else None."""
     explorer = EXPLORERS[config.explorer["method"]]
-    return (
+    if (
         isinstance(explorer, type)
         and issubclass(explorer, KernelExplorer)
         and LEARNER.registry[config.learner[LEARNER.key]] is LocalLinearMap
         and config.collisions["mode"] == "none"
-    )
-
-
-def _kernels(config: RunConfig) -> ExplorerKernels:
-    """The kernels of the run's explorer (one that :func:`_fits`)."""
-    explorer = EXPLORERS[config.explorer["method"]]
-    assert isinstance(explorer, type) and issubclass(explorer, KernelExplorer)
-    return explorer.kernels
+    ):
+        return explorer.kernels
+    return None
 
 
 class BlockAhead:
@@ -188,12 +182,9 @@ def start_ahead(config: RunConfig, mode: str = AHEAD, trust_xacro: bool = False)
     """
     if mode not in AHEAD_MODES:
         raise InvalidInput(f"compile ahead: {mode!r} is none of {', '.join(AHEAD_MODES)}")
-    if mode == "off" or not _fits(config):
+    kernels = _block_kernels(config)
+    if mode == "off" or kernels is None or (mode == "auto" and (compiled_for(config) or not core_free())):
         return None
-    if mode == "auto":
-        k = task_space(str(config.robot.get("task_axes", "xyz"))).k
-        if compiled_before(config.explorer["method"], k) or not core_free():
-            return None
     process = subprocess.Popen(
         [sys.executable, "-m", "gbds.runs.ahead"],
         stdin=subprocess.PIPE,
@@ -207,7 +198,7 @@ def start_ahead(config: RunConfig, mode: str = AHEAD, trust_xacro: bool = False)
         process.stdin.close()
     except OSError:  # the child ended already: the run compiles the block itself
         pass
-    ahead = BlockAhead(process, _kernels(config))
+    ahead = BlockAhead(process, kernels)
     expect_ahead(ahead.kernels, ahead.wait)
     return ahead
 
@@ -255,7 +246,9 @@ def compile_block(config: RunConfig, trust_xacro: bool = False) -> None:
     """
     robot = load_robot_spec(config.robot, trust_xacro=trust_xacro)
     arguments = block_arguments(config, robot)
-    bound = block_for(_kernels(config))
+    kernels = _block_kernels(config)
+    assert kernels is not None  # start_ahead starts no child for another run
+    bound = block_for(kernels)
     bound.compile(tuple(bound.typeof_pyval(a) for a in arguments))
 
 

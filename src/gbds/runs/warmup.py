@@ -17,11 +17,12 @@ import numba
 from gbds.exploration.kernel_explorer import KernelExplorer
 from gbds.exploration.registry import DEFAULT_EXPLORER, EXPLORERS
 from gbds.learning.compiled import pad_of
+from gbds.robot.task_spaces import task_space
 from gbds.runs._compiled import _bound_in_file
 from gbds.runs.config import RunConfig
 from gbds.runs.run import explore
 
-__all__ = ["AHEAD_SECONDS", "COLD_SECONDS", "WARMUP_SAMPLES", "compiled_before", "warm_up"]
+__all__ = ["AHEAD_SECONDS", "COLD_SECONDS", "WARMUP_SAMPLES", "compiled_before", "compiled_for", "warm_up"]
 
 #: About how long a first run's compilation takes on 2 quiet cores [s] (docs/performance.md, "Cold
 #: start": a cold ``gbds explore coman`` used 25-30 s of CPU in session 12, single-threaded, so about that
@@ -61,6 +62,18 @@ def compiled_before(method: str = DEFAULT_EXPLORER, n_task: int = 3) -> bool:
         return any(key[0][_LEARNER_ARGUMENT][-1] == pad for key in index)
     except (AttributeError, OSError, IndexError, TypeError):  # a numba with another index
         return False
+
+
+def compiled_for(config: RunConfig) -> bool:
+    """:func:`compiled_before` for a run of ``config``: its explorer and its task space's dimension.
+
+    Args:
+        config: the run's config.
+
+    Returns:
+        Whether a run of it starts without compiling its block.
+    """
+    return compiled_before(config.explorer["method"], task_space(str(config.robot.get("task_axes", "xyz"))).k)
 
 
 def warm_up(methods: Sequence[str] = (DEFAULT_EXPLORER,), robot: str = "coman") -> dict[str, float]:
