@@ -150,21 +150,38 @@ def _box_pairs_least(
     origin: FloatArray,
     frame: FloatArray,
     size: FloatArray,
-    index: IntArray,
-    shapes: ShapeSet,
-) -> float:
+) -> tuple[float, int]:
     """:func:`_pairs_least` for a group against a world box (placed at ``frame``, half extents ``size``;
-    the box's bounding sphere holds little of a table): each pair's first shape's bounding sphere against
-    the box itself, a few operations, along the direction to the box's closest point (exact for a sphere,
-    ``first``); then pair_separation_to, up to the least, for the other shapes where that could lower it."""
-    least = np.inf
+    the box's bounding sphere holds little of a table), its first part: each pair's first shape's bounding
+    sphere against the box itself, a few operations, along the direction to the box's closest point
+    (exact for a sphere, ``first``). Returns the least over the spheres' pairs and how many pairs have
+    another first shape (:func:`_box_others_least` then, where the least is > 0). Without the shape set:
+    a helper that takes it pays a reference count of each of its arrays at every call."""
+    least, others = np.inf, 0
     for i in range(i0, i1):
         u0, u1, u2 = _member(poses, body, origin, i, 0)
         d, n0, n1, n2 = _box_point(frame, size, u0, u1, u2)
         bound[i], own[i] = d - radius[i, 0], 1
         normal[i, 0], normal[i, 1], normal[i, 2] = n0, n1, n2
-        if first[i] == 1:
-            least = min(least, bound[i])
+        least = min(least, bound[i]) if first[i] == 1 else least
+        others += 1 - first[i]
+    return least, others
+
+
+@helper
+def _box_others_least(
+    i0: int,
+    i1: int,
+    least: float,
+    bound: FloatArray,
+    normal: FloatArray,
+    first: IntArray,
+    poses: FloatArray,
+    index: IntArray,
+    shapes: ShapeSet,
+) -> float:
+    """:func:`_box_pairs_least`'s second part: pair_separation_to, up to the least so far, for the pairs
+    whose first shape is not a sphere, where their bounding sphere's bound could lower it; the least."""
     pairs, kind, sizes, placement, owner, work = pair_arrays(shapes)
     for i in range(i0, i1):
         if least <= 0.0:
@@ -226,22 +243,11 @@ def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
         k = todo[t]
         if near[k] == 1 and world[k] == 2:
             i0, i1 = start[k], start[k + 1]
-            pairs = _box_pairs_least(
-                i0,
-                i1,
-                bound,
-                own,
-                normal,
-                first,
-                radius,
-                poses,
-                body,
-                origin,
-                frame[k],
-                size[k],
-                index,
-                shapes,
+            pairs, others = _box_pairs_least(
+                i0, i1, bound, own, normal, first, radius, poses, body, origin, frame[k], size[k]
             )
+            if others > 0 and pairs > 0.0:
+                pairs = _box_others_least(i0, i1, pairs, bound, normal, first, poses, index, shapes)
             memo[k] = max(memo[k], pairs)
         elif near[k] == 1:
             pairs = _pairs_least(
@@ -508,7 +514,8 @@ def collision_cut(g: Advance, q_prev: FloatArray, q: FloatArray) -> bool:
     """The exploration loop's cut (:func:`gbds.runs.loop._cut`) as a kernel: q replaced by q+.
 
     A cut q+ is kept as the run stores it (float32) and checked; where that collides, the robot stays at
-    q_prev.
+    q_prev. A q+ that is q_prev itself (a segment stopped where it started, as a command pressed against
+    a contact is) needs no check: the robot stays there either way.
 
     Args:
         g: the arrays.
@@ -521,9 +528,11 @@ def collision_cut(g: Advance, q_prev: FloatArray, q: FloatArray) -> bool:
     _, cut = advance(g, q_prev, q, g.plus)
     if not cut:
         return False
+    same = True
     for j in range(q.shape[0]):
         g.plus[j] = np.float64(np.float32(g.plus[j]))
-    if collides(g, g.plus):
+        same &= g.plus[j] == q_prev[j]
+    if same or collides(g, g.plus):
         q[:] = q_prev
     else:
         q[:] = g.plus
