@@ -17,6 +17,7 @@ from gbds.robot._shape_kernels import distances
 from gbds.robot.collision import KernelChecker
 from gbds.robot.collision_coal import CoalBackend
 from gbds.robot.collision_geometric import DEFAULT_STOP, GeometricBackend
+from gbds.robot.collision_shapes import named_shape_set
 from gbds.robot.obstacles import load_obstacles
 from gbds.runs.collisions import run_checker
 from gbds.runs.config import build
@@ -62,6 +63,35 @@ def test_it_never_passes_a_posture_the_exact_check_finds_in_collision(pair: tupl
     assert not coal.in_collision_batch(Q[free]).any()
     single = np.array([geometric.in_collision(q) for q in Q[:200]])
     assert np.array_equal(single, ~free[:200])
+
+
+def test_each_two_bodies_and_each_world_part_make_one_group_whose_spheres_hold_its_shapes(
+    pair: tuple[Any, ...],
+) -> None:
+    robot, _, geometric = pair
+    g, shapes = geometric.arrays, geometric.shapes
+    scene = geometric.obstacles if geometric.mode == "all" else None
+    names = named_shape_set(robot, geometric.mode, scene, geometric.matrix)[1]
+    sides = []
+    for k in range(len(g.side_body)):
+        members = shapes.pairs[g.group_pairs[g.group_start[k] : g.group_start[k + 1]]]
+        side = []
+        for e in range(2):
+            held = np.unique(members[:, e])
+            bodies = set(shapes.body[held].tolist())
+            assert bodies == {g.side_body[k, e]}
+            # the world's side: one fixed link, one obstacle or the floor
+            side.append(int(g.side_body[k, e]) if g.side_body[k, e] >= 0 else names[held[0]])
+            assert g.side_body[k, e] >= 0 or {names[s] for s in held} == {side[-1]}
+            if e == 1 and g.side_world[k] > 0:
+                assert len(held) == 1  # a world box or half-space taken as itself
+                continue
+            centre = g.side_centre[k, e]
+            reach = np.linalg.norm(shapes.placement[held][:, :, 3] - centre, axis=1) + shapes.bound[held]
+            assert reach.max() <= g.side_radius[k, e] + 1e-12
+        sides.append(frozenset(side))
+    assert len(set(sides)) == len(sides)  # the pairs of two sides in one group, whichever way listed
+    assert "panda_link0" not in names or any("panda_link0" in s for s in sides)
 
 
 def test_it_never_passes_a_segment_the_exact_sweep_finds_in_collision(pair: tuple[Any, ...]) -> None:

@@ -17,8 +17,9 @@ __all__ = ["Advance", "advance_arrays", "groups", "levers"]
 class Advance(NamedTuple):
     """What the advancement reads, and its scratch arrays (numba takes it as it is).
 
-    A group is the pairs of shapes between two bodies (or a body and one world shape); each side of a
-    group has a bounding sphere fixed on its body, which holds every shape of the side.
+    A group is the pairs of shapes between two bodies (or a body and a part of the world: a fixed link,
+    an obstacle, the floor); each side of a group has a bounding sphere fixed on its body, which holds
+    every shape of the side.
 
     Attributes:
         shapes: the shapes and the pairs to check.
@@ -136,12 +137,14 @@ class Advance(NamedTuple):
 
 
 def groups(
-    shapes: ShapeSet,
+    shapes: ShapeSet, parts: IntArray
 ) -> tuple[IntArray, IntArray, IntArray, FloatArray, FloatArray, IntArray, FloatArray, FloatArray]:
     """The pairs grouped by the two bodies they join, and each group side's bounding sphere.
 
     Args:
         shapes: the shape set.
+        parts: each shape's part (S,) int64: the world's shapes of one part (a fixed link, an obstacle)
+            are one group side; a part's single box or half-space is taken as itself.
 
     Returns:
         (group_pairs (Pp,), group_start (G + 1,), side_body (G, 2), side_centre (G, 2, 3) [m],
@@ -150,8 +153,8 @@ def groups(
     """
     keys: dict[tuple[int, int], list[int]] = {}
     for p, (a, b) in enumerate(shapes.pairs):
-        # a world shape is a side of its own: the scene's shapes lie far apart
-        side = [int(shapes.body[s]) if shapes.body[s] >= 0 else -2 - int(s) for s in (a, b)]
+        # the world's shapes by part: a fixed link's lie together, the scene's obstacles apart
+        side = [int(shapes.body[s]) if shapes.body[s] >= 0 else -2 - int(parts[s]) for s in (a, b)]
         keys.setdefault((side[0], side[1]), []).append(p)
     order = list(keys.values())
     G = len(order)
@@ -163,7 +166,8 @@ def groups(
         for k in range(2):
             held = sorted({int(shapes.pairs[p, k]) for p in members})
             s = held[0]
-            if k == 1 and shapes.body[s] < 0 and shapes.kind[s] in (HALFSPACE, BOX):  # a world side: itself
+            one = k == 1 and len(held) == 1 and shapes.body[s] < 0
+            if one and shapes.kind[s] in (HALFSPACE, BOX):  # a world box or half-space: itself
                 side_body[g, k] = -1
                 side_centre[g, k] = shapes.placement[s][:, 3]
                 side_world[g] = 1 if shapes.kind[s] == HALFSPACE else 2
@@ -242,18 +246,23 @@ def _ancestors(shapes: ShapeSet, b: int) -> list[int]:
     return out
 
 
-def advance_arrays(shapes: ShapeSet, travel: FloatArray, stop: float) -> Advance:
+def advance_arrays(
+    shapes: ShapeSet, travel: FloatArray, stop: float, parts: IntArray | None = None
+) -> Advance:
     """The advancement's arrays for a shape set.
 
     Args:
         shapes: the shape set.
         travel: each configuration index's largest |q| for a prismatic joint, else 0 (n,) [m].
         stop: the stop clearance [m], > 0.
+        parts: each shape's part (S,) int64, as :func:`groups` takes it (None: each world shape a part of
+            its own).
 
     Returns:
         The arrays, scratch included (one user at a time).
     """
-    group_pairs, group_start, side_body, side_centre, side_radius, world, frame, size = groups(shapes)
+    parts = np.arange(len(shapes.body), dtype=np.int64) if parts is None else parts
+    group_pairs, group_start, side_body, side_centre, side_radius, world, frame, size = groups(shapes, parts)
     reach = np.linalg.norm(side_centre, axis=2) + side_radius
     body_joint, body_alpha, body_beta, cut, ancestor = levers(shapes, side_body, travel)
     n, G = len(travel), len(side_body)

@@ -1,10 +1,11 @@
 """Conservative advancement along a joint-space segment: the geometric collision backend's kernels.
 
-The pairs of shapes are taken by groups, one per two bodies (a body and a world shape): a group's clearance is
-the distance of two bounding spheres fixed on its bodies while they are :data:`SPHERE_TRUST` apart or more,
-else the least bound of its pairs (:func:`~gbds.robot._shape_kernels.pair_distance`): a lower bound either
-way, a pure function of the posture, and most groups cost one sphere distance. Along q(s) = q_from + s (q_to -
-q_from), s in [0, 1], a group at clearance d cannot touch before s + d / r, where r bounds how fast it can
+The pairs of shapes are taken by groups, one per two bodies (a body and a part of the world: a fixed link,
+an obstacle, the floor): a group's clearance is the distance of two bounding spheres fixed on its bodies
+while they are :data:`SPHERE_TRUST` apart or more, else the least bound of its pairs
+(:func:`~gbds.robot._shape_kernels.pair_distance`): a lower bound either way, a pure function of the
+posture, and most groups cost one sphere distance. Along q(s) = q_from + s (q_to - q_from), s in [0, 1], a
+group at clearance d cannot touch before s + d / r, where r bounds how fast it can
 close per unit of s: every point of a side's sphere moves at most sum_j |dq_j| L_j, over the joints j between
 its body and the two bodies' common ancestor (the joints above it move both alike), L_j the lever of joint j
 (revolute: the chain's joint-to-joint offsets from j down to the body, plus the sphere's reach from the body's

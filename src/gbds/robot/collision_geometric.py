@@ -85,7 +85,9 @@ class GeometricBackend:
             robot, mode, obstacles, self._matrix, self.cover_error, loaded
         )
         travel = [max(abs(j.lower), abs(j.upper)) if j.type == "prismatic" else 0.0 for j in robot.joints]
-        self._g = advance_arrays(self.shapes, np.array(travel), self.stop)
+        # a part by name: each fixed link's shapes, each obstacle's and the floor's
+        parts = np.unique(np.array(self._names), return_inverse=True)[1].astype(np.int64)
+        self._g = advance_arrays(self.shapes, np.array(travel), self.stop, parts)
 
     @property
     def matrix(self) -> CollisionMatrix:

@@ -291,7 +291,14 @@ def named_shape_set(
         )
         of_link.setdefault(link, []).extend(added)
         names += [link] * len(added)
-    pairs = [(i, j) for a, b in _enabled_pairs(matrix, links) for i in of_link[a] for j in of_link[b]]
+    # each two bodies' pairs in one orientation, the higher body first (a world shape, body -1, second):
+    # the advancement then takes them as one group
+    pairs = [
+        (i, j) if shapes.body[i] >= shapes.body[j] else (j, i)
+        for a, b in _enabled_pairs(matrix, links)
+        for i in of_link[a]
+        for j in of_link[b]
+    ]
     if mode == "all":
         taken = sorted({o.name for o in scene.items} & set(links))
         if taken:
