@@ -4,6 +4,7 @@ shapes as flat arrays, and the kernels' scratch."""
 
 from __future__ import annotations
 
+import itertools
 from typing import NamedTuple
 
 import numpy as np
@@ -82,6 +83,10 @@ class Advance(NamedTuple):
             sum |dq| alpha, sum |dq| beta, and the change bound's alpha and beta parts (B + 1, D + 1, 4).
         memo_poses: the bodies' placements at ``memo_q`` (B + 1, 3, 4).
         point: scratch: the posture of a check (n,).
+        group_held: the shapes of each group's pairs, each once, group after group (H,) int64.
+        held_start: where each group's shapes begin in ``group_held`` (G + 1,) int64.
+        centres: scratch: the shapes' placement origins in the world, each written where its group's pairs
+            are bounded (S, 3) [m].
         start_memo: scratch: the start's memo, kept before a segment's checks (a segment stopped at its
             first ends at its start, whose memo it restores: its float32 re-check then needs no
             evaluation): ``memo_d`` (G), ``near`` (G), the groups near there and their count (G + 1),
@@ -133,6 +138,9 @@ class Advance(NamedTuple):
     prefix: FloatArray
     memo_poses: FloatArray
     point: FloatArray
+    group_held: IntArray
+    held_start: IntArray
+    centres: FloatArray
     start_memo: FloatArray
 
 
@@ -269,6 +277,7 @@ def advance_arrays(
     # the members' and the chains' arrays flat: in numba each access to a field of the nested shape set
     # counts a reference to every one of its arrays
     member = shapes.pairs[group_pairs]
+    held = [np.unique(member[a:b]) for a, b in itertools.pairwise(group_start)]
     return Advance(
         shapes=shapes,
         group_pairs=group_pairs,
@@ -316,5 +325,8 @@ def advance_arrays(
         prefix=np.zeros((len(shapes.parent) + 1, body_joint.shape[1] + 1, 4)),
         memo_poses=np.concatenate([np.zeros((len(shapes.parent), 3, 4)), np.eye(3, 4)[None]]),
         point=np.zeros(n),
+        group_held=np.concatenate([np.zeros(0, dtype=np.int64), *held]),
+        held_start=np.cumsum([0] + [len(h) for h in held]).astype(np.int64),
+        centres=np.zeros((len(shapes.body), 3)),
         start_memo=np.zeros(3 * G + 1 + 5 * len(group_pairs)),
     )

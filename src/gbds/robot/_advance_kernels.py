@@ -86,31 +86,41 @@ def _side_centre(g: Advance, k: int, side: int) -> tuple[float, float, float]:
 def _pairs_least(
     i0: int,
     i1: int,
+    h0: int,
+    h1: int,
     bound: FloatArray,
     own: IntArray,
     normal: FloatArray,
     exact: IntArray,
     radius: FloatArray,
     poses: FloatArray,
-    body: IntArray,
-    origin: FloatArray,
+    member: IntArray,
+    held: IntArray,
+    centres: FloatArray,
     index: IntArray,
     shapes: ShapeSet,
 ) -> float:
-    """The least bound of a near group's pairs (entries i0 to i1 of ``group_pairs``; each pair's into
-    ``bound``; into ``own`` whether it is the shapes' own, and then into ``normal`` the direction it is a
-    gap along): each pair's bounding spheres (a sphere's is itself), then the others' own bounds in
-    ascending order of their spheres' where they could lower the least, each sought only up to the
-    least (:func:`~gbds.robot._shape_kernels.pair_separation_to`: the separating axes first, GJK
-    where they fall short). The bound is the least over the pairs of the largest bound each got, a pure
-    function of the posture. A call of its own, on the arrays it reads: inlined, or on the whole tuple,
-    it would cost every group's clearance numba's reference counts."""
+    """The least bound of a near group's pairs (entries i0 to i1 of ``group_pairs``, its shapes entries h0
+    to h1 of ``group_held``; each pair's into ``bound``; into ``own`` whether it is the shapes' own, and
+    then into ``normal`` the direction it is a gap along): each pair's bounding spheres (a sphere's is
+    itself), then the others' own bounds in ascending order of their spheres' where they could lower the
+    least, each sought only up to the least (:func:`~gbds.robot._shape_kernels.pair_separation_to`: the
+    separating axes first, GJK where they fall short). The bound is the least over the pairs of the
+    largest bound each got, a pure function of the posture. A call of its own, on the arrays it reads:
+    inlined, or on the whole tuple, it would cost every group's clearance numba's reference counts."""
     least, pending = np.inf, 0
     pairs, kind, size, placement, owner, work = pair_arrays(shapes)
+    for h in range(h0, h1):  # each shape placed once, not once for each of its pairs
+        k = held[h]
+        c0, c1, c2 = _placed(poses, owner[k], placement[k, 0, 3], placement[k, 1, 3], placement[k, 2, 3])
+        centres[k, 0], centres[k, 1], centres[k, 2] = c0, c1, c2
     for i in range(i0, i1):
-        u0, u1, u2 = _member(poses, body, origin, i, 0)
-        v0, v1, v2 = _member(poses, body, origin, i, 1)
-        e0, e1, e2 = u0 - v0, u1 - v1, u2 - v2
+        a, b = member[i, 0], member[i, 1]
+        e0, e1, e2 = (
+            centres[a, 0] - centres[b, 0],
+            centres[a, 1] - centres[b, 1],
+            centres[a, 2] - centres[b, 2],
+        )
         d = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - radius[i, 0] - radius[i, 1]
         bound[i] = d
         own[i] = -1 + exact[i]  # -1: a pair whose own bound is still to be sought
@@ -222,6 +232,7 @@ def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
     )
     poses, body, origin, index, shapes = g.poses, g.member_body, g.member_origin, g.group_pairs, g.shapes
     world, frame, size, first = g.side_world, g.side_frame, g.side_size, g.member_first
+    member, held, held_start, centres = g.member, g.group_held, g.held_start, g.centres
     least = np.inf
     for t in range(m):
         k = todo[t]
@@ -246,7 +257,21 @@ def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
             memo[k] = max(memo[k], pairs)
         elif near[k] == 1:
             pairs = _pairs_least(
-                start[k], start[k + 1], bound, own, normal, exact, radius, poses, body, origin, index, shapes
+                start[k],
+                start[k + 1],
+                held_start[k],
+                held_start[k + 1],
+                bound,
+                own,
+                normal,
+                exact,
+                radius,
+                poses,
+                member,
+                held,
+                centres,
+                index,
+                shapes,
             )
             memo[k] = max(memo[k], pairs)
         least = min(least, memo[k])
