@@ -161,17 +161,17 @@ def test_its_checks_are_what_it_records_and_names() -> None:
 
 
 def _config(samples: int, **extra: Any) -> RunConfig:
+    options: dict[str, Any] = {"collisions": "self", **extra}
     return RunConfig(
         robot="panda",
         method="ds",
         samples=samples,
         seed=4,
-        collisions="self",
         collision_backend="geometric",
         checkpoint_every=500,
         eval_every=500,
         eval_targets=[],
-        **extra,
+        **options,
     )
 
 
@@ -198,10 +198,20 @@ def test_a_geometric_run_is_compiled_records_its_backend_resumes_and_never_colli
         assert not coal.last_free(q[k - 1], q[k], step=FINE)[2]
 
 
-def test_the_compiled_and_generic_loops_give_the_same_bits_with_geometric_checks() -> None:
+@pytest.mark.parametrize("scene", [False, True])
+def test_the_compiled_and_generic_loops_give_the_same_bits_with_geometric_checks(
+    scene: bool, tmp_path: Path
+) -> None:
+    """Also on the scene, where most commands press against the table and stop where they started (the
+    compiled cut keeps q_prev without the generic cut's float32 re-check)."""
     robot = load_robot("panda")
-    checker = GeometricBackend(robot)
-    loops = [Loop(build(_config(1500), robot, checker=checker), compiled=c) for c in (False, True)]
+    config, checker = _config(1500), GeometricBackend(robot)
+    if scene:
+        path = tmp_path / "scene.json"
+        path.write_text(json.dumps(SCENE))
+        config = _config(1500, collisions="all", obstacles=str(path))
+        checker = GeometricBackend(robot, "all", load_obstacles(path))
+    loops = [Loop(build(config, robot, checker=checker), compiled=c) for c in (False, True)]
     blocks: list[list[dict[str, Any]]] = [[], []]
     for loop, out in zip(loops, blocks, strict=True):
 
@@ -214,3 +224,8 @@ def test_the_compiled_and_generic_loops_give_the_same_bits_with_geometric_checks
         for key in a:
             assert np.array_equal(a[key], b[key]), key
     assert ((blocks[1][0]["event"] & 8) != 0).any()
+    if scene:
+        q = np.concatenate([b["q"] for b in blocks[1]])
+        event = np.concatenate([b["event"] for b in blocks[1]])
+        stayed = ((event[1:] & 8) != 0) & (q[1:] == q[:-1]).all(axis=1)
+        assert stayed.sum() > 100
