@@ -535,13 +535,14 @@ def collides(g: Advance, q: FloatArray) -> bool:
     return _evaluate_all(g, q) <= 0.0
 
 
-@helper
+@inlined
 def collision_cut(g: Advance, q_prev: FloatArray, q: FloatArray) -> bool:
     """The exploration loop's cut (:func:`gbds.runs.loop._cut`) as a kernel: q replaced by q+.
 
     A cut q+ is kept as the run stores it (float32) and checked; where that collides, the robot stays at
     q_prev. A q+ that is q_prev itself (a segment stopped where it started, as a command pressed against
-    a contact is) needs no check: the robot stays there either way.
+    a contact is) needs no check: the robot stays there either way. Inlined into the loop's block: a
+    helper that takes the arrays' tuple pays a reference count of each of its arrays at every call.
 
     Args:
         g: the arrays.
