@@ -50,6 +50,7 @@ from gbds.robot._advance_bounds import (
     _twists,
     _within,
 )
+from gbds.robot._advance_start import _keep_start, _restore_start
 from gbds.robot._shape_kernels import ShapeSet, _box_point, body_placements, pair_arrays, pair_separation_to
 
 __all__ = [
@@ -309,29 +310,33 @@ def _outcome(d: float, floor: float, stop: float) -> int:
     return _PASS
 
 
+@inlined
+def _by_rate(d: float, f: float, r: float) -> float:
+    """How far along s [unit s] a clearance d [m] closing at most at the rate r cannot fall to half the
+    floor f: (d - f / 2) / r (inf for a group that cannot close)."""
+    return (d - 0.5 * f) / r if r > 0.0 else np.inf
+
+
 @helper
-def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
-    """Groups todo[:m] checked at s, their clearances in ``memo_d`` (the bodies placed there): the first
-    outcome that is not a pass, else a pass. Each group that passes gets its next floor and certificate,
-    up to where its clearance may have fallen to half its floor by either closing bound: d - r t (the
-    rate) or the gap along the line between its bounding spheres, d - c t - M t^2 / 2 (c its closing
-    speed along that line here, M the twist's change), and, when near, each pair's (see the module)."""
+def _certify(g: Advance, todo: IntArray, m: int, s: float, poses: FloatArray) -> None:
+    """Groups todo[:m], which passed their check at s (:func:`_verdict`; their clearances in ``memo_d``,
+    the bodies' twists there in ``twists`` and their placements ``poses``): each its next floor and
+    certificate, up to where its clearance may have fallen to half its floor by either closing bound:
+    d - r t (the rate) or the gap along the line between its bounding spheres, d - c t - M t^2 / 2 (c its
+    closing speed along that line here, M the twist's change), and, when near, each pair's (see the
+    module)."""
     memo, floor, expiry, rate, accel, near = g.memo_d, g.floor, g.expiry, g.rate, g.accel, g.near
     halfway, start, side, stop = g.halfway, g.group_start, g.side_radius, g.stop[0]
-    bound, own, normal, rho, poses = g.pair_bound, g.pair_own, g.pair_normal, g.member_rho, g.poses
+    bound, own, normal, rho = g.pair_bound, g.pair_own, g.pair_normal, g.member_rho
     body, origin = g.member_body, g.member_origin
     twists, side_body, ancestor, centre = g.twists, g.side_body, g.ancestor, g.side_centre
     world, frame, size = g.side_world, g.side_frame, g.side_size
     for t in range(m):
         k = todo[t]
         d = memo[k]
-        outcome = _outcome(d, floor[k], stop)
-        if outcome != _PASS:
-            return outcome
         f = min(stop, d)
         floor[k] = f
-        r = rate[k]
-        certified = (d - 0.5 * f) / r if r > 0.0 else np.inf
+        certified = _by_rate(d, f, rate[k])
         if s + certified < 1.0:  # the rate does not reach the segment's end: the twists may
             a, b = _motions(twists, side_body, ancestor, poses, centre, k)
             x, y = (a[0], a[1], a[2]), (b[0], b[1], b[2])
@@ -360,61 +365,74 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
         expiry[k] = s + certified
         # renewed at a check past its certificate's middle: the groups' checks fall together
         halfway[k] = s + 0.5 * certified if s + certified < 1.0 else np.inf
-    return _PASS
 
 
 @helper
-def _verdict(g: Advance) -> int:
-    """Every group checked at the segment's end, its clearance in ``memo_d``: the first outcome that is
-    not a pass (as :func:`_certify` gives it), else a pass."""
-    memo, floor, stop = g.memo_d, g.floor, g.stop[0]
-    for k in range(memo.shape[0]):
-        outcome = _outcome(memo[k], floor[k], stop)
-        if outcome != _PASS:
-            return outcome
-    return _PASS
+def _certify_start(g: Advance) -> bool:
+    """Every group's certificate from the segment's start (its clearances in ``memo_d``, every one > 0;
+    twists and placements there): whether a group rests (closer than the stop clearance).
 
-
-@helper
-def _keep_start(g: Advance) -> None:
-    """Before the checks overwrite them: every group's start clearance and nearness, and the pair
-    bounds of the groups near at the start (no other group's are read), into ``start_memo``."""
-    G, kept, start, memo = g.memo_d.shape[0], 0, g.group_start, g.start_memo
-    memo[:G] = g.memo_d
-    pairs = 3 * G + 1
+    Where one rests, the segment mostly stops at its first check, at its start, on that group: the
+    resting groups are certified first, and a group whose rate alone carries it past the earliest of
+    their certificates gets only that (its floor the stop clearance, its halfway inf: deferred,
+    :func:`_complete` forms its full certificate from the start once the first check passes); the
+    others are certified in full. The first check falls where it would with every certificate full.
+    """
+    memo, floor, expiry, halfway, rate, todo = g.memo_d, g.floor, g.expiry, g.halfway, g.rate, g.todo
+    G, stop = memo.shape[0], g.stop[0]
+    m = 0
     for k in range(G):
-        memo[G + k] = g.near[k]
-        if g.near[k] == 0:
+        todo[m] = k
+        m += 1 if memo[k] < stop else 0
+    if m == 0:
+        _certify(g, g.every, G, 0.0, g.poses)
+        return False
+    _certify(g, todo, m, 0.0, g.poses)
+    first = 1.0
+    for t in range(m):
+        first = min(first, expiry[todo[t]])
+    m = 0
+    for k in range(G):
+        if memo[k] < stop:
             continue
-        memo[2 * G + kept] = k
-        kept += 1
-        for i in range(start[k], start[k + 1]):
-            memo[pairs], memo[pairs + 1] = g.pair_bound[i], g.pair_own[i]
-            for e in range(3):
-                memo[pairs + 2 + e] = g.pair_normal[i, e]
-            pairs += 5
-    memo[3 * G] = kept
+        cheap = _by_rate(memo[k], stop, rate[k])
+        if cheap >= first:
+            floor[k], expiry[k], halfway[k] = stop, cheap, np.inf
+        else:
+            todo[m] = k
+            m += 1
+    _certify(g, todo, m, 0.0, g.poses)
+    return True
 
 
 @helper
-def _restore_start(g: Advance, q_from: FloatArray) -> None:
-    """The memo set back to the start's evaluation (:func:`_keep_start`; any check at s = 0 evaluates
-    q_from itself): the same numbers a fresh evaluation of q_from gives, a pure function of the
-    posture."""
-    G, start, memo = g.memo_d.shape[0], g.group_start, g.start_memo
-    g.memo_d[:] = memo[:G]
-    for k in range(G):
-        g.near[k] = int(memo[G + k])
-    pairs = 3 * G + 1
-    for t in range(int(memo[3 * G])):
-        k = int(memo[2 * G + t])
-        for i in range(start[k], start[k + 1]):
-            g.pair_bound[i], g.pair_own[i] = memo[pairs], int(memo[pairs + 1])
-            for e in range(3):
-                g.pair_normal[i, e] = memo[pairs + 2 + e]
-            pairs += 5
-    g.memo_q[:] = q_from
-    g.memo_valid[0] = 1
+def _complete(g: Advance, todo: IntArray, m: int) -> None:
+    """After a resting segment's first check passed (the groups it evaluated todo[:m]): the deferred
+    groups' (:func:`_certify_start`; none of them among todo[:m]) full certificates from the start,
+    from its placements (``memo_poses``) and twists (``twists``, not yet the check's): a group
+    certified from its last check, the start, as every other. Their clearances, nearness and pair
+    bounds are still the start's (no check evaluated them)."""
+    expiry, halfway, c = g.expiry, g.halfway, m
+    for k in range(expiry.shape[0]):
+        if halfway[k] == np.inf and expiry[k] < 1.0:
+            todo[c] = k
+            c += 1
+    _certify(g, todo[m:], c - m, 0.0, g.memo_poses)
+
+
+@helper
+def _verdict(g: Advance, todo: IntArray, m: int) -> int:
+    """Groups todo[:m] checked, their clearances in ``memo_d``: a pass, else the robot stops at the
+    check before when any group says so (:func:`_outcome`: a bound <= 0, or a resting group closer than
+    its floor), else here."""
+    memo, floor, stop = g.memo_d, g.floor, g.stop[0]
+    verdict = _PASS
+    for t in range(m):
+        k = todo[t]
+        verdict = max(verdict, _outcome(memo[k], floor[k], stop))
+        if verdict == _BACK:
+            break
+    return verdict
 
 
 @helper
@@ -442,15 +460,11 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         _evaluate_all(g, q_from)
     _twists(g)
     g.floor[:] = 0.0  # a group closer than the stop clearance at the start may move apart
-    if _certify(g, g.every, G, 0.0) != _PASS:
+    if _verdict(g, g.every, G) != _PASS:
         out[:] = q_from
         return 0.0, True
     g.memo_valid[0] = 0  # memo_d is overwritten from here on
-    resting = False  # only a resting group stops a segment at its first check: it ends at its start
-    for k in range(G):
-        resting |= g.floor[k] < g.stop[0]
-    if resting:
-        _keep_start(g)
+    resting = _certify_start(g)  # only a resting group stops a segment at its first check, at its start
     s, q = 0.0, g.point
     for _ in range(MAX_CHECKS):
         nxt = 1.0  # the earliest certificate's end
@@ -464,11 +478,11 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         for k in range(G):  # the groups whose certificates end here or are past their middle
             todo[m] = k
             m += 1 if end or halfway[k] <= nxt else 0
+        first = resting and s == 0.0
+        if first:
+            _keep_start(g, todo, m)
         _evaluate(g, todo, m)
-        # at the end no certificate is needed: the next segment renews them all for its own motion
-        if not end:
-            _twists(g)
-        outcome = _verdict(g) if end else _certify(g, todo, m, nxt)
+        outcome = _verdict(g, todo, m)
         if outcome == _BACK:
             break
         if outcome == _HERE or end:
@@ -476,6 +490,11 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
                 _memorise(g, q_to)
             out[:] = q
             return (1.0, False) if end else (nxt, True)
+        # at the end no certificate is needed: the next segment renews them all for its own motion
+        if first:
+            _complete(g, todo, m)
+        _twists(g)
+        _certify(g, todo, m, nxt, g.poses)
         s = nxt
     if s == 0.0 and resting:  # stopped where it started (a resting group closing at once): its memo
         _restore_start(g, q_from)
