@@ -81,11 +81,12 @@ class Advance(NamedTuple):
             sum |dq| alpha, sum |dq| beta, and the change bound's alpha and beta parts (B + 1, D + 1, 4).
         memo_poses: the bodies' placements at ``memo_q`` (B + 1, 3, 4).
         point: scratch: the posture of a check (n,).
-        start_memo: scratch: the start's memo, kept before a segment's checks (a segment stopped at its
-            first ends at its start, whose memo it restores: its float32 re-check then needs no
-            evaluation): ``memo_d`` (G), ``near`` (G), the groups near there and their count (G + 1),
-            then for each of their pairs ``pair_bound``, ``pair_own`` and ``pair_normal`` (5 Pp); one
-            array, since each array of the tuple costs every kernel call that takes it a reference count.
+        start_memo: scratch: the start's memo of the groups a resting segment's first check evaluates, kept
+            before it (such a segment mostly stops there and ends at its start, whose memo it restores: its
+            float32 re-check then needs no evaluation): their count, then group by group its index,
+            ``memo_d``, ``near`` and, when near, its pairs' ``pair_bound``, ``pair_own`` and ``pair_normal``
+            (at most 1 + 3 G + 5 Pp); one array, since each array of the tuple costs every kernel call that
+            takes it a reference count.
     """
 
     shapes: ShapeSet

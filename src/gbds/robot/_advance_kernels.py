@@ -21,10 +21,15 @@ fall together saves most checks), and renews them; every group is evaluated at b
 the stop clearance, or, for a group that starts closer than that (a posture resting against another body), its
 last clearance: such a group may move apart, or on while its clearance does not decrease from one check to the
 next. The robot stops at the first check where a group's clearance is below its floor (at the check before,
-should a bound there be <= 0 or the group have started closer than the stop clearance: a resting group's
-clearance never falls below its start's, so it cannot creep towards the contact over commands, halving at each
-stop): the whole path to the posture returned is certified free of contact between the shapes, which is
-stricter than any discrete sweep, and that posture keeps a clearance of about half the stop clearance or more.
+should a bound there be <= 0 or the group have started closer than the stop clearance, whatever the other
+groups there say: a resting group's clearance never falls below its start's, so it cannot creep towards the
+contact over commands, halving at each stop): the whole path to the posture returned is certified free of
+contact between the shapes, which is stricter than any discrete sweep, and that posture keeps a clearance of
+about half the stop clearance or more.
+
+A segment that starts resting mostly stops at its first check, at its start, on the resting group: its
+other groups' full certificates wait (:func:`_certify_start`) until that check passes, where the rate alone
+carries them past it.
 
 The clearances at the last posture evaluated whole are memoised (the next segment starts where the last
 ended): a pure function of the posture, so the answers do not depend on the calls before.
@@ -86,6 +91,7 @@ def _side_centre(g: Advance, k: int, side: int) -> tuple[float, float, float]:
 def _pairs_least(
     i0: int,
     i1: int,
+    low: float,
     bound: FloatArray,
     own: IntArray,
     normal: FloatArray,
@@ -103,8 +109,10 @@ def _pairs_least(
     ascending order of their spheres' where they could lower the least, each sought only up to the
     least (:func:`~gbds.robot._shape_kernels.pair_separation_to`: the separating axes first, GJK
     where they fall short). The bound is the least over the pairs of the largest bound each got, a pure
-    function of the posture. A call of its own, on the arrays it reads: inlined, or on the whole tuple,
-    it would cost every group's clearance numba's reference counts."""
+    function of the posture; but once it falls below ``low`` > 0 (a resting group's floor at a check: it
+    stops the robot however low it goes) the search ends there, the least then only an upper bound of
+    that. A call of its own, on the arrays it reads: inlined, or on the whole tuple, it would cost every
+    group's clearance numba's reference counts."""
     least, pending = np.inf, 0
     pairs, kind, size, placement, owner, work = pair_arrays(shapes)
     for i in range(i0, i1):
@@ -118,7 +126,9 @@ def _pairs_least(
         if exact[i] == 1:
             least = min(least, d)
     if pending > 0:
-        while least > 0.0:  # the pairs in ascending order of their spheres' bound, no sorted copy
+        while (
+            least > 0.0 and least >= low
+        ):  # the pairs in ascending order of their spheres' bound, no sorted copy
             nearest, best = -1, least
             for i in range(i0, i1):
                 if own[i] == -1 and bound[i] < best:
@@ -198,14 +208,16 @@ def _spheres(g: Advance, k: int) -> float:
 
 
 @helper
-def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
+def _evaluate(g: Advance, todo: IntArray, m: int, early: bool) -> float:
     """The clearance bounds of groups todo[:m] at the placed posture into ``memo_d``; the least [m].
 
     A group's clearance is its spheres' distance when that is at least :data:`SPHERE_TRUST`, else the
     larger of it and its pairs' least bound (<= 0 at the first touch, :func:`_pairs_least`); whether it
     was near, and then each pair's bound, are kept for its certificate (``near``, ``pair_bound``). The
     spheres first, the near groups after, every array taken out of the tuple once: numba counts
-    references of the arrays an inlined kernel reads in a branch at each pass.
+    references of the arrays an inlined kernel reads in a branch at each pass. At a check (``early``) a
+    resting group's pairs are sought only until its clearance is below its floor (:func:`_pairs_least`):
+    the verdict is the same, and a check that stops the robot memoises nothing.
     """
     memo, near, start = g.memo_d, g.near, g.group_start
     for t in range(m):
@@ -222,6 +234,7 @@ def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
     )
     poses, body, origin, index, shapes = g.poses, g.member_body, g.member_origin, g.group_pairs, g.shapes
     world, frame, size, first = g.side_world, g.side_frame, g.side_size, g.member_first
+    floor, stop = g.floor, g.stop[0]
     least = np.inf
     for t in range(m):
         k = todo[t]
@@ -245,8 +258,21 @@ def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
             )
             memo[k] = max(memo[k], pairs)
         elif near[k] == 1:
+            low = floor[k] if early and floor[k] < stop else 0.0
             pairs = _pairs_least(
-                start[k], start[k + 1], bound, own, normal, exact, radius, poses, body, origin, index, shapes
+                start[k],
+                start[k + 1],
+                low,
+                bound,
+                own,
+                normal,
+                exact,
+                radius,
+                poses,
+                body,
+                origin,
+                index,
+                shapes,
             )
             memo[k] = max(memo[k], pairs)
         least = min(least, memo[k])
@@ -257,7 +283,7 @@ def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
 def _evaluate_all(g: Advance, q: FloatArray) -> float:
     """Every group's clearance at q into the memo; the least of them [m] (inf without groups)."""
     body_placements(q, g.shapes, g.poses)
-    least = _evaluate(g, g.every, g.every.shape[0])
+    least = _evaluate(g, g.every, g.every.shape[0], False)
     _memorise(g, q)
     return least
 
@@ -369,15 +395,11 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float, poses: FloatArray) ->
 
 @helper
 def _certify_start(g: Advance) -> bool:
-    """Every group's certificate from the segment's start (its clearances in ``memo_d``, every one > 0;
-    twists and placements there): whether a group rests (closer than the stop clearance).
-
-    Where one rests, the segment mostly stops at its first check, at its start, on that group: the
-    resting groups are certified first, and a group whose rate alone carries it past the earliest of
-    their certificates gets only that (its floor the stop clearance, its halfway inf: deferred,
-    :func:`_complete` forms its full certificate from the start once the first check passes); the
-    others are certified in full. The first check falls where it would with every certificate full.
-    """
+    """Every group's certificate from the segment's start (its clearances in ``memo_d``, each > 0): whether
+    a group rests (closer than the stop clearance). Then the segment mostly stops at its first check, at its
+    start, on that group: the resting groups are certified first, a group that the rate alone carries past
+    the earliest of theirs gets only that (floor the stop clearance, halfway inf: deferred to
+    :func:`_complete`), the others in full; the first check falls where full certificates put it."""
     memo, floor, expiry, halfway, rate, todo = g.memo_d, g.floor, g.expiry, g.halfway, g.rate, g.todo
     G, stop = memo.shape[0], g.stop[0]
     m = 0
@@ -407,11 +429,9 @@ def _certify_start(g: Advance) -> bool:
 
 @helper
 def _complete(g: Advance, todo: IntArray, m: int) -> None:
-    """After a resting segment's first check passed (the groups it evaluated todo[:m]): the deferred
-    groups' (:func:`_certify_start`; none of them among todo[:m]) full certificates from the start,
-    from its placements (``memo_poses``) and twists (``twists``, not yet the check's): a group
-    certified from its last check, the start, as every other. Their clearances, nearness and pair
-    bounds are still the start's (no check evaluated them)."""
+    """After a resting segment's first check passed (it evaluated todo[:m]): the deferred groups' full
+    certificates (:func:`_certify_start`) from the start, its placements (``memo_poses``) and twists (not
+    yet the check's), its clearances, nearness and pair bounds still theirs (no check evaluated them)."""
     expiry, halfway, c = g.expiry, g.halfway, m
     for k in range(expiry.shape[0]):
         if halfway[k] == np.inf and expiry[k] < 1.0:
@@ -481,7 +501,7 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         first = resting and s == 0.0
         if first:
             _keep_start(g, todo, m)
-        _evaluate(g, todo, m)
+        _evaluate(g, todo, m, True)
         outcome = _verdict(g, todo, m)
         if outcome == _BACK:
             break
