@@ -1,10 +1,11 @@
 """Conservative advancement along a joint-space segment: the geometric collision backend's kernels.
 
-The pairs of shapes are taken by groups, one per two bodies (a body and a world shape): a group's clearance is
-the distance of two bounding spheres fixed on its bodies while they are :data:`SPHERE_TRUST` apart or more,
-else the least bound of its pairs (:func:`~gbds.robot._shape_kernels.pair_distance`): a lower bound either
-way, a pure function of the posture, and most groups cost one sphere distance. Along q(s) = q_from + s (q_to -
-q_from), s in [0, 1], a group at clearance d cannot touch before s + d / r, where r bounds how fast it can
+The pairs of shapes are taken by groups, one per two bodies (a body and a part of the world: a fixed link,
+an obstacle, the floor): a group's clearance is the distance of two bounding spheres fixed on its bodies
+while they are :data:`SPHERE_TRUST` apart or more, else the least bound of its pairs
+(:func:`~gbds.robot._shape_kernels.pair_distance`): a lower bound either way, a pure function of the
+posture, and most groups cost one sphere distance. Along q(s) = q_from + s (q_to - q_from), s in [0, 1], a
+group at clearance d cannot touch before s + d / r, where r bounds how fast it can
 close per unit of s: every point of a side's sphere moves at most sum_j |dq_j| L_j, over the joints j between
 its body and the two bodies' common ancestor (the joints above it move both alike), L_j the lever of joint j
 (revolute: the chain's joint-to-joint offsets from j down to the body, plus the sphere's reach from the body's
@@ -28,8 +29,8 @@ contact between the shapes, which is stricter than any discrete sweep, and that 
 about half the stop clearance or more.
 
 A segment that starts resting mostly stops at its first check, at its start, on the resting group: its
-other groups' full certificates wait (:func:`_certify_start`) until that check passes, where the rate alone
-carries them past it.
+other groups' full certificates wait until that check passes, where the rate alone carries them past it
+(:func:`~gbds.robot._advance_certificates._certify_start`).
 
 The clearances at the last posture evaluated whole are memoised (the next segment starts where the last
 ended): a pure function of the posture, so the answers do not depend on the calls before.
@@ -44,17 +45,13 @@ from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray, IntArray
 from gbds.robot._advance_arrays import Advance
 from gbds.robot._advance_bounds import (
-    _approach,
     _member,
-    _motions,
-    _pairs_certificate,
     _placed,
     _rates,
     _side_gap,
-    _speed,
     _twists,
-    _within,
 )
+from gbds.robot._advance_certificates import _certify, _certify_start, _complete
 from gbds.robot._advance_start import _keep_start, _restore_start
 from gbds.robot._shape_kernels import ShapeSet, _box_point, body_placements, pair_arrays, pair_separation_to
 
@@ -91,6 +88,8 @@ def _side_centre(g: Advance, k: int, side: int) -> tuple[float, float, float]:
 def _pairs_least(
     i0: int,
     i1: int,
+    h0: int,
+    h1: int,
     low: float,
     bound: FloatArray,
     own: IntArray,
@@ -98,27 +97,35 @@ def _pairs_least(
     exact: IntArray,
     radius: FloatArray,
     poses: FloatArray,
-    body: IntArray,
-    origin: FloatArray,
+    member: IntArray,
+    held: IntArray,
+    centres: FloatArray,
     index: IntArray,
     shapes: ShapeSet,
 ) -> float:
-    """The least bound of a near group's pairs (entries i0 to i1 of ``group_pairs``; each pair's into
-    ``bound``; into ``own`` whether it is the shapes' own, and then into ``normal`` the direction it is a
-    gap along): each pair's bounding spheres (a sphere's is itself), then the others' own bounds in
-    ascending order of their spheres' where they could lower the least, each sought only up to the
-    least (:func:`~gbds.robot._shape_kernels.pair_separation_to`: the separating axes first, GJK
-    where they fall short). The bound is the least over the pairs of the largest bound each got, a pure
-    function of the posture; but once it falls below ``low`` > 0 (a resting group's floor at a check: it
-    stops the robot however low it goes) the search ends there, the least then only an upper bound of
-    that. A call of its own, on the arrays it reads: inlined, or on the whole tuple, it would cost every
-    group's clearance numba's reference counts."""
+    """The least bound of a near group's pairs (entries i0 to i1 of ``group_pairs``, its shapes entries h0
+    to h1 of ``group_held``; each pair's into ``bound``; into ``own`` whether it is the shapes' own, and
+    then into ``normal`` the direction it is a gap along): each pair's bounding spheres (a sphere's is
+    itself), then the others' own bounds in ascending order of their spheres' where they could lower the
+    least, each sought only up to the least (:func:`~gbds.robot._shape_kernels.pair_separation_to`: the
+    separating axes first, GJK where they fall short). The bound is the least over the pairs of the
+    largest bound each got, a pure function of the posture; but once it falls below ``low`` > 0 (a resting
+    group's floor at a check: it stops the robot however low it goes) the search ends there, the least
+    then only an upper bound of that. A call of its own, on the arrays it reads: inlined, or on the whole
+    tuple, it would cost every group's clearance numba's reference counts."""
     least, pending = np.inf, 0
     pairs, kind, size, placement, owner, work = pair_arrays(shapes)
+    for h in range(h0, h1):  # each shape placed once, not once for each of its pairs
+        k = held[h]
+        c0, c1, c2 = _placed(poses, owner[k], placement[k, 0, 3], placement[k, 1, 3], placement[k, 2, 3])
+        centres[k, 0], centres[k, 1], centres[k, 2] = c0, c1, c2
     for i in range(i0, i1):
-        u0, u1, u2 = _member(poses, body, origin, i, 0)
-        v0, v1, v2 = _member(poses, body, origin, i, 1)
-        e0, e1, e2 = u0 - v0, u1 - v1, u2 - v2
+        a, b = member[i, 0], member[i, 1]
+        e0, e1, e2 = (
+            centres[a, 0] - centres[b, 0],
+            centres[a, 1] - centres[b, 1],
+            centres[a, 2] - centres[b, 2],
+        )
         d = np.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - radius[i, 0] - radius[i, 1]
         bound[i] = d
         own[i] = -1 + exact[i]  # -1: a pair whose own bound is still to be sought
@@ -126,9 +133,8 @@ def _pairs_least(
         if exact[i] == 1:
             least = min(least, d)
     if pending > 0:
-        while (
-            least > 0.0 and least >= low
-        ):  # the pairs in ascending order of their spheres' bound, no sorted copy
+        # the pairs in ascending order of their spheres' bound, no sorted copy
+        while least > 0.0 and least >= low:
             nearest, best = -1, least
             for i in range(i0, i1):
                 if own[i] == -1 and bound[i] < best:
@@ -234,6 +240,7 @@ def _evaluate(g: Advance, todo: IntArray, m: int, early: bool) -> float:
     )
     poses, body, origin, index, shapes = g.poses, g.member_body, g.member_origin, g.group_pairs, g.shapes
     world, frame, size, first = g.side_world, g.side_frame, g.side_size, g.member_first
+    member, held, held_start, centres = g.member, g.group_held, g.held_start, g.centres
     floor, stop = g.floor, g.stop[0]
     least = np.inf
     for t in range(m):
@@ -262,6 +269,8 @@ def _evaluate(g: Advance, todo: IntArray, m: int, early: bool) -> float:
             pairs = _pairs_least(
                 start[k],
                 start[k + 1],
+                held_start[k],
+                held_start[k + 1],
                 low,
                 bound,
                 own,
@@ -269,8 +278,9 @@ def _evaluate(g: Advance, todo: IntArray, m: int, early: bool) -> float:
                 exact,
                 radius,
                 poses,
-                body,
-                origin,
+                member,
+                held,
+                centres,
                 index,
                 shapes,
             )
@@ -334,110 +344,6 @@ def _outcome(d: float, floor: float, stop: float) -> int:
     if d < floor:
         return _HERE if floor >= stop else _BACK
     return _PASS
-
-
-@inlined
-def _by_rate(d: float, f: float, r: float) -> float:
-    """How far along s [unit s] a clearance d [m] closing at most at the rate r cannot fall to half the
-    floor f: (d - f / 2) / r (inf for a group that cannot close)."""
-    return (d - 0.5 * f) / r if r > 0.0 else np.inf
-
-
-@helper
-def _certify(g: Advance, todo: IntArray, m: int, s: float, poses: FloatArray) -> None:
-    """Groups todo[:m], which passed their check at s (:func:`_verdict`; their clearances in ``memo_d``,
-    the bodies' twists there in ``twists`` and their placements ``poses``): each its next floor and
-    certificate, up to where its clearance may have fallen to half its floor by either closing bound:
-    d - r t (the rate) or the gap along the line between its bounding spheres, d - c t - M t^2 / 2 (c its
-    closing speed along that line here, M the twist's change), and, when near, each pair's (see the
-    module)."""
-    memo, floor, expiry, rate, accel, near = g.memo_d, g.floor, g.expiry, g.rate, g.accel, g.near
-    halfway, start, side, stop = g.halfway, g.group_start, g.side_radius, g.stop[0]
-    bound, own, normal, rho = g.pair_bound, g.pair_own, g.pair_normal, g.member_rho
-    body, origin = g.member_body, g.member_origin
-    twists, side_body, ancestor, centre = g.twists, g.side_body, g.ancestor, g.side_centre
-    world, frame, size = g.side_world, g.side_frame, g.side_size
-    for t in range(m):
-        k = todo[t]
-        d = memo[k]
-        f = min(stop, d)
-        floor[k] = f
-        certified = _by_rate(d, f, rate[k])
-        if s + certified < 1.0:  # the rate does not reach the segment's end: the twists may
-            a, b = _motions(twists, side_body, ancestor, poses, centre, k)
-            x, y = (a[0], a[1], a[2]), (b[0], b[1], b[2])
-            gap, n0, n1, n2 = _side_gap(x, y, side, world, frame, size, k)  # <= d
-            closing = _approach(a, b, x, y, (n0, n1, n2))
-            certified = max(certified, _within(gap - 0.5 * f, closing, accel[k]))
-            if near[k] == 1 and s + certified < 1.0:  # the pairs' could last longer
-                pairs = _pairs_certificate(
-                    start[k],
-                    start[k + 1],
-                    a,
-                    b,
-                    0.5 * f,
-                    _speed(a, b, side[k, 0], side[k, 1]),
-                    accel[k],
-                    certified,
-                    bound,
-                    own,
-                    normal,
-                    rho,
-                    poses,
-                    body,
-                    origin,
-                )
-                certified = max(certified, pairs)
-        expiry[k] = s + certified
-        # renewed at a check past its certificate's middle: the groups' checks fall together
-        halfway[k] = s + 0.5 * certified if s + certified < 1.0 else np.inf
-
-
-@helper
-def _certify_start(g: Advance) -> bool:
-    """Every group's certificate from the segment's start (its clearances in ``memo_d``, each > 0): whether
-    a group rests (closer than the stop clearance). Then the segment mostly stops at its first check, at its
-    start, on that group: the resting groups are certified first, a group that the rate alone carries past
-    the earliest of theirs gets only that (floor the stop clearance, halfway inf: deferred to
-    :func:`_complete`), the others in full; the first check falls where full certificates put it."""
-    memo, floor, expiry, halfway, rate, todo = g.memo_d, g.floor, g.expiry, g.halfway, g.rate, g.todo
-    G, stop = memo.shape[0], g.stop[0]
-    m = 0
-    for k in range(G):
-        todo[m] = k
-        m += 1 if memo[k] < stop else 0
-    if m == 0:
-        _certify(g, g.every, G, 0.0, g.poses)
-        return False
-    _certify(g, todo, m, 0.0, g.poses)
-    first = 1.0
-    for t in range(m):
-        first = min(first, expiry[todo[t]])
-    m = 0
-    for k in range(G):
-        if memo[k] < stop:
-            continue
-        cheap = _by_rate(memo[k], stop, rate[k])
-        if cheap >= first:
-            floor[k], expiry[k], halfway[k] = stop, cheap, np.inf
-        else:
-            todo[m] = k
-            m += 1
-    _certify(g, todo, m, 0.0, g.poses)
-    return True
-
-
-@helper
-def _complete(g: Advance, todo: IntArray, m: int) -> None:
-    """After a resting segment's first check passed (it evaluated todo[:m]): the deferred groups' full
-    certificates (:func:`_certify_start`) from the start, its placements (``memo_poses``) and twists (not
-    yet the check's), its clearances, nearness and pair bounds still theirs (no check evaluated them)."""
-    expiry, halfway, c = g.expiry, g.halfway, m
-    for k in range(expiry.shape[0]):
-        if halfway[k] == np.inf and expiry[k] < 1.0:
-            todo[c] = k
-            c += 1
-    _certify(g, todo[m:], c - m, 0.0, g.memo_poses)
 
 
 @helper
