@@ -22,12 +22,12 @@ def _by_rate(d: float, f: float, r: float) -> float:
 
 @helper
 def _certify(g: Advance, todo: IntArray, m: int, s: float, poses: FloatArray) -> None:
-    """Groups todo[:m], which passed their check at s (:func:`~gbds.robot._advance_kernels._verdict`; their clearances in ``memo_d``,
-    the bodies' twists there in ``twists`` and their placements ``poses``): each its next floor and
-    certificate, up to where its clearance may have fallen to half its floor by either closing bound:
-    d - r t (the rate) or the gap along the line between its bounding spheres, d - c t - M t^2 / 2 (c its
-    closing speed along that line here, M the twist's change), and, when near, each pair's (see
-    :mod:`gbds.robot._advance_kernels`)."""
+    """Groups todo[:m], which passed their check at s (:func:`~gbds.robot._advance_kernels._verdict`;
+    their clearances in ``memo_d``, the bodies' twists there in ``twists`` and their placements
+    ``poses``): each its next floor and certificate, up to where its clearance may have fallen to half
+    its floor by either closing bound: d - r t (the rate) or the gap along the line between its bounding
+    spheres, d - c t - M t^2 / 2 (c its closing speed along that line here, M the twist's change), and,
+    when near, each pair's (see :mod:`gbds.robot._advance_kernels`)."""
     memo, floor, expiry, rate, accel, near = g.memo_d, g.floor, g.expiry, g.rate, g.accel, g.near
     halfway, start, side, stop = g.halfway, g.group_start, g.side_radius, g.stop[0]
     bound, own, normal, rho = g.pair_bound, g.pair_own, g.pair_normal, g.member_rho
