@@ -93,6 +93,27 @@ def test_a_pair_closer_than_the_stop_may_move_apart_but_not_closer() -> None:
     assert cut and fraction < 0.5
 
 
+def test_a_segment_that_starts_resting_stops_before_the_next_contact() -> None:
+    # the tip ball rests 0.3 mm from one world ball and turns away from it towards another
+    ahead = [math.cos(0.3) * 1.14, math.sin(0.3) * 1.14, 0.0]
+    arm = _arm([1.0 + 0.15 + 3e-4, 0.0, 0.0])
+    shapes = arm._replace(
+        body=np.array([1, -1, 1, -1]),
+        kind=np.full(4, SPHERE),
+        placement=np.concatenate([arm.placement, [_placement(ahead)]]),
+        size=np.concatenate([arm.size, [[0.1, 0, 0]]]),
+        bound=np.array([0.05, 0.1, 0.05, 0.1]),
+        pairs=np.array([[0, 1], [2, 1], [0, 3], [2, 3]]),
+        pair_links=np.array([[1, -1]] * 4),
+    )
+    assert 0.0 < distances(np.zeros(2), shapes)[0] < STOP
+    q_plus, fraction, cut = _advance(shapes, [0.0, 0.0], [0.5, 0.0])
+    assert cut and 0.0 < fraction < 0.6
+    path = np.linspace(0.0, fraction, 2001)[:, None] * np.array([0.5, 0.0])
+    assert min(distances(q, shapes).min() for q in path) > 0.0
+    assert distances(q_plus, shapes)[2] < 0.01  # it stopped at the ball ahead, not where it started
+
+
 @pytest.mark.parametrize("seed", [0, 1])
 def test_the_closing_bound_holds_along_random_segments(seed: int) -> None:
     """The certificates' premise: no pair's clearance falls faster than its rate, and each pair's distance
