@@ -22,10 +22,15 @@ fall together saves most checks), and renews them; every group is evaluated at b
 the stop clearance, or, for a group that starts closer than that (a posture resting against another body), its
 last clearance: such a group may move apart, or on while its clearance does not decrease from one check to the
 next. The robot stops at the first check where a group's clearance is below its floor (at the check before,
-should a bound there be <= 0 or the group have started closer than the stop clearance: a resting group's
-clearance never falls below its start's, so it cannot creep towards the contact over commands, halving at each
-stop): the whole path to the posture returned is certified free of contact between the shapes, which is
-stricter than any discrete sweep, and that posture keeps a clearance of about half the stop clearance or more.
+should a bound there be <= 0 or the group have started closer than the stop clearance, whatever the other
+groups there say: a resting group's clearance never falls below its start's, so it cannot creep towards the
+contact over commands, halving at each stop): the whole path to the posture returned is certified free of
+contact between the shapes, which is stricter than any discrete sweep, and that posture keeps a clearance of
+about half the stop clearance or more.
+
+A segment that starts resting mostly stops at its first check, at its start, on the resting group: its
+other groups' full certificates wait until that check passes, where the rate alone carries them past it
+(:func:`~gbds.robot._advance_certificates._certify_start`).
 
 The clearances at the last posture evaluated whole are memoised (the next segment starts where the last
 ended): a pure function of the posture, so the answers do not depend on the calls before.
@@ -40,17 +45,14 @@ from gbds._numba import entry, helper, inlined
 from gbds._typing import FloatArray, IntArray
 from gbds.robot._advance_arrays import Advance
 from gbds.robot._advance_bounds import (
-    _approach,
     _member,
-    _motions,
-    _pairs_certificate,
     _placed,
     _rates,
     _side_gap,
-    _speed,
     _twists,
-    _within,
 )
+from gbds.robot._advance_certificates import _certify, _certify_start, _complete
+from gbds.robot._advance_start import _keep_start, _restore_start
 from gbds.robot._shape_kernels import ShapeSet, _box_point, body_placements, pair_arrays, pair_separation_to
 
 __all__ = [
@@ -88,6 +90,7 @@ def _pairs_least(
     i1: int,
     h0: int,
     h1: int,
+    low: float,
     bound: FloatArray,
     own: IntArray,
     normal: FloatArray,
@@ -106,8 +109,10 @@ def _pairs_least(
     itself), then the others' own bounds in ascending order of their spheres' where they could lower the
     least, each sought only up to the least (:func:`~gbds.robot._shape_kernels.pair_separation_to`: the
     separating axes first, GJK where they fall short). The bound is the least over the pairs of the
-    largest bound each got, a pure function of the posture. A call of its own, on the arrays it reads:
-    inlined, or on the whole tuple, it would cost every group's clearance numba's reference counts."""
+    largest bound each got, a pure function of the posture; but once it falls below ``low`` > 0 (a resting
+    group's floor at a check: it stops the robot however low it goes) the search ends there, the least
+    then only an upper bound of that. A call of its own, on the arrays it reads: inlined, or on the whole
+    tuple, it would cost every group's clearance numba's reference counts."""
     least, pending = np.inf, 0
     pairs, kind, size, placement, owner, work = pair_arrays(shapes)
     for h in range(h0, h1):  # each shape placed once, not once for each of its pairs
@@ -128,7 +133,8 @@ def _pairs_least(
         if exact[i] == 1:
             least = min(least, d)
     if pending > 0:
-        while least > 0.0:  # the pairs in ascending order of their spheres' bound, no sorted copy
+        # the pairs in ascending order of their spheres' bound, no sorted copy
+        while least > 0.0 and least >= low:
             nearest, best = -1, least
             for i in range(i0, i1):
                 if own[i] == -1 and bound[i] < best:
@@ -225,14 +231,16 @@ def _spheres(g: Advance, k: int) -> float:
 
 
 @helper
-def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
+def _evaluate(g: Advance, todo: IntArray, m: int, early: bool) -> float:
     """The clearance bounds of groups todo[:m] at the placed posture into ``memo_d``; the least [m].
 
     A group's clearance is its spheres' distance when that is at least :data:`SPHERE_TRUST`, else the
     larger of it and its pairs' least bound (<= 0 at the first touch, :func:`_pairs_least`); whether it
     was near, and then each pair's bound, are kept for its certificate (``near``, ``pair_bound``). The
     spheres first, the near groups after, every array taken out of the tuple once: numba counts
-    references of the arrays an inlined kernel reads in a branch at each pass.
+    references of the arrays an inlined kernel reads in a branch at each pass. At a check (``early``) a
+    resting group's pairs are sought only until its clearance is below its floor (:func:`_pairs_least`):
+    the verdict is the same, and a check that stops the robot memoises nothing.
     """
     memo, near, start = g.memo_d, g.near, g.group_start
     for t in range(m):
@@ -250,6 +258,7 @@ def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
     poses, body, origin, index, shapes = g.poses, g.member_body, g.member_origin, g.group_pairs, g.shapes
     world, frame, size, first = g.side_world, g.side_frame, g.side_size, g.member_first
     member, held, held_start, centres = g.member, g.group_held, g.held_start, g.centres
+    floor, stop = g.floor, g.stop[0]
     least = np.inf
     for t in range(m):
         k = todo[t]
@@ -262,11 +271,13 @@ def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
                 pairs = _box_others_least(i0, i1, pairs, bound, normal, first, poses, index, shapes)
             memo[k] = max(memo[k], pairs)
         elif near[k] == 1:
+            low = floor[k] if early and floor[k] < stop else 0.0
             pairs = _pairs_least(
                 start[k],
                 start[k + 1],
                 held_start[k],
                 held_start[k + 1],
+                low,
                 bound,
                 own,
                 normal,
@@ -288,7 +299,7 @@ def _evaluate(g: Advance, todo: IntArray, m: int) -> float:
 def _evaluate_all(g: Advance, q: FloatArray) -> float:
     """Every group's clearance at q into the memo; the least of them [m] (inf without groups)."""
     body_placements(q, g.shapes, g.poses)
-    least = _evaluate(g, g.every, g.every.shape[0])
+    least = _evaluate(g, g.every, g.every.shape[0], False)
     _memorise(g, q)
     return least
 
@@ -342,111 +353,18 @@ def _outcome(d: float, floor: float, stop: float) -> int:
 
 
 @helper
-def _certify(g: Advance, todo: IntArray, m: int, s: float) -> int:
-    """Groups todo[:m] checked at s, their clearances in ``memo_d`` (the bodies placed there): the first
-    outcome that is not a pass, else a pass. Each group that passes gets its next floor and certificate,
-    up to where its clearance may have fallen to half its floor by either closing bound: d - r t (the
-    rate) or the gap along the line between its bounding spheres, d - c t - M t^2 / 2 (c its closing
-    speed along that line here, M the twist's change), and, when near, each pair's (see the module)."""
-    memo, floor, expiry, rate, accel, near = g.memo_d, g.floor, g.expiry, g.rate, g.accel, g.near
-    halfway, start, side, stop = g.halfway, g.group_start, g.side_radius, g.stop[0]
-    bound, own, normal, rho, poses = g.pair_bound, g.pair_own, g.pair_normal, g.member_rho, g.poses
-    body, origin = g.member_body, g.member_origin
-    twists, side_body, ancestor, centre = g.twists, g.side_body, g.ancestor, g.side_centre
-    world, frame, size = g.side_world, g.side_frame, g.side_size
+def _verdict(g: Advance, todo: IntArray, m: int) -> int:
+    """Groups todo[:m] checked, their clearances in ``memo_d``: a pass, else the robot stops at the
+    check before when any group says so (:func:`_outcome`: a bound <= 0, or a resting group closer than
+    its floor), else here."""
+    memo, floor, stop = g.memo_d, g.floor, g.stop[0]
+    verdict = _PASS
     for t in range(m):
         k = todo[t]
-        d = memo[k]
-        outcome = _outcome(d, floor[k], stop)
-        if outcome != _PASS:
-            return outcome
-        f = min(stop, d)
-        floor[k] = f
-        r = rate[k]
-        certified = (d - 0.5 * f) / r if r > 0.0 else np.inf
-        if s + certified < 1.0:  # the rate does not reach the segment's end: the twists may
-            a, b = _motions(twists, side_body, ancestor, poses, centre, k)
-            x, y = (a[0], a[1], a[2]), (b[0], b[1], b[2])
-            gap, n0, n1, n2 = _side_gap(x, y, side, world, frame, size, k)  # <= d
-            closing = _approach(a, b, x, y, (n0, n1, n2))
-            certified = max(certified, _within(gap - 0.5 * f, closing, accel[k]))
-            if near[k] == 1 and s + certified < 1.0:  # the pairs' could last longer
-                pairs = _pairs_certificate(
-                    start[k],
-                    start[k + 1],
-                    a,
-                    b,
-                    0.5 * f,
-                    _speed(a, b, side[k, 0], side[k, 1]),
-                    accel[k],
-                    certified,
-                    bound,
-                    own,
-                    normal,
-                    rho,
-                    poses,
-                    body,
-                    origin,
-                )
-                certified = max(certified, pairs)
-        expiry[k] = s + certified
-        # renewed at a check past its certificate's middle: the groups' checks fall together
-        halfway[k] = s + 0.5 * certified if s + certified < 1.0 else np.inf
-    return _PASS
-
-
-@helper
-def _verdict(g: Advance) -> int:
-    """Every group checked at the segment's end, its clearance in ``memo_d``: the first outcome that is
-    not a pass (as :func:`_certify` gives it), else a pass."""
-    memo, floor, stop = g.memo_d, g.floor, g.stop[0]
-    for k in range(memo.shape[0]):
-        outcome = _outcome(memo[k], floor[k], stop)
-        if outcome != _PASS:
-            return outcome
-    return _PASS
-
-
-@helper
-def _keep_start(g: Advance) -> None:
-    """Before the checks overwrite them: every group's start clearance and nearness, and the pair
-    bounds of the groups near at the start (no other group's are read), into ``start_memo``."""
-    G, kept, start, memo = g.memo_d.shape[0], 0, g.group_start, g.start_memo
-    memo[:G] = g.memo_d
-    pairs = 3 * G + 1
-    for k in range(G):
-        memo[G + k] = g.near[k]
-        if g.near[k] == 0:
-            continue
-        memo[2 * G + kept] = k
-        kept += 1
-        for i in range(start[k], start[k + 1]):
-            memo[pairs], memo[pairs + 1] = g.pair_bound[i], g.pair_own[i]
-            for e in range(3):
-                memo[pairs + 2 + e] = g.pair_normal[i, e]
-            pairs += 5
-    memo[3 * G] = kept
-
-
-@helper
-def _restore_start(g: Advance, q_from: FloatArray) -> None:
-    """The memo set back to the start's evaluation (:func:`_keep_start`; any check at s = 0 evaluates
-    q_from itself): the same numbers a fresh evaluation of q_from gives, a pure function of the
-    posture."""
-    G, start, memo = g.memo_d.shape[0], g.group_start, g.start_memo
-    g.memo_d[:] = memo[:G]
-    for k in range(G):
-        g.near[k] = int(memo[G + k])
-    pairs = 3 * G + 1
-    for t in range(int(memo[3 * G])):
-        k = int(memo[2 * G + t])
-        for i in range(start[k], start[k + 1]):
-            g.pair_bound[i], g.pair_own[i] = memo[pairs], int(memo[pairs + 1])
-            for e in range(3):
-                g.pair_normal[i, e] = memo[pairs + 2 + e]
-            pairs += 5
-    g.memo_q[:] = q_from
-    g.memo_valid[0] = 1
+        verdict = max(verdict, _outcome(memo[k], floor[k], stop))
+        if verdict == _BACK:
+            break
+    return verdict
 
 
 @helper
@@ -474,15 +392,11 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         _evaluate_all(g, q_from)
     _twists(g)
     g.floor[:] = 0.0  # a group closer than the stop clearance at the start may move apart
-    if _certify(g, g.every, G, 0.0) != _PASS:
+    if _verdict(g, g.every, G) != _PASS:
         out[:] = q_from
         return 0.0, True
     g.memo_valid[0] = 0  # memo_d is overwritten from here on
-    resting = False  # only a resting group stops a segment at its first check: it ends at its start
-    for k in range(G):
-        resting |= g.floor[k] < g.stop[0]
-    if resting:
-        _keep_start(g)
+    resting = _certify_start(g)  # only a resting group stops a segment at its first check, at its start
     s, q = 0.0, g.point
     for _ in range(MAX_CHECKS):
         nxt = 1.0  # the earliest certificate's end
@@ -496,11 +410,11 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         for k in range(G):  # the groups whose certificates end here or are past their middle
             todo[m] = k
             m += 1 if end or halfway[k] <= nxt else 0
-        _evaluate(g, todo, m)
-        # at the end no certificate is needed: the next segment renews them all for its own motion
-        if not end:
-            _twists(g)
-        outcome = _verdict(g) if end else _certify(g, todo, m, nxt)
+        first = resting and s == 0.0
+        if first:
+            _keep_start(g, todo, m)
+        _evaluate(g, todo, m, True)
+        outcome = _verdict(g, todo, m)
         if outcome == _BACK:
             break
         if outcome == _HERE or end:
@@ -508,6 +422,11 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
                 _memorise(g, q_to)
             out[:] = q
             return (1.0, False) if end else (nxt, True)
+        # at the end no certificate is needed: the next segment renews them all for its own motion
+        if first:
+            _complete(g, todo, m)
+        _twists(g)
+        _certify(g, todo, m, nxt, g.poses)
         s = nxt
     if s == 0.0 and resting:  # stopped where it started (a resting group closing at once): its memo
         _restore_start(g, q_from)
