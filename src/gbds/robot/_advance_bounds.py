@@ -104,7 +104,7 @@ def _rates(g: Advance, dq: FloatArray) -> None:
         g.accel[k] = accel
 
 
-@helper
+@inlined
 def _twists(g: Advance) -> None:
     """Each body's twist at the placed posture per unit of s along the segment ``g.step``, in the world,
     into ``g.twists``: the parent's plus its joint's (a revolute joint about its axis a through its origin

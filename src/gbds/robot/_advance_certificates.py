@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gbds._numba import helper, inlined
+from gbds._numba import inlined
 from gbds._typing import FloatArray, IntArray
 from gbds.robot._advance_arrays import Advance
 from gbds.robot._advance_bounds import _approach, _motions, _pairs_certificate, _side_gap, _speed, _within
@@ -20,7 +20,7 @@ def _by_rate(d: float, f: float, r: float) -> float:
     return (d - 0.5 * f) / r if r > 0.0 else np.inf
 
 
-@helper
+@inlined
 def _certify(g: Advance, todo: IntArray, m: int, s: float, poses: FloatArray) -> None:
     """Groups todo[:m], which passed their check at s (:func:`~gbds.robot._advance_kernels._verdict`;
     their clearances in ``memo_d``, the bodies' twists there in ``twists`` and their placements
@@ -70,7 +70,7 @@ def _certify(g: Advance, todo: IntArray, m: int, s: float, poses: FloatArray) ->
         halfway[k] = s + 0.5 * certified if s + certified < 1.0 else np.inf
 
 
-@helper
+@inlined
 def _certify_start(g: Advance) -> bool:
     """Every group's certificate from the segment's start (its clearances in ``memo_d``, each > 0): whether
     a group rests (closer than the stop clearance). Then the segment mostly stops at its first check, at its
@@ -104,7 +104,7 @@ def _certify_start(g: Advance) -> bool:
     return True
 
 
-@helper
+@inlined
 def _complete(g: Advance, todo: IntArray, m: int) -> None:
     """After a resting segment's first check passed (it evaluated todo[:m]): the deferred groups' full
     certificates (:func:`_certify_start`) from the start, its placements (``memo_poses``) and twists (not

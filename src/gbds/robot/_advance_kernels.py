@@ -34,6 +34,10 @@ other groups' full certificates wait until that check passes, where the rate alo
 
 The clearances at the last posture evaluated whole are memoised (the next segment starts where the last
 ended): a pure function of the posture, so the answers do not depend on the calls before.
+
+The kernels that take the arrays' tuple (:class:`~gbds.robot._advance_arrays.Advance`) are inlined into
+:func:`advance` and the loop's block: a call that takes the tuple pays numba's reference count of each of
+its arrays; a kernel called apart (:func:`_pairs_least`) takes only the arrays it reads.
 """
 
 from __future__ import annotations
@@ -230,7 +234,7 @@ def _spheres(g: Advance, k: int) -> float:
     return gap
 
 
-@helper
+@inlined
 def _evaluate(g: Advance, todo: IntArray, m: int, early: bool) -> float:
     """The clearance bounds of groups todo[:m] at the placed posture into ``memo_d``; the least [m].
 
@@ -352,7 +356,7 @@ def _outcome(d: float, floor: float, stop: float) -> int:
     return _PASS
 
 
-@helper
+@inlined
 def _verdict(g: Advance, todo: IntArray, m: int) -> int:
     """Groups todo[:m] checked, their clearances in ``memo_d``: a pass, else the robot stops at the
     check before when any group says so (:func:`_outcome`: a bound <= 0, or a resting group closer than
@@ -435,7 +439,7 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
     return s, True
 
 
-@helper
+@inlined
 def collides(g: Advance, q: FloatArray) -> bool:
     """Whether a posture may be in collision: a group's clearance bound <= 0 (memoised).
 

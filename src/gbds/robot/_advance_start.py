@@ -6,12 +6,12 @@ to q_from then needs no evaluation) without copying every group's."""
 
 from __future__ import annotations
 
-from gbds._numba import helper
+from gbds._numba import inlined
 from gbds._typing import FloatArray, IntArray
 from gbds.robot._advance_arrays import Advance
 
 
-@helper
+@inlined
 def _keep_start(g: Advance, todo: IntArray, m: int) -> None:
     """Before the first check overwrites them (groups todo[:m]): their start clearances and nearness,
     and the pair bounds of those near at the start (no other group's are read), into ``start_memo``:
@@ -32,7 +32,7 @@ def _keep_start(g: Advance, todo: IntArray, m: int) -> None:
     memo[0] = m
 
 
-@helper
+@inlined
 def _restore_start(g: Advance, q_from: FloatArray) -> None:
     """The memo set back to the start's evaluation (:func:`_keep_start`; no other group was evaluated,
     and any check at s = 0 evaluates q_from itself): the same numbers a fresh evaluation of q_from
