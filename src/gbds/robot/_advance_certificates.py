@@ -83,9 +83,9 @@ def _certify_start(g: Advance) -> bool:
     for k in range(G):
         todo[m] = k
         m += 1 if memo[k] < stop else 0
-    if m == 0:
-        _certify(g, g.every, G, 0.0, g.poses)
-        return False
+    resting = m > 0
+    # without a resting group (m = 0, first = 1) a group deferred here gets what _certify gives one whose
+    # rate reaches the segment's end: floor the stop clearance, that certificate, halfway inf
     _certify(g, todo, m, 0.0, g.poses)
     first = 1.0
     for t in range(m):
@@ -101,7 +101,7 @@ def _certify_start(g: Advance) -> bool:
             todo[m] = k
             m += 1
     _certify(g, todo, m, 0.0, g.poses)
-    return True
+    return resting
 
 
 @inlined
