@@ -19,7 +19,7 @@ PACKAGE = ROOT / "src" / "gbds"
 MAX_MODULE_LINES = 600
 MAX_FUNCTION_LINES = 80
 MAX_KERNEL_LINES = 120
-NUMBA_DECORATORS = {"entry", "helper", "inlined", "higher_order"}
+NUMBA_DECORATORS = {"entry", "helper", "inlined", "higher_order", "lean"}
 
 
 def modules() -> list[Path]:

@@ -91,8 +91,8 @@ class Advance(NamedTuple):
             before it (such a segment mostly stops there and ends at its start, whose memo it restores: its
             float32 re-check then needs no evaluation): their count, then group by group its index,
             ``memo_d``, ``near`` and, when near, its pairs' ``pair_bound``, ``pair_own`` and ``pair_normal``
-            (at most 1 + 3 G + 5 Pp); one array, since each array of the tuple costs every kernel call that
-            takes it a reference count.
+            (at most 1 + 3 G + 5 Pp); one array, since each array of the tuple adds seven values or more to
+            every call that takes it.
     """
 
     shapes: ShapeSet

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gbds._numba import entry, helper, inlined
+from gbds._numba import entry, inlined, lean
 from gbds._typing import FloatArray, IntArray
 from gbds.robot._advance_arrays import Advance
 from gbds.robot._shape_kernels import JOINT_REVOLUTE, _unit, body_placements, pair_separation_of
@@ -280,7 +280,7 @@ def _speed(a: Motion, b: Motion, reach_a: float, reach_b: float) -> float:
     return np.sqrt(v0 * v0 + v1 * v1 + v2 * v2) + wa * reach_a + wb * reach_b
 
 
-@helper
+@lean
 def _pairs_certificate(
     i0: int,
     i1: int,

@@ -76,7 +76,7 @@ def _certify_start(g: Advance) -> bool:
     a group rests (closer than the stop clearance). Then the segment mostly stops at its first check, at its
     start, on that group: the resting groups are certified first, a group that the rate alone carries past
     the earliest of theirs gets only that (floor the stop clearance, halfway inf: deferred to
-    :func:`_complete`), the others in full; the first check falls where full certificates put it."""
+    :func:`_deferred`), the others in full; the first check falls where full certificates put it."""
     memo, floor, expiry, halfway, rate, todo = g.memo_d, g.floor, g.expiry, g.halfway, g.rate, g.todo
     G, stop = memo.shape[0], g.stop[0]
     m = 0
@@ -86,32 +86,35 @@ def _certify_start(g: Advance) -> bool:
     resting = m > 0
     # without a resting group (m = 0, first = 1) a group deferred here gets what _certify gives one whose
     # rate reaches the segment's end: floor the stop clearance, that certificate, halfway inf
-    _certify(g, todo, m, 0.0, g.poses)
     first = 1.0
-    for t in range(m):
-        first = min(first, expiry[todo[t]])
-    m = 0
-    for k in range(G):
-        if memo[k] < stop:
-            continue
-        cheap = _by_rate(memo[k], stop, rate[k])
-        if cheap >= first:
-            floor[k], expiry[k], halfway[k] = stop, cheap, np.inf
-        else:
-            todo[m] = k
-            m += 1
-    _certify(g, todo, m, 0.0, g.poses)
+    for rest in range(2):  # the resting groups, then the others: one site of the inlined _certify
+        _certify(g, todo, m, 0.0, g.poses)
+        if rest == 1:
+            break
+        for t in range(m):
+            first = min(first, expiry[todo[t]])
+        m = 0
+        for k in range(G):
+            if memo[k] < stop:
+                continue
+            cheap = _by_rate(memo[k], stop, rate[k])
+            if cheap >= first:
+                floor[k], expiry[k], halfway[k] = stop, cheap, np.inf
+            else:
+                todo[m] = k
+                m += 1
     return resting
 
 
 @inlined
-def _complete(g: Advance, todo: IntArray, m: int) -> None:
-    """After a resting segment's first check passed (it evaluated todo[:m]): the deferred groups' full
-    certificates (:func:`_certify_start`) from the start, its placements (``memo_poses``) and twists (not
-    yet the check's), its clearances, nearness and pair bounds still theirs (no check evaluated them)."""
+def _deferred(g: Advance, todo: IntArray, m: int) -> int:
+    """After a resting segment's first check passed (it evaluated todo[:m]): the groups deferred at its
+    start (:func:`_certify_start`) appended to todo[m:], their end returned. Their full certificates are
+    then made from the start, its placements (``memo_poses``) and twists (not yet the check's), its
+    clearances, nearness and pair bounds still theirs (no check evaluated them)."""
     expiry, halfway, c = g.expiry, g.halfway, m
     for k in range(expiry.shape[0]):
         if halfway[k] == np.inf and expiry[k] < 1.0:
             todo[c] = k
             c += 1
-    _certify(g, todo[m:], c - m, 0.0, g.memo_poses)
+    return c

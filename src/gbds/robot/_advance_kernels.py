@@ -35,9 +35,13 @@ other groups' full certificates wait until that check passes, where the rate alo
 The clearances at the last posture evaluated whole are memoised (the next segment starts where the last
 ended): a pure function of the posture, so the answers do not depend on the calls before.
 
-The kernels that take the arrays' tuple (:class:`~gbds.robot._advance_arrays.Advance`) are inlined into
-:func:`advance` and the loop's block: a call that takes the tuple pays numba's reference count of each of
-its arrays; a kernel called apart (:func:`_pairs_least`) takes only the arrays it reads.
+The kernels compile without numba's runtime (:data:`gbds._numba.lean`): it counted references of every
+array they bind, about 800 atomic operations a segment. Those that take the arrays' tuple
+(:class:`~gbds.robot._advance_arrays.Advance`) and run at every check are inlined into :func:`advance`: a
+call passes each array as seven values or more; a kernel called apart (:func:`_pairs_least`) takes only
+the arrays it reads. An inlined kernel compiles anew at each of its sites, so each has one in
+:func:`advance`; a full evaluation (:func:`_evaluate_all`, where the memo does not hold a segment's start,
+and the loop's check of a cut posture) is a call, which costs little beside it.
 """
 
 from __future__ import annotations
@@ -45,7 +49,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from gbds._numba import entry, helper, inlined
+from gbds._numba import entry, inlined, lean
 from gbds._typing import FloatArray, IntArray
 from gbds.robot._advance_arrays import Advance
 from gbds.robot._advance_bounds import (
@@ -55,7 +59,7 @@ from gbds.robot._advance_bounds import (
     _side_gap,
     _twists,
 )
-from gbds.robot._advance_certificates import _certify, _certify_start, _complete
+from gbds.robot._advance_certificates import _certify, _certify_start, _deferred
 from gbds.robot._advance_start import _keep_start, _restore_start
 from gbds.robot._shape_kernels import ShapeSet, _box_point, body_placements, pair_arrays, pair_separation_to
 
@@ -88,7 +92,7 @@ def _side_centre(g: Advance, k: int, side: int) -> tuple[float, float, float]:
     return _placed(g.poses, g.side_body[k, side], c[k, side, 0], c[k, side, 1], c[k, side, 2])
 
 
-@helper
+@lean
 def _pairs_least(
     i0: int,
     i1: int,
@@ -115,8 +119,8 @@ def _pairs_least(
     separating axes first, GJK where they fall short). The bound is the least over the pairs of the
     largest bound each got, a pure function of the posture; but once it falls below ``low`` > 0 (a resting
     group's floor at a check: it stops the robot however low it goes) the search ends there, the least
-    then only an upper bound of that. A call of its own, on the arrays it reads: inlined, or on the whole
-    tuple, it would cost every group's clearance numba's reference counts."""
+    then only an upper bound of that. A call of its own (inlined, it would compile at each of its sites), on
+    the arrays it reads: the whole tuple would add some 400 values to the call."""
     least, pending = np.inf, 0
     pairs, kind, size, placement, owner, work = pair_arrays(shapes)
     for h in range(h0, h1):  # each shape placed once, not once for each of its pairs
@@ -157,7 +161,7 @@ def _pairs_least(
     return least
 
 
-@helper
+@lean
 def _box_pairs_least(
     i0: int,
     i1: int,
@@ -176,8 +180,8 @@ def _box_pairs_least(
     the box's bounding sphere holds little of a table), its first part: each pair's first shape's bounding
     sphere against the box itself, a few operations, along the direction to the box's closest point
     (exact for a sphere, ``first``). Returns the least over the spheres' pairs and how many pairs have
-    another first shape (:func:`_box_others_least` then, where the least is > 0). Without the shape set:
-    a helper that takes it pays a reference count of each of its arrays at every call."""
+    another first shape (:func:`_box_others_least` then, where the least is > 0). Without the shape set,
+    which would add its 13 arrays to the call."""
     least, others = np.inf, 0
     for i in range(i0, i1):
         u0, u1, u2 = _member(poses, body, origin, i, 0)
@@ -189,7 +193,7 @@ def _box_pairs_least(
     return least, others
 
 
-@helper
+@lean
 def _box_others_least(
     i0: int,
     i1: int,
@@ -241,8 +245,7 @@ def _evaluate(g: Advance, todo: IntArray, m: int, early: bool) -> float:
     A group's clearance is its spheres' distance when that is at least :data:`SPHERE_TRUST`, else the
     larger of it and its pairs' least bound (<= 0 at the first touch, :func:`_pairs_least`); whether it
     was near, and then each pair's bound, are kept for its certificate (``near``, ``pair_bound``). The
-    spheres first, the near groups after, every array taken out of the tuple once: numba counts
-    references of the arrays an inlined kernel reads in a branch at each pass. At a check (``early``) a
+    spheres first, the near groups after, every array taken out of the tuple once. At a check (``early``) a
     resting group's pairs are sought only until its clearance is below its floor (:func:`_pairs_least`):
     the verdict is the same, and a check that stops the robot memoises nothing.
     """
@@ -299,9 +302,11 @@ def _evaluate(g: Advance, todo: IntArray, m: int, early: bool) -> float:
     return least
 
 
-@inlined
+@lean
 def _evaluate_all(g: Advance, q: FloatArray) -> float:
-    """Every group's clearance at q into the memo; the least of them [m] (inf without groups)."""
+    """Every group's clearance at q into the memo; the least of them [m] (inf without groups). A call,
+    though it takes the tuple: a full evaluation costs far more than the call, and inlined it would
+    compile into every caller, the loop's blocks among them."""
     body_placements(q, g.shapes, g.poses)
     least = _evaluate(g, g.every, g.every.shape[0], False)
     _memorise(g, q)
@@ -309,10 +314,26 @@ def _evaluate_all(g: Advance, q: FloatArray) -> float:
 
 
 @inlined
+def _copy(dst: FloatArray, src: FloatArray) -> None:
+    """dst = src, elementwise (1-D)."""
+    for i in range(dst.shape[0]):
+        dst[i] = src[i]
+
+
+@inlined
+def _copy3(dst: FloatArray, src: FloatArray) -> None:
+    """dst = src, elementwise (3-D)."""
+    for i in range(dst.shape[0]):
+        for j in range(dst.shape[1]):
+            for k in range(dst.shape[2]):
+                dst[i, j, k] = src[i, j, k]
+
+
+@inlined
 def _memorise(g: Advance, q: FloatArray) -> None:
     """The memo set to q, its clearances already in ``memo_d`` and its placements in ``poses``."""
-    g.memo_q[:] = q
-    g.memo_poses[:] = g.poses
+    _copy(g.memo_q, q)
+    _copy3(g.memo_poses, g.poses)
     g.memo_valid[0] = 1
 
 
@@ -371,7 +392,7 @@ def _verdict(g: Advance, todo: IntArray, m: int) -> int:
     return verdict
 
 
-@helper
+@lean
 def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -> tuple[float, bool]:
     """Move from q_from towards q_to by conservative advancement (see the module).
 
@@ -391,13 +412,13 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         dq[j] = q_to[j] - q_from[j]
     _rates(g, dq)
     if _memoised(g, q_from):
-        g.poses[:] = g.memo_poses  # the certificates' twists
+        _copy3(g.poses, g.memo_poses)  # the certificates' twists
     else:
         _evaluate_all(g, q_from)
     _twists(g)
-    g.floor[:] = 0.0  # a group closer than the stop clearance at the start may move apart
+    g.floor.fill(0.0)  # a group closer than the stop clearance at the start may move apart
     if _verdict(g, g.every, G) != _PASS:
-        out[:] = q_from
+        _copy(out, q_from)
         return 0.0, True
     g.memo_valid[0] = 0  # memo_d is overwritten from here on
     resting = _certify_start(g)  # only a resting group stops a segment at its first check, at its start
@@ -424,13 +445,17 @@ def advance(g: Advance, q_from: FloatArray, q_to: FloatArray, out: FloatArray) -
         if outcome == _HERE or end:
             if end and outcome == _PASS:
                 _memorise(g, q_to)
-            out[:] = q
+            _copy(out, q)
             return (1.0, False) if end else (nxt, True)
         # at the end no certificate is needed: the next segment renews them all for its own motion
-        if first:
-            _complete(g, todo, m)
-        _twists(g)
-        _certify(g, todo, m, nxt, g.poses)
+        # one site of the inlined _certify (each site compiles it anew): the groups deferred at a resting
+        # start first, from the start (its placements, its twists still here), then those checked here
+        c = _deferred(g, todo, m) if first else m
+        for late in range(2):
+            if late == 1:
+                _twists(g)
+            a, b = (m, c) if late == 0 else (0, m)
+            _certify(g, todo[a:b], b - a, 0.0 if late == 0 else nxt, g.memo_poses if late == 0 else g.poses)
         s = nxt
     if s == 0.0 and resting:  # stopped where it started (a resting group closing at once): its memo
         _restore_start(g, q_from)

@@ -49,5 +49,6 @@ def _restore_start(g: Advance, q_from: FloatArray) -> None:
             for e in range(3):
                 g.pair_normal[i, e] = memo[at + 2 + e]
             at += 5
-    g.memo_q[:] = q_from
+    for j in range(q_from.shape[0]):
+        g.memo_q[j] = q_from[j]
     g.memo_valid[0] = 1

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from gbds._numba import helper, inlined
+from gbds._numba import inlined, lean
 from gbds._typing import FloatArray
 
 __all__ = ["axes_lower_bound", "gjk_lower_bound"]
@@ -147,14 +147,22 @@ def _on_edge(W: FloatArray, a: int, b: int, t: float, v: FloatArray, idx: FloatA
 
 
 @inlined
+def _row(dst: FloatArray, i: int, src: FloatArray, j: int) -> None:
+    """dst[i] = src[j], element by element: a row assignment may copy its source through a temporary
+    array, which the advancement's kernels, compiled without numba's runtime, cannot allocate."""
+    for f in range(dst.shape[1]):
+        dst[i, f] = src[j, f]
+
+
+@inlined
 def _at_vertex(W: FloatArray, a: int, v: FloatArray, idx: FloatArray) -> int:
     """v = W[a], held by vertex a alone; returns 1."""
-    v[:] = W[a]
+    v[0], v[1], v[2] = W[a, 0], W[a, 1], W[a, 2]
     idx[0] = a
     return 1
 
 
-@helper
+@lean
 def _triangle(W: FloatArray, a: int, b: int, c: int, v: FloatArray, idx: FloatArray) -> int:
     """The point of triangle (W[a], W[b], W[c]) closest to the origin, into v; the vertices it needs
     (Ericson's Voronoi regions), into idx; returns their count."""
@@ -185,7 +193,7 @@ def _triangle(W: FloatArray, a: int, b: int, c: int, v: FloatArray, idx: FloatAr
     return 3
 
 
-@helper
+@lean
 def _tetrahedron(W: FloatArray, v: FloatArray, idx: FloatArray, tv: FloatArray, tidx: FloatArray) -> int:
     """The point of tetrahedron W closest to the origin, into v, its vertices into idx; returns their
     count, 4 when the origin is inside (then v is unset)."""
@@ -203,31 +211,32 @@ def _tetrahedron(W: FloatArray, v: FloatArray, idx: FloatArray, tv: FloatArray, 
         dist = tv[0] * tv[0] + tv[1] * tv[1] + tv[2] * tv[2]
         if dist < best:
             best = dist
-            v[:] = tv
-            idx[:k] = tidx[:k]
+            v[0], v[1], v[2] = tv[0], tv[1], tv[2]
+            for e in range(k):
+                idx[e] = tidx[e]
             count = k
     return count
 
 
-@helper
+@lean
 def _closest(
     W: FloatArray, n: int, v: FloatArray, scratch: FloatArray, idx: FloatArray, tidx: FloatArray
 ) -> int:
     """Reduce simplex W[:n] to the vertices that hold its point closest to the origin (into v); returns
     their count (4: the origin is inside the tetrahedron)."""
     if n == 1:
-        v[:] = W[0]
+        v[0], v[1], v[2] = W[0, 0], W[0, 1], W[0, 2]
         return 1
     if n == 2:
         ab0, ab1, ab2 = W[1, 0] - W[0, 0], W[1, 1] - W[0, 1], W[1, 2] - W[0, 2]
         ll = ab0 * ab0 + ab1 * ab1 + ab2 * ab2
         t = -_dot(W, 0, ab0, ab1, ab2) / ll if ll > 0.0 else 0.0
         if t <= 0.0:
-            v[:] = W[0]
+            v[0], v[1], v[2] = W[0, 0], W[0, 1], W[0, 2]
             return 1
         if t >= 1.0:
-            W[0] = W[1]
-            v[:] = W[0]
+            _row(W, 0, W, 1)
+            v[0], v[1], v[2] = W[0, 0], W[0, 1], W[0, 2]
             return 1
         v[0], v[1], v[2] = W[0, 0] + t * ab0, W[0, 1] + t * ab1, W[0, 2] + t * ab2
         return 2
@@ -238,8 +247,9 @@ def _closest(
         if k == 4:
             return 4
     for m in range(k):
-        scratch[1 + m] = W[int(idx[m])]
-    W[:k] = scratch[1 : 1 + k]
+        _row(scratch, 1 + m, W, int(idx[m]))
+    for m in range(k):
+        _row(W, m, scratch, 1 + m)
     return k
 
 
@@ -295,7 +305,7 @@ def _unit_axis(k: int) -> Vec:
     return 1.0 if k == 0 else 0.0, 1.0 if k == 1 else 0.0, 1.0 if k == 2 else 0.0
 
 
-@helper
+@lean
 def axes_lower_bound(
     ka: int, A: FloatArray, sa: FloatArray, kb: int, B: FloatArray, sb: FloatArray, enough: float
 ) -> tuple[float, float, float, float]:
@@ -376,7 +386,7 @@ def _settled(upper: float, lower: float, radii: float, enough: float) -> bool:
     return upper - lower <= _REL_TOL * max(upper - radii, 0.0) + _ABS_TOL or lower - radii >= enough
 
 
-@helper
+@lean
 def gjk_lower_bound(
     ka: int,
     A: FloatArray,

@@ -22,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from gbds._numba import entry, helper, inlined
+from gbds._numba import entry, helper, inlined, lean
 from gbds._typing import FloatArray, IntArray
 from gbds.robot._cylinder_bounds import _box_segment, _capsules, _closest_on_segments
 from gbds.robot._gjk import Vec, axes_lower_bound, gjk_lower_bound
@@ -94,7 +94,7 @@ class ShapeSet(NamedTuple):
     work: FloatArray
 
 
-@helper
+@lean
 def body_placements(q: FloatArray, shapes: ShapeSet, out: FloatArray) -> None:
     """The world placement of each body at a configuration.
 
@@ -164,7 +164,9 @@ def _compose(A: FloatArray, B: FloatArray, out: FloatArray) -> None:
 def _shape_pose(placement: FloatArray, body: int, poses: FloatArray, out: FloatArray) -> None:
     """A shape's world placement (3, 4) from its placement on its body (-1: the world)."""
     if body < 0:
-        out[:, :] = placement
+        for i in range(3):
+            for j in range(4):
+                out[i, j] = placement[i, j]
     else:
         _compose(poses[body], placement, out)
 
@@ -290,7 +292,7 @@ def _cylinder_point(
     return d, u0, u1, u2
 
 
-@helper
+@lean
 def _separation_posed(
     ka: int,
     kb: int,
@@ -419,7 +421,7 @@ def pair_separation_of(
     return _pair_separation(pairs, kind, size, placement, body, p, poses, math.inf, np.empty(WORK))
 
 
-@helper
+@lean
 def pair_separation_to(
     pairs: IntArray,
     kind: IntArray,
