@@ -26,7 +26,9 @@ from gbds.runs.folder import RunFolder
 from gbds.runs.loop import Loop, _buffers
 from gbds.runs.run import explore
 
-GRID_DIM = "gbds.learning._llm_grid.grid_dim"
+#: Small kernels that the run's map and the child's block both call early: each goes to whichever
+#: process reaches it first, and at times to both (harmless: the same cache entry, written atomically).
+SHARED_EARLY = {"gbds.learning._llm_grid.grid_dim", "gbds._hashgrid.slot"}
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 
 
@@ -131,10 +133,8 @@ def test_no_kernel_is_compiled_by_both_the_run_and_the_child(cold: tuple[Path, s
     _, run, child = cold
     assert any(name.endswith(".bound") for name in child)  # the block, in the child
     assert not any(name.endswith(".bound") for name in run)  # which the run loaded
-    # numba's own array and builtin overloads are compiled in each process (never cached); grid_dim, a
-    # one-line kernel the run's map and the child's block both call early, goes to whichever process
-    # reaches it first, and at times to both (harmless: the same cache entry, written atomically)
-    gbds_kernels = {name for name in run & child if not name.startswith("numba.")} - {GRID_DIM}
+    # numba's own array and builtin overloads are compiled in each process (never cached)
+    gbds_kernels = {name for name in run & child if not name.startswith("numba.")} - SHARED_EARLY
     assert not gbds_kernels
 
 
