@@ -18,9 +18,10 @@ helper = numba.njit(cache=True, nogil=True, no_cpython_wrapper=True, no_cfunc_wr
 #: many arrays and allocate none: no array created, no slice or row assignment (numba may copy its source
 #: through a temporary), no message formatted in an error. numba counts references of every array a
 #: kernel binds (an argument, an inlined kernel's parameter, a view) with an atomic operation, and prunes
-#: the counts only within simple control flow: the advancement paid 350 increments and 430 decrements a
-#: segment (docs/performance.md). Here the caller's references keep the arrays alive for the call, and
-#: the kernels it calls compile the same way (numba passes the option down to kernels that do not set it).
+#: the counts only within simple control flow: the advancement paid about 350 increments and 430
+#: decrements a segment (docs/performance.md). Here the caller's references keep the arrays alive for the
+#: call, and the kernels it calls compile the same way (numba passes the option down to kernels that do
+#: not set it).
 lean = numba.njit(  # type: ignore[call-overload]
     cache=True, nogil=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, _nrt=False
 )

@@ -315,14 +315,15 @@ def _evaluate_all(g: Advance, q: FloatArray) -> float:
 
 @inlined
 def _copy(dst: FloatArray, src: FloatArray) -> None:
-    """dst = src, elementwise (1-D)."""
+    """dst = src (1-D), element by element: a slice assignment may copy its source through a temporary
+    array, which a kernel without numba's runtime cannot allocate."""
     for i in range(dst.shape[0]):
         dst[i] = src[i]
 
 
 @inlined
 def _copy3(dst: FloatArray, src: FloatArray) -> None:
-    """dst = src, elementwise (3-D)."""
+    """:func:`_copy` of 3-D arrays."""
     for i in range(dst.shape[0]):
         for j in range(dst.shape[1]):
             for k in range(dst.shape[2]):
