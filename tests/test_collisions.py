@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 from numpy.typing import ArrayLike, NDArray
 
-from gbds.exceptions import CorruptRun, InvalidInput
+from gbds.exceptions import CorruptRun, InvalidInput, UnsupportedRobot
 from gbds.exploration.explorer import EVENT_CUT
 from gbds.robot.collision_coal import DEFAULT_TOL, CoalBackend
 from gbds.robot.loading import load_robot
-from gbds.runs.collisions import MATRIX_COPY, OBSTACLES_COPY
+from gbds.runs.collisions import MATRIX_COPY, OBSTACLES_COPY, build_checker
 from gbds.runs.config import RunConfig
 from gbds.runs.copies import run_components
 from gbds.runs.folder import RunFolder
@@ -182,3 +182,19 @@ def test_a_mesh_obstacle_is_copied_with_its_file_and_checks_the_same(tmp_path: P
     trimesh.creation.box(extents=(4.0, 1.0, 0.5)).apply_translation((0.0, 0.2, 0.0)).export(mesh)
     with pytest.raises(CorruptRun, match=r"obstacles/00-wall\.stl has changed since the run wrote it"):
         RunFolder.open(tmp_path / "run")
+
+
+def test_the_geometric_backend_refuses_a_mesh_obstacle_too_large_for_its_cover(tmp_path: Path) -> None:
+    """Files are data: a 4 m wall as a mesh would take the sphere cover's fit more than 24 GB at its
+    default error; the backend refuses it, naming the obstacle, and takes it as a box."""
+    import trimesh
+
+    robot = load_robot(ARM, task_axes="xy", home=[0.0, 0.0])
+    trimesh.creation.box(extents=(4.0, 1.0, 0.5)).export(tmp_path / "wall.stl")
+    item = {"name": "wall", "shape": "mesh", "path": "wall.stl", "position": [0.0, 1.1, 0.0]}
+    (tmp_path / "mesh.json").write_text(json.dumps({"obstacles": [item]}))
+    with pytest.raises(UnsupportedRobot, match=r"wall.*too large for a sphere cover.*coal backend"):
+        build_checker("all", robot, str(tmp_path / "mesh.json"), backend="geometric")
+    checker = build_checker("all", robot, WALL, backend="geometric")  # the same wall as a box
+    assert checker is not None
+    assert checker.last_free(np.zeros(2), np.array([1.2, 0.0]))[2]  # the arm is stopped at the wall

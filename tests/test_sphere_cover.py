@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 import trimesh
 
-from gbds.exceptions import InvalidInput
+from gbds.exceptions import InvalidInput, UnsupportedRobot
 from gbds.robot.collision_shapes import mesh_triangles
 from gbds.robot.geometry import reduced_geometry
 from gbds.robot.loading import load_robot
@@ -138,3 +138,14 @@ def test_a_bad_error_is_refused(error: object) -> None:
 def test_a_mesh_without_triangles_is_refused() -> None:
     with pytest.raises(InvalidInput, match="needs triangles"):
         sphere_cover(np.zeros((3, 3)), np.zeros((0, 3), dtype=np.int64), DEFAULT_COVER_ERROR)
+
+
+def test_a_mesh_too_large_for_its_error_is_refused_before_any_allocation() -> None:
+    # a 4 m wall at 3 cm: 135,168 pieces; the fit would weigh 1.9e10 pairs of piece and sphere (it took
+    # more than 24 GB); at 0.5 m the same wall is covered
+    wall = trimesh.creation.box(extents=(4.0, 1.0, 0.5))
+    vertices, triangles = np.asarray(wall.vertices), np.asarray(wall.faces)
+    with pytest.raises(UnsupportedRobot, match=r"12 triangles spanning \[4.0, 1.0, 0.5\] m .* 135168 pieces"):
+        sphere_cover(vertices, triangles, DEFAULT_COVER_ERROR)
+    centres, radii = fit_cover(vertices, triangles, 0.5)
+    assert covered(vertices, triangles, centres, radii).all()

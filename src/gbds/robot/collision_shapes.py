@@ -126,7 +126,10 @@ class _Shapes:
             return [self.add(body, CYLINDER, placement, (geometry.radius, geometry.halfLength, 0.0))]
         if isinstance(geometry, coal.BVHModelBase | coal.ConvexBase):
             vertices, triangles = mesh_triangles(geometry)
-            centres, radii = sphere_cover(vertices, triangles, self.error)
+            try:
+                centres, radii = sphere_cover(vertices, triangles, self.error)
+            except UnsupportedRobot as exc:
+                raise UnsupportedRobot(f"{name}: {exc}") from None
             out = []
             for centre, radius in zip(centres, radii, strict=True):
                 at = placement.copy()

@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from gbds._io import atomic_write_bytes, cache_folder, npz_bytes
 from gbds._typing import FloatArray
-from gbds.exceptions import InvalidInput
+from gbds.exceptions import InvalidInput, UnsupportedRobot
 
 __all__ = [
     "DEFAULT_COVER_ERROR",
@@ -51,6 +51,12 @@ _PIECE = 1.5
 _MOST_PARTS = 250_000
 #: The interior grid of candidate centres has about this many points along each axis of the mesh's box.
 _GRID_STEPS = 16
+#: The most pieces times candidate spheres a fit may weigh, counted before anything is allocated (a
+#: boolean and float temporaries for each; the candidates: the grid's points and, at most, one sphere of
+#: each piece's own): above ur5's largest mesh at the default error (4.4e7), panda's (2.1e7) and a 0.3 m
+#: box at 1 cm (1.6e8); a mesh beyond it is refused (a 4 m x 1 m x 0.5 m wall at 3 cm: 1.9e10, which took
+#: more than 24 GB).
+_MOST_WEIGHED = 1_000_000_000
 
 
 def _convex_hull(vertices: FloatArray) -> Any:
@@ -88,14 +94,28 @@ def _pieces(corners: FloatArray, longest: float) -> FloatArray:
     return np.concatenate(out)
 
 
+def _piece_count(corners: FloatArray, longest: float) -> int:
+    """How many pieces :func:`_pieces` makes of the triangles (T, 3, 3), without making them: each split
+    halves a triangle's edges and makes four of it."""
+    edges = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2).max(axis=1)
+    splits = np.ceil(np.log2(np.maximum(edges / longest, 1.0)))
+    return int(np.sum(4.0**splits))
+
+
+def _grid_axes(vertices: FloatArray, error: float) -> list[FloatArray]:
+    """The candidate grid's coordinates along each axis of the mesh's box: about :data:`_GRID_STEPS`
+    points each, at least ``error`` / 2 apart."""
+    low, high = vertices.min(axis=0), vertices.max(axis=0)
+    spacing = max(error / 2, float(np.prod(high - low + error)) ** (1 / 3) / _GRID_STEPS)
+    return [np.arange(lo + spacing / 2, hi, spacing) for lo, hi in zip(low, high, strict=True)]
+
+
 def _grid(vertices: FloatArray, error: float) -> tuple[FloatArray, FloatArray]:
     """Candidate spheres that reach at most ``error`` beyond the hull: centres (C, 3) on a grid inside it,
     radii (C,) their depth plus ``error`` (a point of such a sphere is at most that far from the centre's
     inscribed ball, which the hull holds)."""
     normals, offsets = _hull_planes(vertices)
-    low, high = vertices.min(axis=0), vertices.max(axis=0)
-    spacing = max(error / 2, float(np.prod(high - low + error)) ** (1 / 3) / _GRID_STEPS)
-    axes = [np.arange(lo + spacing / 2, hi, spacing) for lo, hi in zip(low, high, strict=True)]
+    axes = _grid_axes(vertices, error)
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     depth = np.min(offsets[None] - grid @ normals.T, axis=1) if len(grid) else np.zeros(0)
     inside = depth > 0
@@ -126,7 +146,20 @@ def fit_cover(
     Returns:
         (centres (K, 3) [m], radii (K,) [m]): every triangle lies in the union of the spheres (each piece
         of it, split at its edges' midpoints to edges of at most 1.5 ``error``, inside one sphere).
+
+    Raises:
+        UnsupportedRobot: a mesh too large for its error: more than :data:`_MOST_WEIGHED` pieces times
+            candidate spheres (the message gives both, and what to do).
     """
+    count = _piece_count(vertices[triangles], _PIECE * error)
+    weighed = count * (math.prod(len(a) for a in _grid_axes(vertices, error)) + count)
+    if weighed > _MOST_WEIGHED:
+        extent = np.round(vertices.max(axis=0) - vertices.min(axis=0), 3).tolist()
+        raise UnsupportedRobot(
+            f"a mesh of {len(triangles)} triangles spanning {extent} m is too large for a sphere cover at "
+            f"{error} m: {count} pieces x candidate spheres = {weighed:.2g} > {_MOST_WEIGHED:.2g}; give the "
+            "shape as primitives (a box obstacle), raise the cover's error, or use the coal backend"
+        )
     pieces = _pieces(vertices[triangles], _PIECE * error)
     area = 0.5 * np.linalg.norm(np.cross(pieces[:, 1] - pieces[:, 0], pieces[:, 2] - pieces[:, 0]), axis=1)
     area += 1e-12 * max(float(area.max()), 1.0)  # degenerate pieces still need a sphere
