@@ -60,7 +60,7 @@ from gbds.robot._advance_bounds import (
     _twists,
 )
 from gbds.robot._advance_certificates import _certify, _certify_start, _deferred
-from gbds.robot._advance_start import _keep_start, _restore_start
+from gbds.robot._advance_start import _copy, _copy3, _keep_start, _restore_start
 from gbds.robot._shape_kernels import ShapeSet, _box_point, body_placements, pair_arrays, pair_separation_to
 
 __all__ = [
@@ -311,23 +311,6 @@ def _evaluate_all(g: Advance, q: FloatArray) -> float:
     least = _evaluate(g, g.every, g.every.shape[0], False)
     _memorise(g, q)
     return least
-
-
-@inlined
-def _copy(dst: FloatArray, src: FloatArray) -> None:
-    """dst = src (1-D), element by element: a slice assignment may copy its source through a temporary
-    array, which a kernel without numba's runtime cannot allocate."""
-    for i in range(dst.shape[0]):
-        dst[i] = src[i]
-
-
-@inlined
-def _copy3(dst: FloatArray, src: FloatArray) -> None:
-    """:func:`_copy` of 3-D arrays."""
-    for i in range(dst.shape[0]):
-        for j in range(dst.shape[1]):
-            for k in range(dst.shape[2]):
-                dst[i, j, k] = src[i, j, k]
 
 
 @inlined

@@ -2,13 +2,31 @@
 a segment where a group rests (closer than the stop clearance at its start) mostly stops at its first
 check, at its start; the groups that check evaluates are kept before it, and restored where the segment
 ends at its start, so that the memo holds the start's evaluation (the loop's float32 re-check of a q+ equal
-to q_from then needs no evaluation) without copying every group's."""
+to q_from then needs no evaluation) without copying every group's; and the element-by-element copies
+the memo is set with."""
 
 from __future__ import annotations
 
 from gbds._numba import inlined
 from gbds._typing import FloatArray, IntArray
 from gbds.robot._advance_arrays import Advance
+
+
+@inlined
+def _copy(dst: FloatArray, src: FloatArray) -> None:
+    """dst = src (1-D), element by element: a slice assignment may copy its source through a temporary
+    array, which a kernel without numba's runtime cannot allocate."""
+    for i in range(dst.shape[0]):
+        dst[i] = src[i]
+
+
+@inlined
+def _copy3(dst: FloatArray, src: FloatArray) -> None:
+    """:func:`_copy` of 3-D arrays."""
+    for i in range(dst.shape[0]):
+        for j in range(dst.shape[1]):
+            for k in range(dst.shape[2]):
+                dst[i, j, k] = src[i, j, k]
 
 
 @inlined
@@ -49,6 +67,5 @@ def _restore_start(g: Advance, q_from: FloatArray) -> None:
             for e in range(3):
                 g.pair_normal[i, e] = memo[at + 2 + e]
             at += 5
-    for j in range(q_from.shape[0]):
-        g.memo_q[j] = q_from[j]
+    _copy(g.memo_q, q_from)
     g.memo_valid[0] = 1

@@ -75,12 +75,17 @@ def _hull_planes(vertices: FloatArray) -> tuple[FloatArray, FloatArray]:
     return normals, offsets
 
 
+def _longest_edges(tri: FloatArray) -> FloatArray:
+    """Each triangle's longest edge (T,) [m], of triangles (T, 3, 3)."""
+    return np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
+
+
 def _pieces(corners: FloatArray, longest: float) -> FloatArray:
     """The triangles (T, 3, 3) split at their edges' midpoints until no edge is longer than ``longest``."""
     out, todo = [], [corners]
     while todo:
         tri = todo.pop()
-        edges = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
+        edges = _longest_edges(tri)
         out.append(tri[edges <= longest])
         big = tri[edges > longest]
         if len(big):
@@ -97,8 +102,7 @@ def _pieces(corners: FloatArray, longest: float) -> FloatArray:
 def _piece_count(corners: FloatArray, longest: float) -> int:
     """How many pieces :func:`_pieces` makes of the triangles (T, 3, 3), without making them: each split
     halves a triangle's edges and makes four of it."""
-    edges = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2).max(axis=1)
-    splits = np.ceil(np.log2(np.maximum(edges / longest, 1.0)))
+    splits = np.ceil(np.log2(np.maximum(_longest_edges(corners) / longest, 1.0)))
     return int(np.sum(4.0**splits))
 
 
@@ -151,7 +155,8 @@ def fit_cover(
         UnsupportedRobot: a mesh too large for its error: more than :data:`_MOST_WEIGHED` pieces times
             candidate spheres (the message gives both, and what to do).
     """
-    count = _piece_count(vertices[triangles], _PIECE * error)
+    corners = vertices[triangles]
+    count = _piece_count(corners, _PIECE * error)
     weighed = count * (math.prod(len(a) for a in _grid_axes(vertices, error)) + count)
     if weighed > _MOST_WEIGHED:
         extent = np.round(vertices.max(axis=0) - vertices.min(axis=0), 3).tolist()
@@ -160,7 +165,7 @@ def fit_cover(
             f"{error} m: {count} pieces x candidate spheres = {weighed:.2g} > {_MOST_WEIGHED:.2g}; give the "
             "shape as primitives (a box obstacle), raise the cover's error, or use the coal backend"
         )
-    pieces = _pieces(vertices[triangles], _PIECE * error)
+    pieces = _pieces(corners, _PIECE * error)
     area = 0.5 * np.linalg.norm(np.cross(pieces[:, 1] - pieces[:, 0], pieces[:, 2] - pieces[:, 0]), axis=1)
     area += 1e-12 * max(float(area.max()), 1.0)  # degenerate pieces still need a sphere
     centres, radii = _grid(vertices, error)
