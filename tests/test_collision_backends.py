@@ -14,8 +14,9 @@ import pytest
 from gbds.exceptions import InvalidInput
 from gbds.exploration.explorer import EVENT_CUT
 from gbds.robot.collision import CollisionChecker
-from gbds.robot.collision_backends import COLLISION_BACKENDS, DEFAULT_BACKEND
+from gbds.robot.collision_backends import COLLISION_BACKENDS, DEFAULT_BACKEND, UNNAMED_BACKEND
 from gbds.robot.collision_coal import CoalBackend
+from gbds.robot.collision_geometric import GeometricBackend
 from gbds.robot.loading import load_robot
 from gbds.robot.model import Robot
 from gbds.runs.collisions import MATRIX_COPY, build_checker
@@ -55,14 +56,16 @@ def wall_checker(robot: Robot) -> CollisionChecker | None:
     return build_checker("self", robot, None, backend="joint-wall", parameters={"wall": 0.3})
 
 
-def test_the_backends_are_the_protocol_and_coal_is_the_default() -> None:
+def test_the_backends_are_the_protocol_and_geometric_is_the_default() -> None:
     robot = arm()
-    assert DEFAULT_BACKEND == "coal" and COLLISION_BACKENDS["coal"] is CoalBackend
+    assert DEFAULT_BACKEND == "geometric" and COLLISION_BACKENDS["geometric"] is GeometricBackend
+    assert UNNAMED_BACKEND == "coal" and COLLISION_BACKENDS["coal"] is CoalBackend
     assert isinstance(CoalBackend(robot, samples=0), CollisionChecker)
     assert isinstance(JointWall(robot), CollisionChecker) and not isinstance(robot, CollisionChecker)
     checker = wall_checker(robot)
     assert isinstance(checker, JointWall) and checker.wall == 0.3 and checker.mode == "self"
-    assert type(build_checker("self", robot, None)) is CoalBackend  # no backend named: coal
+    assert type(build_checker("self", robot, None)) is GeometricBackend  # no backend named: the fast one
+    assert RunConfig(collisions="self").collisions["backend"] == "geometric"
 
 
 def test_a_backend_of_its_own_cuts_the_commands_is_recorded_and_resumes_bit_for_bit(tmp_path: Path) -> None:
@@ -87,17 +90,21 @@ def test_a_backend_of_its_own_cuts_the_commands_is_recorded_and_resumes_bit_for_
 
 def test_coal_records_its_parameters_and_a_folder_without_a_backend_is_coal(tmp_path: Path) -> None:
     robot = arm()
-    checker = build_checker("self", robot, None, parameters={"step": 0.01})
-    explore(arm_config(samples=5), out=tmp_path / "run", robot=robot, checker=checker)
+    checker = build_checker("self", robot, None, backend="coal", parameters={"step": 0.01})
+    explore(
+        arm_config(samples=5, collision_backend="coal"), out=tmp_path / "run", robot=robot, checker=checker
+    )
     path = tmp_path / "run" / "config.json"
     data = json.loads(path.read_text())
     record = data["resolved"]["collisions"]
     assert record["backend"] == {"kind": "coal", "parameters": {"tol": 1e-3, "step": 0.01}}
     rebuilt = run_components(RunFolder.open(tmp_path / "run")).checker
     assert isinstance(rebuilt, CoalBackend) and rebuilt.parameters() == {"tol": 1e-3, "step": 0.01}
-    del record["backend"]  # what a run folder made before backends had names records
+    del record["backend"], data["collisions"]["backend"]  # what a run folder made before backends had names
     as_written_by_an_older_gbds(tmp_path / "run", data)
-    old = run_components(RunFolder.open(tmp_path / "run")).checker
+    old_components = run_components(RunFolder.open(tmp_path / "run"))
+    assert old_components.config.collisions["backend"] == "coal"  # not today's default
+    old = old_components.checker
     assert isinstance(old, CoalBackend) and old.parameters() == CoalBackend(robot, samples=0).parameters()
     assert old.key() == rebuilt.key()  # the same matrix, from the same copy
 
@@ -111,7 +118,7 @@ def test_an_unknown_backend_or_parameter_is_one_error_naming_the_valid_ones(tmp_
     with pytest.raises(
         InvalidInput, match="backend 'coal' has no parameter 'wall'; its parameters: samples, seed"
     ):
-        build_checker("self", robot, None, parameters={"wall": 0.3})
+        build_checker("self", robot, None, backend="coal", parameters={"wall": 0.3})
     explore(arm_config(samples=5), out=tmp_path / "run", robot=robot, checker=wall_checker(robot))
     path = tmp_path / "run" / "config.json"
     data = json.loads(path.read_text())

@@ -5,6 +5,7 @@ its runs record it, resume bit for bit and give the same samples on the compiled
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -12,11 +13,12 @@ import numpy as np
 import pytest
 
 from gbds import RunConfig, load_robot
+from gbds.exceptions import GbdsWarning
 from gbds.robot._advance_bounds import segment_rates
 from gbds.robot._shape_kernels import distances
 from gbds.robot.collision import KernelChecker
 from gbds.robot.collision_coal import CoalBackend
-from gbds.robot.collision_geometric import DEFAULT_STOP, GeometricBackend
+from gbds.robot.collision_geometric import DEFAULT_STOP, POOR_COVER, GeometricBackend
 from gbds.robot.collision_shapes import named_shape_set
 from gbds.robot.obstacles import load_obstacles
 from gbds.runs.collisions import run_checker
@@ -147,6 +149,53 @@ def test_each_pairs_gap_along_its_direction_bounds_its_distance_along_a_segment(
     assert apart > 0 and informative > 0
 
 
+def _stacked_discs(folder: Path) -> Path:
+    """A box base, a turning link with a small ball far out, and a disc mesh (0.2 m across, 0.1 m tall)
+    4 cm above the box that tilts +-0.6 rad: it touches the box only when tilted beyond about 0.5 rad,
+    and the cover's 3 cm reach puts it near the box at most postures."""
+    import trimesh
+
+    trimesh.creation.cylinder(radius=0.1, height=0.1).export(folder / "disc.stl")
+    limit = '<limit lower="-0.6" upper="0.6" effort="1" velocity="1"/>'
+    base = '<collision><origin xyz="0 0 0.05"/><geometry><box size="0.2 0.2 0.1"/></geometry></collision>'
+    ball = '<collision><origin xyz="0.6 0 0"/><geometry><sphere radius="0.02"/></geometry></collision>'
+    disc = '<collision><geometry><mesh filename="disc.stl"/></geometry></collision>'
+    (folder / "stack.urdf").write_text(
+        f'<robot name="stack"><link name="base">{base}</link><link name="turn">{ball}</link>'
+        f'<link name="top">{disc}</link><link name="hand"/>'
+        '<joint name="j1" type="revolute"><parent link="base"/><child link="turn"/><origin xyz="0 0 0.1"/>'
+        f'<axis xyz="0 0 1"/>{limit}</joint>'
+        '<joint name="j2" type="revolute"><parent link="turn"/><child link="top"/><origin xyz="0 0 0.09"/>'
+        f'<axis xyz="0 1 0"/>{limit}</joint>'
+        '<joint name="j3" type="fixed"><parent link="top"/><child link="hand"/><origin xyz="0 0 0.05"/>'
+        "</joint>"
+        "</robot>"
+    )
+    return folder / "stack.urdf"
+
+
+def test_a_cover_that_refuses_much_of_the_free_space_is_said_and_an_srdf_silences_it(tmp_path: Path) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GbdsWarning)  # its home posture is singular: not this test's
+        robot = load_robot(str(_stacked_discs(tmp_path)), task_axes="xyz")
+    message = (
+        r"stack: the geometric backend's shapes refuse [3-9]\d% of the postures coal finds free "
+        r"\(1000 uniform postures, seed 0\), most by base-top \(\d+\): .* use the coal backend"
+    )
+    with pytest.warns(GbdsWarning, match=message):
+        fat = GeometricBackend(robot)
+    share, pairs = fat.refused(robot.sample(2000, rng=1))
+    assert share > POOR_COVER and [p for p, _ in pairs] == [("base", "top")]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", GbdsWarning)
+        GeometricBackend(robot, matrix=fat.matrix)  # read back (a resume): measured when it was made
+        (tmp_path / "stack.srdf").write_text(
+            '<robot name="stack"><disable_collisions link1="base" link2="top" reason="User"/></robot>'
+        )
+        robot = load_robot(str(tmp_path / "stack.urdf"), task_axes="xyz", home=[0.3, 0.3])
+        assert GeometricBackend(robot).refused(robot.sample(2000, rng=1)) == (0.0, [])
+
+
 def test_its_checks_are_what_it_records_and_names() -> None:
     robot = load_robot("panda")
     checker = GeometricBackend(robot, stop=2e-3)
@@ -155,9 +204,12 @@ def test_its_checks_are_what_it_records_and_names() -> None:
     again = GeometricBackend(robot, matrix=checker.matrix, **checker.parameters())
     assert again.key() == checker.key() != GeometricBackend(robot, matrix=checker.matrix).key()
     q = robot.sample(200, rng=3)
+    key = checker.key()
     q = q[checker.in_collision_batch(q)][0]
     names = {n for pair in checker.colliding_pairs(q) for n in pair}
     assert names and names <= {link.name for link in robot.model.frames}
+    checker.last_free(robot.home, q)
+    assert checker.key() == key  # the kernels' scratch is not what fixes its answers
 
 
 def _config(samples: int, **extra: Any) -> RunConfig:

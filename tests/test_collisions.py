@@ -69,6 +69,7 @@ def arm_config(**kw: Any) -> RunConfig:
         "sigma": 0.0,  # no noise: the command is the learner's
         "collisions": "all",
         "obstacles": WALL,
+        "collision_backend": "coal",  # the exact backend: the cut lands within its tolerance of the contact
         "eval_targets": [],
         "home_period": 1000,
     }

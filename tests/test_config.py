@@ -154,7 +154,7 @@ def test_sections_hold_every_parameter_of_their_components() -> None:
         "cutoff": 3.0,
         "initial_capacity": 1024,
     }
-    assert config.collisions == {"backend": "coal", "parameters": {}, "mode": "none", "obstacles": None}
+    assert config.collisions == {"backend": "geometric", "parameters": {}, "mode": "none", "obstacles": None}
     pose = RunConfig(robot={"spec": "panda", "task_axes": "pose"}, method="gb")
     assert pose.explorer == {"method": "gb", "targets": "grid45", "steps": 5, "p_home": 0.1}
     assert (pose.learner["radius"], pose.learner["cutoff"]) == (0.05, 1.7)  # the map's pose defaults
@@ -184,7 +184,7 @@ def test_the_flat_spelling_maps_onto_the_sections() -> None:
     assert "give them as eval_targets" in str(said[1].message)
     wall = str(DATA / "obstacles_wall.json")
     assert RunConfig(collisions="all", obstacles=wall).collisions == {
-        "backend": "coal",
+        "backend": "geometric",
         "parameters": {},
         "mode": "all",
         "obstacles": wall,

@@ -18,6 +18,7 @@ import gbds
 from gbds.analysis.report import learner_at
 from gbds.ik.solver import LearnedIK
 from gbds.learning.local_linear_map import LocalLinearMap
+from gbds.robot.collision_backends import UNNAMED_BACKEND
 from gbds.robot.loading import load_robot
 from gbds.runs.config import RunConfig, build_explorer, eval_target_names
 from gbds.runs.copies import load_run_robot, load_run_targets, run_components
@@ -46,8 +47,12 @@ def _data(path: Path) -> dict[str, Any]:
 
 
 def _flat(data: dict[str, Any], **changes: Any) -> RunConfig:
-    """The config as the release's users wrote it: RunConfig's flat keywords."""
-    return RunConfig(**{**{k: v for k, v in data.items() if k not in ADDED}, **changes})
+    """The config as the release's users wrote it: RunConfig's flat keywords, with the collision backend
+    they had (coal, then the only one: what a config that names none still means when it is read)."""
+    given = {k: v for k, v in data.items() if k not in ADDED}
+    if given.get("collisions", "none") != "none":
+        given["collision_backend"] = UNNAMED_BACKEND
+    return RunConfig(**{**given, **changes})
 
 
 def _copy(name: str, tmp_path: Path) -> Path:

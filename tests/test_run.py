@@ -56,7 +56,7 @@ def test_run_folder_contents(tmp_path: Path) -> None:
     run = RunFolder.open(tmp_path / "r")
     config = json.loads((tmp_path / "r" / "config.json").read_text())
     assert config["explorer"] == {"method": "gb", "targets": "grid45", "steps": 5, "p_home": 0.1}
-    assert config["learner"]["kind"] == "llm" and config["collisions"]["backend"] == "coal"
+    assert config["learner"]["kind"] == "llm" and config["collisions"]["backend"] == "geometric"
     assert config["robot"] == {"spec": "coman"} and config["resolved"]["explorer"]["method"] == "gb"
     assert config["resolved"]["joints"][0] == "base_x"
     assert run.n_samples == 3000

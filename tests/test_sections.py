@@ -52,7 +52,7 @@ def test_flat_keywords_go_to_the_section_of_the_component_that_takes_them() -> N
         )
     assert out["explorer"]["steps"] == 3 and "step_width" not in out["explorer"]  # ds's: left out
     assert out["learner"]["radius"] == 0.04
-    assert out["collisions"] == {"backend": "coal", "parameters": {}, "mode": "none", "obstacles": None}
+    assert out["collisions"] == {"backend": "geometric", "parameters": {}, "mode": "none", "obstacles": None}
     flat = flat_values(out)
     assert (flat["method"], flat["learner"], flat["collisions"], flat["steps"]) == ("gb", "llm", "none", 3)
     assert own_targets(out["explorer"]) == "grid45" and own_targets(complete(EXPLORER, {}, "xyz")) is None

@@ -52,6 +52,7 @@ from gbds.learning.noise import ExplorationNoise
 from gbds.robot.collision import CollisionChecker
 from gbds.robot.collision_backends import COLLISION_BACKENDS
 from gbds.robot.collision_coal import CoalBackend
+from gbds.robot.collision_geometric import GeometricBackend
 from gbds.robot.collision_matrix import CollisionMatrix
 from gbds.robot.joints import JointInfo
 from gbds.robot.loading import add_planar_base, load_robot
@@ -87,6 +88,7 @@ __all__ = [
     "Frontier",
     "GbdsError",
     "GbdsWarning",
+    "GeometricBackend",
     "GoalBabbling",
     "IKSolution",
     "InvalidInput",

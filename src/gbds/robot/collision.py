@@ -3,7 +3,8 @@
 A backend decides whether a robot's postures collide, with itself (mode ``"self"``) or also with the
 obstacles and the floor (mode ``"all"``), and how far a joint-space segment can be followed before the
 first contact. :class:`CollisionChecker` is the protocol every caller types against; the backends are
-looked up by name in :data:`gbds.robot.collision_backends.COLLISION_BACKENDS` (``"coal"``, the default:
+looked up by name in :data:`gbds.robot.collision_backends.COLLISION_BACKENDS` (``"geometric"``, the
+default: :class:`gbds.robot.collision_geometric.GeometricBackend`; ``"coal"``, the exact one:
 :class:`gbds.robot.collision_coal.CoalBackend`).
 
 A backend is a class built as ``Backend(robot, mode, obstacles, matrix, **parameters)``: the first four

@@ -12,12 +12,15 @@ from gbds.robot.collision import CollisionChecker
 from gbds.robot.collision_coal import CoalBackend
 from gbds.robot.collision_geometric import GeometricBackend
 
-__all__ = ["COLLISION_BACKENDS", "DEFAULT_BACKEND"]
+__all__ = ["COLLISION_BACKENDS", "DEFAULT_BACKEND", "UNNAMED_BACKEND"]
 
 #: The collision backends by name.
 COLLISION_BACKENDS: Registry[CollisionChecker] = Registry("collision backend")
 COLLISION_BACKENDS.register("coal", CoalBackend)
 COLLISION_BACKENDS.register("geometric", GeometricBackend)
 
-#: The backend of a run that names none, and of every run folder written before backends had names.
-DEFAULT_BACKEND = "coal"
+#: The backend of a run that names none: the fast one, conservative shapes checked inside the compiled loop
+#: (a mesh by its sphere cover; docs/collisions.md says how much free space each robot's cover refuses).
+DEFAULT_BACKEND = "geometric"
+#: The backend of every run folder and model file written before backends had names: they were coal's.
+UNNAMED_BACKEND = "coal"

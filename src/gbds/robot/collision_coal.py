@@ -1,7 +1,7 @@
 """The coal collision backend: self-collision, and obstacles and the floor, through Pinocchio and coal.
 
-A :class:`CoalBackend` (registered as ``"coal"``, the default :class:`~gbds.robot.collision.CollisionChecker`)
-is built once from a robot: the URDF's ``<collision>`` elements on the
+A :class:`CoalBackend` (registered as ``"coal"``, the exact :class:`~gbds.robot.collision.CollisionChecker`
+that judges the others) is built once from a robot: the URDF's ``<collision>`` elements on the
 reduced model (:mod:`gbds.robot.geometry`), the pairs of links its collision matrix enables
 (:mod:`gbds.robot.collision_matrix`) and, in mode ``"all"``, every pair of a robot geometry with an
 obstacle or the floor (:mod:`gbds.robot.obstacles`). Pinocchio places the geometry and coal decides each

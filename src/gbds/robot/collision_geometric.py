@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import hashlib
 import json
+import warnings
+from collections import Counter
 from typing import Any, Literal
 
 import numpy as np
@@ -24,11 +26,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from gbds._typing import FloatArray
 from gbds._validation import as_matrix, as_vector, positive_float
-from gbds.exceptions import InvalidInput
+from gbds.exceptions import GbdsWarning, InvalidInput
 from gbds.robot._advance_arrays import Advance, advance_arrays
 from gbds.robot._advance_kernels import collides_batch, collision_cut, last_free
 from gbds.robot._shape_kernels import distances
 from gbds.robot.collision import CollisionKernels, checked_scene, scene_digest
+from gbds.robot.collision_coal import CoalBackend
 from gbds.robot.collision_matrix import DEFAULT_SAMPLES, CollisionMatrix, build_matrix
 from gbds.robot.collision_shapes import named_shape_set
 from gbds.robot.geometry import reduced_geometry
@@ -36,11 +39,18 @@ from gbds.robot.model import Robot
 from gbds.robot.obstacles import Obstacles
 from gbds.robot.sphere_cover import DEFAULT_COVER_ERROR
 
-__all__ = ["DEFAULT_STOP", "GeometricBackend"]
+__all__ = ["DEFAULT_STOP", "POOR_COVER", "GeometricBackend"]
 
 #: The clearance below which the advancement stops the robot [m]: 1 mm, the width of a contact sensor's
 #: dead band, far above the float32 rounding of a stored posture (1e-7 rad).
 DEFAULT_STOP = 1e-3
+#: The share of the postures coal finds free that the shapes may refuse before a backend that samples its
+#: own matrix warns (issue 26's floor): above it, some pair's meshes sit within the cover's error of each
+#: other at most postures (ur10, which ships no SRDF: 60 %).
+POOR_COVER = 0.10
+#: The uniform postures that share is measured on, with the matrix's seed: 1000 checks by either backend
+#: add about 1 % to the matrix's 10^4 postures.
+_AUDIT_SAMPLES = 1000
 
 
 class GeometricBackend:
@@ -62,6 +72,10 @@ class GeometricBackend:
             ``"self"``, an obstacle with a link's name, a matrix of another robot, or a stop <= 0.
         RobotFileError: a collision mesh is unreadable.
         UnsupportedRobot: a collision geometry of a kind the shapes do not have.
+
+    Warns:
+        GbdsWarning: when it samples its own matrix, the shapes refuse more than :data:`POOR_COVER` of the
+            uniform postures coal finds free (naming the share, the pairs and the ways out).
     """
 
     def __init__(
@@ -88,6 +102,41 @@ class GeometricBackend:
         # a part by name: each fixed link's shapes, each obstacle's and the floor's
         parts = np.unique(np.array(self._names), return_inverse=True)[1].astype(np.int64)
         self._g = advance_arrays(self.shapes, np.array(travel), self.stop, parts)
+        if matrix is None and samples:  # a new matrix: a new run, not one read back
+            self._warn_if_poor(seed)
+
+    def _warn_if_poor(self, seed: int) -> None:
+        """Warn when the shapes refuse more than :data:`POOR_COVER` of the free uniform postures."""
+        share, pairs = self.refused(self.robot.sample(_AUDIT_SAMPLES, rng=seed))
+        if share > POOR_COVER:
+            worst = ", ".join(f"{a}-{b} ({n})" for (a, b), n in pairs[:3])
+            warnings.warn(
+                f"{self.robot.name}: the geometric backend's shapes refuse {share:.0%} of the postures coal "
+                f"finds free ({_AUDIT_SAMPLES} uniform postures, seed {seed}), most by {worst}: their meshes "
+                f"sit within the cover's error ({self.cover_error} m) of each other; use the coal backend "
+                "(exact, slower), an SRDF that disables those pairs, or a smaller cover_error",
+                GbdsWarning,
+                stacklevel=3,
+            )
+
+    def refused(self, postures: ArrayLike) -> tuple[float, list[tuple[tuple[str, str], int]]]:
+        """How much of the free space the shapes refuse: the postures coal finds free on the URDF's
+        geometry (the same matrix, mode and obstacles) that this backend calls in collision.
+
+        Args:
+            postures: configurations (N, n) [m, rad].
+
+        Returns:
+            (share, pairs): the share of coal's free postures refused (0 when none is free), and each pair
+            that refuses some with how many, most first.
+        """
+        Q = as_matrix(postures, self.robot.n_joints, "postures")
+        scene = self.obstacles if self.mode == "all" else None
+        exact = CoalBackend(self.robot, self.mode, scene, self._matrix)
+        free = ~exact.in_collision_batch(Q)
+        refused = free & self.in_collision_batch(Q)
+        pairs = Counter(pair for q in Q[refused] for pair in self.colliding_pairs(q))
+        return float(np.count_nonzero(refused)) / max(int(np.count_nonzero(free)), 1), pairs.most_common()
 
     @property
     def matrix(self) -> CollisionMatrix:
@@ -115,14 +164,16 @@ class GeometricBackend:
 
     def key(self) -> str:
         """What fixes this checker's answers, as a digest: the scene's (mode, matrix, obstacles), the
-        backend's name and parameters and every array of its shape set (the cover included).
+        backend's name and parameters and every array of its shape set (the cover included) but the
+        kernels' scratch.
 
         Returns:
             A hex digest.
         """
         arrays = hashlib.sha256()
-        for array in self.shapes:
-            arrays.update(np.ascontiguousarray(array).tobytes())
+        for name, array in zip(self.shapes._fields, self.shapes, strict=True):
+            if name != "work":  # the kernels' scratch: whatever the last call left there
+                arrays.update(np.ascontiguousarray(array).tobytes())
         extra = ("geometric", json.dumps(self.parameters(), sort_keys=True), arrays.hexdigest())
         return scene_digest(self.mode, self._matrix, self.obstacles, *extra)
 

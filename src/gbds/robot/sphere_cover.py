@@ -51,12 +51,15 @@ _PIECE = 1.5
 _MOST_PARTS = 250_000
 #: The interior grid of candidate centres has about this many points along each axis of the mesh's box.
 _GRID_STEPS = 16
-#: The most pieces times candidate spheres a fit may weigh, counted before anything is allocated (a
-#: boolean and float temporaries for each; the candidates: the grid's points and, at most, one sphere of
-#: each piece's own): above ur5's largest mesh at the default error (4.4e7), panda's (2.1e7) and a 0.3 m
-#: box at 1 cm (1.6e8); a mesh beyond it is refused (a 4 m x 1 m x 0.5 m wall at 3 cm: 1.9e10, which took
-#: more than 24 GB).
-_MOST_WEIGHED = 1_000_000_000
+#: The most entries of the fit's matrix of which candidate sphere holds which piece (a boolean each; the
+#: greedy cover's first step scores a float copy of it: about 9 bytes an entry at the peak), counted before
+#: it is allocated: the grid's spheres against the pieces first, then with the spheres of the pieces no grid
+#: sphere holds. ur10's upper arm at the default error weighs 8.7e7 (1.7 GB at the peak), panda's and ur5's
+#: largest meshes less; a mesh beyond it is refused (a 4 m x 1 m x 0.5 m wall at 3 cm: 5e8, where the fit
+#: took more than 24 GB).
+_MOST_WEIGHED = 200_000_000
+#: The pieces whose holds :func:`_holds` computes at once: its float temporaries stay a few tens of MB.
+_HOLDS_CHUNK = 4096
 
 
 def _convex_hull(vertices: FloatArray) -> Any:
@@ -128,13 +131,28 @@ def _grid(vertices: FloatArray, error: float) -> tuple[FloatArray, FloatArray]:
 
 def _holds(centres: FloatArray, radii: FloatArray, pieces: FloatArray) -> NDArray[np.bool_]:
     """Whether each sphere holds each piece (C, P), from |p - c|^2 = |p|^2 - 2 p . c + |c|^2 (the radii
-    of the cover are then measured exactly)."""
+    of the cover are then measured exactly), :data:`_HOLDS_CHUNK` pieces at a time."""
     cc = np.einsum("cx,cx->c", centres, centres)[:, None] - (radii * radii)[:, None]
     out = np.ones((len(centres), len(pieces)), dtype=bool)
-    for k in range(3):
-        corner = pieces[:, k]
-        out &= cc - 2.0 * centres @ corner.T + np.einsum("px,px->p", corner, corner)[None] <= 0.0
+    for start in range(0, len(pieces), _HOLDS_CHUNK):
+        part, block = pieces[start : start + _HOLDS_CHUNK], out[:, start : start + _HOLDS_CHUNK]
+        for k in range(3):
+            corner = part[:, k]
+            block &= cc - 2.0 * centres @ corner.T + np.einsum("px,px->p", corner, corner)[None] <= 0.0
     return out
+
+
+def _refuse_heavy(vertices: FloatArray, triangles: int, error: float, count: int, spheres: int) -> None:
+    """Raise if the fit's matrix of a mesh's ``count`` pieces by ``spheres`` candidates is above
+    :data:`_MOST_WEIGHED` entries."""
+    weighed = count * spheres
+    if weighed > _MOST_WEIGHED:
+        extent = np.round(vertices.max(axis=0) - vertices.min(axis=0), 3).tolist()
+        raise UnsupportedRobot(
+            f"a mesh of {triangles} triangles spanning {extent} m is too large for a sphere cover at {error} "
+            f"m: {count} pieces x {spheres} candidate spheres = {weighed:.2g} > {_MOST_WEIGHED:.2g}; give "
+            "the shape as primitives (a box obstacle), raise the cover's error, or use the coal backend"
+        )
 
 
 def fit_cover(
@@ -153,25 +171,19 @@ def fit_cover(
 
     Raises:
         UnsupportedRobot: a mesh too large for its error: more than :data:`_MOST_WEIGHED` pieces times
-            candidate spheres (the message gives both, and what to do).
+            candidate spheres, counted before the matrix is made (the message gives both, and what to do).
     """
     corners = vertices[triangles]
     count = _piece_count(corners, _PIECE * error)
-    weighed = count * (math.prod(len(a) for a in _grid_axes(vertices, error)) + count)
-    if weighed > _MOST_WEIGHED:
-        extent = np.round(vertices.max(axis=0) - vertices.min(axis=0), 3).tolist()
-        raise UnsupportedRobot(
-            f"a mesh of {len(triangles)} triangles spanning {extent} m is too large for a sphere cover at "
-            f"{error} m: {count} pieces x candidate spheres = {weighed:.2g} > {_MOST_WEIGHED:.2g}; give the "
-            "shape as primitives (a box obstacle), raise the cover's error, or use the coal backend"
-        )
+    centres, radii = _grid(vertices, error)
+    _refuse_heavy(vertices, len(triangles), error, count, len(centres))
     pieces = _pieces(corners, _PIECE * error)
     area = 0.5 * np.linalg.norm(np.cross(pieces[:, 1] - pieces[:, 0], pieces[:, 2] - pieces[:, 0]), axis=1)
     area += 1e-12 * max(float(area.max()), 1.0)  # degenerate pieces still need a sphere
-    centres, radii = _grid(vertices, error)
     holds = _holds(centres, radii, pieces)
     alone = ~holds.any(axis=0)  # no inner sphere holds them: a sphere of radius error about their centroid
     if alone.any():
+        _refuse_heavy(vertices, len(triangles), error, count, len(centres) + int(np.count_nonzero(alone)))
         own = pieces[alone].mean(axis=1)
         centres, radii = np.concatenate([centres, own]), np.concatenate([radii, np.full(len(own), error)])
         holds = np.concatenate([holds, _holds(own, radii[-len(own) :], pieces)])

@@ -1,8 +1,8 @@
 """A run's collision checks, and the run folder's copies they are rebuilt from.
 
 With ``collisions`` "self" or "all" (:class:`~gbds.runs.config.RunConfig`) the checker is built once when
-the run is made, by a backend of :data:`~gbds.robot.collision_backends.COLLISION_BACKENDS` ("coal" by
-default): its collision matrix sampled (seeded, the same for every run of the robot) and, in mode "all",
+the run is made, by a backend of :data:`~gbds.robot.collision_backends.COLLISION_BACKENDS` ("geometric"
+by default): its collision matrix sampled (seeded, the same for every run of the robot) and, in mode "all",
 the obstacles file read. The run folder keeps both: ``collision_matrix.npz`` (the matrix's arrays) and
 ``obstacles/obstacles.json`` (the file, its mesh paths pointing at copies of the meshes beside it), each
 recorded with its SHA-256 in ``config.json``'s ``resolved.collisions``, beside the backend's name and its
@@ -23,7 +23,7 @@ import numpy as np
 
 from gbds.exceptions import CorruptRun, InvalidInput
 from gbds.robot.collision import BACKEND_ARGUMENTS, MODES, CollisionChecker
-from gbds.robot.collision_backends import COLLISION_BACKENDS, DEFAULT_BACKEND
+from gbds.robot.collision_backends import COLLISION_BACKENDS, DEFAULT_BACKEND, UNNAMED_BACKEND
 from gbds.robot.collision_matrix import CollisionMatrix
 from gbds.robot.model import Robot
 from gbds.robot.obstacles import Obstacles, load_obstacles
@@ -65,8 +65,9 @@ def build_checker(
         collisions: ``"none"``, ``"self"`` or ``"all"``.
         robot: the run's robot.
         obstacles: the obstacles file of mode ``"all"`` (None otherwise).
-        matrix: the collision matrix, e.g. a run folder's copy; None: the backend's own (coal samples it,
-            seeded, :data:`~gbds.robot.collision_matrix.DEFAULT_SAMPLES` postures: the same every time).
+        matrix: the collision matrix, e.g. a run folder's copy; None: the backend's own (coal's and the
+            geometric backend's are sampled with coal, seeded,
+            :data:`~gbds.robot.collision_matrix.DEFAULT_SAMPLES` postures: the same every time).
         backend: the backend's name in :data:`~gbds.robot.collision_backends.COLLISION_BACKENDS`.
         parameters: the backend's own parameters (None: its defaults).
 
@@ -75,7 +76,8 @@ def build_checker(
 
     Raises:
         InvalidInput: an unknown backend or parameter of it (naming the valid ones), or the robot's home
-            posture is in collision (naming the pairs): no run can start there.
+            posture is in collision by the backend (naming the pairs and the other backends: the geometric
+            backend's shapes are fatter than coal's meshes): no run can start there.
         ObstacleFileError: the obstacles file is refused.
     """
     if collisions == "none":
@@ -92,7 +94,11 @@ def build_checker(
     checker = kind(robot, "all" if collisions == "all" else "self", scene, matrix, **(parameters or {}))
     if checker.in_collision(robot.home):
         pairs = ", ".join(f"{a}-{b}" for a, b in checker.colliding_pairs(robot.home))
-        raise InvalidInput(f"{robot.name}'s home posture is in collision ({pairs}): choose another home")
+        others = ", ".join(n for n in COLLISION_BACKENDS.names() if n != backend)
+        raise InvalidInput(
+            f"{robot.name}'s home posture is in collision by the {backend} collision backend ({pairs}): "
+            f"choose another home, or another backend ({others})"
+        )
     return checker
 
 
@@ -205,7 +211,7 @@ def collision_backend(run: RunFolder, collisions: str) -> tuple[str, dict[str, A
         collisions: its config's ``collisions``, not "none".
 
     Returns:
-        The backend's name and parameters: :data:`~gbds.robot.collision_backends.DEFAULT_BACKEND` and its
+        The backend's name and parameters: :data:`~gbds.robot.collision_backends.UNNAMED_BACKEND` and its
         defaults for a run folder that records none (made before backends had names).
 
     Raises:
@@ -213,7 +219,7 @@ def collision_backend(run: RunFolder, collisions: str) -> tuple[str, dict[str, A
     """
     record = _record(run, collisions)
     if "backend" not in record:
-        return DEFAULT_BACKEND, {}
+        return UNNAMED_BACKEND, {}
     backend = record["backend"]
     if not (
         isinstance(backend, Mapping)

@@ -40,6 +40,7 @@ from gbds.runs.sections import (
     LEARNER,
     flat_values,
     is_flat,
+    named_backend,
     own_targets,
     parameter_names,
     sections,
@@ -94,7 +95,7 @@ class RunConfig:
         noise_weights: the noise weights w, one per joint (None: all 1).
         eff_max: the clip of the efficiency weight w_eff.
         prismatic_scale: the radians one metre of prismatic travel counts as in the weights.
-        collisions: the collision section (docs/collisions.md): ``{"backend": "coal", "mode": MODE,
+        collisions: the collision section (docs/collisions.md): ``{"backend": "geometric", "mode": MODE,
             "obstacles": FILE}``, or the mode alone, one of :data:`COLLISIONS`; "none" keeps the paper's
             protocol, which ignores collisions; "all" needs the obstacles file (the run keeps a copy).
         flat: the flat spelling of the sections (``method="gb"``, ``steps=4``, ``radius=0.04``,
@@ -199,7 +200,7 @@ class RunConfig:
         if not isinstance(data, Mapping):
             raise CorruptRun(f"{source} must hold a JSON object, got {type(data).__name__}")
         added = {*RUN_KEYS, *(("explorer",) if is_flat(data) else ())}
-        given = {k: v for k, v in data.items() if k not in added}
+        given = named_backend({k: v for k, v in data.items() if k not in added})
         unknown = set(given) - set(flat_names())
         if unknown:
             raise CorruptRun(f"{source} has unknown keys {sorted(unknown)}")

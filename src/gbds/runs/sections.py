@@ -5,7 +5,7 @@ place.
 
 A section is a JSON object: ``explorer = {"method": "ds", "step_width": 0.05, "home_period": 100}``,
 ``learner = {"kind": "llm", "radius": 0.03, ...}``,
-``collisions = {"backend": "coal", "parameters": {}, "mode": "none", "obstacles": None}``. An explorer's
+``collisions = {"backend": "geometric", "parameters": {}, "mode": "none", "obstacles": None}``. An explorer's
 or learner's keys are its constructor's parameters that the run does not supply
 (:mod:`gbds.runs.context`), with the constructor's defaults; a default the signature leaves to the task
 (None) is the class's ``resolve_defaults`` for the robot's task dimension, so that ``config.json`` holds
@@ -28,7 +28,7 @@ from gbds._registry import Parameter, Registry
 from gbds.exceptions import CorruptRun, GbdsWarning, InvalidInput
 from gbds.exploration.registry import DEFAULT_EXPLORER, EXPLORERS
 from gbds.learning.registry import DEFAULT_LEARNER, LEARNERS
-from gbds.robot.collision_backends import DEFAULT_BACKEND
+from gbds.robot.collision_backends import DEFAULT_BACKEND, UNNAMED_BACKEND
 from gbds.robot.task_spaces import task_space
 from gbds.runs.collisions import COLLISIONS
 from gbds.runs.context import RESOLVED, ROBOT_FACTS
@@ -45,6 +45,7 @@ __all__ = [
     "configured",
     "flat_values",
     "is_flat",
+    "named_backend",
     "own_targets",
     "parameter_names",
     "recorded_explorer",
@@ -314,6 +315,31 @@ def is_flat(data: Mapping[str, Any]) -> bool:
         True for the flat layout, whose ``explorer`` key is the explorer's record.
     """
     return "method" in data
+
+
+def named_backend(data: Mapping[str, Any]) -> dict[str, Any]:
+    """A ``config.json``'s keys, its collision checks' backend named: one that names none was written
+    before backends had names, by coal (:data:`~gbds.robot.collision_backends.UNNAMED_BACKEND`), not by
+    today's default.
+
+    Args:
+        data: the ``config.json`` object's config keys.
+
+    Returns:
+        The keys, ``collisions`` given the backend where it checks collisions and names none.
+    """
+    section = data.get("collisions")
+    if "collision_backend" in data or section is None:
+        return dict(data)
+    if isinstance(section, str):
+        section = {"mode": section}
+    if (
+        not isinstance(section, Mapping)
+        or "backend" in section
+        or section.get("mode", COLLISIONS[0]) == COLLISIONS[0]
+    ):
+        return dict(data)  # nothing to name (a wrong type is the config's own error)
+    return {**data, "collisions": {**section, "backend": UNNAMED_BACKEND}}
 
 
 def recorded_explorer(data: Mapping[str, Any]) -> dict[str, Any] | None:
