@@ -468,7 +468,7 @@ def test_a_collision_aware_summary_counts_the_commands_cut(
     [line] = [row for row in out.splitlines() if row.startswith("collisions")]
     cut = int(line.split("checked, ")[1].split(" of ")[0])
     cut_short = "cut short at the last collision-free posture"
-    assert line == f"collisions (self): every command checked, {cut} of 200 {cut_short}"
+    assert line == f"collisions (self, geometric backend): every command checked, {cut} of 200 {cut_short}"
     events = gbds.RunFolder.open(tmp_path / "c").samples()["event"]
     assert cut == int(np.count_nonzero(events & EVENT_CUT)) > 0
     code, out, _ = run(capsys, "explore", "coman", *SHORT, "--out", str(tmp_path / "n"))

@@ -268,7 +268,8 @@ def print_summary(
         print(f"{new} new samples in {rate}; the run has {data['samples']}")
     if data["collisions"] != "none":
         print(
-            f"collisions ({data['collisions']}): every command checked, {data['cut_commands']} of {new} "
+            f"collisions ({data['collisions']}, {data['collision_backend']} backend): every command checked, "
+            f"{data['cut_commands']} of {new} "
             "cut short at the last collision-free posture"
         )
     print(f"prototypes: {data['n_prototypes']}")

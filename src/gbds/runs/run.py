@@ -31,6 +31,7 @@ from gbds.learning.model import FastInverseModel, InverseModel
 from gbds.learning.noise import ExplorationNoise
 from gbds.learning.weights import sample_weight
 from gbds.robot.collision import CollisionChecker
+from gbds.robot.collision_backends import COLLISION_BACKENDS
 from gbds.robot.model import Robot
 from gbds.runs.config import Components, RunConfig, build, build_learner
 from gbds.runs.copies import run_components, run_files
@@ -74,6 +75,9 @@ class RunResult:
     collisions: str = "none"
     #: The commands of this call that the collision checks cut short (0 without checks).
     cut_commands: int = 0
+    #: The collision checks' backend by its registered name (its class's for one not registered; None:
+    #: no checks).
+    collision_backend: str | None = None
 
     def summary(self) -> dict[str, Any]:
         """The run in one JSON-ready dict, with the last point of the learning curve.
@@ -90,6 +94,7 @@ class RunResult:
             "new_samples": self.new_samples,
             "collisions": self.collisions,
             "cut_commands": self.cut_commands,
+            "collision_backend": self.collision_backend,
             "seconds": round(self.seconds, 3),
             "samples_per_second": round(self.samples_per_second, 1),
             "n_prototypes": self.n_prototypes,
@@ -406,7 +411,15 @@ def _drive(
         loop.t - t0,
         str(config.collisions["mode"]),
         cut[0],
+        _backend_name(loop.checker),
     )
+
+
+def _backend_name(checker: CollisionChecker | None) -> str | None:
+    """A checker's backend by its registered name, else its class's (None: no checker)."""
+    if checker is None:
+        return None
+    return COLLISION_BACKENDS.name_of(type(checker)) or type(checker).__name__
 
 
 def _rate(samples: int, seconds: float) -> float:
