@@ -13,7 +13,13 @@ import pytest
 from gbds.cli.main import main
 from gbds.cli.summary import Progress, announce_compile, duration, size
 from gbds.runs.config import RunConfig
-from gbds.runs.warmup import compiled_before
+from gbds.runs.warmup import (
+    COLD_SECONDS,
+    COLLISION_SECONDS,
+    compiled_before,
+    compiled_for,
+    compiles_collisions,
+)
 from tests.conftest import DATA, warm
 
 
@@ -144,6 +150,21 @@ def test_warmup_compiles_what_a_run_loads_and_a_fresh_cache_says_so(
     assert err.startswith("gbds: compiling the exploration kernels (first run on this machine, about ")
     assert len(err.splitlines()) == 1
     assert announce_compile(RunConfig(method="ds"), quiet=True) is not None and capsys.readouterr().err == ""
+
+
+def test_a_first_run_with_collision_checks_says_it_compiles_the_backends_kernels(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("GBDS_CACHE_DIR", str(tmp_path))  # a cache without any block bound
+    checked = RunConfig(collisions="self")  # the default backend: its cut kernel in the block
+    assert compiles_collisions(checked) and not compiled_for(checked)
+    assert announce_compile(checked, quiet=False) == f"compiling (about {COLD_SECONDS + COLLISION_SECONDS} s)"
+    err = capsys.readouterr().err
+    assert "about 100 s, with the geometric collision checks; 'gbds warmup --collisions self' does it" in err
+    coal = RunConfig(collisions={"mode": "self", "backend": "coal"})  # the generic loop: no block
+    assert not compiles_collisions(coal) and compiled_for(coal)
+    assert announce_compile(coal, quiet=False) is None and capsys.readouterr().err == ""
+    assert not compiles_collisions(RunConfig()) and not compiled_for(RunConfig())
 
 
 def test_the_progress_bar_is_drawn_before_the_first_block(capsys: pytest.CaptureFixture[str]) -> None:

@@ -15,6 +15,7 @@ import pytest
 from gbds import RunConfig, load_robot
 from gbds.exceptions import GbdsWarning
 from gbds.robot._advance_bounds import segment_rates
+from gbds.robot._advance_kernels import collision_cut
 from gbds.robot._shape_kernels import distances
 from gbds.robot.collision import KernelChecker
 from gbds.robot.collision_coal import CoalBackend
@@ -200,6 +201,8 @@ def test_its_checks_are_what_it_records_and_names() -> None:
     robot = load_robot("panda")
     checker = GeometricBackend(robot, stop=2e-3)
     assert isinstance(checker, KernelChecker)
+    # the module's kernel itself, not a bound method: the compiled loop caches its block by the name
+    assert checker.kernels.cut is GeometricBackend.cut_kernel is collision_cut
     assert checker.parameters()["stop"] == 2e-3
     again = GeometricBackend(robot, matrix=checker.matrix, **checker.parameters())
     assert again.key() == checker.key() != GeometricBackend(robot, matrix=checker.matrix).key()

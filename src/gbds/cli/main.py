@@ -250,6 +250,13 @@ def _add_warmup(sub: Subcommands) -> None:
         metavar="M1,M2",
         help=f"the explorers whose kernels to compile (default {DEFAULT_EXPLORER}; 'all': every one)",
     )
+    p.add_argument(
+        "--collisions",
+        choices=("none", "self"),
+        default="none",
+        help="self: also the default collision backend's kernels and the loop bound to them, which a "
+        "first run with --collisions self or all compiles (default none)",
+    )
     p.set_defaults(func=commands.cmd_warmup)
 
 

@@ -152,15 +152,28 @@ def announce_compile(config: RunConfig, quiet: bool, ahead: bool = False) -> str
     Returns:
         The progress bar's note while it compiles, or None when the kernels are in numba's cache.
     """
-    from gbds.runs.warmup import AHEAD_SECONDS, COLD_SECONDS, compiled_for
+    from gbds.runs.warmup import (
+        AHEAD_SECONDS,
+        COLD_SECONDS,
+        COLLISION_SECONDS,
+        compiled_for,
+        compiles_collisions,
+    )
 
     if compiled_for(config):
         return None
     seconds, where = (AHEAD_SECONDS, ", the block in a second process") if ahead else (COLD_SECONDS, "")
+    warmup = "'gbds warmup'"
+    if compiles_collisions(config):
+        seconds, where = (
+            seconds + COLLISION_SECONDS,
+            f"{where}, with the {config.collisions['backend']} collision checks",
+        )
+        warmup = "'gbds warmup --collisions self'"
     if not quiet:
         print(
             f"gbds: compiling the exploration kernels (first run on this machine, about {seconds} s{where}; "
-            "'gbds warmup' does it ahead of time)",
+            f"{warmup} does it ahead of time)",
             file=sys.stderr,
         )
     return f"compiling (about {seconds} s)"

@@ -18,7 +18,7 @@ import hashlib
 import json
 import warnings
 from collections import Counter
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 import pinocchio as pin
@@ -77,6 +77,12 @@ class GeometricBackend:
         GbdsWarning: when it samples its own matrix, the shapes refuse more than :data:`POOR_COVER` of the
             uniform postures coal finds free (naming the share, the pairs and the ways out).
     """
+
+    #: The cut kernel its :attr:`kernels` ship, known before any is built: a first run's compile
+    #: announcement looks up the compiled loop's block bound to it (:func:`gbds.runs.warmup.compiled_for`).
+    #: A static method: a dispatcher read through an instance would be a bound method, not the module's
+    #: kernel, and the loop could not cache a block bound to it.
+    cut_kernel: ClassVar[Any] = staticmethod(collision_cut)
 
     def __init__(
         self,
@@ -146,7 +152,7 @@ class GeometricBackend:
     @property
     def kernels(self) -> CollisionKernels:
         """The loop's cut as a kernel over this backend's arrays (the compiled loop calls it)."""
-        return CollisionKernels(collision_cut, self._g)
+        return CollisionKernels(self.cut_kernel, self._g)
 
     @property
     def arrays(self) -> Advance:

@@ -16,7 +16,7 @@ from gbds.runs.evaluation import reaching_errors
 from gbds.runs.folder import SAMPLE_COLUMNS, RunFolder
 from gbds.runs.loop import Loop, Observer
 from gbds.runs.run import RunResult, check_explorer, config_differences, explore, learner_at, open_run, resume
-from gbds.runs.warmup import compiled_before, warm_up
+from gbds.runs.warmup import compiled_before, compiled_for, warm_up
 
 __all__ = [
     "SAMPLE_COLUMNS",
@@ -30,6 +30,7 @@ __all__ = [
     "bytes_per_sample",
     "check_explorer",
     "compiled_before",
+    "compiled_for",
     "config_differences",
     "estimate_bytes",
     "eval_target_names",
