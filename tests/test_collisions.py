@@ -132,8 +132,12 @@ def test_a_home_in_collision_is_refused() -> None:
 def test_coman_with_self_collisions_resumes_bit_for_bit_and_never_collides(
     tmp_path: Path, method: str
 ) -> None:
-    opts: dict[str, Any] = {"method": method, "collisions": "self", "checkpoint_every": 500}
-    opts.update(eval_every=500, eval_targets=[])
+    # the paper's two explorers by the default backend, in the compiled loop; active and progress by coal's
+    # generic loop: the block bound to the geometric cut is the same code for every explorer, and each
+    # explorer's binding costs 20-30 s of compilation on CI's empty caches
+    backend = "geometric" if method in ("ds", "gb") else "coal"
+    opts: dict[str, Any] = {"method": method, "collisions": "self", "collision_backend": backend}
+    opts.update(checkpoint_every=500, eval_every=500, eval_targets=[])
     explore(RunConfig(samples=1000, **opts), out=tmp_path / "full")
     explore(RunConfig(samples=500, **opts), out=tmp_path / "part")
     resume(tmp_path / "part", samples=1000)
