@@ -453,17 +453,16 @@ def cmd_warmup(args: argparse.Namespace) -> int:
         The exit code.
     """
     from gbds.runs.config import method_names
-    from gbds.runs.warmup import COLD_SECONDS, COLLISION_SECONDS, warm_up
+    from gbds.runs.warmup import first_run_seconds, warm_up
 
     methods = args.method or [DEFAULT_EXPLORER]
     if "all" in methods:
         methods = method_names()
-    about, checks = COLD_SECONDS, ""
-    if args.collisions != "none":
-        about, checks = COLD_SECONDS + COLLISION_SECONDS, " with collision checks"
+    checks = args.collisions != "none"
     print(
-        f"gbds: compiling the exploration kernels of {', '.join(methods)}{checks} "
-        f"(about {about} s each on a first run, a second once cached)",
+        f"gbds: compiling the exploration kernels of {', '.join(methods)}"
+        f"{' with collision checks' if checks else ''} "
+        f"(about {first_run_seconds(checks)} s each on a first run, a second once cached)",
         file=sys.stderr,
     )
     with option_terms():

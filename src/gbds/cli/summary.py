@@ -152,23 +152,16 @@ def announce_compile(config: RunConfig, quiet: bool, ahead: bool = False) -> str
     Returns:
         The progress bar's note while it compiles, or None when the kernels are in numba's cache.
     """
-    from gbds.runs.warmup import (
-        AHEAD_SECONDS,
-        COLD_SECONDS,
-        COLLISION_SECONDS,
-        compiled_for,
-        compiles_collisions,
-    )
+    from gbds.runs.warmup import compiled_for, compiles_collisions, first_run_seconds
 
     if compiled_for(config):
         return None
-    seconds, where = (AHEAD_SECONDS, ", the block in a second process") if ahead else (COLD_SECONDS, "")
+    checks = compiles_collisions(config)
+    seconds = first_run_seconds(checks, ahead)
+    where = ", the block in a second process" if ahead else ""
     warmup = "'gbds warmup'"
-    if compiles_collisions(config):
-        seconds, where = (
-            seconds + COLLISION_SECONDS,
-            f"{where}, with the {config.collisions['backend']} collision checks",
-        )
+    if checks:
+        where += f", with the {config.collisions['backend']} collision checks"
         warmup = "'gbds warmup --collisions self'"
     if not quiet:
         print(

@@ -109,20 +109,15 @@ def _piece_count(corners: FloatArray, longest: float) -> int:
     return int(np.sum(4.0**splits))
 
 
-def _grid_axes(vertices: FloatArray, error: float) -> list[FloatArray]:
-    """The candidate grid's coordinates along each axis of the mesh's box: about :data:`_GRID_STEPS`
-    points each, at least ``error`` / 2 apart."""
-    low, high = vertices.min(axis=0), vertices.max(axis=0)
-    spacing = max(error / 2, float(np.prod(high - low + error)) ** (1 / 3) / _GRID_STEPS)
-    return [np.arange(lo + spacing / 2, hi, spacing) for lo, hi in zip(low, high, strict=True)]
-
-
 def _grid(vertices: FloatArray, error: float) -> tuple[FloatArray, FloatArray]:
-    """Candidate spheres that reach at most ``error`` beyond the hull: centres (C, 3) on a grid inside it,
+    """Candidate spheres that reach at most ``error`` beyond the hull: centres (C, 3) on a grid inside it
+    (about :data:`_GRID_STEPS` points along each axis of the mesh's box, at least ``error`` / 2 apart),
     radii (C,) their depth plus ``error`` (a point of such a sphere is at most that far from the centre's
     inscribed ball, which the hull holds)."""
     normals, offsets = _hull_planes(vertices)
-    axes = _grid_axes(vertices, error)
+    low, high = vertices.min(axis=0), vertices.max(axis=0)
+    spacing = max(error / 2, float(np.prod(high - low + error)) ** (1 / 3) / _GRID_STEPS)
+    axes = [np.arange(lo + spacing / 2, hi, spacing) for lo, hi in zip(low, high, strict=True)]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     depth = np.min(offsets[None] - grid @ normals.T, axis=1) if len(grid) else np.zeros(0)
     inside = depth > 0

@@ -33,6 +33,7 @@ __all__ = [
     "compiled_before",
     "compiled_for",
     "compiles_collisions",
+    "first_run_seconds",
     "warm_up",
 ]
 
@@ -52,6 +53,20 @@ COLLISION_SECONDS = 70
 WARMUP_SAMPLES = 200
 #: The position of the learner's arrays (``LlmArrays``, the pad last) among the bound block's arguments.
 _LEARNER_ARGUMENT = 5
+
+
+def first_run_seconds(collisions: bool, ahead: bool = False) -> int:
+    """About how long a first run compiles [s] (:data:`COLD_SECONDS`, :data:`AHEAD_SECONDS`,
+    :data:`COLLISION_SECONDS`).
+
+    Args:
+        collisions: its block is bound to a backend's collision kernel (:func:`compiles_collisions`).
+        ahead: its block is compiled in a second process.
+
+    Returns:
+        The seconds.
+    """
+    return (AHEAD_SECONDS if ahead else COLD_SECONDS) + (COLLISION_SECONDS if collisions else 0)
 
 
 def compiled_before(method: str = DEFAULT_EXPLORER, n_task: int = 3, collide: Any = no_collisions) -> bool:
